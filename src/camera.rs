@@ -1,0 +1,187 @@
+//! The pinhole look-at camera shared by the fog and smoke scenes (the `[camera]` table).
+//!
+//! Contract: right-handed, y up; `fov` in degrees across the axis named by `fov_axis` (`y`
+//! default); `resolution = [width, height]`; pixel row 0 at the top, column 0 at the left; the
+//! ray of pixel (x, y) passes through the pixel's centre (x + ½, y + ½) unless a sub-pixel offset
+//! is asked for. Directions are unit length.
+
+use crate::error::{Error, Result};
+use glam::DVec3;
+
+/// Which image axis `fov` spans.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FovAxis {
+    X,
+    #[default]
+    Y,
+}
+
+/// The `[camera]` table as written in a scene file.
+#[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CameraDesc {
+    pub position: [f64; 3],
+    pub target: [f64; 3],
+    pub up: [f64; 3],
+    /// Full field of view in degrees, in (0, 180).
+    pub fov: f64,
+    #[serde(default)]
+    pub fov_axis: FovAxis,
+    /// `[width, height]` in pixels.
+    pub resolution: [u32; 2],
+}
+
+/// A validated camera with its orthonormal frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Camera {
+    pub position: DVec3,
+    /// Unit forward, right and (image) up vectors.
+    pub forward: DVec3,
+    pub right: DVec3,
+    pub up: DVec3,
+    pub width: u32,
+    pub height: u32,
+    /// tan(fov/2) along x and y.
+    pub tan_half: [f64; 2],
+}
+
+/// Largest accepted image side, in pixels.
+pub const MAX_RESOLUTION: u32 = 1 << 15;
+
+impl Camera {
+    /// Validates a `[camera]` table; errors name the key (prefixed `camera.`).
+    pub fn new(d: &CameraDesc) -> Result<Self> {
+        let v = |a: [f64; 3]| DVec3::from_array(a);
+        let key = |k: &str, exp: &str, got: String| Error::param(format!("camera.{k}"), exp, got);
+        for (k, a) in [("position", d.position), ("target", d.target), ("up", d.up)] {
+            if !v(a).is_finite() {
+                return Err(key(k, "three finite numbers", format!("{a:?}")));
+            }
+        }
+        if !(d.fov > 0.0 && d.fov < 180.0) {
+            return Err(key("fov", "degrees in (0, 180)", d.fov.to_string()));
+        }
+        let [w, h] = d.resolution;
+        if w == 0 || h == 0 || w > MAX_RESOLUTION || h > MAX_RESOLUTION {
+            return Err(key(
+                "resolution",
+                &format!("[width, height] each in 1..={MAX_RESOLUTION}"),
+                format!("{:?}", d.resolution),
+            ));
+        }
+        let forward = v(d.target) - v(d.position);
+        if !(forward.length() > 0.0) {
+            return Err(key(
+                "target",
+                "a point different from camera.position",
+                format!("{:?}", d.target),
+            ));
+        }
+        let forward = forward.normalize();
+        let right = forward.cross(v(d.up));
+        if !(right.length() > 1e-12 * v(d.up).length()) || !(v(d.up).length() > 0.0) {
+            return Err(key(
+                "up",
+                "a non-zero vector not parallel to the view direction",
+                format!("{:?}", d.up),
+            ));
+        }
+        let right = right.normalize();
+        let up = right.cross(forward);
+        let t = (d.fov.to_radians() * 0.5).tan();
+        let aspect = w as f64 / h as f64;
+        let tan_half = match d.fov_axis {
+            FovAxis::Y => [t * aspect, t],
+            FovAxis::X => [t, t / aspect],
+        };
+        Ok(Camera {
+            position: v(d.position),
+            forward,
+            right,
+            up,
+            width: w,
+            height: h,
+            tan_half,
+        })
+    }
+
+    /// Unit direction of the ray through image point (x + ox, y + oy), where (x, y) is a pixel and
+    /// (ox, oy) ∈ [0, 1)² the offset within it; (0.5, 0.5) is the pixel centre.
+    pub fn direction(&self, x: u32, y: u32, ox: f64, oy: f64) -> DVec3 {
+        let sx = (2.0 * (x as f64 + ox) / self.width as f64 - 1.0) * self.tan_half[0];
+        let sy = (1.0 - 2.0 * (y as f64 + oy) / self.height as f64) * self.tan_half[1];
+        (self.forward + sx * self.right + sy * self.up).normalize()
+    }
+
+    /// The ray through the centre of pixel (x, y): (origin, unit direction).
+    pub fn pixel_ray(&self, x: u32, y: u32) -> (DVec3, DVec3) {
+        (self.position, self.direction(x, y, 0.5, 0.5))
+    }
+
+    /// The `n`×`n` stratified sub-pixel offsets (cell centres of an n×n grid) used for `--spp`
+    /// = n² supersampling; deterministic.
+    pub fn stratified_offsets(n: u32) -> Vec<(f64, f64)> {
+        let n = n.max(1);
+        let mut out = Vec::with_capacity((n * n) as usize);
+        for j in 0..n {
+            for i in 0..n {
+                out.push(((i as f64 + 0.5) / n as f64, (j as f64 + 0.5) / n as f64));
+            }
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn desc() -> CameraDesc {
+        CameraDesc {
+            position: [0.0, 0.0, 0.0],
+            target: [0.0, 0.0, -1.0],
+            up: [0.0, 1.0, 0.0],
+            fov: 90.0,
+            fov_axis: FovAxis::Y,
+            resolution: [4, 2],
+        }
+    }
+
+    #[test]
+    fn frame_is_right_handed_row_zero_on_top() {
+        let c = Camera::new(&desc()).unwrap();
+        assert!((c.right - DVec3::X).length() < 1e-15);
+        assert!((c.up - DVec3::Y).length() < 1e-15);
+        // top-left pixel looks up and to the left
+        let d = c.direction(0, 0, 0.5, 0.5);
+        assert!(d.x < 0.0 && d.y > 0.0 && d.z < 0.0);
+        // image corner (x = 0, y = 0 offset 0) lies on the fov_y edge: tan = 1 vertically,
+        // aspect 2 horizontally
+        let e = c.direction(0, 0, 0.0, 0.0);
+        assert!((e.y / -e.z - 1.0).abs() < 1e-14);
+        assert!((e.x / -e.z + 2.0).abs() < 1e-14);
+    }
+
+    #[test]
+    fn bad_cameras_name_the_key() {
+        let mut d = desc();
+        d.up = [0.0, 0.0, -3.0];
+        assert!(Camera::new(&d)
+            .unwrap_err()
+            .to_string()
+            .contains("camera.up"));
+        let mut d = desc();
+        d.resolution = [0, 2];
+        assert!(Camera::new(&d)
+            .unwrap_err()
+            .to_string()
+            .contains("camera.resolution"));
+        let mut d = desc();
+        d.fov = 180.0;
+        assert!(Camera::new(&d)
+            .unwrap_err()
+            .to_string()
+            .contains("camera.fov"));
+    }
+}

@@ -1,0 +1,86 @@
+//! Command-line front end (clap). Each subcommand lives in its own file and returns the process
+//! exit code; errors are printed with their full cause chain and exit with code 2.
+
+use clap::{Parser, Subcommand};
+use std::process::ExitCode;
+
+mod demo;
+mod diff;
+mod fog;
+mod fogmap;
+mod patch;
+mod smoke;
+mod wavelet;
+
+/// brume: the CPU reference and numerical oracle for Giroud (2012), participating media on the GPU.
+#[derive(Parser, Debug)]
+#[command(name = "brume", version, about, long_about = None)]
+pub struct Cli {
+    /// No progress bars and no report beyond errors.
+    #[arg(long, global = true)]
+    pub quiet: bool,
+    /// Number of worker threads (default: all cores). Results do not depend on it.
+    #[arg(long, global = true)]
+    pub threads: Option<usize>,
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Mallat decomposition, reconstruction and deconstruction of maps (thesis ch. 4, 9.1.2).
+    #[command(subcommand)]
+    Wavelet(wavelet::Command),
+    /// Fogmap generators (thesis ch. 10).
+    #[command(subcommand)]
+    Fogmap(fogmap::Command),
+    /// Integral patches: exact segment integrals and the sampled tables (thesis 8.3.2.2).
+    #[command(subcommand)]
+    Patch(patch::Command),
+    /// Fog rendering and per-ray optical depths (thesis ch. 8, 9, 11).
+    #[command(subcommand)]
+    Fog(fog::Command),
+    /// Smoke: injection, voxelisation, propagation, rendering (thesis ch. 12).
+    #[command(subcommand)]
+    Smoke(smoke::Command),
+    /// Compare an output against a reference, with tolerances.
+    Diff(diff::Args),
+    /// Run the reference scenes end to end and print a report.
+    Demo(demo::Args),
+}
+
+/// Options every command sees.
+#[derive(Clone, Copy, Debug)]
+pub struct Global {
+    pub quiet: bool,
+}
+
+pub fn main() -> ExitCode {
+    let cli = Cli::parse();
+    if let Some(n) = cli.threads {
+        if let Err(e) = rayon::ThreadPoolBuilder::new()
+            .num_threads(n.max(1))
+            .build_global()
+        {
+            eprintln!("error: cannot start {n} threads: {e}");
+            return ExitCode::from(2);
+        }
+    }
+    let g = Global { quiet: cli.quiet };
+    let r = match cli.command {
+        Command::Wavelet(c) => wavelet::run(c, g),
+        Command::Fogmap(c) => fogmap::run(c, g),
+        Command::Patch(c) => patch::run(c, g),
+        Command::Fog(c) => fog::run(c, g),
+        Command::Smoke(c) => smoke::run(c, g),
+        Command::Diff(a) => diff::run(a, g),
+        Command::Demo(a) => demo::run(a, g),
+    };
+    match r {
+        Ok(code) => ExitCode::from(code),
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::from(2)
+        }
+    }
+}

@@ -1,0 +1,301 @@
+//! `.npy` arrays of f16, f32 or f64, held in memory as f64 (every value of the three formats is
+//! exactly representable in f64, so reading is lossless).
+
+use super::{atomic_write, MAX_ELEMENTS};
+use crate::error::{Error, Result};
+use npyz::WriterBuilder;
+use std::io::Seek;
+use std::path::Path;
+
+/// Storage precision of an array in a file.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Dtype {
+    F16,
+    F32,
+    F64,
+}
+
+impl Dtype {
+    /// Rounds `v` to this precision (round to nearest, ties to even) and back to f64.
+    pub fn round(self, v: f64) -> f64 {
+        match self {
+            Dtype::F16 => half::f16::from_f64(v).to_f64(),
+            Dtype::F32 => v as f32 as f64,
+            Dtype::F64 => v,
+        }
+    }
+
+    /// Parses `f16`, `f32` or `f64`.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "f16" => Ok(Dtype::F16),
+            "f32" => Ok(Dtype::F32),
+            "f64" => Ok(Dtype::F64),
+            _ => Err(Error::param("precision", "f16, f32 or f64", s)),
+        }
+    }
+
+    fn bytes(self) -> u64 {
+        match self {
+            Dtype::F16 => 2,
+            Dtype::F32 => 4,
+            Dtype::F64 => 8,
+        }
+    }
+}
+
+/// A dense C-order array of any rank, values held as f64, with the precision it was stored in.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Array {
+    pub shape: Vec<usize>,
+    pub data: Vec<f64>,
+    pub dtype: Dtype,
+}
+
+impl Array {
+    /// A new f64 array; fails if `data.len()` is not the product of `shape`.
+    pub fn new(shape: Vec<usize>, data: Vec<f64>) -> Result<Self> {
+        let n: usize = shape.iter().product();
+        if n != data.len() {
+            return Err(Error::Shape {
+                what: "array".into(),
+                got: shape,
+                expected: format!("{} elements", data.len()),
+            });
+        }
+        Ok(Array {
+            shape,
+            data,
+            dtype: Dtype::F64,
+        })
+    }
+
+    /// Number of dimensions.
+    pub fn ndim(&self) -> usize {
+        self.shape.len()
+    }
+
+    /// Fails unless the array has one of the ranks in `ranks`, naming `what`.
+    pub fn expect_rank(&self, what: &str, ranks: &[usize]) -> Result<()> {
+        if ranks.contains(&self.ndim()) {
+            Ok(())
+        } else {
+            Err(Error::Shape {
+                what: what.into(),
+                got: self.shape.clone(),
+                expected: format!("an array of rank {ranks:?}"),
+            })
+        }
+    }
+}
+
+/// Reads a `.npy` file of little- or big-endian f16, f32 or f64, C or Fortran order, rank 0–8.
+///
+/// The header's shape is checked against the file's length before the data are allocated, so a
+/// forged header cannot make brume allocate more than the file holds.
+pub fn read_npy(path: &Path) -> Result<Array> {
+    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let file_len = file.metadata().map_err(|e| Error::io(path, e))?.len();
+    let mut reader = std::io::BufReader::new(file);
+    let header = npyz::NpyHeader::from_reader(&mut reader)
+        .map_err(|e| Error::format(path, format!("not a valid .npy file: {e}")))?;
+    let pos = reader.stream_position().map_err(|e| Error::io(path, e))?;
+    let npy = npyz::NpyFile::with_header(header, reader);
+    let shape64 = npy.shape().to_vec();
+    if shape64.len() > 8 {
+        return Err(Error::format(
+            path,
+            format!("rank {} > 8 is not supported", shape64.len()),
+        ));
+    }
+    let count = shape64
+        .iter()
+        .try_fold(1u64, |acc, &n| acc.checked_mul(n))
+        .filter(|&n| n <= MAX_ELEMENTS)
+        .ok_or_else(|| Error::format(path, format!("shape {shape64:?} is too large")))?;
+    let descr = match npy.dtype() {
+        npyz::DType::Plain(ts) => ts.to_string(),
+        other => {
+            return Err(Error::format(
+                path,
+                format!("dtype {other:?} is not a plain float; expected f2, f4 or f8"),
+            ))
+        }
+    };
+    let dtype = match &descr[1..] {
+        "f2" => Dtype::F16,
+        "f4" => Dtype::F32,
+        "f8" => Dtype::F64,
+        _ => {
+            return Err(Error::format(
+                path,
+                format!("dtype {descr} is not supported; expected <f2, <f4 or <f8 (or big-endian)"),
+            ))
+        }
+    };
+    let need = count * dtype.bytes();
+    if file_len.saturating_sub(pos) < need {
+        return Err(Error::format(
+            path,
+            format!(
+                "header declares shape {shape64:?} ({need} bytes of data) but the file holds only {}",
+                file_len.saturating_sub(pos)
+            ),
+        ));
+    }
+    let fortran = npy.order() == npyz::Order::Fortran;
+    let bad = |e: std::io::Error| Error::format(path, format!("cannot read data: {e}"));
+    let data: Vec<f64> = match dtype {
+        Dtype::F16 => npy
+            .into_vec::<half::f16>()
+            .map_err(bad)?
+            .into_iter()
+            .map(|v| v.to_f64())
+            .collect(),
+        Dtype::F32 => npy
+            .into_vec::<f32>()
+            .map_err(bad)?
+            .into_iter()
+            .map(f64::from)
+            .collect(),
+        Dtype::F64 => npy.into_vec::<f64>().map_err(bad)?,
+    };
+    let shape: Vec<usize> = shape64.iter().map(|&n| n as usize).collect();
+    let data = if fortran {
+        fortran_to_c(&shape, data)
+    } else {
+        data
+    };
+    Ok(Array { shape, data, dtype })
+}
+
+fn fortran_to_c(shape: &[usize], data: Vec<f64>) -> Vec<f64> {
+    let n = data.len();
+    let mut out = vec![0.0; n];
+    for (flat_c, slot) in out.iter_mut().enumerate() {
+        let idx = super::unravel(flat_c, shape);
+        let mut flat_f = 0;
+        for d in (0..shape.len()).rev() {
+            flat_f = flat_f * shape[d] + idx[d];
+        }
+        *slot = data[flat_f];
+    }
+    out
+}
+
+/// Writes `data` (C-order, `shape`) as a little-endian `.npy` of the given precision,
+/// atomically. Values are rounded to nearest-even when narrowed.
+pub fn write_npy(path: &Path, shape: &[usize], data: &[f64], dtype: Dtype) -> Result<()> {
+    let n: usize = shape.iter().product();
+    if n != data.len() {
+        return Err(Error::Shape {
+            what: path.display().to_string(),
+            got: shape.to_vec(),
+            expected: format!("{} elements", data.len()),
+        });
+    }
+    let shape64: Vec<u64> = shape.iter().map(|&s| s as u64).collect();
+    atomic_write(path, |w| {
+        let io = |e: std::io::Error| Error::io(path, e);
+        match dtype {
+            Dtype::F16 => {
+                let mut wr = npyz::WriteOptions::<half::f16>::new()
+                    .default_dtype()
+                    .shape(&shape64)
+                    .writer(w)
+                    .begin_nd()
+                    .map_err(io)?;
+                wr.extend(data.iter().map(|&v| half::f16::from_f64(v)))
+                    .map_err(io)?;
+                wr.finish().map_err(io)
+            }
+            Dtype::F32 => {
+                let mut wr = npyz::WriteOptions::<f32>::new()
+                    .default_dtype()
+                    .shape(&shape64)
+                    .writer(w)
+                    .begin_nd()
+                    .map_err(io)?;
+                wr.extend(data.iter().map(|&v| v as f32)).map_err(io)?;
+                wr.finish().map_err(io)
+            }
+            Dtype::F64 => {
+                let mut wr = npyz::WriteOptions::<f64>::new()
+                    .default_dtype()
+                    .shape(&shape64)
+                    .writer(w)
+                    .begin_nd()
+                    .map_err(io)?;
+                wr.extend(data.iter().copied()).map_err(io)?;
+                wr.finish().map_err(io)
+            }
+        }
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn npy_round_trip_all_precisions() {
+        let dir = tempfile::tempdir().unwrap();
+        let data: Vec<f64> = (0..24).map(|i| i as f64 * 0.25 - 3.0).collect();
+        for dt in [Dtype::F16, Dtype::F32, Dtype::F64] {
+            let p = dir.path().join(format!("{dt:?}.npy"));
+            write_npy(&p, &[2, 3, 4], &data, dt).unwrap();
+            let a = read_npy(&p).unwrap();
+            assert_eq!(a.shape, vec![2, 3, 4]);
+            assert_eq!(a.dtype, dt);
+            // all values are multiples of 1/4 below 8: exact in every precision
+            assert_eq!(a.data, data);
+        }
+    }
+
+    #[test]
+    fn truncated_npy_is_refused_before_allocation() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.npy");
+        write_npy(&p, &[4, 4], &[1.0; 16], Dtype::F64).unwrap();
+        let mut bytes = std::fs::read(&p).unwrap();
+        bytes.truncate(bytes.len() - 8);
+        std::fs::write(&p, &bytes).unwrap();
+        let e = read_npy(&p).unwrap_err().to_string();
+        assert!(e.contains("holds only"), "{e}");
+    }
+
+    #[test]
+    fn garbage_is_a_format_error() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.npy");
+        std::fs::write(&p, b"hello world, not numpy").unwrap();
+        assert!(matches!(read_npy(&p), Err(Error::Format { .. })));
+        assert!(matches!(
+            read_npy(&dir.path().join("missing.npy")),
+            Err(Error::Io { .. })
+        ));
+    }
+
+    #[test]
+    fn fortran_order_is_transposed() {
+        // hand-made header: 2x3 f64 in Fortran order holding column-major 0..6
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("f.npy");
+        let mut header = "{'descr': '<f8', 'fortran_order': True, 'shape': (2, 3), }".to_string();
+        while (10 + header.len() + 1) % 64 != 0 {
+            header.push(' ');
+        }
+        header.push('\n');
+        let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+        bytes.extend_from_slice(&(header.len() as u16).to_le_bytes());
+        bytes.extend_from_slice(header.as_bytes());
+        for v in [0.0f64, 1.0, 2.0, 3.0, 4.0, 5.0] {
+            bytes.extend_from_slice(&v.to_le_bytes());
+        }
+        std::fs::write(&p, &bytes).unwrap();
+        let a = read_npy(&p).unwrap();
+        // Fortran data 0..6 for shape (2,3): a[i][j] = i + 2j
+        assert_eq!(a.data, vec![0.0, 2.0, 4.0, 1.0, 3.0, 5.0]);
+    }
+}

@@ -1,0 +1,259 @@
+//! EXR and PNG images. Row 0 is the top row of the picture and array row 0; column 0 the left.
+
+use super::{atomic_write, read_npy, Array, Dtype, MAX_ELEMENTS};
+use crate::error::{Error, Result};
+use std::path::Path;
+
+/// Reads a grayscale PNG (8 or 16 bit) as a `[height, width]` array with value `v / (2^bits − 1)`;
+/// no gamma decoding. Colour PNGs are refused.
+pub fn read_png_gray(path: &Path) -> Result<Array> {
+    let reader = image::ImageReader::open(path).map_err(|e| Error::io(path, e))?;
+    let reader = reader
+        .with_guessed_format()
+        .map_err(|e| Error::io(path, e))?;
+    let (w, h) = reader
+        .into_dimensions()
+        .map_err(|e| Error::format(path, format!("not a readable PNG: {e}")))?;
+    if (w as u64) * (h as u64) > MAX_ELEMENTS {
+        return Err(Error::format(path, format!("{w}x{h} image is too large")));
+    }
+    let img = image::ImageReader::open(path)
+        .map_err(|e| Error::io(path, e))?
+        .with_guessed_format()
+        .map_err(|e| Error::io(path, e))?
+        .decode()
+        .map_err(|e| Error::format(path, format!("not a readable PNG: {e}")))?;
+    let (w, h) = (w as usize, h as usize);
+    let data: Vec<f64> = match img {
+        image::DynamicImage::ImageLuma8(b) => {
+            b.into_raw().iter().map(|&v| v as f64 / 255.0).collect()
+        }
+        image::DynamicImage::ImageLuma16(b) => {
+            b.into_raw().iter().map(|&v| v as f64 / 65535.0).collect()
+        }
+        other => {
+            return Err(Error::format(
+                path,
+                format!(
+                    "expected a grayscale PNG (8 or 16 bit), got colour type {:?}",
+                    other.color()
+                ),
+            ))
+        }
+    };
+    Ok(Array {
+        shape: vec![h, w],
+        data,
+        dtype: Dtype::F32,
+    })
+}
+
+/// An EXR image's channels, each `width × height` values in row order (row 0 at the top).
+#[derive(Clone, Debug)]
+pub struct ExrImage {
+    pub width: usize,
+    pub height: usize,
+    pub channels: Vec<(String, Vec<f32>)>,
+}
+
+impl ExrImage {
+    /// The channel called `name`, if any.
+    pub fn channel(&self, name: &str) -> Option<&[f32]> {
+        self.channels
+            .iter()
+            .find(|(n, _)| n == name)
+            .map(|(_, v)| v.as_slice())
+    }
+}
+
+/// Reads the first layer of an EXR file, all channels, as f32. The data window's size is checked
+/// before the pixels are read.
+pub fn read_exr(path: &Path) -> Result<ExrImage> {
+    let bad = |e: exr::error::Error| Error::format(path, format!("not a readable EXR: {e}"));
+    let meta = exr::meta::MetaData::read_from_file(path, false).map_err(bad)?;
+    let header = meta
+        .headers
+        .first()
+        .ok_or_else(|| Error::format(path, "EXR has no layer"))?;
+    let size = header.layer_size;
+    let total = (size.0 as u64) * (size.1 as u64) * header.channels.list.len() as u64;
+    if total > MAX_ELEMENTS {
+        return Err(Error::format(
+            path,
+            format!("EXR of {}x{} is too large", size.0, size.1),
+        ));
+    }
+    use exr::prelude::ReadChannels as _;
+    use exr::prelude::ReadLayers as _;
+    let image = exr::prelude::read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(path)
+        .map_err(bad)?;
+    let layer = image.layer_data;
+    let (width, height) = (layer.size.0, layer.size.1);
+    let channels = layer
+        .channel_data
+        .list
+        .iter()
+        .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect()))
+        .collect();
+    Ok(ExrImage {
+        width,
+        height,
+        channels,
+    })
+}
+
+/// Reads a scalar map: a `.npy` (any rank, f16/f32/f64), a grayscale PNG, or a single-channel
+/// EXR (`[height, width]`). Non-finite values are refused with their index.
+pub fn read_map(path: &Path) -> Result<Array> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .unwrap_or_default();
+    let array = match ext.as_str() {
+        "npy" => read_npy(path)?,
+        "png" => read_png_gray(path)?,
+        "exr" => {
+            let img = read_exr(path)?;
+            if img.channels.len() != 1 {
+                let names: Vec<_> = img.channels.iter().map(|c| c.0.as_str()).collect();
+                return Err(Error::format(
+                    path,
+                    format!("expected a single-channel EXR, found channels {names:?}"),
+                ));
+            }
+            Array {
+                shape: vec![img.height, img.width],
+                data: img.channels[0].1.iter().map(|&v| v as f64).collect(),
+                dtype: Dtype::F32,
+            }
+        }
+        _ => {
+            return Err(Error::format(
+                path,
+                "unknown file type; expected .npy, .png (grayscale) or .exr (single channel)",
+            ))
+        }
+    };
+    super::check_finite(&path.display().to_string(), &array.shape, &array.data)?;
+    Ok(array)
+}
+
+/// Writes a `width × height` EXR with the given f32 channels (row 0 at the top), atomically.
+/// Channel names are sorted alphabetically in the file, as EXR requires.
+pub fn write_exr(
+    path: &Path,
+    width: usize,
+    height: usize,
+    channels: &[(&str, &[f32])],
+) -> Result<()> {
+    use exr::prelude::{
+        AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, SmallVec,
+        WritableImage,
+    };
+    for (name, data) in channels {
+        if data.len() != width * height {
+            return Err(Error::Shape {
+                what: format!("{}: channel {name}", path.display()),
+                got: vec![data.len()],
+                expected: format!("{width}x{height} = {} values", width * height),
+            });
+        }
+    }
+    let list: SmallVec<[AnyChannel<FlatSamples>; 4]> = channels
+        .iter()
+        .map(|(name, data)| AnyChannel::new(*name, FlatSamples::F32(data.to_vec())))
+        .collect();
+    let layer = Layer::new(
+        (width, height),
+        LayerAttributes::named("brume"),
+        Encoding::SMALL_LOSSLESS,
+        AnyChannels::sort(list),
+    );
+    let image = Image::from_layer(layer);
+    let mut buf = std::io::Cursor::new(Vec::new());
+    image
+        .write()
+        .non_parallel()
+        .to_buffered(&mut buf)
+        .map_err(|e| Error::format(path, format!("cannot encode EXR: {e}")))?;
+    super::write_bytes(path, buf.get_ref())
+}
+
+fn write_png(
+    path: &Path,
+    encode: impl FnOnce(&mut std::io::Cursor<Vec<u8>>) -> image::ImageResult<()>,
+) -> Result<()> {
+    let mut buf = std::io::Cursor::new(Vec::new());
+    encode(&mut buf).map_err(|e| Error::format(path, format!("cannot encode PNG: {e}")))?;
+    atomic_write(path, |w| {
+        std::io::Write::write_all(w, buf.get_ref()).map_err(|e| Error::io(path, e))
+    })
+}
+
+/// Writes a 16-bit grayscale PNG of `[height, width]` values in [0, 1] (clamped), atomically.
+pub fn write_png_gray16(path: &Path, width: usize, height: usize, values: &[f64]) -> Result<()> {
+    let px: Vec<u16> = values
+        .iter()
+        .map(|&v| (v.clamp(0.0, 1.0) * 65535.0).round() as u16)
+        .collect();
+    let img = image::ImageBuffer::<image::Luma<u16>, _>::from_raw(width as u32, height as u32, px)
+        .ok_or_else(|| Error::format(path, "pixel count does not match the size"))?;
+    write_png(path, |b| img.write_to(b, image::ImageFormat::Png))
+}
+
+/// Writes an 8-bit RGB PNG from `[height, width, 3]` bytes, atomically.
+pub fn write_png_rgb8(path: &Path, width: usize, height: usize, rgb: Vec<u8>) -> Result<()> {
+    let img = image::RgbImage::from_raw(width as u32, height as u32, rgb)
+        .ok_or_else(|| Error::format(path, "pixel count does not match the size"))?;
+    write_png(path, |b| img.write_to(b, image::ImageFormat::Png))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn exr_round_trip_keeps_rows_and_channels() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.exr");
+        let r: Vec<f32> = (0..12).map(|i| i as f32).collect();
+        let g: Vec<f32> = (0..12).map(|i| -(i as f32)).collect();
+        write_exr(&p, 4, 3, &[("R", &r), ("G", &g)]).unwrap();
+        let img = read_exr(&p).unwrap();
+        assert_eq!((img.width, img.height), (4, 3));
+        assert_eq!(img.channel("R").unwrap(), r.as_slice());
+        assert_eq!(img.channel("G").unwrap(), g.as_slice());
+        let single = dir.path().join("s.exr");
+        write_exr(&single, 4, 3, &[("Y", &r)]).unwrap();
+        let m = read_map(&single).unwrap();
+        assert_eq!(m.shape, vec![3, 4]);
+        assert_eq!(m.data[5], 5.0); // row 1, column 1
+        assert!(read_map(&p)
+            .unwrap_err()
+            .to_string()
+            .contains("single-channel"));
+    }
+
+    #[test]
+    fn png_gray16_reads_back_scaled() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.png");
+        let v = [0.0, 1.0, 0.5, 0.25, 1.0, 0.0];
+        write_png_gray16(&p, 3, 2, &v).unwrap();
+        let a = read_map(&p).unwrap();
+        assert_eq!(a.shape, vec![2, 3]);
+        for (x, y) in a.data.iter().zip(v) {
+            assert!((x - y).abs() <= 0.5 / 65535.0);
+        }
+        let c = dir.path().join("c.png");
+        write_png_rgb8(&c, 1, 1, vec![1, 2, 3]).unwrap();
+        assert!(read_map(&c).unwrap_err().to_string().contains("grayscale"));
+    }
+}

@@ -1,0 +1,146 @@
+//! File interchange: `.npy` arrays, EXR and PNG images, JSON manifests, atomic writes.
+//!
+//! Everything a user hands brume goes through here and is validated before use: the dtype and
+//! shape of an array are checked against the file's length before anything is allocated, and
+//! errors name the file and what was expected. Every writer writes to a temporary file in the
+//! destination folder and renames it into place, so an interrupted run leaves no half-written
+//! output.
+//!
+//! Conventions (a contract for scripts and GPU harnesses):
+//! - arrays are C-order (row-major); a Fortran-order `.npy` is accepted and transposed on read;
+//! - image row 0 is array row 0 (the top row of the picture), column 0 is the left;
+//! - grayscale PNGs read as `v / (2^bits − 1)`, with no gamma decoding.
+
+mod array;
+mod image_io;
+
+pub use array::{read_npy, write_npy, Array, Dtype};
+pub use image_io::{
+    read_exr, read_map, read_png_gray, write_exr, write_png_gray16, write_png_rgb8,
+};
+
+use crate::error::{Error, Result};
+use std::io::Write;
+use std::path::Path;
+
+/// Largest number of elements brume accepts in one array read from a file (2³² elements,
+/// 32 GiB as f64). Sizes beyond it are refused before any allocation.
+pub const MAX_ELEMENTS: u64 = 1 << 32;
+
+/// Writes a file atomically: `fill` writes into a temporary file created next to `path`, which
+/// is then renamed over `path`. On any error the temporary file is removed and `path` is left
+/// as it was.
+pub fn atomic_write(
+    path: &Path,
+    fill: impl FnOnce(&mut std::io::BufWriter<&mut std::fs::File>) -> Result<()>,
+) -> Result<()> {
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    if !dir.exists() {
+        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+    }
+    let mut tmp = tempfile::Builder::new()
+        .prefix(".brume-tmp-")
+        .tempfile_in(dir)
+        .map_err(|e| Error::io(dir, e))?;
+    {
+        let mut w = std::io::BufWriter::new(tmp.as_file_mut());
+        fill(&mut w)?;
+        w.flush().map_err(|e| Error::io(path, e))?;
+    }
+    tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
+    tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
+    Ok(())
+}
+
+/// Writes raw bytes atomically (see [`atomic_write`]).
+pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {
+    atomic_write(path, |w| w.write_all(bytes).map_err(|e| Error::io(path, e)))
+}
+
+/// Writes a value as pretty-printed JSON, atomically.
+pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
+    let text = serde_json::to_string_pretty(value)
+        .map_err(|e| Error::format(path, format!("cannot serialise JSON: {e}")))?;
+    write_bytes(path, text.as_bytes())
+}
+
+/// Reads a JSON file into `T`, naming the file and serde's complaint on failure.
+pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    serde_json::from_str(&text).map_err(|e| Error::format(path, format!("invalid JSON: {e}")))
+}
+
+/// Reads a TOML file into `T`, naming the file and the offending key on failure.
+pub fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    toml::from_str(&text).map_err(|e| Error::format(path, format!("invalid scene: {e}")))
+}
+
+/// Returns the first non-finite value of `data` (C-order) as an [`Error::NonFinite`] naming its
+/// multi-index in `shape`.
+pub fn check_finite(what: &str, shape: &[usize], data: &[f64]) -> Result<()> {
+    match data.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(flat) => Err(Error::NonFinite {
+            what: what.to_string(),
+            index: unravel(flat, shape),
+            value: data[flat],
+        }),
+    }
+}
+
+/// C-order flat index → multi-index.
+pub fn unravel(mut flat: usize, shape: &[usize]) -> Vec<usize> {
+    let mut idx = vec![0; shape.len()];
+    for (d, &n) in shape.iter().enumerate().rev() {
+        if n > 0 {
+            idx[d] = flat % n;
+            flat /= n;
+        }
+    }
+    idx
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn unravel_matches_c_order() {
+        let shape = [2, 3, 4];
+        let mut flat = 0;
+        for i in 0..2 {
+            for j in 0..3 {
+                for k in 0..4 {
+                    assert_eq!(unravel(flat, &shape), vec![i, j, k]);
+                    flat += 1;
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn atomic_write_leaves_nothing_on_failure() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("out.bin");
+        let r = atomic_write(&p, |w| {
+            w.write_all(b"partial").unwrap();
+            Err(Error::Unsupported("interrupted".into()))
+        });
+        assert!(r.is_err());
+        assert!(!p.exists());
+        assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn check_finite_names_first_index() {
+        let e = check_finite("map", &[2, 2], &[0.0, 1.0, f64::NAN, f64::INFINITY]).unwrap_err();
+        match e {
+            Error::NonFinite { index, .. } => assert_eq!(index, vec![1, 0]),
+            _ => panic!("wrong error"),
+        }
+    }
+}

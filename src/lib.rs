@@ -1,0 +1,40 @@
+//! # brume
+//!
+//! A pure-CPU, multithreaded reference implementation and numerical oracle for the algorithms of
+//! Anthony Giroud's 2012 thesis *Modeling and real-time rendering of participating media using
+//! the GPU*. Every algorithm exists in two forms: **as stated** (what the thesis computes, its
+//! approximations included, so a faithful GPU port can be diffed against it) and **exact** (the
+//! same quantity to f64 rounding), and the distance between the two is measured.
+//!
+//! The module tree follows the thesis' data flow:
+//!
+//! | module | thesis | holds |
+//! | --- | --- | --- |
+//! | [`bspline`] | 4.2–4.4 | cardinal B-splines N_m, p_k, q_k, ψ_m, a_k/b_k, polynomial pieces |
+//! | [`wavelet`] | 4.4–4.5, 9.1.2 | Mallat's transform (1D/2D, boundary modes, orderings), deconstruction |
+//! | [`fogmap`] | 10 | Julia-set fogmaps |
+//! | [`patch`] | 8.3.2.2 | exact segment integrals of φφ/φψ/ψφ/ψψ and the sampled patch tables |
+//! | [`grid`] | 8.3.3, 12.3 | dense grids with world placement; 2D and 3D DDA |
+//! | [`fog`] | 8, 9, 11 | the fog model, scenes, ray integrators, sun single scattering |
+//! | [`smoke`] | 12 | RBFs, injection, voxelisation, occlusion propagation, smoke renderer |
+//! | [`oracle`] | — | metrics, diff, error budgets, sweeps |
+//! | [`camera`] | — | the pinhole camera shared by fog and smoke scenes |
+//! | [`io`] | — | `.npy`, EXR, PNG, JSON manifests, atomic writes, validation |
+//!
+//! Transcendental functions go through the `libm` crate so results are bit-identical across
+//! platforms, and every parallel loop writes disjoint outputs in a fixed order so results are
+//! bit-identical whatever the number of rayon threads.
+
+pub mod bspline;
+pub mod camera;
+pub mod error;
+pub mod fog;
+pub mod fogmap;
+pub mod grid;
+pub mod io;
+pub mod oracle;
+pub mod patch;
+pub mod smoke;
+pub mod wavelet;
+
+pub use error::{Error, Result};
