@@ -1,10 +1,286 @@
-//! `brume diff` (being written).
+//! `brume diff A B`: compare an output A against a reference B.
 
 use super::Global;
+use anyhow::Context;
+use brume::io::{read_field, Field};
+use brume::oracle::{compare, heatmap::heatmap, Metrics, Tolerance};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
 
+/// Compare A against the reference B: images (EXR any channels, PNG 8/16-bit) or arrays (.npy
+/// f16/f32/f64, rank 1–4).
+///
+/// An element is over tolerance when |a − b| > abs + rel·|b| (+ the budget map's value), and,
+/// when --ulps N is given, its f32 ULP distance (both values rounded to f32) also exceeds N.
+/// NaN/Inf mismatches always count as over tolerance. Exit code: 0 within tolerance, 1 over it,
+/// 2 when the inputs cannot be compared.
 #[derive(clap::Args, Debug)]
-pub struct Args {}
+#[command(verbatim_doc_comment)]
+pub struct Args {
+    /// The output under test.
+    pub a: PathBuf,
+    /// The reference.
+    pub b: PathBuf,
+    /// Absolute tolerance.
+    #[arg(long = "abs", default_value_t = 0.0)]
+    pub abs: f64,
+    /// Relative tolerance (times |b|).
+    #[arg(long = "rel", default_value_t = 0.0)]
+    pub rel: f64,
+    /// Also require the f32 ULP distance to exceed N before an element counts as over.
+    #[arg(long)]
+    pub ulps: Option<u64>,
+    /// Peak for PSNR (default: the reference's maximum absolute value).
+    #[arg(long)]
+    pub peak: Option<f64>,
+    /// Compare only these channels (comma-separated names, e.g. R,G,B).
+    #[arg(long, value_delimiter = ',')]
+    pub channels: Option<Vec<String>>,
+    /// Per-element tolerance map (a .npy of the inputs' shape, or an EXR with their channels),
+    /// as written by `brume budget`; added to abs + rel·|b|.
+    #[arg(long)]
+    pub budget: Option<PathBuf>,
+    /// Write a magnified difference image.
+    #[arg(long)]
+    pub heatmap: Option<PathBuf>,
+    /// Write the JSON report.
+    #[arg(long)]
+    pub json: Option<PathBuf>,
+}
 
-pub fn run(_a: Args, _g: Global) -> anyhow::Result<u8> {
-    anyhow::bail!("`brume diff` is not written yet")
+/// Version of the JSON report's layout.
+pub const DIFF_SCHEMA_VERSION: u32 = 1;
+
+#[derive(Serialize)]
+struct Report<'a> {
+    schema_version: u32,
+    a: &'a Path,
+    b: &'a Path,
+    shape: &'a [usize],
+    tolerance: &'a Tolerance,
+    budget: Option<&'a Path>,
+    #[serde(flatten)]
+    all: &'a Metrics,
+    /// Channel the overall `max_abs` occurs in (images only).
+    max_abs_channel: Option<&'a str>,
+    channels: Option<serde_json::Map<String, serde_json::Value>>,
+}
+
+fn load(path: &Path, channels: &Option<Vec<String>>) -> anyhow::Result<Field> {
+    let f = read_field(path)?;
+    Ok(match channels {
+        Some(c) => f.select(c, path)?,
+        None => f,
+    })
+}
+
+fn incomparable(msg: String) -> anyhow::Result<u8> {
+    eprintln!("error: cannot compare: {msg}");
+    Ok(2)
+}
+
+pub fn run(args: Args, g: Global) -> anyhow::Result<u8> {
+    let (a, b) = match (load(&args.a, &args.channels), load(&args.b, &args.channels)) {
+        (Ok(a), Ok(b)) => (a, b),
+        (Err(e), _) | (_, Err(e)) => return incomparable(format!("{e:#}")),
+    };
+    if a.shape != b.shape {
+        return incomparable(format!(
+            "{} has shape {:?} but {} has shape {:?}",
+            args.a.display(),
+            a.shape,
+            args.b.display(),
+            b.shape
+        ));
+    }
+    if a.names() != b.names() {
+        return incomparable(format!(
+            "{} has channels {:?} but {} has channels {:?}",
+            args.a.display(),
+            a.names(),
+            args.b.display(),
+            b.names()
+        ));
+    }
+    let budget: Option<Field> = match &args.budget {
+        None => None,
+        Some(p) => {
+            let f = read_field(p).with_context(|| "reading the budget map")?;
+            if f.shape != a.shape {
+                return incomparable(format!(
+                    "budget {} has shape {:?}, the inputs {:?}",
+                    p.display(),
+                    f.shape,
+                    a.shape
+                ));
+            }
+            Some(f)
+        }
+    };
+    let budget_for = |name: &str| -> Option<&[f64]> {
+        let f = budget.as_ref()?;
+        if f.channels.len() == 1 {
+            return Some(&f.channels[0].1);
+        }
+        f.channels
+            .iter()
+            .find(|c| c.0 == name)
+            .map(|c| c.1.as_slice())
+    };
+    if let Some(f) = &budget {
+        if f.channels.len() > 1 {
+            if let Some(n) = a.names().into_iter().find(|n| budget_for(n).is_none()) {
+                return incomparable(format!("budget map has no channel `{n}`"));
+            }
+        }
+    }
+    let tol = Tolerance {
+        abs: args.abs,
+        rel: args.rel,
+        ulps: args.ulps,
+        peak: args.peak,
+    };
+    if !(tol.abs >= 0.0 && tol.rel >= 0.0) {
+        anyhow::bail!("--abs and --rel must be non-negative numbers");
+    }
+    // all channels together: channel is the last (fastest) axis
+    let nc = a.channels.len();
+    let n: usize = a.shape.iter().product();
+    let interleave = |f: &Field| -> Vec<f64> {
+        let mut v = Vec::with_capacity(n * nc);
+        for i in 0..n {
+            for c in &f.channels {
+                v.push(c.1[i]);
+            }
+        }
+        v
+    };
+    let (all, max_abs_channel, per_channel) = if nc == 1 {
+        let m = compare(
+            &a.channels[0].1,
+            &b.channels[0].1,
+            &a.shape,
+            &tol,
+            budget_for(&a.channels[0].0),
+        );
+        (m, None, None)
+    } else {
+        let mut shape_c = a.shape.clone();
+        shape_c.push(nc);
+        let bud = budget.as_ref().map(|_| {
+            let mut v = Vec::with_capacity(n * nc);
+            for i in 0..n {
+                for c in &a.channels {
+                    v.push(budget_for(&c.0).unwrap()[i]);
+                }
+            }
+            v
+        });
+        let mut all = compare(
+            &interleave(&a),
+            &interleave(&b),
+            &shape_c,
+            &tol,
+            bud.as_deref(),
+        );
+        let ch = all.max_abs_index.pop().map(|c| a.channels[c].0.as_str());
+        let per: Vec<(String, Metrics)> = a
+            .channels
+            .iter()
+            .zip(&b.channels)
+            .map(|(ca, cb)| {
+                (
+                    ca.0.clone(),
+                    compare(&ca.1, &cb.1, &a.shape, &tol, budget_for(&ca.0)),
+                )
+            })
+            .collect();
+        (all, ch, Some(per))
+    };
+    if !g.quiet {
+        println!(
+            "{} vs reference {} — shape {:?}",
+            args.a.display(),
+            args.b.display(),
+            a.shape
+        );
+        let row = |name: &str, m: &Metrics| {
+            let f = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{x:.6e}"));
+            println!(
+                "{name:>8} max_abs {} at {:?}  rms {}  rel_l2 {}  max_ulps_f32 {}  psnr {} dB  over {} ({:.4} %)  nan/inf mismatches {}",
+                f(m.max_abs),
+                m.max_abs_index,
+                f(m.rms),
+                f(m.rel_l2),
+                m.max_ulps_f32,
+                m.psnr.map_or("∞".into(), |v| format!("{v:.2}")),
+                m.over_tolerance_count,
+                100.0 * m.over_tolerance_fraction,
+                m.nan_mismatch_count
+            );
+        };
+        if let Some(per) = &per_channel {
+            for (name, m) in per {
+                row(name, m);
+            }
+        }
+        row("all", &all);
+        println!(
+            "{}",
+            if all.within_tolerance {
+                "within tolerance"
+            } else {
+                "OVER tolerance"
+            }
+        );
+    }
+    if let Some(path) = &args.heatmap {
+        let d: Vec<f64> = (0..n)
+            .map(|i| {
+                a.channels
+                    .iter()
+                    .zip(&b.channels)
+                    .map(|(ca, cb)| (ca.1[i] - cb.1[i]).abs())
+                    .fold(0.0, |m: f64, v| {
+                        if v.is_nan() || m.is_nan() {
+                            f64::NAN
+                        } else {
+                            m.max(v)
+                        }
+                    })
+            })
+            .collect();
+        let (w, h, rgb) = heatmap(&d, &a.shape).ok_or_else(|| {
+            anyhow::anyhow!(
+                "--heatmap supports ranks 1 to 3, the inputs have shape {:?}",
+                a.shape
+            )
+        })?;
+        brume::io::write_png_rgb8(path, w, h, rgb)?;
+    }
+    if let Some(path) = &args.json {
+        let channels = per_channel.as_ref().map(|per| {
+            per.iter()
+                .map(|(n, m)| {
+                    (
+                        n.clone(),
+                        serde_json::to_value(m).expect("metrics serialise"),
+                    )
+                })
+                .collect()
+        });
+        let report = Report {
+            schema_version: DIFF_SCHEMA_VERSION,
+            a: &args.a,
+            b: &args.b,
+            shape: &a.shape,
+            tolerance: &tol,
+            budget: args.budget.as_deref(),
+            all: &all,
+            max_abs_channel,
+            channels,
+        };
+        brume::io::write_json(path, &report)?;
+    }
+    Ok(if all.within_tolerance { 0 } else { 1 })
 }

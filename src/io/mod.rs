@@ -12,11 +12,13 @@
 //! - grayscale PNGs read as `v / (2^bits − 1)`, with no gamma decoding.
 
 mod array;
+mod field;
 mod image_io;
 
 pub use array::{read_npy, write_npy, Array, Dtype};
+pub use field::{read_field, Field};
 pub use image_io::{
-    read_exr, read_map, read_png_gray, write_exr, write_png_gray16, write_png_rgb8,
+    read_exr, read_map, read_png_gray, write_exr, write_png_gray16, write_png_rgb8, ExrImage,
 };
 
 use crate::error::{Error, Result};

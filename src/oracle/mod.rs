@@ -1,1 +1,8 @@
-//! (being written)
+//! The oracle workflow: difference metrics, error budgets from emulated GPU arithmetic, and
+//! run-time-against-error sweeps. Nothing here knows how a quantity was produced.
+
+pub mod gpu;
+pub mod heatmap;
+pub mod metrics;
+
+pub use metrics::{compare, ulps_f32, Metrics, Tolerance};

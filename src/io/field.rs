@@ -1,0 +1,149 @@
+//! Named-channel fields: what `brume diff` compares. An array is a field with one unnamed
+//! channel; an image is a `[height, width]` field with one channel per image channel.
+
+use super::{read_exr, read_npy};
+use crate::error::{Error, Result};
+use std::path::Path;
+
+/// A field of `shape` with one or more channels of `shape.iter().product()` values each.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Field {
+    pub shape: Vec<usize>,
+    /// `(name, values)`; arrays have a single channel named `""`.
+    pub channels: Vec<(String, Vec<f64>)>,
+}
+
+impl Field {
+    /// Channel names, in file order.
+    pub fn names(&self) -> Vec<&str> {
+        self.channels.iter().map(|c| c.0.as_str()).collect()
+    }
+
+    /// Keeps only the named channels, in the order given; errors name a missing channel.
+    pub fn select(self, names: &[String], path: &Path) -> Result<Field> {
+        let mut out = Vec::with_capacity(names.len());
+        for n in names {
+            match self.channels.iter().find(|c| &c.0 == n) {
+                Some(c) => out.push(c.clone()),
+                None => {
+                    return Err(Error::format(
+                        path,
+                        format!("no channel `{n}`; channels are {:?}", self.names()),
+                    ))
+                }
+            }
+        }
+        Ok(Field {
+            shape: self.shape,
+            channels: out,
+        })
+    }
+}
+
+/// Reads a `.npy` (f16/f32/f64, rank 1–4), an EXR (any channels) or a PNG (8/16-bit gray, gray +
+/// alpha, RGB or RGBA, as `v / (2^bits − 1)` without gamma decoding) as a [`Field`].
+pub fn read_field(path: &Path) -> Result<Field> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .unwrap_or_default();
+    match ext.as_str() {
+        "npy" => {
+            let a = read_npy(path)?;
+            if a.shape.is_empty() || a.shape.len() > 4 {
+                return Err(Error::format(
+                    path,
+                    format!("expected an array of rank 1 to 4, got shape {:?}", a.shape),
+                ));
+            }
+            Ok(Field {
+                shape: a.shape,
+                channels: vec![(String::new(), a.data)],
+            })
+        }
+        "exr" => {
+            let img = read_exr(path)?;
+            Ok(Field {
+                shape: vec![img.height, img.width],
+                channels: img
+                    .channels
+                    .into_iter()
+                    .map(|(n, v)| (n, v.into_iter().map(f64::from).collect()))
+                    .collect(),
+            })
+        }
+        "png" => read_png_channels(path),
+        _ => Err(Error::format(
+            path,
+            "unknown file type; expected .npy, .exr or .png",
+        )),
+    }
+}
+
+fn read_png_channels(path: &Path) -> Result<Field> {
+    let img = image::ImageReader::open(path)
+        .map_err(|e| Error::io(path, e))?
+        .with_guessed_format()
+        .map_err(|e| Error::io(path, e))?
+        .decode()
+        .map_err(|e| Error::format(path, format!("not a readable PNG: {e}")))?;
+    let (w, h) = (img.width() as usize, img.height() as usize);
+    let color = img.color();
+    let names: &[&str] = match color.channel_count() {
+        1 => &["Y"],
+        2 => &["Y", "A"],
+        3 => &["R", "G", "B"],
+        _ => &["R", "G", "B", "A"],
+    };
+    let (raw, scale): (Vec<f64>, f64) = if color.bytes_per_pixel() / color.channel_count() == 1 {
+        (img.into_bytes().into_iter().map(f64::from).collect(), 255.0)
+    } else {
+        let v = match color.channel_count() {
+            1 => img.into_luma16().into_raw(),
+            2 => img.into_luma_alpha16().into_raw(),
+            3 => img.into_rgb16().into_raw(),
+            _ => img.into_rgba16().into_raw(),
+        };
+        (v.into_iter().map(f64::from).collect(), 65535.0)
+    };
+    let nc = names.len();
+    let channels = names
+        .iter()
+        .enumerate()
+        .map(|(c, n)| {
+            (
+                n.to_string(),
+                raw.iter().skip(c).step_by(nc).map(|v| v / scale).collect(),
+            )
+        })
+        .collect();
+    Ok(Field {
+        shape: vec![h, w],
+        channels,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn png_rgb_channels_are_split_and_scaled() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("c.png");
+        super::super::write_png_rgb8(&p, 2, 1, vec![255, 0, 51, 0, 255, 102]).unwrap();
+        let f = read_field(&p).unwrap();
+        assert_eq!(f.shape, vec![1, 2]);
+        assert_eq!(f.names(), vec!["R", "G", "B"]);
+        assert_eq!(f.channels[0].1, vec![1.0, 0.0]);
+        assert_eq!(f.channels[2].1, vec![0.2, 0.4]);
+        let g = f.select(&["B".into()], &p).unwrap();
+        assert_eq!(g.channels.len(), 1);
+        let e = read_field(&p)
+            .unwrap()
+            .select(&["Z".into()], &p)
+            .unwrap_err();
+        assert!(e.to_string().contains("no channel `Z`"));
+    }
+}
