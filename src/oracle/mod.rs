@@ -4,5 +4,6 @@
 pub mod gpu;
 pub mod heatmap;
 pub mod metrics;
+pub mod sweep;
 
 pub use metrics::{compare, ulps_f32, Metrics, Tolerance};
