@@ -9,6 +9,7 @@ mod diff;
 mod fog;
 mod fogmap;
 mod patch;
+mod progress;
 mod smoke;
 mod wavelet;
 
