@@ -6,6 +6,7 @@ use std::process::ExitCode;
 
 mod demo;
 mod diff;
+mod fixtures;
 mod fog;
 mod fogmap;
 mod patch;
@@ -46,6 +47,9 @@ pub enum Command {
     Smoke(smoke::Command),
     /// Compare an output against a reference, with tolerances.
     Diff(diff::Args),
+    /// Golden outputs: recompute and diff them, or rewrite them deliberately.
+    #[command(subcommand)]
+    Fixtures(fixtures::Command),
     /// Run the reference scenes end to end and print a report.
     Demo(demo::Args),
 }
@@ -75,6 +79,7 @@ pub fn main() -> ExitCode {
         Command::Fog(c) => fog::run(c, g),
         Command::Smoke(c) => smoke::run(c, g),
         Command::Diff(a) => diff::run(a, g),
+        Command::Fixtures(c) => fixtures::run(c, g),
         Command::Demo(a) => demo::run(a, g),
     };
     match r {

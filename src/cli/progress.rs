@@ -11,7 +11,8 @@ pub fn spinner(g: Global, name: &str) -> ProgressBar {
         return ProgressBar::hidden();
     }
     let pb = ProgressBar::new_spinner().with_style(
-        ProgressStyle::with_template("{spinner} {msg} [{elapsed_precise}]").expect("valid template"),
+        ProgressStyle::with_template("{spinner} {msg} [{elapsed_precise}]")
+            .expect("valid template"),
     );
     pb.set_message(name.to_string());
     pb.enable_steady_tick(Duration::from_millis(120));
@@ -24,9 +25,11 @@ pub fn bar(g: Global, len: u64, name: &str) -> ProgressBar {
         return ProgressBar::hidden();
     }
     let pb = ProgressBar::new(len).with_style(
-        ProgressStyle::with_template("{msg} [{bar:40}] {pos}/{len} [{elapsed_precise}<{eta_precise}]")
-            .expect("valid template")
-            .progress_chars("=> "),
+        ProgressStyle::with_template(
+            "{msg} [{bar:40}] {pos}/{len} [{elapsed_precise}<{eta_precise}]",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
     );
     pb.set_message(name.to_string());
     pb
