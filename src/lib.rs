@@ -19,6 +19,7 @@
 //! | [`fog`] | 8, 9, 11 | the fog model, scenes, ray integrators, sun single scattering |
 //! | [`smoke`] | 12 | RBFs, injection, voxelisation, occlusion propagation, smoke renderer |
 //! | [`oracle`] | — | metrics, diff, error budgets, sweeps |
+//! | [`real`] | — | arithmetic models: the f64 oracle and emulated GPU f32 (FMA, fast exp) |
 //! | [`camera`] | — | the pinhole camera shared by fog and smoke scenes |
 //! | [`io`] | — | `.npy`, EXR, PNG, JSON manifests, atomic writes, validation |
 //!
@@ -36,6 +37,7 @@ pub mod io;
 pub mod oracle;
 pub mod patch;
 pub mod poly;
+pub mod real;
 pub mod smoke;
 pub mod wavelet;
 

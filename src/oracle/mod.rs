@@ -1,7 +1,7 @@
-//! The oracle workflow: difference metrics, error budgets from emulated GPU arithmetic, and
+//! The oracle workflow: difference metrics, error budgets from emulated GPU arithmetic
+//! ([`crate::real`]), and
 //! run-time-against-error sweeps. Nothing here knows how a quantity was produced.
 
-pub mod gpu;
 pub mod heatmap;
 pub mod metrics;
 pub mod sweep;
