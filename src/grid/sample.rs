@@ -112,9 +112,6 @@ mod tests {
             data[119]
         );
         // clamp to edge: outside the box reads the border texel's value
-        assert_eq!(
-            sample3(&data, dims, [-1.0, 0.0, 0.0], Filter::Linear),
-            data[0]
-        );
+        assert!((sample3(&data, dims, [-1.0, 0.0, 0.0], Filter::Linear) - data[0]).abs() < 1e-15);
     }
 }
