@@ -2,6 +2,7 @@
 //! ([`crate::real`]), and
 //! run-time-against-error sweeps. Nothing here knows how a quantity was produced.
 
+pub mod budget;
 pub mod heatmap;
 pub mod metrics;
 pub mod sweep;
