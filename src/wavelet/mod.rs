@@ -1,1 +1,683 @@
-//! (being written)
+//! Mallat's transform with the semi-orthogonal B-spline wavelets (thesis 4.4–4.5, eq. 4.28–4.29,
+//! 4.38) and deconstruction (9.1.2, eq. 9.6–9.10).
+//!
+//! # What the coefficients represent
+//! A map `C` of shape `[n0, n1]` (or `[n]` in 1D) is the finest level `L` of the pyramid: it is
+//! the spline `S(u0, u1) = Σ_{i,k} C[i][k] · N_m(u1 − k) · N_m(u0 − i)` (axis 1 within a row,
+//! axis 0 down the columns; `u1`, `u0` are the finest-level coordinates). A decomposition over
+//! `L` levels yields an approximation at level 0 and three detail layers per level
+//! `j = 0..L` (level 0 the coarsest, as in the thesis). **Element `[i][k]` of a level-`j` layer
+//! multiplies `f(2^{j−L}·u1 − k − o1) · g(2^{j−L}·u0 − i − o0)`**, where `f` is the layer's
+//! axis-1 function, `g` its axis-0 function and `(o0, o1)` its [`Layer::offset`]. Layer kinds
+//! name the axis-1 function first: `phi_psi` = φ along axis 1 × ψ along axis 0.
+//! Coefficients are unnormalised (eq. 4.26–4.27): no `2^{j/2}`; `Σ a_k = 1` so the
+//! approximation carries the signal's integral. PyWavelets' orthonormal Haar coefficients are
+//! `2^{(L−j)/2}` (1D) or `2^{L−j}` (2D) times brume's (`cA`, and `cD` up to sign: pywt's
+//! Haar detail is `(x_{2k} − x_{2k+1})/√2`, brume's `(x_{2k} − x_{2k+1})/2`).
+//!
+//! # Boundary modes
+//! - [`Boundary::Periodic`]: every basis function is periodised with period `n_j = n·2^{j−L}`
+//!   at level `j` (so `S` is the `n`-periodic spline). Critically sampled (`n → n/2 + n/2`);
+//!   each axis' size must be a multiple of `2^L`. Offsets are zero. Exact to rounding. Two
+//!   independent implementations ([`Method`]): the recursive filter on the Euler–Frobenius roots
+//!   (default, fast) and the truncated FIR analysis filters `a_k`, `b_k`.
+//! - [`Boundary::Zero`]: `C` is zero outside the map (the thesis' fog: no density outside the
+//!   fogmap) and the pyramid represents the non-periodic `S`. The exact decomposition has
+//!   infinite, geometrically decaying tails; brume computes each level exactly from the
+//!   previous (truncated) level on a finite span of translations, then truncates to that span.
+//!   At level `j`, with `n_j = ⌈n·2^{j−L}⌉` and margin `K` ([`Margin`]): the approximation
+//!   and every detail layer span translations `[−(m−1) − K, n_j − 1 + K]` (every φ overlapping
+//!   the domain, plus `K` per side; the same span for ψ layers, the placement with the smallest
+//!   residual among those tried, see `notes/errata.md`). `K = 0` is the thesis' growth (8.3.2.1:
+//!   `m − 1` extra lines and columns per layer: one for linear, two for quadratic). The
+//!   reconstruction of the truncated pyramid differs from `C`; the residual
+//!   `r = max|C − reconstruction| / max|C|` (over the reconstruction's full support) is
+//!   recorded in the pyramid ([`Pyramid::residual`]).
+//!
+//! # Orderings (4.5.2)
+//! [`decompose_2d`] alternates rows (axis 1) and columns (axis 0) level by level, giving the
+//! per-level φφ/φψ/ψφ/ψψ layers the fog renderer uses. [`rows_first`] fully decomposes every
+//! row, then every column: a different basis of mixed-level products (see `notes/errata.md`).
+
+pub mod deconstruct;
+pub mod grid2;
+pub mod line;
+pub mod rows_first;
+pub mod scalar;
+pub mod store;
+
+pub use line::Span;
+pub use scalar::Scalar;
+
+use crate::bspline::BSpline;
+use crate::error::{Error, Result};
+use grid2::{Coeffs, PassMode};
+
+/// Boundary handling ([module docs](self)).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Boundary {
+    Periodic,
+    Zero,
+}
+
+impl Boundary {
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "periodic" => Ok(Boundary::Periodic),
+            "zero" => Ok(Boundary::Zero),
+            _ => Err(Error::param("boundary", "periodic or zero", s)),
+        }
+    }
+    pub fn name(&self) -> &'static str {
+        match self {
+            Boundary::Periodic => "periodic",
+            Boundary::Zero => "zero",
+        }
+    }
+}
+
+/// Zero-extended mode: extra translations per side of every layer beyond the thesis' growth.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct Margin(pub usize);
+
+/// Largest margin accepted.
+pub const MAX_MARGIN: usize = 1 << 20;
+/// Largest number of levels accepted.
+pub const MAX_LEVELS: usize = 40;
+
+/// Which periodic implementation to run (both exact to rounding; they agree to the round-trip
+/// bound, tested).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Method {
+    /// Polyphase FIR + cascade of first-order recursions on the Euler–Frobenius roots.
+    #[default]
+    Recursive,
+    /// The truncated analysis filters `a_k`, `b_k` (eq. 4.31), folded modulo the period.
+    Fir,
+}
+
+/// The basis function along one axis.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Func {
+    Phi,
+    Psi,
+}
+
+/// What a layer's functions are: 1D `Phi`/`Psi`; 2D `PhiPhi`, `PhiPsi` (φ along axis 1, ψ along
+/// axis 0), `PsiPhi`, `PsiPsi`.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    Phi,
+    Psi,
+    PhiPhi,
+    PhiPsi,
+    PsiPhi,
+    PsiPsi,
+}
+
+impl Kind {
+    /// `phi`, `psi`, `phi_phi`, `phi_psi`, `psi_phi`, `psi_psi`.
+    pub fn name(&self) -> &'static str {
+        match self {
+            Kind::Phi => "phi",
+            Kind::Psi => "psi",
+            Kind::PhiPhi => "phi_phi",
+            Kind::PhiPsi => "phi_psi",
+            Kind::PsiPhi => "psi_phi",
+            Kind::PsiPsi => "psi_psi",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<Kind> {
+        [
+            Kind::Phi,
+            Kind::Psi,
+            Kind::PhiPhi,
+            Kind::PhiPsi,
+            Kind::PsiPhi,
+            Kind::PsiPsi,
+        ]
+        .into_iter()
+        .find(|k| k.name() == s)
+    }
+
+    /// The function along each axis, indexed by axis (`[axis 0]` in 1D, `[axis 0, axis 1]` in
+    /// 2D).
+    pub fn funcs(&self) -> Vec<Func> {
+        use Func::*;
+        match self {
+            Kind::Phi => vec![Phi],
+            Kind::Psi => vec![Psi],
+            Kind::PhiPhi => vec![Phi, Phi],
+            Kind::PhiPsi => vec![Psi, Phi],
+            Kind::PsiPhi => vec![Phi, Psi],
+            Kind::PsiPsi => vec![Psi, Psi],
+        }
+    }
+
+    /// The 2D kind from the axis-0 and axis-1 functions.
+    pub fn from_funcs(axis0: Func, axis1: Func) -> Kind {
+        match (axis1, axis0) {
+            (Func::Phi, Func::Phi) => Kind::PhiPhi,
+            (Func::Phi, Func::Psi) => Kind::PhiPsi,
+            (Func::Psi, Func::Phi) => Kind::PsiPhi,
+            (Func::Psi, Func::Psi) => Kind::PsiPsi,
+        }
+    }
+}
+
+/// One layer of a pyramid: a dense array of coefficients of one kind at one level.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Layer<T> {
+    /// Level `j` (0 the coarsest; the input map is level `L`).
+    pub level: usize,
+    pub kind: Kind,
+    /// `[n]` (1D) or `[n0, n1]` (2D).
+    pub shape: Vec<usize>,
+    /// Translation of element 0 along each axis (`[o]` or `[o0, o1]`); zero in periodic mode.
+    pub offset: Vec<i64>,
+    /// Row-major coefficients.
+    pub data: Vec<T>,
+}
+
+impl<T: Scalar> Layer<T> {
+    fn from_coeffs(level: usize, kind: Kind, c: Coeffs<T>, dims: usize) -> Self {
+        if dims == 1 {
+            Layer {
+                level,
+                kind,
+                shape: vec![c.spans[1].len],
+                offset: vec![c.spans[1].lo],
+                data: c.data,
+            }
+        } else {
+            Layer {
+                level,
+                kind,
+                shape: vec![c.spans[0].len, c.spans[1].len],
+                offset: vec![c.spans[0].lo, c.spans[1].lo],
+                data: c.data,
+            }
+        }
+    }
+
+    fn to_coeffs(&self) -> Coeffs<T> {
+        let spans = if self.shape.len() == 1 {
+            [Span::new(0, 1), Span::new(self.offset[0], self.shape[0])]
+        } else {
+            [
+                Span::new(self.offset[0], self.shape[0]),
+                Span::new(self.offset[1], self.shape[1]),
+            ]
+        };
+        Coeffs {
+            spans,
+            data: self.data.clone(),
+        }
+    }
+
+    /// The file stem of the layer in a pyramid directory: `approx`, `detail_{j}` (1D) or
+    /// `detail_{j}_{kind}` (2D).
+    pub fn file_stem(&self) -> String {
+        match self.kind {
+            Kind::Phi | Kind::PhiPhi => "approx".into(),
+            Kind::Psi => format!("detail_{}", self.level),
+            k => format!("detail_{}_{}", self.level, k.name()),
+        }
+    }
+}
+
+/// The parameters of a decomposition.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Transform {
+    pub basis: BSpline,
+    pub levels: usize,
+    pub boundary: Boundary,
+    /// Zero mode only (ignored in periodic mode).
+    pub margin: Margin,
+    /// Periodic mode only.
+    pub method: Method,
+}
+
+impl Transform {
+    /// A transform of `basis` over `levels` levels, thesis growth, recursive periodic method.
+    pub fn new(basis: BSpline, levels: usize, boundary: Boundary) -> Self {
+        Transform {
+            basis,
+            levels,
+            boundary,
+            margin: Margin(0),
+            method: Method::Recursive,
+        }
+    }
+
+    pub fn with_margin(mut self, k: usize) -> Self {
+        self.margin = Margin(k);
+        self
+    }
+
+    pub fn with_method(mut self, method: Method) -> Self {
+        self.method = method;
+        self
+    }
+
+    fn mode(&self) -> PassMode {
+        match self.boundary {
+            Boundary::Periodic => PassMode::Periodic(self.method),
+            Boundary::Zero => PassMode::Zero,
+        }
+    }
+
+    /// Checks that an axis of `n` samples can be decomposed over the levels in this mode.
+    pub fn check_size(&self, axis: usize, n: usize) -> Result<()> {
+        let l = self.levels;
+        if l > MAX_LEVELS {
+            return Err(Error::param("levels", format!("at most {MAX_LEVELS}"), l));
+        }
+        if self.margin.0 > MAX_MARGIN {
+            return Err(Error::param(
+                "margin",
+                format!("at most {MAX_MARGIN}"),
+                self.margin.0,
+            ));
+        }
+        if n == 0 {
+            return Err(Error::Shape {
+                what: format!("map axis {axis}"),
+                got: vec![n],
+                expected: "at least one sample".into(),
+            });
+        }
+        match self.boundary {
+            Boundary::Periodic => {
+                let unit = 1usize << l;
+                if n % unit != 0 {
+                    let below = n / unit * unit;
+                    let above = below + unit;
+                    let near = if below > 0 {
+                        format!("{below} or {above}")
+                    } else {
+                        format!("{above}")
+                    };
+                    return Err(Error::Shape {
+                        what: format!("map axis {axis} (periodic mode, {l} levels)"),
+                        got: vec![n],
+                        expected: format!(
+                            "a multiple of 2^{l} = {unit} (nearest: {near}); or use at most {} levels, or --boundary zero",
+                            n.trailing_zeros()
+                        ),
+                    });
+                }
+            }
+            Boundary::Zero => {
+                let max_l = (usize::BITS - (n - 1).leading_zeros()) as usize; // ⌈log2 n⌉
+                let max_l = if n == 1 { 0 } else { max_l };
+                if l > max_l {
+                    return Err(Error::Shape {
+                        what: format!("map axis {axis} (zero mode, {l} levels)"),
+                        got: vec![n],
+                        expected: format!(
+                            "at least 2^{} = {} samples ({n} samples allow at most {max_l} levels)",
+                            l - 1,
+                            1u64 << (l - 1)
+                        ),
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// The spans of the approximation (`Func::Phi`) or detail (`Func::Psi`) layers at level `j`
+    /// along an axis of `n` samples (`j = levels` returns the input's `[0, n)`).
+    pub fn span(&self, n: usize, j: usize, f: Func) -> Span {
+        let l = self.levels;
+        if j >= l {
+            return Span::new(0, n);
+        }
+        match self.boundary {
+            Boundary::Periodic => Span::new(0, n >> (l - j)),
+            Boundary::Zero => {
+                let m = self.basis.order() as i64;
+                let k = self.margin.0 as i64;
+                let nj = n.div_ceil(1usize << (l - j)) as i64;
+                let len = (nj + m - 1 + 2 * k) as usize;
+                // the same span for φ and ψ layers: of the placements tried, the one with the
+                // smallest r for linear and quadratic (notes/errata.md)
+                let _ = f;
+                Span::new(-(m - 1) - k, len)
+            }
+        }
+    }
+}
+
+/// A decomposed map: the approximation (level 0) and the detail layers, level 0 first, and
+/// within a level `phi_psi`, `psi_phi`, `psi_psi` (2D) or the single `psi` layer (1D).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Pyramid<T> {
+    pub transform: Transform,
+    /// Shape of the decomposed map (`[n]` or `[n0, n1]`).
+    pub input_shape: Vec<usize>,
+    pub approx: Layer<T>,
+    pub details: Vec<Layer<T>>,
+    /// Zero mode: `r = max|C − reconstruction| / max|C|` (0 for an all-zero map); periodic: 0
+    /// by construction is not assumed, `None` is stored (the round trip is exact to rounding).
+    pub residual: Option<f64>,
+    /// Zero mode: the same maximum taken over the map's own samples only.
+    pub residual_inside: Option<f64>,
+}
+
+fn check_data<T: Scalar>(shape: &[usize], data: &[T]) -> Result<()> {
+    let n: usize = shape.iter().product();
+    if n != data.len() {
+        return Err(Error::Shape {
+            what: "map".into(),
+            got: shape.to_vec(),
+            expected: format!("a shape with {} elements", data.len()),
+        });
+    }
+    if let Some(i) = data.iter().position(|v| !v.to_f64().is_finite()) {
+        return Err(Error::NonFinite {
+            what: "map".into(),
+            index: crate::io::unravel(i, shape),
+            value: data[i].to_f64(),
+        });
+    }
+    Ok(())
+}
+
+/// 1D decomposition (eq. 4.28) of `x` over `t.levels` levels.
+pub fn decompose_1d<T: Scalar>(t: &Transform, x: &[T]) -> Result<Pyramid<T>> {
+    check_data(&[x.len()], x)?;
+    t.check_size(0, x.len())?;
+    decompose(t, &[x.len()], x)
+}
+
+/// 2D decomposition, rows and columns alternating level by level (4.5.2): at each level the
+/// approximation is split along axis 1 (within rows), then both halves along axis 0.
+/// `x` is row-major of shape `[n0, n1]`.
+pub fn decompose_2d<T: Scalar>(t: &Transform, x: &[T], shape: [usize; 2]) -> Result<Pyramid<T>> {
+    check_data(&shape, x)?;
+    t.check_size(0, shape[0])?;
+    t.check_size(1, shape[1])?;
+    decompose(t, &shape, x)
+}
+
+fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyramid<T>> {
+    let dims = shape.len();
+    let (n0, n1) = if dims == 1 {
+        (1, shape[0])
+    } else {
+        (shape[0], shape[1])
+    };
+    // refuse absurd growth before allocating
+    let biggest: u128 = (0..t.levels.max(1))
+        .map(|j| {
+            let s1 = t.span(n1, j, Func::Phi).len as u128;
+            let s0 = if dims == 1 {
+                1
+            } else {
+                t.span(n0, j, Func::Phi).len as u128
+            };
+            s0 * s1
+        })
+        .max()
+        .unwrap_or(0);
+    if biggest > crate::io::MAX_ELEMENTS as u128 {
+        return Err(Error::param(
+            "margin",
+            "a margin whose layers fit in memory",
+            t.margin.0,
+        ));
+    }
+    let b = &t.basis;
+    let mode = t.mode();
+    let mut a = Coeffs {
+        spans: [Span::new(0, n0), Span::new(0, n1)],
+        data: x.to_vec(),
+    };
+    let mut details_rev: Vec<Vec<Layer<T>>> = Vec::new();
+    for j in (0..t.levels).rev() {
+        let c1 = t.span(n1, j, Func::Phi);
+        let d1 = t.span(n1, j, Func::Psi);
+        let (lo, hi) = grid2::analyze_axis(&a, 1, b, mode, c1, d1);
+        if dims == 1 {
+            details_rev.push(vec![Layer::from_coeffs(j, Kind::Psi, hi, 1)]);
+            a = lo;
+        } else {
+            let c0 = t.span(n0, j, Func::Phi);
+            let d0 = t.span(n0, j, Func::Psi);
+            let (ll, lh) = grid2::analyze_axis(&lo, 0, b, mode, c0, d0);
+            let (hl, hh) = grid2::analyze_axis(&hi, 0, b, mode, c0, d0);
+            details_rev.push(vec![
+                Layer::from_coeffs(j, Kind::PhiPsi, lh, 2),
+                Layer::from_coeffs(j, Kind::PsiPhi, hl, 2),
+                Layer::from_coeffs(j, Kind::PsiPsi, hh, 2),
+            ]);
+            a = ll;
+        }
+    }
+    let approx_kind = if dims == 1 { Kind::Phi } else { Kind::PhiPhi };
+    let mut p = Pyramid {
+        transform: t.clone(),
+        input_shape: shape.to_vec(),
+        approx: Layer::from_coeffs(0, approx_kind, a, dims),
+        details: details_rev.into_iter().rev().flatten().collect(),
+        residual: None,
+        residual_inside: None,
+    };
+    if t.boundary == Boundary::Zero {
+        let full = p.reconstruct_full();
+        let max_c = x.iter().fold(0.0f64, |acc, v| acc.max(v.to_f64().abs()));
+        let mut max_d = 0.0f64;
+        let mut max_in = 0.0f64;
+        for i in 0..full.rows() {
+            for k in 0..full.cols() {
+                let (ti, tk) = (full.spans[0].lo + i as i64, full.spans[1].lo + k as i64);
+                let inside = ti >= 0 && (ti as usize) < n0 && tk >= 0 && (tk as usize) < n1;
+                let orig = if inside {
+                    x[ti as usize * n1 + tk as usize].to_f64()
+                } else {
+                    0.0
+                };
+                let e = (full.data[i * full.cols() + k].to_f64() - orig).abs();
+                max_d = max_d.max(e);
+                if inside {
+                    max_in = max_in.max(e);
+                }
+            }
+        }
+        p.residual = Some(if max_c > 0.0 { max_d / max_c } else { 0.0 });
+        p.residual_inside = Some(if max_c > 0.0 { max_in / max_c } else { 0.0 });
+    }
+    Ok(p)
+}
+
+impl<T: Scalar> Pyramid<T> {
+    /// Number of dimensions of the decomposed map.
+    pub fn dims(&self) -> usize {
+        self.input_shape.len()
+    }
+
+    /// The approximation followed by every detail layer.
+    pub fn layers(&self) -> impl Iterator<Item = &Layer<T>> {
+        std::iter::once(&self.approx).chain(self.details.iter())
+    }
+
+    /// The detail layer of a level and kind.
+    pub fn detail(&self, level: usize, kind: Kind) -> Option<&Layer<T>> {
+        self.details
+            .iter()
+            .find(|l| l.level == level && l.kind == kind)
+    }
+
+    /// Checks the layer structure against the transform (used on pyramids read from files).
+    pub fn validate(&self) -> Result<()> {
+        let t = &self.transform;
+        let dims = self.dims();
+        if !(dims == 1 || dims == 2) {
+            return Err(Error::Shape {
+                what: "pyramid input".into(),
+                got: self.input_shape.clone(),
+                expected: "rank 1 or 2".into(),
+            });
+        }
+        for (axis, &n) in self.input_shape.iter().enumerate() {
+            t.check_size(axis, n)?;
+        }
+        let kinds: Vec<Kind> = if dims == 1 {
+            vec![Kind::Psi]
+        } else {
+            vec![Kind::PhiPsi, Kind::PsiPhi, Kind::PsiPsi]
+        };
+        if self.details.len() != t.levels * kinds.len() {
+            return Err(Error::Shape {
+                what: "pyramid detail layers".into(),
+                got: vec![self.details.len()],
+                expected: format!("{} layers", t.levels * kinds.len()),
+            });
+        }
+        let expect = |layer: &Layer<T>, level: usize, kind: Kind| -> Result<()> {
+            let funcs = kind.funcs();
+            let mut shape = Vec::new();
+            let mut offset = Vec::new();
+            for (axis, f) in funcs.iter().enumerate() {
+                let s = t.span(self.input_shape[axis], level, *f);
+                shape.push(s.len);
+                offset.push(s.lo);
+            }
+            if layer.kind != kind || layer.level != level {
+                return Err(Error::Shape {
+                    what: format!("layer {}", layer.file_stem()),
+                    got: layer.shape.clone(),
+                    expected: format!("level {level} kind {}", kind.name()),
+                });
+            }
+            if layer.shape != shape || layer.offset != offset {
+                return Err(Error::Shape {
+                    what: format!("layer {} (offset {:?})", layer.file_stem(), layer.offset),
+                    got: layer.shape.clone(),
+                    expected: format!("shape {shape:?} with offset {offset:?}"),
+                });
+            }
+            if layer.data.len() != shape.iter().product::<usize>() {
+                return Err(Error::Shape {
+                    what: format!("layer {} data", layer.file_stem()),
+                    got: vec![layer.data.len()],
+                    expected: format!("{} elements", shape.iter().product::<usize>()),
+                });
+            }
+            Ok(())
+        };
+        let approx_kind = if dims == 1 { Kind::Phi } else { Kind::PhiPhi };
+        expect(&self.approx, 0, approx_kind)?;
+        for j in 0..t.levels {
+            for (i, &k) in kinds.iter().enumerate() {
+                expect(&self.details[j * kinds.len() + i], j, k)?;
+            }
+        }
+        Ok(())
+    }
+
+    /// Reconstruction (eq. 4.29) onto every finest-level translation where it can be non-zero
+    /// (periodic: the map's own shape). Returns the coefficients with their spans.
+    pub fn reconstruct_full(&self) -> Coeffs<T> {
+        let t = &self.transform;
+        let b = &t.basis;
+        let periodic = t.boundary == Boundary::Periodic;
+        let mut a = self.approx.to_coeffs();
+        let per = if self.dims() == 1 { 1 } else { 3 };
+        for j in 0..t.levels {
+            let ls = &self.details[j * per..(j + 1) * per];
+            if self.dims() == 1 {
+                let d = ls[0].to_coeffs();
+                a = grid2::synthesize_axis(&a, &d, 1, b, periodic);
+            } else {
+                let (lh, hl, hh) = (ls[0].to_coeffs(), ls[1].to_coeffs(), ls[2].to_coeffs());
+                // along axis 0: (LL, LH) → L and (HL, HH) → H; LL and LH must share axis-1 spans
+                let u1 = grid2::union(a.spans[1], lh.spans[1]);
+                let ll = a.embed([a.spans[0], u1]);
+                let lh = lh.embed([lh.spans[0], u1]);
+                let lo = grid2::synthesize_axis(&ll, &lh, 0, b, periodic);
+                let hi = grid2::synthesize_axis(&hl, &hh, 0, b, periodic);
+                let u0 = grid2::union(lo.spans[0], hi.spans[0]);
+                let lo = lo.embed([u0, lo.spans[1]]);
+                let hi = hi.embed([u0, hi.spans[1]]);
+                a = grid2::synthesize_axis(&lo, &hi, 1, b, periodic);
+            }
+        }
+        a
+    }
+
+    /// Reconstruction cropped to the map's shape (row-major). In zero mode the parts of the
+    /// reconstruction outside the map (of size ≤ r·max|C|) are dropped.
+    pub fn reconstruct(&self) -> Vec<T> {
+        let full = self.reconstruct_full();
+        let (n0, n1) = if self.dims() == 1 {
+            (1, self.input_shape[0])
+        } else {
+            (self.input_shape[0], self.input_shape[1])
+        };
+        full.embed([Span::new(0, n0), Span::new(0, n1)]).data
+    }
+
+    /// Evaluates the pyramid's spline at finest-level coordinates `u` (`[u]` or `[u0, u1]`):
+    /// `Σ_layers Σ_{i,k} coefficient · f(2^{j−L}u1 − k − o1) · g(2^{j−L}u0 − i − o0)`, periodised
+    /// in periodic mode. Equals the map's spline `S(u)` up to the round-trip error (plus
+    /// `r·max|C|·max N` in zero mode). Accurate to ≈ 8·m·ε·Σ|coefficient·basis| per layer.
+    pub fn eval(&self, u: &[f64]) -> f64 {
+        let t = &self.transform;
+        let l = t.levels;
+        let periodic = t.boundary == Boundary::Periodic;
+        let b = &t.basis;
+        let mut total = 0.0;
+        for layer in self.layers() {
+            let scale = libm::ldexp(1.0, layer.level as i32 - l as i32);
+            let funcs = layer.kind.funcs();
+            // per axis: (index, weight) contributions
+            let mut per_axis: Vec<Vec<(usize, f64)>> = Vec::new();
+            for (axis, f) in funcs.iter().enumerate() {
+                let support = match f {
+                    Func::Phi => b.phi_support(),
+                    Func::Psi => b.psi_support(),
+                } as f64;
+                let x = scale * u[axis];
+                let n = layer.shape[axis];
+                let o = layer.offset[axis];
+                let mut list = Vec::new();
+                let tlo = (x - support).floor() as i64;
+                let thi = x.floor() as i64;
+                for tr in tlo..=thi {
+                    let v = match f {
+                        Func::Phi => b.phi(x - tr as f64),
+                        Func::Psi => b.psi(x - tr as f64),
+                    };
+                    if v == 0.0 {
+                        continue;
+                    }
+                    let idx = tr - o;
+                    if periodic {
+                        list.push((idx.rem_euclid(n as i64) as usize, v));
+                    } else if idx >= 0 && (idx as usize) < n {
+                        list.push((idx as usize, v));
+                    }
+                }
+                per_axis.push(list);
+            }
+            if per_axis.len() == 1 {
+                for &(i, w) in &per_axis[0] {
+                    total += layer.data[i].to_f64() * w;
+                }
+            } else {
+                let n1 = layer.shape[1];
+                for &(i, w0) in &per_axis[0] {
+                    for &(k, w1) in &per_axis[1] {
+                        total += layer.data[i * n1 + k].to_f64() * w0 * w1;
+                    }
+                }
+            }
+        }
+        total
+    }
+}

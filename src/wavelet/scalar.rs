@@ -1,0 +1,58 @@
+//! The floating-point types the transform is generic over.
+
+use std::fmt::Debug;
+use std::ops::{Add, AddAssign, Mul, Neg, Sub};
+
+/// `f32` or `f64`. Filters are held in f64 and rounded once to `T` per call; every operation is
+/// then carried out in `T`.
+pub trait Scalar:
+    Copy
+    + Debug
+    + Default
+    + PartialOrd
+    + Send
+    + Sync
+    + 'static
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Neg<Output = Self>
+    + AddAssign
+{
+    /// Unit roundoff ε of the type (2^-52 for f64, 2^-23 for f32).
+    const EPSILON: f64;
+    /// The `.npy` storage type of the type.
+    const DTYPE: crate::io::Dtype;
+    fn from_f64(v: f64) -> Self;
+    fn to_f64(self) -> f64;
+    #[inline]
+    fn zero() -> Self {
+        Self::default()
+    }
+}
+
+impl Scalar for f64 {
+    const EPSILON: f64 = f64::EPSILON;
+    const DTYPE: crate::io::Dtype = crate::io::Dtype::F64;
+    #[inline]
+    fn from_f64(v: f64) -> Self {
+        v
+    }
+    #[inline]
+    fn to_f64(self) -> f64 {
+        self
+    }
+}
+
+impl Scalar for f32 {
+    const EPSILON: f64 = f32::EPSILON as f64;
+    const DTYPE: crate::io::Dtype = crate::io::Dtype::F32;
+    #[inline]
+    fn from_f64(v: f64) -> Self {
+        v as f32
+    }
+    #[inline]
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+}
