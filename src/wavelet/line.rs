@@ -35,11 +35,19 @@ pub fn analyze_periodic_fir<T: Scalar>(
 ) {
     let h = n / 2;
     let fold = |taps: &[f64], start: i64| -> Vec<T> {
-        let mut out = vec![0.0f64; n];
+        // compensated (Neumaier) accumulation: the folded taps are exact to one rounding
+        let mut out = vec![(0.0f64, 0.0f64); n];
         for (i, &t) in taps.iter().enumerate() {
-            out[(start + i as i64).rem_euclid(n as i64) as usize] += t;
+            let (s, c) = &mut out[(start + i as i64).rem_euclid(n as i64) as usize];
+            let u = *s + t;
+            *c += if s.abs() >= t.abs() {
+                (*s - u) + t
+            } else {
+                (t - u) + *s
+            };
+            *s = u;
         }
-        out.into_iter().map(T::from_f64).collect()
+        out.into_iter().map(|(s, c)| T::from_f64(s + c)).collect()
     };
     let fa = fold(&f.a, f.a_start);
     let fb = fold(&f.b, f.b_start);
