@@ -1,0 +1,468 @@
+//! The thesis' sampled integral patches (8.3.2.2) packed into one texture, with the lookup a
+//! shader performs (8.3.3, eq. 8.17–8.18). The layout is a contract, stated in the module docs
+//! of [`crate::patch`]; this file implements it.
+
+use super::exact::{check_segment, integral_of_pieces, pieces_into, Factor, Product};
+use crate::bspline::BSpline;
+use crate::error::{Error, Result};
+use glam::DVec2;
+use rayon::prelude::*;
+use std::path::Path;
+
+/// Largest texture side [`PatchTable::build`] accepts (a common `GL_MAX_TEXTURE_SIZE`).
+pub const MAX_SIDE: usize = 16384;
+
+/// One patch: the unit cell `[i, i+1) × [j, j+1)` of the support of `product` (x is the first
+/// factor's variable).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Patch {
+    pub product: Product,
+    pub i: usize,
+    pub j: usize,
+}
+
+impl Patch {
+    /// A patch, checked against the basis: `i < s_x`, `j < s_y` (see [`Product::support`]).
+    pub fn new(bs: &BSpline, product: Product, i: usize, j: usize) -> Result<Patch> {
+        let (sx, sy) = product.support(bs);
+        if i >= sx || j >= sy {
+            return Err(Error::param(
+                "patch cell (i, j)",
+                format!(
+                    "0 ≤ i < {sx}, 0 ≤ j < {sy} for {product} of order {}",
+                    bs.order()
+                ),
+                format!("({i}, {j})"),
+            ));
+        }
+        Ok(Patch { product, i, j })
+    }
+
+    /// Every patch of the basis: `s1² + s1·s2 + s2·s1 + s2²` of them, in the order φφ, φψ, ψφ,
+    /// ψψ, then `j`, then `i`.
+    pub fn all(bs: &BSpline) -> Vec<Patch> {
+        let mut out = Vec::new();
+        for product in Product::ALL {
+            let (sx, sy) = product.support(bs);
+            for j in 0..sy {
+                for i in 0..sx {
+                    out.push(Patch { product, i, j });
+                }
+            }
+        }
+        out
+    }
+}
+
+/// Sample position `a/(n − 1)` of index `a` along one axis of a unit cell (`n ≥ 2`).
+#[inline]
+pub fn sample_position(n: usize, a: usize) -> f64 {
+    a as f64 / (n - 1) as f64
+}
+
+/// The snapping rule: the sample index nearest to the cell-local coordinate `u`,
+/// `clamp(floor(u·(n − 1) + ½), 0, n − 1)` (ties go up; `u` outside [0, 1] clamps).
+#[inline]
+pub fn snap(n: usize, u: f64) -> usize {
+    let k = libm::floor(u * (n - 1) as f64 + 0.5);
+    if k.is_nan() || k <= 0.0 {
+        0
+    } else {
+        (k as usize).min(n - 1)
+    }
+}
+
+/// The sampled patch table of one basis (thesis 8.3.2.2), as the f32 texture a GPU reads.
+#[derive(Clone, Debug, PartialEq)]
+pub struct PatchTable {
+    order: usize,
+    n: usize,
+    s1: usize,
+    s2: usize,
+    side: usize,
+    texels: Vec<f32>,
+}
+
+impl PatchTable {
+    /// Texture side `(s1 + s2)·n²` for order `m` and `n` samples per axis, or an error naming
+    /// the limit.
+    pub fn side_for(bs: &BSpline, n: usize) -> Result<usize> {
+        if n < 2 {
+            return Err(Error::param("n (samples per cell axis)", "n ≥ 2", n));
+        }
+        let blocks = bs.phi_support() + bs.psi_support();
+        let side = n
+            .checked_mul(n)
+            .and_then(|n2| n2.checked_mul(blocks))
+            .filter(|&s| s <= MAX_SIDE)
+            .ok_or_else(|| {
+                Error::param(
+                    "n (samples per cell axis)",
+                    format!(
+                        "(s1 + s2)·n² ≤ {MAX_SIDE} texels per side; s1 + s2 = {blocks} for {}",
+                        bs.name()
+                    ),
+                    n,
+                )
+            })?;
+        Ok(side)
+    }
+
+    /// Computes every entry exactly ([`super::segment_integral`] between the two samples,
+    /// restricted to the patch's cell) and rounds it to f32. Parallel over texture rows;
+    /// bit-identical whatever the number of threads.
+    pub fn build(bs: &BSpline, n: usize) -> Result<PatchTable> {
+        let side = Self::side_for(bs, n)?;
+        let (s1, s2) = (bs.phi_support(), bs.psi_support());
+        let mut texels = vec![0.0f32; side * side];
+        let n2 = n * n;
+        texels
+            .par_chunks_mut(side)
+            .enumerate()
+            .for_each(|(row, out)| {
+                let (by, cd) = (row / n2, row % n2);
+                let (c, d) = (cd / n, cd % n);
+                let mut pieces = Vec::new();
+                for (col, v) in out.iter_mut().enumerate() {
+                    let (bx, ab) = (col / n2, col % n2);
+                    let (a, b) = (ab / n, ab % n);
+                    let patch = patch_of_block(s1, bx, by);
+                    *v = sample_integral(bs, patch, n, [a, b, c, d], &mut pieces) as f32;
+                }
+            });
+        Ok(PatchTable {
+            order: bs.order(),
+            n,
+            s1,
+            s2,
+            side,
+            texels,
+        })
+    }
+
+    /// Samples per cell axis.
+    pub fn n(&self) -> usize {
+        self.n
+    }
+
+    /// B-spline order m the table was built for.
+    pub fn order(&self) -> usize {
+        self.order
+    }
+
+    /// Texture side in texels, `(s1 + s2)·n²`.
+    pub fn side(&self) -> usize {
+        self.side
+    }
+
+    /// The texels, row-major: `texels()[row·side + col]`, row 0 first (the EXR's first line).
+    pub fn texels(&self) -> &[f32] {
+        &self.texels
+    }
+
+    /// Block `(bx, by)` of a patch: `bx = i` (φ in x) or `s1 + i` (ψ in x), `by = j` (φ in y) or
+    /// `s1 + j` (ψ in y).
+    pub fn block(&self, patch: Patch) -> Result<(usize, usize)> {
+        self.check_patch(patch)?;
+        let (fx, fy) = patch.product.factors();
+        let off = |f: Factor| if f == Factor::Phi { 0 } else { self.s1 };
+        Ok((off(fx) + patch.i, off(fy) + patch.j))
+    }
+
+    /// Texel `(col, row)` holding the integral of `patch` from sample `(a, b)` to sample
+    /// `(c, d)` (`a, c` along x, `b, d` along y): `col = bx·n² + a·n + b`,
+    /// `row = by·n² + c·n + d`.
+    pub fn texel(
+        &self,
+        patch: Patch,
+        a: usize,
+        b: usize,
+        c: usize,
+        d: usize,
+    ) -> Result<(usize, usize)> {
+        let (bx, by) = self.block(patch)?;
+        let n = self.n;
+        if a.max(b).max(c).max(d) >= n {
+            return Err(Error::param(
+                "sample index",
+                format!("0 ≤ a, b, c, d < n = {n}"),
+                format!("({a}, {b}, {c}, {d})"),
+            ));
+        }
+        let n2 = n * n;
+        Ok((bx * n2 + a * n + b, by * n2 + c * n + d))
+    }
+
+    /// The thesis' lookup: `entry` and `exit` in the cell's local coordinates (`[0, 1]²`,
+    /// (0, 0) the cell's lower corner, x the first factor's axis) are snapped to the nearest
+    /// samples by [`snap`] and the texel between them is returned (as f64, exactly the f32
+    /// stored), in cell units: multiply by the level's cell size for world units.
+    ///
+    /// Errors: a non-finite coordinate, or a patch outside the basis' supports. Coordinates
+    /// outside [0, 1] are clamped (as a GPU clamps texture coordinates).
+    pub fn lookup(&self, patch: Patch, entry: DVec2, exit: DVec2) -> Result<f64> {
+        check_segment(entry, exit)?;
+        let n = self.n;
+        let (col, row) = self.texel(
+            patch,
+            snap(n, entry.x),
+            snap(n, entry.y),
+            snap(n, exit.x),
+            snap(n, exit.y),
+        )?;
+        Ok(self.texels[row * self.side + col] as f64)
+    }
+
+    /// Writes the table as a single-channel (`R`) f32 EXR of `side × side`, row 0 the first
+    /// line of the file (see the module contract for the GPU's t axis).
+    pub fn write_exr(&self, path: &Path) -> Result<()> {
+        crate::io::write_exr(path, self.side, self.side, &[("R", &self.texels)])
+    }
+
+    /// Reads a table written by [`PatchTable::write_exr`] (or by a GPU pipeline following the
+    /// same contract) for basis `bs`; `n` is deduced from the side. Errors name the file and
+    /// what was expected.
+    pub fn read_exr(path: &Path, bs: &BSpline) -> Result<PatchTable> {
+        let img = crate::io::read_exr(path)?;
+        let blocks = bs.phi_support() + bs.psi_support();
+        if img.channels.len() != 1 {
+            let names: Vec<_> = img.channels.iter().map(|c| c.0.as_str()).collect();
+            return Err(Error::format(
+                path,
+                format!("expected a single-channel (R) patch table, found channels {names:?}"),
+            ));
+        }
+        let side = img.width;
+        let n = (2..=MAX_SIDE)
+            .take_while(|n| n * n * blocks <= side)
+            .find(|n| n * n * blocks == side);
+        let n = match n {
+            Some(n) if img.height == side => n,
+            _ => {
+                return Err(Error::format(
+                    path,
+                    format!(
+                        "a {}x{} image is not a patch table of {}: expected a square of side \
+                         (s1 + s2)·n² = {blocks}·n², n ≥ 2",
+                        img.width,
+                        img.height,
+                        bs.name()
+                    ),
+                ))
+            }
+        };
+        let texels = img
+            .channels
+            .into_iter()
+            .next()
+            .map(|c| c.1)
+            .unwrap_or_default();
+        if let Some(k) = texels.iter().position(|v| !v.is_finite()) {
+            return Err(Error::NonFinite {
+                what: format!("{}: patch table", path.display()),
+                index: vec![k / side, k % side],
+                value: texels[k] as f64,
+            });
+        }
+        Ok(PatchTable {
+            order: bs.order(),
+            n,
+            s1: bs.phi_support(),
+            s2: bs.psi_support(),
+            side,
+            texels,
+        })
+    }
+
+    fn check_patch(&self, patch: Patch) -> Result<()> {
+        let (fx, fy) = patch.product.factors();
+        let size = |f: Factor| if f == Factor::Phi { self.s1 } else { self.s2 };
+        let (sx, sy) = (size(fx), size(fy));
+        if patch.i >= sx || patch.j >= sy {
+            return Err(Error::param(
+                "patch cell (i, j)",
+                format!(
+                    "0 ≤ i < {sx}, 0 ≤ j < {sy} for {} of order {}",
+                    patch.product, self.order
+                ),
+                format!("({}, {})", patch.i, patch.j),
+            ));
+        }
+        Ok(())
+    }
+}
+
+/// The patch stored in block `(bx, by)`.
+fn patch_of_block(s1: usize, bx: usize, by: usize) -> Patch {
+    let (fx, i) = if bx < s1 {
+        (Factor::Phi, bx)
+    } else {
+        (Factor::Psi, bx - s1)
+    };
+    let (fy, j) = if by < s1 {
+        (Factor::Phi, by)
+    } else {
+        (Factor::Psi, by - s1)
+    };
+    Patch {
+        product: Product::from_factors(fx, fy),
+        i,
+        j,
+    }
+}
+
+/// The exact (f64) integral of `patch` between samples `(a, b)` and `(c, d)`, restricted to the
+/// patch's cell: the value the table stores before rounding to f32.
+fn sample_integral(
+    bs: &BSpline,
+    patch: Patch,
+    n: usize,
+    [a, b, c, d]: [usize; 4],
+    pieces: &mut Vec<super::exact::Piece>,
+) -> f64 {
+    if (a, b) == (c, d) {
+        return 0.0;
+    }
+    let (i, j) = (patch.i as f64, patch.j as f64);
+    let p0 = DVec2::new(i + sample_position(n, a), j + sample_position(n, b));
+    let p1 = DVec2::new(i + sample_position(n, c), j + sample_position(n, d));
+    pieces.clear();
+    pieces_into(
+        bs,
+        patch.product,
+        p0,
+        p1,
+        Some((patch.i as i64, patch.j as i64)),
+        pieces,
+    );
+    integral_of_pieces(p0, p1, pieces)
+}
+
+/// What [`PatchTable::lookup`] returns for `n` samples, computed without building the table
+/// (the exact integral between the snapped samples, rounded to f32). Used to measure the
+/// table's error for sizes too large to build; tests check it equals the table's lookup.
+pub fn snapped_value(
+    bs: &BSpline,
+    n: usize,
+    patch: Patch,
+    entry: DVec2,
+    exit: DVec2,
+) -> Result<f64> {
+    check_segment(entry, exit)?;
+    let p = Patch::new(bs, patch.product, patch.i, patch.j)?;
+    if n < 2 {
+        return Err(Error::param("n (samples per cell axis)", "n ≥ 2", n));
+    }
+    let idx = [
+        snap(n, entry.x),
+        snap(n, entry.y),
+        snap(n, exit.x),
+        snap(n, exit.y),
+    ];
+    Ok(sample_integral(bs, p, n, idx, &mut Vec::new()) as f32 as f64)
+}
+
+/// Error statistics of the sampled table against the exact integral (see [`table_error`]).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TableError {
+    pub basis: String,
+    pub n: usize,
+    /// `border` (entry and exit on the cell's border: a ray crossing the cell) or `interior`
+    /// (entry inside the cell, exit on the border: a camera or surface inside the cell).
+    pub case: String,
+    pub segments: usize,
+    /// RMS(table − exact) / RMS(exact) over all segments.
+    pub rel_rms: f64,
+    /// max |table − exact| (cell units: a unit cell, unit coefficient).
+    pub max_abs: f64,
+    /// RMS of the exact values (the scale the errors compare to).
+    pub rms_exact: f64,
+    /// Same as `rel_rms` for the length-corrected variant `table · |exit − entry| / |snapped|`
+    /// (not the thesis' method; shown for comparison; snapped length 0 → 0).
+    pub rel_rms_length_corrected: f64,
+}
+
+/// SplitMix64 (deterministic test-segment generator).
+struct SplitMix(u64);
+impl SplitMix {
+    fn uniform(&mut self) -> f64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
+    }
+}
+
+/// Where the ray `q + s·dir` leaves the unit square (`q` inside it, `dir ≠ 0`).
+fn exit_point(q: DVec2, dir: DVec2) -> DVec2 {
+    let mut s = f64::INFINITY;
+    for (c, dc) in [(q.x, dir.x), (q.y, dir.y)] {
+        if dc > 0.0 {
+            s = s.min((1.0 - c) / dc);
+        } else if dc < 0.0 {
+            s = s.min(-c / dc);
+        }
+    }
+    (q + s * dir).clamp(DVec2::ZERO, DVec2::ONE)
+}
+
+/// Measures the sampled table's error for `n` samples per axis on `count` random segments
+/// (seeded, deterministic): each picks a patch uniformly among [`Patch::all`], a point uniform in
+/// the cell and a direction uniform on the circle; `border` segments join the two points where
+/// that line meets the cell's border, `interior` segments join the point to the border. The
+/// table value is [`snapped_value`] (equal to [`PatchTable::lookup`]); the exact value is
+/// [`super::segment_integral`] restricted to the cell.
+pub fn table_error(
+    bs: &BSpline,
+    n: usize,
+    count: usize,
+    interior: bool,
+    seed: u64,
+) -> Result<TableError> {
+    if n < 2 {
+        return Err(Error::param("n (samples per cell axis)", "n ≥ 2", n));
+    }
+    let patches = Patch::all(bs);
+    let mut rng = SplitMix(seed);
+    let (mut se, mut sx, mut sc, mut max_abs) = (0.0, 0.0, 0.0, 0.0f64);
+    for _ in 0..count {
+        let patch =
+            patches[((rng.uniform() * patches.len() as f64) as usize).min(patches.len() - 1)];
+        let q = DVec2::new(rng.uniform(), rng.uniform());
+        let ang = 2.0 * std::f64::consts::PI * rng.uniform();
+        let dir = DVec2::new(libm::cos(ang), libm::sin(ang));
+        let exit = exit_point(q, dir);
+        let entry = if interior { q } else { exit_point(q, -dir) };
+        let off = DVec2::new(patch.i as f64, patch.j as f64);
+        let cell = Some((patch.i as i64, patch.j as i64));
+        let exact = super::segment_integral(bs, patch.product, off + entry, off + exit, cell)?;
+        let table = snapped_value(bs, n, patch, entry, exit)?;
+        let snapped_len = {
+            let s = |u: f64| sample_position(n, snap(n, u));
+            let d = DVec2::new(s(exit.x) - s(entry.x), s(exit.y) - s(entry.y));
+            d.length()
+        };
+        let corrected = if snapped_len > 0.0 {
+            table * (exit - entry).length() / snapped_len
+        } else {
+            0.0
+        };
+        se += (table - exact) * (table - exact);
+        sc += (corrected - exact) * (corrected - exact);
+        sx += exact * exact;
+        max_abs = max_abs.max((table - exact).abs());
+    }
+    let rms_exact = (sx / count.max(1) as f64).sqrt();
+    let rel = |s: f64| if sx > 0.0 { (s / sx).sqrt() } else { 0.0 };
+    Ok(TableError {
+        basis: bs.name(),
+        n,
+        case: if interior { "interior" } else { "border" }.into(),
+        segments: count,
+        rel_rms: rel(se),
+        max_abs,
+        rms_exact,
+        rel_rms_length_corrected: rel(sc),
+    })
+}

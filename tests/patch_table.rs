@@ -1,0 +1,234 @@
+//! The sampled patch table (src/patch/table.rs) against its contract (src/patch/mod.rs docs).
+//!
+//! The reference for every entry is `segment_integral` (validated against an independent
+//! Gauss–Legendre reference and closed forms in tests/patch_exact.rs) evaluated at sample
+//! positions and texel addresses that this file computes by hand from the written contract,
+//! plus closed forms for Haar and linear entries.
+
+use brume::bspline::BSpline;
+use brume::patch::{
+    segment_integral, snap, snapped_value, table_error, Factor, Patch, PatchTable, Product,
+};
+use glam::DVec2;
+
+fn c(x: f64, y: f64) -> DVec2 {
+    DVec2::new(x, y)
+}
+
+/// Texel address written out from the contract (rules 6–7), independently of the library.
+fn contract_texel(m: usize, n: usize, p: Patch, [a, b, cc, d]: [usize; 4]) -> (usize, usize) {
+    let s1 = m;
+    let (fx, fy) = p.product.factors();
+    let bx = if fx == Factor::Phi { p.i } else { s1 + p.i };
+    let by = if fy == Factor::Phi { p.j } else { s1 + p.j };
+    (bx * n * n + a * n + b, by * n * n + cc * n + d)
+}
+
+#[test]
+fn table_layout_every_entry_vs_segment_integral() {
+    for (m, n) in [(1, 4), (2, 3), (3, 2)] {
+        let bs = BSpline::new(m).unwrap();
+        let t = PatchTable::build(&bs, n).unwrap();
+        let side = (m + 2 * m - 1) * n * n;
+        assert_eq!(t.side(), side);
+        assert_eq!(t.texels().len(), side * side);
+        let patches = Patch::all(&bs);
+        let (s1, s2) = (m, 2 * m - 1);
+        assert_eq!(patches.len(), s1 * s1 + s1 * s2 + s2 * s1 + s2 * s2);
+        let mut seen = vec![false; side * side];
+        for p in patches {
+            for a in 0..n {
+                for b in 0..n {
+                    for cc in 0..n {
+                        for d in 0..n {
+                            let (col, row) = contract_texel(m, n, p, [a, b, cc, d]);
+                            assert_eq!(t.texel(p, a, b, cc, d).unwrap(), (col, row));
+                            let u = |k: usize| k as f64 / (n - 1) as f64;
+                            let (i, j) = (p.i as f64, p.j as f64);
+                            let want = segment_integral(
+                                &bs,
+                                p.product,
+                                c(i + u(a), j + u(b)),
+                                c(i + u(cc), j + u(d)),
+                                Some((p.i as i64, p.j as i64)),
+                            )
+                            .unwrap() as f32;
+                            assert_eq!(t.texels()[row * side + col], want, "{p:?} {a}{b}{cc}{d}");
+                            seen[row * side + col] = true;
+                        }
+                    }
+                }
+            }
+        }
+        // the patches tile the texture exactly
+        assert!(seen.iter().all(|&s| s));
+    }
+}
+
+#[test]
+fn table_entries_vs_closed_forms_and_edge_rule() {
+    // Haar, n = 2: samples at the corners. φφ patch (0,0) = 1 on [0,1)².
+    let b1 = BSpline::new(1).unwrap();
+    let t = PatchTable::build(&b1, 2).unwrap();
+    let p = Patch::new(&b1, Product::PhiPhi, 0, 0).unwrap();
+    let at = |p: Patch, q: [usize; 4]| {
+        let (col, row) = t.texel(p, q[0], q[1], q[2], q[3]).unwrap();
+        t.texels()[row * t.side() + col] as f64
+    };
+    assert_eq!(at(p, [0, 0, 1, 1]), std::f64::consts::SQRT_2 as f32 as f64);
+    assert_eq!(at(p, [0, 0, 1, 0]), 1.0); // bottom edge belongs to the cell
+    assert_eq!(at(p, [0, 1, 1, 1]), 0.0); // top edge belongs to the next cell
+    assert_eq!(at(p, [0, 0, 0, 1]), 1.0); // left edge: in
+    assert_eq!(at(p, [1, 0, 1, 1]), 0.0); // right edge: out
+    assert_eq!(at(p, [1, 1, 1, 1]), 0.0); // zero length
+                                          // Haar ψψ patch (0,0): ψ(x)ψ(y) = ±1; the diagonal sees +1 everywhere → √2
+    let q = Patch::new(&b1, Product::PsiPsi, 0, 0).unwrap();
+    assert_eq!(at(q, [0, 0, 1, 1]), std::f64::consts::SQRT_2 as f32 as f64);
+    // the anti-diagonal: +1·(−1) on both halves → −√2
+    assert_eq!(at(q, [0, 1, 1, 0]), -std::f64::consts::SQRT_2 as f32 as f64);
+
+    // Linear, n = 3: φφ in cell (0,0) is x·y; in cell (1,0) it is (2 − x)·y.
+    let b2 = BSpline::new(2).unwrap();
+    let t2 = PatchTable::build(&b2, 3).unwrap();
+    let look = |p: Patch, e: DVec2, x: DVec2| t2.lookup(p, e, x).unwrap();
+    let p00 = Patch::new(&b2, Product::PhiPhi, 0, 0).unwrap();
+    let p10 = Patch::new(&b2, Product::PhiPhi, 1, 0).unwrap();
+    // diagonal of cell (0,0): √2 ∫ t² = √2/3
+    let v = look(p00, c(0.0, 0.0), c(1.0, 1.0));
+    assert!((v - std::f64::consts::SQRT_2 / 3.0).abs() < 1e-7, "{v}");
+    // y = ½ across cell (1,0): ∫(1 − u)·½ du = ¼ (cell-local u = x − 1)
+    let v = look(p10, c(0.0, 0.5), c(1.0, 0.5));
+    assert!((v - 0.25).abs() < 1e-7, "{v}");
+}
+
+#[test]
+fn lookup_snapping_rule() {
+    assert_eq!(snap(3, 0.0), 0);
+    assert_eq!(snap(3, 0.2499), 0);
+    assert_eq!(snap(3, 0.25), 1); // tie goes up
+    assert_eq!(snap(3, 0.74), 1);
+    assert_eq!(snap(3, 0.75), 2);
+    assert_eq!(snap(3, 1.0), 2);
+    assert_eq!(snap(3, 1.5), 2);
+    assert_eq!(snap(3, -0.3), 0);
+    assert_eq!(snap(3, f64::NAN), 0);
+    assert_eq!(snap(17, 1.0 - 1e-17), 16);
+    let bs = BSpline::new(2).unwrap();
+    let t = PatchTable::build(&bs, 3).unwrap();
+    let p = Patch::new(&bs, Product::PsiPhi, 2, 1).unwrap();
+    // (0.26, 0) → sample (1, 0); (1, 0.74) → sample (2, 1)
+    let (col, row) = t.texel(p, 1, 0, 2, 1).unwrap();
+    assert_eq!((col, row), contract_texel(2, 3, p, [1, 0, 2, 1]));
+    let want = t.texels()[row * t.side() + col] as f64;
+    assert_eq!(t.lookup(p, c(0.26, 0.0), c(1.0, 0.74)).unwrap(), want);
+    // a hand-computed address: ψφ patch (2,1), start (1,2), end (0,1), n = 3:
+    // bx = s1 + 2 = 4, by = 1 → (4·9 + 1·3 + 2, 1·9 + 0·3 + 1) = (41, 10)
+    assert_eq!(t.texel(p, 1, 2, 0, 1).unwrap(), (41, 10));
+    // lookup agrees with snapped_value (computed without the table) on random points
+    let mut s = 1u64;
+    let mut u = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for n in [2, 3, 5] {
+        let t = PatchTable::build(&bs, n).unwrap();
+        for p in Patch::all(&bs) {
+            for _ in 0..10 {
+                let (e, x) = (c(u(), u()), c(u(), u()));
+                assert_eq!(
+                    t.lookup(p, e, x).unwrap(),
+                    snapped_value(&bs, n, p, e, x).unwrap()
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn exr_file_row_order_and_round_trip() {
+    let bs = BSpline::new(2).unwrap();
+    let t = PatchTable::build(&bs, 3).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("t.exr");
+    t.write_exr(&path).unwrap();
+    // read with the exr crate directly: pixel (x, y) with y = 0 the file's first line
+    use exr::prelude::{ReadChannels as _, ReadLayers as _};
+    let img = exr::prelude::read()
+        .no_deep_data()
+        .largest_resolution_level()
+        .all_channels()
+        .first_valid_layer()
+        .all_attributes()
+        .from_file(&path)
+        .unwrap();
+    let layer = img.layer_data;
+    assert_eq!((layer.size.0, layer.size.1), (t.side(), t.side()));
+    assert_eq!(layer.channel_data.list.len(), 1);
+    assert_eq!(layer.channel_data.list[0].name.to_string(), "R");
+    let data: Vec<f32> = layer.channel_data.list[0]
+        .sample_data
+        .values_as_f32()
+        .collect();
+    let p = Patch::new(&bs, Product::PhiPsi, 1, 2).unwrap();
+    let (col, row) = t.texel(p, 0, 1, 2, 2).unwrap();
+    assert!(row > t.side() / 2); // φψ sits in the lower block rows
+    assert_eq!(data[row * t.side() + col], t.texels()[row * t.side() + col]);
+    assert_eq!(data, t.texels());
+    // round trip through brume's reader
+    let back = PatchTable::read_exr(&path, &bs).unwrap();
+    assert_eq!(back, t);
+    // wrong basis: the side does not fit (s1 + s2)·n² = 8·n²
+    let err = PatchTable::read_exr(&path, &BSpline::new(3).unwrap()).unwrap_err();
+    assert!(err.to_string().contains("not a patch table"), "{err}");
+}
+
+#[test]
+fn build_is_bit_identical_across_thread_counts() {
+    let bs = BSpline::new(3).unwrap();
+    let build = |k: usize| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(k)
+            .build()
+            .unwrap()
+            .install(|| PatchTable::build(&bs, 3).unwrap())
+    };
+    let a = build(1);
+    assert_eq!(a, build(2));
+    assert_eq!(a, build(8));
+}
+
+#[test]
+fn table_error_decreases_with_n() {
+    for m in [1, 2, 3] {
+        let bs = BSpline::new(m).unwrap();
+        for interior in [false, true] {
+            let e: Vec<f64> = [2, 4, 8, 16]
+                .iter()
+                .map(|&n| table_error(&bs, n, 2000, interior, 42).unwrap().rel_rms)
+                .collect();
+            assert!(e[0] > e[1] && e[1] > e[2] && e[2] > e[3], "m={m} {e:?}");
+            assert!(e[3] > 1e-4 && e[3] < 0.2, "m={m} {e:?}");
+        }
+    }
+}
+
+#[test]
+fn invalid_inputs_are_clear_errors() {
+    let bs = BSpline::new(2).unwrap();
+    assert!(PatchTable::build(&bs, 1).is_err());
+    assert!(PatchTable::build(&bs, 0).is_err());
+    assert!(PatchTable::build(&bs, usize::MAX).is_err());
+    assert!(PatchTable::build(&bs, 58).is_err()); // 5·58² = 16820 > 16384
+    assert!(Patch::new(&bs, Product::PhiPsi, 2, 0).is_err());
+    assert!(Patch::new(&bs, Product::PhiPsi, 1, 2).is_ok());
+    let t = PatchTable::build(&bs, 2).unwrap();
+    let p = Patch::new(&bs, Product::PsiPsi, 2, 2).unwrap();
+    assert!(t.lookup(p, c(f64::NAN, 0.0), c(1.0, 1.0)).is_err());
+    // a patch valid for another order is refused by this table
+    let b3 = BSpline::new(3).unwrap();
+    let p3 = Patch::new(&b3, Product::PsiPsi, 4, 0).unwrap();
+    assert!(t.lookup(p3, c(0.0, 0.0), c(1.0, 1.0)).is_err());
+    assert!(t.texel(p, 2, 0, 0, 0).is_err());
+}
