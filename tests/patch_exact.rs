@@ -10,7 +10,9 @@
 //! of the same kind as the code's and no larger, so comparisons allow twice the stated bound.
 
 use brume::bspline::BSpline;
-use brume::patch::{segment_integral, segment_integral_bound, segment_pieces, Factor, Product};
+use brume::patch::{
+    closed_cell_integral, segment_integral, segment_integral_bound, segment_pieces, Factor, Product,
+};
 use brume::Error;
 use glam::DVec2;
 
@@ -86,6 +88,101 @@ fn gl_reference(bs: &BSpline, f: Product, p0: DVec2, p1: DVec2, cell: Option<(i6
         }
     }
     sum * len
+}
+
+/// Gauss–Legendre reference of the closed-cell integral: the integrand is f on the closed
+/// cell; on its upper/right edge the limit from inside, which for m ≥ 2 is f itself (φ, ψ
+/// continuous) and for Haar (piecewise constant) is f a hair inside the cell.
+fn gl_reference_closed(bs: &BSpline, f: Product, p0: DVec2, p1: DVec2, cell: (i64, i64)) -> f64 {
+    let d = p1 - p0;
+    let len = (d.x * d.x + d.y * d.y).sqrt();
+    if len == 0.0 {
+        return 0.0;
+    }
+    let (ci, cj) = (cell.0 as f64, cell.1 as f64);
+    let mut ts = vec![0.0, 1.0];
+    for k in -4..=40 {
+        let v = k as f64 * 0.5;
+        for (c, dc) in [(p0.x, d.x), (p0.y, d.y)] {
+            if dc != 0.0 {
+                let t = (v - c) / dc;
+                if t > 0.0 && t < 1.0 {
+                    ts.push(t);
+                }
+            }
+        }
+    }
+    ts.sort_by(f64::total_cmp);
+    let gl = gauss_legendre(16);
+    let mut sum = 0.0;
+    for w in ts.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if b <= a {
+            continue;
+        }
+        let (c, r) = (0.5 * (a + b), 0.5 * (b - a));
+        for &(x, wt) in &gl {
+            let mut p = p0 + (c + r * x) * d;
+            if !(ci <= p.x && p.x <= ci + 1.0 && cj <= p.y && p.y <= cj + 1.0) {
+                continue;
+            }
+            if bs.order() == 1 {
+                if p.x == ci + 1.0 {
+                    p.x -= 1e-9;
+                }
+                if p.y == cj + 1.0 {
+                    p.y -= 1e-9;
+                }
+            }
+            sum += wt * r * f.eval(bs, p);
+        }
+    }
+    sum * len
+}
+
+#[test]
+fn closed_cell_integral_vs_gauss_legendre_reference() {
+    let mut rng = Rng(0xC105ED);
+    for m in 1..=4 {
+        let bs = BSpline::new(m).unwrap();
+        for f in Product::ALL {
+            let (sx, sy) = f.support(&bs);
+            for k in 0..60 {
+                let cell = ((k % sx) as i64, ((k / 2) % sy) as i64);
+                let (ci, cj) = (cell.0 as f64, cell.1 as f64);
+                let q = |r: &mut Rng| c(ci + r.uniform(-0.2, 1.2), cj + r.uniform(-0.2, 1.2));
+                let (p0, p1) = (q(&mut rng), q(&mut rng));
+                // on every edge of the cell (both directions), and a random segment
+                let edges = [
+                    (c(ci, cj + 1.0), c(ci + 1.0, cj + 1.0)),
+                    (c(ci + 1.0, cj + 1.0), c(ci + 1.0, cj)),
+                    (c(ci, cj), c(ci + 1.0, cj)),
+                    (c(ci, cj + 0.2), c(ci, cj + 0.9)),
+                    (c(ci + 1.0, cj + 0.3), c(ci + 1.0, cj + 0.3)), // a point on the edge
+                    (p0, p1),
+                ];
+                for (a, b) in edges {
+                    let v = closed_cell_integral(&bs, f, a, b, cell).unwrap();
+                    let r = gl_reference_closed(&bs, f, a, b, cell);
+                    let bound = segment_integral_bound(&bs, f, a, b, Some(cell)).unwrap();
+                    assert!(
+                        (v - r).abs() <= 2.0 * bound,
+                        "m={m} {f} {a:?}->{b:?} cell {cell:?}: {v} vs {r}"
+                    );
+                    // away from the upper/right edges it is the half-open integral
+                    if a.x < ci + 1.0 && b.x < ci + 1.0 && a.y < cj + 1.0 && b.y < cj + 1.0 {
+                        let h = segment_integral(&bs, f, a, b, Some(cell)).unwrap();
+                        assert!((v - h).abs() <= 2.0 * bound);
+                    }
+                }
+                // not vacuous: the upper edge of a φφ cell of a linear spline is non-zero
+                if m == 2 && f == Product::PhiPhi && cell == (0, 0) {
+                    let v = closed_cell_integral(&bs, f, c(0.0, 1.0), c(1.0, 1.0), cell).unwrap();
+                    assert!((v - 0.5).abs() < 1e-15);
+                }
+            }
+        }
+    }
 }
 
 /// SplitMix64: a small deterministic generator for test inputs.

@@ -7,7 +7,7 @@
 
 use brume::bspline::BSpline;
 use brume::patch::{
-    segment_integral, snap, snapped_value, table_error, Factor, Patch, PatchTable, Product,
+    closed_cell_integral, snap, snapped_value, table_error, Factor, Patch, PatchTable, Product,
 };
 use glam::DVec2;
 
@@ -45,12 +45,12 @@ fn table_layout_every_entry_vs_segment_integral() {
                             assert_eq!(t.texel(p, a, b, cc, d).unwrap(), (col, row));
                             let u = |k: usize| k as f64 / (n - 1) as f64;
                             let (i, j) = (p.i as f64, p.j as f64);
-                            let want = segment_integral(
+                            let want = closed_cell_integral(
                                 &bs,
                                 p.product,
                                 c(i + u(a), j + u(b)),
                                 c(i + u(cc), j + u(d)),
-                                Some((p.i as i64, p.j as i64)),
+                                (p.i as i64, p.j as i64),
                             )
                             .unwrap() as f32;
                             assert_eq!(t.texels()[row * side + col], want, "{p:?} {a}{b}{cc}{d}");
@@ -77,9 +77,13 @@ fn table_entries_vs_closed_forms_and_edge_rule() {
     };
     assert_eq!(at(p, [0, 0, 1, 1]), std::f64::consts::SQRT_2 as f32 as f64);
     assert_eq!(at(p, [0, 0, 1, 0]), 1.0); // bottom edge belongs to the cell
-    assert_eq!(at(p, [0, 1, 1, 1]), 0.0); // top edge belongs to the next cell
-    assert_eq!(at(p, [0, 0, 0, 1]), 1.0); // left edge: in
-    assert_eq!(at(p, [1, 0, 1, 1]), 0.0); // right edge: out
+    assert_eq!(at(p, [0, 1, 1, 1]), 1.0); // top edge: limit from inside (closed cell)
+    assert_eq!(at(p, [0, 0, 0, 1]), 1.0); // left edge
+    assert_eq!(at(p, [1, 0, 1, 1]), 1.0); // right edge: limit from inside
+                                          // Haar ψφ patch (0,0): ψ = +1 on [0,½), −1 on [½,1): right edge sees −1, left edge +1
+    let r = Patch::new(&b1, Product::PsiPhi, 0, 0).unwrap();
+    assert_eq!(at(r, [1, 0, 1, 1]), -1.0);
+    assert_eq!(at(r, [0, 0, 0, 1]), 1.0);
     assert_eq!(at(p, [1, 1, 1, 1]), 0.0); // zero length
                                           // Haar ψψ patch (0,0): ψ(x)ψ(y) = ±1; the diagonal sees +1 everywhere → √2
     let q = Patch::new(&b1, Product::PsiPsi, 0, 0).unwrap();
@@ -99,6 +103,11 @@ fn table_entries_vs_closed_forms_and_edge_rule() {
     // y = ½ across cell (1,0): ∫(1 − u)·½ du = ¼ (cell-local u = x − 1)
     let v = look(p10, c(0.0, 0.5), c(1.0, 0.5));
     assert!((v - 0.25).abs() < 1e-7, "{v}");
+    // along the top edge y = 1 of cell (0,0): ∫ x·1 dx = ½; along the right edge: ∫ 1·y = ½
+    let v = look(p00, c(0.0, 1.0), c(1.0, 1.0));
+    assert!((v - 0.5).abs() < 1e-7, "{v}");
+    let v = look(p00, c(1.0, 1.0), c(1.0, 0.0));
+    assert!((v - 0.5).abs() < 1e-7, "{v}");
 }
 
 #[test]

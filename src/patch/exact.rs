@@ -225,9 +225,10 @@ pub fn check_segment(p0: DVec2, p1: DVec2) -> Result<()> {
 
 /// The parameter range `[ta, tb]` (intersected with `[0, 1]`) where the coordinate
 /// `x0 + t·dx` lies in `[lo, hi)`; for `dx = 0` the whole of `[0, 1]` or nothing (half-open).
-fn axis_clip(x0: f64, dx: f64, lo: f64, hi: f64) -> Option<(f64, f64)> {
+fn axis_clip(x0: f64, dx: f64, lo: f64, hi: f64, closed: bool) -> Option<(f64, f64)> {
     if dx == 0.0 {
-        return (lo <= x0 && x0 < hi).then_some((0.0, 1.0));
+        let inside = lo <= x0 && (x0 < hi || (closed && x0 == hi));
+        return inside.then_some((0.0, 1.0));
     }
     let (a, b) = ((lo - x0) / dx, (hi - x0) / dx);
     let (a, b) = if dx > 0.0 { (a, b) } else { (b, a) };
@@ -366,6 +367,49 @@ pub fn pieces_into(
     cell: Option<(i64, i64)>,
     out: &mut Vec<Piece>,
 ) {
+    pieces_impl(bs, f, p0, p1, cell, false, out)
+}
+
+/// The closed-cell variant used by the sampled tables: the function's own polynomial pieces of
+/// cell `(I, J)` on the *closed* cell `[I, I+1] × [J, J+1]`, so a segment lying on the cell's
+/// upper or right edge gets the limit from inside the cell instead of 0 (elsewhere, including
+/// the lower and left edges and ψ's interior half-integer knot lines, the + side as usual).
+/// For m ≥ 2 the limit from inside equals the function's value there, φ and ψ being
+/// continuous; for Haar it is the cell's own constant. Same error bound as [`segment_integral`].
+pub fn closed_cell_integral(
+    bs: &BSpline,
+    f: Product,
+    p0: DVec2,
+    p1: DVec2,
+    cell: (i64, i64),
+) -> Result<f64> {
+    check_segment(p0, p1)?;
+    let mut pieces = Vec::new();
+    pieces_impl(bs, f, p0, p1, Some(cell), true, &mut pieces);
+    Ok(integral_of_pieces(p0, p1, &pieces))
+}
+
+/// [`closed_cell_integral`]'s pieces, appended to `out`, without validation.
+pub fn closed_cell_pieces_into(
+    bs: &BSpline,
+    f: Product,
+    p0: DVec2,
+    p1: DVec2,
+    cell: (i64, i64),
+    out: &mut Vec<Piece>,
+) {
+    pieces_impl(bs, f, p0, p1, Some(cell), true, out)
+}
+
+fn pieces_impl(
+    bs: &BSpline,
+    f: Product,
+    p0: DVec2,
+    p1: DVec2,
+    cell: Option<(i64, i64)>,
+    closed: bool,
+    out: &mut Vec<Piece>,
+) {
     let (fx, fy) = f.factors();
     let (Some(ax), Some(ay)) = (
         Axis::new(bs, fx, cell.map(|c| c.0)),
@@ -375,8 +419,8 @@ pub fn pieces_into(
     };
     let d = p1 - p0;
     let (Some((xa, xb)), Some((ya, yb))) = (
-        axis_clip(p0.x, d.x, ax.lo(), ax.hi()),
-        axis_clip(p0.y, d.y, ay.lo(), ay.hi()),
+        axis_clip(p0.x, d.x, ax.lo(), ax.hi(), closed),
+        axis_clip(p0.y, d.y, ay.lo(), ay.hi(), closed),
     ) else {
         return;
     };

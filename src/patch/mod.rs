@@ -34,11 +34,16 @@
 //!    in the grid, an entry point on an edge snaps to a sample on that same edge). The n×n
 //!    samples of a patch are indexed `(a, b)`, a along x, b along y.
 //! 3. **Entries.** The entry of patch P for start sample `(a, b)` and end sample `(c, d)` is the
-//!    exact arc-length integral of P's function along the straight segment from
-//!    `(i + u_a, j + u_b)` to `(i + u_c, j + u_d)`, restricted to the half-open cell
-//!    `[i, i+1) × [j, j+1)`, rounded to f32. So a segment along the cell's upper or right edge
-//!    (`b = d = n − 1` or `a = c = n − 1`) stores 0 — that edge belongs to the next cell, where
-//!    the same ray finds it at `b = d = 0` (or `a = c = 0`) — and `(a, b) = (c, d)` stores 0.
+//!    exact arc-length integral, along the straight segment from `(i + u_a, j + u_b)` to
+//!    `(i + u_c, j + u_d)`, of P's function as the polynomial pieces of the *closed* cell
+//!    `[i, i+1] × [j, j+1]` ([`closed_cell_integral`]), rounded to f32. On the cell's lower and
+//!    left edges that is the function's value (half-open rule); on its upper and right edges it
+//!    is the limit from inside the cell — equal to the value for m ≥ 2, where φ and ψ are
+//!    continuous, and the cell's own constant for Haar — so a ray that merely *snaps* onto the
+//!    upper or right edge is not lost (storing the half-open value, 0 there, made the table's
+//!    worst-case error independent of n; see `notes/errata.md`). `(a, b) = (c, d)` stores 0. A
+//!    traversal visits a ray lying exactly on a cell edge in one cell only, so nothing is
+//!    counted twice.
 //! 4. **Units.** Arc length in cell units (a cell side is 1), for a unit coefficient: a shader
 //!    multiplies the texel by the coefficient and by the level's cell size in world units.
 //! 5. **Snapping.** An entry or exit point with cell-local coordinates `(u, v) ∈ [0, 1]²` uses
@@ -72,7 +77,7 @@ pub mod exact;
 pub mod table;
 
 pub use exact::{
-    check_segment, integral_of_pieces, pieces_into, segment_integral, segment_integral_bound,
-    segment_pieces, Factor, Piece, Product,
+    check_segment, closed_cell_integral, closed_cell_pieces_into, integral_of_pieces, pieces_into,
+    segment_integral, segment_integral_bound, segment_pieces, Factor, Piece, Product,
 };
 pub use table::{sample_position, snap, snapped_value, table_error, Patch, PatchTable, TableError};

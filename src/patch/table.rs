@@ -2,7 +2,7 @@
 //! shader performs (8.3.3, eq. 8.17–8.18). The layout is a contract, stated in the module docs
 //! of [`crate::patch`]; this file implements it.
 
-use super::exact::{check_segment, integral_of_pieces, pieces_into, Factor, Product};
+use super::exact::{check_segment, closed_cell_pieces_into, integral_of_pieces, Factor, Product};
 use crate::bspline::BSpline;
 use crate::error::{Error, Result};
 use glam::DVec2;
@@ -311,8 +311,9 @@ fn patch_of_block(s1: usize, bx: usize, by: usize) -> Patch {
     }
 }
 
-/// The exact (f64) integral of `patch` between samples `(a, b)` and `(c, d)`, restricted to the
-/// patch's cell: the value the table stores before rounding to f32.
+/// The exact (f64) integral of `patch` between samples `(a, b)` and `(c, d)` on the patch's
+/// closed cell ([`super::closed_cell_integral`]): the value the table stores before rounding
+/// to f32.
 fn sample_integral(
     bs: &BSpline,
     patch: Patch,
@@ -327,12 +328,12 @@ fn sample_integral(
     let p0 = DVec2::new(i + sample_position(n, a), j + sample_position(n, b));
     let p1 = DVec2::new(i + sample_position(n, c), j + sample_position(n, d));
     pieces.clear();
-    pieces_into(
+    closed_cell_pieces_into(
         bs,
         patch.product,
         p0,
         p1,
-        Some((patch.i as i64, patch.j as i64)),
+        (patch.i as i64, patch.j as i64),
         pieces,
     );
     integral_of_pieces(p0, p1, pieces)
