@@ -1,0 +1,344 @@
+//! Occlusion propagation (12.3.4, eq. 12.8–12.9, Algorithms 11–12): the optical depth τ(X, S)
+//! from a light S to every cell X of the occlusion propagation volume (OPV).
+//!
+//! Every method gathers, at cell X with centre x, from the six face neighbours N = X − dᵢ, with
+//! weights Wᵢ = max(⟨x − S, dᵢ⟩, 0) (eq. 12.9 without its factor (1 − K_t(X)), which cancels in
+//! the normalised ratio of 12.8). Directions are taken in the fixed order +x, −x, +y, −y, +z,
+//! −z, so every implementation performs the same floating-point operations in the same order.
+//!
+//! Methods ([`Method`]):
+//! - **as stated, literal**: Algorithm 12 as written. A cell is computed once, when first reached
+//!   (some positive-weight neighbour already visited), from *all* positive-weight neighbours;
+//!   an unreached neighbour reads 0 but keeps its weight (a neighbour outside the grid is read
+//!   through clamp-to-edge, i.e. the unvisited cell itself: 0, weight kept);
+//! - **as stated, flag-aware**: only neighbours visited at an earlier wavefront step contribute
+//!   (value and weight);
+//!   both: τ(X) = K(X)·h + Σ Wᵢ τ(Nᵢ)/Σ Wᵢ, the light's cell starting at K(L)·h. Algorithm 12
+//!   reads the neighbours' *densities* and adds K(X) without a length; brume reads their optical
+//!   depths and multiplies by the cell length, the evident intent (notes/errata.md). In a
+//!   homogeneous medium this gives (Manhattan distance + 1)·K·h;
+//! - **corrected** (beyond the thesis, same cost): flag-aware gathering, the step length taken
+//!   as |x − S| − Σ Wᵢ|nᵢ − S|/Σ Wᵢ and the light's cell starting at K(L)·|c_L − S|; exact
+//!   (to rounding) in a homogeneous medium.
+//!
+//! Cell length h: for cubic cells the common length; for non-cubic cells the mean of the axis
+//! lengths weighted by the gather weights (Σ Wᵢ h_{axis(i)}/Σ Wᵢ; the light's cell takes the
+//! mean of the three).
+//!
+//! Every cell is first reached at the step equal to its Manhattan distance from the light's
+//! cell (a positive-weight neighbour one step closer always exists), so the ping-pong passes of
+//! Algorithm 11 ([`propagate_pingpong`]) and a single sweep in order of Manhattan distance
+//! ([`propagate`]) compute the same values, bit for bit (tests).
+
+use crate::error::{Error, Result};
+use crate::grid::Grid3;
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// Propagation method.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Algorithm 12 as written (unreached neighbours read 0, keep their weight).
+    Literal,
+    /// As stated, gathering only from neighbours reached at an earlier step.
+    FlagAware,
+    /// Flag-aware with the corrected step length: exact in a homogeneous medium.
+    Corrected,
+}
+
+/// The EV read at the OPV's cells when the resolutions differ (12.3.6): each OPV cell takes the
+/// value of the EV cell containing its centre (a nearest-texel fetch at the OPV texel centre).
+/// Identical resolutions return the EV unchanged.
+pub fn extinction_at(ev: &Grid3<f64>, dims: [usize; 3]) -> Grid3<f64> {
+    if dims == ev.dims {
+        return ev.clone();
+    }
+    let mut g = Grid3::filled(dims, ev.min, ev.max, 0.0);
+    let [_, ny, nz] = dims;
+    g.data = (0..g.data.len())
+        .map(|f| {
+            let c = g.cell_center(f / (ny * nz), (f / nz) % ny, f % nz);
+            match ev.cell_of(c) {
+                Some([i, j, k]) => ev.data[ev.index(i, j, k)],
+                None => 0.0,
+            }
+        })
+        .collect();
+    g
+}
+
+/// The light's cell, or a refusal saying why propagation cannot start.
+pub fn light_cell(k: &Grid3<f64>, light: DVec3) -> Result<[usize; 3]> {
+    k.cell_of(light).ok_or_else(|| {
+        Error::Unsupported(format!(
+            "light at {light} is outside the occlusion volume [{}, {}): propagation starts from \
+             the light's cell (Algorithm 11); use the exact methods (dda, exact) for lights \
+             outside the box",
+            k.min, k.max
+        ))
+    })
+}
+
+struct Ctx<'a> {
+    k: &'a Grid3<f64>,
+    s: DVec3,
+    h: DVec3,
+    cubic: bool,
+    method: Method,
+}
+
+const DIRS: [(usize, i64); 6] = [(0, 1), (0, -1), (1, 1), (1, -1), (2, 1), (2, -1)];
+
+impl Ctx<'_> {
+    fn new(k: &Grid3<f64>, s: DVec3, method: Method) -> Ctx<'_> {
+        let h = k.cell_size();
+        Ctx {
+            k,
+            s,
+            h,
+            cubic: h.x == h.y && h.y == h.z,
+            method,
+        }
+    }
+
+    fn start(&self, c: [usize; 3]) -> f64 {
+        let kk = self.k.data[self.k.index(c[0], c[1], c[2])];
+        match self.method {
+            Method::Corrected => kk * (self.k.cell_center(c[0], c[1], c[2]) - self.s).length(),
+            _ => {
+                let h = if self.cubic {
+                    self.h.x
+                } else {
+                    (self.h.x + self.h.y + self.h.z) / 3.0
+                };
+                kk * h
+            }
+        }
+    }
+
+    /// The gather of eq. 12.8 at cell `c`. `visited(n)` says whether neighbour `n` has been
+    /// reached before this step; `tau(n)` reads its current value (0 if unreached).
+    #[inline]
+    fn gather(
+        &self,
+        c: [usize; 3],
+        visited: impl Fn([usize; 3]) -> bool,
+        tau: impl Fn([usize; 3]) -> f64,
+    ) -> f64 {
+        let x = self.k.cell_center(c[0], c[1], c[2]);
+        let sx = x - self.s;
+        let (mut wsum, mut tsum, mut hsum, mut dsum) = (0.0, 0.0, 0.0, 0.0);
+        for &(a, sign) in &DIRS {
+            // incoming direction dᵢ = sign·e_a; neighbour at X − dᵢ
+            let w = (sign as f64 * sx[a]).max(0.0);
+            if !(w > 0.0) {
+                continue;
+            }
+            let ni = c[a] as i64 - sign;
+            let inside = ni >= 0 && (ni as usize) < self.k.dims[a];
+            let mut n = c;
+            if inside {
+                n[a] = ni as usize;
+            }
+            let seen = inside && visited(n);
+            if !seen && self.method != Method::Literal {
+                continue;
+            }
+            wsum += w;
+            if seen {
+                tsum += w * tau(n);
+            }
+            match self.method {
+                Method::Corrected => {
+                    let nx = self.k.cell_center(n[0], n[1], n[2]);
+                    dsum += w * (nx - self.s).length();
+                }
+                _ => {
+                    if !self.cubic {
+                        hsum += w * self.h[a];
+                    }
+                }
+            }
+        }
+        let kk = self.k.data[self.k.index(c[0], c[1], c[2])];
+        let step = match self.method {
+            Method::Corrected => sx.length() - dsum / wsum,
+            _ => {
+                if self.cubic {
+                    self.h.x
+                } else {
+                    hsum / wsum
+                }
+            }
+        };
+        kk * step + tsum / wsum
+    }
+
+    /// Whether cell `c` has a positive-weight neighbour inside the grid for which `visited`.
+    #[inline]
+    fn reached(&self, c: [usize; 3], visited: impl Fn([usize; 3]) -> bool) -> bool {
+        let x = self.k.cell_center(c[0], c[1], c[2]);
+        let sx = x - self.s;
+        for &(a, sign) in &DIRS {
+            let w = (sign as f64 * sx[a]).max(0.0);
+            if !(w > 0.0) {
+                continue;
+            }
+            let ni = c[a] as i64 - sign;
+            if ni >= 0 && (ni as usize) < self.k.dims[a] {
+                let mut n = c;
+                n[a] = ni as usize;
+                if visited(n) {
+                    return true;
+                }
+            }
+        }
+        false
+    }
+}
+
+fn manhattan(a: [usize; 3], b: [usize; 3]) -> usize {
+    (0..3).map(|i| a[i].abs_diff(b[i])).sum()
+}
+
+/// τ(X, S) for every cell of `k` (the extinction at the OPV's resolution, see
+/// [`extinction_at`]) by a single sweep in order of Manhattan distance from the light's cell:
+/// O(cells), sequential within a light (so trivially thread-independent).
+///
+/// Equal bit for bit to [`propagate_pingpong`] with the same method. Error against the exact
+/// τ: the corrected method is exact to ~(Manhattan distance)·4ε relative in a homogeneous
+/// medium; the as-stated methods overestimate by up to √3 far from the light along body
+/// diagonals (tabulated in notes/benchmarks.md by `smoke_propagation` tests).
+pub fn propagate(k: &Grid3<f64>, light: DVec3, method: Method) -> Result<Grid3<f64>> {
+    let l = light_cell(k, light)?;
+    let ctx = Ctx::new(k, light, method);
+    let [nx, ny, nz] = k.dims;
+    let mut tau = Grid3::filled(k.dims, k.min, k.max, 0.0);
+    tau.data[k.index(l[0], l[1], l[2])] = ctx.start(l);
+    let dmax = [0, nx - 1]
+        .iter()
+        .flat_map(|&i| [0, ny - 1].map(move |j| (i, j)))
+        .flat_map(|(i, j)| [0, nz - 1].map(move |kk| manhattan([i, j, kk], l)))
+        .max()
+        .unwrap_or(0);
+    for d in 1..=dmax {
+        let ilo = l[0].saturating_sub(d);
+        let ihi = (l[0] + d).min(nx - 1);
+        for i in ilo..=ihi {
+            let di = i.abs_diff(l[0]);
+            let r = d - di;
+            let jlo = l[1].saturating_sub(r);
+            let jhi = (l[1] + r).min(ny - 1);
+            for j in jlo..=jhi {
+                let rem = r - j.abs_diff(l[1]);
+                let ks: [Option<usize>; 2] = if rem == 0 {
+                    [Some(l[2]), None]
+                } else {
+                    [
+                        l[2].checked_sub(rem),
+                        if l[2] + rem < nz {
+                            Some(l[2] + rem)
+                        } else {
+                            None
+                        },
+                    ]
+                };
+                for kk in ks.into_iter().flatten() {
+                    let c = [i, j, kk];
+                    let data = &tau.data;
+                    let v = ctx.gather(
+                        c,
+                        |n| manhattan(n, l) < d,
+                        |n| data[k.index(n[0], n[1], n[2])],
+                    );
+                    tau.data[k.index(i, j, kk)] = v;
+                }
+            }
+        }
+    }
+    Ok(tau)
+}
+
+/// [`propagate`] for several lights, the lights in parallel (each light's sweep sequential),
+/// results in light order.
+pub fn propagate_all(k: &Grid3<f64>, lights: &[DVec3], method: Method) -> Result<Vec<Grid3<f64>>> {
+    for &l in lights {
+        light_cell(k, l)?;
+    }
+    lights
+        .par_iter()
+        .map(|&l| propagate(k, l, method))
+        .collect()
+}
+
+/// Algorithm 11 run as a GPU runs it: ping-pong passes over *every* cell, with per-light
+/// visited flags, until a pass reaches no new cell. `method` is [`Method::Literal`],
+/// [`Method::FlagAware`] or [`Method::Corrected`]. Returns the volume and the number of passes
+/// (the largest Manhattan distance from the light's cell). Cost O(cells × passes); each pass is
+/// parallel over x-slabs (disjoint outputs, so thread-independent).
+pub fn propagate_pingpong(
+    k: &Grid3<f64>,
+    light: DVec3,
+    method: Method,
+) -> Result<(Grid3<f64>, usize)> {
+    let l = light_cell(k, light)?;
+    let ctx = Ctx::new(k, light, method);
+    let [_, ny, nz] = k.dims;
+    let n = k.data.len();
+    let mut read = vec![0.0; n];
+    let mut read_flag = vec![false; n];
+    let li = k.index(l[0], l[1], l[2]);
+    read[li] = ctx.start(l);
+    read_flag[li] = true;
+    let mut write = vec![0.0; n];
+    let mut write_flag = vec![false; n];
+    let mut passes = 0;
+    loop {
+        let changed: usize = write
+            .par_chunks_mut(ny * nz)
+            .zip(write_flag.par_chunks_mut(ny * nz))
+            .enumerate()
+            .map(|(i, (wv, wf))| {
+                let mut changed = 0;
+                for j in 0..ny {
+                    for kk in 0..nz {
+                        let f = k.index(i, j, kk);
+                        let o = j * nz + kk;
+                        if read_flag[f] {
+                            wv[o] = read[f];
+                            wf[o] = true;
+                            continue;
+                        }
+                        let c = [i, j, kk];
+                        let vis = |m: [usize; 3]| read_flag[k.index(m[0], m[1], m[2])];
+                        if ctx.reached(c, vis) {
+                            wv[o] = ctx.gather(c, vis, |m| read[k.index(m[0], m[1], m[2])]);
+                            wf[o] = true;
+                            changed += 1;
+                        } else {
+                            wv[o] = 0.0;
+                            wf[o] = false;
+                        }
+                    }
+                }
+                changed
+            })
+            .sum();
+        std::mem::swap(&mut read, &mut write);
+        std::mem::swap(&mut read_flag, &mut write_flag);
+        if changed == 0 {
+            break;
+        }
+        passes += 1;
+    }
+    let mut g = Grid3::filled(k.dims, k.min, k.max, 0.0);
+    g.data = read;
+    Ok((g, passes))
+}
+
+/// The OPV value at the cell containing `p` (the `opv` read of `smoke optical-depth`), or
+/// `None` outside the box.
+pub fn read_cell(opv: &Grid3<f64>, p: DVec3) -> Option<f64> {
+    opv.cell_of(p).map(|[i, j, k]| opv.data[opv.index(i, j, k)])
+}
