@@ -64,7 +64,7 @@ impl Rbf {
         self.density
             * libm::exp(-(a * a) * d2)
             * (SQRT_PI / (2.0 * a))
-            * erf_diff(-a * tc, a * (len - tc))
+            * erf_diff_w(-a * tc, a * len)
     }
 
     /// The mean of ρᵢ over the axis-aligned box `[lo, hi]` (a product of three erf differences),
@@ -77,8 +77,7 @@ impl Rbf {
             let w = hi[k] - lo[k];
             if w > 0.0 {
                 let x0 = a * (lo[k] - self.center[k]);
-                let x1 = a * (hi[k] - self.center[k]);
-                m *= erf_diff(x0, x1) * (SQRT_PI / (2.0 * a * w));
+                m *= erf_diff_w(x0, a * w) * (SQRT_PI / (2.0 * a * w));
             } else {
                 let d = lo[k] - self.center[k];
                 m *= libm::exp(-(a * a) * d * d);
@@ -110,17 +109,24 @@ const GL8: [(f64, f64); 4] = [
 /// Relative error ≤ ~4 ulp for short intervals; elsewhere ≤ ~4 ulp of max(erfc) over the
 /// difference, ≤ 1e-15 relative unless the interval is short *and* far in the tail.
 pub fn erf_diff(x: f64, y: f64) -> f64 {
-    if x == y {
+    erf_diff_w(x, y - x)
+}
+
+/// erf(x + w) − erf(x), with the interval's width `w` given exactly (so a short interval far
+/// from 0 keeps its relative precision); see [`erf_diff`] for the branches and the bound.
+pub fn erf_diff_w(x: f64, w: f64) -> f64 {
+    if w == 0.0 {
         return 0.0;
     }
-    if x.is_finite() && y.is_finite() && (y - x).abs() * (1.0 + 2.0 * x.abs().max(y.abs())) <= 1.0 {
-        let m = 0.5 * (x + y);
-        let r = 0.5 * (y - x);
+    let y = x + w;
+    if x.is_finite() && y.is_finite() && w.abs() * (1.0 + 2.0 * x.abs().max(y.abs())) <= 1.0 {
+        let m = x + 0.5 * w;
+        let r = 0.5 * w;
         let mut s = 0.0;
-        for &(n, w) in &GL8 {
-            let a = m - r * n;
-            let b = m + r * n;
-            s += w * (libm::exp(-a * a) + libm::exp(-b * b));
+        for &(node, weight) in &GL8 {
+            let a = m - r * node;
+            let b = m + r * node;
+            s += weight * (libm::exp(-a * a) + libm::exp(-b * b));
         }
         return s * r * (2.0 / SQRT_PI);
     }
