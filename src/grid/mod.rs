@@ -5,6 +5,8 @@
 //! `h`, cell `i` spans the half-open interval `[min + i·h, min + (i+1)·h)` — a point on a face
 //! belongs to the cell on its + side — and its centre is `min + (i + ½)·h`.
 
+pub mod dda2;
+
 /// A dense row-major 2D grid: `data[i * cols + j]` is row `i`, column `j`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Grid2<T> {

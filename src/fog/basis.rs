@@ -1,0 +1,112 @@
+//! One-dimensional factors of the fog's 2D basis functions (φ or ψ of order m) as polynomial
+//! pieces on their knot intervals, in the form the fog integrators consume.
+//!
+//! A [`Factor`] of support `[0, L)` with `per_unit` knot intervals per unit (1 for φ = N_m,
+//! 2 for ψ_m) holds `L·per_unit` pieces; piece `p` covers `[p/per_unit, (p+1)/per_unit)` and is
+//! stored as a polynomial in the interval's own local variable `a ∈ [0, 1)` (so its monomial
+//! coefficients are O(1) and composition with a ray segment is well conditioned).
+
+use crate::error::{Error, Result};
+
+/// Largest B-spline order the fog integrators accept (ρ^XZ then has degree 2(m−1) ≤ 14 along a
+/// segment, the core's limit).
+pub const MAX_ORDER: usize = 8;
+
+/// A 1D factor (φ or ψ) as polynomial pieces on its knot intervals.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Factor {
+    /// Knot intervals per unit length: 1 (φ) or 2 (ψ).
+    pub per_unit: usize,
+    /// Piece `p`: coefficients (ascending powers) in the local variable of knot interval `p`.
+    pub pieces: Vec<Vec<f64>>,
+}
+
+impl Factor {
+    /// Support length in units.
+    pub fn support(&self) -> usize {
+        self.pieces.len() / self.per_unit
+    }
+
+    /// Value at `x` (function units), half-open knot intervals; 0 outside the support.
+    pub fn eval(&self, x: f64) -> f64 {
+        let s = x * self.per_unit as f64;
+        let k = s.floor();
+        if !(k >= 0.0) || k >= self.pieces.len() as f64 {
+            return 0.0;
+        }
+        super::expint::horner(&self.pieces[k as usize], s - k)
+    }
+
+    /// The scaling function φ = N_m (cardinal B-spline of order m, support [0, m)), pieces per
+    /// unit interval, built by the Cox–de Boor recursion on the pieces
+    /// N_m(x) = (x·N_{m−1}(x) + (m − x)·N_{m−1}(x − 1)) / (m − 1).
+    pub fn phi(m: usize) -> Result<Factor> {
+        check_order(m)?;
+        // pieces[k] as polynomials in a = x − k
+        let mut pieces: Vec<Vec<f64>> = vec![vec![1.0]];
+        for order in 2..=m {
+            let prev = pieces;
+            let mut next = vec![vec![0.0; order]; order];
+            let inv = 1.0 / (order - 1) as f64;
+            for (k, out) in next.iter_mut().enumerate() {
+                // (a + k)·prev[k](a)
+                if k < prev.len() {
+                    for (i, &c) in prev[k].iter().enumerate() {
+                        out[i] += c * k as f64 * inv;
+                        out[i + 1] += c * inv;
+                    }
+                }
+                // (order − k − a)·prev[k−1](a)
+                if k >= 1 && k - 1 < prev.len() {
+                    for (i, &c) in prev[k - 1].iter().enumerate() {
+                        out[i] += c * (order - k) as f64 * inv;
+                        out[i + 1] -= c * inv;
+                    }
+                }
+            }
+            pieces = next;
+        }
+        Ok(Factor {
+            per_unit: 1,
+            pieces,
+        })
+    }
+}
+
+/// Validates a B-spline order for the fog integrators.
+pub fn check_order(m: usize) -> Result<()> {
+    if m == 0 || m > MAX_ORDER {
+        return Err(Error::param(
+            "basis",
+            format!("a B-spline order in 1..={MAX_ORDER} (1 = Haar, 2 = linear, 3 = quadratic)"),
+            m,
+        ));
+    }
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linear_and_quadratic_pieces_match_closed_forms() {
+        let l = Factor::phi(2).unwrap();
+        assert_eq!(l.eval(0.5), 0.5);
+        assert_eq!(l.eval(1.0), 1.0);
+        assert_eq!(l.eval(1.5), 0.5);
+        assert_eq!(l.eval(2.0), 0.0);
+        let q = Factor::phi(3).unwrap();
+        // N_3(x) = x²/2 on [0,1), (−2x² + 6x − 3)/2 on [1,2), (3 − x)²/2 on [2,3)
+        for &x in &[0.3, 1.2, 1.5, 2.7] {
+            let e: f64 = if x < 1.0 {
+                x * x / 2.0
+            } else if x < 2.0 {
+                (-2.0 * x * x + 6.0 * x - 3.0) / 2.0
+            } else {
+                (3.0 - x) * (3.0 - x) / 2.0
+            };
+            assert!((q.eval(x) - e).abs() < 1e-15);
+        }
+    }
+}

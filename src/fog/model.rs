@@ -1,0 +1,329 @@
+//! The fog model of thesis 8.2: ρ(x) = ρ^XZ(x, z) · ρ^Y(y) (eq. 8.7), with
+//! ρ^Y = γ^{|fog_y − y|} (eq. 8.8), γ ∈ (0, 1] (γ = 1: no vertical falloff, handled exactly),
+//! and ρ^XZ a sum of 2D layers Σ C·f_x·f_z (eq. 8.12–8.13; the fogmap's own spline
+//! S = Σ C·φφ is the one-layer case).
+//!
+//! Coordinates (a contract, from the issue): the fog lives in world x (horizontal, columns) and
+//! z (horizontal, rows); coefficient `C[i][j]` of a layer of cell size `h_l` whose index offsets
+//! are `(off_x, off_z)` multiplies `f_x((x − x0)/h_l − j − off_x) · f_z((z − z0)/h_l − i − off_z)`.
+//! Axis 0 of every coefficient array is world z, axis 1 world x. All computations are done in
+//! fog-local coordinates (world minus `origin`).
+
+use super::basis::Factor;
+use crate::error::{Error, Result};
+
+/// Boundary handling of a layer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Boundary {
+    /// No density outside the coefficients' supports.
+    Zero,
+    /// The fog is one period `[x0, x0 + n_x·h) × [z0, z0 + n_z·h)` of the periodic spline and
+    /// zero outside that box.
+    Periodic,
+}
+
+/// One layer of ρ^XZ: a grid of coefficients times a tensor-product basis function.
+#[derive(Clone, Debug)]
+pub struct Layer {
+    /// Human-readable name (`approx`, `detail_0_phi_psi`, `spline`, ...).
+    pub name: String,
+    /// Pyramid level (0 coarsest); used by culling (eq. 8.19).
+    pub level: usize,
+    /// World cell size of this level.
+    pub h: f64,
+    /// Coefficient rows (world z) and columns (world x).
+    pub rows: usize,
+    pub cols: usize,
+    /// Row-major coefficients `C[i][j]` (`i` along z, `j` along x).
+    pub coefs: Vec<f64>,
+    /// Index offsets along x and z, in level cells (zero mode).
+    pub off: [i64; 2],
+    /// Factor along x (the first factor of φψ & co.) and along z.
+    pub fx: Factor,
+    pub fz: Factor,
+    pub boundary: Boundary,
+}
+
+impl Layer {
+    /// The grid of polynomial pieces of this layer in fog-local world coordinates (axis 0 = x,
+    /// axis 1 = z): in zero mode the union of the supports, in periodic mode the period box.
+    pub fn piece_grid(&self) -> crate::grid::dda2::CellGrid2 {
+        let (px, pz) = (self.fx.per_unit, self.fz.per_unit);
+        match self.boundary {
+            Boundary::Periodic => crate::grid::dda2::CellGrid2 {
+                min: [0.0, 0.0],
+                cell: [self.h / px as f64, self.h / pz as f64],
+                dims: [self.cols * px, self.rows * pz],
+            },
+            Boundary::Zero => crate::grid::dda2::CellGrid2 {
+                min: [self.off[0] as f64 * self.h, self.off[1] as f64 * self.h],
+                cell: [self.h / px as f64, self.h / pz as f64],
+                dims: [
+                    (self.cols - 1) * px + self.fx.pieces.len(),
+                    (self.rows - 1) * pz + self.fz.pieces.len(),
+                ],
+            },
+        }
+    }
+
+    /// The (coefficient index, piece index) pairs of the basis functions along one axis that are
+    /// non-zero on piece cell `cell` (index in [`Layer::piece_grid`]); `n` coefficients,
+    /// factor `f`. Calls `visit(coef_index, piece_index)`.
+    #[inline]
+    fn contributors(&self, f: &Factor, n: usize, cell: usize, mut visit: impl FnMut(usize, usize)) {
+        let pu = f.per_unit;
+        let np = f.pieces.len();
+        let mut p = cell % pu;
+        while p < np {
+            // piece p of coefficient j covers piece cell j·pu + p
+            if cell >= p {
+                let j = (cell - p) / pu;
+                match self.boundary {
+                    Boundary::Zero => {
+                        if j < n {
+                            visit(j, p);
+                        }
+                    }
+                    Boundary::Periodic => visit(j % n, p),
+                }
+            } else if self.boundary == Boundary::Periodic {
+                // j negative: wrap
+                let back = (p - cell).div_ceil(pu);
+                let j = (n - back % n) % n;
+                visit(j, p);
+            }
+            p += pu;
+        }
+    }
+
+    /// ρ^XZ of this layer on piece cell `(cx, cz)` along the segment from local position
+    /// `(ax0, az0)` to `(ax1, az1)` (coordinates within the cell, nominally in [0, 1]), as a
+    /// polynomial in the segment parameter σ ∈ [0, 1]; returns its length (degree + 1).
+    pub fn segment_poly(
+        &self,
+        cell: [usize; 2],
+        a0: [f64; 2],
+        a1: [f64; 2],
+        out: &mut [f64; super::expint::MAX_LEN],
+    ) -> usize {
+        use super::expint::compose_affine;
+        const M: usize = super::basis::MAX_ORDER;
+        let dx = self.fx.pieces[0].len();
+        let dz = self.fz.pieces[0].len();
+        let mut xs: [[f64; M]; 2 * M] = [[0.0; M]; 2 * M];
+        let mut xi: [usize; 2 * M] = [0; 2 * M];
+        let mut nx = 0;
+        self.contributors(&self.fx, self.cols, cell[0], |j, p| {
+            compose_affine(&self.fx.pieces[p], a0[0], a1[0] - a0[0], &mut xs[nx][..dx]);
+            xi[nx] = j;
+            nx += 1;
+        });
+        let len = dx + dz - 1;
+        for o in out.iter_mut().take(len) {
+            *o = 0.0;
+        }
+        if nx == 0 {
+            return len;
+        }
+        let mut zp = [0.0; M];
+        self.contributors(&self.fz, self.rows, cell[1], |i, p| {
+            compose_affine(&self.fz.pieces[p], a0[1], a1[1] - a0[1], &mut zp[..dz]);
+            // row polynomial Σ_r C[i][j_r] X_r(σ)
+            let mut row = [0.0; M];
+            let base = i * self.cols;
+            for r in 0..nx {
+                let c = self.coefs[base + xi[r]];
+                if c != 0.0 {
+                    for k in 0..dx {
+                        row[k] += c * xs[r][k];
+                    }
+                }
+            }
+            for a in 0..dz {
+                if zp[a] == 0.0 {
+                    continue;
+                }
+                for b in 0..dx {
+                    out[a + b] += zp[a] * row[b];
+                }
+            }
+        });
+        len
+    }
+
+    /// ρ^XZ of this layer at fog-local world position `(x, z)` (half-open knot intervals).
+    pub fn eval(&self, x: f64, z: f64) -> f64 {
+        let g = self.piece_grid();
+        let ux = (x - g.min[0]) / g.cell[0];
+        let uz = (z - g.min[1]) / g.cell[1];
+        let (fx, fz) = (ux.floor(), uz.floor());
+        if !(fx >= 0.0 && fz >= 0.0 && fx < g.dims[0] as f64 && fz < g.dims[1] as f64) {
+            return 0.0;
+        }
+        let (cx, cz) = (fx as usize, fz as usize);
+        let (ax, az) = (ux - fx, uz - fz);
+        let mut sum = 0.0;
+        let mut xv = [(0usize, 0.0f64); 2 * super::basis::MAX_ORDER];
+        let mut n = 0;
+        self.contributors(&self.fx, self.cols, cx, |j, p| {
+            xv[n] = (j, super::expint::horner(&self.fx.pieces[p], ax));
+            n += 1;
+        });
+        self.contributors(&self.fz, self.rows, cz, |i, p| {
+            let vz = super::expint::horner(&self.fz.pieces[p], az);
+            for &(j, vx) in &xv[..n] {
+                sum += self.coefs[i * self.cols + j] * vx * vz;
+            }
+        });
+        sum
+    }
+}
+
+/// The vertical factor ρ^Y = γ^{|fog_y − y|} = e^{−λ|fog_y − y|}, λ = −ln γ ≥ 0.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Vertical {
+    pub gamma: f64,
+    /// λ = −ln γ (0 for γ = 1).
+    pub lambda: f64,
+    pub fog_y: f64,
+}
+
+impl Vertical {
+    /// Validates γ ∈ (0, 1] and a finite `fog_y`.
+    pub fn new(gamma: f64, fog_y: f64) -> Result<Vertical> {
+        if !(gamma > 0.0 && gamma <= 1.0) {
+            return Err(Error::param("fog.gamma", "a number in (0, 1]", gamma));
+        }
+        if !fog_y.is_finite() {
+            return Err(Error::param("fog.fog_y", "a finite number", fog_y));
+        }
+        Ok(Vertical {
+            gamma,
+            lambda: -libm::log(gamma),
+            fog_y,
+        })
+    }
+
+    /// ρ^Y at altitude `y`.
+    #[inline]
+    pub fn eval(&self, y: f64) -> f64 {
+        if self.lambda == 0.0 {
+            1.0
+        } else {
+            libm::exp(-self.lambda * (y - self.fog_y).abs())
+        }
+    }
+}
+
+/// A validated fog: its vertical factor and ρ^XZ in two forms, the fogmap's own spline
+/// (what `exact` integrates) and the stored pyramid layers (what the layered integrators and
+/// `exact-layers` integrate; equal to `[spline]` when `levels = 0`).
+#[derive(Clone, Debug)]
+pub struct FogModel {
+    /// B-spline order m (1 Haar, 2 linear, 3 quadratic).
+    pub order: usize,
+    pub boundary: Boundary,
+    /// World (x0, z0) of the fog's index origin.
+    pub origin: [f64; 2],
+    /// Finest cell size h.
+    pub cell_size: f64,
+    pub vertical: Vertical,
+    /// S = Σ C·φφ at cell size h: the fog as designed.
+    pub spline: Layer,
+    /// The pyramid's layers (coarsest first).
+    pub layers: Vec<Layer>,
+    /// Number of decomposition levels.
+    pub levels: usize,
+}
+
+impl FogModel {
+    /// A one-level fog from a fogmap (`rows` along z, `cols` along x, row-major).
+    #[allow(clippy::too_many_arguments)]
+    pub fn from_fogmap(
+        fogmap: &[f64],
+        rows: usize,
+        cols: usize,
+        order: usize,
+        boundary: Boundary,
+        origin: [f64; 2],
+        cell_size: f64,
+        vertical: Vertical,
+    ) -> Result<FogModel> {
+        if rows == 0 || cols == 0 || rows * cols != fogmap.len() {
+            return Err(Error::Shape {
+                what: "fogmap".into(),
+                got: vec![rows, cols],
+                expected: format!("a non-empty 2D map of {} values", fogmap.len()),
+            });
+        }
+        if !(cell_size > 0.0 && cell_size.is_finite()) {
+            return Err(Error::param(
+                "fog.cell_size",
+                "a positive finite length",
+                cell_size,
+            ));
+        }
+        if !(origin[0].is_finite() && origin[1].is_finite()) {
+            return Err(Error::param(
+                "fog.origin",
+                "two finite numbers [x0, z0]",
+                format!("{origin:?}"),
+            ));
+        }
+        crate::io::check_finite("fogmap", &[rows, cols], fogmap)?;
+        let phi = Factor::phi(order)?;
+        let spline = Layer {
+            name: "spline".into(),
+            level: 0,
+            h: cell_size,
+            rows,
+            cols,
+            coefs: fogmap.to_vec(),
+            off: [0, 0],
+            fx: phi.clone(),
+            fz: phi,
+            boundary,
+        };
+        Ok(FogModel {
+            order,
+            boundary,
+            origin,
+            cell_size,
+            vertical,
+            layers: vec![spline.clone()],
+            spline,
+            levels: 0,
+        })
+    }
+
+    /// ρ^XZ of the fogmap's spline at world (x, z).
+    pub fn density_xz(&self, x: f64, z: f64) -> f64 {
+        self.spline.eval(x - self.origin[0], z - self.origin[1])
+    }
+
+    /// ρ of the fogmap's spline at a world point.
+    pub fn density(&self, p: glam::DVec3) -> f64 {
+        self.density_xz(p.x, p.z) * self.vertical.eval(p.y)
+    }
+
+    /// Σ of all stored layers' ρ^XZ at world (x, z).
+    pub fn layers_density_xz(&self, x: f64, z: f64) -> f64 {
+        let (lx, lz) = (x - self.origin[0], z - self.origin[1]);
+        self.layers.iter().map(|l| l.eval(lx, lz)).sum()
+    }
+
+    /// The fog's horizontal bounding box `[xmin, xmax] × [zmin, zmax]` in world coordinates (the
+    /// union of the layers' piece grids).
+    pub fn bbox_xz(&self) -> [[f64; 2]; 2] {
+        let mut b = [[f64::INFINITY, f64::NEG_INFINITY]; 2];
+        for l in self.layers.iter().chain(std::iter::once(&self.spline)) {
+            let g = l.piece_grid();
+            for a in 0..2 {
+                b[a][0] = b[a][0].min(g.min[a] + self.origin[a]);
+                b[a][1] = b[a][1].max(g.max(a) + self.origin[a]);
+            }
+        }
+        b
+    }
+}

@@ -1,0 +1,258 @@
+//! 2D digital differential analyser: the cells of a regular 2D grid crossed by a ray, in order,
+//! with the ray parameter at which the ray enters and leaves each (thesis 8.3.3, "we move cell by
+//! cell").
+//!
+//! Conventions (a contract, shared with [`super`]): the grid has `dims = [n0, n1]` cells of size
+//! `cell = [h0, h1]` (any positive world lengths, so a coarse level's larger cells are walked
+//! as such), starting at `min`; cell `i` along an axis is the half-open interval
+//! `[min + i·h, min + (i+1)·h)`. The ray is `p + t·d` for `t ∈ [t0, t1]` (`t1` may be `+∞`);
+//! `d` need not be unit length, `t` is the caller's parameter.
+//!
+//! Every edge case is handled inside the iterator, not by its callers:
+//! - a zero direction component (`0.0` or `-0.0`) never steps along that axis, and a ray lying
+//!   on a cell face belongs to the cell on the face's + side (half-open cells); a ray on the
+//!   grid's max face is outside the grid;
+//! - a ray through a cell corner steps both axes at once (the diagonal neighbours it only touches
+//!   are skipped; they would contribute zero length);
+//! - a ray starting outside is clipped to the grid's box; one starting on the boundary begins in
+//!   the boundary cell; a zero-length or empty range yields nothing; `t1 = ∞` ends where the
+//!   ray leaves the grid;
+//! - crossing times are recomputed from the cell index at each step (never accumulated), so no
+//!   drift builds up over long rays, and the reported intervals are non-decreasing and tile
+//!   `[t_enter, t_exit]` exactly (each interval starts where the previous one ended);
+//! - the loop is bounded by `n0 + n1 + 1` steps, the most cells a straight line can cross.
+//!
+//! Precision: a crossing time carries an absolute error of about `ε·(|p| + |t·d|)/|d|` (the
+//! crossing positions are computed in the grid's coordinates, so keep `p` near the grid: shift
+//! it to the grid's frame before calling for rays starting far away).
+
+/// A regular 2D grid of cells placed in the world.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CellGrid2 {
+    /// World coordinates of the grid's min corner.
+    pub min: [f64; 2],
+    /// Cell lengths along the two axes (positive, finite).
+    pub cell: [f64; 2],
+    /// Number of cells along the two axes.
+    pub dims: [usize; 2],
+}
+
+impl CellGrid2 {
+    /// World coordinate of the max face along axis `a`.
+    #[inline]
+    pub fn max(&self, a: usize) -> f64 {
+        self.min[a] + self.dims[a] as f64 * self.cell[a]
+    }
+
+    /// The parameter interval `[t_enter, t_exit]` of `p + t·d`, `t ∈ [t0, t1]`, inside the grid's
+    /// half-open box, and the axis (if any) whose slab fixed `t_enter`; `None` if empty or of zero
+    /// length.
+    pub fn clip(
+        &self,
+        p: [f64; 2],
+        d: [f64; 2],
+        t0: f64,
+        t1: f64,
+    ) -> Option<(f64, f64, Option<usize>)> {
+        if !(t0 <= t1) || self.dims[0] == 0 || self.dims[1] == 0 {
+            return None;
+        }
+        let mut lo = t0;
+        let mut hi = t1;
+        let mut lo_axis = None;
+        for a in 0..2 {
+            let (mn, mx) = (self.min[a], self.max(a));
+            if d[a] == 0.0 {
+                // also catches -0.0: the ray never moves along this axis
+                if !(p[a] >= mn && p[a] < mx) {
+                    return None;
+                }
+                continue;
+            }
+            let (ta, tb) = ((mn - p[a]) / d[a], (mx - p[a]) / d[a]);
+            let (near, far) = if d[a] > 0.0 { (ta, tb) } else { (tb, ta) };
+            if near > lo {
+                lo = near;
+                lo_axis = Some(a);
+            }
+            if far < hi {
+                hi = far;
+            }
+        }
+        if lo < hi && lo.is_finite() {
+            Some((lo, hi, lo_axis))
+        } else {
+            None
+        }
+    }
+
+    /// The cells crossed by `p + t·d` for `t ∈ [t0, t1]`, in order.
+    pub fn traverse(&self, p: [f64; 2], d: [f64; 2], t0: f64, t1: f64) -> Dda2 {
+        Dda2::new(*self, p, d, t0, t1)
+    }
+}
+
+/// One cell crossed by the ray: its indices and the parameter interval spent in it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Dda2Step {
+    /// Cell indices along axes 0 and 1.
+    pub cell: [usize; 2],
+    /// Parameter where the ray enters the cell (the previous step's `t_exit`).
+    pub t_enter: f64,
+    /// Parameter where the ray leaves the cell (or the end of the range).
+    pub t_exit: f64,
+}
+
+/// Iterator over the cells crossed by a ray; see the module documentation.
+#[derive(Clone, Debug)]
+pub struct Dda2 {
+    grid: CellGrid2,
+    p: [f64; 2],
+    d: [f64; 2],
+    cell: [usize; 2],
+    t: f64,
+    t_end: f64,
+    steps_left: usize,
+    done: bool,
+}
+
+impl Dda2 {
+    /// Starts a traversal; see [`CellGrid2::traverse`].
+    pub fn new(grid: CellGrid2, p: [f64; 2], d: [f64; 2], t0: f64, t1: f64) -> Dda2 {
+        let mut it = Dda2 {
+            grid,
+            p,
+            d,
+            cell: [0, 0],
+            t: 0.0,
+            t_end: 0.0,
+            steps_left: grid.dims[0].saturating_add(grid.dims[1]).saturating_add(1),
+            done: true,
+        };
+        let valid = (0..2).all(|a| {
+            grid.cell[a] > 0.0
+                && grid.cell[a].is_finite()
+                && grid.min[a].is_finite()
+                && p[a].is_finite()
+                && d[a].is_finite()
+        });
+        if !valid {
+            return it;
+        }
+        let Some((lo, hi, lo_axis)) = grid.clip(p, d, t0, t1) else {
+            return it;
+        };
+        for a in 0..2 {
+            it.cell[a] = if lo_axis == Some(a) {
+                // entered through this axis' slab face: exactly the boundary cell
+                if d[a] > 0.0 {
+                    0
+                } else {
+                    grid.dims[a] - 1
+                }
+            } else {
+                let x = p[a] + d[a] * lo;
+                let u = ((x - grid.min[a]) / grid.cell[a]).floor();
+                if u >= 0.0 {
+                    (u as usize).min(grid.dims[a] - 1)
+                } else {
+                    0
+                }
+            };
+        }
+        it.t = lo;
+        it.t_end = hi;
+        it.done = false;
+        it
+    }
+
+    /// Parameter at which the ray leaves the current cell through axis `a`'s faces (∞ if it
+    /// never moves along `a`).
+    #[inline]
+    fn crossing(&self, a: usize) -> f64 {
+        let d = self.d[a];
+        if d > 0.0 {
+            let face = self.grid.min[a] + (self.cell[a] + 1) as f64 * self.grid.cell[a];
+            (face - self.p[a]) / d
+        } else if d < 0.0 {
+            let face = self.grid.min[a] + self.cell[a] as f64 * self.grid.cell[a];
+            (face - self.p[a]) / d
+        } else {
+            f64::INFINITY
+        }
+    }
+}
+
+impl Iterator for Dda2 {
+    type Item = Dda2Step;
+
+    fn next(&mut self) -> Option<Dda2Step> {
+        if self.done || self.steps_left == 0 {
+            self.done = true;
+            return None;
+        }
+        self.steps_left -= 1;
+        let tc = [self.crossing(0), self.crossing(1)];
+        let t_next = tc[0].min(tc[1]);
+        let t_exit = t_next.min(self.t_end).max(self.t);
+        let step = Dda2Step {
+            cell: self.cell,
+            t_enter: self.t,
+            t_exit,
+        };
+        if t_next >= self.t_end {
+            self.done = true;
+            return Some(step);
+        }
+        // advance every axis whose face is crossed at t_next (both at a corner)
+        for a in 0..2 {
+            if tc[a] <= t_next {
+                if self.d[a] > 0.0 {
+                    if self.cell[a] + 1 >= self.grid.dims[a] {
+                        self.done = true;
+                    } else {
+                        self.cell[a] += 1;
+                    }
+                } else if self.cell[a] == 0 {
+                    self.done = true;
+                } else {
+                    self.cell[a] -= 1;
+                }
+            }
+        }
+        self.t = t_exit;
+        Some(step)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn unit(n: usize) -> CellGrid2 {
+        CellGrid2 {
+            min: [0.0, 0.0],
+            cell: [1.0, 1.0],
+            dims: [n, n],
+        }
+    }
+
+    #[test]
+    fn diagonal_through_corners_steps_both_axes() {
+        let v: Vec<_> = unit(3)
+            .traverse([0.0, 0.0], [1.0, 1.0], 0.0, f64::INFINITY)
+            .collect();
+        let cells: Vec<_> = v.iter().map(|s| s.cell).collect();
+        assert_eq!(cells, vec![[0, 0], [1, 1], [2, 2]]);
+        assert_eq!(v[2].t_exit, 3.0);
+    }
+
+    #[test]
+    fn negative_zero_component_does_not_step() {
+        let v: Vec<_> = unit(4)
+            .traverse([0.5, 2.0], [1.0, -0.0], 0.0, 10.0)
+            .collect();
+        assert_eq!(v.len(), 4);
+        assert!(v.iter().all(|s| s.cell[1] == 2));
+    }
+}
