@@ -37,39 +37,35 @@ impl Factor {
         super::expint::horner(&self.pieces[k as usize], s - k)
     }
 
-    /// The scaling function φ = N_m (cardinal B-spline of order m, support [0, m)), pieces per
-    /// unit interval, built by the Cox–de Boor recursion on the pieces
-    /// N_m(x) = (x·N_{m−1}(x) + (m − x)·N_{m−1}(x − 1)) / (m − 1).
+    /// The scaling function φ = N_m (support [0, m)), one piece per unit interval, from
+    /// [`crate::bspline::BSpline::phi_pieces`].
     pub fn phi(m: usize) -> Result<Factor> {
         check_order(m)?;
-        // pieces[k] as polynomials in a = x − k
-        let mut pieces: Vec<Vec<f64>> = vec![vec![1.0]];
-        for order in 2..=m {
-            let prev = pieces;
-            let mut next = vec![vec![0.0; order]; order];
-            let inv = 1.0 / (order - 1) as f64;
-            for (k, out) in next.iter_mut().enumerate() {
-                // (a + k)·prev[k](a)
-                if k < prev.len() {
-                    for (i, &c) in prev[k].iter().enumerate() {
-                        out[i] += c * k as f64 * inv;
-                        out[i + 1] += c * inv;
-                    }
-                }
-                // (order − k − a)·prev[k−1](a)
-                if k >= 1 && k - 1 < prev.len() {
-                    for (i, &c) in prev[k - 1].iter().enumerate() {
-                        out[i] += c * (order - k) as f64 * inv;
-                        out[i + 1] -= c * inv;
-                    }
-                }
-            }
-            pieces = next;
-        }
-        Ok(Factor {
-            per_unit: 1,
-            pieces,
-        })
+        let b = crate::bspline::BSpline::new(m)?;
+        Ok(Factor::from_pieces(b.phi_pieces(), 1, m))
+    }
+
+    /// The wavelet ψ_m (support [0, 2m − 1)), two pieces per unit interval, from
+    /// [`crate::bspline::BSpline::psi_pieces`] (pieces in `x − s/2` re-expressed in the half
+    /// interval's own variable `a = 2·(x − s/2)`).
+    pub fn psi(m: usize) -> Result<Factor> {
+        check_order(m)?;
+        let b = crate::bspline::BSpline::new(m)?;
+        Ok(Factor::from_pieces(b.psi_pieces(), 2, m))
+    }
+
+    fn from_pieces(pp: &crate::poly::PiecewisePoly, per_unit: usize, m: usize) -> Factor {
+        let scale = 1.0 / per_unit as f64;
+        let pieces = pp
+            .pieces
+            .iter()
+            .map(|p| {
+                let mut c = p.compose_affine(0.0, scale).c;
+                c.resize(m, 0.0);
+                c
+            })
+            .collect();
+        Factor { per_unit, pieces }
     }
 }
 
@@ -107,6 +103,19 @@ mod tests {
                 (3.0 - x) * (3.0 - x) / 2.0
             };
             assert!((q.eval(x) - e).abs() < 1e-15);
+        }
+    }
+
+    /// Reference: `BSpline::psi`, which sums q_k N_m(2x − k) pointwise (no pieces).
+    #[test]
+    fn psi_pieces_match_pointwise_two_scale_sum() {
+        for m in 1..=4 {
+            let f = Factor::psi(m).unwrap();
+            let b = crate::bspline::BSpline::new(m).unwrap();
+            for i in -4..(2 * m as i32 - 1) * 40 + 4 {
+                let x = i as f64 / 40.0 + 0.0123;
+                assert!((f.eval(x) - b.psi(x)).abs() < 1e-13, "m={m} x={x}");
+            }
         }
     }
 }

@@ -3,7 +3,7 @@
 //! ```toml
 //! [fog]
 //! fogmap = "map.npy"      # .npy, grayscale PNG or single-channel EXR, relative to this file
-//! basis = "linear"        # haar | linear | quadratic | cubic, or the order m as an integer
+//! basis = "linear"        # haar | linear | quadratic | bspline:M, or the order M as an integer
 //! levels = 0              # 0 = the fogmap rendered directly (Table 8.1)
 //! boundary = "zero"       # zero | periodic
 //! origin = [0.0, 0.0]     # [x0, z0]
@@ -58,13 +58,7 @@ impl BasisDesc {
         match self {
             BasisDesc::Order(m) if *m >= 1 => Some(*m as usize),
             BasisDesc::Order(_) => None,
-            BasisDesc::Name(s) => match s.to_ascii_lowercase().as_str() {
-                "haar" | "constant" => Some(1),
-                "linear" => Some(2),
-                "quadratic" => Some(3),
-                "cubic" => Some(4),
-                _ => None,
-            },
+            BasisDesc::Name(s) => crate::bspline::BSpline::parse(s).ok().map(|b| b.order()),
         }
     }
 }
@@ -234,7 +228,7 @@ impl Scene {
             key_err(
                 path,
                 "fog.basis",
-                "haar, linear, quadratic, cubic, or an order m ≥ 1 as an integer",
+                "haar, linear, quadratic, bspline:M, or the order M as an integer",
             )
         })?;
         super::basis::check_order(order).map_err(|_| {
