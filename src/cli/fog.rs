@@ -1,10 +1,116 @@
-//! `brume fog` (being written).
+//! `brume fog`: per-ray optical depths, camera rays, rendering and step-by-step traces of the
+//! fog integrators (thesis ch. 8, 9, 11).
 
 use super::Global;
+use anyhow::Context;
+use brume::fog::{self, Integrator, IntegratorOptions, Ray, Scene};
+use brume::io::{read_npy, write_npy, Dtype};
+use std::path::{Path, PathBuf};
 
 #[derive(clap::Subcommand, Debug)]
-pub enum Command {}
+pub enum Command {
+    /// Optical depths ∫ρ ds (world units) of given rays: R is K×7 (origin xyz, direction xyz of
+    /// any non-zero length, t_max possibly inf); T holds the K values. The exact integrators
+    /// integrate the whole segment (no slab, distance or threshold culling).
+    OpticalDepth {
+        scene: PathBuf,
+        #[arg(long)]
+        rays: PathBuf,
+        #[command(flatten)]
+        integrator: IntegratorArgs,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Writes the camera's rays (one per pixel centre, row-major from the top-left, t_max at the
+    /// first surface or the G-buffer depth, inf if none) as a K×7 .npy.
+    Rays {
+        scene: PathBuf,
+        #[arg(long)]
+        out: PathBuf,
+    },
+    /// Renders the scene (EXR: linear R, G, B, optical_depth, transmittance; plus a PNG preview
+    /// beside it). With --rays, renders those rays instead as a K×1 image.
+    Render {
+        scene: PathBuf,
+        #[arg(long)]
+        rays: Option<PathBuf>,
+        #[command(flatten)]
+        integrator: IntegratorArgs,
+        #[arg(long)]
+        out: PathBuf,
+        /// PNG preview path (default: OUT with the extension .png).
+        #[arg(long)]
+        png: Option<PathBuf>,
+    },
+}
 
-pub fn run(c: Command, _g: Global) -> anyhow::Result<u8> {
-    match c {}
+/// `--integrator NAME` and its options.
+#[derive(clap::Args, Debug, Clone)]
+pub struct IntegratorArgs {
+    /// exact | exact-layers | fixed-step
+    #[arg(long, default_value = "exact")]
+    pub integrator: String,
+    /// fixed-step: step length in world units.
+    #[arg(long)]
+    pub step: Option<f64>,
+}
+
+impl IntegratorArgs {
+    fn build(&self) -> anyhow::Result<Integrator> {
+        let o = IntegratorOptions { step: self.step };
+        Ok(Integrator::parse(&self.integrator, &o)?)
+    }
+}
+
+fn load(scene: &Path) -> anyhow::Result<Scene> {
+    Scene::load(scene).with_context(|| format!("loading scene {}", scene.display()))
+}
+
+fn read_rays(path: &Path) -> anyhow::Result<Vec<Ray>> {
+    let a = read_npy(path)?;
+    Ray::from_rows(&a.shape, &a.data)
+        .with_context(|| format!("reading rays from {}", path.display()))
+}
+
+pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
+    match c {
+        Command::OpticalDepth {
+            scene,
+            rays,
+            integrator,
+            out,
+        } => {
+            let s = load(&scene)?;
+            let rays = read_rays(&rays)?;
+            let integ = integrator.build()?;
+            let pb = super::progress::spinner(g, "optical depths");
+            let tau = fog::optical_depth(&s, &rays, &integ)?;
+            pb.finish_and_clear();
+            write_npy(&out, &[tau.len()], &tau, Dtype::F64)?;
+        }
+        Command::Rays { scene, out } => {
+            let s = load(&scene)?;
+            let rays = fog::camera_rays(&s);
+            write_npy(&out, &[rays.len(), 7], &Ray::to_rows(&rays), Dtype::F64)?;
+        }
+        Command::Render {
+            scene,
+            rays,
+            integrator,
+            out,
+            png,
+        } => {
+            let s = load(&scene)?;
+            let integ = integrator.build()?;
+            let pb = super::progress::spinner(g, "rendering");
+            let img = match rays {
+                Some(r) => fog::render_given_rays(&s, &read_rays(&r)?, &integ)?,
+                None => fog::render_scene(&s, &integ)?,
+            };
+            pb.finish_and_clear();
+            let png = png.unwrap_or_else(|| out.with_extension("png"));
+            img.write(&out, Some(&png))?;
+        }
+    }
+    Ok(0)
 }

@@ -28,6 +28,13 @@ pub use scene::Scene;
 
 use crate::error::{Error, Result};
 
+/// Options of the integrators (the CLI's flags); each integrator reads the ones it needs.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct IntegratorOptions {
+    /// `fixed-step`: the step length (world units).
+    pub step: Option<f64>,
+}
+
 /// Which integrator, with its options (as `--integrator NAME` and its flags select).
 #[derive(Clone, Debug, PartialEq)]
 pub enum Integrator {
@@ -39,21 +46,24 @@ pub enum Integrator {
     FixedStep { step: f64 },
 }
 
+/// The integrator names `parse` accepts.
+pub const INTEGRATOR_NAMES: &str = "exact, exact-layers, fixed-step";
+
 impl Integrator {
-    /// Parses a name (`exact`, `exact-layers`, `fixed-step`) with its options.
-    pub fn parse(name: &str, step: Option<f64>) -> Result<Integrator> {
+    /// Parses a name with its options.
+    pub fn parse(name: &str, o: &IntegratorOptions) -> Result<Integrator> {
         Ok(match name {
             "exact" => Integrator::Exact,
             "exact-layers" => Integrator::ExactLayers,
             "fixed-step" => Integrator::FixedStep {
-                step: step.ok_or_else(|| {
+                step: o.step.ok_or_else(|| {
                     Error::param("step", "a step length for fixed-step (--step)", "none")
                 })?,
             },
             _ => {
                 return Err(Error::param(
                     "integrator",
-                    "one of exact, exact-layers, fixed-step",
+                    format!("one of {INTEGRATOR_NAMES}"),
                     name,
                 ))
             }
@@ -78,4 +88,16 @@ impl Integrator {
 pub fn optical_depth(scene: &Scene, rays: &[Ray], integrator: &Integrator) -> Result<Vec<f64>> {
     let i = integrator.build(scene)?;
     Ok(render::optical_depths(rays, i.as_ref()))
+}
+
+/// Renders the scene's camera view with the chosen integrator (see [`render::render`]).
+pub fn render_scene(scene: &Scene, integrator: &Integrator) -> Result<Image> {
+    let i = integrator.build(scene)?;
+    Ok(render::render(scene, i.as_ref()))
+}
+
+/// Renders given rays as a K×1 image with the chosen integrator (see [`render::render_rays`]).
+pub fn render_given_rays(scene: &Scene, rays: &[Ray], integrator: &Integrator) -> Result<Image> {
+    let i = integrator.build(scene)?;
+    Ok(render::render_rays(scene, rays, i.as_ref()))
 }
