@@ -47,17 +47,41 @@ pub enum Command {
 /// `--integrator NAME` and its options.
 #[derive(clap::Args, Debug, Clone)]
 pub struct IntegratorArgs {
-    /// exact | exact-layers | fixed-step
+    /// exact | exact-layers | fixed-step | exact-patch
     #[arg(long, default_value = "exact")]
     pub integrator: String,
     /// fixed-step: step length in world units.
     #[arg(long)]
     pub step: Option<f64>,
+    /// Layered integrators: eq. 8.11 form, stated | fixed | exact (default fixed).
+    #[arg(long)]
+    pub vertical: Option<String>,
+    /// Layered integrators: eq. 8.19 reference distance d_ref (no culling when absent).
+    #[arg(long)]
+    pub d_ref: Option<f64>,
+    /// Layered integrators: eq. 8.19 μ in [0, 1] (default 1).
+    #[arg(long)]
+    pub mu: Option<f64>,
+    /// As-stated integrators: slab half-height around fog_y (default: the scene's fog.slab,
+    /// else derived from γ and a density tolerance of 1e-9); inf disables it.
+    #[arg(long)]
+    pub slab: Option<f64>,
+    /// Layered integrators: early termination below this transmittance (only for provably
+    /// non-negative integrands).
+    #[arg(long)]
+    pub stop_transmittance: Option<f64>,
 }
 
 impl IntegratorArgs {
     fn build(&self) -> anyhow::Result<Integrator> {
-        let o = IntegratorOptions { step: self.step };
+        let o = IntegratorOptions {
+            step: self.step,
+            vertical: self.vertical.clone(),
+            d_ref: self.d_ref,
+            mu: self.mu,
+            slab: self.slab,
+            stop_transmittance: self.stop_transmittance,
+        };
         Ok(Integrator::parse(&self.integrator, &o)?)
     }
 }

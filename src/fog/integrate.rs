@@ -190,7 +190,7 @@ pub fn layer_optical_depth_range(
 /// A piece of infinite length: the ray does not move horizontally (or not measurably), so
 /// ρ^XZ is the constant value at the piece's start; the vertical integral is
 /// `e^{−λ|y_r|}/(λ|dy|)` when moving away from `fog_y`, infinite for γ = 1.
-fn infinite_piece(
+pub(crate) fn infinite_piece(
     layer: &Layer,
     cell: [usize; 2],
     a: [f64; 2],

@@ -20,11 +20,13 @@ pub mod layers;
 pub mod model;
 pub mod render;
 pub mod scene;
+pub mod thesis;
 
 pub use integrate::{Exact, ExactLayers, FixedStep, Ray, RayIntegrator};
 pub use model::{Boundary, FogModel, Layer, Vertical};
 pub use render::{camera_rays, render, render_rays, shade, Image};
 pub use scene::Scene;
+pub use thesis::{Culling, Layered, PatchEval, VerticalForm};
 
 use crate::error::{Error, Result};
 
@@ -33,6 +35,26 @@ use crate::error::{Error, Result};
 pub struct IntegratorOptions {
     /// `fixed-step`: the step length (world units).
     pub step: Option<f64>,
+    /// Layered integrators: the vertical form (`stated`, `fixed`, `exact`; default `fixed`).
+    pub vertical: Option<String>,
+    /// Layered integrators: eq. 8.19's reference distance (no culling when absent).
+    pub d_ref: Option<f64>,
+    /// Layered integrators: eq. 8.19's μ (default 1).
+    pub mu: Option<f64>,
+    /// As-stated integrators: slab half-height (default: the scene's `fog.slab`, else derived
+    /// from γ with a density tolerance of 1e-9); `inf` disables the slab.
+    pub slab: Option<f64>,
+    /// Layered integrators: early termination below this transmittance.
+    pub stop_transmittance: Option<f64>,
+}
+
+/// Options of the layered traversal.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LayeredOptions {
+    pub vertical: VerticalForm,
+    pub culling: Option<Culling>,
+    pub slab: Option<f64>,
+    pub stop_transmittance: Option<f64>,
 }
 
 /// Which integrator, with its options (as `--integrator NAME` and its flags select).
@@ -44,10 +66,12 @@ pub enum Integrator {
     ExactLayers,
     /// [`FixedStep`] with the given step length (world units).
     FixedStep { step: f64 },
+    /// [`Layered`] with exact patch integrals (`exact-patch`).
+    ExactPatch(LayeredOptions),
 }
 
 /// The integrator names `parse` accepts.
-pub const INTEGRATOR_NAMES: &str = "exact, exact-layers, fixed-step";
+pub const INTEGRATOR_NAMES: &str = "exact, exact-layers, fixed-step, exact-patch";
 
 impl Integrator {
     /// Parses a name with its options.
@@ -60,6 +84,7 @@ impl Integrator {
                     Error::param("step", "a step length for fixed-step (--step)", "none")
                 })?,
             },
+            "exact-patch" => Integrator::ExactPatch(LayeredOptions::parse(o)?),
             _ => {
                 return Err(Error::param(
                     "integrator",
@@ -78,6 +103,14 @@ impl Integrator {
             Integrator::FixedStep { step } => {
                 Box::new(FixedStep::new(&scene.fog, *step, scene.slab)?)
             }
+            Integrator::ExactPatch(o) => Box::new(Layered::new(
+                &scene.fog,
+                PatchEval::Exact,
+                o.vertical,
+                o.culling,
+                o.slab_for(scene),
+                o.stop_transmittance,
+            )?),
         })
     }
 }
@@ -100,4 +133,36 @@ pub fn render_scene(scene: &Scene, integrator: &Integrator) -> Result<Image> {
 pub fn render_given_rays(scene: &Scene, rays: &[Ray], integrator: &Integrator) -> Result<Image> {
     let i = integrator.build(scene)?;
     Ok(render::render_rays(scene, rays, i.as_ref()))
+}
+
+impl LayeredOptions {
+    /// From the CLI-level options.
+    pub fn parse(o: &IntegratorOptions) -> Result<LayeredOptions> {
+        let vertical = VerticalForm::parse(o.vertical.as_deref().unwrap_or("fixed"))?;
+        let culling = match o.d_ref {
+            Some(d) => Some(Culling::new(d, o.mu.unwrap_or(1.0))?),
+            None if o.mu.is_some() => {
+                return Err(Error::param(
+                    "mu",
+                    "to be given with d_ref (--d-ref)",
+                    "mu alone",
+                ))
+            }
+            None => None,
+        };
+        Ok(LayeredOptions {
+            vertical,
+            culling,
+            slab: o.slab,
+            stop_transmittance: o.stop_transmittance,
+        })
+    }
+
+    /// The slab half-height for a scene: the option, the scene's `fog.slab`, or derived from γ
+    /// with a density tolerance of 1e-9.
+    pub fn slab_for(&self, scene: &Scene) -> f64 {
+        self.slab
+            .or(scene.slab)
+            .unwrap_or_else(|| integrate::slab_height(scene.fog.vertical.gamma, 1e-9))
+    }
 }

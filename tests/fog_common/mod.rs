@@ -246,3 +246,62 @@ impl RefFog {
 pub fn ray(o: [f64; 3], d: [f64; 3], t: f64) -> Ray {
     Ray::new(DVec3::from_array(o), DVec3::from_array(d), t, 0).unwrap()
 }
+
+/// (∫ρ, ∫|ρ|) of any point-evaluable density along a finite ray: breakpoints at every multiple
+/// of `knot` (world units, from `origin`) along x and z and at `fog_y`, composite
+/// Gauss–Legendre between them. `lambda` bounds the exponent's slope (for sub-division).
+pub fn integrate_fn(
+    rho: &dyn Fn(DVec3) -> f64,
+    knot: f64,
+    origin: [f64; 2],
+    fog_y: f64,
+    lambda: f64,
+    ray: &Ray,
+) -> (f64, f64) {
+    let (lo, hi) = (0.0, ray.t_max);
+    assert!(hi.is_finite());
+    let mut br = vec![lo, hi];
+    for (o, d, base) in [
+        (ray.origin.x, ray.dir.x, origin[0]),
+        (ray.origin.z, ray.dir.z, origin[1]),
+    ] {
+        if d != 0.0 {
+            let a = (o + d * lo - base) / knot;
+            let b = (o + d * hi - base) / knot;
+            for k in (a.min(b).floor() as i64 - 1)..=(a.max(b).ceil() as i64 + 1) {
+                let t = (base + k as f64 * knot - o) / d;
+                if t > lo && t < hi {
+                    br.push(t);
+                }
+            }
+        }
+    }
+    if ray.dir.y != 0.0 {
+        let t = (fog_y - ray.origin.y) / ray.dir.y;
+        if t > lo && t < hi {
+            br.push(t);
+        }
+    }
+    br.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    let gl = gauss_legendre(10);
+    let (mut s, mut sa) = (0.0, 0.0);
+    for w in br.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        if !(b > a) {
+            continue;
+        }
+        let n = ((lambda * ray.dir.y.abs() * (b - a)) / 0.25)
+            .ceil()
+            .clamp(1.0, 1e5) as usize;
+        let dt = (b - a) / n as f64;
+        for k in 0..n {
+            let t0 = a + k as f64 * dt;
+            for &(x, wt) in &gl {
+                let r = rho(ray.at(t0 + x * dt));
+                s += wt * dt * r;
+                sa += wt * dt * r.abs();
+            }
+        }
+    }
+    (s, sa)
+}

@@ -1,0 +1,483 @@
+//! The thesis' layered traversal (Algorithm 9, eq. 8.9–8.19): per pyramid level, a 2D
+//! cell-by-cell walk over that level's cells (cell size `h_l`) from the entry to the exit point
+//! of the fog's box ∩ slab, summing in each cell the `dx × dy` overlapping basis functions of
+//! every layer of the level (eq. 8.18), with the vertical factor of eq. 8.11 (as stated, with its
+//! dimensional fix, or exactly) and detail culling `d_max_l = d_ref·μ^l` (eq. 8.19, measured
+//! along the ray from its origin, the camera; level-0 layers — approximation and coarsest
+//! details — always kept).
+//!
+//! Two ways to get each cell's basis-function integrals:
+//! - [`PatchEval::Exact`] (`exact-patch`): exact integrals of the overlapping pieces (the cell is
+//!   split at ψ's half-knots, and at `fog_y` for the exact vertical form). With
+//!   [`VerticalForm::Exact`] and no culling/slab this equals [`super::ExactLayers`] to rounding;
+//!   with the other forms the difference *is* the error of eq. 8.11.
+//! - [`PatchEval::Table`] (`thesis`): the sampled patch tables of 8.3.2.2, looked up with the
+//!   table's own snapping rule (see `crate::patch`).
+//!
+//! Error model: `exact-patch` with the exact vertical form: as [`super::Exact`]. Eq. 8.11 as
+//! stated multiplies `∫ρ^XZ dt` by `∫ρ^Y dt` over each cell segment — a length too many: its
+//! result scales with the segment lengths (not even dimensionally an optical depth); the fixed
+//! form uses the mean of ρ^Y over the segment, whose error is `O(λ·Δt)` relative per cell
+//! (second order where ρ^XZ is locally constant). Slab truncation drops at most
+//! `tol·∫ρ^XZ dt` outside `|y − fog_y| ≤ H`.
+//!
+//! Early termination (8.3.4) stops a ray once its running optical depth reaches
+//! `−ln(T_stop)`. It is only offered where the integrand is provably non-negative — every layer a
+//! φφ layer (B-splines are ≥ 0) with non-negative coefficients — because a later negative
+//! contribution could otherwise lower the sum again; wavelet layers (ψ changes sign) never
+//! qualify, and deconstructed (P_det) layers qualify only if their coefficients are ≥ 0, which
+//! 8.3.4's claim ("each new cell will only add opacity") does not guarantee.
+
+use super::expint::{piece_integral, MAX_LEN};
+use super::integrate::{fog_interval, infinite_piece, Ray, RayIntegrator};
+use super::model::{Boundary, FogModel, Layer};
+use crate::error::{Error, Result};
+use crate::grid::dda2::CellGrid2;
+
+/// How the vertical factor ρ^Y enters each cell's integral.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VerticalForm {
+    /// Eq. 8.11 as printed: `∫ρ^XZ dt · ∫ρ^Y dt` per cell segment.
+    Stated,
+    /// Eq. 8.11 with its evident dimensional fix: `∫ρ^XZ dt · (1/Δt)∫ρ^Y dt`.
+    Fixed,
+    /// `∫ρ^XZ·ρ^Y dt` exactly (no approximation).
+    Exact,
+}
+
+impl VerticalForm {
+    /// Parses `stated`, `fixed` or `exact`.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "stated" => Ok(VerticalForm::Stated),
+            "fixed" => Ok(VerticalForm::Fixed),
+            "exact" => Ok(VerticalForm::Exact),
+            _ => Err(Error::param("vertical", "stated, fixed or exact", s)),
+        }
+    }
+}
+
+/// Detail culling of eq. 8.19: levels `l ≥ 1` are integrated only up to `d_ref·μ^l` along the ray.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Culling {
+    pub d_ref: f64,
+    pub mu: f64,
+}
+
+impl Culling {
+    /// Validates `d_ref > 0` and `μ ∈ [0, 1]`.
+    pub fn new(d_ref: f64, mu: f64) -> Result<Culling> {
+        if !(d_ref > 0.0) {
+            return Err(Error::param("d_ref", "a positive distance", d_ref));
+        }
+        if !(0.0..=1.0).contains(&mu) {
+            return Err(Error::param("mu", "a number in [0, 1]", mu));
+        }
+        Ok(Culling { d_ref, mu })
+    }
+
+    /// `d_max_l` (∞ for level 0).
+    pub fn d_max(&self, level: usize) -> f64 {
+        if level == 0 {
+            f64::INFINITY
+        } else {
+            self.d_ref * libm::pow(self.mu, level as f64)
+        }
+    }
+}
+
+/// A sampled patch table: the integral, with respect to arc length in the function's own units,
+/// of one 2D basis function restricted to the unit cell `(r, s)` of its support, between an
+/// entry and an exit point given in that cell's unit coordinates, as the table returns it.
+pub trait PatchTable: Sync {
+    /// `psi = [x factor is ψ, z factor is ψ]`; `r`, `s` the unit cell within the support along
+    /// x and z; `a0`, `a1` the entry and exit points in `[0, 1]²`.
+    fn lookup(&self, psi: [bool; 2], r: usize, s: usize, a0: [f64; 2], a1: [f64; 2]) -> f64;
+}
+
+/// Where each cell's basis-function integrals come from.
+#[derive(Clone, Copy)]
+pub enum PatchEval<'a> {
+    /// Exact integrals of the polynomial pieces.
+    Exact,
+    /// A sampled table (the thesis' method).
+    Table(&'a dyn PatchTable),
+}
+
+/// The layers of one pyramid level and the level's cell grid (fog-local coordinates).
+#[derive(Clone, Debug)]
+struct Level {
+    level: usize,
+    h: f64,
+    /// Index of the grid's first cell along x and z, in level cells.
+    first: [i64; 2],
+    grid: CellGrid2,
+    layers: Vec<usize>,
+    half: [bool; 2],
+}
+
+/// The layered traversal of Algorithm 9; see the module documentation.
+pub struct Layered<'a> {
+    model: &'a FogModel,
+    pub vertical: VerticalForm,
+    pub culling: Option<Culling>,
+    /// Half-height of the slab around `fog_y` (∞: no slab).
+    pub slab: f64,
+    /// Early termination: stop once the optical depth reaches this value.
+    pub stop_tau: Option<f64>,
+    patches: PatchEval<'a>,
+    levels: Vec<Level>,
+    name: &'static str,
+}
+
+fn layer_cells(l: &Layer) -> ([i64; 2], [i64; 2]) {
+    match l.boundary {
+        Boundary::Periodic => ([0, 0], [l.cols as i64, l.rows as i64]),
+        Boundary::Zero => (
+            [l.off[0], l.off[1]],
+            [
+                l.off[0] + (l.cols - 1 + l.fx.support()) as i64,
+                l.off[1] + (l.rows - 1 + l.fz.support()) as i64,
+            ],
+        ),
+    }
+}
+
+impl<'a> Layered<'a> {
+    /// A layered traversal over `model.layers`.
+    pub fn new(
+        model: &'a FogModel,
+        patches: PatchEval<'a>,
+        vertical: VerticalForm,
+        culling: Option<Culling>,
+        slab: f64,
+        stop_transmittance: Option<f64>,
+    ) -> Result<Layered<'a>> {
+        if !(slab > 0.0) {
+            return Err(Error::param(
+                "slab",
+                "a positive half-height (inf allowed)",
+                slab,
+            ));
+        }
+        let stop_tau = match stop_transmittance {
+            None => None,
+            Some(t) => {
+                if !(t > 0.0 && t < 1.0) {
+                    return Err(Error::param(
+                        "stop-transmittance",
+                        "a transmittance in (0, 1)",
+                        t,
+                    ));
+                }
+                if let Some(l) = model.layers.iter().find(|l| {
+                    l.fx.per_unit != 1 || l.fz.per_unit != 1 || l.coefs.iter().any(|&c| c < 0.0)
+                }) {
+                    return Err(Error::Unsupported(format!(
+                        "early termination needs a provably non-negative integrand; layer `{}` has \
+                         negative coefficients or a sign-changing wavelet factor",
+                        l.name
+                    )));
+                }
+                Some(-libm::log(t))
+            }
+        };
+        let mut levels: Vec<Level> = Vec::new();
+        for (k, l) in model.layers.iter().enumerate() {
+            let (lo, hi) = layer_cells(l);
+            let half = [l.fx.per_unit == 2, l.fz.per_unit == 2];
+            match levels.iter_mut().find(|g| g.level == l.level) {
+                Some(g) => {
+                    if g.h != l.h {
+                        return Err(Error::Unsupported(format!(
+                            "layer `{}`: level {} layers of different cell sizes",
+                            l.name, l.level
+                        )));
+                    }
+                    let (glo, ghi) = (
+                        g.first,
+                        [
+                            g.first[0] + g.grid.dims[0] as i64,
+                            g.first[1] + g.grid.dims[1] as i64,
+                        ],
+                    );
+                    let nlo = [glo[0].min(lo[0]), glo[1].min(lo[1])];
+                    let nhi = [ghi[0].max(hi[0]), ghi[1].max(hi[1])];
+                    g.first = nlo;
+                    g.grid.min = [nlo[0] as f64 * l.h, nlo[1] as f64 * l.h];
+                    g.grid.dims = [(nhi[0] - nlo[0]) as usize, (nhi[1] - nlo[1]) as usize];
+                    g.layers.push(k);
+                    g.half = [g.half[0] || half[0], g.half[1] || half[1]];
+                }
+                None => levels.push(Level {
+                    level: l.level,
+                    h: l.h,
+                    first: lo,
+                    grid: CellGrid2 {
+                        min: [lo[0] as f64 * l.h, lo[1] as f64 * l.h],
+                        cell: [l.h, l.h],
+                        dims: [(hi[0] - lo[0]) as usize, (hi[1] - lo[1]) as usize],
+                    },
+                    layers: vec![k],
+                    half,
+                }),
+            }
+        }
+        levels.sort_by_key(|g| g.level);
+        let name = match patches {
+            PatchEval::Exact => "exact-patch",
+            PatchEval::Table(_) => "thesis",
+        };
+        Ok(Layered {
+            model,
+            vertical,
+            culling,
+            slab,
+            stop_tau,
+            patches,
+            levels,
+            name,
+        })
+    }
+
+    /// Number of pyramid levels traversed.
+    pub fn level_count(&self) -> usize {
+        self.levels.len()
+    }
+
+    /// The optical depth, calling `visit` for every (level, cell, t_enter, t_exit, integral).
+    pub fn trace(&self, ray: &Ray, mut visit: impl FnMut(usize, [i64; 2], f64, f64, f64)) -> f64 {
+        let m = self.model;
+        let Some((t0, t1)) = fog_interval(m, ray, self.slab) else {
+            return 0.0;
+        };
+        let v = &m.vertical;
+        let p = [ray.origin.x - m.origin[0], ray.origin.z - m.origin[1]];
+        let d = [ray.dir.x, ray.dir.z];
+        let y0r = ray.origin.y - v.fog_y;
+        let dy = ray.dir.y;
+        let t_split = if dy != 0.0 { -y0r / dy } else { f64::NAN };
+        let expo = |t: f64| -> f64 {
+            if v.lambda == 0.0 || t == t_split {
+                0.0
+            } else {
+                -v.lambda * (y0r + dy * t).abs()
+            }
+        };
+        // ∫ρ^Y dt over [a, b] (closed form, split at fog_y)
+        let int_y = |a: f64, b: f64| -> f64 {
+            let one = [1.0];
+            if t_split > a && t_split < b {
+                piece_integral(&one, t_split - a, expo(a), 0.0)
+                    + piece_integral(&one, b - t_split, 0.0, expo(b))
+            } else {
+                piece_integral(&one, b - a, expo(a), expo(b))
+            }
+        };
+        let mut q = [0.0; MAX_LEN];
+        let mut total = 0.0;
+        for g in &self.levels {
+            let tl = match self.culling {
+                Some(c) => t1.min(c.d_max(g.level)),
+                None => t1,
+            };
+            if !(tl > t0) {
+                continue;
+            }
+            for step in g.grid.traverse(p, d, t0, tl) {
+                let (ta, tb) = (step.t_enter, step.t_exit);
+                if !(tb > ta) {
+                    continue;
+                }
+                let cell = [
+                    g.first[0] + step.cell[0] as i64,
+                    g.first[1] + step.cell[1] as i64,
+                ];
+                let unit = |t: f64| -> [f64; 2] {
+                    [
+                        (p[0] + d[0] * t) / g.h - cell[0] as f64,
+                        (p[1] + d[1] * t) / g.h - cell[1] as f64,
+                    ]
+                };
+                let val = match self.patches {
+                    PatchEval::Exact => {
+                        // breakpoints: ψ half-knots, and fog_y for the exact form
+                        let mut br = [ta, tb, tb, tb, tb];
+                        let mut nb = 1;
+                        let (ua, ub) = (unit(ta), if tb.is_finite() { unit(tb) } else { unit(ta) });
+                        for a in 0..2 {
+                            if g.half[a] && (ua[a] - 0.5) * (ub[a] - 0.5) < 0.0 && tb.is_finite() {
+                                br[nb] = ta + (0.5 - ua[a]) / (ub[a] - ua[a]) * (tb - ta);
+                                nb += 1;
+                            }
+                        }
+                        if self.vertical == VerticalForm::Exact && t_split > ta && t_split < tb {
+                            br[nb] = t_split;
+                            nb += 1;
+                        }
+                        br[nb] = tb;
+                        nb += 1;
+                        br[..nb].sort_by(|x, y| x.total_cmp(y));
+                        let mut x_int = 0.0;
+                        for w in br[..nb].windows(2) {
+                            let (sa, sb) = (w[0], w[1]);
+                            if !(sb > sa) {
+                                continue;
+                            }
+                            let mid = if sb.is_finite() {
+                                unit(0.5 * (sa + sb))
+                            } else {
+                                unit(sa)
+                            };
+                            for &li in &g.layers {
+                                let l = &m.layers[li];
+                                let Some((pc, a0, a1)) = piece_cell(
+                                    l,
+                                    cell,
+                                    unit(sa),
+                                    if sb.is_finite() { unit(sb) } else { unit(sa) },
+                                    mid,
+                                ) else {
+                                    continue;
+                                };
+                                let contrib = if sb.is_infinite() {
+                                    if self.vertical == VerticalForm::Exact {
+                                        infinite_piece(l, pc, a0, v, y0r + dy * sa, dy, &mut q)
+                                    } else {
+                                        let n = l.segment_poly(pc, a0, a0, &mut q);
+                                        if n > 0 && q[0] != 0.0 {
+                                            q[0] * f64::INFINITY
+                                        } else {
+                                            0.0
+                                        }
+                                    }
+                                } else {
+                                    let n = l.segment_poly(pc, a0, a1, &mut q);
+                                    if self.vertical == VerticalForm::Exact {
+                                        piece_integral(&q[..n], sb - sa, expo(sa), expo(sb))
+                                    } else {
+                                        piece_integral(&q[..n], sb - sa, 0.0, 0.0)
+                                    }
+                                };
+                                x_int += contrib;
+                            }
+                        }
+                        x_int
+                    }
+                    PatchEval::Table(table) => {
+                        let (ua, ub) = (unit(ta), unit(tb));
+                        let lu = ((ub[0] - ua[0]).powi(2) + (ub[1] - ua[1]).powi(2)).sqrt();
+                        if !(lu > 0.0) || !tb.is_finite() {
+                            0.0
+                        } else {
+                            let clamp = |u: [f64; 2]| [u[0].clamp(0.0, 1.0), u[1].clamp(0.0, 1.0)];
+                            let (ua, ub) = (clamp(ua), clamp(ub));
+                            let scale = (tb - ta) / lu;
+                            let mut s = 0.0;
+                            for &li in &g.layers {
+                                let l = &m.layers[li];
+                                let psi = [l.fx.per_unit == 2, l.fz.per_unit == 2];
+                                for rz in 0..l.fz.support() {
+                                    let Some(i) = coef_index(l, 1, cell[1] - rz as i64) else {
+                                        continue;
+                                    };
+                                    for rx in 0..l.fx.support() {
+                                        let Some(j) = coef_index(l, 0, cell[0] - rx as i64) else {
+                                            continue;
+                                        };
+                                        let c = l.coefs[i * l.cols + j];
+                                        if c != 0.0 {
+                                            s += c * table.lookup(psi, rx, rz, ua, ub);
+                                        }
+                                    }
+                                }
+                            }
+                            s * scale
+                        }
+                    }
+                };
+                let val = match self.vertical {
+                    VerticalForm::Exact => val,
+                    VerticalForm::Stated => {
+                        if val == 0.0 {
+                            0.0
+                        } else {
+                            val * int_y(ta, tb)
+                        }
+                    }
+                    VerticalForm::Fixed => {
+                        if val == 0.0 {
+                            0.0
+                        } else if tb.is_finite() {
+                            val * int_y(ta, tb) / (tb - ta)
+                        } else {
+                            val * v.eval(ray.origin.y + dy * ta)
+                        }
+                    }
+                };
+                visit(g.level, cell, ta, tb, val);
+                total += val;
+                if let Some(s) = self.stop_tau {
+                    if total >= s {
+                        return total;
+                    }
+                }
+            }
+        }
+        total
+    }
+}
+
+/// Coefficient index along axis `a` (0 = x/cols, 1 = z/rows) of the basis function whose support
+/// starts at level cell `start`, or `None` outside the layer (zero mode).
+fn coef_index(l: &Layer, a: usize, start: i64) -> Option<usize> {
+    let n = if a == 0 { l.cols } else { l.rows } as i64;
+    match l.boundary {
+        Boundary::Periodic => Some(start.rem_euclid(n) as usize),
+        Boundary::Zero => {
+            let j = start - l.off[a];
+            (j >= 0 && j < n).then_some(j as usize)
+        }
+    }
+}
+
+/// The layer's piece cell containing the level cell `cell`'s sub-piece whose midpoint (in the
+/// level cell's unit coordinates) is `mid`, and the sub-piece's end points in that piece cell's
+/// local coordinates; `None` outside the layer's piece grid.
+fn piece_cell(
+    l: &Layer,
+    cell: [i64; 2],
+    u0: [f64; 2],
+    u1: [f64; 2],
+    mid: [f64; 2],
+) -> Option<([usize; 2], [f64; 2], [f64; 2])> {
+    let g = l.piece_grid();
+    let mut pc = [0usize; 2];
+    let mut a0 = [0.0; 2];
+    let mut a1 = [0.0; 2];
+    for a in 0..2 {
+        let pu = if a == 0 { l.fx.per_unit } else { l.fz.per_unit } as i64;
+        let sub = if pu == 2 && mid[a] >= 0.5 { 1 } else { 0 };
+        let first = match l.boundary {
+            Boundary::Periodic => 0,
+            Boundary::Zero => l.off[a],
+        };
+        let idx = (cell[a] - first) * pu + sub;
+        if idx < 0 || idx >= g.dims[a] as i64 {
+            return None;
+        }
+        pc[a] = idx as usize;
+        a0[a] = u0[a] * pu as f64 - sub as f64;
+        a1[a] = u1[a] * pu as f64 - sub as f64;
+    }
+    Some((pc, a0, a1))
+}
+
+impl RayIntegrator for Layered<'_> {
+    fn name(&self) -> &str {
+        self.name
+    }
+    fn optical_depth(&self, ray: &Ray) -> f64 {
+        self.trace(ray, |_, _, _, _, _| {})
+    }
+}
