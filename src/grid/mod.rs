@@ -5,6 +5,7 @@
 //! `h`, cell `i` spans the half-open interval `[min + i·h, min + (i+1)·h)` — a point on a face
 //! belongs to the cell on its + side — and its centre is `min + (i + ½)·h`.
 
+pub mod dda2;
 pub mod dda3;
 pub mod sample;
 
