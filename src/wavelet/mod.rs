@@ -47,6 +47,7 @@ pub mod scalar;
 pub mod store;
 
 pub use line::Span;
+pub use rows_first::{rows_first, Band, Packed};
 pub use scalar::Scalar;
 
 use crate::bspline::BSpline;
