@@ -1,10 +1,157 @@
-//! `brume fogmap` (being written).
+//! `brume fogmap julia ...` (thesis ch. 10). The density definition is in `brume::fogmap`.
 
 use super::Global;
+use anyhow::{bail, Context};
+use brume::fogmap::{self, JuliaParams};
+use brume::io::{self, Dtype};
+use std::path::{Path, PathBuf};
 
 #[derive(clap::Subcommand, Debug)]
-pub enum Command {}
+pub enum Command {
+    /// A Julia-set fogmap (smooth escape time; density 1 at stable points).
+    Julia(JuliaArgs),
+}
 
-pub fn run(c: Command, _g: Global) -> anyhow::Result<u8> {
-    match c {}
+#[derive(clap::Args, Debug)]
+pub struct JuliaArgs {
+    /// The constant c as RE,IM (default -0.8,0.156).
+    #[arg(long, allow_hyphen_values = true)]
+    c: Option<String>,
+    /// The window X0,Y0,X1,Y1 of the complex plane (default -0.7,0,-0.35,0.35).
+    #[arg(long, allow_hyphen_values = true)]
+    window: Option<String>,
+    /// W,H in pixels (default 64,64).
+    #[arg(long)]
+    size: Option<String>,
+    /// Iteration limit N (default 64).
+    #[arg(long)]
+    iterations: Option<u32>,
+    /// Bailout radius R (default 256).
+    #[arg(long)]
+    bailout: Option<f64>,
+    /// Density exponent γ: ρ = (μ/N)^γ for escaping points (default 0.5).
+    #[arg(long)]
+    gamma: Option<f64>,
+    /// Number of animation frames (with --c-to).
+    #[arg(long)]
+    frames: Option<usize>,
+    /// End value of c for the animation, RE,IM.
+    #[arg(long, allow_hyphen_values = true)]
+    c_to: Option<String>,
+    /// Output: .npy (f64 [H, W]), .png (16-bit grayscale, v·65535) or .exr (channel Y).
+    /// Animations write STEM_000.EXT, STEM_001.EXT, ...
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn parse_list(name: &str, s: &str, n: usize) -> anyhow::Result<Vec<f64>> {
+    let v: Result<Vec<f64>, _> = s.split(',').map(|t| t.trim().parse::<f64>()).collect();
+    match v {
+        Ok(v) if v.len() == n && v.iter().all(|x| x.is_finite()) => Ok(v),
+        _ => bail!("parameter `{name}`: expected {n} comma-separated finite numbers, got `{s}`"),
+    }
+}
+
+fn write_map(path: &Path, w: usize, h: usize, data: &[f64]) -> anyhow::Result<()> {
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .unwrap_or_default();
+    match ext.as_str() {
+        "npy" => io::write_npy(path, &[h, w], data, Dtype::F64)?,
+        "png" => io::write_png_gray16(path, w, h, data)?,
+        "exr" => {
+            let f: Vec<f32> = data.iter().map(|&v| v as f32).collect();
+            io::write_exr(path, w, h, &[("Y", &f)])?
+        }
+        _ => bail!(
+            "{}: unknown output type; expected .npy, .png or .exr",
+            path.display()
+        ),
+    }
+    Ok(())
+}
+
+pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
+    match c {
+        Command::Julia(a) => julia(a, g),
+    }
+}
+
+fn julia(a: JuliaArgs, g: Global) -> anyhow::Result<u8> {
+    let mut p = JuliaParams::default();
+    if let Some(c) = &a.c {
+        let v = parse_list("c", c, 2)?;
+        p.c = (v[0], v[1]);
+    }
+    if let Some(w) = &a.window {
+        let v = parse_list("window", w, 4)?;
+        p.window = [v[0], v[1], v[2], v[3]];
+    }
+    if let Some(s) = &a.size {
+        let v: Result<Vec<usize>, _> = s.split(',').map(|t| t.trim().parse::<usize>()).collect();
+        match v {
+            Ok(v) if v.len() == 2 => p.size = [v[0], v[1]],
+            _ => bail!("parameter `size`: expected W,H (two positive integers), got `{s}`"),
+        }
+    }
+    if let Some(n) = a.iterations {
+        p.iterations = n;
+    }
+    if let Some(r) = a.bailout {
+        p.bailout = r;
+    }
+    if let Some(gm) = a.gamma {
+        p.gamma = gm;
+    }
+    p.validate()?;
+    let [w, h] = p.size;
+    match (a.frames, &a.c_to) {
+        (None, None) => {
+            let m = fogmap::julia(&p)?;
+            write_map(&a.out, w, h, &m)?;
+            if !g.quiet {
+                println!(
+                    "{}: {w}×{h} Julia fogmap, c = {}{:+}i",
+                    a.out.display(),
+                    p.c.0,
+                    p.c.1
+                );
+            }
+        }
+        (Some(k), Some(ct)) => {
+            let v = parse_list("c-to", ct, 2)?;
+            let frames = fogmap::julia_animation(&p, (v[0], v[1]), k)?;
+            let stem = a
+                .out
+                .file_stem()
+                .and_then(|s| s.to_str())
+                .context("--out needs a file name")?
+                .to_string();
+            let ext = a
+                .out
+                .extension()
+                .and_then(|e| e.to_str())
+                .unwrap_or("npy")
+                .to_string();
+            let dir = match a.out.parent() {
+                Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+                _ => PathBuf::from("."),
+            };
+            for (f, m) in frames.iter().enumerate() {
+                let path = dir.join(format!("{stem}_{f:03}.{ext}"));
+                write_map(&path, w, h, m)?;
+            }
+            if !g.quiet {
+                println!(
+                    "{}: {k} frames {stem}_000.{ext} … in {}",
+                    a.out.display(),
+                    dir.display()
+                );
+            }
+        }
+        _ => bail!("an animation needs both --frames K and --c-to RE,IM"),
+    }
+    Ok(0)
 }
