@@ -11,7 +11,8 @@
 
 use brume::bspline::BSpline;
 use brume::patch::{
-    closed_cell_integral, segment_integral, segment_integral_bound, segment_pieces, Factor, Product,
+    closed_cell_integral, integral_of_pieces, segment_integral, segment_integral_bound,
+    segment_pieces, Factor, Product,
 };
 use brume::Error;
 use glam::DVec2;
@@ -504,7 +505,7 @@ fn huge_and_tiny_segments() {
 }
 
 #[test]
-fn pieces_reconstruct_point_values() {
+fn pieces_reconstruct_point_values_and_expanded_integral_matches_gauss_legendre() {
     // Each piece's polynomial evaluated at τ equals the point evaluation f(P(t0 + τ)) from
     // BSpline::phi/psi (independent of the polynomial pieces).
     let mut rng = Rng(3);
@@ -522,6 +523,16 @@ fn pieces_reconstruct_point_values() {
                     rng.uniform(-1.0, sy as f64 + 1.0),
                 );
                 let pieces = segment_pieces(&bs, f, p0, p1, None).unwrap();
+                // two implementations of the integral: the expanded polynomials integrated
+                // through their antiderivatives vs. segment_integral's Gauss–Legendre rule on
+                // the unexpanded factors; they share only the breakpoints
+                let expanded = integral_of_pieces(p0, p1, &pieces);
+                let gl = segment_integral(&bs, f, p0, p1, None).unwrap();
+                let bound = segment_integral_bound(&bs, f, p0, p1, None).unwrap();
+                assert!(
+                    (expanded - gl).abs() <= bound,
+                    "m={m} {f}: {expanded} vs {gl}"
+                );
                 let mut prev = 0.0;
                 for pc in &pieces {
                     assert!(pc.t0 >= prev && pc.dt > 0.0 && pc.t1 <= 1.0);

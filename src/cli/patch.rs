@@ -189,6 +189,13 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
                         "{:<9} {:>3}  {:<8}  {:.3e}  {:.3e}  {:.3e}",
                         e.basis, e.n, e.case, e.rel_rms, e.max_abs, e.rel_rms_length_corrected
                     );
+                    if !g.quiet {
+                        let w = &e.worst;
+                        eprintln!(
+                            "    worst: {} patch ({}, {}) entry {:?} exit {:?}: exact {:.6} table {:.6}",
+                            w.0, w.1, w.2, w.3, w.4, w.5, w.6
+                        );
+                    }
                     rows.push(e);
                 }
             }

@@ -299,20 +299,6 @@ impl Axis {
             (x, e)
         }
     }
-
-    /// Pushes the local parameters `(k·h − c)/dc` of the interior knot lines crossed strictly
-    /// inside `(s_lo, s_hi)`.
-    fn crossings(&self, c: f64, dc: f64, s_lo: f64, s_hi: f64, out: &mut Vec<f64>) {
-        if dc == 0.0 {
-            return;
-        }
-        for k in self.first + 1..self.last {
-            let s = (k as f64 * self.h - c) / dc;
-            if s > s_lo && s < s_hi {
-                out.push(s);
-            }
-        }
-    }
 }
 
 /// **The core primitive**: a 2D basis function restricted to the segment `p0 → p1` (and to the
@@ -384,9 +370,7 @@ pub fn closed_cell_integral(
     cell: (i64, i64),
 ) -> Result<f64> {
     check_segment(p0, p1)?;
-    let mut pieces = Vec::new();
-    pieces_impl(bs, f, p0, p1, Some(cell), true, &mut pieces);
-    Ok(integral_of_pieces(p0, p1, &pieces))
+    Ok(integrate_walk(bs, f, p0, p1, Some(cell), true))
 }
 
 /// [`closed_cell_integral`]'s pieces, appended to `out`, without validation.
@@ -401,14 +385,35 @@ pub fn closed_cell_pieces_into(
     pieces_impl(bs, f, p0, p1, Some(cell), true, out)
 }
 
-fn pieces_impl(
+/// Geometry of one piece found by [`walk`]: knot intervals `ix`, `iy` (indices into the
+/// factors' pieces), the piece's start coordinates `ux`, `uy` in those intervals' local
+/// variables, and its parameter range.
+#[derive(Clone, Copy, Debug)]
+struct PieceGeom {
+    ix: usize,
+    iy: usize,
+    ux: f64,
+    uy: f64,
+    t0: f64,
+    t1: f64,
+    dt: f64,
+}
+
+/// Largest number of breakpoints a segment can have (two per knot interval of both axes of the
+/// largest support, plus the ends).
+const MAX_BREAKS: usize = 4 * (2 * crate::bspline::MAX_ORDER) + 4;
+
+/// The one traversal behind [`segment_pieces`], [`segment_integral`] and the closed-cell
+/// variants: calls `visit` for every piece in increasing `t`, without allocating. A point
+/// (zero-length segment) inside the box yields one piece with `t0 = 0, dt = 1`.
+fn walk(
     bs: &BSpline,
     f: Product,
     p0: DVec2,
     p1: DVec2,
     cell: Option<(i64, i64)>,
     closed: bool,
-    out: &mut Vec<Piece>,
+    mut visit: impl FnMut(PieceGeom),
 ) {
     let (fx, fy) = f.factors();
     let (Some(ax), Some(ay)) = (
@@ -424,18 +429,17 @@ fn pieces_impl(
     ) else {
         return;
     };
-    let px = fx.pieces(bs);
-    let py = fy.pieces(bs);
     if d.x == 0.0 && d.y == 0.0 {
-        // A point inside the half-open box: one constant piece.
+        // A point inside the box: one constant piece.
         let (ix, iy) = (ax.interval_of(p0.x), ay.interval_of(p0.y));
-        let v = px.pieces[ix as usize].eval(p0.x - ix as f64 * ax.h)
-            * py.pieces[iy as usize].eval(p0.y - iy as f64 * ay.h);
-        out.push(Piece {
+        visit(PieceGeom {
+            ix: ix as usize,
+            iy: iy as usize,
+            ux: (p0.x - ix as f64 * ax.h).clamp(0.0, ax.h),
+            uy: (p0.y - iy as f64 * ay.h).clamp(0.0, ay.h),
             t0: 0.0,
             t1: 1.0,
             dt: 1.0,
-            poly: Poly::constant(v),
         });
         return;
     }
@@ -463,14 +467,25 @@ fn pieces_impl(
     if !(s_hi > s_lo) {
         return;
     }
-    let mut ss = Vec::with_capacity(2 + 2 * (ax.last - ax.first + ay.last - ay.first) as usize);
-    ss.push(s_lo);
-    ax.crossings(a.x, d.x, s_lo, s_hi, &mut ss);
-    ay.crossings(a.y, d.y, s_lo, s_hi, &mut ss);
-    ss[1..].sort_by(f64::total_cmp);
-    ss.push(s_hi);
-    ss.dedup();
-    for w in ss.windows(2) {
+    let mut buf = [0.0f64; MAX_BREAKS];
+    let mut len = 0;
+    buf[len] = s_lo;
+    len += 1;
+    for (axis, c, dc) in [(&ax, a.x, d.x), (&ay, a.y, d.y)] {
+        if dc != 0.0 {
+            for k in axis.first + 1..axis.last {
+                let s = (k as f64 * axis.h - c) / dc;
+                if s > s_lo && s < s_hi && len < MAX_BREAKS - 1 {
+                    buf[len] = s;
+                    len += 1;
+                }
+            }
+        }
+    }
+    buf[1..len].sort_unstable_by(f64::total_cmp);
+    buf[len] = s_hi;
+    len += 1;
+    for w in buf[..len].windows(2) {
         let (sa, sb) = (w[0], w[1]);
         if !(sb > sa) {
             continue;
@@ -478,24 +493,121 @@ fn pieces_impl(
         let sm = 0.5 * (sa + sb);
         let ix = ax.interval_of(a.x + sm * d.x);
         let iy = ay.interval_of(a.y + sm * d.y);
-        let kx = ix as f64 * ax.h;
-        let ky = iy as f64 * ay.h;
-        let ux = (a.x + sa * d.x - kx).clamp(0.0, ax.h);
-        let uy = (a.y + sa * d.y - ky).clamp(0.0, ay.h);
-        let qx = px.pieces[ix as usize].compose_affine(ux, d.x);
-        let qy = py.pieces[iy as usize].compose_affine(uy, d.y);
-        out.push(Piece {
+        visit(PieceGeom {
+            ix: ix as usize,
+            iy: iy as usize,
+            ux: (a.x + sa * d.x - ix as f64 * ax.h).clamp(0.0, ax.h),
+            uy: (a.y + sa * d.y - iy as f64 * ay.h).clamp(0.0, ay.h),
             t0: ta + sa,
             t1: ta + sb,
             dt: sb - sa,
-            poly: qx.mul(&qy),
         });
     }
 }
 
+fn pieces_impl(
+    bs: &BSpline,
+    f: Product,
+    p0: DVec2,
+    p1: DVec2,
+    cell: Option<(i64, i64)>,
+    closed: bool,
+    out: &mut Vec<Piece>,
+) {
+    let (fx, fy) = f.factors();
+    let (px, py) = (fx.pieces(bs), fy.pieces(bs));
+    let d = p1 - p0;
+    walk(bs, f, p0, p1, cell, closed, |g| {
+        let qx = px.pieces[g.ix].compose_affine(g.ux, d.x);
+        let qy = py.pieces[g.iy].compose_affine(g.uy, d.y);
+        let mut poly = qx.mul(&qy);
+        if d.x == 0.0 && d.y == 0.0 {
+            poly = Poly::constant(poly.eval(0.0));
+        }
+        out.push(Piece {
+            t0: g.t0,
+            t1: g.t1,
+            dt: g.dt,
+            poly,
+        });
+    });
+}
+
+/// Gauss–Legendre rules on [0, 1] with k = 1..=MAX_ORDER nodes (k nodes integrate degree
+/// 2k − 1 exactly), by Newton's iteration on P_k with libm (bit-identical everywhere).
+fn gauss_legendre_01(k: usize) -> &'static [(f64, f64)] {
+    static RULES: std::sync::OnceLock<Vec<Vec<(f64, f64)>>> = std::sync::OnceLock::new();
+    let rules = RULES.get_or_init(|| {
+        (0..=crate::bspline::MAX_ORDER)
+            .map(|n| {
+                (0..n)
+                    .map(|i| {
+                        let mut x =
+                            libm::cos(std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5));
+                        let mut dp = 1.0;
+                        for _ in 0..100 {
+                            let (mut p0, mut p1) = (1.0, x);
+                            for k in 2..=n {
+                                let p2 =
+                                    ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
+                                p0 = p1;
+                                p1 = p2;
+                            }
+                            dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
+                            let step = p1 / dp;
+                            x -= step;
+                            if step.abs() <= 1e-16 {
+                                break;
+                            }
+                        }
+                        (0.5 * (1.0 + x), 1.0 / ((1.0 - x * x) * dp * dp))
+                    })
+                    .collect()
+            })
+            .collect()
+    });
+    &rules[k.min(crate::bspline::MAX_ORDER)]
+}
+
+/// `Σ_pieces ∫_0^{dt} f(P(t0 + τ)) dτ` by an m-point Gauss–Legendre rule on each piece, exact
+/// for the product's degree 2(m − 1), evaluating each factor's piece by Horner inside its knot
+/// interval (no expansion, no allocation).
+fn integrate_walk(
+    bs: &BSpline,
+    f: Product,
+    p0: DVec2,
+    p1: DVec2,
+    cell: Option<(i64, i64)>,
+    closed: bool,
+) -> f64 {
+    let d = p1 - p0;
+    let len = libm::hypot(d.x, d.y);
+    if len == 0.0 {
+        return 0.0;
+    }
+    let (fx, fy) = f.factors();
+    let (px, py) = (fx.pieces(bs), fy.pieces(bs));
+    let rule = gauss_legendre_01(bs.order());
+    let mut sum = 0.0;
+    walk(bs, f, p0, p1, cell, closed, |g| {
+        let (qx, qy) = (&px.pieces[g.ix], &py.pieces[g.iy]);
+        let (sx, sy) = (d.x * g.dt, d.y * g.dt);
+        let mut s = 0.0;
+        for &(tau, w) in rule {
+            s += w * qx.eval(g.ux + sx * tau) * qy.eval(g.uy + sy * tau);
+        }
+        sum += s * g.dt;
+    });
+    len * sum
+}
+
 /// Exact arc-length integral `∫ f ds` of the basis function `f` along `p0 → p1`, optionally
-/// restricted to the unit cell `[I, I+1) × [J, J+1)` (see [`segment_pieces`]): `L·Σ ∫ piece`,
-/// `L = |p1 − p0|`, summed in increasing `t` (deterministic).
+/// restricted to the unit cell `[I, I+1) × [J, J+1)`, on the pieces of [`segment_pieces`]:
+/// `L·Σ ∫ piece`, `L = |p1 − p0|`, summed in increasing `t` (deterministic). Each piece's
+/// polynomial (degree 2(m − 1)) is integrated by the m-point Gauss–Legendre rule, exact for
+/// degree 2m − 1, with each factor evaluated by Horner in its own knot interval — the same
+/// value as [`integral_of_pieces`] on the expanded pieces, better conditioned and allocation
+/// free.
 ///
 /// Error bound (evaluated by [`segment_integral_bound`]; tests/patch_exact.rs checks it against
 /// an independent Gauss–Legendre reference built from point values):
@@ -519,9 +631,7 @@ pub fn segment_integral(
     cell: Option<(i64, i64)>,
 ) -> Result<f64> {
     check_segment(p0, p1)?;
-    let mut pieces = Vec::new();
-    pieces_into(bs, f, p0, p1, cell, &mut pieces);
-    Ok(integral_of_pieces(p0, p1, &pieces))
+    Ok(integrate_walk(bs, f, p0, p1, cell, false))
 }
 
 /// `|p1 − p0| · Σ piece.integral()`, summed in order.

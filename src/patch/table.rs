@@ -2,7 +2,7 @@
 //! shader performs (8.3.3, eq. 8.17–8.18). The layout is a contract, stated in the module docs
 //! of [`crate::patch`]; this file implements it.
 
-use super::exact::{check_segment, closed_cell_pieces_into, integral_of_pieces, Factor, Product};
+use super::exact::{check_segment, closed_cell_integral, Factor, Product};
 use crate::bspline::BSpline;
 use crate::error::{Error, Result};
 use glam::DVec2;
@@ -122,12 +122,11 @@ impl PatchTable {
             .for_each(|(row, out)| {
                 let (by, cd) = (row / n2, row % n2);
                 let (c, d) = (cd / n, cd % n);
-                let mut pieces = Vec::new();
                 for (col, v) in out.iter_mut().enumerate() {
                     let (bx, ab) = (col / n2, col % n2);
                     let (a, b) = (ab / n, ab % n);
                     let patch = patch_of_block(s1, bx, by);
-                    *v = sample_integral(bs, patch, n, [a, b, c, d], &mut pieces) as f32;
+                    *v = sample_integral(bs, patch, n, [a, b, c, d]) as f32;
                 }
             });
         Ok(PatchTable {
@@ -314,29 +313,16 @@ fn patch_of_block(s1: usize, bx: usize, by: usize) -> Patch {
 /// The exact (f64) integral of `patch` between samples `(a, b)` and `(c, d)` on the patch's
 /// closed cell ([`super::closed_cell_integral`]): the value the table stores before rounding
 /// to f32.
-fn sample_integral(
-    bs: &BSpline,
-    patch: Patch,
-    n: usize,
-    [a, b, c, d]: [usize; 4],
-    pieces: &mut Vec<super::exact::Piece>,
-) -> f64 {
+fn sample_integral(bs: &BSpline, patch: Patch, n: usize, [a, b, c, d]: [usize; 4]) -> f64 {
     if (a, b) == (c, d) {
         return 0.0;
     }
     let (i, j) = (patch.i as f64, patch.j as f64);
     let p0 = DVec2::new(i + sample_position(n, a), j + sample_position(n, b));
     let p1 = DVec2::new(i + sample_position(n, c), j + sample_position(n, d));
-    pieces.clear();
-    closed_cell_pieces_into(
-        bs,
-        patch.product,
-        p0,
-        p1,
-        (patch.i as i64, patch.j as i64),
-        pieces,
-    );
-    integral_of_pieces(p0, p1, pieces)
+    // the sample points are finite by construction, so this never fails
+    closed_cell_integral(bs, patch.product, p0, p1, (patch.i as i64, patch.j as i64))
+        .unwrap_or(f64::NAN)
 }
 
 /// What [`PatchTable::lookup`] returns for `n` samples, computed without building the table
@@ -360,7 +346,7 @@ pub fn snapped_value(
         snap(n, exit.x),
         snap(n, exit.y),
     ];
-    Ok(sample_integral(bs, p, n, idx, &mut Vec::new()) as f32 as f64)
+    Ok(sample_integral(bs, p, n, idx) as f32 as f64)
 }
 
 /// Error statistics of the sampled table against the exact integral (see [`table_error`]).
@@ -381,6 +367,9 @@ pub struct TableError {
     /// Same as `rel_rms` for the length-corrected variant `table · |exit − entry| / |snapped|`
     /// (not the thesis' method; shown for comparison; snapped length 0 → 0).
     pub rel_rms_length_corrected: f64,
+    /// The segment with the largest error: `[patch name, i, j]`, entry, exit (cell-local),
+    /// exact value, table value.
+    pub worst: (String, usize, usize, [f64; 2], [f64; 2], f64, f64),
 }
 
 /// SplitMix64 (deterministic test-segment generator).
@@ -427,6 +416,7 @@ pub fn table_error(
     let patches = Patch::all(bs);
     let mut rng = SplitMix(seed);
     let (mut se, mut sx, mut sc, mut max_abs) = (0.0, 0.0, 0.0, 0.0f64);
+    let mut worst = (String::new(), 0, 0, [0.0; 2], [0.0; 2], 0.0, 0.0);
     for _ in 0..count {
         let patch =
             patches[((rng.uniform() * patches.len() as f64) as usize).min(patches.len() - 1)];
@@ -452,7 +442,18 @@ pub fn table_error(
         se += (table - exact) * (table - exact);
         sc += (corrected - exact) * (corrected - exact);
         sx += exact * exact;
-        max_abs = max_abs.max((table - exact).abs());
+        if (table - exact).abs() > max_abs || worst.0.is_empty() {
+            max_abs = (table - exact).abs();
+            worst = (
+                patch.product.name().to_string(),
+                patch.i,
+                patch.j,
+                entry.to_array(),
+                exit.to_array(),
+                exact,
+                table,
+            );
+        }
     }
     let rms_exact = (sx / count.max(1) as f64).sqrt();
     let rel = |s: f64| if sx > 0.0 { (s / sx).sqrt() } else { 0.0 };
@@ -465,5 +466,6 @@ pub fn table_error(
         max_abs,
         rms_exact,
         rel_rms_length_corrected: rel(sc),
+        worst,
     })
 }
