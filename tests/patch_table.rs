@@ -7,7 +7,8 @@
 
 use brume::bspline::BSpline;
 use brume::patch::{
-    closed_cell_integral, snap, snapped_value, table_error, Factor, Patch, PatchTable, Product,
+    closed_cell_integral, exact_patch, snap, snapped_value, table_error, Factor, Patch, PatchTable,
+    Product,
 };
 use glam::DVec2;
 
@@ -150,6 +151,11 @@ fn lookup_snapping_rule() {
                     t.lookup(p, e, x).unwrap(),
                     snapped_value(&bs, n, p, e, x).unwrap()
                 );
+                // the exact counterpart at the snapped samples, rounded to f32, is the texel
+                let sp = |v: f64| snap(n, v) as f64 / (n - 1) as f64;
+                let (es, xs) = (c(sp(e.x), sp(e.y)), c(sp(x.x), sp(x.y)));
+                let ex = exact_patch(&bs, p, es, xs).unwrap() as f32 as f64;
+                assert_eq!(t.lookup(p, e, x).unwrap(), ex);
             }
         }
     }

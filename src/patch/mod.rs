@@ -7,8 +7,9 @@
 //!   [`segment_integral`], the exact integral, optionally restricted to one unit cell, with its
 //!   stated error bound ([`segment_integral_bound`]).
 //! - [`table`]: [`PatchTable`], the sampled patches of 8.3.2.2 as one f32 texture, its
-//!   [`PatchTable::lookup`] (what Algorithm 9's shader does per cell), its EXR file, and
-//!   [`table::table_error`], the measured error of the table against the exact integral.
+//!   [`PatchTable::lookup`] (what Algorithm 9's shader does per cell), its exact counterpart
+//!   [`exact_patch`] (same arguments, no sampling), its EXR file, and [`table::table_error`],
+//!   the measured error of the table against the exact integral.
 //!
 //! # Function coordinates
 //! A 2D basis function `f(x)·g(y)` ([`Product`]) is taken in its own units: x is the first
@@ -80,4 +81,6 @@ pub use exact::{
     check_segment, closed_cell_integral, closed_cell_pieces_into, integral_of_pieces, pieces_into,
     segment_integral, segment_integral_bound, segment_pieces, Factor, Piece, Product,
 };
-pub use table::{sample_position, snap, snapped_value, table_error, Patch, PatchTable, TableError};
+pub use table::{
+    exact_patch, sample_position, snap, snapped_value, table_error, Patch, PatchTable, TableError,
+};

@@ -200,7 +200,9 @@ impl PatchTable {
     /// Errors: a non-finite coordinate, or a patch outside the basis' supports. Coordinates
     /// outside [0, 1] are clamped (as a GPU clamps texture coordinates).
     pub fn lookup(&self, patch: Patch, entry: DVec2, exit: DVec2) -> Result<f64> {
-        check_segment(entry, exit)?;
+        if !(entry.is_finite() && exit.is_finite()) {
+            return check_segment(entry, exit).map(|_| f64::NAN);
+        }
         let n = self.n;
         let (col, row) = self.texel(
             patch,
@@ -325,6 +327,24 @@ fn sample_integral(bs: &BSpline, patch: Patch, n: usize, [a, b, c, d]: [usize; 4
         .unwrap_or(f64::NAN)
 }
 
+/// The exact counterpart of [`PatchTable::lookup`] (for Algorithm 9 with exact patches,
+/// "ExactPatch"): the integral of `patch` from `entry` to `exit`, both in the cell's local
+/// coordinates `[0, 1]²`, on the closed cell with the table's edge rule (contract rule 3), in
+/// cell units. No snapping, no f32 rounding; error bound of [`super::segment_integral`].
+/// Points outside the closed cell contribute nothing beyond it (the segment is clipped).
+pub fn exact_patch(bs: &BSpline, patch: Patch, entry: DVec2, exit: DVec2) -> Result<f64> {
+    check_segment(entry, exit)?;
+    let p = Patch::new(bs, patch.product, patch.i, patch.j)?;
+    let off = DVec2::new(p.i as f64, p.j as f64);
+    closed_cell_integral(
+        bs,
+        p.product,
+        off + entry,
+        off + exit,
+        (p.i as i64, p.j as i64),
+    )
+}
+
 /// What [`PatchTable::lookup`] returns for `n` samples, computed without building the table
 /// (the exact integral between the snapped samples, rounded to f32). Used to measure the
 /// table's error for sizes too large to build; tests check it equals the table's lookup.
@@ -402,7 +422,7 @@ fn exit_point(q: DVec2, dir: DVec2) -> DVec2 {
 /// the cell and a direction uniform on the circle; `border` segments join the two points where
 /// that line meets the cell's border, `interior` segments join the point to the border. The
 /// table value is [`snapped_value`] (equal to [`PatchTable::lookup`]); the exact value is
-/// [`super::segment_integral`] restricted to the cell.
+/// [`exact_patch`].
 pub fn table_error(
     bs: &BSpline,
     n: usize,
@@ -425,9 +445,7 @@ pub fn table_error(
         let dir = DVec2::new(libm::cos(ang), libm::sin(ang));
         let exit = exit_point(q, dir);
         let entry = if interior { q } else { exit_point(q, -dir) };
-        let off = DVec2::new(patch.i as f64, patch.j as f64);
-        let cell = Some((patch.i as i64, patch.j as i64));
-        let exact = super::segment_integral(bs, patch.product, off + entry, off + exit, cell)?;
+        let exact = exact_patch(bs, patch, entry, exit)?;
         let table = snapped_value(bs, n, patch, entry, exit)?;
         let snapped_len = {
             let s = |u: f64| sample_position(n, snap(n, u));
