@@ -406,6 +406,8 @@ const MAX_BREAKS: usize = 4 * (2 * crate::bspline::MAX_ORDER) + 4;
 /// The one traversal behind [`segment_pieces`], [`segment_integral`] and the closed-cell
 /// variants: calls `visit` for every piece in increasing `t`, without allocating. A point
 /// (zero-length segment) inside the box yields one piece with `t0 = 0, dt = 1`.
+// `!(a > b)` on purpose: it is also true for NaN, which must yield no piece.
+#[allow(clippy::neg_cmp_op_on_partial_ord)]
 fn walk(
     bs: &BSpline,
     f: Product,
