@@ -185,3 +185,36 @@ fn table_command_writes_the_library_table() {
     let w: Vec<f64> = want.texels().iter().map(|&v| v as f64).collect();
     assert_eq!(a.data, w);
 }
+
+#[test]
+fn integrate_is_bit_identical_across_thread_counts() {
+    let dir = tempfile::tempdir().unwrap();
+    let s = dir.path().join("s.npy");
+    let mut x = 12345u64;
+    let data: Vec<f64> = (0..4000)
+        .map(|_| {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (x >> 11) as f64 / (1u64 << 53) as f64 * 7.0 - 1.0
+        })
+        .collect();
+    write_npy(&s, &[1000, 4], &data, Dtype::F64).unwrap();
+    let mut outs = Vec::new();
+    for threads in ["1", "2", "8"] {
+        let v = dir.path().join(format!("v{threads}.npy"));
+        let out = brume()
+            .args(["--threads", threads, "--quiet", "patch", "integrate"])
+            .args(["--basis", "quadratic", "--function", "psi_psi"])
+            .arg("--segments")
+            .arg(&s)
+            .arg("--out")
+            .arg(&v)
+            .output()
+            .unwrap();
+        assert!(out.status.success());
+        outs.push(std::fs::read(&v).unwrap());
+    }
+    assert_eq!(outs[0], outs[1]);
+    assert_eq!(outs[0], outs[2]);
+}
