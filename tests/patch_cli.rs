@@ -184,6 +184,33 @@ fn table_command_writes_the_library_table() {
     assert_eq!(a.shape, vec![32, 32]);
     let w: Vec<f64> = want.texels().iter().map(|&v| v as f64).collect();
     assert_eq!(a.data, w);
+    // --precision f16: the library's half-rounded table
+    let out = brume()
+        .args(["--quiet", "patch", "table", "--basis", "haar", "--n", "4"])
+        .args(["--precision", "f16"])
+        .arg("--out")
+        .arg(&t)
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let half = want.rounded(Dtype::F16);
+    assert_eq!(PatchTable::read_exr(&t, &bs).unwrap(), half);
+    let out = brume()
+        .args([
+            "patch",
+            "table",
+            "--basis",
+            "haar",
+            "--n",
+            "4",
+            "--precision",
+            "f64",
+        ])
+        .arg("--out")
+        .arg(&t)
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
 }
 
 #[test]

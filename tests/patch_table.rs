@@ -247,3 +247,20 @@ fn invalid_inputs_are_clear_errors() {
     assert!(t.lookup(p3, c(0.0, 0.0), c(1.0, 1.0)).is_err());
     assert!(t.texel(p, 2, 0, 0, 0).is_err());
 }
+
+#[test]
+fn half_precision_table_rounds_every_texel_once() {
+    let bs = BSpline::new(2).unwrap();
+    let t = PatchTable::build(&bs, 3).unwrap();
+    let h = t.rounded(brume::io::Dtype::F16);
+    assert_eq!(h.side(), t.side());
+    let mut changed = 0;
+    for (a, b) in t.texels().iter().zip(h.texels()) {
+        // reference: the half crate's own conversion, texel by texel
+        assert_eq!(*b, half::f16::from_f32(*a).to_f32());
+        assert!((a - b).abs() <= a.abs() * 4.9e-4 + 6e-8);
+        changed += (a != b) as usize;
+    }
+    assert!(changed > 0);
+    assert_eq!(t.rounded(brume::io::Dtype::F32), t);
+}

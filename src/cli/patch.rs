@@ -5,7 +5,7 @@ use super::Global;
 use anyhow::{bail, Context};
 use brume::bspline::BSpline;
 use brume::io::{check_finite, read_npy, write_json, write_npy, Dtype};
-use brume::patch::{segment_integral, table_error, PatchTable, Product};
+use brume::patch::{segment_integral, table_error_at, PatchTable, Product};
 use glam::DVec2;
 use rayon::prelude::*;
 use std::path::PathBuf;
@@ -52,6 +52,10 @@ pub enum Command {
         /// Also write the same texels as a [side, side] f32 .npy (row 0 = EXR line 0).
         #[arg(long)]
         npy: Option<PathBuf>,
+        /// f32 (default) or f16: texels rounded to half precision (as an R16F texture holds
+        /// them), still written as f32.
+        #[arg(long, default_value = "f32")]
+        precision: String,
     },
     /// Measures the table's error against the exact integral for several n.
     TableError {
@@ -70,6 +74,9 @@ pub enum Command {
         /// Also write the figures as JSON.
         #[arg(long)]
         json: Option<PathBuf>,
+        /// Table precision: f32 (default) or f16.
+        #[arg(long, default_value = "f32")]
+        precision: String,
     },
 }
 
@@ -83,6 +90,14 @@ fn parse_cell(s: &str) -> anyhow::Result<(i64, i64)> {
             .with_context(|| format!("--cell: `{v}` is not an integer (expected I,J)"))
     };
     Ok((p(parts[0])?, p(parts[1])?))
+}
+
+fn table_precision(s: &str) -> anyhow::Result<Dtype> {
+    match s {
+        "f32" => Ok(Dtype::F32),
+        "f16" => Ok(Dtype::F16),
+        _ => bail!("--precision: expected f32 or f16, got `{s}`"),
+    }
 }
 
 pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
@@ -140,9 +155,16 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
             }
             Ok(0)
         }
-        Command::Table { basis, n, out, npy } => {
+        Command::Table {
+            basis,
+            n,
+            out,
+            npy,
+            precision,
+        } => {
             let bs = BSpline::parse(&basis)?;
-            let t = PatchTable::build(&bs, n)?;
+            let dtype = table_precision(&precision)?;
+            let t = PatchTable::build(&bs, n)?.rounded(dtype);
             t.write_exr(&out)?;
             if let Some(p) = npy {
                 let v: Vec<f64> = t.texels().iter().map(|&x| x as f64).collect();
@@ -167,8 +189,10 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
             segments,
             seed,
             json,
+            precision,
         } => {
             let bs = BSpline::parse(&basis)?;
+            let dtype = table_precision(&precision)?;
             let ns: Vec<usize> = n
                 .split(',')
                 .map(|v| {
@@ -184,7 +208,7 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
             println!("basis      n  case      rel_rms    max_abs    rel_rms(length-corrected)");
             for &n in &ns {
                 for interior in [false, true] {
-                    let e = table_error(&bs, n, segments, interior, seed)?;
+                    let e = table_error_at(&bs, n, segments, interior, seed, dtype)?;
                     println!(
                         "{:<9} {:>3}  {:<8}  {:.3e}  {:.3e}  {:.3e}",
                         e.basis, e.n, e.case, e.rel_rms, e.max_abs, e.rel_rms_length_corrected

@@ -61,7 +61,9 @@
 //!    `(col, row) = (bx·n² + a·n + b, by·n² + c·n + d)`; side `(s1 + s2)·n²`.
 //! 8. **File.** `brume patch table` writes an OpenEXR image, one f32 channel `R`, width = height
 //!    = side, lossless compression; EXR line `row` (line 0 is the first in the file, the top in
-//!    an image viewer) holds texture row `row`.
+//!    an image viewer) holds texture row `row`. With `--precision f16` every texel is first
+//!    rounded to half precision ([`PatchTable::rounded`]), for an R16F texture; the file stays
+//!    f32.
 //! 9. **GPU upload and sampling.** Upload the lines in file order with no vertical flip
 //!    (OpenGL: `glTexImage2D` puts the first line at t = 0; Vulkan/D3D/Metal put it at v = 0),
 //!    so texel `(col, row)` is at integer coordinates `(col, row)`: read it with
@@ -82,5 +84,6 @@ pub use exact::{
     segment_integral, segment_integral_bound, segment_pieces, Factor, Piece, Product,
 };
 pub use table::{
-    exact_patch, sample_position, snap, snapped_value, table_error, Patch, PatchTable, TableError,
+    exact_patch, sample_position, snap, snapped_value, table_error, table_error_at, Patch,
+    PatchTable, TableError,
 };

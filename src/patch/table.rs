@@ -5,6 +5,7 @@
 use super::exact::{check_segment, closed_cell_integral, Factor, Product};
 use crate::bspline::BSpline;
 use crate::error::{Error, Result};
+use crate::io::Dtype;
 use glam::DVec2;
 use rayon::prelude::*;
 use std::path::Path;
@@ -137,6 +138,20 @@ impl PatchTable {
             side,
             texels,
         })
+    }
+
+    /// The table as a GPU holding it at lower precision sees it: every texel rounded to `dtype`
+    /// (`F16`: round to nearest even from the f32 texel, as a GPU's f32 → R16F conversion does;
+    /// `F32`, `F64`: unchanged). The texels stay f32 in memory and in the EXR (f16 values are
+    /// exact in f32).
+    pub fn rounded(&self, dtype: Dtype) -> PatchTable {
+        let mut t = self.clone();
+        if dtype == Dtype::F16 {
+            for v in &mut t.texels {
+                *v = half::f16::from_f32(*v).to_f32();
+            }
+        }
+        t
     }
 
     /// Samples per cell axis.
@@ -430,6 +445,18 @@ pub fn table_error(
     interior: bool,
     seed: u64,
 ) -> Result<TableError> {
+    table_error_at(bs, n, count, interior, seed, Dtype::F32)
+}
+
+/// [`table_error`] for a table stored at `precision` (see [`PatchTable::rounded`]).
+pub fn table_error_at(
+    bs: &BSpline,
+    n: usize,
+    count: usize,
+    interior: bool,
+    seed: u64,
+    precision: Dtype,
+) -> Result<TableError> {
     if n < 2 {
         return Err(Error::param("n (samples per cell axis)", "n ≥ 2", n));
     }
@@ -446,7 +473,10 @@ pub fn table_error(
         let exit = exit_point(q, dir);
         let entry = if interior { q } else { exit_point(q, -dir) };
         let exact = exact_patch(bs, patch, entry, exit)?;
-        let table = snapped_value(bs, n, patch, entry, exit)?;
+        let mut table = snapped_value(bs, n, patch, entry, exit)?;
+        if precision == Dtype::F16 {
+            table = half::f16::from_f64(table).to_f64();
+        }
         let snapped_len = {
             let s = |u: f64| sample_position(n, snap(n, u));
             let d = DVec2::new(s(exit.x) - s(entry.x), s(exit.y) - s(entry.y));
