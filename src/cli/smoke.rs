@@ -1,10 +1,491 @@
-//! `brume smoke` (being written).
+//! `brume smoke`: injection, voxelisation, propagation, optical depths, rendering (thesis ch. 12).
 
 use super::Global;
+use anyhow::{bail, Context};
+use brume::io::{write_json, write_npy, Dtype};
+use brume::smoke::{self, Layout, Method, Scene};
+use glam::DVec3;
+use std::path::{Path, PathBuf};
+
+/// Manifest format version written beside every volume.
+const SCHEMA_VERSION: u32 = 1;
 
 #[derive(clap::Subcommand, Debug)]
-pub enum Command {}
+pub enum Command {
+    /// Inject the RBFs into the extinction volume (12.3.2, Algorithm 10 with its sweep fixed).
+    Inject(InjectArgs),
+    /// Voxelise the scene's meshes (12.3.3): density and normals.
+    Voxelize(VoxelizeArgs),
+    /// Propagate the optical depth from every light through the occlusion volume (12.3.4).
+    Propagate(PropagateArgs),
+    /// Optical depths from world points to one light, by any method.
+    OpticalDepth(OpticalDepthArgs),
+    /// Render the scene (12.3.5): linear radiance in an EXR (R, G, B) plus a PNG preview.
+    Render(RenderArgs),
+    /// List each march step of one pixel's ray: density, optical depths, contribution.
+    Trace(TraceArgs),
+}
 
-pub fn run(c: Command, _g: Global) -> anyhow::Result<u8> {
-    match c {}
+#[derive(clap::Args, Debug)]
+pub struct VolumeOut {
+    /// Output folder (created if needed).
+    #[arg(long)]
+    out: PathBuf,
+    /// Axis order of .npy volumes read and written: xyz (C-order [ix, iy, iz]) or zyx (a GPU
+    /// readback's [iz, iy, ix]).
+    #[arg(long, default_value = "xyz")]
+    layout: String,
+    /// Storage precision of the written volumes: f16, f32 or f64.
+    #[arg(long, default_value = "f32")]
+    precision: String,
+    /// Also write the shader-side packing of the thesis (RGBA f16 textures, [iz, iy, ix, 4]).
+    #[arg(long)]
+    gpu_layout: bool,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct InjectArgs {
+    scene: PathBuf,
+    #[command(flatten)]
+    o: VolumeOut,
+    /// point (ρ at cell centres) or average (exact cell means); default: the scene's.
+    #[arg(long)]
+    mode: Option<String>,
+    /// Cut-off density tolerance; default: the scene's.
+    #[arg(long)]
+    tolerance: Option<f64>,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct VoxelizeArgs {
+    scene: PathBuf,
+    #[command(flatten)]
+    o: VolumeOut,
+    /// conservative (exact triangle–box overlap) or slices (the thesis' three slice
+    /// rasterisations, averaged).
+    #[arg(long, default_value = "conservative")]
+    mode: String,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct PropagateArgs {
+    scene: PathBuf,
+    #[command(flatten)]
+    o: VolumeOut,
+    /// opv (as stated, flag-aware), opv-literal (Algorithm 12 as written) or corrected.
+    #[arg(long, default_value = "opv")]
+    method: String,
+    /// Run Algorithm 11's ping-pong passes over every cell instead of the single sweep (same
+    /// result, bit for bit; O(N⁴)).
+    #[arg(long)]
+    pingpong: bool,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct OpticalDepthArgs {
+    scene: PathBuf,
+    /// K×3 world points (.npy).
+    #[arg(long)]
+    points: PathBuf,
+    /// Light index (0-based).
+    #[arg(long)]
+    light: usize,
+    /// opv | opv-literal | corrected | dda | exact.
+    #[arg(long)]
+    method: String,
+    /// Output .npy of K optical depths (f64).
+    #[arg(long)]
+    out: PathBuf,
+    /// Layout of the scene's extinction volume file, if any.
+    #[arg(long, default_value = "xyz")]
+    layout: String,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct RenderArgs {
+    scene: PathBuf,
+    /// stated (Algorithm 13 as stated, flag-aware OPV), corrected (the consistent variant with
+    /// the corrected OPV) or exact (the single-scattering reference of eq. 12.6).
+    #[arg(long, default_value = "stated")]
+    method: String,
+    /// Output EXR (linear radiance, R, G, B); a PNG preview is written beside it.
+    #[arg(long)]
+    out: PathBuf,
+    /// Samples per pixel (a square number: n×n stratified sub-pixel offsets); default 1 (pixel
+    /// centres).
+    #[arg(long, default_value_t = 1)]
+    spp: u32,
+    /// Layout of the scene's extinction volume file, if any.
+    #[arg(long, default_value = "xyz")]
+    layout: String,
+}
+
+#[derive(clap::Args, Debug)]
+pub struct TraceArgs {
+    scene: PathBuf,
+    /// Pixel as X,Y (column, row; row 0 at the top).
+    #[arg(long)]
+    pixel: String,
+    /// stated or corrected.
+    #[arg(long, default_value = "stated")]
+    method: String,
+    /// Layout of the scene's extinction volume file, if any.
+    #[arg(long, default_value = "xyz")]
+    layout: String,
+}
+
+pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
+    match c {
+        Command::Inject(a) => inject(a, g),
+        Command::Voxelize(a) => voxelize(a, g),
+        Command::Propagate(a) => propagate(a, g),
+        Command::OpticalDepth(a) => optical_depth(a, g),
+        Command::Render(a) => render(a, g),
+        Command::Trace(a) => trace(a, g),
+    }
+}
+
+fn load(p: &Path) -> anyhow::Result<Scene> {
+    Ok(Scene::load(p)?)
+}
+
+fn box_json(s: &Scene) -> serde_json::Value {
+    serde_json::json!({"min": s.volume.min.to_array(), "max": s.volume.max.to_array()})
+}
+
+/// Writes one volume (C-order [ix, iy, iz] data) in `layout` with its manifest.
+#[allow(clippy::too_many_arguments)]
+fn write_volume(
+    dir: &Path,
+    name: &str,
+    scene: &Scene,
+    dims: [usize; 3],
+    data: &[f64],
+    layout: Layout,
+    dtype: Dtype,
+    meaning: &str,
+    extra: serde_json::Value,
+) -> anyhow::Result<()> {
+    let file = dir.join(format!("{name}.npy"));
+    write_npy(
+        &file,
+        &layout.shape(dims),
+        &layout.to_file(dims, data),
+        dtype,
+    )?;
+    let manifest = serde_json::json!({
+        "schema_version": SCHEMA_VERSION,
+        "file": format!("{name}.npy"),
+        "box": box_json(scene),
+        "resolution": dims,
+        "layout": layout,
+        "shape": layout.shape(dims),
+        "dtype": dtype,
+        "cells": "cell (i, j, k) spans [min + i·h, min + (i+1)·h) on each axis, centre at min + (i + ½)·h",
+        "channel": meaning,
+        "extra": extra,
+    });
+    write_json(&dir.join(format!("{name}.json")), &manifest)?;
+    Ok(())
+}
+
+/// RGBA f16 texture `[iz, iy, ix, 4]` from up to four C-order [ix, iy, iz] channels.
+fn write_rgba(
+    dir: &Path,
+    name: &str,
+    scene: &Scene,
+    dims: [usize; 3],
+    channels: [Option<&[f64]>; 4],
+    meaning: [&str; 4],
+) -> anyhow::Result<()> {
+    let [nx, ny, nz] = dims;
+    let mut out = vec![0.0; nx * ny * nz * 4];
+    for (c, ch) in channels.iter().enumerate() {
+        if let Some(d) = ch {
+            for i in 0..nx {
+                for j in 0..ny {
+                    for k in 0..nz {
+                        out[((k * ny + j) * nx + i) * 4 + c] = d[(i * ny + j) * nz + k];
+                    }
+                }
+            }
+        }
+    }
+    let file = dir.join(format!("{name}.npy"));
+    write_npy(&file, &[nz, ny, nx, 4], &out, Dtype::F16)?;
+    write_json(
+        &dir.join(format!("{name}.json")),
+        &serde_json::json!({
+            "schema_version": SCHEMA_VERSION,
+            "file": format!("{name}.npy"),
+            "box": box_json(scene),
+            "resolution": dims,
+            "layout": "gpu-rgba: [iz, iy, ix, channel], 16-bit float texels",
+            "shape": [nz, ny, nx, 4],
+            "dtype": "f16",
+            "channels": meaning,
+        }),
+    )?;
+    Ok(())
+}
+
+fn inject(a: InjectArgs, g: Global) -> anyhow::Result<u8> {
+    let mut scene = load(&a.scene)?;
+    let layout = Layout::parse(&a.o.layout)?;
+    let dtype = Dtype::parse(&a.o.precision)?;
+    if let Some(m) = &a.mode {
+        scene.inject_mode = smoke::InjectMode::parse(m)?;
+    }
+    if let Some(t) = a.tolerance {
+        if !(t.is_finite() && t >= 0.0) {
+            bail!("--tolerance: expected a finite number ≥ 0, got {t}");
+        }
+        scene.inject_tolerance = t;
+    }
+    let ev = smoke::extinction_volume(&scene, layout)?;
+    let dims = ev.density.dims;
+    write_volume(
+        &a.o.out,
+        "extinction",
+        &scene,
+        dims,
+        &ev.density.data,
+        layout,
+        dtype,
+        "extinction ρ per world unit (medium + voxelised geometry)",
+        serde_json::json!({
+            "mode": scene.inject_mode,
+            "tolerance": scene.inject_tolerance,
+            "cutoff_bound": ev.cutoff_bound,
+            "rbfs": scene.rbfs.len(),
+        }),
+    )?;
+    if a.o.gpu_layout {
+        let n = &ev.normal;
+        let nx: Vec<f64> = n.data.iter().map(|v| v[0]).collect();
+        let ny: Vec<f64> = n.data.iter().map(|v| v[1]).collect();
+        let nz: Vec<f64> = n.data.iter().map(|v| v[2]).collect();
+        write_rgba(
+            &a.o.out,
+            "extinction_rgba",
+            &scene,
+            dims,
+            [Some(&ev.density.data), Some(&nx), Some(&ny), Some(&nz)],
+            ["density", "normal x", "normal y", "normal z"],
+        )?;
+    }
+    if !g.quiet {
+        eprintln!(
+            "extinction volume {dims:?} written to {} (cut-off bound {:e})",
+            a.o.out.display(),
+            ev.cutoff_bound
+        );
+    }
+    Ok(0)
+}
+
+fn voxelize(a: VoxelizeArgs, g: Global) -> anyhow::Result<u8> {
+    let scene = load(&a.scene)?;
+    let layout = Layout::parse(&a.o.layout)?;
+    let dtype = Dtype::parse(&a.o.precision)?;
+    let mode = smoke::voxelise::Mode::parse(&a.mode)?;
+    let meshes = smoke::mesh::load_scene_meshes(&scene)?;
+    let dims = scene.volume.extinction_resolution;
+    let vox = smoke::voxelise::voxelise_scene(&scene, &meshes, dims, mode);
+    let report: Vec<serde_json::Value> = meshes
+        .iter()
+        .map(|m| serde_json::to_value(&m.check).unwrap_or_default())
+        .collect();
+    write_volume(
+        &a.o.out,
+        "geometry",
+        &scene,
+        dims,
+        &vox.density.data,
+        layout,
+        dtype,
+        "extinction of the voxelised geometry per world unit",
+        serde_json::json!({"mode": a.mode, "meshes": report}),
+    )?;
+    for (c, name) in ["normal_x", "normal_y", "normal_z"].iter().enumerate() {
+        let d: Vec<f64> = vox.normal.data.iter().map(|v| v[c]).collect();
+        write_volume(
+            &a.o.out,
+            name,
+            &scene,
+            dims,
+            &d,
+            layout,
+            dtype,
+            "component of the unit mean surface normal in the voxel (0 where empty)",
+            serde_json::Value::Null,
+        )?;
+    }
+    if a.o.gpu_layout {
+        let n = &vox.normal;
+        let nx: Vec<f64> = n.data.iter().map(|v| v[0]).collect();
+        let ny: Vec<f64> = n.data.iter().map(|v| v[1]).collect();
+        let nz: Vec<f64> = n.data.iter().map(|v| v[2]).collect();
+        write_rgba(
+            &a.o.out,
+            "geometry_rgba",
+            &scene,
+            dims,
+            [Some(&vox.density.data), Some(&nx), Some(&ny), Some(&nz)],
+            ["density", "normal x", "normal y", "normal z"],
+        )?;
+    }
+    for m in &meshes {
+        if !m.check.well_formed() && !g.quiet {
+            eprintln!("warning: {}: {}", m.path.display(), m.check.summary());
+        }
+    }
+    if !g.quiet {
+        eprintln!("geometry volume {dims:?} written to {}", a.o.out.display());
+    }
+    Ok(0)
+}
+
+fn parse_method(s: &str) -> anyhow::Result<Method> {
+    Ok(match s {
+        "opv" => Method::FlagAware,
+        "opv-literal" => Method::Literal,
+        "corrected" => Method::Corrected,
+        _ => bail!("--method: expected opv, opv-literal or corrected, got {s}"),
+    })
+}
+
+fn propagate(a: PropagateArgs, g: Global) -> anyhow::Result<u8> {
+    let scene = load(&a.scene)?;
+    let layout = Layout::parse(&a.o.layout)?;
+    let dtype = Dtype::parse(&a.o.precision)?;
+    let method = parse_method(&a.method)?;
+    if scene.lights.is_empty() {
+        bail!(
+            "{}: the scene has no [[light]]; nothing to propagate",
+            a.scene.display()
+        );
+    }
+    let ev = smoke::extinction_volume(&scene, layout)?;
+    let dims = scene.volume.occlusion_resolution;
+    let vols = smoke::occlusion_volumes(&scene, &ev, method, a.pingpong)?;
+    let mut all = Vec::with_capacity(vols.len() * dims.iter().product::<usize>());
+    for (i, v) in vols.iter().enumerate() {
+        write_volume(
+            &a.o.out,
+            &format!("occlusion_{i}"),
+            &scene,
+            dims,
+            &v.data,
+            layout,
+            dtype,
+            &format!("optical depth τ(X, S) from light {i} to the cell centre X (world units)"),
+            serde_json::json!({"method": a.method, "light": i,
+                "position": scene.lights[i].position.to_array(), "pingpong": a.pingpong}),
+        )?;
+        all.push(&v.data);
+    }
+    if a.o.gpu_layout {
+        for (t, group) in vols.chunks(4).enumerate() {
+            let mut ch: [Option<&[f64]>; 4] = [None; 4];
+            let mut names = ["unused"; 4];
+            let labels: Vec<String> = (0..group.len())
+                .map(|c| format!("τ light {}", 4 * t + c))
+                .collect();
+            for (c, v) in group.iter().enumerate() {
+                ch[c] = Some(&v.data);
+                names[c] = &labels[c];
+            }
+            write_rgba(
+                &a.o.out,
+                &format!("occlusion_rgba_{t}"),
+                &scene,
+                dims,
+                ch,
+                names,
+            )?;
+        }
+    }
+    if !g.quiet {
+        eprintln!(
+            "{} occlusion volume(s) {dims:?} written to {}",
+            vols.len(),
+            a.o.out.display()
+        );
+    }
+    Ok(0)
+}
+
+fn optical_depth(a: OpticalDepthArgs, g: Global) -> anyhow::Result<u8> {
+    let scene = load(&a.scene)?;
+    let layout = Layout::parse(&a.layout)?;
+    let light = *scene.light(a.light)?;
+    let pts = brume::io::read_npy(&a.points)?;
+    if pts.ndim() != 2 || pts.shape[1] != 3 {
+        bail!(
+            "{}: expected a K×3 array of world points, got shape {:?}",
+            a.points.display(),
+            pts.shape
+        );
+    }
+    brume::io::check_finite(&a.points.display().to_string(), &pts.shape, &pts.data)?;
+    let points: Vec<DVec3> = pts
+        .data
+        .chunks(3)
+        .map(|c| DVec3::new(c[0], c[1], c[2]))
+        .collect();
+    let taus = smoke::optical_depths(&scene, layout, &points, a.light, &a.method)
+        .with_context(|| format!("light {} at {}", a.light, light.position))?;
+    write_npy(&a.out, &[taus.len()], &taus, Dtype::F64)?;
+    if !g.quiet {
+        eprintln!(
+            "{} optical depths written to {}",
+            taus.len(),
+            a.out.display()
+        );
+    }
+    Ok(0)
+}
+
+fn render(a: RenderArgs, g: Global) -> anyhow::Result<u8> {
+    let scene = load(&a.scene)?;
+    let layout = Layout::parse(&a.layout)?;
+    let method = smoke::render::RenderMethod::parse(&a.method)?;
+    let n = (a.spp as f64).sqrt().round() as u32;
+    if a.spp == 0 || n * n != a.spp || n > 64 {
+        bail!(
+            "--spp: expected a square number of samples per pixel (1, 4, 9, …, 4096), got {}",
+            a.spp
+        );
+    }
+    let img = smoke::render::render_scene(&scene, layout, method, n)?;
+    let (w, h) = (img.width, img.height);
+    let ch = |c: usize| -> Vec<f32> { img.rgb.iter().map(|p| p[c] as f32).collect() };
+    let (r, gg, b) = (ch(0), ch(1), ch(2));
+    brume::io::write_exr(&a.out, w, h, &[("R", &r), ("G", &gg), ("B", &b)])?;
+    let png = a.out.with_extension("png");
+    brume::io::write_png_rgb8(&png, w, h, smoke::render::preview_srgb(&img))?;
+    if !g.quiet {
+        eprintln!(
+            "{w}×{h} image ({}) written to {} and {}",
+            a.method,
+            a.out.display(),
+            png.display()
+        );
+    }
+    Ok(0)
+}
+
+fn trace(a: TraceArgs, _g: Global) -> anyhow::Result<u8> {
+    let scene = load(&a.scene)?;
+    let layout = Layout::parse(&a.layout)?;
+    let method = smoke::render::RenderMethod::parse(&a.method)?;
+    let (x, y) = a
+        .pixel
+        .split_once(',')
+        .and_then(|(x, y)| Some((x.trim().parse::<u32>().ok()?, y.trim().parse::<u32>().ok()?)))
+        .with_context(|| format!("--pixel: expected X,Y (two integers), got {}", a.pixel))?;
+    let t = smoke::render::trace_pixel(&scene, layout, method, x, y)?;
+    print!("{}", t);
+    Ok(0)
 }

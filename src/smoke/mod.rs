@@ -11,6 +11,12 @@
 //! | [`inject`] | 12.3.2, Alg. 10 | [`inject::inject_alg10_as_stated`] | fixed sweep [`inject::inject`], dense [`inject::inject_dense`] |
 //! | [`propagate`] | 12.3.4, eq. 12.8–12.9, Alg. 11–12 | literal / flag-aware, ping-pong or sweep | corrected variant |
 //! | [`optical_depth`] | eq. 12.4 | — | DDA through the EV, closed-form erf for RBFs |
+//! | [`voxelise`] | 12.3.3 | three slice rasterisations, averaged | conservative triangle–box overlap |
+//! | [`mesh`] | 12.3.3, 12.3.5.2 | — | OBJ loading, well-formedness checks, Newell teapot |
+//! | [`render`] | 12.3.5, eq. 12.6, 12.10–12.12, Alg. 13 | Algorithm 13 | consistent variant; exact single scattering |
+//!
+//! Library entry points (what `brume smoke …` calls): [`Scene::load`], [`extinction_volume`],
+//! [`occlusion_volumes`], [`optical_depths`], [`render::render_scene`].
 //!
 //! Conventions (a contract): volumes are [`Grid3`]s over the scene's box, C-order
 //! `[ix, iy, iz]`, half-open cells `[min + i·h, min + (i+1)·h)` with centres at
@@ -18,10 +24,14 @@
 //! in world units; scattering is isotropic with albedo 1 (eq. 12.5).
 
 pub mod inject;
+pub mod mesh;
 pub mod model;
 pub mod optical_depth;
 pub mod propagate;
+pub mod render;
 pub mod scene;
+mod teapot_data;
+pub mod voxelise;
 
 pub use inject::{inject, Injection};
 pub use model::{Light, Rbf};
@@ -142,5 +152,212 @@ pub fn medium_volume(scene: &Scene, layout: Layout) -> Result<(Grid3<f64>, f64)>
             );
             Ok((inj.ev, inj.cutoff_bound))
         }
+    }
+}
+
+/// The extinction volume of 12.3.1 steps 1–2: the medium (injected or read from file) plus the
+/// voxelised geometry, with the voxels' normals (the RGBA texture of 12.3.3, kept as separate
+/// grids), all at `extinction_resolution`.
+#[derive(Clone, Debug)]
+pub struct ExtinctionVolume {
+    /// The medium alone.
+    pub medium: Grid3<f64>,
+    /// The voxelised geometry's extinction (zero without meshes).
+    pub geometry: Grid3<f64>,
+    /// Unit surface normals of the geometry voxels (zero elsewhere).
+    pub normal: Grid3<[f64; 3]>,
+    /// medium + geometry: what light and view rays see.
+    pub density: Grid3<f64>,
+    /// The injection's cut-off bound (see [`Injection::cutoff_bound`]).
+    pub cutoff_bound: f64,
+    /// The scene's meshes, loaded and checked.
+    pub meshes: Vec<mesh::Mesh>,
+}
+
+/// Builds the scene's [`ExtinctionVolume`]: the medium by [`medium_volume`], the meshes
+/// voxelised conservatively (see [`voxelise`]).
+pub fn extinction_volume(scene: &Scene, layout: Layout) -> Result<ExtinctionVolume> {
+    extinction_volume_with(scene, layout, voxelise::Mode::Conservative)
+}
+
+/// [`extinction_volume`] with a chosen voxelisation mode.
+pub fn extinction_volume_with(
+    scene: &Scene,
+    layout: Layout,
+    mode: voxelise::Mode,
+) -> Result<ExtinctionVolume> {
+    let (medium, cutoff_bound) = medium_volume(scene, layout)?;
+    let meshes = mesh::load_scene_meshes(scene)?;
+    let dims = medium.dims;
+    let vox = voxelise::voxelise_scene(scene, &meshes, dims, mode);
+    let mut density = medium.clone();
+    for (d, g) in density.data.iter_mut().zip(&vox.density.data) {
+        *d += g;
+    }
+    Ok(ExtinctionVolume {
+        medium,
+        geometry: vox.density,
+        normal: vox.normal,
+        density,
+        cutoff_bound,
+        meshes,
+    })
+}
+
+/// The extinction that light `s` sees, with 12.3.5.2's self-occlusion offset applied at the
+/// propagation stage: a geometry voxel whose normal faces the light (n·(S − x) > 0) blocks
+/// light one cell *behind* its surface — its extinction is moved to the cell containing
+/// x − n⊙h (h the cell lengths), so the surface lying inside it can be lit — while a voxel whose
+/// surface faces away from the light (n·(S − x) ≤ 0, the rear of a well-formed object) keeps
+/// its extinction and stays shadowed. Voxels with no defined normal stay. Where several voxels
+/// land in one cell the largest extinction is kept. The medium is untouched.
+pub fn light_extinction(ev: &ExtinctionVolume, s: glam::DVec3) -> Grid3<f64> {
+    if ev.geometry.data.iter().all(|&g| g == 0.0) {
+        return ev.density.clone();
+    }
+    let g = &ev.geometry;
+    let h = g.cell_size();
+    let [_, ny, nz] = g.dims;
+    let mut moved = vec![0.0f64; g.data.len()];
+    for f in 0..g.data.len() {
+        let k = g.data[f];
+        if k == 0.0 {
+            continue;
+        }
+        let (i, j, l) = (f / (ny * nz), (f / nz) % ny, f % nz);
+        let x = g.cell_center(i, j, l);
+        let n = glam::DVec3::from_array(ev.normal.data[f]);
+        let target = if n != glam::DVec3::ZERO && n.dot(s - x) > 0.0 {
+            g.cell_of(x - n * h).map(|[a, b, c]| g.index(a, b, c))
+        } else {
+            Some(f)
+        };
+        if let Some(t) = target {
+            moved[t] = moved[t].max(k);
+        }
+    }
+    let mut out = ev.medium.clone();
+    for (d, m) in out.data.iter_mut().zip(&moved) {
+        *d += m;
+    }
+    out
+}
+
+/// One occlusion volume per light at `occlusion_resolution` (12.3.4): the light's extinction
+/// ([`light_extinction`]) read at the OPV's cells ([`propagate::extinction_at`]), then
+/// propagated by `method` — by the single sweep, or by Algorithm 11's ping-pong passes when
+/// `pingpong` (same bits). Lights in parallel; refuses, naming the light, a light outside the box.
+pub fn occlusion_volumes(
+    scene: &Scene,
+    ev: &ExtinctionVolume,
+    method: Method,
+    pingpong: bool,
+) -> Result<Vec<Grid3<f64>>> {
+    use rayon::prelude::*;
+    let dims = scene.volume.occlusion_resolution;
+    let probe = scene.volume.grid([1, 1, 1], 0.0);
+    for (i, l) in scene.lights.iter().enumerate() {
+        propagate::light_cell(&probe, l.position)
+            .map_err(|e| Error::Unsupported(format!("light[{i}]: {e}")))?;
+    }
+    scene
+        .lights
+        .par_iter()
+        .map(|l| {
+            let k = propagate::extinction_at(&light_extinction(ev, l.position), dims);
+            if pingpong {
+                Ok(propagate_pingpong(&k, l.position, method)?.0)
+            } else {
+                propagate(&k, l.position, method)
+            }
+        })
+        .collect()
+}
+
+/// Optical depths from each of `points` to light `light` by `method` (the contract of
+/// `brume smoke optical-depth`):
+/// - `opv` / `opv-literal` / `corrected`: the propagation (flag-aware as stated, literal as
+///   stated, corrected) over the EV point-sampled at cell centres, read at the OPV cell
+///   containing each point (a point outside the box is refused, naming its index);
+/// - `dda`: that same piecewise-constant EV (at `extinction_resolution`, geometry included)
+///   integrated exactly along the segment by the 3D DDA;
+/// - `exact`: the continuous RBF medium in closed form ([`optical_depth::exact_rbf`]); refused
+///   when the scene's medium comes from an extinction file; a segment crossing a mesh triangle
+///   is fully blocked (+∞).
+pub fn optical_depths(
+    scene: &Scene,
+    layout: Layout,
+    points: &[glam::DVec3],
+    light: usize,
+    method: &str,
+) -> Result<Vec<f64>> {
+    use rayon::prelude::*;
+    let s = scene.light(light)?.position;
+    let mut sc = scene.clone();
+    sc.inject_mode = InjectMode::Point;
+    match method {
+        "opv" | "opv-literal" | "corrected" => {
+            let m = match method {
+                "opv" => Method::FlagAware,
+                "opv-literal" => Method::Literal,
+                _ => Method::Corrected,
+            };
+            let ev = extinction_volume(&sc, layout)?;
+            let k =
+                propagate::extinction_at(&light_extinction(&ev, s), sc.volume.occlusion_resolution);
+            let opv = propagate(&k, s, m)?;
+            points
+                .iter()
+                .enumerate()
+                .map(|(i, &p)| {
+                    propagate::read_cell(&opv, p).ok_or_else(|| {
+                        Error::param(
+                            format!("points[{i}]"),
+                            "a point inside the volume's box (the OPV is read at the cell containing it)",
+                            p,
+                        )
+                    })
+                })
+                .collect()
+        }
+        "dda" => {
+            let ev = extinction_volume(&sc, layout)?;
+            Ok(points
+                .par_iter()
+                .map(|&p| optical_depth::dda(&ev.density, p, s))
+                .collect())
+        }
+        "exact" => {
+            if scene.volume.extinction.is_some() {
+                return Err(Error::Unsupported(
+                    "method exact integrates the continuous RBF medium; this scene's medium is \
+                     an extinction volume file (use dda)"
+                        .into(),
+                ));
+            }
+            let meshes = mesh::load_scene_meshes(scene)?;
+            let grid = mesh::TriGrid::new(&meshes);
+            Ok(points
+                .par_iter()
+                .map(|&p| {
+                    if grid.blocked(p, s) {
+                        f64::INFINITY
+                    } else {
+                        optical_depth::exact_rbf(
+                            &scene.rbfs,
+                            scene.volume.min,
+                            scene.volume.max,
+                            p,
+                            s,
+                        )
+                    }
+                })
+                .collect())
+        }
+        _ => Err(Error::param(
+            "method",
+            "opv, opv-literal, corrected, dda or exact",
+            method,
+        )),
     }
 }

@@ -18,7 +18,8 @@
 //! intensity = 1.0                    # J, or [r, g, b]
 //!
 //! [[mesh]]                           # optional
-//! obj = "teapot.obj"                 # relative to the scene file
+//! obj = "box.obj"                    # relative to the scene file, or
+//! # builtin = "teapot"  tessellation = 8   (Newell's teapot, y up, height 3.15)
 //! extinction = 50.0                  # extinction of its voxels (per world unit)
 //! scale = 1.0                        # optional, then translate
 //! translate = [0, 0, 0]
@@ -108,7 +109,9 @@ struct RawLight {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawMesh {
-    obj: PathBuf,
+    obj: Option<PathBuf>,
+    builtin: Option<String>,
+    tessellation: Option<i64>,
     extinction: f64,
     scale: Option<f64>,
     translate: Option<[f64; 3]>,
@@ -161,11 +164,20 @@ pub struct Material {
     pub ambient: [f64; 3],
 }
 
+/// The triangles of a `[[mesh]]`: an OBJ file (`obj = "path"`, relative to the scene), or the
+/// built-in Newell teapot (`builtin = "teapot"`, `tessellation = n` quads per patch side,
+/// default 8).
+#[derive(Clone, Debug, PartialEq)]
+pub enum MeshSource {
+    Obj(PathBuf),
+    Teapot(usize),
+}
+
 /// A `[[mesh]]` entry, validated (the OBJ is loaded by [`super::mesh`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct MeshDesc {
-    /// Absolute path of the OBJ file.
-    pub obj: PathBuf,
+    /// Where the triangles come from.
+    pub source: MeshSource,
     /// Extinction of the mesh's voxels, per world unit.
     pub extinction: f64,
     pub scale: f64,
@@ -392,8 +404,25 @@ impl Scene {
             if !(shininess.is_finite() && shininess >= 0.0) {
                 return Err(key_err(path, k("shininess"), "a finite number ≥ 0"));
             }
+            let source = match (&m.obj, &m.builtin) {
+                (Some(o), None) => MeshSource::Obj(resolve(o)),
+                (None, Some(b)) if b == "teapot" => {
+                    let n = m.tessellation.unwrap_or(8);
+                    if !(1..=64).contains(&n) {
+                        return Err(key_err(path, k("tessellation"), "an integer in 1..=64"));
+                    }
+                    MeshSource::Teapot(n as usize)
+                }
+                _ => {
+                    return Err(key_err(
+                        path,
+                        k("obj"),
+                        "exactly one of obj = \"file.obj\" or builtin = \"teapot\"",
+                    ))
+                }
+            };
             meshes.push(MeshDesc {
-                obj: resolve(&m.obj),
+                source,
                 extinction: m.extinction,
                 scale,
                 translate,

@@ -1,0 +1,573 @@
+//! Triangle meshes: OBJ loading (tobj), well-formedness checks (12.3.5.2 needs a clear inside
+//! and outside), ray–triangle intersection, and the Newell teapot tessellated from its
+//! public-domain Bézier patches.
+
+use super::scene::{Material, MeshDesc, MeshSource, Scene};
+use crate::error::{Error, Result};
+use glam::DVec3;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+/// Largest accepted number of triangles (or vertices) in one mesh.
+pub const MAX_TRIANGLES: usize = 1 << 24;
+
+/// What the checks found; a mesh is well formed when closed, manifold and consistently wound.
+#[derive(Clone, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct MeshCheck {
+    pub vertices: usize,
+    pub triangles: usize,
+    /// Triangles with two equal vertices or zero area (dropped).
+    pub degenerate: usize,
+    /// Edges used by one triangle only (the mesh is open).
+    pub boundary_edges: usize,
+    /// Edges used by more than two triangles.
+    pub non_manifold_edges: usize,
+    /// Edges used twice in the same direction (inconsistent winding).
+    pub inconsistent_edges: usize,
+}
+
+impl MeshCheck {
+    pub fn well_formed(&self) -> bool {
+        self.boundary_edges == 0 && self.non_manifold_edges == 0 && self.inconsistent_edges == 0
+    }
+    pub fn summary(&self) -> String {
+        if self.well_formed() {
+            return format!("well formed ({} triangles)", self.triangles);
+        }
+        format!(
+            "not well formed: {} boundary edges (open), {} non-manifold edges, {} edges with \
+             inconsistent winding, {} degenerate triangles dropped, of {} triangles; 12.3.5.2's \
+             self-occlusion rule assumes a clear inside and outside",
+            self.boundary_edges,
+            self.non_manifold_edges,
+            self.inconsistent_edges,
+            self.degenerate,
+            self.triangles
+        )
+    }
+}
+
+/// A triangle mesh in world space with its material.
+#[derive(Clone, Debug)]
+pub struct Mesh {
+    pub path: PathBuf,
+    pub positions: Vec<DVec3>,
+    pub triangles: Vec<[u32; 3]>,
+    pub check: MeshCheck,
+    pub extinction: f64,
+    pub material: Material,
+}
+
+impl Mesh {
+    /// The vertices of triangle `t`.
+    #[inline]
+    pub fn tri(&self, t: usize) -> [DVec3; 3] {
+        let [a, b, c] = self.triangles[t];
+        [
+            self.positions[a as usize],
+            self.positions[b as usize],
+            self.positions[c as usize],
+        ]
+    }
+}
+
+/// Counts boundary, non-manifold and inconsistently wound edges, and drops degenerate
+/// triangles.
+pub fn check_mesh(positions: &[DVec3], tris: &mut Vec<[u32; 3]>) -> MeshCheck {
+    let before = tris.len();
+    tris.retain(|&[a, b, c]| {
+        if a == b || b == c || a == c {
+            return false;
+        }
+        let (p, q, r) = (
+            positions[a as usize],
+            positions[b as usize],
+            positions[c as usize],
+        );
+        (q - p).cross(r - p).length_squared() > 0.0
+    });
+    let mut edges: HashMap<(u32, u32), (u32, u32)> = HashMap::new();
+    for &[a, b, c] in tris.iter() {
+        for (u, v) in [(a, b), (b, c), (c, a)] {
+            let e = edges.entry((u.min(v), u.max(v))).or_insert((0, 0));
+            if u < v {
+                e.0 += 1
+            } else {
+                e.1 += 1
+            }
+        }
+    }
+    let mut m = MeshCheck {
+        vertices: positions.len(),
+        triangles: tris.len(),
+        degenerate: before - tris.len(),
+        ..Default::default()
+    };
+    let mut counts: Vec<_> = edges.into_values().collect();
+    counts.sort_unstable();
+    for (f, b) in counts {
+        match f + b {
+            1 => m.boundary_edges += 1,
+            2 => {
+                if f != 1 {
+                    m.inconsistent_edges += 1
+                }
+            }
+            _ => m.non_manifold_edges += 1,
+        }
+    }
+    m
+}
+
+/// Reads an OBJ file (polygons triangulated), refusing non-finite coordinates, bad indices and
+/// absurd sizes; errors name the file.
+pub fn load_obj(path: &Path) -> Result<(Vec<DVec3>, Vec<[u32; 3]>)> {
+    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    if meta.len() > 1 << 31 {
+        return Err(Error::format(path, "OBJ file larger than 2 GiB"));
+    }
+    let opts = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..Default::default()
+    };
+    let (models, _) = tobj::load_obj(path, &opts)
+        .map_err(|e| Error::format(path, format!("cannot read OBJ: {e}")))?;
+    let mut positions = Vec::new();
+    let mut tris = Vec::new();
+    for m in &models {
+        let base = positions.len();
+        let p = &m.mesh.positions;
+        if p.len() % 3 != 0 || m.mesh.indices.len() % 3 != 0 {
+            return Err(Error::format(
+                path,
+                format!("model `{}` is malformed", m.name),
+            ));
+        }
+        for (i, c) in p.chunks(3).enumerate() {
+            let v = DVec3::new(c[0] as f64, c[1] as f64, c[2] as f64);
+            if !v.is_finite() {
+                return Err(Error::format(
+                    path,
+                    format!("model `{}`: vertex {i} is not finite", m.name),
+                ));
+            }
+            positions.push(v);
+        }
+        let nv = p.len() / 3;
+        for t in m.mesh.indices.chunks(3) {
+            if t.iter().any(|&i| i as usize >= nv) {
+                return Err(Error::format(
+                    path,
+                    format!("model `{}`: face index out of range", m.name),
+                ));
+            }
+            tris.push([
+                (t[0] as usize + base) as u32,
+                (t[1] as usize + base) as u32,
+                (t[2] as usize + base) as u32,
+            ]);
+        }
+        if positions.len() > MAX_TRIANGLES || tris.len() > MAX_TRIANGLES {
+            return Err(Error::format(
+                path,
+                format!("more than {MAX_TRIANGLES} vertices or triangles"),
+            ));
+        }
+    }
+    if tris.is_empty() {
+        return Err(Error::format(path, "the OBJ holds no faces"));
+    }
+    Ok((positions, tris))
+}
+
+/// Writes an OBJ (1-based indices), atomically.
+pub fn write_obj(path: &Path, positions: &[DVec3], tris: &[[u32; 3]]) -> Result<()> {
+    use std::io::Write;
+    crate::io::atomic_write(path, |w| {
+        let io = |e| Error::io(path, e);
+        writeln!(w, "# written by brume").map_err(io)?;
+        for p in positions {
+            writeln!(w, "v {:?} {:?} {:?}", p.x, p.y, p.z).map_err(io)?;
+        }
+        for t in tris {
+            writeln!(w, "f {} {} {}", t[0] + 1, t[1] + 1, t[2] + 1).map_err(io)?;
+        }
+        Ok(())
+    })
+}
+
+fn bernstein(t: f64) -> [f64; 4] {
+    let s = 1.0 - t;
+    [s * s * s, 3.0 * t * s * s, 3.0 * t * t * s, t * t * t]
+}
+
+/// Newell's teapot, each of its 32 bicubic patches tessellated into `n`×`n` quads (two
+/// triangles each), y up (the patch data's z axis), seams welded, degenerate triangles at the
+/// poles dropped. Height 3.15, spout to handle −3 … 3.525 in x. Not well formed, as the
+/// original (the lid and body do not meet and spout and handle pierce the body):
+/// [`check_mesh`] reports it.
+pub fn teapot(n: usize) -> (Vec<DVec3>, Vec<[u32; 3]>) {
+    use super::teapot_data::{PATCHES, POINTS};
+    let n = n.clamp(1, 64);
+    let mut positions: Vec<DVec3> = Vec::new();
+    let mut index: HashMap<[i64; 3], u32> = HashMap::new();
+    let mut tris = Vec::new();
+    let q = 1e9;
+    for patch in PATCHES.iter() {
+        let mut ids = vec![0u32; (n + 1) * (n + 1)];
+        for i in 0..=n {
+            let bu = bernstein(i as f64 / n as f64);
+            for j in 0..=n {
+                let bv = bernstein(j as f64 / n as f64);
+                let mut p = DVec3::ZERO;
+                for (r, bur) in bu.iter().enumerate() {
+                    for (c, bvc) in bv.iter().enumerate() {
+                        let cp = POINTS[patch[r * 4 + c] as usize];
+                        p += bur * bvc * DVec3::new(cp[0], cp[2], -cp[1]);
+                    }
+                }
+                let key = [
+                    (p.x * q).round() as i64,
+                    (p.y * q).round() as i64,
+                    (p.z * q).round() as i64,
+                ];
+                let id = *index.entry(key).or_insert_with(|| {
+                    positions.push(p);
+                    (positions.len() - 1) as u32
+                });
+                ids[i * (n + 1) + j] = id;
+            }
+        }
+        for i in 0..n {
+            for j in 0..n {
+                let a = ids[i * (n + 1) + j];
+                let b = ids[(i + 1) * (n + 1) + j];
+                let c = ids[(i + 1) * (n + 1) + j + 1];
+                let d = ids[i * (n + 1) + j + 1];
+                // Newell's patches are wound inward; flipped so that normals point outward
+                tris.push([a, c, b]);
+                tris.push([a, d, c]);
+            }
+        }
+    }
+    (positions, tris)
+}
+
+/// Loads every `[[mesh]]` of the scene (scaled, then translated) and checks it.
+pub fn load_scene_meshes(scene: &Scene) -> Result<Vec<Mesh>> {
+    scene.meshes.iter().map(load_mesh).collect()
+}
+
+/// Loads one mesh entry.
+pub fn load_mesh(d: &MeshDesc) -> Result<Mesh> {
+    let (path, (mut positions, mut tris)) = match &d.source {
+        MeshSource::Obj(p) => (p.clone(), load_obj(p)?),
+        MeshSource::Teapot(n) => (PathBuf::from("builtin:teapot"), teapot(*n)),
+    };
+    for p in positions.iter_mut() {
+        *p = *p * d.scale + d.translate;
+    }
+    let check = check_mesh(&positions, &mut tris);
+    Ok(Mesh {
+        path,
+        positions,
+        triangles: tris,
+        check,
+        extinction: d.extinction,
+        material: d.material,
+    })
+}
+
+/// Möller–Trumbore ray–triangle intersection: the parameter t > `t_min` of the hit, its
+/// barycentrics, or `None`. Exact up to rounding; rays within ~1e-12 relative of an edge may
+/// hit either side.
+pub fn ray_triangle(o: DVec3, d: DVec3, tri: [DVec3; 3], t_min: f64) -> Option<f64> {
+    let e1 = tri[1] - tri[0];
+    let e2 = tri[2] - tri[0];
+    let p = d.cross(e2);
+    let det = e1.dot(p);
+    if det == 0.0 || !det.is_finite() {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let s = o - tri[0];
+    let u = s.dot(p) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let qv = s.cross(e1);
+    let v = d.dot(qv) * inv;
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    let t = e2.dot(qv) * inv;
+    (t > t_min).then_some(t)
+}
+
+/// The nearest hit of a ray among all meshes: (t, mesh index, unit geometric normal facing the
+/// ray's origin).
+pub fn first_hit(meshes: &[Mesh], o: DVec3, d: DVec3, t_max: f64) -> Option<(f64, usize, DVec3)> {
+    let mut best: Option<(f64, usize, DVec3)> = None;
+    for (mi, m) in meshes.iter().enumerate() {
+        for t in 0..m.triangles.len() {
+            let tri = m.tri(t);
+            if let Some(th) = ray_triangle(o, d, tri, 0.0) {
+                if th < t_max && best.map_or(true, |b| th < b.0) {
+                    let mut n = (tri[1] - tri[0]).cross(tri[2] - tri[0]).normalize();
+                    if n.dot(d) > 0.0 {
+                        n = -n;
+                    }
+                    best = Some((th, mi, n));
+                }
+            }
+        }
+    }
+    best
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn cube() -> (Vec<DVec3>, Vec<[u32; 3]>) {
+        let p: Vec<DVec3> = (0..8)
+            .map(|i| DVec3::new((i & 1) as f64, ((i >> 1) & 1) as f64, ((i >> 2) & 1) as f64))
+            .collect();
+        let quads = [
+            [0, 2, 3, 1],
+            [4, 5, 7, 6],
+            [0, 1, 5, 4],
+            [2, 6, 7, 3],
+            [0, 4, 6, 2],
+            [1, 3, 7, 5],
+        ];
+        let mut t = Vec::new();
+        for q in quads {
+            t.push([q[0], q[1], q[2]]);
+            t.push([q[0], q[2], q[3]]);
+        }
+        (p, t)
+    }
+
+    #[test]
+    fn closed_cube_is_well_formed_and_defects_are_reported() {
+        let (p, mut t) = cube();
+        assert!(check_mesh(&p, &mut t.clone()).well_formed());
+        t.pop();
+        let c = check_mesh(&p, &mut t.clone());
+        assert_eq!(c.boundary_edges, 3);
+        let (p, mut t) = cube();
+        t[0] = [t[0][0], t[0][2], t[0][1]];
+        let c = check_mesh(&p, &mut t);
+        assert!(c.inconsistent_edges > 0 && !c.well_formed());
+    }
+
+    #[test]
+    fn teapot_round_trips_through_obj_and_is_reported_open() {
+        let (p, t) = teapot(4);
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("teapot.obj");
+        write_obj(&f, &p, &t).unwrap();
+        let (p2, t2) = load_obj(&f).unwrap();
+        assert_eq!(t2.len(), t.len());
+        for (ta, tb) in t.iter().zip(&t2) {
+            for k in 0..3 {
+                let (a, b) = (p[ta[k] as usize], p2[tb[k] as usize]);
+                assert!((a - b).length() < 1e-6, "{a} vs {b}");
+            }
+        }
+        let mut t3 = t.clone();
+        let c = check_mesh(&p, &mut t3);
+        assert!(c.degenerate > 0 && !c.well_formed(), "{c:?}");
+        // outward winding: the signed volume Σ a·(b×c)/6 is positive
+        let vol: f64 = t3
+            .iter()
+            .map(|tr| {
+                let (a, b, c) = (p[tr[0] as usize], p[tr[1] as usize], p[tr[2] as usize]);
+                a.dot(b.cross(c)) / 6.0
+            })
+            .sum();
+        assert!(vol > 20.0, "signed volume {vol}");
+        // bounding box of the classic teapot (y up)
+        let (mn, mx) = p
+            .iter()
+            .fold((DVec3::splat(1e9), DVec3::splat(-1e9)), |(a, b), v| {
+                (a.min(*v), b.max(*v))
+            });
+        assert!((mn.y - 0.0).abs() < 1e-12 && (mx.y - 3.15).abs() < 1e-12);
+        assert!(
+            (mn.x + 3.0).abs() < 0.01 && mx.x > 3.3 && mx.x < 3.53,
+            "{mn} {mx}"
+        );
+    }
+
+    #[test]
+    fn bad_obj_files_are_refused_with_the_file_named() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("bad.obj");
+        std::fs::write(&f, "v 0 0 0\nv 1 0 0\nf 1 2 9\n").unwrap();
+        let e = load_obj(&f).unwrap_err().to_string();
+        assert!(e.contains("bad.obj"), "{e}");
+        std::fs::write(&f, "v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
+        assert!(load_obj(&f).is_err());
+        assert!(load_obj(&dir.path().join("missing.obj")).is_err());
+    }
+
+    #[test]
+    fn ray_triangle_hits_inside_misses_outside() {
+        let tri = [DVec3::ZERO, DVec3::X, DVec3::Y];
+        let t = ray_triangle(DVec3::new(0.2, 0.2, 1.0), -DVec3::Z, tri, 0.0).unwrap();
+        assert!((t - 1.0).abs() < 1e-15);
+        assert!(ray_triangle(DVec3::new(0.8, 0.8, 1.0), -DVec3::Z, tri, 0.0).is_none());
+    }
+}
+
+/// A uniform grid over all triangles of a set of meshes, traversed with the exact 3D DDA:
+/// first hits and shadow tests in O(cells crossed × triangles per cell) instead of
+/// O(triangles). Results are identical to the brute-force loops (the same ray–triangle test,
+/// nearest hit kept; tested).
+#[derive(Clone, Debug)]
+pub struct TriGrid {
+    geom: crate::grid::dda3::GridGeom,
+    /// Cell → range in `items`.
+    start: Vec<u32>,
+    /// (mesh, triangle) pairs.
+    items: Vec<(u32, u32)>,
+    tris: Vec<[DVec3; 3]>,
+    /// Index in `tris` of the first triangle of each mesh.
+    offsets: Vec<usize>,
+}
+
+impl TriGrid {
+    /// Builds the grid (about 2 triangles per cell on average, at most 128 cells a side).
+    pub fn new(meshes: &[Mesh]) -> TriGrid {
+        let mut tris = Vec::new();
+        let mut offsets = Vec::new();
+        let mut owner = Vec::new();
+        for (mi, m) in meshes.iter().enumerate() {
+            offsets.push(tris.len());
+            for t in 0..m.triangles.len() {
+                tris.push(m.tri(t));
+                owner.push((mi as u32, t as u32));
+            }
+        }
+        let (mut lo, mut hi) = (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN));
+        for t in &tris {
+            for v in t {
+                lo = lo.min(*v);
+                hi = hi.max(*v);
+            }
+        }
+        if tris.is_empty() {
+            lo = DVec3::ZERO;
+            hi = DVec3::ONE;
+        }
+        let ext = (hi - lo).max(DVec3::splat(1e-9));
+        let pad = ext * 1e-6 + DVec3::splat(1e-12);
+        let (lo, hi) = (lo - pad, hi + pad);
+        let side = ((tris.len() as f64 / 2.0).cbrt().ceil() as usize).clamp(1, 128);
+        let geom = crate::grid::dda3::GridGeom {
+            dims: [side, side, side],
+            min: lo,
+            max: hi,
+        };
+        let g = crate::grid::Grid3::filled(geom.dims, lo, hi, 0.0);
+        let per: Vec<Vec<usize>> = {
+            use rayon::prelude::*;
+            tris.par_iter()
+                .map(|t| super::voxelise::conservative_cells(&g, *t))
+                .collect()
+        };
+        let n = side * side * side;
+        let mut count = vec![0u32; n + 1];
+        for cells in &per {
+            for &c in cells {
+                count[c + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            count[i + 1] += count[i];
+        }
+        let mut fill = count.clone();
+        let mut items = vec![(0u32, 0u32); count[n] as usize];
+        for (ti, cells) in per.iter().enumerate() {
+            for &c in cells {
+                items[fill[c] as usize] = owner[ti];
+                fill[c] += 1;
+            }
+        }
+        TriGrid {
+            geom,
+            start: count,
+            items,
+            tris,
+            offsets,
+        }
+    }
+
+    fn cell_items(&self, c: [usize; 3]) -> &[(u32, u32)] {
+        let [_, ny, nz] = self.geom.dims;
+        let f = (c[0] * ny + c[1]) * nz + c[2];
+        &self.items[self.start[f] as usize..self.start[f + 1] as usize]
+    }
+
+    /// Nearest hit with t in (t_min, t_max): (t, mesh, triangle), ties broken by the smallest
+    /// (mesh, triangle).
+    pub fn first_hit(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        t_min: f64,
+        t_max: f64,
+    ) -> Option<(f64, usize, usize)> {
+        let mut best: Option<(f64, usize, usize)> = None;
+        for (c, _ta, tb) in crate::grid::dda3::Dda3::ray(self.geom, o, d, 0.0, f64::INFINITY) {
+            for &(mi, ti) in self.cell_items(c) {
+                let tri = self.tris[self.offsets[mi as usize] + ti as usize];
+                if let Some(t) = ray_triangle(o, d, tri, t_min) {
+                    if t < t_max {
+                        let cand = (t, mi as usize, ti as usize);
+                        if best.map_or(true, |b| (cand.0, cand.1, cand.2) < (b.0, b.1, b.2)) {
+                            best = Some(cand);
+                        }
+                    }
+                }
+            }
+            if let Some(b) = best {
+                // a hit inside the cells crossed so far is final (rounding margin)
+                if b.0 <= tb * (1.0 - 1e-12) {
+                    break;
+                }
+            }
+        }
+        best
+    }
+
+    /// Whether the segment p → s (parameters in (1e-9, 1 − 1e-9)) crosses a triangle.
+    pub fn blocked(&self, p: DVec3, s: DVec3) -> bool {
+        let d = s - p;
+        for (c, _, _) in crate::grid::dda3::Dda3::ray(self.geom, p, d, 0.0, 1.0) {
+            for &(mi, ti) in self.cell_items(c) {
+                let tri = self.tris[self.offsets[mi as usize] + ti as usize];
+                if let Some(t) = ray_triangle(p, d, tri, 1e-9) {
+                    if t < 1.0 - 1e-9 {
+                        return true;
+                    }
+                }
+            }
+        }
+        false
+    }
+
+    /// Unit geometric normal of a triangle, facing against `d`.
+    pub fn normal(&self, mesh: usize, tri: usize, d: DVec3) -> DVec3 {
+        let t = self.tris[self.offsets[mesh] + tri];
+        let n = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero();
+        if n.dot(d) > 0.0 {
+            -n
+        } else {
+            n
+        }
+    }
+}

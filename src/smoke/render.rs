@@ -1,0 +1,692 @@
+//! Rendering (12.3.5): the medium by ray marching, surfaces by Phong through the occlusion
+//! volume, and the exact single-scattering reference of eq. 12.6.
+//!
+//! **Stated** ([`RenderMethod::Stated`]) — Algorithm 13 as printed, pinned down: for each light,
+//! samples at t_k = k·Δ from the camera for k = 0 … ⌊D/Δ⌋, D the distance to the first surface
+//! (or to the box's exit when the ray hits none); at each sample ρ is fetched from the EV and
+//! *accumulated before* the exponential (density_accumulator += ρ), τ(X, S) fetched from the
+//! flag-aware as-stated OPV, and radiance += ρ·J·|X − S|⁻²·e^{−Σρ − τ} — no Δ and no 1/(4π), as
+//! written. The surface term adds e^{−Σρ − τ}·|X − S|⁻²·Phong with the *last sample's* τ and
+//! attenuation, as written (12.12 asks for τ(P, S) and ‖S − P‖⁻²). Samples outside the box
+//! contribute exactly 0 (ρ = 0 there), so the march starts at the first sample inside the box:
+//! the result is the same bits. Eq. 12.10 is a back-to-front "over" operator,
+//! L ← (1 − K)·L + K·L_in, i.e. ∫ with transmittance e^{−Σ K} per sample; Algorithm 13 marches
+//! front to back and sums ρ·L_in·e^{−Σρ}: both are Riemann sums of eq. 12.6 missing Δ (a unit
+//! step) and 1/(4π); they agree to first order in K only (notes/errata.md).
+//!
+//! **Corrected** ([`RenderMethod::Corrected`]) — the dimensionally consistent variant: the ray
+//! inside the box, [t₀, t₁], cut into n = ⌈(t₁ − t₀)/Δ⌉ equal steps Δ' ≤ Δ sampled at their
+//! midpoints; τ_cam at a sample = Δ'·(Σ previous ρ + ½ρ); in-scattering ρ·Δ'·J/(4π r²)·e^{−τ_cam −
+//! τ_L}; τ_L from the corrected OPV; the surface term Phong·e^{−T(O,P) − τ(P,S)}/‖S − P‖² with τ
+//! read at P. View rays read the medium alone (the G-buffer's surface ends the ray; geometry
+//! voxels only block light — Algorithm 13, marching the full EV, lets a surface's own voxel
+//! darken it by e^{−K_geom·Σ}). Second order in Δ for smooth media.
+//!
+//! **Exact** ([`RenderMethod::Exact`]) — eq. 12.6 for pure-RBF media: τ_cam and τ_L in closed
+//! form ([`super::optical_depth::exact_rbf`]) and mesh shadows by exact ray–triangle tests; the
+//! in-scattering integral split at each light's closest approach and at the Gaussians' closest
+//! approaches, and integrated in θ = atan((t − t_c)/d) (which absorbs the 1/r² peak of a light
+//! inside the medium: dt/r² = dθ/d) by adaptive Gauss–Kronrod (7/15) to a relative tolerance.
+//! Gaussians are culled per ray and light when the sum of their bounds — c·max(1, √π/a)·
+//! e^{−a²d²}, d the distance from the centre to the triangle (view segment, light) — stays below
+//! tolerance/10, an absolute bound on both the omitted ρ and the omitted τ.
+//!
+//! Sampler semantics ([`Sampler`]), as a GPU samples a 3D texture: texel centres at the cell
+//! centres; nearest = the cell containing the point (half-open); trilinear = the 8 nearest
+//! texel centres with clamp-to-edge in the half-cell rim; both read 0 outside the box (the
+//! medium is truncated to the box; an OPV read outside the box is 0).
+//!
+//! Phong (12.3.5.2): Ph = J ⊙ (k_d·max(n·l, 0) + k_s·max(r·v, 0)^shininess) with n the
+//! geometric normal facing the viewer; the material's ambient term is added once, attenuated by
+//! the camera transmittance.
+
+use super::mesh::{Mesh, TriGrid};
+use super::model::Rbf;
+use super::optical_depth::exact_rbf;
+use super::scene::{Sampler, Scene};
+use super::{extinction_volume, occlusion_volumes, ExtinctionVolume, Layout, Method};
+use crate::camera::Camera;
+use crate::error::{Error, Result};
+use crate::grid::dda3::GridGeom;
+use crate::grid::Grid3;
+use glam::DVec3;
+use rayon::prelude::*;
+use std::fmt::Write;
+
+/// Which renderer.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum RenderMethod {
+    Stated,
+    Corrected,
+    Exact,
+}
+
+impl RenderMethod {
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "stated" => Ok(RenderMethod::Stated),
+            "corrected" => Ok(RenderMethod::Corrected),
+            "exact" => Ok(RenderMethod::Exact),
+            _ => Err(Error::param("method", "stated, corrected or exact", s)),
+        }
+    }
+}
+
+/// A linear-radiance image, row 0 at the top.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Image {
+    pub width: usize,
+    pub height: usize,
+    /// `rgb[y * width + x]`.
+    pub rgb: Vec<[f64; 3]>,
+}
+
+/// Samples a volume at `p` with GPU sampler semantics (see the module documentation).
+pub fn sample(g: &Grid3<f64>, p: DVec3, sampler: Sampler) -> f64 {
+    match sampler {
+        Sampler::Nearest => g
+            .cell_of(p)
+            .map_or(0.0, |[i, j, k]| g.data[g.index(i, j, k)]),
+        Sampler::Trilinear => {
+            if g.cell_of(p).is_none() {
+                return 0.0;
+            }
+            let h = g.cell_size();
+            let mut i0 = [0usize; 3];
+            let mut i1 = [0usize; 3];
+            let mut f = [0.0; 3];
+            for a in 0..3 {
+                let u = (p[a] - g.min[a]) / h[a] - 0.5;
+                let fl = u.floor();
+                let n = g.dims[a] as i64;
+                let lo = (fl as i64).clamp(0, n - 1);
+                let hi = (fl as i64 + 1).clamp(0, n - 1);
+                i0[a] = lo as usize;
+                i1[a] = hi as usize;
+                f[a] = u - fl;
+            }
+            let v = |i: usize, j: usize, k: usize| g.data[g.index(i, j, k)];
+            let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
+            let c00 = lerp(v(i0[0], i0[1], i0[2]), v(i1[0], i0[1], i0[2]), f[0]);
+            let c10 = lerp(v(i0[0], i1[1], i0[2]), v(i1[0], i1[1], i0[2]), f[0]);
+            let c01 = lerp(v(i0[0], i0[1], i1[2]), v(i1[0], i0[1], i1[2]), f[0]);
+            let c11 = lerp(v(i0[0], i1[1], i1[2]), v(i1[0], i1[1], i1[2]), f[0]);
+            lerp(lerp(c00, c10, f[1]), lerp(c01, c11, f[1]), f[2])
+        }
+    }
+}
+
+/// Whether the open segment p → s crosses a mesh triangle (brute force; the renderer uses
+/// [`TriGrid::blocked`], which gives the same answer).
+pub fn segment_blocked(meshes: &[Mesh], p: DVec3, s: DVec3) -> bool {
+    let d = s - p;
+    for m in meshes {
+        for t in 0..m.triangles.len() {
+            if let Some(th) = super::mesh::ray_triangle(p, d, m.tri(t), 1e-9) {
+                if th < 1.0 - 1e-9 {
+                    return true;
+                }
+            }
+        }
+    }
+    false
+}
+
+/// Everything a renderer needs, prepared once per scene.
+pub struct Prepared<'a> {
+    pub scene: &'a Scene,
+    pub camera: Camera,
+    pub ev: ExtinctionVolume,
+    /// One OPV per light (flag-aware for Stated, corrected for Corrected; empty for Exact).
+    pub opv: Vec<Grid3<f64>>,
+    pub method: RenderMethod,
+    /// Ray acceleration over the scene's triangles.
+    pub tris: TriGrid,
+}
+
+impl<'a> Prepared<'a> {
+    /// Injects, voxelises and propagates what `method` needs.
+    pub fn new(scene: &'a Scene, layout: Layout, method: RenderMethod) -> Result<Self> {
+        let camera = scene.camera()?.clone();
+        if method == RenderMethod::Exact && scene.volume.extinction.is_some() {
+            return Err(Error::Unsupported(
+                "render --method exact integrates the continuous RBF medium; this scene's medium \
+                 is an extinction volume file"
+                    .into(),
+            ));
+        }
+        let ev = extinction_volume(scene, layout)?;
+        let opv = match method {
+            RenderMethod::Stated => occlusion_volumes(scene, &ev, Method::FlagAware, false)?,
+            RenderMethod::Corrected => occlusion_volumes(scene, &ev, Method::Corrected, false)?,
+            RenderMethod::Exact => Vec::new(),
+        };
+        let tris = TriGrid::new(&ev.meshes);
+        Ok(Prepared {
+            scene,
+            camera,
+            ev,
+            opv,
+            method,
+            tris,
+        })
+    }
+
+    fn box_clip(&self, o: DVec3, d: DVec3, t_max: f64) -> Option<(f64, f64)> {
+        let g = GridGeom {
+            dims: [1, 1, 1],
+            min: self.scene.volume.min,
+            max: self.scene.volume.max,
+        };
+        g.clip(o, d, 0.0, t_max)
+    }
+
+    fn phong(&self, mesh: usize, p: DVec3, n: DVec3, v: DVec3, light: usize) -> [f64; 3] {
+        let m = &self.ev.meshes[mesh].material;
+        let l = self.scene.lights[light];
+        let ld = (l.position - p).normalize_or_zero();
+        let ndl = n.dot(ld);
+        if !(ndl > 0.0) {
+            return [0.0; 3];
+        }
+        let r = 2.0 * ndl * n - ld;
+        let spec = libm::pow(r.dot(v).max(0.0), m.shininess);
+        let mut out = [0.0; 3];
+        for c in 0..3 {
+            out[c] = l.intensity[c] * (m.diffuse[c] * ndl + m.specular[c] * spec);
+        }
+        out
+    }
+
+    /// Radiance along one ray; `log` receives one line per march step when given.
+    pub fn radiance(&self, o: DVec3, d: DVec3, mut log: Option<&mut String>) -> [f64; 3] {
+        let hit = self
+            .tris
+            .first_hit(o, d, 0.0, f64::INFINITY)
+            .map(|(t, m, tri)| (t, m, self.tris.normal(m, tri, d)));
+        match self.method {
+            RenderMethod::Stated => self.stated(o, d, hit, log.as_deref_mut()),
+            RenderMethod::Corrected => self.corrected(o, d, hit, log.as_deref_mut()),
+            RenderMethod::Exact => self.exact(o, d, hit, log.as_deref_mut()),
+        }
+    }
+
+    fn stated(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        hit: Option<(f64, usize, DVec3)>,
+        mut log: Option<&mut String>,
+    ) -> [f64; 3] {
+        let sc = self.scene;
+        let dt = sc.step;
+        let depth = match hit {
+            Some((t, ..)) => t,
+            None => self.box_clip(o, d, f64::INFINITY).map_or(0.0, |c| c.1),
+        };
+        let nb = (depth / dt).floor() as u64;
+        let k0 = self
+            .box_clip(o, d, f64::INFINITY)
+            .map_or(nb + 1, |(t0, _)| ((t0 / dt).ceil() as u64).min(nb + 1));
+        let mut px = [0.0; 3];
+        for (li, light) in sc.lights.iter().enumerate() {
+            let opv = &self.opv[li];
+            let mut dens = 0.0;
+            let mut rad = [0.0; 3];
+            for k in k0..=nb {
+                let pos = o + (k as f64 * dt) * d;
+                let rho = sample(&self.ev.density, pos, sc.sampler);
+                dens += rho;
+                let occ = sample(opv, pos, sc.sampler);
+                let att = 1.0 / (pos - light.position).length_squared();
+                let e = libm::exp(-dens - occ);
+                for c in 0..3 {
+                    rad[c] += rho * light.intensity[c] * att * e;
+                }
+                if let Some(l) = log.as_deref_mut() {
+                    let _ = writeln!(
+                        l,
+                        "light {li} step {k} t {:.6} pos {:.5} {:.5} {:.5} rho {:.6e} density_acc {:.6e} occlusion {:.6e} contribution {:.6e}",
+                        k as f64 * dt, pos.x, pos.y, pos.z, rho, dens, occ, rho * light.intensity[0] * att * e
+                    );
+                }
+            }
+            if let Some((_, mi, n)) = hit {
+                // as written: the last sample's occlusion and attenuation
+                let last = o + (nb as f64 * dt) * d;
+                let occ = sample(opv, last, sc.sampler);
+                let att = 1.0 / (last - light.position).length_squared();
+                let p = o + depth * d;
+                let ph = self.phong(mi, p, n, -d, li);
+                let e = libm::exp(-dens - occ);
+                for c in 0..3 {
+                    rad[c] += e * att * ph[c];
+                }
+            }
+            for c in 0..3 {
+                px[c] += rad[c];
+            }
+        }
+        if let Some((_, mi, _)) = hit {
+            let dens: f64 = (k0..=nb)
+                .map(|k| sample(&self.ev.density, o + (k as f64 * dt) * d, sc.sampler))
+                .sum();
+            let amb = self.ev.meshes[mi].material.ambient;
+            for c in 0..3 {
+                px[c] += amb[c] * libm::exp(-dens);
+            }
+        }
+        px
+    }
+
+    fn corrected(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        hit: Option<(f64, usize, DVec3)>,
+        mut log: Option<&mut String>,
+    ) -> [f64; 3] {
+        let sc = self.scene;
+        let t_hit = hit.map_or(f64::INFINITY, |h| h.0);
+        let mut px = [0.0; 3];
+        let mut t_cam = 0.0;
+        if let Some((t0, t1)) = self.box_clip(o, d, t_hit) {
+            let n = ((t1 - t0) / sc.step).ceil().max(1.0) as u64;
+            let dt = (t1 - t0) / n as f64;
+            let mut acc = 0.0;
+            for k in 0..n {
+                let t = t0 + (k as f64 + 0.5) * dt;
+                let x = o + t * d;
+                // the medium only: the surface ends the ray, its voxels only block light
+                let rho = sample(&self.ev.medium, x, sc.sampler);
+                let tc = dt * (acc + 0.5 * rho);
+                for (li, light) in sc.lights.iter().enumerate() {
+                    let occ = sample(&self.opv[li], x, sc.sampler);
+                    let r2 = (x - light.position).length_squared();
+                    let w = rho * dt / (4.0 * std::f64::consts::PI * r2) * libm::exp(-tc - occ);
+                    for c in 0..3 {
+                        px[c] += w * light.intensity[c];
+                    }
+                    if let Some(l) = log.as_deref_mut() {
+                        let _ = writeln!(
+                            l,
+                            "light {li} step {k} t {t:.6} pos {:.5} {:.5} {:.5} rho {rho:.6e} tau_cam {tc:.6e} tau_light {occ:.6e} contribution {:.6e}",
+                            x.x, x.y, x.z, w * light.intensity[0]
+                        );
+                    }
+                }
+                acc += rho;
+            }
+            t_cam = dt * acc;
+        }
+        if let Some((t, mi, nrm)) = hit {
+            let p = o + t * d;
+            for (li, light) in sc.lights.iter().enumerate() {
+                let occ = sample(&self.opv[li], p, sc.sampler);
+                let ph = self.phong(mi, p, nrm, -d, li);
+                let w = libm::exp(-t_cam - occ) / (p - light.position).length_squared();
+                for c in 0..3 {
+                    px[c] += w * ph[c];
+                }
+            }
+            let amb = self.ev.meshes[mi].material.ambient;
+            for c in 0..3 {
+                px[c] += amb[c] * libm::exp(-t_cam);
+            }
+        }
+        px
+    }
+
+    fn exact(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        hit: Option<(f64, usize, DVec3)>,
+        mut log: Option<&mut String>,
+    ) -> [f64; 3] {
+        let sc = self.scene;
+        let (bmin, bmax) = (sc.volume.min, sc.volume.max);
+        let tol = sc.render_tolerance;
+        let t_hit = hit.map_or(f64::INFINITY, |h| h.0);
+        let mut px = [0.0; 3];
+        let clip = self.box_clip(o, d, t_hit);
+        for (li, light) in sc.lights.iter().enumerate() {
+            let s = light.position;
+            if let Some((t0, t1)) = clip {
+                let a = o + t0 * d;
+                let b = o + t1 * d;
+                let rbfs = cull(&sc.rbfs, a, b, s, tol * 0.1);
+                let view: Vec<Rbf> = rbfs.clone();
+                let tcam = |t: f64| exact_rbf(&view, bmin, bmax, a, o + t * d);
+                let f = |t: f64| -> f64 {
+                    let x = o + t * d;
+                    let rho = super::model::density(&rbfs, x);
+                    if rho == 0.0 {
+                        return 0.0;
+                    }
+                    if self.tris.blocked(x, s) {
+                        return 0.0;
+                    }
+                    rho * libm::exp(-tcam(t) - exact_rbf(&rbfs, bmin, bmax, x, s))
+                };
+                // closest approach of the light and its distance to the line
+                let tc = (s - o).dot(d);
+                let dist = (s - o - tc * d).length().max(1e-9 * (bmax - bmin).length());
+                let mut brk = vec![t0, t1];
+                if tc > t0 && tc < t1 {
+                    brk.push(tc);
+                }
+                for r in &rbfs {
+                    let tb = (r.center - o).dot(d);
+                    if tb > t0 && tb < t1 {
+                        brk.push(tb);
+                    }
+                }
+                brk.sort_by(f64::total_cmp);
+                brk.dedup();
+                let g = |th: f64| f(tc + dist * libm::tan(th)) / dist;
+                let th = |t: f64| libm::atan((t - tc) / dist);
+                let mut panels: Vec<(f64, f64)> = Vec::new();
+                for w in brk.windows(2) {
+                    if w[1] > w[0] {
+                        // four panels per piece so narrow features are seen
+                        let (ta, tb) = (th(w[0]), th(w[1]));
+                        for q in 0..4 {
+                            let u0 = ta + (tb - ta) * q as f64 / 4.0;
+                            let u1 = ta + (tb - ta) * (q + 1) as f64 / 4.0;
+                            panels.push((u0, u1));
+                        }
+                    }
+                }
+                let integral = adaptive_gk(&g, &panels, tol, 2000) / (4.0 * std::f64::consts::PI);
+                for c in 0..3 {
+                    px[c] += integral * light.intensity[c];
+                }
+                if let Some(l) = log.as_deref_mut() {
+                    let _ = writeln!(
+                        l,
+                        "light {li}: in-scattering {integral:.9e} × J over t ∈ [{t0:.6}, {t1:.6}], {} Gaussians after culling, closest approach t = {tc:.6} at distance {dist:.3e}",
+                        rbfs.len()
+                    );
+                }
+            }
+            if let Some((t, mi, nrm)) = hit {
+                let p = o + t * d;
+                let p_off = p + nrm * 1e-9 * (bmax - bmin).length();
+                if !self.tris.blocked(p_off, s) {
+                    let tau = exact_rbf(&sc.rbfs, bmin, bmax, o, p)
+                        + exact_rbf(&sc.rbfs, bmin, bmax, p, s);
+                    let ph = self.phong(mi, p, nrm, -d, li);
+                    let w = libm::exp(-tau) / (p - s).length_squared();
+                    for c in 0..3 {
+                        px[c] += w * ph[c];
+                    }
+                }
+            }
+        }
+        if let Some((t, mi, _)) = hit {
+            let tau = exact_rbf(&sc.rbfs, bmin, bmax, o, o + t * d);
+            let amb = self.ev.meshes[mi].material.ambient;
+            for c in 0..3 {
+                px[c] += amb[c] * libm::exp(-tau);
+            }
+        }
+        px
+    }
+}
+
+/// Closest point of triangle (a, b, c) to p (Ericson, Real-Time Collision Detection 5.1.5).
+fn closest_on_triangle(p: DVec3, a: DVec3, b: DVec3, c: DVec3) -> DVec3 {
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return a;
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return b;
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return a + ab * (d1 / (d1 - d3));
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return c;
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return a + ac * (d2 / (d2 - d6));
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && (d4 - d3) >= 0.0 && (d5 - d6) >= 0.0 {
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
+    }
+    let denom = 1.0 / (va + vb + vc);
+    if !denom.is_finite() {
+        // degenerate triangle: nearest of the three edges' end points
+        let mut best = a;
+        for q in [b, c] {
+            if (q - p).length_squared() < (best - p).length_squared() {
+                best = q;
+            }
+        }
+        return best;
+    }
+    a + ab * (vb * denom) + ac * (vc * denom)
+}
+
+/// The Gaussians that matter for the view segment a → b lit from s: each Gaussian's bound
+/// c·max(1, √π/a)·e^{−a²d²} (d its distance to the triangle (a, b, s)) bounds both its density
+/// on the segment and its optical depth along any segment inside the triangle; Gaussians are
+/// dropped smallest bound first while the dropped bounds sum to at most `budget`.
+pub fn cull(rbfs: &[Rbf], a: DVec3, b: DVec3, s: DVec3, budget: f64) -> Vec<Rbf> {
+    let mut bounds: Vec<(f64, usize)> = rbfs
+        .iter()
+        .enumerate()
+        .map(|(i, r)| {
+            let q = closest_on_triangle(r.center, a, b, s);
+            let d2 = (q - r.center).length_squared();
+            let w = r.inverse_width;
+            let bound = r.density * (super::model::SQRT_PI / w).max(1.0) * libm::exp(-(w * w) * d2);
+            (bound, i)
+        })
+        .collect();
+    bounds.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    let mut dropped = 0.0;
+    let mut keep = vec![true; rbfs.len()];
+    for &(bd, i) in &bounds {
+        if dropped + bd > budget {
+            break;
+        }
+        dropped += bd;
+        keep[i] = false;
+    }
+    rbfs.iter()
+        .zip(keep)
+        .filter(|(_, k)| *k)
+        .map(|(r, _)| *r)
+        .collect()
+}
+
+const XGK: [f64; 8] = [
+    0.991_455_371_120_812_6,
+    0.949_107_912_342_758_5,
+    0.864_864_423_359_769_1,
+    0.741_531_185_599_394_4,
+    0.586_087_235_467_691_1,
+    0.405_845_151_377_397_2,
+    0.207_784_955_007_898_5,
+    0.0,
+];
+const WGK: [f64; 8] = [
+    0.022_935_322_010_529_22,
+    0.063_092_092_629_978_55,
+    0.104_790_010_322_250_2,
+    0.140_653_259_715_525_9,
+    0.169_004_726_639_267_9,
+    0.190_350_578_064_785_4,
+    0.204_432_940_075_298_9,
+    0.209_482_141_084_727_8,
+];
+const WG: [f64; 4] = [
+    0.129_484_966_168_869_7,
+    0.279_705_391_489_276_7,
+    0.381_830_050_505_118_9,
+    0.417_959_183_673_469_4,
+];
+
+/// Gauss–Kronrod 7/15 on [a, b]: (Kronrod estimate, |Kronrod − Gauss|).
+pub fn gk15(f: &impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
+    let c = 0.5 * (a + b);
+    let h = 0.5 * (b - a);
+    let fc = f(c);
+    let mut k = WGK[7] * fc;
+    let mut g = WG[3] * fc;
+    for j in 0..7 {
+        let x = h * XGK[j];
+        let s = f(c - x) + f(c + x);
+        k += WGK[j] * s;
+        if j % 2 == 1 {
+            g += WG[j / 2] * s;
+        }
+    }
+    (k * h, ((k - g) * h).abs())
+}
+
+/// Globally adaptive Gauss–Kronrod over the initial `panels`: the panel of largest error is
+/// bisected until Σ error ≤ tol·|I| (or `max_panels` is reached). Deterministic.
+pub fn adaptive_gk(
+    f: &impl Fn(f64) -> f64,
+    panels: &[(f64, f64)],
+    tol: f64,
+    max_panels: usize,
+) -> f64 {
+    let mut list: Vec<(f64, f64, f64, f64)> = panels
+        .iter()
+        .map(|&(a, b)| {
+            let (v, e) = gk15(f, a, b);
+            (a, b, v, e)
+        })
+        .collect();
+    loop {
+        let total: f64 = list.iter().map(|p| p.2).sum();
+        let err: f64 = list.iter().map(|p| p.3).sum();
+        if err <= tol * total.abs() || list.len() >= max_panels || err == 0.0 {
+            return total;
+        }
+        let (wi, _) =
+            list.iter().enumerate().fold(
+                (0, -1.0),
+                |acc, (i, p)| if p.3 > acc.1 { (i, p.3) } else { acc },
+            );
+        let (a, b, ..) = list[wi];
+        let m = 0.5 * (a + b);
+        if !(m > a && m < b) {
+            return total;
+        }
+        let (v1, e1) = gk15(f, a, m);
+        let (v2, e2) = gk15(f, m, b);
+        list[wi] = (a, m, v1, e1);
+        list.push((m, b, v2, e2));
+    }
+}
+
+/// Renders the scene by `method` with `n`×`n` stratified samples per pixel (n = 1: pixel
+/// centres). Pixels in parallel, each computed independently: bit-identical whatever the
+/// thread count.
+pub fn render_scene(scene: &Scene, layout: Layout, method: RenderMethod, n: u32) -> Result<Image> {
+    let prep = Prepared::new(scene, layout, method)?;
+    Ok(render_prepared(&prep, n))
+}
+
+/// [`render_scene`] with the volumes already prepared.
+pub fn render_prepared(prep: &Prepared, n: u32) -> Image {
+    let cam = &prep.camera;
+    let (w, h) = (cam.width as usize, cam.height as usize);
+    let offs = Camera::stratified_offsets(n);
+    let rgb: Vec<[f64; 3]> = (0..w * h)
+        .into_par_iter()
+        .map(|i| {
+            let (x, y) = ((i % w) as u32, (i / w) as u32);
+            let mut acc = [0.0; 3];
+            for &(ox, oy) in &offs {
+                let d = cam.direction(x, y, ox, oy);
+                let r = prep.radiance(cam.position, d, None);
+                for c in 0..3 {
+                    acc[c] += r[c];
+                }
+            }
+            let k = offs.len() as f64;
+            [acc[0] / k, acc[1] / k, acc[2] / k]
+        })
+        .collect();
+    Image {
+        width: w,
+        height: h,
+        rgb,
+    }
+}
+
+/// The march of one pixel's centre ray, step by step, as text.
+pub fn trace_pixel(
+    scene: &Scene,
+    layout: Layout,
+    method: RenderMethod,
+    x: u32,
+    y: u32,
+) -> Result<String> {
+    let prep = Prepared::new(scene, layout, method)?;
+    let cam = &prep.camera;
+    if x >= cam.width || y >= cam.height {
+        return Err(Error::param(
+            "pixel",
+            format!("X in 0..{}, Y in 0..{}", cam.width, cam.height),
+            format!("{x},{y}"),
+        ));
+    }
+    let (o, d) = cam.pixel_ray(x, y);
+    let mut log = String::new();
+    let _ = writeln!(
+        log,
+        "pixel {x},{y} ray origin {o} direction {d} method {method:?} step {} sampler {:?}",
+        scene.step, scene.sampler
+    );
+    let r = prep.radiance(o, d, Some(&mut log));
+    let _ = writeln!(log, "radiance R {:.9e} G {:.9e} B {:.9e}", r[0], r[1], r[2]);
+    Ok(log)
+}
+
+/// An 8-bit sRGB preview: each channel tone-mapped by v/(1 + v) after scaling the image's 99th
+/// luminance percentile to 1, then sRGB-encoded.
+pub fn preview_srgb(img: &Image) -> Vec<u8> {
+    let mut lum: Vec<f64> = img
+        .rgb
+        .iter()
+        .map(|p| 0.2126 * p[0] + 0.7152 * p[1] + 0.0722 * p[2])
+        .filter(|v| v.is_finite())
+        .collect();
+    lum.sort_by(f64::total_cmp);
+    let p99 = lum.get(lum.len() * 99 / 100).copied().unwrap_or(1.0);
+    let scale = if p99 > 0.0 { 1.0 / p99 } else { 1.0 };
+    let enc = |v: f64| {
+        let v = v * scale;
+        let v = if v.is_finite() {
+            (v / (1.0 + v)).clamp(0.0, 1.0)
+        } else {
+            1.0
+        };
+        let s = if v <= 0.003_130_8 {
+            12.92 * v
+        } else {
+            1.055 * libm::pow(v, 1.0 / 2.4) - 0.055
+        };
+        (s * 255.0).round() as u8
+    };
+    img.rgb
+        .iter()
+        .flat_map(|p| [enc(p[0]), enc(p[1]), enc(p[2])])
+        .collect()
+}
