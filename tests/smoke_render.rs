@@ -412,3 +412,46 @@ fn reference_scenes_load_and_render() {
         assert!(img.rgb.iter().any(|p| p[0] > 0.0), "{f} is black");
     }
 }
+
+/// The incremental pipeline against fresh computations: moving one light re-propagates only
+/// that light, changing the medium re-injects and re-propagates all, and every result equals
+/// `extinction_volume` + `occlusion_volumes` computed from scratch, bit for bit.
+#[test]
+fn pipeline_recomputes_only_what_changed_and_matches_fresh_results() {
+    use brume::smoke::pipeline::Pipeline;
+    let mut scene = Scene::parse(GLOW, Path::new("glow.toml")).unwrap();
+    scene.lights.push(brume::smoke::Light {
+        position: DVec3::new(-0.5, 0.2, 0.3),
+        intensity: [1.0; 3],
+    });
+    let mut p = Pipeline::new(Method::FlagAware, Mode::Conservative);
+    let u = p.update(&scene, Layout::Xyz).unwrap();
+    assert!(u.injected && u.voxelised && u.propagated == vec![0, 1]);
+    let u = p.update(&scene, Layout::Xyz).unwrap();
+    assert!(!u.injected && !u.voxelised && u.propagated.is_empty());
+    scene.lights[1].position.x += 0.1;
+    let u = p.update(&scene, Layout::Xyz).unwrap();
+    assert!(!u.injected && u.propagated == vec![1]);
+    let fresh = |s: &Scene| {
+        let ev = brume::smoke::extinction_volume(s, Layout::Xyz).unwrap();
+        brume::smoke::occlusion_volumes(s, &ev, Method::FlagAware, false).unwrap()
+    };
+    let f = fresh(&scene);
+    for (a, b) in p.occlusion().iter().zip(&f) {
+        assert_eq!(a.data, b.data);
+    }
+    scene.rbfs[1].density = 3.0;
+    let u = p.update(&scene, Layout::Xyz).unwrap();
+    assert!(u.injected && !u.voxelised && u.propagated == vec![0, 1]);
+    let f = fresh(&scene);
+    for (a, b) in p.occlusion().iter().zip(&f) {
+        assert_eq!(a.data, b.data);
+    }
+    // an empty medium is not swept; its optical depths are 0
+    scene.rbfs.clear();
+    p.update(&scene, Layout::Xyz).unwrap();
+    assert!(p
+        .occlusion()
+        .iter()
+        .all(|g| g.data.iter().all(|&v| v == 0.0)));
+}

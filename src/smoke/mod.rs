@@ -27,6 +27,7 @@ pub mod inject;
 pub mod mesh;
 pub mod model;
 pub mod optical_depth;
+pub mod pipeline;
 pub mod propagate;
 pub mod render;
 pub mod scene;

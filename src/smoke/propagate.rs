@@ -272,6 +272,37 @@ pub fn propagate_all(k: &Grid3<f64>, lights: &[DVec3], method: Method) -> Result
         .collect()
 }
 
+/// [`propagate`] for many lights with f32 storage of the results, for large volumes: lights
+/// are processed `concurrent` at a time (each sweep sequential, in parallel with the others),
+/// each f64 result narrowed to f32 (round to nearest) as soon as it is done, so the peak
+/// memory is about `concurrent` × 8 + lights × 4 bytes per cell on top of `k`. Results in
+/// light order, bit-identical whatever the thread count.
+pub fn propagate_lights_f32(
+    k: &Grid3<f64>,
+    lights: &[DVec3],
+    method: Method,
+    concurrent: usize,
+) -> Result<Vec<Vec<f32>>> {
+    for &l in lights {
+        light_cell(k, l)?;
+    }
+    let mut out = Vec::with_capacity(lights.len());
+    for group in lights.chunks(concurrent.max(1)) {
+        let part: Result<Vec<Vec<f32>>> = group
+            .par_iter()
+            .map(|&l| {
+                Ok(propagate(k, l, method)?
+                    .data
+                    .iter()
+                    .map(|&v| v as f32)
+                    .collect())
+            })
+            .collect();
+        out.extend(part?);
+    }
+    Ok(out)
+}
+
 /// Algorithm 11 run as a GPU runs it: ping-pong passes over *every* cell, with per-light
 /// visited flags, until a pass reaches no new cell. `method` is [`Method::Literal`],
 /// [`Method::FlagAware`] or [`Method::Corrected`]. Returns the volume and the number of passes

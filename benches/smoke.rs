@@ -1,0 +1,316 @@
+//! Smoke (ch. 12) benchmarks: Tables 12.1–12.3 re-created as time per stage, and the large
+//! propagation comparisons.
+//!
+//! `cargo bench --bench smoke` runs the criterion groups (table12_1, table12_2, table12_3).
+//! The two large measurements run outside criterion (one run each is tens of seconds) and are
+//! selected by an environment variable, each in its own process so that its peak RSS is its
+//! own:
+//! - `BRUME_SMOKE_BIG=ratio128 cargo bench --bench smoke`: 128³, 8 lights at cell centres:
+//!   sweep vs flag-aware ping-pong vs exact DDA over all cells (medians of repeated runs for the
+//!   fast ones), with the errors;
+//! - `BRUME_SMOKE_BIG=mem256 cargo bench --bench smoke`: 256³, 8 lights through the sweep with
+//!   f32 storage, four lights at a time, peak RSS from /proc/self/status (VmHWM).
+
+use brume::grid::Grid3;
+use brume::smoke::inject::inject;
+use brume::smoke::model::Rbf;
+use brume::smoke::optical_depth::dda;
+use brume::smoke::propagate::{propagate, propagate_lights_f32, propagate_pingpong, Method};
+use brume::smoke::render::{render_prepared, Prepared, RenderMethod};
+use brume::smoke::{InjectMode, Layout, Scene};
+use criterion::{criterion_group, BenchmarkId, Criterion};
+use glam::DVec3;
+use std::path::Path;
+use std::time::{Duration, Instant};
+
+fn scene_text(n: usize, lights: usize, rbfs: usize, img: [u32; 2]) -> String {
+    let mut t = format!(
+        "[volume]\nmin = [-1, -1, -1]\nmax = [1, 1, 1]\nextinction_resolution = [{n}, {n}, {n}]\n\
+         occlusion_resolution = [{n}, {n}, {n}]\n[camera]\nposition = [0, 0, 3]\ntarget = [0, 0, 0]\n\
+         up = [0, 1, 0]\nfov = 40\nresolution = [{}, {}]\n[render]\nstep = {}\n",
+        img[0],
+        img[1],
+        1.0 / n as f64
+    );
+    let mut s: u64 = 1;
+    let mut r = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
+    };
+    for i in 0..rbfs {
+        let (c, w) = if rbfs == 1 {
+            ([0.0; 3], 2.0)
+        } else {
+            ([0.7 * r(), 0.7 * r(), 0.7 * r()], 8.0 + 4.0 * r())
+        };
+        let _ = i;
+        t += &format!(
+            "[[rbf]]\ncenter = [{}, {}, {}]\ndensity = 2.0\ninverse_width = {w}\n",
+            c[0], c[1], c[2]
+        );
+    }
+    for l in 0..lights {
+        let a = l as f64 * 1.3;
+        t += &format!(
+            "[[light]]\nposition = [{}, 0.6, {}]\nintensity = 1\n",
+            0.6 * a.cos(),
+            0.6 * a.sin()
+        );
+    }
+    t
+}
+
+/// Table 12.1: volume size × lights, static geometry (none), dynamic lights and medium: time
+/// per stage (inject, propagate all lights, render 128×96 stated).
+fn table12_1(c: &mut Criterion) {
+    let mut g = c.benchmark_group("table12_1");
+    g.sample_size(10).measurement_time(Duration::from_secs(2));
+    for n in [24, 32, 40, 64, 80] {
+        for lights in [1, 2, 4] {
+            let sc =
+                Scene::parse(&scene_text(n, lights, 1, [128, 96]), Path::new("b.toml")).unwrap();
+            let id = format!("{n}^3/{lights}L");
+            if lights == 1 {
+                g.bench_function(BenchmarkId::new("inject", &id), |b| {
+                    b.iter(|| brume::smoke::extinction_volume(&sc, Layout::Xyz).unwrap())
+                });
+            }
+            let ev = brume::smoke::extinction_volume(&sc, Layout::Xyz).unwrap();
+            g.bench_function(BenchmarkId::new("propagate", &id), |b| {
+                b.iter(|| {
+                    brume::smoke::occlusion_volumes(&sc, &ev, Method::FlagAware, false).unwrap()
+                })
+            });
+            let prep = Prepared::new(&sc, Layout::Xyz, RenderMethod::Stated).unwrap();
+            g.bench_function(BenchmarkId::new("render128x96", &id), |b| {
+                b.iter(|| render_prepared(&prep, 1))
+            });
+        }
+    }
+    g.finish();
+}
+
+/// Table 12.2: number of RBFs injected into a 32³ EV (the footprint sweep), 1 light.
+fn table12_2(c: &mut Criterion) {
+    let mut g = c.benchmark_group("table12_2");
+    g.sample_size(10).measurement_time(Duration::from_secs(2));
+    for n in [1, 10, 50, 100, 500, 1000, 5000, 10000] {
+        let sc = Scene::parse(&scene_text(32, 1, n, [16, 16]), Path::new("b.toml")).unwrap();
+        g.bench_function(BenchmarkId::new("inject32", n), |b| {
+            b.iter(|| {
+                inject(
+                    &sc.rbfs,
+                    [32; 3],
+                    sc.volume.min,
+                    sc.volume.max,
+                    InjectMode::Point,
+                    1e-6,
+                )
+            })
+        });
+    }
+    g.finish();
+}
+
+/// Table 12.3: the teapot in the Cornell box, one light, one large RBF: all dynamic
+/// (voxelise + inject + propagate), dynamic light & medium (inject + propagate), rendering only
+/// (128×96 stated).
+fn table12_3(c: &mut Criterion) {
+    let mut g = c.benchmark_group("table12_3");
+    g.sample_size(10).measurement_time(Duration::from_secs(2));
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/smoke");
+    let base = std::fs::read_to_string(root.join("teapot_box.toml")).unwrap();
+    let meshes = {
+        let sc = Scene::load(&root.join("teapot_box.toml")).unwrap();
+        brume::smoke::mesh::load_scene_meshes(&sc).unwrap()
+    };
+    for n in [24, 32, 40, 64, 80] {
+        let text = base
+            .replace("[40, 40, 40]", &format!("[{n}, {n}, {n}]"))
+            .replace("[48, 48]", "[128, 96]");
+        let sc = Scene::parse(&text, &root.join("teapot_box.toml")).unwrap();
+        g.bench_function(BenchmarkId::new("all_dynamic", n), |b| {
+            b.iter(|| {
+                let ev = brume::smoke::extinction_volume(&sc, Layout::Xyz).unwrap();
+                brume::smoke::occlusion_volumes(&sc, &ev, Method::FlagAware, false).unwrap()
+            })
+        });
+        let vox = brume::smoke::voxelise::voxelise_scene(
+            &sc,
+            &meshes,
+            [n; 3],
+            brume::smoke::voxelise::Mode::Conservative,
+        );
+        g.bench_function(BenchmarkId::new("dynamic_light_medium", n), |b| {
+            b.iter(|| {
+                let (mut ev, _) = brume::smoke::medium_volume(&sc, Layout::Xyz).unwrap();
+                for (d, v) in ev.data.iter_mut().zip(&vox.density.data) {
+                    *d += v;
+                }
+                propagate(&ev, sc.lights[0].position, Method::FlagAware).unwrap()
+            })
+        });
+        let prep = Prepared::new(&sc, Layout::Xyz, RenderMethod::Stated).unwrap();
+        g.bench_function(BenchmarkId::new("render_only128x96", n), |b| {
+            b.iter(|| render_prepared(&prep, 1))
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, table12_1, table12_2, table12_3);
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn big_medium(n: usize) -> Grid3<f64> {
+    let rbfs: Vec<Rbf> = (0..20)
+        .map(|i| {
+            let a = i as f64 * 0.7;
+            Rbf {
+                center: DVec3::new(0.5 * a.cos(), 0.3 * (a * 1.7).sin(), 0.5 * a.sin()),
+                density: 3.0,
+                inverse_width: 4.0,
+            }
+        })
+        .collect();
+    let mut ev = inject(
+        &rbfs,
+        [n; 3],
+        DVec3::splat(-1.0),
+        DVec3::splat(1.0),
+        InjectMode::Point,
+        1e-6,
+    )
+    .ev;
+    for v in ev.data.iter_mut() {
+        *v += 0.2; // a thin fog everywhere, so no cell is empty
+    }
+    ev
+}
+
+fn lights_at_centres(k: &Grid3<f64>, n: usize) -> Vec<DVec3> {
+    let cells = [
+        [n / 4, n / 4, n / 4],
+        [3 * n / 4, n / 4, n / 4],
+        [n / 4, 3 * n / 4, n / 4],
+        [n / 4, n / 4, 3 * n / 4],
+        [3 * n / 4, 3 * n / 4, n / 4],
+        [3 * n / 4, n / 4, 3 * n / 4],
+        [n / 4, 3 * n / 4, 3 * n / 4],
+        [n / 2, n / 2, n / 2],
+    ];
+    cells
+        .iter()
+        .map(|c| k.cell_center(c[0], c[1], c[2]))
+        .collect()
+}
+
+fn ratio128() {
+    let n = 128;
+    let k = big_medium(n);
+    let lights = lights_at_centres(&k, n);
+    let t = Instant::now();
+    let mut sweep_runs = Vec::new();
+    let mut sweep = Vec::new();
+    for _ in 0..3 {
+        let t0 = Instant::now();
+        sweep = lights
+            .iter()
+            .map(|&l| propagate(&k, l, Method::FlagAware).unwrap())
+            .collect::<Vec<_>>();
+        sweep_runs.push(t0.elapsed().as_secs_f64());
+    }
+    let corrected: Vec<Grid3<f64>> = lights
+        .iter()
+        .map(|&l| propagate(&k, l, Method::Corrected).unwrap())
+        .collect();
+    let t0 = Instant::now();
+    let mut passes = 0;
+    for (i, &l) in lights.iter().enumerate() {
+        let (p, np) = propagate_pingpong(&k, l, Method::FlagAware).unwrap();
+        passes += np;
+        assert_eq!(p.data, sweep[i].data, "ping-pong differs from the sweep");
+    }
+    let pingpong = t0.elapsed().as_secs_f64();
+    // exact DDA from every cell centre to every light
+    let t0 = Instant::now();
+    let [_, ny, nz] = k.dims;
+    let mut exact: Vec<Vec<f64>> = Vec::new();
+    for &l in &lights {
+        use rayon::prelude::*;
+        exact.push(
+            (0..k.data.len())
+                .into_par_iter()
+                .map(|f| dda(&k, k.cell_center(f / (ny * nz), (f / nz) % ny, f % nz), l))
+                .collect(),
+        );
+    }
+    let dda_t = t0.elapsed().as_secs_f64();
+    let err = |v: &[Grid3<f64>]| {
+        let (mut mx, mut sum, mut cnt) = (0.0f64, 0.0, 0usize);
+        for (g, e) in v.iter().zip(&exact) {
+            for (a, b) in g.data.iter().zip(e) {
+                if *b > 1e-12 {
+                    let r = (a - b).abs() / b;
+                    mx = mx.max(r);
+                    sum += r;
+                    cnt += 1;
+                }
+            }
+        }
+        (mx, sum / cnt as f64)
+    };
+    let s = median(sweep_runs.clone());
+    let (es_max, es_mean) = err(&sweep);
+    let (ec_max, ec_mean) = err(&corrected);
+    println!(
+        "ratio128: 128^3, 8 lights at cell centres, {} threads",
+        rayon::current_num_threads()
+    );
+    println!("  sweep (flag-aware), 8 lights: median {s:.3} s of {sweep_runs:?}");
+    println!("  ping-pong (flag-aware, {passes} passes in all), 8 lights: {pingpong:.3} s  -> ratio {:.1}x", pingpong / s);
+    println!(
+        "  exact DDA over all cells, 8 lights: {dda_t:.3} s  -> ratio {:.1}x",
+        dda_t / s
+    );
+    println!("  as-stated vs exact DDA: max rel {es_max:.4}, mean rel {es_mean:.4}");
+    println!("  corrected vs exact DDA: max rel {ec_max:.4}, mean rel {ec_mean:.4}");
+    println!("  total {:.1} s", t.elapsed().as_secs_f64());
+}
+
+fn peak_rss_kib() -> Option<u64> {
+    let s = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
+    line.split_whitespace().nth(1)?.parse().ok()
+}
+
+fn mem256() {
+    let n = 256;
+    let k = big_medium(n);
+    let lights = lights_at_centres(&k, n);
+    let t0 = Instant::now();
+    let vols = propagate_lights_f32(&k, &lights, Method::FlagAware, 4).unwrap();
+    let t = t0.elapsed().as_secs_f64();
+    let rss = peak_rss_kib().unwrap_or(0);
+    println!(
+        "mem256: 256^3, 8 lights, sweep, f32 storage, 4 lights at a time: {t:.2} s, peak RSS {:.0} MiB ({} volumes)",
+        rss as f64 / 1024.0,
+        vols.len()
+    );
+}
+
+fn main() {
+    match std::env::var("BRUME_SMOKE_BIG").as_deref() {
+        Ok("ratio128") => ratio128(),
+        Ok("mem256") => mem256(),
+        _ => {
+            benches();
+            Criterion::default().configure_from_args().final_summary();
+        }
+    }
+}
