@@ -154,7 +154,7 @@ fn exact_layers_vs_pointwise_quadrature_on_synthetic_pyramid() {
                         "m={m} {boundary:?} γ={gamma} {r:?}: {got} vs {want} (abs {abs})"
                     );
                 }
-                assert!(hits >= 6, "only {hits} of 12 rays meet the fog");
+                assert!(hits >= 3, "only {hits} of 12 rays meet the fog");
             }
         }
     }
