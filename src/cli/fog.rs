@@ -47,7 +47,7 @@ pub enum Command {
 /// `--integrator NAME` and its options.
 #[derive(clap::Args, Debug, Clone)]
 pub struct IntegratorArgs {
-    /// exact | exact-layers | fixed-step | exact-patch
+    /// exact | exact-layers | fixed-step | exact-patch | thesis
     #[arg(long, default_value = "exact")]
     pub integrator: String,
     /// fixed-step: step length in world units.
@@ -70,6 +70,12 @@ pub struct IntegratorArgs {
     /// non-negative integrands).
     #[arg(long)]
     pub stop_transmittance: Option<f64>,
+    /// thesis: samples per cell axis of the in-memory patch table (default 8).
+    #[arg(long)]
+    pub patch_n: Option<usize>,
+    /// thesis: use this patch table EXR (brume patch table output, or a GPU pipeline's own).
+    #[arg(long)]
+    pub patch_table: Option<PathBuf>,
 }
 
 impl IntegratorArgs {
@@ -81,6 +87,8 @@ impl IntegratorArgs {
             mu: self.mu,
             slab: self.slab,
             stop_transmittance: self.stop_transmittance,
+            patch_n: self.patch_n,
+            patch_table: self.patch_table.clone(),
         };
         Ok(Integrator::parse(&self.integrator, &o)?)
     }

@@ -1,12 +1,65 @@
-//! The fog's pyramid layers (eq. 8.12–8.13) from the wavelet decomposition of the fogmap.
+//! The fog's pyramid layers (eq. 8.12–8.13) from the wavelet decomposition of the fogmap
+//! ([`crate::wavelet::decompose_2d`], alternating ordering).
+//!
+//! Mapping (a contract): a wavelet layer of level `j` (0 coarsest) of an `L`-level pyramid has
+//! axis 0 = world z and axis 1 = world x, cell size `h_j = h·2^{L−j}`; its kind names the
+//! axis-1 (x) function first, so `phi_psi` is φ along x times ψ along z; its offsets
+//! `[o0, o1]` become the fog layer's `off = [o1, o0]` (x, z). The approximation is level 0, as
+//! are the coarsest details (`detail_0_*`), which eq. 8.19 never culls.
 
-use super::model::FogModel;
-use crate::error::{Error, Result};
+use super::basis::Factor;
+use super::model::{Boundary, FogModel, Layer};
+use crate::bspline::BSpline;
+use crate::error::Result;
+use crate::wavelet::{self, Func, Kind, Transform};
 
-/// Replaces `fog.layers` by the `levels`-step decomposition of the fogmap.
-pub fn decompose(fog: &mut FogModel, levels: usize) -> Result<()> {
-    let _ = (fog, levels);
-    Err(Error::Unsupported(
-        "levels > 0 needs the wavelet pyramid, which this build does not have yet".into(),
-    ))
+/// Replaces `fog.layers` by the `levels`-step decomposition of the fogmap (`fog.spline`'s
+/// coefficients); `levels = 0` restores the single spline layer. Returns the zero mode's
+/// truncation residual `r` (see [`crate::wavelet::Pyramid::residual`]).
+pub fn decompose(fog: &mut FogModel, levels: usize) -> Result<Option<f64>> {
+    if levels == 0 {
+        fog.layers = vec![fog.spline.clone()];
+        fog.levels = 0;
+        return Ok(None);
+    }
+    let s = &fog.spline;
+    let boundary = match fog.boundary {
+        Boundary::Zero => wavelet::Boundary::Zero,
+        Boundary::Periodic => wavelet::Boundary::Periodic,
+    };
+    let t = Transform::new(BSpline::new(fog.order)?, levels, boundary);
+    let pyr = wavelet::decompose_2d(&t, &s.coefs, [s.rows, s.cols])?;
+    let phi = Factor::phi(fog.order)?;
+    let psi = Factor::psi(fog.order)?;
+    let factor = |f: Func| {
+        if f == Func::Phi {
+            phi.clone()
+        } else {
+            psi.clone()
+        }
+    };
+    let mut layers = Vec::new();
+    for l in pyr.layers() {
+        let funcs = l.kind.funcs(); // [axis 0 (z), axis 1 (x)]
+        let h = fog.cell_size * libm::ldexp(1.0, (levels - l.level) as i32);
+        layers.push(Layer {
+            name: if l.kind == Kind::PhiPhi {
+                "approx".into()
+            } else {
+                l.file_stem()
+            },
+            level: l.level,
+            h,
+            rows: l.shape[0],
+            cols: l.shape[1],
+            coefs: l.data.clone(),
+            off: [l.offset[1], l.offset[0]],
+            fx: factor(funcs[1]),
+            fz: factor(funcs[0]),
+            boundary: fog.boundary,
+        });
+    }
+    fog.layers = layers;
+    fog.levels = levels;
+    Ok(pyr.residual)
 }

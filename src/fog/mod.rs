@@ -46,6 +46,11 @@ pub struct IntegratorOptions {
     pub slab: Option<f64>,
     /// Layered integrators: early termination below this transmittance.
     pub stop_transmittance: Option<f64>,
+    /// `thesis`: samples per cell axis of the patch table built in memory (default 8).
+    pub patch_n: Option<usize>,
+    /// `thesis`: read the patch table from this EXR (`brume patch table` output or a GPU
+    /// pipeline's own) instead of building it.
+    pub patch_table: Option<std::path::PathBuf>,
 }
 
 /// Options of the layered traversal.
@@ -68,10 +73,21 @@ pub enum Integrator {
     FixedStep { step: f64 },
     /// [`Layered`] with exact patch integrals (`exact-patch`).
     ExactPatch(LayeredOptions),
+    /// [`Layered`] with the sampled patch table (`thesis`, Algorithm 9 as stated).
+    Thesis(LayeredOptions, PatchSource),
+}
+
+/// Where the `thesis` integrator's patch table comes from.
+#[derive(Clone, Debug, PartialEq)]
+pub enum PatchSource {
+    /// Built in memory with `n` samples per cell axis.
+    Build(usize),
+    /// Read from an EXR file.
+    File(std::path::PathBuf),
 }
 
 /// The integrator names `parse` accepts.
-pub const INTEGRATOR_NAMES: &str = "exact, exact-layers, fixed-step, exact-patch";
+pub const INTEGRATOR_NAMES: &str = "exact, exact-layers, fixed-step, exact-patch, thesis";
 
 impl Integrator {
     /// Parses a name with its options.
@@ -85,6 +101,20 @@ impl Integrator {
                 })?,
             },
             "exact-patch" => Integrator::ExactPatch(LayeredOptions::parse(o)?),
+            "thesis" => Integrator::Thesis(
+                LayeredOptions::parse(o)?,
+                match (&o.patch_table, o.patch_n) {
+                    (Some(_), Some(_)) => {
+                        return Err(Error::param(
+                            "patch-table",
+                            "either --patch-table or --patch-n, not both",
+                            "both",
+                        ))
+                    }
+                    (Some(p), None) => PatchSource::File(p.clone()),
+                    (None, n) => PatchSource::Build(n.unwrap_or(8)),
+                },
+            ),
             _ => {
                 return Err(Error::param(
                     "integrator",
@@ -111,6 +141,21 @@ impl Integrator {
                 o.slab_for(scene),
                 o.stop_transmittance,
             )?),
+            Integrator::Thesis(o, src) => {
+                let bs = crate::bspline::BSpline::new(scene.fog.order)?;
+                let table = match src {
+                    PatchSource::Build(n) => crate::patch::PatchTable::build(&bs, *n)?,
+                    PatchSource::File(p) => crate::patch::PatchTable::read_exr(p, &bs)?,
+                };
+                Box::new(Layered::new(
+                    &scene.fog,
+                    PatchEval::Table(std::sync::Arc::new(table)),
+                    o.vertical,
+                    o.culling,
+                    o.slab_for(scene),
+                    o.stop_transmittance,
+                )?)
+            }
         })
     }
 }

@@ -294,11 +294,10 @@ impl Scene {
             vertical,
         )?;
         if f.levels > 0 {
-            super::layers::decompose(&mut fog, f.levels as usize).map_err(|e| match e {
-                Error::Unsupported(s) => {
-                    Error::Unsupported(format!("{}: fog.levels: {s}", path.display()))
-                }
-                e => e,
+            super::layers::decompose(&mut fog, f.levels as usize).map_err(|e| Error::Key {
+                path: path.to_path_buf(),
+                key: "fog.levels".into(),
+                expected: format!("a decomposition the fogmap allows: {e}"),
             })?;
         }
         let camera = Camera::new(&desc.camera)?;

@@ -96,12 +96,33 @@ pub trait PatchTable: Sync {
 }
 
 /// Where each cell's basis-function integrals come from.
-#[derive(Clone, Copy)]
-pub enum PatchEval<'a> {
+#[derive(Clone)]
+pub enum PatchEval {
     /// Exact integrals of the polynomial pieces.
     Exact,
     /// A sampled table (the thesis' method).
-    Table(&'a dyn PatchTable),
+    Table(std::sync::Arc<dyn PatchTable + Send>),
+}
+
+/// The thesis' table ([`crate::patch::PatchTable`], its snapping rule and texel layout) as a
+/// [`PatchTable`]. A lookup the table refuses (a non-finite point) contributes 0.
+impl PatchTable for crate::patch::PatchTable {
+    fn lookup(&self, psi: [bool; 2], r: usize, s: usize, a0: [f64; 2], a1: [f64; 2]) -> f64 {
+        use crate::patch::{Factor as F, Patch, Product};
+        let f = |p: bool| if p { F::Psi } else { F::Phi };
+        let patch = Patch {
+            product: Product::from_factors(f(psi[0]), f(psi[1])),
+            i: r,
+            j: s,
+        };
+        crate::patch::PatchTable::lookup(
+            self,
+            patch,
+            glam::DVec2::from_array(a0),
+            glam::DVec2::from_array(a1),
+        )
+        .unwrap_or(0.0)
+    }
 }
 
 /// The layers of one pyramid level and the level's cell grid (fog-local coordinates).
@@ -118,6 +139,7 @@ struct Level {
 
 /// The layered traversal of Algorithm 9; see the module documentation.
 pub struct Layered<'a> {
+    /// The fog traversed.
     model: &'a FogModel,
     pub vertical: VerticalForm,
     pub culling: Option<Culling>,
@@ -125,7 +147,7 @@ pub struct Layered<'a> {
     pub slab: f64,
     /// Early termination: stop once the optical depth reaches this value.
     pub stop_tau: Option<f64>,
-    patches: PatchEval<'a>,
+    patches: PatchEval,
     levels: Vec<Level>,
     name: &'static str,
 }
@@ -147,7 +169,7 @@ impl<'a> Layered<'a> {
     /// A layered traversal over `model.layers`.
     pub fn new(
         model: &'a FogModel,
-        patches: PatchEval<'a>,
+        patches: PatchEval,
         vertical: VerticalForm,
         culling: Option<Culling>,
         slab: f64,
@@ -158,6 +180,13 @@ impl<'a> Layered<'a> {
                 "slab",
                 "a positive half-height (inf allowed)",
                 slab,
+            ));
+        }
+        if matches!(patches, PatchEval::Table(_)) && vertical == VerticalForm::Exact {
+            return Err(Error::Unsupported(
+                "the sampled patch tables hold ∫ρ^XZ only: the thesis integrator takes \
+                 --vertical stated or fixed (exact-patch offers the exact vertical factor)"
+                    .into(),
             ));
         }
         let stop_tau = match stop_transmittance {
@@ -224,7 +253,7 @@ impl<'a> Layered<'a> {
             }
         }
         levels.sort_by_key(|g| g.level);
-        let name = match patches {
+        let name = match &patches {
             PatchEval::Exact => "exact-patch",
             PatchEval::Table(_) => "thesis",
         };
@@ -299,7 +328,7 @@ impl<'a> Layered<'a> {
                         (p[1] + d[1] * t) / g.h - cell[1] as f64,
                     ]
                 };
-                let val = match self.patches {
+                let val = match &self.patches {
                     PatchEval::Exact => {
                         // breakpoints: ψ half-knots, and fog_y for the exact form
                         let mut br = [ta, tb, tb, tb, tb];

@@ -1,0 +1,146 @@
+//! Integrators on real wavelet pyramids (`fog::layers::decompose` of the fogmap).
+//! References: `Exact` on the fogmap's own spline (independent of the decomposition; checked
+//! against quadrature in fog_exact.rs) and `ExactLayers` (checked against pointwise quadrature
+//! on φ/ψ layers in fog_layered.rs).
+
+mod fog_common;
+use brume::fog::layers::decompose;
+use brume::fog::{
+    Boundary, Exact, ExactLayers, FogModel, Layered, PatchEval, RayIntegrator, Vertical,
+    VerticalForm,
+};
+use fog_common::*;
+use std::sync::Arc;
+
+fn model(m: usize, boundary: Boundary, levels: usize, gamma: f64) -> FogModel {
+    let map = fogmap(16, 16, 5 + m as u64);
+    let mut f = FogModel::from_fogmap(
+        &map,
+        16,
+        16,
+        m,
+        boundary,
+        [-2.0, 1.0],
+        0.75,
+        Vertical::new(gamma, 0.2).unwrap(),
+    )
+    .unwrap();
+    decompose(&mut f, levels).unwrap();
+    f
+}
+
+fn rays(n: usize, seed: u64) -> Vec<brume::fog::Ray> {
+    let mut r = Lcg(seed);
+    (0..n)
+        .map(|k| {
+            let o = [r.range(-4.0, 12.0), r.range(-1.0, 1.5), r.range(-1.0, 15.0)];
+            let d = match k % 4 {
+                0 => [1.0, -0.0, 0.0],
+                1 => [-0.0, 0.02, 1.0],
+                _ => [r.range(-1.0, 1.0), r.range(-0.2, 0.2), r.range(-1.0, 1.0)],
+            };
+            ray(o, d, r.range(2.0, 25.0))
+        })
+        .collect()
+}
+
+#[test]
+fn exact_layers_equal_exact_on_periodic_and_haar_pyramids() {
+    // Periodic pyramids and Haar pyramids reconstruct the fogmap exactly (to rounding), so
+    // integrating the layers must give the spline's optical depth.
+    let cases = [
+        (1, Boundary::Zero),
+        (1, Boundary::Periodic),
+        (2, Boundary::Periodic),
+        (3, Boundary::Periodic),
+    ];
+    for (m, b) in cases {
+        for levels in [1, 2] {
+            let f = model(m, b, levels, 0.6);
+            assert_eq!(f.layers.len(), 1 + 3 * levels);
+            let (e, l) = (Exact { model: &f }, ExactLayers { model: &f });
+            let mut abs = 0.0;
+            for r in rays(24, 1) {
+                let (a, c) = (e.optical_depth(&r), l.optical_depth(&r));
+                abs += a.abs();
+                assert!(
+                    (a - c).abs() <= 1e-11 * (1.0 + a.abs()),
+                    "m={m} {b:?} L={levels}: {a} vs {c}"
+                );
+            }
+            assert!(abs > 1.0);
+        }
+    }
+}
+
+#[test]
+fn exact_patch_exact_vertical_equals_exact_layers_on_pyramids() {
+    for m in 1..=3 {
+        for b in [Boundary::Zero, Boundary::Periodic] {
+            let f = model(m, b, 2, 0.5);
+            let l = ExactLayers { model: &f };
+            let p = Layered::new(
+                &f,
+                PatchEval::Exact,
+                VerticalForm::Exact,
+                None,
+                f64::INFINITY,
+                None,
+            )
+            .unwrap();
+            assert_eq!(p.level_count(), 2); // levels 0 (approx, detail_0) and 1
+            for r in rays(20, 2) {
+                let (a, c) = (p.optical_depth(&r), l.optical_depth(&r));
+                assert!(
+                    (a - c).abs() <= 1e-12 * (1.0 + c.abs()),
+                    "m={m} {b:?}: {a} vs {c}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn thesis_table_error_shrinks_with_n_against_exact_patch() {
+    // Reference: ExactPatch with the same vertical form and traversal, so the difference is the
+    // sampled table's error alone.
+    let f = model(2, Boundary::Zero, 1, 0.5);
+    let bs = brume::bspline::BSpline::new(2).unwrap();
+    let reference =
+        Layered::new(&f, PatchEval::Exact, VerticalForm::Fixed, None, 20.0, None).unwrap();
+    let rs = rays(40, 3);
+    let want: Vec<f64> = rs.iter().map(|r| reference.optical_depth(r)).collect();
+    let mut errs = Vec::new();
+    for n in [3, 5, 9] {
+        let t = brume::patch::PatchTable::build(&bs, n).unwrap();
+        let th = Layered::new(
+            &f,
+            PatchEval::Table(Arc::new(t)),
+            VerticalForm::Fixed,
+            None,
+            20.0,
+            None,
+        )
+        .unwrap();
+        let num: f64 = rs
+            .iter()
+            .zip(&want)
+            .map(|(r, w)| (th.optical_depth(r) - w).powi(2))
+            .sum();
+        let den: f64 = want.iter().map(|w| w * w).sum();
+        errs.push((num / den).sqrt());
+    }
+    assert!(errs[1] < errs[0] && errs[2] < errs[1], "{errs:?}");
+    assert!(errs[2] < 0.2, "{errs:?}");
+    // the table cannot carry the exact vertical factor
+    let t = brume::patch::PatchTable::build(&bs, 3).unwrap();
+    assert!(Layered::new(
+        &f,
+        PatchEval::Table(Arc::new(t)),
+        VerticalForm::Exact,
+        None,
+        20.0,
+        None
+    )
+    .is_err());
+}
