@@ -144,3 +144,46 @@ fn thesis_table_error_shrinks_with_n_against_exact_patch() {
     )
     .is_err());
 }
+
+#[test]
+fn trace_terms_from_crate_patch_sum_to_each_cells_integral() {
+    // Reference: crate::patch::segment_integral (patch's own exact segment integrals, split at
+    // knot lines independently of fog's polynomial cells). With γ = 1 each cell's integral must
+    // be Σ C·patch·Δt/|exit − entry| (arc length in cell units → ray parameter).
+    for m in 1..=3 {
+        let f = model(m, Boundary::Zero, 1, 1.0);
+        let l = Layered::new(
+            &f,
+            PatchEval::Exact,
+            VerticalForm::Fixed,
+            None,
+            f64::INFINITY,
+            None,
+        )
+        .unwrap();
+        for r in rays(6, 4) {
+            let cells = l.trace_cells(&r);
+            let total = l.optical_depth(&r);
+            if let Some(c) = cells.last() {
+                assert!((c.running_sum - total).abs() <= 1e-14 * (1.0 + total.abs()));
+            }
+            for c in &cells {
+                let lu =
+                    ((c.exit[0] - c.entry[0]).powi(2) + (c.exit[1] - c.entry[1]).powi(2)).sqrt();
+                let s: f64 = c
+                    .terms
+                    .iter()
+                    .map(|t| t.coefficient * t.patch_integral)
+                    .sum();
+                let want = s * (c.t_exit - c.t_enter) / lu;
+                let mag: f64 = c.terms.iter().map(|t| t.coefficient.abs()).sum::<f64>()
+                    * (c.t_exit - c.t_enter);
+                assert!(
+                    (c.integral - want).abs() <= 1e-11 * (mag + 1e-300),
+                    "m={m}: {} vs {want}",
+                    c.integral
+                );
+            }
+        }
+    }
+}

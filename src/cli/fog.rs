@@ -42,6 +42,32 @@ pub enum Command {
         #[arg(long)]
         png: Option<PathBuf>,
     },
+    /// Algorithm 9 step by step for one pixel's ray: every visited cell per level with entry and
+    /// exit parameters, each overlapping function's coefficient and patch integral, the cell's
+    /// integral and the running sum (integrator exact-patch by default, or thesis).
+    Trace {
+        scene: PathBuf,
+        /// Pixel column and row, `X,Y` (row 0 at the top).
+        #[arg(long, value_parser = parse_pixel)]
+        pixel: (u32, u32),
+        #[command(flatten)]
+        integrator: IntegratorArgs,
+        /// Also write the trace as JSON.
+        #[arg(long)]
+        json: Option<PathBuf>,
+    },
+}
+
+fn parse_pixel(s: &str) -> Result<(u32, u32), String> {
+    let (a, b) = s
+        .split_once(',')
+        .ok_or_else(|| format!("expected X,Y, got `{s}`"))?;
+    let p = |v: &str| {
+        v.trim()
+            .parse::<u32>()
+            .map_err(|e| format!("`{v}` in `{s}`: {e}"))
+    };
+    Ok((p(a)?, p(b)?))
 }
 
 /// `--integrator NAME` and its options.
@@ -80,7 +106,11 @@ pub struct IntegratorArgs {
 
 impl IntegratorArgs {
     fn build(&self) -> anyhow::Result<Integrator> {
-        let o = IntegratorOptions {
+        Ok(Integrator::parse(&self.integrator, &self.options())?)
+    }
+
+    fn options(&self) -> IntegratorOptions {
+        IntegratorOptions {
             step: self.step,
             vertical: self.vertical.clone(),
             d_ref: self.d_ref,
@@ -89,8 +119,7 @@ impl IntegratorArgs {
             stop_transmittance: self.stop_transmittance,
             patch_n: self.patch_n,
             patch_table: self.patch_table.clone(),
-        };
-        Ok(Integrator::parse(&self.integrator, &o)?)
+        }
     }
 }
 
@@ -142,6 +171,87 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
             pb.finish_and_clear();
             let png = png.unwrap_or_else(|| out.with_extension("png"));
             img.write(&out, Some(&png))?;
+        }
+        Command::Trace {
+            scene,
+            pixel,
+            integrator,
+            json,
+        } => {
+            let s = load(&scene)?;
+            let (x, y) = pixel;
+            if x >= s.camera.width || y >= s.camera.height {
+                anyhow::bail!(
+                    "--pixel {x},{y}: outside the {}x{} image",
+                    s.camera.width,
+                    s.camera.height
+                );
+            }
+            let mut args = integrator.clone();
+            if args.integrator == "exact" {
+                args.integrator = "exact-patch".into();
+            }
+            let o = args.options();
+            let lo = fog::LayeredOptions::parse(&o)?;
+            let patches = match args.integrator.as_str() {
+                "exact-patch" => fog::PatchEval::Exact,
+                "thesis" => {
+                    let bs = brume::bspline::BSpline::new(s.fog.order)?;
+                    let t = match &o.patch_table {
+                        Some(p) => brume::patch::PatchTable::read_exr(p, &bs)?,
+                        None => brume::patch::PatchTable::build(&bs, o.patch_n.unwrap_or(8))?,
+                    };
+                    fog::PatchEval::Table(std::sync::Arc::new(t))
+                }
+                other => anyhow::bail!("fog trace follows the layered traversal: --integrator exact-patch or thesis, not {other}"),
+            };
+            let l = fog::Layered::new(
+                &s.fog,
+                patches,
+                lo.vertical,
+                lo.culling,
+                lo.slab_for(&s),
+                lo.stop_transmittance,
+            )?;
+            let (ray, _) = s.pixel(x, y);
+            let cells = l.trace_cells(&ray);
+            println!(
+                "pixel ({x}, {y}): origin {:?} direction {:?} t_max {}",
+                ray.origin.to_array(),
+                ray.dir.to_array(),
+                ray.t_max
+            );
+            println!(
+                "level  cell(x,z)      t_enter       t_exit        cell integral   running sum"
+            );
+            for c in &cells {
+                println!(
+                    "{:>5}  {:>5},{:<5}  {:<12.6} {:<12.6}  {:<14.8e}  {:.10e}",
+                    c.level, c.cell[0], c.cell[1], c.t_enter, c.t_exit, c.integral, c.running_sum
+                );
+                for t in &c.terms {
+                    if t.coefficient != 0.0 {
+                        println!(
+                            "         {:<20} C[{},{}] = {:<+12.6e} patch ({},{}) ∫ = {:.8e}",
+                            t.layer,
+                            t.index[0],
+                            t.index[1],
+                            t.coefficient,
+                            t.patch[0],
+                            t.patch[1],
+                            t.patch_integral
+                        );
+                    }
+                }
+            }
+            let total = cells.last().map_or(0.0, |c| c.running_sum);
+            println!(
+                "optical depth {total:.12e}, transmittance {:.12e}",
+                (-total).exp()
+            );
+            if let Some(j) = json {
+                brume::io::write_json(&j, &cells)?;
+            }
         }
     }
     Ok(0)

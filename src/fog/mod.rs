@@ -26,7 +26,7 @@ pub use integrate::{Exact, ExactLayers, FixedStep, Ray, RayIntegrator};
 pub use model::{Boundary, FogModel, Layer, Vertical};
 pub use render::{camera_rays, render, render_rays, shade, Image};
 pub use scene::Scene;
-pub use thesis::{Culling, Layered, PatchEval, VerticalForm};
+pub use thesis::{Culling, Layered, PatchEval, TraceCell, TraceTerm, VerticalForm};
 
 use crate::error::{Error, Result};
 

@@ -510,3 +510,122 @@ impl RayIntegrator for Layered<'_> {
         self.trace(ray, |_, _, _, _, _| {})
     }
 }
+
+/// One basis function's share of a traced cell (eq. 8.18's `d_{p−r,q−s}·∫φψ_{p−r,q−s}`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TraceTerm {
+    /// Layer name (`approx`, `detail_1_psi_phi`, `spline`, ...).
+    pub layer: String,
+    /// Coefficient indices `[i, j]` (row along z, column along x).
+    pub index: [usize; 2],
+    pub coefficient: f64,
+    /// Patch `(r, s)` of the function's support this cell is.
+    pub patch: [usize; 2],
+    /// Patch integral in cell units of arc length (exact, via `crate::patch`, or the table's
+    /// entry), for a unit coefficient and without ρ^Y.
+    pub patch_integral: f64,
+}
+
+/// One visited cell of a level.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TraceCell {
+    pub level: usize,
+    /// Level cell indices `[x, z]` (in level cells from the fog's origin).
+    pub cell: [i64; 2],
+    pub t_enter: f64,
+    pub t_exit: f64,
+    /// Entry and exit points in the cell's unit coordinates.
+    pub entry: [f64; 2],
+    pub exit: [f64; 2],
+    pub terms: Vec<TraceTerm>,
+    /// The cell's contribution to the optical depth as the integrator computes it.
+    pub integral: f64,
+    /// Optical depth accumulated so far (levels in order, cells in ray order).
+    pub running_sum: f64,
+}
+
+impl Layered<'_> {
+    /// Algorithm 9 step by step: every visited cell of every level with its entry and exit
+    /// parameters, each overlapping basis function's coefficient and patch integral, the cell's
+    /// integral and the running sum.
+    pub fn trace_cells(&self, ray: &Ray) -> Vec<TraceCell> {
+        let m = self.model;
+        let bs = crate::bspline::BSpline::new(m.order).ok();
+        let mut out: Vec<TraceCell> = Vec::new();
+        let mut running = 0.0;
+        let p = [ray.origin.x - m.origin[0], ray.origin.z - m.origin[1]];
+        let d = [ray.dir.x, ray.dir.z];
+        self.trace(ray, |level, cell, ta, tb, val| {
+            running += val;
+            let g = self
+                .levels
+                .iter()
+                .find(|g| g.level == level)
+                .expect("traced level exists");
+            let unit = |t: f64| {
+                let t = if t.is_finite() { t } else { ta };
+                [
+                    (p[0] + d[0] * t) / g.h - cell[0] as f64,
+                    (p[1] + d[1] * t) / g.h - cell[1] as f64,
+                ]
+            };
+            let (ua, ub) = (unit(ta), unit(tb));
+            let mut terms = Vec::new();
+            for &li in &g.layers {
+                let l = &m.layers[li];
+                let psi = [l.fx.per_unit == 2, l.fz.per_unit == 2];
+                for rz in 0..l.fz.support() {
+                    let Some(i) = coef_index(l, 1, cell[1] - rz as i64) else {
+                        continue;
+                    };
+                    for rx in 0..l.fx.support() {
+                        let Some(j) = coef_index(l, 0, cell[0] - rx as i64) else {
+                            continue;
+                        };
+                        let c = l.coefs[i * l.cols + j];
+                        let pi = match &self.patches {
+                            PatchEval::Table(t) => t.lookup(psi, rx, rz, ua, ub),
+                            PatchEval::Exact => {
+                                use crate::patch::{Factor as F, Product};
+                                let f = |q: bool| if q { F::Psi } else { F::Phi };
+                                let prod = Product::from_factors(f(psi[0]), f(psi[1]));
+                                let o = glam::DVec2::new(rx as f64, rz as f64);
+                                bs.as_ref()
+                                    .and_then(|b| {
+                                        crate::patch::segment_integral(
+                                            b,
+                                            prod,
+                                            o + glam::DVec2::from_array(ua),
+                                            o + glam::DVec2::from_array(ub),
+                                            Some((rx as i64, rz as i64)),
+                                        )
+                                        .ok()
+                                    })
+                                    .unwrap_or(f64::NAN)
+                            }
+                        };
+                        terms.push(TraceTerm {
+                            layer: l.name.clone(),
+                            index: [i, j],
+                            coefficient: c,
+                            patch: [rx, rz],
+                            patch_integral: pi,
+                        });
+                    }
+                }
+            }
+            out.push(TraceCell {
+                level,
+                cell,
+                t_enter: ta,
+                t_exit: tb,
+                entry: ua,
+                exit: ub,
+                terms,
+                integral: val,
+                running_sum: running,
+            });
+        });
+        out
+    }
+}
