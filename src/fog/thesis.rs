@@ -96,12 +96,33 @@ pub trait PatchTable: Sync {
 }
 
 /// Where each cell's basis-function integrals come from.
-#[derive(Clone, Copy)]
-pub enum PatchEval<'a> {
+#[derive(Clone)]
+pub enum PatchEval {
     /// Exact integrals of the polynomial pieces.
     Exact,
     /// A sampled table (the thesis' method).
-    Table(&'a dyn PatchTable),
+    Table(std::sync::Arc<dyn PatchTable + Send>),
+}
+
+/// The thesis' table ([`crate::patch::PatchTable`], its snapping rule and texel layout) as a
+/// [`PatchTable`]. A lookup the table refuses (a non-finite point) contributes 0.
+impl PatchTable for crate::patch::PatchTable {
+    fn lookup(&self, psi: [bool; 2], r: usize, s: usize, a0: [f64; 2], a1: [f64; 2]) -> f64 {
+        use crate::patch::{Factor as F, Patch, Product};
+        let f = |p: bool| if p { F::Psi } else { F::Phi };
+        let patch = Patch {
+            product: Product::from_factors(f(psi[0]), f(psi[1])),
+            i: r,
+            j: s,
+        };
+        crate::patch::PatchTable::lookup(
+            self,
+            patch,
+            glam::DVec2::from_array(a0),
+            glam::DVec2::from_array(a1),
+        )
+        .unwrap_or(0.0)
+    }
 }
 
 /// The layers of one pyramid level and the level's cell grid (fog-local coordinates).
@@ -118,6 +139,7 @@ struct Level {
 
 /// The layered traversal of Algorithm 9; see the module documentation.
 pub struct Layered<'a> {
+    /// The fog traversed.
     model: &'a FogModel,
     pub vertical: VerticalForm,
     pub culling: Option<Culling>,
@@ -125,7 +147,7 @@ pub struct Layered<'a> {
     pub slab: f64,
     /// Early termination: stop once the optical depth reaches this value.
     pub stop_tau: Option<f64>,
-    patches: PatchEval<'a>,
+    patches: PatchEval,
     levels: Vec<Level>,
     name: &'static str,
 }
@@ -147,7 +169,7 @@ impl<'a> Layered<'a> {
     /// A layered traversal over `model.layers`.
     pub fn new(
         model: &'a FogModel,
-        patches: PatchEval<'a>,
+        patches: PatchEval,
         vertical: VerticalForm,
         culling: Option<Culling>,
         slab: f64,
@@ -158,6 +180,13 @@ impl<'a> Layered<'a> {
                 "slab",
                 "a positive half-height (inf allowed)",
                 slab,
+            ));
+        }
+        if matches!(patches, PatchEval::Table(_)) && vertical == VerticalForm::Exact {
+            return Err(Error::Unsupported(
+                "the sampled patch tables hold ∫ρ^XZ only: the thesis integrator takes \
+                 --vertical stated or fixed (exact-patch offers the exact vertical factor)"
+                    .into(),
             ));
         }
         let stop_tau = match stop_transmittance {
@@ -224,7 +253,7 @@ impl<'a> Layered<'a> {
             }
         }
         levels.sort_by_key(|g| g.level);
-        let name = match patches {
+        let name = match &patches {
             PatchEval::Exact => "exact-patch",
             PatchEval::Table(_) => "thesis",
         };
@@ -299,7 +328,7 @@ impl<'a> Layered<'a> {
                         (p[1] + d[1] * t) / g.h - cell[1] as f64,
                     ]
                 };
-                let val = match self.patches {
+                let val = match &self.patches {
                     PatchEval::Exact => {
                         // breakpoints: ψ half-knots, and fog_y for the exact form
                         let mut br = [ta, tb, tb, tb, tb];
@@ -479,5 +508,124 @@ impl RayIntegrator for Layered<'_> {
     }
     fn optical_depth(&self, ray: &Ray) -> f64 {
         self.trace(ray, |_, _, _, _, _| {})
+    }
+}
+
+/// One basis function's share of a traced cell (eq. 8.18's `d_{p−r,q−s}·∫φψ_{p−r,q−s}`).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TraceTerm {
+    /// Layer name (`approx`, `detail_1_psi_phi`, `spline`, ...).
+    pub layer: String,
+    /// Coefficient indices `[i, j]` (row along z, column along x).
+    pub index: [usize; 2],
+    pub coefficient: f64,
+    /// Patch `(r, s)` of the function's support this cell is.
+    pub patch: [usize; 2],
+    /// Patch integral in cell units of arc length (exact, via `crate::patch`, or the table's
+    /// entry), for a unit coefficient and without ρ^Y.
+    pub patch_integral: f64,
+}
+
+/// One visited cell of a level.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TraceCell {
+    pub level: usize,
+    /// Level cell indices `[x, z]` (in level cells from the fog's origin).
+    pub cell: [i64; 2],
+    pub t_enter: f64,
+    pub t_exit: f64,
+    /// Entry and exit points in the cell's unit coordinates.
+    pub entry: [f64; 2],
+    pub exit: [f64; 2],
+    pub terms: Vec<TraceTerm>,
+    /// The cell's contribution to the optical depth as the integrator computes it.
+    pub integral: f64,
+    /// Optical depth accumulated so far (levels in order, cells in ray order).
+    pub running_sum: f64,
+}
+
+impl Layered<'_> {
+    /// Algorithm 9 step by step: every visited cell of every level with its entry and exit
+    /// parameters, each overlapping basis function's coefficient and patch integral, the cell's
+    /// integral and the running sum.
+    pub fn trace_cells(&self, ray: &Ray) -> Vec<TraceCell> {
+        let m = self.model;
+        let bs = crate::bspline::BSpline::new(m.order).ok();
+        let mut out: Vec<TraceCell> = Vec::new();
+        let mut running = 0.0;
+        let p = [ray.origin.x - m.origin[0], ray.origin.z - m.origin[1]];
+        let d = [ray.dir.x, ray.dir.z];
+        self.trace(ray, |level, cell, ta, tb, val| {
+            running += val;
+            let g = self
+                .levels
+                .iter()
+                .find(|g| g.level == level)
+                .expect("traced level exists");
+            let unit = |t: f64| {
+                let t = if t.is_finite() { t } else { ta };
+                [
+                    (p[0] + d[0] * t) / g.h - cell[0] as f64,
+                    (p[1] + d[1] * t) / g.h - cell[1] as f64,
+                ]
+            };
+            let (ua, ub) = (unit(ta), unit(tb));
+            let mut terms = Vec::new();
+            for &li in &g.layers {
+                let l = &m.layers[li];
+                let psi = [l.fx.per_unit == 2, l.fz.per_unit == 2];
+                for rz in 0..l.fz.support() {
+                    let Some(i) = coef_index(l, 1, cell[1] - rz as i64) else {
+                        continue;
+                    };
+                    for rx in 0..l.fx.support() {
+                        let Some(j) = coef_index(l, 0, cell[0] - rx as i64) else {
+                            continue;
+                        };
+                        let c = l.coefs[i * l.cols + j];
+                        let pi = match &self.patches {
+                            PatchEval::Table(t) => t.lookup(psi, rx, rz, ua, ub),
+                            PatchEval::Exact => {
+                                use crate::patch::{Factor as F, Product};
+                                let f = |q: bool| if q { F::Psi } else { F::Phi };
+                                let prod = Product::from_factors(f(psi[0]), f(psi[1]));
+                                let o = glam::DVec2::new(rx as f64, rz as f64);
+                                bs.as_ref()
+                                    .and_then(|b| {
+                                        crate::patch::segment_integral(
+                                            b,
+                                            prod,
+                                            o + glam::DVec2::from_array(ua),
+                                            o + glam::DVec2::from_array(ub),
+                                            Some((rx as i64, rz as i64)),
+                                        )
+                                        .ok()
+                                    })
+                                    .unwrap_or(f64::NAN)
+                            }
+                        };
+                        terms.push(TraceTerm {
+                            layer: l.name.clone(),
+                            index: [i, j],
+                            coefficient: c,
+                            patch: [rx, rz],
+                            patch_integral: pi,
+                        });
+                    }
+                }
+            }
+            out.push(TraceCell {
+                level,
+                cell,
+                t_enter: ta,
+                t_exit: tb,
+                entry: ua,
+                exit: ub,
+                terms,
+                integral: val,
+                running_sum: running,
+            });
+        });
+        out
     }
 }
