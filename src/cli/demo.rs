@@ -142,11 +142,11 @@ origin = [0.0, 0.0]
 cell_size = 0.25
 gamma = 0.3
 fog_y = 0.25
-beta = 1.0
+beta = 0.35
 color = [0.85, 0.88, 0.92]
 
 [camera]
-position = [8.0, 2.5, 22.0]
+position = [8.0, 7.0, 19.0]
 target = [8.0, 0.0, 8.0]
 up = [0.0, 1.0, 0.0]
 fov = 55.0
