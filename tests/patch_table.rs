@@ -264,3 +264,83 @@ fn half_precision_table_rounds_every_texel_once() {
     assert!(changed > 0);
     assert_eq!(t.rounded(brume::io::Dtype::F32), t);
 }
+
+/// Eq. 8.18 with the documented patch indexing: in grid cell (p, q) the function of coefficient
+/// (p − r, q − s) is read from its patch (r, s). The sum over the cells a segment crosses of
+/// Σ_{r,s} C[p−r][q−s]·exact_patch(patch (r, s), entry, exit) must equal the reference
+/// Σ_{k,l} C[k][l]·∫ f(x − k, y − l) ds over the whole segment (segment_integral on the
+/// shifted segment, no cells) — two different decompositions of the same integral.
+#[test]
+fn eq_8_18_cell_sum_of_patches_vs_whole_segment_integrals() {
+    let mut s = 77u64;
+    let mut u = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for m in 1..=3 {
+        let bs = BSpline::new(m).unwrap();
+        for f in Product::ALL {
+            let (dx, dy) = f.support(&bs);
+            let (nk, nl) = (4usize, 3usize);
+            let coef: Vec<f64> = (0..nk * nl).map(|_| u() * 2.0 - 1.0).collect();
+            let w = (nk + dx) as f64;
+            let h = (nl + dy) as f64;
+            for _ in 0..10 {
+                let p0 = c(u() * w - 0.5, u() * h - 0.5);
+                let p1 = c(u() * w - 0.5, u() * h - 0.5);
+                let mut reference = 0.0;
+                for k in 0..nk {
+                    for l in 0..nl {
+                        let o = c(k as f64, l as f64);
+                        reference += coef[k * nl + l]
+                            * brume::patch::segment_integral(&bs, f, p0 - o, p1 - o, None).unwrap();
+                    }
+                }
+                let d = p1 - p0;
+                let len = d.length();
+                let mut sum = 0.0;
+                for p in -1..(nk + dx) as i64 + 1 {
+                    for q in -1..(nl + dy) as i64 + 1 {
+                        // clip the segment to the cell [p, p+1) × [q, q+1) (Liang–Barsky)
+                        let (mut t0, mut t1) = (0.0f64, 1.0f64);
+                        for (a, da, lo) in [(p0.x, d.x, p as f64), (p0.y, d.y, q as f64)] {
+                            if da == 0.0 {
+                                if !(a >= lo && a < lo + 1.0) {
+                                    t1 = -1.0;
+                                }
+                            } else {
+                                let (ea, eb) = ((lo - a) / da, (lo + 1.0 - a) / da);
+                                t0 = t0.max(ea.min(eb));
+                                t1 = t1.min(ea.max(eb));
+                            }
+                        }
+                        if t1 <= t0 || len == 0.0 {
+                            continue;
+                        }
+                        let cell = c(p as f64, q as f64);
+                        let e = p0 + t0 * d - cell;
+                        let x = p0 + t1 * d - cell;
+                        for r in 0..dx {
+                            for s in 0..dy {
+                                let (k, l) = (p - r as i64, q - s as i64);
+                                if k < 0 || l < 0 || k >= nk as i64 || l >= nl as i64 {
+                                    continue;
+                                }
+                                let patch = Patch::new(&bs, f, r, s).unwrap();
+                                sum += coef[k as usize * nl + l as usize]
+                                    * exact_patch(&bs, patch, e, x).unwrap();
+                            }
+                        }
+                    }
+                }
+                let scale: f64 = coef.iter().map(|v| v.abs()).sum::<f64>() * f.magnitude(&bs);
+                assert!(
+                    (sum - reference).abs() <= 1e-12 * scale * (1.0 + len),
+                    "m={m} {f}: {sum} vs {reference}"
+                );
+            }
+        }
+    }
+}

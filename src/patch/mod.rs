@@ -73,6 +73,22 @@
 //!    loader that flips images vertically (to make them upright in OpenGL) must use
 //!    `side − 1 − row` instead.
 //!
+//! In GLSL (`n`, `s1` uniforms; `bx`, `by` from rule 7; entry and exit in cell-local
+//! coordinates):
+//!
+//! ```glsl
+//! float patchIntegral(sampler2D table, int bx, int by, vec2 entry, vec2 exit) {
+//!     ivec2 e = clamp(ivec2(floor(entry * float(n - 1) + 0.5)), 0, n - 1);
+//!     ivec2 x = clamp(ivec2(floor(exit * float(n - 1) + 0.5)), 0, n - 1);
+//!     int n2 = n * n;
+//!     return texelFetch(table, ivec2(bx * n2 + e.x * n + e.y, by * n2 + x.x * n + x.y), 0).r;
+//! }
+//! ```
+//!
+//! brume snaps in f64; a shader snapping in f32 can pick the other sample when
+//! `u·(n − 1) + ½` is within f32 rounding of an integer (a point within ~1e-7 of the midpoint
+//! between two samples), so diffs against a GPU port should expect rare one-sample differences.
+//!
 //! [`PatchTable::lookup`] implements rules 5–7 on the in-memory table; `PatchTable::read_exr`
 //! reads a table back (from brume or from a GPU pipeline) and checks its size.
 
