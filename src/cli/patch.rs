@@ -52,6 +52,9 @@ pub enum Command {
         /// Also write the same texels as a [side, side] f32 .npy (row 0 = EXR line 0).
         #[arg(long)]
         npy: Option<PathBuf>,
+        /// Also write the layout as JSON (basis, m, n, s1, s2, side, sample positions, formulas).
+        #[arg(long)]
+        meta: Option<PathBuf>,
         /// f32 (default) or f16: texels rounded to half precision (as an R16F texture holds
         /// them), still written as f32.
         #[arg(long, default_value = "f32")]
@@ -160,11 +163,38 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
             n,
             out,
             npy,
+            meta,
             precision,
         } => {
             let bs = BSpline::parse(&basis)?;
             let dtype = table_precision(&precision)?;
             let t = PatchTable::build(&bs, n)?.rounded(dtype);
+            if let Some(p) = meta {
+                let (s1, s2) = (bs.phi_support(), bs.psi_support());
+                let samples: Vec<f64> = (0..n)
+                    .map(|a| brume::patch::sample_position(n, a))
+                    .collect();
+                write_json(
+                    &p,
+                    &serde_json::json!({
+                        "basis": bs.name(),
+                        "order": bs.order(),
+                        "n": n,
+                        "s1": s1,
+                        "s2": s2,
+                        "side": t.side(),
+                        "channel": "R",
+                        "precision": precision,
+                        "samples": samples,
+                        "snap": "clamp(floor(u*(n-1) + 0.5), 0, n-1) per axis, u cell-local",
+                        "block": "bx = i (x factor phi) or s1 + i (psi); by = j (y factor phi) or s1 + j (psi)",
+                        "texel": "col = bx*n*n + a*n + b, row = by*n*n + c*n + d; start (a, b), end (c, d); a, c along x",
+                        "rows": "EXR line r = texture row r; upload in file order, no flip; texelFetch(ivec2(col, row)); nearest filtering",
+                        "units": "arc length in cell units, unit coefficient: multiply by the coefficient and the level's cell size",
+                        "edges": "closed cell: on the upper/right edges the limit from inside the cell",
+                    }),
+                )?;
+            }
             t.write_exr(&out)?;
             if let Some(p) = npy {
                 let v: Vec<f64> = t.texels().iter().map(|&x| x as f64).collect();
