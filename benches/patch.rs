@@ -4,7 +4,9 @@
 //! `cargo bench --bench patch`; figures in notes/benchmarks.md ("Patch integrals").
 
 use brume::bspline::BSpline;
-use brume::patch::{segment_integral, Patch, PatchTable, Product};
+use brume::patch::{
+    cell_patch_integrals, exact_patch, segment_integral, Patch, PatchTable, Product,
+};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use glam::DVec2;
 
@@ -51,6 +53,42 @@ fn bench(c: &mut Criterion) {
                 let mut s = 0.0;
                 for &(p, q) in &segs {
                     s += table.lookup(patch, p, q).unwrap();
+                }
+                black_box(s)
+            })
+        });
+    }
+    // eq. 8.18 with exact patches: all s_x·s_y patches of ψψ for one cell segment, batched
+    // (one walk) vs. one exact_patch call per patch
+    for m in [2usize, 3] {
+        let bs = BSpline::new(m).unwrap();
+        let f = Product::PsiPsi;
+        let (sx, sy) = f.support(&bs);
+        let mut out = vec![0.0; sx * sy];
+        g.bench_function(format!("cell_all_patches_batched_psi_psi_m{m}_x64"), |b| {
+            b.iter(|| {
+                let mut s = 0.0;
+                for &(p, q) in &segs {
+                    cell_patch_integrals(&bs, f, p, q, &mut out).unwrap();
+                    s += out.iter().sum::<f64>();
+                }
+                black_box(s)
+            })
+        });
+        g.bench_function(format!("cell_all_patches_each_psi_psi_m{m}_x64"), |b| {
+            b.iter(|| {
+                let mut s = 0.0;
+                for &(p, q) in &segs {
+                    for r in 0..sx {
+                        for t in 0..sy {
+                            let patch = Patch {
+                                product: f,
+                                i: r,
+                                j: t,
+                            };
+                            s += exact_patch(&bs, patch, p, q).unwrap();
+                        }
+                    }
                 }
                 black_box(s)
             })

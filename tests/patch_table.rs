@@ -344,3 +344,61 @@ fn eq_8_18_cell_sum_of_patches_vs_whole_segment_integrals() {
         }
     }
 }
+
+/// cell_patch_integrals (one walk for all patches) vs exact_patch called per patch (one walk
+/// each, on the patch's own cell in function coordinates): two implementations sharing the
+/// piece evaluation but not the geometry.
+#[test]
+fn cell_patch_integrals_vs_exact_patch_per_patch() {
+    use brume::patch::{cell_patch_integrals, segment_integral_bound};
+    let mut s = 5u64;
+    let mut u = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for m in 1..=4 {
+        let bs = BSpline::new(m).unwrap();
+        for f in Product::ALL {
+            let (sx, sy) = f.support(&bs);
+            let mut out = vec![0.0; sx * sy];
+            let mut segs: Vec<(DVec2, DVec2)> =
+                (0..15).map(|_| (c(u(), u()), c(u(), u()))).collect();
+            segs.extend([
+                (c(0.0, 1.0), c(1.0, 1.0)), // upper edge
+                (c(1.0, 0.0), c(1.0, 1.0)), // right edge
+                (c(0.0, 0.0), c(1.0, 1.0)), // corner to corner
+                (c(0.5, 0.0), c(0.5, 1.0)), // on ψ's half-integer knot
+                (c(0.3, 0.3), c(0.3, 0.3)), // zero length
+            ]);
+            for (e, x) in segs {
+                cell_patch_integrals(&bs, f, e, x, &mut out).unwrap();
+                for r in 0..sx {
+                    for q in 0..sy {
+                        let p = Patch::new(&bs, f, r, q).unwrap();
+                        let want = exact_patch(&bs, p, e, x).unwrap();
+                        let o = c(r as f64, q as f64);
+                        let b = segment_integral_bound(
+                            &bs,
+                            f,
+                            o + e,
+                            o + x,
+                            Some((r as i64, q as i64)),
+                        )
+                        .unwrap();
+                        let got = out[r * sy + q];
+                        assert!(
+                            (got - want).abs() <= 2.0 * b + 1e-300,
+                            "m={m} {f} ({r},{q}) {e:?}->{x:?}: {got} vs {want}"
+                        );
+                    }
+                }
+            }
+            assert!(
+                cell_patch_integrals(&bs, f, c(0.0, 0.0), c(1.0, 1.0), &mut [0.0; 1000]).is_err()
+            );
+            assert!(cell_patch_integrals(&bs, f, c(f64::NAN, 0.0), c(1.0, 1.0), &mut out).is_err());
+        }
+    }
+}

@@ -603,6 +603,80 @@ fn integrate_walk(
     len * sum
 }
 
+/// All the patches of `f` for one segment inside one grid cell at once (eq. 8.18 with exact
+/// patches): `out[r·s_y + s]` = the integral of patch `(r, s)` from `entry` to `exit`, both in
+/// the cell's local coordinates, on the closed cell — i.e. [`crate::patch::exact_patch`] for
+/// every `r < s_x`, `s < s_y` — from one traversal of the segment (the breakpoints inside a
+/// unit cell are the same for every patch of a product). `out` must hold `s_x·s_y` values
+/// (error otherwise); non-finite points are an error. Same error bound as
+/// [`segment_integral`] per value. Cost: one walk plus `s_x·s_y` products per Gauss node,
+/// instead of `s_x·s_y` walks.
+pub fn cell_patch_integrals(
+    bs: &BSpline,
+    f: Product,
+    entry: DVec2,
+    exit: DVec2,
+    out: &mut [f64],
+) -> Result<()> {
+    check_segment(entry, exit)?;
+    let (fx, fy) = f.factors();
+    let (sx, sy) = f.support(bs);
+    if out.len() != sx * sy {
+        return Err(Error::Shape {
+            what: format!(
+                "cell_patch_integrals output for {f} of order {}",
+                bs.order()
+            ),
+            got: vec![out.len()],
+            expected: format!("s_x·s_y = {sx}·{sy} = {} values", sx * sy),
+        });
+    }
+    out.fill(0.0);
+    let d = exit - entry;
+    let len = libm::hypot(d.x, d.y);
+    if len == 0.0 {
+        return Ok(());
+    }
+    let (px, py) = (fx.pieces(bs), fy.pieces(bs));
+    let (per_x, per_y) = (
+        fx.intervals_per_cell() as usize,
+        fy.intervals_per_cell() as usize,
+    );
+    let rule = gauss_legendre_01(bs.order());
+    let k = rule.len();
+    // factor values at the Gauss nodes of the current piece, for every patch row/column
+    let mut vx = [0.0f64; 2 * crate::bspline::MAX_ORDER * crate::bspline::MAX_ORDER];
+    let mut vy = [0.0f64; 2 * crate::bspline::MAX_ORDER * crate::bspline::MAX_ORDER];
+    walk(bs, f, entry, exit, Some((0, 0)), true, |g| {
+        let (ex, ey) = (d.x * g.dt, d.y * g.dt);
+        for r in 0..sx {
+            let q = &px.pieces[g.ix + r * per_x];
+            for (node, &(tau, _)) in rule.iter().enumerate() {
+                vx[r * k + node] = q.eval(g.ux + ex * tau);
+            }
+        }
+        for s in 0..sy {
+            let q = &py.pieces[g.iy + s * per_y];
+            for (node, &(tau, _)) in rule.iter().enumerate() {
+                vy[s * k + node] = q.eval(g.uy + ey * tau);
+            }
+        }
+        for r in 0..sx {
+            for s in 0..sy {
+                let mut acc = 0.0;
+                for (node, &(_, w)) in rule.iter().enumerate() {
+                    acc += w * vx[r * k + node] * vy[s * k + node];
+                }
+                out[r * sy + s] += acc * g.dt;
+            }
+        }
+    });
+    for v in out.iter_mut() {
+        *v *= len;
+    }
+    Ok(())
+}
+
 /// Exact arc-length integral `∫ f ds` of the basis function `f` along `p0 → p1`, optionally
 /// restricted to the unit cell `[I, I+1) × [J, J+1)`, on the pieces of [`segment_pieces`]:
 /// `L·Σ ∫ piece`, `L = |p1 − p0|`, summed in increasing `t` (deterministic). Each piece's
