@@ -8,8 +8,9 @@
 //!   stated error bound ([`segment_integral_bound`]).
 //! - [`table`]: [`PatchTable`], the sampled patches of 8.3.2.2 as one f32 texture, its
 //!   [`PatchTable::lookup`] (what Algorithm 9's shader does per cell), its exact counterpart
-//!   [`exact_patch`] (same arguments, no sampling), its EXR file, and [`table::table_error`],
-//!   the measured error of the table against the exact integral.
+//!   [`exact_patch`] (same arguments, no sampling; [`cell_patch_integrals`] gives all patches of
+//!   a cell segment in one pass), its EXR file, and [`table::table_error`], the measured error
+//!   of the table against the exact integral.
 //!
 //! # Function coordinates
 //! A 2D basis function `f(x)·g(y)` ([`Product`]) is taken in its own units: x is the first
@@ -17,9 +18,10 @@
 //! ψ_m on `[0, 2m − 1]`), knot intervals are half-open (`[k, k+1)` for φ, `[k/2, (k+1)/2)` for
 //! ψ) so a segment on a knot line takes the value of the + side. A patch is one unit cell
 //! `[i, i+1) × [j, j+1)` of the support. In a fog level of cell size `h`, the function attached
-//! to coefficient `(p, q)` is `f((X − X0)/h − p)·g((Z − Z0)/h − q)`, so the patch `(r, s)` of
-//! it is the grid cell `(p + r, q + s)`: eq. 8.18's `d_{p−r, q−s}` uses patch `(r, s)` in cell
-//! `(p, q)`.
+//! to coefficient `(p, q)` (p along world x, q along world z: the fogmap's `C[q][p]`, rows along
+//! z) is `f((X − X0)/h − p)·g((Z − Z0)/h − q)`, so the patch `(r, s)` of it is the grid cell
+//! `(p + r, q + s)`: eq. 8.18's `d_{p−r, q−s}` uses patch `(r, s)` in cell `(p, q)`, with the
+//! cell-local entry and exit points of the ray in that cell.
 //!
 //! # The patch-table contract (8.3.2.2, 8.3.3)
 //! The thesis is ambiguous on several points (see `notes/errata.md`, "Patch integrals"); brume
