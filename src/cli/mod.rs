@@ -12,6 +12,7 @@ mod fogmap;
 mod patch;
 mod progress;
 mod smoke;
+mod sweep;
 mod wavelet;
 
 /// brume: the CPU reference and numerical oracle for Giroud (2012), participating media on the GPU.
@@ -47,6 +48,8 @@ pub enum Command {
     Smoke(smoke::Command),
     /// Compare an output against a reference, with tolerances.
     Diff(diff::Args),
+    /// Run time against error for one accuracy knob: CSV and PNG with the Pareto front.
+    Sweep(sweep::Args),
     /// Golden outputs: recompute and diff them, or rewrite them deliberately.
     #[command(subcommand)]
     Fixtures(fixtures::Command),
@@ -79,6 +82,7 @@ pub fn main() -> ExitCode {
         Command::Fog(c) => fog::run(c, g),
         Command::Smoke(c) => smoke::run(c, g),
         Command::Diff(a) => diff::run(a, g),
+        Command::Sweep(a) => sweep::run(a, g),
         Command::Fixtures(c) => fixtures::run(c, g),
         Command::Demo(a) => demo::run(a, g),
     };
