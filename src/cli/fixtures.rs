@@ -1,6 +1,6 @@
 //! `brume fixtures check|regen`: golden outputs of brume's own commands.
 //!
-//! `fixtures/golden.toml` lists cases; each runs one `brume` command line (with `{fixtures}`
+//! `fixtures/golden.toml` lists cases; each runs one or more `brume` command lines (with `{fixtures}`
 //! replaced by the fixtures folder and `{out}` by a fresh output folder), and names the output
 //! files that are compared with the copies kept under `fixtures/golden/<case>/`. `check` reruns
 //! every case with 1, 2 and 8 threads, requires the three runs to be bit-identical, and diffs
@@ -46,8 +46,9 @@ struct Golden {
 #[serde(deny_unknown_fields)]
 struct Case {
     name: String,
-    /// `brume` arguments; `{fixtures}` and `{out}` are substituted.
-    args: Vec<String>,
+    /// `brume` command lines run in order (each without the program name); `{fixtures}` and
+    /// `{out}` are substituted.
+    run: Vec<Vec<String>>,
     /// Output files, relative to `{out}`.
     outputs: Vec<String>,
     #[serde(default)]
@@ -57,9 +58,21 @@ struct Case {
 }
 
 fn run_case(case: &Case, fixtures: &Path, out: &Path, threads: usize) -> anyhow::Result<()> {
+    for args in &case.run {
+        run_command(case, args, fixtures, out, threads)?;
+    }
+    Ok(())
+}
+
+fn run_command(
+    case: &Case,
+    args: &[String],
+    fixtures: &Path,
+    out: &Path,
+    threads: usize,
+) -> anyhow::Result<()> {
     let exe = std::env::current_exe().context("locating the brume executable")?;
-    let args: Vec<String> = case
-        .args
+    let args: Vec<String> = args
         .iter()
         .map(|a| {
             a.replace("{fixtures}", &fixtures.display().to_string())
