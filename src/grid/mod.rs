@@ -7,7 +7,6 @@
 
 pub mod dda2;
 pub mod dda3;
-pub mod sample;
 
 /// A dense row-major 2D grid: `data[i * cols + j]` is row `i`, column `j`.
 #[derive(Clone, Debug, PartialEq)]
