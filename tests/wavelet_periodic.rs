@@ -248,7 +248,7 @@ fn pyramid_eval_reproduces_the_maps_spline_periodic() {
 /// Bit-identical output with 1, 2 and 8 threads.
 #[test]
 fn deterministic_across_thread_counts() {
-    let shape = [96usize, 200];
+    let shape = [64usize, 304]; // 304 ≥ the kernels' parallel lane threshold
     let x = signal(5, shape[0] * shape[1], 1.0);
     let run = |threads: usize| {
         let pool = rayon::ThreadPoolBuilder::new()

@@ -1,6 +1,8 @@
 //! Dense coefficient arrays placed on translation spans, and the per-axis Mallat passes over
-//! them (parallel over rows, or over fixed strips of columns: each lane's arithmetic does not
-//! depend on how lanes are batched, so results are bit-identical for any thread count).
+//! them. Axis 1 (within rows): rows in parallel, one signal each. Axis 0 (down the columns):
+//! the whole row width as lanes, the kernels splitting output rows (FIR parts) or the two
+//! outputs (recursions) over rayon. Each lane's arithmetic never depends on the split, so
+//! results are bit-identical for any thread count.
 
 use super::line::{self, Span};
 use super::scalar::Scalar;
@@ -16,27 +18,22 @@ pub struct Coeffs<T> {
     pub data: Vec<T>,
 }
 
-impl<T: Scalar> Coeffs<T> {
-    pub fn zeros(spans: [Span; 2]) -> Self {
-        Coeffs {
-            spans,
-            data: vec![T::zero(); spans[0].len * spans[1].len],
-        }
-    }
+/// A borrowed [`Coeffs`].
+#[derive(Clone, Copy, Debug)]
+pub struct View<'a, T> {
+    pub spans: [Span; 2],
+    pub data: &'a [T],
+}
 
+impl<'a, T: Scalar> View<'a, T> {
     pub fn rows(&self) -> usize {
         self.spans[0].len
     }
-
     pub fn cols(&self) -> usize {
         self.spans[1].len
     }
-
-    /// Copies into a (larger or equal) span, zero elsewhere; parts outside `to` are dropped.
+    /// Copies into another span, zero elsewhere; parts outside `to` are dropped.
     pub fn embed(&self, to: [Span; 2]) -> Coeffs<T> {
-        if to == self.spans {
-            return self.clone();
-        }
         let mut out = Coeffs::zeros(to);
         for i in 0..self.rows() {
             let ti = self.spans[0].lo + i as i64 - to[0].lo;
@@ -52,6 +49,38 @@ impl<T: Scalar> Coeffs<T> {
             }
         }
         out
+    }
+}
+
+impl<T: Scalar> Coeffs<T> {
+    pub fn zeros(spans: [Span; 2]) -> Self {
+        Coeffs {
+            spans,
+            data: vec![T::zero(); spans[0].len * spans[1].len],
+        }
+    }
+
+    pub fn view(&self) -> View<'_, T> {
+        View {
+            spans: self.spans,
+            data: &self.data,
+        }
+    }
+
+    pub fn rows(&self) -> usize {
+        self.spans[0].len
+    }
+
+    pub fn cols(&self) -> usize {
+        self.spans[1].len
+    }
+
+    /// Copies into another span, zero elsewhere; parts outside `to` are dropped.
+    pub fn embed(&self, to: [Span; 2]) -> Coeffs<T> {
+        if to == self.spans {
+            return self.clone();
+        }
+        self.view().embed(to)
     }
 }
 
@@ -74,8 +103,7 @@ pub enum PassMode {
     Zero,
 }
 
-const STRIP: usize = 64;
-
+#[allow(clippy::too_many_arguments)]
 fn analyze_line<T: Scalar>(
     x: &[T],
     xs: Span,
@@ -86,14 +114,13 @@ fn analyze_line<T: Scalar>(
     ds: Span,
     c: &mut [T],
     d: &mut [T],
-    scratch: &mut Vec<T>,
 ) {
     match mode {
         PassMode::Periodic(Method::Fir) => {
             line::analyze_periodic_fir(x, xs.len, w, b.analysis(), c, d)
         }
         PassMode::Periodic(Method::Recursive) => {
-            line::analyze_periodic_rec(x, xs.len, w, b.recursive(), c, d, scratch)
+            line::analyze_periodic_rec(x, xs.len, w, b.recursive(), c, d)
         }
         PassMode::Zero => line::analyze_zero(x, xs, w, b.analysis(), cs, c, ds, d),
     }
@@ -102,7 +129,7 @@ fn analyze_line<T: Scalar>(
 /// One analysis pass along `axis`: returns the φ part on `cs` and the ψ part on `ds` (in
 /// periodic mode both are `Span(0, n/2)`).
 pub fn analyze_axis<T: Scalar>(
-    g: &Coeffs<T>,
+    g: View<'_, T>,
     axis: usize,
     b: &BSpline,
     mode: PassMode,
@@ -115,64 +142,27 @@ pub fn analyze_axis<T: Scalar>(
     dspans[axis] = ds;
     let mut c = Coeffs::zeros(cspans);
     let mut d = Coeffs::zeros(dspans);
+    if g.rows() == 0 || g.cols() == 0 {
+        return (c, d);
+    }
     if axis == 1 {
         let (n1, c1, d1) = (g.cols(), cs.len, ds.len);
         c.data
             .par_chunks_mut(c1.max(1))
             .zip(d.data.par_chunks_mut(d1.max(1)))
-            .zip(g.data.par_chunks(n1.max(1)))
-            .for_each_init(Vec::new, |scratch, ((cr, dr), xr)| {
-                analyze_line(xr, g.spans[1], 1, b, mode, cs, ds, cr, dr, scratch)
-            });
+            .zip(g.data.par_chunks(n1))
+            .for_each(|((cr, dr), xr)| analyze_line(xr, g.spans[1], 1, b, mode, cs, ds, cr, dr));
     } else {
-        let w = g.cols();
-        let n0 = g.rows();
-        let strips: Vec<(usize, usize)> = (0..w)
-            .step_by(STRIP)
-            .map(|s| (s, STRIP.min(w - s)))
-            .collect();
-        let results: Vec<(Vec<T>, Vec<T>)> = strips
-            .par_iter()
-            .map_init(Vec::new, |scratch, &(s, ws)| {
-                let mut x = Vec::with_capacity(n0 * ws);
-                for i in 0..n0 {
-                    x.extend_from_slice(&g.data[i * w + s..i * w + s + ws]);
-                }
-                let mut cb = vec![T::zero(); cs.len * ws];
-                let mut db = vec![T::zero(); ds.len * ws];
-                analyze_line(
-                    &x, g.spans[0], ws, b, mode, cs, ds, &mut cb, &mut db, scratch,
-                );
-                (cb, db)
-            })
-            .collect();
-        scatter_strips(&mut c.data, w, &strips, results.iter().map(|r| &r.0));
-        scatter_strips(&mut d.data, w, &strips, results.iter().map(|r| &r.1));
+        analyze_line(g.data, g.spans[0], g.cols(), b, mode, cs, ds, &mut c.data, &mut d.data);
     }
     (c, d)
-}
-
-fn scatter_strips<'a, T: Scalar>(
-    out: &mut [T],
-    w: usize,
-    strips: &[(usize, usize)],
-    parts: impl Iterator<Item = &'a Vec<T>>,
-) {
-    let parts: Vec<&Vec<T>> = parts.collect();
-    out.par_chunks_mut(w.max(1))
-        .enumerate()
-        .for_each(|(i, row)| {
-            for (&(s, ws), part) in strips.iter().zip(&parts) {
-                row[s..s + ws].copy_from_slice(&part[i * ws..(i + 1) * ws]);
-            }
-        });
 }
 
 /// One synthesis pass along `axis`: `c` (φ) and `d` (ψ) must share the span of the other axis.
 /// Periodic: output `Span(0, 2n)`; zero: the full support ([`line::synthesis_span`]).
 pub fn synthesize_axis<T: Scalar>(
-    c: &Coeffs<T>,
-    d: &Coeffs<T>,
+    c: View<'_, T>,
+    d: View<'_, T>,
     axis: usize,
     b: &BSpline,
     periodic: bool,
@@ -188,6 +178,9 @@ pub fn synthesize_axis<T: Scalar>(
     let mut spans = c.spans;
     spans[axis] = os;
     let mut out = Coeffs::zeros(spans);
+    if out.data.is_empty() {
+        return out;
+    }
     let (p, q) = (b.p(), b.q());
     let run = |cx: &[T], dx: &[T], w: usize, o: &mut [T]| {
         if periodic {
@@ -197,35 +190,19 @@ pub fn synthesize_axis<T: Scalar>(
         }
     };
     if axis == 1 {
+        let empty: [T; 0] = [];
+        let rows = c.rows();
         out.data
-            .par_chunks_mut(os.len.max(1))
-            .zip(c.data.par_chunks(cs.len.max(1)))
-            .zip(d.data.par_chunks(ds.len.max(1)))
-            .for_each(|((o, cr), dr)| run(cr, dr, 1, o));
+            .par_chunks_mut(os.len)
+            .enumerate()
+            .for_each(|(i, o)| {
+                let cr = if cs.len > 0 { &c.data[i * cs.len..(i + 1) * cs.len] } else { &empty[..] };
+                let dr = if ds.len > 0 { &d.data[i * ds.len..(i + 1) * ds.len] } else { &empty[..] };
+                debug_assert!(i < rows);
+                run(cr, dr, 1, o)
+            });
     } else {
-        let w = c.cols();
-        let strips: Vec<(usize, usize)> = (0..w)
-            .step_by(STRIP)
-            .map(|s| (s, STRIP.min(w - s)))
-            .collect();
-        let gather = |g: &Coeffs<T>, s: usize, ws: usize| -> Vec<T> {
-            let mut x = Vec::with_capacity(g.rows() * ws);
-            for i in 0..g.rows() {
-                x.extend_from_slice(&g.data[i * w + s..i * w + s + ws]);
-            }
-            x
-        };
-        let results: Vec<Vec<T>> = strips
-            .par_iter()
-            .map(|&(s, ws)| {
-                let cx = gather(c, s, ws);
-                let dx = gather(d, s, ws);
-                let mut o = vec![T::zero(); os.len * ws];
-                run(&cx, &dx, ws, &mut o);
-                o
-            })
-            .collect();
-        scatter_strips(&mut out.data, w, &strips, results.iter());
+        run(c.data, d.data, c.cols(), &mut out.data);
     }
     out
 }

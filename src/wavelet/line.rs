@@ -76,20 +76,45 @@ fn horizon(r: f64, eps: f64) -> usize {
     ((eps * 0.5).ln() / r.abs().ln()).ceil().max(1.0) as usize
 }
 
+/// Lane counts from which a kernel splits its rows over rayon.
+const PAR_LANES: usize = 256;
+
 /// `y ← y / ((1 − r z)(1 − r z^{−1}))` periodically on `h` samples of `w` lanes (in place):
 /// the causal recursion `y_k = x_k + r y_{k−1}` then the anticausal `y_k = x_k + r y_{k+1}`,
 /// each started from its exact periodic initial value `Σ_t r^t x_{∓t} / (1 − r^h)` (the sum cut
 /// where `|r|^t < ε/2`).
-fn periodic_pole_pair<T: Scalar>(y: &mut [T], h: usize, w: usize, r: f64, eps: f64, acc: &mut [T]) {
+fn periodic_pole_pair<T: Scalar>(y: &mut [T], h: usize, w: usize, r: f64, eps: f64) {
     let tmax = horizon(r, eps).min(h);
     let denom = T::from_f64(1.0 / (1.0 - libm::pow(r, h as f64)));
     let rt = T::from_f64(r);
-    // causal
-    acc.fill(T::zero());
+    if w == 1 {
+        let mut acc = T::zero();
+        let mut rp = T::from_f64(1.0);
+        for t in 0..tmax {
+            acc += rp * y[(h - t) % h];
+            rp = rp * rt;
+        }
+        y[0] = acc * denom;
+        for k in 1..h {
+            y[k] = y[k] + rt * y[k - 1];
+        }
+        let mut acc = T::zero();
+        let mut rp = T::from_f64(1.0);
+        for t in 0..tmax {
+            acc += rp * y[(h - 1 + t) % h];
+            rp = rp * rt;
+        }
+        y[h - 1] = acc * denom;
+        for k in (0..h - 1).rev() {
+            y[k] = y[k] + rt * y[k + 1];
+        }
+        return;
+    }
+    let mut acc = vec![T::zero(); w];
     let mut rp = 1.0f64;
     for t in 0..tmax {
         let i = (h - t) % h;
-        axpy(acc, T::from_f64(rp), &y[i * w..(i + 1) * w]);
+        axpy(&mut acc, T::from_f64(rp), &y[i * w..(i + 1) * w]);
         rp *= r;
     }
     for (a, v) in acc.iter().zip(y[..w].iter_mut()) {
@@ -99,12 +124,11 @@ fn periodic_pole_pair<T: Scalar>(y: &mut [T], h: usize, w: usize, r: f64, eps: f
         let (prev, cur) = y[(k - 1) * w..(k + 1) * w].split_at_mut(w);
         axpy(cur, rt, prev);
     }
-    // anticausal
     acc.fill(T::zero());
     let mut rp = 1.0f64;
     for t in 0..tmax {
         let i = (h - 1 + t) % h;
-        axpy(acc, T::from_f64(rp), &y[i * w..(i + 1) * w]);
+        axpy(&mut acc, T::from_f64(rp), &y[i * w..(i + 1) * w]);
         rp *= r;
     }
     for (a, v) in acc.iter().zip(y[(h - 1) * w..h * w].iter_mut()) {
@@ -116,10 +140,44 @@ fn periodic_pole_pair<T: Scalar>(y: &mut [T], h: usize, w: usize, r: f64, eps: f
     }
 }
 
+/// [`periodic_pole_pair`] on two single signals of the same length at once (two independent
+/// recursion chains interleaved; the arithmetic of each is unchanged).
+fn periodic_pole_pair_x2<T: Scalar>(y: &mut [T], z: &mut [T], r: f64, eps: f64) {
+    let h = y.len();
+    let tmax = horizon(r, eps).min(h);
+    let denom = T::from_f64(1.0 / (1.0 - libm::pow(r, h as f64)));
+    let rt = T::from_f64(r);
+    let init = |v: &[T], forward: bool| -> T {
+        let mut acc = T::zero();
+        let mut rp = T::from_f64(1.0);
+        for t in 0..tmax {
+            let i = if forward { (h - t) % h } else { (h - 1 + t) % h };
+            acc += rp * v[i];
+            rp = rp * rt;
+        }
+        acc * denom
+    };
+    let (y0, z0) = (init(y, true), init(z, true));
+    y[0] = y0;
+    z[0] = z0;
+    for k in 1..h {
+        y[k] = y[k] + rt * y[k - 1];
+        z[k] = z[k] + rt * z[k - 1];
+    }
+    let (y1, z1) = (init(y, false), init(z, false));
+    y[h - 1] = y1;
+    z[h - 1] = z1;
+    for k in (0..h - 1).rev() {
+        y[k] = y[k] + rt * y[k + 1];
+        z[k] = z[k] + rt * z[k + 1];
+    }
+}
+
 /// Periodic analysis by the recursive filter on the Euler–Frobenius roots (see
-/// [`RecursiveAnalysis`]): short polyphase FIR filters, then `1/E` as a cascade of pole pairs,
-/// then the shift by `m − 1`. Independent of [`analyze_periodic_fir`] (no `a_k`, `b_k`).
-/// `n` must be even. `scratch` needs `n·w + w` elements.
+/// [`RecursiveAnalysis`]): short polyphase FIR filters (with the shift by `m − 1` folded into
+/// their indices, since periodic filters commute with shifts), then `1/E` as a cascade of
+/// pole pairs applied in place. Independent of [`analyze_periodic_fir`] (no `a_k`, `b_k`).
+/// `n` must be even.
 pub fn analyze_periodic_rec<T: Scalar>(
     x: &[T],
     n: usize,
@@ -127,50 +185,97 @@ pub fn analyze_periodic_rec<T: Scalar>(
     r: &RecursiveAnalysis,
     c: &mut [T],
     d: &mut [T],
-    scratch: &mut Vec<T>,
 ) {
     let h = n / 2;
-    scratch.clear();
-    scratch.resize(n * w + w, T::zero());
-    let (u, rest) = scratch.split_at_mut(h * w);
-    let (v, acc) = rest.split_at_mut(h * w);
-    let qo: Vec<T> = to_t(&r.qo, r.gain);
-    let qe: Vec<T> = to_t(&r.qe, -r.gain);
-    let pe: Vec<T> = to_t(&r.pe, r.gain);
-    let po: Vec<T> = to_t(&r.po, -r.gain);
-    // u_k = Σ_j qo_j ce_{k−j} − qe_j co_{k−j};  v_k = Σ_j pe_j co_{k−j} − po_j ce_{k−j}
-    for k in 0..h {
-        let uk = &mut u[k * w..(k + 1) * w];
-        for (j, &t) in qo.iter().enumerate() {
-            let i = (k + h * (j / h + 1) - j) % h;
-            axpy(uk, t, &x[2 * i * w..(2 * i + 1) * w]);
+    // c_k = Σ_j qo_j ce_{k+s−j} − qe_j co_{k+s−j};  d_k = Σ_j pe_j co_{k+s−j} − po_j ce_{k+s−j}
+    // as lists of (tap, j, parity) for c and d
+    let mut tc: Vec<(T, usize, usize)> = Vec::new();
+    let mut td: Vec<(T, usize, usize)> = Vec::new();
+    for (j, &v) in r.qo.iter().enumerate() {
+        tc.push((T::from_f64(v * r.gain), j, 0));
+    }
+    for (j, &v) in r.qe.iter().enumerate() {
+        tc.push((T::from_f64(-v * r.gain), j, 1));
+    }
+    for (j, &v) in r.pe.iter().enumerate() {
+        td.push((T::from_f64(v * r.gain), j, 1));
+    }
+    for (j, &v) in r.po.iter().enumerate() {
+        td.push((T::from_f64(-v * r.gain), j, 0));
+    }
+    let s = r.shift;
+    // source sample index for output k and tap (j, parity)
+    let src = |k: usize, j: usize, par: usize| -> usize {
+        let i = (k + s + h - j % h) % h;
+        2 * i + par
+    };
+    let fir = |k: usize, out: &mut [T], taps: &[(T, usize, usize)]| {
+        out.fill(T::zero());
+        for &(t, j, par) in taps {
+            let i = src(k, j, par);
+            axpy(out, t, &x[i * w..(i + 1) * w]);
         }
-        for (j, &t) in qe.iter().enumerate() {
-            let i = (k + h * (j / h + 1) - j) % h;
-            axpy(uk, t, &x[(2 * i + 1) * w..(2 * i + 2) * w]);
+    };
+    if w == 1 {
+        // interior outputs (every source index k + s − j in [0, h)) index directly
+        let jmax = tc.iter().chain(&td).map(|t| t.1).max().unwrap_or(0);
+        for k in 0..h {
+            let (mut a, mut b) = (T::zero(), T::zero());
+            let base = k + s;
+            if base >= jmax && base < h {
+                for &(t, j, par) in &tc {
+                    a += t * x[2 * (base - j) + par];
+                }
+                for &(t, j, par) in &td {
+                    b += t * x[2 * (base - j) + par];
+                }
+            } else {
+                for &(t, j, par) in &tc {
+                    a += t * x[src(k, j, par)];
+                }
+                for &(t, j, par) in &td {
+                    b += t * x[src(k, j, par)];
+                }
+            }
+            c[k] = a;
+            d[k] = b;
         }
-        let vk = &mut v[k * w..(k + 1) * w];
-        for (j, &t) in pe.iter().enumerate() {
-            let i = (k + h * (j / h + 1) - j) % h;
-            axpy(vk, t, &x[(2 * i + 1) * w..(2 * i + 2) * w]);
+        for &root in &r.roots {
+            periodic_pole_pair_x2(&mut c[..h], &mut d[..h], root, T::EPSILON);
         }
-        for (j, &t) in po.iter().enumerate() {
-            let i = (k + h * (j / h + 1) - j) % h;
-            axpy(vk, t, &x[2 * i * w..(2 * i + 1) * w]);
+        return;
+    } else if w >= PAR_LANES {
+        use rayon::prelude::*;
+        c[..h * w]
+            .par_chunks_mut(w)
+            .zip(d[..h * w].par_chunks_mut(w))
+            .enumerate()
+            .for_each(|(k, (ck, dk))| {
+                fir(k, ck, &tc);
+                fir(k, dk, &td);
+            });
+    } else {
+        for k in 0..h {
+            fir(k, &mut c[k * w..(k + 1) * w], &tc);
+            fir(k, &mut d[k * w..(k + 1) * w], &td);
         }
     }
-    for &root in &r.roots {
-        periodic_pole_pair(u, h, w, root, T::EPSILON, acc);
-        periodic_pole_pair(v, h, w, root, T::EPSILON, acc);
-    }
-    for k in 0..h {
-        let s = (k + r.shift) % h;
-        c[k * w..(k + 1) * w].copy_from_slice(&u[s * w..(s + 1) * w]);
-        d[k * w..(k + 1) * w].copy_from_slice(&v[s * w..(s + 1) * w]);
+    let (cc, dd) = (&mut c[..h * w], &mut d[..h * w]);
+    let cascade = |y: &mut [T]| {
+        for &root in &r.roots {
+            periodic_pole_pair(y, h, w, root, T::EPSILON);
+        }
+    };
+    if w >= PAR_LANES {
+        rayon::join(|| cascade(cc), || cascade(dd));
+    } else {
+        cascade(cc);
+        cascade(dd);
     }
 }
 
-/// Periodic synthesis: `out_l = Σ_k p_{l−2k} c_k + q_{l−2k} d_k`, indices modulo `2h`.
+/// Periodic synthesis: `out_l = Σ_k p_{l−2k} c_k + q_{l−2k} d_k`, indices modulo `2h`
+/// (gathered per output sample: `t ≡ l (mod 2)`, `k = (l − t)/2 mod h`).
 pub fn synthesize_periodic<T: Scalar>(
     c: &[T],
     d: &[T],
@@ -183,17 +288,63 @@ pub fn synthesize_periodic<T: Scalar>(
     let n = 2 * h;
     let pt: Vec<T> = to_t(p, 1.0);
     let qt: Vec<T> = to_t(q, 1.0);
-    out[..n * w].fill(T::zero());
-    for k in 0..h {
-        let ck = &c[k * w..(k + 1) * w];
-        let dk = &d[k * w..(k + 1) * w];
-        for (t, &pv) in pt.iter().enumerate() {
-            let l = (2 * k + t) % n;
-            axpy(&mut out[l * w..(l + 1) * w], pv, ck);
+    let kidx = |l: usize, t: usize| -> usize { ((l as i64 - t as i64).div_euclid(2)).rem_euclid(h as i64) as usize };
+    if w == 1 {
+        let tmax = pt.len().max(qt.len());
+        for (l, o) in out[..n].iter_mut().enumerate() {
+            let mut acc = T::zero();
+            if l >= tmax {
+                let mut t = l % 2;
+                while t < pt.len() {
+                    acc += pt[t] * c[(l - t) / 2];
+                    t += 2;
+                }
+                let mut t = l % 2;
+                while t < qt.len() {
+                    acc += qt[t] * d[(l - t) / 2];
+                    t += 2;
+                }
+                *o = acc;
+                continue;
+            }
+            let mut t = l % 2;
+            while t < pt.len() {
+                acc += pt[t] * c[kidx(l, t)];
+                t += 2;
+            }
+            let mut t = l % 2;
+            while t < qt.len() {
+                acc += qt[t] * d[kidx(l, t)];
+                t += 2;
+            }
+            *o = acc;
         }
-        for (t, &qv) in qt.iter().enumerate() {
-            let l = (2 * k + t) % n;
-            axpy(&mut out[l * w..(l + 1) * w], qv, dk);
+        return;
+    }
+    let row = |l: usize, o: &mut [T]| {
+        o.fill(T::zero());
+        let mut t = l % 2;
+        while t < pt.len() {
+            let k = kidx(l, t);
+            axpy(o, pt[t], &c[k * w..(k + 1) * w]);
+            t += 2;
+        }
+        let mut t = l % 2;
+        while t < qt.len() {
+            let k = kidx(l, t);
+            axpy(o, qt[t], &d[k * w..(k + 1) * w]);
+            t += 2;
+        }
+    };
+    if w >= PAR_LANES {
+        use rayon::prelude::*;
+        out[..n * w]
+            .par_chunks_mut(w)
+            .enumerate()
+            .for_each(|(l, o)| row(l, o));
+    } else {
+        for l in 0..n {
+            row(l, &mut out[l * w..(l + 1) * w]);
         }
     }
 }

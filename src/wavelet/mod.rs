@@ -203,6 +203,27 @@ impl<T: Scalar> Layer<T> {
         }
     }
 
+    /// The layer as a borrowed coefficient array placed on its spans.
+    pub fn view(&self) -> grid2::View<'_, T> {
+        grid2::View {
+            spans: self.spans(),
+            data: &self.data,
+        }
+    }
+
+    /// The translation spans of the layer (`[Span(0, 1), ·]` in 1D).
+    pub fn spans(&self) -> [Span; 2] {
+        if self.shape.len() == 1 {
+            [Span::new(0, 1), Span::new(self.offset[0], self.shape[0])]
+        } else {
+            [
+                Span::new(self.offset[0], self.shape[0]),
+                Span::new(self.offset[1], self.shape[1]),
+            ]
+        }
+    }
+
+    #[allow(dead_code)]
     fn to_coeffs(&self) -> Coeffs<T> {
         let spans = if self.shape.len() == 1 {
             [Span::new(0, 1), Span::new(self.offset[0], self.shape[0])]
@@ -434,31 +455,39 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
     }
     let b = &t.basis;
     let mode = t.mode();
-    let mut a = Coeffs {
+    let input = grid2::View {
         spans: [Span::new(0, n0), Span::new(0, n1)],
-        data: x.to_vec(),
+        data: x,
     };
+    let mut a: Option<Coeffs<T>> = None;
     let mut details_rev: Vec<Vec<Layer<T>>> = Vec::new();
     for j in (0..t.levels).rev() {
         let c1 = t.span(n1, j, Func::Phi);
         let d1 = t.span(n1, j, Func::Psi);
-        let (lo, hi) = grid2::analyze_axis(&a, 1, b, mode, c1, d1);
+        let av = a.as_ref().map(|c| c.view()).unwrap_or(input);
+        let (lo, hi) = grid2::analyze_axis(av, 1, b, mode, c1, d1);
         if dims == 1 {
             details_rev.push(vec![Layer::from_coeffs(j, Kind::Psi, hi, 1)]);
-            a = lo;
+            a = Some(lo);
         } else {
             let c0 = t.span(n0, j, Func::Phi);
             let d0 = t.span(n0, j, Func::Psi);
-            let (ll, lh) = grid2::analyze_axis(&lo, 0, b, mode, c0, d0);
-            let (hl, hh) = grid2::analyze_axis(&hi, 0, b, mode, c0, d0);
+            let ((ll, lh), (hl, hh)) = (
+                grid2::analyze_axis(lo.view(), 0, b, mode, c0, d0),
+                grid2::analyze_axis(hi.view(), 0, b, mode, c0, d0),
+            );
             details_rev.push(vec![
                 Layer::from_coeffs(j, Kind::PhiPsi, lh, 2),
                 Layer::from_coeffs(j, Kind::PsiPhi, hl, 2),
                 Layer::from_coeffs(j, Kind::PsiPsi, hh, 2),
             ]);
-            a = ll;
+            a = Some(ll);
         }
     }
+    let a = a.unwrap_or_else(|| Coeffs {
+        spans: input.spans,
+        data: x.to_vec(),
+    });
     let approx_kind = if dims == 1 { Kind::Phi } else { Kind::PhiPhi };
     let mut p = Pyramid {
         transform: t.clone(),
@@ -587,28 +616,44 @@ impl<T: Scalar> Pyramid<T> {
         let t = &self.transform;
         let b = &t.basis;
         let periodic = t.boundary == Boundary::Periodic;
-        let mut a = self.approx.to_coeffs();
+        let mut a: Option<Coeffs<T>> = None;
         let per = if self.dims() == 1 { 1 } else { 3 };
         for j in 0..t.levels {
             let ls = &self.details[j * per..(j + 1) * per];
+            let av = a.as_ref().map(|c| c.view()).unwrap_or(self.approx.view());
             if self.dims() == 1 {
-                let d = ls[0].to_coeffs();
-                a = grid2::synthesize_axis(&a, &d, 1, b, periodic);
+                a = Some(grid2::synthesize_axis(av, ls[0].view(), 1, b, periodic));
             } else {
-                let (lh, hl, hh) = (ls[0].to_coeffs(), ls[1].to_coeffs(), ls[2].to_coeffs());
+                let (lh, hl, hh) = (ls[0].view(), ls[1].view(), ls[2].view());
                 // along axis 0: (LL, LH) → L and (HL, HH) → H; LL and LH must share axis-1 spans
-                let u1 = grid2::union(a.spans[1], lh.spans[1]);
-                let ll = a.embed([a.spans[0], u1]);
-                let lh = lh.embed([lh.spans[0], u1]);
-                let lo = grid2::synthesize_axis(&ll, &lh, 0, b, periodic);
-                let hi = grid2::synthesize_axis(&hl, &hh, 0, b, periodic);
+                let u1 = grid2::union(av.spans[1], lh.spans[1]);
+                let (ll_own, lh_own);
+                let ll = if av.spans[1] == u1 {
+                    av
+                } else {
+                    ll_own = av.embed([av.spans[0], u1]);
+                    ll_own.view()
+                };
+                let lh = if lh.spans[1] == u1 {
+                    lh
+                } else {
+                    lh_own = lh.embed([lh.spans[0], u1]);
+                    lh_own.view()
+                };
+                let (lo, hi) = rayon::join(
+                    || grid2::synthesize_axis(ll, lh, 0, b, periodic),
+                    || grid2::synthesize_axis(hl, hh, 0, b, periodic),
+                );
                 let u0 = grid2::union(lo.spans[0], hi.spans[0]);
-                let lo = lo.embed([u0, lo.spans[1]]);
-                let hi = hi.embed([u0, hi.spans[1]]);
-                a = grid2::synthesize_axis(&lo, &hi, 1, b, periodic);
+                let lo = if lo.spans[0] == u0 { lo } else { lo.view().embed([u0, lo.spans[1]]) };
+                let hi = if hi.spans[0] == u0 { hi } else { hi.view().embed([u0, hi.spans[1]]) };
+                a = Some(grid2::synthesize_axis(lo.view(), hi.view(), 1, b, periodic));
             }
         }
-        a
+        a.unwrap_or_else(|| Coeffs {
+            spans: self.approx.spans(),
+            data: self.approx.data.clone(),
+        })
     }
 
     /// Reconstruction cropped to the map's shape (row-major). In zero mode the parts of the
@@ -620,7 +665,12 @@ impl<T: Scalar> Pyramid<T> {
         } else {
             (self.input_shape[0], self.input_shape[1])
         };
-        full.embed([Span::new(0, n0), Span::new(0, n1)]).data
+        let to = [Span::new(0, n0), Span::new(0, n1)];
+        if full.spans == to {
+            full.data
+        } else {
+            full.view().embed(to).data
+        }
     }
 
     /// Evaluates the pyramid's spline at finest-level coordinates `u` (`[u]` or `[u0, u1]`):

@@ -80,7 +80,7 @@ fn decompose_axis<T: Scalar>(t: &Transform, g: Coeffs<T>, axis: usize, n: usize)
     let mut details = Vec::new();
     for j in (0..t.levels).rev() {
         let (lo, hi) = grid2::analyze_axis(
-            &a,
+            a.view(),
             axis,
             &t.basis,
             mode,
@@ -156,7 +156,7 @@ fn reconstruct_axis<T: Scalar>(
     let periodic = t.boundary == Boundary::Periodic;
     let mut a = parts[0].clone();
     for d in &parts[1..] {
-        a = grid2::synthesize_axis(&a, d, axis, &t.basis, periodic);
+        a = grid2::synthesize_axis(a.view(), d.view(), axis, &t.basis, periodic);
     }
     a
 }

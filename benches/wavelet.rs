@@ -1,0 +1,65 @@
+//! Criterion benches of the wavelet transform (figures in notes/benchmarks.md).
+//!
+//! - `periodic_4096/{haar,linear,quadratic}`: 4096×4096 f64, all 12 levels, decompose then
+//!   reconstruct, alternating ordering, recursive-filter implementation (the default).
+//!   `benches/pywt_peer.py` times PyWavelets' wavedec2 + waverec2('haar', 'periodization') on
+//!   the same size for the ratio.
+//! - `periodic_4096_fir/quadratic`: the same with the truncated FIR filters (the second
+//!   implementation), to show why the recursive filter is needed.
+//! - `small_80/quadratic_{zero,periodic}`: the thesis' 80×80 map, quadratic, decompose only
+//!   (zero mode: 3 levels as stated; periodic: 4 levels).
+
+use brume::bspline::BSpline;
+use brume::wavelet::{decompose_2d, Boundary, Method, Transform};
+use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
+use std::time::Duration;
+
+fn map(n0: usize, n1: usize) -> Vec<f64> {
+    let mut s = 1u64;
+    (0..n0 * n1)
+        .map(|_| {
+            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (s >> 11) as f64 / (1u64 << 53) as f64
+        })
+        .collect()
+}
+
+fn big(c: &mut Criterion) {
+    let n = 4096;
+    let x = map(n, n);
+    let mut g = c.benchmark_group("periodic_4096");
+    g.sample_size(10).measurement_time(Duration::from_secs(20));
+    for (name, m) in [("haar", 1), ("linear", 2), ("quadratic", 3)] {
+        let t = Transform::new(BSpline::new(m).unwrap(), 12, Boundary::Periodic);
+        g.bench_function(BenchmarkId::from_parameter(name), |b| {
+            b.iter(|| {
+                let p = decompose_2d(&t, &x, [n, n]).unwrap();
+                std::hint::black_box(p.reconstruct())
+            })
+        });
+    }
+    g.finish();
+    let mut g = c.benchmark_group("periodic_4096_fir");
+    g.sample_size(10).measurement_time(Duration::from_secs(30));
+    let t = Transform::new(BSpline::new(3).unwrap(), 12, Boundary::Periodic).with_method(Method::Fir);
+    g.bench_function("quadratic", |b| {
+        b.iter(|| {
+            let p = decompose_2d(&t, &x, [n, n]).unwrap();
+            std::hint::black_box(p.reconstruct())
+        })
+    });
+    g.finish();
+}
+
+fn small(c: &mut Criterion) {
+    let x = map(80, 80);
+    let mut g = c.benchmark_group("small_80");
+    let tz = Transform::new(BSpline::new(3).unwrap(), 3, Boundary::Zero);
+    g.bench_function("quadratic_zero", |b| b.iter(|| decompose_2d(&tz, &x, [80, 80]).unwrap()));
+    let tp = Transform::new(BSpline::new(3).unwrap(), 4, Boundary::Periodic);
+    g.bench_function("quadratic_periodic", |b| b.iter(|| decompose_2d(&tp, &x, [80, 80]).unwrap()));
+    g.finish();
+}
+
+criterion_group!(benches, small, big);
+criterion_main!(benches);
