@@ -96,6 +96,10 @@ pub fn union(a: Span, b: Span) -> Span {
     Span::new(lo, (a.hi().max(b.hi()) - lo) as usize)
 }
 
+/// Arrays smaller than this are processed on the calling thread (rayon's wake-ups cost more
+/// than they save).
+pub const PAR_ELEMENTS: usize = 1 << 16;
+
 /// Boundary handling of one pass.
 #[derive(Clone, Copy, Debug)]
 pub enum PassMode {
@@ -147,13 +151,35 @@ pub fn analyze_axis<T: Scalar>(
     }
     if axis == 1 {
         let (n1, c1, d1) = (g.cols(), cs.len, ds.len);
-        c.data
-            .par_chunks_mut(c1.max(1))
-            .zip(d.data.par_chunks_mut(d1.max(1)))
-            .zip(g.data.par_chunks(n1))
-            .for_each(|((cr, dr), xr)| analyze_line(xr, g.spans[1], 1, b, mode, cs, ds, cr, dr));
+        if g.data.len() >= PAR_ELEMENTS {
+            c.data
+                .par_chunks_mut(c1.max(1))
+                .zip(d.data.par_chunks_mut(d1.max(1)))
+                .zip(g.data.par_chunks(n1))
+                .for_each(|((cr, dr), xr)| {
+                    analyze_line(xr, g.spans[1], 1, b, mode, cs, ds, cr, dr)
+                });
+        } else {
+            c.data
+                .chunks_mut(c1.max(1))
+                .zip(d.data.chunks_mut(d1.max(1)))
+                .zip(g.data.chunks(n1))
+                .for_each(|((cr, dr), xr)| {
+                    analyze_line(xr, g.spans[1], 1, b, mode, cs, ds, cr, dr)
+                });
+        }
     } else {
-        analyze_line(g.data, g.spans[0], g.cols(), b, mode, cs, ds, &mut c.data, &mut d.data);
+        analyze_line(
+            g.data,
+            g.spans[0],
+            g.cols(),
+            b,
+            mode,
+            cs,
+            ds,
+            &mut c.data,
+            &mut d.data,
+        );
     }
     (c, d)
 }
@@ -191,16 +217,24 @@ pub fn synthesize_axis<T: Scalar>(
     };
     if axis == 1 {
         let empty: [T; 0] = [];
-        let rows = c.rows();
-        out.data
-            .par_chunks_mut(os.len)
-            .enumerate()
-            .for_each(|(i, o)| {
-                let cr = if cs.len > 0 { &c.data[i * cs.len..(i + 1) * cs.len] } else { &empty[..] };
-                let dr = if ds.len > 0 { &d.data[i * ds.len..(i + 1) * ds.len] } else { &empty[..] };
-                debug_assert!(i < rows);
-                run(cr, dr, 1, o)
-            });
+        let one = |(i, o): (usize, &mut [T])| {
+            let cr = if cs.len > 0 {
+                &c.data[i * cs.len..(i + 1) * cs.len]
+            } else {
+                &empty[..]
+            };
+            let dr = if ds.len > 0 {
+                &d.data[i * ds.len..(i + 1) * ds.len]
+            } else {
+                &empty[..]
+            };
+            run(cr, dr, 1, o)
+        };
+        if out.data.len() >= PAR_ELEMENTS {
+            out.data.par_chunks_mut(os.len).enumerate().for_each(one);
+        } else {
+            out.data.chunks_mut(os.len).enumerate().for_each(one);
+        }
     } else {
         run(c.data, d.data, c.cols(), &mut out.data);
     }

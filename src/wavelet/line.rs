@@ -18,6 +18,25 @@ fn axpy<T: Scalar>(y: &mut [T], a: T, x: &[T]) {
     }
 }
 
+/// Dot product with eight interleaved partial sums (a fixed order: deterministic).
+#[inline]
+fn dot<T: Scalar>(a: &[T], b: &[T]) -> T {
+    let mut acc = [T::zero(); 8];
+    let ca = a.chunks_exact(8);
+    let cb = b.chunks_exact(8);
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for i in 0..8 {
+            acc[i] += x[i] * y[i];
+        }
+    }
+    let mut tail = T::zero();
+    for (x, y) in ra.iter().zip(rb) {
+        tail += *x * *y;
+    }
+    ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7])) + tail
+}
+
 fn to_t<T: Scalar>(v: &[f64], scale: f64) -> Vec<T> {
     v.iter().map(|&x| T::from_f64(x * scale)).collect()
 }
@@ -151,7 +170,11 @@ fn periodic_pole_pair_x2<T: Scalar>(y: &mut [T], z: &mut [T], r: f64, eps: f64) 
         let mut acc = T::zero();
         let mut rp = T::from_f64(1.0);
         for t in 0..tmax {
-            let i = if forward { (h - t) % h } else { (h - 1 + t) % h };
+            let i = if forward {
+                (h - t) % h
+            } else {
+                (h - 1 + t) % h
+            };
             acc += rp * v[i];
             rp = rp * rt;
         }
@@ -288,7 +311,9 @@ pub fn synthesize_periodic<T: Scalar>(
     let n = 2 * h;
     let pt: Vec<T> = to_t(p, 1.0);
     let qt: Vec<T> = to_t(q, 1.0);
-    let kidx = |l: usize, t: usize| -> usize { ((l as i64 - t as i64).div_euclid(2)).rem_euclid(h as i64) as usize };
+    let kidx = |l: usize, t: usize| -> usize {
+        ((l as i64 - t as i64).div_euclid(2)).rem_euclid(h as i64) as usize
+    };
     if w == 1 {
         let tmax = pt.len().max(qt.len());
         for (l, o) in out[..n].iter_mut().enumerate() {
@@ -384,10 +409,18 @@ pub fn analyze_zero<T: Scalar>(
         out[..span.len * w].fill(T::zero());
         for i in 0..span.len {
             let k = span.lo + i as i64;
-            let o = &mut out[i * w..(i + 1) * w];
             // l = 2k + start + t must lie in xs
             let t0 = (xs.lo - 2 * k - start).max(0);
             let t1 = (xs.hi() - 2 * k - start).min(tt.len() as i64);
+            if w == 1 {
+                if t1 > t0 {
+                    let l0 = (2 * k + start + t0 - xs.lo) as usize;
+                    let n = (t1 - t0) as usize;
+                    out[i] = dot(&tt[t0 as usize..t1 as usize], &x[l0..l0 + n]);
+                }
+                continue;
+            }
+            let o = &mut out[i * w..(i + 1) * w];
             for t in t0..t1 {
                 let li = (2 * k + start + t - xs.lo) as usize;
                 axpy(o, tt[t as usize], &x[li * w..(li + 1) * w]);
@@ -439,6 +472,17 @@ pub fn synthesize_zero<T: Scalar>(
         let tt: Vec<T> = to_t(taps, 1.0);
         for i in 0..xs.len {
             let k = xs.lo + i as i64;
+            if w == 1 {
+                let v = x[i];
+                let base = 2 * k - os.lo;
+                if base >= 0 && base as usize + tt.len() <= os.len {
+                    let b = base as usize;
+                    for (o, &tv) in out[b..b + tt.len()].iter_mut().zip(&tt) {
+                        *o += tv * v;
+                    }
+                    continue;
+                }
+            }
             let xk = &x[i * w..(i + 1) * w];
             for (t, &tv) in tt.iter().enumerate() {
                 let l = 2 * k + t as i64 - os.lo;
