@@ -4,8 +4,8 @@
 //!   reconstruct, alternating ordering, recursive-filter implementation (the default).
 //!   `benches/pywt_peer.py` times PyWavelets' wavedec2 + waverec2('haar', 'periodization') on
 //!   the same size for the ratio.
-//! - `periodic_4096_fir/quadratic`: the same with the truncated FIR filters (the second
-//!   implementation), to show why the recursive filter is needed.
+//! - `periodic_1024_quadratic/{recursive,fir}`: 1024×1024, 10 levels, the two periodic
+//!   implementations side by side (the FIR form is O(n·taps), ~178 taps for quadratic).
 //! - `small_80/quadratic_{zero,periodic}`: the thesis' 80×80 map, quadratic, decompose only
 //!   (zero mode: 3 levels as stated; periodic: 4 levels).
 
@@ -41,16 +41,21 @@ fn big(c: &mut Criterion) {
         });
     }
     g.finish();
-    let mut g = c.benchmark_group("periodic_4096_fir");
-    g.sample_size(10).measurement_time(Duration::from_secs(30));
-    let t =
-        Transform::new(BSpline::new(3).unwrap(), 12, Boundary::Periodic).with_method(Method::Fir);
-    g.bench_function("quadratic", |b| {
-        b.iter(|| {
-            let p = decompose_2d(&t, &x, [n, n]).unwrap();
-            std::hint::black_box(p.reconstruct())
-        })
-    });
+    // the FIR form is O(n·taps): compare it with the recursive form on 1024² (same run)
+    let n = 1024;
+    let x = map(n, n);
+    let mut g = c.benchmark_group("periodic_1024_quadratic");
+    g.sample_size(10).measurement_time(Duration::from_secs(10));
+    for (name, method) in [("recursive", Method::Recursive), ("fir", Method::Fir)] {
+        let t =
+            Transform::new(BSpline::new(3).unwrap(), 10, Boundary::Periodic).with_method(method);
+        g.bench_function(name, |b| {
+            b.iter(|| {
+                let p = decompose_2d(&t, &x, [n, n]).unwrap();
+                std::hint::black_box(p.reconstruct())
+            })
+        });
+    }
     g.finish();
 }
 

@@ -53,11 +53,11 @@ pub fn analyze_periodic_fir<T: Scalar>(
     d: &mut [T],
 ) {
     let h = n / 2;
-    let fold = |taps: &[f64], start: i64| -> Vec<T> {
-        // compensated (Neumaier) accumulation: the folded taps are exact to one rounding
-        let mut out = vec![(0.0f64, 0.0f64); n];
+    // (offset mod n, tap) pairs, taps longer than n folded with compensated sums
+    let fold = |taps: &[f64], start: i64| -> Vec<(usize, T)> {
+        let mut out = vec![(0.0f64, 0.0f64, false); n];
         for (i, &t) in taps.iter().enumerate() {
-            let (s, c) = &mut out[(start + i as i64).rem_euclid(n as i64) as usize];
+            let (s, c, used) = &mut out[(start + i as i64).rem_euclid(n as i64) as usize];
             let u = *s + t;
             *c += if s.abs() >= t.abs() {
                 (*s - u) + t
@@ -65,24 +65,41 @@ pub fn analyze_periodic_fir<T: Scalar>(
                 (t - u) + *s
             };
             *s = u;
+            *used = true;
         }
-        out.into_iter().map(|(s, c)| T::from_f64(s + c)).collect()
+        out.into_iter()
+            .enumerate()
+            .filter(|(_, v)| v.2)
+            .map(|(o, (s, c, _))| (o, T::from_f64(s + c)))
+            .collect()
     };
     let fa = fold(&f.a, f.a_start);
     let fb = fold(&f.b, f.b_start);
+    if w == 1 {
+        for k in 0..h {
+            let (mut ca, mut da) = (T::zero(), T::zero());
+            for &(o, t) in &fa {
+                ca += t * x[(2 * k + o) % n];
+            }
+            for &(o, t) in &fb {
+                da += t * x[(2 * k + o) % n];
+            }
+            c[k] = ca;
+            d[k] = da;
+        }
+        return;
+    }
     c[..h * w].fill(T::zero());
     d[..h * w].fill(T::zero());
     for k in 0..h {
         let (ck, dk) = (&mut c[k * w..(k + 1) * w], &mut d[k * w..(k + 1) * w]);
-        for t in 0..n {
-            let l = (2 * k + t) % n;
-            let xl = &x[l * w..(l + 1) * w];
-            if fa[t].to_f64() != 0.0 {
-                axpy(ck, fa[t], xl);
-            }
-            if fb[t].to_f64() != 0.0 {
-                axpy(dk, fb[t], xl);
-            }
+        for &(o, t) in &fa {
+            let l = (2 * k + o) % n;
+            axpy(ck, t, &x[l * w..(l + 1) * w]);
+        }
+        for &(o, t) in &fb {
+            let l = (2 * k + o) % n;
+            axpy(dk, t, &x[l * w..(l + 1) * w]);
         }
     }
 }

@@ -11,9 +11,10 @@
 //! axis-1 function, `g` its axis-0 function and `(o0, o1)` its [`Layer::offset`]. Layer kinds
 //! name the axis-1 function first: `phi_psi` = φ along axis 1 × ψ along axis 0.
 //! Coefficients are unnormalised (eq. 4.26–4.27): no `2^{j/2}`; `Σ a_k = 1` so the
-//! approximation carries the signal's integral. PyWavelets' orthonormal Haar coefficients are
-//! `2^{(L−j)/2}` (1D) or `2^{L−j}` (2D) times brume's (`cA`, and `cD` up to sign: pywt's
-//! Haar detail is `(x_{2k} − x_{2k+1})/√2`, brume's `(x_{2k} − x_{2k+1})/2`).
+//! approximation carries the signal's integral. PyWavelets' orthonormal Haar coefficients
+//! (`mode='periodization'`) are brume's times `2^{(L−j)/2}` in 1D and `2^{L−j}` in 2D, same
+//! sign (measured: pywt 1.8, 3 levels); pywt's `(cH, cV, cD)` are brume's `phi_psi`,
+//! `psi_phi`, `psi_psi`.
 //!
 //! # Boundary modes
 //! - [`Boundary::Periodic`]: every basis function is periodised with period `n_j = n·2^{j−L}`
@@ -410,13 +411,20 @@ fn check_data<T: Scalar>(shape: &[usize], data: &[T]) -> Result<()> {
 }
 
 /// 1D decomposition (eq. 4.28) of `x` over `t.levels` levels.
+///
+/// Error bounds (tested): periodic round trip `max|x − reconstruct(decompose(x))| ≤
+/// 16·ε·log2(n)·max|x|` for m ≤ 4 (4× that for m = 5, 6), ε of `T`, for magnitudes
+/// 1e-300..1e300 in f64; the FIR and recursive methods agree coefficient-wise to the same
+/// bound. Zero mode: the truncation residual is reported as [`Pyramid::residual`]; each kept
+/// coefficient is the exact one (from the previous, truncated level) to a few ε·Σ|a_k|.
 pub fn decompose_1d<T: Scalar>(t: &Transform, x: &[T]) -> Result<Pyramid<T>> {
     check_data(&[x.len()], x)?;
     t.check_size(0, x.len())?;
     decompose(t, &[x.len()], x)
 }
 
-/// 2D decomposition, rows and columns alternating level by level (4.5.2): at each level the
+/// 2D decomposition, rows and columns alternating level by level (4.5.2; the ordering the fog
+/// renderer uses; error bounds as [`decompose_1d`] with `n` the longer axis): at each level the
 /// approximation is split along axis 1 (within rows), then both halves along axis 0.
 /// `x` is row-major of shape `[n0, n1]`.
 pub fn decompose_2d<T: Scalar>(t: &Transform, x: &[T], shape: [usize; 2]) -> Result<Pyramid<T>> {
