@@ -66,7 +66,9 @@ fn scene_text(n: usize, lights: usize, rbfs: usize, img: [u32; 2]) -> String {
 /// per stage (inject, propagate all lights, render 128×96 stated).
 fn table12_1(c: &mut Criterion) {
     let mut g = c.benchmark_group("table12_1");
-    g.sample_size(10).measurement_time(Duration::from_secs(2));
+    g.sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(2));
     for n in [24, 32, 40, 64, 80] {
         for lights in [1, 2, 4] {
             let sc =
@@ -95,7 +97,9 @@ fn table12_1(c: &mut Criterion) {
 /// Table 12.2: number of RBFs injected into a 32³ EV (the footprint sweep), 1 light.
 fn table12_2(c: &mut Criterion) {
     let mut g = c.benchmark_group("table12_2");
-    g.sample_size(10).measurement_time(Duration::from_secs(2));
+    g.sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(2));
     for n in [1, 10, 50, 100, 500, 1000, 5000, 10000] {
         let sc = Scene::parse(&scene_text(32, 1, n, [16, 16]), Path::new("b.toml")).unwrap();
         g.bench_function(BenchmarkId::new("inject32", n), |b| {
@@ -119,7 +123,9 @@ fn table12_2(c: &mut Criterion) {
 /// (128×96 stated).
 fn table12_3(c: &mut Criterion) {
     let mut g = c.benchmark_group("table12_3");
-    g.sample_size(10).measurement_time(Duration::from_secs(2));
+    g.sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(2));
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/smoke");
     let base = std::fs::read_to_string(root.join("teapot_box.toml")).unwrap();
     let meshes = {
@@ -304,8 +310,53 @@ fn mem256() {
     );
 }
 
+/// The as-stated and corrected propagation against the exact DDA through the same EV, by
+/// direction from the light (cells exactly on an axis, a face diagonal or the body diagonal
+/// through the light's cell) and grid size; the light at the centre of the grid's central cell.
+fn errtable() {
+    println!("errtable: max (mean) relative error vs exact DDA, medium = 20 RBFs + 0.2 fog");
+    println!("| n | method | on-axis | face diagonal | body diagonal |");
+    for n in [16, 32, 64, 128] {
+        let k = big_medium(n);
+        let c = n / 2;
+        let l = k.cell_center(c, c, c);
+        for (name, m) in [
+            ("as stated", Method::FlagAware),
+            ("corrected", Method::Corrected),
+        ] {
+            let t = propagate(&k, l, m).unwrap();
+            let mut row = format!("| {n}³ | {name} |");
+            for dir in 0..3 {
+                let (mut mx, mut sum, mut cnt) = (0.0f64, 0.0, 0);
+                for s in 1..(n - c) {
+                    let cells: Vec<[usize; 3]> = match dir {
+                        0 => vec![[c + s, c, c], [c - s, c, c], [c, c + s, c], [c, c, c - s]],
+                        1 => vec![[c + s, c + s, c], [c - s, c, c - s], [c, c + s, c + s]],
+                        _ => vec![
+                            [c + s, c + s, c + s],
+                            [c - s, c - s, c - s],
+                            [c + s, c - s, c + s],
+                        ],
+                    };
+                    for x in cells {
+                        let e = dda(&k, k.cell_center(x[0], x[1], x[2]), l);
+                        let v = t.data[t.index(x[0], x[1], x[2])];
+                        let r = (v - e).abs() / e;
+                        mx = mx.max(r);
+                        sum += r;
+                        cnt += 1;
+                    }
+                }
+                row += &format!(" {mx:.4} ({:.4}) |", sum / cnt as f64);
+            }
+            println!("{row}");
+        }
+    }
+}
+
 fn main() {
     match std::env::var("BRUME_SMOKE_BIG").as_deref() {
+        Ok("errtable") => errtable(),
         Ok("ratio128") => ratio128(),
         Ok("mem256") => mem256(),
         _ => {

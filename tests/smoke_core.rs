@@ -451,6 +451,32 @@ fn stated_error_by_direction_matches_manhattan_closed_form() {
     }
 }
 
+/// Reference: the exact DDA through the same piecewise-constant volume. Along the axes through
+/// a light at its cell's centre every step crosses half of two cells, which the corrected
+/// variant's trapezoid reproduces exactly.
+#[test]
+fn corrected_equals_dda_on_axes_through_light_at_cell_centre() {
+    let k = random_medium([11, 9, 13], 8);
+    let l = [5usize, 4, 6];
+    let s = k.cell_center(l[0], l[1], l[2]);
+    let t = propagate(&k, s, Method::Corrected).unwrap();
+    let mut checked = 0;
+    for a in 0..3 {
+        for i in 0..k.dims[a] {
+            let mut c = l;
+            c[a] = i;
+            let e = dda(&k, k.cell_center(c[0], c[1], c[2]), s);
+            let v = t.data[t.index(c[0], c[1], c[2])];
+            assert!(
+                (v - e).abs() <= 1e-13 * e.max(1e-300) + 1e-15,
+                "{c:?}: {v} vs {e}"
+            );
+            checked += 1;
+        }
+    }
+    assert_eq!(checked, 11 + 9 + 13);
+}
+
 #[test]
 fn light_outside_volume_is_refused_with_reason() {
     let k = random_medium([4, 4, 4], 3);

@@ -189,7 +189,14 @@ intensity = 1
     let raw = propagate(&ev.density, s, Method::Corrected).unwrap();
     assert!(top < 1e-9, "top face optical depth {top}");
     assert!(raw.data[raw.index(8, 11, 8)] > 1.0);
-    assert!(bottom > 10.0, "bottom face optical depth {bottom}");
+    // on the axis through the light, the corrected volume equals the exact DDA through the
+    // light's extinction: the moved top layer (one full cell, 100·h) plus half the bottom voxel
+    let e = brume::smoke::optical_depth::dda(&k, tau.cell_center(8, 4, 8), s);
+    assert!((bottom - e).abs() < 1e-12 * e, "{bottom} vs {e}");
+    assert!(
+        (bottom - 1.5 * 100.0 / 16.0).abs() < 1e-12,
+        "bottom face optical depth {bottom}"
+    );
 }
 
 #[test]
@@ -454,4 +461,24 @@ fn pipeline_recomputes_only_what_changed_and_matches_fresh_results() {
         .occlusion()
         .iter()
         .all(|g| g.data.iter().all(|&v| v == 0.0)));
+}
+
+#[test]
+fn voxelisation_is_bit_identical_with_1_2_8_threads() {
+    let m = teapot_mesh();
+    for mode in [Mode::Conservative, Mode::Slices] {
+        let run = || {
+            let v = voxelise(
+                std::slice::from_ref(&m),
+                [20, 18, 22],
+                DVec3::splat(-1.0),
+                DVec3::splat(1.0),
+                mode,
+            );
+            (v.density.data, v.normal.data)
+        };
+        let a = in_pool(1, run);
+        assert_eq!(a, in_pool(2, run));
+        assert_eq!(a, in_pool(8, run));
+    }
 }

@@ -18,8 +18,11 @@
 //!   depths and multiplies by the cell length, the evident intent (notes/errata.md). In a
 //!   homogeneous medium this gives (Manhattan distance + 1)·K·h;
 //! - **corrected** (beyond the thesis, same cost): flag-aware gathering, the step length taken
-//!   as |x − S| − Σ Wᵢ|nᵢ − S|/Σ Wᵢ and the light's cell starting at K(L)·|c_L − S|; exact
-//!   (to rounding) in a homogeneous medium.
+//!   as |x − S| − Σ Wᵢ|nᵢ − S|/Σ Wᵢ, the extinction over the step the trapezoid mean
+//!   ½(K(X) + Σ Wᵢ K(Nᵢ)/Σ Wᵢ), and the light's cell starting at K(L)·|c_L − S|: exact (to
+//!   rounding) in a homogeneous medium, and equal to the exact DDA along the axes through a
+//!   light at its cell's centre in any piecewise-constant medium (each axis step crosses half of
+//!   each cell).
 //!
 //! Cell length h: for cubic cells the common length; for non-cubic cells the mean of the axis
 //! lengths weighted by the gather weights (Σ Wᵢ h_{axis(i)}/Σ Wᵢ; the light's cell takes the
@@ -128,7 +131,7 @@ impl Ctx<'_> {
     ) -> f64 {
         let x = self.k.cell_center(c[0], c[1], c[2]);
         let sx = x - self.s;
-        let (mut wsum, mut tsum, mut hsum, mut dsum) = (0.0, 0.0, 0.0, 0.0);
+        let (mut wsum, mut tsum, mut hsum, mut dsum, mut ksum) = (0.0, 0.0, 0.0, 0.0, 0.0);
         for &(a, sign) in &DIRS {
             // incoming direction dᵢ = sign·e_a; neighbour at X − dᵢ
             let w = (sign as f64 * sx[a]).max(0.0);
@@ -153,6 +156,7 @@ impl Ctx<'_> {
                 Method::Corrected => {
                     let nx = self.k.cell_center(n[0], n[1], n[2]);
                     dsum += w * (nx - self.s).length();
+                    ksum += w * self.k.data[self.k.index(n[0], n[1], n[2])];
                 }
                 _ => {
                     if !self.cubic {
@@ -161,9 +165,14 @@ impl Ctx<'_> {
                 }
             }
         }
-        let kk = self.k.data[self.k.index(c[0], c[1], c[2])];
+        let mut kk = self.k.data[self.k.index(c[0], c[1], c[2])];
         let step = match self.method {
-            Method::Corrected => sx.length() - dsum / wsum,
+            Method::Corrected => {
+                // trapezoid: the step runs from the neighbours' centres (mean extinction
+                // ksum/wsum) to this cell's centre
+                kk = 0.5 * (kk + ksum / wsum);
+                sx.length() - dsum / wsum
+            }
             _ => {
                 if self.cubic {
                     self.h.x
