@@ -231,6 +231,13 @@ fn ratio128() {
             .collect::<Vec<_>>();
         sweep_runs.push(t0.elapsed().as_secs_f64());
     }
+    let mut par_runs = Vec::new();
+    for _ in 0..3 {
+        let t0 = Instant::now();
+        let v = brume::smoke::propagate_all(&k, &lights, Method::FlagAware).unwrap();
+        par_runs.push(t0.elapsed().as_secs_f64());
+        assert_eq!(v[7].data, sweep[7].data);
+    }
     let corrected: Vec<Grid3<f64>> = lights
         .iter()
         .map(|&l| propagate(&k, l, Method::Corrected).unwrap())
@@ -278,8 +285,10 @@ fn ratio128() {
         "ratio128: 128^3, 8 lights at cell centres, {} threads",
         rayon::current_num_threads()
     );
-    println!("  sweep (flag-aware), 8 lights: median {s:.3} s of {sweep_runs:?}");
-    println!("  ping-pong (flag-aware, {passes} passes in all), 8 lights: {pingpong:.3} s  -> ratio {:.1}x", pingpong / s);
+    let sp = median(par_runs.clone());
+    println!("  sweep (flag-aware), 8 lights one after the other (1 thread): median {s:.3} s of {sweep_runs:?}");
+    println!("  sweep (flag-aware), 8 lights in parallel (propagate_all): median {sp:.3} s of {par_runs:?}");
+    println!("  ping-pong (flag-aware, {passes} passes in all), 8 lights: {pingpong:.3} s  -> ratio {:.1}x (vs parallel sweep {:.1}x)", pingpong / s, pingpong / sp);
     println!(
         "  exact DDA over all cells, 8 lights: {dda_t:.3} s  -> ratio {:.1}x",
         dda_t / s

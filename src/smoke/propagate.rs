@@ -89,6 +89,8 @@ struct Ctx<'a> {
     h: DVec3,
     cubic: bool,
     method: Method,
+    /// Cell-centre coordinates per axis, computed as `Grid3::cell_center` does (same bits).
+    cen: [Vec<f64>; 3],
 }
 
 const DIRS: [(usize, i64); 6] = [(0, 1), (0, -1), (1, 1), (1, -1), (2, 1), (2, -1)];
@@ -96,19 +98,30 @@ const DIRS: [(usize, i64); 6] = [(0, 1), (0, -1), (1, 1), (1, -1), (2, 1), (2, -
 impl Ctx<'_> {
     fn new(k: &Grid3<f64>, s: DVec3, method: Method) -> Ctx<'_> {
         let h = k.cell_size();
+        let cen = [0, 1, 2].map(|a| {
+            (0..k.dims[a])
+                .map(|i| k.min[a] + (i as f64 + 0.5) * h[a])
+                .collect()
+        });
         Ctx {
             k,
             s,
             h,
             cubic: h.x == h.y && h.y == h.z,
             method,
+            cen,
         }
+    }
+
+    #[inline]
+    fn centre(&self, c: [usize; 3]) -> DVec3 {
+        DVec3::new(self.cen[0][c[0]], self.cen[1][c[1]], self.cen[2][c[2]])
     }
 
     fn start(&self, c: [usize; 3]) -> f64 {
         let kk = self.k.data[self.k.index(c[0], c[1], c[2])];
         match self.method {
-            Method::Corrected => kk * (self.k.cell_center(c[0], c[1], c[2]) - self.s).length(),
+            Method::Corrected => kk * (self.centre(c) - self.s).length(),
             _ => {
                 let h = if self.cubic {
                     self.h.x
@@ -129,7 +142,7 @@ impl Ctx<'_> {
         visited: impl Fn([usize; 3]) -> bool,
         tau: impl Fn([usize; 3]) -> f64,
     ) -> f64 {
-        let x = self.k.cell_center(c[0], c[1], c[2]);
+        let x = self.centre(c);
         let sx = x - self.s;
         let (mut wsum, mut tsum, mut hsum, mut dsum, mut ksum) = (0.0, 0.0, 0.0, 0.0, 0.0);
         for &(a, sign) in &DIRS {
@@ -154,7 +167,7 @@ impl Ctx<'_> {
             }
             match self.method {
                 Method::Corrected => {
-                    let nx = self.k.cell_center(n[0], n[1], n[2]);
+                    let nx = self.centre(n);
                     dsum += w * (nx - self.s).length();
                     ksum += w * self.k.data[self.k.index(n[0], n[1], n[2])];
                 }
@@ -187,7 +200,7 @@ impl Ctx<'_> {
     /// Whether cell `c` has a positive-weight neighbour inside the grid for which `visited`.
     #[inline]
     fn reached(&self, c: [usize; 3], visited: impl Fn([usize; 3]) -> bool) -> bool {
-        let x = self.k.cell_center(c[0], c[1], c[2]);
+        let x = self.centre(c);
         let sx = x - self.s;
         for &(a, sign) in &DIRS {
             let w = (sign as f64 * sx[a]).max(0.0);
