@@ -231,6 +231,12 @@ fn ratio128() {
             .collect::<Vec<_>>();
         sweep_runs.push(t0.elapsed().as_secs_f64());
     }
+    let t0 = Instant::now();
+    for (i, &l) in lights.iter().enumerate() {
+        let v = brume::smoke::propagate::propagate_manhattan(&k, l, Method::FlagAware).unwrap();
+        assert_eq!(v.data, sweep[i].data);
+    }
+    let manh = t0.elapsed().as_secs_f64();
     let mut par_runs = Vec::new();
     for _ in 0..3 {
         let t0 = Instant::now();
@@ -286,6 +292,7 @@ fn ratio128() {
         rayon::current_num_threads()
     );
     let sp = median(par_runs.clone());
+    println!("  sweep shell by shell in Manhattan order (1 thread), 8 lights: {manh:.3} s");
     println!("  sweep (flag-aware), 8 lights one after the other (1 thread): median {s:.3} s of {sweep_runs:?}");
     println!("  sweep (flag-aware), 8 lights in parallel (propagate_all): median {sp:.3} s of {par_runs:?}");
     println!("  ping-pong (flag-aware, {passes} passes in all), 8 lights: {pingpong:.3} s  -> ratio {:.1}x (vs parallel sweep {:.1}x)", pingpong / s, pingpong / sp);

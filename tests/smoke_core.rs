@@ -6,7 +6,9 @@ use brume::grid::Grid3;
 use brume::smoke::inject::{inject, inject_alg10_as_stated, inject_dense};
 use brume::smoke::model::{Rbf, SQRT_PI};
 use brume::smoke::optical_depth::{dda, exact_rbf};
-use brume::smoke::propagate::{propagate, propagate_all, propagate_pingpong, Method};
+use brume::smoke::propagate::{
+    propagate, propagate_all, propagate_manhattan, propagate_pingpong, Method,
+};
 use brume::smoke::InjectMode;
 use glam::DVec3;
 
@@ -313,9 +315,10 @@ fn random_medium(dims: [usize; 3], seed: u64) -> Grid3<f64> {
     g
 }
 
-/// Two implementations of each method: the ping-pong passes over every cell with visited flags
-/// (Algorithm 11 as a GPU runs it) and the single Manhattan-order sweep. Neither is derived from
-/// the other's bookkeeping; they must agree bit for bit.
+/// Three implementations of each method: the ping-pong passes over every cell with visited
+/// flags (Algorithm 11 as a GPU runs it), the sweep shell by shell in Manhattan order, and the
+/// octant raster sweep. None is derived from another's bookkeeping; they must agree bit for
+/// bit.
 #[test]
 fn sweep_equals_pingpong_bit_for_bit_for_every_method() {
     let k = random_medium([9, 11, 7], 1);
@@ -330,6 +333,8 @@ fn sweep_equals_pingpong_bit_for_bit_for_every_method() {
             let s = propagate(&k, l, m).unwrap();
             let (p, passes) = propagate_pingpong(&k, l, m).unwrap();
             assert_eq!(s.data, p.data, "{m:?} light {l}");
+            let mh = propagate_manhattan(&k, l, m).unwrap();
+            assert_eq!(s.data, mh.data, "{m:?} light {l}: Manhattan-order sweep");
             assert!(passes > 0);
             if let Some(i) = s.data.iter().position(|v| !(v.is_finite() && *v >= 0.0)) {
                 panic!(

@@ -225,14 +225,62 @@ fn manhattan(a: [usize; 3], b: [usize; 3]) -> usize {
 }
 
 /// τ(X, S) for every cell of `k` (the extinction at the OPV's resolution, see
-/// [`extinction_at`]) by a single sweep in order of Manhattan distance from the light's cell:
-/// O(cells), sequential within a light (so trivially thread-independent).
+/// [`extinction_at`]) by a single sweep: O(cells), sequential within a light (so trivially
+/// thread-independent).
 ///
-/// Equal bit for bit to [`propagate_pingpong`] with the same method. Error against the exact
-/// τ: the corrected method is exact to ~(Manhattan distance)·4ε relative in a homogeneous
-/// medium; the as-stated methods overestimate by up to √3 far from the light along body
-/// diagonals (tabulated in notes/benchmarks.md by `smoke_propagation` tests).
+/// Order: the eight octants around the light's cell (+ before − on each axis, the light's
+/// planes in the + octants), each scanned outwards from the light, z fastest (contiguous in
+/// memory). Each cell's gather reads only neighbours of smaller Manhattan distance (the
+/// wavefront's "visited at an earlier step"), which lie towards the light on their axis and so
+/// are already final: the order is equivalent to the Manhattan-distance order
+/// ([`propagate_manhattan`]) and the values equal [`propagate_pingpong`]'s bit for bit (tests).
+///
+/// Error against the exact τ: the corrected method is exact to ~(Manhattan distance)·4ε
+/// relative in a homogeneous medium and equals the DDA on the axes through a light at a cell
+/// centre; the as-stated methods overestimate by up to √3 far from the light along body
+/// diagonals, and by 2× next to it (tabulated in notes/benchmarks.md).
 pub fn propagate(k: &Grid3<f64>, light: DVec3, method: Method) -> Result<Grid3<f64>> {
+    let l = light_cell(k, light)?;
+    let ctx = Ctx::new(k, light, method);
+    let dims = k.dims;
+    let mut tau = Grid3::filled(k.dims, k.min, k.max, 0.0);
+    let li = k.index(l[0], l[1], l[2]);
+    tau.data[li] = ctx.start(l);
+    // per axis: the + range (light plane included) then the − range, both outwards
+    let ranges =
+        |a: usize| -> [Vec<usize>; 2] { [(l[a]..dims[a]).collect(), (0..l[a]).rev().collect()] };
+    let (rx, ry, rz) = (ranges(0), ranges(1), ranges(2));
+    for xs in &rx {
+        for ys in &ry {
+            for zs in &rz {
+                for &i in xs {
+                    for &j in ys {
+                        for &kk in zs {
+                            let c = [i, j, kk];
+                            let d = manhattan(c, l);
+                            if d == 0 {
+                                continue;
+                            }
+                            let data = &tau.data;
+                            let v = ctx.gather(
+                                c,
+                                |n| manhattan(n, l) < d,
+                                |n| data[k.index(n[0], n[1], n[2])],
+                            );
+                            tau.data[k.index(i, j, kk)] = v;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(tau)
+}
+
+/// The single sweep literally in order of Manhattan distance from the light's cell, shell by
+/// shell. Same values, bit for bit, as [`propagate`] and [`propagate_pingpong`] (its shells
+/// jump through memory, so [`propagate`] is the faster equivalent).
+pub fn propagate_manhattan(k: &Grid3<f64>, light: DVec3, method: Method) -> Result<Grid3<f64>> {
     let l = light_cell(k, light)?;
     let ctx = Ctx::new(k, light, method);
     let [nx, ny, nz] = k.dims;
