@@ -376,9 +376,22 @@ impl<'a> Prepared<'a> {
                 if tc > t0 && tc < t1 {
                     brk.push(tc);
                 }
-                for r in &rbfs {
-                    let tb = (r.center - o).dot(d);
-                    if tb > t0 && tb < t1 {
+                // break at the closest approaches of the Gaussians that dominate the ray: the
+                // 32 largest on-ray peaks c·e^{−a²d²} within 1e-3 of the largest (the adaptive
+                // rule refines the rest)
+                let mut peaks: Vec<(f64, f64)> = rbfs
+                    .iter()
+                    .filter_map(|r| {
+                        let tb = (r.center - o).dot(d);
+                        let dd = (r.center - o - tb * d).length_squared();
+                        let w = r.inverse_width;
+                        (tb > t0 && tb < t1).then(|| (r.density * libm::exp(-(w * w) * dd), tb))
+                    })
+                    .collect();
+                peaks.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.total_cmp(&y.1)));
+                let top = peaks.first().map_or(0.0, |p| p.0);
+                for &(pk, tb) in peaks.iter().take(32) {
+                    if pk >= 1e-3 * top {
                         brk.push(tb);
                     }
                 }
@@ -389,16 +402,16 @@ impl<'a> Prepared<'a> {
                 let mut panels: Vec<(f64, f64)> = Vec::new();
                 for w in brk.windows(2) {
                     if w[1] > w[0] {
-                        // four panels per piece so narrow features are seen
+                        // two panels per piece so narrow features are seen
                         let (ta, tb) = (th(w[0]), th(w[1]));
-                        for q in 0..4 {
-                            let u0 = ta + (tb - ta) * q as f64 / 4.0;
-                            let u1 = ta + (tb - ta) * (q + 1) as f64 / 4.0;
+                        for q in 0..2 {
+                            let u0 = ta + (tb - ta) * q as f64 / 2.0;
+                            let u1 = ta + (tb - ta) * (q + 1) as f64 / 2.0;
                             panels.push((u0, u1));
                         }
                     }
                 }
-                let integral = adaptive_gk(&g, &panels, tol, 2000) / (4.0 * std::f64::consts::PI);
+                let integral = adaptive_gk(&g, &panels, tol, 600) / (4.0 * std::f64::consts::PI);
                 for c in 0..3 {
                     px[c] += integral * light.intensity[c];
                 }
