@@ -31,7 +31,8 @@ pub const MAX_LEN: usize = 16;
 /// `Σ_k q_k/(k+1)`-style series: `∫_0^1 q(σ) e^{cσ} dσ` for `|c| ≤ 1`.
 #[inline]
 fn series(q: &[f64], c: f64) -> f64 {
-    // Σ_n c^n/n! · Σ_k q_k/(n+k+1)
+    // Σ_n c^n/n! · Σ_k q_k/(n+k+1). With |c| ≤ 1 the tail after the current term is below
+    // |next term|·e·Σ|q_k|: stop once that is under 2⁻⁶⁰·Σ|q_k| (or at once for c = 0).
     let mut term = 1.0; // c^n / n!
     let mut sum = 0.0;
     for n in 0..22 {
@@ -41,7 +42,7 @@ fn series(q: &[f64], c: f64) -> f64 {
         }
         sum += term * inner;
         term *= c / (n + 1) as f64;
-        if term == 0.0 {
+        if term.abs() * 2.72 <= 8.7e-19 {
             break;
         }
     }

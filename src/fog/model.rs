@@ -111,35 +111,41 @@ impl Layer {
         const M: usize = super::basis::MAX_ORDER;
         let dx = self.fx.pieces[0].len();
         let dz = self.fz.pieces[0].len();
-        let mut xs: [[f64; M]; 2 * M] = [[0.0; M]; 2 * M];
-        let mut xi: [usize; 2 * M] = [0; 2 * M];
-        let mut nx = 0;
-        self.contributors(&self.fx, self.cols, cell[0], |j, p| {
-            compose_affine(&self.fx.pieces[p], a0[0], a1[0] - a0[0], &mut xs[nx][..dx]);
-            xi[nx] = j;
-            nx += 1;
-        });
         let len = dx + dz - 1;
         for o in out.iter_mut().take(len) {
             *o = 0.0;
         }
+        // (coefficient column, x piece) pairs of this cell: at most 2·MAX_ORDER
+        let mut xj = [(0usize, 0usize); 2 * M];
+        let mut nx = 0;
+        self.contributors(&self.fx, self.cols, cell[0], |j, p| {
+            xj[nx] = (j, p);
+            nx += 1;
+        });
         if nx == 0 {
             return len;
         }
         let mut zp = [0.0; M];
+        let mut xp = [0.0; M];
         self.contributors(&self.fz, self.rows, cell[1], |i, p| {
-            compose_affine(&self.fz.pieces[p], a0[1], a1[1] - a0[1], &mut zp[..dz]);
             // row polynomial Σ_r C[i][j_r] X_r(σ)
             let mut row = [0.0; M];
             let base = i * self.cols;
-            for r in 0..nx {
-                let c = self.coefs[base + xi[r]];
+            let mut any = false;
+            for &(j, px) in &xj[..nx] {
+                let c = self.coefs[base + j];
                 if c != 0.0 {
+                    compose_affine(&self.fx.pieces[px], a0[0], a1[0] - a0[0], &mut xp[..dx]);
                     for k in 0..dx {
-                        row[k] += c * xs[r][k];
+                        row[k] += c * xp[k];
                     }
+                    any = true;
                 }
             }
+            if !any {
+                return;
+            }
+            compose_affine(&self.fz.pieces[p], a0[1], a1[1] - a0[1], &mut zp[..dz]);
             for a in 0..dz {
                 if zp[a] == 0.0 {
                     continue;

@@ -1,0 +1,275 @@
+//! Fog benchmarks (thesis 8.4, Tables 8.1–8.2) and the Exact-vs-FixedStep-at-equal-error
+//! figure. Run: `cargo bench --bench fog`. Timed loops are single-threaded over a fixed
+//! subsample of a 1024×768 camera's rays (every 64th pixel, 12 288 rays), so `ns/ray` is a
+//! per-core figure; `ms/frame` = ns/ray × 786 432 on one core. Errors are printed (lines
+//! starting `REPORT`) before the timings: RMS(τ − τ*)/RMS(τ*) over the rays that meet the fog,
+//! τ* from Exact, unless stated otherwise.
+
+use brume::camera::{CameraDesc, FovAxis};
+use brume::fog::scene::{BasisDesc, FogDesc, GroundDesc, SceneDesc};
+use brume::fog::{self, Boundary, Integrator, IntegratorOptions, Ray, RayIntegrator, Scene};
+use criterion::{black_box, criterion_group, criterion_main, Criterion};
+use std::path::Path;
+use std::time::Duration;
+
+const W: u32 = 1024;
+const H: u32 = 768;
+const STRIDE: usize = 64;
+
+fn scene(n: usize, basis: &str, levels: i64) -> Scene {
+    scene_at(n, basis, levels, [16.0, 4.0, 44.0], [16.0, 0.5, 12.0])
+}
+
+/// Table 8.2's view: the camera stands inside the fog (d_ref = 12 then culls details).
+fn scene_inside(levels: i64) -> Scene {
+    scene_at(64, "haar", levels, [16.0, 1.5, 30.0], [16.0, 0.5, 0.0])
+}
+
+fn scene_at(n: usize, basis: &str, levels: i64, position: [f64; 3], target: [f64; 3]) -> Scene {
+    let desc = SceneDesc {
+        fog: FogDesc {
+            fogmap: format!("fogmap{n}.npy").into(),
+            basis: BasisDesc::Name(basis.into()),
+            levels,
+            boundary: Boundary::Zero,
+            origin: [0.0, 0.0],
+            cell_size: 32.0 / n as f64,
+            gamma: 0.5,
+            fog_y: 1.0,
+            beta: 1.0,
+            color: [1.0; 3],
+            slab: None,
+        },
+        camera: CameraDesc {
+            position,
+            target,
+            up: [0.0, 1.0, 0.0],
+            fov: 60.0,
+            fov_axis: FovAxis::Y,
+            resolution: [W, H],
+        },
+        background: Some([0.3, 0.4, 0.7]),
+        ground: Some(GroundDesc {
+            y: 0.0,
+            color: [0.3, 0.5, 0.25],
+        }),
+        boxes: vec![],
+        gbuffer: None,
+        sun: None,
+    };
+    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/fog/bench.toml");
+    Scene::from_desc(desc, &p).expect("bench scene")
+}
+
+fn rays(s: &Scene) -> Vec<Ray> {
+    fog::camera_rays(s).into_iter().step_by(STRIDE).collect()
+}
+
+fn taus(i: &dyn RayIntegrator, rays: &[Ray]) -> Vec<f64> {
+    rays.iter().map(|r| i.optical_depth(r)).collect()
+}
+
+/// RMS(τ − τ*)/RMS(τ*) over rays with τ* ≠ 0.
+fn rel_rms(t: &[f64], reference: &[f64]) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for (a, b) in t.iter().zip(reference) {
+        if *b != 0.0 {
+            num += (a - b) * (a - b);
+            den += b * b;
+        }
+    }
+    (num / den).sqrt()
+}
+
+fn opts() -> IntegratorOptions {
+    IntegratorOptions::default()
+}
+
+fn build<'a>(s: &'a Scene, name: &str, o: &IntegratorOptions) -> Box<dyn RayIntegrator + 'a> {
+    Integrator::parse(name, o).unwrap().build(s).unwrap()
+}
+
+fn time_of(c: &mut Criterion, id: &str, i: &dyn RayIntegrator, rays: &[Ray]) {
+    c.bench_function(id, |b| {
+        b.iter(|| black_box(rays.iter().map(|r| i.optical_depth(r)).sum::<f64>()))
+    });
+}
+
+fn table_8_1(c: &mut Criterion) {
+    for n in [16, 32, 64] {
+        for basis in ["haar", "linear", "quadratic"] {
+            let s = scene(n, basis, 0);
+            let rs = rays(&s);
+            let exact = build(&s, "exact", &opts());
+            let thesis = build(&s, "thesis", &opts());
+            let e = taus(exact.as_ref(), &rs);
+            let t = taus(thesis.as_ref(), &rs);
+            println!("REPORT table8.1 {n}x{n} {basis}: thesis (n=8 table, fixed 8.11) error vs exact {:.3e}", rel_rms(&t, &e));
+            time_of(
+                c,
+                &format!("table8.1/{n}/{basis}/exact"),
+                exact.as_ref(),
+                &rs,
+            );
+            time_of(
+                c,
+                &format!("table8.1/{n}/{basis}/thesis"),
+                thesis.as_ref(),
+                &rs,
+            );
+        }
+    }
+}
+
+fn table_8_2(c: &mut Criterion) {
+    let s0 = scene_inside(0);
+    let rs = rays(&s0);
+    let exact = build(&s0, "exact", &opts());
+    let e = taus(exact.as_ref(), &rs);
+    for levels in 0..=3 {
+        let s = scene_inside(levels);
+        let ep = build(
+            &s,
+            "exact-patch",
+            &IntegratorOptions {
+                vertical: Some("fixed".into()),
+                ..opts()
+            },
+        );
+        println!(
+            "REPORT table8.2 steps={levels}: exact-patch (8.11 fixed, no culling) vs exact: tau {:.3}%",
+            100.0 * rel_rms(&taus(ep.as_ref(), &rs), &e)
+        );
+        let mut full: Option<Vec<f64>> = None;
+        for mu in [1.0, 0.8, 0.6, 0.4, 0.2, 0.0] {
+            let o = IntegratorOptions {
+                d_ref: Some(12.0),
+                mu: Some(mu),
+                ..opts()
+            };
+            let i = build(&s, "thesis", &o);
+            let t = taus(i.as_ref(), &rs);
+            // image-space RMS as the thesis: radiance with L(P) = 0, L_fog = 1: 1 − e^{−τ}
+            let img = |v: &[f64]| v.iter().map(|x| -(-x).exp_m1()).collect::<Vec<f64>>();
+            if mu == 1.0 {
+                full = Some(t.clone());
+            }
+            let f = full.as_ref().unwrap();
+            println!(
+                "REPORT table8.2 steps={levels} mu={mu}: image RMS vs mu=1 {:.3}% (tau {:.3}%), vs exact: image {:.3}% tau {:.3}%",
+                100.0 * rel_rms(&img(&t), &img(f)),
+                100.0 * rel_rms(&t, f),
+                100.0 * rel_rms(&img(&t), &img(&e)),
+                100.0 * rel_rms(&t, &e)
+            );
+            time_of(
+                c,
+                &format!("table8.2/steps{levels}/mu{mu}"),
+                i.as_ref(),
+                &rs,
+            );
+        }
+    }
+}
+
+fn equal_error(c: &mut Criterion) {
+    let s = scene(64, "linear", 0);
+    let rs = rays(&s);
+    let exact = build(&s, "exact", &opts());
+    let e = taus(exact.as_ref(), &rs);
+    // largest step (halving from 1.0) whose error is ≤ target
+    let step_for = |target: f64| -> (f64, f64) {
+        let mut step = 1.0;
+        loop {
+            let o = IntegratorOptions {
+                step: Some(step),
+                slab: Some(f64::INFINITY),
+                ..opts()
+            };
+            let err = rel_rms(&taus(build(&s, "fixed-step", &o).as_ref(), &rs), &e);
+            if err <= target || step < 1e-4 {
+                return (step, err);
+            }
+            step *= 0.5;
+        }
+    };
+    let (st, err) = step_for(1e-4);
+    println!("REPORT equal-error: fixed-step reaches {err:.3e} (≤ 1e-4) at step {st}");
+    let fsi = build(
+        &s,
+        "fixed-step",
+        &IntegratorOptions {
+            step: Some(st),
+            slab: Some(f64::INFINITY),
+            ..opts()
+        },
+    );
+    time_of(c, "equal-error/exact", exact.as_ref(), &rs);
+    time_of(
+        c,
+        &format!("equal-error/fixed-step-{st}"),
+        fsi.as_ref(),
+        &rs,
+    );
+    for (name, o) in [
+        (
+            "exact-patch",
+            IntegratorOptions {
+                vertical: Some("fixed".into()),
+                ..opts()
+            },
+        ),
+        (
+            "thesis",
+            IntegratorOptions {
+                vertical: Some("fixed".into()),
+                ..opts()
+            },
+        ),
+    ] {
+        let i = build(&s, name, &o);
+        let own = rel_rms(&taus(i.as_ref(), &rs), &e);
+        let (st2, err2) = step_for(own);
+        println!("REPORT equal-error: {name} error {own:.3e}; fixed-step reaches {err2:.3e} at step {st2}");
+        let f2 = build(
+            &s,
+            "fixed-step",
+            &IntegratorOptions {
+                step: Some(st2),
+                slab: Some(f64::INFINITY),
+                ..opts()
+            },
+        );
+        time_of(c, &format!("equal-error/{name}"), i.as_ref(), &rs);
+        time_of(
+            c,
+            &format!("equal-error/fixed-step-{st2}-for-{name}"),
+            f2.as_ref(),
+            &rs,
+        );
+    }
+}
+
+fn config() -> Criterion {
+    Criterion::default()
+        .sample_size(10)
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2))
+}
+
+/// `BRUME_FOG_BENCH=equal|8.1|8.2` runs one group only (setup included).
+fn selected(c: &mut Criterion) {
+    let only = std::env::var("BRUME_FOG_BENCH").unwrap_or_default();
+    if only.is_empty() || only == "equal" {
+        equal_error(c);
+    }
+    if only.is_empty() || only == "8.1" {
+        table_8_1(c);
+    }
+    if only.is_empty() || only == "8.2" {
+        table_8_2(c);
+    }
+}
+
+criterion_group! { name = benches; config = config(); targets = selected }
+criterion_main!(benches);
