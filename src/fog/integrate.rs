@@ -371,3 +371,25 @@ impl RayIntegrator for FixedStep<'_> {
         sum * dt
     }
 }
+
+/// `∫_a^b ρ^Y(y(t)) dt` along a ray, in closed form (split where the ray crosses `fog_y`);
+/// `b` finite.
+pub fn vertical_integral(v: &Vertical, ray: &Ray, a: f64, b: f64) -> f64 {
+    let y0r = ray.origin.y - v.fog_y;
+    let dy = ray.dir.y;
+    let t_split = if dy != 0.0 { -y0r / dy } else { f64::NAN };
+    let expo = |t: f64| -> f64 {
+        if v.lambda == 0.0 || t == t_split {
+            0.0
+        } else {
+            -v.lambda * (y0r + dy * t).abs()
+        }
+    };
+    let one = [1.0];
+    if t_split > a && t_split < b {
+        piece_integral(&one, t_split - a, expo(a), 0.0)
+            + piece_integral(&one, b - t_split, 0.0, expo(b))
+    } else {
+        piece_integral(&one, b - a, expo(a), expo(b))
+    }
+}

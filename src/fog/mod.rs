@@ -20,12 +20,14 @@ pub mod layers;
 pub mod model;
 pub mod render;
 pub mod scene;
+pub mod sparse;
 pub mod thesis;
 
 pub use integrate::{Exact, ExactLayers, FixedStep, Ray, RayIntegrator};
 pub use model::{Boundary, FogModel, Layer, Vertical};
 pub use render::{camera_rays, render, render_rays, shade, Image};
 pub use scene::Scene;
+pub use sparse::Sparse;
 pub use thesis::{Culling, Layered, PatchEval, TraceCell, TraceTerm, VerticalForm};
 
 use crate::error::{Error, Result};
@@ -51,6 +53,8 @@ pub struct IntegratorOptions {
     /// `thesis`: read the patch table from this EXR (`brume patch table` output or a GPU
     /// pipeline's own) instead of building it.
     pub patch_table: Option<std::path::PathBuf>,
+    /// `sparse`: coefficients with |C| > d_ε are rendered (default 0).
+    pub d_eps: Option<f64>,
 }
 
 /// Options of the layered traversal.
@@ -75,6 +79,8 @@ pub enum Integrator {
     ExactPatch(LayeredOptions),
     /// [`Layered`] with the sampled patch table (`thesis`, Algorithm 9 as stated).
     Thesis(LayeredOptions, PatchSource),
+    /// [`Sparse`] (9.2) with threshold d_ε.
+    Sparse(LayeredOptions, f64),
 }
 
 /// Where the `thesis` integrator's patch table comes from.
@@ -87,7 +93,7 @@ pub enum PatchSource {
 }
 
 /// The integrator names `parse` accepts.
-pub const INTEGRATOR_NAMES: &str = "exact, exact-layers, fixed-step, exact-patch, thesis";
+pub const INTEGRATOR_NAMES: &str = "exact, exact-layers, fixed-step, exact-patch, thesis, sparse";
 
 impl Integrator {
     /// Parses a name with its options.
@@ -101,6 +107,7 @@ impl Integrator {
                 })?,
             },
             "exact-patch" => Integrator::ExactPatch(LayeredOptions::parse(o)?),
+            "sparse" => Integrator::Sparse(LayeredOptions::parse(o)?, o.d_eps.unwrap_or(0.0)),
             "thesis" => Integrator::Thesis(
                 LayeredOptions::parse(o)?,
                 match (&o.patch_table, o.patch_n) {
@@ -140,6 +147,12 @@ impl Integrator {
                 o.culling,
                 o.slab_for(scene),
                 o.stop_transmittance,
+            )?),
+            Integrator::Sparse(o, d_eps) => Box::new(Sparse::new(
+                &scene.fog,
+                *d_eps,
+                o.vertical,
+                o.slab_for(scene),
             )?),
             Integrator::Thesis(o, src) => {
                 let bs = crate::bspline::BSpline::new(scene.fog.order)?;
