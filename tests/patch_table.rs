@@ -7,7 +7,8 @@
 
 use brume::bspline::BSpline;
 use brume::patch::{
-    closed_cell_integral, snap, snapped_value, table_error, Factor, Patch, PatchTable, Product,
+    closed_cell_integral, exact_patch, snap, snapped_value, table_error, Factor, Patch, PatchTable,
+    Product,
 };
 use glam::DVec2;
 
@@ -150,6 +151,11 @@ fn lookup_snapping_rule() {
                     t.lookup(p, e, x).unwrap(),
                     snapped_value(&bs, n, p, e, x).unwrap()
                 );
+                // the exact counterpart at the snapped samples, rounded to f32, is the texel
+                let sp = |v: f64| snap(n, v) as f64 / (n - 1) as f64;
+                let (es, xs) = (c(sp(e.x), sp(e.y)), c(sp(x.x), sp(x.y)));
+                let ex = exact_patch(&bs, p, es, xs).unwrap() as f32 as f64;
+                assert_eq!(t.lookup(p, e, x).unwrap(), ex);
             }
         }
     }
@@ -240,4 +246,21 @@ fn invalid_inputs_are_clear_errors() {
     let p3 = Patch::new(&b3, Product::PsiPsi, 4, 0).unwrap();
     assert!(t.lookup(p3, c(0.0, 0.0), c(1.0, 1.0)).is_err());
     assert!(t.texel(p, 2, 0, 0, 0).is_err());
+}
+
+#[test]
+fn half_precision_table_rounds_every_texel_once() {
+    let bs = BSpline::new(2).unwrap();
+    let t = PatchTable::build(&bs, 3).unwrap();
+    let h = t.rounded(brume::io::Dtype::F16);
+    assert_eq!(h.side(), t.side());
+    let mut changed = 0;
+    for (a, b) in t.texels().iter().zip(h.texels()) {
+        // reference: the half crate's own conversion, texel by texel
+        assert_eq!(*b, half::f16::from_f32(*a).to_f32());
+        assert!((a - b).abs() <= a.abs() * 4.9e-4 + 6e-8);
+        changed += (a != b) as usize;
+    }
+    assert!(changed > 0);
+    assert_eq!(t.rounded(brume::io::Dtype::F32), t);
 }

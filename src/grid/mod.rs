@@ -6,6 +6,8 @@
 //! belongs to the cell on its + side — and its centre is `min + (i + ½)·h`.
 
 pub mod dda2;
+pub mod dda3;
+pub mod sample;
 
 /// A dense row-major 2D grid: `data[i * cols + j]` is row `i`, column `j`.
 #[derive(Clone, Debug, PartialEq)]

@@ -7,8 +7,9 @@
 //!   [`segment_integral`], the exact integral, optionally restricted to one unit cell, with its
 //!   stated error bound ([`segment_integral_bound`]).
 //! - [`table`]: [`PatchTable`], the sampled patches of 8.3.2.2 as one f32 texture, its
-//!   [`PatchTable::lookup`] (what Algorithm 9's shader does per cell), its EXR file, and
-//!   [`table::table_error`], the measured error of the table against the exact integral.
+//!   [`PatchTable::lookup`] (what Algorithm 9's shader does per cell), its exact counterpart
+//!   [`exact_patch`] (same arguments, no sampling), its EXR file, and [`table::table_error`],
+//!   the measured error of the table against the exact integral.
 //!
 //! # Function coordinates
 //! A 2D basis function `f(x)·g(y)` ([`Product`]) is taken in its own units: x is the first
@@ -60,7 +61,9 @@
 //!    `(col, row) = (bx·n² + a·n + b, by·n² + c·n + d)`; side `(s1 + s2)·n²`.
 //! 8. **File.** `brume patch table` writes an OpenEXR image, one f32 channel `R`, width = height
 //!    = side, lossless compression; EXR line `row` (line 0 is the first in the file, the top in
-//!    an image viewer) holds texture row `row`.
+//!    an image viewer) holds texture row `row`. With `--precision f16` every texel is first
+//!    rounded to half precision ([`PatchTable::rounded`]), for an R16F texture; the file stays
+//!    f32.
 //! 9. **GPU upload and sampling.** Upload the lines in file order with no vertical flip
 //!    (OpenGL: `glTexImage2D` puts the first line at t = 0; Vulkan/D3D/Metal put it at v = 0),
 //!    so texel `(col, row)` is at integer coordinates `(col, row)`: read it with
@@ -80,4 +83,7 @@ pub use exact::{
     check_segment, closed_cell_integral, closed_cell_pieces_into, integral_of_pieces, pieces_into,
     segment_integral, segment_integral_bound, segment_pieces, Factor, Piece, Product,
 };
-pub use table::{sample_position, snap, snapped_value, table_error, Patch, PatchTable, TableError};
+pub use table::{
+    exact_patch, sample_position, snap, snapped_value, table_error, table_error_at, Patch,
+    PatchTable, TableError,
+};

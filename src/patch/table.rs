@@ -2,9 +2,10 @@
 //! shader performs (8.3.3, eq. 8.17–8.18). The layout is a contract, stated in the module docs
 //! of [`crate::patch`]; this file implements it.
 
-use super::exact::{check_segment, closed_cell_pieces_into, integral_of_pieces, Factor, Product};
+use super::exact::{check_segment, closed_cell_integral, Factor, Product};
 use crate::bspline::BSpline;
 use crate::error::{Error, Result};
+use crate::io::Dtype;
 use glam::DVec2;
 use rayon::prelude::*;
 use std::path::Path;
@@ -122,12 +123,11 @@ impl PatchTable {
             .for_each(|(row, out)| {
                 let (by, cd) = (row / n2, row % n2);
                 let (c, d) = (cd / n, cd % n);
-                let mut pieces = Vec::new();
                 for (col, v) in out.iter_mut().enumerate() {
                     let (bx, ab) = (col / n2, col % n2);
                     let (a, b) = (ab / n, ab % n);
                     let patch = patch_of_block(s1, bx, by);
-                    *v = sample_integral(bs, patch, n, [a, b, c, d], &mut pieces) as f32;
+                    *v = sample_integral(bs, patch, n, [a, b, c, d]) as f32;
                 }
             });
         Ok(PatchTable {
@@ -138,6 +138,20 @@ impl PatchTable {
             side,
             texels,
         })
+    }
+
+    /// The table as a GPU holding it at lower precision sees it: every texel rounded to `dtype`
+    /// (`F16`: round to nearest even from the f32 texel, as a GPU's f32 → R16F conversion does;
+    /// `F32`, `F64`: unchanged). The texels stay f32 in memory and in the EXR (f16 values are
+    /// exact in f32).
+    pub fn rounded(&self, dtype: Dtype) -> PatchTable {
+        let mut t = self.clone();
+        if dtype == Dtype::F16 {
+            for v in &mut t.texels {
+                *v = half::f16::from_f32(*v).to_f32();
+            }
+        }
+        t
     }
 
     /// Samples per cell axis.
@@ -201,7 +215,9 @@ impl PatchTable {
     /// Errors: a non-finite coordinate, or a patch outside the basis' supports. Coordinates
     /// outside [0, 1] are clamped (as a GPU clamps texture coordinates).
     pub fn lookup(&self, patch: Patch, entry: DVec2, exit: DVec2) -> Result<f64> {
-        check_segment(entry, exit)?;
+        if !(entry.is_finite() && exit.is_finite()) {
+            return check_segment(entry, exit).map(|_| f64::NAN);
+        }
         let n = self.n;
         let (col, row) = self.texel(
             patch,
@@ -314,29 +330,34 @@ fn patch_of_block(s1: usize, bx: usize, by: usize) -> Patch {
 /// The exact (f64) integral of `patch` between samples `(a, b)` and `(c, d)` on the patch's
 /// closed cell ([`super::closed_cell_integral`]): the value the table stores before rounding
 /// to f32.
-fn sample_integral(
-    bs: &BSpline,
-    patch: Patch,
-    n: usize,
-    [a, b, c, d]: [usize; 4],
-    pieces: &mut Vec<super::exact::Piece>,
-) -> f64 {
+fn sample_integral(bs: &BSpline, patch: Patch, n: usize, [a, b, c, d]: [usize; 4]) -> f64 {
     if (a, b) == (c, d) {
         return 0.0;
     }
     let (i, j) = (patch.i as f64, patch.j as f64);
     let p0 = DVec2::new(i + sample_position(n, a), j + sample_position(n, b));
     let p1 = DVec2::new(i + sample_position(n, c), j + sample_position(n, d));
-    pieces.clear();
-    closed_cell_pieces_into(
+    // the sample points are finite by construction, so this never fails
+    closed_cell_integral(bs, patch.product, p0, p1, (patch.i as i64, patch.j as i64))
+        .unwrap_or(f64::NAN)
+}
+
+/// The exact counterpart of [`PatchTable::lookup`] (for Algorithm 9 with exact patches,
+/// "ExactPatch"): the integral of `patch` from `entry` to `exit`, both in the cell's local
+/// coordinates `[0, 1]²`, on the closed cell with the table's edge rule (contract rule 3), in
+/// cell units. No snapping, no f32 rounding; error bound of [`super::segment_integral`].
+/// Points outside the closed cell contribute nothing beyond it (the segment is clipped).
+pub fn exact_patch(bs: &BSpline, patch: Patch, entry: DVec2, exit: DVec2) -> Result<f64> {
+    check_segment(entry, exit)?;
+    let p = Patch::new(bs, patch.product, patch.i, patch.j)?;
+    let off = DVec2::new(p.i as f64, p.j as f64);
+    closed_cell_integral(
         bs,
-        patch.product,
-        p0,
-        p1,
-        (patch.i as i64, patch.j as i64),
-        pieces,
-    );
-    integral_of_pieces(p0, p1, pieces)
+        p.product,
+        off + entry,
+        off + exit,
+        (p.i as i64, p.j as i64),
+    )
 }
 
 /// What [`PatchTable::lookup`] returns for `n` samples, computed without building the table
@@ -360,7 +381,7 @@ pub fn snapped_value(
         snap(n, exit.x),
         snap(n, exit.y),
     ];
-    Ok(sample_integral(bs, p, n, idx, &mut Vec::new()) as f32 as f64)
+    Ok(sample_integral(bs, p, n, idx) as f32 as f64)
 }
 
 /// Error statistics of the sampled table against the exact integral (see [`table_error`]).
@@ -381,6 +402,9 @@ pub struct TableError {
     /// Same as `rel_rms` for the length-corrected variant `table · |exit − entry| / |snapped|`
     /// (not the thesis' method; shown for comparison; snapped length 0 → 0).
     pub rel_rms_length_corrected: f64,
+    /// The segment with the largest error: `[patch name, i, j]`, entry, exit (cell-local),
+    /// exact value, table value.
+    pub worst: (String, usize, usize, [f64; 2], [f64; 2], f64, f64),
 }
 
 /// SplitMix64 (deterministic test-segment generator).
@@ -413,7 +437,7 @@ fn exit_point(q: DVec2, dir: DVec2) -> DVec2 {
 /// the cell and a direction uniform on the circle; `border` segments join the two points where
 /// that line meets the cell's border, `interior` segments join the point to the border. The
 /// table value is [`snapped_value`] (equal to [`PatchTable::lookup`]); the exact value is
-/// [`super::segment_integral`] restricted to the cell.
+/// [`exact_patch`].
 pub fn table_error(
     bs: &BSpline,
     n: usize,
@@ -421,12 +445,25 @@ pub fn table_error(
     interior: bool,
     seed: u64,
 ) -> Result<TableError> {
+    table_error_at(bs, n, count, interior, seed, Dtype::F32)
+}
+
+/// [`table_error`] for a table stored at `precision` (see [`PatchTable::rounded`]).
+pub fn table_error_at(
+    bs: &BSpline,
+    n: usize,
+    count: usize,
+    interior: bool,
+    seed: u64,
+    precision: Dtype,
+) -> Result<TableError> {
     if n < 2 {
         return Err(Error::param("n (samples per cell axis)", "n ≥ 2", n));
     }
     let patches = Patch::all(bs);
     let mut rng = SplitMix(seed);
     let (mut se, mut sx, mut sc, mut max_abs) = (0.0, 0.0, 0.0, 0.0f64);
+    let mut worst = (String::new(), 0, 0, [0.0; 2], [0.0; 2], 0.0, 0.0);
     for _ in 0..count {
         let patch =
             patches[((rng.uniform() * patches.len() as f64) as usize).min(patches.len() - 1)];
@@ -435,10 +472,11 @@ pub fn table_error(
         let dir = DVec2::new(libm::cos(ang), libm::sin(ang));
         let exit = exit_point(q, dir);
         let entry = if interior { q } else { exit_point(q, -dir) };
-        let off = DVec2::new(patch.i as f64, patch.j as f64);
-        let cell = Some((patch.i as i64, patch.j as i64));
-        let exact = super::segment_integral(bs, patch.product, off + entry, off + exit, cell)?;
-        let table = snapped_value(bs, n, patch, entry, exit)?;
+        let exact = exact_patch(bs, patch, entry, exit)?;
+        let mut table = snapped_value(bs, n, patch, entry, exit)?;
+        if precision == Dtype::F16 {
+            table = half::f16::from_f64(table).to_f64();
+        }
         let snapped_len = {
             let s = |u: f64| sample_position(n, snap(n, u));
             let d = DVec2::new(s(exit.x) - s(entry.x), s(exit.y) - s(entry.y));
@@ -452,7 +490,18 @@ pub fn table_error(
         se += (table - exact) * (table - exact);
         sc += (corrected - exact) * (corrected - exact);
         sx += exact * exact;
-        max_abs = max_abs.max((table - exact).abs());
+        if (table - exact).abs() > max_abs || worst.0.is_empty() {
+            max_abs = (table - exact).abs();
+            worst = (
+                patch.product.name().to_string(),
+                patch.i,
+                patch.j,
+                entry.to_array(),
+                exit.to_array(),
+                exact,
+                table,
+            );
+        }
     }
     let rms_exact = (sx / count.max(1) as f64).sqrt();
     let rel = |s: f64| if sx > 0.0 { (s / sx).sqrt() } else { 0.0 };
@@ -465,5 +514,6 @@ pub fn table_error(
         max_abs,
         rms_exact,
         rel_rms_length_corrected: rel(sc),
+        worst,
     })
 }
