@@ -18,7 +18,9 @@ fn map(n0: usize, n1: usize) -> Vec<f64> {
     let mut s = 1u64;
     (0..n0 * n1)
         .map(|_| {
-            s = s.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            s = s
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
             (s >> 11) as f64 / (1u64 << 53) as f64
         })
         .collect()
@@ -41,7 +43,8 @@ fn big(c: &mut Criterion) {
     g.finish();
     let mut g = c.benchmark_group("periodic_4096_fir");
     g.sample_size(10).measurement_time(Duration::from_secs(30));
-    let t = Transform::new(BSpline::new(3).unwrap(), 12, Boundary::Periodic).with_method(Method::Fir);
+    let t =
+        Transform::new(BSpline::new(3).unwrap(), 12, Boundary::Periodic).with_method(Method::Fir);
     g.bench_function("quadratic", |b| {
         b.iter(|| {
             let p = decompose_2d(&t, &x, [n, n]).unwrap();
@@ -55,9 +58,13 @@ fn small(c: &mut Criterion) {
     let x = map(80, 80);
     let mut g = c.benchmark_group("small_80");
     let tz = Transform::new(BSpline::new(3).unwrap(), 3, Boundary::Zero);
-    g.bench_function("quadratic_zero", |b| b.iter(|| decompose_2d(&tz, &x, [80, 80]).unwrap()));
+    g.bench_function("quadratic_zero", |b| {
+        b.iter(|| decompose_2d(&tz, &x, [80, 80]).unwrap())
+    });
     let tp = Transform::new(BSpline::new(3).unwrap(), 4, Boundary::Periodic);
-    g.bench_function("quadratic_periodic", |b| b.iter(|| decompose_2d(&tp, &x, [80, 80]).unwrap()));
+    g.bench_function("quadratic_periodic", |b| {
+        b.iter(|| decompose_2d(&tp, &x, [80, 80]).unwrap())
+    });
     g.finish();
 }
 

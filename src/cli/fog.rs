@@ -73,7 +73,7 @@ fn parse_pixel(s: &str) -> Result<(u32, u32), String> {
 /// `--integrator NAME` and its options.
 #[derive(clap::Args, Debug, Clone)]
 pub struct IntegratorArgs {
-    /// exact | exact-layers | fixed-step | exact-patch | thesis | sparse
+    /// exact | exact-layers | fixed-step | exact-patch | thesis | sparse | non-regular
     #[arg(long, default_value = "exact")]
     pub integrator: String,
     /// fixed-step: step length in world units.
@@ -102,7 +102,7 @@ pub struct IntegratorArgs {
     /// thesis: use this patch table EXR (brume patch table output, or a GPU pipeline's own).
     #[arg(long)]
     pub patch_table: Option<PathBuf>,
-    /// sparse: render the coefficients with |C| > d_ε (default 0).
+    /// sparse, non-regular: the threshold d_ε on coefficients (default 0).
     #[arg(long)]
     pub d_eps: Option<f64>,
 }

@@ -63,3 +63,35 @@ pub fn decompose(fog: &mut FogModel, levels: usize) -> Result<Option<f64>> {
     fog.levels = levels;
     Ok(pyr.residual)
 }
+
+/// The deconstructed pyramid (eq. 9.6–9.10, [`crate::wavelet::Pyramid::deconstruct`]) of the
+/// fogmap over `levels` levels, as φφ fog layers: `(P_det, P_app)`, each `levels + 1` layers,
+/// level 0 first (cell size `h·2^{levels−j}`).
+pub fn deconstructed(fog: &FogModel, levels: usize) -> Result<(Vec<Layer>, Vec<Layer>)> {
+    let s = &fog.spline;
+    let boundary = match fog.boundary {
+        Boundary::Zero => wavelet::Boundary::Zero,
+        Boundary::Periodic => wavelet::Boundary::Periodic,
+    };
+    let t = Transform::new(BSpline::new(fog.order)?, levels, boundary);
+    let pyr = wavelet::decompose_2d(&t, &s.coefs, [s.rows, s.cols])?;
+    let d = pyr.deconstruct();
+    let phi = Factor::phi(fog.order)?;
+    let conv = |v: &[wavelet::Layer<f64>], what: &str| -> Vec<Layer> {
+        v.iter()
+            .map(|l| Layer {
+                name: format!("{what}_{}", l.level),
+                level: l.level,
+                h: fog.cell_size * libm::ldexp(1.0, (levels - l.level) as i32),
+                rows: l.shape[0],
+                cols: l.shape[1],
+                coefs: l.data.clone(),
+                off: [l.offset[1], l.offset[0]],
+                fx: phi.clone(),
+                fz: phi.clone(),
+                boundary: fog.boundary,
+            })
+            .collect()
+    };
+    Ok((conv(&d.p_det, "p_det"), conv(&d.p_app, "p_app")))
+}

@@ -18,6 +18,7 @@ pub mod expint;
 pub mod integrate;
 pub mod layers;
 pub mod model;
+pub mod nonregular;
 pub mod render;
 pub mod scene;
 pub mod sparse;
@@ -25,6 +26,7 @@ pub mod thesis;
 
 pub use integrate::{Exact, ExactLayers, FixedStep, Ray, RayIntegrator};
 pub use model::{Boundary, FogModel, Layer, Vertical};
+pub use nonregular::NonRegular;
 pub use render::{camera_rays, render, render_rays, shade, Image};
 pub use scene::Scene;
 pub use sparse::Sparse;
@@ -81,6 +83,8 @@ pub enum Integrator {
     Thesis(LayeredOptions, PatchSource),
     /// [`Sparse`] (9.2) with threshold d_ε.
     Sparse(LayeredOptions, f64),
+    /// [`NonRegular`] (9.1.3) with threshold d_ε, over the scene's `fog.levels`.
+    NonRegular(LayeredOptions, f64),
 }
 
 /// Where the `thesis` integrator's patch table comes from.
@@ -93,7 +97,8 @@ pub enum PatchSource {
 }
 
 /// The integrator names `parse` accepts.
-pub const INTEGRATOR_NAMES: &str = "exact, exact-layers, fixed-step, exact-patch, thesis, sparse";
+pub const INTEGRATOR_NAMES: &str =
+    "exact, exact-layers, fixed-step, exact-patch, thesis, sparse, non-regular";
 
 impl Integrator {
     /// Parses a name with its options.
@@ -108,6 +113,9 @@ impl Integrator {
             },
             "exact-patch" => Integrator::ExactPatch(LayeredOptions::parse(o)?),
             "sparse" => Integrator::Sparse(LayeredOptions::parse(o)?, o.d_eps.unwrap_or(0.0)),
+            "non-regular" => {
+                Integrator::NonRegular(LayeredOptions::parse(o)?, o.d_eps.unwrap_or(0.0))
+            }
             "thesis" => Integrator::Thesis(
                 LayeredOptions::parse(o)?,
                 match (&o.patch_table, o.patch_n) {
@@ -150,6 +158,13 @@ impl Integrator {
             )?),
             Integrator::Sparse(o, d_eps) => Box::new(Sparse::new(
                 &scene.fog,
+                *d_eps,
+                o.vertical,
+                o.slab_for(scene),
+            )?),
+            Integrator::NonRegular(o, d_eps) => Box::new(NonRegular::new(
+                &scene.fog,
+                scene.fog.levels,
                 *d_eps,
                 o.vertical,
                 o.slab_for(scene),

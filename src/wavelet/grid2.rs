@@ -153,7 +153,17 @@ pub fn analyze_axis<T: Scalar>(
             .zip(g.data.par_chunks(n1))
             .for_each(|((cr, dr), xr)| analyze_line(xr, g.spans[1], 1, b, mode, cs, ds, cr, dr));
     } else {
-        analyze_line(g.data, g.spans[0], g.cols(), b, mode, cs, ds, &mut c.data, &mut d.data);
+        analyze_line(
+            g.data,
+            g.spans[0],
+            g.cols(),
+            b,
+            mode,
+            cs,
+            ds,
+            &mut c.data,
+            &mut d.data,
+        );
     }
     (c, d)
 }
@@ -196,8 +206,16 @@ pub fn synthesize_axis<T: Scalar>(
             .par_chunks_mut(os.len)
             .enumerate()
             .for_each(|(i, o)| {
-                let cr = if cs.len > 0 { &c.data[i * cs.len..(i + 1) * cs.len] } else { &empty[..] };
-                let dr = if ds.len > 0 { &d.data[i * ds.len..(i + 1) * ds.len] } else { &empty[..] };
+                let cr = if cs.len > 0 {
+                    &c.data[i * cs.len..(i + 1) * cs.len]
+                } else {
+                    &empty[..]
+                };
+                let dr = if ds.len > 0 {
+                    &d.data[i * ds.len..(i + 1) * ds.len]
+                } else {
+                    &empty[..]
+                };
                 debug_assert!(i < rows);
                 run(cr, dr, 1, o)
             });

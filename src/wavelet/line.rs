@@ -151,7 +151,11 @@ fn periodic_pole_pair_x2<T: Scalar>(y: &mut [T], z: &mut [T], r: f64, eps: f64) 
         let mut acc = T::zero();
         let mut rp = T::from_f64(1.0);
         for t in 0..tmax {
-            let i = if forward { (h - t) % h } else { (h - 1 + t) % h };
+            let i = if forward {
+                (h - t) % h
+            } else {
+                (h - 1 + t) % h
+            };
             acc += rp * v[i];
             rp = rp * rt;
         }
@@ -288,7 +292,9 @@ pub fn synthesize_periodic<T: Scalar>(
     let n = 2 * h;
     let pt: Vec<T> = to_t(p, 1.0);
     let qt: Vec<T> = to_t(q, 1.0);
-    let kidx = |l: usize, t: usize| -> usize { ((l as i64 - t as i64).div_euclid(2)).rem_euclid(h as i64) as usize };
+    let kidx = |l: usize, t: usize| -> usize {
+        ((l as i64 - t as i64).div_euclid(2)).rem_euclid(h as i64) as usize
+    };
     if w == 1 {
         let tmax = pt.len().max(qt.len());
         for (l, o) in out[..n].iter_mut().enumerate() {

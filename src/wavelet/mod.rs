@@ -645,8 +645,16 @@ impl<T: Scalar> Pyramid<T> {
                     || grid2::synthesize_axis(hl, hh, 0, b, periodic),
                 );
                 let u0 = grid2::union(lo.spans[0], hi.spans[0]);
-                let lo = if lo.spans[0] == u0 { lo } else { lo.view().embed([u0, lo.spans[1]]) };
-                let hi = if hi.spans[0] == u0 { hi } else { hi.view().embed([u0, hi.spans[1]]) };
+                let lo = if lo.spans[0] == u0 {
+                    lo
+                } else {
+                    lo.view().embed([u0, lo.spans[1]])
+                };
+                let hi = if hi.spans[0] == u0 {
+                    hi
+                } else {
+                    hi.view().embed([u0, hi.spans[1]])
+                };
                 a = Some(grid2::synthesize_axis(lo.view(), hi.view(), 1, b, periodic));
             }
         }

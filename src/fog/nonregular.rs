@@ -1,0 +1,255 @@
+//! Thesis 9.1.3: the non-regular grid built from the deconstructed pyramid (P_det, P_app) with
+//! threshold d_ε, and its traversal by larger cells.
+//!
+//! Definition (a contract, and brume's generalisation of the thesis' Haar construction to any
+//! order m): cells are aligned to the fog's origin; the level-j cell `c` covers the
+//! `2^{L−j} × 2^{L−j}` finest cells below it. A level-j cell may stand for its finest cells when
+//! no *significant* P_det coefficient (`|d| > d_ε`) of any finer level `k > j` has a support
+//! (m × m level-k cells) overlapping it; each finest cell takes the coarsest level whose cell
+//! qualifies. Inside a level-j cell the density is then `P_app_j`'s spline (one polynomial per
+//! level-j cell). For Haar (m = 1) this is exactly the thesis' rule — supports are the cells, and
+//! a coarse cell replaces its four children only when all of them can be coarsened — and the cell
+//! value is the P_app coefficient. Because qualification is inherited by sub-cells, the levels
+//! form a quadtree. With `d_ε = 0` every cell whose finer details are all exactly zero uses the
+//! coarser P_app, which equals the full spline there, so the grid integrates to the fogmap's
+//! spline up to the decomposition's round trip (and r in zero mode): it equals `exact-layers`.
+//!
+//! Traversal: the 2D DDA walks the finest cells; consecutive cells of the same larger cell are
+//! merged (a straight line never re-enters a convex cell) and each larger cell is integrated once,
+//! exactly (polynomial × exponential) or with eq. 8.11's forms per larger cell. The cost is
+//! therefore one DDA step per finest cell plus one integral per larger cell — the thesis' saving
+//! of grid steps (its graph of neighbour links) is not reproduced.
+
+use super::integrate::{
+    fog_interval, layer_optical_depth_range, vertical_integral, Ray, RayIntegrator,
+};
+use super::model::{Boundary, FogModel, Layer, Vertical};
+use super::thesis::VerticalForm;
+use crate::error::{Error, Result};
+use crate::grid::dda2::CellGrid2;
+
+/// The non-regular grid and its integrator.
+pub struct NonRegular<'a> {
+    model: &'a FogModel,
+    pub d_eps: f64,
+    pub vertical: VerticalForm,
+    pub slab: f64,
+    levels: usize,
+    app: Vec<Layer>,
+    /// Finest grid (fog-local), its first cell index, and each finest cell's level.
+    fine: CellGrid2,
+    first: [i64; 2],
+    level_of: Vec<u8>,
+}
+
+impl<'a> NonRegular<'a> {
+    /// Builds the grid from the `levels`-step deconstruction of the fogmap.
+    pub fn new(
+        model: &'a FogModel,
+        levels: usize,
+        d_eps: f64,
+        vertical: VerticalForm,
+        slab: f64,
+    ) -> Result<NonRegular<'a>> {
+        if !(d_eps >= 0.0) {
+            return Err(Error::param("d-eps", "a threshold ≥ 0", d_eps));
+        }
+        if levels == 0 || levels > 16 {
+            return Err(Error::param(
+                "levels",
+                "1..=16 decomposition levels for the non-regular grid (fog.levels)",
+                levels,
+            ));
+        }
+        let (det, app) = super::layers::deconstructed(model, levels)?;
+        let l = levels;
+        let finest = &app[l];
+        let g = finest.piece_grid();
+        let first = match finest.boundary {
+            Boundary::Periodic => [0, 0],
+            Boundary::Zero => finest.off,
+        };
+        let dims = g.dims;
+        if dims[0].saturating_mul(dims[1]) > 1 << 26 {
+            return Err(Error::Unsupported(
+                "non-regular grid larger than 2^26 cells".into(),
+            ));
+        }
+        let periodic = model.boundary == Boundary::Periodic;
+        // per level k: the level-k cell range covering the fine grid
+        let range = |k: usize| -> ([i64; 2], [usize; 2]) {
+            let s = (l - k) as u32;
+            let lo = [first[0].div_euclid(1 << s), first[1].div_euclid(1 << s)];
+            let hi = [
+                (first[0] + dims[0] as i64 - 1).div_euclid(1 << s),
+                (first[1] + dims[1] as i64 - 1).div_euclid(1 << s),
+            ];
+            (
+                lo,
+                [(hi[0] - lo[0] + 1) as usize, (hi[1] - lo[1] + 1) as usize],
+            )
+        };
+        // u[j][cell]: some significant P_det_k, k > j, overlaps the level-j cell
+        let mut u: Vec<Vec<bool>> = (0..=l)
+            .map(|k| vec![false; range(k).1[0] * range(k).1[1]])
+            .collect();
+        for j in (0..l).rev() {
+            let k = j + 1;
+            let (klo, kn) = range(k);
+            // S_k: significant P_det_k supports, marked on level-k cells
+            let mut s = vec![false; kn[0] * kn[1]];
+            let d = &det[k];
+            let m = model.order as i64;
+            for a in 0..d.rows {
+                for b in 0..d.cols {
+                    if !(d.coefs[a * d.cols + b].abs() > d_eps) {
+                        continue;
+                    }
+                    for dz in 0..m {
+                        for dx in 0..m {
+                            let (mut cx, mut cz) =
+                                (b as i64 + d.off[0] + dx, a as i64 + d.off[1] + dz);
+                            if periodic {
+                                cx = cx.rem_euclid(d.cols as i64);
+                                cz = cz.rem_euclid(d.rows as i64);
+                            }
+                            let (ix, iz) = (cx - klo[0], cz - klo[1]);
+                            if ix >= 0 && iz >= 0 && (ix as usize) < kn[0] && (iz as usize) < kn[1]
+                            {
+                                s[iz as usize * kn[0] + ix as usize] = true;
+                            }
+                        }
+                    }
+                }
+            }
+            let (jlo, jn) = range(j);
+            let mut uj = vec![false; jn[0] * jn[1]];
+            for iz in 0..kn[1] {
+                for ix in 0..kn[0] {
+                    let c = iz * kn[0] + ix;
+                    if s[c] || u[k][c] {
+                        let (px, pz) = (
+                            (ix as i64 + klo[0]).div_euclid(2) - jlo[0],
+                            (iz as i64 + klo[1]).div_euclid(2) - jlo[1],
+                        );
+                        uj[pz as usize * jn[0] + px as usize] = true;
+                    }
+                }
+            }
+            u[j] = uj;
+        }
+        let mut level_of = vec![l as u8; dims[0] * dims[1]];
+        for fz in 0..dims[1] {
+            for fx in 0..dims[0] {
+                let (gx, gz) = (first[0] + fx as i64, first[1] + fz as i64);
+                for j in 0..=l {
+                    let (lo, n) = range(j);
+                    let s = (l - j) as u32;
+                    let (cx, cz) = (gx.div_euclid(1 << s) - lo[0], gz.div_euclid(1 << s) - lo[1]);
+                    if !u[j][cz as usize * n[0] + cx as usize] {
+                        level_of[fz * dims[0] + fx] = j as u8;
+                        break;
+                    }
+                }
+            }
+        }
+        Ok(NonRegular {
+            model,
+            d_eps,
+            vertical,
+            slab,
+            levels,
+            app,
+            fine: g,
+            first,
+            level_of,
+        })
+    }
+
+    /// The level used at fog-local world position `(x, z)` (half-open cells), `None` outside
+    /// the grid.
+    pub fn level_at(&self, x: f64, z: f64) -> Option<usize> {
+        let u = ((x - self.fine.min[0]) / self.fine.cell[0]).floor();
+        let v = ((z - self.fine.min[1]) / self.fine.cell[1]).floor();
+        if !(u >= 0.0 && v >= 0.0 && u < self.fine.dims[0] as f64 && v < self.fine.dims[1] as f64) {
+            return None;
+        }
+        Some(self.level_of[v as usize * self.fine.dims[0] + u as usize] as usize)
+    }
+
+    /// Number of finest cells per level (index = level), a measure of the grid's coarsening.
+    pub fn cells_per_level(&self) -> Vec<usize> {
+        let mut v = vec![0; self.levels + 1];
+        for &j in &self.level_of {
+            v[j as usize] += 1;
+        }
+        v
+    }
+}
+
+impl RayIntegrator for NonRegular<'_> {
+    fn name(&self) -> &str {
+        "non-regular"
+    }
+    fn optical_depth(&self, ray: &Ray) -> f64 {
+        let m = self.model;
+        let Some((t0, t1)) = fog_interval(m, ray, self.slab) else {
+            return 0.0;
+        };
+        let p = [ray.origin.x - m.origin[0], ray.origin.z - m.origin[1]];
+        let d = [ray.dir.x, ray.dir.z];
+        let l = self.levels;
+        let flat = Vertical {
+            gamma: 1.0,
+            lambda: 0.0,
+            fog_y: m.vertical.fog_y,
+        };
+        let integrate = |j: usize, a: f64, b: f64| -> f64 {
+            let layer = &self.app[j];
+            let noop = |_: [usize; 2], _: f64, _: f64, _: f64| {};
+            match self.vertical {
+                VerticalForm::Exact => {
+                    layer_optical_depth_range(layer, &m.vertical, m.origin, ray, a, b, noop)
+                }
+                form => {
+                    let x = layer_optical_depth_range(layer, &flat, m.origin, ray, a, b, noop);
+                    if x == 0.0 || !b.is_finite() {
+                        x
+                    } else {
+                        let y = vertical_integral(&m.vertical, ray, a, b);
+                        if form == VerticalForm::Stated {
+                            x * y
+                        } else {
+                            x * y / (b - a)
+                        }
+                    }
+                }
+            }
+        };
+        let mut sum = 0.0;
+        let mut cur: Option<(usize, [i64; 2], f64, f64)> = None;
+        for step in self.fine.traverse(p, d, t0, t1) {
+            let j = self.level_of[step.cell[1] * self.fine.dims[0] + step.cell[0]] as usize;
+            let s = (l - j) as u32;
+            let blk = [
+                (self.first[0] + step.cell[0] as i64).div_euclid(1 << s),
+                (self.first[1] + step.cell[1] as i64).div_euclid(1 << s),
+            ];
+            match cur {
+                Some((cj, cb, ta, _)) if cj == j && cb == blk => {
+                    cur = Some((cj, cb, ta, step.t_exit))
+                }
+                _ => {
+                    if let Some((cj, _, ta, tb)) = cur {
+                        sum += integrate(cj, ta, tb);
+                    }
+                    cur = Some((j, blk, step.t_enter, step.t_exit));
+                }
+            }
+        }
+        if let Some((cj, _, ta, tb)) = cur {
+            sum += integrate(cj, ta, tb);
+        }
+        sum
+    }
+}
