@@ -1,0 +1,148 @@
+//! `brume fog` command contracts, run through the binary. References: the library calls the
+//! commands are documented to make (independent of the CLI's argument handling and file I/O).
+
+use brume::fog::{self, Integrator, Ray, Scene};
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn bin() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_brume"))
+}
+
+fn scene_path() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/fog/scene16.toml")
+}
+
+#[test]
+fn rays_then_optical_depth_round_trip() {
+    let d = tempfile::tempdir().unwrap();
+    let (r, t) = (d.path().join("r.npy"), d.path().join("t.npy"));
+    let st = bin()
+        .args(["fog", "rays"])
+        .arg(scene_path())
+        .arg("--out")
+        .arg(&r)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let a = brume::io::read_npy(&r).unwrap();
+    assert_eq!(a.shape, vec![48 * 32, 7]);
+    for integ in ["exact", "exact-layers", "exact-patch"] {
+        let st = bin()
+            .args(["fog", "optical-depth"])
+            .arg(scene_path())
+            .arg("--rays")
+            .arg(&r)
+            .args(["--integrator", integ, "--out"])
+            .arg(&t)
+            .status()
+            .unwrap();
+        assert!(st.success(), "{integ}");
+        let got = brume::io::read_npy(&t).unwrap();
+        assert_eq!(got.shape, vec![48 * 32]);
+        let s = Scene::load(&scene_path()).unwrap();
+        let rays = Ray::from_rows(&a.shape, &a.data).unwrap();
+        let i = Integrator::parse(integ, &Default::default()).unwrap();
+        let want = fog::optical_depth(&s, &rays, &i).unwrap();
+        assert_eq!(got.data, want, "{integ}");
+    }
+}
+
+#[test]
+fn hostile_inputs_exit_2_with_a_named_cause() {
+    let d = tempfile::tempdir().unwrap();
+    let r = d.path().join("bad.npy");
+    brume::io::write_npy(&r, &[2, 6], &[0.0; 12], brume::io::Dtype::F64).unwrap();
+    let out = bin()
+        .args(["fog", "optical-depth"])
+        .arg(scene_path())
+        .arg("--rays")
+        .arg(&r)
+        .arg("--out")
+        .arg(d.path().join("t.npy"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("K×7"));
+    // a zero direction is refused with the ray's index
+    brume::io::write_npy(
+        &r,
+        &[2, 7],
+        &[
+            0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 1.0,
+        ],
+        brume::io::Dtype::F64,
+    )
+    .unwrap();
+    let out = bin()
+        .args(["fog", "optical-depth"])
+        .arg(scene_path())
+        .arg("--rays")
+        .arg(&r)
+        .arg("--out")
+        .arg(d.path().join("t.npy"))
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&out.stderr).contains("ray 1"),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!d.path().join("t.npy").exists());
+}
+
+#[test]
+fn render_writes_exr_channels_and_png_and_trace_sums_up() {
+    let d = tempfile::tempdir().unwrap();
+    let e = d.path().join("img.exr");
+    let st = bin()
+        .args(["fog", "render"])
+        .arg(scene_path())
+        .arg("--out")
+        .arg(&e)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let img = brume::io::read_exr(&e).unwrap();
+    assert_eq!((img.width, img.height), (48, 32));
+    for c in ["R", "G", "B", "optical_depth", "transmittance"] {
+        assert!(img.channel(c).is_some(), "{c}");
+    }
+    assert!(d.path().join("img.png").exists());
+    let s = Scene::load(&scene_path()).unwrap();
+    let want = fog::render_scene(&s, &Integrator::Exact).unwrap();
+    let tau = img.channel("optical_depth").unwrap();
+    for (a, b) in tau.iter().zip(&want.optical_depth) {
+        assert_eq!(*a, *b as f32);
+    }
+    // trace: the last running sum is the pixel's optical depth by exact-patch (8.11 fixed)
+    let out = bin()
+        .args(["fog", "trace"])
+        .arg(scene_path())
+        .args(["--pixel", "24,20", "--vertical", "exact", "--slab", "inf"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    let text = String::from_utf8_lossy(&out.stdout);
+    let last = text.lines().last().unwrap();
+    let v: f64 = last
+        .split_whitespace()
+        .nth(2)
+        .unwrap()
+        .trim_end_matches(',')
+        .parse()
+        .unwrap();
+    let (ray, _) = s.pixel(24, 20);
+    let exact = fog::Exact { model: &s.fog };
+    use brume::fog::RayIntegrator;
+    let w = exact.optical_depth(&ray);
+    assert!((v - w).abs() <= 1e-11 * w, "{v} vs {w}");
+    let bad = bin()
+        .args(["fog", "trace"])
+        .arg(scene_path())
+        .args(["--pixel", "48,0"])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+}
