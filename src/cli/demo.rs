@@ -6,6 +6,7 @@
 use super::{progress, Global};
 use brume::bspline::BSpline;
 use brume::io::{write_npy, write_png_gray16, Dtype};
+use brume::oracle::rel_rms;
 use brume::oracle::sweep::{plot_png, write_csv, SweepPoint};
 use brume::wavelet::{decompose_2d, store::write_pyramid, Boundary, Transform};
 use std::path::{Path, PathBuf};
@@ -32,23 +33,6 @@ fn timed<T>(f: impl FnOnce() -> anyhow::Result<T>) -> anyhow::Result<(T, f64)> {
     let t = Instant::now();
     let v = f()?;
     Ok((v, t.elapsed().as_secs_f64()))
-}
-
-/// RMS(a − b) / RMS(b) over the elements where `b` is non-zero or `a` is (the rays meeting the
-/// fog, for optical depths).
-fn rel_rms(a: &[f64], b: &[f64]) -> f64 {
-    let (mut num, mut den) = (0.0, 0.0);
-    for (&x, &y) in a.iter().zip(b) {
-        if x != 0.0 || y != 0.0 {
-            num += (x - y) * (x - y);
-            den += y * y;
-        }
-    }
-    if den > 0.0 {
-        (num / den).sqrt()
-    } else {
-        num.sqrt()
-    }
 }
 
 /// Writes a signed layer as a 16-bit PNG, 0.5 = zero, scaled by its largest magnitude.

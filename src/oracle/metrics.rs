@@ -97,6 +97,29 @@ fn finite(v: f64) -> Option<f64> {
     v.is_finite().then_some(v)
 }
 
+/// Relative RMS error `RMS(a − b) / RMS(b)` of `a` against the reference `b` over the elements
+/// where `a` or `b` is non-zero (for optical depths: the rays that meet the medium); the absolute
+/// RMS sum `sqrt(Σ(a − b)²)` when every such `b` is zero, and 0 when no element is non-zero.
+/// This is the error measure of `brume demo` and `brume sweep`.
+///
+/// Sums are plain sequential f64 sums in index order (bit-identical across runs and thread
+/// counts); relative rounding error of the result ≤ ~n·ε for n elements, far below any error it
+/// measures. Non-finite elements propagate (callers filter them).
+pub fn rel_rms(a: &[f64], b: &[f64]) -> f64 {
+    let (mut num, mut den) = (0.0, 0.0);
+    for (&x, &y) in a.iter().zip(b) {
+        if x != 0.0 || y != 0.0 {
+            num += (x - y) * (x - y);
+            den += y * y;
+        }
+    }
+    if den > 0.0 {
+        (num / den).sqrt()
+    } else {
+        num.sqrt()
+    }
+}
+
 /// Compares `a` against the reference `b`, both C-order over `shape`. `budget`, when given,
 /// holds a per-element extra absolute tolerance (same length). Callers check the lengths.
 pub fn compare(
@@ -236,5 +259,21 @@ mod tests {
         assert_eq!(m.max_abs, Some(0.0));
         assert_eq!(m.rel_l2, Some(0.0));
         assert_eq!(m.psnr, None); // rms = 0: infinite PSNR is written as null
+    }
+
+    #[test]
+    fn rel_rms_closed_forms_and_edges() {
+        // a = 1.1·b on the non-zero elements: the error is exactly 10 % up to rounding; the
+        // zero pairs (rays missing the medium) are ignored
+        let b = [0.0, 1.0, 2.0, 0.0, 3.0];
+        let a = [0.0, 1.1, 2.2, 0.0, 3.3];
+        assert!((rel_rms(&a, &b) - 0.1).abs() < 1e-15);
+        // an element non-zero in a only still counts: sqrt(1 / (1 + 4))
+        let a2 = [1.0, 1.0, 2.0, 0.0, 3.0];
+        assert!((rel_rms(&a2, &[0.0, 1.0, 2.0, 0.0, 3.0]) - (1.0f64 / 14.0).sqrt()).abs() < 1e-15);
+        // a zero reference: the absolute RMS sum; all zero: 0
+        assert_eq!(rel_rms(&[3.0, 4.0], &[0.0, 0.0]), 5.0);
+        assert_eq!(rel_rms(&[0.0, 0.0], &[0.0, 0.0]), 0.0);
+        assert_eq!(rel_rms(&[], &[]), 0.0);
     }
 }

@@ -7,4 +7,4 @@ pub mod heatmap;
 pub mod metrics;
 pub mod sweep;
 
-pub use metrics::{compare, ulps_f32, Metrics, Tolerance};
+pub use metrics::{compare, rel_rms, ulps_f32, Metrics, Tolerance};
