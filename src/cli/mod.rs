@@ -4,6 +4,7 @@
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
 
+mod budget;
 mod demo;
 mod diff;
 mod fixtures;
@@ -48,6 +49,8 @@ pub enum Command {
     Smoke(smoke::Command),
     /// Compare an output against a reference, with tolerances.
     Diff(diff::Args),
+    /// The error a faithful GPU port should expect: emulated storage precision against f64.
+    Budget(budget::Args),
     /// Run time against error for one accuracy knob: CSV and PNG with the Pareto front.
     Sweep(sweep::Args),
     /// Golden outputs: recompute and diff them, or rewrite them deliberately.
@@ -82,6 +85,7 @@ pub fn main() -> ExitCode {
         Command::Fog(c) => fog::run(c, g),
         Command::Smoke(c) => smoke::run(c, g),
         Command::Diff(a) => diff::run(a, g),
+        Command::Budget(a) => budget::run(a, g),
         Command::Sweep(a) => sweep::run(a, g),
         Command::Fixtures(c) => fixtures::run(c, g),
         Command::Demo(a) => demo::run(a, g),

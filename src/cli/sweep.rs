@@ -77,7 +77,7 @@ const MAX_PATCH_N: usize = 256;
 const MAX_REPEATS: usize = 1000;
 
 /// Which kind of scene a file holds, from its top-level tables.
-fn scene_kind(path: &Path) -> anyhow::Result<&'static str> {
+pub(super) fn scene_kind(path: &Path) -> anyhow::Result<&'static str> {
     let v: toml::Table = brume::io::read_toml(path)?;
     match (v.contains_key("fog"), v.contains_key("volume")) {
         (true, false) => Ok("fog"),
@@ -390,7 +390,7 @@ fn file_name(p: &Path) -> String {
 /// own unrounded values (per-pass rounding would need a hook inside `smoke::propagate`); the
 /// final OPV is rounded once. With `Dtype::F64` this is `smoke::optical_depths(…, method)`
 /// exactly.
-fn stored_optical_depths(
+pub(super) fn stored_optical_depths(
     scene: &brume::smoke::Scene,
     points: &[glam::DVec3],
     light: usize,
