@@ -409,6 +409,18 @@ fn sweep_bad_inputs_are_refused_with_clear_errors() {
         &["--knob", "mu", "--values", "1.5", "--d-ref", "4"],
     );
     assert!(e.contains("[0, 1]"), "{e}");
+    let e = sweep_fails(
+        &fog,
+        &out,
+        &["--knob", "step", "--values", "0.1", "--method", "thesis"],
+    );
+    assert!(e.contains("--method thesis"), "{e}");
+    let e = sweep_fails(
+        &smoke,
+        &out,
+        &["--knob", "cutoff", "--values", "1e-3", "--reference", "dda"],
+    );
+    assert!(e.contains("--reference dda"), "{e}");
     let e = sweep_fails(&fog, &out, &["--knob", "margin", "--values", "4"]);
     assert!(e.contains("not supported"), "{e}");
     let e = sweep_fails(&smoke, &out, &["--knob", "storage", "--values", "f8"]);

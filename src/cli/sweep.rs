@@ -267,8 +267,10 @@ fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
         ("patch-n", None | Some("thesis")) => "thesis",
         ("mu" | "d-ref", None | Some("thesis")) => "thesis",
         ("mu" | "d-ref", Some("exact-patch")) => "exact-patch",
-        (_, Some(m)) => bail!("--method {m} does not apply to fog knob {knob}"),
-        (_, None) => unreachable!("knob checked above"),
+        (_, m) => bail!(
+            "--method {} does not apply to fog knob {knob}",
+            m.unwrap_or("(none)")
+        ),
     };
     if knob == "mu" && a.d_ref.is_none() {
         bail!("knob mu needs a fixed --d-ref (eq. 8.19 culls level l beyond d_ref·μ^l)");
@@ -314,6 +316,7 @@ fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
 
     let mut points = Vec::new();
     let mut labels = Vec::new();
+    let pb = progress::bar(g, values.len() as u64, &format!("fog: {knob}"));
     for (s, &v) in a.values.iter().zip(&values) {
         let mut o = IntegratorOptions {
             d_ref: a.d_ref,
@@ -335,14 +338,14 @@ fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
                 Integrator::parse(method, &o)?
             }
         };
-        let pb = progress::spinner(g, &format!("fog: {knob} = {s}"));
+        pb.set_message(format!("fog: {knob} = {s}"));
         let built = integ
             .build(&scene)
             .with_context(|| format!("{knob} = {s}"))?;
         let (tau, secs) = timed(a.repeats, || {
             Ok(brume::fog::render::optical_depths(&rays, built.as_ref()))
         })?;
-        pb.finish_and_clear();
+        pb.inc(1);
         points.push(SweepPoint {
             value: v,
             seconds: secs,
@@ -350,6 +353,7 @@ fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
         });
         labels.push(s.trim().to_string());
     }
+    pb.finish_and_clear();
     let method_desc = match knob {
         "step" => "fixed-step march (FixedStep), slab as the scene states".to_string(),
         "patch-n" => "thesis (Algorithm 9, sampled patch table of n samples per cell axis, \
