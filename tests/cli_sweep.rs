@@ -248,7 +248,7 @@ fn sweep_error_column_is_identical_for_1_and_8_threads() {
     let d = tempfile::tempdir().unwrap();
     let fog = fog_scene(d.path());
     let smoke = smoke_scene(d.path());
-    let cases: [(&Path, &[&str]); 3] = [
+    let cases: [(&Path, &[&str]); 5] = [
         (
             &fog,
             &["--knob", "step", "--values", "0.5,0.1", "--repeats", "1"],
@@ -264,6 +264,23 @@ fn sweep_error_column_is_identical_for_1_and_8_threads() {
                 "opv-resolution",
                 "--values",
                 "4,8",
+                "--repeats",
+                "1",
+            ],
+        ),
+        (
+            &smoke,
+            &["--knob", "storage", "--values", "f16,f64", "--repeats", "1"],
+        ),
+        (
+            &smoke,
+            &[
+                "--knob",
+                "step",
+                "--values",
+                "0.2",
+                "--method",
+                "corrected",
                 "--repeats",
                 "1",
             ],
