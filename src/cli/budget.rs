@@ -46,14 +46,18 @@ struct Summary<'a> {
 }
 
 fn fog(a: &Args) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
-    use brume::fog::{optical_depth, camera_rays, Integrator, IntegratorOptions, PatchSource, Scene};
+    use brume::fog::{
+        camera_rays, optical_depth, Integrator, IntegratorOptions, PatchSource, Scene,
+    };
     let scene = Scene::load(&a.scene)?;
     let rays = camera_rays(&scene);
     let opts = IntegratorOptions::default();
     let thesis = Integrator::parse("thesis", &opts)?;
     let reference = optical_depth(&scene, &rays, &thesis)?;
     let Integrator::Thesis(lo, PatchSource::Build(n)) = thesis.clone() else {
-        anyhow::bail!("the thesis integrator's default options changed; expected an in-memory table")
+        anyhow::bail!(
+            "the thesis integrator's default options changed; expected an in-memory table"
+        )
     };
     let bs = brume::bspline::BSpline::new(scene.fog.order)?;
     let table = brume::patch::PatchTable::build(&bs, n)?;
@@ -63,7 +67,11 @@ fn fog(a: &Args) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
         ("f32 patch table", Some(Dtype::F32), None),
         ("f16 patch table", Some(Dtype::F16), None),
         ("f16 coefficients", None, Some(Dtype::F16)),
-        ("f16 patch table + f16 coefficients", Some(Dtype::F16), Some(Dtype::F16)),
+        (
+            "f16 patch table + f16 coefficients",
+            Some(Dtype::F16),
+            Some(Dtype::F16),
+        ),
     ] {
         let mut sc = scene.clone();
         if let Some(dt) = coef_dt {
@@ -81,8 +89,12 @@ fn fog(a: &Args) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
             }
             None => thesis.clone(),
         };
-        let values = optical_depth(&sc, &rays, &integ).with_context(|| format!("emulated run `{name}`"))?;
-        runs.push(EmulatedRun { name: name.into(), values });
+        let values =
+            optical_depth(&sc, &rays, &integ).with_context(|| format!("emulated run `{name}`"))?;
+        runs.push(EmulatedRun {
+            name: name.into(),
+            values,
+        });
     }
     Ok((vec![rays.len()], reference, runs))
 }
@@ -101,11 +113,24 @@ fn smoke(a: &Args) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
             }
         }
     }
-    let reference = super::sweep::stored_optical_depths(&scene, &points, a.light, Method::FlagAware, Dtype::F64)?;
+    let reference = super::sweep::stored_optical_depths(
+        &scene,
+        &points,
+        a.light,
+        Method::FlagAware,
+        Dtype::F64,
+    )?;
     let mut runs = Vec::new();
-    for (name, dt) in [("f32 EV and OPV", Dtype::F32), ("f16 EV and OPV", Dtype::F16)] {
-        let values = super::sweep::stored_optical_depths(&scene, &points, a.light, Method::FlagAware, dt)?;
-        runs.push(EmulatedRun { name: name.into(), values });
+    for (name, dt) in [
+        ("f32 EV and OPV", Dtype::F32),
+        ("f16 EV and OPV", Dtype::F16),
+    ] {
+        let values =
+            super::sweep::stored_optical_depths(&scene, &points, a.light, Method::FlagAware, dt)?;
+        runs.push(EmulatedRun {
+            name: name.into(),
+            values,
+        });
     }
     Ok((dims.to_vec(), reference, runs))
 }
@@ -121,24 +146,60 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
     let b = measure(&reference, &shape, &runs, a.safety);
     std::fs::create_dir_all(&a.out).with_context(|| a.out.display().to_string())?;
     write_npy(&a.out.join("budget.npy"), &shape, &b.map, Dtype::F64)?;
-    let map_max = b.map.iter().cloned().fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))));
+    let map_max = b
+        .map
+        .iter()
+        .cloned()
+        .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))));
     let (quantity, arithmetic) = if kind == "fog" {
-        ("optical depth of each camera ray (row-major pixels), thesis integrator", "f64 (f32/FMA/fast-exp emulation not yet threaded through the traversal)")
+        (
+            "optical depth of each camera ray (row-major pixels), thesis integrator",
+            "f64 (f32/FMA/fast-exp emulation not yet threaded through the traversal)",
+        )
     } else {
-        ("optical depth to the light at each OPV cell ([nx, ny, nz]), flag-aware as-stated OPV", "f64 (f32/FMA emulation not yet threaded through the sweep)")
+        (
+            "optical depth to the light at each OPV cell ([nx, ny, nz]), flag-aware as-stated OPV",
+            "f64 (f32/FMA emulation not yet threaded through the sweep)",
+        )
     };
     write_json(
         &a.out.join("budget.json"),
-        &Summary { schema_version: 1, scene: &a.scene, kind, quantity, shape: &shape, arithmetic, budget: &b, map_max },
+        &Summary {
+            schema_version: 1,
+            scene: &a.scene,
+            kind,
+            quantity,
+            shape: &shape,
+            arithmetic,
+            budget: &b,
+            map_max,
+        },
     )?;
     if !g.quiet {
-        println!("budget for {} ({kind}): {quantity}; safety ×{}", a.scene.display(), a.safety);
-        println!("{:<38} {:>12} {:>12} {:>12} {:>10}", "emulated run", "max |Δ|", "rms", "rel_l2", "max ulps");
+        println!(
+            "budget for {} ({kind}): {quantity}; safety ×{}",
+            a.scene.display(),
+            a.safety
+        );
+        println!(
+            "{:<38} {:>12} {:>12} {:>12} {:>10}",
+            "emulated run", "max |Δ|", "rms", "rel_l2", "max ulps"
+        );
         for (name, m) in &b.runs {
             let f = |v: Option<f64>| v.map_or("—".into(), |x| format!("{x:.3e}"));
-            println!("{name:<38} {:>12} {:>12} {:>12} {:>10}", f(m.max_abs), f(m.rms), f(m.rel_l2), m.max_ulps_f32);
+            println!(
+                "{name:<38} {:>12} {:>12} {:>12} {:>10}",
+                f(m.max_abs),
+                f(m.rms),
+                f(m.rel_l2),
+                m.max_ulps_f32
+            );
         }
-        println!("tolerance map: {} (max {:.3e}); use `brume diff GPU.npy REF.npy --budget` with it", a.out.join("budget.npy").display(), map_max.unwrap_or(0.0));
+        println!(
+            "tolerance map: {} (max {:.3e}); use `brume diff GPU.npy REF.npy --budget` with it",
+            a.out.join("budget.npy").display(),
+            map_max.unwrap_or(0.0)
+        );
     }
     Ok(0)
 }

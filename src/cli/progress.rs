@@ -18,3 +18,19 @@ pub fn spinner(g: Global, name: &str) -> ProgressBar {
     pb.enable_steady_tick(Duration::from_millis(120));
     pb
 }
+
+/// A bar over `len` steps.
+pub fn bar(g: Global, len: u64, name: &str) -> ProgressBar {
+    if g.quiet {
+        return ProgressBar::hidden();
+    }
+    let pb = ProgressBar::new(len).with_style(
+        ProgressStyle::with_template(
+            "{msg} [{bar:40}] {pos}/{len} [{elapsed_precise}<{eta_precise}]",
+        )
+        .expect("valid template")
+        .progress_chars("=> "),
+    );
+    pb.set_message(name.to_string());
+    pb
+}
