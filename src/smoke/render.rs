@@ -225,15 +225,20 @@ impl<'a> Prepared<'a> {
             None => self.box_clip(o, d, f64::INFINITY).map_or(0.0, |c| c.1),
         };
         let nb = (depth / dt).floor() as u64;
-        let k0 = self
-            .box_clip(o, d, f64::INFINITY)
-            .map_or(nb + 1, |(t0, _)| ((t0 / dt).ceil() as u64).min(nb + 1));
+        // samples outside the box add exactly 0 (ρ = 0 there): march only those inside
+        let (k0, k1) = match self.box_clip(o, d, f64::INFINITY) {
+            Some((t0, t1)) => (
+                ((t0 / dt).ceil() as u64).min(nb + 1),
+                ((t1 / dt).floor() as u64 + 1).min(nb),
+            ),
+            None => (nb + 1, nb),
+        };
         let mut px = [0.0; 3];
         for (li, light) in sc.lights.iter().enumerate() {
             let opv = &self.opv[li];
             let mut dens = 0.0;
             let mut rad = [0.0; 3];
-            for k in k0..=nb {
+            for k in k0..=k1 {
                 let pos = o + (k as f64 * dt) * d;
                 let rho = sample(&self.ev.density, pos, sc.sampler);
                 dens += rho;
@@ -268,7 +273,7 @@ impl<'a> Prepared<'a> {
             }
         }
         if let Some((_, mi, _)) = hit {
-            let dens: f64 = (k0..=nb)
+            let dens: f64 = (k0..=k1)
                 .map(|k| sample(&self.ev.density, o + (k as f64 * dt) * d, sc.sampler))
                 .sum();
             let amb = self.ev.meshes[mi].material.ambient;
