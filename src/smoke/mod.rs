@@ -8,8 +8,8 @@
 //! | --- | --- | --- | --- |
 //! | [`model`] | 12.2, eq. 12.1–12.7 | — | closed-form point, line and box integrals of Gaussians |
 //! | [`scene`] | — | the TOML contract | — |
-//! | [`inject`] | 12.3.2, Alg. 10 | [`inject::inject_alg10_as_stated`] | fixed sweep [`inject::inject`], dense [`inject::inject_dense`] |
-//! | [`propagate`] | 12.3.4, eq. 12.8–12.9, Alg. 11–12 | literal / flag-aware, ping-pong or sweep | corrected variant |
+//! | [`inject`](mod@inject) | 12.3.2, Alg. 10 | [`inject::inject_alg10_as_stated`] | fixed sweep [`inject::inject`], dense [`inject::inject_dense`] |
+//! | [`propagate`](mod@propagate) | 12.3.4, eq. 12.8–12.9, Alg. 11–12 | literal / flag-aware, ping-pong or sweep | corrected variant |
 //! | [`optical_depth`] | eq. 12.4 | — | DDA through the EV, closed-form erf for RBFs |
 //! | [`voxelise`] | 12.3.3 | three slice rasterisations, averaged | conservative triangle–box overlap |
 //! | [`mesh`] | 12.3.3, 12.3.5.2 | — | OBJ loading, well-formedness checks, Newell teapot |

@@ -287,7 +287,7 @@ pub fn check_resolution(path: &Path, key: &str, r: [i64; 3]) -> Result<[usize; 3
 impl Scene {
     /// Reads and validates a scene file. Relative paths inside it are resolved against the
     /// file's folder. Nothing large is allocated here (the optional extinction volume is read by
-    /// [`super::load_extinction`]).
+    /// [`super::medium_volume`]).
     pub fn load(path: &Path) -> Result<Scene> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         Self::parse(&text, path)
