@@ -257,7 +257,61 @@ fn config() -> Criterion {
         .measurement_time(Duration::from_secs(2))
 }
 
-/// `BRUME_FOG_BENCH=equal|8.1|8.2` runs one group only (setup included).
+/// Chapter 11: the as-stated and fixed sun forms against the exact reference (128×96 view).
+fn sun(c: &mut Criterion) {
+    use brume::fog::scene::SunDesc;
+    use brume::fog::sun::{SunForm, SunRenderer};
+    let mut s = scene(32, "linear", 0);
+    s.sun = Some((
+        glam::DVec3::new(0.3, 1.0, 0.2).normalize(),
+        glam::DVec3::ONE,
+    ));
+    let _ = SunDesc {
+        direction: [0.0; 3],
+        color: [1.0; 3],
+    };
+    let rs: Vec<Ray> = fog::camera_rays(&s).into_iter().step_by(64 * 8).collect();
+    let shade = |f: SunForm, nodes: usize| -> Vec<f64> {
+        let r = SunRenderer::new(&s, f, nodes).unwrap();
+        rs.iter()
+            .map(|ray| {
+                let (ray, surf) = s.surface_ray(ray.origin, ray.dir, ray.t_max);
+                r.shade(&ray, surf).0.x
+            })
+            .collect()
+    };
+    let exact = shade(SunForm::Exact, 16);
+    let exact8 = shade(SunForm::Exact, 8);
+    println!(
+        "REPORT sun: exact 8 vs 16 nodes per piece: {:.3e}",
+        rel_rms(&exact8, &exact)
+    );
+    for f in [SunForm::Fixed, SunForm::Stated] {
+        println!(
+            "REPORT sun: {f:?} vs exact (radiance R, {} rays): {:.3e}",
+            rs.len(),
+            rel_rms(&shade(f, 8), &exact)
+        );
+    }
+    for (name, f) in [
+        ("exact", SunForm::Exact),
+        ("fixed", SunForm::Fixed),
+        ("stated", SunForm::Stated),
+    ] {
+        let r = SunRenderer::new(&s, f, 8).unwrap();
+        c.bench_function(&format!("sun/{name}"), |b| {
+            b.iter(|| {
+                black_box(
+                    rs.iter()
+                        .map(|ray| r.shade(ray, glam::DVec3::ZERO).0.x)
+                        .sum::<f64>(),
+                )
+            })
+        });
+    }
+}
+
+/// `BRUME_FOG_BENCH=equal|8.1|8.2|sun` runs one group only (setup included).
 fn selected(c: &mut Criterion) {
     let only = std::env::var("BRUME_FOG_BENCH").unwrap_or_default();
     if only.is_empty() || only == "equal" {
@@ -268,6 +322,9 @@ fn selected(c: &mut Criterion) {
     }
     if only.is_empty() || only == "8.2" {
         table_8_2(c);
+    }
+    if only.is_empty() || only == "sun" {
+        sun(c);
     }
 }
 

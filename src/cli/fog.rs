@@ -41,6 +41,13 @@ pub enum Command {
         /// PNG preview path (default: OUT with the extension .png).
         #[arg(long)]
         png: Option<PathBuf>,
+        /// Light the fog by the scene's [sun] (chapter 11): stated | fixed | exact. The fog's
+        /// optical depth then comes from the exact integrator.
+        #[arg(long)]
+        sun: Option<String>,
+        /// --sun exact: Gauss–Legendre nodes per polynomial piece of the view ray.
+        #[arg(long, default_value_t = 8)]
+        sun_nodes: usize,
     },
     /// Algorithm 9 step by step for one pixel's ray: every visited cell per level with entry and
     /// exit parameters, each overlapping function's coefficient and patch integral, the cell's
@@ -164,13 +171,21 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
             integrator,
             out,
             png,
+            sun,
+            sun_nodes,
         } => {
             let s = load(&scene)?;
             let integ = integrator.build()?;
             let pb = super::progress::spinner(g, "rendering");
-            let img = match rays {
-                Some(r) => fog::render_given_rays(&s, &read_rays(&r)?, &integ)?,
-                None => fog::render_scene(&s, &integ)?,
+            let img = match (rays, sun) {
+                (Some(_), Some(_)) => anyhow::bail!("--sun renders the camera view: drop --rays"),
+                (None, Some(form)) => {
+                    let form = fog::sun::SunForm::parse(&form)?;
+                    let r = fog::sun::SunRenderer::new(&s, form, sun_nodes)?;
+                    fog::render::render_sun(&s, &r)
+                }
+                (Some(r), None) => fog::render_given_rays(&s, &read_rays(&r)?, &integ)?,
+                (None, None) => fog::render_scene(&s, &integ)?,
             };
             pb.finish_and_clear();
             let png = png.unwrap_or_else(|| out.with_extension("png"));

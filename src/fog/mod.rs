@@ -22,6 +22,7 @@ pub mod nonregular;
 pub mod render;
 pub mod scene;
 pub mod sparse;
+pub mod sun;
 pub mod thesis;
 
 pub use integrate::{Exact, ExactLayers, FixedStep, Ray, RayIntegrator};

@@ -60,6 +60,24 @@ pub fn render(scene: &Scene, integrator: &dyn RayIntegrator) -> Image {
     collect(w, h, rows.into_iter().flatten())
 }
 
+/// Renders the camera view lit by the scene's sun (chapter 11, [`super::sun`]); the surface
+/// radiance is shaded by the sun's visibility and transmittance, the fog by single scattering.
+pub fn render_sun(scene: &Scene, sun: &super::sun::SunRenderer) -> Image {
+    let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
+    let rows: Vec<Vec<(DVec3, f64, f64)>> = (0..h)
+        .into_par_iter()
+        .map(|y| {
+            (0..w)
+                .map(|x| {
+                    let (ray, surf) = scene.pixel(x as u32, y as u32);
+                    sun.shade(&ray, surf)
+                })
+                .collect()
+        })
+        .collect();
+    collect(w, h, rows.into_iter().flatten())
+}
+
 /// Renders given rays as a `K × 1` image: each ray ends at `min(t_max, first analytic surface)`,
 /// L(P) is that surface's colour or the background (a G-buffer applies to camera pixels only).
 pub fn render_rays(scene: &Scene, rays: &[Ray], integrator: &dyn RayIntegrator) -> Image {

@@ -1,0 +1,289 @@
+//! Chapter 11: single scattering of a directional sun by the fog, as stated (eq. 11.3–11.6) and
+//! an exact reference.
+//!
+//! Model (eq. 11.2, isotropic phase F = 1): `L(O) = T(O,P)·L(P) + β·J·∫_0^{|OP|} T(O,x(u))·
+//! ρ(x(u))·T_sun(x(u))·V(x(u)) du`, with J the sun's radiance, `T_sun(x) = e^{−∫_0^∞ ρ(x + s·l) ds}`
+//! the transmittance towards the sun (direction `l`), and V the geometric visibility of the sun
+//! (a shadow ray against the scene's analytic surfaces; G-buffer surfaces cannot cast shadows).
+//! The sun is a **direction**: the thesis places it at a finite position only to aim its
+//! shadow-map camera, and uses parallel rays. Surfaces: `L(P) = colour·V(P)·T_sun(P)` (the
+//! colour is taken as the surface's lit radiance; the fog's shadow on it is `T_sun(P)`).
+//!
+//! - [`SunForm::Exact`]: T(O, x) and T_sun exact ([`super::Exact`] on the fogmap's spline), the
+//!   outer integral by Gauss–Legendre (`nodes` per polynomial piece of the view ray). Error: the
+//!   integrand is smooth on each piece except where the sun ray from x(u) crosses a knot line
+//!   (T_sun is C^{m−1} there), so the quadrature converges algebraically; the test checks it
+//!   against an independent fine midpoint rule to 1e-4.
+//! - [`SunForm::Stated`] and [`SunForm::Fixed`]: one traversal of the merged cells (the spline's
+//!   polynomial cells along the view ray; all levels' cell boundaries are among them), each cell
+//!   contributing `β·J·T_before·(1 − e^{−Δτ})·T_sun·V` at the cell's midpoint, with
+//!   `T_sun = exp(−κ·η·I_Y)`, κ the cell's mean ρ^XZ along the view segment (eq. 11.5) and
+//!   - Stated: `I_Y = (γ^{|fog_y − x_y|} − γ^{|fog_y − S_y|})/ln γ` with `S_y = +∞` for the sun
+//!     above the fog (0 below), as printed — negative for γ < 1 (the sign error of 11.3), and
+//!     `η = |Sx|/horizontal distance = 1/√(l_x² + l_z²)` (eq. 11.6, infinite for a vertical sun);
+//!     γ = 1 gives an infinite I_Y (T_sun = 0);
+//!   - Fixed: `I_Y = ∫_0^∞ ρ^Y(x + s·l) ds` (the path integral, exact, which already carries the
+//!     inclination, so η = 1).
+//!
+//! Medium shadows on surfaces "by projection of the fogmap" (11.4): for the as-stated forms,
+//! `T_sun(P) = exp(−ρ^XZ(Q)·I_Y(P))` with Q the point where the sun ray from P crosses fog_y (P
+//! itself if it does not), i.e. the fogmap projected along l onto the surface.
+
+use super::integrate::{layer_optical_depth_range, vertical_integral, Exact, Ray, RayIntegrator};
+use super::scene::Scene;
+use crate::error::{Error, Result};
+use glam::DVec3;
+
+/// How the sun's transmittance and the in-scattering are computed.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SunForm {
+    Stated,
+    Fixed,
+    Exact,
+}
+
+impl SunForm {
+    /// Parses `stated`, `fixed` or `exact`.
+    pub fn parse(s: &str) -> Result<SunForm> {
+        match s {
+            "stated" => Ok(SunForm::Stated),
+            "fixed" => Ok(SunForm::Fixed),
+            "exact" => Ok(SunForm::Exact),
+            _ => Err(Error::param("sun", "stated, fixed or exact", s)),
+        }
+    }
+}
+
+/// Sun single-scattering renderer for one scene.
+pub struct SunRenderer<'a> {
+    pub scene: &'a Scene,
+    pub form: SunForm,
+    /// Gauss–Legendre nodes per polynomial piece (exact form).
+    pub nodes: usize,
+    dir: DVec3,
+    radiance: DVec3,
+    gl: Vec<(f64, f64)>,
+}
+
+fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
+    (0..n)
+        .map(|i| {
+            let mut x = libm::cos(std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5));
+            let mut dp = 1.0;
+            for _ in 0..100 {
+                let (mut p0, mut p1) = (1.0, x);
+                for k in 2..=n {
+                    let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
+                    p0 = p1;
+                    p1 = p2;
+                }
+                dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
+                let dx = p1 / dp;
+                x -= dx;
+                if dx.abs() < 1e-16 {
+                    break;
+                }
+            }
+            ((1.0 - x) / 2.0, 1.0 / ((1.0 - x * x) * dp * dp))
+        })
+        .collect()
+}
+
+impl<'a> SunRenderer<'a> {
+    /// Needs a `[sun]` table in the scene.
+    pub fn new(scene: &'a Scene, form: SunForm, nodes: usize) -> Result<SunRenderer<'a>> {
+        let (dir, radiance) = scene.sun.ok_or_else(|| {
+            Error::Unsupported(format!(
+                "{}: sun lighting needs a [sun] table",
+                scene.path.display()
+            ))
+        })?;
+        if !(1..=64).contains(&nodes) {
+            return Err(Error::param(
+                "nodes",
+                "1..=64 quadrature nodes per piece",
+                nodes,
+            ));
+        }
+        Ok(SunRenderer {
+            scene,
+            form,
+            nodes,
+            dir,
+            radiance,
+            gl: gauss_legendre(nodes),
+        })
+    }
+
+    /// Geometric visibility of the sun from `x`.
+    pub fn visible(&self, x: DVec3) -> bool {
+        self.scene
+            .hit(
+                x + self.dir * 1e-9 * (1.0 + x.length()),
+                self.dir,
+                f64::INFINITY,
+            )
+            .is_none()
+    }
+
+    /// Exact `T_sun(x)`.
+    pub fn sun_transmittance_exact(&self, x: DVec3) -> f64 {
+        let r = Ray {
+            origin: x,
+            dir: self.dir,
+            t_max: f64::INFINITY,
+        };
+        libm::exp(
+            -Exact {
+                model: &self.scene.fog,
+            }
+            .optical_depth(&r),
+        )
+    }
+
+    /// `I_Y` and η of the as-stated forms at `x` (see the module documentation).
+    fn stated_vertical(&self, x: DVec3) -> (f64, f64) {
+        let v = &self.scene.fog.vertical;
+        match self.form {
+            SunForm::Stated => {
+                let above = self.dir.y > 0.0;
+                let g_far = if v.gamma < 1.0 || !above { 0.0 } else { 1.0 };
+                let iy = if v.gamma >= 1.0 {
+                    f64::INFINITY
+                } else {
+                    (v.eval(x.y) - g_far) / libm::log(v.gamma)
+                };
+                let horiz = (self.dir.x * self.dir.x + self.dir.z * self.dir.z).sqrt();
+                (iy, 1.0 / horiz)
+            }
+            _ => {
+                let r = Ray {
+                    origin: x,
+                    dir: self.dir,
+                    t_max: f64::INFINITY,
+                };
+                let iy = if v.lambda == 0.0 {
+                    f64::INFINITY
+                } else {
+                    vertical_integral_inf(v, &r)
+                };
+                (iy, 1.0)
+            }
+        }
+    }
+
+    /// Radiance, optical depth and transmittance along a ray ending at a surface of radiance
+    /// (before sun shading) `surface`.
+    pub fn shade(&self, ray: &Ray, surface: DVec3) -> (DVec3, f64, f64) {
+        let s = self.scene;
+        let fog = &s.fog;
+        let mut tau = 0.0;
+        let mut inscatter = 0.0;
+        let mut pieces: Vec<(f64, f64, f64)> = Vec::new();
+        layer_optical_depth_range(
+            &fog.spline,
+            &fog.vertical,
+            fog.origin,
+            ray,
+            0.0,
+            ray.t_max,
+            |_, a, b, v| pieces.push((a, b, v)),
+        );
+        for &(a, b, dtau) in &pieces {
+            if !b.is_finite() {
+                tau += dtau;
+                continue;
+            }
+            match self.form {
+                SunForm::Exact => {
+                    for &(x, w) in &self.gl {
+                        let u = a + x * (b - a);
+                        let p = ray.at(u);
+                        let rho = fog.density(p);
+                        if rho == 0.0 || !self.visible(p) {
+                            continue;
+                        }
+                        let part = layer_optical_depth_range(
+                            &fog.spline,
+                            &fog.vertical,
+                            fog.origin,
+                            ray,
+                            a,
+                            u,
+                            |_, _, _, _| {},
+                        );
+                        inscatter += w
+                            * (b - a)
+                            * libm::exp(-(tau + part))
+                            * rho
+                            * self.sun_transmittance_exact(p);
+                    }
+                }
+                _ => {
+                    let mid = ray.at(0.5 * (a + b));
+                    if self.visible(mid) {
+                        // κ: the cell's mean ρ^XZ along the view segment (eq. 11.5)
+                        let flat = super::model::Vertical {
+                            gamma: 1.0,
+                            lambda: 0.0,
+                            fog_y: fog.vertical.fog_y,
+                        };
+                        let xz = layer_optical_depth_range(
+                            &fog.spline,
+                            &flat,
+                            fog.origin,
+                            ray,
+                            a,
+                            b,
+                            |_, _, _, _| {},
+                        );
+                        let kappa = xz / (b - a);
+                        let (iy, eta) = self.stated_vertical(mid);
+                        let t_sun = libm::exp(-kappa * eta * iy);
+                        inscatter += libm::exp(-tau) * (-libm::expm1(-dtau)) * t_sun;
+                    }
+                }
+            }
+            tau += dtau;
+        }
+        let t = libm::exp(-tau);
+        let surf = if ray.t_max.is_finite() && surface != DVec3::ZERO {
+            let p = ray.at(ray.t_max);
+            let vis = if self.visible(p) { 1.0 } else { 0.0 };
+            let ts = match self.form {
+                SunForm::Exact => self.sun_transmittance_exact(p),
+                _ => {
+                    let v = &fog.vertical;
+                    let q = if self.dir.y != 0.0 && (v.fog_y - p.y) / self.dir.y > 0.0 {
+                        p + self.dir * ((v.fog_y - p.y) / self.dir.y)
+                    } else {
+                        p
+                    };
+                    let (iy, eta) = self.stated_vertical(p);
+                    libm::exp(-fog.density_xz(q.x, q.z) * eta * iy)
+                }
+            };
+            surface * vis * ts
+        } else {
+            surface
+        };
+        (t * surf + s.beta * inscatter * self.radiance, tau, t)
+    }
+}
+
+/// `∫_0^∞ ρ^Y` along a ray (λ > 0): the part before `fog_y` (if the ray crosses it) plus the
+/// closed-form tail `e^{−λ|y_r|}/(λ|dy|)`.
+fn vertical_integral_inf(v: &super::model::Vertical, r: &Ray) -> f64 {
+    let yr = r.origin.y - v.fog_y;
+    let dy = r.dir.y;
+    if dy == 0.0 {
+        return f64::INFINITY;
+    }
+    let ts = -yr / dy;
+    let (head, start) = if ts > 0.0 {
+        (vertical_integral(v, r, 0.0, ts), 0.0)
+    } else {
+        (0.0, yr.abs())
+    };
+    head + libm::exp(-v.lambda * start) / (v.lambda * dy.abs())
+}
