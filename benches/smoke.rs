@@ -66,7 +66,9 @@ fn scene_text(n: usize, lights: usize, rbfs: usize, img: [u32; 2]) -> String {
 /// per stage (inject, propagate all lights, render 128×96 stated).
 fn table12_1(c: &mut Criterion) {
     let mut g = c.benchmark_group("table12_1");
-    g.sample_size(10).measurement_time(Duration::from_secs(2));
+    g.sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(2));
     for n in [24, 32, 40, 64, 80] {
         for lights in [1, 2, 4] {
             let sc =
@@ -95,7 +97,9 @@ fn table12_1(c: &mut Criterion) {
 /// Table 12.2: number of RBFs injected into a 32³ EV (the footprint sweep), 1 light.
 fn table12_2(c: &mut Criterion) {
     let mut g = c.benchmark_group("table12_2");
-    g.sample_size(10).measurement_time(Duration::from_secs(2));
+    g.sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(2));
     for n in [1, 10, 50, 100, 500, 1000, 5000, 10000] {
         let sc = Scene::parse(&scene_text(32, 1, n, [16, 16]), Path::new("b.toml")).unwrap();
         g.bench_function(BenchmarkId::new("inject32", n), |b| {
@@ -119,7 +123,9 @@ fn table12_2(c: &mut Criterion) {
 /// (128×96 stated).
 fn table12_3(c: &mut Criterion) {
     let mut g = c.benchmark_group("table12_3");
-    g.sample_size(10).measurement_time(Duration::from_secs(2));
+    g.sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(2));
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/smoke");
     let base = std::fs::read_to_string(root.join("teapot_box.toml")).unwrap();
     let meshes = {
@@ -225,6 +231,19 @@ fn ratio128() {
             .collect::<Vec<_>>();
         sweep_runs.push(t0.elapsed().as_secs_f64());
     }
+    let t0 = Instant::now();
+    for (i, &l) in lights.iter().enumerate() {
+        let v = brume::smoke::propagate::propagate_manhattan(&k, l, Method::FlagAware).unwrap();
+        assert_eq!(v.data, sweep[i].data);
+    }
+    let manh = t0.elapsed().as_secs_f64();
+    let mut par_runs = Vec::new();
+    for _ in 0..3 {
+        let t0 = Instant::now();
+        let v = brume::smoke::propagate_all(&k, &lights, Method::FlagAware).unwrap();
+        par_runs.push(t0.elapsed().as_secs_f64());
+        assert_eq!(v[7].data, sweep[7].data);
+    }
     let corrected: Vec<Grid3<f64>> = lights
         .iter()
         .map(|&l| propagate(&k, l, Method::Corrected).unwrap())
@@ -272,8 +291,11 @@ fn ratio128() {
         "ratio128: 128^3, 8 lights at cell centres, {} threads",
         rayon::current_num_threads()
     );
-    println!("  sweep (flag-aware), 8 lights: median {s:.3} s of {sweep_runs:?}");
-    println!("  ping-pong (flag-aware, {passes} passes in all), 8 lights: {pingpong:.3} s  -> ratio {:.1}x", pingpong / s);
+    let sp = median(par_runs.clone());
+    println!("  sweep shell by shell in Manhattan order (1 thread), 8 lights: {manh:.3} s");
+    println!("  sweep (flag-aware), 8 lights one after the other (1 thread): median {s:.3} s of {sweep_runs:?}");
+    println!("  sweep (flag-aware), 8 lights in parallel (propagate_all): median {sp:.3} s of {par_runs:?}");
+    println!("  ping-pong (flag-aware, {passes} passes in all), 8 lights: {pingpong:.3} s  -> ratio {:.1}x (vs parallel sweep {:.1}x)", pingpong / s, pingpong / sp);
     println!(
         "  exact DDA over all cells, 8 lights: {dda_t:.3} s  -> ratio {:.1}x",
         dda_t / s
@@ -304,8 +326,53 @@ fn mem256() {
     );
 }
 
+/// The as-stated and corrected propagation against the exact DDA through the same EV, by
+/// direction from the light (cells exactly on an axis, a face diagonal or the body diagonal
+/// through the light's cell) and grid size; the light at the centre of the grid's central cell.
+fn errtable() {
+    println!("errtable: max (mean) relative error vs exact DDA, medium = 20 RBFs + 0.2 fog");
+    println!("| n | method | on-axis | face diagonal | body diagonal |");
+    for n in [16, 32, 64, 128] {
+        let k = big_medium(n);
+        let c = n / 2;
+        let l = k.cell_center(c, c, c);
+        for (name, m) in [
+            ("as stated", Method::FlagAware),
+            ("corrected", Method::Corrected),
+        ] {
+            let t = propagate(&k, l, m).unwrap();
+            let mut row = format!("| {n}³ | {name} |");
+            for dir in 0..3 {
+                let (mut mx, mut sum, mut cnt) = (0.0f64, 0.0, 0);
+                for s in 1..(n - c) {
+                    let cells: Vec<[usize; 3]> = match dir {
+                        0 => vec![[c + s, c, c], [c - s, c, c], [c, c + s, c], [c, c, c - s]],
+                        1 => vec![[c + s, c + s, c], [c - s, c, c - s], [c, c + s, c + s]],
+                        _ => vec![
+                            [c + s, c + s, c + s],
+                            [c - s, c - s, c - s],
+                            [c + s, c - s, c + s],
+                        ],
+                    };
+                    for x in cells {
+                        let e = dda(&k, k.cell_center(x[0], x[1], x[2]), l);
+                        let v = t.data[t.index(x[0], x[1], x[2])];
+                        let r = (v - e).abs() / e;
+                        mx = mx.max(r);
+                        sum += r;
+                        cnt += 1;
+                    }
+                }
+                row += &format!(" {mx:.4} ({:.4}) |", sum / cnt as f64);
+            }
+            println!("{row}");
+        }
+    }
+}
+
 fn main() {
     match std::env::var("BRUME_SMOKE_BIG").as_deref() {
+        Ok("errtable") => errtable(),
         Ok("ratio128") => ratio128(),
         Ok("mem256") => mem256(),
         _ => {

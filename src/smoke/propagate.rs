@@ -18,8 +18,11 @@
 //!   depths and multiplies by the cell length, the evident intent (notes/errata.md). In a
 //!   homogeneous medium this gives (Manhattan distance + 1)·K·h;
 //! - **corrected** (beyond the thesis, same cost): flag-aware gathering, the step length taken
-//!   as |x − S| − Σ Wᵢ|nᵢ − S|/Σ Wᵢ and the light's cell starting at K(L)·|c_L − S|; exact
-//!   (to rounding) in a homogeneous medium.
+//!   as |x − S| − Σ Wᵢ|nᵢ − S|/Σ Wᵢ, the extinction over the step the trapezoid mean
+//!   ½(K(X) + Σ Wᵢ K(Nᵢ)/Σ Wᵢ), and the light's cell starting at K(L)·|c_L − S|: exact (to
+//!   rounding) in a homogeneous medium, and equal to the exact DDA along the axes through a
+//!   light at its cell's centre in any piecewise-constant medium (each axis step crosses half of
+//!   each cell).
 //!
 //! Cell length h: for cubic cells the common length; for non-cubic cells the mean of the axis
 //! lengths weighted by the gather weights (Σ Wᵢ h_{axis(i)}/Σ Wᵢ; the light's cell takes the
@@ -86,6 +89,8 @@ struct Ctx<'a> {
     h: DVec3,
     cubic: bool,
     method: Method,
+    /// Cell-centre coordinates per axis, computed as `Grid3::cell_center` does (same bits).
+    cen: [Vec<f64>; 3],
 }
 
 const DIRS: [(usize, i64); 6] = [(0, 1), (0, -1), (1, 1), (1, -1), (2, 1), (2, -1)];
@@ -93,19 +98,30 @@ const DIRS: [(usize, i64); 6] = [(0, 1), (0, -1), (1, 1), (1, -1), (2, 1), (2, -
 impl Ctx<'_> {
     fn new(k: &Grid3<f64>, s: DVec3, method: Method) -> Ctx<'_> {
         let h = k.cell_size();
+        let cen = [0, 1, 2].map(|a| {
+            (0..k.dims[a])
+                .map(|i| k.min[a] + (i as f64 + 0.5) * h[a])
+                .collect()
+        });
         Ctx {
             k,
             s,
             h,
             cubic: h.x == h.y && h.y == h.z,
             method,
+            cen,
         }
+    }
+
+    #[inline]
+    fn centre(&self, c: [usize; 3]) -> DVec3 {
+        DVec3::new(self.cen[0][c[0]], self.cen[1][c[1]], self.cen[2][c[2]])
     }
 
     fn start(&self, c: [usize; 3]) -> f64 {
         let kk = self.k.data[self.k.index(c[0], c[1], c[2])];
         match self.method {
-            Method::Corrected => kk * (self.k.cell_center(c[0], c[1], c[2]) - self.s).length(),
+            Method::Corrected => kk * (self.centre(c) - self.s).length(),
             _ => {
                 let h = if self.cubic {
                     self.h.x
@@ -126,9 +142,9 @@ impl Ctx<'_> {
         visited: impl Fn([usize; 3]) -> bool,
         tau: impl Fn([usize; 3]) -> f64,
     ) -> f64 {
-        let x = self.k.cell_center(c[0], c[1], c[2]);
+        let x = self.centre(c);
         let sx = x - self.s;
-        let (mut wsum, mut tsum, mut hsum, mut dsum) = (0.0, 0.0, 0.0, 0.0);
+        let (mut wsum, mut tsum, mut hsum, mut dsum, mut ksum) = (0.0, 0.0, 0.0, 0.0, 0.0);
         for &(a, sign) in &DIRS {
             // incoming direction dᵢ = sign·e_a; neighbour at X − dᵢ
             let w = (sign as f64 * sx[a]).max(0.0);
@@ -151,8 +167,9 @@ impl Ctx<'_> {
             }
             match self.method {
                 Method::Corrected => {
-                    let nx = self.k.cell_center(n[0], n[1], n[2]);
+                    let nx = self.centre(n);
                     dsum += w * (nx - self.s).length();
+                    ksum += w * self.k.data[self.k.index(n[0], n[1], n[2])];
                 }
                 _ => {
                     if !self.cubic {
@@ -161,9 +178,14 @@ impl Ctx<'_> {
                 }
             }
         }
-        let kk = self.k.data[self.k.index(c[0], c[1], c[2])];
+        let mut kk = self.k.data[self.k.index(c[0], c[1], c[2])];
         let step = match self.method {
-            Method::Corrected => sx.length() - dsum / wsum,
+            Method::Corrected => {
+                // trapezoid: the step runs from the neighbours' centres (mean extinction
+                // ksum/wsum) to this cell's centre
+                kk = 0.5 * (kk + ksum / wsum);
+                sx.length() - dsum / wsum
+            }
             _ => {
                 if self.cubic {
                     self.h.x
@@ -178,7 +200,7 @@ impl Ctx<'_> {
     /// Whether cell `c` has a positive-weight neighbour inside the grid for which `visited`.
     #[inline]
     fn reached(&self, c: [usize; 3], visited: impl Fn([usize; 3]) -> bool) -> bool {
-        let x = self.k.cell_center(c[0], c[1], c[2]);
+        let x = self.centre(c);
         let sx = x - self.s;
         for &(a, sign) in &DIRS {
             let w = (sign as f64 * sx[a]).max(0.0);
@@ -203,14 +225,62 @@ fn manhattan(a: [usize; 3], b: [usize; 3]) -> usize {
 }
 
 /// τ(X, S) for every cell of `k` (the extinction at the OPV's resolution, see
-/// [`extinction_at`]) by a single sweep in order of Manhattan distance from the light's cell:
-/// O(cells), sequential within a light (so trivially thread-independent).
+/// [`extinction_at`]) by a single sweep: O(cells), sequential within a light (so trivially
+/// thread-independent).
 ///
-/// Equal bit for bit to [`propagate_pingpong`] with the same method. Error against the exact
-/// τ: the corrected method is exact to ~(Manhattan distance)·4ε relative in a homogeneous
-/// medium; the as-stated methods overestimate by up to √3 far from the light along body
-/// diagonals (tabulated in notes/benchmarks.md by `smoke_propagation` tests).
+/// Order: the eight octants around the light's cell (+ before − on each axis, the light's
+/// planes in the + octants), each scanned outwards from the light, z fastest (contiguous in
+/// memory). Each cell's gather reads only neighbours of smaller Manhattan distance (the
+/// wavefront's "visited at an earlier step"), which lie towards the light on their axis and so
+/// are already final: the order is equivalent to the Manhattan-distance order
+/// ([`propagate_manhattan`]) and the values equal [`propagate_pingpong`]'s bit for bit (tests).
+///
+/// Error against the exact τ: the corrected method is exact to ~(Manhattan distance)·4ε
+/// relative in a homogeneous medium and equals the DDA on the axes through a light at a cell
+/// centre; the as-stated methods overestimate by up to √3 far from the light along body
+/// diagonals, and by 2× next to it (tabulated in notes/benchmarks.md).
 pub fn propagate(k: &Grid3<f64>, light: DVec3, method: Method) -> Result<Grid3<f64>> {
+    let l = light_cell(k, light)?;
+    let ctx = Ctx::new(k, light, method);
+    let dims = k.dims;
+    let mut tau = Grid3::filled(k.dims, k.min, k.max, 0.0);
+    let li = k.index(l[0], l[1], l[2]);
+    tau.data[li] = ctx.start(l);
+    // per axis: the + range (light plane included) then the − range, both outwards
+    let ranges =
+        |a: usize| -> [Vec<usize>; 2] { [(l[a]..dims[a]).collect(), (0..l[a]).rev().collect()] };
+    let (rx, ry, rz) = (ranges(0), ranges(1), ranges(2));
+    for xs in &rx {
+        for ys in &ry {
+            for zs in &rz {
+                for &i in xs {
+                    for &j in ys {
+                        for &kk in zs {
+                            let c = [i, j, kk];
+                            let d = manhattan(c, l);
+                            if d == 0 {
+                                continue;
+                            }
+                            let data = &tau.data;
+                            let v = ctx.gather(
+                                c,
+                                |n| manhattan(n, l) < d,
+                                |n| data[k.index(n[0], n[1], n[2])],
+                            );
+                            tau.data[k.index(i, j, kk)] = v;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(tau)
+}
+
+/// The single sweep literally in order of Manhattan distance from the light's cell, shell by
+/// shell. Same values, bit for bit, as [`propagate`] and [`propagate_pingpong`] (its shells
+/// jump through memory, so [`propagate`] is the faster equivalent).
+pub fn propagate_manhattan(k: &Grid3<f64>, light: DVec3, method: Method) -> Result<Grid3<f64>> {
     let l = light_cell(k, light)?;
     let ctx = Ctx::new(k, light, method);
     let [nx, ny, nz] = k.dims;

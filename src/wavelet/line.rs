@@ -18,6 +18,25 @@ fn axpy<T: Scalar>(y: &mut [T], a: T, x: &[T]) {
     }
 }
 
+/// Dot product with eight interleaved partial sums (a fixed order: deterministic).
+#[inline]
+fn dot<T: Scalar>(a: &[T], b: &[T]) -> T {
+    let mut acc = [T::zero(); 8];
+    let ca = a.chunks_exact(8);
+    let cb = b.chunks_exact(8);
+    let (ra, rb) = (ca.remainder(), cb.remainder());
+    for (x, y) in ca.zip(cb) {
+        for i in 0..8 {
+            acc[i] += x[i] * y[i];
+        }
+    }
+    let mut tail = T::zero();
+    for (x, y) in ra.iter().zip(rb) {
+        tail += *x * *y;
+    }
+    ((acc[0] + acc[1]) + (acc[2] + acc[3])) + ((acc[4] + acc[5]) + (acc[6] + acc[7])) + tail
+}
+
 fn to_t<T: Scalar>(v: &[f64], scale: f64) -> Vec<T> {
     v.iter().map(|&x| T::from_f64(x * scale)).collect()
 }
@@ -34,11 +53,11 @@ pub fn analyze_periodic_fir<T: Scalar>(
     d: &mut [T],
 ) {
     let h = n / 2;
-    let fold = |taps: &[f64], start: i64| -> Vec<T> {
-        // compensated (Neumaier) accumulation: the folded taps are exact to one rounding
-        let mut out = vec![(0.0f64, 0.0f64); n];
+    // (offset mod n, tap) pairs, taps longer than n folded with compensated sums
+    let fold = |taps: &[f64], start: i64| -> Vec<(usize, T)> {
+        let mut out = vec![(0.0f64, 0.0f64, false); n];
         for (i, &t) in taps.iter().enumerate() {
-            let (s, c) = &mut out[(start + i as i64).rem_euclid(n as i64) as usize];
+            let (s, c, used) = &mut out[(start + i as i64).rem_euclid(n as i64) as usize];
             let u = *s + t;
             *c += if s.abs() >= t.abs() {
                 (*s - u) + t
@@ -46,24 +65,41 @@ pub fn analyze_periodic_fir<T: Scalar>(
                 (t - u) + *s
             };
             *s = u;
+            *used = true;
         }
-        out.into_iter().map(|(s, c)| T::from_f64(s + c)).collect()
+        out.into_iter()
+            .enumerate()
+            .filter(|(_, v)| v.2)
+            .map(|(o, (s, c, _))| (o, T::from_f64(s + c)))
+            .collect()
     };
     let fa = fold(&f.a, f.a_start);
     let fb = fold(&f.b, f.b_start);
+    if w == 1 {
+        for k in 0..h {
+            let (mut ca, mut da) = (T::zero(), T::zero());
+            for &(o, t) in &fa {
+                ca += t * x[(2 * k + o) % n];
+            }
+            for &(o, t) in &fb {
+                da += t * x[(2 * k + o) % n];
+            }
+            c[k] = ca;
+            d[k] = da;
+        }
+        return;
+    }
     c[..h * w].fill(T::zero());
     d[..h * w].fill(T::zero());
     for k in 0..h {
         let (ck, dk) = (&mut c[k * w..(k + 1) * w], &mut d[k * w..(k + 1) * w]);
-        for t in 0..n {
-            let l = (2 * k + t) % n;
-            let xl = &x[l * w..(l + 1) * w];
-            if fa[t].to_f64() != 0.0 {
-                axpy(ck, fa[t], xl);
-            }
-            if fb[t].to_f64() != 0.0 {
-                axpy(dk, fb[t], xl);
-            }
+        for &(o, t) in &fa {
+            let l = (2 * k + o) % n;
+            axpy(ck, t, &x[l * w..(l + 1) * w]);
+        }
+        for &(o, t) in &fb {
+            let l = (2 * k + o) % n;
+            axpy(dk, t, &x[l * w..(l + 1) * w]);
         }
     }
 }
@@ -390,10 +426,18 @@ pub fn analyze_zero<T: Scalar>(
         out[..span.len * w].fill(T::zero());
         for i in 0..span.len {
             let k = span.lo + i as i64;
-            let o = &mut out[i * w..(i + 1) * w];
             // l = 2k + start + t must lie in xs
             let t0 = (xs.lo - 2 * k - start).max(0);
             let t1 = (xs.hi() - 2 * k - start).min(tt.len() as i64);
+            if w == 1 {
+                if t1 > t0 {
+                    let l0 = (2 * k + start + t0 - xs.lo) as usize;
+                    let n = (t1 - t0) as usize;
+                    out[i] = dot(&tt[t0 as usize..t1 as usize], &x[l0..l0 + n]);
+                }
+                continue;
+            }
+            let o = &mut out[i * w..(i + 1) * w];
             for t in t0..t1 {
                 let li = (2 * k + start + t - xs.lo) as usize;
                 axpy(o, tt[t as usize], &x[li * w..(li + 1) * w]);
@@ -445,6 +489,17 @@ pub fn synthesize_zero<T: Scalar>(
         let tt: Vec<T> = to_t(taps, 1.0);
         for i in 0..xs.len {
             let k = xs.lo + i as i64;
+            if w == 1 {
+                let v = x[i];
+                let base = 2 * k - os.lo;
+                if base >= 0 && base as usize + tt.len() <= os.len {
+                    let b = base as usize;
+                    for (o, &tv) in out[b..b + tt.len()].iter_mut().zip(&tt) {
+                        *o += tv * v;
+                    }
+                    continue;
+                }
+            }
             let xk = &x[i * w..(i + 1) * w];
             for (t, &tv) in tt.iter().enumerate() {
                 let l = 2 * k + t as i64 - os.lo;
