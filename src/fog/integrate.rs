@@ -221,9 +221,14 @@ pub(crate) fn infinite_piece(
 /// threshold culling applies.
 ///
 /// Error bound (tested in tests/fog_exact.rs against an independent quadrature): with
-/// `R = ∫|ρ| ds`, `D` the distance from the fog's origin to the ray origin and `n_c` the number of
-/// cells crossed, `|τ − τ*| ≤ ε·(c₁·n_c·R/n_c + c₂·(D/h)·R)`, in practice
-/// `|τ − τ*| ≤ 1e-12·R` for rays starting near the fog and `≤ 64·ε·(D/h + n_c)·R` far away.
+/// `R = ∫|ρ| ds` along the segment, `D` the distance from the fog's origin to the ray's origin,
+/// `h` the cell size and `n_c` the number of cells crossed,
+/// - `|τ − τ*| ≤ 1e-12·R` for rays starting within a few fog widths of the fog (measured: a few
+///   ε·R on the test rays);
+/// - `|τ − τ*| ≤ 64·ε·(D/h + n_c)·R` in general: the ray is moved into fog-local coordinates
+///   once (an absolute position error of ε·D), each cell crossing is recomputed from the cell
+///   index (no accumulated drift), and each piece's polynomial×exponential integral carries a
+///   few tens of ε relative to its own ∫|ρ| (see [`super::expint`]).
 pub struct Exact<'a> {
     pub model: &'a FogModel,
 }
