@@ -56,6 +56,8 @@ impl Default for JuliaParams {
 
 /// Largest fogmap side accepted.
 pub const MAX_SIDE: usize = 1 << 15;
+/// Largest number of pixels accepted (2 GiB of f64).
+pub const MAX_PIXELS: usize = 1 << 28;
 
 impl JuliaParams {
     /// Checks every parameter, naming the offending one.
@@ -84,6 +86,13 @@ impl JuliaParams {
             if s == 0 || s > MAX_SIDE {
                 return Err(Error::param(name, format!("1 ≤ side ≤ {MAX_SIDE}"), s));
             }
+        }
+        if self.size[0] * self.size[1] > MAX_PIXELS {
+            return Err(Error::param(
+                "size",
+                format!("at most {MAX_PIXELS} pixels in all"),
+                format!("{}×{}", self.size[0], self.size[1]),
+            ));
         }
         if self.iterations == 0 || self.iterations > 1_000_000 {
             return Err(Error::param(

@@ -224,22 +224,6 @@ impl<T: Scalar> Layer<T> {
         }
     }
 
-    #[allow(dead_code)]
-    fn to_coeffs(&self) -> Coeffs<T> {
-        let spans = if self.shape.len() == 1 {
-            [Span::new(0, 1), Span::new(self.offset[0], self.shape[0])]
-        } else {
-            [
-                Span::new(self.offset[0], self.shape[0]),
-                Span::new(self.offset[1], self.shape[1]),
-            ]
-        };
-        Coeffs {
-            spans,
-            data: self.data.clone(),
-        }
-    }
-
     /// The file stem of the layer in a pyramid directory: `approx`, `detail_{j}` (1D) or
     /// `detail_{j}_{kind}` (2D).
     pub fn file_stem(&self) -> String {
@@ -700,7 +684,11 @@ impl<T: Scalar> Pyramid<T> {
     /// `Σ_layers Σ_{i,k} coefficient · f(2^{j−L}u1 − k − o1) · g(2^{j−L}u0 − i − o0)`, periodised
     /// in periodic mode. Equals the map's spline `S(u)` up to the round-trip error (plus
     /// `r·max|C|·max N` in zero mode). Accurate to ≈ 8·m·ε·Σ|coefficient·basis| per layer.
+    /// Returns NaN if `u` does not have one finite coordinate per axis.
     pub fn eval(&self, u: &[f64]) -> f64 {
+        if u.len() != self.dims() || !u.iter().all(|v| v.is_finite()) {
+            return f64::NAN;
+        }
         let t = &self.transform;
         let l = t.levels;
         let periodic = t.boundary == Boundary::Periodic;
