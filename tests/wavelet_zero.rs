@@ -213,3 +213,29 @@ fn zero_mode_accepts_any_size_and_names_the_limit() {
     let e = decompose_1d(&t, &[1.0, 2.0, 3.0]).unwrap_err().to_string();
     assert!(e.contains("at most 2 levels"), "{e}");
 }
+
+/// 1D zero mode: the pyramid's evaluation (element convention, manifest offsets) equals the
+/// reconstruction's own spline Σ rec_l N(u − l) over its full support (reference: that sum,
+/// from `reconstruct_full`), and with a wide margin the approximation carries the integral
+/// Σ approx · 2^L = Σ C.
+#[test]
+fn zero_mode_1d_eval_and_integral() {
+    for m in 1..=4 {
+        let b = BSpline::new(m).unwrap();
+        let x = signal(40 + m as u64, 45);
+        let t = Transform::new(b.clone(), 3, Boundary::Zero);
+        let p = decompose_1d(&t, &x).unwrap();
+        let full = p.reconstruct_full();
+        for q in 0..80 {
+            let u = -12.0 + q as f64 * 0.83;
+            let want: f64 = (0..full.cols())
+                .map(|k| full.data[k] * b.phi(u - (full.spans[1].lo + k as i64) as f64))
+                .sum();
+            assert!((p.eval(&[u]) - want).abs() <= 1e-13, "m={m} u={u}");
+        }
+        assert!(p.eval(&[1.0, 2.0]).is_nan());
+        let wide = decompose_1d(&t.clone().with_margin(100), &x).unwrap();
+        let s: f64 = wide.approx.data.iter().sum::<f64>() * 8.0;
+        assert!((s - x.iter().sum::<f64>()).abs() <= 1e-12, "m={m} {s}");
+    }
+}
