@@ -368,8 +368,9 @@ pub struct Pyramid<T> {
     pub input_shape: Vec<usize>,
     pub approx: Layer<T>,
     pub details: Vec<Layer<T>>,
-    /// Zero mode: `r = max|C − reconstruction| / max|C|` (0 for an all-zero map); periodic: 0
-    /// by construction is not assumed, `None` is stored (the round trip is exact to rounding).
+    /// Zero mode: `r = max|C − reconstruction| / max|C|` over the reconstruction's full
+    /// support (0 for an all-zero map). Periodic mode: `None` (the round trip is exact to
+    /// rounding; the CLI measures and records that rounding error as `r`).
     pub residual: Option<f64>,
     /// Zero mode: the same maximum taken over the map's own samples only.
     pub residual_inside: Option<f64>,
