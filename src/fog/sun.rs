@@ -65,30 +65,6 @@ pub struct SunRenderer<'a> {
     gl: Vec<(f64, f64)>,
 }
 
-fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
-    (0..n)
-        .map(|i| {
-            let mut x = libm::cos(std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5));
-            let mut dp = 1.0;
-            for _ in 0..100 {
-                let (mut p0, mut p1) = (1.0, x);
-                for k in 2..=n {
-                    let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
-                    p0 = p1;
-                    p1 = p2;
-                }
-                dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
-                let dx = p1 / dp;
-                x -= dx;
-                if dx.abs() < 1e-16 {
-                    break;
-                }
-            }
-            ((1.0 - x) / 2.0, 1.0 / ((1.0 - x * x) * dp * dp))
-        })
-        .collect()
-}
-
 impl<'a> SunRenderer<'a> {
     /// Needs a `[sun]` table in the scene.
     pub fn new(scene: &'a Scene, form: SunForm, nodes: usize) -> Result<SunRenderer<'a>> {
@@ -111,7 +87,7 @@ impl<'a> SunRenderer<'a> {
             nodes,
             dir,
             radiance,
-            gl: gauss_legendre(nodes),
+            gl: crate::poly::gauss_legendre_01(nodes),
         })
     }
 

@@ -535,37 +535,13 @@ fn pieces_impl(
     });
 }
 
-/// Gauss–Legendre rules on [0, 1] with k = 1..=MAX_ORDER nodes (k nodes integrate degree
-/// 2k − 1 exactly), by Newton's iteration on P_k with libm (bit-identical everywhere).
+/// The Gauss–Legendre rules on [0, 1] ([`crate::poly::gauss_legendre_01`]) with k =
+/// 1..=MAX_ORDER nodes, built once.
 fn gauss_legendre_01(k: usize) -> &'static [(f64, f64)] {
     static RULES: std::sync::OnceLock<Vec<Vec<(f64, f64)>>> = std::sync::OnceLock::new();
     let rules = RULES.get_or_init(|| {
         (0..=crate::bspline::MAX_ORDER)
-            .map(|n| {
-                (0..n)
-                    .map(|i| {
-                        let mut x =
-                            libm::cos(std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5));
-                        let mut dp = 1.0;
-                        for _ in 0..100 {
-                            let (mut p0, mut p1) = (1.0, x);
-                            for k in 2..=n {
-                                let p2 =
-                                    ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
-                                p0 = p1;
-                                p1 = p2;
-                            }
-                            dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
-                            let step = p1 / dp;
-                            x -= step;
-                            if step.abs() <= 1e-16 {
-                                break;
-                            }
-                        }
-                        (0.5 * (1.0 + x), 1.0 / ((1.0 - x * x) * dp * dp))
-                    })
-                    .collect()
-            })
+            .map(crate::poly::gauss_legendre_01)
             .collect()
     });
     &rules[k.min(crate::bspline::MAX_ORDER)]
