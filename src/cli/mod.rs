@@ -68,6 +68,12 @@ pub struct Global {
 
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    // Ctrl-C: remove the temporary files of writes in flight, then exit 130 (outputs are only
+    // ever renamed into place whole, so nothing half-written is left behind)
+    let _ = ctrlc::set_handler(|| {
+        brume::io::remove_inflight_temporaries();
+        std::process::exit(130);
+    });
     if let Some(n) = cli.threads {
         if let Err(e) = rayon::ThreadPoolBuilder::new()
             .num_threads(n.max(1))

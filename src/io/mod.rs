@@ -29,9 +29,31 @@ use std::path::Path;
 /// 32 GiB as f64). Sizes beyond it are refused before any allocation.
 pub const MAX_ELEMENTS: u64 = 1 << 32;
 
+/// Temporary files of writes in flight, so an interrupted run can remove them
+/// ([`remove_inflight_temporaries`]).
+static INFLIGHT: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+fn inflight() -> std::sync::MutexGuard<'static, Vec<std::path::PathBuf>> {
+    INFLIGHT.lock().unwrap_or_else(|e| e.into_inner())
+}
+
+/// The temporary files of the writes in flight now.
+pub fn inflight_temporaries() -> Vec<std::path::PathBuf> {
+    inflight().clone()
+}
+
+/// Removes the temporary files of every write still in flight. The CLI calls it from its
+/// Ctrl-C handler before exiting, so an interrupted run leaves neither half-written outputs
+/// (those are only ever renamed into place whole) nor temporary files behind.
+pub fn remove_inflight_temporaries() {
+    for p in inflight().drain(..) {
+        let _ = std::fs::remove_file(p);
+    }
+}
+
 /// Writes a file atomically: `fill` writes into a temporary file created next to `path`, which
 /// is then renamed over `path`. On any error the temporary file is removed and `path` is left
-/// as it was.
+/// as it was; on an interrupt see [`remove_inflight_temporaries`].
 pub fn atomic_write(
     path: &Path,
     fill: impl FnOnce(&mut std::io::BufWriter<&mut std::fs::File>) -> Result<()>,
@@ -47,13 +69,27 @@ pub fn atomic_write(
         .prefix(".brume-tmp-")
         .tempfile_in(dir)
         .map_err(|e| Error::io(dir, e))?;
+    let tmp_path = tmp.path().to_path_buf();
+    inflight().push(tmp_path.clone());
+    let result = fill_and_persist(path, &mut tmp, fill).and_then(|()| {
+        tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
+        Ok(())
+    });
+    inflight().retain(|p| p != &tmp_path);
+    result
+}
+
+fn fill_and_persist(
+    path: &Path,
+    tmp: &mut tempfile::NamedTempFile,
+    fill: impl FnOnce(&mut std::io::BufWriter<&mut std::fs::File>) -> Result<()>,
+) -> Result<()> {
     {
         let mut w = std::io::BufWriter::new(tmp.as_file_mut());
         fill(&mut w)?;
         w.flush().map_err(|e| Error::io(path, e))?;
     }
     tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
-    tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
     Ok(())
 }
 
@@ -135,6 +171,30 @@ mod tests {
         assert!(r.is_err());
         assert!(!p.exists());
         assert_eq!(std::fs::read_dir(dir.path()).unwrap().count(), 0);
+    }
+
+    #[test]
+    fn writes_in_flight_are_registered_for_interrupt_cleanup() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("out.bin");
+        let mut seen = None;
+        atomic_write(&p, |w| {
+            w.write_all(b"data").unwrap();
+            // the one temporary file in this folder is registered while the write is in flight
+            let mine: Vec<_> = inflight_temporaries()
+                .into_iter()
+                .filter(|t| t.starts_with(dir.path()))
+                .collect();
+            assert_eq!(mine.len(), 1);
+            assert!(mine[0].exists());
+            seen = Some(mine[0].clone());
+            Ok(())
+        })
+        .unwrap();
+        let tmp = seen.unwrap();
+        assert!(!tmp.exists());
+        assert!(!inflight_temporaries().contains(&tmp));
+        assert_eq!(std::fs::read(&p).unwrap(), b"data");
     }
 
     #[test]
