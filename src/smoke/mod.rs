@@ -36,7 +36,7 @@ pub mod voxelise;
 
 pub use inject::{inject, Injection};
 pub use model::{Light, Rbf};
-pub use propagate::{propagate, propagate_all, propagate_pingpong, Method};
+pub use propagate::{propagate, propagate_all, propagate_in, propagate_pingpong, Method};
 pub use scene::{InjectMode, Sampler, Scene};
 
 use crate::error::{Error, Result};

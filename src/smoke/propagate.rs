@@ -35,6 +35,7 @@
 
 use crate::error::{Error, Result};
 use crate::grid::Grid3;
+use crate::real::Real;
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -224,9 +225,139 @@ fn manhattan(a: [usize; 3], b: [usize; 3]) -> usize {
     (0..3).map(|i| a[i].abs_diff(b[i])).sum()
 }
 
+/// The gather of eq. 12.8 in arithmetic `R` ([`Real`]): what a shader computes. Geometry (cell
+/// centres from the box and the cell length, the light's position, weights, lengths) and values
+/// are all `R`; the extinction is read from `k` and rounded to `R` at each fetch (a texture
+/// read). Every `a·b + c` is written as [`Real::mad`] (what a shader compiler contracts to a
+/// fused multiply-add when the hardware has one), and every sum is ordered so that with
+/// `R = f64` each operation is the one [`Ctx`] performs, on the same operands: the f64
+/// instantiation is bit-identical to [`Ctx`] (IEEE `+` and `×` are commutative; tests compare
+/// [`propagate`] with [`propagate_pingpong`] and [`propagate_manhattan`], which use [`Ctx`]).
+/// [`Ctx`] stays as written, in `DVec3` f64, as the independent reference for that proof.
+struct CtxR<'a, R: Real> {
+    k: &'a Grid3<f64>,
+    s: [R; 3],
+    h: [R; 3],
+    cubic: bool,
+    method: Method,
+    cen: [Vec<R>; 3],
+}
+
+impl<R: Real> CtxR<'_, R> {
+    fn new(k: &Grid3<f64>, s: DVec3, method: Method) -> CtxR<'_, R> {
+        let min = [0, 1, 2].map(|a| R::from_f64(k.min[a]));
+        // Grid3::cell_size: (max − min)/n, in R
+        let h = [0, 1, 2].map(|a| (R::from_f64(k.max[a]) - min[a]) / R::from_f64(k.dims[a] as f64));
+        let cen = [0, 1, 2].map(|a| {
+            (0..k.dims[a])
+                .map(|i| R::from_f64(i as f64 + 0.5).mad(h[a], min[a]))
+                .collect()
+        });
+        CtxR {
+            k,
+            s: [0, 1, 2].map(|a| R::from_f64(s[a])),
+            h,
+            cubic: h[0] == h[1] && h[1] == h[2],
+            method,
+            cen,
+        }
+    }
+
+    #[inline]
+    fn ext(&self, c: [usize; 3]) -> R {
+        R::from_f64(self.k.data[self.k.index(c[0], c[1], c[2])])
+    }
+
+    /// `centre(c) − S`.
+    #[inline]
+    fn to_light(&self, c: [usize; 3]) -> [R; 3] {
+        [0, 1, 2].map(|a| self.cen[a][c[a]] - self.s[a])
+    }
+
+    /// |v| as `sqrt(z·z + (y·y + x·x))` (in f64 the bits of glam's `length`).
+    #[inline]
+    fn length(v: [R; 3]) -> R {
+        v[2].mad(v[2], v[1].mad(v[1], v[0] * v[0])).sqrt()
+    }
+
+    fn start(&self, c: [usize; 3]) -> R {
+        let kk = self.ext(c);
+        match self.method {
+            Method::Corrected => kk * Self::length(self.to_light(c)),
+            _ => {
+                let h = if self.cubic {
+                    self.h[0]
+                } else {
+                    (self.h[0] + self.h[1] + self.h[2]) / R::from_f64(3.0)
+                };
+                kk * h
+            }
+        }
+    }
+
+    /// [`Ctx::gather`] in `R`.
+    #[inline]
+    fn gather(
+        &self,
+        c: [usize; 3],
+        visited: impl Fn([usize; 3]) -> bool,
+        tau: impl Fn([usize; 3]) -> R,
+    ) -> R {
+        let sx = self.to_light(c);
+        let zero = R::zero();
+        let (mut wsum, mut tsum, mut hsum, mut dsum, mut ksum) = (zero, zero, zero, zero, zero);
+        for &(a, sign) in &DIRS {
+            let w = if sign > 0 { sx[a] } else { -sx[a] };
+            if !(w > zero) {
+                continue;
+            }
+            let ni = c[a] as i64 - sign;
+            let inside = ni >= 0 && (ni as usize) < self.k.dims[a];
+            let mut n = c;
+            if inside {
+                n[a] = ni as usize;
+            }
+            let seen = inside && visited(n);
+            if !seen && self.method != Method::Literal {
+                continue;
+            }
+            wsum += w;
+            if seen {
+                tsum = w.mad(tau(n), tsum);
+            }
+            match self.method {
+                Method::Corrected => {
+                    dsum = w.mad(Self::length(self.to_light(n)), dsum);
+                    ksum = w.mad(self.ext(n), ksum);
+                }
+                _ => {
+                    if !self.cubic {
+                        hsum = w.mad(self.h[a], hsum);
+                    }
+                }
+            }
+        }
+        let mut kk = self.ext(c);
+        let step = match self.method {
+            Method::Corrected => {
+                kk = R::from_f64(0.5) * (kk + ksum / wsum);
+                Self::length(sx) - dsum / wsum
+            }
+            _ => {
+                if self.cubic {
+                    self.h[0]
+                } else {
+                    hsum / wsum
+                }
+            }
+        };
+        kk.mad(step, tsum / wsum)
+    }
+}
+
 /// τ(X, S) for every cell of `k` (the extinction at the OPV's resolution, see
 /// [`extinction_at`]) by a single sweep: O(cells), sequential within a light (so trivially
-/// thread-independent).
+/// thread-independent). `propagate(k, light, method)` is [`propagate_in::<f64>`](propagate_in).
 ///
 /// Order: the eight octants around the light's cell (+ before − on each axis, the light's
 /// planes in the + octants), each scanned outwards from the light, z fastest (contiguous in
@@ -240,12 +371,27 @@ fn manhattan(a: [usize; 3], b: [usize; 3]) -> usize {
 /// centre; the as-stated methods overestimate by up to √3 far from the light along body
 /// diagonals, and by 2× next to it (tabulated in notes/benchmarks.md).
 pub fn propagate(k: &Grid3<f64>, light: DVec3, method: Method) -> Result<Grid3<f64>> {
+    propagate_in::<f64>(k, light, method)
+}
+
+/// [`propagate`] computed in arithmetic `R` (see [`crate::real`]): with `R = f64` it *is*
+/// [`propagate`]; with [`crate::real::Gpu32`] it is what a shader running the sweep in f32
+/// computes (the extinction read from `k` rounded to f32 at each fetch; box, light and cell
+/// lengths rounded to f32 once), with or without fused multiply-add and fast division. The
+/// results are converted back to f64 exactly. Storage rounding of the EV and OPV is separate
+/// ([`crate::io::Dtype::round`]).
+///
+/// Error of the f32 runs against the f64 one: each gather rounds a handful of times, so the
+/// relative error grows at most linearly with the Manhattan distance M from the light's cell;
+/// in a homogeneous medium (closed form (M + 1)·K·h) it stays within (M + 2)·8·2⁻²⁴ relative
+/// for the as-stated methods (tested, tests/smoke_gpu.rs).
+pub fn propagate_in<R: Real>(k: &Grid3<f64>, light: DVec3, method: Method) -> Result<Grid3<f64>> {
     let l = light_cell(k, light)?;
-    let ctx = Ctx::new(k, light, method);
+    let ctx = CtxR::<R>::new(k, light, method);
     let dims = k.dims;
-    let mut tau = Grid3::filled(k.dims, k.min, k.max, 0.0);
+    let mut tau = vec![R::zero(); k.data.len()];
     let li = k.index(l[0], l[1], l[2]);
-    tau.data[li] = ctx.start(l);
+    tau[li] = ctx.start(l);
     // per axis: the + range (light plane included) then the − range, both outwards
     let ranges =
         |a: usize| -> [Vec<usize>; 2] { [(l[a]..dims[a]).collect(), (0..l[a]).rev().collect()] };
@@ -261,20 +407,26 @@ pub fn propagate(k: &Grid3<f64>, light: DVec3, method: Method) -> Result<Grid3<f
                             if d == 0 {
                                 continue;
                             }
-                            let data = &tau.data;
+                            let data = &tau;
                             let v = ctx.gather(
                                 c,
                                 |n| manhattan(n, l) < d,
                                 |n| data[k.index(n[0], n[1], n[2])],
                             );
-                            tau.data[k.index(i, j, kk)] = v;
+                            tau[k.index(i, j, kk)] = v;
                         }
                     }
                 }
             }
         }
     }
-    Ok(tau)
+    // exact widening; for f64 the collect reuses the allocation (same layout)
+    Ok(Grid3 {
+        dims: k.dims,
+        min: k.min,
+        max: k.max,
+        data: tau.into_iter().map(Real::to_f64).collect(),
+    })
 }
 
 /// The single sweep literally in order of Manhattan distance from the light's cell, shell by
