@@ -85,3 +85,76 @@ fn budget_refuses_bad_input() {
         .unwrap();
     assert_eq!(out.status.code(), Some(2));
 }
+
+/// Smoke scene: the budget lists the storage and arithmetic runs, and an OPV computed here in
+/// emulated f32 + FMA through the library's stages (injection, light extinction, sweep — not
+/// through `occlusion_volume_in`, which the command uses) is within the map under
+/// `brume diff --budget`, while it differs from the f64 reference (so a zero tolerance rejects
+/// it).
+#[test]
+fn smoke_budget_lists_arithmetic_runs_and_accepts_f32_fma_opv() {
+    use brume::real::Gpu32;
+    use brume::smoke::{
+        extinction_volume, light_extinction, propagate, propagate_in, InjectMode, Layout, Method,
+        Scene,
+    };
+    let scene_path =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/smoke/fig12_4_particles.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("b");
+    let st = brume()
+        .args(["--quiet", "budget"])
+        .arg(&scene_path)
+        .arg("--out")
+        .arg(&out)
+        .status()
+        .unwrap();
+    assert!(st.success());
+    let summary: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("budget.json")).unwrap()).unwrap();
+    assert_eq!(summary["kind"], "smoke");
+    let runs = summary["budget"]["runs"].to_string();
+    for name in [
+        "f32 EV and OPV",
+        "f16 EV and OPV",
+        "f32 arithmetic",
+        "f32 + FMA",
+        "f32 + FMA + f16 EV and OPV",
+    ] {
+        assert!(runs.contains(&format!("\"{name}\"")), "{name} in {runs}");
+    }
+    assert!(summary["arithmetic"].as_str().unwrap().contains("f32"));
+
+    let mut scene = Scene::load(&scene_path).unwrap();
+    scene.inject_mode = InjectMode::Point;
+    let s = scene.lights[0].position;
+    let ev = extinction_volume(&scene, Layout::Xyz).unwrap();
+    let k = propagate::extinction_at(&light_extinction(&ev, s), scene.volume.occlusion_resolution);
+    let gpu = propagate_in::<Gpu32<true, false>>(&k, s, Method::FlagAware).unwrap();
+    let reference = propagate(&k, s, Method::FlagAware).unwrap();
+    assert!(
+        gpu.data != reference.data,
+        "f32 arithmetic changes some cell"
+    );
+    let map = read_npy(&out.join("budget.npy")).unwrap();
+    assert_eq!(map.shape, reference.dims.to_vec());
+    let (a, b) = (dir.path().join("gpu.npy"), dir.path().join("ref.npy"));
+    write_npy(&a, &gpu.dims, &gpu.data, Dtype::F64).unwrap();
+    write_npy(&b, &reference.dims, &reference.data, Dtype::F64).unwrap();
+    let within = brume()
+        .args(["--quiet", "diff"])
+        .arg(&a)
+        .arg(&b)
+        .arg("--budget")
+        .arg(out.join("budget.npy"))
+        .status()
+        .unwrap();
+    assert_eq!(within.code(), Some(0));
+    let strict = brume()
+        .args(["--quiet", "diff"])
+        .arg(&a)
+        .arg(&b)
+        .status()
+        .unwrap();
+    assert_eq!(strict.code(), Some(1));
+}

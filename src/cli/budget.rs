@@ -7,10 +7,14 @@
 //!   over the camera's rays, with the patch table and/or the coefficient layers stored as
 //!   16-bit or 32-bit floats (round to nearest even). The traversal's arithmetic stays f64.
 //! - smoke scenes: the flag-aware as-stated occlusion propagation volume of one light at every
-//!   OPV cell, with the extinction volume and/or the OPV stored as 16-bit or 32-bit floats. The
-//!   sweep's arithmetic stays f64.
-//! f32 arithmetic, FMA and fast `exp` ([`brume::real::Gpu32`]) and 8-bit filter weights are not
-//! yet threaded through the kernels; the budget states which runs it covers.
+//!   OPV cell ([`brume::smoke::occlusion_volume_in`]), with the extinction volume and/or the
+//!   OPV stored as 16-bit or 32-bit floats, the sweep run in emulated f32 arithmetic
+//!   ([`brume::real::Gpu32`]) with and without fused multiply-add, and f32 + FMA arithmetic
+//!   combined with f16 EV and OPV storage (the thesis' texture format).
+//! Fast `exp`/`rcp` do not enter the smoke runs (the sweep divides but takes no exponential;
+//! fast division is not in the default budget). f32 arithmetic in the fog traversal and 8-bit
+//! filter weights are not yet threaded through the kernels; the budget states which runs it
+//! covers.
 
 use super::Global;
 use anyhow::Context;
@@ -100,7 +104,8 @@ fn fog(a: &Args) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
 }
 
 fn smoke(a: &Args) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
-    use brume::smoke::{Method, Scene};
+    use brume::real::Gpu32;
+    use brume::smoke::{occlusion_volume_in, Method, Scene};
     let scene = Scene::load(&a.scene)?;
     scene.light(a.light)?;
     let dims = scene.volume.occlusion_resolution;
@@ -127,6 +132,38 @@ fn smoke(a: &Args) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
     ] {
         let values =
             super::sweep::stored_optical_depths(&scene, &points, a.light, Method::FlagAware, dt)?;
+        runs.push(EmulatedRun {
+            name: name.into(),
+            values,
+        });
+    }
+    // emulated GPU arithmetic in the sweep (and, for the last, f16 storage as well)
+    let read = |opv: brume::grid::Grid3<f64>| -> anyhow::Result<Vec<f64>> {
+        points
+            .iter()
+            .enumerate()
+            .map(|(i, &p)| {
+                brume::smoke::propagate::read_cell(&opv, p)
+                    .with_context(|| format!("OPV cell centre {i} = {p} outside the box"))
+            })
+            .collect()
+    };
+    let f = Method::FlagAware;
+    for (name, opv) in [
+        (
+            "f32 arithmetic",
+            occlusion_volume_in::<Gpu32<false, false>>(&scene, a.light, f, Dtype::F64),
+        ),
+        (
+            "f32 + FMA",
+            occlusion_volume_in::<Gpu32<true, false>>(&scene, a.light, f, Dtype::F64),
+        ),
+        (
+            "f32 + FMA + f16 EV and OPV",
+            occlusion_volume_in::<Gpu32<true, false>>(&scene, a.light, f, Dtype::F16),
+        ),
+    ] {
+        let values = read(opv.with_context(|| format!("emulated run `{name}`"))?)?;
         runs.push(EmulatedRun {
             name: name.into(),
             values,
@@ -159,7 +196,9 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
     } else {
         (
             "optical depth to the light at each OPV cell ([nx, ny, nz]), flag-aware as-stated OPV",
-            "f64 (f32/FMA emulation not yet threaded through the sweep)",
+            "runs `f32 arithmetic`, `f32 + FMA` and `f32 + FMA + f16 EV and OPV`: the sweep in \
+             emulated f32 (brume::real::Gpu32, IEEE round to nearest, FMA fused with one \
+             rounding, IEEE division); the storage runs: f64 arithmetic",
         )
     };
     write_json(

@@ -275,6 +275,35 @@ pub fn occlusion_volumes(
         .collect()
 }
 
+/// The occlusion volume of light `light` as a GPU port computes it (issue 5, error budgets):
+/// the EV point-sampled at cell centres and stored in `storage` (its medium, geometry and
+/// density grids rounded to nearest even), the light's extinction ([`light_extinction`]) read
+/// at the OPV's cells, the single sweep run in arithmetic `R` ([`propagate_in`]), and the OPV
+/// stored in `storage`. With `R = f64` and `Dtype::F64` it is the as-stated oracle's OPV,
+/// bit for bit. Refuses a light outside the box (naming why) and an unknown light index.
+pub fn occlusion_volume_in<R: crate::real::Real>(
+    scene: &Scene,
+    light: usize,
+    method: Method,
+    storage: crate::io::Dtype,
+) -> Result<Grid3<f64>> {
+    let s = scene.light(light)?.position;
+    let mut sc = scene.clone();
+    sc.inject_mode = InjectMode::Point;
+    let mut ev = extinction_volume(&sc, Layout::Xyz)?;
+    for grid in [&mut ev.medium, &mut ev.geometry, &mut ev.density] {
+        for v in grid.data.iter_mut() {
+            *v = storage.round(*v);
+        }
+    }
+    let k = propagate::extinction_at(&light_extinction(&ev, s), sc.volume.occlusion_resolution);
+    let mut opv = propagate_in::<R>(&k, s, method)?;
+    for v in opv.data.iter_mut() {
+        *v = storage.round(*v);
+    }
+    Ok(opv)
+}
+
 /// Optical depths from each of `points` to light `light` by `method` (the contract of
 /// `brume smoke optical-depth`):
 /// - `opv` / `opv-literal` / `corrected`: the propagation (flag-aware as stated, literal as
