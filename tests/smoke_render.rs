@@ -482,3 +482,116 @@ fn voxelisation_is_bit_identical_with_1_2_8_threads() {
         assert_eq!(a, in_pool(8, run));
     }
 }
+
+// ------------------------------------------------- empty-space skipping (issue 4, part 5)
+
+fn bits(img: &brume::smoke::render::Image) -> Vec<[u64; 3]> {
+    img.rgb
+        .iter()
+        .map(|p| [p[0].to_bits(), p[1].to_bits(), p[2].to_bits()])
+        .collect()
+}
+
+/// Renders with and without skipping; returns (bits equal, samples skipped).
+fn skip_vs_full(scene: &Scene, m: RenderMethod) -> (bool, u64) {
+    let mut full = Prepared::new(scene, Layout::Xyz, m).unwrap();
+    full.skip_empty = false;
+    let a = render_prepared(&full, 1);
+    assert_eq!(
+        full.skipped.load(std::sync::atomic::Ordering::Relaxed),
+        0,
+        "skip_empty = false skips nothing"
+    );
+    let skip = Prepared::new(scene, Layout::Xyz, m).unwrap();
+    let b = render_prepared(&skip, 1);
+    (
+        bits(&a) == bits(&b),
+        skip.skipped.load(std::sync::atomic::Ordering::Relaxed),
+    )
+}
+
+/// Reference: the same marcher with skipping switched off (every sample evaluated). Skipping
+/// must change no bit on the reference scenes, for both marchers and both samplers.
+#[test]
+fn empty_space_skipping_is_bit_identical_to_full_march_on_reference_scenes() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/smoke");
+    for name in [
+        "fig12_4_particles.toml",
+        "fig12_6_glow.toml",
+        "teapot_box.toml",
+    ] {
+        let scene = Scene::load(&root.join(name)).unwrap();
+        for sampler in [
+            brume::smoke::Sampler::Nearest,
+            brume::smoke::Sampler::Trilinear,
+        ] {
+            let mut sc = scene.clone();
+            sc.sampler = sampler;
+            for m in [RenderMethod::Stated, RenderMethod::Corrected] {
+                let (same, skipped) = skip_vs_full(&sc, m);
+                assert!(same, "{name} {sampler:?} {m:?}: skipping changed bits");
+                if name == "fig12_4_particles.toml" {
+                    // the particles' cut-off Gaussians leave the box's corners empty
+                    assert!(skipped > 0, "{name} {sampler:?} {m:?}: nothing skipped");
+                }
+                eprintln!("{name} {sampler:?} {m:?}: {skipped} samples skipped");
+            }
+        }
+    }
+}
+
+/// A puff in one corner of a large empty box, a light far from it in empty space placed
+/// exactly on a camera ray's sample (where 0·(1/r²) = 0·∞ forbids skipping), and one beside
+/// the puff: the skip is large, and bit-identical.
+#[test]
+fn empty_space_skipping_skips_large_empty_region_bit_identically() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("empty.toml");
+    std::fs::write(
+        &p,
+        r#"
+[volume]
+min = [-2.0, -2.0, -2.0]
+max = [2.0, 2.0, 2.0]
+extinction_resolution = [32, 32, 32]
+occlusion_resolution = [32, 32, 32]
+[[rbf]]
+center = [1.2, 1.0, 0.8]
+density = 5.0
+inverse_width = 6.0
+[[light]]
+position = [0.0, 0.0, 0.0]
+intensity = 1.0
+[[light]]
+position = [1.2, 1.4, 0.8]
+intensity = [0.5, 0.2, 0.1]
+[camera]
+position = [0.0, 0.0, 5.0]
+target = [0.0, 0.0, 0.0]
+up = [0.0, 1.0, 0.0]
+fov = 50.0
+resolution = [33, 25]
+[render]
+step = 0.03125
+"#,
+    )
+    .unwrap();
+    let scene = Scene::load(&p).unwrap();
+    for sampler in [
+        brume::smoke::Sampler::Nearest,
+        brume::smoke::Sampler::Trilinear,
+    ] {
+        let mut sc = scene.clone();
+        sc.sampler = sampler;
+        for m in [RenderMethod::Stated, RenderMethod::Corrected] {
+            let (same, skipped) = skip_vs_full(&sc, m);
+            assert!(same, "{sampler:?} {m:?}: skipping changed bits");
+            // samples per ray ≈ 4/Δ' inside the box; most rays miss the puff entirely
+            assert!(
+                skipped > 33 * 25 * 64,
+                "{sampler:?} {m:?}: only {skipped} samples skipped"
+            );
+            eprintln!("large empty region, {sampler:?} {m:?}: {skipped} samples skipped");
+        }
+    }
+}

@@ -142,6 +142,151 @@ pub struct Prepared<'a> {
     pub method: RenderMethod,
     /// Ray acceleration over the scene's triangles.
     pub tris: TriGrid,
+    /// Whether the Stated and Corrected marchers skip samples in empty space (default true;
+    /// the images are the same bits either way, see [`EmptySpace`]).
+    pub skip_empty: bool,
+    /// Number of sample evaluations (one per march sample and light) skipped as empty, summed
+    /// over every ray rendered with this `Prepared`: whole stretches of the ray outside the
+    /// non-empty box, and single samples in cells whose neighbourhood is zero.
+    pub skipped: std::sync::atomic::AtomicU64,
+    /// The non-empty region of the EV's density (read by Stated) and medium (Corrected).
+    density_live: EmptySpace,
+    medium_live: EmptySpace,
+    /// Per cell: whether every cell within two cells of it (Chebyshev distance) is zero, so a
+    /// sample whose containing cell it is reads exactly +0 with either sampler (the trilinear
+    /// footprint lies within one cell of the containing cell).
+    density_zero: Vec<bool>,
+    medium_zero: Vec<bool>,
+}
+
+/// See [`Prepared`]'s `density_zero`: `!(dilation by 2 cells of the non-zero cells)`.
+fn zero_footprint(g: &Grid3<f64>) -> Vec<bool> {
+    let [_, ny, nz] = g.dims;
+    let mut live: Vec<bool> = g.data.iter().map(|&v| v != 0.0).collect();
+    let stride = [ny * nz, nz, 1];
+    for a in 0..3 {
+        let n = g.dims[a];
+        let src = live.clone();
+        for f in 0..live.len() {
+            let c = [f / (ny * nz), (f / nz) % ny, f % nz][a];
+            let lo = c.saturating_sub(2);
+            let hi = (c + 2).min(n - 1);
+            let base = f - c * stride[a];
+            live[f] = (lo..=hi).any(|i| src[base + i * stride[a]]);
+        }
+    }
+    live.iter().map(|&l| !l).collect()
+}
+
+/// Empty-space skipping for view rays (issue 4 part 5): the box, in world coordinates, outside
+/// which a volume samples to exactly +0 — the bounding box of its non-zero cells dilated by two
+/// cells on every side (one for the trilinear footprint, which reaches the neighbouring texel
+/// centres, one as a margin far larger than the rounding of sample positions and of the ray's
+/// clip against the box). A sample outside it reads 0 with either sampler (nearest: its cell is
+/// zero; trilinear: all eight texels are zero, and the lerps of zeros are +0), so it adds +0 to
+/// every sum of the march: skipping it changes no bit, provided its other factors are finite —
+/// the one exception is a sample exactly at a light (1/r² = ∞, 0·∞ = NaN), so a ray is skipped
+/// only where every light lies inside the box dilated by one cell (a sample at it is never
+/// skipped) or off the ray's line by more than rounding can cover.
+#[derive(Clone, Copy, Debug)]
+enum EmptySpace {
+    /// No cell is non-zero.
+    All,
+    /// The live box [min, max] and that box shrunk by one cell (what must hold the lights).
+    Live {
+        min: DVec3,
+        max: DVec3,
+        inner_min: DVec3,
+        inner_max: DVec3,
+    },
+}
+
+impl EmptySpace {
+    fn of(g: &Grid3<f64>) -> Self {
+        let [_, ny, nz] = g.dims;
+        let mut lo = [usize::MAX; 3];
+        let mut hi = [0usize; 3];
+        for (f, &v) in g.data.iter().enumerate() {
+            if v != 0.0 {
+                let c = [f / (ny * nz), (f / nz) % ny, f % nz];
+                for a in 0..3 {
+                    lo[a] = lo[a].min(c[a]);
+                    hi[a] = hi[a].max(c[a]);
+                }
+            }
+        }
+        if lo[0] == usize::MAX {
+            return EmptySpace::All;
+        }
+        let h = g.cell_size();
+        let at = |a: usize, i: f64| g.min[a] + i * h[a];
+        let b = |m: f64| {
+            (
+                DVec3::new(
+                    at(0, lo[0] as f64 - m),
+                    at(1, lo[1] as f64 - m),
+                    at(2, lo[2] as f64 - m),
+                ),
+                DVec3::new(
+                    at(0, hi[0] as f64 + 1.0 + m),
+                    at(1, hi[1] as f64 + 1.0 + m),
+                    at(2, hi[2] as f64 + 1.0 + m),
+                ),
+            )
+        };
+        let ((min, max), (inner_min, inner_max)) = (b(2.0), b(1.0));
+        EmptySpace::Live {
+            min,
+            max,
+            inner_min,
+            inner_max,
+        }
+    }
+
+    /// The parameter interval of the ray o + t·d outside which samples read +0 and may be
+    /// skipped: `Some(None)` when every sample may be skipped, `Some(Some((ta, tb)))` a live
+    /// interval, `None` when this ray must not skip (a light on it in empty space).
+    fn live(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        lights: &[super::model::Light],
+    ) -> Option<Option<(f64, f64)>> {
+        let scale = 1.0 + o.abs().max_element();
+        for l in lights {
+            let s = l.position;
+            if let EmptySpace::Live {
+                inner_min,
+                inner_max,
+                ..
+            } = self
+            {
+                if s.cmpge(*inner_min).all() && s.cmple(*inner_max).all() {
+                    continue;
+                }
+            }
+            let dd = d.length_squared();
+            if !(dd > 0.0) {
+                return None;
+            }
+            let tc = (s - o).dot(d) / dd;
+            let perp = (s - o - tc * d).length();
+            if !(perp > 1e-9 * (scale + s.abs().max_element())) {
+                return None;
+            }
+        }
+        match self {
+            EmptySpace::All => Some(None),
+            EmptySpace::Live { min, max, .. } => {
+                let g = GridGeom {
+                    dims: [1, 1, 1],
+                    min: *min,
+                    max: *max,
+                };
+                Some(g.clip(o, d, 0.0, f64::INFINITY))
+            }
+        }
+    }
 }
 
 impl<'a> Prepared<'a> {
@@ -162,6 +307,10 @@ impl<'a> Prepared<'a> {
             RenderMethod::Exact => Vec::new(),
         };
         let tris = TriGrid::new(&ev.meshes);
+        let density_live = EmptySpace::of(&ev.density);
+        let medium_live = EmptySpace::of(&ev.medium);
+        let density_zero = zero_footprint(&ev.density);
+        let medium_zero = zero_footprint(&ev.medium);
         Ok(Prepared {
             scene,
             camera,
@@ -169,6 +318,12 @@ impl<'a> Prepared<'a> {
             opv,
             method,
             tris,
+            skip_empty: true,
+            skipped: std::sync::atomic::AtomicU64::new(0),
+            density_live,
+            medium_live,
+            density_zero,
+            medium_zero,
         })
     }
 
@@ -211,6 +366,73 @@ impl<'a> Prepared<'a> {
         }
     }
 
+    /// The march samples k ∈ [k0, k1] that may be non-zero, k_of(t) mapping a ray parameter to
+    /// the (fractional) sample index; an empty range is returned as (k1 + 1, k1)… with k0 > k1.
+    /// Counts the skipped samples; with `tracing` nothing is skipped (the trace lists every
+    /// step) and a line elsewhere says what a render skips.
+    #[allow(clippy::too_many_arguments)]
+    fn skip_range(
+        &self,
+        live: &EmptySpace,
+        o: DVec3,
+        d: DVec3,
+        k0: u64,
+        k1: u64,
+        tracing: bool,
+        k_of: impl Fn(f64) -> f64,
+    ) -> (u64, u64) {
+        if !self.skip_empty || tracing || k0 > k1 {
+            return (k0, k1);
+        }
+        let (a, b) = match live.live(o, d, &self.scene.lights) {
+            None => return (k0, k1),
+            Some(None) => (k1 + 1, k1),
+            Some(Some((ta, tb))) => {
+                let (fa, fb) = (k_of(ta).ceil(), k_of(tb).floor());
+                if !(fa <= fb) || fb < k0 as f64 || fa > k1 as f64 {
+                    (k1 + 1, k1)
+                } else {
+                    ((fa.max(k0 as f64) as u64).max(k0), (fb as u64).min(k1))
+                }
+            }
+        };
+        let kept = if a > b { 0 } else { b - a + 1 };
+        let skipped = ((k1 - k0 + 1) - kept) * self.scene.lights.len() as u64;
+        if skipped > 0 {
+            self.skipped
+                .fetch_add(skipped, std::sync::atomic::Ordering::Relaxed);
+        }
+        if a > b {
+            (k1 + 1, k1)
+        } else {
+            (a, b)
+        }
+    }
+
+    /// Whether a sample of `g` at `p` reads exactly +0 (outside the box, or in a cell whose
+    /// two-cell neighbourhood is zero; `zero` from [`zero_footprint`]).
+    #[inline]
+    fn reads_zero(g: &Grid3<f64>, zero: &[bool], p: DVec3) -> bool {
+        match g.cell_of(p) {
+            None => true,
+            Some([i, j, k]) => zero[g.index(i, j, k)],
+        }
+    }
+
+    /// Samples a render of the ray o + t·d skips as empty (0 when skipping is off or the ray
+    /// may not skip), for the trace.
+    fn would_skip(&self, o: DVec3, d: DVec3) -> Option<(f64, f64)> {
+        let live = match self.method {
+            RenderMethod::Stated => &self.density_live,
+            RenderMethod::Corrected => &self.medium_live,
+            RenderMethod::Exact => return None,
+        };
+        match live.live(o, d, &self.scene.lights)? {
+            None => Some((f64::INFINITY, f64::NEG_INFINITY)),
+            Some(iv) => Some(iv),
+        }
+    }
+
     fn stated(
         &self,
         o: DVec3,
@@ -233,6 +455,9 @@ impl<'a> Prepared<'a> {
             ),
             None => (nb + 1, nb),
         };
+        let (k0, k1) = self.skip_range(&self.density_live, o, d, k0, k1, log.is_some(), |t| t / dt);
+        let skip = self.skip_empty && log.is_none();
+        let mut skipped = 0u64;
         let mut px = [0.0; 3];
         for (li, light) in sc.lights.iter().enumerate() {
             let opv = &self.opv[li];
@@ -240,6 +465,14 @@ impl<'a> Prepared<'a> {
             let mut rad = [0.0; 3];
             for k in k0..=k1 {
                 let pos = o + (k as f64 * dt) * d;
+                // ρ = +0 adds +0 to dens and rad, unless 1/r² = ∞ (a sample at the light)
+                if skip && Self::reads_zero(&self.ev.density, &self.density_zero, pos) {
+                    let att = 1.0 / (pos - light.position).length_squared();
+                    if att.is_finite() {
+                        skipped += 1;
+                        continue;
+                    }
+                }
                 let rho = sample(&self.ev.density, pos, sc.sampler);
                 dens += rho;
                 let occ = sample(opv, pos, sc.sampler);
@@ -272,6 +505,10 @@ impl<'a> Prepared<'a> {
                 px[c] += rad[c];
             }
         }
+        if skipped > 0 {
+            self.skipped
+                .fetch_add(skipped, std::sync::atomic::Ordering::Relaxed);
+        }
         if let Some((_, mi, _)) = hit {
             let dens: f64 = (k0..=k1)
                 .map(|k| sample(&self.ev.density, o + (k as f64 * dt) * d, sc.sampler))
@@ -299,9 +536,26 @@ impl<'a> Prepared<'a> {
             let n = ((t1 - t0) / sc.step).ceil().max(1.0) as u64;
             let dt = (t1 - t0) / n as f64;
             let mut acc = 0.0;
-            for k in 0..n {
+            // samples k sit at t0 + (k + ½)·Δ'
+            let (ka, kb) = self.skip_range(&self.medium_live, o, d, 0, n - 1, log.is_some(), |t| {
+                (t - t0) / dt - 0.5
+            });
+            let skip = self.skip_empty && log.is_none();
+            let mut skipped = 0u64;
+            for k in ka..kb + 1 {
                 let t = t0 + (k as f64 + 0.5) * dt;
                 let x = o + t * d;
+                // ρ = +0 adds +0 to acc and px, unless a light sits at x (0/0)
+                if skip
+                    && Self::reads_zero(&self.ev.medium, &self.medium_zero, x)
+                    && sc
+                        .lights
+                        .iter()
+                        .all(|l| (x - l.position).length_squared() > 0.0)
+                {
+                    skipped += sc.lights.len() as u64;
+                    continue;
+                }
                 // the medium only: the surface ends the ray, its voxels only block light
                 let rho = sample(&self.ev.medium, x, sc.sampler);
                 let tc = dt * (acc + 0.5 * rho);
@@ -323,6 +577,10 @@ impl<'a> Prepared<'a> {
                 acc += rho;
             }
             t_cam = dt * acc;
+            if skipped > 0 {
+                self.skipped
+                    .fetch_add(skipped, std::sync::atomic::Ordering::Relaxed);
+            }
         }
         if let Some((t, mi, nrm)) = hit {
             let p = o + t * d;
@@ -673,6 +931,21 @@ pub fn trace_pixel(
         scene.step, scene.sampler
     );
     let r = prep.radiance(o, d, Some(&mut log));
+    match prep.would_skip(o, d) {
+        Some((ta, tb)) if ta <= tb => {
+            let _ = writeln!(
+                log,
+                "empty space: a render skips the samples outside t ∈ [{ta:.6}, {tb:.6}] (ρ = 0 there), and inside it those whose cell has a zero neighbourhood"
+            );
+        }
+        Some(_) => {
+            let _ = writeln!(
+                log,
+                "empty space: a render skips every sample of this ray (ρ = 0)"
+            );
+        }
+        None => {}
+    }
     let _ = writeln!(log, "radiance R {:.9e} G {:.9e} B {:.9e}", r[0], r[1], r[2]);
     Ok(log)
 }
