@@ -31,6 +31,13 @@
 //! e^{−a²d²}, d the distance from the centre to the triangle (view segment, light) — stays below
 //! tolerance/10, an absolute bound on both the omitted ρ and the omitted τ.
 //!
+//! **Empty space** (issue 4 part 5): the Stated and Corrected marchers skip samples that read
+//! ρ = +0 — whole stretches of the ray outside the non-empty cells' bounding box (dilated by two
+//! cells), and single samples whose cell's two-cell neighbourhood is zero — except where a
+//! light sits at the sample (0·1/r² would be NaN there). Such samples add +0 to every sum, so
+//! the images are bit-identical with and without skipping (tests); `Prepared::skipped` counts
+//! the skipped sample evaluations and `smoke trace` (which marches every step) states the range.
+//!
 //! Sampler semantics ([`Sampler`]), as a GPU samples a 3D texture: texel centres at the cell
 //! centres; nearest = the cell containing the point (half-open); trilinear = the 8 nearest
 //! texel centres with clamp-to-edge in the half-cell rim; both read 0 outside the box (the
