@@ -138,6 +138,31 @@ pub fn layer_optical_depth_range(
     t1: f64,
     mut visit: impl FnMut([usize; 2], f64, f64, f64),
 ) -> f64 {
+    use super::kernel::layer_range;
+    let (mx, mz) = (layer.fx.pieces[0].len(), layer.fz.pieces[0].len());
+    if mx == mz {
+        match mx {
+            1 => return layer_range::<1, 1, _>(layer, v, origin, ray, t0, t1, &mut visit),
+            2 => return layer_range::<2, 3, _>(layer, v, origin, ray, t0, t1, &mut visit),
+            3 => return layer_range::<3, 5, _>(layer, v, origin, ray, t0, t1, &mut visit),
+            4 => return layer_range::<4, 7, _>(layer, v, origin, ray, t0, t1, &mut visit),
+            _ => {}
+        }
+    }
+    layer_optical_depth_generic(layer, v, origin, ray, t0, t1, visit)
+}
+
+/// The order-generic path of [`layer_optical_depth_range`] (orders above 4, or factors of
+/// different orders): the same integral, without the carried vertical factor.
+fn layer_optical_depth_generic(
+    layer: &Layer,
+    v: &Vertical,
+    origin: [f64; 2],
+    ray: &Ray,
+    t0: f64,
+    t1: f64,
+    mut visit: impl FnMut([usize; 2], f64, f64, f64),
+) -> f64 {
     let grid = layer.piece_grid();
     let p = [ray.origin.x - origin[0], ray.origin.z - origin[1]];
     let d = [ray.dir.x, ray.dir.z];

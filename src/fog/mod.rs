@@ -16,6 +16,7 @@
 pub mod basis;
 pub mod expint;
 pub mod integrate;
+mod kernel;
 pub mod layers;
 pub mod model;
 pub mod nonregular;

@@ -71,7 +71,13 @@ impl Layer {
     /// non-zero on piece cell `cell` (index in [`Layer::piece_grid`]); `n` coefficients,
     /// factor `f`. Calls `visit(coef_index, piece_index)`.
     #[inline]
-    fn contributors(&self, f: &Factor, n: usize, cell: usize, mut visit: impl FnMut(usize, usize)) {
+    pub(crate) fn contributors(
+        &self,
+        f: &Factor,
+        n: usize,
+        cell: usize,
+        mut visit: impl FnMut(usize, usize),
+    ) {
         let pu = f.per_unit;
         let np = f.pieces.len();
         let mut p = cell % pu;
