@@ -140,7 +140,12 @@ pub fn layer_optical_depth_range(
 ) -> f64 {
     use super::kernel::layer_range;
     let (mx, mz) = (layer.fx.pieces[0].len(), layer.fz.pieces[0].len());
-    if mx == mz {
+    let fits = |f: &super::basis::Factor, m: usize| {
+        (f.per_unit == 1 || f.per_unit == 2)
+            && f.pieces.len() <= super::kernel::MAX_PIECES
+            && f.pieces.iter().all(|q| q.len() == m)
+    };
+    if mx == mz && fits(&layer.fx, mx) && fits(&layer.fz, mz) {
         match mx {
             1 => return layer_range::<1, 1, _>(layer, v, origin, ray, t0, t1, &mut visit),
             2 => return layer_range::<2, 3, _>(layer, v, origin, ray, t0, t1, &mut visit),

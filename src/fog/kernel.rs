@@ -21,7 +21,8 @@
 //!   the `64·ε·(D/h + n_c)` term of [`super::Exact`]'s bound and far inside `1e-12`;
 //! - `|c| ≤ 1` pieces are integrated in place (no decaying re-orientation is needed there:
 //!   the series' terms are bounded by `e^{|c|}·Σ|q_k|`, as for the decaying case), with the
-//!   reciprocals `1/j` from a table instead of divisions.
+//!   number of terms its stopping rule needs for `|c|`'s binade and tabulated
+//!   `1/(n!·(n + k + 1))` instead of divisions, summed by Horner in `c`.
 
 use super::expint::{piece_integral, MAX_LEN};
 use super::integrate::{infinite_piece, Ray};
@@ -31,40 +32,82 @@ use super::model::{Layer, Vertical};
 pub const REANCHOR: usize = 32;
 
 /// Largest number of pieces of a factor (ψ of order 8: 2·(2·8 − 1)).
-const MAX_PIECES: usize = 32;
+pub(crate) const MAX_PIECES: usize = 32;
 
-/// `1/j` for `j < 48`.
-const RECIP: [f64; 48] = {
-    let mut r = [0.0; 48];
-    let mut j = 1;
-    while j < 48 {
-        r[j] = 1.0 / j as f64;
-        j += 1;
+/// Series length: the number of terms `N` of `Σ_{n<N} c^n/n!·…` needed for `|c|` in the binade
+/// of biased exponent `b` — the smallest `N` with `ub^N/N!·2.72 ≤ 8.7·10⁻¹⁹` for `ub` the
+/// binade's upper end (capped at 1), the stopping rule of [`super::expint`]'s series.
+const NTERMS: [u8; 2048] = {
+    let mut t = [22u8; 2048];
+    let mut b = 1023usize;
+    let mut ub = 1.0f64; // upper end of binade b (capped at 1)
+    loop {
+        let mut term = 1.0f64;
+        let mut n = 0usize;
+        loop {
+            term *= ub / (n + 1) as f64;
+            n += 1;
+            if term * 2.72 <= 8.7e-19 || n >= 22 {
+                break;
+            }
+        }
+        t[b] = n as u8;
+        if b == 0 {
+            break;
+        }
+        b -= 1;
+        ub = if b >= 1022 { 1.0 } else { ub * 0.5 };
     }
-    r
+    t
+};
+
+/// `TT[n][k] = 1/(n!·(n + k + 1))` and `IF1[n] = 1/(n + 1)!`.
+const TT: [[f64; 8]; 22] = {
+    let mut t = [[0.0; 8]; 22];
+    let mut inv_fact = 1.0f64;
+    let mut n = 0;
+    while n < 22 {
+        let mut k = 0;
+        while k < 8 {
+            t[n][k] = inv_fact / (n + k + 1) as f64;
+            k += 1;
+        }
+        n += 1;
+        inv_fact /= n as f64;
+    }
+    t
+};
+const IF1: [f64; 22] = {
+    let mut t = [0.0; 22];
+    let mut f = 1.0f64;
+    let mut n = 0;
+    while n < 22 {
+        f /= (n + 1) as f64;
+        t[n] = f;
+        n += 1;
+    }
+    t
 };
 
 /// `(∫_0^1 q(σ) e^{cσ} dσ, e^{c})` for `|c| ≤ 1` (either sign): the power series
-/// `Σ_n c^n/n! · Σ_k q_k/(n + k + 1)` of [`super::expint`] with its stopping rule, and
-/// `e^c = 1 + c·Σ_n c^n/(n + 1)!` from the same terms.
+/// `Σ_n c^n/n! · Σ_k q_k/(n + k + 1)` of [`super::expint`], with as many terms as its stopping
+/// rule needs for `|c|`'s binade ([`NTERMS`]), summed by Horner in `c`, and
+/// `e^c = 1 + c·Σ_n c^n/(n + 1)!` from the same loop.
 #[inline(always)]
 fn series_exp<const L: usize>(q: &[f64; L], c: f64) -> (f64, f64) {
-    let mut term = 1.0; // c^n / n!
-    let mut sum = 0.0;
+    let nt = NTERMS[((c.to_bits() >> 52) & 0x7ff) as usize] as usize;
+    let mut s = 0.0;
     let mut i0 = 0.0;
-    for n in 0..22 {
-        let mut inner = 0.0;
+    for n in (0..nt).rev() {
+        let tt = &TT[n];
+        let mut a = 0.0;
         for k in 0..L {
-            inner += q[k] * RECIP[n + k + 1];
+            a += q[k] * tt[k];
         }
-        sum += term * inner;
-        i0 += term * RECIP[n + 1];
-        term *= c * RECIP[n + 1];
-        if term.abs() * 2.72 <= 8.7e-19 {
-            break;
-        }
+        s = s * c + a;
+        i0 = i0 * c + IF1[n];
     }
-    (sum, 1.0 + c * i0)
+    (s, 1.0 + c * i0)
 }
 
 /// `f(a + b·σ)` for a polynomial of `M` coefficients (ascending), by Horner on polynomials.
@@ -83,6 +126,43 @@ fn compose<const M: usize>(f: &[f64; M], a: f64, b: f64) -> [f64; M] {
         r[0] = r[0] * a + f[k];
     }
     r
+}
+
+/// The (coefficient index, piece index) pairs of one axis' basis functions that are non-zero on
+/// piece cell `cell` — [`Layer::contributors`] for `per_unit ∈ {1, 2}` with shifts instead of
+/// integer divisions (`pu` pieces per unit, `np` pieces, `n` coefficients). Returns the count.
+#[inline(always)]
+fn gather(
+    pu: usize,
+    np: usize,
+    n: usize,
+    periodic: bool,
+    cell: usize,
+    out: &mut [(usize, usize); 2 * super::basis::MAX_ORDER],
+) -> usize {
+    let shift = pu - 1; // pu = 1 or 2
+    let mut k = 0;
+    let mut p = cell & shift;
+    while p < np {
+        // piece p of coefficient j covers piece cell j·pu + p
+        if cell >= p {
+            let j = (cell - p) >> shift;
+            // periodic: cell < n·pu, so j < n already
+            if j < n {
+                out[k] = (j, p);
+                k += 1;
+            }
+        } else if periodic {
+            let mut back = (p - cell + shift) >> shift;
+            while back >= n {
+                back -= n;
+            }
+            out[k] = (if back == 0 { 0 } else { n - back }, p);
+            k += 1;
+        }
+        p += pu;
+    }
+    k
 }
 
 /// One factor's pieces in fixed-size storage.
@@ -126,6 +206,14 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
             -v.lambda * (y0r + dy * t).abs()
         }
     };
+    // the ray in the piece grid's units (cell-local coordinate = pl − index + dl·t)
+    let pl = [
+        (p[0] - grid.min[0]) / grid.cell[0],
+        (p[1] - grid.min[1]) / grid.cell[1],
+    ];
+    let dl = [d[0] / grid.cell[0], d[1] / grid.cell[1]];
+    let periodic = layer.boundary == super::model::Boundary::Periodic;
+    let (npx, npz) = (layer.fx.pieces.len(), layer.fz.pieces.len());
     let fx = Pieces::<M>::new(&layer.fx);
     let fz = Pieces::<M>::new(&layer.fz);
     let (cols, rows) = (layer.cols, layer.rows);
@@ -145,16 +233,8 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
             continue;
         }
         let cell = step.cell;
-        let mut nx = 0;
-        layer.contributors(&layer.fx, cols, cell[0], |j, pc| {
-            xs[nx] = (j, pc);
-            nx += 1;
-        });
-        let mut nz = 0;
-        layer.contributors(&layer.fz, rows, cell[1], |i, pc| {
-            zs[nz] = (i, pc);
-            nz += 1;
-        });
+        let nx = gather(layer.fx.per_unit, npx, cols, periodic, cell[0], &mut xs);
+        let nz = gather(layer.fz.per_unit, npz, rows, periodic, cell[1], &mut zs);
         let any = zs[..nz]
             .iter()
             .any(|&(i, _)| xs[..nx].iter().any(|&(j, _)| coefs[i * cols + j] != 0.0));
@@ -169,12 +249,8 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
             }
             continue;
         }
-        let local = |t: f64| -> [f64; 2] {
-            [
-                (p[0] + d[0] * t - grid.min[0]) / grid.cell[0] - cell[0] as f64,
-                (p[1] + d[1] * t - grid.min[1]) / grid.cell[1] - cell[1] as f64,
-            ]
-        };
+        let (cxf, czf) = (pl[0] - cell[0] as f64, pl[1] - cell[1] as f64);
+        let local = |t: f64| -> [f64; 2] { [cxf + dl[0] * t, czf + dl[1] * t] };
         let mut piece = |sa: f64, sb: f64, reset: bool| {
             if reset {
                 carry_n = 0;
@@ -183,8 +259,9 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
                 carry_n = 0;
                 infinite_piece(layer, cell, local(sa), v, y0r + dy * sa, dy, &mut qbuf)
             } else {
-                let (a0, a1) = (local(sa), local(sb));
-                let (ux, uz) = (a1[0] - a0[0], a1[1] - a0[1]);
+                let len = sb - sa;
+                let a0 = local(sa);
+                let (ux, uz) = (dl[0] * len, dl[1] * len);
                 // ρ^XZ on the piece: Σ_i Z_i(σ)·Σ_j C_ij X_j(σ)
                 let mut xc = [[0.0; M]; 2 * super::basis::MAX_ORDER];
                 for r in 0..nx {
@@ -214,7 +291,6 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
                         }
                     }
                 }
-                let len = sb - sa;
                 // slope of the exponent on this side of fog_y, times the length
                 let mid = y0r + dy * (0.5 * (sa + sb));
                 let c = if v.lambda == 0.0 || dy == 0.0 {

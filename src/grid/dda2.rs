@@ -112,6 +112,9 @@ pub struct Dda2 {
     cell: [usize; 2],
     t: f64,
     t_end: f64,
+    /// Crossing parameters of the current cell's exit faces per axis ([`Dda2::crossing`]),
+    /// recomputed from the cell index whenever that axis steps.
+    tc: [f64; 2],
     steps_left: usize,
     done: bool,
 }
@@ -126,6 +129,7 @@ impl Dda2 {
             cell: [0, 0],
             t: 0.0,
             t_end: 0.0,
+            tc: [f64::INFINITY; 2],
             steps_left: grid.dims[0].saturating_add(grid.dims[1]).saturating_add(1),
             done: true,
         };
@@ -162,6 +166,7 @@ impl Dda2 {
         }
         it.t = lo;
         it.t_end = hi;
+        it.tc = [it.crossing(0), it.crossing(1)];
         it.done = false;
         it
     }
@@ -192,7 +197,7 @@ impl Iterator for Dda2 {
             return None;
         }
         self.steps_left -= 1;
-        let tc = [self.crossing(0), self.crossing(1)];
+        let tc = self.tc;
         let t_next = tc[0].min(tc[1]);
         let t_exit = t_next.min(self.t_end).max(self.t);
         let step = Dda2Step {
@@ -218,6 +223,7 @@ impl Iterator for Dda2 {
                 } else {
                     self.cell[a] -= 1;
                 }
+                self.tc[a] = self.crossing(a);
             }
         }
         self.t = t_exit;
