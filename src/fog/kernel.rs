@@ -22,7 +22,7 @@
 //! - `|c| ≤ 1` pieces are integrated in place (no decaying re-orientation is needed there:
 //!   the series' terms are bounded by `e^{|c|}·Σ|q_k|`, as for the decaying case), with the
 //!   number of terms its stopping rule needs for `|c|`'s binade and tabulated
-//!   `1/(n!·(n + k + 1))` instead of divisions, summed by Horner in `c`.
+//!   `1/(n!·(n + k + 1))` instead of divisions, summed by Horner in `c²`.
 
 use super::expint::{piece_integral, MAX_LEN};
 use super::integrate::{infinite_piece, Ray};
@@ -91,21 +91,27 @@ const IF1: [f64; 22] = {
 
 /// `(∫_0^1 q(σ) e^{cσ} dσ, e^{c})` for `|c| ≤ 1` (either sign): the power series
 /// `Σ_n c^n/n! · Σ_k q_k/(n + k + 1)` of [`super::expint`], with as many terms as its stopping
-/// rule needs for `|c|`'s binade ([`NTERMS`]), summed by Horner in `c`, and
+/// rule needs for `|c|`'s binade ([`NTERMS`], rounded up to even), summed by Horner in `c²`, and
 /// `e^c = 1 + c·Σ_n c^n/(n + 1)!` from the same loop.
 #[inline(always)]
 fn series_exp<const L: usize>(q: &[f64; L], c: f64) -> (f64, f64) {
-    let nt = NTERMS[((c.to_bits() >> 52) & 0x7ff) as usize] as usize;
+    // an even number of terms (one more is only more accurate), summed two at a time
+    // (Horner in c², halving the dependency chain)
+    let nt = (NTERMS[((c.to_bits() >> 52) & 0x7ff) as usize] as usize + 1) & !1;
+    let c2 = c * c;
     let mut s = 0.0;
     let mut i0 = 0.0;
-    for n in (0..nt).rev() {
-        let tt = &TT[n];
-        let mut a = 0.0;
+    let mut n = nt;
+    while n >= 2 {
+        n -= 2;
+        let (t0, t1) = (&TT[n], &TT[n + 1]);
+        let (mut a0, mut a1) = (0.0, 0.0);
         for k in 0..L {
-            a += q[k] * tt[k];
+            a0 += q[k] * t0[k];
+            a1 += q[k] * t1[k];
         }
-        s = s * c + a;
-        i0 = i0 * c + IF1[n];
+        s = s * c2 + (a0 + c * a1);
+        i0 = i0 * c2 + (IF1[n] + c * IF1[n + 1]);
     }
     (s, 1.0 + c * i0)
 }
