@@ -17,7 +17,7 @@
 //!   first piece, after `fog_y`, after any piece with `|c| > 1` (which takes the generic,
 //!   sub-divided path), when the carried value falls below 1e-280, and every
 //!   [`REANCHOR`] pieces. The carried factor's relative error therefore stays below
-//!   `≈ 4·REANCHOR·ε ≈ 128 ε` (measured: it never exceeded a few ε·n on the test rays), inside
+//!   `≈ 4·REANCHOR·ε ≈ 128 ε` (a bound: about 2ε for the product, 2ε for `e^c`, per piece), inside
 //!   the `64·ε·(D/h + n_c)` term of [`super::Exact`]'s bound and far inside `1e-12`;
 //! - `|c| ≤ 1` pieces are integrated in place (no decaying re-orientation is needed there:
 //!   the series' terms are bounded by `e^{|c|}·Σ|q_k|`, as for the decaying case), with the
