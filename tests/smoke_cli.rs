@@ -457,3 +457,70 @@ fn voxelize_reports_the_open_teapot_and_writes_normals() {
     assert!(g.data.iter().any(|v| *v > 0.0));
     assert!(read_npy(&out.join("normal_y.npy")).is_ok());
 }
+
+/// `voxelize --compare`: the class volume and the printed counts equal a count made here from
+/// the two voxelisations computed through the library (`voxelise` in each mode, classified by
+/// extinction > 0 in this test, not by `voxelise::compare`); the slices are a subset of the
+/// conservative set, so class 3 is empty.
+#[test]
+fn voxelize_compare_counts_equal_independent_count() {
+    use brume::smoke::mesh::load_scene_meshes;
+    use brume::smoke::voxelise::{voxelise_scene, Mode};
+    let d = tempfile::tempdir().unwrap();
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/smoke/teapot_box.toml");
+    let text = std::fs::read_to_string(&root)
+        .unwrap()
+        .replace("[40, 40, 40]", "[14, 12, 10]")
+        .replace(
+            "cornell_box.obj",
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("fixtures/smoke/cornell_box.obj")
+                .to_str()
+                .unwrap(),
+        );
+    let s = scene(d.path(), &text);
+    let out = d.path().join("v");
+    let (c, o, e) = brume(&[
+        "smoke",
+        "voxelize",
+        &s,
+        "--out",
+        out.to_str().unwrap(),
+        "--compare",
+    ]);
+    assert_eq!(c, 0, "{e}");
+    let sc = brume::smoke::Scene::load(Path::new(&s)).unwrap();
+    let meshes = load_scene_meshes(&sc).unwrap();
+    let dims = sc.volume.extinction_resolution;
+    let a = voxelise_scene(&sc, &meshes, dims, Mode::Conservative);
+    let b = voxelise_scene(&sc, &meshes, dims, Mode::Slices);
+    let mut want = [0usize; 4];
+    let mut class = Vec::new();
+    for (x, y) in a.density.data.iter().zip(&b.density.data) {
+        let k = if *x > 0.0 && *y > 0.0 {
+            1
+        } else if *x > 0.0 {
+            2
+        } else if *y > 0.0 {
+            3
+        } else {
+            0
+        };
+        want[k] += 1;
+        class.push(k as f64);
+    }
+    let line = format!(
+        "neither {}, both {}, conservative only {}, slices only {}",
+        want[0], want[1], want[2], want[3]
+    );
+    assert!(o.contains(&line), "{o} vs {line}");
+    assert!(want[1] > 0 && want[2] > 0, "{line}");
+    assert_eq!(want[3], 0, "slices ⊂ conservative");
+    let g = read_npy(&out.join("compare.npy")).unwrap();
+    assert_eq!(g.shape, dims.to_vec());
+    assert_eq!(g.data, class);
+    let m: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("compare.json")).unwrap()).unwrap();
+    assert_eq!(m["extra"]["counts"]["both"], want[1]);
+    eprintln!("voxelize --compare 14×12×10 teapot box: {line}");
+}

@@ -65,6 +65,11 @@ pub struct VoxelizeArgs {
     /// rasterisations, averaged).
     #[arg(long, default_value = "conservative")]
     mode: String,
+    /// Also run both modes and write compare.npy, the voxel-by-voxel classification (0 neither,
+    /// 1 both, 2 conservative only, 3 slices only; a voxel is marked where its extinction is
+    /// > 0), printing the count of each class.
+    #[arg(long)]
+    compare: bool,
 }
 
 #[derive(clap::Args, Debug)]
@@ -334,6 +339,38 @@ fn voxelize(a: VoxelizeArgs, g: Global) -> anyhow::Result<u8> {
             [Some(&vox.density.data), Some(&nx), Some(&ny), Some(&nz)],
             ["density", "normal x", "normal y", "normal z"],
         )?;
+    }
+    if a.compare {
+        use smoke::voxelise::{compare, voxelise_scene, Comparison, Mode};
+        let other = |m: Mode| {
+            if m == mode {
+                vox.clone()
+            } else {
+                voxelise_scene(&scene, &meshes, dims, m)
+            }
+        };
+        let cmp = compare(&other(Mode::Conservative), &other(Mode::Slices))?;
+        let counts: serde_json::Map<String, serde_json::Value> = Comparison::NAMES
+            .iter()
+            .zip(cmp.counts)
+            .map(|(n, c)| (n.to_string(), c.into()))
+            .collect();
+        let data: Vec<f64> = cmp.class.data.iter().map(|&c| c as f64).collect();
+        write_volume(
+            &a.o.out,
+            "compare",
+            &scene,
+            dims,
+            &data,
+            layout,
+            dtype,
+            "voxel class: 0 neither, 1 both, 2 conservative only, 3 slices only (marked: extinction > 0)",
+            serde_json::json!({"counts": counts}),
+        )?;
+        println!(
+            "voxels {dims:?}: neither {}, both {}, conservative only {}, slices only {}",
+            cmp.counts[0], cmp.counts[1], cmp.counts[2], cmp.counts[3]
+        );
     }
     for m in &meshes {
         if !m.check.well_formed() && !g.quiet {

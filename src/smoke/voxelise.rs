@@ -299,6 +299,64 @@ pub fn voxelise_scene(scene: &Scene, meshes: &[Mesh], dims: [usize; 3], mode: Mo
     voxelise(meshes, dims, scene.volume.min, scene.volume.max, mode)
 }
 
+/// Voxel-by-voxel comparison of two voxelisations (12.3.3): each cell classified by where it is
+/// marked (density > 0) — [`Comparison::NEITHER`] 0, [`Comparison::BOTH`] 1,
+/// [`Comparison::CONSERVATIVE_ONLY`] 2, [`Comparison::SLICES_ONLY`] 3.
+#[derive(Clone, Debug)]
+pub struct Comparison {
+    /// The class of each cell (same dims and box as the inputs).
+    pub class: Grid3<u8>,
+    /// Cells per class, indexed by class.
+    pub counts: [usize; 4],
+}
+
+impl Comparison {
+    pub const NEITHER: u8 = 0;
+    pub const BOTH: u8 = 1;
+    pub const CONSERVATIVE_ONLY: u8 = 2;
+    pub const SLICES_ONLY: u8 = 3;
+    /// Names of the classes, indexed by class.
+    pub const NAMES: [&'static str; 4] = ["neither", "both", "conservative only", "slices only"];
+}
+
+/// Compares the conservative voxelisation `conservative` with the slice voxelisation `slices`
+/// cell by cell (see [`Comparison`]); refuses volumes of different dims.
+pub fn compare(conservative: &Voxels, slices: &Voxels) -> Result<Comparison> {
+    let (a, b) = (&conservative.density, &slices.density);
+    if a.dims != b.dims {
+        return Err(Error::Shape {
+            what: "slice voxelisation".into(),
+            got: b.dims.to_vec(),
+            expected: format!("{:?}, the conservative voxelisation's dims", a.dims),
+        });
+    }
+    let mut counts = [0usize; 4];
+    let data: Vec<u8> = a
+        .data
+        .iter()
+        .zip(&b.data)
+        .map(|(&x, &y)| {
+            let c = match (x > 0.0, y > 0.0) {
+                (false, false) => Comparison::NEITHER,
+                (true, true) => Comparison::BOTH,
+                (true, false) => Comparison::CONSERVATIVE_ONLY,
+                (false, true) => Comparison::SLICES_ONLY,
+            };
+            counts[c as usize] += 1;
+            c
+        })
+        .collect();
+    Ok(Comparison {
+        class: Grid3 {
+            dims: a.dims,
+            min: a.min,
+            max: a.max,
+            data,
+        },
+        counts,
+    })
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
