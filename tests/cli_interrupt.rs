@@ -12,7 +12,10 @@ fn ctrl_c_leaves_only_complete_outputs() {
         .spawn()
         .unwrap();
     std::thread::sleep(std::time::Duration::from_millis(700));
-    let st = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    let st = Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
     assert!(st.success());
     let code = child.wait().unwrap().code();
     // 130 from the handler; 0 if the demo finished before the signal arrived
@@ -22,7 +25,11 @@ fn ctrl_c_leaves_only_complete_outputs() {
         for e in std::fs::read_dir(&d).unwrap() {
             let p = e.unwrap().path();
             let name = p.file_name().unwrap().to_string_lossy().to_string();
-            assert!(!name.starts_with(".brume-tmp-"), "temporary file left: {}", p.display());
+            assert!(
+                !name.starts_with(".brume-tmp-"),
+                "temporary file left: {}",
+                p.display()
+            );
             if p.is_dir() {
                 stack.push(p);
             } else if name.ends_with(".npy") || name.ends_with(".exr") || name.ends_with(".png") {

@@ -388,12 +388,9 @@ fn file_name(p: &Path) -> String {
 // ---------------------------------------------------------------------------------------------
 // smoke
 
-/// The optical depths to light `light` at `points` by the OPV as stated, with the EV (medium and
-/// geometry, before the light's self-occlusion offset) and the OPV rounded to `dtype` before use
-/// (16/32-bit texture storage). Propagation itself runs in f64 on the rounded EV and reads its
-/// own unrounded values (per-pass rounding would need a hook inside `smoke::propagate`); the
-/// final OPV is rounded once. With `Dtype::F64` this is `smoke::optical_depths(…, method)`
-/// exactly.
+/// The optical depths to light `light` at `points` by the OPV as stated, with the EV and the OPV
+/// stored in `dtype` ([`brume::smoke::occlusion_volume_in`] in f64 arithmetic), read at the cell
+/// containing each point. With `Dtype::F64` this is `smoke::optical_depths(…, method)` exactly.
 pub(super) fn stored_optical_depths(
     scene: &brume::smoke::Scene,
     points: &[glam::DVec3],
@@ -401,26 +398,12 @@ pub(super) fn stored_optical_depths(
     method: brume::smoke::Method,
     dtype: brume::io::Dtype,
 ) -> anyhow::Result<Vec<f64>> {
-    use brume::smoke::{extinction_volume, light_extinction, propagate, InjectMode, Layout};
-    let s = scene.light(light)?.position;
-    let mut sc = scene.clone();
-    sc.inject_mode = InjectMode::Point;
-    let mut ev = extinction_volume(&sc, Layout::Xyz)?;
-    for grid in [&mut ev.medium, &mut ev.geometry, &mut ev.density] {
-        for v in grid.data.iter_mut() {
-            *v = dtype.round(*v);
-        }
-    }
-    let k = propagate::extinction_at(&light_extinction(&ev, s), sc.volume.occlusion_resolution);
-    let mut opv = propagate::propagate(&k, s, method)?;
-    for v in opv.data.iter_mut() {
-        *v = dtype.round(*v);
-    }
+    let opv = brume::smoke::occlusion_volume_in::<f64>(scene, light, method, dtype)?;
     points
         .iter()
         .enumerate()
         .map(|(i, &p)| {
-            propagate::read_cell(&opv, p)
+            brume::smoke::propagate::read_cell(&opv, p)
                 .ok_or_else(|| anyhow!("points[{i}] = {p} lies outside the volume's box"))
         })
         .collect()
