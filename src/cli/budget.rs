@@ -109,15 +109,7 @@ fn smoke(a: &Args) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
     let scene = Scene::load(&a.scene)?;
     scene.light(a.light)?;
     let dims = scene.volume.occlusion_resolution;
-    let grid = scene.volume.grid(dims, 0.0);
-    let mut points = Vec::with_capacity(dims.iter().product());
-    for i in 0..dims[0] {
-        for j in 0..dims[1] {
-            for k in 0..dims[2] {
-                points.push(grid.cell_center(i, j, k));
-            }
-        }
-    }
+    let points = scene.volume.grid(dims, 0.0).cell_centers();
     let reference = super::sweep::stored_optical_depths(
         &scene,
         &points,

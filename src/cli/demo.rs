@@ -250,15 +250,10 @@ fn smoke(g: Global, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> {
     let scene = Scene::load(&path)?;
     // optical depth to light 0 at every OPV cell centre: propagation against the exact DDA
     let [nx, ny, nz] = scene.volume.occlusion_resolution;
-    let grid = scene.volume.grid(scene.volume.occlusion_resolution, 0.0);
-    let mut points = Vec::with_capacity(nx * ny * nz);
-    for i in 0..nx {
-        for j in 0..ny {
-            for k in 0..nz {
-                points.push(grid.cell_center(i, j, k));
-            }
-        }
-    }
+    let points = scene
+        .volume
+        .grid(scene.volume.occlusion_resolution, 0.0)
+        .cell_centers();
     let (dda, secs) = timed(|| Ok(optical_depths(&scene, Layout::Xyz, &points, 0, "dda")?))?;
     rows.push(Row {
         stage: "smoke",
@@ -400,13 +395,13 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
             total.elapsed().as_secs_f64()
         );
         println!(
-            "{:<8} {:<52} {:>10}  {:>11}  {:<14} {}",
+            "{:<8} {:<52} {:>10}  {:>11}  {:<20} {}",
             "stage", "method", "time (s)", "error", "against", "error measure"
         );
         for r in &rows {
             let e = r.error.map_or("".to_string(), |e| format!("{e:.3e}"));
             println!(
-                "{:<8} {:<52} {:>10.4}  {:>11}  {:<14} {}",
+                "{:<8} {:<52} {:>10.4}  {:>11}  {:<20} {}",
                 r.stage, r.method, r.seconds, e, r.reference, r.what
             );
         }

@@ -565,15 +565,10 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
     }
     scene.light(0)?;
     let [nx, ny, nz] = scene.volume.occlusion_resolution;
-    let grid = scene.volume.grid(scene.volume.occlusion_resolution, 0.0);
-    let mut pts = Vec::with_capacity(nx * ny * nz);
-    for i in 0..nx {
-        for j in 0..ny {
-            for k in 0..nz {
-                pts.push(grid.cell_center(i, j, k));
-            }
-        }
-    }
+    let pts = scene
+        .volume
+        .grid(scene.volume.occlusion_resolution, 0.0)
+        .cell_centers();
     let pb = progress::spinner(g, &format!("smoke: {reference_name} reference"));
     let reference = optical_depths(&scene, Layout::Xyz, &pts, 0, reference_name)?;
     pb.finish_and_clear();

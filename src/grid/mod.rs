@@ -83,6 +83,20 @@ impl<T> Grid3<T> {
     pub fn cell_center(&self, ix: usize, iy: usize, iz: usize) -> glam::DVec3 {
         self.min + (glam::DVec3::new(ix as f64, iy as f64, iz as f64) + 0.5) * self.cell_size()
     }
+    /// The centres of every cell, in storage (C) order.
+    pub fn cell_centers(&self) -> Vec<glam::DVec3> {
+        let [nx, ny, nz] = self.dims;
+        let mut v = Vec::with_capacity(nx * ny * nz);
+        for i in 0..nx {
+            for j in 0..ny {
+                for k in 0..nz {
+                    v.push(self.cell_center(i, j, k));
+                }
+            }
+        }
+        v
+    }
+
     /// The cell containing world point `p` (half-open cells), or `None` outside the box.
     pub fn cell_of(&self, p: glam::DVec3) -> Option<[usize; 3]> {
         let h = self.cell_size();
@@ -113,5 +127,8 @@ mod tests {
         assert_eq!(g.cell_of(DVec3::new(f64::NAN, 0.0, 0.0)), None);
         assert_eq!(g.cell_center(3, 1, 0), DVec3::new(3.5, 1.5, 0.5));
         assert_eq!(g.index(1, 1, 0), 3);
+        let c = g.cell_centers();
+        assert_eq!(c.len(), 8);
+        assert_eq!(c[g.index(3, 1, 0)], g.cell_center(3, 1, 0));
     }
 }
