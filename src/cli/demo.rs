@@ -342,19 +342,9 @@ fn smoke(g: Global, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> {
 }
 
 fn write_rgb(stem: &Path, img: &brume::smoke::render::Image) -> anyhow::Result<()> {
-    let ch = |c: usize| -> Vec<f32> { img.rgb.iter().map(|p| p[c] as f32).collect() };
-    let (r, gg, b) = (ch(0), ch(1), ch(2));
-    brume::io::write_exr(
+    img.write(
         &stem.with_extension("exr"),
-        img.width,
-        img.height,
-        &[("R", &r), ("G", &gg), ("B", &b)],
-    )?;
-    brume::io::write_png_rgb8(
-        &stem.with_extension("png"),
-        img.width,
-        img.height,
-        brume::smoke::render::preview_srgb(img),
+        Some(&stem.with_extension("png")),
     )?;
     Ok(())
 }

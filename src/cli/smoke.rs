@@ -471,8 +471,10 @@ fn optical_depth(a: OpticalDepthArgs, g: Global) -> anyhow::Result<u8> {
         .chunks(3)
         .map(|c| DVec3::new(c[0], c[1], c[2]))
         .collect();
+    let pb = super::progress::spinner(g, &format!("optical depths ({})", a.method));
     let taus = smoke::optical_depths(&scene, layout, &points, a.light, &a.method)
         .with_context(|| format!("light {} at {}", a.light, light.position))?;
+    pb.finish_and_clear();
     write_npy(&a.out, &[taus.len()], &taus, Dtype::F64)?;
     if !g.quiet {
         eprintln!(
@@ -495,13 +497,12 @@ fn render(a: RenderArgs, g: Global) -> anyhow::Result<u8> {
             a.spp
         );
     }
+    let pb = super::progress::spinner(g, &format!("rendering ({})", a.method));
     let img = smoke::render::render_scene(&scene, layout, method, n)?;
+    pb.finish_and_clear();
     let (w, h) = (img.width, img.height);
-    let ch = |c: usize| -> Vec<f32> { img.rgb.iter().map(|p| p[c] as f32).collect() };
-    let (r, gg, b) = (ch(0), ch(1), ch(2));
-    brume::io::write_exr(&a.out, w, h, &[("R", &r), ("G", &gg), ("B", &b)])?;
     let png = a.out.with_extension("png");
-    brume::io::write_png_rgb8(&png, w, h, smoke::render::preview_srgb(&img))?;
+    img.write(&a.out, Some(&png))?;
     if !g.quiet {
         eprintln!(
             "{w}×{h} image ({}) written to {} and {}",

@@ -88,6 +88,25 @@ pub struct Image {
     pub rgb: Vec<[f64; 3]>,
 }
 
+impl Image {
+    /// Writes the linear radiance as an f32 EXR (channels R, G, B; row 0 at the top) and, when
+    /// `png` is given, the 8-bit sRGB preview of [`preview_srgb`]; both atomically.
+    pub fn write(&self, exr: &std::path::Path, png: Option<&std::path::Path>) -> Result<()> {
+        let ch = |c: usize| -> Vec<f32> { self.rgb.iter().map(|p| p[c] as f32).collect() };
+        let (r, g, b) = (ch(0), ch(1), ch(2));
+        crate::io::write_exr(
+            exr,
+            self.width,
+            self.height,
+            &[("R", &r), ("G", &g), ("B", &b)],
+        )?;
+        if let Some(png) = png {
+            crate::io::write_png_rgb8(png, self.width, self.height, preview_srgb(self))?;
+        }
+        Ok(())
+    }
+}
+
 /// Samples a volume at `p` with GPU sampler semantics (see the module documentation).
 pub fn sample(g: &Grid3<f64>, p: DVec3, sampler: Sampler) -> f64 {
     match sampler {
