@@ -43,12 +43,7 @@ impl Field {
 /// Reads a `.npy` (f16/f32/f64, rank 1–4), an EXR (any channels) or a PNG (8/16-bit gray, gray +
 /// alpha, RGB or RGBA, as `v / (2^bits − 1)` without gamma decoding) as a [`Field`].
 pub fn read_field(path: &Path) -> Result<Field> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase())
-        .unwrap_or_default();
-    match ext.as_str() {
+    match super::extension(path).as_str() {
         "npy" => {
             let a = read_npy(path)?;
             if a.shape.is_empty() || a.shape.len() > 4 {
@@ -73,55 +68,12 @@ pub fn read_field(path: &Path) -> Result<Field> {
                     .collect(),
             })
         }
-        "png" => read_png_channels(path),
+        "png" => super::image_io::read_png(path),
         _ => Err(Error::format(
             path,
             "unknown file type; expected .npy, .exr or .png",
         )),
     }
-}
-
-fn read_png_channels(path: &Path) -> Result<Field> {
-    let img = image::ImageReader::open(path)
-        .map_err(|e| Error::io(path, e))?
-        .with_guessed_format()
-        .map_err(|e| Error::io(path, e))?
-        .decode()
-        .map_err(|e| Error::format(path, format!("not a readable PNG: {e}")))?;
-    let (w, h) = (img.width() as usize, img.height() as usize);
-    let color = img.color();
-    let names: &[&str] = match color.channel_count() {
-        1 => &["Y"],
-        2 => &["Y", "A"],
-        3 => &["R", "G", "B"],
-        _ => &["R", "G", "B", "A"],
-    };
-    let (raw, scale): (Vec<f64>, f64) = if color.bytes_per_pixel() / color.channel_count() == 1 {
-        (img.into_bytes().into_iter().map(f64::from).collect(), 255.0)
-    } else {
-        let v = match color.channel_count() {
-            1 => img.into_luma16().into_raw(),
-            2 => img.into_luma_alpha16().into_raw(),
-            3 => img.into_rgb16().into_raw(),
-            _ => img.into_rgba16().into_raw(),
-        };
-        (v.into_iter().map(f64::from).collect(), 65535.0)
-    };
-    let nc = names.len();
-    let channels = names
-        .iter()
-        .enumerate()
-        .map(|(c, n)| {
-            (
-                n.to_string(),
-                raw.iter().skip(c).step_by(nc).map(|v| v / scale).collect(),
-            )
-        })
-        .collect();
-    Ok(Field {
-        shape: vec![h, w],
-        channels,
-    })
 }
 
 #[cfg(test)]

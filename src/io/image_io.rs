@@ -4,46 +4,74 @@ use super::{atomic_write, read_npy, Array, Dtype, MAX_ELEMENTS};
 use crate::error::{Error, Result};
 use std::path::Path;
 
-/// Reads a grayscale PNG (8 or 16 bit) as a `[height, width]` array with value `v / (2^bits − 1)`;
-/// no gamma decoding. Colour PNGs are refused.
-pub fn read_png_gray(path: &Path) -> Result<Array> {
-    let reader = image::ImageReader::open(path).map_err(|e| Error::io(path, e))?;
-    let reader = reader
-        .with_guessed_format()
-        .map_err(|e| Error::io(path, e))?;
-    let (w, h) = reader
-        .into_dimensions()
-        .map_err(|e| Error::format(path, format!("not a readable PNG: {e}")))?;
-    if (w as u64) * (h as u64) > MAX_ELEMENTS {
+/// Reads a PNG (8 or 16 bit; gray, gray + alpha, RGB or RGBA) as a `[height, width]` field with
+/// channels `Y` / `Y, A` / `R, G, B` / `R, G, B, A` and values `v / (2^bits − 1)`, no gamma
+/// decoding. The image's size is checked before its pixels are decoded.
+pub(super) fn read_png(path: &Path) -> Result<super::Field> {
+    let open = || {
+        image::ImageReader::open(path)
+            .map_err(|e| Error::io(path, e))?
+            .with_guessed_format()
+            .map_err(|e| Error::io(path, e))
+    };
+    let bad = |e: image::ImageError| Error::format(path, format!("not a readable PNG: {e}"));
+    let (w, h) = open()?.into_dimensions().map_err(bad)?;
+    if (w as u64) * (h as u64) * 4 > MAX_ELEMENTS {
         return Err(Error::format(path, format!("{w}x{h} image is too large")));
     }
-    let img = image::ImageReader::open(path)
-        .map_err(|e| Error::io(path, e))?
-        .with_guessed_format()
-        .map_err(|e| Error::io(path, e))?
-        .decode()
-        .map_err(|e| Error::format(path, format!("not a readable PNG: {e}")))?;
+    let img = open()?.decode().map_err(bad)?;
     let (w, h) = (w as usize, h as usize);
-    let data: Vec<f64> = match img {
-        image::DynamicImage::ImageLuma8(b) => {
-            b.into_raw().iter().map(|&v| v as f64 / 255.0).collect()
-        }
-        image::DynamicImage::ImageLuma16(b) => {
-            b.into_raw().iter().map(|&v| v as f64 / 65535.0).collect()
-        }
-        other => {
-            return Err(Error::format(
-                path,
-                format!(
-                    "expected a grayscale PNG (8 or 16 bit), got colour type {:?}",
-                    other.color()
-                ),
-            ))
-        }
+    let color = img.color();
+    let names: &[&str] = match color.channel_count() {
+        1 => &["Y"],
+        2 => &["Y", "A"],
+        3 => &["R", "G", "B"],
+        _ => &["R", "G", "B", "A"],
     };
-    Ok(Array {
+    let (raw, scale): (Vec<f64>, f64) = if color.bytes_per_pixel() / color.channel_count() == 1 {
+        (img.into_bytes().into_iter().map(f64::from).collect(), 255.0)
+    } else {
+        let v = match color.channel_count() {
+            1 => img.into_luma16().into_raw(),
+            2 => img.into_luma_alpha16().into_raw(),
+            3 => img.into_rgb16().into_raw(),
+            _ => img.into_rgba16().into_raw(),
+        };
+        (v.into_iter().map(f64::from).collect(), 65535.0)
+    };
+    let nc = names.len();
+    let channels = names
+        .iter()
+        .enumerate()
+        .map(|(c, n)| {
+            (
+                n.to_string(),
+                raw.iter().skip(c).step_by(nc).map(|v| v / scale).collect(),
+            )
+        })
+        .collect();
+    Ok(super::Field {
         shape: vec![h, w],
-        data,
+        channels,
+    })
+}
+
+/// Reads a grayscale PNG (8 or 16 bit) as a `[height, width]` array with value `v / (2^bits − 1)`;
+/// no gamma decoding. Colour PNGs (and gray + alpha) are refused.
+pub fn read_png_gray(path: &Path) -> Result<Array> {
+    let mut f = read_png(path)?;
+    if f.channels.len() != 1 {
+        return Err(Error::format(
+            path,
+            format!(
+                "expected a grayscale PNG (8 or 16 bit), got channels {:?}",
+                f.names()
+            ),
+        ));
+    }
+    Ok(Array {
+        shape: f.shape,
+        data: f.channels.remove(0).1,
         dtype: Dtype::F32,
     })
 }
@@ -111,12 +139,7 @@ pub fn read_exr(path: &Path) -> Result<ExrImage> {
 /// Reads a scalar map: a `.npy` (any rank, f16/f32/f64), a grayscale PNG, or a single-channel
 /// EXR (`[height, width]`). Non-finite values are refused with their index.
 pub fn read_map(path: &Path) -> Result<Array> {
-    let ext = path
-        .extension()
-        .and_then(|e| e.to_str())
-        .map(|e| e.to_ascii_lowercase())
-        .unwrap_or_default();
-    let array = match ext.as_str() {
+    let array = match super::extension(path).as_str() {
         "npy" => read_npy(path)?,
         "png" => read_png_gray(path)?,
         "exr" => {

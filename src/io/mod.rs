@@ -130,6 +130,14 @@ pub fn check_finite(what: &str, shape: &[usize], data: &[f64]) -> Result<()> {
     }
 }
 
+/// A path's extension, lower-cased (empty when it has none): how readers pick a format.
+pub(crate) fn extension(path: &Path) -> String {
+    path.extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .unwrap_or_default()
+}
+
 /// C-order flat index → multi-index.
 pub fn unravel(mut flat: usize, shape: &[usize]) -> Vec<usize> {
     let mut idx = vec![0; shape.len()];
