@@ -68,7 +68,6 @@ fn fog(a: &Args) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
     let tmp = tempfile::tempdir()?;
     let mut runs = Vec::new();
     for (name, table_dt, coef_dt) in [
-        ("f32 patch table", Some(Dtype::F32), None),
         ("f16 patch table", Some(Dtype::F16), None),
         ("f16 coefficients", None, Some(Dtype::F16)),
         (
