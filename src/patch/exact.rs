@@ -725,7 +725,9 @@ pub fn segment_integral_bound(
         .fold(0.0, |a: f64, v| a.max(v.abs()));
     let n = pieces.len() as f64;
     let eps = f64::EPSILON;
-    let delta = 2.0 * eps * (r + len);
+    // summed after scaling: r + len overflows for coordinates near f64::MAX (found by the fuzz
+    // test: an infinite delta times a zero term gave a NaN bound)
+    let delta = 2.0 * eps * r + 2.0 * eps * len;
     let discontinuous = bs.order() == 1 || cell.is_some();
     let jump = if discontinuous {
         let dmin = [d.x.abs(), d.y.abs()]
