@@ -39,6 +39,7 @@ fn scene_at(n: usize, basis: &str, levels: i64, position: [f64; 3], target: [f64
             beta: 1.0,
             color: [1.0; 3],
             slab: None,
+            margin: None,
         },
         camera: CameraDesc {
             position,

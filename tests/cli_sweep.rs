@@ -438,8 +438,38 @@ fn sweep_bad_inputs_are_refused_with_clear_errors() {
         &["--knob", "cutoff", "--values", "1e-3", "--reference", "dda"],
     );
     assert!(e.contains("--reference dda"), "{e}");
+    // the margin needs decomposition levels, and integers ≥ 0
     let e = sweep_fails(&fog, &out, &["--knob", "margin", "--values", "4"]);
-    assert!(e.contains("not supported"), "{e}");
+    assert!(e.contains("margin") && e.contains("--levels"), "{e}");
+    let e = sweep_fails(
+        &fog,
+        &out,
+        &["--knob", "margin", "--values=-1", "--levels", "1"],
+    );
+    assert!(e.contains("margin") && e.contains("-1"), "{e}");
+    let e = sweep_fails(
+        &fog,
+        &out,
+        &[
+            "--knob", "margin", "--values", "2", "--levels", "1", "--method", "sparse",
+        ],
+    );
+    assert!(e.contains("--method sparse"), "{e}");
+    let e = sweep_fails(&fog, &out, &["--knob", "d-eps", "--values", "0.1,-0.5"]);
+    assert!(e.contains("d-eps") && e.contains("-0.5"), "{e}");
+    let e = sweep_fails(
+        &fog,
+        &out,
+        &[
+            "--knob",
+            "d-eps",
+            "--values",
+            "0",
+            "--method",
+            "non-regular",
+        ],
+    );
+    assert!(e.contains("non-regular") && e.contains("--levels"), "{e}");
     let e = sweep_fails(&smoke, &out, &["--knob", "storage", "--values", "f8"]);
     assert!(e.contains("f16, f32 or f64"), "{e}");
     let e = sweep_fails(&smoke, &out, &["--knob", "ev-resolution", "--values", "0"]);
@@ -467,4 +497,110 @@ fn sweep_bad_inputs_are_refused_with_clear_errors() {
         &["--knob", "step", "--values", "0.1"],
     );
     assert!(!out.join("sweep_wobble.csv").exists());
+}
+
+/// The fog scene with `levels = 0` replaced by the given `[fog]` lines.
+fn fog_scene_with(dir: &Path, fog_lines: &str) -> PathBuf {
+    let p = fog_scene(dir);
+    let text = std::fs::read_to_string(&p).unwrap();
+    let q = dir.join("fog_with.toml");
+    std::fs::write(&q, text.replace("levels = 0", fog_lines)).unwrap();
+    q
+}
+
+/// Knob margin (the zero-extension margin K of the decomposition), method exact-layers: the CLI
+/// re-decomposes the scene's fogmap per value; here each value is instead written into a scene
+/// file as `fog.margin` and integrated with the library (ExactLayers against Exact, the
+/// hand-written metric). Both must give the same error, and the error must fall with K (the
+/// truncation residual r decays geometrically).
+#[test]
+fn fog_margin_sweep_cli_vs_library_exact_layers_with_scene_margin_key() {
+    use brume::fog::{optical_depth, Integrator, Scene};
+    let d = tempfile::tempdir().unwrap();
+    let scene = fog_scene(d.path());
+    let rows = sweep(
+        &scene,
+        d.path(),
+        &[
+            "--knob",
+            "margin",
+            "--values",
+            "0,2,8",
+            "--levels",
+            "2",
+            "--method",
+            "exact-layers",
+            "--repeats",
+            "1",
+        ],
+    );
+    assert_eq!(rows.len(), 3);
+    for (row, k) in rows.iter().zip([0, 2, 8]) {
+        assert_eq!(row.value, k as f64);
+        let lib = Scene::load(&fog_scene_with(
+            d.path(),
+            &format!("levels = 2\nmargin = {k}"),
+        ))
+        .unwrap();
+        let rays = brume::fog::camera_rays(&lib);
+        let exact = optical_depth(&lib, &rays, &Integrator::Exact).unwrap();
+        let layers = optical_depth(&lib, &rays, &Integrator::ExactLayers).unwrap();
+        let want = rel_rms_by_hand(&layers, &exact);
+        assert!(
+            (row.error - want).abs() <= 1e-9 * want + 1e-15,
+            "K={k}: {} vs {want}",
+            row.error
+        );
+    }
+    assert!(rows[0].error > 1e-3, "{}", rows[0].error);
+    assert!(rows[1].error < rows[0].error && rows[2].error < 1e-2 * rows[1].error);
+}
+
+/// Knob d-eps: at d_ε = 0 the CLI's error equals the library's Sparse (resp. NonRegular) against
+/// Exact; a threshold above every coefficient drops them all, so τ = 0 on every ray and the
+/// relative RMS is exactly 1 (a closed form, whatever the scene).
+#[test]
+fn fog_d_eps_sweep_cli_vs_library_and_all_dropped_gives_one() {
+    use brume::fog::{optical_depth, Integrator, IntegratorOptions, Scene};
+    let d = tempfile::tempdir().unwrap();
+    let scene = fog_scene(d.path());
+    for method in ["sparse", "non-regular"] {
+        let rows = sweep(
+            &scene,
+            d.path(),
+            &[
+                "--knob",
+                "d-eps",
+                "--values",
+                "0,0.05,1e9",
+                "--levels",
+                "1",
+                "--method",
+                method,
+                "--repeats",
+                "1",
+            ],
+        );
+        assert_eq!(rows.len(), 3);
+        let lib = Scene::load(&fog_scene_with(d.path(), "levels = 1")).unwrap();
+        let rays = brume::fog::camera_rays(&lib);
+        let exact = optical_depth(&lib, &rays, &Integrator::Exact).unwrap();
+        for (row, eps) in rows.iter().zip([0.0, 0.05]) {
+            let o = IntegratorOptions {
+                d_eps: Some(eps),
+                ..Default::default()
+            };
+            let tau = optical_depth(&lib, &rays, &Integrator::parse(method, &o).unwrap()).unwrap();
+            let want = rel_rms_by_hand(&tau, &exact);
+            assert!(
+                (row.error - want).abs() <= 1e-12 * want,
+                "{method} d_eps={eps}: {} vs {want}",
+                row.error
+            );
+        }
+        if method == "sparse" {
+            // every coefficient dropped: τ = 0 on every ray
+            assert_eq!(rows[2].error, 1.0, "{method}");
+        }
+    }
 }

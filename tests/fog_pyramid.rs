@@ -187,3 +187,103 @@ fn trace_terms_from_crate_patch_sum_to_each_cells_integral() {
         }
     }
 }
+
+/// The zero-extension margin K (`FogModel::margin`, the scene's `fog.margin`): reference `Exact`
+/// on the fogmap's own spline, which never sees the decomposition. With K = 0 (the thesis'
+/// growth) the truncated pyramid misses part of the spline; its reconstruction residual r falls
+/// geometrically with K (slower for quadratic: K = 16 leaves r ≈ 4e-7 on this map), so at a
+/// large K (16 linear, 32 quadratic) the layers integrate to the spline's optical depth. The
+/// same margin reaches the deconstruction: NonRegular at d_ε = 0 then equals Exact too.
+#[test]
+fn margin_large_k_exact_layers_and_nonregular_match_exact_where_k0_does_not() {
+    use brume::fog::NonRegular;
+    for (m, big) in [(2, 16usize), (3, 32)] {
+        let mut errs = Vec::new();
+        for k in [0usize, big] {
+            let map = fogmap(16, 16, 5 + m as u64);
+            let mut f = FogModel::from_fogmap(
+                &map,
+                16,
+                16,
+                m,
+                Boundary::Zero,
+                [-2.0, 1.0],
+                0.75,
+                Vertical::new(0.6, 0.2).unwrap(),
+            )
+            .unwrap();
+            f.margin = k;
+            let r = decompose(&mut f, 2).unwrap().unwrap();
+            let (e, l) = (Exact { model: &f }, ExactLayers { model: &f });
+            let nr = NonRegular::new(&f, 2, 0.0, VerticalForm::Exact, f64::INFINITY).unwrap();
+            let (mut worst, mut worst_nr, mut scale) = (0.0f64, 0.0f64, 0.0f64);
+            for ray in rays(24, 7) {
+                let a = e.optical_depth(&ray);
+                worst = worst.max((l.optical_depth(&ray) - a).abs());
+                worst_nr = worst_nr.max((nr.optical_depth(&ray) - a).abs());
+                scale = scale.max(a.abs());
+            }
+            assert!(scale > 0.5);
+            errs.push((r, worst / scale, worst_nr / scale));
+        }
+        let ((r0, e0, _), (r16, e16, n16)) = (errs[0], errs[1]);
+        assert!(r0 > 1e-3 && e0 > 1e-4, "m={m}: K=0 r={r0} err={e0}");
+        assert!(r16 < 1e-9, "m={m}: K={big} r={r16}");
+        assert!(e16 < 1e-9 && n16 < 1e-9, "m={m}: K={big} {e16} {n16}");
+    }
+}
+
+/// `fog.margin` in a scene file: absent = 0 (today's layers, bit for bit), a value reaches the
+/// decomposition, and bad values are refused naming the key.
+#[test]
+fn scene_margin_key_default_value_and_errors() {
+    use brume::fog::Scene;
+    let d = tempfile::tempdir().unwrap();
+    let map = fogmap(8, 8, 3);
+    brume::io::write_npy(
+        &d.path().join("m.npy"),
+        &[8, 8],
+        &map,
+        brume::io::Dtype::F64,
+    )
+    .unwrap();
+    let write = |extra: &str, boundary: &str| {
+        let p = d.path().join("s.toml");
+        std::fs::write(
+            &p,
+            format!(
+                "[fog]\nfogmap = \"m.npy\"\nbasis = \"linear\"\nlevels = 2\nboundary = \
+                 \"{boundary}\"\norigin = [0.0, 0.0]\ncell_size = 1.0\ngamma = 0.5\nfog_y = 0.0\n\
+                 {extra}\n[camera]\nposition = [4.0, 2.0, 12.0]\ntarget = [4.0, 0.0, 4.0]\n\
+                 up = [0.0, 1.0, 0.0]\nfov = 50.0\nresolution = [4, 4]\n"
+            ),
+        )
+        .unwrap();
+        Scene::load(&p)
+    };
+    let plain = write("", "zero").unwrap();
+    let zero = write("margin = 0", "zero").unwrap();
+    let four = write("margin = 4", "zero").unwrap();
+    assert_eq!(plain.fog.margin, 0);
+    assert_eq!(four.fog.margin, 4);
+    for (a, b) in plain.fog.layers.iter().zip(&zero.fog.layers) {
+        assert_eq!(
+            (a.rows, a.cols, a.off, &a.coefs),
+            (b.rows, b.cols, b.off, &b.coefs)
+        );
+    }
+    // K = 4 widens every layer by 4 translations per side
+    for (a, b) in plain.fog.layers.iter().zip(&four.fog.layers) {
+        assert_eq!((b.rows, b.cols), (a.rows + 8, a.cols + 8), "{}", a.name);
+        assert_eq!(b.off, [a.off[0] - 4, a.off[1] - 4]);
+    }
+    for (extra, boundary, want) in [
+        ("margin = -1", "zero", "0..="),
+        ("margin = 5000", "zero", "0..="),
+        ("margin = 2", "periodic", "periodic"),
+        ("margin = 1.5", "zero", "margin"),
+    ] {
+        let e = format!("{:#}", write(extra, boundary).unwrap_err());
+        assert!(e.contains("margin") && e.contains(want), "{extra}: {e}");
+    }
+}

@@ -23,6 +23,7 @@ fn scene(basis: &str, gamma: f64, sun: [f64; 3]) -> Scene {
             beta: 0.8,
             color: [1.0; 3],
             slab: None,
+            margin: None,
         },
         camera: CameraDesc {
             position: [8.0, 3.0, 24.0],

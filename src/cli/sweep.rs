@@ -30,7 +30,8 @@ use std::time::Instant;
 pub struct Args {
     /// Scene file: a fog scene (with a `[fog]` table) or a smoke scene (with a `[volume]` table).
     pub scene: PathBuf,
-    /// The knob. Fog: patch-n, mu, d-ref, step (margin and d-eps are refused with the reason).
+    /// The knob. Fog: patch-n, mu, d-ref, step, margin (the decomposition's zero-extension
+    /// margin K, zero boundary, needs levels ≥ 1), d-eps (the sparse / non-regular threshold).
     /// Smoke: ev-resolution, opv-resolution, cutoff, storage (optical depth to light 0),
     /// step (render).
     #[arg(long)]
@@ -44,7 +45,9 @@ pub struct Args {
     /// Output folder.
     #[arg(long, default_value = "brume-out")]
     pub out: PathBuf,
-    /// The method swept. Fog mu/d-ref: thesis (default) or exact-patch. Smoke optical depth:
+    /// The method swept. Fog mu/d-ref: thesis (default) or exact-patch; margin: thesis
+    /// (default), exact-patch or exact-layers; d-eps: sparse (default) or non-regular. Smoke
+    /// optical depth:
     /// opv (default, flag-aware as stated), opv-literal or corrected. Smoke render: stated
     /// (default, Algorithm 13) or corrected.
     #[arg(long)]
@@ -68,7 +71,7 @@ pub struct Args {
 }
 
 /// The knobs of each scene kind, as listed in errors.
-pub const FOG_KNOBS: &str = "patch-n, mu, d-ref, step (margin, d-eps: not supported)";
+pub const FOG_KNOBS: &str = "patch-n, mu, d-ref, step, margin, d-eps";
 pub const SMOKE_KNOBS: &str = "ev-resolution, opv-resolution, cutoff, storage, step";
 
 /// Largest patch-table n accepted (the table has (n²·support)² texels).
@@ -223,16 +226,7 @@ fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
     use brume::fog::{Integrator, IntegratorOptions, LayeredOptions, PatchSource, Scene};
     let knob = a.knob.as_str();
     match knob {
-        "patch-n" | "mu" | "d-ref" | "step" => {}
-        "margin" => bail!(
-            "knob margin is not supported for fog scenes: the scene's decomposition \
-             (brume::fog::layers::decompose) does not expose the zero-extension margin \
-             (fog knobs: {FOG_KNOBS})"
-        ),
-        "d-eps" => bail!(
-            "knob d-eps is not supported: brume::fog has no Sparse/NonRegular integrator yet \
-             (fog knobs: {FOG_KNOBS})"
-        ),
+        "patch-n" | "mu" | "d-ref" | "step" | "margin" | "d-eps" => {}
         _ => bail!("unknown knob `{knob}` for a fog scene; fog knobs: {FOG_KNOBS}"),
     }
     if a.reference.is_some() {
@@ -256,6 +250,22 @@ fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
                 Ok(v)
             })
             .collect::<anyhow::Result<_>>()?,
+        "margin" => a
+            .values
+            .iter()
+            .map(|s| integer(knob, s, 0, brume::fog::scene::MAX_MARGIN).map(|n| n as f64))
+            .collect::<anyhow::Result<_>>()?,
+        "d-eps" => a
+            .values
+            .iter()
+            .map(|s| {
+                let v = parse_f64(knob, s)?;
+                if !(v >= 0.0 && v.is_finite()) {
+                    bail!("--values: knob d-eps expects finite thresholds ≥ 0, got `{s}`");
+                }
+                Ok(v)
+            })
+            .collect::<anyhow::Result<_>>()?,
         _ => a
             .values
             .iter()
@@ -267,6 +277,11 @@ fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
         ("patch-n", None | Some("thesis")) => "thesis",
         ("mu" | "d-ref", None | Some("thesis")) => "thesis",
         ("mu" | "d-ref", Some("exact-patch")) => "exact-patch",
+        ("margin", None | Some("thesis")) => "thesis",
+        ("margin", Some("exact-patch")) => "exact-patch",
+        ("margin", Some("exact-layers")) => "exact-layers",
+        ("d-eps", None | Some("sparse")) => "sparse",
+        ("d-eps", Some("non-regular")) => "non-regular",
         (_, m) => bail!(
             "--method {} does not apply to fog knob {knob}",
             m.unwrap_or("(none)")
@@ -296,6 +311,38 @@ fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
         brume::fog::layers::decompose(&mut scene.fog, l)
             .with_context(|| format!("--levels {l}: cannot decompose the fogmap"))?;
     }
+    if knob == "margin" {
+        if scene.fog.boundary == brume::fog::Boundary::Periodic {
+            bail!(
+                "knob margin: {} has boundary = \"periodic\", whose layers have no zero \
+                 extension; the margin applies to boundary = \"zero\"",
+                a.scene.display()
+            );
+        }
+        if scene.fog.levels == 0 {
+            bail!(
+                "knob margin needs decomposition levels (fog.levels = 0 renders the fogmap \
+                 directly); use --levels"
+            );
+        }
+        let side = scene.fog.spline.rows.max(scene.fog.spline.cols);
+        if let Some(&k) = values
+            .iter()
+            .find(|&&k| side + 2 * k as usize > brume::fog::scene::MAX_FOGMAP_SIDE)
+        {
+            bail!(
+                "--values: margin {k} is too large for this fogmap (longest side {side} plus \
+                 twice the margin must be at most {})",
+                brume::fog::scene::MAX_FOGMAP_SIDE
+            );
+        }
+    }
+    if knob == "d-eps" && method == "non-regular" && scene.fog.levels == 0 {
+        bail!(
+            "knob d-eps with --method non-regular needs decomposition levels (fog.levels ≥ 1); \
+             use --levels"
+        );
+    }
     if (knob == "mu" || knob == "d-ref") && scene.fog.levels == 0 {
         notes.push(
             "the scene has no detail levels (fog.levels = 0): culling has nothing to cull; \
@@ -324,8 +371,31 @@ fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
             patch_n: a.patch_n,
             ..Default::default()
         };
+        // the margin knob re-decomposes the fogmap (not timed: it is precomputation)
+        let margin_scene;
+        let sc = if knob == "margin" {
+            let mut c = scene.clone();
+            c.fog.margin = v as usize;
+            let r = brume::fog::layers::decompose(&mut c.fog, scene.fog.levels)
+                .with_context(|| format!("margin = {s}: cannot decompose the fogmap"))?;
+            if let Some(r) = r {
+                notes.push(format!(
+                    "margin {}: decomposition residual r = {r:.3e}",
+                    s.trim()
+                ));
+            }
+            margin_scene = c;
+            &margin_scene
+        } else {
+            &scene
+        };
         let integ = match knob {
             "step" => Integrator::FixedStep { step: v },
+            "margin" => Integrator::parse(method, &o)?,
+            "d-eps" => {
+                o.d_eps = Some(v);
+                Integrator::parse(method, &o)?
+            }
             "patch-n" => {
                 Integrator::Thesis(LayeredOptions::parse(&o)?, PatchSource::Build(v as usize))
             }
@@ -339,9 +409,7 @@ fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
             }
         };
         pb.set_message(format!("fog: {knob} = {s}"));
-        let built = integ
-            .build(&scene)
-            .with_context(|| format!("{knob} = {s}"))?;
+        let built = integ.build(sc).with_context(|| format!("{knob} = {s}"))?;
         let (tau, secs) = timed(a.repeats, || {
             Ok(brume::fog::render::optical_depths(&rays, built.as_ref()))
         })?;
@@ -362,6 +430,15 @@ fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
         "mu" => format!(
             "{method}, eq. 8.19 culling with d_ref = {}",
             a.d_ref.unwrap_or(0.0)
+        ),
+        "margin" => format!(
+            "{method} on the {}-level zero-mode decomposition with margin K (vertical form \
+             fixed, no culling)",
+            scene.fog.levels
+        ),
+        "d-eps" => format!(
+            "{method} (thesis {}), coefficients |C| > d_ε kept, vertical form fixed",
+            if method == "sparse" { "9.2" } else { "9.1.3" }
         ),
         _ => format!(
             "{method}, eq. 8.19 culling with μ = {}",

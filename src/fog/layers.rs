@@ -14,7 +14,8 @@ use crate::error::Result;
 use crate::wavelet::{self, Func, Kind, Transform};
 
 /// Replaces `fog.layers` by the `levels`-step decomposition of the fogmap (`fog.spline`'s
-/// coefficients); `levels = 0` restores the single spline layer. Returns the zero mode's
+/// coefficients), zero mode with `fog.margin` extra translations per side; `levels = 0`
+/// restores the single spline layer. Returns the zero mode's
 /// truncation residual `r` (see [`crate::wavelet::Pyramid::residual`]).
 pub fn decompose(fog: &mut FogModel, levels: usize) -> Result<Option<f64>> {
     if levels == 0 {
@@ -27,7 +28,7 @@ pub fn decompose(fog: &mut FogModel, levels: usize) -> Result<Option<f64>> {
         Boundary::Zero => wavelet::Boundary::Zero,
         Boundary::Periodic => wavelet::Boundary::Periodic,
     };
-    let t = Transform::new(BSpline::new(fog.order)?, levels, boundary);
+    let t = transform(fog, levels, boundary)?;
     let pyr = wavelet::decompose_2d(&t, &s.coefs, [s.rows, s.cols])?;
     let phi = Factor::phi(fog.order)?;
     let psi = Factor::psi(fog.order)?;
@@ -64,16 +65,26 @@ pub fn decompose(fog: &mut FogModel, levels: usize) -> Result<Option<f64>> {
     Ok(pyr.residual)
 }
 
+/// The transform of a fog's decomposition: its basis, `levels`, its boundary and (zero mode)
+/// its margin.
+fn transform(fog: &FogModel, levels: usize, boundary: wavelet::Boundary) -> Result<Transform> {
+    let t = Transform::new(BSpline::new(fog.order)?, levels, boundary);
+    Ok(match boundary {
+        wavelet::Boundary::Zero => t.with_margin(fog.margin),
+        wavelet::Boundary::Periodic => t,
+    })
+}
+
 /// The deconstructed pyramid (eq. 9.6–9.10, [`crate::wavelet::Pyramid::deconstruct`]) of the
-/// fogmap over `levels` levels, as φφ fog layers: `(P_det, P_app)`, each `levels + 1` layers,
-/// level 0 first (cell size `h·2^{levels−j}`).
+/// fogmap over `levels` levels (zero mode: margin `fog.margin`), as φφ fog layers:
+/// `(P_det, P_app)`, each `levels + 1` layers, level 0 first (cell size `h·2^{levels−j}`).
 pub fn deconstructed(fog: &FogModel, levels: usize) -> Result<(Vec<Layer>, Vec<Layer>)> {
     let s = &fog.spline;
     let boundary = match fog.boundary {
         Boundary::Zero => wavelet::Boundary::Zero,
         Boundary::Periodic => wavelet::Boundary::Periodic,
     };
-    let t = Transform::new(BSpline::new(fog.order)?, levels, boundary);
+    let t = transform(fog, levels, boundary)?;
     let pyr = wavelet::decompose_2d(&t, &s.coefs, [s.rows, s.cols])?;
     let d = pyr.deconstruct();
     let phi = Factor::phi(fog.order)?;

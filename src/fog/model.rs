@@ -247,6 +247,11 @@ pub struct FogModel {
     pub layers: Vec<Layer>,
     /// Number of decomposition levels.
     pub levels: usize,
+    /// Zero mode: the decomposition's zero-extension margin K (extra translations per side of
+    /// every layer, [`crate::wavelet::Transform::with_margin`]); 0 is the thesis' growth
+    /// (8.3.2.1). Read by [`super::layers::decompose`] and [`super::layers::deconstructed`];
+    /// ignored in periodic mode. Set it before decomposing.
+    pub margin: usize,
 }
 
 impl FogModel {
@@ -306,6 +311,7 @@ impl FogModel {
             layers: vec![spline.clone()],
             spline,
             levels: 0,
+            margin: 0,
         })
     }
 

@@ -14,6 +14,8 @@
 //! beta = 1.0              # β of eq. 8.6
 //! color = [1.0, 1.0, 1.0] # L_fog of eq. 8.6 (linear RGB)
 //! slab = 12.0             # half-height for the as-stated integrators (default from γ, 1e-9)
+//! margin = 0              # zero boundary, levels > 0: the decomposition's zero-extension
+//!                         # margin K (0 = the thesis' growth; see brume::wavelet)
 //!
 //! [camera]                # see brume::camera: position, target, up, fov, fov_axis, resolution
 //!
@@ -81,7 +83,13 @@ pub struct FogDesc {
     pub color: [f64; 3],
     #[serde(default)]
     pub slab: Option<f64>,
+    /// Zero-extension margin K of the decomposition (zero boundary only; default 0).
+    #[serde(default)]
+    pub margin: Option<i64>,
 }
+
+/// Largest `fog.margin` accepted.
+pub const MAX_MARGIN: usize = 1024;
 
 fn one() -> f64 {
     1.0
@@ -282,6 +290,33 @@ impl Scene {
                 ),
             });
         }
+        let margin = match f.margin {
+            None => 0,
+            Some(k) => {
+                if f.boundary == Boundary::Periodic {
+                    return Err(key_err(
+                        path,
+                        "fog.margin",
+                        "no margin with boundary = \"periodic\" (periodic layers have no \
+                         zero extension); drop the key or use boundary = \"zero\"",
+                    ));
+                }
+                let side = fogmap.shape[0].max(fogmap.shape[1]);
+                if k < 0 || k as usize > MAX_MARGIN || side + 2 * k as usize > MAX_FOGMAP_SIDE {
+                    return Err(key_err(
+                        path,
+                        "fog.margin",
+                        &format!(
+                            "an integer in 0..={} (at most {MAX_MARGIN}, and the fogmap's \
+                             longest side {side} plus twice the margin at most \
+                             {MAX_FOGMAP_SIDE})",
+                            MAX_MARGIN.min((MAX_FOGMAP_SIDE - side.min(MAX_FOGMAP_SIDE)) / 2)
+                        ),
+                    ));
+                }
+                k as usize
+            }
+        };
         let vertical = Vertical::new(f.gamma, f.fog_y)?;
         let mut fog = FogModel::from_fogmap(
             &fogmap.data,
@@ -293,6 +328,7 @@ impl Scene {
             f.cell_size,
             vertical,
         )?;
+        fog.margin = margin;
         if f.levels > 0 {
             super::layers::decompose(&mut fog, f.levels as usize).map_err(|e| Error::Key {
                 path: path.to_path_buf(),
