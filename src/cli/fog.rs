@@ -41,8 +41,9 @@ pub enum Command {
         /// PNG preview path (default: OUT with the extension .png).
         #[arg(long)]
         png: Option<PathBuf>,
-        /// Light the fog by the scene's [sun] (chapter 11): stated | fixed | exact. The fog's
-        /// optical depth then comes from the exact integrator.
+        /// Light the fog by the scene's [sun] (chapter 11): stated | fixed | exact. exact
+        /// integrates the fogmap's spline; stated and fixed the stored layers (fog.levels) with
+        /// --d-ref/--mu culling, in one traversal merged across levels. --integrator is ignored.
         #[arg(long)]
         sun: Option<String>,
         /// --sun exact: Gauss–Legendre nodes per polynomial piece of the view ray.
@@ -181,7 +182,8 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
                 (Some(_), Some(_)) => anyhow::bail!("--sun renders the camera view: drop --rays"),
                 (None, Some(form)) => {
                     let form = fog::sun::SunForm::parse(&form)?;
-                    let r = fog::sun::SunRenderer::new(&s, form, sun_nodes)?;
+                    let culling = fog::LayeredOptions::parse(&integrator.options())?.culling;
+                    let r = fog::sun::SunRenderer::new(&s, form, sun_nodes)?.with_culling(culling);
                     fog::render::render_sun(&s, &r)
                 }
                 (Some(r), None) => fog::render_given_rays(&s, &read_rays(&r)?, &integ)?,

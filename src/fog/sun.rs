@@ -4,7 +4,7 @@
 //! Model (eq. 11.2, isotropic phase F = 1): `L(O) = T(O,P)·L(P) + β·J·∫_0^{|OP|} T(O,x(u))·
 //! ρ(x(u))·T_sun(x(u))·V(x(u)) du`, with J the sun's radiance, `T_sun(x) = e^{−∫_0^∞ ρ(x + s·l) ds}`
 //! the transmittance towards the sun (direction `l`), and V the geometric visibility of the sun
-//! (a shadow ray against the scene's analytic surfaces; G-buffer surfaces cannot cast shadows).
+//! (a shadow ray against the scene's built-in surfaces, see below).
 //! The sun is a **direction**: the thesis places it at a finite position only to aim its
 //! shadow-map camera, and uses parallel rays. Surfaces: `L(P) = colour·V(P)·T_sun(P)` (the
 //! colour is taken as the surface's lit radiance; the fog's shadow on it is `T_sun(P)`).
@@ -14,9 +14,12 @@
 //!   integrand is smooth on each piece except where the sun ray from x(u) crosses a knot line
 //!   (T_sun is C^{m−1} there), so the quadrature converges algebraically; the test checks it
 //!   against an independent fine midpoint rule to 1e-4.
-//! - [`SunForm::Stated`] and [`SunForm::Fixed`]: one traversal of the merged cells (the spline's
-//!   polynomial cells along the view ray; all levels' cell boundaries are among them), each cell
-//!   contributing `β·J·T_before·(1 − e^{−Δτ})·T_sun·V` at the cell's midpoint, with
+//! - [`SunForm::Stated`] and [`SunForm::Fixed`]: what the thesis' renderer has — the stored
+//!   layers (the decomposed pyramid when `levels > 0`, with eq. 8.19's culling when set by
+//!   [`SunRenderer::with_culling`]) — in one traversal of the merged cells
+//!   ([`SunRenderer::merged_cells`]: every layer's polynomial pieces along the view ray merged
+//!   into one sorted list, split at fog_y; Δτ and κ of a merged cell summed over the layers active
+//!   on it), each cell contributing `β·J·T_before·(1 − e^{−Δτ})·T_sun·V` at the cell's midpoint, with
 //!   `T_sun = exp(−κ·η·I_Y)`, κ the cell's mean ρ^XZ along the view segment (eq. 11.5) and
 //!   - Stated: `I_Y = (γ^{|fog_y − x_y|} − γ^{|fog_y − S_y|})/ln γ` with `S_y = +∞` for the sun
 //!     above the fog (0 below), as printed — negative for γ < 1 (the sign error of 11.3), and
@@ -26,8 +29,20 @@
 //!     inclination, so η = 1).
 //!
 //! Medium shadows on surfaces "by projection of the fogmap" (11.4): for the as-stated forms,
-//! `T_sun(P) = exp(−ρ^XZ(Q)·I_Y(P))` with Q the point where the sun ray from P crosses fog_y (P
-//! itself if it does not), i.e. the fogmap projected along l onto the surface.
+//! `T_sun(P) = exp(−ρ^XZ(Q)·η·I_Y(P))` with Q the point where the sun ray from P crosses fog_y
+//! (P itself if it does not), i.e. the fogmap projected along l onto the surface; ρ^XZ is the sum
+//! of the stored layers not culled at P's distance along the view ray.
+//!
+//! Geometry shadows (11.4 uses a shadow map of the whole scene): V is a shadow ray against the
+//! scene's built-in surfaces (ground, boxes), for points in the fog and for surface points —
+//! including G-buffer points P = O + depth·d, which are therefore shadowed by the built-in
+//! geometry and by the medium (exact T_sun in the exact form, the projection above in the
+//! as-stated forms). What a single-view G-buffer cannot give: its surfaces as *occluders*. A
+//! colour + depth image holds only the surfaces the camera sees, with no thickness and nothing
+//! behind or outside the view, so neither a shadow map from the sun nor a shadow ray against
+//! them can be built (a screen-space depth march would guess thickness and miss off-screen
+//! casters); G-buffer surfaces therefore cast no shadows, on the fog or on each other. A
+//! pipeline that needs them must give its casters as built-in geometry.
 
 use super::integrate::{layer_optical_depth_range, vertical_integral, Exact, Ray, RayIntegrator};
 use super::scene::Scene;
@@ -63,6 +78,7 @@ pub struct SunRenderer<'a> {
     dir: DVec3,
     radiance: DVec3,
     gl: Vec<(f64, f64)>,
+    culling: Option<super::Culling>,
 }
 
 impl<'a> SunRenderer<'a> {
@@ -88,6 +104,7 @@ impl<'a> SunRenderer<'a> {
             dir,
             radiance,
             gl: crate::poly::gauss_legendre_01(nodes),
+            culling: None,
         })
     }
 
@@ -148,79 +165,149 @@ impl<'a> SunRenderer<'a> {
         }
     }
 
+    /// Sets eq. 8.19's detail culling for the as-stated forms (levels `l ≥ 1` integrated only up
+    /// to `d_ref·μ^l` along the view ray, as [`super::Layered`] does); the exact form ignores it.
+    pub fn with_culling(mut self, culling: Option<super::Culling>) -> Self {
+        self.culling = culling;
+        self
+    }
+
+    /// The merged cells of the as-stated forms along `ray`: every stored layer's polynomial
+    /// pieces (each layer up to its culling distance) merged into one sorted list of intervals,
+    /// each with its optical depth `Δτ` (exact ρ^Y) and its ∫ρ^XZ (for κ) summed over the layers
+    /// active on it. Intervals are `[a, b]` with `a < b`; `b` may be `+∞` (a ray that stops
+    /// moving horizontally), where ∫ρ^XZ is not used.
+    pub fn merged_cells(&self, ray: &Ray) -> Vec<(f64, f64, f64, f64)> {
+        let fog = &self.scene.fog;
+        let flat = super::model::Vertical {
+            gamma: 1.0,
+            lambda: 0.0,
+            fog_y: fog.vertical.fog_y,
+        };
+        let noop = |_: [usize; 2], _: f64, _: f64, _: f64| {};
+        // each active layer's end and the t-range its pieces cover
+        let mut cuts = vec![0.0, ray.t_max];
+        let mut active = Vec::with_capacity(fog.layers.len());
+        for layer in &fog.layers {
+            let end = match self.culling {
+                Some(c) => ray.t_max.min(c.d_max(layer.level)),
+                None => ray.t_max,
+            };
+            if !(end > 0.0) {
+                continue;
+            }
+            let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
+            layer_optical_depth_range(layer, &flat, fog.origin, ray, 0.0, end, |_, a, b, _| {
+                cuts.push(a);
+                cuts.push(b);
+                lo = lo.min(a);
+                hi = hi.max(b);
+            });
+            if lo < hi {
+                cuts.push(end);
+                active.push((layer, lo, hi));
+            }
+        }
+        // the fog_y crossing splits cells for the exact vertical factor
+        let v = &fog.vertical;
+        if ray.dir.y != 0.0 {
+            let ts = (v.fog_y - ray.origin.y) / ray.dir.y;
+            if ts > 0.0 && ts < ray.t_max {
+                cuts.push(ts);
+            }
+        }
+        cuts.retain(|t| *t >= 0.0 && *t <= ray.t_max);
+        cuts.sort_by(f64::total_cmp);
+        cuts.dedup();
+        let mut out = Vec::with_capacity(cuts.len());
+        for w in cuts.windows(2) {
+            let (a, b) = (w[0], w[1]);
+            if !(b > a) {
+                continue;
+            }
+            let (mut dtau, mut xz) = (0.0, 0.0);
+            let mut any = false;
+            for &(layer, lo, hi) in &active {
+                if b <= lo || a >= hi {
+                    continue;
+                }
+                any = true;
+                dtau += layer_optical_depth_range(layer, v, fog.origin, ray, a, b, noop);
+                if b.is_finite() {
+                    xz += layer_optical_depth_range(layer, &flat, fog.origin, ray, a, b, noop);
+                }
+            }
+            if any {
+                out.push((a, b, dtau, xz));
+            }
+        }
+        out
+    }
+
     /// Radiance, optical depth and transmittance along a ray ending at a surface of radiance
-    /// (before sun shading) `surface`.
+    /// (before sun shading) `surface`. The exact form integrates the fogmap's own spline (the
+    /// fog as designed); the as-stated forms the stored layers with their culling (what the
+    /// thesis' renderer has), so with `levels = 0` both see the same fog.
     pub fn shade(&self, ray: &Ray, surface: DVec3) -> (DVec3, f64, f64) {
         let s = self.scene;
         let fog = &s.fog;
         let mut tau = 0.0;
         let mut inscatter = 0.0;
-        let mut pieces: Vec<(f64, f64, f64)> = Vec::new();
-        layer_optical_depth_range(
-            &fog.spline,
-            &fog.vertical,
-            fog.origin,
-            ray,
-            0.0,
-            ray.t_max,
-            |_, a, b, v| pieces.push((a, b, v)),
-        );
-        for &(a, b, dtau) in &pieces {
-            if !b.is_finite() {
-                tau += dtau;
-                continue;
-            }
-            match self.form {
-                SunForm::Exact => {
-                    for &(x, w) in &self.gl {
-                        let u = a + x * (b - a);
-                        let p = ray.at(u);
-                        let rho = fog.density(p);
-                        if rho == 0.0 || !self.visible(p) {
-                            continue;
+        match self.form {
+            SunForm::Exact => {
+                let mut pieces: Vec<(f64, f64, f64)> = Vec::new();
+                layer_optical_depth_range(
+                    &fog.spline,
+                    &fog.vertical,
+                    fog.origin,
+                    ray,
+                    0.0,
+                    ray.t_max,
+                    |_, a, b, v| pieces.push((a, b, v)),
+                );
+                for &(a, b, dtau) in &pieces {
+                    if b.is_finite() {
+                        for &(x, w) in &self.gl {
+                            let u = a + x * (b - a);
+                            let p = ray.at(u);
+                            let rho = fog.density(p);
+                            if rho == 0.0 || !self.visible(p) {
+                                continue;
+                            }
+                            let part = layer_optical_depth_range(
+                                &fog.spline,
+                                &fog.vertical,
+                                fog.origin,
+                                ray,
+                                a,
+                                u,
+                                |_, _, _, _| {},
+                            );
+                            inscatter += w
+                                * (b - a)
+                                * libm::exp(-(tau + part))
+                                * rho
+                                * self.sun_transmittance_exact(p);
                         }
-                        let part = layer_optical_depth_range(
-                            &fog.spline,
-                            &fog.vertical,
-                            fog.origin,
-                            ray,
-                            a,
-                            u,
-                            |_, _, _, _| {},
-                        );
-                        inscatter += w
-                            * (b - a)
-                            * libm::exp(-(tau + part))
-                            * rho
-                            * self.sun_transmittance_exact(p);
                     }
-                }
-                _ => {
-                    let mid = ray.at(0.5 * (a + b));
-                    if self.visible(mid) {
-                        // κ: the cell's mean ρ^XZ along the view segment (eq. 11.5)
-                        let flat = super::model::Vertical {
-                            gamma: 1.0,
-                            lambda: 0.0,
-                            fog_y: fog.vertical.fog_y,
-                        };
-                        let xz = layer_optical_depth_range(
-                            &fog.spline,
-                            &flat,
-                            fog.origin,
-                            ray,
-                            a,
-                            b,
-                            |_, _, _, _| {},
-                        );
-                        let kappa = xz / (b - a);
-                        let (iy, eta) = self.stated_vertical(mid);
-                        let t_sun = libm::exp(-kappa * eta * iy);
-                        inscatter += libm::exp(-tau) * (-libm::expm1(-dtau)) * t_sun;
-                    }
+                    tau += dtau;
                 }
             }
-            tau += dtau;
+            _ => {
+                for (a, b, dtau, xz) in self.merged_cells(ray) {
+                    if b.is_finite() {
+                        let mid = ray.at(0.5 * (a + b));
+                        if self.visible(mid) {
+                            // κ: the cell's mean ρ^XZ along the view segment (eq. 11.5)
+                            let kappa = xz / (b - a);
+                            let (iy, eta) = self.stated_vertical(mid);
+                            let t_sun = libm::exp(-kappa * eta * iy);
+                            inscatter += libm::exp(-tau) * (-libm::expm1(-dtau)) * t_sun;
+                        }
+                    }
+                    tau += dtau;
+                }
+            }
         }
         let t = libm::exp(-tau);
         let surf = if ray.t_max.is_finite() && surface != DVec3::ZERO {
@@ -236,7 +323,16 @@ impl<'a> SunRenderer<'a> {
                         p
                     };
                     let (iy, eta) = self.stated_vertical(p);
-                    libm::exp(-fog.density_xz(q.x, q.z) * eta * iy)
+                    // the stored layers' ρ^XZ (the fogmap as the renderer holds it) projected,
+                    // without the levels culled at the surface's distance
+                    let (lx, lz) = (q.x - fog.origin[0], q.z - fog.origin[1]);
+                    let xz: f64 = fog
+                        .layers
+                        .iter()
+                        .filter(|l| self.culling.map_or(true, |c| c.d_max(l.level) >= ray.t_max))
+                        .map(|l| l.eval(lx, lz))
+                        .sum();
+                    libm::exp(-xz * eta * iy)
                 }
             };
             surface * vis * ts
