@@ -8,6 +8,8 @@
 //! - `BRUME_SMOKE_BIG=ratio128 cargo bench --bench smoke`: 128³, 8 lights at cell centres:
 //!   sweep vs flag-aware ping-pong vs exact DDA over all cells (medians of repeated runs for the
 //!   fast ones), with the errors;
+//! - `BRUME_SMOKE_BIG=skip128 cargo bench --bench smoke`: 128³, empty-region skipping of the
+//!   sweep (issue 4 part 5) against the unskipped sweep, same run, bit-identical outputs checked;
 //! - `BRUME_SMOKE_BIG=mem256 cargo bench --bench smoke`: 256³, 8 lights through the sweep with
 //!   f32 storage, four lights at a time, peak RSS from /proc/self/status (VmHWM).
 
@@ -15,7 +17,9 @@ use brume::grid::Grid3;
 use brume::smoke::inject::inject;
 use brume::smoke::model::Rbf;
 use brume::smoke::optical_depth::dda;
-use brume::smoke::propagate::{propagate, propagate_lights_f32, propagate_pingpong, Method};
+use brume::smoke::propagate::{
+    propagate, propagate_lights_f32, propagate_pingpong, propagate_sweep, Method, Occupancy,
+};
 use brume::smoke::render::{render_prepared, Prepared, RenderMethod};
 use brume::smoke::{InjectMode, Layout, Scene};
 use criterion::{criterion_group, BenchmarkId, Criterion};
@@ -173,8 +177,8 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-fn big_medium(n: usize) -> Grid3<f64> {
-    let rbfs: Vec<Rbf> = (0..20)
+fn big_medium_rbfs() -> Vec<Rbf> {
+    (0..20)
         .map(|i| {
             let a = i as f64 * 0.7;
             Rbf {
@@ -183,7 +187,11 @@ fn big_medium(n: usize) -> Grid3<f64> {
                 inverse_width: 4.0,
             }
         })
-        .collect();
+        .collect()
+}
+
+fn big_medium(n: usize) -> Grid3<f64> {
+    let rbfs = big_medium_rbfs();
     let mut ev = inject(
         &rbfs,
         [n; 3],
@@ -305,6 +313,89 @@ fn ratio128() {
     println!("  total {:.1} s", t.elapsed().as_secs_f64());
 }
 
+/// Empty-region skipping of the sweep: 128³, the 20 RBFs of [`big_medium`] without its fog
+/// (so the medium, cut off at 1e-6, fills only part of the box), 8 lights: four in the empty
+/// corners of the box, two on the medium's edge region, two inside it. Per light, the median of
+/// three runs of the sweep with the occupancy table (built once, timed apart) and without.
+fn skip128() {
+    let n = 128;
+    // the 20 RBFs of big_medium, narrower and gathered around (0.2, 0.1, 0.2)
+    let rbfs: Vec<Rbf> = big_medium_rbfs()
+        .into_iter()
+        .map(|r| Rbf {
+            center: 0.6 * r.center + DVec3::new(0.2, 0.1, 0.2),
+            inverse_width: 8.0,
+            ..r
+        })
+        .collect();
+    let k = inject(
+        &rbfs,
+        [n; 3],
+        DVec3::splat(-1.0),
+        DVec3::splat(1.0),
+        InjectMode::Point,
+        1e-6,
+    )
+    .ev;
+    let occupied = k.data.iter().filter(|v| **v != 0.0).count();
+    println!(
+        "skip128: 128^3, 20 RBFs (no fog, narrower, off-centre), {:.1} % of cells occupied, {} threads, flag-aware",
+        100.0 * occupied as f64 / k.data.len() as f64,
+        rayon::current_num_threads()
+    );
+    let c = |i: usize, j: usize, kk: usize| k.cell_center(i, j, kk);
+    let lights = [
+        ("corner -x-y-z", c(2, 2, 2)),
+        ("corner +x+y+z", c(125, 125, 125)),
+        ("corner +x-y+z", c(125, 2, 125)),
+        ("face -y", c(64, 3, 64)),
+        ("top +y", c(64, 118, 64)),
+        ("side +x", c(110, 64, 64)),
+        ("inside", c(64, 64, 64)),
+        ("inside off-centre", c(80, 60, 70)),
+    ];
+    // one table for all the lights (as propagate_all shares it), timed separately
+    let t0 = Instant::now();
+    let occ = Occupancy::of(&k);
+    let t_occ = t0.elapsed().as_secs_f64();
+    let (mut tot_s, mut tot_u) = (0.0, 0.0);
+    println!("| light | skipped cells | unskipped (s) | skipped (s) | ratio |");
+    for (name, l) in lights {
+        let (mut ts, mut tu) = (Vec::new(), Vec::new());
+        let mut res = None;
+        for _ in 0..3 {
+            let t0 = Instant::now();
+            let full = propagate_sweep::<f64>(&k, l, Method::FlagAware, None).unwrap();
+            tu.push(t0.elapsed().as_secs_f64());
+            let t0 = Instant::now();
+            let sk = propagate_sweep::<f64>(&k, l, Method::FlagAware, occ.as_ref()).unwrap();
+            ts.push(t0.elapsed().as_secs_f64());
+            assert!(
+                sk.tau.data.iter().map(|v| v.to_bits()).eq(full
+                    .tau
+                    .data
+                    .iter()
+                    .map(|v| v.to_bits())),
+                "skipping changed bits ({name})"
+            );
+            res = Some(sk.skipped);
+        }
+        let (ms, mu) = (median(ts), median(tu));
+        tot_s += ms;
+        tot_u += mu;
+        println!(
+            "| {name} | {:.1} % | {mu:.4} | {ms:.4} | {:.2}x |",
+            100.0 * res.unwrap() as f64 / k.data.len() as f64,
+            mu / ms
+        );
+    }
+    println!(
+        "  all 8 lights: unskipped {tot_u:.3} s, skipped {tot_s:.3} s -> {:.2}x; occupancy table (built once) {t_occ:.4} s -> {:.2}x with it",
+        tot_u / tot_s,
+        tot_u / (tot_s + t_occ)
+    );
+}
+
 fn peak_rss_kib() -> Option<u64> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;
     let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
@@ -375,6 +466,7 @@ fn main() {
         Ok("errtable") => errtable(),
         Ok("ratio128") => ratio128(),
         Ok("mem256") => mem256(),
+        Ok("skip128") => skip128(),
         _ => {
             benches();
             Criterion::default().configure_from_args().final_summary();

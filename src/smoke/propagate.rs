@@ -355,6 +355,95 @@ impl<R: Real> CtxR<'_, R> {
     }
 }
 
+/// Occupancy of a volume for skipping empty regions in the sweep ([`propagate_sweep`]): a 3D
+/// summed-area table of the cells whose value is not ±0 (a NaN counts as occupied), so the
+/// number of occupied cells in any axis-aligned box of cells is read in O(1) (8 table reads,
+/// inclusion–exclusion). Counts are held modulo 2³², exact for boxes of fewer than 2³² cells;
+/// [`Occupancy::of`] declines volumes with 2³² cells or more.
+#[derive(Clone, Debug)]
+pub struct Occupancy {
+    dims: [usize; 3],
+    /// `(nx + 1)·(ny + 1)·(nz + 1)` prefix counts, C-order, a zero plane before each axis.
+    sat: Vec<u32>,
+}
+
+impl Occupancy {
+    /// The table of `k`'s non-zero cells (`None` for 2³² cells or more, or no cells).
+    pub fn of(k: &Grid3<f64>) -> Option<Occupancy> {
+        let [nx, ny, nz] = k.dims;
+        if k.data.is_empty() || k.data.len() as u64 >= 1 << 32 {
+            return None;
+        }
+        let (sy, sz) = (ny + 1, nz + 1);
+        let mut sat = vec![0u32; (nx + 1) * sy * sz];
+        let at = |i: usize, j: usize, kk: usize| (i * sy + j) * sz + kk;
+        for i in 0..nx {
+            for j in 0..ny {
+                let base = k.index(i, j, 0);
+                let mut run = 0u32;
+                for kk in 0..nz {
+                    run += (k.data[base + kk] != 0.0) as u32;
+                    sat[at(i + 1, j + 1, kk + 1)] = run;
+                }
+            }
+        }
+        // prefix along y, then x (wrapping: counts modulo 2³²)
+        for i in 1..=nx {
+            for j in 2..=ny {
+                for kk in 1..=nz {
+                    sat[at(i, j, kk)] = sat[at(i, j, kk)].wrapping_add(sat[at(i, j - 1, kk)]);
+                }
+            }
+        }
+        for i in 2..=nx {
+            for j in 1..=ny {
+                for kk in 1..=nz {
+                    sat[at(i, j, kk)] = sat[at(i, j, kk)].wrapping_add(sat[at(i - 1, j, kk)]);
+                }
+            }
+        }
+        Some(Occupancy { dims: k.dims, sat })
+    }
+
+    /// The grid dimensions the table was built for.
+    pub fn dims(&self) -> [usize; 3] {
+        self.dims
+    }
+
+    /// Number of occupied cells in the box of cells `lo ..= hi` (inclusive on every axis;
+    /// `lo ≤ hi < dims` required).
+    pub fn count(&self, lo: [usize; 3], hi: [usize; 3]) -> u32 {
+        let (sy, sz) = (self.dims[1] + 1, self.dims[2] + 1);
+        let s = |i: usize, j: usize, kk: usize| self.sat[(i * sy + j) * sz + kk];
+        let (a, b) = (lo, [hi[0] + 1, hi[1] + 1, hi[2] + 1]);
+        s(b[0], b[1], b[2])
+            .wrapping_sub(s(a[0], b[1], b[2]))
+            .wrapping_sub(s(b[0], a[1], b[2]))
+            .wrapping_sub(s(b[0], b[1], a[2]))
+            .wrapping_add(s(a[0], a[1], b[2]))
+            .wrapping_add(s(a[0], b[1], a[2]))
+            .wrapping_add(s(b[0], a[1], a[2]))
+            .wrapping_sub(s(a[0], a[1], a[2]))
+    }
+
+    /// Whether the box of cells spanned by cells `a` and `b` (in any order) holds no medium.
+    #[inline]
+    pub fn box_empty(&self, a: [usize; 3], b: [usize; 3]) -> bool {
+        let lo = [0, 1, 2].map(|i| a[i].min(b[i]));
+        let hi = [0, 1, 2].map(|i| a[i].max(b[i]));
+        self.count(lo, hi) == 0
+    }
+}
+
+/// The result of [`propagate_sweep`].
+#[derive(Clone, Debug)]
+pub struct Sweep {
+    /// τ(X, S) per cell.
+    pub tau: Grid3<f64>,
+    /// Cells whose gather was skipped because their predecessor box holds no medium.
+    pub skipped: u64,
+}
+
 /// τ(X, S) for every cell of `k` (the extinction at the OPV's resolution, see
 /// [`extinction_at`]) by a single sweep: O(cells), sequential within a light (so trivially
 /// thread-independent). `propagate(k, light, method)` is [`propagate_in::<f64>`](propagate_in).
@@ -365,6 +454,7 @@ impl<R: Real> CtxR<'_, R> {
 /// wavefront's "visited at an earlier step"), which lie towards the light on their axis and so
 /// are already final: the order is equivalent to the Manhattan-distance order
 /// ([`propagate_manhattan`]) and the values equal [`propagate_pingpong`]'s bit for bit (tests).
+/// Empty regions are not swept (issue 4 part 5, see [`propagate_sweep`]).
 ///
 /// Error against the exact τ: the corrected method is exact to ~(Manhattan distance)·4ε
 /// relative in a homogeneous medium and equals the DDA on the axes through a light at a cell
@@ -386,12 +476,74 @@ pub fn propagate(k: &Grid3<f64>, light: DVec3, method: Method) -> Result<Grid3<f
 /// in a homogeneous medium (closed form (M + 1)·K·h) it stays within (M + 2)·8·2⁻²⁴ relative
 /// for the as-stated methods (tested, tests/smoke_gpu.rs).
 pub fn propagate_in<R: Real>(k: &Grid3<f64>, light: DVec3, method: Method) -> Result<Grid3<f64>> {
+    let occ = Occupancy::of(k);
+    Ok(propagate_sweep::<R>(k, light, method, occ.as_ref())?.tau)
+}
+
+/// Whether a gather in `R` over `k` whose inputs are all ±0 is guaranteed to give +0: the
+/// box, the light and the cell lengths are finite in `R`, four times the squared box diagonal
+/// is finite (so every centre-to-light length and step is finite), and 0 divided by a quarter
+/// of the smallest cell length is +0 (every weight sum is at least about half a cell length,
+/// so no 0/0 and no 0·∞ from an approximate reciprocal).
+fn zero_gathers_are_zero<R: Real>(k: &Grid3<f64>, light: DVec3) -> bool {
+    let fin = |v: R| v.to_f64().is_finite();
+    let mut diag2 = R::zero();
+    let mut hmin = f64::INFINITY;
+    for a in 0..3 {
+        let (lo, hi, s) = (
+            R::from_f64(k.min[a]),
+            R::from_f64(k.max[a]),
+            R::from_f64(light[a]),
+        );
+        let h = (hi - lo) / R::from_f64(k.dims[a] as f64);
+        if !(fin(lo) && fin(hi) && fin(s) && fin(h)) {
+            return false;
+        }
+        hmin = hmin.min(h.to_f64());
+        diag2 = (hi - lo).mad(hi - lo, diag2);
+    }
+    let q = R::from_f64(hmin) * R::from_f64(0.25);
+    fin(R::from_f64(4.0) * diag2) && (R::zero() / q).to_f64() == 0.0
+}
+
+/// The sweep of [`propagate_in`] with empty-region skipping made explicit: with `occupancy`
+/// (built by [`Occupancy::of`] on `k`, shareable between lights) every cell X whose
+/// *predecessor box* — the box of cells spanned by the light's cell L and X — holds no medium
+/// is left at +0 without computing its gather; with `None` every cell is computed (the
+/// unskipped baseline).
+///
+/// Why the skip changes no bit: a cell's gather reads only itself and neighbours of smaller
+/// Manhattan distance, each one step towards L on its axis, hence inside X's predecessor box,
+/// whose own predecessor boxes are inside X's. By induction over the sweep order, if X's box
+/// holds only ±0 extinction then every value the gather reads is +0 (a skipped or computed
+/// +0; L's own start K(L)·h may be −0, which reaches the sums as w·(−0) + (+0) = +0), and
+/// `K·step + Σ w·τ / Σ w` is ±0·finite + (+0)/positive = +0 — provided the arithmetic keeps
+/// those factors finite and non-zero, which [`zero_gathers_are_zero`] checks once per call
+/// (skipping is off where it fails). L's cell is always computed. In each octant row (z
+/// outwards from L) the empty boxes form a prefix, found by binary search on the table, so
+/// skipped rows cost O(log n).
+pub fn propagate_sweep<R: Real>(
+    k: &Grid3<f64>,
+    light: DVec3,
+    method: Method,
+    occupancy: Option<&Occupancy>,
+) -> Result<Sweep> {
     let l = light_cell(k, light)?;
+    if let Some(o) = occupancy {
+        if o.dims != k.dims {
+            return Err(Error::Unsupported(format!(
+                "occupancy table built for a {:?} grid, the extinction is {:?}",
+                o.dims, k.dims
+            )));
+        }
+    }
+    let occ = occupancy.filter(|_| zero_gathers_are_zero::<R>(k, light));
     let ctx = CtxR::<R>::new(k, light, method);
     let dims = k.dims;
     let mut tau = vec![R::zero(); k.data.len()];
     let li = k.index(l[0], l[1], l[2]);
     tau[li] = ctx.start(l);
+    let mut skipped = 0u64;
     // per axis: the + range (light plane included) then the − range, both outwards
     let ranges =
         |a: usize| -> [Vec<usize>; 2] { [(l[a]..dims[a]).collect(), (0..l[a]).rev().collect()] };
@@ -401,7 +553,17 @@ pub fn propagate_in<R: Real>(k: &Grid3<f64>, light: DVec3, method: Method) -> Re
             for zs in &rz {
                 for &i in xs {
                     for &j in ys {
-                        for &kk in zs {
+                        // the prefix of this row whose predecessor boxes are empty
+                        let first = match occ {
+                            Some(o) if zs.first().is_some_and(|&z| o.box_empty(l, [i, j, z])) => {
+                                zs.partition_point(|&kk| o.box_empty(l, [i, j, kk]))
+                            }
+                            Some(_) => 0,
+                            None => 0,
+                        };
+                        let light_row = i == l[0] && j == l[1] && zs.first() == Some(&l[2]);
+                        skipped += first as u64 - (light_row && first > 0) as u64;
+                        for &kk in &zs[first..] {
                             let c = [i, j, kk];
                             let d = manhattan(c, l);
                             if d == 0 {
@@ -421,11 +583,14 @@ pub fn propagate_in<R: Real>(k: &Grid3<f64>, light: DVec3, method: Method) -> Re
         }
     }
     // exact widening; for f64 the collect reuses the allocation (same layout)
-    Ok(Grid3 {
-        dims: k.dims,
-        min: k.min,
-        max: k.max,
-        data: tau.into_iter().map(Real::to_f64).collect(),
+    Ok(Sweep {
+        tau: Grid3 {
+            dims: k.dims,
+            min: k.min,
+            max: k.max,
+            data: tau.into_iter().map(Real::to_f64).collect(),
+        },
+        skipped,
     })
 }
 
@@ -488,16 +653,18 @@ pub fn propagate_all(k: &Grid3<f64>, lights: &[DVec3], method: Method) -> Result
     for &l in lights {
         light_cell(k, l)?;
     }
+    let occ = Occupancy::of(k);
     lights
         .par_iter()
-        .map(|&l| propagate(k, l, method))
+        .map(|&l| Ok(propagate_sweep::<f64>(k, l, method, occ.as_ref())?.tau))
         .collect()
 }
 
 /// [`propagate`] for many lights with f32 storage of the results, for large volumes: lights
 /// are processed `concurrent` at a time (each sweep sequential, in parallel with the others),
 /// each f64 result narrowed to f32 (round to nearest) as soon as it is done, so the peak
-/// memory is about `concurrent` × 8 + lights × 4 bytes per cell on top of `k`. Results in
+/// memory is about `concurrent` × 8 + lights × 4 + 4 (the shared [`Occupancy`] table) bytes per
+/// cell on top of `k`. Results in
 /// light order, bit-identical whatever the thread count.
 pub fn propagate_lights_f32(
     k: &Grid3<f64>,
@@ -508,12 +675,14 @@ pub fn propagate_lights_f32(
     for &l in lights {
         light_cell(k, l)?;
     }
+    let occ = Occupancy::of(k);
     let mut out = Vec::with_capacity(lights.len());
     for group in lights.chunks(concurrent.max(1)) {
         let part: Result<Vec<Vec<f32>>> = group
             .par_iter()
             .map(|&l| {
-                Ok(propagate(k, l, method)?
+                Ok(propagate_sweep::<f64>(k, l, method, occ.as_ref())?
+                    .tau
                     .data
                     .iter()
                     .map(|&v| v as f32)
