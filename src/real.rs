@@ -46,6 +46,8 @@ pub trait Real:
     fn recip(self) -> Self;
     /// Square root (IEEE, correctly rounded in every model).
     fn sqrt(self) -> Self;
+    /// `|self|` (exact: clears the sign bit).
+    fn abs(self) -> Self;
     /// A short name for reports (`f64`, `f32`, `f32+fma`, `f32+fma+approx`, …).
     fn name() -> &'static str;
     #[inline]
@@ -78,6 +80,10 @@ impl Real for f64 {
     #[inline]
     fn sqrt(self) -> Self {
         libm::sqrt(self)
+    }
+    #[inline]
+    fn abs(self) -> Self {
+        f64::abs(self)
     }
     fn name() -> &'static str {
         "f64"
@@ -200,6 +206,10 @@ impl<const F: bool, const A: bool> Real for Gpu32<F, A> {
     #[inline]
     fn sqrt(self) -> Self {
         Gpu32(libm::sqrtf(self.0))
+    }
+    #[inline]
+    fn abs(self) -> Self {
+        Gpu32(self.0.abs())
     }
     fn name() -> &'static str {
         match (F, A) {

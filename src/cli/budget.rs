@@ -4,22 +4,32 @@
 //!
 //! What is emulated (and what is not yet):
 //! - fog scenes: the `thesis` integrator (Algorithm 9, n = 8 patch table, eq. 8.11 fixed form)
-//!   over the camera's rays, with the patch table and/or the coefficient layers stored as
-//!   16-bit or 32-bit floats (round to nearest even). The traversal's arithmetic stays f64.
+//!   over the camera's rays, with (a) the patch table and/or the coefficient layers stored as
+//!   16-bit floats (round to nearest even; the table is held in f32 otherwise), the traversal
+//!   in f64; (b) the traversal's arithmetic in emulated GPU f32
+//!   ([`brume::fog::Layered::trace_in`] with [`brume::real::Gpu32`]): IEEE f32, with and
+//!   without fused multiply-add, with and without the vendor-bound fast `exp`/`rcp`/division,
+//!   and f32 + FMA (± fast functions) combined with the thesis' f16 table and coefficients.
+//!   What stays f64 in the f32 runs is listed at `trace_in`: the DDA's choice of cells (its
+//!   crossing times are rounded to f32 once) and the table's texel snapping on the f32
+//!   coordinates.
 //! - smoke scenes: the flag-aware as-stated occlusion propagation volume of one light at every
 //!   OPV cell ([`brume::smoke::occlusion_volume_in`]), with the extinction volume and/or the
 //!   OPV stored as 16-bit or 32-bit floats, the sweep run in emulated f32 arithmetic
-//!   ([`brume::real::Gpu32`]) with and without fused multiply-add, and f32 + FMA arithmetic
-//!   combined with f16 EV and OPV storage (the thesis' texture format).
-//! Fast `exp`/`rcp` do not enter the smoke runs (the sweep divides but takes no exponential;
-//! fast division is not in the default budget). f32 arithmetic in the fog traversal and 8-bit
-//! filter weights are not yet threaded through the kernels; the budget states which runs it
-//! covers.
+//!   ([`brume::real::Gpu32`]) with and without fused multiply-add, with FMA and fast division,
+//!   and f32 + FMA arithmetic combined with f16 EV and OPV storage (the thesis' texture
+//!   format). Fast `exp`/`rcp` do not enter the smoke runs (the sweep divides but takes no
+//!   exponential).
+//! Not emulated yet: hardware filtering with 8-bit fixed-point weights (the fog's table lookup
+//! is a nearest-texel fetch, which has none; the smoke render's trilinear fetches are not
+//! budgeted), and the smoke render. The JSON's `arithmetic` says which runs the budget covers.
 
 use super::Global;
 use anyhow::Context;
 use brume::io::{write_json, write_npy, Dtype};
 use brume::oracle::budget::{measure, EmulatedRun};
+use brume::real::Real;
+use indicatif::ProgressBar;
 use std::path::PathBuf;
 
 #[derive(clap::Args, Debug)]
@@ -49,66 +59,134 @@ struct Summary<'a> {
     map_max: Option<f64>,
 }
 
-fn fog(a: &Args) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
-    use brume::fog::{
-        camera_rays, optical_depth, Integrator, IntegratorOptions, PatchSource, Scene,
-    };
+/// The fog runs' storage: patch table and coefficient layers in f16 (`true`) or as computed.
+#[derive(Clone, Copy)]
+struct FogStorage {
+    f16_table: bool,
+    f16_coefs: bool,
+}
+
+/// The camera rays' optical depths by `layered` in arithmetic `R`.
+fn fog_run<R: Real>(layered: &brume::fog::Layered, rays: &[brume::fog::Ray]) -> Vec<f64> {
+    brume::fog::render::optical_depths(rays, &layered.in_arithmetic::<R>())
+}
+
+fn fog(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
+    use brume::fog::{camera_rays, Integrator, IntegratorOptions, Layered, PatchEval, PatchSource};
+    use brume::fog::{Ray, Scene};
+    use brume::real::Gpu32;
     let scene = Scene::load(&a.scene)?;
     let rays = camera_rays(&scene);
     let opts = IntegratorOptions::default();
-    let thesis = Integrator::parse("thesis", &opts)?;
-    let reference = optical_depth(&scene, &rays, &thesis)?;
-    let Integrator::Thesis(lo, PatchSource::Build(n)) = thesis.clone() else {
+    let Integrator::Thesis(lo, PatchSource::Build(n)) = Integrator::parse("thesis", &opts)? else {
         anyhow::bail!(
             "the thesis integrator's default options changed; expected an in-memory table"
         )
     };
     let bs = brume::bspline::BSpline::new(scene.fog.order)?;
-    let table = brume::patch::PatchTable::build(&bs, n)?;
-    let tmp = tempfile::tempdir()?;
-    let mut runs = Vec::new();
-    for (name, table_dt, coef_dt) in [
-        ("f16 patch table", Some(Dtype::F16), None),
-        ("f16 coefficients", None, Some(Dtype::F16)),
+    let table = std::sync::Arc::new(brume::patch::PatchTable::build(&bs, n)?);
+    let table16 = std::sync::Arc::new(table.rounded(Dtype::F16));
+    let mut scene16 = scene.clone();
+    for layer in scene16.fog.layers.iter_mut() {
+        for c in layer.coefs.iter_mut() {
+            *c = Dtype::F16.round(*c);
+        }
+    }
+    let layered = |st: FogStorage| -> anyhow::Result<Layered> {
+        let sc = if st.f16_coefs { &scene16 } else { &scene };
+        let t = if st.f16_table { &table16 } else { &table };
+        Ok(Layered::new(
+            &sc.fog,
+            PatchEval::Table(t.clone()),
+            lo.vertical,
+            lo.culling,
+            lo.slab_for(sc),
+            lo.stop_transmittance,
+        )?)
+    };
+    let (f64_storage, f16_storage) = (
+        FogStorage {
+            f16_table: false,
+            f16_coefs: false,
+        },
+        FogStorage {
+            f16_table: true,
+            f16_coefs: true,
+        },
+    );
+    type RunFn = fn(&Layered, &[Ray]) -> Vec<f64>;
+    let configs: [(&str, FogStorage, RunFn); 9] = [
+        (
+            "f16 patch table",
+            FogStorage {
+                f16_table: true,
+                f16_coefs: false,
+            },
+            fog_run::<f64>,
+        ),
+        (
+            "f16 coefficients",
+            FogStorage {
+                f16_table: false,
+                f16_coefs: true,
+            },
+            fog_run::<f64>,
+        ),
         (
             "f16 patch table + f16 coefficients",
-            Some(Dtype::F16),
-            Some(Dtype::F16),
+            f16_storage,
+            fog_run::<f64>,
         ),
-    ] {
-        let mut sc = scene.clone();
-        if let Some(dt) = coef_dt {
-            for layer in sc.fog.layers.iter_mut() {
-                for c in layer.coefs.iter_mut() {
-                    *c = dt.round(*c);
-                }
-            }
-        }
-        let integ = match table_dt {
-            Some(dt) => {
-                let p = tmp.path().join(format!("table_{}.exr", runs.len()));
-                table.rounded(dt).write_exr(&p)?;
-                Integrator::Thesis(lo.clone(), PatchSource::File(p))
-            }
-            None => thesis.clone(),
-        };
-        let values =
-            optical_depth(&sc, &rays, &integ).with_context(|| format!("emulated run `{name}`"))?;
+        (
+            "f32 arithmetic",
+            f64_storage,
+            fog_run::<Gpu32<false, false>>,
+        ),
+        ("f32 + FMA", f64_storage, fog_run::<Gpu32<true, false>>),
+        (
+            "f32 + fast exp/rcp/division",
+            f64_storage,
+            fog_run::<Gpu32<false, true>>,
+        ),
+        (
+            "f32 + FMA + fast exp/rcp/division",
+            f64_storage,
+            fog_run::<Gpu32<true, true>>,
+        ),
+        (
+            "f32 + FMA + f16 table and coefficients",
+            f16_storage,
+            fog_run::<Gpu32<true, false>>,
+        ),
+        (
+            "f32 + FMA + fast exp/rcp/division + f16 table and coefficients",
+            f16_storage,
+            fog_run::<Gpu32<true, true>>,
+        ),
+    ];
+    pb.set_length(1 + configs.len() as u64);
+    let reference = fog_run::<f64>(&layered(f64_storage)?, &rays);
+    pb.inc(1);
+    let mut runs = Vec::new();
+    for (name, storage, run) in configs {
+        let l = layered(storage).with_context(|| format!("emulated run `{name}`"))?;
         runs.push(EmulatedRun {
             name: name.into(),
-            values,
+            values: run(&l, &rays),
         });
+        pb.inc(1);
     }
     Ok((vec![rays.len()], reference, runs))
 }
 
-fn smoke(a: &Args) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
+fn smoke(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
     use brume::real::Gpu32;
     use brume::smoke::{occlusion_volume_in, Method, Scene};
     let scene = Scene::load(&a.scene)?;
     scene.light(a.light)?;
     let dims = scene.volume.occlusion_resolution;
     let points = scene.volume.grid(dims, 0.0).cell_centers();
+    pb.set_length(3);
     let reference = super::sweep::stored_optical_depths(
         &scene,
         &points,
@@ -116,6 +194,7 @@ fn smoke(a: &Args) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
         Method::FlagAware,
         Dtype::F64,
     )?;
+    pb.inc(1);
     let mut runs = Vec::new();
     for (name, dt) in [
         ("f32 EV and OPV", Dtype::F32),
@@ -127,6 +206,7 @@ fn smoke(a: &Args) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
             name: name.into(),
             values,
         });
+        pb.inc(1);
     }
     // emulated GPU arithmetic in the sweep (and, for the last, f16 storage as well)
     let read = |opv: brume::grid::Grid3<f64>| -> anyhow::Result<Vec<f64>> {
@@ -140,25 +220,38 @@ fn smoke(a: &Args) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
             .collect()
     };
     let f = Method::FlagAware;
-    for (name, opv) in [
+    type OpvFn = fn(&Scene, usize, Method, Dtype) -> brume::Result<brume::grid::Grid3<f64>>;
+    let arithmetic: [(&str, OpvFn, Dtype); 4] = [
         (
             "f32 arithmetic",
-            occlusion_volume_in::<Gpu32<false, false>>(&scene, a.light, f, Dtype::F64),
+            occlusion_volume_in::<Gpu32<false, false>>,
+            Dtype::F64,
         ),
         (
             "f32 + FMA",
-            occlusion_volume_in::<Gpu32<true, false>>(&scene, a.light, f, Dtype::F64),
+            occlusion_volume_in::<Gpu32<true, false>>,
+            Dtype::F64,
+        ),
+        (
+            "f32 + FMA + fast division",
+            occlusion_volume_in::<Gpu32<true, true>>,
+            Dtype::F64,
         ),
         (
             "f32 + FMA + f16 EV and OPV",
-            occlusion_volume_in::<Gpu32<true, false>>(&scene, a.light, f, Dtype::F16),
+            occlusion_volume_in::<Gpu32<true, false>>,
+            Dtype::F16,
         ),
-    ] {
+    ];
+    pb.set_length(pb.position() + arithmetic.len() as u64);
+    for (name, opv, dt) in arithmetic {
+        let opv = opv(&scene, a.light, f, dt);
         let values = read(opv.with_context(|| format!("emulated run `{name}`"))?)?;
         runs.push(EmulatedRun {
             name: name.into(),
             values,
         });
+        pb.inc(1);
     }
     Ok((dims.to_vec(), reference, runs))
 }
@@ -168,8 +261,12 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
         anyhow::bail!("--safety must be a finite number ≥ 1, got {}", a.safety);
     }
     let kind = super::sweep::scene_kind(&a.scene)?;
-    let pb = super::progress::spinner(g, &format!("budget: emulated runs of the {kind} scene"));
-    let (shape, reference, runs) = if kind == "fog" { fog(&a)? } else { smoke(&a)? };
+    let pb = super::progress::bar(g, 1, &format!("budget: emulated runs of the {kind} scene"));
+    let (shape, reference, runs) = if kind == "fog" {
+        fog(&a, &pb)?
+    } else {
+        smoke(&a, &pb)?
+    };
     pb.finish_and_clear();
     let b = measure(&reference, &shape, &runs, a.safety);
     std::fs::create_dir_all(&a.out).with_context(|| a.out.display().to_string())?;
@@ -182,14 +279,17 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
     let (quantity, arithmetic) = if kind == "fog" {
         (
             "optical depth of each camera ray (row-major pixels), thesis integrator",
-            "f64 (f32/FMA/fast-exp emulation not yet threaded through the traversal)",
+            "runs `f32 …`: the traversal (Algorithm 9) in emulated f32 (brume::real::Gpu32, IEEE \
+             round to nearest, FMA fused with one rounding, fast exp/rcp/division within the \
+             vendors' documented ulp bounds), the DDA's cell choice and the texel snapping in \
+             f64; the storage-only runs: f64 arithmetic",
         )
     } else {
         (
             "optical depth to the light at each OPV cell ([nx, ny, nz]), flag-aware as-stated OPV",
-            "runs `f32 arithmetic`, `f32 + FMA` and `f32 + FMA + f16 EV and OPV`: the sweep in \
+            "runs `f32 arithmetic`, `f32 + FMA`, `f32 + FMA + fast division` and `f32 + FMA + f16 EV and OPV`: the sweep in \
              emulated f32 (brume::real::Gpu32, IEEE round to nearest, FMA fused with one \
-             rounding, IEEE division); the storage runs: f64 arithmetic",
+             rounding, IEEE or fast division); the storage runs: f64 arithmetic",
         )
     };
     write_json(
@@ -211,20 +311,29 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
             a.scene.display(),
             a.safety
         );
+        let w = b
+            .runs
+            .iter()
+            .map(|r| r.0.chars().count())
+            .fold(12, usize::max);
         println!(
-            "{:<38} {:>12} {:>12} {:>12} {:>10}",
+            "{:<w$} {:>12} {:>12} {:>12} {:>10}",
             "emulated run", "max |Δ|", "rms", "rel_l2", "max ulps"
         );
         for (name, m) in &b.runs {
             let f = |v: Option<f64>| v.map_or("—".into(), |x| format!("{x:.3e}"));
             println!(
-                "{name:<38} {:>12} {:>12} {:>12} {:>10}",
+                "{name:<w$} {:>12} {:>12} {:>12} {:>10}",
                 f(m.max_abs),
                 f(m.rms),
                 f(m.rel_l2),
                 m.max_ulps_f32
             );
         }
+        println!(
+            "relative floor {:.3e} (the largest rel_l2 above)",
+            b.rel_floor
+        );
         println!(
             "tolerance map: {} (max {:.3e}); use `brume diff GPU.npy REF.npy --budget` with it",
             a.out.join("budget.npy").display(),

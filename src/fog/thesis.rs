@@ -33,6 +33,7 @@ use super::integrate::{fog_interval, infinite_piece, Ray, RayIntegrator};
 use super::model::{Boundary, FogModel, Layer};
 use crate::error::{Error, Result};
 use crate::grid::dda2::CellGrid2;
+use crate::real::Real;
 
 /// How the vertical factor ρ^Y enters each cell's integral.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -275,12 +276,48 @@ impl<'a> Layered<'a> {
     }
 
     /// The optical depth, calling `visit` for every (level, cell, t_enter, t_exit, integral).
-    pub fn trace(&self, ray: &Ray, mut visit: impl FnMut(usize, [i64; 2], f64, f64, f64)) -> f64 {
+    /// This is [`Layered::trace_in::<f64>`](Layered::trace_in).
+    pub fn trace(&self, ray: &Ray, visit: impl FnMut(usize, [i64; 2], f64, f64, f64)) -> f64 {
+        self.trace_in::<f64>(ray, visit)
+    }
+
+    /// The optical depth computed in arithmetic `R` (see [`crate::real`]). With `R = f64` this
+    /// *is* the oracle's traversal ([`Layered::trace`]); with [`crate::real::Gpu32`] it is what a
+    /// shader running Algorithm 9 in f32 computes, with or without fused multiply-add and fast
+    /// `exp`/`rcp`/division:
+    /// - in `R`: the ray's origin relative to the fog and its direction (rounded once), each
+    ///   cell's entry and exit parameters (the DDA's crossing times rounded to `R`), the unit
+    ///   coordinates `(p + d·t)/h − cell` of the entry and exit points, the segment's length
+    ///   in cell units (`sqrt`), the clamp, the coefficients (rounded to `R` at each fetch), the
+    ///   sum `Σ c·patch` (as `mad`), the scale to world units, the vertical factor of eq. 8.11
+    ///   (its `exp` and divisions) and the running optical depth;
+    /// - not in `R`: the choice of cells (the DDA's cell sequence and the fog's box ∩ slab are
+    ///   computed in f64, so a crossing time carries one rounding where a shader's carries two
+    ///   or three), the patch table's texel snapping (done in f64 on the `R`-rounded
+    ///   coordinates; the texel is the stored f32 value), and [`PatchEval::Exact`]'s polynomial
+    ///   integrals (an oracle form, not a GPU method: computed in f64, its cell value rounded
+    ///   to `R`).
+    ///
+    /// `visit` receives the `R` values converted to f64 (exactly). Storage precision (f16
+    /// tables, coefficients) is separate: round the table ([`crate::patch::PatchTable::rounded`])
+    /// and the layers' coefficients ([`crate::io::Dtype::round`]) before building.
+    ///
+    /// Error of the f32 runs against the f64 one: each cell's value carries a relative error of
+    /// a few f32 ulps plus the table-snapping changes where an `R`-rounded coordinate crosses a
+    /// snapping boundary (a whole texel step, first order in the table's `1/n`); measured, not
+    /// bounded a priori — that measurement is `brume budget`.
+    pub fn trace_in<R: Real>(
+        &self,
+        ray: &Ray,
+        mut visit: impl FnMut(usize, [i64; 2], f64, f64, f64),
+    ) -> f64 {
         let m = self.model;
         let Some((t0, t1)) = fog_interval(m, ray, self.slab) else {
             return 0.0;
         };
         let v = &m.vertical;
+        let r = R::from_f64;
+        // the traversal (cell choice) in f64
         let p = [ray.origin.x - m.origin[0], ray.origin.z - m.origin[1]];
         let d = [ray.dir.x, ray.dir.z];
         let y0r = ray.origin.y - v.fog_y;
@@ -293,18 +330,38 @@ impl<'a> Layered<'a> {
                 -v.lambda * (y0r + dy * t).abs()
             }
         };
-        // ∫ρ^Y dt over [a, b] (closed form, split at fog_y)
-        let int_y = |a: f64, b: f64| -> f64 {
-            let one = [1.0];
-            if t_split > a && t_split < b {
-                piece_integral(&one, t_split - a, expo(a), 0.0)
-                    + piece_integral(&one, b - t_split, 0.0, expo(b))
+        // the same quantities in R (for R = f64 the very same values)
+        let pr = [
+            r(ray.origin.x) - r(m.origin[0]),
+            r(ray.origin.z) - r(m.origin[1]),
+        ];
+        let dr = [r(ray.dir.x), r(ray.dir.z)];
+        let y0r_r = r(ray.origin.y) - r(v.fog_y);
+        let dy_r = r(dy);
+        let lambda = r(v.lambda);
+        let t_split_r = if dy_r != R::zero() {
+            -y0r_r / dy_r
+        } else {
+            r(f64::NAN)
+        };
+        let expo_r = |t: R| -> R {
+            if lambda == R::zero() || t == t_split_r {
+                R::zero()
             } else {
-                piece_integral(&one, b - a, expo(a), expo(b))
+                -lambda * dy_r.mad(t, y0r_r).abs()
+            }
+        };
+        // ∫ρ^Y dt over [a, b] (closed form, split at fog_y)
+        let int_y = |a: R, b: R| -> R {
+            if t_split_r > a && t_split_r < b {
+                exp_affine_integral(t_split_r - a, expo_r(a), R::zero())
+                    + exp_affine_integral(b - t_split_r, R::zero(), expo_r(b))
+            } else {
+                exp_affine_integral(b - a, expo_r(a), expo_r(b))
             }
         };
         let mut q = [0.0; MAX_LEN];
-        let mut total = 0.0;
+        let mut total = R::zero();
         for g in &self.levels {
             let tl = match self.culling {
                 Some(c) => t1.min(c.d_max(g.level)),
@@ -313,11 +370,13 @@ impl<'a> Layered<'a> {
             if !(tl > t0) {
                 continue;
             }
+            let h = r(g.h);
             for step in g.grid.traverse(p, d, t0, tl) {
                 let (ta, tb) = (step.t_enter, step.t_exit);
                 if !(tb > ta) {
                     continue;
                 }
+                let (ta_r, tb_r) = (r(ta), r(tb));
                 let cell = [
                     g.first[0] + step.cell[0] as i64,
                     g.first[1] + step.cell[1] as i64,
@@ -326,6 +385,13 @@ impl<'a> Layered<'a> {
                     [
                         (p[0] + d[0] * t) / g.h - cell[0] as f64,
                         (p[1] + d[1] * t) / g.h - cell[1] as f64,
+                    ]
+                };
+                let cell_r = [r(cell[0] as f64), r(cell[1] as f64)];
+                let unit_r = |t: R| -> [R; 2] {
+                    [
+                        dr[0].mad(t, pr[0]) / h - cell_r[0],
+                        dr[1].mad(t, pr[1]) / h - cell_r[1],
                     ]
                 };
                 let val = match &self.patches {
@@ -391,18 +457,29 @@ impl<'a> Layered<'a> {
                                 x_int += contrib;
                             }
                         }
-                        x_int
+                        r(x_int)
                     }
                     PatchEval::Table(table) => {
-                        let (ua, ub) = (unit(ta), unit(tb));
-                        let lu = ((ub[0] - ua[0]).powi(2) + (ub[1] - ua[1]).powi(2)).sqrt();
-                        if !(lu > 0.0) || !tb.is_finite() {
-                            0.0
+                        let (ua, ub) = (unit_r(ta_r), unit_r(tb_r));
+                        let (ex, ez) = (ub[0] - ua[0], ub[1] - ua[1]);
+                        let lu = ex.mad(ex, ez * ez).sqrt();
+                        if !(lu > R::zero()) || !tb.is_finite() {
+                            R::zero()
                         } else {
-                            let clamp = |u: [f64; 2]| [u[0].clamp(0.0, 1.0), u[1].clamp(0.0, 1.0)];
+                            let (zero, one) = (R::zero(), r(1.0));
+                            let c01 = |x: R| {
+                                if x < zero {
+                                    zero
+                                } else if x > one {
+                                    one
+                                } else {
+                                    x
+                                }
+                            };
+                            let clamp = |u: [R; 2]| [c01(u[0]).to_f64(), c01(u[1]).to_f64()];
                             let (ua, ub) = (clamp(ua), clamp(ub));
-                            let scale = (tb - ta) / lu;
-                            let mut s = 0.0;
+                            let scale = (tb_r - ta_r) / lu;
+                            let mut s = R::zero();
                             for &li in &g.layers {
                                 let l = &m.layers[li];
                                 let psi = [l.fx.per_unit == 2, l.fz.per_unit == 2];
@@ -416,7 +493,7 @@ impl<'a> Layered<'a> {
                                         };
                                         let c = l.coefs[i * l.cols + j];
                                         if c != 0.0 {
-                                            s += c * table.lookup(psi, rx, rz, ua, ub);
+                                            s = r(c).mad(r(table.lookup(psi, rx, rz, ua, ub)), s);
                                         }
                                     }
                                 }
@@ -428,33 +505,95 @@ impl<'a> Layered<'a> {
                 let val = match self.vertical {
                     VerticalForm::Exact => val,
                     VerticalForm::Stated => {
-                        if val == 0.0 {
-                            0.0
+                        if val == R::zero() {
+                            R::zero()
                         } else {
-                            val * int_y(ta, tb)
+                            val * int_y(ta_r, tb_r)
                         }
                     }
                     VerticalForm::Fixed => {
-                        if val == 0.0 {
-                            0.0
+                        if val == R::zero() {
+                            R::zero()
                         } else if tb.is_finite() {
-                            val * int_y(ta, tb) / (tb - ta)
+                            val * int_y(ta_r, tb_r) / (tb_r - ta_r)
                         } else {
-                            val * v.eval(ray.origin.y + dy * ta)
+                            val * r(v.eval(ray.origin.y + dy * ta))
                         }
                     }
                 };
-                visit(g.level, cell, ta, tb, val);
+                visit(g.level, cell, ta_r.to_f64(), tb_r.to_f64(), val.to_f64());
                 total += val;
                 if let Some(s) = self.stop_tau {
-                    if total >= s {
-                        return total;
+                    if total.to_f64() >= s {
+                        return total.to_f64();
                     }
                 }
             }
         }
-        total
+        total.to_f64()
     }
+
+    /// [`Layered::optical_depth`](RayIntegrator::optical_depth) in arithmetic `R`
+    /// ([`Layered::trace_in`]).
+    pub fn optical_depth_in<R: Real>(&self, ray: &Ray) -> f64 {
+        self.trace_in::<R>(ray, |_, _, _, _, _| {})
+    }
+}
+
+/// `len·∫_0^1 exp(e0 + (e1 − e0)·σ) dσ` in arithmetic `R`: the constant-polynomial case of
+/// [`piece_integral`] (the integral of ρ^Y over a segment on one side of `fog_y`), written over
+/// [`Real`] so a shader's arithmetic can be emulated. For `R = f64` it performs the same
+/// operations in the same order as `piece_integral(&[1.0], len, e0, e1)` and is bit-identical
+/// to it (tested); error bound: as [`piece_integral`]'s with `Q = 1` and `R`'s ε.
+pub fn exp_affine_integral<R: Real>(len: R, e0: R, e1: R) -> R {
+    if len == R::zero() {
+        return R::zero();
+    }
+    // integrate in the decaying orientation (the constant is its own reflection σ ↦ 1 − σ)
+    let (hi, c) = if e1 <= e0 {
+        (e0, e1 - e0)
+    } else {
+        (e1, e0 - e1)
+    };
+    len * hi.exp() * exp_decay_integral(c)
+}
+
+/// `∫_0^1 e^{cσ} dσ` for `c ≤ 0` in `R`, by [`super::expint::int_decay`]'s three regimes
+/// (series for |c| ≤ 1, ⌈|c|⌉ re-expanded sub-pieces up to 64, integration by parts beyond).
+fn exp_decay_integral<R: Real>(c: R) -> R {
+    let r = R::from_f64;
+    let series = |c: R| -> R {
+        let mut term = r(1.0);
+        let mut sum = R::zero();
+        for n in 0..22 {
+            let inner = R::zero() + r(1.0) / r((n + 1) as f64);
+            sum = term.mad(inner, sum);
+            term = term * (c / r((n + 1) as f64));
+            if term.abs().to_f64() * 2.72 <= 8.7e-19 {
+                break;
+            }
+        }
+        sum
+    };
+    let a = -c;
+    if a <= r(1.0) {
+        return series(c);
+    }
+    if a <= r(64.0) {
+        let pieces = libm::ceil(a.to_f64()) as usize;
+        let delta = r(1.0) / r(pieces as f64);
+        let cd = c * delta;
+        let mut sum = R::zero();
+        for i in 0..pieces {
+            let s0 = r(i as f64) * delta;
+            sum = ((c * s0).exp() * delta).mad(series(cd), sum);
+        }
+        return sum;
+    }
+    let scale = r(1.0) / c;
+    let at0 = R::zero() + scale * r(1.0);
+    let at1 = R::zero() + scale * r(1.0);
+    c.exp() * at1 - at0
 }
 
 /// Coefficient index along axis `a` (0 = x/cols, 1 = z/rows) of the basis function whose support
@@ -508,6 +647,32 @@ impl RayIntegrator for Layered<'_> {
     }
     fn optical_depth(&self, ray: &Ray) -> f64 {
         self.trace(ray, |_, _, _, _, _| {})
+    }
+}
+
+/// A [`Layered`] traversal run in arithmetic `R` ([`Layered::trace_in`]) as a
+/// [`RayIntegrator`], e.g. for [`super::render::optical_depths`] over many rays.
+pub struct InArithmetic<'l, 'a, R> {
+    layered: &'l Layered<'a>,
+    arithmetic: std::marker::PhantomData<fn() -> R>,
+}
+
+impl<'a> Layered<'a> {
+    /// This traversal in arithmetic `R`.
+    pub fn in_arithmetic<R: Real>(&self) -> InArithmetic<'_, 'a, R> {
+        InArithmetic {
+            layered: self,
+            arithmetic: std::marker::PhantomData,
+        }
+    }
+}
+
+impl<R: Real> RayIntegrator for InArithmetic<'_, '_, R> {
+    fn name(&self) -> &str {
+        self.layered.name
+    }
+    fn optical_depth(&self, ray: &Ray) -> f64 {
+        self.layered.optical_depth_in::<R>(ray)
     }
 }
 

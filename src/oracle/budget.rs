@@ -2,9 +2,15 @@
 //! as-stated kernel in emulated GPU arithmetic ([`crate::real::Gpu32`], f16 storage, hardware
 //! filtering) against the same kernel in f64.
 //!
-//! The per-element tolerance map is `safety × max over runs |emulated − f64|`, so `brume diff
+//! The per-element tolerance map is
+//! `map_i = safety × max(max over runs |emulated_i − f64_i|, rel_floor·|f64_i|)`, so `brume diff
 //! --budget MAP` accepts a GPU output that errs no more than the worst emulated configuration
-//! (times the safety factor) at every element.
+//! (times the safety factor) at every element. `rel_floor` is the largest relative L2 error
+//! (‖emulated − f64‖₂/‖f64‖₂) among the runs: the per-element maximum alone is luck where
+//! every run happens to round exactly (measured: an f32 configuration the smoke budget does not
+//! run, no FMA with fast division, exceeded it at 2 of 32 768 OPV cells of fig. 12.4, by 1.2×
+//! and 1.3×, both where the f16 runs rounded to the exact value); the floor gives every element
+//! the typical relative error of the worst configuration.
 
 use super::metrics::{compare, Metrics, Tolerance};
 use serde::Serialize;
@@ -21,6 +27,8 @@ pub struct EmulatedRun {
 pub struct Budget {
     /// Safety factor applied to the map.
     pub safety: f64,
+    /// The relative floor (the largest relative L2 error among the runs; 0 without runs).
+    pub rel_floor: f64,
     /// Per-element tolerance (same layout as the outputs).
     #[serde(skip)]
     pub map: Vec<f64>,
@@ -49,11 +57,13 @@ pub fn measure(reference: &[f64], shape: &[usize], runs: &[EmulatedRun], safety:
             compare(&r.values, reference, shape, &Tolerance::default(), None),
         ));
     }
-    for m in &mut map {
-        *m *= safety;
+    let rel_floor = out.iter().filter_map(|(_, m)| m.rel_l2).fold(0.0, f64::max);
+    for (m, &b) in map.iter_mut().zip(reference) {
+        *m = safety * m.max(rel_floor * b.abs());
     }
     Budget {
         safety,
+        rel_floor,
         map,
         runs: out,
     }
@@ -77,7 +87,11 @@ mod tests {
             },
         ];
         let b = measure(&reference, &[3], &runs, 2.0);
-        assert_eq!(b.map, vec![1.0, 0.5, 2.0]);
+        // relative L2: a = √(0.25 + 0 + 1)/√14, b = √(0 + 0.0625 + 0.25)/√14; the floor is a's
+        let floor = (1.25f64 / 14.0).sqrt();
+        assert_eq!(b.rel_floor, floor);
+        // worst |Δ| per element: 0.5, 0.25, 1.0; floor·|ref|: 0.299, 0.598, 0.896
+        assert_eq!(b.map, vec![1.0, 2.0 * (floor * 2.0), 2.0]);
         assert_eq!(b.runs[0].1.max_abs, Some(1.0));
         assert_eq!(b.runs[1].1.max_abs_index, vec![2]);
         // a diff against the reference with this map is within tolerance for both runs
