@@ -177,37 +177,59 @@ fn equal_error(c: &mut Criterion) {
     let rs = rays(&s);
     let exact = build(&s, "exact", &opts());
     let e = taus(exact.as_ref(), &rs);
-    // largest step (halving from 1.0) whose error is ≤ target
-    let step_for = |target: f64| -> (f64, f64) {
-        let mut step = 1.0;
-        loop {
-            let o = IntegratorOptions {
+    let fixed = |step: f64| {
+        build(
+            &s,
+            "fixed-step",
+            &IntegratorOptions {
                 step: Some(step),
                 slab: Some(f64::INFINITY),
                 ..opts()
-            };
-            let err = rel_rms(&taus(build(&s, "fixed-step", &o).as_ref(), &rs), &e);
-            if err <= target || step < 1e-4 {
-                return (step, err);
-            }
-            step *= 0.5;
+            },
+        )
+    };
+    let err_at = |step: f64| rel_rms(&taus(fixed(step).as_ref(), &rs), &e);
+    // The largest step whose error is ≤ target. The error is not monotone in the step (each ray
+    // takes ⌈range/step⌉ sub-steps, and the midpoints move with the step), so bisection alone
+    // can stop below a larger passing step: halve from 1.0 until the error is met (step `lo`),
+    // then scan [lo, 2·lo] on a geometric grid of 0.5 % and keep the largest passing step.
+    let step_for = |target: f64| -> (f64, f64) {
+        let mut lo = 1.0;
+        let mut err = err_at(lo);
+        if err <= target {
+            return (lo, err);
         }
+        while err > target && lo > 1e-4 {
+            lo *= 0.5;
+            err = err_at(lo);
+        }
+        let (mut best, mut best_err) = (lo, err);
+        let mut fails_above = 0;
+        let mut st = lo;
+        while st < 2.0 * lo {
+            st *= 1.005;
+            let e = err_at(st);
+            if e <= target {
+                (best, best_err) = (st, e);
+            } else {
+                fails_above += 1;
+            }
+        }
+        println!(
+            "REPORT equal-error: scan for {target:.3e}: largest passing step {best:.5} (error {best_err:.3e}); next grid step {:.5} has {:.3e}; {fails_above} of the grid's steps in [{lo}, {:.4}] fail",
+            best * 1.005,
+            err_at(best * 1.005),
+            2.0 * lo
+        );
+        (best, best_err)
     };
     let (st, err) = step_for(1e-4);
-    println!("REPORT equal-error: fixed-step reaches {err:.3e} (≤ 1e-4) at step {st}");
-    let fsi = build(
-        &s,
-        "fixed-step",
-        &IntegratorOptions {
-            step: Some(st),
-            slab: Some(f64::INFINITY),
-            ..opts()
-        },
-    );
+    println!("REPORT equal-error: fixed-step reaches {err:.3e} (≤ 1e-4) at step {st:.5}");
+    let fsi = fixed(st);
     time_of(c, "equal-error/exact", exact.as_ref(), &rs);
     time_of(
         c,
-        &format!("equal-error/fixed-step-{st}"),
+        &format!("equal-error/fixed-step-{st:.5}"),
         fsi.as_ref(),
         &rs,
     );
@@ -231,19 +253,11 @@ fn equal_error(c: &mut Criterion) {
         let own = rel_rms(&taus(i.as_ref(), &rs), &e);
         let (st2, err2) = step_for(own);
         println!("REPORT equal-error: {name} error {own:.3e}; fixed-step reaches {err2:.3e} at step {st2}");
-        let f2 = build(
-            &s,
-            "fixed-step",
-            &IntegratorOptions {
-                step: Some(st2),
-                slab: Some(f64::INFINITY),
-                ..opts()
-            },
-        );
+        let f2 = fixed(st2);
         time_of(c, &format!("equal-error/{name}"), i.as_ref(), &rs);
         time_of(
             c,
-            &format!("equal-error/fixed-step-{st2}-for-{name}"),
+            &format!("equal-error/fixed-step-{st2:.5}-for-{name}"),
             f2.as_ref(),
             &rs,
         );

@@ -134,7 +134,7 @@ fn render_writes_exr_channels_and_png_and_trace_sums_up() {
         .parse()
         .unwrap();
     let (ray, _) = s.pixel(24, 20);
-    let exact = fog::Exact { model: &s.fog };
+    let exact = fog::Exact::new(&s.fog);
     use brume::fog::RayIntegrator;
     let w = exact.optical_depth(&ray);
     assert!((v - w).abs() <= 1e-11 * w, "{v} vs {w}");

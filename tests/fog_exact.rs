@@ -24,7 +24,7 @@ fn fog(m: usize, gamma: f64, periodic: bool, h: f64) -> RefFog {
 /// |τ − τ*| ≤ tol·∫|ρ| (plus a tiny absolute floor for rays that miss).
 fn check(f: &RefFog, r: &brume::fog::Ray, tol: f64) {
     let model = f.model();
-    let got = Exact { model: &model }.optical_depth(r);
+    let got = Exact::new(&model).optical_depth(r);
     let (want, abs) = f.integrate(r);
     assert!(
         (got - want).abs() <= tol * abs + 1e-300,
@@ -124,7 +124,7 @@ fn exact_reversed_ray_equals_forward() {
     // reference: the same integral walked the other way (DDA in the opposite direction)
     let f = fog(3, 0.5, false, 0.8);
     let model = f.model();
-    let e = Exact { model: &model };
+    let e = Exact::new(&model);
     let mut rng = Lcg(3);
     for _ in 0..50 {
         let a = glam::DVec3::new(
@@ -149,7 +149,7 @@ fn exact_reversed_ray_equals_forward() {
 fn exact_starting_on_boundary_zero_length_and_infinite() {
     let f = fog(2, 0.5, false, 1.0);
     let model = f.model();
-    let e = Exact { model: &model };
+    let e = Exact::new(&model);
     // starting exactly on the fog's min faces, going in
     check(&f, &ray([-1.3, 0.2, 2.0], [1.0, 0.1, 0.3], 20.0), 1e-12);
     check(&f, &ray([1.0, 0.2, 0.7], [0.2, 0.0, 1.0], 20.0), 1e-12);
@@ -192,7 +192,7 @@ fn exact_starting_on_boundary_zero_length_and_infinite() {
     let g1 = fog(2, 1.0, false, 1.0);
     let m1 = g1.model();
     let v =
-        Exact { model: &m1 }.optical_depth(&ray([1.1, 3.0, 2.2], [0.0, 1.0, 0.0], f64::INFINITY));
+        Exact::new(&m1).optical_depth(&ray([1.1, 3.0, 2.2], [0.0, 1.0, 0.0], f64::INFINITY));
     assert!(v.is_infinite() && g1.rho_xz(1.1, 2.2).signum() == v.signum());
 }
 
@@ -233,7 +233,7 @@ fn exact_far_from_origin_meets_stated_bound() {
     for m in 1..=3 {
         let f = fog(m, 0.7, false, 1.0);
         let model = f.model();
-        let e = Exact { model: &model };
+        let e = Exact::new(&model);
         let dir = glam::DVec3::new(1.0, 1e-7, 0.37).normalize();
         let near = glam::DVec3::new(-3.0, 0.5, 0.0);
         let d_far = 1e6;

@@ -136,7 +136,7 @@ fn exact_layers_vs_pointwise_quadrature_on_synthetic_pyramid() {
             for &gamma in &[1.0, 0.6] {
                 let model = pyramid(m, gamma, boundary);
                 let rho = reference_density(&model);
-                let e = ExactLayers { model: &model };
+                let e = ExactLayers::new(&model);
                 let mut hits = 0;
                 for r in rays(12, m as u64) {
                     let got = e.optical_depth(&r);
@@ -168,7 +168,7 @@ fn exact_patch_with_exact_vertical_equals_exact_layers() {
         for boundary in [Boundary::Zero, Boundary::Periodic] {
             for &gamma in &[1.0, 0.6, 1e-4] {
                 let model = pyramid(m, gamma, boundary);
-                let e = ExactLayers { model: &model };
+                let e = ExactLayers::new(&model);
                 let p = Layered::new(
                     &model,
                     PatchEval::Exact,
@@ -204,7 +204,7 @@ fn exact_patch_vertical_forms_relations() {
     // γ = 1: ρ^Y ≡ 1 so the fixed form of 8.11 is exact and the stated form multiplies each
     // cell's integral by its length. Reference: ExactLayers and a per-cell trace.
     let model = pyramid(2, 1.0, Boundary::Zero);
-    let e = ExactLayers { model: &model };
+    let e = ExactLayers::new(&model);
     let fixed = Layered::new(
         &model,
         PatchEval::Exact,

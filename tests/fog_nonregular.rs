@@ -47,7 +47,7 @@ fn non_regular_at_zero_threshold_equals_exact_layers() {
     for m in 1..=3 {
         for b in [Boundary::Zero, Boundary::Periodic] {
             let f = model(m, b, &fogmap(8, 8, m as u64));
-            let e = ExactLayers { model: &f };
+            let e = ExactLayers::new(&f);
             let nr = NonRegular::new(&f, 2, 0.0, VerticalForm::Exact, f64::INFINITY).unwrap();
             for r in rays(12, 3) {
                 let (a, c) = (nr.optical_depth(&r), e.optical_depth(&r));
@@ -81,7 +81,7 @@ fn non_regular_coarsens_flat_regions_and_matches_its_definition() {
             per[0] + per[1] > 0,
             "m={m}: no coarse cell in a flat region: {per:?}"
         );
-        let e = ExactLayers { model: &f };
+        let e = ExactLayers::new(&f);
         for r in rays(10, 5) {
             let (a, c) = (nr.optical_depth(&r), e.optical_depth(&r));
             assert!(

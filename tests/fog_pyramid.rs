@@ -58,7 +58,7 @@ fn exact_layers_equal_exact_on_periodic_and_haar_pyramids() {
         for levels in [1, 2] {
             let f = model(m, b, levels, 0.6);
             assert_eq!(f.layers.len(), 1 + 3 * levels);
-            let (e, l) = (Exact { model: &f }, ExactLayers { model: &f });
+            let (e, l) = (Exact::new(&f), ExactLayers::new(&f));
             let mut abs = 0.0;
             for r in rays(24, 1) {
                 let (a, c) = (e.optical_depth(&r), l.optical_depth(&r));
@@ -78,7 +78,7 @@ fn exact_patch_exact_vertical_equals_exact_layers_on_pyramids() {
     for m in 1..=3 {
         for b in [Boundary::Zero, Boundary::Periodic] {
             let f = model(m, b, 2, 0.5);
-            let l = ExactLayers { model: &f };
+            let l = ExactLayers::new(&f);
             let p = Layered::new(
                 &f,
                 PatchEval::Exact,

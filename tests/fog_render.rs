@@ -23,7 +23,7 @@ fn fixed_step_converges_to_exact_at_midpoint_rate() {
     let s = scene();
     let rays = fog::camera_rays(&s);
     let rays: Vec<_> = rays.into_iter().step_by(7).collect();
-    let exact = fog::render::optical_depths(&rays, &Exact { model: &s.fog });
+    let exact = fog::render::optical_depths(&rays, &Exact::new(&s.fog));
     let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
     let mut prev = f64::INFINITY;
     for &step in &[0.4, 0.2, 0.1, 0.05] {
@@ -98,7 +98,7 @@ fn pixel_colour_is_eq_8_6() {
     // Reference: eq. 8.6 written out: L = T·L(P) + β·L_fog·(1 − T), T = e^{−τ}.
     let s = scene();
     let img = fog::render_scene(&s, &Integrator::Exact).unwrap();
-    let exact = Exact { model: &s.fog };
+    let exact = Exact::new(&s.fog);
     for &(x, y) in &[(0u32, 0u32), (20, 16), (47, 31), (24, 25)] {
         let (ray, surf) = s.pixel(x, y);
         let tau = exact.optical_depth(&ray);

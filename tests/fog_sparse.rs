@@ -44,7 +44,7 @@ fn sparse_at_zero_threshold_equals_exact_layers() {
     for m in 1..=3 {
         for b in [Boundary::Zero, Boundary::Periodic] {
             let f = model(m, b);
-            let e = ExactLayers { model: &f };
+            let e = ExactLayers::new(&f);
             let s = Sparse::new(&f, 0.0, VerticalForm::Exact, f64::INFINITY).unwrap();
             for r in rays(12, m as u64) {
                 let (a, c) = (s.optical_depth(&r), e.optical_depth(&r));
@@ -75,8 +75,8 @@ fn sparse_threshold_equals_exact_layers_of_the_thresholded_pyramid() {
         let all = Sparse::new(&f, 0.0, VerticalForm::Exact, f64::INFINITY).unwrap();
         let some = Sparse::new(&f, d_eps, VerticalForm::Exact, f64::INFINITY).unwrap();
         assert!(some.len() < all.len());
-        let e = ExactLayers { model: &cut };
-        let full = ExactLayers { model: &f };
+        let e = ExactLayers::new(&cut);
+        let full = ExactLayers::new(&f);
         let mut differs = false;
         for r in rays(12, 9) {
             let (a, c) = (some.optical_depth(&r), e.optical_depth(&r));

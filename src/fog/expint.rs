@@ -132,6 +132,122 @@ pub fn piece_integral(q: &[f64], len: f64, e0: f64, e1: f64) -> f64 {
     }
 }
 
+/// `1/n!` for `n < 40` (`n!` is exact in f64 up to 22!, so these are correctly rounded there;
+/// beyond, the terms they scale are below 1e-22 of the sums they enter).
+const INV_FACT: [f64; 40] = {
+    let mut t = [0.0; 40];
+    let mut f = 1.0f64;
+    let mut n = 0;
+    while n < 40 {
+        if n > 0 {
+            f *= n as f64;
+        }
+        t[n] = 1.0 / f;
+        n += 1;
+    }
+    t
+};
+
+/// `k!` for `k < 8` (exact).
+const FACT: [f64; 8] = [1.0, 1.0, 2.0, 6.0, 24.0, 120.0, 720.0, 5040.0];
+
+/// Largest moment count [`exp_moments`] serves (ρ^XZ of order 4 has length 7).
+pub const MOMENTS_MAX: usize = 7;
+
+/// Taylor coefficients `1/(j + n)!`, `j < NT`, of `φ_n(x) = Σ_j x^j/(j + n)!` for `n < 8`.
+const fn phi_taylor<const NT: usize>() -> [[f64; NT]; 8] {
+    let mut t = [[0.0; NT]; 8];
+    let mut n = 0;
+    while n < 8 {
+        let mut j = 0;
+        while j < NT {
+            t[n][j] = INV_FACT[j + n];
+            j += 1;
+        }
+        n += 1;
+    }
+    t
+}
+
+/// `|x| ≤ 1/2`: 16 terms; the first omitted term is `x^16/(16 + n)! ≤ 2⁻¹⁶/19! < 1e-21·φ_n(x)`
+/// for `n ≥ 3` (`φ_n(x) ≥ 1/n! − |x|/(n + 1)! > 0.8/n!`).
+const PHI_A: [[f64; 16]; 8] = phi_taylor::<16>();
+/// `1/2 < |x| ≤ 1`: 24 terms; the first omitted term is `≤ 1/27! < 1e-28·φ_3(x)`.
+const PHI_B: [[f64; 24]; 8] = phi_taylor::<24>();
+
+/// `Σ_j c_j x^j` by Estrin's scheme (pairs, then pairs of pairs with x², x⁴, …): a dependency
+/// chain of ⌈log₂ NT⌉ multiply-adds instead of Horner's NT.
+#[inline(always)]
+fn estrin<const NT: usize>(c: &[f64; NT], x: f64) -> f64 {
+    let mut a = *c;
+    let mut n = NT;
+    let mut xp = x;
+    while n > 1 {
+        let h = n / 2;
+        let mut i = 0;
+        while i < h {
+            a[i] = a[2 * i] + xp * a[2 * i + 1];
+            i += 1;
+        }
+        if n % 2 == 1 {
+            a[h] = a[n - 1];
+            n = h + 1;
+        } else {
+            n = h;
+        }
+        xp *= xp;
+    }
+    a[0]
+}
+
+/// The moments `J_k(c) = ∫_0^1 s^k e^{c(1 − s)} ds = k!·φ_{k+1}(c)`, `k < L`, and `e^c`, for
+/// `|c| ≤ 1` (the φ-functions of exponential integrators, `φ_0 = e^x`,
+/// `φ_k(x) = 1/k! + x·φ_{k+1}(x)`).
+///
+/// `∫_0^1 r(s)·e^{c(1 − s)} ds = Σ_k r_k·J_k(c)`: a polynomial given from a piece's **far** end
+/// times the exponential normalised at that end, which is how [`super::kernel`] integrates a
+/// piece whose exponent changes by `c` along it.
+///
+/// Method: `φ_n`, `n = max(L, 3)`, by its Taylor series in Estrin form (16 terms for
+/// `|c| ≤ 1/2`, 24 for `|c| ≤ 1`; truncation below 1e-21 relative), then the forward recurrence
+/// `φ_{k} = 1/k! + c·φ_{k+1}` down to `φ_1` and `e^c = 1 + c·φ_1` (each step's multiplier
+/// `|c·φ_{k+1}/φ_k| ≤ 0.6` for `|c| ≤ 1`, so rounding errors are damped, not amplified).
+///
+/// Error bound (tested in tests/fog_kernel.rs against Gauss–Legendre quadrature and closed
+/// forms): relative error of each `J_k` below `4(L + 3)·ε`, of `e^c` below `8ε`... for
+/// `|c| ≤ 1`. Returns `None` for `|c| > 1`, NaN or `L > MOMENTS_MAX`.
+pub fn exp_moments<const L: usize>(c: f64) -> Option<([f64; L], f64)> {
+    if L == 0 || L > MOMENTS_MAX || !(c.abs() <= 1.0) {
+        return None;
+    }
+    Some(exp_moments_unchecked::<L>(c))
+}
+
+/// [`exp_moments`] without the domain check (callers guarantee `|c| ≤ 1`, `1 ≤ L ≤ 7`).
+#[inline(always)]
+pub(crate) fn exp_moments_unchecked<const L: usize>(c: f64) -> ([f64; L], f64) {
+    let n = if L > 3 { L } else { 3 };
+    let mut phi = if c.abs() <= 0.5 {
+        estrin::<16>(&PHI_A[n], c)
+    } else {
+        estrin::<24>(&PHI_B[n], c)
+    };
+    // phi = φ_k, k from n down to 1
+    let mut j = [0.0; L];
+    let mut k = n;
+    loop {
+        if k <= L {
+            j[k - 1] = FACT[k - 1] * phi;
+        }
+        if k == 1 {
+            break;
+        }
+        phi = INV_FACT[k - 1] + c * phi;
+        k -= 1;
+    }
+    (j, 1.0 + c * phi)
+}
+
 /// Horner evaluation of `Σ q_k x^k`.
 #[inline]
 pub fn horner(q: &[f64], x: f64) -> f64 {

@@ -3,6 +3,7 @@
 //! baseline [`FixedStep`].
 
 use super::expint::{piece_integral, MAX_LEN};
+use super::kernel::CellCache;
 use super::model::{FogModel, Layer, Vertical};
 use crate::error::{Error, Result};
 use glam::DVec3;
@@ -136,25 +137,35 @@ pub fn layer_optical_depth_range(
     ray: &Ray,
     t0: f64,
     t1: f64,
+    visit: impl FnMut([usize; 2], f64, f64, f64),
+) -> f64 {
+    layer_range_dispatch(layer, None, v, origin, ray, t0, t1, visit)
+}
+
+/// [`layer_optical_depth_range`] with the layer's [`CellCache`] (bit-identical results; the
+/// cache only saves recomputing each cell's polynomial). A cache that does not fit the layer
+/// is ignored.
+#[allow(clippy::too_many_arguments)]
+fn layer_range_dispatch(
+    layer: &Layer,
+    cache: Option<&CellCache>,
+    v: &Vertical,
+    origin: [f64; 2],
+    ray: &Ray,
+    t0: f64,
+    t1: f64,
     mut visit: impl FnMut([usize; 2], f64, f64, f64),
 ) -> f64 {
     use super::kernel::layer_range;
-    let (mx, mz) = (layer.fx.pieces[0].len(), layer.fz.pieces[0].len());
-    let fits = |f: &super::basis::Factor, m: usize| {
-        (f.per_unit == 1 || f.per_unit == 2)
-            && f.pieces.len() <= super::kernel::MAX_PIECES
-            && f.pieces.iter().all(|q| q.len() == m)
-    };
-    if mx == mz && fits(&layer.fx, mx) && fits(&layer.fz, mz) {
-        match mx {
-            1 => return layer_range::<1, 1, _>(layer, v, origin, ray, t0, t1, &mut visit),
-            2 => return layer_range::<2, 3, _>(layer, v, origin, ray, t0, t1, &mut visit),
-            3 => return layer_range::<3, 5, _>(layer, v, origin, ray, t0, t1, &mut visit),
-            4 => return layer_range::<4, 7, _>(layer, v, origin, ray, t0, t1, &mut visit),
-            _ => {}
-        }
+    let cache = cache.filter(|c| c.fits(layer));
+    let w = &mut visit;
+    match super::kernel::fast_order(layer) {
+        Some(1) => layer_range::<1, 1, _>(layer, cache, v, origin, ray, t0, t1, w),
+        Some(2) => layer_range::<2, 3, _>(layer, cache, v, origin, ray, t0, t1, w),
+        Some(3) => layer_range::<3, 5, _>(layer, cache, v, origin, ray, t0, t1, w),
+        Some(4) => layer_range::<4, 7, _>(layer, cache, v, origin, ray, t0, t1, w),
+        _ => layer_optical_depth_generic(layer, v, origin, ray, t0, t1, visit),
     }
-    layer_optical_depth_generic(layer, v, origin, ray, t0, t1, visit)
 }
 
 /// The order-generic path of [`layer_optical_depth_range`] (orders above 4, or factors of
@@ -259,8 +270,29 @@ pub(crate) fn infinite_piece(
 ///   once (an absolute position error of ε·D), each cell crossing is recomputed from the cell
 ///   index (no accumulated drift), and each piece's polynomial×exponential integral carries a
 ///   few tens of ε relative to its own ∫|ρ| (see [`super::expint`]).
+///
+/// Construction: [`Exact::new`] precomputes each cell's polynomial (a [`CellCache`], while the
+/// integrator borrows the model immutably, so the cache cannot go stale); [`Exact::uncached`]
+/// computes them as it goes (for one-off rays). Both give bit-identical results.
 pub struct Exact<'a> {
     pub model: &'a FogModel,
+    cache: Option<CellCache>,
+}
+
+impl<'a> Exact<'a> {
+    /// The integrator with the spline's cell polynomials precomputed (none for orders above 4
+    /// or layers beyond [`super::kernel::CACHE_MAX_VALUES`]).
+    pub fn new(model: &'a FogModel) -> Exact<'a> {
+        Exact {
+            model,
+            cache: CellCache::build(&model.spline),
+        }
+    }
+
+    /// The integrator without a cache (cheaper to build, slower per ray; same results).
+    pub fn uncached(model: &'a FogModel) -> Exact<'a> {
+        Exact { model, cache: None }
+    }
 }
 
 impl RayIntegrator for Exact<'_> {
@@ -268,11 +300,17 @@ impl RayIntegrator for Exact<'_> {
         "exact"
     }
     fn optical_depth(&self, ray: &Ray) -> f64 {
-        layer_optical_depth(
-            &self.model.spline,
-            &self.model.vertical,
-            self.model.origin,
+        let m = self.model;
+        let c = self.cache.as_ref();
+        layer_range_dispatch(
+            &m.spline,
+            c,
+            &m.vertical,
+            m.origin,
             ray,
+            0.0,
+            ray.t_max,
+            |_, _, _, _| {},
         )
     }
 }
@@ -280,9 +318,29 @@ impl RayIntegrator for Exact<'_> {
 /// The exact optical depth of the **stored layers** (the pyramid, possibly truncated at its
 /// borders) times ρ^Y: each layer integrated exactly over its own level's cells, as [`Exact`]
 /// does for the spline, and the layers summed in a fixed order (coarsest first). Same error
-/// bound as [`Exact`], with `R` the sum over layers of `∫|layer·ρ^Y|`.
+/// bound as [`Exact`], with `R` the sum over layers of `∫|layer·ρ^Y|`. Constructed as [`Exact`]
+/// is ([`ExactLayers::new`] with one [`CellCache`] per layer, or [`ExactLayers::uncached`]).
 pub struct ExactLayers<'a> {
     pub model: &'a FogModel,
+    caches: Vec<Option<CellCache>>,
+}
+
+impl<'a> ExactLayers<'a> {
+    /// The integrator with every layer's cell polynomials precomputed.
+    pub fn new(model: &'a FogModel) -> ExactLayers<'a> {
+        ExactLayers {
+            model,
+            caches: model.layers.iter().map(CellCache::build).collect(),
+        }
+    }
+
+    /// The integrator without caches (same results).
+    pub fn uncached(model: &'a FogModel) -> ExactLayers<'a> {
+        ExactLayers {
+            model,
+            caches: Vec::new(),
+        }
+    }
 }
 
 impl RayIntegrator for ExactLayers<'_> {
@@ -290,10 +348,23 @@ impl RayIntegrator for ExactLayers<'_> {
         "exact-layers"
     }
     fn optical_depth(&self, ray: &Ray) -> f64 {
-        self.model
-            .layers
+        let m = self.model;
+        m.layers
             .iter()
-            .map(|l| layer_optical_depth(l, &self.model.vertical, self.model.origin, ray))
+            .enumerate()
+            .map(|(i, l)| {
+                let c = self.caches.get(i).and_then(|c| c.as_ref());
+                layer_range_dispatch(
+                    l,
+                    c,
+                    &m.vertical,
+                    m.origin,
+                    ray,
+                    0.0,
+                    ray.t_max,
+                    |_, _, _, _| {},
+                )
+            })
             .sum()
     }
 }

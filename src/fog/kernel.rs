@@ -3,28 +3,37 @@
 //! the B-spline order `M` (1 to 4; higher orders take the generic path in
 //! [`super::integrate`]).
 //!
-//! Per crossed polynomial cell it does what the generic path does — ρ^XZ restricted to the cell
-//! composed with the ray's affine parametrisation (degree 2(M − 1) in the piece parameter σ),
-//! times ρ^Y integrated in closed form — with three savings that keep the result exact to
-//! rounding:
-//! - the cell's overlapping coefficients are gathered first and a cell whose coefficients are
-//!   all zero is skipped before any polynomial work; each factor piece is composed with the
-//!   ray once per cell (not once per coefficient pair), in fixed-size arrays;
+//! Per crossed polynomial cell it computes what the generic path computes — ρ^XZ restricted to
+//! the cell composed with the ray's affine parametrisation (degree 2(M − 1) in the piece
+//! parameter), times ρ^Y integrated in closed form — in this form, exact to rounding:
+//! - **the cell's bivariate polynomial** `P(u, v) = Σ_{a,b<M} p_ba·u^a·v^b` in cell-local
+//!   coordinates `(u, v) ∈ [0, 1)²` ([`cell_poly`]: `Σ_ij C_ij·X_j(u)·Z_i(v)` over the cell's
+//!   overlapping coefficients, in a fixed order) is either read from a [`CellCache`] built once
+//!   per integrator ([`super::Exact::new`], [`super::ExactLayers::new`]) or computed on the fly
+//!   by the same function — so the two give bit-identical results; a cell with no non-zero
+//!   coefficient is skipped before any polynomial work;
+//! - a piece costs composing `P` with the ray line, started at the piece's **far** end and run
+//!   backwards (`r(s) = P(exit − s·(exit − entry))`, [`compose2`]), and the moments
+//!   `J_k(c) = ∫_0^1 s^k e^{c(1−s)} ds` of [`super::expint::exp_moments`] (φ-functions by a
+//!   16- or 24-term Estrin polynomial and a forward recurrence, no division, no libm call):
+//!   `∫ piece = len·e^{e(t_a)}·Σ_k r_k·J_k(c)` with `c = de/dt·len` the exponent's change along
+//!   the piece, and the same recurrence gives `e^c`;
 //! - the vertical factor `e^{e(t)}` at a piece's start is **carried** from the previous piece
-//!   as `e^{e(t_a)}·e^{c}`, where `c = de/dt·(t_b − t_a)` is computed from the piece length
-//!   (relative error 2ε, independent of |e|) and `e^{c} = 1 + c·∫_0^1 e^{cσ}dσ` comes out of
-//!   the same series that integrates the piece; a libm `exp` re-anchors the carry at the
-//!   first piece, after `fog_y`, after any piece with `|c| > 1` (which takes the generic,
-//!   sub-divided path), when the carried value falls below 1e-280, and every
-//!   [`REANCHOR`] pieces. The carried factor's relative error therefore stays below
-//!   `≈ 4·REANCHOR·ε ≈ 128 ε` (a bound: about 2ε for the product, 2ε for `e^c`, per piece), inside
-//!   the `64·ε·(D/h + n_c)` term of [`super::Exact`]'s bound and far inside `1e-12`;
-//! - `|c| ≤ 1` pieces are integrated in place (no decaying re-orientation is needed there:
-//!   the series' terms are bounded by `e^{|c|}·Σ|q_k|`, as for the decaying case), with the
-//!   number of terms its stopping rule needs for `|c|`'s binade and tabulated
-//!   `1/(n!·(n + k + 1))` instead of divisions, summed by Horner in `c²`.
+//!   as `e^{e(t_a)}·e^{c}` (`c` computed from the piece length: relative error 2ε independent
+//!   of |e|); a libm `exp` re-anchors the carry at the first piece, after `fog_y`, after any
+//!   piece with `|c| > 1` (which takes the sub-divided path of [`super::expint`]), when the
+//!   carried value falls below 1e-280, and every [`REANCHOR`] pieces. The carried factor's
+//!   relative error stays below `≈ 8·REANCHOR·ε ≈ 256 ε ≈ 5.7e-14` (per piece: ≤ 6ε for `e^c`,
+//!   worst at `|c| = 1`, plus the product's rounding), inside the `64·ε·(D/h + n_c)` term of
+//!   [`super::Exact`]'s bound and inside `1e-12`.
+//!
+//! Error of one piece: `r`'s coefficients come from `P`'s (O(Σ|C|) for B-spline pieces on a
+//! unit cell) by at most `2M` rounded multiply-adds each; the moments are accurate to
+//! `4(L + 3)·ε` relative, and every term of `Σ r_k·J_k` is bounded by `|r_k|·e^{max(0, c)}/(k+1)`
+//! — a few tens of ε relative to `len·e^{…}·Σ|r_k|/(k+1)`, the same form as
+//! [`super::expint`]'s bound.
 
-use super::expint::{piece_integral, MAX_LEN};
+use super::expint::{exp_moments_unchecked, piece_integral, MAX_LEN};
 use super::integrate::{infinite_piece, Ray};
 use super::model::{Layer, Vertical};
 
@@ -34,86 +43,20 @@ pub const REANCHOR: usize = 32;
 /// Largest number of pieces of a factor (ψ of order 8: 2·(2·8 − 1)).
 pub(crate) const MAX_PIECES: usize = 32;
 
-/// Series length: the number of terms `N` of `Σ_{n<N} c^n/n!·…` needed for `|c|` in the binade
-/// of biased exponent `b` — the smallest `N` with `ub^N/N!·2.72 ≤ 8.7·10⁻¹⁹` for `ub` the
-/// binade's upper end (capped at 1), the stopping rule of [`super::expint`]'s series.
-const NTERMS: [u8; 2048] = {
-    let mut t = [22u8; 2048];
-    let mut b = 1023usize;
-    let mut ub = 1.0f64; // upper end of binade b (capped at 1)
-    loop {
-        let mut term = 1.0f64;
-        let mut n = 0usize;
-        loop {
-            term *= ub / (n + 1) as f64;
-            n += 1;
-            if term * 2.72 <= 8.7e-19 || n >= 22 {
-                break;
-            }
-        }
-        t[b] = n as u8;
-        if b == 0 {
-            break;
-        }
-        b -= 1;
-        ub = if b >= 1022 { 1.0 } else { ub * 0.5 };
-    }
-    t
-};
+/// Most `f64` values one layer's [`CellCache`] may hold (128 MiB); larger layers are
+/// integrated with cell polynomials computed on the fly (same results, bit for bit).
+pub const CACHE_MAX_VALUES: usize = 1 << 24;
 
-/// `TT[n][k] = 1/(n!·(n + k + 1))` and `IF1[n] = 1/(n + 1)!`.
-const TT: [[f64; 8]; 22] = {
-    let mut t = [[0.0; 8]; 22];
-    let mut inv_fact = 1.0f64;
-    let mut n = 0;
-    while n < 22 {
-        let mut k = 0;
-        while k < 8 {
-            t[n][k] = inv_fact / (n + k + 1) as f64;
-            k += 1;
-        }
-        n += 1;
-        inv_fact /= n as f64;
-    }
-    t
-};
-const IF1: [f64; 22] = {
-    let mut t = [0.0; 22];
-    let mut f = 1.0f64;
-    let mut n = 0;
-    while n < 22 {
-        f /= (n + 1) as f64;
-        t[n] = f;
-        n += 1;
-    }
-    t
-};
-
-/// `(∫_0^1 q(σ) e^{cσ} dσ, e^{c})` for `|c| ≤ 1` (either sign): the power series
-/// `Σ_n c^n/n! · Σ_k q_k/(n + k + 1)` of [`super::expint`], with as many terms as its stopping
-/// rule needs for `|c|`'s binade ([`NTERMS`], rounded up to even), summed by Horner in `c²`, and
-/// `e^c = 1 + c·Σ_n c^n/(n + 1)!` from the same loop.
-#[inline(always)]
-fn series_exp<const L: usize>(q: &[f64; L], c: f64) -> (f64, f64) {
-    // an even number of terms (one more is only more accurate), summed two at a time
-    // (Horner in c², halving the dependency chain)
-    let nt = (NTERMS[((c.to_bits() >> 52) & 0x7ff) as usize] as usize + 1) & !1;
-    let c2 = c * c;
-    let mut s = 0.0;
-    let mut i0 = 0.0;
-    let mut n = nt;
-    while n >= 2 {
-        n -= 2;
-        let (t0, t1) = (&TT[n], &TT[n + 1]);
-        let (mut a0, mut a1) = (0.0, 0.0);
-        for k in 0..L {
-            a0 += q[k] * t0[k];
-            a1 += q[k] * t1[k];
-        }
-        s = s * c2 + (a0 + c * a1);
-        i0 = i0 * c2 + (IF1[n] + c * IF1[n + 1]);
-    }
-    (s, 1.0 + c * i0)
+/// The order `M` of the fast path for this layer, if it takes it: both factors of the same
+/// order `1..=4`, with 1 or 2 pieces per unit and at most [`MAX_PIECES`] pieces.
+pub(crate) fn fast_order(layer: &Layer) -> Option<usize> {
+    let (mx, mz) = (layer.fx.pieces[0].len(), layer.fz.pieces[0].len());
+    let fits = |f: &super::basis::Factor, m: usize| {
+        (f.per_unit == 1 || f.per_unit == 2)
+            && f.pieces.len() <= MAX_PIECES
+            && f.pieces.iter().all(|q| q.len() == m)
+    };
+    (mx == mz && (1..=4).contains(&mx) && fits(&layer.fx, mx) && fits(&layer.fz, mz)).then_some(mx)
 }
 
 /// `f(a + b·σ)` for a polynomial of `M` coefficients (ascending), by Horner on polynomials.
@@ -132,6 +75,37 @@ fn compose<const M: usize>(f: &[f64; M], a: f64, b: f64) -> [f64; M] {
         r[0] = r[0] * a + f[k];
     }
     r
+}
+
+/// `P(u0 + du·s, v0 + dv·s)` as `L = 2M − 1` coefficients in `s`, for the bivariate
+/// `P(u, v) = Σ_b v^b·Σ_a p[b][a]·u^a`: each `v`-row composed with the `u` line, then Horner in
+/// `v` on polynomials.
+#[inline(always)]
+fn compose2<const M: usize, const L: usize>(
+    p: &[[f64; M]; M],
+    u0: f64,
+    du: f64,
+    v0: f64,
+    dv: f64,
+) -> [f64; L] {
+    let mut q = [0.0; L];
+    let top = compose::<M>(&p[M - 1], u0, du);
+    q[..M].copy_from_slice(&top);
+    for b in (0..M - 1).rev() {
+        let row = compose::<M>(&p[b], u0, du);
+        // q ← q·(v0 + dv·s) + row; q has degree (M − 1) + (M − 2 − b) before the product
+        let len = 2 * M - 2 - b;
+        let mut i = len;
+        while i > 0 {
+            q[i] = q[i] * v0 + q[i - 1] * dv;
+            i -= 1;
+        }
+        q[0] *= v0;
+        for a in 0..M {
+            q[a] += row[a];
+        }
+    }
+    q
 }
 
 /// The (coefficient index, piece index) pairs of one axis' basis functions that are non-zero on
@@ -171,26 +145,165 @@ fn gather(
     k
 }
 
-/// One factor's pieces in fixed-size storage.
-struct Pieces<const M: usize> {
-    p: [[f64; M]; MAX_PIECES],
+/// One layer's factors in fixed-size storage, with what [`cell_poly`] needs.
+struct LayerCtx<'l, const M: usize> {
+    fx: [[f64; M]; MAX_PIECES],
+    fz: [[f64; M]; MAX_PIECES],
+    npx: usize,
+    npz: usize,
+    pux: usize,
+    puz: usize,
+    cols: usize,
+    rows: usize,
+    periodic: bool,
+    coefs: &'l [f64],
 }
 
-impl<const M: usize> Pieces<M> {
-    fn new(f: &super::basis::Factor) -> Pieces<M> {
-        let mut p = [[0.0; M]; MAX_PIECES];
-        for (dst, src) in p.iter_mut().zip(&f.pieces) {
-            dst.copy_from_slice(&src[..M]);
+impl<'l, const M: usize> LayerCtx<'l, M> {
+    fn new(layer: &'l Layer) -> Self {
+        let pieces = |f: &super::basis::Factor| {
+            let mut p = [[0.0; M]; MAX_PIECES];
+            for (dst, src) in p.iter_mut().zip(&f.pieces) {
+                dst.copy_from_slice(&src[..M]);
+            }
+            p
+        };
+        LayerCtx {
+            fx: pieces(&layer.fx),
+            fz: pieces(&layer.fz),
+            npx: layer.fx.pieces.len(),
+            npz: layer.fz.pieces.len(),
+            pux: layer.fx.per_unit,
+            puz: layer.fz.per_unit,
+            cols: layer.cols,
+            rows: layer.rows,
+            periodic: layer.boundary == super::model::Boundary::Periodic,
+            coefs: &layer.coefs,
         }
-        Pieces { p }
+    }
+}
+
+/// The bivariate polynomial `P(u, v) = Σ_ij C_ij·X_j(u)·Z_i(v)` of piece cell `cell` as
+/// `p[b][a]` (coefficient of `u^a·v^b`, cell-local `u, v ∈ [0, 1)`), summed over z rows then x
+/// columns in gather order; `None` if every overlapping coefficient is 0.
+#[inline(always)]
+fn cell_poly<const M: usize>(ctx: &LayerCtx<M>, cell: [usize; 2]) -> Option<[[f64; M]; M]> {
+    let mut xs = [(0usize, 0usize); 2 * super::basis::MAX_ORDER];
+    let mut zs = [(0usize, 0usize); 2 * super::basis::MAX_ORDER];
+    let nx = gather(ctx.pux, ctx.npx, ctx.cols, ctx.periodic, cell[0], &mut xs);
+    let nz = gather(ctx.puz, ctx.npz, ctx.rows, ctx.periodic, cell[1], &mut zs);
+    let mut p = [[0.0; M]; M];
+    let mut any = false;
+    for &(i, pz) in &zs[..nz] {
+        let base = i * ctx.cols;
+        // the row polynomial Σ_j C_ij X_j(u)
+        let mut row = [0.0; M];
+        let mut nonzero = false;
+        for &(j, px) in &xs[..nx] {
+            let c = ctx.coefs[base + j];
+            if c != 0.0 {
+                nonzero = true;
+                for a in 0..M {
+                    row[a] += c * ctx.fx[px][a];
+                }
+            }
+        }
+        if !nonzero {
+            continue;
+        }
+        any = true;
+        let z = &ctx.fz[pz];
+        for b in 0..M {
+            for a in 0..M {
+                p[b][a] += z[b] * row[a];
+            }
+        }
+    }
+    any.then_some(p)
+}
+
+/// Each piece cell's bivariate polynomial ([`cell_poly`]) of one layer, computed once: what
+/// [`super::Exact::new`] and [`super::ExactLayers::new`] build. It borrows nothing; the
+/// integrators that hold it borrow their [`super::FogModel`] immutably, so the layer cannot
+/// change while the cache is in use.
+#[derive(Clone, Debug)]
+pub struct CellCache {
+    m: usize,
+    dims: [usize; 2],
+    /// `m²` values per cell, row-major cells (`cell[1]·dims[0] + cell[0]`).
+    poly: Vec<f64>,
+    /// Whether the cell has a non-zero coefficient.
+    nonzero: Vec<bool>,
+}
+
+impl CellCache {
+    /// The cache of `layer`, or `None` where the fast path does not apply (orders above 4,
+    /// mixed orders) or it would exceed [`CACHE_MAX_VALUES`].
+    pub fn build(layer: &Layer) -> Option<CellCache> {
+        match fast_order(layer)? {
+            1 => Self::build_m::<1>(layer),
+            2 => Self::build_m::<2>(layer),
+            3 => Self::build_m::<3>(layer),
+            4 => Self::build_m::<4>(layer),
+            _ => None,
+        }
+    }
+
+    fn build_m<const M: usize>(layer: &Layer) -> Option<CellCache> {
+        let dims = layer.piece_grid().dims;
+        let cells = dims[0].checked_mul(dims[1])?;
+        if cells.checked_mul(M * M)? > CACHE_MAX_VALUES {
+            return None;
+        }
+        let ctx = LayerCtx::<M>::new(layer);
+        let mut poly = vec![0.0; cells * M * M];
+        let mut nonzero = vec![false; cells];
+        for cz in 0..dims[1] {
+            for cx in 0..dims[0] {
+                let k = cz * dims[0] + cx;
+                if let Some(p) = cell_poly::<M>(&ctx, [cx, cz]) {
+                    nonzero[k] = true;
+                    for (b, row) in p.iter().enumerate() {
+                        poly[k * M * M + b * M..][..M].copy_from_slice(row);
+                    }
+                }
+            }
+        }
+        Some(CellCache {
+            m: M,
+            dims,
+            poly,
+            nonzero,
+        })
+    }
+
+    /// Whether this cache was built for `layer`'s order and piece grid.
+    pub(crate) fn fits(&self, layer: &Layer) -> bool {
+        fast_order(layer) == Some(self.m) && layer.piece_grid().dims == self.dims
+    }
+
+    #[inline(always)]
+    fn get<const M: usize>(&self, cell: [usize; 2]) -> Option<[[f64; M]; M]> {
+        let k = cell[1] * self.dims[0] + cell[0];
+        if !self.nonzero[k] {
+            return None;
+        }
+        let src = &self.poly[k * M * M..][..M * M];
+        let mut p = [[0.0; M]; M];
+        for b in 0..M {
+            p[b].copy_from_slice(&src[b * M..][..M]);
+        }
+        Some(p)
     }
 }
 
 /// The fast path of [`super::integrate::layer_optical_depth_range`] for order `M` (both
 /// factors of `M` coefficients per piece); `L = 2M − 1` is the length of ρ^XZ along a segment.
+/// `cache`, when given, must be the layer's own ([`CellCache::fits`]).
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f64, f64, f64)>(
     layer: &Layer,
+    cache: Option<&CellCache>,
     v: &Vertical,
     origin: [f64; 2],
     ray: &Ray,
@@ -199,6 +312,7 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
     visit: &mut F,
 ) -> f64 {
     debug_assert!(L == 2 * M - 1);
+    debug_assert!(cache.map_or(true, |c| c.m == M));
     let grid = layer.piece_grid();
     let p = [ray.origin.x - origin[0], ray.origin.z - origin[1]];
     let d = [ray.dir.x, ray.dir.z];
@@ -218,33 +332,30 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
         (p[1] - grid.min[1]) / grid.cell[1],
     ];
     let dl = [d[0] / grid.cell[0], d[1] / grid.cell[1]];
-    let periodic = layer.boundary == super::model::Boundary::Periodic;
-    let (npx, npz) = (layer.fx.pieces.len(), layer.fz.pieces.len());
-    let fx = Pieces::<M>::new(&layer.fx);
-    let fz = Pieces::<M>::new(&layer.fz);
-    let (cols, rows) = (layer.cols, layer.rows);
-    let coefs = &layer.coefs[..];
+    // slope of the exponent above and below fog_y (0 for γ = 1 or horizontal rays)
+    let slope = if v.lambda == 0.0 || dy == 0.0 {
+        0.0
+    } else {
+        -v.lambda * dy
+    };
+    let ctx = LayerCtx::<M>::new(layer);
     let mut qbuf = [0.0; MAX_LEN];
     // carried e^{e(t)}: valid at `carry_t` when `carry_n > 0`
     let mut carry_t = f64::NAN;
     let mut carry_e = 0.0;
     let mut carry_n = 0usize;
     let mut sum = 0.0;
-    // contributors of the current cell: (coefficient index, piece index)
-    let mut xs = [(0usize, 0usize); 2 * super::basis::MAX_ORDER];
-    let mut zs = [(0usize, 0usize); 2 * super::basis::MAX_ORDER];
     for step in grid.traverse(p, d, t0, t1) {
         let (ta, tb) = (step.t_enter, step.t_exit);
         if !(tb > ta) {
             continue;
         }
         let cell = step.cell;
-        let nx = gather(layer.fx.per_unit, npx, cols, periodic, cell[0], &mut xs);
-        let nz = gather(layer.fz.per_unit, npz, rows, periodic, cell[1], &mut zs);
-        let any = zs[..nz]
-            .iter()
-            .any(|&(i, _)| xs[..nx].iter().any(|&(j, _)| coefs[i * cols + j] != 0.0));
-        if !any {
+        let poly = match cache {
+            Some(c) => c.get::<M>(cell),
+            None => cell_poly::<M>(&ctx, cell),
+        };
+        let Some(poly) = poly else {
             // ρ^XZ ≡ 0 on this cell: every piece integrates to 0 (the carry is dropped)
             carry_n = 0;
             if t_split > ta && t_split < tb {
@@ -254,7 +365,7 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
                 visit(cell, ta, tb, 0.0);
             }
             continue;
-        }
+        };
         let (cxf, czf) = (pl[0] - cell[0] as f64, pl[1] - cell[1] as f64);
         let local = |t: f64| -> [f64; 2] { [cxf + dl[0] * t, czf + dl[1] * t] };
         let mut piece = |sa: f64, sb: f64, reset: bool| {
@@ -266,45 +377,12 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
                 infinite_piece(layer, cell, local(sa), v, y0r + dy * sa, dy, &mut qbuf)
             } else {
                 let len = sb - sa;
-                let a0 = local(sa);
                 let (ux, uz) = (dl[0] * len, dl[1] * len);
-                // ρ^XZ on the piece: Σ_i Z_i(σ)·Σ_j C_ij X_j(σ)
-                let mut xc = [[0.0; M]; 2 * super::basis::MAX_ORDER];
-                for r in 0..nx {
-                    xc[r] = compose(&fx.p[xs[r].1], a0[0], ux);
-                }
-                let mut q = [0.0; L];
-                for &(i, pz) in &zs[..nz] {
-                    let base = i * cols;
-                    let mut row = [0.0; M];
-                    let mut nonzero = false;
-                    for r in 0..nx {
-                        let c = coefs[base + xs[r].0];
-                        if c != 0.0 {
-                            nonzero = true;
-                            for b in 0..M {
-                                row[b] += c * xc[r][b];
-                            }
-                        }
-                    }
-                    if !nonzero {
-                        continue;
-                    }
-                    let zc = compose(&fz.p[pz], a0[1], uz);
-                    for a in 0..M {
-                        for b in 0..M {
-                            q[a + b] += zc[a] * row[b];
-                        }
-                    }
-                }
-                // slope of the exponent on this side of fog_y, times the length
-                let mid = y0r + dy * (0.5 * (sa + sb));
-                let c = if v.lambda == 0.0 || dy == 0.0 {
-                    0.0
-                } else if mid >= 0.0 {
-                    -v.lambda * dy * len
+                // the exponent's change along the piece, on this side of fog_y
+                let c = if y0r + dy * (0.5 * (sa + sb)) >= 0.0 {
+                    slope * len
                 } else {
-                    v.lambda * dy * len
+                    -slope * len
                 };
                 if c.abs() <= 1.0 {
                     let ea = if carry_n > 0 && carry_n < REANCHOR && carry_t == sa {
@@ -313,7 +391,14 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
                         carry_n = 0;
                         libm::exp(expo(sa))
                     };
-                    let (s, ec) = series_exp(&q, c);
+                    // ρ^XZ from the far end backwards: r(s) = P(local(sb) − s·(ux, uz))
+                    let b = local(sb);
+                    let r = compose2::<M, L>(&poly, b[0], -ux, b[1], -uz);
+                    let (mom, ec) = exp_moments_unchecked::<L>(c);
+                    let mut s = 0.0;
+                    for k in 0..L {
+                        s += r[k] * mom[k];
+                    }
                     let next = ea * ec;
                     if next >= 1e-280 {
                         carry_e = next;
@@ -325,6 +410,8 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
                     len * ea * s
                 } else {
                     carry_n = 0;
+                    let a = local(sa);
+                    let q = compose2::<M, L>(&poly, a[0], ux, a[1], uz);
                     qbuf[..L].copy_from_slice(&q);
                     piece_integral(&qbuf[..L], len, expo(sa), expo(sb))
                 }

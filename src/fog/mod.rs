@@ -145,8 +145,8 @@ impl Integrator {
     /// Binds the integrator to a scene.
     pub fn build<'a>(&self, scene: &'a Scene) -> Result<Box<dyn RayIntegrator + 'a>> {
         Ok(match self {
-            Integrator::Exact => Box::new(Exact { model: &scene.fog }),
-            Integrator::ExactLayers => Box::new(ExactLayers { model: &scene.fog }),
+            Integrator::Exact => Box::new(Exact::new(&scene.fog)),
+            Integrator::ExactLayers => Box::new(ExactLayers::new(&scene.fog)),
             Integrator::FixedStep { step } => {
                 Box::new(FixedStep::new(&scene.fog, *step, scene.slab)?)
             }

@@ -110,10 +110,7 @@ impl<'a> SunRenderer<'a> {
             t_max: f64::INFINITY,
         };
         libm::exp(
-            -Exact {
-                model: &self.scene.fog,
-            }
-            .optical_depth(&r),
+            -Exact::uncached(&self.scene.fog).optical_depth(&r),
         )
     }
 
