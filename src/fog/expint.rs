@@ -175,29 +175,28 @@ const PHI_A: [[f64; 16]; 8] = phi_taylor::<16>();
 /// `1/2 < |x| ≤ 1`: 24 terms; the first omitted term is `≤ 1/27! < 1e-28·φ_3(x)`.
 const PHI_B: [[f64; 24]; 8] = phi_taylor::<24>();
 
-/// `Σ_j c_j x^j` by Estrin's scheme (pairs, then pairs of pairs with x², x⁴, …): a dependency
-/// chain of ⌈log₂ NT⌉ multiply-adds instead of Horner's NT.
+/// `Σ_{j<16} c_j x^j` by Estrin's scheme (pairs with x, pairs of pairs with x², then x⁴,
+/// x⁸): a dependency chain of 4 multiply-adds (plus the squarings, in parallel) instead of
+/// Horner's 15. Written out so that it compiles to straight-line code.
 #[inline(always)]
-fn estrin<const NT: usize>(c: &[f64; NT], x: f64) -> f64 {
-    let mut a = *c;
-    let mut n = NT;
-    let mut xp = x;
-    while n > 1 {
-        let h = n / 2;
-        let mut i = 0;
-        while i < h {
-            a[i] = a[2 * i] + xp * a[2 * i + 1];
-            i += 1;
-        }
-        if n % 2 == 1 {
-            a[h] = a[n - 1];
-            n = h + 1;
-        } else {
-            n = h;
-        }
-        xp *= xp;
-    }
-    a[0]
+fn estrin16(c: &[f64], x: f64) -> f64 {
+    let (x2, p) = (x * x, |i: usize| c[i] + x * c[i + 1]);
+    let x4 = x2 * x2;
+    let x8 = x4 * x4;
+    let q = |i: usize| p(i) + x2 * p(i + 2);
+    let (a0, a1) = (q(0) + x4 * q(4), q(8) + x4 * q(12));
+    a0 + x8 * a1
+}
+
+/// `Σ_{j<24} c_j x^j`: [`estrin16`] of the first 16 plus `x^16` times the last 8 (Estrin).
+#[inline(always)]
+fn estrin24(c: &[f64], x: f64) -> f64 {
+    let (x2, p) = (x * x, |i: usize| c[i] + x * c[i + 1]);
+    let x4 = x2 * x2;
+    let x8 = x4 * x4;
+    let q = |i: usize| p(i) + x2 * p(i + 2);
+    let hi = q(16) + x4 * q(20);
+    estrin16(&c[..16], x) + (x8 * x8) * hi
 }
 
 /// The moments `J_k(c) = ∫_0^1 s^k e^{c(1 − s)} ds = k!·φ_{k+1}(c)`, `k < L`, and `e^c`, for
@@ -228,9 +227,9 @@ pub fn exp_moments<const L: usize>(c: f64) -> Option<([f64; L], f64)> {
 pub(crate) fn exp_moments_unchecked<const L: usize>(c: f64) -> ([f64; L], f64) {
     let n = if L > 3 { L } else { 3 };
     let mut phi = if c.abs() <= 0.5 {
-        estrin::<16>(&PHI_A[n], c)
+        estrin16(&PHI_A[n], c)
     } else {
-        estrin::<24>(&PHI_B[n], c)
+        estrin24(&PHI_B[n], c)
     };
     // phi = φ_k, k from n down to 1
     let mut j = [0.0; L];

@@ -368,7 +368,13 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
         };
         let (cxf, czf) = (pl[0] - cell[0] as f64, pl[1] - cell[1] as f64);
         let local = |t: f64| -> [f64; 2] { [cxf + dl[0] * t, czf + dl[1] * t] };
-        let mut piece = |sa: f64, sb: f64, reset: bool| {
+        // one piece, or two where the ray crosses fog_y inside the cell (the carry restarts)
+        let split = t_split > ta && t_split < tb;
+        let pieces = [
+            (ta, if split { t_split } else { tb }, false),
+            (t_split, tb, true),
+        ];
+        for &(sa, sb, reset) in &pieces[..1 + split as usize] {
             if reset {
                 carry_n = 0;
             }
@@ -395,8 +401,8 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
                     let b = local(sb);
                     let r = compose2::<M, L>(&poly, b[0], -ux, b[1], -uz);
                     let (mom, ec) = exp_moments_unchecked::<L>(c);
-                    let mut s = 0.0;
-                    for k in 0..L {
+                    let mut s = r[0] * mom[0];
+                    for k in 1..L {
                         s += r[k] * mom[k];
                     }
                     let next = ea * ec;
@@ -418,12 +424,6 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
             };
             visit(cell, sa, sb, val);
             sum += val;
-        };
-        if t_split > ta && t_split < tb {
-            piece(ta, t_split, false);
-            piece(t_split, tb, true);
-        } else {
-            piece(ta, tb, false);
         }
     }
     sum
