@@ -146,3 +146,128 @@ fn render_writes_exr_channels_and_png_and_trace_sums_up() {
         .unwrap();
     assert_eq!(bad.status.code(), Some(2));
 }
+
+/// `fog trace` for every integrator: the JSON trace's running sum is the cumulative sum of its
+/// steps' integrals (recomputed here), each step lies within [0, t_max] in order along the ray,
+/// and the last running sum is the pixel's optical depth computed independently by the
+/// library's `fog::optical_depth` with the same integrator (bit for bit where the trace repeats
+/// the same additions: fixed-step, sparse, non-regular; to a few ε of ∫|ρ| where the exact
+/// integrators' totals are summed in another order).
+#[test]
+fn trace_every_integrator_running_sum_vs_library_optical_depth() {
+    use brume::fog::{IntegratorOptions, RayIntegrator};
+    let d = tempfile::tempdir().unwrap();
+    std::fs::copy(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/fog/fogmap16.npy"),
+        d.path().join("fogmap16.npy"),
+    )
+    .unwrap();
+    let text = std::fs::read_to_string(scene_path()).unwrap();
+    let sp = d.path().join("s.toml");
+    std::fs::write(&sp, text.replace("levels = 0", "levels = 2")).unwrap();
+    let s = Scene::load(&sp).unwrap();
+    let (px, py) = (24u32, 20u32);
+    let (ray, _) = s.pixel(px, py);
+    let cases: &[(&str, &[&str], IntegratorOptions, bool)] = &[
+        ("exact", &[], IntegratorOptions::default(), false),
+        ("exact-layers", &[], IntegratorOptions::default(), false),
+        (
+            "fixed-step",
+            &["--step", "0.3"],
+            IntegratorOptions {
+                step: Some(0.3),
+                ..Default::default()
+            },
+            true,
+        ),
+        ("sparse", &[], IntegratorOptions::default(), true),
+        (
+            "sparse",
+            &["--d-eps", "0.05", "--vertical", "stated"],
+            IntegratorOptions {
+                d_eps: Some(0.05),
+                vertical: Some("stated".into()),
+                ..Default::default()
+            },
+            true,
+        ),
+        (
+            "non-regular",
+            &["--d-eps", "0.05"],
+            IntegratorOptions {
+                d_eps: Some(0.05),
+                ..Default::default()
+            },
+            true,
+        ),
+        ("exact-patch", &[], IntegratorOptions::default(), false),
+        ("thesis", &[], IntegratorOptions::default(), false),
+    ];
+    for (name, flags, opts, bitwise) in cases {
+        let j = d.path().join("t.json");
+        let out = bin()
+            .args(["fog", "trace"])
+            .arg(&sp)
+            .args(["--pixel", &format!("{px},{py}"), "--integrator", name])
+            .args(*flags)
+            .arg("--json")
+            .arg(&j)
+            .output()
+            .unwrap();
+        assert!(
+            out.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        let v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(&j).unwrap()).unwrap();
+        let steps = v.as_array().unwrap();
+        assert!(steps.len() > 3, "{name}: {} steps", steps.len());
+        let mut run = 0.0;
+        let mut last_t = f64::NEG_INFINITY;
+        for st in steps {
+            let (a, b) = (
+                st["t_enter"].as_f64().unwrap(),
+                st["t_exit"].as_f64().unwrap(),
+            );
+            assert!(a >= 0.0 && b >= a && b <= ray.t_max, "{name}: [{a}, {b}]");
+            if *name == "fixed-step" || *name == "non-regular" || *name == "exact" {
+                assert!(a >= last_t - 1e-12, "{name}: steps out of order");
+                last_t = b;
+            }
+            run += st["integral"].as_f64().unwrap();
+            let rs = st["running_sum"].as_f64().unwrap();
+            assert!(
+                (rs - run).abs() <= 1e-12 * (1.0 + run.abs()),
+                "{name}: {rs} vs {run}"
+            );
+        }
+        let total = steps.last().unwrap()["running_sum"].as_f64().unwrap();
+        let integ = Integrator::parse(name, opts).unwrap();
+        let want = integ.build(&s).unwrap().optical_depth(&ray);
+        assert!(want > 0.05, "{name}: τ = {want}");
+        if *bitwise {
+            assert_eq!(total, want, "{name} {flags:?}");
+        } else {
+            assert!(
+                (total - want).abs() <= 1e-12 * want,
+                "{name}: {total} vs {want}"
+            );
+        }
+        // the printed last line carries the same total
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            text.lines().last().unwrap().starts_with("optical depth"),
+            "{name}"
+        );
+    }
+    // fixed-step without a step is refused
+    let out = bin()
+        .args(["fog", "trace"])
+        .arg(&sp)
+        .args(["--pixel", "1,1", "--integrator", "fixed-step"])
+        .output()
+        .unwrap();
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("--step"));
+}

@@ -50,9 +50,12 @@ pub enum Command {
         #[arg(long, default_value_t = 8)]
         sun_nodes: usize,
     },
-    /// Algorithm 9 step by step for one pixel's ray: every visited cell per level with entry and
-    /// exit parameters, each overlapping function's coefficient and patch integral, the cell's
-    /// integral and the running sum (integrator exact-patch by default, or thesis).
+    /// One pixel's ray step by step, for every integrator, each line with its entry and exit
+    /// parameters, its integral and the running sum (the last one is the optical depth):
+    /// exact-patch / thesis: Algorithm 9, every visited cell per level with each overlapping
+    /// function's coefficient and patch integral; exact / exact-layers: every polynomial cell
+    /// of the spline / of each layer with its exact integral; fixed-step: every sample with ρ;
+    /// sparse: every coefficient whose support the ray crosses; non-regular: every larger cell.
     Trace {
         scene: PathBuf,
         /// Pixel column and row, `X,Y` (row 0 at the top).
@@ -208,14 +211,97 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
                     s.camera.height
                 );
             }
-            let mut args = integrator.clone();
-            if args.integrator == "exact" {
-                args.integrator = "exact-patch".into();
-            }
+            let args = integrator.clone();
             let o = args.options();
+            let (ray, _) = s.pixel(x, y);
+            let steps = match args.integrator.as_str() {
+                "exact-patch" | "thesis" => None,
+                "exact" => Some(fog::render::trace_exact(
+                    &s.fog,
+                    std::slice::from_ref(&s.fog.spline),
+                    &ray,
+                )),
+                "exact-layers" => Some(fog::render::trace_exact(&s.fog, &s.fog.layers, &ray)),
+                "fixed-step" => {
+                    let step = o.step.ok_or_else(|| {
+                        anyhow::anyhow!("--integrator fixed-step needs --step (world units)")
+                    })?;
+                    let f = fog::FixedStep::new(&s.fog, step, s.slab)?;
+                    Some(fog::render::trace_fixed_step(&f, &ray))
+                }
+                "sparse" => {
+                    let lo = fog::LayeredOptions::parse(&o)?;
+                    let sp = fog::Sparse::new(
+                        &s.fog,
+                        o.d_eps.unwrap_or(0.0),
+                        lo.vertical,
+                        lo.slab_for(&s),
+                    )?;
+                    Some(sp.trace(&ray))
+                }
+                "non-regular" => {
+                    let lo = fog::LayeredOptions::parse(&o)?;
+                    let nr = fog::NonRegular::new(
+                        &s.fog,
+                        s.fog.levels,
+                        o.d_eps.unwrap_or(0.0),
+                        lo.vertical,
+                        lo.slab_for(&s),
+                    )?;
+                    Some(nr.trace(&ray))
+                }
+                other => anyhow::bail!(
+                    "--integrator {other}: expected one of {}",
+                    fog::INTEGRATOR_NAMES
+                ),
+            };
+            if let Some(steps) = steps {
+                println!(
+                    "pixel ({x}, {y}), integrator {}: origin {:?} direction {:?} t_max {}",
+                    args.integrator,
+                    ray.origin.to_array(),
+                    ray.dir.to_array(),
+                    ray.t_max
+                );
+                println!(
+                    "{:<22} level  cell(x,z)      t_enter       t_exit        {:<14}  integral        running sum",
+                    "layer",
+                    match args.integrator.as_str() {
+                        "fixed-step" => "density",
+                        "sparse" => "coefficient",
+                        _ => "",
+                    }
+                );
+                for c in &steps {
+                    let extra = c
+                        .density
+                        .or(c.coefficient)
+                        .map_or(String::new(), |v| format!("{v:+.6e}"));
+                    println!(
+                        "{:<22} {:>5}  {:>5},{:<5}  {:<12.6} {:<12.6}  {:<14}  {:<+14.8e}  {:.10e}",
+                        c.what,
+                        c.level,
+                        c.cell[0],
+                        c.cell[1],
+                        c.t_enter,
+                        c.t_exit,
+                        extra,
+                        c.integral,
+                        c.running_sum
+                    );
+                }
+                let total = steps.last().map_or(0.0, |c| c.running_sum);
+                println!(
+                    "optical depth {total:.12e}, transmittance {:.12e}",
+                    (-total).exp()
+                );
+                if let Some(j) = json {
+                    brume::io::write_json(&j, &steps)?;
+                }
+                return Ok(0);
+            }
             let lo = fog::LayeredOptions::parse(&o)?;
             let patches = match args.integrator.as_str() {
-                "exact-patch" => fog::PatchEval::Exact,
                 "thesis" => {
                     let bs = brume::bspline::BSpline::new(s.fog.order)?;
                     let t = match &o.patch_table {
@@ -224,7 +310,7 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
                     };
                     fog::PatchEval::Table(std::sync::Arc::new(t))
                 }
-                other => anyhow::bail!("fog trace follows the layered traversal: --integrator exact-patch or thesis, not {other}"),
+                _ => fog::PatchEval::Exact,
             };
             let l = fog::Layered::new(
                 &s.fog,
@@ -234,7 +320,6 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
                 lo.slab_for(&s),
                 lo.stop_transmittance,
             )?;
-            let (ray, _) = s.pixel(x, y);
             let cells = l.trace_cells(&ray);
             println!(
                 "pixel ({x}, {y}): origin {:?} direction {:?} t_max {}",

@@ -187,11 +187,10 @@ impl<'a> NonRegular<'a> {
     }
 }
 
-impl RayIntegrator for NonRegular<'_> {
-    fn name(&self) -> &str {
-        "non-regular"
-    }
-    fn optical_depth(&self, ray: &Ray) -> f64 {
+impl NonRegular<'_> {
+    /// Integrates `ray` larger cell by larger cell, calling
+    /// `visit(level, cell index at that level, t_enter, t_exit, integral)`; returns the sum.
+    fn accumulate(&self, ray: &Ray, mut visit: impl FnMut(usize, [i64; 2], f64, f64, f64)) -> f64 {
         let m = self.model;
         let Some((t0, t1)) = fog_interval(m, ray, self.slab) else {
             return 0.0;
@@ -240,16 +239,53 @@ impl RayIntegrator for NonRegular<'_> {
                     cur = Some((cj, cb, ta, step.t_exit))
                 }
                 _ => {
-                    if let Some((cj, _, ta, tb)) = cur {
-                        sum += integrate(cj, ta, tb);
+                    if let Some((cj, cb, ta, tb)) = cur {
+                        let v = integrate(cj, ta, tb);
+                        visit(cj, cb, ta, tb, v);
+                        sum += v;
                     }
                     cur = Some((j, blk, step.t_enter, step.t_exit));
                 }
             }
         }
-        if let Some((cj, _, ta, tb)) = cur {
-            sum += integrate(cj, ta, tb);
+        if let Some((cj, cb, ta, tb)) = cur {
+            let v = integrate(cj, ta, tb);
+            visit(cj, cb, ta, tb, v);
+            sum += v;
         }
         sum
+    }
+
+    /// The integration step by step (`fog trace`): one entry per larger cell crossed (its level,
+    /// its index in that level's cells from the fog's origin, entry and exit parameters, its
+    /// integral of P_app's spline and the running sum — whose last value is
+    /// [`RayIntegrator::optical_depth`] bit for bit).
+    pub fn trace(&self, ray: &Ray) -> Vec<super::render::TraceStep> {
+        let mut out = Vec::new();
+        let mut run = 0.0;
+        self.accumulate(ray, |j, cell, ta, tb, v| {
+            run += v;
+            out.push(super::render::TraceStep {
+                what: self.app[j].name.clone(),
+                level: j,
+                cell,
+                t_enter: ta,
+                t_exit: tb,
+                coefficient: None,
+                density: None,
+                integral: v,
+                running_sum: run,
+            });
+        });
+        out
+    }
+}
+
+impl RayIntegrator for NonRegular<'_> {
+    fn name(&self) -> &str {
+        "non-regular"
+    }
+    fn optical_depth(&self, ray: &Ray) -> f64 {
+        self.accumulate(ray, |_, _, _, _, _| {})
     }
 }

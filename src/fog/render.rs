@@ -12,6 +12,112 @@ use super::scene::Scene;
 use glam::DVec3;
 use rayon::prelude::*;
 
+/// One step of an integrator's work along a ray, as `brume fog trace` prints it: a polynomial
+/// cell of a layer (exact, exact-layers), a march sample (fixed-step), a coefficient's support
+/// (sparse) or a larger cell (non-regular).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct TraceStep {
+    /// The layer (`spline`, `approx`, `detail_1_psi_phi`, `p_app_1`, an item `layer[i,j]`, or
+    /// `sample`).
+    pub what: String,
+    /// Pyramid level (0 for the spline and for samples).
+    pub level: usize,
+    /// Cell index `[x, z]`: a layer's piece cell (its piece grid), a sparse item's support origin
+    /// in level cells, a non-regular larger cell in its level's cells from the fog's origin, or
+    /// `[k, 0]` for march sample k.
+    pub cell: [i64; 2],
+    pub t_enter: f64,
+    pub t_exit: f64,
+    /// Sparse: the item's coefficient.
+    pub coefficient: Option<f64>,
+    /// Fixed-step: ρ at the sample (the midpoint of `[t_enter, t_exit]`).
+    pub density: Option<f64>,
+    /// The step's contribution to the optical depth.
+    pub integral: f64,
+    /// Optical depth accumulated so far.
+    pub running_sum: f64,
+}
+
+/// The exact integrators step by step: every polynomial piece (cell, split at fog_y) of each of
+/// `layers` in turn, with the piece's exact integral ([`super::integrate::layer_optical_depth_range`])
+/// and the running sum. `layers = [model.spline]` traces [`super::Exact`], `model.layers`
+/// [`super::ExactLayers`]; the last running sum equals their optical depth up to the order of
+/// the additions (a few ε of `∫|ρ|`).
+pub fn trace_exact(model: &super::FogModel, layers: &[super::Layer], ray: &Ray) -> Vec<TraceStep> {
+    let mut out = Vec::new();
+    let mut run = 0.0;
+    for layer in layers {
+        super::integrate::layer_optical_depth_range(
+            layer,
+            &model.vertical,
+            model.origin,
+            ray,
+            0.0,
+            ray.t_max,
+            |cell, a, b, v| {
+                run += v;
+                out.push(TraceStep {
+                    what: layer.name.clone(),
+                    level: layer.level,
+                    cell: [cell[0] as i64, cell[1] as i64],
+                    t_enter: a,
+                    t_exit: b,
+                    coefficient: None,
+                    density: None,
+                    integral: v,
+                    running_sum: run,
+                });
+            },
+        );
+    }
+    out
+}
+
+/// [`super::FixedStep`] step by step: its clipped range `[a, b]` (fog box ∩ slab) cut into
+/// `n = clamp(⌈(b − a)/step⌉, 1, max_steps)` equal sub-steps, ρ at each midpoint, the
+/// contribution ρ·Δ and the running sum `(Σρ)·Δ` — the last one is FixedStep's optical depth bit
+/// for bit (the same sum, multiplied by Δ at each step). A range of infinite length (γ = 1,
+/// vertical ray) is one step with the column's constant density times ∞.
+pub fn trace_fixed_step(f: &super::FixedStep, ray: &Ray) -> Vec<TraceStep> {
+    let Some((a, b)) = super::integrate::fog_interval(f.model, ray, f.slab) else {
+        return Vec::new();
+    };
+    let step = |k: i64, ta: f64, tb: f64, rho: f64, v: f64, run: f64| TraceStep {
+        what: "sample".into(),
+        level: 0,
+        cell: [k, 0],
+        t_enter: ta,
+        t_exit: tb,
+        coefficient: None,
+        density: Some(rho),
+        integral: v,
+        running_sum: run,
+    };
+    if !(b - a).is_finite() {
+        let rho = f.model.density_xz(ray.origin.x, ray.origin.z);
+        let v = if rho == 0.0 { 0.0 } else { rho * f64::INFINITY };
+        return vec![step(0, a, b, rho, v, v)];
+    }
+    let n = (((b - a) / f.step).ceil() as usize).clamp(1, f.max_steps);
+    let dt = (b - a) / n as f64;
+    let mut out = Vec::with_capacity(n);
+    let mut sum = 0.0;
+    for k in 0..n {
+        let t = a + (k as f64 + 0.5) * dt;
+        let rho = f.model.density(ray.at(t));
+        sum += rho;
+        out.push(step(
+            k as i64,
+            a + k as f64 * dt,
+            a + (k + 1) as f64 * dt,
+            rho,
+            rho * dt,
+            sum * dt,
+        ));
+    }
+    out
+}
+
 /// A rendered image: linear radiance, optical depth and transmittance per pixel, row 0 at the top.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Image {

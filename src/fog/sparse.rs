@@ -135,11 +135,11 @@ impl<'a> Sparse<'a> {
     }
 }
 
-impl RayIntegrator for Sparse<'_> {
-    fn name(&self) -> &str {
-        "sparse"
-    }
-    fn optical_depth(&self, ray: &Ray) -> f64 {
+impl Sparse<'_> {
+    /// Integrates `ray` item by item in the fixed order, calling
+    /// `visit(item, [x0, z0] support origin in level cells, t_enter, t_exit, integral)` for each
+    /// item whose support the ray crosses; returns the sum (the optical depth).
+    fn accumulate(&self, ray: &Ray, mut visit: impl FnMut(&Layer, f64, f64, f64)) -> f64 {
         let m = self.model;
         let Some((t0, t1)) = fog_interval(m, ray, self.slab) else {
             return 0.0;
@@ -170,7 +170,7 @@ impl RayIntegrator for Sparse<'_> {
                 continue;
             }
             let noop = |_: [usize; 2], _: f64, _: f64, _: f64| {};
-            sum += match self.vertical {
+            let val = match self.vertical {
                 VerticalForm::Exact => {
                     layer_optical_depth_range(item, &m.vertical, m.origin, ray, lo, hi, noop)
                 }
@@ -188,7 +188,42 @@ impl RayIntegrator for Sparse<'_> {
                     }
                 }
             };
+            visit(item, lo, hi, val);
+            sum += val;
         }
         sum
+    }
+
+    /// The integration step by step (`fog trace`): one entry per item (significant coefficient,
+    /// or periodic translate) whose support the ray crosses, in summation order, with its
+    /// interval, coefficient, integral and the running sum — whose last value is
+    /// [`RayIntegrator::optical_depth`] bit for bit (same additions in the same order).
+    pub fn trace(&self, ray: &Ray) -> Vec<super::render::TraceStep> {
+        let mut out = Vec::new();
+        let mut run = 0.0;
+        self.accumulate(ray, |item, lo, hi, val| {
+            run += val;
+            out.push(super::render::TraceStep {
+                what: item.name.clone(),
+                level: item.level,
+                cell: item.off,
+                t_enter: lo,
+                t_exit: hi,
+                coefficient: Some(item.coefs[0]),
+                density: None,
+                integral: val,
+                running_sum: run,
+            });
+        });
+        out
+    }
+}
+
+impl RayIntegrator for Sparse<'_> {
+    fn name(&self) -> &str {
+        "sparse"
+    }
+    fn optical_depth(&self, ray: &Ray) -> f64 {
+        self.accumulate(ray, |_, _, _, _| {})
     }
 }
