@@ -30,6 +30,7 @@ pub mod optical_depth;
 pub mod pipeline;
 pub mod propagate;
 pub mod render;
+pub mod sampled;
 pub mod scene;
 mod teapot_data;
 pub mod voxelise;
@@ -311,9 +312,10 @@ pub fn occlusion_volume_in<R: crate::real::Real>(
 ///   containing each point (a point outside the box is refused, naming its index);
 /// - `dda`: that same piecewise-constant EV (at `extinction_resolution`, geometry included)
 ///   integrated exactly along the segment by the 3D DDA;
-/// - `exact`: the continuous RBF medium in closed form ([`optical_depth::exact_rbf`]); refused
-///   when the scene's medium comes from an extinction file; a segment crossing a mesh triangle
-///   is fully blocked (+∞).
+/// - `exact`: the continuous RBF medium in closed form ([`optical_depth::exact_rbf`]); when the
+///   scene's medium comes from an extinction file, that volume as the scene's sampler
+///   reconstructs it, integrated exactly ([`sampled::SampledMedium::optical_depth`]); a
+///   segment crossing a mesh triangle is fully blocked (+∞).
 pub fn optical_depths(
     scene: &Scene,
     layout: Layout,
@@ -358,15 +360,22 @@ pub fn optical_depths(
                 .collect())
         }
         "exact" => {
-            if scene.volume.extinction.is_some() {
-                return Err(Error::Unsupported(
-                    "method exact integrates the continuous RBF medium; this scene's medium is \
-                     an extinction volume file (use dda)"
-                        .into(),
-                ));
-            }
             let meshes = mesh::load_scene_meshes(scene)?;
             let grid = mesh::TriGrid::new(&meshes);
+            if scene.volume.extinction.is_some() {
+                let (medium, _) = medium_volume(scene, layout)?;
+                let med = sampled::SampledMedium::new(&medium, scene.sampler);
+                return Ok(points
+                    .par_iter()
+                    .map(|&p| {
+                        if grid.blocked(p, s) {
+                            f64::INFINITY
+                        } else {
+                            med.optical_depth(p, s)
+                        }
+                    })
+                    .collect());
+            }
             Ok(points
                 .par_iter()
                 .map(|&p| {

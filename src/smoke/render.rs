@@ -30,6 +30,15 @@
 //! Gaussians are culled per ray and light when the sum of their bounds — c·max(1, √π/a)·
 //! e^{−a²d²}, d the distance from the centre to the triangle (view segment, light) — stays below
 //! tolerance/10, an absolute bound on both the omitted ρ and the omitted τ.
+//! For scenes whose medium is an `[volume] extinction` array, the exact method integrates that
+//! volume *as the scene's sampler reconstructs it* ([`super::sampled`]): piecewise constant
+//! per cell (nearest, by 3D DDA) or piecewise cubic along the ray in the cells of the dual
+//! grid (trilinear, 2-point Gauss–Legendre, exact), for τ_cam and τ_L alike; the in-scattering
+//! integral is broken at every piece of the view ray and at the light's closest approach, and
+//! integrated in θ by the same adaptive Gauss–Kronrod to `render.tolerance` (tested against a
+//! dense composite Gauss–Legendre reference: ≤ 2× the tolerance; seen ≤ 0.2×). `smoke trace`
+//! lists the view ray's pieces and every final panel (t and θ range, ρ, τ_cam, τ_L at its
+//! midpoint, contribution, error estimate, running sum) for both media.
 //!
 //! **Empty space** (issue 4 part 5): the Stated and Corrected marchers skip samples that read
 //! ρ = +0 — whole stretches of the ray outside the non-empty cells' bounding box (dilated by two
@@ -50,6 +59,7 @@
 use super::mesh::{Mesh, TriGrid};
 use super::model::Rbf;
 use super::optical_depth::exact_rbf;
+use super::sampled::{RayDepth, SampledMedium};
 use super::scene::{Sampler, Scene};
 use super::{extinction_volume, occlusion_volumes, ExtinctionVolume, Layout, Method};
 use crate::camera::Camera;
@@ -319,13 +329,6 @@ impl<'a> Prepared<'a> {
     /// Injects, voxelises and propagates what `method` needs.
     pub fn new(scene: &'a Scene, layout: Layout, method: RenderMethod) -> Result<Self> {
         let camera = scene.camera()?.clone();
-        if method == RenderMethod::Exact && scene.volume.extinction.is_some() {
-            return Err(Error::Unsupported(
-                "render --method exact integrates the continuous RBF medium; this scene's medium \
-                 is an extinction volume file"
-                    .into(),
-            ));
-        }
         let ev = extinction_volume(scene, layout)?;
         let opv = match method {
             RenderMethod::Stated => occlusion_volumes(scene, &ev, Method::FlagAware, false)?,
@@ -634,6 +637,9 @@ impl<'a> Prepared<'a> {
         mut log: Option<&mut String>,
     ) -> [f64; 3] {
         let sc = self.scene;
+        if sc.volume.extinction.is_some() {
+            return self.exact_volume(o, d, hit, log);
+        }
         let (bmin, bmax) = (sc.volume.min, sc.volume.max);
         let tol = sc.render_tolerance;
         let t_hit = hit.map_or(f64::INFINITY, |h| h.0);
@@ -658,13 +664,8 @@ impl<'a> Prepared<'a> {
                     }
                     rho * libm::exp(-tcam(t) - exact_rbf(&rbfs, bmin, bmax, x, s))
                 };
-                // closest approach of the light and its distance to the line
-                let tc = (s - o).dot(d);
-                let dist = (s - o - tc * d).length().max(1e-9 * (bmax - bmin).length());
+                let (tc, dist) = closest_approach(o, d, s, bmin, bmax);
                 let mut brk = vec![t0, t1];
-                if tc > t0 && tc < t1 {
-                    brk.push(tc);
-                }
                 // break at the closest approaches of the Gaussians that dominate the ray: the
                 // 32 largest on-ray peaks c·e^{−a²d²} within 1e-3 of the largest (the adaptive
                 // rule refines the rest)
@@ -684,31 +685,25 @@ impl<'a> Prepared<'a> {
                         brk.push(tb);
                     }
                 }
-                brk.sort_by(f64::total_cmp);
-                brk.dedup();
-                let g = |th: f64| f(tc + dist * libm::tan(th)) / dist;
-                let th = |t: f64| libm::atan((t - tc) / dist);
-                let mut panels: Vec<(f64, f64)> = Vec::new();
-                for w in brk.windows(2) {
-                    if w[1] > w[0] {
-                        // two panels per piece so narrow features are seen
-                        let (ta, tb) = (th(w[0]), th(w[1]));
-                        for q in 0..2 {
-                            let u0 = ta + (tb - ta) * q as f64 / 2.0;
-                            let u1 = ta + (tb - ta) * (q + 1) as f64 / 2.0;
-                            panels.push((u0, u1));
-                        }
-                    }
-                }
-                let integral = adaptive_gk(&g, &panels, tol, 600) / (4.0 * std::f64::consts::PI);
+                let (integral, panels) = in_scatter((tc, dist), brk, 2, 600, tol, &f);
+                let integral = integral / (4.0 * std::f64::consts::PI);
                 for c in 0..3 {
                     px[c] += integral * light.intensity[c];
                 }
                 if let Some(l) = log.as_deref_mut() {
+                    log_panels(l, li, (tc, dist), &panels, light.intensity[0], |t| {
+                        let x = o + t * d;
+                        (
+                            super::model::density(&rbfs, x),
+                            tcam(t),
+                            exact_rbf(&rbfs, bmin, bmax, x, s),
+                        )
+                    });
                     let _ = writeln!(
                         l,
-                        "light {li}: in-scattering {integral:.9e} × J over t ∈ [{t0:.6}, {t1:.6}], {} Gaussians after culling, closest approach t = {tc:.6} at distance {dist:.3e}",
-                        rbfs.len()
+                        "light {li}: in-scattering {integral:.9e} × J over t ∈ [{t0:.6}, {t1:.6}], {} Gaussians after culling, closest approach t = {tc:.6} at distance {dist:.3e}, {} panels",
+                        rbfs.len(),
+                        panels.len()
                     );
                 }
             }
@@ -723,11 +718,126 @@ impl<'a> Prepared<'a> {
                     for c in 0..3 {
                         px[c] += w * ph[c];
                     }
+                    if let Some(l) = log.as_deref_mut() {
+                        let _ = writeln!(
+                            l,
+                            "light {li}: surface at t {t:.6} tau {tau:.6e} contribution {:.6e}",
+                            w * ph[0]
+                        );
+                    }
                 }
             }
         }
         if let Some((t, mi, _)) = hit {
             let tau = exact_rbf(&sc.rbfs, bmin, bmax, o, o + t * d);
+            let amb = self.ev.meshes[mi].material.ambient;
+            for c in 0..3 {
+                px[c] += amb[c] * libm::exp(-tau);
+            }
+        }
+        px
+    }
+
+    /// Eq. 12.6 for a medium given as an extinction volume, read through the scene's sampler
+    /// ([`super::sampled`]): τ_cam and τ_L exact for that reconstruction (piecewise constant or
+    /// piecewise cubic along the ray), mesh shadows by exact ray–triangle tests, the
+    /// in-scattering integral by [`in_scatter`] with breaks at every piece of the view ray (ρ
+    /// is a polynomial inside each, discontinuous across them for nearest) and at the light's
+    /// closest approach, to the relative tolerance `render.tolerance` (its error estimate;
+    /// tested against dense Gauss–Legendre).
+    fn exact_volume(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        hit: Option<(f64, usize, DVec3)>,
+        mut log: Option<&mut String>,
+    ) -> [f64; 3] {
+        let sc = self.scene;
+        let (bmin, bmax) = (sc.volume.min, sc.volume.max);
+        let med = SampledMedium::new(&self.ev.medium, sc.sampler);
+        let t_hit = hit.map_or(f64::INFINITY, |h| h.0);
+        let mut px = [0.0; 3];
+        let ray = self
+            .box_clip(o, d, t_hit)
+            .map(|(t0, t1)| (t0, t1, RayDepth::new(med, o, d, t0, t1)));
+        if let (Some((t0, t1, ray)), Some(l)) = (&ray, log.as_deref_mut()) {
+            let mut run = 0.0;
+            for (i, p) in ray.pieces().iter().enumerate() {
+                run += p.integral;
+                let _ = writeln!(
+                    l,
+                    "view piece {i} t [{:.6}, {:.6}] integral of rho {:.6e} tau_cam {:.6e}",
+                    p.ta, p.tb, p.integral, run
+                );
+            }
+            let _ = writeln!(
+                l,
+                "view ray: {} pieces over t ∈ [{t0:.6}, {t1:.6}], sampler {:?}",
+                ray.pieces().len(),
+                sc.sampler
+            );
+        }
+        for (li, light) in sc.lights.iter().enumerate() {
+            let s = light.position;
+            if let Some((t0, t1, ray)) = &ray {
+                let f = |t: f64| -> f64 {
+                    let x = o + t * d;
+                    let rho = med.density(x);
+                    if rho == 0.0 || self.tris.blocked(x, s) {
+                        return 0.0;
+                    }
+                    rho * libm::exp(-ray.at(t) - med.optical_depth(x, s))
+                };
+                let mut brk = vec![*t0, *t1];
+                brk.extend(ray.pieces().iter().map(|p| p.ta));
+                let max_panels = 600.max(8 * ray.pieces().len());
+                let (integral, panels) = in_scatter(
+                    closest_approach(o, d, s, bmin, bmax),
+                    brk,
+                    1,
+                    max_panels,
+                    sc.render_tolerance,
+                    &f,
+                );
+                let integral = integral / (4.0 * std::f64::consts::PI);
+                for c in 0..3 {
+                    px[c] += integral * light.intensity[c];
+                }
+                if let Some(l) = log.as_deref_mut() {
+                    let (tc, dist) = closest_approach(o, d, s, bmin, bmax);
+                    log_panels(l, li, (tc, dist), &panels, light.intensity[0], |t| {
+                        let x = o + t * d;
+                        (med.density(x), ray.at(t), med.optical_depth(x, s))
+                    });
+                    let _ = writeln!(
+                        l,
+                        "light {li}: in-scattering {integral:.9e} × J over t ∈ [{t0:.6}, {t1:.6}], closest approach t = {tc:.6} at distance {dist:.3e}, {} panels",
+                        panels.len()
+                    );
+                }
+            }
+            if let Some((t, mi, nrm)) = hit {
+                let p = o + t * d;
+                let p_off = p + nrm * 1e-9 * (bmax - bmin).length();
+                if !self.tris.blocked(p_off, s) {
+                    let tau = med.optical_depth(o, p) + med.optical_depth(p, s);
+                    let ph = self.phong(mi, p, nrm, -d, li);
+                    let w = libm::exp(-tau) / (p - s).length_squared();
+                    for c in 0..3 {
+                        px[c] += w * ph[c];
+                    }
+                    if let Some(l) = log.as_deref_mut() {
+                        let _ = writeln!(
+                            l,
+                            "light {li}: surface at t {t:.6} tau {tau:.6e} contribution {:.6e}",
+                            w * ph[0]
+                        );
+                    }
+                }
+            }
+        }
+        if let Some((t, mi, _)) = hit {
+            let tau = med.optical_depth(o, o + t * d);
             let amb = self.ev.meshes[mi].material.ambient;
             for c in 0..3 {
                 px[c] += amb[c] * libm::exp(-tau);
@@ -858,6 +968,15 @@ pub fn gk15(f: &impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
     (k * h, ((k - g) * h).abs())
 }
 
+/// A panel of [`adaptive_gk_panels`]: `[a, b]`, its Kronrod estimate and |Kronrod − Gauss|.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Panel {
+    pub a: f64,
+    pub b: f64,
+    pub value: f64,
+    pub error: f64,
+}
+
 /// Globally adaptive Gauss–Kronrod over the initial `panels`: the panel of largest error is
 /// bisected until Σ error ≤ tol·|I| (or `max_panels` is reached). Deterministic.
 pub fn adaptive_gk(
@@ -866,33 +985,146 @@ pub fn adaptive_gk(
     tol: f64,
     max_panels: usize,
 ) -> f64 {
-    let mut list: Vec<(f64, f64, f64, f64)> = panels
+    adaptive_gk_panels(f, panels, tol, max_panels)
+        .iter()
+        .map(|p| p.value)
+        .sum()
+}
+
+/// [`adaptive_gk`]'s final panels, in the order the refinement left them (their values
+/// summed in this order give [`adaptive_gk`]'s result).
+pub fn adaptive_gk_panels(
+    f: &impl Fn(f64) -> f64,
+    panels: &[(f64, f64)],
+    tol: f64,
+    max_panels: usize,
+) -> Vec<Panel> {
+    let mut list: Vec<Panel> = panels
         .iter()
         .map(|&(a, b)| {
-            let (v, e) = gk15(f, a, b);
-            (a, b, v, e)
+            let (value, error) = gk15(f, a, b);
+            Panel { a, b, value, error }
         })
         .collect();
     loop {
-        let total: f64 = list.iter().map(|p| p.2).sum();
-        let err: f64 = list.iter().map(|p| p.3).sum();
+        let total: f64 = list.iter().map(|p| p.value).sum();
+        let err: f64 = list.iter().map(|p| p.error).sum();
         if err <= tol * total.abs() || list.len() >= max_panels || err == 0.0 {
-            return total;
+            return list;
         }
-        let (wi, _) =
-            list.iter().enumerate().fold(
-                (0, -1.0),
-                |acc, (i, p)| if p.3 > acc.1 { (i, p.3) } else { acc },
-            );
-        let (a, b, ..) = list[wi];
+        let (wi, _) = list.iter().enumerate().fold((0, -1.0), |acc, (i, p)| {
+            if p.error > acc.1 {
+                (i, p.error)
+            } else {
+                acc
+            }
+        });
+        let Panel { a, b, .. } = list[wi];
         let m = 0.5 * (a + b);
         if !(m > a && m < b) {
-            return total;
+            return list;
         }
         let (v1, e1) = gk15(f, a, m);
         let (v2, e2) = gk15(f, m, b);
-        list[wi] = (a, m, v1, e1);
-        list.push((m, b, v2, e2));
+        list[wi] = Panel {
+            a,
+            b: m,
+            value: v1,
+            error: e1,
+        };
+        list.push(Panel {
+            a: m,
+            b,
+            value: v2,
+            error: e2,
+        });
+    }
+}
+
+/// The light's closest approach to the ray o + t·d (|d| = 1): its parameter and its distance
+/// to the line (at least 1e-9 × the box diagonal, so a light on the ray stays finite).
+fn closest_approach(o: DVec3, d: DVec3, s: DVec3, bmin: DVec3, bmax: DVec3) -> (f64, f64) {
+    let tc = (s - o).dot(d);
+    let dist = (s - o - tc * d).length().max(1e-9 * (bmax - bmin).length());
+    (tc, dist)
+}
+
+/// ∫ f(t)/r(t)² dt over [min brk, max brk] for a light whose closest approach to the ray
+/// o + t·d (|d| = 1) is at t_c, at distance `dist` (r² = (t − t_c)² + dist², see
+/// [`closest_approach`]): split at the breaks and at t_c (when inside),
+/// `per_piece` panels per piece, in θ = atan((t − t_c)/dist) (dt/r² = dθ/dist absorbs the 1/r²
+/// peak), by [`adaptive_gk_panels`] to the relative tolerance `tol` (its error estimate
+/// Σ|Kronrod − Gauss| ≤ tol·|I|, or `max_panels`). Returns the integral and the final panels
+/// (in θ), for traces.
+#[allow(clippy::too_many_arguments)]
+fn in_scatter(
+    (tc, dist): (f64, f64),
+    mut brk: Vec<f64>,
+    per_piece: usize,
+    max_panels: usize,
+    tol: f64,
+    f: &impl Fn(f64) -> f64,
+) -> (f64, Vec<Panel>) {
+    let (lo, hi) = brk
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
+            (a.min(t), b.max(t))
+        });
+    if tc > lo && tc < hi {
+        brk.push(tc);
+    }
+    brk.sort_by(f64::total_cmp);
+    brk.dedup();
+    let g = |th: f64| f(tc + dist * libm::tan(th)) / dist;
+    let th = |t: f64| libm::atan((t - tc) / dist);
+    let mut panels: Vec<(f64, f64)> = Vec::new();
+    for w in brk.windows(2) {
+        if w[1] > w[0] {
+            let (ta, tb) = (th(w[0]), th(w[1]));
+            for q in 0..per_piece {
+                let u0 = ta + (tb - ta) * q as f64 / per_piece as f64;
+                let u1 = ta + (tb - ta) * (q + 1) as f64 / per_piece as f64;
+                panels.push((u0, u1));
+            }
+        }
+    }
+    let list = adaptive_gk_panels(&g, &panels, tol, max_panels.max(panels.len()));
+    let total = list.iter().map(|p| p.value).sum();
+    (total, list)
+}
+
+/// The steps of an exact in-scattering integral for `smoke trace`: one line per final panel,
+/// in order along the ray, with its parameter interval (t and θ), the density and the optical
+/// depths to the camera and to the light at its midpoint (`at(t)` → (ρ, τ_cam, τ_L)), its
+/// contribution ∫ρ·e^{−τ}/(4π r²) dt × J (J the light's first channel), its error estimate and
+/// the running sum.
+fn log_panels(
+    l: &mut String,
+    li: usize,
+    (tc, dist): (f64, f64),
+    panels: &[Panel],
+    j: f64,
+    at: impl Fn(f64) -> (f64, f64, f64),
+) {
+    let mut sorted = panels.to_vec();
+    sorted.sort_by(|a, b| a.a.total_cmp(&b.a));
+    let t_of = |th: f64| tc + dist * libm::tan(th);
+    let k = j / (4.0 * std::f64::consts::PI);
+    let mut run = 0.0;
+    for (i, p) in sorted.iter().enumerate() {
+        let c = p.value * k;
+        run += c;
+        let tm = t_of(0.5 * (p.a + p.b));
+        let (rho, tcam, tl) = at(tm);
+        let _ = writeln!(
+            l,
+            "light {li} panel {i} t [{:.6}, {:.6}] theta [{:.6}, {:.6}] mid rho {rho:.6e} tau_cam {tcam:.6e} tau_light {tl:.6e} contribution {c:.6e} error estimate {:.3e} running {run:.6e}",
+            t_of(p.a),
+            t_of(p.b),
+            p.a,
+            p.b,
+            p.error * k
+        );
     }
 }
 
