@@ -10,6 +10,8 @@
 //!   fast ones), with the errors;
 //! - `BRUME_SMOKE_BIG=skip128 cargo bench --bench smoke`: 128³, empty-region skipping of the
 //!   sweep (issue 4 part 5) against the unskipped sweep, same run, bit-identical outputs checked;
+//! - `BRUME_SMOKE_BIG=skipview cargo bench --bench smoke`: view-ray empty-space skipping
+//!   (none / bbox + per-cell / bbox + per-cell + bricks), same run, bit-identical images checked;
 //! - `BRUME_SMOKE_BIG=mem256 cargo bench --bench smoke`: 256³, 8 lights through the sweep with
 //!   f32 storage, four lights at a time, peak RSS from /proc/self/status (VmHWM).
 
@@ -396,6 +398,68 @@ fn skip128() {
     );
 }
 
+/// View-ray empty-space skipping: renders with no skipping (baseline), with the bounding box +
+/// per-cell test, and with bricks added; medians of 3 runs each, in one run, images asserted
+/// bit-identical.
+fn skipview() {
+    let two = "[volume]\nmin = [-2, -2, -2]\nmax = [2, 2, 2]\nextinction_resolution = [64, 64, 64]\n\
+        occlusion_resolution = [64, 64, 64]\n[[rbf]]\ncenter = [1.5, 1.5, 1.5]\ndensity = 5\n\
+        inverse_width = 8\n[[rbf]]\ncenter = [-1.5, -1.5, -1.5]\ndensity = 5\ninverse_width = 8\n\
+        [[light]]\nposition = [1.5, 1.0, 1.5]\nintensity = 1\n[[light]]\nposition = [-1.5, -1.0, -1.5]\n\
+        intensity = 1\n[camera]\nposition = [0, 0, 5]\ntarget = [0, 0, 0]\nup = [0, 1, 0]\nfov = 50\n\
+        resolution = [128, 96]\n[render]\nstep = 0.03125\n";
+    let fig = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/smoke/fig12_4_particles.toml"),
+    )
+    .unwrap();
+    println!(
+        "skipview: {} threads; medians of 3 renders (volumes prepared once)",
+        rayon::current_num_threads()
+    );
+    println!("| scene | method | none (s) | bbox + per-cell (s) | + bricks (s) | per-cell / none | bricks / none | bricks / per-cell |");
+    for (name, text) in [
+        ("two puffs 64³, 128×96", two.to_string()),
+        ("fig12_4 32³, 64×48", fig),
+    ] {
+        let sc = Scene::parse(&text, Path::new("fixtures/smoke/x.toml")).unwrap();
+        for m in [RenderMethod::Stated, RenderMethod::Corrected] {
+            let mut times = [0.0f64; 3];
+            let mut imgs = Vec::new();
+            for (v, slot) in times.iter_mut().enumerate() {
+                let mut p = Prepared::new(&sc, Layout::Xyz, m).unwrap();
+                p.skip_empty = v > 0;
+                p.skip_bricks = v > 1;
+                let mut ts = Vec::new();
+                let mut img = None;
+                for _ in 0..3 {
+                    let t0 = Instant::now();
+                    img = Some(render_prepared(&p, 1));
+                    ts.push(t0.elapsed().as_secs_f64());
+                }
+                *slot = median(ts);
+                imgs.push(img.unwrap());
+            }
+            let b = |i: usize| -> Vec<u64> {
+                imgs[i]
+                    .rgb
+                    .iter()
+                    .flat_map(|p| p.map(f64::to_bits))
+                    .collect()
+            };
+            assert!(b(0) == b(1) && b(0) == b(2), "skipping changed bits");
+            println!(
+                "| {name} | {m:?} | {:.3} | {:.3} | {:.3} | {:.2}x | {:.2}x | {:.2}x |",
+                times[0],
+                times[1],
+                times[2],
+                times[0] / times[1],
+                times[0] / times[2],
+                times[1] / times[2]
+            );
+        }
+    }
+}
+
 fn peak_rss_kib() -> Option<u64> {
     let s = std::fs::read_to_string("/proc/self/status").ok()?;
     let line = s.lines().find(|l| l.starts_with("VmHWM:"))?;
@@ -467,6 +531,7 @@ fn main() {
         Ok("ratio128") => ratio128(),
         Ok("mem256") => mem256(),
         Ok("skip128") => skip128(),
+        Ok("skipview") => skipview(),
         _ => {
             benches();
             Criterion::default().configure_from_args().final_summary();

@@ -492,7 +492,8 @@ fn bits(img: &brume::smoke::render::Image) -> Vec<[u64; 3]> {
         .collect()
 }
 
-/// Renders with and without skipping; returns (bits equal, samples skipped).
+/// Renders with no skipping (reference: every sample evaluated), with per-cell skipping only,
+/// and with bricks; returns (all three images the same bits, samples skipped with bricks).
 fn skip_vs_full(scene: &Scene, m: RenderMethod) -> (bool, u64) {
     let mut full = Prepared::new(scene, Layout::Xyz, m).unwrap();
     full.skip_empty = false;
@@ -502,10 +503,24 @@ fn skip_vs_full(scene: &Scene, m: RenderMethod) -> (bool, u64) {
         0,
         "skip_empty = false skips nothing"
     );
+    let mut cells = Prepared::new(scene, Layout::Xyz, m).unwrap();
+    cells.skip_bricks = false;
+    let c = render_prepared(&cells, 1);
+    assert_eq!(
+        cells.brick_jumps.load(std::sync::atomic::Ordering::Relaxed),
+        0,
+        "skip_bricks = false jumps no brick"
+    );
     let skip = Prepared::new(scene, Layout::Xyz, m).unwrap();
     let b = render_prepared(&skip, 1);
+    let jumps = skip.brick_jumps.load(std::sync::atomic::Ordering::Relaxed);
+    eprintln!(
+        "{m:?}: per-cell skipping skipped {}, with bricks {} in {jumps} jumps",
+        cells.skipped.load(std::sync::atomic::Ordering::Relaxed),
+        skip.skipped.load(std::sync::atomic::Ordering::Relaxed)
+    );
     (
-        bits(&a) == bits(&b),
+        bits(&a) == bits(&b) && bits(&a) == bits(&c),
         skip.skipped.load(std::sync::atomic::Ordering::Relaxed),
     )
 }
@@ -592,6 +607,72 @@ step = 0.03125
                 "{sampler:?} {m:?}: only {skipped} samples skipped"
             );
             eprintln!("large empty region, {sampler:?} {m:?}: {skipped} samples skipped");
+        }
+    }
+}
+
+/// Two puffs in opposite corners of a large box (their bounding box is the whole box, so the
+/// bbox clip skips nothing), lights beside each and one in the empty middle exactly on a
+/// camera ray's sample: the brick jumps skip the empty middle; the image is the same bits as
+/// the full march (reference) and the per-cell-only skip.
+#[test]
+fn brick_skipping_jumps_the_empty_middle_between_two_puffs_bit_identically() {
+    let dir = tempfile::tempdir().unwrap();
+    let p = dir.path().join("two.toml");
+    std::fs::write(
+        &p,
+        r#"
+[volume]
+min = [-2.0, -2.0, -2.0]
+max = [2.0, 2.0, 2.0]
+extinction_resolution = [32, 32, 32]
+occlusion_resolution = [32, 32, 32]
+[[rbf]]
+center = [1.5, 1.5, 1.5]
+density = 5.0
+inverse_width = 8.0
+[[rbf]]
+center = [-1.5, -1.5, -1.5]
+density = 5.0
+inverse_width = 8.0
+[[light]]
+position = [1.5, 1.0, 1.5]
+intensity = 1.0
+[[light]]
+position = [-1.5, -1.0, -1.5]
+intensity = 1.0
+[[light]]
+position = [0.0, 0.0, 0.0]
+intensity = [0.5, 0.2, 0.1]
+[camera]
+position = [0.0, 0.0, 5.0]
+target = [0.0, 0.0, 0.0]
+up = [0.0, 1.0, 0.0]
+fov = 50.0
+resolution = [33, 25]
+[render]
+step = 0.03125
+"#,
+    )
+    .unwrap();
+    let scene = Scene::load(&p).unwrap();
+    for sampler in [
+        brume::smoke::Sampler::Nearest,
+        brume::smoke::Sampler::Trilinear,
+    ] {
+        let mut sc = scene.clone();
+        sc.sampler = sampler;
+        for m in [RenderMethod::Stated, RenderMethod::Corrected] {
+            let (same, skipped) = skip_vs_full(&sc, m);
+            assert!(same, "{sampler:?} {m:?}: skipping changed bits");
+            let p = Prepared::new(&sc, Layout::Xyz, m).unwrap();
+            let _ = render_prepared(&p, 1);
+            let jumps = p.brick_jumps.load(std::sync::atomic::Ordering::Relaxed);
+            assert!(
+                jumps > 33 * 25,
+                "{sampler:?} {m:?}: only {jumps} brick jumps"
+            );
+            assert!(skipped > 33 * 25 * 32, "{sampler:?} {m:?}: {skipped}");
         }
     }
 }

@@ -46,6 +46,10 @@
 //! light sits at the sample (0·1/r² would be NaN there). Such samples add +0 to every sum, so
 //! the images are bit-identical with and without skipping (tests); `Prepared::skipped` counts
 //! the skipped sample evaluations and `smoke trace` (which marches every step) states the range.
+//! On top, both marchers jump over empty bricks of [`BRICK`]³ cells ([`Bricks`], `skip_bricks`):
+//! a sample in a brick whose two-cell neighbourhood is zero and which holds no light skips
+//! every sample up to the ray's exit from the brick. Both marchers share one sample loop
+//! ([`Prepared::march`]), the skip tests included.
 //!
 //! Sampler semantics ([`Sampler`]), as a GPU samples a 3D texture: texel centres at the cell
 //! centres; nearest = the cell containing the point (half-open); trilinear = the 8 nearest
@@ -193,6 +197,109 @@ pub struct Prepared<'a> {
     /// footprint lies within one cell of the containing cell).
     density_zero: Vec<bool>,
     medium_zero: Vec<bool>,
+    /// Whether the marchers also jump over whole empty bricks ([`Bricks`], default true; the
+    /// images are the same bits either way).
+    pub skip_bricks: bool,
+    /// Number of brick jumps (each skipping one or more samples) made by the marchers.
+    pub brick_jumps: std::sync::atomic::AtomicU64,
+    density_bricks: Bricks,
+    medium_bricks: Bricks,
+}
+
+/// Brick side, in cells, of the view rays' brick empty-space skipping.
+pub const BRICK: usize = 8;
+
+/// Bricks of [`BRICK`]³ cells for empty-space skipping along view rays: a brick is *empty*
+/// when every cell within two cells of it is zero (so every sample within one cell of the
+/// brick reads +0 with either sampler, as for the per-cell test) and no light lies in the
+/// brick's box dilated by one cell (so no skipped sample can sit at a light, where 0·1/r² would
+/// be NaN). A sample landing in an empty brick skips every march sample up to the ray's exit
+/// from the brick's box: those lie in the brick, up to rounding far below a cell.
+#[derive(Clone, Debug)]
+struct Bricks {
+    dims: [usize; 3],
+    empty: Vec<bool>,
+}
+
+impl Bricks {
+    /// From the per-cell zero-footprint flags of [`zero_footprint`].
+    fn of(g: &Grid3<f64>, zero: &[bool], lights: &[super::model::Light]) -> Self {
+        let dims = g.dims.map(|n| n.div_ceil(BRICK));
+        let mut empty = vec![true; dims[0] * dims[1] * dims[2]];
+        let [_, ny, nz] = g.dims;
+        for (f, &z) in zero.iter().enumerate() {
+            if !z {
+                let c = [f / (ny * nz), (f / nz) % ny, f % nz];
+                empty[Self::index_of(dims, c.map(|i| i / BRICK))] = false;
+            }
+        }
+        let h = g.cell_size();
+        // a sample outside a light's dilated brick is ≳ one cell from it: 1/r² stays finite
+        // only if 1/h² does (otherwise no brick is skipped)
+        let hmin = h.min_element();
+        if !(1.0 / (hmin * hmin)).is_finite() {
+            empty.iter_mut().for_each(|e| *e = false);
+        }
+        for (b, e) in empty.iter_mut().enumerate() {
+            if *e {
+                let bc = [
+                    b / (dims[1] * dims[2]),
+                    (b / dims[2]) % dims[1],
+                    b % dims[2],
+                ];
+                let (lo, hi) = Self::bounds(g, bc);
+                let (lo, hi) = (lo - h, hi + h);
+                if lights
+                    .iter()
+                    .any(|l| l.position.cmpge(lo).all() && l.position.cmple(hi).all())
+                {
+                    *e = false;
+                }
+            }
+        }
+        Bricks { dims, empty }
+    }
+
+    fn index_of(dims: [usize; 3], b: [usize; 3]) -> usize {
+        (b[0] * dims[1] + b[1]) * dims[2] + b[2]
+    }
+
+    /// World box of brick `b`.
+    fn bounds(g: &Grid3<f64>, b: [usize; 3]) -> (DVec3, DVec3) {
+        let h = g.cell_size();
+        let at = |a: usize, i: usize| g.min[a] + (i.min(g.dims[a])) as f64 * h[a];
+        (
+            DVec3::new(
+                at(0, b[0] * BRICK),
+                at(1, b[1] * BRICK),
+                at(2, b[2] * BRICK),
+            ),
+            DVec3::new(
+                at(0, (b[0] + 1) * BRICK),
+                at(1, (b[1] + 1) * BRICK),
+                at(2, (b[2] + 1) * BRICK),
+            ),
+        )
+    }
+
+    /// The parameter at which the ray o + t·d leaves the empty brick holding cell `c`, or
+    /// `None` when that brick is not empty.
+    fn exit(&self, g: &Grid3<f64>, c: [usize; 3], o: DVec3, d: DVec3) -> Option<f64> {
+        let b = c.map(|i| i / BRICK);
+        if !self.empty[Self::index_of(self.dims, b)] {
+            return None;
+        }
+        let (lo, hi) = Self::bounds(g, b);
+        let mut t = f64::INFINITY;
+        for a in 0..3 {
+            if d[a] > 0.0 {
+                t = t.min((hi[a] - o[a]) / d[a]);
+            } else if d[a] < 0.0 {
+                t = t.min((lo[a] - o[a]) / d[a]);
+            }
+        }
+        t.is_finite().then_some(t)
+    }
 }
 
 /// See [`Prepared`]'s `density_zero`: `!(dilation by 2 cells of the non-zero cells)`.
@@ -340,6 +447,8 @@ impl<'a> Prepared<'a> {
         let medium_live = EmptySpace::of(&ev.medium);
         let density_zero = zero_footprint(&ev.density);
         let medium_zero = zero_footprint(&ev.medium);
+        let density_bricks = Bricks::of(&ev.density, &density_zero, &scene.lights);
+        let medium_bricks = Bricks::of(&ev.medium, &medium_zero, &scene.lights);
         Ok(Prepared {
             scene,
             camera,
@@ -353,6 +462,10 @@ impl<'a> Prepared<'a> {
             medium_live,
             density_zero,
             medium_zero,
+            skip_bricks: true,
+            brick_jumps: std::sync::atomic::AtomicU64::new(0),
+            density_bricks,
+            medium_bricks,
         })
     }
 
@@ -438,14 +551,64 @@ impl<'a> Prepared<'a> {
         }
     }
 
-    /// Whether a sample of `g` at `p` reads exactly +0 (outside the box, or in a cell whose
-    /// two-cell neighbourhood is zero; `zero` from [`zero_footprint`]).
-    #[inline]
-    fn reads_zero(g: &Grid3<f64>, zero: &[bool], p: DVec3) -> bool {
-        match g.cell_of(p) {
-            None => true,
-            Some([i, j, k]) => zero[g.index(i, j, k)],
+    /// The sample loop shared by both marchers: calls `eval(k, x)` in order for the samples
+    /// k ∈ [ka, kb] at x = o + t_of(k)·d that may read non-zero, and returns how many it
+    /// skipped. With `skip` (a render, not a trace) a sample is skipped when it reads +0
+    /// (outside the box, or in a cell whose two-cell neighbourhood is zero: `zero` from
+    /// [`zero_footprint`]) and 1/r² is finite for every one of `lights`
+    /// (0·1/r² would be NaN at a light; the stated marcher multiplies by it); with `skip_bricks` a sample in an empty brick ([`Bricks`]) also skips every
+    /// later sample up to the ray's exit from the brick (`k_of` inverts `t_of`). Skipped
+    /// samples add +0 to every sum of the marchers, so the images are the same bits.
+    #[allow(clippy::too_many_arguments)]
+    fn march(
+        &self,
+        (g, zero, bricks): (&Grid3<f64>, &[bool], &Bricks),
+        lights: &[DVec3],
+        o: DVec3,
+        d: DVec3,
+        (ka, kb): (u64, u64),
+        skip: bool,
+        t_of: impl Fn(u64) -> f64,
+        k_of: impl Fn(f64) -> f64,
+        mut eval: impl FnMut(u64, DVec3),
+    ) -> u64 {
+        let mut skipped = 0u64;
+        let mut k = ka;
+        while k <= kb {
+            let x = o + t_of(k) * d;
+            if skip {
+                let cell = g.cell_of(x);
+                if self.skip_bricks {
+                    if let Some(te) = cell.and_then(|c| bricks.exit(g, c, o, d)) {
+                        let last = k_of(te).floor();
+                        if last >= k as f64 {
+                            let last = (last as u64).min(kb);
+                            skipped += last - k + 1;
+                            self.brick_jumps
+                                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                            k = last + 1;
+                            continue;
+                        }
+                    }
+                }
+                let reads_zero = match cell {
+                    None => true,
+                    Some([i, j, kk]) => zero[g.index(i, j, kk)],
+                };
+                if reads_zero
+                    && lights
+                        .iter()
+                        .all(|&l| (1.0 / (x - l).length_squared()).is_finite())
+                {
+                    skipped += 1;
+                    k += 1;
+                    continue;
+                }
+            }
+            eval(k, x);
+            k += 1;
         }
+        skipped
     }
 
     /// Samples a render of the ray o + t·d skips as empty (0 when skipping is off or the ray
@@ -492,32 +655,33 @@ impl<'a> Prepared<'a> {
             let opv = &self.opv[li];
             let mut dens = 0.0;
             let mut rad = [0.0; 3];
-            for k in k0..=k1 {
-                let pos = o + (k as f64 * dt) * d;
-                // ρ = +0 adds +0 to dens and rad, unless 1/r² = ∞ (a sample at the light)
-                if skip && Self::reads_zero(&self.ev.density, &self.density_zero, pos) {
+            skipped += self.march(
+                (&self.ev.density, &self.density_zero, &self.density_bricks),
+                &[light.position],
+                o,
+                d,
+                (k0, k1),
+                skip,
+                |k| k as f64 * dt,
+                |t| t / dt,
+                |k, pos| {
+                    let rho = sample(&self.ev.density, pos, sc.sampler);
+                    dens += rho;
+                    let occ = sample(opv, pos, sc.sampler);
                     let att = 1.0 / (pos - light.position).length_squared();
-                    if att.is_finite() {
-                        skipped += 1;
-                        continue;
+                    let e = libm::exp(-dens - occ);
+                    for c in 0..3 {
+                        rad[c] += rho * light.intensity[c] * att * e;
                     }
-                }
-                let rho = sample(&self.ev.density, pos, sc.sampler);
-                dens += rho;
-                let occ = sample(opv, pos, sc.sampler);
-                let att = 1.0 / (pos - light.position).length_squared();
-                let e = libm::exp(-dens - occ);
-                for c in 0..3 {
-                    rad[c] += rho * light.intensity[c] * att * e;
-                }
-                if let Some(l) = log.as_deref_mut() {
-                    let _ = writeln!(
-                        l,
-                        "light {li} step {k} t {:.6} pos {:.5} {:.5} {:.5} rho {:.6e} density_acc {:.6e} occlusion {:.6e} contribution {:.6e}",
-                        k as f64 * dt, pos.x, pos.y, pos.z, rho, dens, occ, rho * light.intensity[0] * att * e
-                    );
-                }
-            }
+                    if let Some(l) = log.as_deref_mut() {
+                        let _ = writeln!(
+                            l,
+                            "light {li} step {k} t {:.6} pos {:.5} {:.5} {:.5} rho {:.6e} density_acc {:.6e} occlusion {:.6e} contribution {:.6e}",
+                            k as f64 * dt, pos.x, pos.y, pos.z, rho, dens, occ, rho * light.intensity[0] * att * e
+                        );
+                    }
+                },
+            );
             if let Some((_, mi, n)) = hit {
                 // as written: the last sample's occlusion and attenuation
                 let last = o + (nb as f64 * dt) * d;
@@ -570,41 +734,40 @@ impl<'a> Prepared<'a> {
                 (t - t0) / dt - 0.5
             });
             let skip = self.skip_empty && log.is_none();
-            let mut skipped = 0u64;
-            for k in ka..kb + 1 {
-                let t = t0 + (k as f64 + 0.5) * dt;
-                let x = o + t * d;
-                // ρ = +0 adds +0 to acc and px, unless a light sits at x (0/0)
-                if skip
-                    && Self::reads_zero(&self.ev.medium, &self.medium_zero, x)
-                    && sc
-                        .lights
-                        .iter()
-                        .all(|l| (x - l.position).length_squared() > 0.0)
-                {
-                    skipped += sc.lights.len() as u64;
-                    continue;
-                }
-                // the medium only: the surface ends the ray, its voxels only block light
-                let rho = sample(&self.ev.medium, x, sc.sampler);
-                let tc = dt * (acc + 0.5 * rho);
-                for (li, light) in sc.lights.iter().enumerate() {
-                    let occ = sample(&self.opv[li], x, sc.sampler);
-                    let r2 = (x - light.position).length_squared();
-                    let w = rho * dt / (4.0 * std::f64::consts::PI * r2) * libm::exp(-tc - occ);
-                    for c in 0..3 {
-                        px[c] += w * light.intensity[c];
+            let lights: Vec<DVec3> = sc.lights.iter().map(|l| l.position).collect();
+            let t_of = |k: u64| t0 + (k as f64 + 0.5) * dt;
+            let skipped = self.march(
+                (&self.ev.medium, &self.medium_zero, &self.medium_bricks),
+                &lights,
+                o,
+                d,
+                (ka, kb),
+                skip,
+                t_of,
+                |t| (t - t0) / dt - 0.5,
+                |k, x| {
+                    let t = t_of(k);
+                    // the medium only: the surface ends the ray, its voxels only block light
+                    let rho = sample(&self.ev.medium, x, sc.sampler);
+                    let tc = dt * (acc + 0.5 * rho);
+                    for (li, light) in sc.lights.iter().enumerate() {
+                        let occ = sample(&self.opv[li], x, sc.sampler);
+                        let r2 = (x - light.position).length_squared();
+                        let w = rho * dt / (4.0 * std::f64::consts::PI * r2) * libm::exp(-tc - occ);
+                        for c in 0..3 {
+                            px[c] += w * light.intensity[c];
+                        }
+                        if let Some(l) = log.as_deref_mut() {
+                            let _ = writeln!(
+                                l,
+                                "light {li} step {k} t {t:.6} pos {:.5} {:.5} {:.5} rho {rho:.6e} tau_cam {tc:.6e} tau_light {occ:.6e} contribution {:.6e}",
+                                x.x, x.y, x.z, w * light.intensity[0]
+                            );
+                        }
                     }
-                    if let Some(l) = log.as_deref_mut() {
-                        let _ = writeln!(
-                            l,
-                            "light {li} step {k} t {t:.6} pos {:.5} {:.5} {:.5} rho {rho:.6e} tau_cam {tc:.6e} tau_light {occ:.6e} contribution {:.6e}",
-                            x.x, x.y, x.z, w * light.intensity[0]
-                        );
-                    }
-                }
-                acc += rho;
-            }
+                    acc += rho;
+                },
+            ) * sc.lights.len() as u64;
             t_cam = dt * acc;
             if skipped > 0 {
                 self.skipped
