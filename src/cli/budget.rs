@@ -3,8 +3,8 @@
 //! tolerance map for `brume diff --budget`.
 //!
 //! What is emulated (and what is not yet):
-//! - fog scenes: the `thesis` integrator (Algorithm 9, n = 8 patch table, eq. 8.11 fixed form)
-//!   over the camera's rays, with (a) the patch table and/or the coefficient layers stored as
+//! - fog scenes ([`brume::oracle::budget::thesis_fog_runs`], the library's list): the `thesis`
+//!   integrator (Algorithm 9, n = 8 patch table, eq. 8.11 fixed form) over the camera's rays, with (a) the patch table and/or the coefficient layers stored as
 //!   16-bit floats (round to nearest even; the table is held in f32 otherwise), the traversal
 //!   in f64; (b) the traversal's arithmetic in emulated GPU f32
 //!   ([`brume::fog::Layered::trace_in`] with [`brume::real::Gpu32`]): IEEE f32, with and
@@ -28,7 +28,6 @@ use super::Global;
 use anyhow::Context;
 use brume::io::{write_json, write_npy, Dtype};
 use brume::oracle::budget::{measure, EmulatedRun};
-use brume::real::Real;
 use indicatif::ProgressBar;
 use std::path::PathBuf;
 
@@ -59,123 +58,13 @@ struct Summary<'a> {
     map_max: Option<f64>,
 }
 
-/// The fog runs' storage: patch table and coefficient layers in f16 (`true`) or as computed.
-#[derive(Clone, Copy)]
-struct FogStorage {
-    f16_table: bool,
-    f16_coefs: bool,
-}
-
-/// The camera rays' optical depths by `layered` in arithmetic `R`.
-fn fog_run<R: Real>(layered: &brume::fog::Layered, rays: &[brume::fog::Ray]) -> Vec<f64> {
-    brume::fog::render::optical_depths(rays, &layered.in_arithmetic::<R>())
-}
-
 fn fog(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
-    use brume::fog::{camera_rays, Integrator, IntegratorOptions, Layered, PatchEval, PatchSource};
-    use brume::fog::{Ray, Scene};
-    use brume::real::Gpu32;
-    let scene = Scene::load(&a.scene)?;
-    let rays = camera_rays(&scene);
-    let opts = IntegratorOptions::default();
-    let Integrator::Thesis(lo, PatchSource::Build(n)) = Integrator::parse("thesis", &opts)? else {
-        anyhow::bail!(
-            "the thesis integrator's default options changed; expected an in-memory table"
-        )
-    };
-    let bs = brume::bspline::BSpline::new(scene.fog.order)?;
-    let table = std::sync::Arc::new(brume::patch::PatchTable::build(&bs, n)?);
-    let table16 = std::sync::Arc::new(table.rounded(Dtype::F16));
-    let mut scene16 = scene.clone();
-    for layer in scene16.fog.layers.iter_mut() {
-        for c in layer.coefs.iter_mut() {
-            *c = Dtype::F16.round(*c);
-        }
-    }
-    let layered = |st: FogStorage| -> anyhow::Result<Layered> {
-        let sc = if st.f16_coefs { &scene16 } else { &scene };
-        let t = if st.f16_table { &table16 } else { &table };
-        Ok(Layered::new(
-            &sc.fog,
-            PatchEval::Table(t.clone()),
-            lo.vertical,
-            lo.culling,
-            lo.slab_for(sc),
-            lo.stop_transmittance,
-        )?)
-    };
-    let (f64_storage, f16_storage) = (
-        FogStorage {
-            f16_table: false,
-            f16_coefs: false,
-        },
-        FogStorage {
-            f16_table: true,
-            f16_coefs: true,
-        },
-    );
-    type RunFn = fn(&Layered, &[Ray]) -> Vec<f64>;
-    let configs: [(&str, FogStorage, RunFn); 9] = [
-        (
-            "f16 patch table",
-            FogStorage {
-                f16_table: true,
-                f16_coefs: false,
-            },
-            fog_run::<f64>,
-        ),
-        (
-            "f16 coefficients",
-            FogStorage {
-                f16_table: false,
-                f16_coefs: true,
-            },
-            fog_run::<f64>,
-        ),
-        (
-            "f16 patch table + f16 coefficients",
-            f16_storage,
-            fog_run::<f64>,
-        ),
-        (
-            "f32 arithmetic",
-            f64_storage,
-            fog_run::<Gpu32<false, false>>,
-        ),
-        ("f32 + FMA", f64_storage, fog_run::<Gpu32<true, false>>),
-        (
-            "f32 + fast exp/rcp/division",
-            f64_storage,
-            fog_run::<Gpu32<false, true>>,
-        ),
-        (
-            "f32 + FMA + fast exp/rcp/division",
-            f64_storage,
-            fog_run::<Gpu32<true, true>>,
-        ),
-        (
-            "f32 + FMA + f16 table and coefficients",
-            f16_storage,
-            fog_run::<Gpu32<true, false>>,
-        ),
-        (
-            "f32 + FMA + fast exp/rcp/division + f16 table and coefficients",
-            f16_storage,
-            fog_run::<Gpu32<true, true>>,
-        ),
-    ];
-    pb.set_length(1 + configs.len() as u64);
-    let reference = fog_run::<f64>(&layered(f64_storage)?, &rays);
-    pb.inc(1);
-    let mut runs = Vec::new();
-    for (name, storage, run) in configs {
-        let l = layered(storage).with_context(|| format!("emulated run `{name}`"))?;
-        runs.push(EmulatedRun {
-            name: name.into(),
-            values: run(&l, &rays),
-        });
-        pb.inc(1);
-    }
+    let scene = brume::fog::Scene::load(&a.scene)?;
+    let rays = brume::fog::camera_rays(&scene);
+    pb.set_length(1 + brume::oracle::budget::THESIS_FOG_RUNS.len() as u64);
+    let (reference, runs) =
+        brume::oracle::budget::thesis_fog_runs(&scene, &rays, &mut || pb.inc(1))
+            .context("emulated runs of the thesis integrator")?;
     Ok((vec![rays.len()], reference, runs))
 }
 

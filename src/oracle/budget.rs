@@ -13,6 +13,11 @@
 //! the typical relative error of the worst configuration.
 
 use super::metrics::{compare, Metrics, Tolerance};
+use crate::error::{Error, Result};
+use crate::fog::render::optical_depths;
+use crate::fog::{Integrator, IntegratorOptions, Layered, PatchEval, PatchSource, Ray, Scene};
+use crate::io::Dtype;
+use crate::real::{Gpu32, Real};
 use serde::Serialize;
 
 /// One emulated run of a kernel: its configuration's name and its outputs.
@@ -67,6 +72,157 @@ pub fn measure(reference: &[f64], shape: &[usize], runs: &[EmulatedRun], safety:
         map,
         runs: out,
     }
+}
+
+/// Storage precision of the `thesis` fog integrator's textures: the patch table (held in f32
+/// unless rounded to f16: `F32` and `F64` are the same) and the coefficient layers.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct FogStorage {
+    pub table: Dtype,
+    pub coefficients: Dtype,
+}
+
+impl FogStorage {
+    /// The oracle's storage: f32 table, f64 coefficients.
+    pub const ORACLE: FogStorage = FogStorage {
+        table: Dtype::F32,
+        coefficients: Dtype::F64,
+    };
+    /// The thesis' storage: 16-bit floats throughout.
+    pub const F16: FogStorage = FogStorage {
+        table: Dtype::F16,
+        coefficients: Dtype::F16,
+    };
+}
+
+/// Optical depths of `rays` by the `thesis` fog integrator (Algorithm 9, default options: n = 8
+/// patch table built in memory, eq. 8.11 fixed form, no culling, the scene's slab) with its
+/// textures stored as `storage` and its traversal computed in arithmetic `R`
+/// ([`crate::fog::Layered::trace_in`]). `thesis_fog_run::<f64>(…, FogStorage::ORACLE)` is
+/// `fog::optical_depth` with the `thesis` integrator, bit for bit. Parallel over rays,
+/// bit-identical for any thread count.
+pub fn thesis_fog_run<R: Real>(
+    scene: &Scene,
+    rays: &[Ray],
+    storage: FogStorage,
+) -> Result<Vec<f64>> {
+    let opts = IntegratorOptions::default();
+    let Integrator::Thesis(lo, PatchSource::Build(n)) = Integrator::parse("thesis", &opts)? else {
+        return Err(Error::Unsupported(
+            "the thesis integrator's default options changed; expected an in-memory table".into(),
+        ));
+    };
+    let bs = crate::bspline::BSpline::new(scene.fog.order)?;
+    let table = crate::patch::PatchTable::build(&bs, n)?.rounded(storage.table);
+    let mut sc;
+    let sc = if storage.coefficients == Dtype::F64 {
+        scene
+    } else {
+        sc = scene.clone();
+        for layer in sc.fog.layers.iter_mut() {
+            for c in layer.coefs.iter_mut() {
+                *c = storage.coefficients.round(*c);
+            }
+        }
+        &sc
+    };
+    let layered = Layered::new(
+        &sc.fog,
+        PatchEval::Table(std::sync::Arc::new(table)),
+        lo.vertical,
+        lo.culling,
+        lo.slab_for(sc),
+        lo.stop_transmittance,
+    )?;
+    Ok(optical_depths(rays, &layered.in_arithmetic::<R>()))
+}
+
+type FogRunFn = fn(&Scene, &[Ray], FogStorage) -> Result<Vec<f64>>;
+
+/// The emulated runs of [`thesis_fog`]: name, storage, arithmetic.
+pub const THESIS_FOG_RUNS: [(&str, FogStorage, FogRunFn); 9] = [
+    (
+        "f16 patch table",
+        FogStorage {
+            table: Dtype::F16,
+            coefficients: Dtype::F64,
+        },
+        thesis_fog_run::<f64>,
+    ),
+    (
+        "f16 coefficients",
+        FogStorage {
+            table: Dtype::F32,
+            coefficients: Dtype::F16,
+        },
+        thesis_fog_run::<f64>,
+    ),
+    (
+        "f16 patch table + f16 coefficients",
+        FogStorage::F16,
+        thesis_fog_run::<f64>,
+    ),
+    (
+        "f32 arithmetic",
+        FogStorage::ORACLE,
+        thesis_fog_run::<Gpu32<false, false>>,
+    ),
+    (
+        "f32 + FMA",
+        FogStorage::ORACLE,
+        thesis_fog_run::<Gpu32<true, false>>,
+    ),
+    (
+        "f32 + fast exp/rcp/division",
+        FogStorage::ORACLE,
+        thesis_fog_run::<Gpu32<false, true>>,
+    ),
+    (
+        "f32 + FMA + fast exp/rcp/division",
+        FogStorage::ORACLE,
+        thesis_fog_run::<Gpu32<true, true>>,
+    ),
+    (
+        "f32 + FMA + f16 table and coefficients",
+        FogStorage::F16,
+        thesis_fog_run::<Gpu32<true, false>>,
+    ),
+    (
+        "f32 + FMA + fast exp/rcp/division + f16 table and coefficients",
+        FogStorage::F16,
+        thesis_fog_run::<Gpu32<true, true>>,
+    ),
+];
+
+/// The f64 reference (`thesis` integrator, [`FogStorage::ORACLE`]) and every run of
+/// [`THESIS_FOG_RUNS`], calling `progress` after each of the `1 + THESIS_FOG_RUNS.len()`
+/// computations.
+pub fn thesis_fog_runs(
+    scene: &Scene,
+    rays: &[Ray],
+    progress: &mut dyn FnMut(),
+) -> Result<(Vec<f64>, Vec<EmulatedRun>)> {
+    let reference = thesis_fog_run::<f64>(scene, rays, FogStorage::ORACLE)?;
+    progress();
+    let mut runs = Vec::with_capacity(THESIS_FOG_RUNS.len());
+    for (name, storage, run) in THESIS_FOG_RUNS {
+        runs.push(EmulatedRun {
+            name: name.into(),
+            values: run(scene, rays, storage)?,
+        });
+        progress();
+    }
+    Ok((reference, runs))
+}
+
+/// The error budget of a faithful GPU port of the `thesis` fog integrator on `rays`: the f64
+/// optical depths (the as-stated method, what a port is diffed against) and the budget measured
+/// from [`THESIS_FOG_RUNS`] with `safety` ([`measure`]). Use as
+/// `compare(gpu, &reference, &[rays.len()], &tol, Some(&budget.map))`.
+pub fn thesis_fog(scene: &Scene, rays: &[Ray], safety: f64) -> Result<(Vec<f64>, Budget)> {
+    let (reference, runs) = thesis_fog_runs(scene, rays, &mut || {})?;
+    let b = measure(&reference, &[rays.len()], &runs, safety);
+    Ok((reference, b))
 }
 
 #[cfg(test)]
