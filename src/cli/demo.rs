@@ -9,6 +9,7 @@ use brume::io::{write_npy, write_png_gray16, Dtype};
 use brume::oracle::rel_rms;
 use brume::oracle::sweep::{plot_png, write_csv, SweepPoint};
 use brume::wavelet::{decompose_2d, store::write_pyramid, Boundary, Transform};
+use indicatif::ProgressBar;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -46,9 +47,26 @@ fn layer_png(path: &Path, rows: usize, cols: usize, data: &[f64]) -> anyhow::Res
     Ok(())
 }
 
-fn wavelets(out: &Path, map: &[f64], n: usize, rows: &mut Vec<Row>) -> anyhow::Result<()> {
+/// The demo's steps, each one tick of its progress bar: the fogmap, three wavelet bases, the
+/// fog's exact reference, five fog integrators and five fixed-step sweep values, the smoke's
+/// two optical-depth references, three propagation methods, the exact render and two renders.
+const DEMO_STEPS: u64 = 1 + 3 + (1 + 5 + 5) + (2 + 3 + 1 + 2);
+
+/// Starts step `name` on the demo's bar (the previous one is done).
+fn step(pb: &ProgressBar, name: &str) {
+    pb.set_message(name.to_string());
+}
+
+fn wavelets(
+    pb: &ProgressBar,
+    out: &Path,
+    map: &[f64],
+    n: usize,
+    rows: &mut Vec<Row>,
+) -> anyhow::Result<()> {
     let max = map.iter().fold(0.0f64, |m, v| m.max(v.abs()));
     for name in ["haar", "linear", "quadratic"] {
+        step(pb, &format!("wavelets: {name} (ch. 4)"));
         let basis = BSpline::parse(name)?;
         let t = Transform::new(basis.clone(), 3, Boundary::Periodic);
         let (p, secs) = timed(|| {
@@ -110,6 +128,7 @@ fn wavelets(out: &Path, map: &[f64], n: usize, rows: &mut Vec<Row>) -> anyhow::R
                 k *= 2;
             }
         }
+        pb.inc(1);
     }
     Ok(())
 }
@@ -146,13 +165,14 @@ max = [8.0, 1.5, 8.0]
 color = [0.7, 0.3, 0.2]
 "#;
 
-fn fog(g: Global, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> {
+fn fog(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> {
     use brume::fog::{Integrator, IntegratorOptions, Scene};
     let dir = out.join("fog");
     std::fs::create_dir_all(&dir)?;
     brume::io::write_bytes(&dir.join("scene.toml"), FOG_SCENE.as_bytes())?;
     let scene = Scene::load(&dir.join("scene.toml"))?;
     let rays = brume::fog::camera_rays(&scene);
+    step(pb, "fog: exact reference");
     let (reference, secs) = timed(|| {
         Ok(brume::fog::optical_depth(
             &scene,
@@ -170,6 +190,7 @@ fn fog(g: Global, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> {
         error: None,
         what: "",
     });
+    pb.inc(1);
     let opts = IntegratorOptions::default();
     let methods: Vec<(String, Integrator)> = vec![
         ("exact-layers".into(), Integrator::ExactLayers),
@@ -197,9 +218,8 @@ fn fog(g: Global, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> {
         ),
     ];
     for (name, integ) in methods {
-        let pb = progress::spinner(g, &format!("fog: {name}"));
+        step(pb, &format!("fog: {name}"));
         let (tau, secs) = timed(|| Ok(brume::fog::optical_depth(&scene, &rays, &integ)?))?;
-        pb.finish_and_clear();
         rows.push(Row {
             stage: "fog",
             method: name.clone(),
@@ -212,22 +232,25 @@ fn fog(g: Global, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> {
             brume::fog::render_scene(&scene, &integ)?
                 .write(&dir.join("thesis.exr"), Some(&dir.join("thesis.png")))?;
         }
+        pb.inc(1);
     }
     // run time against error: the fixed-step march
     let mut pts = Vec::new();
-    for step in [0.4, 0.2, 0.1, 0.05, 0.025] {
+    for step_len in [0.4, 0.2, 0.1, 0.05, 0.025] {
+        step(pb, &format!("fog: fixed-step sweep, step {step_len}"));
         let (tau, secs) = timed(|| {
             Ok(brume::fog::optical_depth(
                 &scene,
                 &rays,
-                &Integrator::FixedStep { step },
+                &Integrator::FixedStep { step: step_len },
             )?)
         })?;
         pts.push(SweepPoint {
-            value: step,
+            value: step_len,
             seconds: secs,
             error: rel_rms(&tau, &reference),
         });
+        pb.inc(1);
     }
     write_csv(&dir.join("sweep_fixed_step.csv"), "step", &pts)?;
     plot_png(
@@ -241,7 +264,7 @@ fn fog(g: Global, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> {
 
 const SMOKE_SCENE: &str = include_str!("../../fixtures/smoke/fig12_4_particles.toml");
 
-fn smoke(g: Global, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> {
+fn smoke(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> {
     use brume::smoke::{optical_depths, render::render_scene, render::RenderMethod, Layout, Scene};
     let dir = out.join("smoke");
     std::fs::create_dir_all(&dir)?;
@@ -254,7 +277,9 @@ fn smoke(g: Global, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> {
         .volume
         .grid(scene.volume.occlusion_resolution, 0.0)
         .cell_centers();
+    step(pb, "smoke: optical depth, exact 3D DDA");
     let (dda, secs) = timed(|| Ok(optical_depths(&scene, Layout::Xyz, &points, 0, "dda")?))?;
+    pb.inc(1);
     rows.push(Row {
         stage: "smoke",
         method: "optical depth: exact 3D DDA through the EV".into(),
@@ -263,7 +288,9 @@ fn smoke(g: Global, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> {
         error: None,
         what: "",
     });
+    step(pb, "smoke: optical depth, closed-form erf");
     let (exact, secs) = timed(|| Ok(optical_depths(&scene, Layout::Xyz, &points, 0, "exact")?))?;
+    pb.inc(1);
     rows.push(Row {
         stage: "smoke",
         method: "optical depth: closed-form erf (continuous medium)".into(),
@@ -277,7 +304,9 @@ fn smoke(g: Global, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> {
         ("opv-literal", "OPV, Algorithm 12 literal"),
         ("corrected", "OPV, corrected step"),
     ] {
+        step(pb, &format!("smoke: {label}"));
         let (t, secs) = timed(|| Ok(optical_depths(&scene, Layout::Xyz, &points, 0, m)?))?;
+        pb.inc(1);
         rows.push(Row {
             stage: "smoke",
             method: label.into(),
@@ -298,10 +327,10 @@ fn smoke(g: Global, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> {
         error: Some(rel_rms(&dda, &exact)),
         what: "RMS(τ − τ*) / RMS(τ*)",
     });
-    let pb = progress::spinner(g, "smoke: exact single-scattering reference");
+    step(pb, "smoke: exact single-scattering reference");
     let (reference, secs) =
         timed(|| Ok(render_scene(&scene, Layout::Xyz, RenderMethod::Exact, 1)?))?;
-    pb.finish_and_clear();
+    pb.inc(1);
     write_rgb(&dir.join("exact"), &reference)?;
     rows.push(Row {
         stage: "smoke",
@@ -318,9 +347,9 @@ fn smoke(g: Global, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> {
         (RenderMethod::Stated, "render: Algorithm 13 as stated"),
         (RenderMethod::Corrected, "render: consistent variant"),
     ] {
-        let pb = progress::spinner(g, &format!("smoke: {label}"));
+        step(pb, &format!("smoke: {label}"));
         let (img, secs) = timed(|| Ok(render_scene(&scene, Layout::Xyz, m, 1)?))?;
-        pb.finish_and_clear();
+        pb.inc(1);
         write_rgb(
             &dir.join(if m == RenderMethod::Stated {
                 "stated"
@@ -355,7 +384,8 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
     let mut rows = Vec::new();
     let total = Instant::now();
 
-    let pb = progress::spinner(g, "fogmap: Julia set (ch. 10)");
+    let pb = progress::bar(g, DEMO_STEPS, "demo");
+    step(&pb, "fogmap: Julia set (ch. 10)");
     let p = brume::fogmap::JuliaParams::default();
     let ((map, n), secs) = timed(|| Ok((brume::fogmap::julia(&p)?, p.size[0])))?;
     let fog_dir = out.join("fog");
@@ -370,13 +400,12 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
         error: None,
         what: "",
     });
+    pb.inc(1);
+    wavelets(&pb, &out, &map, n, &mut rows)?;
+    fog(&pb, &out, &mut rows)?;
+    smoke(&pb, &out, &mut rows)?;
+    debug_assert_eq!(pb.position(), DEMO_STEPS, "DEMO_STEPS counts every step");
     pb.finish_and_clear();
-
-    let pb = progress::spinner(g, "wavelets: Haar, linear, quadratic (ch. 4)");
-    wavelets(&out, &map, n, &mut rows)?;
-    pb.finish_and_clear();
-    fog(g, &out, &mut rows)?;
-    smoke(g, &out, &mut rows)?;
 
     if !g.quiet {
         println!(

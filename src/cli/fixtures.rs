@@ -109,23 +109,37 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
     let manifest = args.fixtures.join("golden.toml");
     let golden: Golden = brume::io::read_toml(&manifest)?;
     let mut failures = 0;
-    let mut ran = 0;
-    for case in &golden.cases {
-        if args
-            .only
-            .as_ref()
-            .is_some_and(|o| !case.name.contains(o.as_str()))
-        {
-            continue;
-        }
-        ran += 1;
+    let cases: Vec<&Case> = golden
+        .cases
+        .iter()
+        .filter(|case| {
+            args.only
+                .as_ref()
+                .map_or(true, |o| case.name.contains(o.as_str()))
+        })
+        .collect();
+    let ran = cases.len();
+    const THREADS: [usize; 3] = [1, 2, 8];
+    let pb = super::progress::bar(
+        g,
+        (ran * THREADS.len()) as u64,
+        if regen {
+            "fixtures regen"
+        } else {
+            "fixtures check"
+        },
+    );
+    let say = |line: String| super::progress::println(&pb, &line);
+    for case in cases {
         let tmp = tempfile::tempdir()?;
-        let runs: Vec<PathBuf> = [1usize, 2, 8]
+        let runs: Vec<PathBuf> = THREADS
             .iter()
             .map(|&t| {
+                pb.set_message(format!("{} at {t} thread(s)", case.name));
                 let dir = tmp.path().join(format!("t{t}"));
                 std::fs::create_dir_all(&dir)?;
                 run_case(case, &args.fixtures, &dir, t)?;
+                pb.inc(1);
                 Ok(dir)
             })
             .collect::<anyhow::Result<_>>()?;
@@ -133,11 +147,11 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
         for f in &case.outputs {
             for r in &runs[1..] {
                 if !bit_equal(&runs[0].join(f), &r.join(f))? {
-                    println!(
+                    say(format!(
                         "FAIL {}: {f} differs between 1 and {} threads",
                         case.name,
                         r.display()
-                    );
+                    ));
                     failures += 1;
                 }
             }
@@ -179,7 +193,7 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
                 std::fs::create_dir_all(old.parent().unwrap_or(Path::new(".")))?;
                 brume::io::write_bytes(&old, &std::fs::read(&new)?)?;
                 if !g.quiet {
-                    println!(
+                    say(format!(
                         "{} {f}: {}",
                         case.name,
                         if line.is_empty() {
@@ -187,16 +201,17 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
                         } else {
                             line
                         }
-                    );
+                    ));
                 }
             } else if !line.is_empty() {
-                println!("FAIL {} {f}: {line}", case.name);
+                say(format!("FAIL {} {f}: {line}", case.name));
                 failures += 1;
             } else if !g.quiet {
-                println!("ok   {} {f}", case.name);
+                say(format!("ok   {} {f}", case.name));
             }
         }
     }
+    pb.finish_and_clear();
     if ran == 0 {
         bail!("{}: no case matched", manifest.display());
     }

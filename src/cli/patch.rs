@@ -236,23 +236,32 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
             }
             let mut rows = Vec::new();
             println!("basis      n  case      rel_rms    max_abs    rel_rms(length-corrected)");
+            let pb = super::progress::bar(g, 2 * ns.len() as u64, "table error");
             for &n in &ns {
                 for interior in [false, true] {
+                    pb.set_message(format!("table error, n = {n}"));
                     let e = table_error_at(&bs, n, segments, interior, seed, dtype)?;
-                    println!(
-                        "{:<9} {:>3}  {:<8}  {:.3e}  {:.3e}  {:.3e}",
-                        e.basis, e.n, e.case, e.rel_rms, e.max_abs, e.rel_rms_length_corrected
+                    pb.inc(1);
+                    super::progress::println(
+                        &pb,
+                        &format!(
+                            "{:<9} {:>3}  {:<8}  {:.3e}  {:.3e}  {:.3e}",
+                            e.basis, e.n, e.case, e.rel_rms, e.max_abs, e.rel_rms_length_corrected
+                        ),
                     );
                     if !g.quiet {
                         let w = &e.worst;
-                        eprintln!(
-                            "    worst: {} patch ({}, {}) entry {:?} exit {:?}: exact {:.6} table {:.6}",
-                            w.0, w.1, w.2, w.3, w.4, w.5, w.6
-                        );
+                        pb.suspend(|| {
+                            eprintln!(
+                                "    worst: {} patch ({}, {}) entry {:?} exit {:?}: exact {:.6} table {:.6}",
+                                w.0, w.1, w.2, w.3, w.4, w.5, w.6
+                            )
+                        });
                     }
                     rows.push(e);
                 }
             }
+            pb.finish_and_clear();
             if let Some(p) = json {
                 write_json(&p, &rows)?;
             }

@@ -1,5 +1,15 @@
 //! Progress display for long stages (indicatif), silent under `--quiet` or when stderr is not
-//! a terminal.
+//! a terminal. Loops over a known count (demo steps, budget runs, fixtures cases, sweep values,
+//! table-error sizes) show a [`bar`]; single long library calls show a [`spinner`].
+//!
+//! Design note — per-row progress inside library calls (fog/smoke render rows, OPV slices): the
+//! library must not know about indicatif or the CLI, so the hook would be a plain
+//! `progress: Option<&(dyn Fn(usize) + Sync)>` argument (or an `&AtomicUsize` the caller polls)
+//! that the parallel row loop calls with the number of rows just finished. It reports from
+//! rayon workers in completion order, which is harmless: it only feeds a counter, never the
+//! results, so outputs stay bit-identical whatever the thread count. The CLI side would be
+//! `let pb = bar(g, rows, …); render(…, Some(&|k| pb.inc(k as u64)))`. Not wired yet: the render
+//! files belong to the fog and smoke areas.
 
 use super::Global;
 use indicatif::{ProgressBar, ProgressStyle};
@@ -32,5 +42,11 @@ pub fn bar(g: Global, len: u64, name: &str) -> ProgressBar {
         .progress_chars("=> "),
     );
     pb.set_message(name.to_string());
+    pb.enable_steady_tick(Duration::from_millis(250));
     pb
+}
+
+/// Prints `line` to stdout without tearing `pb` (also when `pb` is hidden).
+pub fn println(pb: &ProgressBar, line: &str) {
+    pb.suspend(|| println!("{line}"));
 }
