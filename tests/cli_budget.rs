@@ -34,13 +34,7 @@ fn fog_budget_accepts_an_independent_f32_port_and_rejects_a_half_texel_bug() {
     let scene_path = fixture("fog/scene16.toml");
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("b");
-    run_ok([
-        OsStr::new("--quiet"),
-        OsStr::new("budget"),
-        scene_path.as_os_str(),
-        OsStr::new("--out"),
-        out.as_os_str(),
-    ]);
+    run_ok(&[&"--quiet", &"budget", &scene_path, &"--out", &out]);
     let map = read_npy(&out.join("budget.npy")).unwrap();
     let summary = read_json(&out.join("budget.json"));
     assert_eq!(summary["kind"], "fog");
@@ -122,7 +116,7 @@ fn fog_budget_accepts_an_independent_f32_port_and_rejects_a_half_texel_bug() {
     write_f64(&b, &[rays.len()], &reference);
     write_f64(&c, &[rays.len()], &buggy);
     let m = out.join("budget.npy");
-    let budget = [OsStr::new("--budget"), m.as_os_str()];
+    let budget: [&dyn AsRef<OsStr>; 2] = [&"--budget", &m];
     assert_eq!(diff_code(&a, &b, &budget), Some(0));
     assert_eq!(
         diff_code(&a, &b, &[]),
@@ -137,16 +131,11 @@ fn budget_refuses_bad_input() {
     let dir = tempfile::tempdir().unwrap();
     let p = dir.path().join("x.toml");
     std::fs::write(&p, "[nothing]\n").unwrap();
-    let out = run([OsStr::new("budget"), p.as_os_str()]);
+    let out = run(&[&"budget", &p]);
     assert_eq!(out.status.code(), Some(2));
     assert!(stderr(&out).contains("neither a fog scene"));
     let scene = fixture("fog/scene16.toml");
-    let out = run([
-        OsStr::new("budget"),
-        scene.as_os_str(),
-        OsStr::new("--safety"),
-        OsStr::new("0.5"),
-    ]);
+    let out = run(&[&"budget", &scene, &"--safety", &"0.5"]);
     assert_eq!(out.status.code(), Some(2));
 }
 
@@ -166,13 +155,7 @@ fn smoke_budget_accepts_an_unbudgeted_f32_configuration_and_rejects_literal_algo
     let scene_path = fixture("smoke/fig12_4_particles.toml");
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("b");
-    run_ok([
-        OsStr::new("--quiet"),
-        OsStr::new("budget"),
-        scene_path.as_os_str(),
-        OsStr::new("--out"),
-        out.as_os_str(),
-    ]);
+    run_ok(&[&"--quiet", &"budget", &scene_path, &"--out", &out]);
     let summary = read_json(&out.join("budget.json"));
     assert_eq!(summary["kind"], "smoke");
     let runs = summary["budget"]["runs"].to_string();
@@ -229,7 +212,7 @@ fn smoke_budget_accepts_an_unbudgeted_f32_configuration_and_rejects_literal_algo
     write_f64(&b, &reference.dims, &reference.data);
     write_f64(&c, &literal.dims, &literal.data);
     let m = out.join("budget.npy");
-    let budget = [OsStr::new("--budget"), m.as_os_str()];
+    let budget: [&dyn AsRef<OsStr>; 2] = [&"--budget", &m];
     assert_eq!(diff_code(&a, &b, &budget), Some(0));
     assert_eq!(diff_code(&a, &b, &[]), Some(1));
     assert_eq!(diff_code(&c, &b, &budget), Some(1), "literal Algorithm 12");

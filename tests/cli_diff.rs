@@ -1,11 +1,9 @@
 //! `brume diff` end to end: exit codes, the JSON contract, and the error messages.
 
-use brume::io::{write_exr, write_npy, Dtype};
-use std::process::Command;
+mod common;
 
-fn brume() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_brume"))
-}
+use brume::io::{write_exr, write_npy, Dtype};
+use common::{diff_code, read_json, run_code};
 
 #[test]
 fn diff_exit_codes_and_json_contract() {
@@ -16,28 +14,21 @@ fn diff_exit_codes_and_json_contract() {
     write_npy(&b, &[2, 3], &[0.0, 1.0, 2.0, 3.0, 4.0, 5.0], Dtype::F64).unwrap();
     let json = dir.path().join("r.json");
     let heat = dir.path().join("h.png");
-    let out = brume()
-        .args([
-            "diff",
-            a.to_str().unwrap(),
-            b.to_str().unwrap(),
-            "--abs",
-            "0.1",
-            "--json",
-        ])
-        .arg(&json)
-        .arg("--heatmap")
-        .arg(&heat)
-        .output()
-        .unwrap();
-    assert_eq!(
-        out.status.code(),
-        Some(1),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
+    run_code(
+        1,
+        &[
+            &"diff",
+            &a,
+            &b,
+            &"--abs",
+            &"0.1",
+            &"--json",
+            &json,
+            &"--heatmap",
+            &heat,
+        ],
     );
-    let r: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    let r = read_json(&json);
     for key in [
         "schema_version",
         "max_abs",
@@ -59,34 +50,14 @@ fn diff_exit_codes_and_json_contract() {
     assert_eq!(r["within_tolerance"], false);
     assert!(heat.exists());
     // within a looser tolerance: exit 0
-    let ok = brume()
-        .args([
-            "--quiet",
-            "diff",
-            a.to_str().unwrap(),
-            b.to_str().unwrap(),
-            "--rel",
-            "0.1",
-        ])
-        .status()
-        .unwrap();
-    assert_eq!(ok.code(), Some(0));
+    assert_eq!(diff_code(&a, &b, &[&"--rel", &"0.1"]), Some(0));
     // shapes that differ: exit 2, both shapes named
     let c = dir.path().join("c.npy");
     write_npy(&c, &[6], &[0.0; 6], Dtype::F64).unwrap();
-    let out = brume()
-        .args(["diff", a.to_str().unwrap(), c.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    let err = String::from_utf8_lossy(&out.stderr);
+    let err = run_code(2, &[&"diff", &a, &c]);
     assert!(err.contains("[2, 3]") && err.contains("[6]"), "{err}");
     // unreadable input: exit 2
-    let out = brume()
-        .args(["diff", "missing.npy", c.to_str().unwrap()])
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
+    run_code(2, &[&"diff", &"missing.npy", &c]);
 }
 
 #[test]
@@ -101,17 +72,8 @@ fn diff_images_per_channel_and_channel_mismatch() {
     write_exr(&b, 2, 2, &[("R", &r), ("G", &[0.0; 4])]).unwrap();
     write_exr(&c, 2, 2, &[("R", &r)]).unwrap();
     let json = dir.path().join("r.json");
-    let st = brume()
-        .args(["--quiet", "diff"])
-        .arg(&a)
-        .arg(&b)
-        .arg("--json")
-        .arg(&json)
-        .status()
-        .unwrap();
-    assert_eq!(st.code(), Some(1));
-    let rep: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&json).unwrap()).unwrap();
+    assert_eq!(diff_code(&a, &b, &[&"--json", &json]), Some(1));
+    let rep = read_json(&json);
     assert_eq!(rep["channels"]["R"]["max_abs"], 0.0);
     assert_eq!(rep["channels"]["G"]["max_abs"], 0.25);
     assert_eq!(
@@ -119,17 +81,9 @@ fn diff_images_per_channel_and_channel_mismatch() {
         serde_json::json!([1, 1])
     );
     assert_eq!(rep["max_abs_channel"], "G");
-    assert_eq!(rep["channels"]["R"]["psnr"], serde_json::Value::Null); // identical: ∞ → null
-                                                                       // selecting the identical channel only: within tolerance
-    let st = brume()
-        .args(["--quiet", "diff"])
-        .arg(&a)
-        .arg(&b)
-        .args(["--channels", "R"])
-        .status()
-        .unwrap();
-    assert_eq!(st.code(), Some(0));
-    let out = brume().arg("diff").arg(&a).arg(&c).output().unwrap();
-    assert_eq!(out.status.code(), Some(2));
-    assert!(String::from_utf8_lossy(&out.stderr).contains("channels"));
+    // identical: ∞ → null
+    assert_eq!(rep["channels"]["R"]["psnr"], serde_json::Value::Null);
+    // selecting the identical channel only: within tolerance
+    assert_eq!(diff_code(&a, &b, &[&"--channels", &"R"]), Some(0));
+    assert!(run_code(2, &[&"diff", &a, &c]).contains("channels"));
 }

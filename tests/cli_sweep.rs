@@ -1,12 +1,11 @@
 //! `brume sweep`: CSV contract, convergence, the error column against an independent
 //! computation with the library, thread-count determinism, bad inputs.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-fn brume() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_brume"))
-}
+use common::{run_code, run_ok};
+use std::ffi::OsStr;
+use std::path::{Path, PathBuf};
 
 /// A small linear-B-spline fog over [0, 8)², seen from above and beside.
 fn fog_scene(dir: &Path) -> PathBuf {
@@ -98,20 +97,7 @@ struct Row {
 
 /// Runs a sweep that must succeed and returns its CSV rows.
 fn sweep(scene: &Path, out: &Path, args: &[&str]) -> Vec<Row> {
-    let o = brume()
-        .arg("--quiet")
-        .arg("sweep")
-        .arg(scene)
-        .args(args)
-        .arg("--out")
-        .arg(out)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "{args:?}: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
+    run_ok(&sweep_args(&[&"--quiet", &"sweep", &scene], args, &out));
     let knob = args[args.iter().position(|&a| a == "--knob").unwrap() + 1];
     let csv = std::fs::read_to_string(out.join(format!("sweep_{knob}.csv"))).unwrap();
     let mut lines = csv.lines();
@@ -134,16 +120,19 @@ fn sweep(scene: &Path, out: &Path, args: &[&str]) -> Vec<Row> {
 
 /// Runs a sweep that must fail with exit code 2 and returns its stderr.
 fn sweep_fails(scene: &Path, out: &Path, args: &[&str]) -> String {
-    let o = brume()
-        .arg("sweep")
-        .arg(scene)
-        .args(args)
-        .arg("--out")
-        .arg(out)
-        .output()
-        .unwrap();
-    assert_eq!(o.status.code(), Some(2), "{args:?} should fail");
-    String::from_utf8_lossy(&o.stderr).into_owned()
+    run_code(2, &sweep_args(&[&"sweep", &scene], args, &out))
+}
+
+/// `head… args… --out OUT`.
+fn sweep_args<'a>(
+    head: &[&'a dyn AsRef<OsStr>],
+    args: &'a [&'a str],
+    out: &'a dyn AsRef<OsStr>,
+) -> Vec<&'a dyn AsRef<OsStr>> {
+    let mut v = head.to_vec();
+    v.extend(args.iter().map(|a| a as &dyn AsRef<OsStr>));
+    v.extend([&"--out" as &dyn AsRef<OsStr>, out]);
+    v
 }
 
 /// Reference relative RMS, written out here (not brume::oracle::rel_rms): over the rays where
@@ -290,24 +279,10 @@ fn sweep_error_column_is_identical_for_1_and_8_threads() {
         let mut cols = Vec::new();
         for t in ["1", "8"] {
             let out = d.path().join(format!("t{t}"));
-            // --threads is global: put it before the subcommand
-            let o = brume()
-                .args(["--quiet", "--threads", t, "sweep"])
-                .arg(scene)
-                .args(args)
-                .arg("--out")
-                .arg(&out)
-                .output()
-                .unwrap();
-            assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-            let knob = args[1];
-            let csv = std::fs::read_to_string(out.join(format!("sweep_{knob}.csv"))).unwrap();
-            let errs: Vec<String> = csv
-                .lines()
-                .skip(1)
-                .map(|l| l.split(',').nth(3).unwrap().to_string())
-                .collect();
-            cols.push(errs);
+            let mut a = args.to_vec();
+            a.extend(["--threads", t]);
+            let rows = sweep(scene, &out, &a);
+            cols.push(rows.into_iter().map(|r| r.error_text).collect::<Vec<_>>());
         }
         assert_eq!(cols[0], cols[1], "{args:?}");
     }

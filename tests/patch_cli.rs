@@ -6,11 +6,17 @@
 use brume::bspline::BSpline;
 use brume::io::{read_npy, write_npy, Dtype};
 use brume::patch::{segment_integral, PatchTable, Product};
-use glam::DVec2;
-use std::process::Command;
+mod common;
 
-fn brume() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_brume"))
+use common::{run, run_code, run_ok, stderr, Args};
+use glam::DVec2;
+use std::ffi::OsStr;
+use std::path::Path;
+
+/// `brume --quiet patch integrate opts… --segments S --out V`, which must succeed.
+fn integrate(opts: &Args, segments: &Path, out: &Path) {
+    let head: [&dyn AsRef<OsStr>; 3] = [&"--quiet", &"patch", &"integrate"];
+    run_ok(&[&head[..], opts, &[&"--segments", &segments, &"--out", &out]].concat());
 }
 
 #[test]
@@ -27,26 +33,7 @@ fn integrate_writes_k_values_in_row_order() {
     ];
     let data: Vec<f64> = rows.iter().flatten().copied().collect();
     write_npy(&s, &[rows.len(), 4], &data, Dtype::F64).unwrap();
-    let out = brume()
-        .args([
-            "patch",
-            "integrate",
-            "--basis",
-            "linear",
-            "--function",
-            "phi_phi",
-        ])
-        .arg("--segments")
-        .arg(&s)
-        .arg("--out")
-        .arg(&v)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    integrate(&[&"--basis", &"linear", &"--function", &"phi_phi"], &s, &v);
     let a = read_npy(&v).unwrap();
     assert_eq!(a.shape, vec![rows.len()]);
     assert!((a.data[0] - std::f64::consts::SQRT_2 * 2.0 / 3.0).abs() < 1e-15);
@@ -57,26 +44,19 @@ fn integrate_writes_k_values_in_row_order() {
     // --cell restricts; every function name works
     let bs = BSpline::new(3).unwrap();
     for f in Product::ALL {
-        let out = brume()
-            .args([
-                "patch",
-                "integrate",
-                "--basis",
-                "quadratic",
-                "--function",
-                f.name(),
-            ])
-            .args(["--cell", "1,2", "--precision", "f32"])
-            .arg("--segments")
-            .arg(&s)
-            .arg("--out")
-            .arg(&v)
-            .output()
-            .unwrap();
-        assert!(
-            out.status.success(),
-            "{}",
-            String::from_utf8_lossy(&out.stderr)
+        integrate(
+            &[
+                &"--basis",
+                &"quadratic",
+                &"--function",
+                &f.name(),
+                &"--cell",
+                &"1,2",
+                &"--precision",
+                &"f32",
+            ],
+            &s,
+            &v,
         );
         let a = read_npy(&v).unwrap();
         assert_eq!(a.dtype, Dtype::F32);
@@ -101,19 +81,11 @@ fn integrate_and_table_refuse_bad_input_with_clear_errors() {
     let v = dir.path().join("v.npy");
     let run = |extra: &[&str], data: &[f64], shape: &[usize]| {
         write_npy(&s, shape, data, Dtype::F64).unwrap();
-        let out = brume()
-            .args(["patch", "integrate", "--basis", "linear"])
-            .args(extra)
-            .arg("--segments")
-            .arg(&s)
-            .arg("--out")
-            .arg(&v)
-            .output()
-            .unwrap();
-        (
-            out.status.code(),
-            String::from_utf8_lossy(&out.stderr).to_string(),
-        )
+        let mut args: Vec<&dyn AsRef<OsStr>> = vec![&"patch", &"integrate", &"--basis", &"linear"];
+        args.extend(extra.iter().map(|e| e as &dyn AsRef<OsStr>));
+        args.extend([&"--segments" as &dyn AsRef<OsStr>, &s, &"--out", &v]);
+        let out = run(&args);
+        (out.status.code(), stderr(&out))
     };
     let ok = [0.0, 0.0, 1.0, 1.0];
     let (code, err) = run(
@@ -147,14 +119,12 @@ fn integrate_and_table_refuse_bad_input_with_clear_errors() {
         ["--basis", "linear", "--n", "100"],
         ["--basis", "cubic", "--n", "4"],
     ] {
-        let out = brume()
-            .args(["patch", "table"])
-            .args(args)
-            .arg("--out")
-            .arg(dir.path().join("t.exr"))
-            .output()
-            .unwrap();
-        assert_eq!(out.status.code(), Some(2));
+        let t = dir.path().join("t.exr");
+        let (b, n) = (args[1], args[3]);
+        run_code(
+            2,
+            &[&"patch", &"table", &"--basis", &b, &"--n", &n, &"--out", &t],
+        );
         assert!(!dir.path().join("t.exr").exists());
     }
 }
@@ -164,19 +134,10 @@ fn table_command_writes_the_library_table() {
     let dir = tempfile::tempdir().unwrap();
     let t = dir.path().join("t.exr");
     let npy = dir.path().join("t.npy");
-    let out = brume()
-        .args(["--quiet", "patch", "table", "--basis", "haar", "--n", "4"])
-        .arg("--out")
-        .arg(&t)
-        .arg("--npy")
-        .arg(&npy)
-        .output()
-        .unwrap();
-    assert!(
-        out.status.success(),
-        "{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
+    let haar4: [&dyn AsRef<OsStr>; 7] = [
+        &"--quiet", &"patch", &"table", &"--basis", &"haar", &"--n", &"4",
+    ];
+    run_ok(&[&haar4[..], &[&"--out", &t, &"--npy", &npy]].concat());
     let bs = BSpline::new(1).unwrap();
     let want = PatchTable::build(&bs, 4).unwrap();
     assert_eq!(PatchTable::read_exr(&t, &bs).unwrap(), want);
@@ -185,32 +146,13 @@ fn table_command_writes_the_library_table() {
     let w: Vec<f64> = want.texels().iter().map(|&v| v as f64).collect();
     assert_eq!(a.data, w);
     // --precision f16: the library's half-rounded table
-    let out = brume()
-        .args(["--quiet", "patch", "table", "--basis", "haar", "--n", "4"])
-        .args(["--precision", "f16"])
-        .arg("--out")
-        .arg(&t)
-        .output()
-        .unwrap();
-    assert!(out.status.success());
+    run_ok(&[&haar4[..], &[&"--precision", &"f16", &"--out", &t]].concat());
     let half = want.rounded(Dtype::F16);
     assert_eq!(PatchTable::read_exr(&t, &bs).unwrap(), half);
-    let out = brume()
-        .args([
-            "patch",
-            "table",
-            "--basis",
-            "haar",
-            "--n",
-            "4",
-            "--precision",
-            "f64",
-        ])
-        .arg("--out")
-        .arg(&t)
-        .output()
-        .unwrap();
-    assert_eq!(out.status.code(), Some(2));
+    run_code(
+        2,
+        &[&haar4[1..], &[&"--precision", &"f64", &"--out", &t]].concat(),
+    );
 }
 
 #[test]
@@ -230,16 +172,18 @@ fn integrate_is_bit_identical_across_thread_counts() {
     let mut outs = Vec::new();
     for threads in ["1", "2", "8"] {
         let v = dir.path().join(format!("v{threads}.npy"));
-        let out = brume()
-            .args(["--threads", threads, "--quiet", "patch", "integrate"])
-            .args(["--basis", "quadratic", "--function", "psi_psi"])
-            .arg("--segments")
-            .arg(&s)
-            .arg("--out")
-            .arg(&v)
-            .output()
-            .unwrap();
-        assert!(out.status.success());
+        integrate(
+            &[
+                &"--threads",
+                &threads,
+                &"--basis",
+                &"quadratic",
+                &"--function",
+                &"psi_psi",
+            ],
+            &s,
+            &v,
+        );
         outs.push(std::fs::read(&v).unwrap());
     }
     assert_eq!(outs[0], outs[1]);

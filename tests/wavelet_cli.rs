@@ -1,21 +1,42 @@
 //! `brume wavelet ...` end to end: the directory contract, input formats, and bad input.
 
-use brume::io::{self, Dtype};
-use std::path::Path;
-use std::process::Command;
+mod common;
 
-fn brume(args: &[&str]) -> (bool, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_brume"))
-        .args(args)
-        .output()
-        .expect("run brume");
-    let text =
-        String::from_utf8_lossy(&out.stdout).to_string() + &String::from_utf8_lossy(&out.stderr);
-    (out.status.success(), text)
+use brume::io::{self, Dtype};
+use std::ffi::OsStr;
+use std::path::Path;
+
+/// `brume wavelet decompose DIR/input --basis B --levels L --boundary BD extra… --out DIR/out`:
+/// success and the output's text.
+fn decompose(
+    d: &Path,
+    input: &str,
+    [basis, levels, boundary]: [&str; 3],
+    extra: &[&str],
+    out: &str,
+) -> (bool, String) {
+    let (i, o) = (d.join(input), d.join(out));
+    let mut args: Vec<&dyn AsRef<OsStr>> = vec![
+        &"wavelet",
+        &"decompose",
+        &i,
+        &"--basis",
+        &basis,
+        &"--levels",
+        &levels,
+        &"--boundary",
+        &boundary,
+    ];
+    args.extend(extra.iter().map(|e| e as &dyn AsRef<OsStr>));
+    args.extend([&"--out" as &dyn AsRef<OsStr>, &o]);
+    let r = common::run(&args);
+    (r.status.success(), common::text(&r))
 }
 
-fn p(d: &Path, name: &str) -> String {
-    d.join(name).display().to_string()
+/// `brume wavelet CMD DIR/input --out DIR/out` (reconstruct, deconstruct).
+fn wavelet(d: &Path, cmd: &str, input: &str, out: &str) -> (bool, String) {
+    let r = common::run(&[&"wavelet", &cmd, &d.join(input), &"--out", &d.join(out)]);
+    (r.status.success(), common::text(&r))
 }
 
 fn map(n0: usize, n1: usize) -> Vec<f64> {
@@ -29,19 +50,13 @@ fn decompose_reconstruct_npy_roundtrip_and_layout() {
     let d = tempfile::tempdir().unwrap();
     let x = map(16, 24);
     io::write_npy(&d.path().join("m.npy"), &[16, 24], &x, Dtype::F64).unwrap();
-    let (ok, text) = brume(&[
-        "wavelet",
-        "decompose",
-        &p(d.path(), "m.npy"),
-        "--basis",
-        "quadratic",
-        "--levels",
-        "2",
-        "--boundary",
-        "periodic",
-        "--out",
-        &p(d.path(), "pyr"),
-    ]);
+    let (ok, text) = decompose(
+        d.path(),
+        "m.npy",
+        ["quadratic", "2", "periodic"],
+        &[],
+        "pyr",
+    );
     assert!(ok, "{text}");
     let man: serde_json::Value = io::read_json(&d.path().join("pyr/manifest.json")).unwrap();
     assert_eq!(man["schema_version"], 1);
@@ -67,13 +82,7 @@ fn decompose_reconstruct_npy_roundtrip_and_layout() {
     );
     let a = io::read_npy(&d.path().join("pyr/detail_1_psi_phi.npy")).unwrap();
     assert_eq!(a.shape, vec![8, 12]);
-    let (ok, text) = brume(&[
-        "wavelet",
-        "reconstruct",
-        &p(d.path(), "pyr"),
-        "--out",
-        &p(d.path(), "r.npy"),
-    ]);
+    let (ok, text) = wavelet(d.path(), "reconstruct", "pyr", "r.npy");
     assert!(ok, "{text}");
     let r = io::read_npy(&d.path().join("r.npy")).unwrap();
     assert_eq!(r.shape, vec![16, 24]);
@@ -84,13 +93,7 @@ fn decompose_reconstruct_npy_roundtrip_and_layout() {
         .fold(0.0f64, |m, (a, b)| m.max((a - b).abs()));
     assert!(err <= 1e-14, "{err}");
     // deconstruct
-    let (ok, text) = brume(&[
-        "wavelet",
-        "deconstruct",
-        &p(d.path(), "pyr"),
-        "--out",
-        &p(d.path(), "dec"),
-    ]);
+    let (ok, text) = wavelet(d.path(), "deconstruct", "pyr", "dec");
     assert!(ok, "{text}");
     assert!(d.path().join("dec/p_det_2.npy").exists() && d.path().join("dec/p_app_0.npy").exists());
 }
@@ -100,21 +103,13 @@ fn zero_mode_manifest_records_r_and_offsets_f32_storage() {
     let d = tempfile::tempdir().unwrap();
     let x: Vec<f64> = vec![1.0; 16];
     io::write_npy(&d.path().join("c.npy"), &[16], &x, Dtype::F32).unwrap();
-    let (ok, text) = brume(&[
-        "wavelet",
-        "decompose",
-        &p(d.path(), "c.npy"),
-        "--basis",
-        "linear",
-        "--levels",
-        "1",
-        "--boundary",
-        "zero",
-        "--precision",
-        "f32",
-        "--out",
-        &p(d.path(), "z"),
-    ]);
+    let (ok, text) = decompose(
+        d.path(),
+        "c.npy",
+        ["linear", "1", "zero"],
+        &["--precision", "f32"],
+        "z",
+    );
     assert!(ok, "{text}");
     let man: serde_json::Value = io::read_json(&d.path().join("z/manifest.json")).unwrap();
     let r = man["r"].as_f64().unwrap();
@@ -125,21 +120,13 @@ fn zero_mode_manifest_records_r_and_offsets_f32_storage() {
     assert_eq!(a.dtype, Dtype::F32);
     assert_eq!(a.shape, vec![9]);
     // --tolerance widens the margin until r ≤ tol
-    let (ok, text) = brume(&[
-        "wavelet",
-        "decompose",
-        &p(d.path(), "c.npy"),
-        "--basis",
-        "linear",
-        "--levels",
-        "1",
-        "--boundary",
-        "zero",
-        "--tolerance",
-        "1e-9",
-        "--out",
-        &p(d.path(), "z2"),
-    ]);
+    let (ok, text) = decompose(
+        d.path(),
+        "c.npy",
+        ["linear", "1", "zero"],
+        &["--tolerance", "1e-9"],
+        "z2",
+    );
     assert!(ok, "{text}");
     let man: serde_json::Value = io::read_json(&d.path().join("z2/manifest.json")).unwrap();
     assert!(man["r"].as_f64().unwrap() <= 1e-9);
@@ -155,19 +142,7 @@ fn png_and_exr_inputs() {
         px.0 = [(x * 30 + y) as u8];
     }
     img.save(d.path().join("m.png")).unwrap();
-    let (ok, text) = brume(&[
-        "wavelet",
-        "decompose",
-        &p(d.path(), "m.png"),
-        "--basis",
-        "haar",
-        "--levels",
-        "2",
-        "--boundary",
-        "periodic",
-        "--out",
-        &p(d.path(), "png"),
-    ]);
+    let (ok, text) = decompose(d.path(), "m.png", ["haar", "2", "periodic"], &[], "png");
     assert!(ok, "{text}");
     let a = io::read_npy(&d.path().join("png/approx.npy")).unwrap();
     // Haar approx over 4×4 blocks: the mean of v/255 over each block
@@ -178,19 +153,7 @@ fn png_and_exr_inputs() {
     assert!((a.data[0] - mean0).abs() <= 1e-15, "{} {mean0}", a.data[0]);
     let vals: Vec<f32> = (0..32).map(|i| i as f32 * 0.25).collect();
     io::write_exr(&d.path().join("m.exr"), 8, 4, &[("Y", &vals)]).unwrap();
-    let (ok, text) = brume(&[
-        "wavelet",
-        "decompose",
-        &p(d.path(), "m.exr"),
-        "--basis",
-        "linear",
-        "--levels",
-        "2",
-        "--boundary",
-        "periodic",
-        "--out",
-        &p(d.path(), "exr"),
-    ]);
+    let (ok, text) = decompose(d.path(), "m.exr", ["linear", "2", "periodic"], &[], "exr");
     assert!(ok, "{text}");
 }
 
@@ -200,81 +163,21 @@ fn bad_input_is_refused_with_clear_errors() {
     let mut x = map(8, 8);
     x[3 * 8 + 5] = f64::NAN;
     io::write_npy(&d.path().join("nan.npy"), &[8, 8], &x, Dtype::F64).unwrap();
-    let (ok, text) = brume(&[
-        "wavelet",
-        "decompose",
-        &p(d.path(), "nan.npy"),
-        "--basis",
-        "haar",
-        "--levels",
-        "1",
-        "--boundary",
-        "periodic",
-        "--out",
-        &p(d.path(), "o"),
-    ]);
+    let (ok, text) = decompose(d.path(), "nan.npy", ["haar", "1", "periodic"], &[], "o");
     assert!(!ok && text.contains("[3, 5]"), "{text}");
     io::write_npy(&d.path().join("m.npy"), &[12, 8], &map(12, 8), Dtype::F64).unwrap();
-    let (ok, text) = brume(&[
-        "wavelet",
-        "decompose",
-        &p(d.path(), "m.npy"),
-        "--basis",
-        "linear",
-        "--levels",
-        "3",
-        "--boundary",
-        "periodic",
-        "--out",
-        &p(d.path(), "o"),
-    ]);
+    let (ok, text) = decompose(d.path(), "m.npy", ["linear", "3", "periodic"], &[], "o");
     assert!(
         !ok && text.contains("multiple of 2^3 = 8") && text.contains("8 or 16"),
         "{text}"
     );
     std::fs::write(d.path().join("junk.npy"), b"not an npy").unwrap();
-    let (ok, text) = brume(&[
-        "wavelet",
-        "decompose",
-        &p(d.path(), "junk.npy"),
-        "--basis",
-        "haar",
-        "--levels",
-        "1",
-        "--boundary",
-        "periodic",
-        "--out",
-        &p(d.path(), "o"),
-    ]);
+    let (ok, text) = decompose(d.path(), "junk.npy", ["haar", "1", "periodic"], &[], "o");
     assert!(!ok && text.contains("junk.npy"), "{text}");
-    let (ok, text) = brume(&[
-        "wavelet",
-        "decompose",
-        &p(d.path(), "m.npy"),
-        "--basis",
-        "cubic",
-        "--levels",
-        "1",
-        "--boundary",
-        "periodic",
-        "--out",
-        &p(d.path(), "o"),
-    ]);
+    let (ok, text) = decompose(d.path(), "m.npy", ["cubic", "1", "periodic"], &[], "o");
     assert!(!ok && text.contains("basis"), "{text}");
     // a good pyramid, then corrupt it three ways
-    let (ok, _) = brume(&[
-        "wavelet",
-        "decompose",
-        &p(d.path(), "m.npy"),
-        "--basis",
-        "linear",
-        "--levels",
-        "2",
-        "--boundary",
-        "periodic",
-        "--out",
-        &p(d.path(), "pyr"),
-    ]);
+    let (ok, _) = decompose(d.path(), "m.npy", ["linear", "2", "periodic"], &[], "pyr");
     assert!(ok);
     let mpath = d.path().join("pyr/manifest.json");
     let good = std::fs::read_to_string(&mpath).unwrap();
@@ -283,13 +186,7 @@ fn bad_input_is_refused_with_clear_errors() {
         good.replace("\"schema_version\": 1", "\"schema_version\": 7"),
     )
     .unwrap();
-    let (ok, text) = brume(&[
-        "wavelet",
-        "reconstruct",
-        &p(d.path(), "pyr"),
-        "--out",
-        &p(d.path(), "r.npy"),
-    ]);
+    let (ok, text) = wavelet(d.path(), "reconstruct", "pyr", "r.npy");
     assert!(!ok && text.contains("schema_version"), "{text}");
     std::fs::write(&mpath, &good).unwrap();
     io::write_npy(
@@ -299,22 +196,10 @@ fn bad_input_is_refused_with_clear_errors() {
         Dtype::F64,
     )
     .unwrap();
-    let (ok, text) = brume(&[
-        "wavelet",
-        "reconstruct",
-        &p(d.path(), "pyr"),
-        "--out",
-        &p(d.path(), "r.npy"),
-    ]);
+    let (ok, text) = wavelet(d.path(), "reconstruct", "pyr", "r.npy");
     assert!(!ok && text.contains("detail_1_psi_psi"), "{text}");
     std::fs::remove_file(d.path().join("pyr/detail_1_psi_psi.npy")).unwrap();
-    let (ok, text) = brume(&[
-        "wavelet",
-        "reconstruct",
-        &p(d.path(), "pyr"),
-        "--out",
-        &p(d.path(), "r.npy"),
-    ]);
+    let (ok, text) = wavelet(d.path(), "reconstruct", "pyr", "r.npy");
     assert!(!ok && text.contains("detail_1_psi_psi"), "{text}");
     std::fs::write(
         &mpath,
@@ -328,38 +213,18 @@ fn bad_input_is_refused_with_clear_errors() {
         Dtype::F64,
     )
     .unwrap();
-    let (ok, text) = brume(&[
-        "wavelet",
-        "reconstruct",
-        &p(d.path(), "pyr"),
-        "--out",
-        &p(d.path(), "r.npy"),
-    ]);
+    let (ok, text) = wavelet(d.path(), "reconstruct", "pyr", "r.npy");
     assert!(!ok && text.contains("offset"), "{text}");
     assert!(!d.path().join("r.npy").exists(), "no output on failure");
     // rows-first pyramids are refused by commands that need per-level layers
-    let (ok, _) = brume(&[
-        "wavelet",
-        "decompose",
-        &p(d.path(), "m.npy"),
-        "--basis",
-        "linear",
-        "--levels",
-        "2",
-        "--boundary",
-        "periodic",
-        "--ordering",
-        "rows-first",
-        "--out",
-        &p(d.path(), "rf"),
-    ]);
+    let (ok, _) = decompose(
+        d.path(),
+        "m.npy",
+        ["linear", "2", "periodic"],
+        &["--ordering", "rows-first"],
+        "rf",
+    );
     assert!(ok);
-    let (ok, text) = brume(&[
-        "wavelet",
-        "deconstruct",
-        &p(d.path(), "rf"),
-        "--out",
-        &p(d.path(), "x"),
-    ]);
+    let (ok, text) = wavelet(d.path(), "deconstruct", "rf", "x");
     assert!(!ok && text.contains("rows-first"), "{text}");
 }

@@ -250,6 +250,32 @@ fn safe_file(dir: &Path, name: &str, manifest: &Path) -> Result<std::path::PathB
     Ok(dir.join(name))
 }
 
+/// Reads the array a manifest entry names (a plain file inside `dir`), checking its shape
+/// against the entry's and that every value is finite.
+fn read_entry(dir: &Path, file: &str, shape: &[usize], mpath: &Path) -> Result<Vec<f64>> {
+    let path = safe_file(dir, file, mpath)?;
+    let a = io::read_npy(&path)?;
+    if a.shape != shape {
+        return Err(Error::Shape {
+            what: format!("{} (manifest says {:?})", path.display(), shape),
+            got: a.shape,
+            expected: format!("{shape:?}"),
+        });
+    }
+    io::check_finite(&path.display().to_string(), &a.shape, &a.data)?;
+    Ok(a.data)
+}
+
+/// A pyramid's validation against the transform its manifest declares, as a manifest error.
+fn declared<E: std::fmt::Display>(r: std::result::Result<(), E>, mpath: &Path) -> Result<()> {
+    r.map_err(|e| {
+        Error::format(
+            mpath,
+            format!("manifest does not match the transform it declares: {e}"),
+        )
+    })
+}
+
 /// Reads a pyramid directory, checking every array against the manifest and the manifest
 /// against the transform it declares (layer set, shapes, offsets).
 pub fn read_pyramid(dir: &Path) -> Result<(Stored, Manifest)> {
@@ -270,16 +296,7 @@ pub fn read_pyramid(dir: &Path) -> Result<(Stored, Manifest)> {
                     key: format!("layers[{}].kind", entry.file),
                     expected: "phi, psi, phi_phi, phi_psi, psi_phi or psi_psi".into(),
                 })?;
-                let path = safe_file(dir, &entry.file, &mpath)?;
-                let a = io::read_npy(&path)?;
-                if a.shape != entry.shape {
-                    return Err(Error::Shape {
-                        what: format!("{} (manifest says {:?})", path.display(), entry.shape),
-                        got: a.shape,
-                        expected: format!("{:?}", entry.shape),
-                    });
-                }
-                io::check_finite(&path.display().to_string(), &a.shape, &a.data)?;
+                let data = read_entry(dir, &entry.file, &entry.shape, &mpath)?;
                 if entry.offset.len() != entry.shape.len() || entry.shape.len() != dims {
                     return Err(Error::Key {
                         path: mpath.clone(),
@@ -292,7 +309,7 @@ pub fn read_pyramid(dir: &Path) -> Result<(Stored, Manifest)> {
                     kind,
                     shape: entry.shape.clone(),
                     offset: entry.offset.clone(),
-                    data: a.data,
+                    data,
                 });
             }
             let approx_kind = if dims == 1 { Kind::Phi } else { Kind::PhiPhi };
@@ -313,12 +330,7 @@ pub fn read_pyramid(dir: &Path) -> Result<(Stored, Manifest)> {
                 residual: (man.boundary == Boundary::Zero).then_some(man.r),
                 residual_inside: man.r_inside,
             };
-            p.validate().map_err(|e| {
-                Error::format(
-                    &mpath,
-                    format!("manifest does not match the transform it declares: {e}"),
-                )
-            })?;
+            declared(p.validate(), &mpath)?;
             Ok((Stored::Alternating(p), man))
         }
         "rows-first" => {
@@ -327,29 +339,15 @@ pub fn read_pyramid(dir: &Path) -> Result<(Stored, Manifest)> {
                 key: "packed".into(),
                 expected: "the packed array's entry (rows-first ordering)".into(),
             })?;
-            let path = safe_file(dir, &entry.file, &mpath)?;
-            let a = io::read_npy(&path)?;
-            if a.shape != entry.shape {
-                return Err(Error::Shape {
-                    what: format!("{} (manifest says {:?})", path.display(), entry.shape),
-                    got: a.shape,
-                    expected: format!("{:?}", entry.shape),
-                });
-            }
-            io::check_finite(&path.display().to_string(), &a.shape, &a.data)?;
+            let data = read_entry(dir, &entry.file, &entry.shape, &mpath)?;
             let p = Packed {
                 transform: t,
                 input_shape: man.input_shape.clone(),
                 shape: entry.shape,
                 bands: entry.bands,
-                data: a.data,
+                data,
             };
-            p.validate().map_err(|e| {
-                Error::format(
-                    &mpath,
-                    format!("manifest does not match the transform it declares: {e}"),
-                )
-            })?;
+            declared(p.validate(), &mpath)?;
             Ok((Stored::RowsFirst(p), man))
         }
         other => Err(Error::Key {

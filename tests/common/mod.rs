@@ -1,10 +1,16 @@
-//! Scaffolding shared by the CLI tests: running the binary, fixture paths, reading outputs.
+//! Scaffolding shared by the CLI tests: running the binary, fixture paths, reading and writing
+//! arrays and reports. Arguments are `&[&dyn AsRef<OsStr>]`, so strings and paths mix:
+//! `run_ok(&[&"--quiet", &"budget", &scene, &"--out", &dir])`.
 #![allow(dead_code)]
 
 pub mod f32_fog;
 
+use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+/// Command-line arguments of mixed kinds (string literals, paths).
+pub type Args<'a> = [&'a dyn AsRef<OsStr>];
 
 /// The `brume` binary under test.
 pub fn brume() -> Command {
@@ -18,34 +24,48 @@ pub fn fixture(rel: &str) -> PathBuf {
         .join(rel)
 }
 
-/// Runs `brume` with `args`, returning its output (never panics on a failing command).
-pub fn run<I, S>(args: I) -> Output
-where
-    I: IntoIterator<Item = S>,
-    S: AsRef<std::ffi::OsStr>,
-{
-    brume().args(args).output().expect("the brume binary runs")
+/// Runs `brume args…` and returns its output (whatever the exit status).
+pub fn run(args: &Args) -> Output {
+    brume()
+        .args(args.iter().map(|a| a.as_ref()))
+        .output()
+        .expect("the brume binary runs")
 }
 
-/// Runs `brume` with `args` and requires success, printing its stderr otherwise.
-pub fn run_ok<I, S>(args: I) -> Output
-where
-    I: IntoIterator<Item = S>,
-    S: AsRef<std::ffi::OsStr>,
-{
+/// Runs `brume args…` and requires success, showing its stderr otherwise.
+pub fn run_ok(args: &Args) -> Output {
     let out = run(args);
     assert!(
         out.status.success(),
-        "brume failed ({:?}): {}",
+        "brume {:?} failed ({:?}): {}",
+        args.iter().map(|a| a.as_ref()).collect::<Vec<_>>(),
         out.status.code(),
-        String::from_utf8_lossy(&out.stderr)
+        stderr(&out)
     );
     out
+}
+
+/// Runs `brume args…`, requires exit code `code`, and returns its stderr.
+pub fn run_code(code: i32, args: &Args) -> String {
+    let out = run(args);
+    assert_eq!(
+        out.status.code(),
+        Some(code),
+        "brume {:?}: {}",
+        args.iter().map(|a| a.as_ref()).collect::<Vec<_>>(),
+        stderr(&out)
+    );
+    stderr(&out)
 }
 
 /// The process' stderr as text.
 pub fn stderr(out: &Output) -> String {
     String::from_utf8_lossy(&out.stderr).into_owned()
+}
+
+/// The process' stdout followed by its stderr, as text.
+pub fn text(out: &Output) -> String {
+    String::from_utf8_lossy(&out.stdout).into_owned() + &stderr(out)
 }
 
 /// Parses a JSON file.
@@ -59,14 +79,9 @@ pub fn write_f64(path: &Path, shape: &[usize], data: &[f64]) {
     brume::io::write_npy(path, shape, data, brume::io::Dtype::F64).unwrap();
 }
 
-/// The exit code of `brume --quiet diff A B [extra…]`.
-pub fn diff_code(a: &Path, b: &Path, extra: &[&std::ffi::OsStr]) -> Option<i32> {
-    brume()
-        .args(["--quiet", "diff"])
-        .arg(a)
-        .arg(b)
-        .args(extra)
-        .status()
-        .unwrap()
-        .code()
+/// The exit code of `brume --quiet diff A B extra…`.
+pub fn diff_code(a: &Path, b: &Path, extra: &Args) -> Option<i32> {
+    let mut args: Vec<&dyn AsRef<OsStr>> = vec![&"--quiet", &"diff", &a, &b];
+    args.extend_from_slice(extra);
+    run(&args).status.code()
 }
