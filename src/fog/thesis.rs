@@ -481,22 +481,12 @@ impl<'a> Layered<'a> {
                             let scale = (tb_r - ta_r) / lu;
                             let mut s = R::zero();
                             for &li in &g.layers {
-                                let l = &m.layers[li];
-                                let psi = [l.fx.per_unit == 2, l.fz.per_unit == 2];
-                                for rz in 0..l.fz.support() {
-                                    let Some(i) = coef_index(l, 1, cell[1] - rz as i64) else {
-                                        continue;
-                                    };
-                                    for rx in 0..l.fx.support() {
-                                        let Some(j) = coef_index(l, 0, cell[0] - rx as i64) else {
-                                            continue;
-                                        };
-                                        let c = l.coefs[i * l.cols + j];
-                                        if c != 0.0 {
-                                            s = r(c).mad(r(table.lookup(psi, rx, rz, ua, ub)), s);
-                                        }
+                                for_each_term(&m.layers[li], cell, |t| {
+                                    if t.c != 0.0 {
+                                        let patch = table.lookup(t.psi, t.rx, t.rz, ua, ub);
+                                        s = r(t.c).mad(r(patch), s);
                                     }
-                                }
+                                });
                             }
                             s * scale
                         }
@@ -594,6 +584,43 @@ fn exp_decay_integral<R: Real>(c: R) -> R {
     let at0 = R::zero() + scale * r(1.0);
     let at1 = R::zero() + scale * r(1.0);
     c.exp() * at1 - at0
+}
+
+/// One basis function of a layer overlapping a level cell (eq. 8.18's `d_{p−r,q−s}` and its
+/// patch `(r, s)`).
+struct Term {
+    /// `[x factor is ψ, z factor is ψ]`.
+    psi: [bool; 2],
+    /// The patch of the function's support this cell is, along x and z.
+    rx: usize,
+    rz: usize,
+    /// Coefficient indices `[row along z, column along x]` and the coefficient.
+    index: [usize; 2],
+    c: f64,
+}
+
+/// Calls `f` for every basis function of layer `l` whose support covers level cell `cell`, in
+/// the traversal's fixed order (patch row `rz` outer, column `rx` inner); functions outside a
+/// zero-mode layer are skipped.
+fn for_each_term(l: &Layer, cell: [i64; 2], mut f: impl FnMut(Term)) {
+    let psi = [l.fx.per_unit == 2, l.fz.per_unit == 2];
+    for rz in 0..l.fz.support() {
+        let Some(i) = coef_index(l, 1, cell[1] - rz as i64) else {
+            continue;
+        };
+        for rx in 0..l.fx.support() {
+            let Some(j) = coef_index(l, 0, cell[0] - rx as i64) else {
+                continue;
+            };
+            f(Term {
+                psi,
+                rx,
+                rz,
+                index: [i, j],
+                c: l.coefs[i * l.cols + j],
+            });
+        }
+    }
 }
 
 /// Coefficient index along axis `a` (0 = x/cols, 1 = z/rows) of the basis function whose support
@@ -738,46 +765,37 @@ impl Layered<'_> {
             let mut terms = Vec::new();
             for &li in &g.layers {
                 let l = &m.layers[li];
-                let psi = [l.fx.per_unit == 2, l.fz.per_unit == 2];
-                for rz in 0..l.fz.support() {
-                    let Some(i) = coef_index(l, 1, cell[1] - rz as i64) else {
-                        continue;
+                for_each_term(l, cell, |t| {
+                    let (psi, rx, rz) = (t.psi, t.rx, t.rz);
+                    let pi = match &self.patches {
+                        PatchEval::Table(tab) => tab.lookup(psi, rx, rz, ua, ub),
+                        PatchEval::Exact => {
+                            use crate::patch::{Factor as F, Product};
+                            let f = |q: bool| if q { F::Psi } else { F::Phi };
+                            let prod = Product::from_factors(f(psi[0]), f(psi[1]));
+                            let o = glam::DVec2::new(rx as f64, rz as f64);
+                            bs.as_ref()
+                                .and_then(|b| {
+                                    crate::patch::segment_integral(
+                                        b,
+                                        prod,
+                                        o + glam::DVec2::from_array(ua),
+                                        o + glam::DVec2::from_array(ub),
+                                        Some((rx as i64, rz as i64)),
+                                    )
+                                    .ok()
+                                })
+                                .unwrap_or(f64::NAN)
+                        }
                     };
-                    for rx in 0..l.fx.support() {
-                        let Some(j) = coef_index(l, 0, cell[0] - rx as i64) else {
-                            continue;
-                        };
-                        let c = l.coefs[i * l.cols + j];
-                        let pi = match &self.patches {
-                            PatchEval::Table(t) => t.lookup(psi, rx, rz, ua, ub),
-                            PatchEval::Exact => {
-                                use crate::patch::{Factor as F, Product};
-                                let f = |q: bool| if q { F::Psi } else { F::Phi };
-                                let prod = Product::from_factors(f(psi[0]), f(psi[1]));
-                                let o = glam::DVec2::new(rx as f64, rz as f64);
-                                bs.as_ref()
-                                    .and_then(|b| {
-                                        crate::patch::segment_integral(
-                                            b,
-                                            prod,
-                                            o + glam::DVec2::from_array(ua),
-                                            o + glam::DVec2::from_array(ub),
-                                            Some((rx as i64, rz as i64)),
-                                        )
-                                        .ok()
-                                    })
-                                    .unwrap_or(f64::NAN)
-                            }
-                        };
-                        terms.push(TraceTerm {
-                            layer: l.name.clone(),
-                            index: [i, j],
-                            coefficient: c,
-                            patch: [rx, rz],
-                            patch_integral: pi,
-                        });
-                    }
-                }
+                    terms.push(TraceTerm {
+                        layer: l.name.clone(),
+                        index: t.index,
+                        coefficient: t.c,
+                        patch: [rx, rz],
+                        patch_integral: pi,
+                    });
+                });
             }
             out.push(TraceCell {
                 level,
