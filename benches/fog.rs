@@ -95,6 +95,73 @@ fn time_of(c: &mut Criterion, id: &str, i: &dyn RayIntegrator, rays: &[Ray]) {
     });
 }
 
+/// This thread's CPU time in seconds (Linux `CLOCK_THREAD_CPUTIME_ID`, through the C library
+/// std already links): on the shared machine a pass is often descheduled for half its wall
+/// time, which CPU time does not count. Elsewhere: wall time.
+fn thread_cpu_s() -> f64 {
+    #[cfg(target_os = "linux")]
+    {
+        #[repr(C)]
+        struct Timespec {
+            s: i64,
+            ns: i64,
+        }
+        extern "C" {
+            fn clock_gettime(clock: i32, t: *mut Timespec) -> i32;
+        }
+        let mut t = Timespec { s: 0, ns: 0 };
+        // SAFETY: clock_gettime writes one timespec to a valid pointer; 3 = THREAD_CPUTIME_ID
+        if unsafe { clock_gettime(3, &mut t) } == 0 {
+            return t.s as f64 + t.ns as f64 * 1e-9;
+        }
+    }
+    use std::sync::OnceLock;
+    static T0: OnceLock<std::time::Instant> = OnceLock::new();
+    T0.get_or_init(std::time::Instant::now)
+        .elapsed()
+        .as_secs_f64()
+}
+
+/// Interleaved timing, robust to the shared machine's load drifting during a run: `rounds`
+/// rounds, each timing (thread CPU time, [`thread_cpu_s`]) one pass of every integrator over
+/// `rays` back to back (order rotated each round); prints each integrator's median ns/ray and, for each integrator after the
+/// first, the median over rounds of its time over the first one's in the same round.
+fn interleaved(label: &str, its: &[(&str, &dyn RayIntegrator)], rays: &[Ray], rounds: usize) {
+    let n = its.len();
+    let mut t = vec![Vec::with_capacity(rounds); n];
+    for r in 0..rounds {
+        for k in 0..n {
+            let i = (k + r) % n;
+            let start = thread_cpu_s();
+            black_box(rays.iter().map(|x| its[i].1.optical_depth(x)).sum::<f64>());
+            t[i].push((thread_cpu_s() - start) * 1e9 / rays.len() as f64);
+        }
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let mut line = format!("REPORT interleaved {label} ({rounds} rounds, CPU ns/ray medians):");
+    for (k, (name, _)) in its.iter().enumerate() {
+        let mut ratios: Vec<f64> = (0..rounds).map(|r| t[k][r] / t[0][r]).collect();
+        let mut own = t[k].clone();
+        line += &format!(" {name} {:.0}", median(&mut own));
+        if k > 0 {
+            let (lo, hi) = (
+                ratios.iter().cloned().fold(f64::INFINITY, f64::min),
+                ratios.iter().cloned().fold(0.0, f64::max),
+            );
+            line += &format!(
+                " ({:.2}× {}, range {lo:.2}–{hi:.2})",
+                median(&mut ratios),
+                its[0].0
+            );
+        }
+        line += ";";
+    }
+    println!("{line}");
+}
+
 fn table_8_1(c: &mut Criterion) {
     for n in [16, 32, 64] {
         for basis in ["haar", "linear", "quadratic"] {
@@ -223,7 +290,15 @@ fn equal_error(c: &mut Criterion) {
         );
         (best, best_err)
     };
-    let (st, err) = step_for(1e-4);
+    // BRUME_FOG_STEP skips the scan for the 1e-4 target and the other two integrators (for
+    // profiling; the error is still measured and printed)
+    let (st, err) = match std::env::var("BRUME_FOG_STEP") {
+        Ok(v) => {
+            let st: f64 = v.parse().expect("BRUME_FOG_STEP: a step length");
+            (st, err_at(st))
+        }
+        Err(_) => step_for(1e-4),
+    };
     println!("REPORT equal-error: fixed-step reaches {err:.3e} (≤ 1e-4) at step {st:.5}");
     let fsi = fixed(st);
     time_of(c, "equal-error/exact", exact.as_ref(), &rs);
@@ -233,6 +308,48 @@ fn equal_error(c: &mut Criterion) {
         fsi.as_ref(),
         &rs,
     );
+    // the work each does on these rays: exact pieces (DDA steps on non-empty cells, split at
+    // fog_y) and FixedStep samples
+    {
+        let m = &s.fog;
+        let (mut pieces, mut empty) = (0usize, 0usize);
+        for r in &rs {
+            fog::integrate::layer_optical_depth_range(
+                &m.spline,
+                &m.vertical,
+                m.origin,
+                r,
+                0.0,
+                r.t_max,
+                |_, _, _, v| {
+                    if v != 0.0 {
+                        pieces += 1
+                    } else {
+                        empty += 1
+                    }
+                },
+            );
+        }
+        let samples: usize = rs
+            .iter()
+            .filter_map(|r| fog::integrate::fog_interval(m, r, f64::INFINITY))
+            .map(|(a, b)| (((b - a) / st).ceil() as usize).max(1))
+            .sum();
+        println!(
+            "REPORT equal-error work: {} rays, exact {pieces} non-zero pieces (+{empty} on empty cells), fixed-step {samples} samples at step {st:.5} ({:.2} per exact piece)",
+            rs.len(),
+            samples as f64 / pieces as f64
+        );
+    }
+    interleaved(
+        "equal-error 1e-4",
+        &[("exact", exact.as_ref()), ("fixed-step", fsi.as_ref())],
+        &rs,
+        15,
+    );
+    if std::env::var("BRUME_FOG_STEP").is_ok() {
+        return;
+    }
     for (name, o) in [
         (
             "exact-patch",
@@ -254,6 +371,12 @@ fn equal_error(c: &mut Criterion) {
         let (st2, err2) = step_for(own);
         println!("REPORT equal-error: {name} error {own:.3e}; fixed-step reaches {err2:.3e} at step {st2}");
         let f2 = fixed(st2);
+        interleaved(
+            &format!("equal-error {name}"),
+            &[(name, i.as_ref()), ("fixed-step", f2.as_ref())],
+            &rs,
+            9,
+        );
         time_of(c, &format!("equal-error/{name}"), i.as_ref(), &rs);
         time_of(
             c,

@@ -4,7 +4,7 @@
 //! (`Exact::new`, `ExactLayers::new`) against their uncached forms, bit for bit (the cache
 //! stores what the uncached path computes, so any difference is a cache-indexing bug), and
 //! against the independent quadrature reference of `fog_common` on rays whose pieces span
-//! every branch of the kernel (|c| ≤ 1/2, 1/2 < |c| ≤ 1, |c| > 1, γ = 1, near-horizontal,
+//! every branch of the kernel (|c| ≤ 1/4, 1/4 < |c| ≤ 1, |c| > 1, γ = 1, near-horizontal,
 //! vertical).
 
 mod fog_common;
@@ -201,7 +201,7 @@ fn check(f: &RefFog, r: &brume::fog::Ray) {
 #[test]
 fn exact_vs_quadrature_pieces_in_every_exponent_branch() {
     // c = λ·|dy|·len per piece; h = 1 and |d_xz| ≈ 1 give len ≲ 1.4, so λ·|dy| from 0.05 to
-    // 6 puts pieces below 1/2, between 1/2 and 1, and above 1 (the sub-divided path)
+    // 6 puts pieces below 1/4, between 1/4 and 1, and above 1 (the sub-divided path)
     for m in 1..=4 {
         for &lambda in &[0.05f64, 0.45, 0.9, 1.6, 6.0] {
             let f = fog(m, libm::exp(-lambda), false, 1.0);

@@ -169,15 +169,25 @@ const fn phi_taylor<const NT: usize>() -> [[f64; NT]; 8] {
     t
 }
 
-/// `|x| ≤ 1/2`: 16 terms; the first omitted term is `x^16/(16 + n)! ≤ 2⁻¹⁶/19! < 1e-21·φ_n(x)`
-/// for `n ≥ 3` (`φ_n(x) ≥ 1/n! − |x|/(n + 1)! > 0.8/n!`).
-const PHI_A: [[f64; 16]; 8] = phi_taylor::<16>();
-/// `1/2 < |x| ≤ 1`: 24 terms; the first omitted term is `≤ 1/27! < 1e-28·φ_3(x)`.
+/// `|x| ≤ 1/4`: 12 terms; the first omitted term is `x^12/(12 + n)! ≤ 4⁻¹²/15! < 3e-19·φ_n(x)`
+/// for `n ≥ 3` (`φ_n(x) ≥ 1/n! − |x|/(n + 1)! > 0.9/n!`).
+const PHI_A: [[f64; 12]; 8] = phi_taylor::<12>();
+/// `1/4 < |x| ≤ 1`: 24 terms; the first omitted term is `≤ 1/27! < 1e-28·φ_3(x)`.
 const PHI_B: [[f64; 24]; 8] = phi_taylor::<24>();
 
-/// `Σ_{j<16} c_j x^j` by Estrin's scheme (pairs with x, pairs of pairs with x², then x⁴,
+/// `Σ_{j<12} c_j x^j` by Estrin's scheme (pairs with x, pairs of pairs with x², then x⁴,
 /// x⁸): a dependency chain of 4 multiply-adds (plus the squarings, in parallel) instead of
-/// Horner's 15. Written out so that it compiles to straight-line code.
+/// Horner's 11. Written out so that it compiles to straight-line code.
+#[inline(always)]
+fn estrin12(c: &[f64], x: f64) -> f64 {
+    let (x2, p) = (x * x, |i: usize| c[i] + x * c[i + 1]);
+    let x4 = x2 * x2;
+    let x8 = x4 * x4;
+    let q = |i: usize| p(i) + x2 * p(i + 2);
+    (q(0) + x4 * q(4)) + x8 * q(8)
+}
+
+/// `Σ_{j<16} c_j x^j` by Estrin's scheme (depth 4).
 #[inline(always)]
 fn estrin16(c: &[f64], x: f64) -> f64 {
     let (x2, p) = (x * x, |i: usize| c[i] + x * c[i + 1]);
@@ -207,8 +217,8 @@ fn estrin24(c: &[f64], x: f64) -> f64 {
 /// times the exponential normalised at that end, which is how [`super::kernel`] integrates a
 /// piece whose exponent changes by `c` along it.
 ///
-/// Method: `φ_n`, `n = max(L, 3)`, by its Taylor series in Estrin form (16 terms for
-/// `|c| ≤ 1/2`, 24 for `|c| ≤ 1`; truncation below 1e-21 relative), then the forward recurrence
+/// Method: `φ_n`, `n = max(L, 3)`, by its Taylor series in Estrin form (12 terms for
+/// `|c| ≤ 1/4`, 24 for `|c| ≤ 1`; truncation below 3e-19 relative), then the forward recurrence
 /// `φ_{k} = 1/k! + c·φ_{k+1}` down to `φ_1` and `e^c = 1 + c·φ_1` (each step's multiplier
 /// `|c·φ_{k+1}/φ_k| ≤ 0.6` for `|c| ≤ 1`, so rounding errors are damped, not amplified).
 ///
@@ -226,8 +236,8 @@ pub fn exp_moments<const L: usize>(c: f64) -> Option<([f64; L], f64)> {
 #[inline(always)]
 pub(crate) fn exp_moments_unchecked<const L: usize>(c: f64) -> ([f64; L], f64) {
     let n = if L > 3 { L } else { 3 };
-    let mut phi = if c.abs() <= 0.5 {
-        estrin16(&PHI_A[n], c)
+    let mut phi = if c.abs() <= 0.25 {
+        estrin12(&PHI_A[n], c)
     } else {
         estrin24(&PHI_B[n], c)
     };

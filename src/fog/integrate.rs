@@ -143,8 +143,8 @@ pub fn layer_optical_depth_range(
 }
 
 /// [`layer_optical_depth_range`] with the layer's [`CellCache`] (bit-identical results; the
-/// cache only saves recomputing each cell's polynomial). A cache that does not fit the layer
-/// is ignored.
+/// cache only saves recomputing each cell's polynomial). `cache` must have been built from
+/// `layer` ([`CellCache::build`]).
 #[allow(clippy::too_many_arguments)]
 fn layer_range_dispatch(
     layer: &Layer,
@@ -157,9 +157,15 @@ fn layer_range_dispatch(
     mut visit: impl FnMut([usize; 2], f64, f64, f64),
 ) -> f64 {
     use super::kernel::layer_range;
-    let cache = cache.filter(|c| c.fits(layer));
+    // a cache is built from its layer by the integrator that holds both (and borrows the model
+    // immutably), so it fits; the check stays in debug builds
+    debug_assert!(cache.map_or(true, |c| c.fits(layer)));
     let w = &mut visit;
-    match super::kernel::fast_order(layer) {
+    let order = match cache {
+        Some(c) => Some(c.order()),
+        None => super::kernel::fast_order(layer),
+    };
+    match order {
         Some(1) => layer_range::<1, 1, _>(layer, cache, v, origin, ray, t0, t1, w),
         Some(2) => layer_range::<2, 3, _>(layer, cache, v, origin, ray, t0, t1, w),
         Some(3) => layer_range::<3, 5, _>(layer, cache, v, origin, ray, t0, t1, w),

@@ -15,7 +15,7 @@
 //! - a piece costs composing `P` with the ray line, started at the piece's **far** end and run
 //!   backwards (`r(s) = P(exit − s·(exit − entry))`, [`compose2`]), and the moments
 //!   `J_k(c) = ∫_0^1 s^k e^{c(1−s)} ds` of [`super::expint::exp_moments`] (φ-functions by a
-//!   16- or 24-term Estrin polynomial and a forward recurrence, no division, no libm call):
+//!   12- or 24-term Estrin polynomial and a forward recurrence, no division, no libm call):
 //!   `∫ piece = len·e^{e(t_a)}·Σ_k r_k·J_k(c)` with `c = de/dt·len` the exponent's change along
 //!   the piece, and the same recurrence gives `e^c`;
 //! - the vertical factor `e^{e(t)}` at a piece's start is **carried** from the previous piece
@@ -277,6 +277,11 @@ impl CellCache {
         })
     }
 
+    /// The order `M` it was built for.
+    pub(crate) fn order(&self) -> usize {
+        self.m
+    }
+
     /// Whether this cache was built for `layer`'s order and piece grid.
     pub(crate) fn fits(&self, layer: &Layer) -> bool {
         fast_order(layer) == Some(self.m) && layer.piece_grid().dims == self.dims
@@ -338,7 +343,11 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
     } else {
         -v.lambda * dy
     };
-    let ctx = LayerCtx::<M>::new(layer);
+    // the factors in fixed-size storage, only where cell polynomials are computed on the fly
+    let ctx = match cache {
+        Some(_) => None,
+        None => Some(LayerCtx::<M>::new(layer)),
+    };
     let mut qbuf = [0.0; MAX_LEN];
     // carried e^{e(t)}: valid at `carry_t` when `carry_n > 0`
     let mut carry_t = f64::NAN;
@@ -351,9 +360,10 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
             continue;
         }
         let cell = step.cell;
-        let poly = match cache {
-            Some(c) => c.get::<M>(cell),
-            None => cell_poly::<M>(&ctx, cell),
+        let poly = match (cache, &ctx) {
+            (Some(c), _) => c.get::<M>(cell),
+            (None, Some(ctx)) => cell_poly::<M>(ctx, cell),
+            (None, None) => unreachable!("the context is built when there is no cache"),
         };
         let Some(poly) = poly else {
             // ρ^XZ ≡ 0 on this cell: every piece integrates to 0 (the carry is dropped)

@@ -191,6 +191,7 @@ impl Dda2 {
 impl Iterator for Dda2 {
     type Item = Dda2Step;
 
+    #[inline]
     fn next(&mut self) -> Option<Dda2Step> {
         if self.done || self.steps_left == 0 {
             self.done = true;
