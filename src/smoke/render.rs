@@ -30,6 +30,15 @@
 //! Gaussians are culled per ray and light when the sum of their bounds — c·max(1, √π/a)·
 //! e^{−a²d²}, d the distance from the centre to the triangle (view segment, light) — stays below
 //! tolerance/10, an absolute bound on both the omitted ρ and the omitted τ.
+//! For scenes whose medium is an `[volume] extinction` array, the exact method integrates that
+//! volume *as the scene's sampler reconstructs it* ([`super::sampled`]): piecewise constant
+//! per cell (nearest, by 3D DDA) or piecewise cubic along the ray in the cells of the dual
+//! grid (trilinear, 2-point Gauss–Legendre, exact), for τ_cam and τ_L alike; the in-scattering
+//! integral is broken at every piece of the view ray and at the light's closest approach, and
+//! integrated in θ by the same adaptive Gauss–Kronrod to `render.tolerance` (tested against a
+//! dense composite Gauss–Legendre reference: ≤ 2× the tolerance; seen ≤ 0.2×). `smoke trace`
+//! lists the view ray's pieces and every final panel (t and θ range, ρ, τ_cam, τ_L at its
+//! midpoint, contribution, error estimate, running sum) for both media.
 //!
 //! **Empty space** (issue 4 part 5): the Stated and Corrected marchers skip samples that read
 //! ρ = +0 — whole stretches of the ray outside the non-empty cells' bounding box (dilated by two
@@ -37,6 +46,10 @@
 //! light sits at the sample (0·1/r² would be NaN there). Such samples add +0 to every sum, so
 //! the images are bit-identical with and without skipping (tests); `Prepared::skipped` counts
 //! the skipped sample evaluations and `smoke trace` (which marches every step) states the range.
+//! On top, both marchers jump over empty bricks of [`BRICK`]³ cells ([`Bricks`], `skip_bricks`):
+//! a sample in a brick whose two-cell neighbourhood is zero and which holds no light skips
+//! every sample up to the ray's exit from the brick. Both marchers share one sample loop
+//! ([`Prepared::march`]), the skip tests included.
 //!
 //! Sampler semantics ([`Sampler`]), as a GPU samples a 3D texture: texel centres at the cell
 //! centres; nearest = the cell containing the point (half-open); trilinear = the 8 nearest
@@ -50,6 +63,7 @@
 use super::mesh::{Mesh, TriGrid};
 use super::model::Rbf;
 use super::optical_depth::exact_rbf;
+use super::sampled::{RayDepth, SampledMedium};
 use super::scene::{Sampler, Scene};
 use super::{extinction_volume, occlusion_volumes, ExtinctionVolume, Layout, Method};
 use crate::camera::Camera;
@@ -183,6 +197,109 @@ pub struct Prepared<'a> {
     /// footprint lies within one cell of the containing cell).
     density_zero: Vec<bool>,
     medium_zero: Vec<bool>,
+    /// Whether the marchers also jump over whole empty bricks ([`Bricks`], default true; the
+    /// images are the same bits either way).
+    pub skip_bricks: bool,
+    /// Number of brick jumps (each skipping one or more samples) made by the marchers.
+    pub brick_jumps: std::sync::atomic::AtomicU64,
+    density_bricks: Bricks,
+    medium_bricks: Bricks,
+}
+
+/// Brick side, in cells, of the view rays' brick empty-space skipping.
+pub const BRICK: usize = 8;
+
+/// Bricks of [`BRICK`]³ cells for empty-space skipping along view rays: a brick is *empty*
+/// when every cell within two cells of it is zero (so every sample within one cell of the
+/// brick reads +0 with either sampler, as for the per-cell test) and no light lies in the
+/// brick's box dilated by one cell (so no skipped sample can sit at a light, where 0·1/r² would
+/// be NaN). A sample landing in an empty brick skips every march sample up to the ray's exit
+/// from the brick's box: those lie in the brick, up to rounding far below a cell.
+#[derive(Clone, Debug)]
+struct Bricks {
+    dims: [usize; 3],
+    empty: Vec<bool>,
+}
+
+impl Bricks {
+    /// From the per-cell zero-footprint flags of [`zero_footprint`].
+    fn of(g: &Grid3<f64>, zero: &[bool], lights: &[super::model::Light]) -> Self {
+        let dims = g.dims.map(|n| n.div_ceil(BRICK));
+        let mut empty = vec![true; dims[0] * dims[1] * dims[2]];
+        let [_, ny, nz] = g.dims;
+        for (f, &z) in zero.iter().enumerate() {
+            if !z {
+                let c = [f / (ny * nz), (f / nz) % ny, f % nz];
+                empty[Self::index_of(dims, c.map(|i| i / BRICK))] = false;
+            }
+        }
+        let h = g.cell_size();
+        // a sample outside a light's dilated brick is ≳ one cell from it: 1/r² stays finite
+        // only if 1/h² does (otherwise no brick is skipped)
+        let hmin = h.min_element();
+        if !(1.0 / (hmin * hmin)).is_finite() {
+            empty.iter_mut().for_each(|e| *e = false);
+        }
+        for (b, e) in empty.iter_mut().enumerate() {
+            if *e {
+                let bc = [
+                    b / (dims[1] * dims[2]),
+                    (b / dims[2]) % dims[1],
+                    b % dims[2],
+                ];
+                let (lo, hi) = Self::bounds(g, bc);
+                let (lo, hi) = (lo - h, hi + h);
+                if lights
+                    .iter()
+                    .any(|l| l.position.cmpge(lo).all() && l.position.cmple(hi).all())
+                {
+                    *e = false;
+                }
+            }
+        }
+        Bricks { dims, empty }
+    }
+
+    fn index_of(dims: [usize; 3], b: [usize; 3]) -> usize {
+        (b[0] * dims[1] + b[1]) * dims[2] + b[2]
+    }
+
+    /// World box of brick `b`.
+    fn bounds(g: &Grid3<f64>, b: [usize; 3]) -> (DVec3, DVec3) {
+        let h = g.cell_size();
+        let at = |a: usize, i: usize| g.min[a] + (i.min(g.dims[a])) as f64 * h[a];
+        (
+            DVec3::new(
+                at(0, b[0] * BRICK),
+                at(1, b[1] * BRICK),
+                at(2, b[2] * BRICK),
+            ),
+            DVec3::new(
+                at(0, (b[0] + 1) * BRICK),
+                at(1, (b[1] + 1) * BRICK),
+                at(2, (b[2] + 1) * BRICK),
+            ),
+        )
+    }
+
+    /// The parameter at which the ray o + t·d leaves the empty brick holding cell `c`, or
+    /// `None` when that brick is not empty.
+    fn exit(&self, g: &Grid3<f64>, c: [usize; 3], o: DVec3, d: DVec3) -> Option<f64> {
+        let b = c.map(|i| i / BRICK);
+        if !self.empty[Self::index_of(self.dims, b)] {
+            return None;
+        }
+        let (lo, hi) = Self::bounds(g, b);
+        let mut t = f64::INFINITY;
+        for a in 0..3 {
+            if d[a] > 0.0 {
+                t = t.min((hi[a] - o[a]) / d[a]);
+            } else if d[a] < 0.0 {
+                t = t.min((lo[a] - o[a]) / d[a]);
+            }
+        }
+        t.is_finite().then_some(t)
+    }
 }
 
 /// See [`Prepared`]'s `density_zero`: `!(dilation by 2 cells of the non-zero cells)`.
@@ -319,13 +436,6 @@ impl<'a> Prepared<'a> {
     /// Injects, voxelises and propagates what `method` needs.
     pub fn new(scene: &'a Scene, layout: Layout, method: RenderMethod) -> Result<Self> {
         let camera = scene.camera()?.clone();
-        if method == RenderMethod::Exact && scene.volume.extinction.is_some() {
-            return Err(Error::Unsupported(
-                "render --method exact integrates the continuous RBF medium; this scene's medium \
-                 is an extinction volume file"
-                    .into(),
-            ));
-        }
         let ev = extinction_volume(scene, layout)?;
         let opv = match method {
             RenderMethod::Stated => occlusion_volumes(scene, &ev, Method::FlagAware, false)?,
@@ -337,6 +447,8 @@ impl<'a> Prepared<'a> {
         let medium_live = EmptySpace::of(&ev.medium);
         let density_zero = zero_footprint(&ev.density);
         let medium_zero = zero_footprint(&ev.medium);
+        let density_bricks = Bricks::of(&ev.density, &density_zero, &scene.lights);
+        let medium_bricks = Bricks::of(&ev.medium, &medium_zero, &scene.lights);
         Ok(Prepared {
             scene,
             camera,
@@ -350,6 +462,10 @@ impl<'a> Prepared<'a> {
             medium_live,
             density_zero,
             medium_zero,
+            skip_bricks: true,
+            brick_jumps: std::sync::atomic::AtomicU64::new(0),
+            density_bricks,
+            medium_bricks,
         })
     }
 
@@ -435,14 +551,64 @@ impl<'a> Prepared<'a> {
         }
     }
 
-    /// Whether a sample of `g` at `p` reads exactly +0 (outside the box, or in a cell whose
-    /// two-cell neighbourhood is zero; `zero` from [`zero_footprint`]).
-    #[inline]
-    fn reads_zero(g: &Grid3<f64>, zero: &[bool], p: DVec3) -> bool {
-        match g.cell_of(p) {
-            None => true,
-            Some([i, j, k]) => zero[g.index(i, j, k)],
+    /// The sample loop shared by both marchers: calls `eval(k, x)` in order for the samples
+    /// k ∈ [ka, kb] at x = o + t_of(k)·d that may read non-zero, and returns how many it
+    /// skipped. With `skip` (a render, not a trace) a sample is skipped when it reads +0
+    /// (outside the box, or in a cell whose two-cell neighbourhood is zero: `zero` from
+    /// [`zero_footprint`]) and 1/r² is finite for every one of `lights`
+    /// (0·1/r² would be NaN at a light; the stated marcher multiplies by it); with `skip_bricks` a sample in an empty brick ([`Bricks`]) also skips every
+    /// later sample up to the ray's exit from the brick (`k_of` inverts `t_of`). Skipped
+    /// samples add +0 to every sum of the marchers, so the images are the same bits.
+    #[allow(clippy::too_many_arguments)]
+    fn march(
+        &self,
+        (g, zero, bricks): (&Grid3<f64>, &[bool], &Bricks),
+        lights: &[DVec3],
+        o: DVec3,
+        d: DVec3,
+        (ka, kb): (u64, u64),
+        skip: bool,
+        t_of: impl Fn(u64) -> f64,
+        k_of: impl Fn(f64) -> f64,
+        mut eval: impl FnMut(u64, DVec3),
+    ) -> u64 {
+        let mut skipped = 0u64;
+        let mut k = ka;
+        while k <= kb {
+            let x = o + t_of(k) * d;
+            if skip {
+                let cell = g.cell_of(x);
+                if self.skip_bricks {
+                    if let Some(te) = cell.and_then(|c| bricks.exit(g, c, o, d)) {
+                        let last = k_of(te).floor();
+                        if last >= k as f64 {
+                            let last = (last as u64).min(kb);
+                            skipped += last - k + 1;
+                            self.brick_jumps
+                                .fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+                            k = last + 1;
+                            continue;
+                        }
+                    }
+                }
+                let reads_zero = match cell {
+                    None => true,
+                    Some([i, j, kk]) => zero[g.index(i, j, kk)],
+                };
+                if reads_zero
+                    && lights
+                        .iter()
+                        .all(|&l| (1.0 / (x - l).length_squared()).is_finite())
+                {
+                    skipped += 1;
+                    k += 1;
+                    continue;
+                }
+            }
+            eval(k, x);
+            k += 1;
         }
+        skipped
     }
 
     /// Samples a render of the ray o + t·d skips as empty (0 when skipping is off or the ray
@@ -489,32 +655,33 @@ impl<'a> Prepared<'a> {
             let opv = &self.opv[li];
             let mut dens = 0.0;
             let mut rad = [0.0; 3];
-            for k in k0..=k1 {
-                let pos = o + (k as f64 * dt) * d;
-                // ρ = +0 adds +0 to dens and rad, unless 1/r² = ∞ (a sample at the light)
-                if skip && Self::reads_zero(&self.ev.density, &self.density_zero, pos) {
+            skipped += self.march(
+                (&self.ev.density, &self.density_zero, &self.density_bricks),
+                &[light.position],
+                o,
+                d,
+                (k0, k1),
+                skip,
+                |k| k as f64 * dt,
+                |t| t / dt,
+                |k, pos| {
+                    let rho = sample(&self.ev.density, pos, sc.sampler);
+                    dens += rho;
+                    let occ = sample(opv, pos, sc.sampler);
                     let att = 1.0 / (pos - light.position).length_squared();
-                    if att.is_finite() {
-                        skipped += 1;
-                        continue;
+                    let e = libm::exp(-dens - occ);
+                    for c in 0..3 {
+                        rad[c] += rho * light.intensity[c] * att * e;
                     }
-                }
-                let rho = sample(&self.ev.density, pos, sc.sampler);
-                dens += rho;
-                let occ = sample(opv, pos, sc.sampler);
-                let att = 1.0 / (pos - light.position).length_squared();
-                let e = libm::exp(-dens - occ);
-                for c in 0..3 {
-                    rad[c] += rho * light.intensity[c] * att * e;
-                }
-                if let Some(l) = log.as_deref_mut() {
-                    let _ = writeln!(
-                        l,
-                        "light {li} step {k} t {:.6} pos {:.5} {:.5} {:.5} rho {:.6e} density_acc {:.6e} occlusion {:.6e} contribution {:.6e}",
-                        k as f64 * dt, pos.x, pos.y, pos.z, rho, dens, occ, rho * light.intensity[0] * att * e
-                    );
-                }
-            }
+                    if let Some(l) = log.as_deref_mut() {
+                        let _ = writeln!(
+                            l,
+                            "light {li} step {k} t {:.6} pos {:.5} {:.5} {:.5} rho {:.6e} density_acc {:.6e} occlusion {:.6e} contribution {:.6e}",
+                            k as f64 * dt, pos.x, pos.y, pos.z, rho, dens, occ, rho * light.intensity[0] * att * e
+                        );
+                    }
+                },
+            );
             if let Some((_, mi, n)) = hit {
                 // as written: the last sample's occlusion and attenuation
                 let last = o + (nb as f64 * dt) * d;
@@ -567,41 +734,40 @@ impl<'a> Prepared<'a> {
                 (t - t0) / dt - 0.5
             });
             let skip = self.skip_empty && log.is_none();
-            let mut skipped = 0u64;
-            for k in ka..kb + 1 {
-                let t = t0 + (k as f64 + 0.5) * dt;
-                let x = o + t * d;
-                // ρ = +0 adds +0 to acc and px, unless a light sits at x (0/0)
-                if skip
-                    && Self::reads_zero(&self.ev.medium, &self.medium_zero, x)
-                    && sc
-                        .lights
-                        .iter()
-                        .all(|l| (x - l.position).length_squared() > 0.0)
-                {
-                    skipped += sc.lights.len() as u64;
-                    continue;
-                }
-                // the medium only: the surface ends the ray, its voxels only block light
-                let rho = sample(&self.ev.medium, x, sc.sampler);
-                let tc = dt * (acc + 0.5 * rho);
-                for (li, light) in sc.lights.iter().enumerate() {
-                    let occ = sample(&self.opv[li], x, sc.sampler);
-                    let r2 = (x - light.position).length_squared();
-                    let w = rho * dt / (4.0 * std::f64::consts::PI * r2) * libm::exp(-tc - occ);
-                    for c in 0..3 {
-                        px[c] += w * light.intensity[c];
+            let lights: Vec<DVec3> = sc.lights.iter().map(|l| l.position).collect();
+            let t_of = |k: u64| t0 + (k as f64 + 0.5) * dt;
+            let skipped = self.march(
+                (&self.ev.medium, &self.medium_zero, &self.medium_bricks),
+                &lights,
+                o,
+                d,
+                (ka, kb),
+                skip,
+                t_of,
+                |t| (t - t0) / dt - 0.5,
+                |k, x| {
+                    let t = t_of(k);
+                    // the medium only: the surface ends the ray, its voxels only block light
+                    let rho = sample(&self.ev.medium, x, sc.sampler);
+                    let tc = dt * (acc + 0.5 * rho);
+                    for (li, light) in sc.lights.iter().enumerate() {
+                        let occ = sample(&self.opv[li], x, sc.sampler);
+                        let r2 = (x - light.position).length_squared();
+                        let w = rho * dt / (4.0 * std::f64::consts::PI * r2) * libm::exp(-tc - occ);
+                        for c in 0..3 {
+                            px[c] += w * light.intensity[c];
+                        }
+                        if let Some(l) = log.as_deref_mut() {
+                            let _ = writeln!(
+                                l,
+                                "light {li} step {k} t {t:.6} pos {:.5} {:.5} {:.5} rho {rho:.6e} tau_cam {tc:.6e} tau_light {occ:.6e} contribution {:.6e}",
+                                x.x, x.y, x.z, w * light.intensity[0]
+                            );
+                        }
                     }
-                    if let Some(l) = log.as_deref_mut() {
-                        let _ = writeln!(
-                            l,
-                            "light {li} step {k} t {t:.6} pos {:.5} {:.5} {:.5} rho {rho:.6e} tau_cam {tc:.6e} tau_light {occ:.6e} contribution {:.6e}",
-                            x.x, x.y, x.z, w * light.intensity[0]
-                        );
-                    }
-                }
-                acc += rho;
-            }
+                    acc += rho;
+                },
+            ) * sc.lights.len() as u64;
             t_cam = dt * acc;
             if skipped > 0 {
                 self.skipped
@@ -634,6 +800,9 @@ impl<'a> Prepared<'a> {
         mut log: Option<&mut String>,
     ) -> [f64; 3] {
         let sc = self.scene;
+        if sc.volume.extinction.is_some() {
+            return self.exact_volume(o, d, hit, log);
+        }
         let (bmin, bmax) = (sc.volume.min, sc.volume.max);
         let tol = sc.render_tolerance;
         let t_hit = hit.map_or(f64::INFINITY, |h| h.0);
@@ -658,13 +827,8 @@ impl<'a> Prepared<'a> {
                     }
                     rho * libm::exp(-tcam(t) - exact_rbf(&rbfs, bmin, bmax, x, s))
                 };
-                // closest approach of the light and its distance to the line
-                let tc = (s - o).dot(d);
-                let dist = (s - o - tc * d).length().max(1e-9 * (bmax - bmin).length());
+                let (tc, dist) = closest_approach(o, d, s, bmin, bmax);
                 let mut brk = vec![t0, t1];
-                if tc > t0 && tc < t1 {
-                    brk.push(tc);
-                }
                 // break at the closest approaches of the Gaussians that dominate the ray: the
                 // 32 largest on-ray peaks c·e^{−a²d²} within 1e-3 of the largest (the adaptive
                 // rule refines the rest)
@@ -684,31 +848,25 @@ impl<'a> Prepared<'a> {
                         brk.push(tb);
                     }
                 }
-                brk.sort_by(f64::total_cmp);
-                brk.dedup();
-                let g = |th: f64| f(tc + dist * libm::tan(th)) / dist;
-                let th = |t: f64| libm::atan((t - tc) / dist);
-                let mut panels: Vec<(f64, f64)> = Vec::new();
-                for w in brk.windows(2) {
-                    if w[1] > w[0] {
-                        // two panels per piece so narrow features are seen
-                        let (ta, tb) = (th(w[0]), th(w[1]));
-                        for q in 0..2 {
-                            let u0 = ta + (tb - ta) * q as f64 / 2.0;
-                            let u1 = ta + (tb - ta) * (q + 1) as f64 / 2.0;
-                            panels.push((u0, u1));
-                        }
-                    }
-                }
-                let integral = adaptive_gk(&g, &panels, tol, 600) / (4.0 * std::f64::consts::PI);
+                let (integral, panels) = in_scatter((tc, dist), brk, 2, 600, tol, &f);
+                let integral = integral / (4.0 * std::f64::consts::PI);
                 for c in 0..3 {
                     px[c] += integral * light.intensity[c];
                 }
                 if let Some(l) = log.as_deref_mut() {
+                    log_panels(l, li, (tc, dist), &panels, light.intensity[0], |t| {
+                        let x = o + t * d;
+                        (
+                            super::model::density(&rbfs, x),
+                            tcam(t),
+                            exact_rbf(&rbfs, bmin, bmax, x, s),
+                        )
+                    });
                     let _ = writeln!(
                         l,
-                        "light {li}: in-scattering {integral:.9e} × J over t ∈ [{t0:.6}, {t1:.6}], {} Gaussians after culling, closest approach t = {tc:.6} at distance {dist:.3e}",
-                        rbfs.len()
+                        "light {li}: in-scattering {integral:.9e} × J over t ∈ [{t0:.6}, {t1:.6}], {} Gaussians after culling, closest approach t = {tc:.6} at distance {dist:.3e}, {} panels",
+                        rbfs.len(),
+                        panels.len()
                     );
                 }
             }
@@ -723,11 +881,126 @@ impl<'a> Prepared<'a> {
                     for c in 0..3 {
                         px[c] += w * ph[c];
                     }
+                    if let Some(l) = log.as_deref_mut() {
+                        let _ = writeln!(
+                            l,
+                            "light {li}: surface at t {t:.6} tau {tau:.6e} contribution {:.6e}",
+                            w * ph[0]
+                        );
+                    }
                 }
             }
         }
         if let Some((t, mi, _)) = hit {
             let tau = exact_rbf(&sc.rbfs, bmin, bmax, o, o + t * d);
+            let amb = self.ev.meshes[mi].material.ambient;
+            for c in 0..3 {
+                px[c] += amb[c] * libm::exp(-tau);
+            }
+        }
+        px
+    }
+
+    /// Eq. 12.6 for a medium given as an extinction volume, read through the scene's sampler
+    /// ([`super::sampled`]): τ_cam and τ_L exact for that reconstruction (piecewise constant or
+    /// piecewise cubic along the ray), mesh shadows by exact ray–triangle tests, the
+    /// in-scattering integral by [`in_scatter`] with breaks at every piece of the view ray (ρ
+    /// is a polynomial inside each, discontinuous across them for nearest) and at the light's
+    /// closest approach, to the relative tolerance `render.tolerance` (its error estimate;
+    /// tested against dense Gauss–Legendre).
+    fn exact_volume(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        hit: Option<(f64, usize, DVec3)>,
+        mut log: Option<&mut String>,
+    ) -> [f64; 3] {
+        let sc = self.scene;
+        let (bmin, bmax) = (sc.volume.min, sc.volume.max);
+        let med = SampledMedium::new(&self.ev.medium, sc.sampler);
+        let t_hit = hit.map_or(f64::INFINITY, |h| h.0);
+        let mut px = [0.0; 3];
+        let ray = self
+            .box_clip(o, d, t_hit)
+            .map(|(t0, t1)| (t0, t1, RayDepth::new(med, o, d, t0, t1)));
+        if let (Some((t0, t1, ray)), Some(l)) = (&ray, log.as_deref_mut()) {
+            let mut run = 0.0;
+            for (i, p) in ray.pieces().iter().enumerate() {
+                run += p.integral;
+                let _ = writeln!(
+                    l,
+                    "view piece {i} t [{:.6}, {:.6}] integral of rho {:.6e} tau_cam {:.6e}",
+                    p.ta, p.tb, p.integral, run
+                );
+            }
+            let _ = writeln!(
+                l,
+                "view ray: {} pieces over t ∈ [{t0:.6}, {t1:.6}], sampler {:?}",
+                ray.pieces().len(),
+                sc.sampler
+            );
+        }
+        for (li, light) in sc.lights.iter().enumerate() {
+            let s = light.position;
+            if let Some((t0, t1, ray)) = &ray {
+                let f = |t: f64| -> f64 {
+                    let x = o + t * d;
+                    let rho = med.density(x);
+                    if rho == 0.0 || self.tris.blocked(x, s) {
+                        return 0.0;
+                    }
+                    rho * libm::exp(-ray.at(t) - med.optical_depth(x, s))
+                };
+                let mut brk = vec![*t0, *t1];
+                brk.extend(ray.pieces().iter().map(|p| p.ta));
+                let max_panels = 600.max(8 * ray.pieces().len());
+                let (integral, panels) = in_scatter(
+                    closest_approach(o, d, s, bmin, bmax),
+                    brk,
+                    1,
+                    max_panels,
+                    sc.render_tolerance,
+                    &f,
+                );
+                let integral = integral / (4.0 * std::f64::consts::PI);
+                for c in 0..3 {
+                    px[c] += integral * light.intensity[c];
+                }
+                if let Some(l) = log.as_deref_mut() {
+                    let (tc, dist) = closest_approach(o, d, s, bmin, bmax);
+                    log_panels(l, li, (tc, dist), &panels, light.intensity[0], |t| {
+                        let x = o + t * d;
+                        (med.density(x), ray.at(t), med.optical_depth(x, s))
+                    });
+                    let _ = writeln!(
+                        l,
+                        "light {li}: in-scattering {integral:.9e} × J over t ∈ [{t0:.6}, {t1:.6}], closest approach t = {tc:.6} at distance {dist:.3e}, {} panels",
+                        panels.len()
+                    );
+                }
+            }
+            if let Some((t, mi, nrm)) = hit {
+                let p = o + t * d;
+                let p_off = p + nrm * 1e-9 * (bmax - bmin).length();
+                if !self.tris.blocked(p_off, s) {
+                    let tau = med.optical_depth(o, p) + med.optical_depth(p, s);
+                    let ph = self.phong(mi, p, nrm, -d, li);
+                    let w = libm::exp(-tau) / (p - s).length_squared();
+                    for c in 0..3 {
+                        px[c] += w * ph[c];
+                    }
+                    if let Some(l) = log.as_deref_mut() {
+                        let _ = writeln!(
+                            l,
+                            "light {li}: surface at t {t:.6} tau {tau:.6e} contribution {:.6e}",
+                            w * ph[0]
+                        );
+                    }
+                }
+            }
+        }
+        if let Some((t, mi, _)) = hit {
+            let tau = med.optical_depth(o, o + t * d);
             let amb = self.ev.meshes[mi].material.ambient;
             for c in 0..3 {
                 px[c] += amb[c] * libm::exp(-tau);
@@ -858,6 +1131,15 @@ pub fn gk15(f: &impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
     (k * h, ((k - g) * h).abs())
 }
 
+/// A panel of [`adaptive_gk_panels`]: `[a, b]`, its Kronrod estimate and |Kronrod − Gauss|.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Panel {
+    pub a: f64,
+    pub b: f64,
+    pub value: f64,
+    pub error: f64,
+}
+
 /// Globally adaptive Gauss–Kronrod over the initial `panels`: the panel of largest error is
 /// bisected until Σ error ≤ tol·|I| (or `max_panels` is reached). Deterministic.
 pub fn adaptive_gk(
@@ -866,33 +1148,146 @@ pub fn adaptive_gk(
     tol: f64,
     max_panels: usize,
 ) -> f64 {
-    let mut list: Vec<(f64, f64, f64, f64)> = panels
+    adaptive_gk_panels(f, panels, tol, max_panels)
+        .iter()
+        .map(|p| p.value)
+        .sum()
+}
+
+/// [`adaptive_gk`]'s final panels, in the order the refinement left them (their values
+/// summed in this order give [`adaptive_gk`]'s result).
+pub fn adaptive_gk_panels(
+    f: &impl Fn(f64) -> f64,
+    panels: &[(f64, f64)],
+    tol: f64,
+    max_panels: usize,
+) -> Vec<Panel> {
+    let mut list: Vec<Panel> = panels
         .iter()
         .map(|&(a, b)| {
-            let (v, e) = gk15(f, a, b);
-            (a, b, v, e)
+            let (value, error) = gk15(f, a, b);
+            Panel { a, b, value, error }
         })
         .collect();
     loop {
-        let total: f64 = list.iter().map(|p| p.2).sum();
-        let err: f64 = list.iter().map(|p| p.3).sum();
+        let total: f64 = list.iter().map(|p| p.value).sum();
+        let err: f64 = list.iter().map(|p| p.error).sum();
         if err <= tol * total.abs() || list.len() >= max_panels || err == 0.0 {
-            return total;
+            return list;
         }
-        let (wi, _) =
-            list.iter().enumerate().fold(
-                (0, -1.0),
-                |acc, (i, p)| if p.3 > acc.1 { (i, p.3) } else { acc },
-            );
-        let (a, b, ..) = list[wi];
+        let (wi, _) = list.iter().enumerate().fold((0, -1.0), |acc, (i, p)| {
+            if p.error > acc.1 {
+                (i, p.error)
+            } else {
+                acc
+            }
+        });
+        let Panel { a, b, .. } = list[wi];
         let m = 0.5 * (a + b);
         if !(m > a && m < b) {
-            return total;
+            return list;
         }
         let (v1, e1) = gk15(f, a, m);
         let (v2, e2) = gk15(f, m, b);
-        list[wi] = (a, m, v1, e1);
-        list.push((m, b, v2, e2));
+        list[wi] = Panel {
+            a,
+            b: m,
+            value: v1,
+            error: e1,
+        };
+        list.push(Panel {
+            a: m,
+            b,
+            value: v2,
+            error: e2,
+        });
+    }
+}
+
+/// The light's closest approach to the ray o + t·d (|d| = 1): its parameter and its distance
+/// to the line (at least 1e-9 × the box diagonal, so a light on the ray stays finite).
+fn closest_approach(o: DVec3, d: DVec3, s: DVec3, bmin: DVec3, bmax: DVec3) -> (f64, f64) {
+    let tc = (s - o).dot(d);
+    let dist = (s - o - tc * d).length().max(1e-9 * (bmax - bmin).length());
+    (tc, dist)
+}
+
+/// ∫ f(t)/r(t)² dt over [min brk, max brk] for a light whose closest approach to the ray
+/// o + t·d (|d| = 1) is at t_c, at distance `dist` (r² = (t − t_c)² + dist², see
+/// [`closest_approach`]): split at the breaks and at t_c (when inside),
+/// `per_piece` panels per piece, in θ = atan((t − t_c)/dist) (dt/r² = dθ/dist absorbs the 1/r²
+/// peak), by [`adaptive_gk_panels`] to the relative tolerance `tol` (its error estimate
+/// Σ|Kronrod − Gauss| ≤ tol·|I|, or `max_panels`). Returns the integral and the final panels
+/// (in θ), for traces.
+#[allow(clippy::too_many_arguments)]
+fn in_scatter(
+    (tc, dist): (f64, f64),
+    mut brk: Vec<f64>,
+    per_piece: usize,
+    max_panels: usize,
+    tol: f64,
+    f: &impl Fn(f64) -> f64,
+) -> (f64, Vec<Panel>) {
+    let (lo, hi) = brk
+        .iter()
+        .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &t| {
+            (a.min(t), b.max(t))
+        });
+    if tc > lo && tc < hi {
+        brk.push(tc);
+    }
+    brk.sort_by(f64::total_cmp);
+    brk.dedup();
+    let g = |th: f64| f(tc + dist * libm::tan(th)) / dist;
+    let th = |t: f64| libm::atan((t - tc) / dist);
+    let mut panels: Vec<(f64, f64)> = Vec::new();
+    for w in brk.windows(2) {
+        if w[1] > w[0] {
+            let (ta, tb) = (th(w[0]), th(w[1]));
+            for q in 0..per_piece {
+                let u0 = ta + (tb - ta) * q as f64 / per_piece as f64;
+                let u1 = ta + (tb - ta) * (q + 1) as f64 / per_piece as f64;
+                panels.push((u0, u1));
+            }
+        }
+    }
+    let list = adaptive_gk_panels(&g, &panels, tol, max_panels.max(panels.len()));
+    let total = list.iter().map(|p| p.value).sum();
+    (total, list)
+}
+
+/// The steps of an exact in-scattering integral for `smoke trace`: one line per final panel,
+/// in order along the ray, with its parameter interval (t and θ), the density and the optical
+/// depths to the camera and to the light at its midpoint (`at(t)` → (ρ, τ_cam, τ_L)), its
+/// contribution ∫ρ·e^{−τ}/(4π r²) dt × J (J the light's first channel), its error estimate and
+/// the running sum.
+fn log_panels(
+    l: &mut String,
+    li: usize,
+    (tc, dist): (f64, f64),
+    panels: &[Panel],
+    j: f64,
+    at: impl Fn(f64) -> (f64, f64, f64),
+) {
+    let mut sorted = panels.to_vec();
+    sorted.sort_by(|a, b| a.a.total_cmp(&b.a));
+    let t_of = |th: f64| tc + dist * libm::tan(th);
+    let k = j / (4.0 * std::f64::consts::PI);
+    let mut run = 0.0;
+    for (i, p) in sorted.iter().enumerate() {
+        let c = p.value * k;
+        run += c;
+        let tm = t_of(0.5 * (p.a + p.b));
+        let (rho, tcam, tl) = at(tm);
+        let _ = writeln!(
+            l,
+            "light {li} panel {i} t [{:.6}, {:.6}] theta [{:.6}, {:.6}] mid rho {rho:.6e} tau_cam {tcam:.6e} tau_light {tl:.6e} contribution {c:.6e} error estimate {:.3e} running {run:.6e}",
+            t_of(p.a),
+            t_of(p.b),
+            p.a,
+            p.b,
+            p.error * k
+        );
     }
 }
 
