@@ -327,7 +327,63 @@ fn selected(c: &mut Criterion) {
     if only.is_empty() || only == "sun" {
         sun(c);
     }
+    if only.is_empty() || only == "nonregular" {
+        nonregular(c);
+    }
 }
 
 criterion_group! { name = benches; config = config(); targets = selected }
 criterion_main!(benches);
+
+/// 9.1.3: the non-regular grid's larger-cell traversal against the reference finest-cell walk
+/// (same intervals, bit-identical τ; the walk steps through every finest cell) and against the
+/// regular pyramid (ExactLayers: every layer of every level traversed), on the 64² maps with 3
+/// levels, at thresholds that coarsen part of the grid. `BRUME_FOG_BENCH=nonregular`.
+fn nonregular(c: &mut Criterion) {
+    use brume::fog::{NonRegular, VerticalForm};
+    for (basis, eps) in [
+        ("haar", 0.0),
+        ("haar", 0.02),
+        ("linear", 0.02),
+        ("linear", 0.1),
+    ] {
+        let s = scene(64, basis, 3);
+        let rs = rays(&s);
+        let nr = NonRegular::new(&s.fog, 3, eps, VerticalForm::Exact, f64::INFINITY).unwrap();
+        let exact = build(&s, "exact", &opts());
+        let e = taus(exact.as_ref(), &rs);
+        let t = taus(&nr, &rs);
+        let walk: Vec<f64> = rs.iter().map(|r| nr.optical_depth_finest_walk(r)).collect();
+        assert!(t.iter().zip(&walk).all(|(a, b)| a.to_bits() == b.to_bits()));
+        let steps: usize = rs.iter().map(|r| nr.trace(r).len()).sum();
+        println!(
+            "REPORT nonregular 64x64 {basis} 3 levels d_eps={eps}: finest cells per level {:?}, \
+             {:.2} larger cells per ray, error vs exact {:.3e}",
+            nr.cells_per_level(),
+            steps as f64 / rs.len() as f64,
+            rel_rms(&t, &e)
+        );
+        let layers = build(&s, "exact-layers", &opts());
+        time_of(
+            c,
+            &format!("nonregular/{basis}/{eps}/exact-layers"),
+            layers.as_ref(),
+            &rs,
+        );
+        time_of(
+            c,
+            &format!("nonregular/{basis}/{eps}/larger-cells"),
+            &nr,
+            &rs,
+        );
+        c.bench_function(&format!("nonregular/{basis}/{eps}/finest-walk"), |b| {
+            b.iter(|| {
+                black_box(
+                    rs.iter()
+                        .map(|r| nr.optical_depth_finest_walk(r))
+                        .sum::<f64>(),
+                )
+            })
+        });
+    }
+}

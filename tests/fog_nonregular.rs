@@ -192,3 +192,93 @@ fn non_regular_coarsens_flat_regions_and_matches_its_definition() {
         );
     }
 }
+
+/// The larger-cell traversal (`optical_depth`) against the reference finest-cell walk
+/// (`optical_depth_finest_walk`: the finest DDA, consecutive finest cells of one larger cell
+/// merged): both must integrate the same intervals, so they agree bit for bit — on random rays
+/// and on the DDA's edge cases (axis-parallel with ±0.0 components, along cell edges and
+/// larger-cell edges, through corners, reversed, starting on the boundary or inside, zero
+/// length, t_max = ∞), over coarsened grids (Haar, a half-flat map, d_ε > 0; linear, quadratic;
+/// zero and periodic), 3 levels so larger cells span 2, 4 and 8 finest cells. The trace (one
+/// step per larger cell) must also have fewer steps than the finest walk has cells somewhere.
+#[test]
+fn larger_cell_traversal_equals_finest_walk_bitwise_on_edge_rays() {
+    // a map flat on its left half (coarsens) and varied on its right half
+    let n = 16;
+    let base = fogmap(n, n, 11);
+    let map: Vec<f64> = (0..n * n)
+        .map(|k| if k % n < n / 2 { 0.5 } else { base[k] })
+        .collect();
+    let mut edge_rays = Vec::new();
+    for (o, dir, t) in [
+        ([-3.0, 0.2, 2.0], [1.0, 0.0, -0.0], 40.0),
+        ([-3.0, 0.2, 3.0], [1.0, 0.0, 0.0], 40.0), // along a finest edge (z0 = -1 + 4)
+        ([-3.0, 0.2, 7.0], [1.0, 0.0, 0.0], f64::INFINITY), // along a larger-cell edge
+        ([4.5, 0.2, -5.0], [-0.0, 0.1, 1.0], 40.0), // along x = 4.5 (an edge)
+        ([0.5, 0.3, -1.0], [1.0, 0.0, 1.0], 40.0), // through the corners of every level
+        ([16.5, 0.3, 15.0], [-1.0, 0.0, -1.0], 40.0), // reversed, from the far corner
+        ([8.5, 0.3, 3.0], [1.0, 0.0, 2.0], 40.0),  // from the boundary between halves
+        ([6.1, 0.4, 5.2], [0.3, -0.05, -0.8], 9.0), // from inside
+        ([6.1, 0.4, 5.2], [0.3, -0.05, -0.8], 0.0), // zero length
+        ([6.1, 0.4, 5.2], [0.0, 1.0, 0.0], f64::INFINITY), // vertical, t_max = ∞
+        ([-2.0, 0.3, -3.0], [2.0, 0.0, 1.0], 60.0), // crosses corners of coarse cells
+    ] {
+        edge_rays.push(ray(o, dir, t));
+    }
+    let mut r = Lcg(5);
+    for _ in 0..60 {
+        let o = [r.range(-4.0, 20.0), r.range(-1.0, 1.5), r.range(-5.0, 18.0)];
+        let d = [r.range(-1.0, 1.0), r.range(-0.2, 0.2), r.range(-1.0, 1.0)];
+        edge_rays.push(ray(o, d, r.range(0.5, 40.0)));
+    }
+    let mut fewer = false;
+    for (m, b, eps) in [
+        (1, Boundary::Zero, 0.0),
+        (1, Boundary::Zero, 0.05),
+        (1, Boundary::Periodic, 0.05),
+        (2, Boundary::Zero, 0.1),
+        (2, Boundary::Periodic, 0.1),
+        (3, Boundary::Zero, 0.2),
+    ] {
+        let mut f = FogModel::from_fogmap(
+            &map,
+            n,
+            n,
+            m,
+            b,
+            [0.5, -1.0],
+            1.0,
+            Vertical::new(0.6, 0.1).unwrap(),
+        )
+        .unwrap();
+        decompose(&mut f, 3).unwrap();
+        for form in [VerticalForm::Exact, VerticalForm::Fixed] {
+            let nr = NonRegular::new(&f, 3, eps, form, f64::INFINITY).unwrap();
+            let per = nr.cells_per_level();
+            assert!(
+                per[..3].iter().sum::<usize>() > 0,
+                "m={m} {b:?}: nothing coarsened"
+            );
+            for (k, ray) in edge_rays.iter().enumerate() {
+                let (a, c) = (nr.optical_depth(ray), nr.optical_depth_finest_walk(ray));
+                assert_eq!(
+                    a.to_bits(),
+                    c.to_bits(),
+                    "m={m} {b:?} ε={eps} ray {k}: larger cells {a} vs finest walk {c}"
+                );
+                let steps = nr.trace(ray);
+                let g = f.spline.piece_grid();
+                let fine_cells = g
+                    .traverse(
+                        [ray.origin.x - 0.5, ray.origin.z + 1.0],
+                        [ray.dir.x, ray.dir.z],
+                        0.0,
+                        ray.t_max,
+                    )
+                    .count();
+                fewer |= steps.len() * 2 <= fine_cells && fine_cells > 4;
+            }
+        }
+    }
+    assert!(fewer, "no ray crossed larger cells");
+}

@@ -14,12 +14,19 @@
 //! coarser P_app, which equals the full spline there, so the grid integrates to the fogmap's
 //! spline up to the decomposition's round trip (and r in zero mode): it equals `exact-layers`.
 //!
-//! Traversal: the 2D DDA walks the finest cells; consecutive cells of the same larger cell are
-//! merged (a straight line never re-enters a convex cell) and each larger cell is integrated once,
-//! exactly (polynomial × exponential) or with eq. 8.11's forms per larger cell. The cost is
-//! therefore one DDA step per finest cell plus one integral per larger cell — the thesis' saving
-//! of grid steps (its graph of neighbour links) is not reproduced.
+//! Traversal by larger cells (the thesis' saving): from the finest cell where the ray enters the
+//! grid, each step crosses one whole larger cell — its exit parameter from the larger cell's
+//! faces, the next cell found across the exit face (both axes at a corner) from the finest grid's
+//! crossing parameters — and integrates it once, exactly (polynomial × exponential) or with eq.
+//! 8.11's forms per larger cell. The thesis links neighbouring cells in a graph; brume finds the
+//! neighbour from the per-finest-cell level map instead (O(1) per step), so a ray costs one step
+//! and one integral per larger cell crossed. The intervals are those of the reference walk
+//! ([`NonRegular::optical_depth_finest_walk`]: the finest DDA with consecutive finest cells of one
+//! larger cell merged — a straight line never re-enters a convex cell), computed with the same
+//! crossing formula, so both give the same bits (tests/fog_nonregular.rs; measured speed-up in
+//! notes/benchmarks.md).
 
+use super::expint::{piece_integral, MAX_LEN};
 use super::integrate::{
     fog_interval, layer_optical_depth_range, vertical_integral, Ray, RayIntegrator,
 };
@@ -36,6 +43,8 @@ pub struct NonRegular<'a> {
     pub slab: f64,
     levels: usize,
     app: Vec<Layer>,
+    /// Each P_app layer's piece grid.
+    app_grid: Vec<CellGrid2>,
     /// Finest grid (fog-local), its first cell index, and each finest cell's level.
     fine: CellGrid2,
     first: [i64; 2],
@@ -159,6 +168,7 @@ impl<'a> NonRegular<'a> {
             vertical,
             slab,
             levels,
+            app_grid: app.iter().map(Layer::piece_grid).collect(),
             app,
             fine: g,
             first,
@@ -188,34 +198,193 @@ impl<'a> NonRegular<'a> {
 }
 
 impl NonRegular<'_> {
+    /// The level of finest cell `c` and the index of its larger cell at that level (in level
+    /// cells from the fog's origin).
+    #[inline]
+    fn block_of(&self, c: [usize; 2]) -> (usize, [i64; 2]) {
+        let j = self.level_of[c[1] * self.fine.dims[0] + c[0]] as usize;
+        let s = (self.levels - j) as u32;
+        (
+            j,
+            [
+                (self.first[0] + c[0] as i64).div_euclid(1 << s),
+                (self.first[1] + c[1] as i64).div_euclid(1 << s),
+            ],
+        )
+    }
+
+    /// Crossing parameter of the finest grid's face `k` along axis `a` (the DDA's formula, so
+    /// block exits are bit-identical to the finest walk's).
+    #[inline]
+    fn face_t(&self, a: usize, k: i64, p: [f64; 2], d: [f64; 2]) -> f64 {
+        (self.fine.min[a] + k as f64 * self.fine.cell[a] - p[a]) / d[a]
+    }
+
+    /// The larger-cell traversal of 9.1.3: from the cell where the ray enters the grid (found by
+    /// the finest DDA's first step), each step jumps a whole larger cell — exit parameter from
+    /// the block's faces, next finest cell across the exit face (both axes at a corner), its
+    /// position along the face from the same crossing parameters the finest DDA compares — so
+    /// the intervals are those of the finest walk merged, with one step per larger cell instead
+    /// of one per finest cell. Calls `visit(level, block, t_enter, t_exit)`. Bounded by the
+    /// number of finest cells a line can cross.
+    fn walk_blocks(
+        &self,
+        p: [f64; 2],
+        d: [f64; 2],
+        t0: f64,
+        t1: f64,
+        mut visit: impl FnMut(usize, [i64; 2], f64, f64),
+    ) {
+        let g = &self.fine;
+        let Some((_, t_end, _)) = g.clip(p, d, t0, t1) else {
+            return;
+        };
+        let Some(first) = g.traverse(p, d, t0, t1).next() else {
+            return;
+        };
+        let dims = [g.dims[0] as i64, g.dims[1] as i64];
+        let mut c = [first.cell[0] as i64, first.cell[1] as i64];
+        let mut t = first.t_enter;
+        for _ in 0..g.dims[0] + g.dims[1] + 1 {
+            let (j, blk) = self.block_of([c[0] as usize, c[1] as usize]);
+            let size = 1i64 << (self.levels - j);
+            let mut lo = [0i64; 2];
+            let mut hi = [0i64; 2];
+            let mut tc = [f64::INFINITY; 2];
+            for a in 0..2 {
+                lo[a] = (blk[a] * size - self.first[a]).max(0);
+                hi[a] = (blk[a] * size - self.first[a] + size - 1).min(dims[a] - 1);
+                if d[a] > 0.0 {
+                    tc[a] = self.face_t(a, hi[a] + 1, p, d);
+                } else if d[a] < 0.0 {
+                    tc[a] = self.face_t(a, lo[a], p, d);
+                }
+            }
+            let t_next = tc[0].min(tc[1]);
+            let t_exit = t_next.min(t_end).max(t);
+            visit(j, blk, t, t_exit);
+            if t_next >= t_end {
+                return;
+            }
+            let mut stepped = [false; 2];
+            for a in 0..2 {
+                if tc[a] <= t_next {
+                    stepped[a] = true;
+                    c[a] = if d[a] > 0.0 { hi[a] + 1 } else { lo[a] - 1 };
+                    if c[a] < 0 || c[a] >= dims[a] {
+                        return;
+                    }
+                }
+            }
+            for b in 0..2 {
+                if stepped[b] || d[b] == 0.0 {
+                    continue;
+                }
+                // the finest cell along b at t_next, as the finest DDA would hold it
+                let x = p[b] + d[b] * t_next;
+                let mut k = (((x - g.min[b]) / g.cell[b]).floor() as i64).clamp(lo[b], hi[b]);
+                if d[b] > 0.0 {
+                    while k < hi[b] && self.face_t(b, k + 1, p, d) <= t_next {
+                        k += 1;
+                    }
+                    while k > lo[b] && self.face_t(b, k, p, d) > t_next {
+                        k -= 1;
+                    }
+                } else {
+                    while k > lo[b] && self.face_t(b, k, p, d) <= t_next {
+                        k -= 1;
+                    }
+                    while k < hi[b] && self.face_t(b, k + 1, p, d) > t_next {
+                        k += 1;
+                    }
+                }
+                c[b] = k;
+            }
+            t = t_exit;
+        }
+    }
+
     /// Integrates `ray` larger cell by larger cell, calling
     /// `visit(level, cell index at that level, t_enter, t_exit, integral)`; returns the sum.
-    fn accumulate(&self, ray: &Ray, mut visit: impl FnMut(usize, [i64; 2], f64, f64, f64)) -> f64 {
+    fn accumulate(
+        &self,
+        ray: &Ray,
+        finest: bool,
+        mut visit: impl FnMut(usize, [i64; 2], f64, f64, f64),
+    ) -> f64 {
         let m = self.model;
         let Some((t0, t1)) = fog_interval(m, ray, self.slab) else {
             return 0.0;
         };
         let p = [ray.origin.x - m.origin[0], ray.origin.z - m.origin[1]];
         let d = [ray.dir.x, ray.dir.z];
-        let l = self.levels;
         let flat = Vertical {
             gamma: 1.0,
             lambda: 0.0,
             fog_y: m.vertical.fog_y,
         };
-        let integrate = |j: usize, a: f64, b: f64| -> f64 {
+        // ρ^Y's exponent along the ray, split where it crosses fog_y (as the exact kernel does)
+        let v = &m.vertical;
+        let y0r = ray.origin.y - v.fog_y;
+        let dy = ray.dir.y;
+        let t_split = if dy != 0.0 { -y0r / dy } else { f64::NAN };
+        let expo = |t: f64| -> f64 {
+            if v.lambda == 0.0 || t == t_split {
+                0.0
+            } else {
+                -v.lambda * (y0r + dy * t).abs()
+            }
+        };
+        let mut q = [0.0; MAX_LEN];
+        // one larger cell: a single polynomial piece of P_app_j, integrated directly (no DDA)
+        let mut integrate = |j: usize, blk: [i64; 2], a: f64, b: f64| -> f64 {
             let layer = &self.app[j];
-            let noop = |_: [usize; 2], _: f64, _: f64, _: f64| {};
-            match self.vertical {
-                VerticalForm::Exact => {
-                    layer_optical_depth_range(layer, &m.vertical, m.origin, ray, a, b, noop)
+            let g = &self.app_grid[j];
+            if !b.is_finite() {
+                // the ray stops moving horizontally: the general path handles the infinite piece
+                let noop = |_: [usize; 2], _: f64, _: f64, _: f64| {};
+                let vv = if self.vertical == VerticalForm::Exact {
+                    v
+                } else {
+                    &flat
+                };
+                return layer_optical_depth_range(layer, vv, m.origin, ray, a, b, noop);
+            }
+            let c = match layer.boundary {
+                Boundary::Zero => [blk[0] - layer.off[0], blk[1] - layer.off[1]],
+                Boundary::Periodic => blk,
+            };
+            if c[0] < 0 || c[1] < 0 || c[0] >= g.dims[0] as i64 || c[1] >= g.dims[1] as i64 {
+                return 0.0;
+            }
+            let cell = [c[0] as usize, c[1] as usize];
+            let local = |t: f64| -> [f64; 2] {
+                [
+                    (p[0] + d[0] * t - g.min[0]) / g.cell[0] - c[0] as f64,
+                    (p[1] + d[1] * t - g.min[1]) / g.cell[1] - c[1] as f64,
+                ]
+            };
+            let mut piece = |sa: f64, sb: f64, exact: bool| -> f64 {
+                let n = layer.segment_poly(cell, local(sa), local(sb), &mut q);
+                if exact {
+                    piece_integral(&q[..n], sb - sa, expo(sa), expo(sb))
+                } else {
+                    piece_integral(&q[..n], sb - sa, 0.0, 0.0)
                 }
+            };
+            let exact = self.vertical == VerticalForm::Exact;
+            let x = if t_split > a && t_split < b {
+                piece(a, t_split, exact) + piece(t_split, b, exact)
+            } else {
+                piece(a, b, exact)
+            };
+            match self.vertical {
+                VerticalForm::Exact => x,
                 form => {
-                    let x = layer_optical_depth_range(layer, &flat, m.origin, ray, a, b, noop);
-                    if x == 0.0 || !b.is_finite() {
+                    if x == 0.0 {
                         x
                     } else {
-                        let y = vertical_integral(&m.vertical, ray, a, b);
+                        let y = vertical_integral(v, ray, a, b);
                         if form == VerticalForm::Stated {
                             x * y
                         } else {
@@ -226,21 +395,25 @@ impl NonRegular<'_> {
             }
         };
         let mut sum = 0.0;
+        if !finest {
+            self.walk_blocks(p, d, t0, t1, |j, blk, ta, tb| {
+                let v = integrate(j, blk, ta, tb);
+                visit(j, blk, ta, tb, v);
+                sum += v;
+            });
+            return sum;
+        }
+        // reference walk: every finest cell, consecutive cells of one larger cell merged
         let mut cur: Option<(usize, [i64; 2], f64, f64)> = None;
         for step in self.fine.traverse(p, d, t0, t1) {
-            let j = self.level_of[step.cell[1] * self.fine.dims[0] + step.cell[0]] as usize;
-            let s = (l - j) as u32;
-            let blk = [
-                (self.first[0] + step.cell[0] as i64).div_euclid(1 << s),
-                (self.first[1] + step.cell[1] as i64).div_euclid(1 << s),
-            ];
+            let (j, blk) = self.block_of(step.cell);
             match cur {
                 Some((cj, cb, ta, _)) if cj == j && cb == blk => {
                     cur = Some((cj, cb, ta, step.t_exit))
                 }
                 _ => {
                     if let Some((cj, cb, ta, tb)) = cur {
-                        let v = integrate(cj, ta, tb);
+                        let v = integrate(cj, cb, ta, tb);
                         visit(cj, cb, ta, tb, v);
                         sum += v;
                     }
@@ -249,11 +422,19 @@ impl NonRegular<'_> {
             }
         }
         if let Some((cj, cb, ta, tb)) = cur {
-            let v = integrate(cj, ta, tb);
+            let v = integrate(cj, cb, ta, tb);
             visit(cj, cb, ta, tb, v);
             sum += v;
         }
         sum
+    }
+
+    /// The same optical depth by the reference walk over every finest cell (consecutive cells of
+    /// one larger cell merged before integrating): the form before the larger-cell traversal,
+    /// kept for tests and benches; equal to [`RayIntegrator::optical_depth`] (the same
+    /// intervals, bit for bit on the tested rays).
+    pub fn optical_depth_finest_walk(&self, ray: &Ray) -> f64 {
+        self.accumulate(ray, true, |_, _, _, _, _| {})
     }
 
     /// The integration step by step (`fog trace`): one entry per larger cell crossed (its level,
@@ -263,7 +444,7 @@ impl NonRegular<'_> {
     pub fn trace(&self, ray: &Ray) -> Vec<super::render::TraceStep> {
         let mut out = Vec::new();
         let mut run = 0.0;
-        self.accumulate(ray, |j, cell, ta, tb, v| {
+        self.accumulate(ray, false, |j, cell, ta, tb, v| {
             run += v;
             out.push(super::render::TraceStep {
                 what: self.app[j].name.clone(),
@@ -286,6 +467,6 @@ impl RayIntegrator for NonRegular<'_> {
         "non-regular"
     }
     fn optical_depth(&self, ray: &Ray) -> f64 {
-        self.accumulate(ray, |_, _, _, _, _| {})
+        self.accumulate(ray, false, |_, _, _, _, _| {})
     }
 }
