@@ -330,6 +330,9 @@ fn selected(c: &mut Criterion) {
     if only.is_empty() || only == "nonregular" {
         nonregular(c);
     }
+    if only.is_empty() || only == "sparse" {
+        sparse(c);
+    }
 }
 
 criterion_group! { name = benches; config = config(); targets = selected }
@@ -384,6 +387,45 @@ fn nonregular(c: &mut Criterion) {
                         .sum::<f64>(),
                 )
             })
+        });
+    }
+}
+
+/// 9.2: the sparse integrator with its spatial index against testing every coefficient's box
+/// (bit-identical τ, asserted here) and against the regular pyramid (ExactLayers), 64² maps,
+/// 3 levels, exact vertical factor. `BRUME_FOG_BENCH=sparse`.
+fn sparse(c: &mut Criterion) {
+    use brume::fog::{Sparse, VerticalForm};
+    for (basis, eps) in [("haar", 0.0), ("linear", 0.0), ("linear", 0.05)] {
+        let s = scene(64, basis, 3);
+        let rs = rays(&s);
+        let sp = Sparse::new(&s.fog, eps, VerticalForm::Exact, f64::INFINITY).unwrap();
+        let exact = build(&s, "exact", &opts());
+        let e = taus(exact.as_ref(), &rs);
+        let t = taus(&sp, &rs);
+        let brute: Vec<f64> = rs.iter().map(|r| sp.optical_depth_brute(r)).collect();
+        assert!(t
+            .iter()
+            .zip(&brute)
+            .all(|(a, b)| a.to_bits() == b.to_bits()));
+        let crossed: usize = rs.iter().map(|r| sp.trace(r).len()).sum();
+        println!(
+            "REPORT sparse 64x64 {basis} 3 levels d_eps={eps}: {} items, {:.1} crossed per ray, \
+             error vs exact {:.3e}",
+            sp.len(),
+            crossed as f64 / rs.len() as f64,
+            rel_rms(&t, &e)
+        );
+        let layers = build(&s, "exact-layers", &opts());
+        time_of(
+            c,
+            &format!("sparse/{basis}/{eps}/exact-layers"),
+            layers.as_ref(),
+            &rs,
+        );
+        time_of(c, &format!("sparse/{basis}/{eps}/indexed"), &sp, &rs);
+        c.bench_function(&format!("sparse/{basis}/{eps}/brute"), |b| {
+            b.iter(|| black_box(rs.iter().map(|r| sp.optical_depth_brute(r)).sum::<f64>()))
         });
     }
 }

@@ -89,3 +89,69 @@ fn sparse_threshold_equals_exact_layers_of_the_thresholded_pyramid() {
         assert!(differs, "the threshold must change something");
     }
 }
+
+/// The spatial index (`optical_depth`) against testing every item's box (`optical_depth_brute`,
+/// the form before the index): the index only drops items whose support the ray cannot cross
+/// and keeps the others in item order, so the sums are bit-identical — on random rays and on
+/// edge cases (axis-parallel with ±0.0 components, along support edges and bucket edges,
+/// through corners, reversed, starting inside or on the boundary, zero length, t_max = ∞),
+/// Haar to quadratic, zero and periodic, 3 levels, d_ε = 0 and > 0, all three vertical forms.
+#[test]
+fn spatial_index_equals_brute_force_bitwise_on_edge_rays() {
+    let mut rays = Vec::new();
+    for (o, dir, t) in [
+        ([-3.0, 0.2, 2.0], [1.0, 0.0, -0.0], 40.0),
+        ([-3.0, 0.2, 3.0], [1.0, 0.0, 0.0], 40.0),
+        ([-3.0, 0.2, 7.0], [1.0, 0.0, 0.0], f64::INFINITY),
+        ([4.5, 0.2, -5.0], [-0.0, 0.1, 1.0], 40.0),
+        ([0.5, 0.3, -1.0], [1.0, 0.0, 1.0], 40.0),
+        ([16.5, 0.3, 15.0], [-1.0, 0.0, -1.0], 40.0),
+        ([6.1, 0.4, 5.2], [0.3, -0.05, -0.8], 9.0),
+        ([6.1, 0.4, 5.2], [0.3, -0.05, -0.8], 0.0),
+        ([6.1, 0.4, 5.2], [0.0, 1.0, 0.0], f64::INFINITY),
+        ([-2.0, 0.3, -3.0], [2.0, 0.0, 1.0], 60.0),
+    ] {
+        rays.push(ray(o, dir, t));
+    }
+    let mut r = Lcg(9);
+    for _ in 0..60 {
+        let o = [r.range(-6.0, 22.0), r.range(-1.0, 1.5), r.range(-6.0, 20.0)];
+        let d = [r.range(-1.0, 1.0), r.range(-0.2, 0.2), r.range(-1.0, 1.0)];
+        rays.push(ray(o, d, r.range(0.5, 40.0)));
+    }
+    let mut some = 0usize;
+    for m in 1..=3 {
+        for b in [Boundary::Zero, Boundary::Periodic] {
+            let map = fogmap(16, 16, 20 + m as u64);
+            let mut f = FogModel::from_fogmap(
+                &map,
+                16,
+                16,
+                m,
+                b,
+                [0.5, -1.0],
+                1.0,
+                Vertical::new(0.6, 0.1).unwrap(),
+            )
+            .unwrap();
+            decompose(&mut f, 3).unwrap();
+            for (eps, form) in [
+                (0.0, VerticalForm::Exact),
+                (0.05, VerticalForm::Fixed),
+                (0.02, VerticalForm::Stated),
+            ] {
+                let s = Sparse::new(&f, eps, form, f64::INFINITY).unwrap();
+                for (k, ray) in rays.iter().enumerate() {
+                    let (a, c) = (s.optical_depth(ray), s.optical_depth_brute(ray));
+                    assert_eq!(
+                        a.to_bits(),
+                        c.to_bits(),
+                        "m={m} {b:?} ε={eps} ray {k}: indexed {a} vs brute {c}"
+                    );
+                    some += (a != 0.0) as usize;
+                }
+            }
+        }
+    }
+    assert!(some > 500, "{some} non-zero rays");
+}
