@@ -35,6 +35,10 @@ pub struct Args {
     /// Smoke: the light whose occlusion volume is budgeted.
     #[arg(long, default_value_t = 0)]
     pub light: usize,
+    /// Smoke: what is budgeted — `opv` (one light's occlusion volume at every OPV cell) or
+    /// `render` (the stated render's linear radiance, [height, width, 3], all lights).
+    #[arg(long, default_value = "opv", value_parser = ["opv", "render"])]
+    pub quantity: String,
 }
 
 #[derive(serde::Serialize)]
@@ -102,7 +106,61 @@ fn fog(a: &Args) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
     Ok((vec![rays.len()], reference, runs))
 }
 
+/// The smoke render budget: the stated render (Algorithm 13) under [`GpuEmulation`]s against
+/// the f64 oracle's.
+fn smoke_render(a: &Args) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
+    use brume::smoke::render::{render_emulated, GpuEmulation, SweepArith};
+    let scene = brume::smoke::Scene::load(&a.scene)?;
+    let flat = |em: GpuEmulation, name: &str| -> anyhow::Result<Vec<f64>> {
+        let img = render_emulated(&scene, em).with_context(|| format!("run `{name}`"))?;
+        Ok(img.rgb.iter().flatten().copied().collect())
+    };
+    let cam = scene.camera()?;
+    let shape = vec![cam.height as usize, cam.width as usize, 3];
+    let reference = flat(GpuEmulation::ORACLE, "f64 oracle")?;
+    let em = |storage, sweep, filter8| GpuEmulation {
+        storage,
+        sweep,
+        filter8,
+    };
+    let mut list = vec![
+        ("f32 EV and OPV", em(Dtype::F32, SweepArith::F64, false)),
+        ("f16 EV and OPV", em(Dtype::F16, SweepArith::F64, false)),
+        (
+            "f32 sweep arithmetic",
+            em(Dtype::F64, SweepArith::F32, false),
+        ),
+        ("f32 + FMA sweep", em(Dtype::F64, SweepArith::F32Fma, false)),
+    ];
+    if scene.sampler == brume::smoke::Sampler::Trilinear {
+        list.push((
+            "8-bit filter weights",
+            em(Dtype::F64, SweepArith::F64, true),
+        ));
+        list.push((
+            "f16 + f32 FMA sweep + 8-bit weights",
+            em(Dtype::F16, SweepArith::F32Fma, true),
+        ));
+    } else {
+        list.push((
+            "f16 + f32 FMA sweep",
+            em(Dtype::F16, SweepArith::F32Fma, false),
+        ));
+    }
+    let mut runs = Vec::new();
+    for (name, e) in list {
+        runs.push(EmulatedRun {
+            name: name.into(),
+            values: flat(e, name)?,
+        });
+    }
+    Ok((shape, reference, runs))
+}
+
 fn smoke(a: &Args) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
+    if a.quantity == "render" {
+        return smoke_render(a);
+    }
     use brume::real::Gpu32;
     use brume::smoke::{occlusion_volume_in, Method, Scene};
     let scene = Scene::load(&a.scene)?;
@@ -183,6 +241,15 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
         (
             "optical depth of each camera ray (row-major pixels), thesis integrator",
             "f64 (f32/FMA/fast-exp emulation not yet threaded through the traversal)",
+        )
+    } else if a.quantity == "render" {
+        (
+            "linear radiance R, G, B of the stated render (Algorithm 13) at each pixel centre \
+             ([height, width, 3]), all lights, EV point-sampled",
+            "the march in f64; runs: EV and OPV stored in f32 or f16, the occlusion sweep in \
+             emulated f32 with/without FMA (brume::real::Gpu32), 8-bit fixed-point trilinear \
+             filter weights (only for a trilinear scene: NVIDIA's 9-bit fixed point with 8 \
+             fractional bits), and the three combined",
         )
     } else {
         (

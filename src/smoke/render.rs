@@ -127,7 +127,7 @@ pub fn sample(g: &Grid3<f64>, p: DVec3, sampler: Sampler) -> f64 {
         Sampler::Nearest => g
             .cell_of(p)
             .map_or(0.0, |[i, j, k]| g.data[g.index(i, j, k)]),
-        Sampler::Trilinear => {
+        Sampler::Trilinear | Sampler::Trilinear8 => {
             if g.cell_of(p).is_none() {
                 return 0.0;
             }
@@ -144,6 +144,10 @@ pub fn sample(g: &Grid3<f64>, p: DVec3, sampler: Sampler) -> f64 {
                 i0[a] = lo as usize;
                 i1[a] = hi as usize;
                 f[a] = u - fl;
+                if sampler == Sampler::Trilinear8 {
+                    // 9-bit fixed point, 8 fractional bits (see Sampler::Trilinear8)
+                    f[a] = (f[a] * 256.0).round() / 256.0;
+                }
             }
             let v = |i: usize, j: usize, k: usize| g.data[g.index(i, j, k)];
             let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
@@ -1325,6 +1329,72 @@ pub fn render_prepared(prep: &Prepared, n: u32) -> Image {
         height: h,
         rgb,
     }
+}
+
+/// The arithmetic of the occlusion sweep in [`render_emulated`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SweepArith {
+    F64,
+    /// Emulated f32, no fused multiply-add ([`crate::real::Gpu32`]).
+    F32,
+    /// Emulated f32 with fused multiply-add.
+    F32Fma,
+}
+
+/// What a GPU port of the stated renderer (Algorithm 13) does differently from the f64
+/// oracle, for error budgets (issue 5): the EV and OPV stored in `storage` (round to nearest
+/// even), the occlusion sweep run in `sweep` arithmetic, and, with `filter8`, a trilinear
+/// scene sampled with 8-bit fixed-point filter weights ([`Sampler::Trilinear8`]; no effect on
+/// a nearest scene). The march itself stays f64 (it is not generic over [`crate::real::Real`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GpuEmulation {
+    pub storage: crate::io::Dtype,
+    pub sweep: SweepArith,
+    pub filter8: bool,
+}
+
+impl GpuEmulation {
+    /// The oracle itself: f64 storage and arithmetic, exact filter weights.
+    pub const ORACLE: GpuEmulation = GpuEmulation {
+        storage: crate::io::Dtype::F64,
+        sweep: SweepArith::F64,
+        filter8: false,
+    };
+}
+
+/// The stated render (pixel centres) of `scene` under `em`, the EV point-sampled at cell
+/// centres whatever the scene's injection mode (as a GPU pipeline injects). With
+/// [`GpuEmulation::ORACLE`] it is `render_scene(.., Stated, 1)` of that point-mode scene, bit
+/// for bit (the OPVs are [`super::occlusion_volume_in`]'s, which equal the oracle's at f64).
+pub fn render_emulated(scene: &Scene, em: GpuEmulation) -> Result<Image> {
+    use crate::real::Gpu32;
+    let mut sc = scene.clone();
+    sc.inject_mode = super::scene::InjectMode::Point;
+    if em.filter8 && sc.sampler == Sampler::Trilinear {
+        sc.sampler = Sampler::Trilinear8;
+    }
+    let mut prep = Prepared::new(&sc, Layout::Xyz, RenderMethod::Stated)?;
+    if em.storage != crate::io::Dtype::F64 || em.sweep != SweepArith::F64 {
+        let ev = &mut prep.ev;
+        for grid in [&mut ev.medium, &mut ev.geometry, &mut ev.density] {
+            for v in grid.data.iter_mut() {
+                *v = em.storage.round(*v);
+            }
+        }
+        for i in 0..sc.lights.len() {
+            let m = Method::FlagAware;
+            prep.opv[i] = match em.sweep {
+                SweepArith::F64 => super::occlusion_volume_in::<f64>(&sc, i, m, em.storage)?,
+                SweepArith::F32 => {
+                    super::occlusion_volume_in::<Gpu32<false, false>>(&sc, i, m, em.storage)?
+                }
+                SweepArith::F32Fma => {
+                    super::occlusion_volume_in::<Gpu32<true, false>>(&sc, i, m, em.storage)?
+                }
+            };
+        }
+    }
+    Ok(render_prepared(&prep, 1))
 }
 
 /// The march of one pixel's centre ray, step by step, as text.

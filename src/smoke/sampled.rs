@@ -40,7 +40,14 @@ pub struct SampledMedium<'a> {
 }
 
 impl<'a> SampledMedium<'a> {
+    /// The medium `grid` read through `sampler`. [`Sampler::Trilinear8`] is reconstructed as
+    /// the ideal trilinear filter: the exact reference is the filter a GPU approximates with
+    /// its 8-bit weights, whose error `brume budget` measures.
     pub fn new(grid: &'a Grid3<f64>, sampler: Sampler) -> Self {
+        let sampler = match sampler {
+            Sampler::Trilinear8 => Sampler::Trilinear,
+            s => s,
+        };
         let r = crate::poly::gauss_legendre_01(2);
         SampledMedium {
             grid,
@@ -61,7 +68,7 @@ impl<'a> SampledMedium<'a> {
         let g = self.grid;
         match self.sampler {
             Sampler::Nearest => GridGeom::of(g),
-            Sampler::Trilinear => {
+            Sampler::Trilinear | Sampler::Trilinear8 => {
                 let h = g.cell_size();
                 GridGeom {
                     dims: [g.dims[0] + 1, g.dims[1] + 1, g.dims[2] + 1],
@@ -88,7 +95,7 @@ impl<'a> SampledMedium<'a> {
         let w = (tb - ta) * len;
         match self.sampler {
             Sampler::Nearest => self.grid.data[self.grid.index(cell[0], cell[1], cell[2])] * w,
-            Sampler::Trilinear => {
+            Sampler::Trilinear | Sampler::Trilinear8 => {
                 let [(x0, w0), (x1, w1)] = self.gl;
                 let f0 = self.density(o + (ta + (tb - ta) * x0) * d);
                 let f1 = self.density(o + (ta + (tb - ta) * x1) * d);
@@ -134,7 +141,7 @@ impl<'a> SampledMedium<'a> {
         }
         match self.sampler {
             Sampler::Nearest => super::optical_depth::dda(self.grid, p, s),
-            Sampler::Trilinear => {
+            Sampler::Trilinear | Sampler::Trilinear8 => {
                 let g = self.grid;
                 let bx = GridGeom {
                     dims: [1, 1, 1],
@@ -160,7 +167,9 @@ impl<'a> SampledMedium<'a> {
         let len = d.length();
         match self.sampler {
             Sampler::Nearest => self.density(o + (0.5 * (ta + t)) * d) * ((t - ta) * len),
-            Sampler::Trilinear => self.piece_integral(o, d, len, ta, t, [0; 3]),
+            Sampler::Trilinear | Sampler::Trilinear8 => {
+                self.piece_integral(o, d, len, ta, t, [0; 3])
+            }
         }
     }
 }

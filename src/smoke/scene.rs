@@ -37,7 +37,7 @@
 //!
 //! [render]                           # optional
 //! step = 0.01                        # Δ of Algorithm 13 (default: ½ the smallest EV cell)
-//! sampler = "nearest"                # or "trilinear"
+//! sampler = "nearest"                # or "trilinear", "trilinear-8bit" (8-bit filter weights)
 //! tolerance = 1e-4                   # relative tolerance of the exact reference
 //! ```
 //!
@@ -214,6 +214,14 @@ pub enum Sampler {
     #[default]
     Nearest,
     Trilinear,
+    /// Trilinear with the interpolation weights held as a GPU texture unit holds them: NVIDIA
+    /// documents the fraction α of linear filtering as "stored in 9-bit fixed point format
+    /// with 8 bits of fractional value" (CUDA C++ Programming Guide, appendix "Texture
+    /// Fetching", linear filtering), so α ∈ {0, 1/256, …, 1}; brume rounds α·256 to nearest
+    /// (the rounding mode is not documented). The texel values and the lerps stay f64. TOML
+    /// name `trilinear-8bit`.
+    #[serde(rename = "trilinear-8bit")]
+    Trilinear8,
 }
 
 impl Sampler {
@@ -221,7 +229,12 @@ impl Sampler {
         match s {
             "nearest" => Ok(Sampler::Nearest),
             "trilinear" => Ok(Sampler::Trilinear),
-            _ => Err(Error::param("sampler", "nearest or trilinear", s)),
+            "trilinear-8bit" => Ok(Sampler::Trilinear8),
+            _ => Err(Error::param(
+                "sampler",
+                "nearest, trilinear or trilinear-8bit",
+                s,
+            )),
         }
     }
 }
