@@ -247,7 +247,22 @@ fn inject(a: InjectArgs, g: Global) -> anyhow::Result<u8> {
         }
         scene.inject_tolerance = t;
     }
-    let ev = smoke::extinction_volume(&scene, layout)?;
+    let pb = super::progress::spinner(
+        g,
+        &format!(
+            "injecting {} RBFs{} into {:?} cells",
+            scene.rbfs.len(),
+            if scene.meshes.is_empty() {
+                ""
+            } else {
+                " and voxelising the meshes"
+            },
+            scene.volume.extinction_resolution
+        ),
+    );
+    let ev = smoke::extinction_volume(&scene, layout);
+    pb.finish_and_clear();
+    let ev = ev?;
     let dims = ev.density.dims;
     write_volume(
         &a.o.out,
@@ -296,7 +311,12 @@ fn voxelize(a: VoxelizeArgs, g: Global) -> anyhow::Result<u8> {
     let mode = smoke::voxelise::Mode::parse(&a.mode)?;
     let meshes = smoke::mesh::load_scene_meshes(&scene)?;
     let dims = scene.volume.extinction_resolution;
+    let pb = super::progress::spinner(
+        g,
+        &format!("voxelising {} meshes into {dims:?} cells", meshes.len()),
+    );
     let vox = smoke::voxelise::voxelise_scene(&scene, &meshes, dims, mode);
+    pb.finish_and_clear();
     let report: Vec<serde_json::Value> = meshes
         .iter()
         .map(|m| serde_json::to_value(&m.check).unwrap_or_default())
@@ -349,7 +369,10 @@ fn voxelize(a: VoxelizeArgs, g: Global) -> anyhow::Result<u8> {
                 voxelise_scene(&scene, &meshes, dims, m)
             }
         };
-        let cmp = compare(&other(Mode::Conservative), &other(Mode::Slices))?;
+        let pb = super::progress::spinner(g, "voxelising in the other mode to compare");
+        let cmp = compare(&other(Mode::Conservative), &other(Mode::Slices));
+        pb.finish_and_clear();
+        let cmp = cmp?;
         let counts: serde_json::Map<String, serde_json::Value> = Comparison::NAMES
             .iter()
             .zip(cmp.counts)
@@ -403,9 +426,33 @@ fn propagate(a: PropagateArgs, g: Global) -> anyhow::Result<u8> {
             a.scene.display()
         );
     }
-    let ev = smoke::extinction_volume(&scene, layout)?;
+    let pb = super::progress::spinner(
+        g,
+        &format!(
+            "injecting {} RBFs into {:?} cells",
+            scene.rbfs.len(),
+            scene.volume.extinction_resolution
+        ),
+    );
+    let ev = smoke::extinction_volume(&scene, layout);
+    pb.finish_and_clear();
+    let ev = ev?;
     let dims = scene.volume.occlusion_resolution;
-    let vols = smoke::occlusion_volumes(&scene, &ev, method, a.pingpong)?;
+    let pb = super::progress::spinner(
+        g,
+        &format!(
+            "propagating {} lights through {dims:?} cells ({})",
+            scene.lights.len(),
+            if a.pingpong {
+                "ping-pong passes"
+            } else {
+                "sweep"
+            }
+        ),
+    );
+    let vols = smoke::occlusion_volumes(&scene, &ev, method, a.pingpong);
+    pb.finish_and_clear();
+    let vols = vols?;
     let mut all = Vec::with_capacity(vols.len() * dims.iter().product::<usize>());
     for (i, v) in vols.iter().enumerate() {
         write_volume(
