@@ -68,7 +68,7 @@ fn crossings(g: &Grid3<f64>, sampler: Sampler, p: DVec3, d: DVec3, t0: f64, t1: 
         for i in 0..=g.dims[a] {
             let v = match sampler {
                 Sampler::Nearest => g.min[a] + i as f64 * h[a],
-                Sampler::Trilinear => g.min[a] + (i as f64 + 0.5) * h[a],
+                Sampler::Trilinear | Sampler::Trilinear8 => g.min[a] + (i as f64 + 0.5) * h[a],
             };
             let t = (v - p[a]) / d[a];
             if t > t0 && t < t1 {

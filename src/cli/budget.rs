@@ -10,10 +10,14 @@
 //!   OPV cell ([`brume::smoke::occlusion_volume_in`]), with the extinction volume and/or the
 //!   OPV stored as 16-bit or 32-bit floats, the sweep run in emulated f32 arithmetic
 //!   ([`brume::real::Gpu32`]) with and without fused multiply-add, and f32 + FMA arithmetic
-//!   combined with f16 EV and OPV storage (the thesis' texture format).
+//!   combined with f16 EV and OPV storage (the thesis' texture format). With
+//!   `--quantity render`: the stated render's radiance at every pixel
+//!   ([`brume::smoke::render::render_emulated`]) with f32/f16 EV and OPV storage, the sweep in
+//!   emulated f32 with/without FMA, and 8-bit fixed-point trilinear filter weights (trilinear
+//!   scenes), and all combined.
 //! Fast `exp`/`rcp` do not enter the smoke runs (the sweep divides but takes no exponential;
-//! fast division is not in the default budget). f32 arithmetic in the fog traversal and 8-bit
-//! filter weights are not yet threaded through the kernels; the budget states which runs it
+//! fast division is not in the default budget). f32 arithmetic in the fog traversal is not yet
+//! threaded through the kernels; the budget states which runs it
 //! covers.
 
 use super::Global;

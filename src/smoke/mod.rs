@@ -11,6 +11,7 @@
 //! | [`inject`](mod@inject) | 12.3.2, Alg. 10 | [`inject::inject_alg10_as_stated`] | fixed sweep [`inject::inject`], dense [`inject::inject_dense`] |
 //! | [`propagate`](mod@propagate) | 12.3.4, eq. 12.8–12.9, Alg. 11–12 | literal / flag-aware, ping-pong or sweep | corrected variant |
 //! | [`optical_depth`] | eq. 12.4 | — | DDA through the EV, closed-form erf for RBFs |
+//! | [`sampled`] | eq. 12.4, 12.6 | — | an extinction-file medium as its sampler reconstructs it, integrated exactly |
 //! | [`voxelise`] | 12.3.3 | three slice rasterisations, averaged | conservative triangle–box overlap |
 //! | [`mesh`] | 12.3.3, 12.3.5.2 | — | OBJ loading, well-formedness checks, Newell teapot |
 //! | [`render`] | 12.3.5, eq. 12.6, 12.10–12.12, Alg. 13 | Algorithm 13 | consistent variant; exact single scattering |

@@ -55,6 +55,8 @@
 //! centres; nearest = the cell containing the point (half-open); trilinear = the 8 nearest
 //! texel centres with clamp-to-edge in the half-cell rim; both read 0 outside the box (the
 //! medium is truncated to the box; an OPV read outside the box is 0).
+//! `trilinear-8bit` ([`Sampler::Trilinear8`]) rounds the three weights to multiples of 1/256
+//! as texture units do (9-bit fixed point, 8 fractional bits).
 //!
 //! Phong (12.3.5.2): Ph = J ⊙ (k_d·max(n·l, 0) + k_s·max(r·v, 0)^shininess) with n the
 //! geometric normal facing the viewer; the material's ambient term is added once, attenuated by
