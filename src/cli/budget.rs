@@ -18,11 +18,14 @@
 //!   OPV stored as 16-bit or 32-bit floats, the sweep run in emulated f32 arithmetic
 //!   ([`brume::real::Gpu32`]) with and without fused multiply-add, with FMA and fast division,
 //!   and f32 + FMA arithmetic combined with f16 EV and OPV storage (the thesis' texture
-//!   format). Fast `exp`/`rcp` do not enter the smoke runs (the sweep divides but takes no
+//!   format). Fast `exp`/`rcp` do not enter the OPV runs (the sweep divides but takes no
 //!   exponential).
-//! Not emulated yet: hardware filtering with 8-bit fixed-point weights (the fog's table lookup
-//! is a nearest-texel fetch, which has none; the smoke render's trilinear fetches are not
-//! budgeted), and the smoke render. The JSON's `arithmetic` says which runs the budget covers.
+//! - smoke scenes with `--quantity render`: the stated render's radiance at every pixel
+//!   ([`brume::smoke::render::render_emulated`]) with f32/f16 EV and OPV storage, the sweep in
+//!   emulated f32 with/without FMA, and 8-bit fixed-point trilinear filter weights (trilinear
+//!   scenes), and all combined; the march itself stays f64.
+//! The fog's table lookup is a nearest-texel fetch, which has no filter weights. The JSON's
+//! `arithmetic` says which runs the budget covers.
 
 use super::Global;
 use anyhow::Context;
@@ -44,6 +47,10 @@ pub struct Args {
     /// Smoke: the light whose occlusion volume is budgeted.
     #[arg(long, default_value_t = 0)]
     pub light: usize,
+    /// Smoke: what is budgeted — `opv` (one light's occlusion volume at every OPV cell) or
+    /// `render` (the stated render's linear radiance, [height, width, 3], all lights).
+    #[arg(long, default_value = "opv", value_parser = ["opv", "render"])]
+    pub quantity: String,
 }
 
 #[derive(serde::Serialize)]
@@ -68,7 +75,67 @@ fn fog(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<
     Ok((vec![rays.len()], reference, runs))
 }
 
+/// The smoke render budget: the stated render (Algorithm 13) under [`GpuEmulation`]s against
+/// the f64 oracle's.
+fn smoke_render(
+    a: &Args,
+    pb: &ProgressBar,
+) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
+    use brume::smoke::render::{render_emulated, GpuEmulation, SweepArith};
+    let scene = brume::smoke::Scene::load(&a.scene)?;
+    let flat = |em: GpuEmulation, name: &str| -> anyhow::Result<Vec<f64>> {
+        let img = render_emulated(&scene, em).with_context(|| format!("run `{name}`"))?;
+        Ok(img.rgb.iter().flatten().copied().collect())
+    };
+    let cam = scene.camera()?;
+    let shape = vec![cam.height as usize, cam.width as usize, 3];
+    let reference = flat(GpuEmulation::ORACLE, "f64 oracle")?;
+    pb.inc(1);
+    let em = |storage, sweep, filter8| GpuEmulation {
+        storage,
+        sweep,
+        filter8,
+    };
+    let mut list = vec![
+        ("f32 EV and OPV", em(Dtype::F32, SweepArith::F64, false)),
+        ("f16 EV and OPV", em(Dtype::F16, SweepArith::F64, false)),
+        (
+            "f32 sweep arithmetic",
+            em(Dtype::F64, SweepArith::F32, false),
+        ),
+        ("f32 + FMA sweep", em(Dtype::F64, SweepArith::F32Fma, false)),
+    ];
+    if scene.sampler == brume::smoke::Sampler::Trilinear {
+        list.push((
+            "8-bit filter weights",
+            em(Dtype::F64, SweepArith::F64, true),
+        ));
+        list.push((
+            "f16 + f32 FMA sweep + 8-bit weights",
+            em(Dtype::F16, SweepArith::F32Fma, true),
+        ));
+    } else {
+        list.push((
+            "f16 + f32 FMA sweep",
+            em(Dtype::F16, SweepArith::F32Fma, false),
+        ));
+    }
+    pb.set_length(pb.position() + list.len() as u64);
+    let mut runs = Vec::new();
+    for (name, e) in list {
+        runs.push(EmulatedRun {
+            name: name.into(),
+            values: flat(e, name)?,
+        });
+        pb.inc(1);
+    }
+    Ok((shape, reference, runs))
+}
+
 fn smoke(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
+    if a.quantity == "render" {
+        return smoke_render(a, pb);
+    }
     use brume::real::Gpu32;
     use brume::smoke::{occlusion_volume_in, Method, Scene};
     let scene = Scene::load(&a.scene)?;
@@ -172,6 +239,15 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
              round to nearest, FMA fused with one rounding, fast exp/rcp/division within the \
              vendors' documented ulp bounds), the DDA's cell choice and the texel snapping in \
              f64; the storage-only runs: f64 arithmetic",
+        )
+    } else if a.quantity == "render" {
+        (
+            "linear radiance R, G, B of the stated render (Algorithm 13) at each pixel centre \
+             ([height, width, 3]), all lights, EV point-sampled",
+            "the march in f64; runs: EV and OPV stored in f32 or f16, the occlusion sweep in \
+             emulated f32 with/without FMA (brume::real::Gpu32), 8-bit fixed-point trilinear \
+             filter weights (only for a trilinear scene: NVIDIA's 9-bit fixed point with 8 \
+             fractional bits), and the three combined",
         )
     } else {
         (
