@@ -11,7 +11,7 @@
 //!   without fused multiply-add, with and without the vendor-bound fast `exp`/`rcp`/division,
 //!   and f32 + FMA (± fast functions) combined with the thesis' f16 table and coefficients.
 //!   What stays f64 in the f32 runs is listed at `trace_in`: the DDA's choice of cells (its
-//!   crossing times are rounded to f32 once) and the table's texel snapping on the f32
+//!   crossing times are recomputed in f32) and the table's texel snapping on the f32
 //!   coordinates.
 //! - smoke scenes: the flag-aware as-stated occlusion propagation volume of one light at every
 //!   OPV cell ([`brume::smoke::occlusion_volume_in`]), with the extinction volume and/or the

@@ -286,14 +286,14 @@ impl<'a> Layered<'a> {
     /// shader running Algorithm 9 in f32 computes, with or without fused multiply-add and fast
     /// `exp`/`rcp`/division:
     /// - in `R`: the ray's origin relative to the fog and its direction (rounded once), each
-    ///   cell's entry and exit parameters (the DDA's crossing times rounded to `R`), the unit
+    ///   cell's entry and exit parameters (the DDA's crossing times `(min + i·h − p)/d`,
+    ///   recomputed in `R` from the cell index as the DDA computes them), the unit
     ///   coordinates `(p + d·t)/h − cell` of the entry and exit points, the segment's length
     ///   in cell units (`sqrt`), the clamp, the coefficients (rounded to `R` at each fetch), the
     ///   sum `Σ c·patch` (as `mad`), the scale to world units, the vertical factor of eq. 8.11
     ///   (its `exp` and divisions) and the running optical depth;
     /// - not in `R`: the choice of cells (the DDA's cell sequence and the fog's box ∩ slab are
-    ///   computed in f64, so a crossing time carries one rounding where a shader's carries two
-    ///   or three), the patch table's texel snapping (done in f64 on the `R`-rounded
+    ///   computed in f64; the range's end is rounded to `R`), the patch table's texel snapping (done in f64 on the `R`-rounded
     ///   coordinates; the texel is the stored f32 value), and [`PatchEval::Exact`]'s polynomial
     ///   integrals (an oracle form, not a GPU method: computed in f64, its cell value rounded
     ///   to `R`).
@@ -371,12 +371,35 @@ impl<'a> Layered<'a> {
                 continue;
             }
             let h = r(g.h);
+            // the crossing times in R, recomputed from each step's cell index exactly as the
+            // DDA does (face = min + (i + 1)·h, t = (face − p)/d; never accumulated), so that
+            // for R = f64 they are the DDA's own values
+            let Some((_, t_end, _)) = g.grid.clip(p, d, t0, tl) else {
+                continue;
+            };
+            let t_end_r = r(t_end);
+            let grid_min = [r(g.grid.min[0]), r(g.grid.min[1])];
+            let crossing = |a: usize, i: usize| -> R {
+                if d[a] > 0.0 {
+                    (grid_min[a] + r((i + 1) as f64) * h - pr[a]) / dr[a]
+                } else if d[a] < 0.0 {
+                    (grid_min[a] + r(i as f64) * h - pr[a]) / dr[a]
+                } else {
+                    r(f64::INFINITY)
+                }
+            };
+            let rmin = |x: R, y: R| if y < x { y } else { x };
+            let mut t_prev_r: Option<R> = None;
             for step in g.grid.traverse(p, d, t0, tl) {
                 let (ta, tb) = (step.t_enter, step.t_exit);
+                let ta_r = t_prev_r.unwrap_or_else(|| r(ta));
+                let t_next_r = rmin(crossing(0, step.cell[0]), crossing(1, step.cell[1]));
+                let tb_r = rmin(t_next_r, t_end_r);
+                let tb_r = if tb_r < ta_r { ta_r } else { tb_r };
+                t_prev_r = Some(tb_r);
                 if !(tb > ta) {
                     continue;
                 }
-                let (ta_r, tb_r) = (r(ta), r(tb));
                 let cell = [
                     g.first[0] + step.cell[0] as i64,
                     g.first[1] + step.cell[1] as i64,
