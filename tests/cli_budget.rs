@@ -217,3 +217,32 @@ fn smoke_budget_accepts_an_unbudgeted_f32_configuration_and_rejects_literal_algo
     assert_eq!(diff_code(&a, &b, &[]), Some(1));
     assert_eq!(diff_code(&c, &b, &budget), Some(1), "literal Algorithm 12");
 }
+
+/// The budget map and summary are bit-identical at 1 and 8 threads (fog and smoke).
+#[test]
+fn budget_is_bit_identical_across_thread_counts() {
+    let dir = tempfile::tempdir().unwrap();
+    for scene in [
+        fixture("fog/scene16.toml"),
+        fixture("smoke/fig12_4_particles.toml"),
+    ] {
+        let mut outs = Vec::new();
+        for t in ["1", "8"] {
+            let out = dir.path().join(format!("t{t}"));
+            run_ok(&[
+                &"--quiet",
+                &"--threads",
+                &t,
+                &"budget",
+                &scene,
+                &"--out",
+                &out,
+            ]);
+            outs.push((
+                std::fs::read(out.join("budget.npy")).unwrap(),
+                std::fs::read(out.join("budget.json")).unwrap(),
+            ));
+        }
+        assert!(outs[0] == outs[1], "{}", scene.display());
+    }
+}
