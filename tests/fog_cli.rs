@@ -155,7 +155,7 @@ fn render_writes_exr_channels_and_png_and_trace_sums_up() {
 /// integrators' totals are summed in another order).
 #[test]
 fn trace_every_integrator_running_sum_vs_library_optical_depth() {
-    use brume::fog::{IntegratorOptions, RayIntegrator};
+    use brume::fog::IntegratorOptions;
     let d = tempfile::tempdir().unwrap();
     std::fs::copy(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/fog/fogmap16.npy"),
