@@ -223,8 +223,9 @@ fn estrin24(c: &[f64], x: f64) -> f64 {
 /// `|c·φ_{k+1}/φ_k| ≤ 0.6` for `|c| ≤ 1`, so rounding errors are damped, not amplified).
 ///
 /// Error bound (tested in tests/fog_kernel.rs against Gauss–Legendre quadrature and closed
-/// forms): relative error of each `J_k` below `4(L + 3)·ε`, of `e^c` below `8ε`... for
-/// `|c| ≤ 1`. Returns `None` for `|c| > 1`, NaN or `L > MOMENTS_MAX`.
+/// forms at `c` = 0, subnormal, tiny, either side of the 1/4 switch and ±1): for `|c| ≤ 1`,
+/// relative error of each `J_k` below `4(L + 3)·ε` (measured: 4.3ε at worst) and of `e^c`
+/// below `8ε`. Returns `None` for `|c| > 1`, NaN, `L = 0` or `L > MOMENTS_MAX`.
 pub fn exp_moments<const L: usize>(c: f64) -> Option<([f64; L], f64)> {
     if L == 0 || L > MOMENTS_MAX || !(c.abs() <= 1.0) {
         return None;

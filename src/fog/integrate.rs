@@ -280,8 +280,9 @@ pub(crate) fn infinite_piece(
 /// Construction: [`Exact::new`] precomputes each cell's polynomial (a [`CellCache`], while the
 /// integrator borrows the model immutably, so the cache cannot go stale); [`Exact::uncached`]
 /// computes them as it goes (for one-off rays). Both give bit-identical results.
+/// The fields are private so that a cache can never be paired with another model.
 pub struct Exact<'a> {
-    pub model: &'a FogModel,
+    model: &'a FogModel,
     cache: Option<CellCache>,
 }
 
@@ -298,6 +299,11 @@ impl<'a> Exact<'a> {
     /// The integrator without a cache (cheaper to build, slower per ray; same results).
     pub fn uncached(model: &'a FogModel) -> Exact<'a> {
         Exact { model, cache: None }
+    }
+
+    /// The model it integrates.
+    pub fn model(&self) -> &'a FogModel {
+        self.model
     }
 }
 
@@ -327,7 +333,7 @@ impl RayIntegrator for Exact<'_> {
 /// bound as [`Exact`], with `R` the sum over layers of `∫|layer·ρ^Y|`. Constructed as [`Exact`]
 /// is ([`ExactLayers::new`] with one [`CellCache`] per layer, or [`ExactLayers::uncached`]).
 pub struct ExactLayers<'a> {
-    pub model: &'a FogModel,
+    model: &'a FogModel,
     caches: Vec<Option<CellCache>>,
 }
 
@@ -346,6 +352,11 @@ impl<'a> ExactLayers<'a> {
             model,
             caches: Vec::new(),
         }
+    }
+
+    /// The model it integrates.
+    pub fn model(&self) -> &'a FogModel {
+        self.model
     }
 }
 
