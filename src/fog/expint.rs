@@ -214,7 +214,7 @@ fn estrin24(c: &[f64], x: f64) -> f64 {
 /// `φ_k(x) = 1/k! + x·φ_{k+1}(x)`).
 ///
 /// `∫_0^1 r(s)·e^{c(1 − s)} ds = Σ_k r_k·J_k(c)`: a polynomial given from a piece's **far** end
-/// times the exponential normalised at that end, which is how [`super::kernel`] integrates a
+/// times the exponential normalised at that end, which is how the exact kernel integrates a
 /// piece whose exponent changes by `c` along it.
 ///
 /// Method: `φ_n`, `n = max(L, 3)`, by its Taylor series in Estrin form (12 terms for

@@ -277,7 +277,7 @@ pub(crate) fn infinite_piece(
 ///   index (no accumulated drift), and each piece's polynomial×exponential integral carries a
 ///   few tens of ε relative to its own ∫|ρ| (see [`super::expint`]).
 ///
-/// Construction: [`Exact::new`] precomputes each cell's polynomial (a [`CellCache`], while the
+/// Construction: [`Exact::new`] precomputes each cell's polynomial (a per-cell cache, while the
 /// integrator borrows the model immutably, so the cache cannot go stale); [`Exact::uncached`]
 /// computes them as it goes (for one-off rays). Both give bit-identical results.
 /// The fields are private so that a cache can never be paired with another model.
@@ -288,7 +288,7 @@ pub struct Exact<'a> {
 
 impl<'a> Exact<'a> {
     /// The integrator with the spline's cell polynomials precomputed (none for orders above 4
-    /// or layers beyond [`super::kernel::CACHE_MAX_VALUES`]).
+    /// or layers of more than 2²⁴ cached values, which are computed on the fly).
     pub fn new(model: &'a FogModel) -> Exact<'a> {
         Exact {
             model,
@@ -331,7 +331,7 @@ impl RayIntegrator for Exact<'_> {
 /// borders) times ρ^Y: each layer integrated exactly over its own level's cells, as [`Exact`]
 /// does for the spline, and the layers summed in a fixed order (coarsest first). Same error
 /// bound as [`Exact`], with `R` the sum over layers of `∫|layer·ρ^Y|`. Constructed as [`Exact`]
-/// is ([`ExactLayers::new`] with one [`CellCache`] per layer, or [`ExactLayers::uncached`]).
+/// is ([`ExactLayers::new`] with one cell cache per layer, or [`ExactLayers::uncached`]).
 pub struct ExactLayers<'a> {
     model: &'a FogModel,
     caches: Vec<Option<CellCache>>,
