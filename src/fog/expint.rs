@@ -214,7 +214,7 @@ fn estrin24(c: &[f64], x: f64) -> f64 {
 /// `φ_k(x) = 1/k! + x·φ_{k+1}(x)`).
 ///
 /// `∫_0^1 r(s)·e^{c(1 − s)} ds = Σ_k r_k·J_k(c)`: a polynomial given from a piece's **far** end
-/// times the exponential normalised at that end, which is how [`super::kernel`] integrates a
+/// times the exponential normalised at that end, which is how the exact kernel integrates a
 /// piece whose exponent changes by `c` along it.
 ///
 /// Method: `φ_n`, `n = max(L, 3)`, by its Taylor series in Estrin form (12 terms for
@@ -223,8 +223,9 @@ fn estrin24(c: &[f64], x: f64) -> f64 {
 /// `|c·φ_{k+1}/φ_k| ≤ 0.6` for `|c| ≤ 1`, so rounding errors are damped, not amplified).
 ///
 /// Error bound (tested in tests/fog_kernel.rs against Gauss–Legendre quadrature and closed
-/// forms): relative error of each `J_k` below `4(L + 3)·ε`, of `e^c` below `8ε`... for
-/// `|c| ≤ 1`. Returns `None` for `|c| > 1`, NaN or `L > MOMENTS_MAX`.
+/// forms at `c` = 0, subnormal, tiny, either side of the 1/4 switch and ±1): for `|c| ≤ 1`,
+/// relative error of each `J_k` below `4(L + 3)·ε` (measured: 4.3ε at worst) and of `e^c`
+/// below `8ε`. Returns `None` for `|c| > 1`, NaN, `L = 0` or `L > MOMENTS_MAX`.
 pub fn exp_moments<const L: usize>(c: f64) -> Option<([f64; L], f64)> {
     if L == 0 || L > MOMENTS_MAX || !(c.abs() <= 1.0) {
         return None;
