@@ -214,7 +214,7 @@ fn margin_large_k_exact_layers_and_nonregular_match_exact_where_k0_does_not() {
             .unwrap();
             f.margin = k;
             let r = decompose(&mut f, 2).unwrap().unwrap();
-            let (e, l) = (Exact { model: &f }, ExactLayers { model: &f });
+            let (e, l) = (Exact::new(&f), ExactLayers::new(&f));
             let nr = NonRegular::new(&f, 2, 0.0, VerticalForm::Exact, f64::INFINITY).unwrap();
             let (mut worst, mut worst_nr, mut scale) = (0.0f64, 0.0f64, 0.0f64);
             for ray in rays(24, 7) {
