@@ -1,6 +1,8 @@
 //! Smoke parts of issue 5: the 8-bit fixed-point trilinear sampler and the budget of the stated
 //! render (`brume budget SCENE --quantity render`).
 
+mod common;
+use common::rng::Lcg;
 use brume::grid::Grid3;
 use brume::io::{read_npy, Dtype};
 use brume::smoke::render::{
@@ -10,17 +12,6 @@ use brume::smoke::{InjectMode, Layout, Sampler, Scene};
 use glam::DVec3;
 use std::path::Path;
 use std::process::Command;
-
-struct Lcg(u64);
-impl Lcg {
-    fn f(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
 
 fn int_volume(seed: u64) -> Grid3<f64> {
     let mut r = Lcg(seed);

@@ -1,6 +1,8 @@
 //! Smoke (ch. 12): injection, optical-depth references and occlusion propagation, each against
 //! an independent reference (closed forms, brute force, a second algorithm).
 
+mod common;
+use common::rng::Lcg;
 use brume::grid::dda3::{Dda3, GridGeom};
 use brume::grid::Grid3;
 use brume::smoke::inject::{inject, inject_alg10_as_stated, inject_dense};
@@ -11,20 +13,6 @@ use brume::smoke::propagate::{
 };
 use brume::smoke::InjectMode;
 use glam::DVec3;
-
-struct Lcg(u64);
-impl Lcg {
-    fn f(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn v(&mut self, lo: DVec3, hi: DVec3) -> DVec3 {
-        lo + DVec3::new(self.f(), self.f(), self.f()) * (hi - lo)
-    }
-}
 
 fn mixed_particles(n: usize, seed: u64) -> Vec<Rbf> {
     let mut r = Lcg(seed);

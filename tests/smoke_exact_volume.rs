@@ -4,6 +4,7 @@
 //! intersection parameter (no DDA) with 5-point Gauss–Legendre per piece, closed forms, and a
 //! dense composite quadrature of eq. 12.6.
 
+mod common;
 use brume::grid::Grid3;
 use brume::io::{write_npy, Dtype};
 use brume::poly::gauss_legendre_01;
@@ -11,21 +12,8 @@ use brume::smoke::optical_depth::dda;
 use brume::smoke::render::{render_prepared, sample, Prepared, RenderMethod};
 use brume::smoke::sampled::SampledMedium;
 use brume::smoke::{optical_depths, Layout, Sampler, Scene};
+use common::rng::Lcg;
 use glam::DVec3;
-
-struct Lcg(u64);
-impl Lcg {
-    fn f(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn v(&mut self, lo: f64, hi: f64) -> DVec3 {
-        DVec3::new(self.f(), self.f(), self.f()) * (hi - lo) + DVec3::splat(lo)
-    }
-}
 
 const DIMS: [usize; 3] = [7, 6, 5];
 
@@ -117,7 +105,10 @@ fn segments(g: &Grid3<f64>) -> Vec<(DVec3, DVec3)> {
         (DVec3::new(0.0, -0.2, -0.9), DVec3::new(0.0, 0.9, -0.9)), // on the box's min z face
     ];
     for _ in 0..40 {
-        v.push((r.v(-1.6, 1.6), r.v(-1.6, 1.6)));
+        v.push((
+            r.v(DVec3::splat(-1.6), DVec3::splat(1.6)),
+            r.v(DVec3::splat(-1.6), DVec3::splat(1.6)),
+        ));
     }
     v
 }

@@ -6,6 +6,8 @@
 //! runs are compared with the closed form (M + 1)·K·h of a homogeneous medium, computed here in
 //! f64, and with the f64 run.
 
+mod common;
+use common::rng::Lcg;
 use brume::grid::Grid3;
 use brume::real::Gpu32;
 use brume::smoke::propagate::{
@@ -14,17 +16,6 @@ use brume::smoke::propagate::{
 use glam::DVec3;
 
 const EPS32: f64 = 1.0 / (1u64 << 24) as f64; // 2⁻²⁴, f32 unit roundoff
-
-struct Lcg(u64);
-impl Lcg {
-    fn f(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
 
 /// Non-cubic cells, values spanning zero, tiny and large extinctions, an empty slab.
 fn heterogeneous(dims: [usize; 3], seed: u64) -> Grid3<f64> {

@@ -3,6 +3,8 @@
 //! the unskipped sweep and the ping-pong passes (an independent implementation, `Ctx` in f64,
 //! which never skips) bit for bit, and skip exactly the cells a brute-force box scan says it may.
 
+mod common;
+use common::rng::Lcg;
 use brume::grid::Grid3;
 use brume::real::Gpu32;
 use brume::real::Real;
@@ -10,17 +12,6 @@ use brume::smoke::propagate::{
     propagate_all, propagate_pingpong, propagate_sweep, Method, Occupancy,
 };
 use glam::DVec3;
-
-struct Lcg(u64);
-impl Lcg {
-    fn f(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
 
 const METHODS: [Method; 3] = [Method::Literal, Method::FlagAware, Method::Corrected];
 

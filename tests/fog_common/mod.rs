@@ -8,6 +8,11 @@ use brume::bspline::n_eval;
 use brume::fog::{Boundary, FogModel, Ray, Vertical};
 use glam::DVec3;
 
+#[path = "../common/rng.rs"]
+mod rng;
+#[allow(unused_imports)] // not every fog test draws random numbers
+pub use rng::Lcg;
+
 /// Gauss–Legendre nodes and weights on [0, 1] (Newton on P_n).
 pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
     let mut out = Vec::new();
@@ -47,20 +52,6 @@ pub fn fogmap(rows: usize, cols: usize, seed: u64) -> Vec<f64> {
             ((s >> 11) as f64 / (1u64 << 53) as f64) * 1.3 - 0.3
         })
         .collect()
-}
-
-pub struct Lcg(pub u64);
-impl Lcg {
-    pub fn next(&mut self) -> f64 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 11) as f64 / (1u64 << 53) as f64
-    }
-    pub fn range(&mut self, a: f64, b: f64) -> f64 {
-        a + (b - a) * self.next()
-    }
 }
 
 /// The reference fog: a fogmap spline evaluated pointwise.
