@@ -189,18 +189,9 @@ fn layer_optical_depth_generic(
     let p = [ray.origin.x - origin[0], ray.origin.z - origin[1]];
     let d = [ray.dir.x, ray.dir.z];
     // altitude relative to fog_y: yr(t) = y0r + dy·t
-    let y0r = ray.origin.y - v.fog_y;
-    let dy = ray.dir.y;
-    let t_split = if dy != 0.0 { -y0r / dy } else { f64::NAN };
-    let expo = |t: f64| -> f64 {
-        if v.lambda == 0.0 {
-            0.0
-        } else if t == t_split {
-            0.0
-        } else {
-            -v.lambda * (y0r + dy * t).abs()
-        }
-    };
+    let va = v.along(ray.origin.y, ray.dir.y);
+    let (y0r, dy, t_split) = (va.y0r, va.dy, va.t_split);
+    let expo = |t: f64| va.exponent(t);
     let mut q = [0.0; MAX_LEN];
     let mut sum = 0.0;
     for step in grid.traverse(p, d, t0, t1) {
@@ -498,16 +489,9 @@ impl RayIntegrator for FixedStep<'_> {
 /// `∫_a^b ρ^Y(y(t)) dt` along a ray, in closed form (split where the ray crosses `fog_y`);
 /// `b` finite.
 pub fn vertical_integral(v: &Vertical, ray: &Ray, a: f64, b: f64) -> f64 {
-    let y0r = ray.origin.y - v.fog_y;
-    let dy = ray.dir.y;
-    let t_split = if dy != 0.0 { -y0r / dy } else { f64::NAN };
-    let expo = |t: f64| -> f64 {
-        if v.lambda == 0.0 || t == t_split {
-            0.0
-        } else {
-            -v.lambda * (y0r + dy * t).abs()
-        }
-    };
+    let va = v.along(ray.origin.y, ray.dir.y);
+    let t_split = va.t_split;
+    let expo = |t: f64| va.exponent(t);
     let one = [1.0];
     if t_split > a && t_split < b {
         piece_integral(&one, t_split - a, expo(a), 0.0)

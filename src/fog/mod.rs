@@ -27,7 +27,7 @@ pub mod sun;
 pub mod thesis;
 
 pub use integrate::{Exact, ExactLayers, FixedStep, Ray, RayIntegrator};
-pub use model::{Boundary, FogModel, Layer, Vertical};
+pub use model::{Boundary, FogModel, Layer, Vertical, VerticalAlong};
 pub use nonregular::NonRegular;
 pub use render::{camera_rays, render, render_rays, shade, Image};
 pub use scene::Scene;

@@ -228,6 +228,47 @@ impl Vertical {
     }
 }
 
+impl Vertical {
+    /// ρ^Y along the ray `y(t) = y0 + dy·t` ([`VerticalAlong`]).
+    #[inline]
+    pub fn along(&self, y0: f64, dy: f64) -> VerticalAlong {
+        let y0r = y0 - self.fog_y;
+        VerticalAlong {
+            lambda: self.lambda,
+            y0r,
+            dy,
+            t_split: if dy != 0.0 { -y0r / dy } else { f64::NAN },
+        }
+    }
+}
+
+/// ρ^Y's exponent along a ray (eq. 8.8): `ln ρ^Y(y(t)) = −λ·|y0r + dy·t|`, with `y0r = y0 −
+/// fog_y` the altitude relative to `fog_y`, and `t_split = −y0r/dy`, the parameter where the
+/// ray crosses `fog_y` (NaN for a horizontal ray: never equal, never inside an interval). Every
+/// integrator splits its pieces at `t_split`, so each side's exponent is affine in `t`.
+#[derive(Clone, Copy, Debug)]
+pub struct VerticalAlong {
+    pub lambda: f64,
+    pub y0r: f64,
+    pub dy: f64,
+    pub t_split: f64,
+}
+
+impl VerticalAlong {
+    /// The exponent at `t`: `−λ·|y0r + dy·t|`, exactly 0 when λ = 0 (γ = 1) and at `t_split`
+    /// itself (where the rounded `y0r + dy·t_split` need not vanish), so the two pieces beside
+    /// a crossing both start from the exact peak. Elsewhere three roundings: absolute error
+    /// ≤ λ·ε·(|y0r| + 3·|dy·t|) + ε·|result| (ε = 2⁻⁵³), tested against a fused reference.
+    #[inline]
+    pub fn exponent(&self, t: f64) -> f64 {
+        if self.lambda == 0.0 || t == self.t_split {
+            0.0
+        } else {
+            -self.lambda * (self.y0r + self.dy * t).abs()
+        }
+    }
+}
+
 /// A validated fog: its vertical factor and ρ^XZ in two forms, the fogmap's own spline
 /// (what `exact` integrates) and the stored pyramid layers (what the layered integrators and
 /// `exact-layers` integrate; equal to `[spline]` when `levels = 0`).
@@ -343,5 +384,49 @@ impl FogModel {
             }
         }
         b
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `VerticalAlong::exponent` against a reference whose affine part is rounded once
+    /// (`f64::mul_add`, the exact `dy·t + y0r` rounded to nearest), at γ = 1, at the split,
+    /// on horizontal rays and with huge and tiny magnitudes.
+    #[test]
+    fn vertical_exponent_meets_its_bound() {
+        let eps = f64::EPSILON / 2.0;
+        for &gamma in &[1.0, 0.999_999, 0.5, 1e-6] {
+            let v = Vertical::new(gamma, 0.7).unwrap();
+            for &(y0, dy) in &[
+                (3.0, -0.25),
+                (0.7, 0.0),
+                (-1e6, 1e-3),
+                (1e-300, -1e-300),
+                (0.7, 2.0),
+            ] {
+                let a = v.along(y0, dy);
+                if dy == 0.0 {
+                    assert!(a.t_split.is_nan());
+                } else if v.lambda > 0.0 {
+                    assert_eq!(a.exponent(a.t_split), 0.0);
+                }
+                for &t in &[0.0, 0.5, 7.25, 1e3, 1e9, -2.0] {
+                    let e = a.exponent(t);
+                    if v.lambda == 0.0 {
+                        assert_eq!(e, 0.0);
+                        continue;
+                    }
+                    let r = -v.lambda * dy.mul_add(t, a.y0r).abs();
+                    let bound =
+                        v.lambda * eps * (a.y0r.abs() + 3.0 * (dy * t).abs()) + eps * r.abs();
+                    assert!(
+                        (e - r).abs() <= bound,
+                        "γ {gamma} y0 {y0} dy {dy} t {t}: {e} vs {r}"
+                    );
+                }
+            }
+        }
     }
 }

@@ -325,16 +325,9 @@ impl NonRegular<'_> {
         };
         // ρ^Y's exponent along the ray, split where it crosses fog_y (as the exact kernel does)
         let v = &m.vertical;
-        let y0r = ray.origin.y - v.fog_y;
-        let dy = ray.dir.y;
-        let t_split = if dy != 0.0 { -y0r / dy } else { f64::NAN };
-        let expo = |t: f64| -> f64 {
-            if v.lambda == 0.0 || t == t_split {
-                0.0
-            } else {
-                -v.lambda * (y0r + dy * t).abs()
-            }
-        };
+        let va = v.along(ray.origin.y, ray.dir.y);
+        let t_split = va.t_split;
+        let expo = |t: f64| va.exponent(t);
         let mut q = [0.0; MAX_LEN];
         // one larger cell: a single polynomial piece of P_app_j, integrated directly (no DDA)
         let mut integrate = |j: usize, blk: [i64; 2], a: f64, b: f64| -> f64 {

@@ -126,9 +126,7 @@ impl<'a> SunRenderer<'a> {
             dir: self.dir,
             t_max: f64::INFINITY,
         };
-        libm::exp(
-            -Exact::uncached(&self.scene.fog).optical_depth(&r),
-        )
+        libm::exp(-Exact::uncached(&self.scene.fog).optical_depth(&r))
     }
 
     /// `I_Y` and η of the as-stated forms at `x` (see the module documentation).

@@ -320,16 +320,9 @@ impl<'a> Layered<'a> {
         // the traversal (cell choice) in f64
         let p = [ray.origin.x - m.origin[0], ray.origin.z - m.origin[1]];
         let d = [ray.dir.x, ray.dir.z];
-        let y0r = ray.origin.y - v.fog_y;
-        let dy = ray.dir.y;
-        let t_split = if dy != 0.0 { -y0r / dy } else { f64::NAN };
-        let expo = |t: f64| -> f64 {
-            if v.lambda == 0.0 || t == t_split {
-                0.0
-            } else {
-                -v.lambda * (y0r + dy * t).abs()
-            }
-        };
+        let va = v.along(ray.origin.y, ray.dir.y);
+        let (y0r, dy, t_split) = (va.y0r, va.dy, va.t_split);
+        let expo = |t: f64| va.exponent(t);
         // the same quantities in R (for R = f64 the very same values)
         let pr = [
             r(ray.origin.x) - r(m.origin[0]),
