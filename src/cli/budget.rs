@@ -22,8 +22,17 @@
 //!   exponential).
 //! - smoke scenes with `--quantity render`: the stated render's radiance at every pixel
 //!   ([`brume::smoke::render::render_emulated`]) with f32/f16 EV and OPV storage, the sweep in
-//!   emulated f32 with/without FMA, and 8-bit fixed-point trilinear filter weights (trilinear
-//!   scenes), and all combined; the march itself stays f64.
+//!   emulated f32 with/without FMA, 8-bit fixed-point trilinear filter weights (trilinear
+//!   scenes), and those combined (march in f64); the march itself
+//!   ([`brume::smoke::render::Prepared::stated_radiance_in`]) in emulated f32 with and without
+//!   FMA, with and without the vendor-bound fast `exp`/`rcp`/division (sample positions, the
+//!   EV/OPV fetches' coordinates and lerps, the density accumulation, the exponentials,
+//!   1/|X − S|², the light, surface and ambient terms, the sum over lights); and the thesis'
+//!   configuration — f16 EV and OPV, 8-bit weights (trilinear scenes), sweep and march in f32
+//!   + FMA, with and without the fast functions. What stays f64 in the f32 marches is listed
+//!   at `stated_radiance_in`: which samples are marched (box clip, empty-space skipping of
+//!   samples that read +0), the G-buffer (first hit, normal) and the Phong factor (rounded to
+//!   f32).
 //! The fog's table lookup is a nearest-texel fetch, which has no filter weights. The JSON's
 //! `arithmetic` says which runs the budget covers.
 
@@ -81,7 +90,7 @@ fn smoke_render(
     a: &Args,
     pb: &ProgressBar,
 ) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
-    use brume::smoke::render::{render_emulated, GpuEmulation, SweepArith};
+    use brume::smoke::render::{render_emulated, GpuEmulation, MarchArith, SweepArith};
     let scene = brume::smoke::Scene::load(&a.scene)?;
     let flat = |em: GpuEmulation, name: &str| -> anyhow::Result<Vec<f64>> {
         let img = render_emulated(&scene, em).with_context(|| format!("run `{name}`"))?;
@@ -91,35 +100,80 @@ fn smoke_render(
     let shape = vec![cam.height as usize, cam.width as usize, 3];
     let reference = flat(GpuEmulation::ORACLE, "f64 oracle")?;
     pb.inc(1);
-    let em = |storage, sweep, filter8| GpuEmulation {
+    let em = |storage, sweep, filter8, march| GpuEmulation {
         storage,
         sweep,
         filter8,
+        march,
     };
+    use MarchArith as M;
+    let tri = scene.sampler == brume::smoke::Sampler::Trilinear;
     let mut list = vec![
-        ("f32 EV and OPV", em(Dtype::F32, SweepArith::F64, false)),
-        ("f16 EV and OPV", em(Dtype::F16, SweepArith::F64, false)),
+        (
+            "f32 EV and OPV",
+            em(Dtype::F32, SweepArith::F64, false, M::F64),
+        ),
+        (
+            "f16 EV and OPV",
+            em(Dtype::F16, SweepArith::F64, false, M::F64),
+        ),
         (
             "f32 sweep arithmetic",
-            em(Dtype::F64, SweepArith::F32, false),
+            em(Dtype::F64, SweepArith::F32, false, M::F64),
         ),
-        ("f32 + FMA sweep", em(Dtype::F64, SweepArith::F32Fma, false)),
+        (
+            "f32 + FMA sweep",
+            em(Dtype::F64, SweepArith::F32Fma, false, M::F64),
+        ),
     ];
-    if scene.sampler == brume::smoke::Sampler::Trilinear {
+    if tri {
         list.push((
             "8-bit filter weights",
-            em(Dtype::F64, SweepArith::F64, true),
+            em(Dtype::F64, SweepArith::F64, true, M::F64),
         ));
         list.push((
             "f16 + f32 FMA sweep + 8-bit weights",
-            em(Dtype::F16, SweepArith::F32Fma, true),
+            em(Dtype::F16, SweepArith::F32Fma, true, M::F64),
         ));
     } else {
         list.push((
             "f16 + f32 FMA sweep",
-            em(Dtype::F16, SweepArith::F32Fma, false),
+            em(Dtype::F16, SweepArith::F32Fma, false, M::F64),
         ));
     }
+    // the march itself in emulated GPU arithmetic (Prepared::stated_radiance_in)
+    list.extend([
+        ("f32 march", em(Dtype::F64, SweepArith::F64, false, M::F32)),
+        (
+            "f32 + FMA march",
+            em(Dtype::F64, SweepArith::F64, false, M::F32Fma),
+        ),
+        (
+            "f32 + fast exp/rcp march",
+            em(Dtype::F64, SweepArith::F64, false, M::F32Approx),
+        ),
+        (
+            "f32 + FMA + fast exp/rcp march",
+            em(Dtype::F64, SweepArith::F64, false, M::F32FmaApprox),
+        ),
+    ]);
+    // the thesis' configuration: f16 textures, 8-bit weights (trilinear scenes), everything
+    // computed in f32 with FMA, with and without the fast functions
+    let thesis = if tri {
+        "f16 + 8-bit weights + f32 FMA sweep and march"
+    } else {
+        "f16 + f32 FMA sweep and march"
+    };
+    list.push((thesis, em(Dtype::F16, SweepArith::F32Fma, tri, M::F32Fma)));
+    let thesis_fast = if tri {
+        "f16 + 8-bit weights + f32 FMA sweep + FMA fast march"
+    } else {
+        "f16 + f32 FMA sweep + FMA fast march"
+    };
+    list.push((
+        thesis_fast,
+        em(Dtype::F16, SweepArith::F32Fma, tri, M::F32FmaApprox),
+    ));
     pb.set_length(pb.position() + list.len() as u64);
     let mut runs = Vec::new();
     for (name, e) in list {
@@ -244,10 +298,15 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
         (
             "linear radiance R, G, B of the stated render (Algorithm 13) at each pixel centre \
              ([height, width, 3]), all lights, EV point-sampled",
-            "the march in f64; runs: EV and OPV stored in f32 or f16, the occlusion sweep in \
-             emulated f32 with/without FMA (brume::real::Gpu32), 8-bit fixed-point trilinear \
-             filter weights (only for a trilinear scene: NVIDIA's 9-bit fixed point with 8 \
-             fractional bits), and the three combined",
+            "runs `… march`: the march (sample positions, fetches, density accumulation, exp, \
+             1/r², light/surface/ambient terms) in emulated f32 (brume::real::Gpu32, IEEE round \
+             to nearest, FMA fused with one rounding, fast exp/rcp/division within the vendors' \
+             documented ulp bounds), the choice of samples, the G-buffer and Phong in f64; the \
+             other runs march in f64: EV and OPV stored in f32 or f16, the occlusion sweep in \
+             emulated f32 with/without FMA, 8-bit fixed-point trilinear filter weights (only \
+             for a trilinear scene: NVIDIA's 9-bit fixed point with 8 fractional bits), and \
+             those combined; the runs `f16 + … sweep and march` / `… fast march` are the \
+             thesis' configuration (f16 textures, 8-bit weights, everything in f32 + FMA)",
         )
     } else {
         (

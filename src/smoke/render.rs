@@ -49,7 +49,10 @@
 //! On top, both marchers jump over empty bricks of [`BRICK`]³ cells ([`Bricks`], `skip_bricks`):
 //! a sample in a brick whose two-cell neighbourhood is zero and which holds no light skips
 //! every sample up to the ray's exit from the brick. Both marchers share one sample loop
-//! ([`Prepared::march`]), the skip tests included.
+//! ([`Prepared::march`]), the skip tests included; it is generic over [`crate::real::Real`],
+//! and the stated marcher runs in any `Real` ([`Prepared::stated_radiance_in`]: f64 is the
+//! oracle, bit for bit; [`crate::real::Gpu32`] what an f32 shader computes, for the render
+//! budget of [`render_emulated`]).
 //!
 //! Sampler semantics ([`Sampler`]), as a GPU samples a 3D texture: texel centres at the cell
 //! centres; nearest = the cell containing the point (half-open); trilinear = the 8 nearest
@@ -72,6 +75,7 @@ use crate::camera::Camera;
 use crate::error::{Error, Result};
 use crate::grid::dda3::GridGeom;
 use crate::grid::Grid3;
+use crate::real::Real;
 use glam::DVec3;
 use rayon::prelude::*;
 use std::fmt::Write;
@@ -125,34 +129,53 @@ impl Image {
 
 /// Samples a volume at `p` with GPU sampler semantics (see the module documentation).
 pub fn sample(g: &Grid3<f64>, p: DVec3, sampler: Sampler) -> f64 {
+    sample_in::<f64>(g, [p.x, p.y, p.z], sampler)
+}
+
+/// [`sample`] in arithmetic `R` ([`crate::real`]), as a shader's texture fetch computes it: the
+/// texel coordinate `(p − min)/h` (the box corner and the cell size rounded to `R`), the
+/// in-box test, the trilinear fractions `u − ⌊u⌋` and the three levels of lerps
+/// `a + (b − a)·t` (as `mad`) in `R`, each texel rounded to `R` as it is fetched; the 8-bit
+/// weights of [`Sampler::Trilinear8`] are exact multiples of 1/256 (fixed point, not `R`
+/// arithmetic). For `R = f64` these are the very operations of [`sample`] (which calls it).
+/// Error against the f64 sampler: a few `R` ulps of the result for a smooth volume, plus a
+/// whole texel step (nearest) or weight step (8-bit) where the `R`-rounded coordinate crosses
+/// a boundary — measured by `brume budget --quantity render`, not bounded a priori.
+pub fn sample_in<R: Real>(g: &Grid3<f64>, p: [R; 3], sampler: Sampler) -> R {
+    let r = R::from_f64;
+    let h = g.cell_size();
+    let mut u = [R::zero(); 3];
+    let mut cell = [0usize; 3];
+    for a in 0..3 {
+        // Grid3::cell_of's test, in R
+        u[a] = (p[a] - r(g.min[a])) / r(h[a]);
+        if !(u[a] >= R::zero()) || !(p[a] < r(g.max[a])) {
+            return R::zero();
+        }
+        cell[a] = (u[a].to_f64().floor() as usize).min(g.dims[a] - 1);
+    }
+    let v = |i: usize, j: usize, k: usize| r(g.data[g.index(i, j, k)]);
     match sampler {
-        Sampler::Nearest => g
-            .cell_of(p)
-            .map_or(0.0, |[i, j, k]| g.data[g.index(i, j, k)]),
+        Sampler::Nearest => v(cell[0], cell[1], cell[2]),
         Sampler::Trilinear | Sampler::Trilinear8 => {
-            if g.cell_of(p).is_none() {
-                return 0.0;
-            }
-            let h = g.cell_size();
             let mut i0 = [0usize; 3];
             let mut i1 = [0usize; 3];
-            let mut f = [0.0; 3];
+            let mut f = [R::zero(); 3];
             for a in 0..3 {
-                let u = (p[a] - g.min[a]) / h[a] - 0.5;
-                let fl = u.floor();
+                let u = u[a] - r(0.5);
+                let fl = u.to_f64().floor();
                 let n = g.dims[a] as i64;
                 let lo = (fl as i64).clamp(0, n - 1);
                 let hi = (fl as i64 + 1).clamp(0, n - 1);
                 i0[a] = lo as usize;
                 i1[a] = hi as usize;
-                f[a] = u - fl;
+                f[a] = u - r(fl);
                 if sampler == Sampler::Trilinear8 {
                     // 9-bit fixed point, 8 fractional bits (see Sampler::Trilinear8)
-                    f[a] = (f[a] * 256.0).round() / 256.0;
+                    f[a] = r((f[a].to_f64() * 256.0).round() / 256.0);
                 }
             }
-            let v = |i: usize, j: usize, k: usize| g.data[g.index(i, j, k)];
-            let lerp = |a: f64, b: f64, t: f64| a + (b - a) * t;
+            let lerp = |a: R, b: R, t: R| (b - a).mad(t, a);
             let c00 = lerp(v(i0[0], i0[1], i0[2]), v(i1[0], i0[1], i0[2]), f[0]);
             let c10 = lerp(v(i0[0], i1[1], i0[2]), v(i1[0], i1[1], i0[2]), f[0]);
             let c01 = lerp(v(i0[0], i0[1], i1[2]), v(i1[0], i0[1], i1[2]), f[0]);
@@ -160,6 +183,23 @@ pub fn sample(g: &Grid3<f64>, p: DVec3, sampler: Sampler) -> f64 {
             lerp(lerp(c00, c10, f[1]), lerp(c01, c11, f[1]), f[2])
         }
     }
+}
+
+/// `p` rounded to `R`, component-wise.
+fn v3<R: Real>(p: DVec3) -> [R; 3] {
+    [R::from_f64(p.x), R::from_f64(p.y), R::from_f64(p.z)]
+}
+
+/// `o + t·d` in `R` (`d·t + o` as `mad`; for f64 the bits of glam's `o + t * d`).
+fn ray_at<R: Real>(o: [R; 3], d: [R; 3], t: R) -> [R; 3] {
+    [d[0].mad(t, o[0]), d[1].mad(t, o[1]), d[2].mad(t, o[2])]
+}
+
+/// `|a − b|²` in `R` (`z² + (y² + x²)` as `mad`s; for f64 the bits of glam's
+/// `(a − b).length_squared()`, since IEEE addition commutes).
+fn dist2<R: Real>(a: [R; 3], b: [R; 3]) -> R {
+    let (x, y, z) = (a[0] - b[0], a[1] - b[1], a[2] - b[2]);
+    z.mad(z, y.mad(y, x * x))
 }
 
 /// Whether the open segment p → s crosses a mesh triangle (brute force; the renderer uses
@@ -503,10 +543,7 @@ impl<'a> Prepared<'a> {
 
     /// Radiance along one ray; `log` receives one line per march step when given.
     pub fn radiance(&self, o: DVec3, d: DVec3, mut log: Option<&mut String>) -> [f64; 3] {
-        let hit = self
-            .tris
-            .first_hit(o, d, 0.0, f64::INFINITY)
-            .map(|(t, m, tri)| (t, m, self.tris.normal(m, tri, d)));
+        let hit = first_hit(self, o, d);
         match self.method {
             RenderMethod::Stated => self.stated(o, d, hit, log.as_deref_mut()),
             RenderMethod::Corrected => self.corrected(o, d, hit, log.as_deref_mut()),
@@ -557,33 +594,36 @@ impl<'a> Prepared<'a> {
         }
     }
 
-    /// The sample loop shared by both marchers: calls `eval(k, x)` in order for the samples
-    /// k ∈ [ka, kb] at x = o + t_of(k)·d that may read non-zero, and returns how many it
-    /// skipped. With `skip` (a render, not a trace) a sample is skipped when it reads +0
-    /// (outside the box, or in a cell whose two-cell neighbourhood is zero: `zero` from
-    /// [`zero_footprint`]) and 1/r² is finite for every one of `lights`
-    /// (0·1/r² would be NaN at a light; the stated marcher multiplies by it); with `skip_bricks` a sample in an empty brick ([`Bricks`]) also skips every
-    /// later sample up to the ray's exit from the brick (`k_of` inverts `t_of`). Skipped
-    /// samples add +0 to every sum of the marchers, so the images are the same bits.
+    /// The sample loop shared by both marchers, in arithmetic `R`: calls `eval(k, x)` in order
+    /// for the samples k ∈ [ka, kb] at x = `pos(k)` (computed in `R`) that may read non-zero,
+    /// and returns how many it skipped. With `skip` (a render, not a trace) a sample is skipped
+    /// when it reads +0 (outside the box, or in a cell whose two-cell neighbourhood is zero:
+    /// `zero` from [`zero_footprint`]; the cell of `x` converted to f64 — the margin of two
+    /// cells dwarfs `R`'s rounding) and 1/r² (in `R`) is finite for every one of `lights`
+    /// (0·1/r² would be NaN at a light; the stated marcher multiplies by it); with
+    /// `skip_bricks` a sample in an empty brick ([`Bricks`]) also skips every later sample up
+    /// to the ray's exit from the brick, computed in f64 on the ray o + t·d (`k_of` maps a ray
+    /// parameter to the fractional sample index). Skipped samples add +0 to every sum of the
+    /// marchers, so the images are the same bits.
     #[allow(clippy::too_many_arguments)]
-    fn march(
+    fn march<R: Real>(
         &self,
         (g, zero, bricks): (&Grid3<f64>, &[bool], &Bricks),
-        lights: &[DVec3],
+        lights: &[[R; 3]],
         o: DVec3,
         d: DVec3,
         (ka, kb): (u64, u64),
         skip: bool,
-        t_of: impl Fn(u64) -> f64,
+        pos: impl Fn(u64) -> [R; 3],
         k_of: impl Fn(f64) -> f64,
-        mut eval: impl FnMut(u64, DVec3),
+        mut eval: impl FnMut(u64, [R; 3]),
     ) -> u64 {
         let mut skipped = 0u64;
         let mut k = ka;
         while k <= kb {
-            let x = o + t_of(k) * d;
+            let x = pos(k);
             if skip {
-                let cell = g.cell_of(x);
+                let cell = g.cell_of(DVec3::new(x[0].to_f64(), x[1].to_f64(), x[2].to_f64()));
                 if self.skip_bricks {
                     if let Some(te) = cell.and_then(|c| bricks.exit(g, c, o, d)) {
                         let last = k_of(te).floor();
@@ -604,7 +644,7 @@ impl<'a> Prepared<'a> {
                 if reads_zero
                     && lights
                         .iter()
-                        .all(|&l| (1.0 / (x - l).length_squared()).is_finite())
+                        .all(|&l| dist2(x, l).recip().to_f64().is_finite())
                 {
                     skipped += 1;
                     k += 1;
@@ -636,15 +676,60 @@ impl<'a> Prepared<'a> {
         o: DVec3,
         d: DVec3,
         hit: Option<(f64, usize, DVec3)>,
+        log: Option<&mut String>,
+    ) -> [f64; 3] {
+        self.stated_in::<f64>(o, d, hit, log)
+    }
+
+    /// The stated radiance (Algorithm 13) along one ray, marched in arithmetic `R`
+    /// ([`crate::real`]): with `R = f64` the oracle's stated method, bit for bit; with
+    /// [`crate::real::Gpu32`] what a shader marching in f32 computes, ± FMA, ± the vendor-bound
+    /// fast `exp`/`rcp`/division. Requires the flag-aware OPVs (a `Prepared` built for
+    /// [`RenderMethod::Stated`]); an error otherwise.
+    /// - in `R`: the ray's origin and direction (rounded once), the number of steps
+    ///   ⌊D/Δ⌋ (D, the G-buffer depth, rounded to `R`), each sample's position o + (k·Δ)·d,
+    ///   the EV and OPV fetches ([`sample_in`]: texel coordinates, lerps, texels rounded as
+    ///   fetched), the density accumulator, e^{−Σρ − τ} (`R::exp`), 1/|X − S|² (`R::recip`),
+    ///   ρ·J·att·e accumulated by `mad`, the surface term and the ambient term (`mad`), the
+    ///   sum over lights;
+    /// - not in `R`: which samples are marched — the box clip and the empty-space skipping,
+    ///   decided in f64 on samples that read exactly +0 (see [`Prepared::march`]) — the
+    ///   G-buffer (first hit, normal) and the Phong factor J⊙(k_d·n·l + k_s·(r·v)^s) (computed in
+    ///   f64, rounded to `R`).
+    ///
+    /// Error of the f32 runs against the f64 one: a relative error of a few f32 ulps per sample
+    /// and per operation, growing with the number of samples through the accumulated Σρ (an
+    /// absolute error of ~ Σρ·2⁻²⁴ in the exponent), plus texel or weight steps where a
+    /// rounded coordinate crosses a boundary and, rarely, one sample more or less where D/Δ is
+    /// within an ulp of an integer; measured by `brume budget --quantity render`, not bounded
+    /// a priori.
+    pub fn stated_radiance_in<R: Real>(&self, o: DVec3, d: DVec3) -> Result<[f64; 3]> {
+        if self.method != RenderMethod::Stated {
+            return Err(Error::param(
+                "method",
+                "a Prepared built for the stated method (flag-aware OPVs)",
+                format!("{:?}", self.method),
+            ));
+        }
+        Ok(self.stated_in::<R>(o, d, first_hit(self, o, d), None))
+    }
+
+    fn stated_in<R: Real>(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        hit: Option<(f64, usize, DVec3)>,
         mut log: Option<&mut String>,
     ) -> [f64; 3] {
+        let r = R::from_f64;
         let sc = self.scene;
         let dt = sc.step;
         let depth = match hit {
             Some((t, ..)) => t,
             None => self.box_clip(o, d, f64::INFINITY).map_or(0.0, |c| c.1),
         };
-        let nb = (depth / dt).floor() as u64;
+        let dtr = r(dt);
+        let nb = (r(depth) / dtr).to_f64().floor() as u64;
         // samples outside the box add exactly 0 (ρ = 0 there): march only those inside
         let (k0, k1) = match self.box_clip(o, d, f64::INFINITY) {
             Some((t0, t1)) => (
@@ -655,49 +740,54 @@ impl<'a> Prepared<'a> {
         };
         let (k0, k1) = self.skip_range(&self.density_live, o, d, k0, k1, log.is_some(), |t| t / dt);
         let skip = self.skip_empty && log.is_none();
+        let (or, dr) = (v3::<R>(o), v3::<R>(d));
+        let pos = |k: u64| ray_at(or, dr, r(k as f64) * dtr);
         let mut skipped = 0u64;
-        let mut px = [0.0; 3];
+        let mut px = [R::zero(); 3];
         for (li, light) in sc.lights.iter().enumerate() {
             let opv = &self.opv[li];
-            let mut dens = 0.0;
-            let mut rad = [0.0; 3];
+            let lp = v3::<R>(light.position);
+            let j = light.intensity.map(r);
+            let mut dens = R::zero();
+            let mut rad = [R::zero(); 3];
             skipped += self.march(
                 (&self.ev.density, &self.density_zero, &self.density_bricks),
-                &[light.position],
+                &[lp],
                 o,
                 d,
                 (k0, k1),
                 skip,
-                |k| k as f64 * dt,
+                pos,
                 |t| t / dt,
-                |k, pos| {
-                    let rho = sample(&self.ev.density, pos, sc.sampler);
+                |k, x| {
+                    let rho = sample_in(&self.ev.density, x, sc.sampler);
                     dens += rho;
-                    let occ = sample(opv, pos, sc.sampler);
-                    let att = 1.0 / (pos - light.position).length_squared();
-                    let e = libm::exp(-dens - occ);
+                    let occ = sample_in(opv, x, sc.sampler);
+                    let att = dist2(x, lp).recip();
+                    let e = (-dens - occ).exp();
                     for c in 0..3 {
-                        rad[c] += rho * light.intensity[c] * att * e;
+                        rad[c] = (rho * j[c] * att).mad(e, rad[c]);
                     }
                     if let Some(l) = log.as_deref_mut() {
+                        let f = |v: R| v.to_f64();
                         let _ = writeln!(
                             l,
                             "light {li} step {k} t {:.6} pos {:.5} {:.5} {:.5} rho {:.6e} density_acc {:.6e} occlusion {:.6e} contribution {:.6e}",
-                            k as f64 * dt, pos.x, pos.y, pos.z, rho, dens, occ, rho * light.intensity[0] * att * e
+                            f(r(k as f64) * dtr), f(x[0]), f(x[1]), f(x[2]), f(rho), f(dens), f(occ), f(rho * j[0] * att * e)
                         );
                     }
                 },
             );
             if let Some((_, mi, n)) = hit {
                 // as written: the last sample's occlusion and attenuation
-                let last = o + (nb as f64 * dt) * d;
-                let occ = sample(opv, last, sc.sampler);
-                let att = 1.0 / (last - light.position).length_squared();
+                let last = pos(nb);
+                let occ = sample_in(opv, last, sc.sampler);
+                let att = dist2(last, lp).recip();
                 let p = o + depth * d;
                 let ph = self.phong(mi, p, n, -d, li);
-                let e = libm::exp(-dens - occ);
+                let e = (-dens - occ).exp();
                 for c in 0..3 {
-                    rad[c] += e * att * ph[c];
+                    rad[c] = (e * att).mad(r(ph[c]), rad[c]);
                 }
             }
             for c in 0..3 {
@@ -709,15 +799,17 @@ impl<'a> Prepared<'a> {
                 .fetch_add(skipped, std::sync::atomic::Ordering::Relaxed);
         }
         if let Some((_, mi, _)) = hit {
-            let dens: f64 = (k0..=k1)
-                .map(|k| sample(&self.ev.density, o + (k as f64 * dt) * d, sc.sampler))
-                .sum();
+            let mut dens = R::zero();
+            for k in k0..=k1 {
+                dens += sample_in(&self.ev.density, pos(k), sc.sampler);
+            }
             let amb = self.ev.meshes[mi].material.ambient;
+            let e = (-dens).exp();
             for c in 0..3 {
-                px[c] += amb[c] * libm::exp(-dens);
+                px[c] = r(amb[c]).mad(e, px[c]);
             }
         }
-        px
+        px.map(R::to_f64)
     }
 
     fn corrected(
@@ -740,8 +832,9 @@ impl<'a> Prepared<'a> {
                 (t - t0) / dt - 0.5
             });
             let skip = self.skip_empty && log.is_none();
-            let lights: Vec<DVec3> = sc.lights.iter().map(|l| l.position).collect();
+            let lights: Vec<[f64; 3]> = sc.lights.iter().map(|l| l.position.to_array()).collect();
             let t_of = |k: u64| t0 + (k as f64 + 0.5) * dt;
+            let (oa, da) = (o.to_array(), d.to_array());
             let skipped = self.march(
                 (&self.ev.medium, &self.medium_zero, &self.medium_bricks),
                 &lights,
@@ -749,9 +842,10 @@ impl<'a> Prepared<'a> {
                 d,
                 (ka, kb),
                 skip,
-                t_of,
+                |k| ray_at(oa, da, t_of(k)),
                 |t| (t - t0) / dt - 0.5,
                 |k, x| {
+                    let x = DVec3::from_array(x);
                     let t = t_of(k);
                     // the medium only: the surface ends the ray, its voxels only block light
                     let rho = sample(&self.ev.medium, x, sc.sampler);
@@ -1307,6 +1401,15 @@ pub fn render_scene(scene: &Scene, layout: Layout, method: RenderMethod, n: u32)
 
 /// [`render_scene`] with the volumes already prepared.
 pub fn render_prepared(prep: &Prepared, n: u32) -> Image {
+    render_with(prep, n, |o, d| prep.radiance(o, d, None))
+}
+
+/// The pixel loop of [`render_prepared`] with `radiance(o, d)` for each camera ray.
+fn render_with(
+    prep: &Prepared,
+    n: u32,
+    radiance: impl Fn(DVec3, DVec3) -> [f64; 3] + Sync,
+) -> Image {
     let cam = &prep.camera;
     let (w, h) = (cam.width as usize, cam.height as usize);
     let offs = Camera::stratified_offsets(n);
@@ -1317,7 +1420,7 @@ pub fn render_prepared(prep: &Prepared, n: u32) -> Image {
             let mut acc = [0.0; 3];
             for &(ox, oy) in &offs {
                 let d = cam.direction(x, y, ox, oy);
-                let r = prep.radiance(cam.position, d, None);
+                let r = radiance(cam.position, d);
                 for c in 0..3 {
                     acc[c] += r[c];
                 }
@@ -1343,16 +1446,31 @@ pub enum SweepArith {
     F32Fma,
 }
 
+/// The arithmetic of the stated march in [`render_emulated`] ([`Prepared::stated_radiance_in`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum MarchArith {
+    F64,
+    /// Emulated f32, IEEE `exp`/division, no fused multiply-add (`Gpu32<false, false>`).
+    F32,
+    /// Emulated f32 with fused multiply-add (`Gpu32<true, false>`).
+    F32Fma,
+    /// Emulated f32 with the vendor-bound fast `exp`/`rcp`/division (`Gpu32<false, true>`).
+    F32Approx,
+    /// Both (`Gpu32<true, true>`).
+    F32FmaApprox,
+}
+
 /// What a GPU port of the stated renderer (Algorithm 13) does differently from the f64
 /// oracle, for error budgets (issue 5): the EV and OPV stored in `storage` (round to nearest
-/// even), the occlusion sweep run in `sweep` arithmetic, and, with `filter8`, a trilinear
-/// scene sampled with 8-bit fixed-point filter weights ([`Sampler::Trilinear8`]; no effect on
-/// a nearest scene). The march itself stays f64 (it is not generic over [`crate::real::Real`]).
+/// even), the occlusion sweep run in `sweep` arithmetic, with `filter8` a trilinear scene
+/// sampled with 8-bit fixed-point filter weights ([`Sampler::Trilinear8`]; no effect on a
+/// nearest scene), and the march in `march` arithmetic ([`Prepared::stated_radiance_in`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GpuEmulation {
     pub storage: crate::io::Dtype,
     pub sweep: SweepArith,
     pub filter8: bool,
+    pub march: MarchArith,
 }
 
 impl GpuEmulation {
@@ -1361,13 +1479,15 @@ impl GpuEmulation {
         storage: crate::io::Dtype::F64,
         sweep: SweepArith::F64,
         filter8: false,
+        march: MarchArith::F64,
     };
 }
 
 /// The stated render (pixel centres) of `scene` under `em`, the EV point-sampled at cell
 /// centres whatever the scene's injection mode (as a GPU pipeline injects). With
 /// [`GpuEmulation::ORACLE`] it is `render_scene(.., Stated, 1)` of that point-mode scene, bit
-/// for bit (the OPVs are [`super::occlusion_volume_in`]'s, which equal the oracle's at f64).
+/// for bit (the OPVs are [`super::occlusion_volume_in`]'s, which equal the oracle's at f64,
+/// and the f64 march is the oracle's).
 pub fn render_emulated(scene: &Scene, em: GpuEmulation) -> Result<Image> {
     use crate::real::Gpu32;
     let mut sc = scene.clone();
@@ -1396,7 +1516,26 @@ pub fn render_emulated(scene: &Scene, em: GpuEmulation) -> Result<Image> {
             };
         }
     }
-    Ok(render_prepared(&prep, 1))
+    // the march in R (prep is built for Stated, as stated_in requires)
+    fn marched<R: Real>(prep: &Prepared) -> Image {
+        render_with(prep, 1, |o, d| {
+            prep.stated_in::<R>(o, d, first_hit(prep, o, d), None)
+        })
+    }
+    Ok(match em.march {
+        MarchArith::F64 => render_prepared(&prep, 1),
+        MarchArith::F32 => marched::<Gpu32<false, false>>(&prep),
+        MarchArith::F32Fma => marched::<Gpu32<true, false>>(&prep),
+        MarchArith::F32Approx => marched::<Gpu32<false, true>>(&prep),
+        MarchArith::F32FmaApprox => marched::<Gpu32<true, true>>(&prep),
+    })
+}
+
+/// The G-buffer of the ray o + t·d: first hit's distance, mesh and viewer-facing normal.
+fn first_hit(prep: &Prepared, o: DVec3, d: DVec3) -> Option<(f64, usize, DVec3)> {
+    prep.tris
+        .first_hit(o, d, 0.0, f64::INFINITY)
+        .map(|(t, m, tri)| (t, m, prep.tris.normal(m, tri, d)))
 }
 
 /// The march of one pixel's centre ray, step by step, as text.
