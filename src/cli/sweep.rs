@@ -23,6 +23,7 @@ use super::{progress, Global};
 use anyhow::{anyhow, bail, Context};
 use brume::oracle::rel_rms;
 use brume::oracle::sweep::{plot_png, write_csv, SweepPoint};
+use indicatif::ProgressBar;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -122,8 +123,12 @@ fn integer(knob: &str, s: &str, lo: usize, hi: usize) -> anyhow::Result<usize> {
 }
 
 /// Median of the wall times of `repeats` runs of `f`, and the output of the last run (every run
-/// computes the same bits).
-fn timed<T>(repeats: usize, mut f: impl FnMut() -> anyhow::Result<T>) -> anyhow::Result<(T, f64)> {
+/// computes the same bits); `pb` advances by one after each run (outside the timed interval).
+fn timed<T>(
+    repeats: usize,
+    pb: &ProgressBar,
+    mut f: impl FnMut() -> anyhow::Result<T>,
+) -> anyhow::Result<(T, f64)> {
     let mut times = Vec::with_capacity(repeats);
     let mut out = None;
     for _ in 0..repeats {
@@ -131,6 +136,7 @@ fn timed<T>(repeats: usize, mut f: impl FnMut() -> anyhow::Result<T>) -> anyhow:
         let v = f()?;
         times.push(t.elapsed().as_secs_f64());
         out = Some(v);
+        pb.inc(1);
     }
     times.sort_by(f64::total_cmp);
     let n = times.len();
@@ -363,7 +369,11 @@ fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
 
     let mut points = Vec::new();
     let mut labels = Vec::new();
-    let pb = progress::bar(g, values.len() as u64, &format!("fog: {knob}"));
+    let pb = progress::bar(
+        g,
+        (values.len() * a.repeats) as u64,
+        &format!("fog: {knob}"),
+    );
     for (s, &v) in a.values.iter().zip(&values) {
         let mut o = IntegratorOptions {
             d_ref: a.d_ref,
@@ -410,10 +420,9 @@ fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
         };
         pb.set_message(format!("fog: {knob} = {s}"));
         let built = integ.build(sc).with_context(|| format!("{knob} = {s}"))?;
-        let (tau, secs) = timed(a.repeats, || {
+        let (tau, secs) = timed(a.repeats, &pb, || {
             Ok(brume::fog::render::optical_depths(&rays, built.as_ref()))
         })?;
-        pb.inc(1);
         points.push(SweepPoint {
             value: v,
             seconds: secs,
@@ -565,12 +574,12 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
         let pb = progress::spinner(g, "smoke: exact single-scattering reference");
         let reference = flat(&render_scene(&scene, Layout::Xyz, RenderMethod::Exact, 1)?);
         pb.finish_and_clear();
+        let pb = progress::bar(g, (values.len() * a.repeats) as u64, "smoke: render step");
         for (s, &v) in a.values.iter().zip(&values) {
             let mut sc = scene.clone();
             sc.step = v;
-            let pb = progress::spinner(g, &format!("smoke: render step = {s}"));
-            let (img, secs) = timed(a.repeats, || Ok(render_scene(&sc, Layout::Xyz, m, 1)?))?;
-            pb.finish_and_clear();
+            pb.set_message(format!("smoke: render step = {s}"));
+            let (img, secs) = timed(a.repeats, &pb, || Ok(render_scene(&sc, Layout::Xyz, m, 1)?))?;
             points.push(SweepPoint {
                 value: v,
                 seconds: secs,
@@ -578,6 +587,7 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
             });
             labels.push(s.trim().to_string());
         }
+        pb.finish_and_clear();
         if m == RenderMethod::Stated {
             notes.push(
                 "Algorithm 13 as stated sums ρ·L_in without Δ or 1/(4π): its error is not \
@@ -670,9 +680,14 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
             .collect()
     };
     let ref_kept = pick(&reference);
+    let pb = progress::bar(
+        g,
+        (values.len() * a.repeats) as u64,
+        &format!("smoke: {knob}"),
+    );
     for (s, &v) in a.values.iter().zip(&values) {
         let mut sc = scene.clone();
-        let pb = progress::spinner(g, &format!("smoke: {knob} = {s}"));
+        pb.set_message(format!("smoke: {knob} = {s}"));
         let (tau, secs) = match knob {
             "storage" => {
                 let dt = match v as u32 {
@@ -680,7 +695,7 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
                     32 => Dtype::F32,
                     _ => Dtype::F64,
                 };
-                timed(a.repeats, || {
+                timed(a.repeats, &pb, || {
                     stored_optical_depths(&sc, &pts, 0, method, dt)
                 })?
             }
@@ -690,12 +705,11 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
                     "opv-resolution" => sc.volume.occlusion_resolution = [v as usize; 3],
                     _ => sc.inject_tolerance = v,
                 }
-                timed(a.repeats, || {
+                timed(a.repeats, &pb, || {
                     Ok(optical_depths(&sc, Layout::Xyz, &pts, 0, mname)?)
                 })?
             }
         };
-        pb.finish_and_clear();
         let err = rel_rms(&pick(&tau), &ref_kept);
         points.push(SweepPoint {
             value: v,
@@ -704,6 +718,7 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
         });
         labels.push(s.trim().to_string());
     }
+    pb.finish_and_clear();
     if knob == "storage" {
         notes.push(
             "storage: EV and final OPV rounded (nearest even) to the stored precision; \
@@ -730,4 +745,28 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
         points,
         notes,
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `timed` runs `f` `repeats` times, advances the bar once per run (the sweep's bar counts
+    /// values × repeats), returns the last output, and stops at the first error.
+    #[test]
+    fn timed_advances_the_bar_once_per_repeat() {
+        let pb = ProgressBar::hidden();
+        pb.set_length(5);
+        let mut calls = 0;
+        let (v, secs) = timed(3, &pb, || {
+            calls += 1;
+            Ok(calls)
+        })
+        .unwrap();
+        assert_eq!((v, calls, pb.position()), (3, 3, 3));
+        assert!(secs >= 0.0);
+        let r: anyhow::Result<((), f64)> = timed(2, &pb, || bail!("no"));
+        assert!(r.is_err());
+        assert_eq!(pb.position(), 3);
+    }
 }
