@@ -185,3 +185,200 @@ fn dda2_boundary_start_zero_length_infinite_and_far_away() {
     // and the loop stays bounded by the number of cells crossable even for huge t ranges
     assert!(g.traverse(far, d, 0.0, 1e300).count() <= 13);
 }
+
+/// `Dda2Recip` (division-free crossings, the exact kernel's traversal) against `Dda2` (the
+/// reference: crossings by one division each from world coordinates, itself checked against
+/// the brute force above) and against the brute force: the same cells in the same order, and
+/// crossing times within `Dda2Recip`'s documented bound
+/// `8·ε·(|t| + (|pl| + |pl + dl·t| + 1)/|dl|)` of `Dda2`'s (the larger over the moving axes).
+fn check_recip(g: CellGrid2, p: [f64; 2], d: [f64; 2], t0: f64, t1: f64) {
+    let want: Vec<_> = g.traverse(p, d, t0, t1).collect();
+    let got: Vec<_> = g.traverse_recip(p, d, t0, t1).collect();
+    let cells = |v: &[brume::grid::dda2::Dda2Step]| -> Vec<[usize; 2]> {
+        v.iter().map(|s| s.cell).collect()
+    };
+    assert_eq!(
+        cells(&got),
+        cells(&want),
+        "{g:?} p={p:?} d={d:?} [{t0}, {t1}]"
+    );
+    let bound = |t: f64| -> f64 {
+        if t.is_infinite() {
+            return 0.0;
+        }
+        // the larger of the two axes' bounds: a crossing comes from one axis
+        let mut b: f64 = 0.0;
+        for a in 0..2 {
+            let pl = (p[a] - g.min[a]) / g.cell[a];
+            let dl = d[a] / g.cell[a];
+            if dl != 0.0 {
+                b = b.max(
+                    8.0 * f64::EPSILON / 2.0
+                        * (t.abs() + (pl.abs() + (pl + dl * t).abs() + 1.0) / dl.abs()),
+                );
+            }
+        }
+        b
+    };
+    for (s, w) in got.iter().zip(&want) {
+        for (x, y) in [(s.t_enter, w.t_enter), (s.t_exit, w.t_exit)] {
+            assert!(
+                x == y || (x - y).abs() <= bound(y),
+                "{g:?} p={p:?} d={d:?}: {x} vs Dda2 {y} (bound {})",
+                bound(y)
+            );
+        }
+    }
+    // tiling without gaps, bounded length, and agreement with the brute force
+    for w in got.windows(2) {
+        assert_eq!(w[0].t_exit, w[1].t_enter);
+    }
+    assert!(got.len() <= g.dims[0] + g.dims[1] + 1);
+    let nz: Vec<_> = got
+        .iter()
+        .filter(|s| s.t_exit > s.t_enter)
+        .map(|s| s.cell)
+        .collect();
+    let brute_cells: Vec<_> = brute(&g, p, d, t0, t1).iter().map(|w| w.0).collect();
+    assert_eq!(nz, brute_cells, "{g:?} p={p:?} d={d:?}");
+}
+
+#[test]
+fn dda2_recip_vs_dda2_random_rays_and_cell_sizes() {
+    let mut s = 987654321u64;
+    let mut r = || {
+        s = s
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (s >> 11) as f64 / (1u64 << 53) as f64
+    };
+    for h in [
+        [1.0, 1.0],
+        [2.0, 2.0],
+        [8.0, 8.0],
+        [0.5, 1.0],
+        [0.37, 0.37],
+        [0.1, 0.3],
+    ] {
+        let g = grid(h);
+        for _ in 0..300 {
+            let p = [
+                g.min[0] + (r() * 9.0 - 1.0) * h[0],
+                g.min[1] + (r() * 7.0 - 1.0) * h[1],
+            ];
+            let d = [r() * 2.0 - 1.0, r() * 2.0 - 1.0];
+            check_recip(g, p, d, 0.0, r() * 20.0 * h[0]);
+            check_recip(g, p, d, r(), f64::INFINITY);
+        }
+    }
+    // a 64² grid as in the equal-error bench, long rays from outside
+    let g = CellGrid2 {
+        min: [0.0, 0.0],
+        cell: [1.0, 1.0],
+        dims: [64, 64],
+    };
+    for _ in 0..500 {
+        let p = [r() * 200.0 - 68.0, r() * 200.0 - 68.0];
+        let d = [r() * 2.0 - 1.0, r() * 2.0 - 1.0];
+        check_recip(g, p, d, 0.0, f64::INFINITY);
+    }
+}
+
+#[test]
+fn dda2_recip_vs_dda2_axis_parallel_zeros_corners_knot_lines_boundaries() {
+    let g = grid([1.0, 1.0]);
+    for d in [
+        [1.0, 0.0],
+        [-1.0, 0.0],
+        [0.0, 1.0],
+        [0.0, -1.0],
+        [1.0, -0.0],
+        [-0.0, -1.0],
+        [-1.0, -0.0],
+        [-0.0, 0.0],
+    ] {
+        for &off in &[0.5, 0.0, 1.0, 3.0] {
+            let p = if d[0] != 0.0 {
+                [if d[0] > 0.0 { -3.0 } else { 8.0 }, 2.0 + off]
+            } else {
+                [-1.5 + off, if d[1] > 0.0 { 0.0 } else { 9.0 }]
+            };
+            for t1 in [f64::INFINITY, 4.0, 0.0] {
+                check_recip(g, p, d, 0.0, t1);
+            }
+        }
+    }
+    // half-open box: on the max face outside, along the min face inside
+    assert_eq!(
+        g.traverse_recip([5.5, 0.0], [0.0, 1.0], 0.0, 100.0).count(),
+        0
+    );
+    assert_eq!(
+        g.traverse_recip([-1.5, 0.0], [0.0, 1.0], 0.0, 100.0)
+            .count(),
+        5
+    );
+    // through corners (both axes step at once), both diagonals, both ways, and slope 2
+    for (p, d) in [
+        ([-2.5, 1.0], [1.0, 1.0]),
+        ([6.5, 8.0], [-1.0, -1.0]),
+        ([-2.5, 8.0], [1.0, -1.0]),
+        ([6.5, 1.0], [-1.0, 1.0]),
+        ([-1.5, 2.0], [1.0, 2.0]),
+        ([-1.5, 2.0], [0.5, 0.25]),
+        ([5.5, 7.0], [-2.0, -1.0]),
+    ] {
+        check_recip(g, p, d, 0.0, f64::INFINITY);
+        assert!(g.traverse_recip(p, d, 0.0, f64::INFINITY).count() <= 7);
+    }
+    // starting on the boundary, going in / out; zero length; zero direction
+    check_recip(g, [-1.5, 3.2], [1.0, 0.3], 0.0, 50.0);
+    assert_eq!(
+        g.traverse_recip([-1.5, 3.2], [-1.0, 0.3], 0.0, 50.0)
+            .count(),
+        0
+    );
+    check_recip(g, [5.5, 3.2], [-1.0, 0.3], 0.0, 50.0);
+    assert_eq!(
+        g.traverse_recip([0.0, 3.0], [1.0, 0.0], 2.0, 2.0).count(),
+        0
+    );
+    assert_eq!(
+        g.traverse_recip([0.0, 3.0], [0.0, 0.0], 0.0, 0.0).count(),
+        0
+    );
+    assert_eq!(
+        g.traverse_recip([0.0, 3.0], [1.0, 0.0], 3.0, 2.0).count(),
+        0
+    );
+    let v: Vec<_> = g
+        .traverse_recip([0.0, 3.0], [0.0, -0.0], 0.0, f64::INFINITY)
+        .collect();
+    assert_eq!(
+        v.iter()
+            .map(|s| (s.cell, s.t_enter, s.t_exit))
+            .collect::<Vec<_>>(),
+        vec![([1, 1], 0.0, f64::INFINITY)]
+    );
+    // non-finite inputs yield nothing, as Dda2
+    assert_eq!(
+        g.traverse_recip([f64::NAN, 3.0], [1.0, 0.0], 0.0, 9.0)
+            .count(),
+        0
+    );
+    assert_eq!(
+        g.traverse_recip([0.0, 3.0], [f64::INFINITY, 0.0], 0.0, 9.0)
+            .count(),
+        0
+    );
+    assert_eq!(
+        g.traverse_recip([0.0, 3.0], [1.0, 0.0], f64::NAN, 9.0)
+            .count(),
+        0
+    );
+    // far away: same cells as Dda2, bounded
+    let d = [0.8, 0.6];
+    let far = [-1e6 * 0.8, 3.1 - 1e6 * 0.6];
+    check_recip(g, far, d, 0.0, f64::INFINITY);
+    assert!(g.traverse_recip(far, d, 0.0, 1e300).count() <= 13);
+}

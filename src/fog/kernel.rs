@@ -354,7 +354,7 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
     let mut carry_e = 0.0;
     let mut carry_n = 0usize;
     let mut sum = 0.0;
-    for step in grid.traverse(p, d, t0, t1) {
+    for step in grid.traverse_recip(p, d, t0, t1) {
         let (ta, tb) = (step.t_enter, step.t_exit);
         if !(tb > ta) {
             continue;

@@ -232,6 +232,190 @@ impl Iterator for Dda2 {
     }
 }
 
+/// The cells crossed by a ray, like [`Dda2`], with crossing times computed without division:
+/// the exact integrators' traversal ([`crate::fog::Exact`] and every caller of the fog kernel).
+///
+/// The ray is taken in the grid's cell units, `pl = (p − min)/h`, `dl = d/h` (the same
+/// expressions, so the same bits, as a caller that evaluates cell-local coordinates
+/// `pl − index + dl·t`). Per moving axis it precomputes `inv = 1/dl`, a face offset
+/// `off = 1 − pl` (`d > 0`) or `−pl` (`d < 0`) and a step `±1` (Amanatides–Woo); the ray
+/// leaves cell `i` along that axis at `t = (i + off)·inv` — one add and one multiply, always
+/// recomputed from the index (never accumulated, so no drift). The same expression gives the
+/// clipped range's entry (`i = −1` or `n`) and exit (`i = n − 1` or `0`), so a ray leaving
+/// through a face ends exactly at that face's crossing and the steps tile `[t_enter, t_exit]`
+/// exactly. The axis choice is branch-light: both axes' next crossings are computed and
+/// selected, only the (rare) exit from the grid and the end of the range branch.
+///
+/// Conventions and edge cases are [`Dda2`]'s (module documentation): half-open cells, a
+/// `±0.0` component never steps (and the ray's position on that axis is tested against the
+/// half-open box in world coordinates exactly as [`CellGrid2::clip`] does), a corner steps both
+/// axes at once, `t1 = ∞` ends at the grid's exit, a zero-length or empty range yields nothing,
+/// at most `n0 + n1 + 1` steps. One difference: a component with `|d/h|` so small that its
+/// reciprocal overflows (`|d/h| < 2⁻¹⁰²⁴`) is treated as zero — the ray moves less than
+/// `2⁻¹⁰²⁴·|t|` cells along it.
+///
+/// **Error bound.** Let `x = i + off` be the exact face offset in cell units of the crossing
+/// `t* = x/dl` of the ray `(pl, dl)` as stored. The computed `fl(fl(i + fl(f − pl))·fl(1/dl))`
+/// (`f ∈ {0, 1}`) differs from `t*` by at most `3.01·ε·|t*| + 2.01·ε·(|pl| + 1)/|dl|`
+/// (`ε = 2⁻⁵³`; the second term is the rounding of `f − pl` and of `i + (f − pl)`, the
+/// first of `1/dl` and of the product) — the same form as [`Dda2`]'s `ε·(|p| + |t·d|)/|d|`.
+/// Against [`Dda2`] on the same world ray, a crossing time differs by at most
+/// `8·ε·(|t| + (|pl| + |pl + dl·t| + 1)/|dl|)` (both iterators' errors, and the rounding of
+/// `pl`, `dl` from world units; tested on random rays in tests/fog_dda.rs). The cells are the
+/// same, in the same order, except where two crossing times lie within that bound of each
+/// other (a ray through, or within rounding of, a cell corner): there one iterator may visit a
+/// diagonal neighbour for a parameter length within the bound that the other skips.
+#[derive(Clone, Debug)]
+pub struct Dda2Recip {
+    cell: [i64; 2],
+    inc: [i64; 2],
+    stop: [i64; 2],
+    off: [f64; 2],
+    inv: [f64; 2],
+    t: f64,
+    t_end: f64,
+    tc: [f64; 2],
+    steps_left: usize,
+    done: bool,
+}
+
+impl Dda2Recip {
+    /// Starts a traversal; see [`CellGrid2::traverse_recip`].
+    pub fn new(grid: CellGrid2, p: [f64; 2], d: [f64; 2], t0: f64, t1: f64) -> Dda2Recip {
+        let mut it = Dda2Recip {
+            cell: [0, 0],
+            inc: [0, 0],
+            stop: [0, 0],
+            off: [f64::INFINITY; 2],
+            inv: [1.0; 2],
+            t: 0.0,
+            t_end: 0.0,
+            tc: [f64::INFINITY; 2],
+            steps_left: grid.dims[0].saturating_add(grid.dims[1]).saturating_add(1),
+            done: true,
+        };
+        let valid = (0..2).all(|a| {
+            grid.cell[a] > 0.0
+                && grid.cell[a].is_finite()
+                && grid.min[a].is_finite()
+                && p[a].is_finite()
+                && d[a].is_finite()
+                && grid.dims[a] > 0
+                && grid.dims[a] < (1 << 52)
+        });
+        if !valid || !(t0 <= t1) {
+            return it;
+        }
+        let mut lo = t0;
+        let mut hi = t1;
+        let mut lo_axis = None;
+        for a in 0..2 {
+            let n = grid.dims[a] as i64;
+            let pl = (p[a] - grid.min[a]) / grid.cell[a];
+            let dl = d[a] / grid.cell[a];
+            let inv = 1.0 / dl;
+            if d[a] == 0.0 || !inv.is_finite() {
+                // never moves along a: inside the half-open slab or nowhere (as `clip`)
+                if !(p[a] >= grid.min[a] && p[a] < grid.max(a)) {
+                    return it;
+                }
+                continue;
+            }
+            let (inc, stop, off, before, last) = if dl > 0.0 {
+                (1, n - 1, 1.0 - pl, -1, n - 1)
+            } else {
+                (-1, 0, -pl, n, 0)
+            };
+            it.inc[a] = inc;
+            it.stop[a] = stop;
+            it.off[a] = off;
+            it.inv[a] = inv;
+            let near = (before as f64 + off) * inv;
+            let far = (last as f64 + off) * inv;
+            if near > lo {
+                lo = near;
+                lo_axis = Some(a);
+            }
+            if far < hi {
+                hi = far;
+            }
+        }
+        if !(lo < hi && lo.is_finite()) {
+            return it;
+        }
+        for a in 0..2 {
+            let n = grid.dims[a] as i64;
+            it.cell[a] = if lo_axis == Some(a) {
+                // entered through this axis' slab face: exactly the boundary cell
+                if it.inc[a] > 0 {
+                    0
+                } else {
+                    n - 1
+                }
+            } else {
+                let x = p[a] + d[a] * lo;
+                let u = ((x - grid.min[a]) / grid.cell[a]).floor();
+                if u >= 0.0 {
+                    (u.min((n - 1) as f64)) as i64
+                } else {
+                    0
+                }
+            };
+            if it.inc[a] != 0 {
+                it.tc[a] = (it.cell[a] as f64 + it.off[a]) * it.inv[a];
+            }
+        }
+        it.t = lo;
+        it.t_end = hi;
+        it.done = false;
+        it
+    }
+}
+
+impl CellGrid2 {
+    /// The cells crossed by `p + t·d` for `t ∈ [t0, t1]`, in order, by the division-free
+    /// [`Dda2Recip`] (crossing times within its documented bound of [`Self::traverse`]'s).
+    pub fn traverse_recip(&self, p: [f64; 2], d: [f64; 2], t0: f64, t1: f64) -> Dda2Recip {
+        Dda2Recip::new(*self, p, d, t0, t1)
+    }
+}
+
+impl Iterator for Dda2Recip {
+    type Item = Dda2Step;
+
+    #[inline]
+    fn next(&mut self) -> Option<Dda2Step> {
+        if self.done {
+            return None;
+        }
+        let [tc0, tc1] = self.tc;
+        let t_next = tc0.min(tc1);
+        let t_exit = t_next.min(self.t_end).max(self.t);
+        let step = Dda2Step {
+            cell: [self.cell[0] as usize, self.cell[1] as usize],
+            t_enter: self.t,
+            t_exit,
+        };
+        self.t = t_exit;
+        self.steps_left -= 1;
+        let s0 = tc0 <= t_next;
+        let s1 = tc1 <= t_next;
+        let leaves = (s0 & (self.cell[0] == self.stop[0])) | (s1 & (self.cell[1] == self.stop[1]));
+        if (t_next >= self.t_end) | leaves | (self.steps_left == 0) {
+            self.done = true;
+            return Some(step);
+        }
+        // advance every axis whose face is crossed at t_next (both at a corner), by selects
+        let c0 = self.cell[0] + (self.inc[0] & -(s0 as i64));
+        let c1 = self.cell[1] + (self.inc[1] & -(s1 as i64));
+        let n0 = (c0 as f64 + self.off[0]) * self.inv[0];
+        let n1 = (c1 as f64 + self.off[1]) * self.inv[1];
+        self.cell = [c0, c1];
+        self.tc = [if s0 { n0 } else { tc0 }, if s1 { n1 } else { tc1 }];
+        Some(step)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
