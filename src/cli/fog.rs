@@ -180,19 +180,32 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
         } => {
             let s = load(&scene)?;
             let integ = integrator.build()?;
-            let pb = super::progress::spinner(g, "rendering");
+            let rows = u64::from(s.camera.height);
             let img = match (rays, sun) {
                 (Some(_), Some(_)) => anyhow::bail!("--sun renders the camera view: drop --rays"),
                 (None, Some(form)) => {
                     let form = fog::sun::SunForm::parse(&form)?;
                     let culling = fog::LayeredOptions::parse(&integrator.options())?.culling;
                     let r = fog::sun::SunRenderer::new(&s, form, sun_nodes)?.with_culling(culling);
-                    fog::render::render_sun(&s, &r)
+                    let pb = super::progress::bar(g, rows, "rendering rows (sun)");
+                    let img = fog::render::render_sun_progress(&s, &r, &|| pb.inc(1));
+                    pb.finish_and_clear();
+                    img
                 }
-                (Some(r), None) => fog::render_given_rays(&s, &read_rays(&r)?, &integ)?,
-                (None, None) => fog::render_scene(&s, &integ)?,
+                (Some(r), None) => {
+                    let rays = read_rays(&r)?;
+                    let pb = super::progress::spinner(g, "rendering rays");
+                    let img = fog::render_given_rays(&s, &rays, &integ)?;
+                    pb.finish_and_clear();
+                    img
+                }
+                (None, None) => {
+                    let pb = super::progress::bar(g, rows, "rendering rows");
+                    let img = fog::render_scene_progress(&s, &integ, &|| pb.inc(1))?;
+                    pb.finish_and_clear();
+                    img
+                }
             };
-            pb.finish_and_clear();
             let png = png.unwrap_or_else(|| out.with_extension("png"));
             img.write(&out, Some(&png))?;
         }

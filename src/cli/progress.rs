@@ -2,14 +2,11 @@
 //! a terminal. Loops over a known count (demo steps, budget runs, fixtures cases, sweep values,
 //! table-error sizes) show a [`bar`]; single long library calls show a [`spinner`].
 //!
-//! Design note — per-row progress inside library calls (fog/smoke render rows, OPV slices): the
-//! library must not know about indicatif or the CLI, so the hook would be a plain
-//! `progress: Option<&(dyn Fn(usize) + Sync)>` argument (or an `&AtomicUsize` the caller polls)
-//! that the parallel row loop calls with the number of rows just finished. It reports from
-//! rayon workers in completion order, which is harmless: it only feeds a counter, never the
-//! results, so outputs stay bit-identical whatever the thread count. The CLI side would be
-//! `let pb = bar(g, rows, …); render(…, Some(&|k| pb.inc(k as u64)))`. Not wired yet: the render
-//! files belong to the fog and smoke areas.
+//! Per-row progress inside library calls: the library knows nothing of indicatif; its long
+//! renders take a plain `on_row: &(dyn Fn() + Sync)` hook ([`brume::fog::render::render_progress`],
+//! [`brume::smoke::render::render_prepared_progress`]) that the parallel row loop calls after
+//! each finished row, from rayon workers in completion order. It only feeds the bar, never the
+//! results, so outputs stay bit-identical whatever the thread count.
 
 use super::Global;
 use indicatif::{ProgressBar, ProgressStyle};

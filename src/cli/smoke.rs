@@ -544,8 +544,15 @@ fn render(a: RenderArgs, g: Global) -> anyhow::Result<u8> {
             a.spp
         );
     }
-    let pb = super::progress::spinner(g, &format!("rendering ({})", a.method));
-    let img = smoke::render::render_scene(&scene, layout, method, n)?;
+    let pb = super::progress::spinner(g, &format!("preparing volumes ({})", a.method));
+    let prep = smoke::render::Prepared::new(&scene, layout, method)?;
+    pb.finish_and_clear();
+    let pb = super::progress::bar(
+        g,
+        u64::from(prep.camera.height),
+        &format!("rendering rows ({})", a.method),
+    );
+    let img = smoke::render::render_prepared_progress(&prep, n, &|| pb.inc(1));
     pb.finish_and_clear();
     let (w, h) = (img.width, img.height);
     let png = a.out.with_extension("png");

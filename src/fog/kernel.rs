@@ -321,16 +321,9 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
     let grid = layer.piece_grid();
     let p = [ray.origin.x - origin[0], ray.origin.z - origin[1]];
     let d = [ray.dir.x, ray.dir.z];
-    let y0r = ray.origin.y - v.fog_y;
-    let dy = ray.dir.y;
-    let t_split = if dy != 0.0 { -y0r / dy } else { f64::NAN };
-    let expo = |t: f64| -> f64 {
-        if v.lambda == 0.0 || t == t_split {
-            0.0
-        } else {
-            -v.lambda * (y0r + dy * t).abs()
-        }
-    };
+    let along = v.along(ray.origin.y, ray.dir.y);
+    let (y0r, dy, t_split) = (along.y0r, along.dy, along.t_split);
+    let expo = |t: f64| along.exponent(t);
     // the ray in the piece grid's units (cell-local coordinate = pl − index + dl·t)
     let pl = [
         (p[0] - grid.min[0]) / grid.cell[0],

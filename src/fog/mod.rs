@@ -200,8 +200,17 @@ pub fn optical_depth(scene: &Scene, rays: &[Ray], integrator: &Integrator) -> Re
 
 /// Renders the scene's camera view with the chosen integrator (see [`render::render`]).
 pub fn render_scene(scene: &Scene, integrator: &Integrator) -> Result<Image> {
+    render_scene_progress(scene, integrator, &|| {})
+}
+
+/// [`render_scene`] calling `on_row` once per finished image row ([`render::render_progress`]).
+pub fn render_scene_progress(
+    scene: &Scene,
+    integrator: &Integrator,
+    on_row: &(dyn Fn() + Sync),
+) -> Result<Image> {
     let i = integrator.build(scene)?;
-    Ok(render::render(scene, i.as_ref()))
+    Ok(render::render_progress(scene, i.as_ref(), on_row))
 }
 
 /// Renders given rays as a K×1 image with the chosen integrator (see [`render::render_rays`]).

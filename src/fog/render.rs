@@ -149,36 +149,57 @@ pub fn optical_depths(rays: &[Ray], integrator: &dyn RayIntegrator) -> Vec<f64> 
 /// Renders the scene's camera view (one ray through each pixel centre, clipped at the first
 /// surface or the G-buffer depth).
 pub fn render(scene: &Scene, integrator: &dyn RayIntegrator) -> Image {
-    let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
-    let rows: Vec<Vec<(DVec3, f64, f64)>> = (0..h)
-        .into_par_iter()
-        .map(|y| {
-            (0..w)
-                .map(|x| {
-                    let (ray, surf) = scene.pixel(x as u32, y as u32);
-                    let tau = integrator.optical_depth(&ray);
-                    let (l, t) = shade(scene.beta, scene.fog_color, tau, surf);
-                    (l, tau, t)
-                })
-                .collect()
-        })
-        .collect();
-    collect(w, h, rows.into_iter().flatten())
+    render_progress(scene, integrator, &|| {})
+}
+
+/// [`render`], calling `on_row` once per finished image row (from any worker thread, in no
+/// particular order): a front end's progress bar. The image does not depend on it.
+pub fn render_progress(
+    scene: &Scene,
+    integrator: &dyn RayIntegrator,
+    on_row: &(dyn Fn() + Sync),
+) -> Image {
+    camera_view(scene, on_row, |ray, surf| {
+        let tau = integrator.optical_depth(ray);
+        let (l, t) = shade(scene.beta, scene.fog_color, tau, surf);
+        (l, tau, t)
+    })
 }
 
 /// Renders the camera view lit by the scene's sun (chapter 11, [`super::sun`]); the surface
 /// radiance is shaded by the sun's visibility and transmittance, the fog by single scattering.
 pub fn render_sun(scene: &Scene, sun: &super::sun::SunRenderer) -> Image {
+    render_sun_progress(scene, sun, &|| {})
+}
+
+/// [`render_sun`] with a per-row progress hook, as [`render_progress`].
+pub fn render_sun_progress(
+    scene: &Scene,
+    sun: &super::sun::SunRenderer,
+    on_row: &(dyn Fn() + Sync),
+) -> Image {
+    camera_view(scene, on_row, |ray, surf| sun.shade(ray, surf))
+}
+
+/// The camera view's pixel loop: `pixel(ray, surface colour)` → (radiance, τ, transmittance)
+/// for each pixel's ray, rows in parallel, `on_row` after each row.
+fn camera_view(
+    scene: &Scene,
+    on_row: &(dyn Fn() + Sync),
+    pixel: impl Fn(&Ray, DVec3) -> (DVec3, f64, f64) + Sync,
+) -> Image {
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
     let rows: Vec<Vec<(DVec3, f64, f64)>> = (0..h)
         .into_par_iter()
         .map(|y| {
-            (0..w)
+            let row = (0..w)
                 .map(|x| {
                     let (ray, surf) = scene.pixel(x as u32, y as u32);
-                    sun.shade(&ray, surf)
+                    pixel(&ray, surf)
                 })
-                .collect()
+                .collect();
+            on_row();
+            row
         })
         .collect();
     collect(w, h, rows.into_iter().flatten())

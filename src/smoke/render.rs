@@ -970,35 +970,68 @@ impl<'a> Prepared<'a> {
                     );
                 }
             }
-            if let Some((t, mi, nrm)) = hit {
-                let p = o + t * d;
-                let p_off = p + nrm * 1e-9 * (bmax - bmin).length();
-                if !self.tris.blocked(p_off, s) {
-                    let tau = exact_rbf(&sc.rbfs, bmin, bmax, o, p)
-                        + exact_rbf(&sc.rbfs, bmin, bmax, p, s);
-                    let ph = self.phong(mi, p, nrm, -d, li);
-                    let w = libm::exp(-tau) / (p - s).length_squared();
-                    for c in 0..3 {
-                        px[c] += w * ph[c];
-                    }
-                    if let Some(l) = log.as_deref_mut() {
-                        let _ = writeln!(
-                            l,
-                            "light {li}: surface at t {t:.6} tau {tau:.6e} contribution {:.6e}",
-                            w * ph[0]
-                        );
-                    }
-                }
-            }
+            let tau = |a: DVec3, b: DVec3| exact_rbf(&sc.rbfs, bmin, bmax, a, b);
+            self.exact_surface_light(o, d, hit, li, tau, &mut px, log.as_deref_mut());
         }
+        self.exact_ambient(o, d, hit, |a, b| exact_rbf(&sc.rbfs, bmin, bmax, a, b), &mut px);
+        px
+    }
+
+    /// Light `li`'s surface term of eq. 12.6 at the hit (if any), exact: the Phong term
+    /// attenuated by e^{−τ(o, p) − τ(p, s)} over the distance² to the light, zero where a mesh
+    /// blocks the light (tested from a point 1e-9 box diagonals off the surface); `tau(a, b)`
+    /// is the medium's exact optical depth between two points. Added to `px`.
+    #[allow(clippy::too_many_arguments)]
+    fn exact_surface_light(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        hit: Option<(f64, usize, DVec3)>,
+        li: usize,
+        tau: impl Fn(DVec3, DVec3) -> f64,
+        px: &mut [f64; 3],
+        log: Option<&mut String>,
+    ) {
+        let Some((t, mi, nrm)) = hit else { return };
+        let (bmin, bmax) = (self.scene.volume.min, self.scene.volume.max);
+        let s = self.scene.lights[li].position;
+        let p = o + t * d;
+        let p_off = p + nrm * 1e-9 * (bmax - bmin).length();
+        if self.tris.blocked(p_off, s) {
+            return;
+        }
+        let tau = tau(o, p) + tau(p, s);
+        let ph = self.phong(mi, p, nrm, -d, li);
+        let w = libm::exp(-tau) / (p - s).length_squared();
+        for c in 0..3 {
+            px[c] += w * ph[c];
+        }
+        if let Some(l) = log {
+            let _ = writeln!(
+                l,
+                "light {li}: surface at t {t:.6} tau {tau:.6e} contribution {:.6e}",
+                w * ph[0]
+            );
+        }
+    }
+
+    /// The ambient surface term at the hit (if any), exact: the material's ambient colour
+    /// attenuated by e^{−τ(o, p)}. Added to `px`.
+    fn exact_ambient(
+        &self,
+        o: DVec3,
+        d: DVec3,
+        hit: Option<(f64, usize, DVec3)>,
+        tau: impl Fn(DVec3, DVec3) -> f64,
+        px: &mut [f64; 3],
+    ) {
         if let Some((t, mi, _)) = hit {
-            let tau = exact_rbf(&sc.rbfs, bmin, bmax, o, o + t * d);
+            let tau = tau(o, o + t * d);
             let amb = self.ev.meshes[mi].material.ambient;
             for c in 0..3 {
                 px[c] += amb[c] * libm::exp(-tau);
             }
         }
-        px
     }
 
     /// Eq. 12.6 for a medium given as an extinction volume, read through the scene's sampler
@@ -1079,33 +1112,10 @@ impl<'a> Prepared<'a> {
                     );
                 }
             }
-            if let Some((t, mi, nrm)) = hit {
-                let p = o + t * d;
-                let p_off = p + nrm * 1e-9 * (bmax - bmin).length();
-                if !self.tris.blocked(p_off, s) {
-                    let tau = med.optical_depth(o, p) + med.optical_depth(p, s);
-                    let ph = self.phong(mi, p, nrm, -d, li);
-                    let w = libm::exp(-tau) / (p - s).length_squared();
-                    for c in 0..3 {
-                        px[c] += w * ph[c];
-                    }
-                    if let Some(l) = log.as_deref_mut() {
-                        let _ = writeln!(
-                            l,
-                            "light {li}: surface at t {t:.6} tau {tau:.6e} contribution {:.6e}",
-                            w * ph[0]
-                        );
-                    }
-                }
-            }
+            let tau = |a: DVec3, b: DVec3| med.optical_depth(a, b);
+            self.exact_surface_light(o, d, hit, li, tau, &mut px, log.as_deref_mut());
         }
-        if let Some((t, mi, _)) = hit {
-            let tau = med.optical_depth(o, o + t * d);
-            let amb = self.ev.meshes[mi].material.ambient;
-            for c in 0..3 {
-                px[c] += amb[c] * libm::exp(-tau);
-            }
-        }
+        self.exact_ambient(o, d, hit, |a, b| med.optical_depth(a, b), &mut px);
         px
     }
 }
@@ -1401,34 +1411,47 @@ pub fn render_scene(scene: &Scene, layout: Layout, method: RenderMethod, n: u32)
 
 /// [`render_scene`] with the volumes already prepared.
 pub fn render_prepared(prep: &Prepared, n: u32) -> Image {
-    render_with(prep, n, |o, d| prep.radiance(o, d, None))
+    render_prepared_progress(prep, n, &|| {})
 }
 
-/// The pixel loop of [`render_prepared`] with `radiance(o, d)` for each camera ray.
+/// [`render_prepared`], calling `on_row` once per finished image row (from any worker thread,
+/// in no particular order): a front end's progress bar. The image does not depend on it.
+pub fn render_prepared_progress(prep: &Prepared, n: u32, on_row: &(dyn Fn() + Sync)) -> Image {
+    render_with(prep, n, on_row, |o, d| prep.radiance(o, d, None))
+}
+
+/// The pixel loop of [`render_prepared`] with `radiance(o, d)` for each camera ray: rows in
+/// parallel, `on_row` after each.
 fn render_with(
     prep: &Prepared,
     n: u32,
+    on_row: &(dyn Fn() + Sync),
     radiance: impl Fn(DVec3, DVec3) -> [f64; 3] + Sync,
 ) -> Image {
     let cam = &prep.camera;
     let (w, h) = (cam.width as usize, cam.height as usize);
     let offs = Camera::stratified_offsets(n);
-    let rgb: Vec<[f64; 3]> = (0..w * h)
-        .into_par_iter()
-        .map(|i| {
-            let (x, y) = ((i % w) as u32, (i / w) as u32);
-            let mut acc = [0.0; 3];
-            for &(ox, oy) in &offs {
-                let d = cam.direction(x, y, ox, oy);
-                let r = radiance(cam.position, d);
-                for c in 0..3 {
-                    acc[c] += r[c];
-                }
+    let pixel = |x: u32, y: u32| -> [f64; 3] {
+        let mut acc = [0.0; 3];
+        for &(ox, oy) in &offs {
+            let d = cam.direction(x, y, ox, oy);
+            let r = radiance(cam.position, d);
+            for c in 0..3 {
+                acc[c] += r[c];
             }
-            let k = offs.len() as f64;
-            [acc[0] / k, acc[1] / k, acc[2] / k]
+        }
+        let k = offs.len() as f64;
+        [acc[0] / k, acc[1] / k, acc[2] / k]
+    };
+    let rows: Vec<Vec<[f64; 3]>> = (0..h as u32)
+        .into_par_iter()
+        .map(|y| {
+            let row = (0..w as u32).map(|x| pixel(x, y)).collect();
+            on_row();
+            row
         })
         .collect();
+    let rgb: Vec<[f64; 3]> = rows.into_iter().flatten().collect();
     Image {
         width: w,
         height: h,
@@ -1518,7 +1541,7 @@ pub fn render_emulated(scene: &Scene, em: GpuEmulation) -> Result<Image> {
     }
     // the march in R (prep is built for Stated, as stated_in requires)
     fn marched<R: Real>(prep: &Prepared) -> Image {
-        render_with(prep, 1, |o, d| {
+        render_with(prep, 1, &|| {}, |o, d| {
             prep.stated_in::<R>(o, d, first_hit(prep, o, d), None)
         })
     }
