@@ -973,7 +973,13 @@ impl<'a> Prepared<'a> {
             let tau = |a: DVec3, b: DVec3| exact_rbf(&sc.rbfs, bmin, bmax, a, b);
             self.exact_surface_light(o, d, hit, li, tau, &mut px, log.as_deref_mut());
         }
-        self.exact_ambient(o, d, hit, |a, b| exact_rbf(&sc.rbfs, bmin, bmax, a, b), &mut px);
+        self.exact_ambient(
+            o,
+            d,
+            hit,
+            |a, b| exact_rbf(&sc.rbfs, bmin, bmax, a, b),
+            &mut px,
+        );
         px
     }
 
