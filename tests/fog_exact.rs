@@ -191,8 +191,7 @@ fn exact_starting_on_boundary_zero_length_and_infinite() {
     // γ = 1: the infinite vertical integral diverges
     let g1 = fog(2, 1.0, false, 1.0);
     let m1 = g1.model();
-    let v =
-        Exact::new(&m1).optical_depth(&ray([1.1, 3.0, 2.2], [0.0, 1.0, 0.0], f64::INFINITY));
+    let v = Exact::new(&m1).optical_depth(&ray([1.1, 3.0, 2.2], [0.0, 1.0, 0.0], f64::INFINITY));
     assert!(v.is_infinite() && g1.rho_xz(1.1, 2.2).signum() == v.signum());
 }
 

@@ -2,13 +2,13 @@
 //! render (`brume budget SCENE --quantity render`).
 
 mod common;
-use common::rng::Lcg;
 use brume::grid::Grid3;
 use brume::io::{read_npy, Dtype};
 use brume::smoke::render::{
     render_emulated, render_scene, sample, GpuEmulation, RenderMethod, SweepArith,
 };
 use brume::smoke::{InjectMode, Layout, Sampler, Scene};
+use common::rng::Lcg;
 use glam::DVec3;
 use std::path::Path;
 use std::process::Command;

@@ -2,7 +2,6 @@
 //! an independent reference (closed forms, brute force, a second algorithm).
 
 mod common;
-use common::rng::Lcg;
 use brume::grid::dda3::{Dda3, GridGeom};
 use brume::grid::Grid3;
 use brume::smoke::inject::{inject, inject_alg10_as_stated, inject_dense};
@@ -12,6 +11,7 @@ use brume::smoke::propagate::{
     propagate, propagate_all, propagate_manhattan, propagate_pingpong, Method,
 };
 use brume::smoke::InjectMode;
+use common::rng::Lcg;
 use glam::DVec3;
 
 fn mixed_particles(n: usize, seed: u64) -> Vec<Rbf> {

@@ -4,13 +4,13 @@
 //! which never skips) bit for bit, and skip exactly the cells a brute-force box scan says it may.
 
 mod common;
-use common::rng::Lcg;
 use brume::grid::Grid3;
 use brume::real::Gpu32;
 use brume::real::Real;
 use brume::smoke::propagate::{
     propagate_all, propagate_pingpong, propagate_sweep, Method, Occupancy,
 };
+use common::rng::Lcg;
 use glam::DVec3;
 
 const METHODS: [Method; 3] = [Method::Literal, Method::FlagAware, Method::Corrected];
