@@ -342,59 +342,57 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
         None => Some(LayerCtx::<M>::new(layer)),
     };
     let mut qbuf = [0.0; MAX_LEN];
-    // carried e^{e(t)}: valid at `carry_t` when `carry_n > 0`
-    let mut carry_t = f64::NAN;
-    let mut carry_e = 0.0;
-    let mut carry_n = 0usize;
     let mut sum = 0.0;
-    for step in grid.traverse_recip(p, d, t0, t1) {
-        let (ta, tb) = (step.t_enter, step.t_exit);
-        if !(tb > ta) {
-            continue;
-        }
-        let cell = step.cell;
-        let poly = match (cache, &ctx) {
-            (Some(c), _) => c.get::<M>(cell),
-            (None, Some(ctx)) => cell_poly::<M>(ctx, cell),
-            (None, None) => unreachable!("the context is built when there is no cache"),
+    // ρ^Y's exponent is affine in t on each side of fog_y: each side is traversed on its own,
+    // so a piece is exactly one DDA step and the exponent's slope has one sign per side
+    let split = t_split > t0 && t_split < t1;
+    let sides = [(t0, if split { t_split } else { t1 }), (t_split, t1)];
+    for &(ra, rb) in &sides[..1 + split as usize] {
+        // the side of fog_y: y0r + dy·t at an interior point (its sign is constant inside), or
+        // for an unbounded side the direction the ray moves to
+        let above = if rb.is_finite() {
+            y0r + dy * (0.5 * ra + 0.5 * rb) >= 0.0
+        } else if dy != 0.0 {
+            dy > 0.0
+        } else {
+            y0r >= 0.0
         };
-        let Some(poly) = poly else {
-            // ρ^XZ ≡ 0 on this cell: every piece integrates to 0 (the carry is dropped)
-            carry_n = 0;
-            if t_split > ta && t_split < tb {
-                visit(cell, ta, t_split, 0.0);
-                visit(cell, t_split, tb, 0.0);
-            } else {
-                visit(cell, ta, tb, 0.0);
+        let kappa = if above { slope } else { -slope };
+        // carried e^{e(t)}: valid at the next piece's start when `carry_n > 0` (the DDA's
+        // steps are contiguous, t_enter = the previous t_exit); restarts on each side
+        let mut carry_t = f64::NAN;
+        let mut carry_e = 0.0;
+        let mut carry_n = 0usize;
+        for step in grid.traverse_recip(p, d, ra, rb) {
+            let (sa, sb) = (step.t_enter, step.t_exit);
+            if !(sb > sa) {
+                continue;
             }
-            continue;
-        };
-        let (cxf, czf) = (pl[0] - cell[0] as f64, pl[1] - cell[1] as f64);
-        let local = |t: f64| -> [f64; 2] { [cxf + dl[0] * t, czf + dl[1] * t] };
-        // one piece, or two where the ray crosses fog_y inside the cell (the carry restarts)
-        let split = t_split > ta && t_split < tb;
-        let pieces = [
-            (ta, if split { t_split } else { tb }, false),
-            (t_split, tb, true),
-        ];
-        for &(sa, sb, reset) in &pieces[..1 + split as usize] {
-            if reset {
+            let cell = step.cell;
+            let poly = match (cache, &ctx) {
+                (Some(c), _) => c.get::<M>(cell),
+                (None, Some(ctx)) => cell_poly::<M>(ctx, cell),
+                (None, None) => unreachable!("the context is built when there is no cache"),
+            };
+            let Some(poly) = poly else {
+                // ρ^XZ ≡ 0 on this cell: the piece integrates to 0 (the carry is dropped)
                 carry_n = 0;
-            }
+                visit(cell, sa, sb, 0.0);
+                continue;
+            };
+            let (cxf, czf) = (pl[0] - cell[0] as f64, pl[1] - cell[1] as f64);
+            let local = |t: f64| -> [f64; 2] { [cxf + dl[0] * t, czf + dl[1] * t] };
             let val = if sb.is_infinite() {
                 carry_n = 0;
                 infinite_piece(layer, cell, local(sa), v, y0r + dy * sa, dy, &mut qbuf)
             } else {
                 let len = sb - sa;
                 let (ux, uz) = (dl[0] * len, dl[1] * len);
-                // the exponent's change along the piece, on this side of fog_y
-                let c = if y0r + dy * (0.5 * (sa + sb)) >= 0.0 {
-                    slope * len
-                } else {
-                    -slope * len
-                };
+                // the exponent's change along the piece
+                let c = kappa * len;
                 if c.abs() <= 1.0 {
-                    let ea = if carry_n > 0 && carry_n < REANCHOR && carry_t == sa {
+                    let ea = if carry_n > 0 && carry_n < REANCHOR {
+                        debug_assert!(carry_t == sa, "DDA steps are contiguous");
                         carry_e
                     } else {
                         carry_n = 0;
@@ -411,8 +409,10 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
                     let next = ea * ec;
                     if next >= 1e-280 {
                         carry_e = next;
-                        carry_t = sb;
                         carry_n += 1;
+                        if cfg!(debug_assertions) {
+                            carry_t = sb;
+                        }
                     } else {
                         carry_n = 0;
                     }
