@@ -302,6 +302,76 @@ impl CellCache {
     }
 }
 
+/// How many regular pieces the exact kernel evaluates side by side. Measured on the
+/// equal-error bench (same-run A/B): 2, written out, is fastest; 4, or 2 through
+/// `core::array::from_fn`, were ≈ 25 % slower than 2 written out (register spills).
+const BATCH: usize = 2;
+
+/// The carried vertical factor e^{e(t)} of the exact kernel (module documentation): valid at
+/// the next piece's start while `n > 0`, re-anchored by `libm::exp` every [`REANCHOR`] pieces.
+struct Carry {
+    e: f64,
+    n: usize,
+    /// The position it is valid at (checked in debug builds only).
+    t: f64,
+}
+
+/// A regular piece of the exact kernel waiting for its moments: ρ^XZ along it from the far end
+/// (`r`), its length and the exponent's change `c` along it (`|c| ≤ 1`).
+#[derive(Clone, Copy)]
+struct Pending<const L: usize> {
+    cell: [usize; 2],
+    sa: f64,
+    sb: f64,
+    len: f64,
+    c: f64,
+    r: [f64; L],
+}
+
+impl<const L: usize> Pending<L> {
+    const EMPTY: Pending<L> = Pending {
+        cell: [0, 0],
+        sa: 0.0,
+        sb: 0.0,
+        len: 0.0,
+        c: 0.0,
+        r: [0.0; L],
+    };
+
+    /// The piece's integral `len·e^{e(sa)}·Σ r_k J_k(c)` from its moments, advancing the carry.
+    #[inline(always)]
+    fn finish(
+        &self,
+        mom: &[f64; L],
+        ec: f64,
+        carry: &mut Carry,
+        expo: &impl Fn(f64) -> f64,
+    ) -> f64 {
+        let ea = if carry.n > 0 && carry.n < REANCHOR {
+            debug_assert!(carry.t == self.sa, "DDA steps are contiguous");
+            carry.e
+        } else {
+            carry.n = 0;
+            libm::exp(expo(self.sa))
+        };
+        let mut s = self.r[0] * mom[0];
+        for k in 1..L {
+            s += self.r[k] * mom[k];
+        }
+        let next = ea * ec;
+        if next >= 1e-280 {
+            carry.e = next;
+            carry.n += 1;
+            if cfg!(debug_assertions) {
+                carry.t = self.sb;
+            }
+        } else {
+            carry.n = 0;
+        }
+        self.len * ea * s
+    }
+}
+
 /// The fast path of [`super::integrate::layer_optical_depth_range`] for order `M` (both
 /// factors of `M` coefficients per piece); `L = 2M − 1` is the length of ρ^XZ along a segment.
 /// `cache`, when given, must be the layer's own ([`CellCache::fits`]).
@@ -358,11 +428,34 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
             y0r >= 0.0
         };
         let kappa = if above { slope } else { -slope };
-        // carried e^{e(t)}: valid at the next piece's start when `carry_n > 0` (the DDA's
+        // carried e^{e(t)}: valid at the next piece's start when `carry.n > 0` (the DDA's
         // steps are contiguous, t_enter = the previous t_exit); restarts on each side
-        let mut carry_t = f64::NAN;
-        let mut carry_e = 0.0;
-        let mut carry_n = 0usize;
+        let mut carry = Carry {
+            e: 0.0,
+            n: 0,
+            t: f64::NAN,
+        };
+        // Regular pieces (finite, |c| ≤ 1, non-zero cell) wait in `pend` so that the moments of
+        // two consecutive pieces are evaluated side by side — two independent dependency chains
+        // the CPU overlaps — and are then finished, visited and summed in order (the same
+        // operations in the same order as one at a time: bit-identical).
+        let mut pend = [Pending::<L>::EMPTY; BATCH];
+        let mut np = 0usize;
+        let flush = |pend: &[Pending<L>], carry: &mut Carry, visit: &mut F, sum: &mut f64| {
+            let moms = [
+                exp_moments_unchecked::<L>(pend[0].c),
+                if pend.len() > 1 {
+                    exp_moments_unchecked::<L>(pend[1].c)
+                } else {
+                    ([0.0; L], 0.0)
+                },
+            ];
+            for (q, (mom, ec)) in pend.iter().zip(&moms) {
+                let val = q.finish(mom, *ec, carry, &expo);
+                visit(q.cell, q.sa, q.sb, val);
+                *sum += val;
+            }
+        };
         for step in grid.traverse_recip(p, d, ra, rb) {
             let (sa, sb) = (step.t_enter, step.t_exit);
             if !(sb > sa) {
@@ -374,51 +467,45 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
                 (None, Some(ctx)) => cell_poly::<M>(ctx, cell),
                 (None, None) => unreachable!("the context is built when there is no cache"),
             };
-            let Some(poly) = poly else {
-                // ρ^XZ ≡ 0 on this cell: the piece integrates to 0 (the carry is dropped)
-                carry_n = 0;
-                visit(cell, sa, sb, 0.0);
-                continue;
-            };
             let (cxf, czf) = (pl[0] - cell[0] as f64, pl[1] - cell[1] as f64);
             let local = |t: f64| -> [f64; 2] { [cxf + dl[0] * t, czf + dl[1] * t] };
-            let val = if sb.is_infinite() {
-                carry_n = 0;
-                infinite_piece(layer, cell, local(sa), v, y0r + dy * sa, dy, &mut qbuf)
-            } else {
-                let len = sb - sa;
+            let len = sb - sa;
+            // the exponent's change along the piece
+            let c = kappa * len;
+            if let Some(poly) = poly.filter(|_| sb.is_finite() && c.abs() <= 1.0) {
+                // ρ^XZ from the far end backwards: r(s) = P(local(sb) − s·(ux, uz))
                 let (ux, uz) = (dl[0] * len, dl[1] * len);
-                // the exponent's change along the piece
-                let c = kappa * len;
-                if c.abs() <= 1.0 {
-                    let ea = if carry_n > 0 && carry_n < REANCHOR {
-                        debug_assert!(carry_t == sa, "DDA steps are contiguous");
-                        carry_e
-                    } else {
-                        carry_n = 0;
-                        libm::exp(expo(sa))
-                    };
-                    // ρ^XZ from the far end backwards: r(s) = P(local(sb) − s·(ux, uz))
-                    let b = local(sb);
-                    let r = compose2::<M, L>(&poly, b[0], -ux, b[1], -uz);
-                    let (mom, ec) = exp_moments_unchecked::<L>(c);
-                    let mut s = r[0] * mom[0];
-                    for k in 1..L {
-                        s += r[k] * mom[k];
-                    }
-                    let next = ea * ec;
-                    if next >= 1e-280 {
-                        carry_e = next;
-                        carry_n += 1;
-                        if cfg!(debug_assertions) {
-                            carry_t = sb;
-                        }
-                    } else {
-                        carry_n = 0;
-                    }
-                    len * ea * s
-                } else {
-                    carry_n = 0;
+                let b = local(sb);
+                let r = compose2::<M, L>(&poly, b[0], -ux, b[1], -uz);
+                pend[np] = Pending {
+                    cell,
+                    sa,
+                    sb,
+                    len,
+                    c,
+                    r,
+                };
+                np += 1;
+                if np == BATCH {
+                    flush(&pend, &mut carry, visit, &mut sum);
+                    np = 0;
+                }
+                continue;
+            }
+            // an irregular piece: the pending ones go first
+            if np > 0 {
+                flush(&pend[..np], &mut carry, visit, &mut sum);
+                np = 0;
+            }
+            carry.n = 0;
+            let val = match poly {
+                // ρ^XZ ≡ 0 on this cell: the piece integrates to 0 (the carry is dropped)
+                None => 0.0,
+                Some(_) if sb.is_infinite() => {
+                    infinite_piece(layer, cell, local(sa), v, y0r + dy * sa, dy, &mut qbuf)
+                }
+                Some(poly) => {
+                    let (ux, uz) = (dl[0] * len, dl[1] * len);
                     let a = local(sa);
                     let q = compose2::<M, L>(&poly, a[0], ux, a[1], uz);
                     qbuf[..L].copy_from_slice(&q);
@@ -427,6 +514,9 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
             };
             visit(cell, sa, sb, val);
             sum += val;
+        }
+        if np > 0 {
+            flush(&pend[..np], &mut carry, visit, &mut sum);
         }
     }
     sum
