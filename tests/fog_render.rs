@@ -167,3 +167,26 @@ fn scene_errors_name_the_key() {
             .contains("step")
     );
 }
+
+#[test]
+fn render_progress_reports_every_row_once_and_changes_nothing() {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let s = scene();
+    let integ = Integrator::Exact;
+    let rows = AtomicUsize::new(0);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(3)
+        .build()
+        .unwrap();
+    let with = pool.install(|| {
+        fog::render_scene_progress(&s, &integ, &|| {
+            rows.fetch_add(1, Ordering::Relaxed);
+        })
+        .unwrap()
+    });
+    assert_eq!(rows.load(Ordering::Relaxed), s.camera.height as usize);
+    let without = fog::render_scene(&s, &integ).unwrap();
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    assert_eq!(bits(&with.optical_depth), bits(&without.optical_depth));
+    assert_eq!(with.radiance, without.radiance);
+}

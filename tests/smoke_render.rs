@@ -4,7 +4,7 @@ use brume::grid::Grid3;
 use brume::smoke::mesh::{self, check_mesh, Mesh, TriGrid};
 use brume::smoke::optical_depth::exact_rbf;
 use brume::smoke::propagate::{propagate, Method};
-use brume::smoke::render::{render_prepared, Prepared, RenderMethod};
+use brume::smoke::render::{render_prepared, render_prepared_progress, Prepared, RenderMethod};
 use brume::smoke::scene::Material;
 use brume::smoke::voxelise::{voxelise, Mode};
 use brume::smoke::{Layout, Scene};
@@ -395,6 +395,22 @@ fn rendering_is_bit_identical_with_1_2_8_threads() {
         assert_eq!(a, in_pool(2, run), "{m:?}");
         assert_eq!(a, in_pool(8, run), "{m:?}");
     }
+}
+
+#[test]
+fn render_progress_reports_every_row_once_and_changes_nothing() {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let text = GLOW.replace("[8, 8]", "[6, 5]");
+    let scene = Scene::parse(&text, Path::new("glow.toml")).unwrap();
+    let p = Prepared::new(&scene, Layout::Xyz, RenderMethod::Corrected).unwrap();
+    let rows = AtomicUsize::new(0);
+    let with = in_pool(3, || {
+        render_prepared_progress(&p, 2, &|| {
+            rows.fetch_add(1, Ordering::Relaxed);
+        })
+    });
+    assert_eq!(rows.load(Ordering::Relaxed), p.camera.height as usize);
+    assert_eq!(with.rgb, render_prepared(&p, 2).rgb);
 }
 
 #[test]
