@@ -302,11 +302,6 @@ impl CellCache {
     }
 }
 
-/// How many regular pieces the exact kernel evaluates side by side. Measured on the
-/// equal-error bench (same-run A/B): 2, written out, is fastest; 4, or 2 through
-/// `core::array::from_fn`, were ≈ 25 % slower than 2 written out (register spills).
-const BATCH: usize = 2;
-
 /// The carried vertical factor e^{e(t)} of the exact kernel (module documentation): valid at
 /// the next piece's start while `n > 0`, re-anchored by `libm::exp` every [`REANCHOR`] pieces.
 struct Carry {
@@ -314,6 +309,45 @@ struct Carry {
     n: usize,
     /// The position it is valid at (checked in debug builds only).
     t: f64,
+}
+
+impl Carry {
+    /// Finishes two consecutive regular pieces, their moments evaluated side by side (pairs
+    /// measured fastest on the equal-error bench; batches of 4 spilled registers and were
+    /// ≈ 25 % slower), visiting and summing them in order.
+    #[inline(always)]
+    fn pair<const L: usize, F: FnMut([usize; 2], f64, f64, f64)>(
+        &mut self,
+        a: &Pending<L>,
+        b: &Pending<L>,
+        expo: &impl Fn(f64) -> f64,
+        visit: &mut F,
+        sum: &mut f64,
+    ) {
+        let (ma, eca) = exp_moments_unchecked::<L>(a.c);
+        let (mb, ecb) = exp_moments_unchecked::<L>(b.c);
+        let va = a.finish(&ma, eca, self, expo);
+        visit(a.cell, a.sa, a.sb, va);
+        *sum += va;
+        let vb = b.finish(&mb, ecb, self, expo);
+        visit(b.cell, b.sa, b.sb, vb);
+        *sum += vb;
+    }
+
+    /// Finishes one regular piece (a pair's first whose second never came).
+    #[inline(always)]
+    fn one<const L: usize, F: FnMut([usize; 2], f64, f64, f64)>(
+        &mut self,
+        a: &Pending<L>,
+        expo: &impl Fn(f64) -> f64,
+        visit: &mut F,
+        sum: &mut f64,
+    ) {
+        let (ma, eca) = exp_moments_unchecked::<L>(a.c);
+        let va = a.finish(&ma, eca, self, expo);
+        visit(a.cell, a.sa, a.sb, va);
+        *sum += va;
+    }
 }
 
 /// A regular piece of the exact kernel waiting for its moments: ρ^XZ along it from the far end
@@ -329,15 +363,6 @@ struct Pending<const L: usize> {
 }
 
 impl<const L: usize> Pending<L> {
-    const EMPTY: Pending<L> = Pending {
-        cell: [0, 0],
-        sa: 0.0,
-        sb: 0.0,
-        len: 0.0,
-        c: 0.0,
-        r: [0.0; L],
-    };
-
     /// The piece's integral `len·e^{e(sa)}·Σ r_k J_k(c)` from its moments, advancing the carry.
     #[inline(always)]
     fn finish(
@@ -435,27 +460,12 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
             n: 0,
             t: f64::NAN,
         };
-        // Regular pieces (finite, |c| ≤ 1, non-zero cell) wait in `pend` so that the moments of
-        // two consecutive pieces are evaluated side by side — two independent dependency chains
-        // the CPU overlaps — and are then finished, visited and summed in order (the same
-        // operations in the same order as one at a time: bit-identical).
-        let mut pend = [Pending::<L>::EMPTY; BATCH];
-        let mut np = 0usize;
-        let flush = |pend: &[Pending<L>], carry: &mut Carry, visit: &mut F, sum: &mut f64| {
-            let moms = [
-                exp_moments_unchecked::<L>(pend[0].c),
-                if pend.len() > 1 {
-                    exp_moments_unchecked::<L>(pend[1].c)
-                } else {
-                    ([0.0; L], 0.0)
-                },
-            ];
-            for (q, (mom, ec)) in pend.iter().zip(&moms) {
-                let val = q.finish(mom, *ec, carry, &expo);
-                visit(q.cell, q.sa, q.sb, val);
-                *sum += val;
-            }
-        };
+        // Regular pieces (finite, |c| ≤ 1, non-zero cell) go in pairs: the first waits in
+        // `prev` so that the moments of two consecutive pieces are evaluated side by side — two
+        // independent dependency chains the CPU overlaps — and both are then finished, visited
+        // and summed in order (the same operations in the same order as one at a time:
+        // bit-identical).
+        let mut prev: Option<Pending<L>> = None;
         for step in grid.traverse_recip(p, d, ra, rb) {
             let (sa, sb) = (step.t_enter, step.t_exit);
             if !(sb > sa) {
@@ -467,7 +477,9 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
                 (None, Some(ctx)) => cell_poly::<M>(ctx, cell),
                 (None, None) => unreachable!("the context is built when there is no cache"),
             };
-            let (cxf, czf) = (pl[0] - cell[0] as f64, pl[1] - cell[1] as f64);
+            // (through i64: the same value for any index < 2⁶³, one signed conversion instead of
+            // the unsigned sequence x86-64 needs)
+            let (cxf, czf) = (pl[0] - cell[0] as i64 as f64, pl[1] - cell[1] as i64 as f64);
             let local = |t: f64| -> [f64; 2] { [cxf + dl[0] * t, czf + dl[1] * t] };
             let len = sb - sa;
             // the exponent's change along the piece
@@ -477,7 +489,7 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
                 let (ux, uz) = (dl[0] * len, dl[1] * len);
                 let b = local(sb);
                 let r = compose2::<M, L>(&poly, b[0], -ux, b[1], -uz);
-                pend[np] = Pending {
+                let q = Pending {
                     cell,
                     sa,
                     sb,
@@ -485,17 +497,15 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
                     c,
                     r,
                 };
-                np += 1;
-                if np == BATCH {
-                    flush(&pend, &mut carry, visit, &mut sum);
-                    np = 0;
+                match prev.take() {
+                    None => prev = Some(q),
+                    Some(a) => carry.pair(&a, &q, &expo, visit, &mut sum),
                 }
                 continue;
             }
-            // an irregular piece: the pending ones go first
-            if np > 0 {
-                flush(&pend[..np], &mut carry, visit, &mut sum);
-                np = 0;
+            // an irregular piece: a pending one goes first
+            if let Some(a) = prev.take() {
+                carry.one(&a, &expo, visit, &mut sum);
             }
             carry.n = 0;
             let val = match poly {
@@ -515,8 +525,8 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
             visit(cell, sa, sb, val);
             sum += val;
         }
-        if np > 0 {
-            flush(&pend[..np], &mut carry, visit, &mut sum);
+        if let Some(a) = prev.take() {
+            carry.one(&a, &expo, visit, &mut sum);
         }
     }
     sum

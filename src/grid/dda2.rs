@@ -389,8 +389,15 @@ impl Iterator for Dda2Recip {
             return None;
         }
         let [tc0, tc1] = self.tc;
-        let t_next = tc0.min(tc1);
-        let t_exit = t_next.min(self.t_end).max(self.t);
+        // plain comparisons, not f64::min/max: no operand is NaN here (crossing times are
+        // finite or +∞, the range finite), and they compile to single min/max instructions
+        let t_next = if tc1 < tc0 { tc1 } else { tc0 };
+        let t_exit = if self.t_end < t_next {
+            self.t_end
+        } else {
+            t_next
+        };
+        let t_exit = if t_exit < self.t { self.t } else { t_exit };
         let step = Dda2Step {
             cell: [self.cell[0] as usize, self.cell[1] as usize],
             t_enter: self.t,
@@ -400,8 +407,15 @@ impl Iterator for Dda2Recip {
         self.steps_left -= 1;
         let s0 = tc0 <= t_next;
         let s1 = tc1 <= t_next;
-        let leaves = (s0 & (self.cell[0] == self.stop[0])) | (s1 & (self.cell[1] == self.stop[1]));
-        if (t_next >= self.t_end) | leaves | (self.steps_left == 0) {
+        // Leaving the grid needs no test of its own: the last cell's exit face along an axis is
+        // crossed at `(stop + off)·inv`, the same expression (so the same bits) as that axis'
+        // grid exit in `new`, and `t_end` is at most that — so `t_next ≥ t_end` there.
+        debug_assert!(
+            !((s0 & (self.cell[0] == self.stop[0])) | (s1 & (self.cell[1] == self.stop[1])))
+                || t_next >= self.t_end,
+            "the grid's exit is the range's end"
+        );
+        if (t_next >= self.t_end) | (self.steps_left == 0) {
             self.done = true;
             return Some(step);
         }
