@@ -65,9 +65,11 @@ fn compose<const M: usize>(f: &[f64; M], a: f64, b: f64) -> [f64; M] {
     let mut r = [0.0; M];
     r[0] = f[M - 1];
     for k in (0..M - 1).rev() {
-        // r ← r·(a + bσ) + f_k; r has degree M − 2 − k before the product
+        // r ← r·(a + bσ) + f_k; r has degree M − 2 − k before the product, so its new top
+        // coefficient is r_{len−1}·b alone (no `0·a +`: equal up to the sign of a zero)
         let len = M - 1 - k;
-        let mut i = len;
+        r[len] = r[len - 1] * b;
+        let mut i = len - 1;
         while i > 0 {
             r[i] = r[i] * a + r[i - 1] * b;
             i -= 1;
@@ -93,9 +95,11 @@ fn compose2<const M: usize, const L: usize>(
     q[..M].copy_from_slice(&top);
     for b in (0..M - 1).rev() {
         let row = compose::<M>(&p[b], u0, du);
-        // q ← q·(v0 + dv·s) + row; q has degree (M − 1) + (M − 2 − b) before the product
+        // q ← q·(v0 + dv·s) + row; q has degree (M − 1) + (M − 2 − b) before the product (its
+        // new top coefficient is q_{len−1}·dv alone, as in `compose`)
         let len = 2 * M - 2 - b;
-        let mut i = len;
+        q[len] = q[len - 1] * dv;
+        let mut i = len - 1;
         while i > 0 {
             q[i] = q[i] * v0 + q[i - 1] * dv;
             i -= 1;
