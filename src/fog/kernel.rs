@@ -367,6 +367,15 @@ struct Pending<const L: usize> {
 }
 
 impl<const L: usize> Pending<L> {
+    const EMPTY: Pending<L> = Pending {
+        cell: [0, 0],
+        sa: 0.0,
+        sb: 0.0,
+        len: 0.0,
+        c: 0.0,
+        r: [0.0; L],
+    };
+
     /// The piece's integral `len·e^{e(sa)}·Σ r_k J_k(c)` from its moments, advancing the carry.
     #[inline(always)]
     fn finish(
@@ -465,11 +474,12 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
             t: f64::NAN,
         };
         // Regular pieces (finite, |c| ≤ 1, non-zero cell) go in pairs: the first waits in
-        // `prev` so that the moments of two consecutive pieces are evaluated side by side — two
+        // `prev` (while `waiting`) so that the moments of two consecutive pieces are evaluated side by side — two
         // independent dependency chains the CPU overlaps — and both are then finished, visited
         // and summed in order (the same operations in the same order as one at a time:
         // bit-identical).
-        let mut prev: Option<Pending<L>> = None;
+        let mut prev = Pending::<L>::EMPTY;
+        let mut waiting = false;
         for step in grid.traverse_recip(p, d, ra, rb) {
             let (sa, sb) = (step.t_enter, step.t_exit);
             if !(sb > sa) {
@@ -488,7 +498,8 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
             let len = sb - sa;
             // the exponent's change along the piece
             let c = kappa * len;
-            if let Some(poly) = poly.filter(|_| sb.is_finite() && c.abs() <= 1.0) {
+            let regular = sb.is_finite() & (c.abs() <= 1.0);
+            if let (Some(poly), true) = (poly, regular) {
                 // ρ^XZ from the far end backwards: r(s) = P(local(sb) − s·(ux, uz))
                 let (ux, uz) = (dl[0] * len, dl[1] * len);
                 let b = local(sb);
@@ -501,15 +512,18 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
                     c,
                     r,
                 };
-                match prev.take() {
-                    None => prev = Some(q),
-                    Some(a) => carry.pair(&a, &q, &expo, visit, &mut sum),
+                if waiting {
+                    carry.pair(&prev, &q, &expo, visit, &mut sum);
+                } else {
+                    prev = q;
                 }
+                waiting = !waiting;
                 continue;
             }
             // an irregular piece: a pending one goes first
-            if let Some(a) = prev.take() {
-                carry.one(&a, &expo, visit, &mut sum);
+            if waiting {
+                carry.one(&prev, &expo, visit, &mut sum);
+                waiting = false;
             }
             carry.n = 0;
             let val = match poly {
@@ -529,8 +543,8 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
             visit(cell, sa, sb, val);
             sum += val;
         }
-        if let Some(a) = prev.take() {
-            carry.one(&a, &expo, visit, &mut sum);
+        if waiting {
+            carry.one(&prev, &expo, visit, &mut sum);
         }
     }
     sum
