@@ -18,6 +18,13 @@
 //!   12- or 24-term Estrin polynomial and a forward recurrence, no division, no libm call):
 //!   `∫ piece = len·e^{e(t_a)}·Σ_k r_k·J_k(c)` with `c = de/dt·len` the exponent's change along
 //!   the piece, and the same recurrence gives `e^c`;
+//! - **each side of `fog_y` is traversed on its own** (ρ^Y's exponent is affine there), so a
+//!   piece is exactly one step of the division-free DDA
+//!   ([`crate::grid::dda2::Dda2Recip`]) and the exponent's slope has one sign per side;
+//!   consecutive regular pieces are taken in **pairs**
+//!   whose moments are evaluated side by side (two independent dependency chains the CPU
+//!   overlaps), then finished, visited and summed in order — the operations and their order per
+//!   piece are those of one-at-a-time evaluation, so the results are the same bits;
 //! - the vertical factor `e^{e(t)}` at a piece's start is **carried** from the previous piece
 //!   as `e^{e(t_a)}·e^{c}` (`c` computed from the piece length: relative error 2ε independent
 //!   of |e|); a libm `exp` re-anchors the carry at the first piece, after `fog_y`, after any

@@ -243,8 +243,10 @@ impl Iterator for Dda2 {
 /// recomputed from the index (never accumulated, so no drift). The same expression gives the
 /// clipped range's entry (`i = −1` or `n`) and exit (`i = n − 1` or `0`), so a ray leaving
 /// through a face ends exactly at that face's crossing and the steps tile `[t_enter, t_exit]`
-/// exactly. The axis choice is branch-light: both axes' next crossings are computed and
-/// selected, only the (rare) exit from the grid and the end of the range branch.
+/// exactly — which also makes the exit from the grid a case of the range's end (the last
+/// cell's exit face is crossed at the clip's own exit time), so one test ends the walk. The
+/// axis choice is branch-free: both axes' next crossings are computed and selected; only the
+/// end of the range (and the step bound) branch.
 ///
 /// Conventions and edge cases are [`Dda2`]'s (module documentation): half-open cells, a
 /// `±0.0` component never steps (and the ray's position on that axis is tested against the
