@@ -192,17 +192,22 @@ fn big_medium_rbfs() -> Vec<Rbf> {
         .collect()
 }
 
-fn big_medium(n: usize) -> Grid3<f64> {
-    let rbfs = big_medium_rbfs();
-    let mut ev = inject(
-        &rbfs,
+/// The RBFs injected into an n³ extinction volume over [−1, 1]³ (point samples, cut-off 1e-6).
+fn unit_box_ev(rbfs: &[Rbf], n: usize) -> Grid3<f64> {
+    inject(
+        rbfs,
         [n; 3],
         DVec3::splat(-1.0),
         DVec3::splat(1.0),
         InjectMode::Point,
         1e-6,
     )
-    .ev;
+    .ev
+}
+
+fn big_medium(n: usize) -> Grid3<f64> {
+    let rbfs = big_medium_rbfs();
+    let mut ev = unit_box_ev(&rbfs, n);
     for v in ev.data.iter_mut() {
         *v += 0.2; // a thin fog everywhere, so no cell is empty
     }
@@ -330,15 +335,7 @@ fn skip128() {
             ..r
         })
         .collect();
-    let k = inject(
-        &rbfs,
-        [n; 3],
-        DVec3::splat(-1.0),
-        DVec3::splat(1.0),
-        InjectMode::Point,
-        1e-6,
-    )
-    .ev;
+    let k = unit_box_ev(&rbfs, n);
     let occupied = k.data.iter().filter(|v| **v != 0.0).count();
     println!(
         "skip128: 128^3, 20 RBFs (no fog, narrower, off-centre), {:.1} % of cells occupied, {} threads, flag-aware",

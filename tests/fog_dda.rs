@@ -4,6 +4,10 @@
 
 use brume::grid::dda2::CellGrid2;
 
+#[path = "common/rng.rs"]
+mod rng;
+use rng::Lcg;
+
 fn brute(g: &CellGrid2, p: [f64; 2], d: [f64; 2], t0: f64, t1: f64) -> Vec<([usize; 2], f64, f64)> {
     let Some((lo, hi, _)) = g.clip(p, d, t0, t1) else {
         return vec![];
@@ -73,13 +77,8 @@ fn grid(h: [f64; 2]) -> CellGrid2 {
 
 #[test]
 fn dda2_vs_brute_force_random_segments_and_level_cell_sizes() {
-    let mut s = 12345u64;
-    let mut r = || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut lcg = Lcg(12345);
+    let mut r = || lcg.f();
     // coarse levels: cell sizes 1, 2, 4, 8 and anisotropic (ψ half cells)
     for h in [
         [1.0, 1.0],
@@ -245,13 +244,8 @@ fn check_recip(g: CellGrid2, p: [f64; 2], d: [f64; 2], t0: f64, t1: f64) {
 
 #[test]
 fn dda2_recip_vs_dda2_random_rays_and_cell_sizes() {
-    let mut s = 987654321u64;
-    let mut r = || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut lcg = Lcg(987654321);
+    let mut r = || lcg.f();
     for h in [
         [1.0, 1.0],
         [2.0, 2.0],

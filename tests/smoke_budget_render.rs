@@ -4,9 +4,7 @@
 mod common;
 use brume::grid::Grid3;
 use brume::io::{read_npy, Dtype};
-use brume::smoke::render::{
-    render_emulated, render_scene, sample, GpuEmulation, RenderMethod, SweepArith,
-};
+use brume::smoke::render::{render_emulated, render_scene, sample, GpuEmulation, RenderMethod};
 use brume::smoke::{InjectMode, Layout, Sampler, Scene};
 use common::rng::Lcg;
 use glam::DVec3;
@@ -103,20 +101,7 @@ fn render_emulated_oracle_is_the_stated_render_and_runs_differ() {
     let b = render_emulated(&sc, GpuEmulation::ORACLE).unwrap();
     assert_eq!(a, b);
     assert_eq!(sc.sampler, Sampler::Trilinear);
-    for em in [
-        GpuEmulation {
-            storage: Dtype::F16,
-            ..GpuEmulation::ORACLE
-        },
-        GpuEmulation {
-            sweep: SweepArith::F32Fma,
-            ..GpuEmulation::ORACLE
-        },
-        GpuEmulation {
-            filter8: true,
-            ..GpuEmulation::ORACLE
-        },
-    ] {
+    for em in common::single_knob_emulations() {
         let c = render_emulated(&sc, em).unwrap();
         let d = c
             .rgb

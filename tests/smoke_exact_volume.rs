@@ -328,13 +328,7 @@ fn exact_render_of_extinction_file_is_bit_identical_with_1_2_8_threads() {
     let sc = write_scene(dir.path(), &g, "trilinear", 1e-4);
     let prep = Prepared::new(&sc, Layout::Xyz, RenderMethod::Exact).unwrap();
     let run = || render_prepared(&prep, 1).rgb;
-    let pool = |n: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .unwrap()
-            .install(run)
-    };
+    let pool = |n: usize| common::in_pool(n, run);
     let a = pool(1);
     assert!(a.iter().any(|p| p[0] > 0.0));
     assert_eq!(a, pool(2));

@@ -2,10 +2,10 @@
 //! instantiation against the pre-change march, the emulated f32 march against an independent
 //! plain-f32 re-implementation, and the render budget's coverage.
 
+mod common;
+
 use brume::io::{read_npy, write_npy, Dtype};
-use brume::smoke::render::{
-    render_emulated, render_scene, GpuEmulation, MarchArith, RenderMethod, SweepArith,
-};
+use brume::smoke::render::{render_emulated, render_scene, GpuEmulation, MarchArith, RenderMethod};
 use brume::smoke::{InjectMode, Layout, Sampler, Scene};
 use std::path::{Path, PathBuf};
 
@@ -42,20 +42,7 @@ fn prechange_renders() -> Vec<f64> {
         }
         let mut pt = sc.clone();
         pt.inject_mode = InjectMode::Point;
-        for em in [
-            GpuEmulation {
-                storage: Dtype::F16,
-                ..GpuEmulation::ORACLE
-            },
-            GpuEmulation {
-                sweep: SweepArith::F32Fma,
-                ..GpuEmulation::ORACLE
-            },
-            GpuEmulation {
-                filter8: true,
-                ..GpuEmulation::ORACLE
-            },
-        ] {
+        for em in common::single_knob_emulations() {
             out.extend(flat(&render_emulated(&pt, em).unwrap()));
         }
     }

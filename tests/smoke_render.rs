@@ -541,6 +541,47 @@ fn skip_vs_full(scene: &Scene, m: RenderMethod) -> (bool, u64) {
     )
 }
 
+/// Every skipping test's cases: both samplers × both view marchers, as (the scene with that
+/// sampler, the sampler, the marcher).
+fn sampler_marcher_cases(scene: &Scene) -> Vec<(Scene, brume::smoke::Sampler, RenderMethod)> {
+    let mut cases = Vec::new();
+    for sampler in [
+        brume::smoke::Sampler::Nearest,
+        brume::smoke::Sampler::Trilinear,
+    ] {
+        let mut sc = scene.clone();
+        sc.sampler = sampler;
+        for m in [RenderMethod::Stated, RenderMethod::Corrected] {
+            cases.push((sc.clone(), sampler, m));
+        }
+    }
+    cases
+}
+
+/// A scene in the box [−2, 2]³ (32³ volumes), seen by a 33×25 camera from (0, 0, 5), march
+/// step 1/32; `items` holds its `[[rbf]]` and `[[light]]` tables.
+fn box_scene(items: &str) -> Scene {
+    let text = format!(
+        r#"
+[volume]
+min = [-2.0, -2.0, -2.0]
+max = [2.0, 2.0, 2.0]
+extinction_resolution = [32, 32, 32]
+occlusion_resolution = [32, 32, 32]
+{items}
+[camera]
+position = [0.0, 0.0, 5.0]
+target = [0.0, 0.0, 0.0]
+up = [0.0, 1.0, 0.0]
+fov = 50.0
+resolution = [33, 25]
+[render]
+step = 0.03125
+"#
+    );
+    Scene::parse(&text, Path::new("box.toml")).unwrap()
+}
+
 /// Reference: the same marcher with skipping switched off (every sample evaluated). Skipping
 /// must change no bit on the reference scenes, for both marchers and both samplers.
 #[test]
@@ -552,21 +593,14 @@ fn empty_space_skipping_is_bit_identical_to_full_march_on_reference_scenes() {
         "teapot_box.toml",
     ] {
         let scene = Scene::load(&root.join(name)).unwrap();
-        for sampler in [
-            brume::smoke::Sampler::Nearest,
-            brume::smoke::Sampler::Trilinear,
-        ] {
-            let mut sc = scene.clone();
-            sc.sampler = sampler;
-            for m in [RenderMethod::Stated, RenderMethod::Corrected] {
-                let (same, skipped) = skip_vs_full(&sc, m);
-                assert!(same, "{name} {sampler:?} {m:?}: skipping changed bits");
-                if name == "fig12_4_particles.toml" {
-                    // the particles' cut-off Gaussians leave the box's corners empty
-                    assert!(skipped > 0, "{name} {sampler:?} {m:?}: nothing skipped");
-                }
-                eprintln!("{name} {sampler:?} {m:?}: {skipped} samples skipped");
+        for (sc, sampler, m) in sampler_marcher_cases(&scene) {
+            let (same, skipped) = skip_vs_full(&sc, m);
+            assert!(same, "{name} {sampler:?} {m:?}: skipping changed bits");
+            if name == "fig12_4_particles.toml" {
+                // the particles' cut-off Gaussians leave the box's corners empty
+                assert!(skipped > 0, "{name} {sampler:?} {m:?}: nothing skipped");
             }
+            eprintln!("{name} {sampler:?} {m:?}: {skipped} samples skipped");
         }
     }
 }
@@ -576,16 +610,8 @@ fn empty_space_skipping_is_bit_identical_to_full_march_on_reference_scenes() {
 /// the puff: the skip is large, and bit-identical.
 #[test]
 fn empty_space_skipping_skips_large_empty_region_bit_identically() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("empty.toml");
-    std::fs::write(
-        &p,
+    let scene = box_scene(
         r#"
-[volume]
-min = [-2.0, -2.0, -2.0]
-max = [2.0, 2.0, 2.0]
-extinction_resolution = [32, 32, 32]
-occlusion_resolution = [32, 32, 32]
 [[rbf]]
 center = [1.2, 1.0, 0.8]
 density = 5.0
@@ -596,34 +622,17 @@ intensity = 1.0
 [[light]]
 position = [1.2, 1.4, 0.8]
 intensity = [0.5, 0.2, 0.1]
-[camera]
-position = [0.0, 0.0, 5.0]
-target = [0.0, 0.0, 0.0]
-up = [0.0, 1.0, 0.0]
-fov = 50.0
-resolution = [33, 25]
-[render]
-step = 0.03125
 "#,
-    )
-    .unwrap();
-    let scene = Scene::load(&p).unwrap();
-    for sampler in [
-        brume::smoke::Sampler::Nearest,
-        brume::smoke::Sampler::Trilinear,
-    ] {
-        let mut sc = scene.clone();
-        sc.sampler = sampler;
-        for m in [RenderMethod::Stated, RenderMethod::Corrected] {
-            let (same, skipped) = skip_vs_full(&sc, m);
-            assert!(same, "{sampler:?} {m:?}: skipping changed bits");
-            // samples per ray ≈ 4/Δ' inside the box; most rays miss the puff entirely
-            assert!(
-                skipped > 33 * 25 * 64,
-                "{sampler:?} {m:?}: only {skipped} samples skipped"
-            );
-            eprintln!("large empty region, {sampler:?} {m:?}: {skipped} samples skipped");
-        }
+    );
+    for (sc, sampler, m) in sampler_marcher_cases(&scene) {
+        let (same, skipped) = skip_vs_full(&sc, m);
+        assert!(same, "{sampler:?} {m:?}: skipping changed bits");
+        // samples per ray ≈ 4/Δ' inside the box; most rays miss the puff entirely
+        assert!(
+            skipped > 33 * 25 * 64,
+            "{sampler:?} {m:?}: only {skipped} samples skipped"
+        );
+        eprintln!("large empty region, {sampler:?} {m:?}: {skipped} samples skipped");
     }
 }
 
@@ -633,16 +642,8 @@ step = 0.03125
 /// the full march (reference) and the per-cell-only skip.
 #[test]
 fn brick_skipping_jumps_the_empty_middle_between_two_puffs_bit_identically() {
-    let dir = tempfile::tempdir().unwrap();
-    let p = dir.path().join("two.toml");
-    std::fs::write(
-        &p,
+    let scene = box_scene(
         r#"
-[volume]
-min = [-2.0, -2.0, -2.0]
-max = [2.0, 2.0, 2.0]
-extinction_resolution = [32, 32, 32]
-occlusion_resolution = [32, 32, 32]
 [[rbf]]
 center = [1.5, 1.5, 1.5]
 density = 5.0
@@ -660,35 +661,18 @@ intensity = 1.0
 [[light]]
 position = [0.0, 0.0, 0.0]
 intensity = [0.5, 0.2, 0.1]
-[camera]
-position = [0.0, 0.0, 5.0]
-target = [0.0, 0.0, 0.0]
-up = [0.0, 1.0, 0.0]
-fov = 50.0
-resolution = [33, 25]
-[render]
-step = 0.03125
 "#,
-    )
-    .unwrap();
-    let scene = Scene::load(&p).unwrap();
-    for sampler in [
-        brume::smoke::Sampler::Nearest,
-        brume::smoke::Sampler::Trilinear,
-    ] {
-        let mut sc = scene.clone();
-        sc.sampler = sampler;
-        for m in [RenderMethod::Stated, RenderMethod::Corrected] {
-            let (same, skipped) = skip_vs_full(&sc, m);
-            assert!(same, "{sampler:?} {m:?}: skipping changed bits");
-            let p = Prepared::new(&sc, Layout::Xyz, m).unwrap();
-            let _ = render_prepared(&p, 1);
-            let jumps = p.brick_jumps.load(std::sync::atomic::Ordering::Relaxed);
-            assert!(
-                jumps > 33 * 25,
-                "{sampler:?} {m:?}: only {jumps} brick jumps"
-            );
-            assert!(skipped > 33 * 25 * 32, "{sampler:?} {m:?}: {skipped}");
-        }
+    );
+    for (sc, sampler, m) in sampler_marcher_cases(&scene) {
+        let (same, skipped) = skip_vs_full(&sc, m);
+        assert!(same, "{sampler:?} {m:?}: skipping changed bits");
+        let p = Prepared::new(&sc, Layout::Xyz, m).unwrap();
+        let _ = render_prepared(&p, 1);
+        let jumps = p.brick_jumps.load(std::sync::atomic::Ordering::Relaxed);
+        assert!(
+            jumps > 33 * 25,
+            "{sampler:?} {m:?}: only {jumps} brick jumps"
+        );
+        assert!(skipped > 33 * 25 * 32, "{sampler:?} {m:?}: {skipped}");
     }
 }

@@ -244,13 +244,7 @@ fn skipping_propagation_is_bit_identical_with_1_2_8_threads() {
         }
         v
     };
-    let pool = |n: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(n)
-            .build()
-            .unwrap()
-            .install(run)
-    };
+    let pool = |n: usize| common::in_pool(n, run);
     let a = pool(1);
     assert_eq!(a, pool(2));
     assert_eq!(a, pool(8));

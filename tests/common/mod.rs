@@ -10,6 +10,35 @@ use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
+/// `f()` run in a fresh rayon pool of `n` threads (the determinism tests compare 1, 2, 8).
+pub fn in_pool<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(n)
+        .build()
+        .unwrap()
+        .install(f)
+}
+
+/// The emulations that change one GPU knob of the oracle's configuration each: 16-bit
+/// storage, the sweep in f32 with FMA, 8-bit trilinear weights.
+pub fn single_knob_emulations() -> [brume::smoke::render::GpuEmulation; 3] {
+    use brume::smoke::render::{GpuEmulation, SweepArith};
+    [
+        GpuEmulation {
+            storage: brume::io::Dtype::F16,
+            ..GpuEmulation::ORACLE
+        },
+        GpuEmulation {
+            sweep: SweepArith::F32Fma,
+            ..GpuEmulation::ORACLE
+        },
+        GpuEmulation {
+            filter8: true,
+            ..GpuEmulation::ORACLE
+        },
+    ]
+}
+
 /// Command-line arguments of mixed kinds (string literals, paths).
 pub type Args<'a> = [&'a dyn AsRef<OsStr>];
 
