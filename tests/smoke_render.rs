@@ -414,6 +414,27 @@ fn render_progress_reports_every_row_once_and_changes_nothing() {
 }
 
 #[test]
+fn propagation_progress_reports_every_light_once_and_changes_nothing() {
+    use std::sync::atomic::{AtomicUsize, Ordering};
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/smoke");
+    let scene = Scene::load(&root.join("fig12_6_glow.toml")).unwrap();
+    let ev = brume::smoke::extinction_volume(&scene, Layout::Xyz).unwrap();
+    let lights = AtomicUsize::new(0);
+    let with = in_pool(3, || {
+        brume::smoke::occlusion_volumes_progress(&scene, &ev, Method::FlagAware, false, &|| {
+            lights.fetch_add(1, Ordering::Relaxed);
+        })
+        .unwrap()
+    });
+    assert_eq!(lights.load(Ordering::Relaxed), scene.lights.len());
+    let without = brume::smoke::occlusion_volumes(&scene, &ev, Method::FlagAware, false).unwrap();
+    assert_eq!(with.len(), without.len());
+    for (a, b) in with.iter().zip(&without) {
+        assert_eq!(a.data, b.data);
+    }
+}
+
+#[test]
 fn reference_scenes_load_and_render() {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/smoke");
     for f in [

@@ -438,11 +438,11 @@ fn propagate(a: PropagateArgs, g: Global) -> anyhow::Result<u8> {
     pb.finish_and_clear();
     let ev = ev?;
     let dims = scene.volume.occlusion_resolution;
-    let pb = super::progress::spinner(
+    let pb = super::progress::bar(
         g,
+        scene.lights.len() as u64,
         &format!(
-            "propagating {} lights through {dims:?} cells ({})",
-            scene.lights.len(),
+            "propagating lights through {dims:?} cells ({})",
             if a.pingpong {
                 "ping-pong passes"
             } else {
@@ -450,7 +450,7 @@ fn propagate(a: PropagateArgs, g: Global) -> anyhow::Result<u8> {
             }
         ),
     );
-    let vols = smoke::occlusion_volumes(&scene, &ev, method, a.pingpong);
+    let vols = smoke::occlusion_volumes_progress(&scene, &ev, method, a.pingpong, &|| pb.inc(1));
     pb.finish_and_clear();
     let vols = vols?;
     let mut all = Vec::with_capacity(vols.len() * dims.iter().product::<usize>());

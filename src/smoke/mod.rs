@@ -256,6 +256,18 @@ pub fn occlusion_volumes(
     method: Method,
     pingpong: bool,
 ) -> Result<Vec<Grid3<f64>>> {
+    occlusion_volumes_progress(scene, ev, method, pingpong, &|| {})
+}
+
+/// [`occlusion_volumes`], calling `on_light` once per finished light (from any worker thread,
+/// in no particular order): a front end's progress bar. The volumes do not depend on it.
+pub fn occlusion_volumes_progress(
+    scene: &Scene,
+    ev: &ExtinctionVolume,
+    method: Method,
+    pingpong: bool,
+    on_light: &(dyn Fn() + Sync),
+) -> Result<Vec<Grid3<f64>>> {
     use rayon::prelude::*;
     let dims = scene.volume.occlusion_resolution;
     let probe = scene.volume.grid([1, 1, 1], 0.0);
@@ -268,11 +280,13 @@ pub fn occlusion_volumes(
         .par_iter()
         .map(|l| {
             let k = propagate::extinction_at(&light_extinction(ev, l.position), dims);
-            if pingpong {
-                Ok(propagate_pingpong(&k, l.position, method)?.0)
+            let v = if pingpong {
+                propagate_pingpong(&k, l.position, method).map(|r| r.0)
             } else {
                 propagate(&k, l.position, method)
-            }
+            };
+            on_light();
+            v
         })
         .collect()
 }
