@@ -417,7 +417,13 @@ fn render_progress_reports_every_row_once_and_changes_nothing() {
 fn propagation_progress_reports_every_light_once_and_changes_nothing() {
     use std::sync::atomic::{AtomicUsize, Ordering};
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/smoke");
-    let scene = Scene::load(&root.join("fig12_6_glow.toml")).unwrap();
+    let mut scene = Scene::load(&root.join("fig12_6_glow.toml")).unwrap();
+    // three lights (the scene has one): two more at other places in the box
+    for k in [0.25, 0.75] {
+        let mut l = scene.lights[0].clone();
+        l.position = scene.volume.min + k * (scene.volume.max - scene.volume.min);
+        scene.lights.push(l);
+    }
     let ev = brume::smoke::extinction_volume(&scene, Layout::Xyz).unwrap();
     let lights = AtomicUsize::new(0);
     let with = in_pool(3, || {
@@ -426,7 +432,7 @@ fn propagation_progress_reports_every_light_once_and_changes_nothing() {
         })
         .unwrap()
     });
-    assert_eq!(lights.load(Ordering::Relaxed), scene.lights.len());
+    assert_eq!(lights.load(Ordering::Relaxed), 3);
     let without = brume::smoke::occlusion_volumes(&scene, &ev, Method::FlagAware, false).unwrap();
     assert_eq!(with.len(), without.len());
     for (a, b) in with.iter().zip(&without) {
