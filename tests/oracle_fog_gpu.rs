@@ -27,13 +27,8 @@ fn scene(dir: &Path, basis: &str, levels: usize, boundary: &str) -> Scene {
 /// 320 deterministic rays (LCG): random origins around the fog, random directions, plus
 /// axis-parallel, grazing (horizontal) and vertical ones.
 fn rays() -> Vec<Ray> {
-    let mut s = 0x2545_f491_4f6c_dd1du64;
-    let mut u = || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut lcg = common::rng::Lcg(0x2545_f491_4f6c_dd1d);
+    let mut u = || lcg.f();
     let mut v = Vec::new();
     for i in 0..320 {
         let o = DVec3::new(-4.0 + 24.0 * u(), 0.1 + 3.0 * u(), -4.0 + 24.0 * u());

@@ -159,15 +159,8 @@ fn table_command_writes_the_library_table() {
 fn integrate_is_bit_identical_across_thread_counts() {
     let dir = tempfile::tempdir().unwrap();
     let s = dir.path().join("s.npy");
-    let mut x = 12345u64;
-    let data: Vec<f64> = (0..4000)
-        .map(|_| {
-            x = x
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (x >> 11) as f64 / (1u64 << 53) as f64 * 7.0 - 1.0
-        })
-        .collect();
+    let mut lcg = common::rng::Lcg(12345);
+    let data: Vec<f64> = (0..4000).map(|_| lcg.f() * 7.0 - 1.0).collect();
     write_npy(&s, &[1000, 4], &data, Dtype::F64).unwrap();
     let mut outs = Vec::new();
     for threads in ["1", "2", "8"] {

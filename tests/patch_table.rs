@@ -5,6 +5,10 @@
 //! positions and texel addresses that this file computes by hand from the written contract,
 //! plus closed forms for Haar and linear entries.
 
+#[path = "common/rng.rs"]
+mod rng;
+use rng::Lcg;
+
 use brume::bspline::BSpline;
 use brume::patch::{
     closed_cell_integral, exact_patch, snap, snapped_value, table_error, Factor, Patch, PatchTable,
@@ -135,13 +139,8 @@ fn lookup_snapping_rule() {
     // bx = s1 + 2 = 4, by = 1 → (4·9 + 1·3 + 2, 1·9 + 0·3 + 1) = (41, 10)
     assert_eq!(t.texel(p, 1, 2, 0, 1).unwrap(), (41, 10));
     // lookup agrees with snapped_value (computed without the table) on random points
-    let mut s = 1u64;
-    let mut u = || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut lcg = Lcg(1);
+    let mut u = || lcg.f();
     for n in [2, 3, 5] {
         let t = PatchTable::build(&bs, n).unwrap();
         for p in Patch::all(&bs) {
@@ -272,13 +271,8 @@ fn half_precision_table_rounds_every_texel_once() {
 /// shifted segment, no cells) — two different decompositions of the same integral.
 #[test]
 fn eq_8_18_cell_sum_of_patches_vs_whole_segment_integrals() {
-    let mut s = 77u64;
-    let mut u = || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut lcg = Lcg(77);
+    let mut u = || lcg.f();
     for m in 1..=3 {
         let bs = BSpline::new(m).unwrap();
         for f in Product::ALL {
@@ -351,13 +345,8 @@ fn eq_8_18_cell_sum_of_patches_vs_whole_segment_integrals() {
 #[test]
 fn cell_patch_integrals_vs_exact_patch_per_patch() {
     use brume::patch::{cell_patch_integrals, segment_integral_bound};
-    let mut s = 5u64;
-    let mut u = || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64
-    };
+    let mut lcg = Lcg(5);
+    let mut u = || lcg.f();
     for m in 1..=4 {
         let bs = BSpline::new(m).unwrap();
         for f in Product::ALL {

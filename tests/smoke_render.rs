@@ -1,5 +1,9 @@
 //! Smoke (ch. 12): voxelisation and rendering against independent references.
 
+#[path = "common/rng.rs"]
+mod rng;
+use rng::Lcg;
+
 use brume::grid::Grid3;
 use brume::smoke::mesh::{self, check_mesh, Mesh, TriGrid};
 use brume::smoke::optical_depth::exact_rbf;
@@ -203,13 +207,8 @@ intensity = 1
 fn triangle_grid_equals_brute_force_hits() {
     let m = teapot_mesh();
     let grid = TriGrid::new(std::slice::from_ref(&m));
-    let mut s: u64 = 17;
-    let mut r = || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
+    let mut lcg = Lcg(17);
+    let mut r = || lcg.f() * 2.0 - 1.0;
     for _ in 0..300 {
         let o = DVec3::new(r(), r(), r()) * 1.5;
         let target = DVec3::new(r() * 0.8, -0.9 + 0.4 * (r() + 1.0), r() * 0.5);

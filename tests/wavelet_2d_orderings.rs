@@ -1,18 +1,15 @@
 //! The two 2D orderings of thesis 4.5.2 and deconstruction (9.1.2).
 
+#[path = "common/rng.rs"]
+mod rng;
+use rng::Lcg;
+
 use brume::bspline::BSpline;
 use brume::wavelet::{decompose_2d, rows_first, Boundary, Kind, Transform};
 
 fn signal(seed: u64, n: usize) -> Vec<f64> {
-    let mut s = seed;
-    (0..n)
-        .map(|_| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64 - 0.5
-        })
-        .collect()
+    let mut lcg = Lcg(seed);
+    (0..n).map(|_| lcg.f() - 0.5).collect()
 }
 
 fn max_diff(a: &[f64], b: &[f64]) -> f64 {

@@ -1,6 +1,10 @@
 //! Periodic Mallat transform: round trips to the bound, the two independent periodic
 //! implementations against each other, linearity, the integral, and the element convention.
 
+#[path = "common/rng.rs"]
+mod rng;
+use rng::Lcg;
+
 use brume::bspline::BSpline;
 use brume::wavelet::{decompose_1d, decompose_2d, Boundary, Method, Scalar, Transform};
 use proptest::prelude::*;
@@ -35,18 +39,10 @@ fn roundtrip_1d<T: Scalar>(m: usize, levels: usize, method: Method, x: &[T]) -> 
 }
 
 fn signal(seed: u64, n: usize, scale: f64) -> Vec<f64> {
-    // a small LCG: deterministic, spread over [−1, 1]
-    let mut s = seed
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    (0..n)
-        .map(|_| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0) * scale
-        })
-        .collect()
+    // the shared LCG (its first draw skipped, as this stream always did), spread over [−1, 1]
+    let mut lcg = Lcg(seed);
+    lcg.f();
+    (0..n).map(|_| (lcg.f() * 2.0 - 1.0) * scale).collect()
 }
 
 proptest! {
