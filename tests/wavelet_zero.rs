@@ -2,19 +2,16 @@
 //! second synthesis and against point evaluation of the map's spline), it falls as the margin
 //! grows, and the offsets follow the element convention.
 
+#[path = "common/rng.rs"]
+mod rng;
+use rng::Lcg;
+
 use brume::bspline::BSpline;
 use brume::wavelet::{decompose_1d, decompose_2d, Boundary, Func, Kind, Transform};
 
 fn signal(seed: u64, n: usize) -> Vec<f64> {
-    let mut s = seed;
-    (0..n)
-        .map(|_| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        })
-        .collect()
+    let mut lcg = Lcg(seed);
+    (0..n).map(|_| lcg.f()).collect()
 }
 
 /// A naive synthesis, written independently of brume's kernels: every coefficient's basis

@@ -10,7 +10,6 @@ use glam::DVec3;
 
 #[path = "../common/rng.rs"]
 mod rng;
-#[allow(unused_imports)] // not every fog test draws random numbers
 pub use rng::Lcg;
 
 /// Gauss–Legendre nodes and weights on [0, 1] (Newton on P_n).
@@ -41,17 +40,10 @@ pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
 
 /// A small random-ish fogmap (deterministic LCG), values in [−0.3, 1).
 pub fn fogmap(rows: usize, cols: usize, seed: u64) -> Vec<f64> {
-    let mut s = seed
-        .wrapping_mul(6364136223846793005)
-        .wrapping_add(1442695040888963407);
-    (0..rows * cols)
-        .map(|_| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((s >> 11) as f64 / (1u64 << 53) as f64) * 1.3 - 0.3
-        })
-        .collect()
+    // the shared LCG, its first draw skipped (as this stream always did)
+    let mut lcg = Lcg(seed);
+    lcg.f();
+    (0..rows * cols).map(|_| lcg.f() * 1.3 - 0.3).collect()
 }
 
 /// The reference fog: a fogmap spline evaluated pointwise.
