@@ -2,7 +2,7 @@
 //! solving for each grid line, sorted, and the cell of each sub-interval's midpoint taken with
 //! `floor` (half-open cells). Zero-length sub-intervals (corners) are dropped on both sides.
 
-use brume::grid::dda2::CellGrid2;
+use brume::grid::dda2::{CellGrid2, Dda2Step};
 
 #[path = "common/rng.rs"]
 mod rng;
@@ -59,12 +59,26 @@ fn check(g: CellGrid2, p: [f64; 2], d: [f64; 2], t0: f64, t1: f64) {
         assert!((s.t_enter - w.1).abs() <= scale * (1.0 + w.1.abs()) || s.t_enter == w.1);
         assert!(s.t_exit == w.2 || (s.t_exit - w.2).abs() <= scale * (1.0 + w.2.abs()));
     }
-    // the steps tile the clipped interval without gaps
-    let all: Vec<_> = g.traverse(p, d, t0, t1).collect();
-    for w in all.windows(2) {
+    check_tiling(&g, &g.traverse(p, d, t0, t1).collect::<Vec<_>>());
+}
+
+/// The steps tile the clipped interval without gaps, and there are at most `n0 + n1 + 1`.
+fn check_tiling(g: &CellGrid2, steps: &[Dda2Step]) {
+    for w in steps.windows(2) {
         assert_eq!(w[0].t_exit, w[1].t_enter);
     }
-    assert!(all.len() <= g.dims[0] + g.dims[1] + 1);
+    assert!(steps.len() <= g.dims[0] + g.dims[1] + 1);
+}
+
+/// A random ray near `grid(h)`: origin up to one cell outside the 7×5 grid, direction in
+/// [−1, 1)².
+fn random_ray(r: &mut impl FnMut() -> f64, g: &CellGrid2, h: [f64; 2]) -> ([f64; 2], [f64; 2]) {
+    let p = [
+        g.min[0] + (r() * 9.0 - 1.0) * h[0],
+        g.min[1] + (r() * 7.0 - 1.0) * h[1],
+    ];
+    let d = [r() * 2.0 - 1.0, r() * 2.0 - 1.0];
+    (p, d)
 }
 
 fn grid(h: [f64; 2]) -> CellGrid2 {
@@ -90,11 +104,7 @@ fn dda2_vs_brute_force_random_segments_and_level_cell_sizes() {
     ] {
         let g = grid(h);
         for _ in 0..200 {
-            let p = [
-                g.min[0] + (r() * 9.0 - 1.0) * h[0],
-                g.min[1] + (r() * 7.0 - 1.0) * h[1],
-            ];
-            let d = [r() * 2.0 - 1.0, r() * 2.0 - 1.0];
+            let (p, d) = random_ray(&mut r, &g, h);
             check(g, p, d, 0.0, r() * 20.0 * h[0]);
         }
     }
@@ -193,9 +203,7 @@ fn dda2_boundary_start_zero_length_infinite_and_far_away() {
 fn check_recip(g: CellGrid2, p: [f64; 2], d: [f64; 2], t0: f64, t1: f64) {
     let want: Vec<_> = g.traverse(p, d, t0, t1).collect();
     let got: Vec<_> = g.traverse_recip(p, d, t0, t1).collect();
-    let cells = |v: &[brume::grid::dda2::Dda2Step]| -> Vec<[usize; 2]> {
-        v.iter().map(|s| s.cell).collect()
-    };
+    let cells = |v: &[Dda2Step]| -> Vec<[usize; 2]> { v.iter().map(|s| s.cell).collect() };
     assert_eq!(
         cells(&got),
         cells(&want),
@@ -229,10 +237,7 @@ fn check_recip(g: CellGrid2, p: [f64; 2], d: [f64; 2], t0: f64, t1: f64) {
         }
     }
     // tiling without gaps, bounded length, and agreement with the brute force
-    for w in got.windows(2) {
-        assert_eq!(w[0].t_exit, w[1].t_enter);
-    }
-    assert!(got.len() <= g.dims[0] + g.dims[1] + 1);
+    check_tiling(&g, &got);
     let nz: Vec<_> = got
         .iter()
         .filter(|s| s.t_exit > s.t_enter)
@@ -256,11 +261,7 @@ fn dda2_recip_vs_dda2_random_rays_and_cell_sizes() {
     ] {
         let g = grid(h);
         for _ in 0..300 {
-            let p = [
-                g.min[0] + (r() * 9.0 - 1.0) * h[0],
-                g.min[1] + (r() * 7.0 - 1.0) * h[1],
-            ];
-            let d = [r() * 2.0 - 1.0, r() * 2.0 - 1.0];
+            let (p, d) = random_ray(&mut r, &g, h);
             check_recip(g, p, d, 0.0, r() * 20.0 * h[0]);
             check_recip(g, p, d, r(), f64::INFINITY);
         }

@@ -19,12 +19,11 @@
 //!   `∫ piece = len·e^{e(t_a)}·Σ_k r_k·J_k(c)` with `c = de/dt·len` the exponent's change along
 //!   the piece, and the same recurrence gives `e^c`;
 //! - **each side of `fog_y` is traversed on its own** (ρ^Y's exponent is affine there), so a
-//!   piece is exactly one step of the division-free DDA
-//!   ([`crate::grid::dda2::Dda2Recip`]) and the exponent's slope has one sign per side;
-//!   consecutive regular pieces are taken in **pairs**
-//!   whose moments are evaluated side by side (two independent dependency chains the CPU
-//!   overlaps), then finished, visited and summed in order — the operations and their order per
-//!   piece are those of one-at-a-time evaluation, so the results are the same bits;
+//!   piece is exactly one step of the division-free DDA ([`crate::grid::dda2::Dda2Recip`])
+//!   and the exponent's slope has one sign per side; consecutive regular pieces are taken in
+//!   **pairs** whose moments are evaluated side by side (two independent dependency chains the
+//!   CPU overlaps), then finished, visited and summed in order — the operations and their
+//!   order per piece are those of one-at-a-time evaluation, so the results are the same bits;
 //! - the vertical factor `e^{e(t)}` at a piece's start is **carried** from the previous piece
 //!   as `e^{e(t_a)}·e^{c}` (`c` computed from the piece length: relative error 2ε independent
 //!   of |e|); a libm `exp` re-anchors the carry at the first piece, after `fog_y`, after any
@@ -335,14 +334,10 @@ impl Carry {
         visit: &mut F,
         sum: &mut f64,
     ) {
-        let (ma, eca) = exp_moments_unchecked::<L>(a.c);
-        let (mb, ecb) = exp_moments_unchecked::<L>(b.c);
-        let va = a.finish(&ma, eca, self, expo);
-        visit(a.cell, a.sa, a.sb, va);
-        *sum += va;
-        let vb = b.finish(&mb, ecb, self, expo);
-        visit(b.cell, b.sa, b.sb, vb);
-        *sum += vb;
+        let ma = exp_moments_unchecked::<L>(a.c);
+        let mb = exp_moments_unchecked::<L>(b.c);
+        self.emit(a, ma, expo, visit, sum);
+        self.emit(b, mb, expo, visit, sum);
     }
 
     /// Finishes one regular piece (a pair's first whose second never came).
@@ -354,10 +349,23 @@ impl Carry {
         visit: &mut F,
         sum: &mut f64,
     ) {
-        let (ma, eca) = exp_moments_unchecked::<L>(a.c);
-        let va = a.finish(&ma, eca, self, expo);
-        visit(a.cell, a.sa, a.sb, va);
-        *sum += va;
+        self.emit(a, exp_moments_unchecked::<L>(a.c), expo, visit, sum);
+    }
+
+    /// The piece's integral from its moments `(J, e^c)` ([`Pending::finish`]), visited and
+    /// added to `sum`.
+    #[inline(always)]
+    fn emit<const L: usize, F: FnMut([usize; 2], f64, f64, f64)>(
+        &mut self,
+        q: &Pending<L>,
+        (mom, ec): ([f64; L], f64),
+        expo: &impl Fn(f64) -> f64,
+        visit: &mut F,
+        sum: &mut f64,
+    ) {
+        let v = q.finish(&mom, ec, self, expo);
+        visit(q.cell, q.sa, q.sb, v);
+        *sum += v;
     }
 }
 
@@ -481,10 +489,10 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
             t: f64::NAN,
         };
         // Regular pieces (finite, |c| ≤ 1, non-zero cell) go in pairs: the first waits in
-        // `prev` (while `waiting`) so that the moments of two consecutive pieces are evaluated side by side — two
-        // independent dependency chains the CPU overlaps — and both are then finished, visited
-        // and summed in order (the same operations in the same order as one at a time:
-        // bit-identical).
+        // `prev` (while `waiting`) so that the moments of two consecutive pieces are evaluated
+        // side by side — two independent dependency chains the CPU overlaps — and both are then
+        // finished, visited and summed in order (the same operations in the same order as one
+        // at a time: bit-identical).
         let mut prev = Pending::<L>::EMPTY;
         let mut waiting = false;
         for step in grid.traverse_recip(p, d, ra, rb) {

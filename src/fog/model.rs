@@ -226,9 +226,7 @@ impl Vertical {
             libm::exp(-self.lambda * (y - self.fog_y).abs())
         }
     }
-}
 
-impl Vertical {
     /// ρ^Y along the ray `y(t) = y0 + dy·t` ([`VerticalAlong`]).
     #[inline]
     pub fn along(&self, y0: f64, dy: f64) -> VerticalAlong {

@@ -86,6 +86,19 @@ impl CellGrid2 {
         }
     }
 
+    /// Whether a traversal of `p + t·d` can start at all: positive finite cell sizes, a finite
+    /// min corner, origin and direction (the input check both iterators here make first).
+    #[inline(always)]
+    fn accepts(&self, p: [f64; 2], d: [f64; 2]) -> bool {
+        (0..2).all(|a| {
+            self.cell[a] > 0.0
+                && self.cell[a].is_finite()
+                && self.min[a].is_finite()
+                && p[a].is_finite()
+                && d[a].is_finite()
+        })
+    }
+
     /// The cells crossed by `p + t·d` for `t ∈ [t0, t1]`, in order.
     pub fn traverse(&self, p: [f64; 2], d: [f64; 2], t0: f64, t1: f64) -> Dda2 {
         Dda2::new(*self, p, d, t0, t1)
@@ -133,14 +146,7 @@ impl Dda2 {
             steps_left: grid.dims[0].saturating_add(grid.dims[1]).saturating_add(1),
             done: true,
         };
-        let valid = (0..2).all(|a| {
-            grid.cell[a] > 0.0
-                && grid.cell[a].is_finite()
-                && grid.min[a].is_finite()
-                && p[a].is_finite()
-                && d[a].is_finite()
-        });
-        if !valid {
+        if !grid.accepts(p, d) {
             return it;
         }
         let Some((lo, hi, lo_axis)) = grid.clip(p, d, t0, t1) else {
@@ -296,15 +302,7 @@ impl Dda2Recip {
             steps_left: grid.dims[0].saturating_add(grid.dims[1]).saturating_add(1),
             done: true,
         };
-        let valid = (0..2).all(|a| {
-            grid.cell[a] > 0.0
-                && grid.cell[a].is_finite()
-                && grid.min[a].is_finite()
-                && p[a].is_finite()
-                && d[a].is_finite()
-                && grid.dims[a] > 0
-                && grid.dims[a] < (1 << 52)
-        });
+        let valid = grid.accepts(p, d) && grid.dims.iter().all(|&n| n > 0 && n < (1 << 52));
         if !valid || !(t0 <= t1) {
             return it;
         }
@@ -345,6 +343,8 @@ impl Dda2Recip {
         if !(lo < hi && lo.is_finite()) {
             return it;
         }
+        // the entry cell as `Dda2::new` finds it (written again in i64 here: sharing one
+        // function measured 3–5 % slower on the equal-error bench, this being per ray)
         for a in 0..2 {
             let n = grid.dims[a] as i64;
             it.cell[a] = if lo_axis == Some(a) {

@@ -908,6 +908,8 @@ impl<'a> Prepared<'a> {
         let t_hit = hit.map_or(f64::INFINITY, |h| h.0);
         let mut px = [0.0; 3];
         let clip = self.box_clip(o, d, t_hit);
+        // the medium's exact optical depth between two points (the surface terms')
+        let tau = |a: DVec3, b: DVec3| exact_rbf(&sc.rbfs, bmin, bmax, a, b);
         for (li, light) in sc.lights.iter().enumerate() {
             let s = light.position;
             if let Some((t0, t1)) = clip {
@@ -970,16 +972,9 @@ impl<'a> Prepared<'a> {
                     );
                 }
             }
-            let tau = |a: DVec3, b: DVec3| exact_rbf(&sc.rbfs, bmin, bmax, a, b);
-            self.exact_surface_light(o, d, hit, li, tau, &mut px, log.as_deref_mut());
+            self.exact_surface_light(o, d, hit, li, &tau, &mut px, log.as_deref_mut());
         }
-        self.exact_ambient(
-            o,
-            d,
-            hit,
-            |a, b| exact_rbf(&sc.rbfs, bmin, bmax, a, b),
-            &mut px,
-        );
+        self.exact_ambient(o, d, hit, &tau, &mut px);
         px
     }
 
@@ -1057,6 +1052,7 @@ impl<'a> Prepared<'a> {
         let sc = self.scene;
         let (bmin, bmax) = (sc.volume.min, sc.volume.max);
         let med = SampledMedium::new(&self.ev.medium, sc.sampler);
+        let tau = |a: DVec3, b: DVec3| med.optical_depth(a, b);
         let t_hit = hit.map_or(f64::INFINITY, |h| h.0);
         let mut px = [0.0; 3];
         let ray = self
@@ -1118,10 +1114,9 @@ impl<'a> Prepared<'a> {
                     );
                 }
             }
-            let tau = |a: DVec3, b: DVec3| med.optical_depth(a, b);
-            self.exact_surface_light(o, d, hit, li, tau, &mut px, log.as_deref_mut());
+            self.exact_surface_light(o, d, hit, li, &tau, &mut px, log.as_deref_mut());
         }
-        self.exact_ambient(o, d, hit, |a, b| med.optical_depth(a, b), &mut px);
+        self.exact_ambient(o, d, hit, &tau, &mut px);
         px
     }
 }
@@ -1449,15 +1444,15 @@ fn render_with(
         let k = offs.len() as f64;
         [acc[0] / k, acc[1] / k, acc[2] / k]
     };
-    let rows: Vec<Vec<[f64; 3]>> = (0..h as u32)
-        .into_par_iter()
-        .map(|y| {
-            let row = (0..w as u32).map(|x| pixel(x, y)).collect();
+    let mut rgb = vec![[0.0; 3]; w * h];
+    rgb.par_chunks_mut(w.max(1))
+        .enumerate()
+        .for_each(|(y, row)| {
+            for (x, px) in row.iter_mut().enumerate() {
+                *px = pixel(x as u32, y as u32);
+            }
             on_row();
-            row
-        })
-        .collect();
-    let rgb: Vec<[f64; 3]> = rows.into_iter().flatten().collect();
+        });
     Image {
         width: w,
         height: h,
