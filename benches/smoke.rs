@@ -38,13 +38,8 @@ fn scene_text(n: usize, lights: usize, rbfs: usize, img: [u32; 2]) -> String {
         img[1],
         1.0 / n as f64
     );
-    let mut s: u64 = 1;
-    let mut r = || {
-        s = s
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-    };
+    let mut g = brume::num::rng::Lcg(1);
+    let mut r = || g.range(-1.0, 1.0);
     for i in 0..rbfs {
         let (c, w) = if rbfs == 1 {
             ([0.0; 3], 2.0)

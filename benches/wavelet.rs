@@ -15,15 +15,8 @@ use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::time::Duration;
 
 fn map(n0: usize, n1: usize) -> Vec<f64> {
-    let mut s = 1u64;
-    (0..n0 * n1)
-        .map(|_| {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        })
-        .collect()
+    let mut g = brume::num::rng::Lcg(1);
+    (0..n0 * n1).map(|_| g.f()).collect()
 }
 
 fn big(c: &mut Criterion) {

@@ -13,7 +13,7 @@
 //! | [`bspline`] | 4.2–4.4 | cardinal B-splines N_m, p_k, q_k, ψ_m, a_k/b_k, polynomial pieces |
 //! | [`wavelet`] | 4.4–4.5, 9.1.2 | Mallat's transform (1D/2D, boundary modes, orderings), deconstruction |
 //! | [`fogmap`] | 10 | Julia-set fogmaps |
-//! | [`poly`] | — | polynomials and piecewise polynomials (pieces, composition, exact integrals) |
+//! | [`num`] | — | numerical utilities: polynomials, quadrature, compensated sums, the deterministic RNG |
 //! | [`patch`] | 8.3.2.2 | exact segment integrals of φφ/φψ/ψφ/ψψ and the sampled patch tables |
 //! | [`grid`] | 8.3.3, 12.3 | dense grids with world placement; 2D and 3D DDA |
 //! | [`fog`] | 8, 9, 11 | the fog model, scenes, ray integrators, sun single scattering |
@@ -35,8 +35,8 @@ pub mod fogmap;
 pub mod grid;
 pub mod io;
 pub mod oracle;
+pub mod num;
 pub mod patch;
-pub mod poly;
 pub mod real;
 pub mod smoke;
 pub mod wavelet;

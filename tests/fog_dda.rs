@@ -4,9 +4,7 @@
 
 use brume::grid::dda2::{CellGrid2, Dda2Step};
 
-#[path = "common/rng.rs"]
-mod rng;
-use rng::Lcg;
+use brume::num::rng::Lcg;
 
 fn brute(g: &CellGrid2, p: [f64; 2], d: [f64; 2], t0: f64, t1: f64) -> Vec<([usize; 2], f64, f64)> {
     let Some((lo, hi, _)) = g.clip(p, d, t0, t1) else {

@@ -27,7 +27,7 @@ fn scene(dir: &Path, basis: &str, levels: usize, boundary: &str) -> Scene {
 /// 320 deterministic rays (LCG): random origins around the fog, random directions, plus
 /// axis-parallel, grazing (horizontal) and vertical ones.
 fn rays() -> Vec<Ray> {
-    let mut lcg = common::rng::Lcg(0x2545_f491_4f6c_dd1d);
+    let mut lcg = brume::num::rng::Lcg(0x2545_f491_4f6c_dd1d);
     let mut u = || lcg.f();
     let mut v = Vec::new();
     for i in 0..320 {

@@ -159,7 +159,7 @@ fn table_command_writes_the_library_table() {
 fn integrate_is_bit_identical_across_thread_counts() {
     let dir = tempfile::tempdir().unwrap();
     let s = dir.path().join("s.npy");
-    let mut lcg = common::rng::Lcg(12345);
+    let mut lcg = brume::num::rng::Lcg(12345);
     let data: Vec<f64> = (0..4000).map(|_| lcg.f() * 7.0 - 1.0).collect();
     write_npy(&s, &[1000, 4], &data, Dtype::F64).unwrap();
     let mut outs = Vec::new();

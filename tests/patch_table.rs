@@ -5,9 +5,7 @@
 //! positions and texel addresses that this file computes by hand from the written contract,
 //! plus closed forms for Haar and linear entries.
 
-#[path = "common/rng.rs"]
-mod rng;
-use rng::Lcg;
+use brume::num::rng::Lcg;
 
 use brume::bspline::BSpline;
 use brume::patch::{

@@ -6,7 +6,7 @@ use brume::grid::Grid3;
 use brume::io::{read_npy, Dtype};
 use brume::smoke::render::{render_emulated, render_scene, sample, GpuEmulation, RenderMethod};
 use brume::smoke::{InjectMode, Layout, Sampler, Scene};
-use common::rng::Lcg;
+use brume::num::rng::Lcg;
 use glam::DVec3;
 use std::path::Path;
 use std::process::Command;

@@ -11,7 +11,7 @@ use brume::smoke::propagate::{
     propagate, propagate_all, propagate_manhattan, propagate_pingpong, Method,
 };
 use brume::smoke::InjectMode;
-use common::rng::Lcg;
+use brume::num::rng::Lcg;
 use glam::DVec3;
 
 fn mixed_particles(n: usize, seed: u64) -> Vec<Rbf> {

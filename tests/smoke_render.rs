@@ -1,8 +1,6 @@
 //! Smoke (ch. 12): voxelisation and rendering against independent references.
 
-#[path = "common/rng.rs"]
-mod rng;
-use rng::Lcg;
+use brume::num::rng::Lcg;
 
 use brume::grid::Grid3;
 use brume::smoke::mesh::{self, check_mesh, Mesh, TriGrid};

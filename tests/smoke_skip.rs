@@ -10,7 +10,7 @@ use brume::real::Real;
 use brume::smoke::propagate::{
     propagate_all, propagate_pingpong, propagate_sweep, Method, Occupancy,
 };
-use common::rng::Lcg;
+use brume::num::rng::Lcg;
 use glam::DVec3;
 
 const METHODS: [Method; 3] = [Method::Literal, Method::FlagAware, Method::Corrected];

@@ -1,8 +1,6 @@
 //! The two 2D orderings of thesis 4.5.2 and deconstruction (9.1.2).
 
-#[path = "common/rng.rs"]
-mod rng;
-use rng::Lcg;
+use brume::num::rng::Lcg;
 
 use brume::bspline::BSpline;
 use brume::wavelet::{decompose_2d, rows_first, Boundary, Kind, Transform};

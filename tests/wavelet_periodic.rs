@@ -1,9 +1,7 @@
 //! Periodic Mallat transform: round trips to the bound, the two independent periodic
 //! implementations against each other, linearity, the integral, and the element convention.
 
-#[path = "common/rng.rs"]
-mod rng;
-use rng::Lcg;
+use brume::num::rng::Lcg;
 
 use brume::bspline::BSpline;
 use brume::wavelet::{decompose_1d, decompose_2d, Boundary, Method, Scalar, Transform};

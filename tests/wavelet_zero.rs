@@ -2,9 +2,7 @@
 //! second synthesis and against point evaluation of the map's spline), it falls as the margin
 //! grows, and the offsets follow the element convention.
 
-#[path = "common/rng.rs"]
-mod rng;
-use rng::Lcg;
+use brume::num::rng::Lcg;
 
 use brume::bspline::BSpline;
 use brume::wavelet::{decompose_1d, decompose_2d, Boundary, Func, Kind, Transform};

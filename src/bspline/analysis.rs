@@ -48,22 +48,6 @@ pub fn ef_on_circle(e: &[f64], omega: f64) -> f64 {
             .sum::<f64>()
 }
 
-/// Neumaier-compensated sum.
-#[allow(dead_code)]
-fn compensated_sum(values: impl Iterator<Item = f64>) -> f64 {
-    let (mut s, mut c) = (0.0f64, 0.0f64);
-    for v in values {
-        let t = s + v;
-        if s.abs() >= v.abs() {
-            c += (s - t) + v;
-        } else {
-            c += (v - t) + s;
-        }
-        s = t;
-    }
-    s + c
-}
-
 /// `c_l`, `l = 0..=lmax` (symmetric: `c_{−l} = c_l`), the coefficients of `1/E(z)` (eq. 4.32),
 /// as the central column of the inverse of the finite symmetric positive-definite banded
 /// Toeplitz matrix `T_{ij} = e_{|i−j|}` of size `2L + 1`, `L = 2·lmax + 400`, by banded Cholesky
@@ -283,7 +267,7 @@ fn compute_analysis_filters(m: usize) -> AnalysisFilters {
         let len = filt.len() as i64;
         let lo = (2 * mm - 1 - k - (len - 1)).div_euclid(2) - 1;
         let hi = (2 * mm - 1 - k).div_euclid(2) + 1;
-        let s = compensated_sum((lo..=hi).filter_map(|l| {
+        let s = crate::num::sum::compensated_sum((lo..=hi).filter_map(|l| {
             let idx = 2 * mm - 1 - k - 2 * l;
             (idx >= 0 && idx < len).then(|| filt[idx as usize] * cl(l))
         }));

@@ -15,7 +15,7 @@
 //! The analysis sequences `a_k`, `b_k` (eq. 4.31–4.37) live in [`analysis`].
 
 use crate::error::{Error, Result};
-use crate::poly::{PiecewisePoly, Poly};
+use crate::num::poly::{PiecewisePoly, Poly};
 
 pub mod analysis;
 

@@ -54,7 +54,7 @@ impl Factor {
         Ok(Factor::from_pieces(b.psi_pieces(), 2, m))
     }
 
-    fn from_pieces(pp: &crate::poly::PiecewisePoly, per_unit: usize, m: usize) -> Factor {
+    fn from_pieces(pp: &crate::num::poly::PiecewisePoly, per_unit: usize, m: usize) -> Factor {
         let scale = 1.0 / per_unit as f64;
         let pieces = pp
             .pieces

@@ -103,7 +103,7 @@ impl<'a> SunRenderer<'a> {
             nodes,
             dir,
             radiance,
-            gl: crate::poly::gauss_legendre_01(nodes),
+            gl: crate::num::quadrature::gauss_legendre_01(nodes),
             culling: None,
         })
     }

@@ -365,13 +365,8 @@ mod tests {
             min: DVec3::new(-1.0, 0.25, 2.0),
             max: DVec3::new(2.5, 1.0, 3.1),
         };
-        let mut s: u64 = 12345;
-        let mut rnd = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut lcg = crate::num::rng::Lcg(12345);
+        let mut rnd = || lcg.f();
         for _ in 0..500 {
             let p0 = g.min - 0.5 + DVec3::new(rnd(), rnd(), rnd()) * (g.max - g.min + 1.0);
             let p1 = g.min - 0.5 + DVec3::new(rnd(), rnd(), rnd()) * (g.max - g.min + 1.0);

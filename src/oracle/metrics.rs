@@ -17,6 +17,7 @@
 //! Sums are accumulated in a fixed sequential order in f64 (compensated), so reports are
 //! bit-identical across runs and thread counts.
 
+use crate::num::sum::Neumaier;
 use serde::Serialize;
 
 /// Tolerances for [`compare`].
@@ -71,28 +72,6 @@ fn kind(v: f64) -> u8 {
     }
 }
 
-/// Neumaier-compensated running sum, sequential.
-#[derive(Default)]
-struct Sum {
-    s: f64,
-    c: f64,
-}
-
-impl Sum {
-    fn add(&mut self, x: f64) {
-        let t = self.s + x;
-        if self.s.abs() >= x.abs() {
-            self.c += (self.s - t) + x;
-        } else {
-            self.c += (x - t) + self.s;
-        }
-        self.s = t;
-    }
-    fn get(&self) -> f64 {
-        self.s + self.c
-    }
-}
-
 fn finite(v: f64) -> Option<f64> {
     v.is_finite().then_some(v)
 }
@@ -132,7 +111,7 @@ pub fn compare(
     assert_eq!(a.len(), b.len(), "compare: callers check the shapes");
     let mut max_abs = -1.0f64;
     let mut max_at = 0usize;
-    let (mut sq, mut ref_sq) = (Sum::default(), Sum::default());
+    let (mut sq, mut ref_sq) = (Neumaier::default(), Neumaier::default());
     let mut peak = 0.0f64;
     let mut max_ulps = 0u64;
     let (mut over, mut nan_mm, mut n) = (0usize, 0usize, 0usize);

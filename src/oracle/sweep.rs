@@ -186,13 +186,8 @@ mod tests {
 
     #[test]
     fn pareto_front_matches_brute_force_definition() {
-        let mut seed = 12345u64;
-        let mut next = || {
-            seed = seed
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            ((seed >> 33) % 7) as f64
-        };
+        let mut g = crate::num::rng::Lcg(12345);
+        let mut next = || ((g.next_u64() >> 33) % 7) as f64;
         for n in [0, 1, 2, 5, 17, 40] {
             for _ in 0..50 {
                 let pts: Vec<SweepPoint> = (0..n)

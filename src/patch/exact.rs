@@ -12,7 +12,7 @@
 
 use crate::bspline::BSpline;
 use crate::error::{Error, Result};
-use crate::poly::{PiecewisePoly, Poly};
+use crate::num::poly::{PiecewisePoly, Poly};
 use glam::DVec2;
 
 /// One factor of a 2D basis function: the scaling function φ = N_m or the wavelet ψ_m.
@@ -535,18 +535,6 @@ fn pieces_impl(
     });
 }
 
-/// The Gauss–Legendre rules on [0, 1] ([`crate::poly::gauss_legendre_01`]) with k =
-/// 1..=MAX_ORDER nodes, built once.
-fn gauss_legendre_01(k: usize) -> &'static [(f64, f64)] {
-    static RULES: std::sync::OnceLock<Vec<Vec<(f64, f64)>>> = std::sync::OnceLock::new();
-    let rules = RULES.get_or_init(|| {
-        (0..=crate::bspline::MAX_ORDER)
-            .map(crate::poly::gauss_legendre_01)
-            .collect()
-    });
-    &rules[k.min(crate::bspline::MAX_ORDER)]
-}
-
 /// `Σ_pieces ∫_0^{dt} f(P(t0 + τ)) dτ` by an m-point Gauss–Legendre rule on each piece, exact
 /// for the product's degree 2(m − 1), evaluating each factor's piece by Horner inside its knot
 /// interval (no expansion, no allocation).
@@ -565,7 +553,7 @@ fn integrate_walk(
     }
     let (fx, fy) = f.factors();
     let (px, py) = (fx.pieces(bs), fy.pieces(bs));
-    let rule = gauss_legendre_01(bs.order());
+    let rule = crate::num::quadrature::gauss_legendre_01_cached(bs.order());
     let mut sum = 0.0;
     walk(bs, f, p0, p1, cell, closed, |g| {
         let (qx, qy) = (&px.pieces[g.ix], &py.pieces[g.iy]);
@@ -618,7 +606,7 @@ pub fn cell_patch_integrals(
         fx.intervals_per_cell() as usize,
         fy.intervals_per_cell() as usize,
     );
-    let rule = gauss_legendre_01(bs.order());
+    let rule = crate::num::quadrature::gauss_legendre_01_cached(bs.order());
     let k = rule.len();
     // factor values at the Gauss nodes of the current piece, for every patch row/column
     let mut vx = [0.0f64; 2 * crate::bspline::MAX_ORDER * crate::bspline::MAX_ORDER];

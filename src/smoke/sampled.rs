@@ -10,7 +10,7 @@
 //! planes through the texel centres, plus the box faces) every interpolation fraction is an
 //! affine function of the ray parameter, so the density along the ray is a polynomial of degree
 //! ≤ 3 there, integrated exactly by the 2-point Gauss–Legendre rule
-//! ([`crate::poly::gauss_legendre_01`]). The dual cells crossed are found by the same DDA over
+//! ([`crate::num::quadrature::gauss_legendre_01`]). The dual cells crossed are found by the same DDA over
 //! the grid of n + 1 cells spanning [min − h/2, max + h/2], clipped to the box. Outside the box
 //! the medium is 0 (truncated to the box).
 
@@ -48,7 +48,7 @@ impl<'a> SampledMedium<'a> {
             Sampler::Trilinear8 => Sampler::Trilinear,
             s => s,
         };
-        let r = crate::poly::gauss_legendre_01(2);
+        let r = crate::num::quadrature::gauss_legendre_01(2);
         SampledMedium {
             grid,
             sampler,

@@ -380,13 +380,8 @@ mod tests {
 
     #[test]
     fn sat_overlap_matches_polygon_clipping_reference() {
-        let mut s: u64 = 99;
-        let mut r = || {
-            s = s
-                .wrapping_mul(6364136223846793005)
-                .wrapping_add(1442695040888963407);
-            (s >> 11) as f64 / (1u64 << 53) as f64 * 2.0 - 1.0
-        };
+        let mut g = crate::num::rng::Lcg(99);
+        let mut r = || g.range(-1.0, 1.0);
         let half = DVec3::new(0.3, 0.2, 0.25);
         let mut hits = 0;
         for _ in 0..5000 {

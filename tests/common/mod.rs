@@ -4,7 +4,6 @@
 #![allow(dead_code)]
 
 pub mod f32_fog;
-pub mod rng;
 
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};

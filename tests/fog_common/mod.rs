@@ -8,9 +8,7 @@ use brume::bspline::n_eval;
 use brume::fog::{Boundary, FogModel, Ray, Vertical};
 use glam::DVec3;
 
-#[path = "../common/rng.rs"]
-mod rng;
-pub use rng::Lcg;
+pub use brume::num::rng::Lcg;
 
 /// Gauss–Legendre nodes and weights on [0, 1] (Newton on P_n).
 pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {

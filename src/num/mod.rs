@@ -1,0 +1,14 @@
+//! Numerical utilities shared by every algorithm family, each with its error bound and valid
+//! range in its doc comment and unit tests beside it.
+//!
+//! | module | holds |
+//! | --- | --- |
+//! | [`poly`] | polynomials and piecewise polynomials: Horner evaluation, affine composition, exact integrals |
+//! | [`quadrature`] | Gauss–Legendre rules on [0, 1] (and their cache) |
+//! | [`sum`] | Neumaier-compensated sums |
+//! | [`rng`] | the deterministic generator of tests, benches and randomised checks |
+
+pub mod poly;
+pub mod quadrature;
+pub mod rng;
+pub mod sum;
