@@ -4,9 +4,9 @@
 mod common;
 use brume::grid::Grid3;
 use brume::io::{read_npy, Dtype};
+use brume::num::rng::Lcg;
 use brume::smoke::render::{render_emulated, render_scene, sample, GpuEmulation, RenderMethod};
 use brume::smoke::{InjectMode, Layout, Sampler, Scene};
-use brume::num::rng::Lcg;
 use glam::DVec3;
 use std::path::Path;
 use std::process::Command;

@@ -4,6 +4,7 @@
 mod common;
 use brume::grid::dda3::{Dda3, GridGeom};
 use brume::grid::Grid3;
+use brume::num::rng::Lcg;
 use brume::smoke::inject::{inject, inject_alg10_as_stated, inject_dense};
 use brume::smoke::model::{Rbf, SQRT_PI};
 use brume::smoke::optical_depth::{dda, exact_rbf};
@@ -11,7 +12,6 @@ use brume::smoke::propagate::{
     propagate, propagate_all, propagate_manhattan, propagate_pingpong, Method,
 };
 use brume::smoke::InjectMode;
-use brume::num::rng::Lcg;
 use glam::DVec3;
 
 fn mixed_particles(n: usize, seed: u64) -> Vec<Rbf> {

@@ -8,11 +8,11 @@ mod common;
 use brume::grid::Grid3;
 use brume::io::{write_npy, Dtype};
 use brume::num::quadrature::gauss_legendre_01;
+use brume::num::rng::Lcg;
 use brume::smoke::optical_depth::dda;
 use brume::smoke::render::{render_prepared, sample, Prepared, RenderMethod};
 use brume::smoke::sampled::SampledMedium;
 use brume::smoke::{optical_depths, Layout, Sampler, Scene};
-use brume::num::rng::Lcg;
 use glam::DVec3;
 
 const DIMS: [usize; 3] = [7, 6, 5];

@@ -8,11 +8,11 @@
 
 mod common;
 use brume::grid::Grid3;
+use brume::num::rng::Lcg;
 use brume::real::Gpu32;
 use brume::smoke::propagate::{
     propagate, propagate_in, propagate_manhattan, propagate_pingpong, Method,
 };
-use brume::num::rng::Lcg;
 use glam::DVec3;
 
 const EPS32: f64 = 1.0 / (1u64 << 24) as f64; // 2⁻²⁴, f32 unit roundoff

@@ -5,12 +5,12 @@
 
 mod common;
 use brume::grid::Grid3;
+use brume::num::rng::Lcg;
 use brume::real::Gpu32;
 use brume::real::Real;
 use brume::smoke::propagate::{
     propagate_all, propagate_pingpong, propagate_sweep, Method, Occupancy,
 };
-use brume::num::rng::Lcg;
 use glam::DVec3;
 
 const METHODS: [Method; 3] = [Method::Literal, Method::FlagAware, Method::Corrected];
