@@ -7,11 +7,11 @@
 //!   the budget does not run) through the library's stages is accepted, and the literal
 //!   Algorithm 12 (a different method, the thesis' unreached-neighbour bug) is rejected.
 
-mod common;
+mod support;
 
 use brume::io::read_npy;
-use common::{diff_code, fixture, read_json, run, run_ok, stderr, write_f64};
 use std::ffi::OsStr;
+use support::{diff_code, fixture, read_json, run, run_ok, stderr, write_f64};
 
 /// The largest `max_abs` of the budget's runs whose name starts with `f32` and involves no f16
 /// storage (the arithmetic-only runs).
@@ -74,7 +74,7 @@ fn fog_budget_accepts_an_independent_f32_port_and_rejects_a_half_texel_bug() {
         .collect();
     let port = |shift: f32| -> Vec<f64> {
         rays.iter()
-            .map(|r| common::f32_fog::ray_optical_depth(&scene, &table, &lay, r, shift))
+            .map(|r| support::f32_fog::ray_optical_depth(&scene, &table, &lay, r, shift))
             .collect()
     };
     let (f32_port, buggy) = (port(0.0), port(0.5 / 7.0));

@@ -1,9 +1,9 @@
 //! `brume diff` end to end: exit codes, the JSON contract, and the error messages.
 
-mod common;
+mod support;
 
 use brume::io::{write_exr, write_npy, Dtype};
-use common::{diff_code, read_json, run_code};
+use support::{diff_code, read_json, run_code};
 
 #[test]
 fn diff_exit_codes_and_json_contract() {

@@ -1,14 +1,14 @@
 //! An interrupted run (Ctrl-C) exits with 130 and leaves no temporary file and no half-written
 //! output: every file it left is complete and readable.
 
-mod common;
+mod support;
 
 #[cfg(unix)]
 #[test]
 fn ctrl_c_leaves_only_complete_outputs() {
     use std::process::Command;
     let dir = tempfile::tempdir().unwrap();
-    let mut child = common::brume()
+    let mut child = support::brume()
         .args(["--quiet", "demo", "--out"])
         .arg(dir.path())
         .spawn()

@@ -1,11 +1,11 @@
 //! `brume sweep`: CSV contract, convergence, the error column against an independent
 //! computation with the library, thread-count determinism, bad inputs.
 
-mod common;
+mod support;
 
-use common::{run_code, run_ok};
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
+use support::{run_code, run_ok};
 
 /// A small linear-B-spline fog over [0, 8)², seen from above and beside.
 fn fog_scene(dir: &Path) -> PathBuf {

@@ -3,7 +3,7 @@
 //! composite Gauss–Legendre). The reference shares no code with the integrator beyond
 //! `bspline::n_eval`'s point values.
 
-mod fog_common;
+mod support; use support::fog as fog_common;
 use brume::fog::{Exact, RayIntegrator};
 use fog_common::*;
 

@@ -7,7 +7,7 @@
 //! every branch of the kernel (|c| ≤ 1/4, 1/4 < |c| ≤ 1, |c| > 1, γ = 1, near-horizontal,
 //! vertical).
 
-mod fog_common;
+mod support; use support::fog as fog_common;
 use brume::fog::expint::exp_moments;
 use brume::fog::{Exact, ExactLayers, RayIntegrator};
 use fog_common::*;

@@ -3,7 +3,7 @@
 //! independent pointwise reference (`BSpline::phi`/`psi` evaluated by the two-scale sum and
 //! Cox–de Boor recursion, brute-force breakpoints, Gauss–Legendre).
 
-mod fog_common;
+mod support; use support::fog as fog_common;
 use brume::bspline::BSpline;
 use brume::fog::basis::Factor;
 use brume::fog::{

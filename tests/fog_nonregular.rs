@@ -4,7 +4,7 @@
 //! (each finest cell's level, density = P_app of that level), integrated by fog_common's
 //! quadrature.
 
-mod fog_common;
+mod support; use support::fog as fog_common;
 use brume::fog::layers::{decompose, deconstructed};
 use brume::fog::{
     Boundary, ExactLayers, FogModel, NonRegular, RayIntegrator, Vertical, VerticalForm,

@@ -3,7 +3,7 @@
 //! against quadrature in fog_exact.rs) and `ExactLayers` (checked against pointwise quadrature
 //! on φ/ψ layers in fog_layered.rs).
 
-mod fog_common;
+mod support; use support::fog as fog_common;
 use brume::fog::layers::decompose;
 use brume::fog::{
     Boundary, Exact, ExactLayers, FogModel, Layered, PatchEval, RayIntegrator, Vertical,

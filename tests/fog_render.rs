@@ -2,7 +2,7 @@
 //! quadrature in fog_exact.rs), bit-identity of images across thread counts, eq. 8.6, scene
 //! validation.
 
-mod fog_common;
+mod support; use support::fog as fog_common;
 use brume::fog::{self, Exact, FixedStep, Integrator, IntegratorOptions, RayIntegrator, Scene};
 use fog_common::*;
 use std::path::Path;

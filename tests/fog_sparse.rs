@@ -2,7 +2,7 @@
 //! against pointwise quadrature in fog_layered.rs): with d_ε = 0 and the exact vertical factor
 //! they must agree to rounding; dropping coefficients is bounded by what was dropped.
 
-mod fog_common;
+mod support; use support::fog as fog_common;
 use brume::fog::layers::decompose;
 use brume::fog::{Boundary, ExactLayers, FogModel, RayIntegrator, Sparse, Vertical, VerticalForm};
 use fog_common::*;

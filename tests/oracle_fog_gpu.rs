@@ -1,7 +1,7 @@
 //! The as-stated fog traversal (`thesis`, `exact-patch`: Algorithm 9) generic over
 //! `brume::real::Real`.
 
-mod common;
+mod support;
 
 use brume::fog::{optical_depth, Integrator, IntegratorOptions, Ray, Scene};
 use glam::DVec3;
@@ -78,7 +78,7 @@ fn run_configs(dir: &Path) -> Vec<f64> {
 
 /// `Layered::trace_in::<f64>` (the traversal generic over `Real`) against the output of the
 /// traversal as it was before it became generic (the plain-f64 `Layered::trace` of commit
-/// 7055e47), recorded in tests/data/fog_layered_prechange.npy by that code on these 320 rays ×
+/// 7055e47), recorded in fixtures/recorded/fog_layered_prechange.npy by that code on these 320 rays ×
 /// 6 configurations (table and exact patches, stated/fixed/exact vertical forms, 1–3 levels,
 /// culling, zero and periodic boundaries). Bit-for-bit: the f64 instantiation must not change
 /// a single result.
@@ -86,7 +86,8 @@ fn run_configs(dir: &Path) -> Vec<f64> {
 fn layered_f64_instantiation_equals_prechange_f64_traversal() {
     let dir = tempfile::tempdir().unwrap();
     let now = run_configs(dir.path());
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/fog_layered_prechange.npy");
+    let p =
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/recorded/fog_layered_prechange.npy");
     let before = brume::io::read_npy(&p).unwrap();
     assert_eq!(before.shape, vec![CONFIGS.len(), 320]);
     assert!(before.data.iter().filter(|v| **v != 0.0).count() > 1000);
@@ -170,7 +171,7 @@ fn gpu32_thesis_cells_equal_independent_plain_f32_step() {
             differ_f64 += (tau32 != tau64) as usize;
             for &(c, ta, tb, v) in &got {
                 let (ta, tb) = (ta as f32, tb as f32);
-                let x = common::f32_fog::cell_x_integral(&sc, &table, ray, c, ta, tb, 0.0);
+                let x = support::f32_fog::cell_x_integral(&sc, &table, ray, c, ta, tb, 0.0);
                 let v0 = sc.fog.vertical;
                 let y = |t: f32| (ray.origin.y as f32 + ray.dir.y as f32 * t) as f64;
                 let (ya, yb) = (y(ta), y(tb));

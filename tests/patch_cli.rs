@@ -6,12 +6,12 @@
 use brume::bspline::BSpline;
 use brume::io::{read_npy, write_npy, Dtype};
 use brume::patch::{segment_integral, PatchTable, Product};
-mod common;
+mod support;
 
-use common::{run, run_code, run_ok, stderr, Args};
 use glam::DVec2;
 use std::ffi::OsStr;
 use std::path::Path;
+use support::{run, run_code, run_ok, stderr, Args};
 
 /// `brume --quiet patch integrate opts… --segments S --out V`, which must succeed.
 fn integrate(opts: &Args, segments: &Path, out: &Path) {

@@ -151,7 +151,7 @@ fn closed_cell_integral_vs_gauss_legendre_reference() {
             for k in 0..60 {
                 let cell = ((k % sx) as i64, ((k / 2) % sy) as i64);
                 let (ci, cj) = (cell.0 as f64, cell.1 as f64);
-                let q = |r: &mut Rng| c(ci + r.uniform(-0.2, 1.2), cj + r.uniform(-0.2, 1.2));
+                let q = |r: &mut Rng| c(ci + r.range(-0.2, 1.2), cj + r.range(-0.2, 1.2));
                 let (p0, p1) = (q(&mut rng), q(&mut rng));
                 // on every edge of the cell (both directions), and a random segment
                 let edges = [
@@ -186,20 +186,8 @@ fn closed_cell_integral_vs_gauss_legendre_reference() {
     }
 }
 
-/// SplitMix64: a small deterministic generator for test inputs.
-struct Rng(u64);
-impl Rng {
-    fn next(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * ((self.next() >> 11) as f64 / (1u64 << 53) as f64)
-    }
-}
+/// SplitMix64: the deterministic generator of test inputs.
+use brume::num::rng::SplitMix64 as Rng;
 
 fn check(bs: &BSpline, f: Product, p0: DVec2, p1: DVec2, cell: Option<(i64, i64)>) -> f64 {
     let v = segment_integral(bs, f, p0, p1, cell).unwrap();
@@ -227,12 +215,12 @@ fn exact_vs_gauss_legendre_reference_random_segments() {
             let (sx, sy) = f.support(&bs);
             for k in 0..120 {
                 let p0 = c(
-                    rng.uniform(-1.0, sx as f64 + 1.0),
-                    rng.uniform(-1.0, sy as f64 + 1.0),
+                    rng.range(-1.0, sx as f64 + 1.0),
+                    rng.range(-1.0, sy as f64 + 1.0),
                 );
                 let p1 = c(
-                    rng.uniform(-1.0, sx as f64 + 1.0),
-                    rng.uniform(-1.0, sy as f64 + 1.0),
+                    rng.range(-1.0, sx as f64 + 1.0),
+                    rng.range(-1.0, sy as f64 + 1.0),
                 );
                 check(&bs, f, p0, p1, None);
                 // every cell of the support, and one outside it
@@ -262,12 +250,12 @@ fn cells_partition_the_whole_integral() {
                 .map(|_| {
                     (
                         c(
-                            rng.uniform(-0.5, sx as f64 + 0.5),
-                            rng.uniform(-0.5, sy as f64 + 0.5),
+                            rng.range(-0.5, sx as f64 + 0.5),
+                            rng.range(-0.5, sy as f64 + 0.5),
                         ),
                         c(
-                            rng.uniform(-0.5, sx as f64 + 0.5),
-                            rng.uniform(-0.5, sy as f64 + 0.5),
+                            rng.range(-0.5, sx as f64 + 0.5),
+                            rng.range(-0.5, sy as f64 + 0.5),
                         ),
                     )
                 })
@@ -391,12 +379,12 @@ fn zero_length_reversed_axis_parallel_and_corners() {
             }
             for _ in 0..20 {
                 let p0 = c(
-                    rng.uniform(-1.0, sx as f64 + 1.0),
-                    rng.uniform(-1.0, sy as f64 + 1.0),
+                    rng.range(-1.0, sx as f64 + 1.0),
+                    rng.range(-1.0, sy as f64 + 1.0),
                 );
                 let p1 = c(
-                    rng.uniform(-1.0, sx as f64 + 1.0),
-                    rng.uniform(-1.0, sy as f64 + 1.0),
+                    rng.range(-1.0, sx as f64 + 1.0),
+                    rng.range(-1.0, sy as f64 + 1.0),
                 );
                 let a = segment_integral(&bs, f, p0, p1, None).unwrap();
                 let b = segment_integral(&bs, f, p1, p0, None).unwrap();
@@ -404,12 +392,12 @@ fn zero_length_reversed_axis_parallel_and_corners() {
                     + segment_integral_bound(&bs, f, p1, p0, None).unwrap();
                 assert!((a - b).abs() <= bound, "reversed m={m} {f}");
                 // axis-parallel, on and off knot lines, forward and reversed
-                let k = (rng.next() % (2 * sy as u64 + 1)) as f64 * 0.5;
+                let k = (rng.next_u64() % (2 * sy as u64 + 1)) as f64 * 0.5;
                 for y in [k, p0.y] {
                     check(&bs, f, c(p0.x, y), c(p1.x, y), None);
                     check(&bs, f, c(p1.x, y), c(p0.x, y), Some((1, (y as i64).max(0))));
                 }
-                let kx = (rng.next() % (2 * sx as u64 + 1)) as f64 * 0.5;
+                let kx = (rng.next_u64() % (2 * sx as u64 + 1)) as f64 * 0.5;
                 for x in [kx, p0.x] {
                     check(&bs, f, c(x, p0.y), c(x, p1.y), None);
                     check(&bs, f, c(x, p1.y), c(x, p0.y), Some(((x as i64).max(0), 0)));
@@ -515,12 +503,12 @@ fn pieces_reconstruct_point_values_and_expanded_integral_matches_gauss_legendre(
             let (sx, sy) = f.support(&bs);
             for _ in 0..20 {
                 let p0 = c(
-                    rng.uniform(-1.0, sx as f64 + 1.0),
-                    rng.uniform(-1.0, sy as f64 + 1.0),
+                    rng.range(-1.0, sx as f64 + 1.0),
+                    rng.range(-1.0, sy as f64 + 1.0),
                 );
                 let p1 = c(
-                    rng.uniform(-1.0, sx as f64 + 1.0),
-                    rng.uniform(-1.0, sy as f64 + 1.0),
+                    rng.range(-1.0, sx as f64 + 1.0),
+                    rng.range(-1.0, sy as f64 + 1.0),
                 );
                 let pieces = segment_pieces(&bs, f, p0, p1, None).unwrap();
                 // two implementations of the integral: the expanded polynomials integrated

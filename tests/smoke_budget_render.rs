@@ -1,7 +1,7 @@
 //! Smoke parts of issue 5: the 8-bit fixed-point trilinear sampler and the budget of the stated
 //! render (`brume budget SCENE --quantity render`).
 
-mod common;
+mod support; use support as common;
 use brume::grid::Grid3;
 use brume::io::{read_npy, Dtype};
 use brume::num::rng::Lcg;

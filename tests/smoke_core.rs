@@ -1,7 +1,7 @@
 //! Smoke (ch. 12): injection, optical-depth references and occlusion propagation, each against
 //! an independent reference (closed forms, brute force, a second algorithm).
 
-mod common;
+mod support;
 use brume::grid::dda3::{Dda3, GridGeom};
 use brume::grid::Grid3;
 use brume::num::rng::Lcg;

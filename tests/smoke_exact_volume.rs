@@ -4,7 +4,7 @@
 //! intersection parameter (no DDA) with 5-point Gauss–Legendre per piece, closed forms, and a
 //! dense composite quadrature of eq. 12.6.
 
-mod common;
+mod support; use support as common;
 use brume::grid::Grid3;
 use brume::io::{write_npy, Dtype};
 use brume::num::quadrature::gauss_legendre_01;

@@ -6,7 +6,7 @@
 //! runs are compared with the closed form (M + 1)·K·h of a homogeneous medium, computed here in
 //! f64, and with the f64 run.
 
-mod common;
+mod support;
 use brume::grid::Grid3;
 use brume::num::rng::Lcg;
 use brume::real::Gpu32;

@@ -2,7 +2,7 @@
 //! instantiation against the pre-change march, the emulated f32 march against an independent
 //! plain-f32 re-implementation, and the render budget's coverage.
 
-mod common;
+mod support; use support as common;
 
 use brume::io::{read_npy, write_npy, Dtype};
 use brume::smoke::render::{render_emulated, render_scene, GpuEmulation, MarchArith, RenderMethod};
@@ -24,7 +24,7 @@ fn flat(i: &brume::smoke::render::Image) -> Vec<f64> {
     i.rgb.iter().flatten().copied().collect()
 }
 
-/// The renders recorded in tests/data/smoke_march_prechange.npy: the particles (trilinear and
+/// The renders recorded in fixtures/recorded/smoke_march_prechange.npy: the particles (trilinear and
 /// nearest) and the teapot box, 16×12 pixels, Stated and Corrected, and the stated render
 /// under three f64-march emulations (f16 storage, f32 + FMA sweep, 8-bit weights).
 fn prechange_renders() -> Vec<f64> {
@@ -50,10 +50,10 @@ fn prechange_renders() -> Vec<f64> {
 }
 
 fn prechange_path() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/data/smoke_march_prechange.npy")
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/recorded/smoke_march_prechange.npy")
 }
 
-/// Writes tests/data/smoke_march_prechange.npy. Run once, on the code *before* the march became
+/// Writes fixtures/recorded/smoke_march_prechange.npy. Run once, on the code *before* the march became
 /// generic (commit 2028272): `cargo test --release --test smoke_march_gpu -- --ignored record`.
 #[test]
 #[ignore]

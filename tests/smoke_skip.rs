@@ -3,7 +3,7 @@
 //! the unskipped sweep and the ping-pong passes (an independent implementation, `Ctx` in f64,
 //! which never skips) bit for bit, and skip exactly the cells a brute-force box scan says it may.
 
-mod common;
+mod support; use support as common;
 use brume::grid::Grid3;
 use brume::num::rng::Lcg;
 use brume::real::Gpu32;

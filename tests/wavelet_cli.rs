@@ -1,6 +1,6 @@
 //! `brume wavelet ...` end to end: the directory contract, input formats, and bad input.
 
-mod common;
+mod support;
 
 use brume::io::{self, Dtype};
 use std::ffi::OsStr;
@@ -29,14 +29,14 @@ fn decompose(
     ];
     args.extend(extra.iter().map(|e| e as &dyn AsRef<OsStr>));
     args.extend([&"--out" as &dyn AsRef<OsStr>, &o]);
-    let r = common::run(&args);
-    (r.status.success(), common::text(&r))
+    let r = support::run(&args);
+    (r.status.success(), support::text(&r))
 }
 
 /// `brume wavelet CMD DIR/input --out DIR/out` (reconstruct, deconstruct).
 fn wavelet(d: &Path, cmd: &str, input: &str, out: &str) -> (bool, String) {
-    let r = common::run(&[&"wavelet", &cmd, &d.join(input), &"--out", &d.join(out)]);
-    (r.status.success(), common::text(&r))
+    let r = support::run(&[&"wavelet", &cmd, &d.join(input), &"--out", &d.join(out)]);
+    (r.status.success(), support::text(&r))
 }
 
 fn map(n0: usize, n1: usize) -> Vec<f64> {

@@ -407,18 +407,6 @@ pub struct TableError {
     pub worst: (String, usize, usize, [f64; 2], [f64; 2], f64, f64),
 }
 
-/// SplitMix64 (deterministic test-segment generator).
-struct SplitMix(u64);
-impl SplitMix {
-    fn uniform(&mut self) -> f64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        ((z ^ (z >> 31)) >> 11) as f64 / (1u64 << 53) as f64
-    }
-}
-
 /// Where the ray `q + s·dir` leaves the unit square (`q` inside it, `dir ≠ 0`).
 fn exit_point(q: DVec2, dir: DVec2) -> DVec2 {
     let mut s = f64::INFINITY;
@@ -461,21 +449,20 @@ pub fn table_error_at(
         return Err(Error::param("n (samples per cell axis)", "n ≥ 2", n));
     }
     let patches = Patch::all(bs);
-    let mut rng = SplitMix(seed);
+    let mut rng = crate::num::rng::SplitMix64(seed);
     let (mut se, mut sx, mut sc, mut max_abs) = (0.0, 0.0, 0.0, 0.0f64);
     let mut worst = (String::new(), 0, 0, [0.0; 2], [0.0; 2], 0.0, 0.0);
     for _ in 0..count {
-        let patch =
-            patches[((rng.uniform() * patches.len() as f64) as usize).min(patches.len() - 1)];
-        let q = DVec2::new(rng.uniform(), rng.uniform());
-        let ang = 2.0 * std::f64::consts::PI * rng.uniform();
+        let patch = patches[((rng.f() * patches.len() as f64) as usize).min(patches.len() - 1)];
+        let q = DVec2::new(rng.f(), rng.f());
+        let ang = 2.0 * std::f64::consts::PI * rng.f();
         let dir = DVec2::new(libm::cos(ang), libm::sin(ang));
         let exit = exit_point(q, dir);
         let entry = if interior { q } else { exit_point(q, -dir) };
         let exact = exact_patch(bs, patch, entry, exit)?;
         let mut table = snapped_value(bs, n, patch, entry, exit)?;
         if precision == Dtype::F16 {
-            table = half::f16::from_f64(table).to_f64();
+            table = Dtype::F16.round(table);
         }
         let snapped_len = {
             let s = |u: f64| sample_position(n, snap(n, u));

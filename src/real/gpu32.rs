@@ -2,19 +2,12 @@
 //! vendor-bound fast transcendentals.
 
 use super::Real;
+use crate::num::rng::splitmix64_mix;
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
 
 /// Emulated GPU f32 arithmetic: `FMA` fuses `mad`, `APPROX` uses fast `exp`/`rcp`/division.
 #[derive(Clone, Copy, Debug, Default, PartialEq, PartialOrd)]
 pub struct Gpu32<const FMA: bool, const APPROX: bool>(pub f32);
-
-/// A 64-bit mix of the argument's bits (SplitMix64 finaliser): deterministic pseudo-randomness.
-fn mix(bits: u64) -> u64 {
-    let mut z = bits.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
 
 /// Moves `v` by `k` f32 ulps (away from zero for k > 0), never crossing zero or leaving the
 /// finite range.
@@ -27,9 +20,10 @@ fn step_ulps(v: f32, k: i64) -> f32 {
     f32::from_bits(nm | (v.to_bits() & 0x8000_0000))
 }
 
-/// A deterministic pseudo-random ulp offset in `[−bound, bound]` keyed by `bits`.
+/// A deterministic pseudo-random ulp offset in `[−bound, bound]` keyed by `bits` (the SplitMix64
+/// finaliser of the bits, salted per function).
 fn jitter(bits: u32, salt: u64, bound: u64) -> i64 {
-    (mix(bits as u64 ^ salt) % (2 * bound + 1)) as i64 - bound as i64
+    (splitmix64_mix(bits as u64 ^ salt) % (2 * bound + 1)) as i64 - bound as i64
 }
 
 /// Maximum ulp error the vendor documents for `__expf(x)`.

@@ -1,4 +1,10 @@
 //! The floating-point types the transform is generic over.
+//!
+//! [`Scalar`] is deliberately not a sub-trait of [`crate::real::Real`]: the transform runs in
+//! native `f32` and `f64`, while `Real`'s models are f64 and the emulated [`crate::real::Gpu32`]
+//! types. Making `f32` a `Real` would give it `exp`, `recip` and `mad` — a sixth, undocumented
+//! arithmetic model beside [`crate::real::Arith`]'s five — and `Gpu32` lacks the `Default`,
+//! `EPSILON` and `DTYPE` the transform needs; the two traits share only `from_f64`/`to_f64`.
 
 use std::fmt::Debug;
 use std::ops::{Add, AddAssign, Mul, Neg, Sub};

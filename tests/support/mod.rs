@@ -4,6 +4,7 @@
 #![allow(dead_code)]
 
 pub mod f32_fog;
+pub mod fog;
 
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
