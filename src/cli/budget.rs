@@ -2,38 +2,12 @@
 //! expect, measured by emulation against the f64 run of the same method, as a per-element
 //! tolerance map for `brume diff --budget`.
 //!
-//! What is emulated (and what is not yet):
-//! - fog scenes ([`brume::oracle::budget::thesis_fog_runs`], the library's list): the `thesis`
-//!   integrator (Algorithm 9, n = 8 patch table, eq. 8.11 fixed form) over the camera's rays, with (a) the patch table and/or the coefficient layers stored as
-//!   16-bit floats (round to nearest even; the table is held in f32 otherwise), the traversal
-//!   in f64; (b) the traversal's arithmetic in emulated GPU f32
-//!   ([`brume::fog::Layered::trace_in`] with [`brume::real::Gpu32`]): IEEE f32, with and
-//!   without fused multiply-add, with and without the vendor-bound fast `exp`/`rcp`/division,
-//!   and f32 + FMA (± fast functions) combined with the thesis' f16 table and coefficients.
-//!   What stays f64 in the f32 runs is listed at `trace_in`: the DDA's choice of cells (its
-//!   crossing times are recomputed in f32) and the table's texel snapping on the f32
-//!   coordinates.
-//! - smoke scenes: the flag-aware as-stated occlusion propagation volume of one light at every
-//!   OPV cell ([`brume::smoke::occlusion_volume_in`]), with the extinction volume and/or the
-//!   OPV stored as 16-bit or 32-bit floats, the sweep run in emulated f32 arithmetic
-//!   ([`brume::real::Gpu32`]) with and without fused multiply-add, with FMA and fast division,
-//!   and f32 + FMA arithmetic combined with f16 EV and OPV storage (the thesis' texture
-//!   format). Fast `exp`/`rcp` do not enter the OPV runs (the sweep divides but takes no
-//!   exponential).
-//! - smoke scenes with `--quantity render`: the stated render's radiance at every pixel
-//!   ([`brume::smoke::render::render_emulated`]) with f32/f16 EV and OPV storage, the sweep in
-//!   emulated f32 with/without FMA, 8-bit fixed-point trilinear filter weights (trilinear
-//!   scenes), and those combined (march in f64); the march itself
-//!   ([`brume::smoke::render::Prepared::stated_radiance_in`]) in emulated f32 with and without
-//!   FMA, with and without the vendor-bound fast `exp`/`rcp`/division (sample positions, the
-//!   EV/OPV fetches' coordinates and lerps, the density accumulation, the exponentials,
-//!   1/|X − S|², the light, surface and ambient terms, the sum over lights); and the thesis'
-//!   configuration — f16 EV and OPV, 8-bit weights (trilinear scenes), sweep and march in f32
-//!   + FMA, with and without the fast functions. What stays f64 in the f32 marches is listed
-//!   at `stated_radiance_in`: which samples are marched (box clip, empty-space skipping of
-//!   samples that read +0), the G-buffer (first hit, normal) and the Phong factor (rounded to
-//!   f32).
-//! The fog's table lookup is a nearest-texel fetch, which has no filter weights. The JSON's
+//! The runs are the library's ([`brume::oracle::budget`]): fog scenes
+//! [`brume::oracle::budget::thesis_fog_runs`] (the `thesis` integrator, Algorithm 9, over the
+//! camera's rays); smoke scenes [`brume::oracle::budget::opv_runs`] (one light's occlusion
+//! volume at every OPV cell) or, with `--quantity render`,
+//! [`brume::oracle::budget::render_runs`] (the stated render's radiance at every pixel). This
+//! file picks the list, shows progress, and writes and prints the budget. The JSON's
 //! `arithmetic` says which runs the budget covers.
 
 use super::Global;
@@ -84,183 +58,17 @@ fn fog(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<
     Ok((vec![rays.len()], reference, runs))
 }
 
-/// The smoke render budget: the stated render (Algorithm 13) under [`GpuEmulation`]s against
-/// the f64 oracle's.
-fn smoke_render(
-    a: &Args,
-    pb: &ProgressBar,
-) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
-    use brume::smoke::render::{render_emulated, GpuEmulation, MarchArith, SweepArith};
-    let scene = brume::smoke::Scene::load(&a.scene)?;
-    let flat = |em: GpuEmulation, name: &str| -> anyhow::Result<Vec<f64>> {
-        let img = render_emulated(&scene, em).with_context(|| format!("run `{name}`"))?;
-        Ok(img.rgb.iter().flatten().copied().collect())
-    };
-    let cam = scene.camera()?;
-    let shape = vec![cam.height as usize, cam.width as usize, 3];
-    let reference = flat(GpuEmulation::ORACLE, "f64 oracle")?;
-    pb.inc(1);
-    let em = |storage, sweep, filter8, march| GpuEmulation {
-        storage,
-        sweep,
-        filter8,
-        march,
-    };
-    use MarchArith as M;
-    let tri = scene.sampler == brume::smoke::Sampler::Trilinear;
-    let mut list = vec![
-        (
-            "f32 EV and OPV",
-            em(Dtype::F32, SweepArith::F64, false, M::F64),
-        ),
-        (
-            "f16 EV and OPV",
-            em(Dtype::F16, SweepArith::F64, false, M::F64),
-        ),
-        (
-            "f32 sweep arithmetic",
-            em(Dtype::F64, SweepArith::F32, false, M::F64),
-        ),
-        (
-            "f32 + FMA sweep",
-            em(Dtype::F64, SweepArith::F32Fma, false, M::F64),
-        ),
-    ];
-    if tri {
-        list.push((
-            "8-bit filter weights",
-            em(Dtype::F64, SweepArith::F64, true, M::F64),
-        ));
-        list.push((
-            "f16 + f32 FMA sweep + 8-bit weights",
-            em(Dtype::F16, SweepArith::F32Fma, true, M::F64),
-        ));
-    } else {
-        list.push((
-            "f16 + f32 FMA sweep",
-            em(Dtype::F16, SweepArith::F32Fma, false, M::F64),
-        ));
-    }
-    // the march itself in emulated GPU arithmetic (Prepared::stated_radiance_in)
-    list.extend([
-        ("f32 march", em(Dtype::F64, SweepArith::F64, false, M::F32)),
-        (
-            "f32 + FMA march",
-            em(Dtype::F64, SweepArith::F64, false, M::F32Fma),
-        ),
-        (
-            "f32 + fast exp/rcp march",
-            em(Dtype::F64, SweepArith::F64, false, M::F32Approx),
-        ),
-        (
-            "f32 + FMA + fast exp/rcp march",
-            em(Dtype::F64, SweepArith::F64, false, M::F32FmaApprox),
-        ),
-    ]);
-    // the thesis' configuration: f16 textures, 8-bit weights (trilinear scenes), everything
-    // computed in f32 with FMA, with and without the fast functions
-    let thesis = if tri {
-        "f16 + 8-bit weights + f32 FMA sweep and march"
-    } else {
-        "f16 + f32 FMA sweep and march"
-    };
-    list.push((thesis, em(Dtype::F16, SweepArith::F32Fma, tri, M::F32Fma)));
-    let thesis_fast = if tri {
-        "f16 + 8-bit weights + f32 FMA sweep + FMA fast march"
-    } else {
-        "f16 + f32 FMA sweep + FMA fast march"
-    };
-    list.push((
-        thesis_fast,
-        em(Dtype::F16, SweepArith::F32Fma, tri, M::F32FmaApprox),
-    ));
-    pb.set_length(pb.position() + list.len() as u64);
-    let mut runs = Vec::new();
-    for (name, e) in list {
-        runs.push(EmulatedRun {
-            name: name.into(),
-            values: flat(e, name)?,
-        });
-        pb.inc(1);
-    }
-    Ok((shape, reference, runs))
-}
-
 fn smoke(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
-    if a.quantity == "render" {
-        return smoke_render(a, pb);
-    }
-    use brume::real::{Arith, ArithFn, Real};
-    use brume::smoke::{occlusion_volume_in, Method, Scene};
-    let scene = Scene::load(&a.scene)?;
-    scene.light(a.light)?;
-    let dims = scene.volume.occlusion_resolution;
-    let points = scene.volume.grid(dims, 0.0).cell_centers();
-    pb.set_length(3);
-    let reference = super::sweep::stored_optical_depths(
-        &scene,
-        &points,
-        a.light,
-        Method::FlagAware,
-        Dtype::F64,
-    )?;
-    pb.inc(1);
-    let mut runs = Vec::new();
-    for (name, dt) in [
-        ("f32 EV and OPV", Dtype::F32),
-        ("f16 EV and OPV", Dtype::F16),
-    ] {
-        let values =
-            super::sweep::stored_optical_depths(&scene, &points, a.light, Method::FlagAware, dt)?;
-        runs.push(EmulatedRun {
-            name: name.into(),
-            values,
-        });
-        pb.inc(1);
-    }
-    // emulated GPU arithmetic in the sweep (and, for the last, f16 storage as well)
-    let read = |opv: brume::grid::Grid3<f64>| -> anyhow::Result<Vec<f64>> {
-        points
-            .iter()
-            .enumerate()
-            .map(|(i, &p)| {
-                brume::smoke::propagate::read_cell(&opv, p)
-                    .with_context(|| format!("OPV cell centre {i} = {p} outside the box"))
-            })
-            .collect()
+    use brume::oracle::budget::{
+        opv_runs, render_emulations, render_runs, OPV_ARITHMETIC_RUNS, OPV_STORAGE_RUNS,
     };
-    let arithmetic: [(&str, Arith, Dtype); 4] = [
-        ("f32 arithmetic", Arith::F32, Dtype::F64),
-        ("f32 + FMA", Arith::F32Fma, Dtype::F64),
-        ("f32 + FMA + fast division", Arith::F32FmaApprox, Dtype::F64),
-        ("f32 + FMA + f16 EV and OPV", Arith::F32Fma, Dtype::F16),
-    ];
-    pb.set_length(pb.position() + arithmetic.len() as u64);
-    struct Opv<'a> {
-        scene: &'a Scene,
-        light: usize,
-        storage: Dtype,
+    let scene = brume::smoke::Scene::load(&a.scene)?;
+    if a.quantity == "render" {
+        pb.set_length(1 + render_emulations(&scene).len() as u64);
+        return Ok(render_runs(&scene, &mut || pb.inc(1))?);
     }
-    impl ArithFn for Opv<'_> {
-        type Output = brume::Result<brume::grid::Grid3<f64>>;
-        fn call<R: Real>(self) -> Self::Output {
-            occlusion_volume_in::<R>(self.scene, self.light, Method::FlagAware, self.storage)
-        }
-    }
-    for (name, arith, storage) in arithmetic {
-        let opv = arith.dispatch(Opv {
-            scene: &scene,
-            light: a.light,
-            storage,
-        });
-        let values = read(opv.with_context(|| format!("emulated run `{name}`"))?)?;
-        runs.push(EmulatedRun {
-            name: name.into(),
-            values,
-        });
-        pb.inc(1);
-    }
-    Ok((dims.to_vec(), reference, runs))
+    pb.set_length(1 + (OPV_STORAGE_RUNS.len() + OPV_ARITHMETIC_RUNS.len()) as u64);
+    Ok(opv_runs(&scene, a.light, &mut || pb.inc(1))?)
 }
 
 pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {

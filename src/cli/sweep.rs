@@ -6,26 +6,17 @@
 //! timed loop. Writes `DIR/sweep_<knob>.csv` and `DIR/sweep_<knob>.png`
 //! ([`brume::oracle::sweep`], Pareto front marked) and prints a table.
 //!
-//! Error measure everywhere: [`brume::oracle::rel_rms`], RMS(x − x*)/RMS(x*) over the elements
-//! where either is non-zero.
-//! - fog: τ over the camera rays (pixel centres) against `exact` (the fogmap's spline, exactly);
-//!   timed: the per-ray integration only (integrator construction, e.g. the patch table build,
-//!   is precomputation and is not timed);
-//! - smoke optical-depth knobs: τ to light 0 at the cell centres of the scene's own OPV
-//!   resolution (fixed whatever the knob), against `exact` (closed-form erf through the
-//!   continuous RBF medium; points whose exact segment is blocked by a mesh, τ* = +∞, are left
-//!   out and counted) or, with `--reference dda`, the exact 3D DDA through the scene's own f64 EV;
-//!   timed: the whole pipeline (injection, voxelisation, propagation, reads);
-//! - smoke render knobs: linear RGB of every pixel against the exact single-scattering renderer
-//!   (eq. 12.6); timed: the whole render.
+//! The knobs, what they set, the references and the runs are the library's:
+//! [`brume::oracle::sweep::fog`] and [`brume::oracle::sweep::smoke`]. This file parses and
+//! validates the flags and values, shows progress and prints.
 
 use super::{progress, Global};
 use anyhow::{anyhow, bail, Context};
-use brume::oracle::rel_rms;
+use brume::oracle::sweep::fog::{FogKnob, FogSweep, FOG_KNOBS};
+use brume::oracle::sweep::smoke::{SmokeKnob, SMOKE_KNOBS};
 use brume::oracle::sweep::{plot_png, write_csv, SweepPoint};
 use indicatif::ProgressBar;
 use std::path::{Path, PathBuf};
-use std::time::Instant;
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -70,10 +61,6 @@ pub struct Args {
     #[arg(long)]
     pub reference: Option<String>,
 }
-
-/// The knobs of each scene kind, as listed in errors.
-pub const FOG_KNOBS: &str = "patch-n, mu, d-ref, step, margin, d-eps";
-pub const SMOKE_KNOBS: &str = "ev-resolution, opv-resolution, cutoff, storage, step";
 
 /// Largest patch-table n accepted (the table has (n²·support)² texels).
 const MAX_PATCH_N: usize = 256;
@@ -122,30 +109,13 @@ fn integer(knob: &str, s: &str, lo: usize, hi: usize) -> anyhow::Result<usize> {
     Ok(v)
 }
 
-/// Median of the wall times of `repeats` runs of `f`, and the output of the last run (every run
-/// computes the same bits); `pb` advances by one after each run (outside the timed interval).
-fn timed<T>(
-    repeats: usize,
-    pb: &ProgressBar,
-    mut f: impl FnMut() -> anyhow::Result<T>,
-) -> anyhow::Result<(T, f64)> {
-    let mut times = Vec::with_capacity(repeats);
-    let mut out = None;
-    for _ in 0..repeats {
-        let t = Instant::now();
-        let v = f()?;
-        times.push(t.elapsed().as_secs_f64());
-        out = Some(v);
-        pb.inc(1);
+/// A progress callback for the library's sweeps: `Some(label)` before each value (the bar's
+/// message), `None` after each timed run (the bar advances).
+fn ticker<'a>(pb: &'a ProgressBar, what: &'a str) -> impl Fn(Option<&str>) + 'a {
+    move |m| match m {
+        Some(s) => pb.set_message(format!("{what} = {s}")),
+        None => pb.inc(1),
     }
-    times.sort_by(f64::total_cmp);
-    let n = times.len();
-    let med = if n % 2 == 1 {
-        times[n / 2]
-    } else {
-        0.5 * (times[n / 2 - 1] + times[n / 2])
-    };
-    Ok((out.expect("repeats ≥ 1"), med))
 }
 
 /// What a sweep measured, for the table and the files.
@@ -229,12 +199,11 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
 // fog
 
 fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
-    use brume::fog::{Integrator, IntegratorOptions, LayeredOptions, PatchSource, Scene};
+    use brume::fog::{Integrator, Scene};
     let knob = a.knob.as_str();
-    match knob {
-        "patch-n" | "mu" | "d-ref" | "step" | "margin" | "d-eps" => {}
-        _ => bail!("unknown knob `{knob}` for a fog scene; fog knobs: {FOG_KNOBS}"),
-    }
+    let Some(fk) = FogKnob::from_name(knob) else {
+        bail!("unknown knob `{knob}` for a fog scene; fog knobs: {FOG_KNOBS}")
+    };
     if a.reference.is_some() {
         bail!("--reference applies to smoke scenes; the fog reference is always exact");
     }
@@ -278,20 +247,11 @@ fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
             .map(|s| positive(knob, s))
             .collect::<anyhow::Result<_>>()?,
     };
-    let method = match (knob, a.method.as_deref()) {
-        ("step", None | Some("fixed-step")) => "fixed-step",
-        ("patch-n", None | Some("thesis")) => "thesis",
-        ("mu" | "d-ref", None | Some("thesis")) => "thesis",
-        ("mu" | "d-ref", Some("exact-patch")) => "exact-patch",
-        ("margin", None | Some("thesis")) => "thesis",
-        ("margin", Some("exact-patch")) => "exact-patch",
-        ("margin", Some("exact-layers")) => "exact-layers",
-        ("d-eps", None | Some("sparse")) => "sparse",
-        ("d-eps", Some("non-regular")) => "non-regular",
-        (_, m) => bail!(
+    let Some(method) = fk.method(a.method.as_deref()) else {
+        bail!(
             "--method {} does not apply to fog knob {knob}",
-            m.unwrap_or("(none)")
-        ),
+            a.method.as_deref().unwrap_or("(none)")
+        )
     };
     if knob == "mu" && a.d_ref.is_none() {
         bail!("knob mu needs a fixed --d-ref (eq. 8.19 culls level l beyond d_ref·μ^l)");
@@ -367,93 +327,33 @@ fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
         scene.fog.levels
     ));
 
-    let mut points = Vec::new();
-    let mut labels = Vec::new();
+    let labels: Vec<String> = a.values.iter().map(|s| s.trim().to_string()).collect();
+    let raw: Vec<String> = a.values.clone();
+    let sweep = FogSweep {
+        knob: fk,
+        method,
+        d_ref: a.d_ref,
+        mu: a.mu,
+        patch_n: a.patch_n,
+    };
     let pb = progress::bar(
         g,
         (values.len() * a.repeats) as u64,
         &format!("fog: {knob}"),
     );
-    for (s, &v) in a.values.iter().zip(&values) {
-        let mut o = IntegratorOptions {
-            d_ref: a.d_ref,
-            mu: a.mu,
-            patch_n: a.patch_n,
-            ..Default::default()
-        };
-        // the margin knob re-decomposes the fogmap (not timed: it is precomputation)
-        let margin_scene;
-        let sc = if knob == "margin" {
-            let mut c = scene.clone();
-            c.fog.margin = v as usize;
-            let r = brume::fog::layers::decompose(&mut c.fog, scene.fog.levels)
-                .with_context(|| format!("margin = {s}: cannot decompose the fogmap"))?;
-            if let Some(r) = r {
-                notes.push(format!(
-                    "margin {}: decomposition residual r = {r:.3e}",
-                    s.trim()
-                ));
-            }
-            margin_scene = c;
-            &margin_scene
-        } else {
-            &scene
-        };
-        let integ = match knob {
-            "step" => Integrator::FixedStep { step: v },
-            "margin" => Integrator::parse(method, &o)?,
-            "d-eps" => {
-                o.d_eps = Some(v);
-                Integrator::parse(method, &o)?
-            }
-            "patch-n" => {
-                Integrator::Thesis(LayeredOptions::parse(&o)?, PatchSource::Build(v as usize))
-            }
-            "mu" => {
-                o.mu = Some(v);
-                Integrator::parse(method, &o)?
-            }
-            _ => {
-                o.d_ref = Some(v);
-                Integrator::parse(method, &o)?
-            }
-        };
-        pb.set_message(format!("fog: {knob} = {s}"));
-        let built = integ.build(sc).with_context(|| format!("{knob} = {s}"))?;
-        let (tau, secs) = timed(a.repeats, &pb, || {
-            Ok(brume::fog::render::optical_depths(&rays, built.as_ref()))
-        })?;
-        points.push(SweepPoint {
-            value: v,
-            seconds: secs,
-            error: rel_rms(&tau, &reference),
-        });
-        labels.push(s.trim().to_string());
-    }
+    let what = format!("fog: {knob}");
+    let points = sweep.run(
+        &scene,
+        &rays,
+        &reference,
+        &values,
+        &raw,
+        a.repeats,
+        &mut notes,
+        &ticker(&pb, &what),
+    )?;
     pb.finish_and_clear();
-    let method_desc = match knob {
-        "step" => "fixed-step march (FixedStep), slab as the scene states".to_string(),
-        "patch-n" => "thesis (Algorithm 9, sampled patch table of n samples per cell axis, \
-                      vertical form fixed)"
-            .to_string(),
-        "mu" => format!(
-            "{method}, eq. 8.19 culling with d_ref = {}",
-            a.d_ref.unwrap_or(0.0)
-        ),
-        "margin" => format!(
-            "{method} on the {}-level zero-mode decomposition with margin K (vertical form \
-             fixed, no culling)",
-            scene.fog.levels
-        ),
-        "d-eps" => format!(
-            "{method} (thesis {}), coefficients |C| > d_ε kept, vertical form fixed",
-            if method == "sparse" { "9.2" } else { "9.1.3" }
-        ),
-        _ => format!(
-            "{method}, eq. 8.19 culling with μ = {}",
-            a.mu.unwrap_or(1.0)
-        ),
-    };
+    let method_desc = sweep.description(&scene);
     Ok(Sweep {
         title: format!("fog {}: {knob}, time against error", file_name(&a.scene)),
         method: method_desc,
@@ -474,36 +374,14 @@ fn file_name(p: &Path) -> String {
 // ---------------------------------------------------------------------------------------------
 // smoke
 
-/// The optical depths to light `light` at `points` by the OPV as stated, with the EV and the OPV
-/// stored in `dtype` ([`brume::smoke::occlusion_volume_in`] in f64 arithmetic), read at the cell
-/// containing each point. With `Dtype::F64` this is `smoke::optical_depths(…, method)` exactly.
-pub(super) fn stored_optical_depths(
-    scene: &brume::smoke::Scene,
-    points: &[glam::DVec3],
-    light: usize,
-    method: brume::smoke::Method,
-    dtype: brume::io::Dtype,
-) -> anyhow::Result<Vec<f64>> {
-    let opv = brume::smoke::occlusion_volume_in::<f64>(scene, light, method, dtype)?;
-    points
-        .iter()
-        .enumerate()
-        .map(|(i, &p)| {
-            brume::smoke::propagate::read_cell(&opv, p)
-                .ok_or_else(|| anyhow!("points[{i}] = {p} lies outside the volume's box"))
-        })
-        .collect()
-}
-
 fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
-    use brume::io::Dtype;
-    use brume::smoke::render::{render_scene, RenderMethod};
-    use brume::smoke::{optical_depths, Layout, Method, Scene};
+    use brume::oracle::sweep::smoke as lib;
+    use brume::smoke::render::RenderMethod;
+    use brume::smoke::Scene;
     let knob = a.knob.as_str();
-    match knob {
-        "ev-resolution" | "opv-resolution" | "cutoff" | "storage" | "step" => {}
-        _ => bail!("unknown knob `{knob}` for a smoke scene; smoke knobs: {SMOKE_KNOBS}"),
-    }
+    let Some(sk) = SmokeKnob::from_name(knob) else {
+        bail!("unknown knob `{knob}` for a smoke scene; smoke knobs: {SMOKE_KNOBS}")
+    };
     if a.d_ref.is_some() || a.mu.is_some() || a.patch_n.is_some() || a.levels.is_some() {
         bail!("--d-ref, --mu, --patch-n and --levels apply to fog scenes");
     }
@@ -547,7 +425,7 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
             .map(|s| positive(knob, s))
             .collect::<anyhow::Result<_>>()?,
     };
-    if (knob == "ev-resolution" || knob == "cutoff") && scene.volume.extinction.is_some() {
+    if sk.changes_ev() && scene.volume.extinction.is_some() {
         bail!(
             "knob {knob} changes the injected EV; this scene's medium is an extinction volume \
              file ({})",
@@ -555,10 +433,9 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
         );
     }
     let mut notes = Vec::new();
-    let mut points = Vec::new();
-    let mut labels = Vec::new();
+    let labels: Vec<String> = a.values.iter().map(|s| s.trim().to_string()).collect();
 
-    if knob == "step" {
+    if sk == SmokeKnob::Step {
         if a.reference.is_some() {
             bail!("--reference applies to the optical-depth knobs; render error is against the exact renderer");
         }
@@ -568,25 +445,19 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
             other => bail!("--method {other}: the render knob step takes stated or corrected"),
         };
         scene.camera()?;
-        let flat = |img: &brume::smoke::render::Image| -> Vec<f64> {
-            img.rgb.iter().flat_map(|p| p.iter().copied()).collect()
-        };
         let pb = progress::spinner(g, "smoke: exact single-scattering reference");
-        let reference = flat(&render_scene(&scene, Layout::Xyz, RenderMethod::Exact, 1)?);
+        let reference = lib::render_reference(&scene)?;
         pb.finish_and_clear();
         let pb = progress::bar(g, (values.len() * a.repeats) as u64, "smoke: render step");
-        for (s, &v) in a.values.iter().zip(&values) {
-            let mut sc = scene.clone();
-            sc.step = v;
-            pb.set_message(format!("smoke: render step = {s}"));
-            let (img, secs) = timed(a.repeats, &pb, || Ok(render_scene(&sc, Layout::Xyz, m, 1)?))?;
-            points.push(SweepPoint {
-                value: v,
-                seconds: secs,
-                error: rel_rms(&flat(&img), &reference),
-            });
-            labels.push(s.trim().to_string());
-        }
+        let points = lib::render_sweep(
+            &scene,
+            m,
+            &reference,
+            &values,
+            &a.values,
+            a.repeats,
+            &ticker(&pb, "smoke: render step"),
+        )?;
         pb.finish_and_clear();
         if m == RenderMethod::Stated {
             notes.push(
@@ -621,13 +492,9 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
     }
 
     // optical-depth knobs
-    let (mname, method) = match a.method.as_deref().unwrap_or("opv") {
-        "opv" => ("opv", Method::FlagAware),
-        "opv-literal" => ("opv-literal", Method::Literal),
-        "corrected" => ("corrected", Method::Corrected),
-        other => {
-            bail!("--method {other}: the optical-depth knobs take opv, opv-literal or corrected")
-        }
+    let other = a.method.as_deref().unwrap_or("opv");
+    let Some((mname, method)) = lib::depth_method(other) else {
+        bail!("--method {other}: the optical-depth knobs take opv, opv-literal or corrected")
     };
     let reference_name = a
         .reference
@@ -644,7 +511,7 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
             }
         }
         "dda" => {
-            if knob == "ev-resolution" || knob == "cutoff" {
+            if sk.changes_ev() {
                 bail!("--reference dda: the dda reference integrates the scene's own EV, which knob {knob} changes; use --reference exact");
             }
         }
@@ -652,12 +519,8 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
     }
     scene.light(0)?;
     let [nx, ny, nz] = scene.volume.occlusion_resolution;
-    let pts = scene
-        .volume
-        .grid(scene.volume.occlusion_resolution, 0.0)
-        .cell_centers();
     let pb = progress::spinner(g, &format!("smoke: {reference_name} reference"));
-    let reference = optical_depths(&scene, Layout::Xyz, &pts, 0, reference_name)?;
+    let (pts, reference) = lib::depth_reference(&scene, reference_name)?;
     pb.finish_and_clear();
     let keep: Vec<bool> = reference.iter().map(|t| t.is_finite()).collect();
     let dropped = keep.iter().filter(|&&k| !k).count();
@@ -685,39 +548,19 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
         (values.len() * a.repeats) as u64,
         &format!("smoke: {knob}"),
     );
-    for (s, &v) in a.values.iter().zip(&values) {
-        let mut sc = scene.clone();
-        pb.set_message(format!("smoke: {knob} = {s}"));
-        let (tau, secs) = match knob {
-            "storage" => {
-                let dt = match v as u32 {
-                    16 => Dtype::F16,
-                    32 => Dtype::F32,
-                    _ => Dtype::F64,
-                };
-                timed(a.repeats, &pb, || {
-                    stored_optical_depths(&sc, &pts, 0, method, dt)
-                })?
-            }
-            _ => {
-                match knob {
-                    "ev-resolution" => sc.volume.extinction_resolution = [v as usize; 3],
-                    "opv-resolution" => sc.volume.occlusion_resolution = [v as usize; 3],
-                    _ => sc.inject_tolerance = v,
-                }
-                timed(a.repeats, &pb, || {
-                    Ok(optical_depths(&sc, Layout::Xyz, &pts, 0, mname)?)
-                })?
-            }
-        };
-        let err = rel_rms(&pick(&tau), &ref_kept);
-        points.push(SweepPoint {
-            value: v,
-            seconds: secs,
-            error: err,
-        });
-        labels.push(s.trim().to_string());
-    }
+    let what = format!("smoke: {knob}");
+    let points = lib::depth_sweep(
+        &scene,
+        &pts,
+        &keep,
+        &ref_kept,
+        sk,
+        (mname, method),
+        &values,
+        &a.values,
+        a.repeats,
+        &ticker(&pb, &what),
+    )?;
     pb.finish_and_clear();
     if knob == "storage" {
         notes.push(
@@ -745,28 +588,4 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
         points,
         notes,
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// `timed` runs `f` `repeats` times, advances the bar once per run (the sweep's bar counts
-    /// values × repeats), returns the last output, and stops at the first error.
-    #[test]
-    fn timed_advances_the_bar_once_per_repeat() {
-        let pb = ProgressBar::hidden();
-        pb.set_length(5);
-        let mut calls = 0;
-        let (v, secs) = timed(3, &pb, || {
-            calls += 1;
-            Ok(calls)
-        })
-        .unwrap();
-        assert_eq!((v, calls, pb.position()), (3, 3, 3));
-        assert!(secs >= 0.0);
-        let r: anyhow::Result<((), f64)> = timed(2, &pb, || bail!("no"));
-        assert!(r.is_err());
-        assert_eq!(pb.position(), 3);
-    }
 }

@@ -1,6 +1,8 @@
-//! The oracle workflow: difference metrics, error budgets from emulated GPU arithmetic
-//! ([`crate::real`]), and
-//! run-time-against-error sweeps. Nothing here knows how a quantity was produced.
+//! The oracle workflow: difference metrics ([`metrics`], [`heatmap`]), error budgets from
+//! emulated GPU storage and arithmetic ([`budget`], over [`crate::real`]) for the fog and smoke
+//! as-stated kernels, and run-time-against-error sweeps of their accuracy knobs ([`sweep`]).
+//! The metrics know nothing of how a quantity was produced; the budgets and sweeps run the
+//! fog and smoke kernels themselves, so every oracle workflow of the CLI is a library call.
 
 pub mod budget;
 pub mod heatmap;

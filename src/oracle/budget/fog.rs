@@ -1,77 +1,19 @@
-//! Error budgets: the error a faithful GPU implementation should expect, measured by running an
-//! as-stated kernel in emulated GPU arithmetic ([`crate::real::Gpu32`], f16 storage, hardware
-//! filtering) against the same kernel in f64.
-//!
-//! The per-element tolerance map is
-//! `map_i = safety × max(max over runs |emulated_i − f64_i|, rel_floor·|f64_i|)`, so `brume diff
-//! --budget MAP` accepts a GPU output that errs no more than the worst emulated configuration
-//! (times the safety factor) at every element. `rel_floor` is the largest relative L2 error
-//! (‖emulated − f64‖₂/‖f64‖₂) among the runs: the per-element maximum alone is luck where
-//! every run happens to round exactly (measured: an f32 configuration the smoke budget does not
-//! run, no FMA with fast division, exceeded it at 2 of 32 768 OPV cells of fig. 12.4, by 1.2×
-//! and 1.3×, both where the f16 runs rounded to the exact value); the floor gives every element
-//! the typical relative error of the worst configuration.
+//! The fog budget: the `thesis` integrator (Algorithm 9, n = 8 patch table, eq. 8.11 fixed
+//! form) over a set of rays, with (a) the patch table and/or the coefficient layers stored as
+//! 16-bit floats (round to nearest even; the table is held in f32 otherwise), the traversal in
+//! f64; (b) the traversal's arithmetic in emulated GPU f32 ([`crate::fog::Layered::trace_in`]
+//! with [`crate::real::Gpu32`]): IEEE f32, with and without fused multiply-add, with and
+//! without the vendor-bound fast `exp`/`rcp`/division, and f32 + FMA (± fast functions)
+//! combined with the thesis' f16 table and coefficients. What stays f64 in the f32 runs is
+//! listed at `trace_in`: the DDA's choice of cells (its crossing times are recomputed in f32)
+//! and the table's texel snapping on the f32 coordinates. The table lookup is a nearest-texel
+//! fetch, which has no filter weights.
 
-use super::metrics::{compare, Metrics, Tolerance};
+use super::map::{measure, Budget, EmulatedRun};
 use crate::error::{Error, Result};
 use crate::fog::render::optical_depths;
 use crate::fog::{Integrator, IntegratorOptions, Layered, PatchEval, PatchSource, Ray, Scene};
 use crate::real::{Arith, ArithFn, Dtype, Real};
-use serde::Serialize;
-
-/// One emulated run of a kernel: its configuration's name and its outputs.
-#[derive(Clone, Debug)]
-pub struct EmulatedRun {
-    pub name: String,
-    pub values: Vec<f64>,
-}
-
-/// A measured budget.
-#[derive(Clone, Debug, Serialize)]
-pub struct Budget {
-    /// Safety factor applied to the map.
-    pub safety: f64,
-    /// The relative floor (the largest relative L2 error among the runs; 0 without runs).
-    pub rel_floor: f64,
-    /// Per-element tolerance (same layout as the outputs).
-    #[serde(skip)]
-    pub map: Vec<f64>,
-    /// Each configuration's metrics against the f64 run.
-    pub runs: Vec<(String, Metrics)>,
-}
-
-/// Builds the budget of `runs` against the f64 `reference`, C-order over `shape`. Runs whose
-/// length differs from the reference's are a caller error.
-pub fn measure(reference: &[f64], shape: &[usize], runs: &[EmulatedRun], safety: f64) -> Budget {
-    let mut map = vec![0.0f64; reference.len()];
-    let mut out = Vec::with_capacity(runs.len());
-    for r in runs {
-        assert_eq!(
-            r.values.len(),
-            reference.len(),
-            "budget: run {} has the wrong length",
-            r.name
-        );
-        for (m, (&v, &b)) in map.iter_mut().zip(r.values.iter().zip(reference)) {
-            let d = (v - b).abs();
-            *m = if d.is_nan() { f64::INFINITY } else { m.max(d) };
-        }
-        out.push((
-            r.name.clone(),
-            compare(&r.values, reference, shape, &Tolerance::default(), None),
-        ));
-    }
-    let rel_floor = out.iter().filter_map(|(_, m)| m.rel_l2).fold(0.0, f64::max);
-    for (m, &b) in map.iter_mut().zip(reference) {
-        *m = safety * m.max(rel_floor * b.abs());
-    }
-    Budget {
-        safety,
-        rel_floor,
-        map,
-        runs: out,
-    }
-}
 
 /// Storage precision of the `thesis` fog integrator's textures: the patch table (held in f32
 /// unless rounded to f16: `F32` and `F64` are the same) and the coefficient layers.
@@ -235,45 +177,4 @@ pub fn thesis_fog(scene: &Scene, rays: &[Ray], safety: f64) -> Result<(Vec<f64>,
     let (reference, runs) = thesis_fog_runs(scene, rays, &mut || {})?;
     let b = measure(&reference, &[rays.len()], &runs, safety);
     Ok((reference, b))
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn map_is_the_scaled_worst_run() {
-        let reference = [1.0, 2.0, 3.0];
-        let runs = [
-            EmulatedRun {
-                name: "a".into(),
-                values: vec![1.5, 2.0, 2.0],
-            },
-            EmulatedRun {
-                name: "b".into(),
-                values: vec![1.0, 2.25, 3.5],
-            },
-        ];
-        let b = measure(&reference, &[3], &runs, 2.0);
-        // relative L2: a = √(0.25 + 0 + 1)/√14, b = √(0 + 0.0625 + 0.25)/√14; the floor is a's
-        let floor = (1.25f64 / 14.0).sqrt();
-        assert_eq!(b.rel_floor, floor);
-        // worst |Δ| per element: 0.5, 0.25, 1.0; floor·|ref|: 0.299, 0.598, 0.896
-        assert_eq!(b.map, vec![1.0, 2.0 * (floor * 2.0), 2.0]);
-        assert_eq!(b.runs[0].1.max_abs, Some(1.0));
-        assert_eq!(b.runs[1].1.max_abs_index, vec![2]);
-        // a diff against the reference with this map is within tolerance for both runs
-        for r in &runs {
-            assert!(
-                compare(
-                    &r.values,
-                    &reference,
-                    &[3],
-                    &Tolerance::default(),
-                    Some(&b.map)
-                )
-                .within_tolerance
-            );
-        }
-    }
 }

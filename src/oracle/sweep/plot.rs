@@ -1,5 +1,5 @@
 //! Run time against error: the points of a knob sweep, their Pareto front, and the CSV and PNG
-//! outputs of `brume sweep`.
+//! outputs.
 
 use crate::error::{Error, Result};
 use std::path::Path;

@@ -1,0 +1,102 @@
+//! The budget map: the per-element tolerance measured from emulated runs against the f64
+//! reference.
+
+use crate::oracle::metrics::{compare, Metrics, Tolerance};
+use serde::Serialize;
+
+/// One emulated run of a kernel: its configuration's name and its outputs.
+#[derive(Clone, Debug)]
+pub struct EmulatedRun {
+    pub name: String,
+    pub values: Vec<f64>,
+}
+
+/// A measured budget.
+#[derive(Clone, Debug, Serialize)]
+pub struct Budget {
+    /// Safety factor applied to the map.
+    pub safety: f64,
+    /// The relative floor (the largest relative L2 error among the runs; 0 without runs).
+    pub rel_floor: f64,
+    /// Per-element tolerance (same layout as the outputs).
+    #[serde(skip)]
+    pub map: Vec<f64>,
+    /// Each configuration's metrics against the f64 run.
+    pub runs: Vec<(String, Metrics)>,
+}
+
+/// Builds the budget of `runs` against the f64 `reference`, C-order over `shape`.
+///
+/// # Panics
+/// If a run's length differs from the reference's.
+pub fn measure(reference: &[f64], shape: &[usize], runs: &[EmulatedRun], safety: f64) -> Budget {
+    let mut map = vec![0.0f64; reference.len()];
+    let mut out = Vec::with_capacity(runs.len());
+    for r in runs {
+        assert_eq!(
+            r.values.len(),
+            reference.len(),
+            "budget: run {} has the wrong length",
+            r.name
+        );
+        for (m, (&v, &b)) in map.iter_mut().zip(r.values.iter().zip(reference)) {
+            let d = (v - b).abs();
+            *m = if d.is_nan() { f64::INFINITY } else { m.max(d) };
+        }
+        out.push((
+            r.name.clone(),
+            compare(&r.values, reference, shape, &Tolerance::default(), None),
+        ));
+    }
+    let rel_floor = out.iter().filter_map(|(_, m)| m.rel_l2).fold(0.0, f64::max);
+    for (m, &b) in map.iter_mut().zip(reference) {
+        *m = safety * m.max(rel_floor * b.abs());
+    }
+    Budget {
+        safety,
+        rel_floor,
+        map,
+        runs: out,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn map_is_the_scaled_worst_run() {
+        let reference = [1.0, 2.0, 3.0];
+        let runs = [
+            EmulatedRun {
+                name: "a".into(),
+                values: vec![1.5, 2.0, 2.0],
+            },
+            EmulatedRun {
+                name: "b".into(),
+                values: vec![1.0, 2.25, 3.5],
+            },
+        ];
+        let b = measure(&reference, &[3], &runs, 2.0);
+        // relative L2: a = √(0.25 + 0 + 1)/√14, b = √(0 + 0.0625 + 0.25)/√14; the floor is a's
+        let floor = (1.25f64 / 14.0).sqrt();
+        assert_eq!(b.rel_floor, floor);
+        // worst |Δ| per element: 0.5, 0.25, 1.0; floor·|ref|: 0.299, 0.598, 0.896
+        assert_eq!(b.map, vec![1.0, 2.0 * (floor * 2.0), 2.0]);
+        assert_eq!(b.runs[0].1.max_abs, Some(1.0));
+        assert_eq!(b.runs[1].1.max_abs_index, vec![2]);
+        // a diff against the reference with this map is within tolerance for both runs
+        for r in &runs {
+            assert!(
+                compare(
+                    &r.values,
+                    &reference,
+                    &[3],
+                    &Tolerance::default(),
+                    Some(&b.map)
+                )
+                .within_tolerance
+            );
+        }
+    }
+}
