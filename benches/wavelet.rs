@@ -10,7 +10,7 @@
 //!   (zero mode: 3 levels as stated; periodic: 4 levels).
 
 use brume::bspline::BSpline;
-use brume::wavelet::{decompose_2d, Boundary, Method, Transform};
+use brume::wavelet::{decompose_2d, Extension, Filtering, Transform};
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion};
 use std::time::Duration;
 
@@ -25,7 +25,7 @@ fn big(c: &mut Criterion) {
     let mut g = c.benchmark_group("periodic_4096");
     g.sample_size(10).measurement_time(Duration::from_secs(20));
     for (name, m) in [("haar", 1), ("linear", 2), ("quadratic", 3)] {
-        let t = Transform::new(BSpline::new(m).unwrap(), 12, Boundary::Periodic);
+        let t = Transform::new(BSpline::new(m).unwrap(), 12, Extension::Periodic);
         g.bench_function(BenchmarkId::from_parameter(name), |b| {
             b.iter(|| {
                 let p = decompose_2d(&t, &x, [n, n]).unwrap();
@@ -39,9 +39,9 @@ fn big(c: &mut Criterion) {
     let x = map(n, n);
     let mut g = c.benchmark_group("periodic_1024_quadratic");
     g.sample_size(10).measurement_time(Duration::from_secs(10));
-    for (name, method) in [("recursive", Method::Recursive), ("fir", Method::Fir)] {
-        let t =
-            Transform::new(BSpline::new(3).unwrap(), 10, Boundary::Periodic).with_method(method);
+    for (name, method) in [("recursive", Filtering::Recursive), ("fir", Filtering::Fir)] {
+        let t = Transform::new(BSpline::new(3).unwrap(), 10, Extension::Periodic)
+            .with_filtering(method);
         g.bench_function(name, |b| {
             b.iter(|| {
                 let p = decompose_2d(&t, &x, [n, n]).unwrap();
@@ -55,11 +55,11 @@ fn big(c: &mut Criterion) {
 fn small(c: &mut Criterion) {
     let x = map(80, 80);
     let mut g = c.benchmark_group("small_80");
-    let tz = Transform::new(BSpline::new(3).unwrap(), 3, Boundary::Zero);
+    let tz = Transform::new(BSpline::new(3).unwrap(), 3, Extension::Zero);
     g.bench_function("quadratic_zero", |b| {
         b.iter(|| decompose_2d(&tz, &x, [80, 80]).unwrap())
     });
-    let tp = Transform::new(BSpline::new(3).unwrap(), 4, Boundary::Periodic);
+    let tp = Transform::new(BSpline::new(3).unwrap(), 4, Extension::Periodic);
     g.bench_function("quadratic_periodic", |b| {
         b.iter(|| decompose_2d(&tp, &x, [80, 80]).unwrap())
     });

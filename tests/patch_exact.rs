@@ -12,7 +12,7 @@
 use brume::bspline::BSpline;
 use brume::patch::{
     closed_cell_integral, integral_of_pieces, segment_integral, segment_integral_bound,
-    segment_pieces, Factor, Product,
+    segment_pieces, AxisFunction, Product,
 };
 use brume::Error;
 use glam::DVec2;
@@ -344,8 +344,8 @@ fn exact_vs_closed_forms_haar_and_linear() {
             let v =
                 segment_integral(&bs, f, c(-2.0, y0), c(2.0 * m as f64 + 3.0, y0), None).unwrap();
             let expect = match fx {
-                Factor::Phi => fy.eval(&bs, y0),
-                Factor::Psi => 0.0,
+                AxisFunction::Phi => fy.eval(&bs, y0),
+                AxisFunction::Psi => 0.0,
             };
             assert!((v - expect).abs() < 1e-13, "m={m} {f}: {v} vs {expect}");
         }

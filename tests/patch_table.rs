@@ -9,8 +9,8 @@ use brume::num::rng::Lcg;
 
 use brume::bspline::BSpline;
 use brume::patch::{
-    closed_cell_integral, exact_patch, snap, snapped_value, table_error, Factor, Patch, PatchTable,
-    Product,
+    closed_cell_integral, exact_patch, snap, snapped_value, table_error, AxisFunction, Patch,
+    PatchTable, Product,
 };
 use glam::DVec2;
 
@@ -22,8 +22,16 @@ fn c(x: f64, y: f64) -> DVec2 {
 fn contract_texel(m: usize, n: usize, p: Patch, [a, b, cc, d]: [usize; 4]) -> (usize, usize) {
     let s1 = m;
     let (fx, fy) = p.product.factors();
-    let bx = if fx == Factor::Phi { p.i } else { s1 + p.i };
-    let by = if fy == Factor::Phi { p.j } else { s1 + p.j };
+    let bx = if fx == AxisFunction::Phi {
+        p.i
+    } else {
+        s1 + p.i
+    };
+    let by = if fy == AxisFunction::Phi {
+        p.j
+    } else {
+        s1 + p.j
+    };
     (bx * n * n + a * n + b, by * n * n + cc * n + d)
 }
 

@@ -3,7 +3,7 @@
 use brume::num::rng::Lcg;
 
 use brume::bspline::BSpline;
-use brume::wavelet::{decompose_2d, rows_first, Boundary, Kind, Transform};
+use brume::wavelet::{decompose_2d, rows_first, Extension, Kind, Transform};
 
 fn signal(seed: u64, n: usize) -> Vec<f64> {
     let mut lcg = Lcg(seed);
@@ -21,11 +21,13 @@ fn rows_first_roundtrip_periodic_and_zero() {
     for m in 1..=3 {
         let shape = [32usize, 24];
         let x = signal(m as u64, 32 * 24);
-        for (boundary, margin, tol) in [(Boundary::Periodic, 0, 1e-13), (Boundary::Zero, 60, 1e-13)]
-        {
+        for (boundary, margin, tol) in [
+            (Extension::Periodic, 0, 1e-13),
+            (Extension::Zero, 60, 1e-13),
+        ] {
             let t = Transform::new(BSpline::new(m).unwrap(), 3, boundary).with_margin(margin);
             let p = rows_first(&t, &x, shape).unwrap();
-            if boundary == Boundary::Periodic {
+            if boundary == Extension::Periodic {
                 assert_eq!(p.shape, shape.to_vec());
             }
             assert!(max_diff(&p.reconstruct(), &x) <= tol, "m={m} {boundary:?}");
@@ -41,7 +43,7 @@ fn orderings_agree_on_approx_level0_and_psipsi_only() {
     for m in 1..=3 {
         let shape = [32usize, 32];
         let x = signal(10 + m as u64, 32 * 32);
-        let t = Transform::new(BSpline::new(m).unwrap(), 3, Boundary::Periodic);
+        let t = Transform::new(BSpline::new(m).unwrap(), 3, Extension::Periodic);
         let alt = decompose_2d(&t, &x, shape).unwrap();
         let rf = rows_first(&t, &x, shape).unwrap();
         // bands: 0 = c_0, 1 + j = d_j
@@ -82,13 +84,13 @@ fn deconstruction_sums_back_to_the_map() {
         let b = BSpline::new(m).unwrap();
         let shape = [16usize, 24];
         let x = signal(20 + m as u64, 16 * 24);
-        for boundary in [Boundary::Periodic, Boundary::Zero] {
+        for boundary in [Extension::Periodic, Extension::Zero] {
             let t = Transform::new(b.clone(), 3, boundary);
             let p = decompose_2d(&t, &x, shape).unwrap();
             let d = p.deconstruct();
             assert_eq!(d.p_det.len(), 4);
             assert_eq!(d.p_det[0].data, p.approx.data);
-            let periodic = boundary == Boundary::Periodic;
+            let periodic = boundary == Extension::Periodic;
             let sum = d.sum_det(b.p(), periodic);
             let full = p.reconstruct_full();
             let emb = sum.embed(full.spans);
@@ -120,7 +122,7 @@ fn deconstruction_1d_single_wavelet_is_q() {
     for m in 1..=3 {
         let b = BSpline::new(m).unwrap();
         // build a pyramid whose only non-zero coefficient is d_{0,1}
-        let t = Transform::new(b.clone(), 1, Boundary::Periodic);
+        let t = Transform::new(b.clone(), 1, Extension::Periodic);
         let x = vec![0.0f64; 32];
         let mut p = brume::wavelet::decompose_1d(&t, &x).unwrap();
         p.details[0].data[1] = 1.0;

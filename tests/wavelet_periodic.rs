@@ -4,7 +4,7 @@
 use brume::num::rng::Lcg;
 
 use brume::bspline::BSpline;
-use brume::wavelet::{decompose_1d, decompose_2d, Boundary, Method, Scalar, Transform};
+use brume::wavelet::{decompose_1d, decompose_2d, Extension, Filtering, Scalar, Transform};
 use proptest::prelude::*;
 
 fn max_abs<T: Scalar>(x: &[T]) -> f64 {
@@ -28,9 +28,9 @@ fn bound_m<T: Scalar>(m: usize, n: usize, x: &[T]) -> f64 {
     bound(n, x) * if m <= 4 { 1.0 } else { 4.0 }
 }
 
-fn roundtrip_1d<T: Scalar>(m: usize, levels: usize, method: Method, x: &[T]) -> (f64, f64) {
-    let t =
-        Transform::new(BSpline::new(m).unwrap(), levels, Boundary::Periodic).with_method(method);
+fn roundtrip_1d<T: Scalar>(m: usize, levels: usize, method: Filtering, x: &[T]) -> (f64, f64) {
+    let t = Transform::new(BSpline::new(m).unwrap(), levels, Extension::Periodic)
+        .with_filtering(method);
     let p = decompose_1d(&t, x).unwrap();
     let y = p.reconstruct();
     (max_diff(x, &y), bound_m(m, x.len(), x))
@@ -61,7 +61,7 @@ proptest! {
         let n = (1usize << l) * odd;
         let levels = 1 + ((l - 1) as f64 * lev_frac) as usize;
         let x = signal(seed, n, 10f64.powi(exp));
-        let method = if fir { Method::Fir } else { Method::Recursive };
+        let method = if fir { Filtering::Fir } else { Filtering::Recursive };
         let (err, b) = roundtrip_1d(m, levels, method, &x);
         prop_assert!(err <= b, "m={m} n={n} L={levels} {method:?} err={err:e} bound={b:e}");
     }
@@ -78,7 +78,7 @@ proptest! {
     ) {
         let shape = [(1usize << l) * o0, (1usize << (l - 1)) * o1 * 2];
         let x = signal(seed, shape[0] * shape[1], 10f64.powi(exp));
-        let t = Transform::new(BSpline::new(m).unwrap(), l, Boundary::Periodic);
+        let t = Transform::new(BSpline::new(m).unwrap(), l, Extension::Periodic);
         let p = decompose_2d(&t, &x, shape).unwrap();
         let y = p.reconstruct();
         let b = bound(shape[0].max(shape[1]), &x);
@@ -99,9 +99,9 @@ proptest! {
         let n = (1usize << l) * odd;
         let x = signal(seed, n, 10f64.powi(exp));
         let b = BSpline::new(m).unwrap();
-        let t = Transform::new(b, l, Boundary::Periodic);
-        let pr = decompose_1d(&t.clone().with_method(Method::Recursive), &x).unwrap();
-        let pf = decompose_1d(&t.with_method(Method::Fir), &x).unwrap();
+        let t = Transform::new(b, l, Extension::Periodic);
+        let pr = decompose_1d(&t.clone().with_filtering(Filtering::Recursive), &x).unwrap();
+        let pf = decompose_1d(&t.with_filtering(Filtering::Fir), &x).unwrap();
         let bd = bound_m(m, n, &x);
         for (a, c) in pr.layers().zip(pf.layers()) {
             prop_assert_eq!(&a.shape, &c.shape);
@@ -117,7 +117,7 @@ fn periodic_roundtrip_f32_within_bound() {
     for m in 1..=4 {
         for (n, levels) in [(2usize, 1usize), (8, 3), (48, 4), (256, 8), (1024, 10)] {
             for exp in [-30i32, -5, 0, 7, 30] {
-                for method in [Method::Recursive, Method::Fir] {
+                for method in [Filtering::Recursive, Filtering::Fir] {
                     let x: Vec<f32> = signal(n as u64 + m as u64, n, 10f64.powi(exp))
                         .into_iter()
                         .map(|v| v as f32)
@@ -144,7 +144,7 @@ fn periodic_roundtrip_constant_impulse_ramp() {
             impulse[n / 3] = 1e200;
             let ramp: Vec<f64> = (0..n).map(|i| i as f64 * 1e-250).collect();
             for x in [constant, impulse, ramp] {
-                for method in [Method::Recursive, Method::Fir] {
+                for method in [Filtering::Recursive, Filtering::Fir] {
                     let (err, b) = roundtrip_1d(m, levels, method, &x);
                     assert!(err <= b, "m={m} n={n} {method:?} err={err:e} b={b:e}");
                 }
@@ -161,18 +161,18 @@ fn approximation_carries_the_integral() {
     for m in 1..=4 {
         let b = BSpline::new(m).unwrap();
         let x = signal(7, 96, 2.0);
-        let t = Transform::new(b.clone(), 5, Boundary::Periodic);
+        let t = Transform::new(b.clone(), 5, Extension::Periodic);
         let p = decompose_1d(&t, &x).unwrap();
         let sum_x: f64 = x.iter().sum();
         let sum_a: f64 = p.approx.data.iter().sum::<f64>() * 32.0;
         assert!((sum_x - sum_a).abs() <= 1e-13, "m={m} {sum_x} {sum_a}");
         let x2 = signal(8, 32 * 48, 1.0);
-        let t2 = Transform::new(b.clone(), 4, Boundary::Periodic);
+        let t2 = Transform::new(b.clone(), 4, Extension::Periodic);
         let p2 = decompose_2d(&t2, &x2, [32, 48]).unwrap();
         let s2: f64 = p2.approx.data.iter().sum::<f64>() * 256.0;
         assert!((x2.iter().sum::<f64>() - s2).abs() <= 1e-12, "m={m}");
         let c = vec![2.5f64; 64];
-        let pc = decompose_1d(&Transform::new(b, 3, Boundary::Periodic), &c).unwrap();
+        let pc = decompose_1d(&Transform::new(b, 3, Extension::Periodic), &c).unwrap();
         for v in &pc.approx.data {
             assert!((v - 2.5).abs() <= 1e-14, "m={m}");
         }
@@ -186,7 +186,7 @@ fn approximation_carries_the_integral() {
 #[test]
 fn decomposition_is_linear() {
     for m in 1..=4 {
-        let t = Transform::new(BSpline::new(m).unwrap(), 3, Boundary::Periodic);
+        let t = Transform::new(BSpline::new(m).unwrap(), 3, Extension::Periodic);
         let (x, y) = (signal(1, 16 * 24, 1.0), signal(2, 16 * 24, 1.0));
         let (al, be) = (0.75, -2.5);
         let z: Vec<f64> = x.iter().zip(&y).map(|(a, b)| al * a + be * b).collect();
@@ -212,7 +212,7 @@ fn pyramid_eval_reproduces_the_maps_spline_periodic() {
         let b = BSpline::new(m).unwrap();
         let shape = [16usize, 24];
         let x = signal(11, shape[0] * shape[1], 1.0);
-        let t = Transform::new(b.clone(), 3, Boundary::Periodic);
+        let t = Transform::new(b.clone(), 3, Extension::Periodic);
         let p = decompose_2d(&t, &x, shape).unwrap();
         for s in 0..40 {
             let u0 = (s as f64 * 0.37 + 0.11) % 16.0;
@@ -252,9 +252,9 @@ fn deterministic_across_thread_counts() {
         pool.install(|| {
             let mut out = Vec::new();
             for (m, boundary) in [
-                (3, Boundary::Periodic),
-                (2, Boundary::Zero),
-                (1, Boundary::Periodic),
+                (3, Extension::Periodic),
+                (2, Extension::Zero),
+                (1, Extension::Periodic),
             ] {
                 let t = Transform::new(BSpline::new(m).unwrap(), 3, boundary);
                 let p = decompose_2d(&t, &x, shape).unwrap();
@@ -274,7 +274,7 @@ fn deterministic_across_thread_counts() {
 /// Sizes that the periodic mode cannot decompose are refused with the sizes that would work.
 #[test]
 fn incompatible_size_names_working_sizes() {
-    let t = Transform::new(BSpline::new(2).unwrap(), 3, Boundary::Periodic);
+    let t = Transform::new(BSpline::new(2).unwrap(), 3, Extension::Periodic);
     let e = decompose_1d(&t, &vec![1.0f64; 20]).unwrap_err().to_string();
     assert!(
         e.contains("multiple of 2^3 = 8") && e.contains("16 or 24"),

@@ -5,7 +5,7 @@
 use brume::num::rng::Lcg;
 
 use brume::bspline::BSpline;
-use brume::wavelet::{decompose_1d, decompose_2d, Boundary, Func, Kind, Transform};
+use brume::wavelet::{decompose_1d, decompose_2d, Extension, Func, Kind, Transform};
 
 fn signal(seed: u64, n: usize) -> Vec<f64> {
     let mut lcg = Lcg(seed);
@@ -67,7 +67,7 @@ fn reported_r_is_the_true_residual_naive_synthesis_reference() {
             (20, 2, 5),
         ] {
             let x = signal(n as u64 * 7 + m as u64, n);
-            let t = Transform::new(b.clone(), levels, Boundary::Zero).with_margin(margin);
+            let t = Transform::new(b.clone(), levels, Extension::Zero).with_margin(margin);
             let p = decompose_1d(&t, &x).unwrap();
             let mut layers = vec![(0usize, Func::Phi, p.approx.offset[0], p.approx.data.clone())];
             for l in &p.details {
@@ -106,19 +106,19 @@ fn residual_falls_as_margin_grows() {
         let x = vec![1.0f64; 16];
         let mut last = f64::INFINITY;
         for k in [0usize, 2, 4, 8, 16, 32] {
-            let t = Transform::new(b.clone(), 1, Boundary::Zero).with_margin(k);
+            let t = Transform::new(b.clone(), 1, Extension::Zero).with_margin(k);
             let r = decompose_1d(&t, &x).unwrap().residual.unwrap();
             assert!(r < last, "m={m} K={k} r={r} previous {last}");
             last = r;
         }
-        let t = Transform::new(b.clone(), 1, Boundary::Zero).with_margin(80);
+        let t = Transform::new(b.clone(), 1, Extension::Zero).with_margin(80);
         let r = decompose_1d(&t, &x).unwrap().residual.unwrap();
         assert!(r <= 1e-14, "m={m} wide margin r={r}");
         // 2D, several levels
         let x2 = signal(3, 24 * 20);
         let mut last = f64::INFINITY;
         for k in [0usize, 4, 16, 48] {
-            let t = Transform::new(b.clone(), 2, Boundary::Zero).with_margin(k);
+            let t = Transform::new(b.clone(), 2, Extension::Zero).with_margin(k);
             let r = decompose_2d(&t, &x2, [24, 20]).unwrap().residual.unwrap();
             assert!(
                 r < last || r <= 1e-14,
@@ -137,7 +137,7 @@ fn residual_falls_as_margin_grows() {
 fn thesis_growth_residual_on_constant_signal() {
     let x = vec![1.0f64; 16];
     for (m, lo, hi) in [(2usize, 0.15, 0.3), (3, 0.15, 0.25)] {
-        let t = Transform::new(BSpline::new(m).unwrap(), 1, Boundary::Zero);
+        let t = Transform::new(BSpline::new(m).unwrap(), 1, Extension::Zero);
         let p = decompose_1d(&t, &x).unwrap();
         let r = p.residual.unwrap();
         assert!(r > lo && r < hi, "m={m} r={r}");
@@ -169,7 +169,7 @@ fn pyramid_eval_matches_the_maps_spline_within_r() {
             v
         };
         for margin in [0usize, 60] {
-            let t = Transform::new(b.clone(), 2, Boundary::Zero).with_margin(margin);
+            let t = Transform::new(b.clone(), 2, Extension::Zero).with_margin(margin);
             let p = decompose_2d(&t, &x, shape).unwrap();
             let r = p.residual.unwrap();
             for q in 0..60 {
@@ -186,7 +186,7 @@ fn pyramid_eval_matches_the_maps_spline_within_r() {
             }
         }
         // the layers carry the documented offsets
-        let t = Transform::new(b.clone(), 2, Boundary::Zero).with_margin(3);
+        let t = Transform::new(b.clone(), 2, Extension::Zero).with_margin(3);
         let p = decompose_2d(&t, &x, shape).unwrap();
         let l = p.detail(1, Kind::PsiPhi).unwrap();
         assert_eq!(l.offset, vec![-(m as i64 - 1) - 3, -(m as i64 - 1) - 3]);
@@ -199,12 +199,12 @@ fn zero_mode_accepts_any_size_and_names_the_limit() {
     let b = BSpline::new(2).unwrap();
     for n in [1usize, 3, 7, 13] {
         let levels = (n as f64).log2().ceil() as usize;
-        let t = Transform::new(b.clone(), levels, Boundary::Zero);
+        let t = Transform::new(b.clone(), levels, Extension::Zero);
         let x = signal(n as u64, n);
         let p = decompose_1d(&t, &x).unwrap();
         assert!(p.residual.unwrap() < 1.0);
     }
-    let t = Transform::new(b, 3, Boundary::Zero);
+    let t = Transform::new(b, 3, Extension::Zero);
     let e = decompose_1d(&t, &[1.0, 2.0, 3.0]).unwrap_err().to_string();
     assert!(e.contains("at most 2 levels"), "{e}");
 }
@@ -218,7 +218,7 @@ fn zero_mode_1d_eval_and_integral() {
     for m in 1..=4 {
         let b = BSpline::new(m).unwrap();
         let x = signal(40 + m as u64, 45);
-        let t = Transform::new(b.clone(), 3, Boundary::Zero);
+        let t = Transform::new(b.clone(), 3, Extension::Zero);
         let p = decompose_1d(&t, &x).unwrap();
         let full = p.reconstruct_full();
         for q in 0..80 {

@@ -8,7 +8,7 @@ use brume::bspline::BSpline;
 use brume::io::{write_npy, write_png_gray16, Dtype};
 use brume::oracle::rel_rms;
 use brume::oracle::sweep::{plot_png, write_csv, SweepPoint};
-use brume::wavelet::{decompose_2d, store::write_pyramid, Boundary, Transform};
+use brume::wavelet::{decompose_2d, store::write_pyramid, Extension, Transform};
 use indicatif::ProgressBar;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -68,7 +68,7 @@ fn wavelets(
     for name in ["haar", "linear", "quadratic"] {
         step(pb, &format!("wavelets: {name} (ch. 4)"));
         let basis = BSpline::parse(name)?;
-        let t = Transform::new(basis.clone(), 3, Boundary::Periodic);
+        let t = Transform::new(basis.clone(), 3, Extension::Periodic);
         let (p, secs) = timed(|| {
             let p = decompose_2d(&t, map, [n, n])?;
             Ok(p)
@@ -98,7 +98,7 @@ fn wavelets(
             what: "max |x − x̂| / max |x|",
         });
         // zero-extended: the thesis' growth, and the margin that brings r below 1e-6
-        let tz = Transform::new(basis.clone(), 3, Boundary::Zero);
+        let tz = Transform::new(basis.clone(), 3, Extension::Zero);
         let (pz, secs) = timed(|| Ok(decompose_2d(&tz, map, [n, n])?))?;
         rows.push(Row {
             stage: "wavelet",
@@ -111,7 +111,7 @@ fn wavelets(
         if name != "haar" {
             let mut k = 2;
             loop {
-                let tk = Transform::new(basis.clone(), 3, Boundary::Zero).with_margin(k);
+                let tk = Transform::new(basis.clone(), 3, Extension::Zero).with_margin(k);
                 let (pk, secs) = timed(|| Ok(decompose_2d(&tk, map, [n, n])?))?;
                 let r = pk.residual.unwrap_or(0.0);
                 if r <= 1e-6 || k >= 512 {

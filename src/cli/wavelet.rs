@@ -6,7 +6,7 @@ use anyhow::{bail, Context};
 use brume::bspline::BSpline;
 use brume::io::{self, Dtype};
 use brume::wavelet::store::{self, LayerEntry, Stored, SCHEMA_VERSION};
-use brume::wavelet::{self, Boundary, Pyramid, Scalar, Transform};
+use brume::wavelet::{self, Extension, Pyramid, Scalar, Transform};
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Subcommand, Debug)]
@@ -129,7 +129,7 @@ fn decompose_as<T: Scalar>(
             };
             let mut p = decompose(&t)?;
             if let Some(tol) = a.tolerance {
-                if t.boundary != Boundary::Zero {
+                if t.boundary != Extension::Zero {
                     bail!("--tolerance applies to --boundary zero only");
                 }
                 if !(tol > 0.0 && tol.is_finite()) {
@@ -188,13 +188,13 @@ fn decompose_as<T: Scalar>(
 
 fn decompose(a: DecomposeArgs, g: Global) -> anyhow::Result<u8> {
     let basis = BSpline::parse(&a.basis)?;
-    let boundary = Boundary::parse(&a.boundary)?;
+    let boundary = Extension::parse(&a.boundary)?;
     let precision = match a.precision.as_str() {
         "f32" => Dtype::F32,
         "f64" => Dtype::F64,
         other => bail!("parameter `precision`: expected f32 or f64, got {other}"),
     };
-    if boundary == Boundary::Periodic && a.margin.is_some() {
+    if boundary == Extension::Periodic && a.margin.is_some() {
         bail!("--margin applies to --boundary zero only (periodic mode has no margins)");
     }
     let t = Transform::new(basis, a.levels, boundary).with_margin(a.margin.unwrap_or(0));
@@ -228,7 +228,7 @@ struct DeconstructionManifest {
     basis: String,
     m: usize,
     levels: usize,
-    boundary: Boundary,
+    boundary: Extension,
     margin: usize,
     r: f64,
     precision: Dtype,
@@ -250,7 +250,7 @@ fn deconstruct(dir: &Path, out: &Path, g: Global) -> anyhow::Result<u8> {
     let d = p.deconstruct();
     std::fs::create_dir_all(out).with_context(|| format!("creating {}", out.display()))?;
     let entries =
-        |layers: &[wavelet::Layer<f64>], prefix: &str| -> anyhow::Result<Vec<LayerEntry>> {
+        |layers: &[wavelet::Subband<f64>], prefix: &str| -> anyhow::Result<Vec<LayerEntry>> {
             let mut v = Vec::new();
             for l in layers {
                 let file = format!("{prefix}_{}.npy", l.level);

@@ -25,8 +25,8 @@ pub fn decompose(fog: &mut FogModel, levels: usize) -> Result<Option<f64>> {
     }
     let s = &fog.spline;
     let boundary = match fog.boundary {
-        Boundary::Zero => wavelet::Boundary::Zero,
-        Boundary::Periodic => wavelet::Boundary::Periodic,
+        Boundary::Zero => wavelet::Extension::Zero,
+        Boundary::Periodic => wavelet::Extension::Periodic,
     };
     let t = transform(fog, levels, boundary)?;
     let pyr = wavelet::decompose_2d(&t, &s.coefs, [s.rows, s.cols])?;
@@ -67,11 +67,11 @@ pub fn decompose(fog: &mut FogModel, levels: usize) -> Result<Option<f64>> {
 
 /// The transform of a fog's decomposition: its basis, `levels`, its boundary and (zero mode)
 /// its margin.
-fn transform(fog: &FogModel, levels: usize, boundary: wavelet::Boundary) -> Result<Transform> {
+fn transform(fog: &FogModel, levels: usize, boundary: wavelet::Extension) -> Result<Transform> {
     let t = Transform::new(BSpline::new(fog.order)?, levels, boundary);
     Ok(match boundary {
-        wavelet::Boundary::Zero => t.with_margin(fog.margin),
-        wavelet::Boundary::Periodic => t,
+        wavelet::Extension::Zero => t.with_margin(fog.margin),
+        wavelet::Extension::Periodic => t,
     })
 }
 
@@ -81,14 +81,14 @@ fn transform(fog: &FogModel, levels: usize, boundary: wavelet::Boundary) -> Resu
 pub fn deconstructed(fog: &FogModel, levels: usize) -> Result<(Vec<Layer>, Vec<Layer>)> {
     let s = &fog.spline;
     let boundary = match fog.boundary {
-        Boundary::Zero => wavelet::Boundary::Zero,
-        Boundary::Periodic => wavelet::Boundary::Periodic,
+        Boundary::Zero => wavelet::Extension::Zero,
+        Boundary::Periodic => wavelet::Extension::Periodic,
     };
     let t = transform(fog, levels, boundary)?;
     let pyr = wavelet::decompose_2d(&t, &s.coefs, [s.rows, s.cols])?;
     let d = pyr.deconstruct();
     let phi = Factor::phi(fog.order)?;
-    let conv = |v: &[wavelet::Layer<f64>], what: &str| -> Vec<Layer> {
+    let conv = |v: &[wavelet::Subband<f64>], what: &str| -> Vec<Layer> {
         v.iter()
             .map(|l| Layer {
                 name: format!("{what}_{}", l.level),

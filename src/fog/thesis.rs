@@ -109,7 +109,7 @@ pub enum PatchEval {
 /// [`PatchTable`]. A lookup the table refuses (a non-finite point) contributes 0.
 impl PatchTable for crate::patch::PatchTable {
     fn lookup(&self, psi: [bool; 2], r: usize, s: usize, a0: [f64; 2], a1: [f64; 2]) -> f64 {
-        use crate::patch::{Factor as F, Patch, Product};
+        use crate::patch::{AxisFunction as F, Patch, Product};
         let f = |p: bool| if p { F::Psi } else { F::Phi };
         let patch = Patch {
             product: Product::from_factors(f(psi[0]), f(psi[1])),
@@ -786,7 +786,7 @@ impl Layered<'_> {
                     let pi = match &self.patches {
                         PatchEval::Table(tab) => tab.lookup(psi, rx, rz, ua, ub),
                         PatchEval::Exact => {
-                            use crate::patch::{Factor as F, Product};
+                            use crate::patch::{AxisFunction as F, Product};
                             let f = |q: bool| if q { F::Psi } else { F::Phi };
                             let prod = Product::from_factors(f(psi[0]), f(psi[1]));
                             let o = glam::DVec2::new(rx as f64, rz as f64);

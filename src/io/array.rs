@@ -27,6 +27,9 @@ pub struct Array {
 
 impl Array {
     /// A new f64 array; fails if `data.len()` is not the product of `shape`.
+    ///
+    /// # Errors
+    /// [`Error::Shape`] when `data.len()` is not the product of `shape`.
     pub fn new(shape: Vec<usize>, data: Vec<f64>) -> Result<Self> {
         let n: usize = shape.iter().product();
         if n != data.len() {
@@ -49,6 +52,9 @@ impl Array {
     }
 
     /// Fails unless the array has one of the ranks in `ranks`, naming `what`.
+    ///
+    /// # Errors
+    /// [`Error::Shape`] naming `what` when the rank is not in `ranks`.
     pub fn expect_rank(&self, what: &str, ranks: &[usize]) -> Result<()> {
         if ranks.contains(&self.ndim()) {
             Ok(())
@@ -66,6 +72,10 @@ impl Array {
 ///
 /// The header's shape is checked against the file's length before the data are allocated, so a
 /// forged header cannot make brume allocate more than the file holds.
+///
+/// # Errors
+/// [`Error::Io`] when the file cannot be read; [`Error::Format`] for a malformed header, an
+/// unsupported dtype or rank, or a file shorter than its header declares.
 pub fn read_npy(path: &Path) -> Result<Array> {
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
     let file_len = file.metadata().map_err(|e| Error::io(path, e))?.len();
@@ -158,6 +168,10 @@ fn fortran_to_c(shape: &[usize], data: Vec<f64>) -> Vec<f64> {
 
 /// Writes `data` (C-order, `shape`) as a little-endian `.npy` of the given precision,
 /// atomically. Values are rounded to nearest-even when narrowed.
+///
+/// # Errors
+/// [`Error::Shape`] when `data.len()` is not the product of `shape`; [`Error::Io`] when the file
+/// cannot be written (nothing is left at `path`).
 pub fn write_npy(path: &Path, shape: &[usize], data: &[f64], dtype: Dtype) -> Result<()> {
     let n: usize = shape.iter().product();
     if n != data.len() {

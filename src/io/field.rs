@@ -20,6 +20,9 @@ impl Field {
     }
 
     /// Keeps only the named channels, in the order given; errors name a missing channel.
+    ///
+    /// # Errors
+    /// [`Error::Format`] naming `path` and the first channel of `names` the field lacks.
     pub fn select(self, names: &[String], path: &Path) -> Result<Field> {
         let mut out = Vec::with_capacity(names.len());
         for n in names {
@@ -42,6 +45,10 @@ impl Field {
 
 /// Reads a `.npy` (f16/f32/f64, rank 1–4), an EXR (any channels) or a PNG (8/16-bit gray, gray +
 /// alpha, RGB or RGBA, as `v / (2^bits − 1)` without gamma decoding) as a [`Field`].
+///
+/// # Errors
+/// Those of the format's reader; [`Error::Format`] for an unsupported extension, rank or PNG colour
+/// type.
 pub fn read_field(path: &Path) -> Result<Field> {
     match super::extension(path).as_str() {
         "npy" => {

@@ -58,6 +58,10 @@ pub(super) fn read_png(path: &Path) -> Result<super::Field> {
 
 /// Reads a grayscale PNG (8 or 16 bit) as a `[height, width]` array with value `v / (2^bits − 1)`;
 /// no gamma decoding. Colour PNGs (and gray + alpha) are refused.
+///
+/// # Errors
+/// [`Error::Io`] when the file cannot be read; [`Error::Format`] when it is not a PNG, or is colour
+/// or has alpha.
 pub fn read_png_gray(path: &Path) -> Result<Array> {
     let mut f = read_png(path)?;
     if f.channels.len() != 1 {
@@ -96,6 +100,10 @@ impl ExrImage {
 
 /// Reads the first layer of an EXR file, all channels, as f32. The data window's size is checked
 /// before the pixels are read.
+///
+/// # Errors
+/// [`Error::Io`] when the file cannot be opened; [`Error::Format`] when it is not a readable EXR or
+/// its data window is too large.
 pub fn read_exr(path: &Path) -> Result<ExrImage> {
     let bad = |e: exr::error::Error| Error::format(path, format!("not a readable EXR: {e}"));
     let meta = exr::meta::MetaData::read_from_file(path, false).map_err(bad)?;
@@ -138,6 +146,11 @@ pub fn read_exr(path: &Path) -> Result<ExrImage> {
 
 /// Reads a scalar map: a `.npy` (any rank, f16/f32/f64), a grayscale PNG, or a single-channel
 /// EXR (`[height, width]`). Non-finite values are refused with their index.
+///
+/// # Errors
+/// Those of [`crate::io::read_npy`], [`read_png_gray`] and [`read_exr`]; [`Error::Format`] for
+/// another extension or a multi-channel EXR; [`Error::NonFinite`] naming the first non-finite
+/// value.
 pub fn read_map(path: &Path) -> Result<Array> {
     let array = match super::extension(path).as_str() {
         "npy" => read_npy(path)?,
@@ -170,6 +183,10 @@ pub fn read_map(path: &Path) -> Result<Array> {
 
 /// Writes a `width × height` EXR with the given f32 channels (row 0 at the top), atomically.
 /// Channel names are sorted alphabetically in the file, as EXR requires.
+///
+/// # Errors
+/// [`Error::Io`] / [`Error::Format`] when the file cannot be written; nothing is left at `path`
+/// then ([`crate::io::atomic_write`]).
 pub fn write_exr(
     path: &Path,
     width: usize,
@@ -221,6 +238,10 @@ fn write_png(
 }
 
 /// Writes a 16-bit grayscale PNG of `[height, width]` values in [0, 1] (clamped), atomically.
+///
+/// # Errors
+/// [`Error::Format`] when `values.len()` is not `width·height` or the PNG cannot be encoded;
+/// [`Error::Io`] when the file cannot be written.
 pub fn write_png_gray16(path: &Path, width: usize, height: usize, values: &[f64]) -> Result<()> {
     let px: Vec<u16> = values
         .iter()
@@ -232,6 +253,10 @@ pub fn write_png_gray16(path: &Path, width: usize, height: usize, values: &[f64]
 }
 
 /// Writes an 8-bit RGB PNG from `[height, width, 3]` bytes, atomically.
+///
+/// # Errors
+/// [`Error::Format`] when `rgb.len()` is not `3·width·height` or the PNG cannot be encoded;
+/// [`Error::Io`] when the file cannot be written.
 pub fn write_png_rgb8(path: &Path, width: usize, height: usize, rgb: Vec<u8>) -> Result<()> {
     let img = image::RgbImage::from_raw(width as u32, height as u32, rgb)
         .ok_or_else(|| Error::format(path, "pixel count does not match the size"))?;

@@ -56,6 +56,10 @@ pub fn remove_inflight_temporaries() {
 /// Writes a file atomically: `fill` writes into a temporary file created next to `path`, which
 /// is then renamed over `path`. On any error the temporary file is removed and `path` is left
 /// as it was; on an interrupt see [`remove_inflight_temporaries`].
+///
+/// # Errors
+/// [`Error::Io`] when the folder or the temporary file cannot be created, written or renamed; any
+/// error of `fill`. `path` is left as it was.
 pub fn atomic_write(
     path: &Path,
     fill: impl FnOnce(&mut std::io::BufWriter<&mut std::fs::File>) -> Result<()>,
@@ -96,11 +100,17 @@ fn fill_and_persist(
 }
 
 /// Writes raw bytes atomically (see [`atomic_write`]).
+///
+/// # Errors
+/// Those of [`atomic_write`].
 pub fn write_bytes(path: &Path, bytes: &[u8]) -> Result<()> {
     atomic_write(path, |w| w.write_all(bytes).map_err(|e| Error::io(path, e)))
 }
 
 /// Writes a value as pretty-printed JSON, atomically.
+///
+/// # Errors
+/// [`Error::Format`] when `value` cannot be serialised; those of [`atomic_write`].
 pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
     let text = serde_json::to_string_pretty(value)
         .map_err(|e| Error::format(path, format!("cannot serialise JSON: {e}")))?;
@@ -108,12 +118,20 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
 }
 
 /// Reads a JSON file into `T`, naming the file and serde's complaint on failure.
+///
+/// # Errors
+/// [`Error::Io`] when the file cannot be read; [`Error::Format`] with serde's complaint when it is
+/// not valid JSON for `T`.
 pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     serde_json::from_str(&text).map_err(|e| Error::format(path, format!("invalid JSON: {e}")))
 }
 
 /// Reads a TOML file into `T`, naming the file and the offending key on failure.
+///
+/// # Errors
+/// [`Error::Io`] when the file cannot be read; [`Error::Format`] naming the offending key when it
+/// is not valid TOML for `T`.
 pub fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     toml::from_str(&text).map_err(|e| Error::format(path, format!("invalid scene: {e}")))
@@ -121,6 +139,10 @@ pub fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
 
 /// Returns the first non-finite value of `data` (C-order) as an [`Error::NonFinite`] naming its
 /// multi-index in `shape`.
+///
+/// # Errors
+/// [`Error::NonFinite`] naming `what`, the multi-index and the value of the first non-finite
+/// element.
 pub fn check_finite(what: &str, shape: &[usize], data: &[f64]) -> Result<()> {
     match data.iter().position(|v| !v.is_finite()) {
         None => Ok(()),

@@ -17,33 +17,33 @@ use glam::DVec2;
 
 /// One factor of a 2D basis function: the scaling function φ = N_m or the wavelet ψ_m.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
-pub enum Factor {
+pub enum AxisFunction {
     Phi,
     Psi,
 }
 
-impl Factor {
+impl AxisFunction {
     /// Length of the factor's support in unit cells: `m` for φ, `2m − 1` for ψ.
     pub fn support(self, bs: &BSpline) -> usize {
         match self {
-            Factor::Phi => bs.phi_support(),
-            Factor::Psi => bs.psi_support(),
+            AxisFunction::Phi => bs.phi_support(),
+            AxisFunction::Psi => bs.psi_support(),
         }
     }
 
     /// Distance between the factor's knots: 1 for φ, ½ for ψ.
     pub fn knot_step(self) -> f64 {
         match self {
-            Factor::Phi => 1.0,
-            Factor::Psi => 0.5,
+            AxisFunction::Phi => 1.0,
+            AxisFunction::Psi => 0.5,
         }
     }
 
     /// Number of knot intervals per unit cell: 1 for φ, 2 for ψ.
     pub fn intervals_per_cell(self) -> i64 {
         match self {
-            Factor::Phi => 1,
-            Factor::Psi => 2,
+            AxisFunction::Phi => 1,
+            AxisFunction::Psi => 2,
         }
     }
 
@@ -51,16 +51,16 @@ impl Factor {
     /// [`BSpline::psi_pieces`]).
     pub fn pieces(self, bs: &BSpline) -> &PiecewisePoly {
         match self {
-            Factor::Phi => bs.phi_pieces(),
-            Factor::Psi => bs.psi_pieces(),
+            AxisFunction::Phi => bs.phi_pieces(),
+            AxisFunction::Psi => bs.psi_pieces(),
         }
     }
 
     /// Point value (half-open knot intervals), from [`BSpline::phi`] / [`BSpline::psi`].
     pub fn eval(self, bs: &BSpline, x: f64) -> f64 {
         match self {
-            Factor::Phi => bs.phi(x),
-            Factor::Psi => bs.psi(x),
+            AxisFunction::Phi => bs.phi(x),
+            AxisFunction::Psi => bs.psi(x),
         }
     }
 
@@ -101,22 +101,22 @@ impl Product {
     ];
 
     /// `(x factor, y factor)`.
-    pub fn factors(self) -> (Factor, Factor) {
+    pub fn factors(self) -> (AxisFunction, AxisFunction) {
         match self {
-            Product::PhiPhi => (Factor::Phi, Factor::Phi),
-            Product::PhiPsi => (Factor::Phi, Factor::Psi),
-            Product::PsiPhi => (Factor::Psi, Factor::Phi),
-            Product::PsiPsi => (Factor::Psi, Factor::Psi),
+            Product::PhiPhi => (AxisFunction::Phi, AxisFunction::Phi),
+            Product::PhiPsi => (AxisFunction::Phi, AxisFunction::Psi),
+            Product::PsiPhi => (AxisFunction::Psi, AxisFunction::Phi),
+            Product::PsiPsi => (AxisFunction::Psi, AxisFunction::Psi),
         }
     }
 
     /// The function with the given factors.
-    pub fn from_factors(x: Factor, y: Factor) -> Product {
+    pub fn from_factors(x: AxisFunction, y: AxisFunction) -> Product {
         match (x, y) {
-            (Factor::Phi, Factor::Phi) => Product::PhiPhi,
-            (Factor::Phi, Factor::Psi) => Product::PhiPsi,
-            (Factor::Psi, Factor::Phi) => Product::PsiPhi,
-            (Factor::Psi, Factor::Psi) => Product::PsiPsi,
+            (AxisFunction::Phi, AxisFunction::Phi) => Product::PhiPhi,
+            (AxisFunction::Phi, AxisFunction::Psi) => Product::PhiPsi,
+            (AxisFunction::Psi, AxisFunction::Phi) => Product::PsiPhi,
+            (AxisFunction::Psi, AxisFunction::Psi) => Product::PsiPsi,
         }
     }
 
@@ -150,7 +150,7 @@ impl Product {
         fx.eval(bs, p.x) * fy.eval(bs, p.y)
     }
 
-    /// `Factor::magnitude` of both factors multiplied: a bound on `Σ_k |a_k| Δ^k` for every
+    /// `AxisFunction::magnitude` of both factors multiplied: a bound on `Σ_k |a_k| Δ^k` for every
     /// piece polynomial [`segment_pieces`] returns (`Δ = t1 − t0`), and on `|f|`.
     pub fn magnitude(self, bs: &BSpline) -> f64 {
         let (fx, fy) = self.factors();
@@ -254,7 +254,7 @@ struct Axis {
 }
 
 impl Axis {
-    fn new(bs: &BSpline, factor: Factor, cell: Option<i64>) -> Option<Axis> {
+    fn new(bs: &BSpline, factor: AxisFunction, cell: Option<i64>) -> Option<Axis> {
         let per = factor.intervals_per_cell();
         let s = factor.support(bs) as i64 * per;
         let (mut first, mut last) = (0, s);

@@ -100,7 +100,7 @@ pub mod table;
 pub use exact::{
     cell_patch_integrals, check_segment, closed_cell_integral, closed_cell_pieces_into,
     integral_of_pieces, pieces_into, segment_integral, segment_integral_bound, segment_pieces,
-    Factor, Piece, Product,
+    AxisFunction, Piece, Product,
 };
 pub use table::{
     exact_patch, sample_position, snap, snapped_value, table_error, table_error_at, Patch,

@@ -2,7 +2,7 @@
 //! shader performs (8.3.3, eq. 8.17–8.18). The layout is a contract, stated in the module docs
 //! of [`crate::patch`]; this file implements it.
 
-use super::exact::{check_segment, closed_cell_integral, Factor, Product};
+use super::exact::{check_segment, closed_cell_integral, AxisFunction, Product};
 use crate::bspline::BSpline;
 use crate::error::{Error, Result};
 use crate::io::Dtype;
@@ -179,7 +179,7 @@ impl PatchTable {
     pub fn block(&self, patch: Patch) -> Result<(usize, usize)> {
         self.check_patch(patch)?;
         let (fx, fy) = patch.product.factors();
-        let off = |f: Factor| if f == Factor::Phi { 0 } else { self.s1 };
+        let off = |f: AxisFunction| if f == AxisFunction::Phi { 0 } else { self.s1 };
         Ok((off(fx) + patch.i, off(fy) + patch.j))
     }
 
@@ -292,7 +292,13 @@ impl PatchTable {
 
     fn check_patch(&self, patch: Patch) -> Result<()> {
         let (fx, fy) = patch.product.factors();
-        let size = |f: Factor| if f == Factor::Phi { self.s1 } else { self.s2 };
+        let size = |f: AxisFunction| {
+            if f == AxisFunction::Phi {
+                self.s1
+            } else {
+                self.s2
+            }
+        };
         let (sx, sy) = (size(fx), size(fy));
         if patch.i >= sx || patch.j >= sy {
             return Err(Error::param(
@@ -311,14 +317,14 @@ impl PatchTable {
 /// The patch stored in block `(bx, by)`.
 fn patch_of_block(s1: usize, bx: usize, by: usize) -> Patch {
     let (fx, i) = if bx < s1 {
-        (Factor::Phi, bx)
+        (AxisFunction::Phi, bx)
     } else {
-        (Factor::Psi, bx - s1)
+        (AxisFunction::Psi, bx - s1)
     };
     let (fy, j) = if by < s1 {
-        (Factor::Phi, by)
+        (AxisFunction::Phi, by)
     } else {
-        (Factor::Psi, by - s1)
+        (AxisFunction::Psi, by - s1)
     };
     Patch {
         product: Product::from_factors(fx, fy),

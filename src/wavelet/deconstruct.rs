@@ -18,13 +18,13 @@
 
 use super::grid2::{self, Coeffs};
 use super::line::Span;
-use super::{Boundary, Func, Kind, Layer, Pyramid, Scalar};
+use super::{Extension, Func, Kind, Pyramid, Scalar, Subband};
 
 /// `P_det` and `P_app`, each `L + 1` layers, level 0 first.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Deconstruction<T> {
-    pub p_det: Vec<Layer<T>>,
-    pub p_app: Vec<Layer<T>>,
+    pub p_det: Vec<Subband<T>>,
+    pub p_app: Vec<Subband<T>>,
 }
 
 /// `out_l = Σ_k taps_{l−2k} g_k` along `axis` (periodic: indices modulo `2n`; zero: the full
@@ -74,7 +74,7 @@ fn add<T: Scalar>(a: Coeffs<T>, b: &Coeffs<T>) -> Coeffs<T> {
     out
 }
 
-fn layer_coeffs<T: Scalar>(l: &Layer<T>) -> Coeffs<T> {
+fn layer_coeffs<T: Scalar>(l: &Subband<T>) -> Coeffs<T> {
     let spans = if l.shape.len() == 1 {
         [Span::new(0, 1), Span::new(l.offset[0], l.shape[0])]
     } else {
@@ -89,9 +89,9 @@ fn layer_coeffs<T: Scalar>(l: &Layer<T>) -> Coeffs<T> {
     }
 }
 
-fn to_layer<T: Scalar>(c: Coeffs<T>, level: usize, dims: usize) -> Layer<T> {
+fn to_layer<T: Scalar>(c: Coeffs<T>, level: usize, dims: usize) -> Subband<T> {
     if dims == 1 {
-        Layer {
+        Subband {
             level,
             kind: Kind::Phi,
             shape: vec![c.spans[1].len],
@@ -99,7 +99,7 @@ fn to_layer<T: Scalar>(c: Coeffs<T>, level: usize, dims: usize) -> Layer<T> {
             data: c.data,
         }
     } else {
-        Layer {
+        Subband {
             level,
             kind: Kind::PhiPhi,
             shape: vec![c.spans[0].len, c.spans[1].len],
@@ -123,7 +123,7 @@ impl<T: Scalar> Pyramid<T> {
     /// `P_det` and `P_app` of this pyramid (eq. 9.6–9.10).
     pub fn deconstruct(&self) -> Deconstruction<T> {
         let t = &self.transform;
-        let periodic = t.boundary == Boundary::Periodic;
+        let periodic = t.boundary == Extension::Periodic;
         let (p, q) = (t.basis.p(), t.basis.q());
         let dims = self.dims();
         let approx = layer_coeffs(&self.approx);

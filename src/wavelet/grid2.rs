@@ -6,7 +6,7 @@
 
 use super::line::{self, Span};
 use super::scalar::Scalar;
-use super::Method;
+use super::Filtering;
 use crate::bspline::BSpline;
 use rayon::prelude::*;
 
@@ -103,7 +103,7 @@ pub const PAR_ELEMENTS: usize = 1 << 16;
 /// Boundary handling of one pass.
 #[derive(Clone, Copy, Debug)]
 pub enum PassMode {
-    Periodic(Method),
+    Periodic(Filtering),
     Zero,
 }
 
@@ -120,10 +120,10 @@ fn analyze_line<T: Scalar>(
     d: &mut [T],
 ) {
     match mode {
-        PassMode::Periodic(Method::Fir) => {
+        PassMode::Periodic(Filtering::Fir) => {
             line::analyze_periodic_fir(x, xs.len, w, b.analysis(), c, d)
         }
-        PassMode::Periodic(Method::Recursive) => {
+        PassMode::Periodic(Filtering::Recursive) => {
             line::analyze_periodic_rec(x, xs.len, w, b.recursive(), c, d)
         }
         PassMode::Zero => line::analyze_zero(x, xs, w, b.analysis(), cs, c, ds, d),

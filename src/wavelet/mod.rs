@@ -8,7 +8,7 @@
 //! `L` levels yields an approximation at level 0 and three detail layers per level
 //! `j = 0..L` (level 0 the coarsest, as in the thesis). **Element `[i][k]` of a level-`j` layer
 //! multiplies `f(2^{j−L}·u1 − k − o1) · g(2^{j−L}·u0 − i − o0)`**, where `f` is the layer's
-//! axis-1 function, `g` its axis-0 function and `(o0, o1)` its [`Layer::offset`]. Layer kinds
+//! axis-1 function, `g` its axis-0 function and `(o0, o1)` its [`Subband::offset`]. Layer kinds
 //! name the axis-1 function first: `phi_psi` = φ along axis 1 × ψ along axis 0.
 //! Coefficients are unnormalised (eq. 4.26–4.27): no `2^{j/2}`; `Σ a_k = 1` so the
 //! approximation carries the signal's integral. PyWavelets' orthonormal Haar coefficients
@@ -17,12 +17,12 @@
 //! `psi_phi`, `psi_psi`.
 //!
 //! # Boundary modes
-//! - [`Boundary::Periodic`]: every basis function is periodised with period `n_j = n·2^{j−L}`
+//! - [`Extension::Periodic`]: every basis function is periodised with period `n_j = n·2^{j−L}`
 //!   at level `j` (so `S` is the `n`-periodic spline). Critically sampled (`n → n/2 + n/2`);
 //!   each axis' size must be a multiple of `2^L`. Offsets are zero. Exact to rounding. Two
-//!   independent implementations ([`Method`]): the recursive filter on the Euler–Frobenius roots
+//!   independent implementations ([`Filtering`]): the recursive filter on the Euler–Frobenius roots
 //!   (default, fast) and the truncated FIR analysis filters `a_k`, `b_k`.
-//! - [`Boundary::Zero`]: `C` is zero outside the map (the thesis' fog: no density outside the
+//! - [`Extension::Zero`]: `C` is zero outside the map (the thesis' fog: no density outside the
 //!   fogmap) and the pyramid represents the non-periodic `S`. The exact decomposition has
 //!   infinite, geometrically decaying tails; brume computes each level exactly from the
 //!   previous (truncated) level on a finite span of translations, then truncates to that span.
@@ -58,23 +58,25 @@ use grid2::{Coeffs, PassMode};
 /// Boundary handling ([module docs](self)).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Boundary {
+pub enum Extension {
     Periodic,
     Zero,
 }
 
-impl Boundary {
+impl Extension {
+    /// # Errors
+    /// [`Error::Parameter`] naming `boundary` for any string but `periodic` or `zero`.
     pub fn parse(s: &str) -> Result<Self> {
         match s {
-            "periodic" => Ok(Boundary::Periodic),
-            "zero" => Ok(Boundary::Zero),
+            "periodic" => Ok(Extension::Periodic),
+            "zero" => Ok(Extension::Zero),
             _ => Err(Error::param("boundary", "periodic or zero", s)),
         }
     }
     pub fn name(&self) -> &'static str {
         match self {
-            Boundary::Periodic => "periodic",
-            Boundary::Zero => "zero",
+            Extension::Periodic => "periodic",
+            Extension::Zero => "zero",
         }
     }
 }
@@ -91,7 +93,7 @@ pub const MAX_LEVELS: usize = 40;
 /// Which periodic implementation to run (both exact to rounding; they agree to the round-trip
 /// bound, tested).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Method {
+pub enum Filtering {
     /// Polyphase FIR + cascade of first-order recursions on the Euler–Frobenius roots.
     #[default]
     Recursive,
@@ -171,7 +173,7 @@ impl Kind {
 
 /// One layer of a pyramid: a dense array of coefficients of one kind at one level.
 #[derive(Clone, Debug, PartialEq)]
-pub struct Layer<T> {
+pub struct Subband<T> {
     /// Level `j` (0 the coarsest; the input map is level `L`).
     pub level: usize,
     pub kind: Kind,
@@ -183,10 +185,10 @@ pub struct Layer<T> {
     pub data: Vec<T>,
 }
 
-impl<T: Scalar> Layer<T> {
+impl<T: Scalar> Subband<T> {
     fn from_coeffs(level: usize, kind: Kind, c: Coeffs<T>, dims: usize) -> Self {
         if dims == 1 {
-            Layer {
+            Subband {
                 level,
                 kind,
                 shape: vec![c.spans[1].len],
@@ -194,7 +196,7 @@ impl<T: Scalar> Layer<T> {
                 data: c.data,
             }
         } else {
-            Layer {
+            Subband {
                 level,
                 kind,
                 shape: vec![c.spans[0].len, c.spans[1].len],
@@ -240,22 +242,22 @@ impl<T: Scalar> Layer<T> {
 pub struct Transform {
     pub basis: BSpline,
     pub levels: usize,
-    pub boundary: Boundary,
+    pub boundary: Extension,
     /// Zero mode only (ignored in periodic mode).
     pub margin: Margin,
     /// Periodic mode only.
-    pub method: Method,
+    pub filtering: Filtering,
 }
 
 impl Transform {
     /// A transform of `basis` over `levels` levels, thesis growth, recursive periodic method.
-    pub fn new(basis: BSpline, levels: usize, boundary: Boundary) -> Self {
+    pub fn new(basis: BSpline, levels: usize, boundary: Extension) -> Self {
         Transform {
             basis,
             levels,
             boundary,
             margin: Margin(0),
-            method: Method::Recursive,
+            filtering: Filtering::Recursive,
         }
     }
 
@@ -264,19 +266,23 @@ impl Transform {
         self
     }
 
-    pub fn with_method(mut self, method: Method) -> Self {
-        self.method = method;
+    pub fn with_filtering(mut self, filtering: Filtering) -> Self {
+        self.filtering = filtering;
         self
     }
 
     fn mode(&self) -> PassMode {
         match self.boundary {
-            Boundary::Periodic => PassMode::Periodic(self.method),
-            Boundary::Zero => PassMode::Zero,
+            Extension::Periodic => PassMode::Periodic(self.filtering),
+            Extension::Zero => PassMode::Zero,
         }
     }
 
     /// Checks that an axis of `n` samples can be decomposed over the levels in this mode.
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] for more than [`MAX_LEVELS`] levels or a margin above [`MAX_MARGIN`];
+    /// [`Error::Shape`] when `n` cannot be decomposed over the levels in this mode.
     pub fn check_size(&self, axis: usize, n: usize) -> Result<()> {
         let l = self.levels;
         if l > MAX_LEVELS {
@@ -297,7 +303,7 @@ impl Transform {
             });
         }
         match self.boundary {
-            Boundary::Periodic => {
+            Extension::Periodic => {
                 let unit = 1usize << l;
                 if n % unit != 0 {
                     let below = n / unit * unit;
@@ -317,7 +323,7 @@ impl Transform {
                     });
                 }
             }
-            Boundary::Zero => {
+            Extension::Zero => {
                 let max_l = (usize::BITS - (n - 1).leading_zeros()) as usize; // ⌈log2 n⌉
                 let max_l = if n == 1 { 0 } else { max_l };
                 if l > max_l {
@@ -344,8 +350,8 @@ impl Transform {
             return Span::new(0, n);
         }
         match self.boundary {
-            Boundary::Periodic => Span::new(0, n >> (l - j)),
-            Boundary::Zero => {
+            Extension::Periodic => Span::new(0, n >> (l - j)),
+            Extension::Zero => {
                 let m = self.basis.order() as i64;
                 let k = self.margin.0 as i64;
                 let nj = n.div_ceil(1usize << (l - j)) as i64;
@@ -366,8 +372,8 @@ pub struct Pyramid<T> {
     pub transform: Transform,
     /// Shape of the decomposed map (`[n]` or `[n0, n1]`).
     pub input_shape: Vec<usize>,
-    pub approx: Layer<T>,
-    pub details: Vec<Layer<T>>,
+    pub approx: Subband<T>,
+    pub details: Vec<Subband<T>>,
     /// Zero mode: `r = max|C − reconstruction| / max|C|` over the reconstruction's full
     /// support (0 for an all-zero map). Periodic mode: `None` (the round trip is exact to
     /// rounding; the CLI measures and records that rounding error as `r`).
@@ -402,6 +408,9 @@ fn check_data<T: Scalar>(shape: &[usize], data: &[T]) -> Result<()> {
 /// 1e-300..1e300 in f64; the FIR and recursive methods agree coefficient-wise to the same
 /// bound. Zero mode: the truncation residual is reported as [`Pyramid::residual`]; each kept
 /// coefficient is the exact one (from the previous, truncated level) to a few ε·Σ|a_k|.
+///
+/// # Errors
+/// [`Error::NonFinite`] for a non-finite sample; those of [`Transform::check_size`].
 pub fn decompose_1d<T: Scalar>(t: &Transform, x: &[T]) -> Result<Pyramid<T>> {
     check_data(&[x.len()], x)?;
     t.check_size(0, x.len())?;
@@ -412,6 +421,10 @@ pub fn decompose_1d<T: Scalar>(t: &Transform, x: &[T]) -> Result<Pyramid<T>> {
 /// renderer uses; error bounds as [`decompose_1d`] with `n` the longer axis): at each level the
 /// approximation is split along axis 1 (within rows), then both halves along axis 0.
 /// `x` is row-major of shape `[n0, n1]`.
+///
+/// # Errors
+/// [`Error::Shape`] when `x.len()` is not `n0·n1`; [`Error::NonFinite`] for a non-finite sample;
+/// those of [`Transform::check_size`] for either axis.
 pub fn decompose_2d<T: Scalar>(t: &Transform, x: &[T], shape: [usize; 2]) -> Result<Pyramid<T>> {
     check_data(&shape, x)?;
     t.check_size(0, shape[0])?;
@@ -453,14 +466,14 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
         data: x,
     };
     let mut a: Option<Coeffs<T>> = None;
-    let mut details_rev: Vec<Vec<Layer<T>>> = Vec::new();
+    let mut details_rev: Vec<Vec<Subband<T>>> = Vec::new();
     for j in (0..t.levels).rev() {
         let c1 = t.span(n1, j, Func::Phi);
         let d1 = t.span(n1, j, Func::Psi);
         let av = a.as_ref().map(|c| c.view()).unwrap_or(input);
         let (lo, hi) = grid2::analyze_axis(av, 1, b, mode, c1, d1);
         if dims == 1 {
-            details_rev.push(vec![Layer::from_coeffs(j, Kind::Psi, hi, 1)]);
+            details_rev.push(vec![Subband::from_coeffs(j, Kind::Psi, hi, 1)]);
             a = Some(lo);
         } else {
             let c0 = t.span(n0, j, Func::Phi);
@@ -470,9 +483,9 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
                 grid2::analyze_axis(hi.view(), 0, b, mode, c0, d0),
             );
             details_rev.push(vec![
-                Layer::from_coeffs(j, Kind::PhiPsi, lh, 2),
-                Layer::from_coeffs(j, Kind::PsiPhi, hl, 2),
-                Layer::from_coeffs(j, Kind::PsiPsi, hh, 2),
+                Subband::from_coeffs(j, Kind::PhiPsi, lh, 2),
+                Subband::from_coeffs(j, Kind::PsiPhi, hl, 2),
+                Subband::from_coeffs(j, Kind::PsiPsi, hh, 2),
             ]);
             a = Some(ll);
         }
@@ -485,12 +498,12 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
     let mut p = Pyramid {
         transform: t.clone(),
         input_shape: shape.to_vec(),
-        approx: Layer::from_coeffs(0, approx_kind, a, dims),
+        approx: Subband::from_coeffs(0, approx_kind, a, dims),
         details: details_rev.into_iter().rev().flatten().collect(),
         residual: None,
         residual_inside: None,
     };
-    if t.boundary == Boundary::Zero {
+    if t.boundary == Extension::Zero {
         let full = p.reconstruct_full();
         let max_c = x.iter().fold(0.0f64, |acc, v| acc.max(v.to_f64().abs()));
         let mut max_d = 0.0f64;
@@ -524,18 +537,22 @@ impl<T: Scalar> Pyramid<T> {
     }
 
     /// The approximation followed by every detail layer.
-    pub fn layers(&self) -> impl Iterator<Item = &Layer<T>> {
+    pub fn layers(&self) -> impl Iterator<Item = &Subband<T>> {
         std::iter::once(&self.approx).chain(self.details.iter())
     }
 
     /// The detail layer of a level and kind.
-    pub fn detail(&self, level: usize, kind: Kind) -> Option<&Layer<T>> {
+    pub fn detail(&self, level: usize, kind: Kind) -> Option<&Subband<T>> {
         self.details
             .iter()
             .find(|l| l.level == level && l.kind == kind)
     }
 
     /// Checks the layer structure against the transform (used on pyramids read from files).
+    ///
+    /// # Errors
+    /// [`Error::Shape`] naming the first layer whose level, kind, shape or offset disagrees with
+    /// the transform.
     pub fn validate(&self) -> Result<()> {
         let t = &self.transform;
         let dims = self.dims();
@@ -561,7 +578,7 @@ impl<T: Scalar> Pyramid<T> {
                 expected: format!("{} layers", t.levels * kinds.len()),
             });
         }
-        let expect = |layer: &Layer<T>, level: usize, kind: Kind| -> Result<()> {
+        let expect = |layer: &Subband<T>, level: usize, kind: Kind| -> Result<()> {
             let funcs = kind.funcs();
             let mut shape = Vec::new();
             let mut offset = Vec::new();
@@ -608,7 +625,7 @@ impl<T: Scalar> Pyramid<T> {
     pub fn reconstruct_full(&self) -> Coeffs<T> {
         let t = &self.transform;
         let b = &t.basis;
-        let periodic = t.boundary == Boundary::Periodic;
+        let periodic = t.boundary == Extension::Periodic;
         let mut a: Option<Coeffs<T>> = None;
         let per = if self.dims() == 1 { 1 } else { 3 };
         for j in 0..t.levels {
@@ -692,7 +709,7 @@ impl<T: Scalar> Pyramid<T> {
         }
         let t = &self.transform;
         let l = t.levels;
-        let periodic = t.boundary == Boundary::Periodic;
+        let periodic = t.boundary == Extension::Periodic;
         let b = &t.basis;
         let mut total = 0.0;
         for layer in self.layers() {

@@ -14,7 +14,7 @@
 
 use super::grid2::{self, Coeffs, PassMode};
 use super::line::Span;
-use super::{Boundary, Func, Scalar, Transform};
+use super::{Extension, Func, Scalar, Transform};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -73,8 +73,8 @@ fn expected_bands(t: &Transform, n: usize) -> Vec<Band> {
 /// Fully decomposes `c` along `axis` (L levels) and packs the bands along that axis.
 fn decompose_axis<T: Scalar>(t: &Transform, g: Coeffs<T>, axis: usize, n: usize) -> Coeffs<T> {
     let mode = match t.boundary {
-        Boundary::Periodic => PassMode::Periodic(t.method),
-        Boundary::Zero => PassMode::Zero,
+        Extension::Periodic => PassMode::Periodic(t.filtering),
+        Extension::Zero => PassMode::Zero,
     };
     let mut a = g;
     let mut details = Vec::new();
@@ -153,7 +153,7 @@ fn reconstruct_axis<T: Scalar>(
     bands: &[Band],
 ) -> Coeffs<T> {
     let parts = split(g, axis, bands);
-    let periodic = t.boundary == Boundary::Periodic;
+    let periodic = t.boundary == Extension::Periodic;
     let mut a = parts[0].clone();
     for d in &parts[1..] {
         a = grid2::synthesize_axis(a.view(), d.view(), axis, &t.basis, periodic);
@@ -162,6 +162,10 @@ fn reconstruct_axis<T: Scalar>(
 }
 
 /// Rows-first decomposition of a row-major `[n0, n1]` map.
+///
+/// # Errors
+/// [`Error::Shape`] when `x.len()` is not `n0·n1`; [`Error::NonFinite`] for a non-finite sample;
+/// those of [`Transform::check_size`] for either axis.
 pub fn rows_first<T: Scalar>(t: &Transform, x: &[T], shape: [usize; 2]) -> Result<Packed<T>> {
     if shape[0] * shape[1] != x.len() {
         return Err(Error::Shape {
@@ -196,6 +200,9 @@ pub fn rows_first<T: Scalar>(t: &Transform, x: &[T], shape: [usize; 2]) -> Resul
 
 impl<T: Scalar> Packed<T> {
     /// Checks shape and band tables against the transform.
+    ///
+    /// # Errors
+    /// [`Error::Shape`] when the shape or a band table disagrees with the transform.
     pub fn validate(&self) -> Result<()> {
         if self.input_shape.len() != 2 || self.shape.len() != 2 {
             return Err(Error::Shape {

@@ -18,7 +18,7 @@
 //! measured rounding error of the round trip); `r_inside` the same over the map's samples.
 
 use super::rows_first::{Band, Packed};
-use super::{Boundary, Kind, Layer, Margin, Method, Pyramid, Transform};
+use super::{Extension, Filtering, Kind, Margin, Pyramid, Subband, Transform};
 use crate::bspline::BSpline;
 use crate::error::{Error, Result};
 use crate::io::{self, Dtype};
@@ -46,7 +46,7 @@ pub struct Manifest {
     pub basis: String,
     pub m: usize,
     pub levels: usize,
-    pub boundary: Boundary,
+    pub boundary: Extension,
     pub margin: usize,
     pub r: f64,
     #[serde(default)]
@@ -114,6 +114,10 @@ fn create_dir(dir: &Path) -> Result<()> {
 
 /// Writes an alternating-ordering pyramid: one `.npy` per layer (in `precision`), then the
 /// manifest (written last, atomically: a directory with a manifest is complete).
+///
+/// # Errors
+/// [`Error::Io`] when the folder or a file cannot be written; those of [`io::write_npy`] and
+/// [`io::write_json`].
 pub fn write_pyramid<T: super::Scalar>(
     dir: &Path,
     p: &Pyramid<T>,
@@ -145,6 +149,9 @@ pub fn write_pyramid<T: super::Scalar>(
 }
 
 /// Writes a rows-first decomposition (`packed.npy` + manifest).
+///
+/// # Errors
+/// As [`write_pyramid`].
 pub fn write_packed<T: super::Scalar>(
     dir: &Path,
     p: &Packed<T>,
@@ -178,6 +185,10 @@ pub enum Stored {
 }
 
 /// Reads and validates `manifest.json`: known schema version, consistent basis/m/levels.
+///
+/// # Errors
+/// Those of [`io::read_json`]; [`Error::Format`] for an unknown schema version or an inconsistent
+/// basis, order or level count.
 pub fn read_manifest(dir: &Path) -> Result<Manifest> {
     let path = dir.join("manifest.json");
     let value: serde_json::Value = io::read_json(&path)?;
@@ -229,7 +240,7 @@ fn transform_of(man: &Manifest) -> Result<Transform> {
         levels: man.levels,
         boundary: man.boundary,
         margin: Margin(man.margin),
-        method: Method::Recursive,
+        filtering: Filtering::Recursive,
     })
 }
 
@@ -278,6 +289,10 @@ fn declared<E: std::fmt::Display>(r: std::result::Result<(), E>, mpath: &Path) -
 
 /// Reads a pyramid directory, checking every array against the manifest and the manifest
 /// against the transform it declares (layer set, shapes, offsets).
+///
+/// # Errors
+/// Those of [`read_manifest`] and [`io::read_npy`]; [`Error::Format`] / [`Error::Shape`] when an
+/// array disagrees with the manifest or the manifest with its transform.
 pub fn read_pyramid(dir: &Path) -> Result<(Stored, Manifest)> {
     let man = read_manifest(dir)?;
     let mpath = dir.join("manifest.json");
@@ -304,7 +319,7 @@ pub fn read_pyramid(dir: &Path) -> Result<(Stored, Manifest)> {
                         expected: format!("{dims} offsets and {dims} dimensions"),
                     });
                 }
-                layers.push(Layer {
+                layers.push(Subband {
                     level: entry.level,
                     kind,
                     shape: entry.shape.clone(),
@@ -327,7 +342,7 @@ pub fn read_pyramid(dir: &Path) -> Result<(Stored, Manifest)> {
                 input_shape: man.input_shape.clone(),
                 approx,
                 details: layers,
-                residual: (man.boundary == Boundary::Zero).then_some(man.r),
+                residual: (man.boundary == Extension::Zero).then_some(man.r),
                 residual_inside: man.r_inside,
             };
             declared(p.validate(), &mpath)?;

@@ -5,7 +5,7 @@
 //! crossing times come from the f64 oracle's DDA (`Layered::trace`), rounded to f32.
 
 use brume::fog::{Layered, Ray, Scene, Vertical};
-use brume::patch::{Factor, Patch, PatchTable, Product};
+use brume::patch::{AxisFunction, Patch, PatchTable, Product};
 
 /// One cell in plain f32 (no FMA, IEEE division): entry/exit unit coordinates
 /// `(p + d·t)/h − cell` (plus `texel_shift`, 0 for a faithful port), their segment length, the
@@ -63,7 +63,7 @@ pub fn cell_x_integral(
                 continue;
             }
             let patch = Patch {
-                product: Product::from_factors(Factor::Phi, Factor::Phi),
+                product: Product::from_factors(AxisFunction::Phi, AxisFunction::Phi),
                 i: rx,
                 j: rz,
             };

@@ -42,6 +42,11 @@ impl FogStorage {
 /// ([`crate::fog::Layered::trace_in`]). `thesis_fog_run::<f64>(…, FogStorage::ORACLE)` is
 /// `fog::optical_depth` with the `thesis` integrator, bit for bit. Parallel over rays,
 /// bit-identical for any thread count.
+///
+/// # Errors
+/// Those of the scene's B-spline, the patch table's build and [`Layered::new`];
+/// [`Error::Unsupported`] if the `thesis` integrator's defaults no longer build the table in
+/// memory.
 pub fn thesis_fog_run<R: Real>(
     scene: &Scene,
     rays: &[Ray],
@@ -77,6 +82,9 @@ pub fn thesis_fog_run<R: Real>(
 }
 
 /// [`thesis_fog_run`] in the arithmetic `arith` names ([`Arith::dispatch`]).
+///
+/// # Errors
+/// Those of [`thesis_fog_run`].
 pub fn thesis_fog_run_as(
     scene: &Scene,
     rays: &[Ray],
@@ -151,6 +159,9 @@ pub const THESIS_FOG_RUNS: [(&str, FogStorage, Arith); 9] = [
 /// The f64 reference (`thesis` integrator, [`FogStorage::ORACLE`]) and every run of
 /// [`THESIS_FOG_RUNS`], calling `progress` after each of the `1 + THESIS_FOG_RUNS.len()`
 /// computations.
+///
+/// # Errors
+/// Those of [`thesis_fog_run`].
 pub fn thesis_fog_runs(
     scene: &Scene,
     rays: &[Ray],
@@ -173,6 +184,9 @@ pub fn thesis_fog_runs(
 /// optical depths (the as-stated method, what a port is diffed against) and the budget measured
 /// from [`THESIS_FOG_RUNS`] with `safety` ([`measure`]). Use as
 /// `compare(gpu, &reference, &[rays.len()], &tol, Some(&budget.map))`.
+///
+/// # Errors
+/// Those of [`thesis_fog_run`].
 pub fn thesis_fog(scene: &Scene, rays: &[Ray], safety: f64) -> Result<(Vec<f64>, Budget)> {
     let (reference, runs) = thesis_fog_runs(scene, rays, &mut || {})?;
     let b = measure(&reference, &[rays.len()], &runs, safety);

@@ -45,6 +45,9 @@ pub fn pareto_front(points: &[SweepPoint]) -> Vec<bool> {
 }
 
 /// Writes the sweep as CSV: `knob,value,seconds,error,pareto`, atomically.
+///
+/// # Errors
+/// Those of [`crate::io::write_bytes`].
 pub fn write_csv(path: &Path, knob: &str, points: &[SweepPoint]) -> Result<()> {
     let front = pareto_front(points);
     let mut s = String::from("knob,value,seconds,error,pareto\n");
@@ -87,6 +90,10 @@ fn ensure_font() -> bool {
 
 /// Plots error against time (log–log) with the Pareto front joined, as an 800×600 PNG,
 /// atomically.
+///
+/// # Errors
+/// [`Error::Unsupported`] when no point has a positive finite time and error; [`Error::Format`]
+/// when the plot cannot be drawn or encoded; [`Error::Io`] when the file cannot be written.
 pub fn plot_png(path: &Path, title: &str, knob: &str, points: &[SweepPoint]) -> Result<()> {
     use plotters::prelude::*;
     let front = pareto_front(points);

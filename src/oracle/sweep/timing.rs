@@ -9,6 +9,9 @@ use std::time::Instant;
 ///
 /// # Panics
 /// If `repeats` is 0.
+///
+/// # Errors
+/// The first error of `f` (the runs after it are not made).
 pub fn timed<T>(
     repeats: usize,
     on_run: &mut dyn FnMut(),

@@ -78,8 +78,8 @@ fn run_configs(dir: &Path) -> Vec<f64> {
 
 /// `Layered::trace_in::<f64>` (the traversal generic over `Real`) against the output of the
 /// traversal as it was before it became generic (the plain-f64 `Layered::trace` of commit
-/// 7055e47), recorded in fixtures/recorded/fog_layered_prechange.npy by that code on these 320 rays ×
-/// 6 configurations (table and exact patches, stated/fixed/exact vertical forms, 1–3 levels,
+/// 7055e47), recorded in fixtures/recorded/fog_layered_prechange.npy by that code on these 320
+/// rays × 6 configurations (table and exact patches, stated/fixed/exact vertical forms, 1–3 levels,
 /// culling, zero and periodic boundaries). Bit-for-bit: the f64 instantiation must not change
 /// a single result.
 #[test]
