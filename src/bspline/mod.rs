@@ -101,6 +101,9 @@ fn phi_pieces(m: usize) -> PiecewisePoly {
 
 impl BSpline {
     /// The B-spline of order `m` (1 ≤ m ≤ [`MAX_ORDER`]).
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] naming the order unless `1 ≤ m ≤ MAX_ORDER`.
     pub fn new(m: usize) -> Result<Self> {
         if m == 0 || m > MAX_ORDER {
             return Err(Error::param("order m", format!("1 ≤ m ≤ {MAX_ORDER}"), m));
@@ -144,6 +147,9 @@ impl BSpline {
     }
 
     /// Parses a basis name: `haar` (m = 1), `linear` (2), `quadratic` (3) or `bspline:M`.
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] for an unknown name or an order outside `1..=MAX_ORDER`.
     pub fn parse(name: &str) -> Result<Self> {
         let m = match name {
             "haar" => 1,

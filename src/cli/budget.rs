@@ -10,7 +10,7 @@
 //! file picks the list, shows progress, and writes and prints the budget. The JSON's
 //! `arithmetic` says which runs the budget covers.
 
-use super::Global;
+use super::global::Global;
 use anyhow::Context;
 use brume::io::{write_json, write_npy, Dtype};
 use brume::oracle::budget::{measure, EmulatedRun};

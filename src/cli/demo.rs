@@ -3,7 +3,8 @@
 //! their images, pyramids, volumes and plots under the output folder, and prints a one-screen
 //! report: every as-stated method's time and its error against the exact reference.
 
-use super::{progress, Global};
+use super::global::Global;
+use super::progress;
 use brume::bspline::BSpline;
 use brume::io::{write_npy, write_png_gray16, Dtype};
 use brume::oracle::rel_rms;

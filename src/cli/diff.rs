@@ -1,6 +1,6 @@
 //! `brume diff A B`: compare an output A against a reference B.
 
-use super::Global;
+use super::global::Global;
 use anyhow::Context;
 use brume::io::{read_field, Field};
 use brume::oracle::{compare, heatmap::heatmap, Metrics, Tolerance};

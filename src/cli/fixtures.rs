@@ -11,7 +11,7 @@
 //! Golden files guard against unintended change; they do not prove correctness, which the test
 //! suite establishes against independent references.
 
-use super::Global;
+use super::global::Global;
 use anyhow::{bail, Context};
 use brume::io::read_field;
 use brume::oracle::{compare, Tolerance};

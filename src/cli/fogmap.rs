@@ -1,6 +1,6 @@
 //! `brume fogmap julia ...` (thesis ch. 10). The density definition is in `brume::fogmap`.
 
-use super::Global;
+use super::global::Global;
 use anyhow::{bail, Context};
 use brume::fogmap::{self, JuliaParams};
 use brume::io::{self, Dtype};

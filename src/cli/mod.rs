@@ -10,11 +10,14 @@ mod diff;
 mod fixtures;
 mod fog;
 mod fogmap;
+mod global;
 mod patch;
 mod progress;
 mod smoke;
 mod sweep;
 mod wavelet;
+
+pub use global::Global;
 
 /// brume: the CPU reference and numerical oracle for Giroud (2012), participating media on the GPU.
 #[derive(Parser, Debug)]
@@ -60,11 +63,6 @@ pub enum Command {
     Demo(demo::Args),
 }
 
-/// Options every command sees.
-#[derive(Clone, Copy, Debug)]
-pub struct Global {
-    pub quiet: bool,
-}
 
 pub fn main() -> ExitCode {
     let cli = Cli::parse();

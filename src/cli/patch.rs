@@ -1,7 +1,7 @@
 //! `brume patch`: exact segment integrals of the 2D basis functions and the thesis' sampled
 //! patch tables (8.3.2.2). The table layout is the contract in `brume::patch`'s docs.
 
-use super::Global;
+use super::global::Global;
 use anyhow::{bail, Context};
 use brume::bspline::BSpline;
 use brume::io::{check_finite, read_npy, write_json, write_npy, Dtype};

@@ -8,7 +8,7 @@
 //! each finished row, from rayon workers in completion order. It only feeds the bar, never the
 //! results, so outputs stay bit-identical whatever the thread count.
 
-use super::Global;
+use super::global::Global;
 use indicatif::{ProgressBar, ProgressStyle};
 use std::time::Duration;
 

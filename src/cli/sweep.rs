@@ -10,7 +10,8 @@
 //! [`brume::oracle::sweep::fog`] and [`brume::oracle::sweep::smoke`]. This file parses and
 //! validates the flags and values, shows progress and prints.
 
-use super::{progress, Global};
+use super::global::Global;
+use super::progress;
 use anyhow::{anyhow, bail, Context};
 use brume::oracle::sweep::fog::{FogKnob, FogSweep, FOG_KNOBS};
 use brume::oracle::sweep::smoke::{SmokeKnob, SMOKE_KNOBS};

@@ -1,7 +1,7 @@
 //! `brume wavelet decompose | reconstruct | deconstruct` (thesis ch. 4, 9.1.2). The directory
 //! layout is documented in `brume::wavelet::store`.
 
-use super::Global;
+use super::global::Global;
 use anyhow::{bail, Context};
 use brume::bspline::BSpline;
 use brume::io::{self, Dtype};

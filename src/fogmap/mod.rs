@@ -61,6 +61,11 @@ pub const MAX_PIXELS: usize = 1 << 28;
 
 impl JuliaParams {
     /// Checks every parameter, naming the offending one.
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] naming the first offending parameter: a non-finite `c` or window
+    /// bound, a window with `X1 ≤ X0` or `Y1 ≤ Y0`, a side outside `1..=MAX_SIDE`, or more than
+    /// `MAX_PIXELS` pixels.
     pub fn validate(&self) -> Result<()> {
         let finite = |name: &str, v: f64| -> Result<()> {
             if v.is_finite() {
@@ -164,6 +169,9 @@ pub fn density(z0: (f64, f64), p: &JuliaParams) -> f64 {
 }
 
 /// A Julia fogmap, `[H, W]` row-major, values in `[0, 1]`.
+///
+/// # Errors
+/// Those of [`JuliaParams::validate`].
 pub fn julia(p: &JuliaParams) -> Result<Vec<f64>> {
     p.validate()?;
     let [w, h] = p.size;
@@ -178,6 +186,10 @@ pub fn julia(p: &JuliaParams) -> Result<Vec<f64>> {
 
 /// An animation: `frames` fogmaps with `c` moving linearly from `p.c` to `c_to`
 /// (`c_f = c + (c_to − c)·f/(frames − 1)`; one frame is `p.c` alone), as in 10.3.
+///
+/// # Errors
+/// Those of [`JuliaParams::validate`]; [`Error::Parameter`] for `frames` outside `1..=100000` or a
+/// non-finite `c_to`.
 pub fn julia_animation(p: &JuliaParams, c_to: (f64, f64), frames: usize) -> Result<Vec<Vec<f64>>> {
     if frames == 0 || frames > 100_000 {
         return Err(Error::param("frames", "1 ≤ K ≤ 100000", frames));

@@ -131,6 +131,9 @@ impl Product {
     }
 
     /// Parses [`Product::name`].
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] naming `function` for any other string.
     pub fn parse(s: &str) -> Result<Product> {
         Product::ALL
             .into_iter()
@@ -209,6 +212,10 @@ fn check_point(what: &str, p: DVec2, first_index: usize) -> Result<()> {
 
 /// Validates a segment: finite coordinates (error names the coordinate: index 0..3 of
 /// `(x0, y0, x1, y1)`) and a finite difference `p1 − p0`.
+///
+/// # Errors
+/// [`Error::Parameter`] naming the first non-finite coordinate, or a segment whose length
+/// overflows.
 pub fn check_segment(p0: DVec2, p1: DVec2) -> Result<()> {
     check_point("segment (x0, y0, x1, y1)", p0, 0)?;
     check_point("segment (x0, y0, x1, y1)", p1, 2)?;
@@ -329,6 +336,9 @@ impl Axis {
 /// Errors: a non-finite coordinate ([`Error::NonFinite`], naming the coordinate's index in
 /// `(x0, y0, x1, y1)`), a segment whose length overflows ([`Error::Parameter`]). Any cell is
 /// accepted; a cell outside the support yields no piece.
+///
+/// # Errors
+/// [`Error::Parameter`] for a non-finite coordinate or a segment too long ([`check_segment`]).
 pub fn segment_pieces(
     bs: &BSpline,
     f: Product,
@@ -362,6 +372,9 @@ pub fn pieces_into(
 /// the lower and left edges and ψ's interior half-integer knot lines, the + side as usual).
 /// For m ≥ 2 the limit from inside equals the function's value there, φ and ψ being
 /// continuous; for Haar it is the cell's own constant. Same error bound as [`segment_integral`].
+///
+/// # Errors
+/// [`Error::Parameter`] for a non-finite coordinate or a segment too long ([`check_segment`]).
 pub fn closed_cell_integral(
     bs: &BSpline,
     f: Product,
@@ -575,6 +588,10 @@ fn integrate_walk(
 /// (error otherwise); non-finite points are an error. Same error bound as
 /// [`segment_integral`] per value. Cost: one walk plus `s_x·s_y` products per Gauss node,
 /// instead of `s_x·s_y` walks.
+///
+/// # Errors
+/// [`Error::Parameter`] for a non-finite coordinate or a segment too long ([`check_segment`]);
+/// [`Error::Shape`] when `out` has the wrong length.
 pub fn cell_patch_integrals(
     bs: &BSpline,
     f: Product,
@@ -663,6 +680,9 @@ pub fn cell_patch_integrals(
 /// support's size; the line's offset δ times f's Lipschitz constant (Markov's inequality on each
 /// piece) and, for a discontinuous f, times the jumps it moves along the line. For segments far
 /// from the origin δ dominates: the integral is then only as well defined as the f64 input.
+///
+/// # Errors
+/// [`Error::Parameter`] for a non-finite coordinate or a segment too long ([`check_segment`]).
 pub fn segment_integral(
     bs: &BSpline,
     f: Product,
@@ -689,6 +709,9 @@ pub fn integral_of_pieces(p0: DVec2, p1: DVec2, pieces: &[Piece]) -> f64 {
 }
 
 /// The error bound stated on [`segment_integral`], for this segment.
+///
+/// # Errors
+/// As [`segment_integral`].
 pub fn segment_integral_bound(
     bs: &BSpline,
     f: Product,

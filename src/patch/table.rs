@@ -24,6 +24,10 @@ pub struct Patch {
 
 impl Patch {
     /// A patch, checked against the basis: `i < s_x`, `j < s_y` (see [`Product::support`]).
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] naming the patch cell when `i` or `j` lies outside the product's
+    /// support.
     pub fn new(bs: &BSpline, product: Product, i: usize, j: usize) -> Result<Patch> {
         let (sx, sy) = product.support(bs);
         if i >= sx || j >= sy {
@@ -87,6 +91,10 @@ pub struct PatchTable {
 impl PatchTable {
     /// Texture side `(s1 + s2)·n²` for order `m` and `n` samples per axis, or an error naming
     /// the limit.
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] naming `n` when `n < 2` or the table would exceed [`MAX_SIDE`] texels
+    /// per side.
     pub fn side_for(bs: &BSpline, n: usize) -> Result<usize> {
         if n < 2 {
             return Err(Error::param("n (samples per cell axis)", "n ≥ 2", n));
@@ -112,6 +120,9 @@ impl PatchTable {
     /// Computes every entry exactly ([`super::segment_integral`] between the two samples,
     /// restricted to the patch's cell) and rounds it to f32. Parallel over texture rows;
     /// bit-identical whatever the number of threads.
+    ///
+    /// # Errors
+    /// Those of [`PatchTable::side_for`].
     pub fn build(bs: &BSpline, n: usize) -> Result<PatchTable> {
         let side = Self::side_for(bs, n)?;
         let (s1, s2) = (bs.phi_support(), bs.psi_support());
@@ -176,6 +187,9 @@ impl PatchTable {
 
     /// Block `(bx, by)` of a patch: `bx = i` (φ in x) or `s1 + i` (ψ in x), `by = j` (φ in y) or
     /// `s1 + j` (ψ in y).
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] when the patch lies outside this table's basis.
     pub fn block(&self, patch: Patch) -> Result<(usize, usize)> {
         self.check_patch(patch)?;
         let (fx, fy) = patch.product.factors();
@@ -186,6 +200,9 @@ impl PatchTable {
     /// Texel `(col, row)` holding the integral of `patch` from sample `(a, b)` to sample
     /// `(c, d)` (`a, c` along x, `b, d` along y): `col = bx·n² + a·n + b`,
     /// `row = by·n² + c·n + d`.
+    ///
+    /// # Errors
+    /// Those of [`PatchTable::block`]; [`Error::Parameter`] for a sample index ≥ n.
     pub fn texel(
         &self,
         patch: Patch,
@@ -214,6 +231,9 @@ impl PatchTable {
     ///
     /// Errors: a non-finite coordinate, or a patch outside the basis' supports. Coordinates
     /// outside [0, 1] are clamped (as a GPU clamps texture coordinates).
+    ///
+    /// # Errors
+    /// Those of [`PatchTable::texel`], and [`Error::Parameter`] for a non-finite coordinate.
     pub fn lookup(&self, patch: Patch, entry: DVec2, exit: DVec2) -> Result<f64> {
         if !(entry.is_finite() && exit.is_finite()) {
             return check_segment(entry, exit).map(|_| f64::NAN);
@@ -231,6 +251,9 @@ impl PatchTable {
 
     /// Writes the table as a single-channel (`R`) f32 EXR of `side × side`, row 0 the first
     /// line of the file (see the module contract for the GPU's t axis).
+    ///
+    /// # Errors
+    /// Those of [`crate::io::write_exr`].
     pub fn write_exr(&self, path: &Path) -> Result<()> {
         crate::io::write_exr(path, self.side, self.side, &[("R", &self.texels)])
     }
@@ -238,6 +261,10 @@ impl PatchTable {
     /// Reads a table written by [`PatchTable::write_exr`] (or by a GPU pipeline following the
     /// same contract) for basis `bs`; `n` is deduced from the side. Errors name the file and
     /// what was expected.
+    ///
+    /// # Errors
+    /// Those of [`crate::io::read_exr`]; [`Error::Format`] naming the file when it is not a
+    /// single-channel square table of a side valid for `bs`.
     pub fn read_exr(path: &Path, bs: &BSpline) -> Result<PatchTable> {
         let img = crate::io::read_exr(path)?;
         let blocks = bs.phi_support() + bs.psi_support();
@@ -353,6 +380,9 @@ fn sample_integral(bs: &BSpline, patch: Patch, n: usize, [a, b, c, d]: [usize; 4
 /// coordinates `[0, 1]²`, on the closed cell with the table's edge rule (contract rule 3), in
 /// cell units. No snapping, no f32 rounding; error bound of [`super::segment_integral`].
 /// Points outside the closed cell contribute nothing beyond it (the segment is clipped).
+///
+/// # Errors
+/// Those of [`check_segment`] and [`Patch::new`].
 pub fn exact_patch(bs: &BSpline, patch: Patch, entry: DVec2, exit: DVec2) -> Result<f64> {
     check_segment(entry, exit)?;
     let p = Patch::new(bs, patch.product, patch.i, patch.j)?;
@@ -369,6 +399,9 @@ pub fn exact_patch(bs: &BSpline, patch: Patch, entry: DVec2, exit: DVec2) -> Res
 /// What [`PatchTable::lookup`] returns for `n` samples, computed without building the table
 /// (the exact integral between the snapped samples, rounded to f32). Used to measure the
 /// table's error for sizes too large to build; tests check it equals the table's lookup.
+///
+/// # Errors
+/// Those of [`check_segment`] and [`Patch::new`]; [`Error::Parameter`] for `n < 2`.
 pub fn snapped_value(
     bs: &BSpline,
     n: usize,
@@ -432,6 +465,9 @@ fn exit_point(q: DVec2, dir: DVec2) -> DVec2 {
 /// that line meets the cell's border, `interior` segments join the point to the border. The
 /// table value is [`snapped_value`] (equal to [`PatchTable::lookup`]); the exact value is
 /// [`exact_patch`].
+///
+/// # Errors
+/// As [`table_error_at`].
 pub fn table_error(
     bs: &BSpline,
     n: usize,
@@ -443,6 +479,9 @@ pub fn table_error(
 }
 
 /// [`table_error`] for a table stored at `precision` (see [`PatchTable::rounded`]).
+///
+/// # Errors
+/// [`Error::Parameter`] for `n < 2`.
 pub fn table_error_at(
     bs: &BSpline,
     n: usize,

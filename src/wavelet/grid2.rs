@@ -6,9 +6,19 @@
 
 use super::line::{self, Span};
 use super::scalar::Scalar;
-use super::Filtering;
 use crate::bspline::BSpline;
 use rayon::prelude::*;
+
+/// Which periodic implementation to run (both exact to rounding; they agree to the round-trip
+/// bound, tested).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Filtering {
+    /// Polyphase FIR + cascade of first-order recursions on the Euler–Frobenius roots.
+    #[default]
+    Recursive,
+    /// The truncated analysis filters `a_k`, `b_k` (eq. 4.31), folded modulo the period.
+    Fir,
+}
 
 /// A row-major array whose element `[i][k]` is the coefficient of translations
 /// `(spans[0].lo + i, spans[1].lo + k)`; 1D arrays use `spans[0] = Span(0, 1)`.

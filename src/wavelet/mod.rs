@@ -53,6 +53,7 @@ pub use scalar::Scalar;
 
 use crate::bspline::BSpline;
 use crate::error::{Error, Result};
+pub use grid2::Filtering;
 use grid2::{Coeffs, PassMode};
 
 /// Boundary handling ([module docs](self)).
@@ -89,17 +90,6 @@ pub struct Margin(pub usize);
 pub const MAX_MARGIN: usize = 1 << 20;
 /// Largest number of levels accepted.
 pub const MAX_LEVELS: usize = 40;
-
-/// Which periodic implementation to run (both exact to rounding; they agree to the round-trip
-/// bound, tested).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
-pub enum Filtering {
-    /// Polyphase FIR + cascade of first-order recursions on the Euler–Frobenius roots.
-    #[default]
-    Recursive,
-    /// The truncated analysis filters `a_k`, `b_k` (eq. 4.31), folded modulo the period.
-    Fir,
-}
 
 /// The basis function along one axis.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
