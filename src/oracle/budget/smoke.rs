@@ -230,6 +230,12 @@ pub fn render_emulations(scene: &Scene) -> Vec<(&'static str, crate::smoke::rend
     list
 }
 
+/// A render's linear RGB as one vector: row-major pixels, R, G, B each (the layout of the
+/// render budgets and sweeps).
+pub(crate) fn flat_rgb(img: &crate::smoke::render::Image) -> Vec<f64> {
+    img.rgb.iter().flatten().copied().collect()
+}
+
 /// The render budget's shape (`[height, width, 3]`), its f64 reference (the stated render of
 /// the oracle, [`crate::smoke::render::GpuEmulation::ORACLE`], linear RGB in row-major pixel
 /// order) and the run of every [`render_emulations`], calling `progress` after each of the
@@ -246,7 +252,7 @@ pub fn render_runs(
     let flat = |em: GpuEmulation, name: &str| -> Result<Vec<f64>> {
         let img = render_emulated(scene, em)
             .map_err(|e| Error::Unsupported(format!("run `{name}`: {e}")))?;
-        Ok(img.rgb.iter().flatten().copied().collect())
+        Ok(flat_rgb(&img))
     };
     let cam = scene.camera()?;
     let shape = vec![cam.height as usize, cam.width as usize, 3];

@@ -13,10 +13,10 @@
 use super::plot::SweepPoint;
 use super::timing::timed;
 use crate::error::Result;
-use crate::oracle::budget::stored_optical_depths;
+use crate::oracle::budget::{flat_rgb, stored_optical_depths};
 use crate::oracle::rel_rms;
 use crate::real::Dtype;
-use crate::smoke::render::{render_scene, Image, RenderMethod};
+use crate::smoke::render::{render_scene, RenderMethod};
 use crate::smoke::{optical_depths, Layout, Method, Scene};
 use glam::DVec3;
 
@@ -91,17 +91,12 @@ pub fn depth_method(s: &str) -> Option<(&'static str, Method)> {
     }
 }
 
-/// The render as one flat linear-RGB vector (row-major pixels, R, G, B).
-fn flat(img: &Image) -> Vec<f64> {
-    img.rgb.iter().flat_map(|p| p.iter().copied()).collect()
-}
-
 /// The render sweep's reference: the exact single-scattering render (eq. 12.6), flat.
 ///
 /// # Errors
 /// Those of [`render_scene`].
 pub fn render_reference(scene: &Scene) -> Result<Vec<f64>> {
-    Ok(flat(&render_scene(
+    Ok(flat_rgb(&render_scene(
         scene,
         Layout::Xyz,
         RenderMethod::Exact,
@@ -136,7 +131,7 @@ pub fn render_sweep(
         points.push(SweepPoint {
             value: v,
             seconds: secs,
-            error: rel_rms(&flat(&img), reference),
+            error: rel_rms(&flat_rgb(&img), reference),
         });
     }
     Ok(points)
