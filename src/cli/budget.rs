@@ -91,35 +91,13 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
         .iter()
         .cloned()
         .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))));
+    use brume::oracle::budget as lib;
     let (quantity, arithmetic) = if kind == "fog" {
-        (
-            "optical depth of each camera ray (row-major pixels), thesis integrator",
-            "runs `f32 …`: the traversal (Algorithm 9) in emulated f32 (brume::real::Gpu32, IEEE \
-             round to nearest, FMA fused with one rounding, fast exp/rcp/division within the \
-             vendors' documented ulp bounds), the DDA's cell choice and the texel snapping in \
-             f64; the storage-only runs: f64 arithmetic",
-        )
+        (lib::THESIS_FOG_QUANTITY, lib::THESIS_FOG_ARITHMETIC)
     } else if a.quantity == "render" {
-        (
-            "linear radiance R, G, B of the stated render (Algorithm 13) at each pixel centre \
-             ([height, width, 3]), all lights, EV point-sampled",
-            "runs `… march`: the march (sample positions, fetches, density accumulation, exp, \
-             1/r², light/surface/ambient terms) in emulated f32 (brume::real::Gpu32, IEEE round \
-             to nearest, FMA fused with one rounding, fast exp/rcp/division within the vendors' \
-             documented ulp bounds), the choice of samples, the G-buffer and Phong in f64; the \
-             other runs march in f64: EV and OPV stored in f32 or f16, the occlusion sweep in \
-             emulated f32 with/without FMA, 8-bit fixed-point trilinear filter weights (only \
-             for a trilinear scene: NVIDIA's 9-bit fixed point with 8 fractional bits), and \
-             those combined; the runs `f16 + … sweep and march` / `… fast march` are the \
-             thesis' configuration (f16 textures, 8-bit weights, everything in f32 + FMA)",
-        )
+        (lib::RENDER_QUANTITY, lib::RENDER_ARITHMETIC)
     } else {
-        (
-            "optical depth to the light at each OPV cell ([nx, ny, nz]), flag-aware as-stated OPV",
-            "runs `f32 arithmetic`, `f32 + FMA`, `f32 + FMA + fast division` and `f32 + FMA + f16 EV and OPV`: the sweep in \
-             emulated f32 (brume::real::Gpu32, IEEE round to nearest, FMA fused with one \
-             rounding, IEEE or fast division); the storage runs: f64 arithmetic",
-        )
+        (lib::OPV_QUANTITY, lib::OPV_ARITHMETIC)
     };
     write_json(
         &a.out.join("budget.json"),

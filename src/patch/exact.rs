@@ -214,8 +214,8 @@ fn check_point(what: &str, p: DVec2, first_index: usize) -> Result<()> {
 /// `(x0, y0, x1, y1)`) and a finite difference `p1 − p0`.
 ///
 /// # Errors
-/// [`Error::Parameter`] naming the first non-finite coordinate, or a segment whose length
-/// overflows.
+/// [`Error::NonFinite`] naming the first non-finite coordinate (its index in `(x0, y0, x1,
+/// y1)`); [`Error::Parameter`] for a segment whose length overflows.
 pub fn check_segment(p0: DVec2, p1: DVec2) -> Result<()> {
     check_point("segment (x0, y0, x1, y1)", p0, 0)?;
     check_point("segment (x0, y0, x1, y1)", p1, 2)?;
@@ -333,12 +333,12 @@ impl Axis {
 /// coefficients carrying the composition's rounding (≤ 8(m + 1)²·ε·[`Product::magnitude`] in the
 /// scale of `Σ_k |a_k| dt^k`). [`segment_integral`] states the resulting bound on the integral.
 ///
-/// Errors: a non-finite coordinate ([`Error::NonFinite`], naming the coordinate's index in
-/// `(x0, y0, x1, y1)`), a segment whose length overflows ([`Error::Parameter`]). Any cell is
-/// accepted; a cell outside the support yields no piece.
+/// Any cell is accepted; a cell outside the support yields no piece. See also [`pieces_into`],
+/// the unchecked sibling that appends to a caller's buffer.
 ///
 /// # Errors
-/// [`Error::Parameter`] for a non-finite coordinate or a segment too long ([`check_segment`]).
+/// [`Error::NonFinite`] for a non-finite coordinate, [`Error::Parameter`] for a segment whose
+/// length overflows ([`check_segment`]).
 pub fn segment_pieces(
     bs: &BSpline,
     f: Product,
@@ -374,7 +374,8 @@ pub fn pieces_into(
 /// continuous; for Haar it is the cell's own constant. Same error bound as [`segment_integral`].
 ///
 /// # Errors
-/// [`Error::Parameter`] for a non-finite coordinate or a segment too long ([`check_segment`]).
+/// [`Error::NonFinite`] for a non-finite coordinate, [`Error::Parameter`] for a segment whose
+/// length overflows ([`check_segment`]).
 pub fn closed_cell_integral(
     bs: &BSpline,
     f: Product,
@@ -590,7 +591,8 @@ fn integrate_walk(
 /// instead of `s_x·s_y` walks.
 ///
 /// # Errors
-/// [`Error::Parameter`] for a non-finite coordinate or a segment too long ([`check_segment`]);
+/// [`Error::NonFinite`] for a non-finite coordinate, [`Error::Parameter`] for a segment whose
+/// length overflows ([`check_segment`]);
 /// [`Error::Shape`] when `out` has the wrong length.
 pub fn cell_patch_integrals(
     bs: &BSpline,
@@ -682,7 +684,8 @@ pub fn cell_patch_integrals(
 /// from the origin δ dominates: the integral is then only as well defined as the f64 input.
 ///
 /// # Errors
-/// [`Error::Parameter`] for a non-finite coordinate or a segment too long ([`check_segment`]).
+/// [`Error::NonFinite`] for a non-finite coordinate, [`Error::Parameter`] for a segment whose
+/// length overflows ([`check_segment`]).
 pub fn segment_integral(
     bs: &BSpline,
     f: Product,

@@ -229,11 +229,11 @@ impl PatchTable {
     /// samples by [`snap`] and the texel between them is returned (as f64, exactly the f32
     /// stored), in cell units: multiply by the level's cell size for world units.
     ///
-    /// Errors: a non-finite coordinate, or a patch outside the basis' supports. Coordinates
-    /// outside [0, 1] are clamped (as a GPU clamps texture coordinates).
+    /// Coordinates outside [0, 1] are clamped (as a GPU clamps texture coordinates).
     ///
     /// # Errors
-    /// Those of [`PatchTable::texel`], and [`Error::Parameter`] for a non-finite coordinate.
+    /// [`Error::NonFinite`] for a non-finite coordinate ([`check_segment`]); those of
+    /// [`PatchTable::texel`].
     pub fn lookup(&self, patch: Patch, entry: DVec2, exit: DVec2) -> Result<f64> {
         if !(entry.is_finite() && exit.is_finite()) {
             return check_segment(entry, exit).map(|_| f64::NAN);

@@ -37,7 +37,7 @@
 //!
 //! # Orderings (4.5.2)
 //! [`decompose_2d`] alternates rows (axis 1) and columns (axis 0) level by level, giving the
-//! per-level φφ/φψ/ψφ/ψψ layers the fog renderer uses. [`rows_first`] fully decomposes every
+//! per-level φφ/φψ/ψφ/ψψ layers the fog renderer uses. [`rows_first()`] fully decomposes every
 //! row, then every column: a different basis of mixed-level products (see `notes/errata.md`).
 
 pub mod deconstruct;

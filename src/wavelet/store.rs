@@ -13,7 +13,7 @@
 //! `approx.npy`, `detail_{j}.npy`), `j = 0` the coarsest level. Element `[i][k]` of a level-`j`
 //! layer multiplies `f(2^{j−L}·u1 − k − o1) · g(2^{j−L}·u0 − i − o0)` with `(o0, o1)` the
 //! layer's `offset` (see [`crate::wavelet`]). Rows-first ordering: one `packed.npy` and
-//! per-axis band tables ([`super::rows_first`]). `r` is `max|C − reconstruction| / max|C|` over
+//! per-axis band tables ([`super::rows_first()`]). `r` is `max|C − reconstruction| / max|C|` over
 //! the reconstruction's full support (zero mode: the truncation residual; periodic: the
 //! measured rounding error of the round trip); `r_inside` the same over the map's samples.
 

@@ -1,6 +1,14 @@
-//! Scaffolding shared by the CLI tests: running the binary, fixture paths, reading and writing
-//! arrays and reports. Arguments are `&[&dyn AsRef<OsStr>]`, so strings and paths mix:
-//! `run_ok(&[&"--quiet", &"budget", &scene, &"--out", &dir])`.
+//! The one scaffolding module of the integration tests, reached as `mod support;`.
+//!
+//! - here: running the binary, fixture paths, reading and writing arrays and reports, rayon
+//!   pools of a given size ([`in_pool`]), the smoke emulations that change one GPU knob.
+//!   Arguments are `&[&dyn AsRef<OsStr>]`, so strings and paths mix:
+//!   `run_ok(&[&"--quiet", &"budget", &scene, &"--out", &dir])`;
+//! - [`fog`]: independent references for the fog tests (brute-force spline evaluation and
+//!   breakpoints, their own Gauss–Legendre);
+//! - [`f32_fog`]: a plain-f32 re-implementation of the as-stated `thesis` integrator.
+//!
+//! Seeded randomness comes from `brume::num::rng`.
 #![allow(dead_code)]
 
 pub mod f32_fog;

@@ -15,6 +15,17 @@ use crate::fog::render::optical_depths;
 use crate::fog::{Integrator, IntegratorOptions, Layered, PatchEval, PatchSource, Ray, Scene};
 use crate::real::{Arith, ArithFn, Dtype, Real};
 
+/// What the fog budget measures, in words (budget.json's `quantity`).
+pub const THESIS_FOG_QUANTITY: &str =
+    "optical depth of each camera ray (row-major pixels), thesis integrator";
+
+/// Which arithmetic the fog runs emulate, in words (budget.json's `arithmetic`).
+pub const THESIS_FOG_ARITHMETIC: &str =
+    "runs `f32 …`: the traversal (Algorithm 9) in emulated f32 (brume::real::Gpu32, IEEE \
+     round to nearest, FMA fused with one rounding, fast exp/rcp/division within the \
+     vendors' documented ulp bounds), the DDA's cell choice and the texel snapping in \
+     f64; the storage-only runs: f64 arithmetic";
+
 /// Storage precision of the `thesis` fog integrator's textures: the patch table (held in f32
 /// unless rounded to f16: `F32` and `F64` are the same) and the coefficient layers.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

@@ -23,11 +23,13 @@ mod map;
 mod smoke;
 
 pub use fog::{
-    thesis_fog, thesis_fog_run, thesis_fog_run_as, thesis_fog_runs, FogStorage, THESIS_FOG_RUNS,
+    thesis_fog, thesis_fog_run, thesis_fog_run_as, thesis_fog_runs, FogStorage,
+    THESIS_FOG_ARITHMETIC, THESIS_FOG_QUANTITY, THESIS_FOG_RUNS,
 };
 pub use map::{measure, Budget, EmulatedRun};
 pub(crate) use smoke::flat_rgb;
 pub use smoke::{
     occlusion_volume_as, opv_runs, render_emulations, render_runs, stored_optical_depths,
-    OPV_ARITHMETIC_RUNS, OPV_STORAGE_RUNS,
+    OPV_ARITHMETIC, OPV_ARITHMETIC_RUNS, OPV_QUANTITY, OPV_STORAGE_RUNS, RENDER_ARITHMETIC,
+    RENDER_QUANTITY,
 };

@@ -26,6 +26,32 @@ use crate::real::{Arith, ArithFn, Dtype, Real};
 use crate::smoke::{occlusion_volume_in, Method, Scene};
 use glam::DVec3;
 
+/// What the render budget measures, in words (budget.json's `quantity`).
+pub const RENDER_QUANTITY: &str =
+    "linear radiance R, G, B of the stated render (Algorithm 13) at each pixel centre \
+     ([height, width, 3]), all lights, EV point-sampled";
+
+/// Which arithmetic the render runs emulate, in words (budget.json's `arithmetic`).
+pub const RENDER_ARITHMETIC: &str =
+    "runs `… march`: the march (sample positions, fetches, density accumulation, exp, \
+     1/r², light/surface/ambient terms) in emulated f32 (brume::real::Gpu32, IEEE round \
+     to nearest, FMA fused with one rounding, fast exp/rcp/division within the vendors' \
+     documented ulp bounds), the choice of samples, the G-buffer and Phong in f64; the \
+     other runs march in f64: EV and OPV stored in f32 or f16, the occlusion sweep in \
+     emulated f32 with/without FMA, 8-bit fixed-point trilinear filter weights (only \
+     for a trilinear scene: NVIDIA's 9-bit fixed point with 8 fractional bits), and \
+     those combined; the runs `f16 + … sweep and march` / `… fast march` are the \
+     thesis' configuration (f16 textures, 8-bit weights, everything in f32 + FMA)";
+
+/// What the OPV budget measures, in words (budget.json's `quantity`).
+pub const OPV_QUANTITY: &str =
+    "optical depth to the light at each OPV cell ([nx, ny, nz]), flag-aware as-stated OPV";
+
+/// Which arithmetic the OPV runs emulate, in words (budget.json's `arithmetic`).
+pub const OPV_ARITHMETIC: &str = "runs `f32 arithmetic`, `f32 + FMA`, `f32 + FMA + fast division` and `f32 + FMA + f16 EV and OPV`: the sweep in \
+     emulated f32 (brume::real::Gpu32, IEEE round to nearest, FMA fused with one \
+     rounding, IEEE or fast division); the storage runs: f64 arithmetic";
+
 /// The optical depths to light `light` at `points` by the OPV as stated with `method`, with the
 /// EV and the OPV stored in `dtype` ([`occlusion_volume_in`] in f64 arithmetic), read at the
 /// cell containing each point. With `Dtype::F64` this is `smoke::optical_depths(…, method)`
