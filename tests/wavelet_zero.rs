@@ -5,7 +5,7 @@
 use brume::num::rng::Lcg;
 
 use brume::bspline::BSpline;
-use brume::wavelet::{decompose_1d, decompose_2d, Extension, Func, Kind, Transform};
+use brume::wavelet::{decompose_1d, decompose_2d, AxisFunction, Extension, Kind, Transform};
 
 fn signal(seed: u64, n: usize) -> Vec<f64> {
     let mut lcg = Lcg(seed);
@@ -18,7 +18,7 @@ fn signal(seed: u64, n: usize) -> Vec<f64> {
 fn naive_reconstruction_1d(
     b: &BSpline,
     levels: usize,
-    layers: &[(usize, Func, i64, Vec<f64>)],
+    layers: &[(usize, AxisFunction, i64, Vec<f64>)],
 ) -> std::collections::BTreeMap<i64, f64> {
     let mut out = std::collections::BTreeMap::new();
     for (level, f, offset, data) in layers {
@@ -26,8 +26,8 @@ fn naive_reconstruction_1d(
             let k = offset + i as i64;
             // vector of (translation, coefficient) at level+1
             let first = match f {
-                Func::Phi => b.p(),
-                Func::Psi => b.q(),
+                AxisFunction::Phi => b.p(),
+                AxisFunction::Psi => b.q(),
             };
             let mut cur: Vec<(i64, f64)> = first
                 .iter()
@@ -69,9 +69,14 @@ fn reported_r_is_the_true_residual_naive_synthesis_reference() {
             let x = signal(n as u64 * 7 + m as u64, n);
             let t = Transform::new(b.clone(), levels, Extension::Zero).with_margin(margin);
             let p = decompose_1d(&t, &x).unwrap();
-            let mut layers = vec![(0usize, Func::Phi, p.approx.offset[0], p.approx.data.clone())];
+            let mut layers = vec![(
+                0usize,
+                AxisFunction::Phi,
+                p.approx.offset[0],
+                p.approx.data.clone(),
+            )];
             for l in &p.details {
-                layers.push((l.level, Func::Psi, l.offset[0], l.data.clone()));
+                layers.push((l.level, AxisFunction::Psi, l.offset[0], l.data.clone()));
             }
             let rec = naive_reconstruction_1d(&b, levels, &layers);
             let max_c = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));

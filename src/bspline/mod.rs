@@ -230,6 +230,73 @@ impl BSpline {
     }
 }
 
+/// The basis function along one axis: the scaling function φ = N_m or the wavelet ψ_m (one
+/// factor of a 2D basis function φφ, φψ, ψφ, ψψ; see `patch::Product` and `wavelet::Kind`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum AxisFunction {
+    Phi,
+    Psi,
+}
+
+impl AxisFunction {
+    /// Length of the factor's support in unit cells: `m` for φ, `2m − 1` for ψ.
+    pub fn support(self, bs: &BSpline) -> usize {
+        match self {
+            AxisFunction::Phi => bs.phi_support(),
+            AxisFunction::Psi => bs.psi_support(),
+        }
+    }
+
+    /// Distance between the factor's knots: 1 for φ, ½ for ψ.
+    pub fn knot_step(self) -> f64 {
+        match self {
+            AxisFunction::Phi => 1.0,
+            AxisFunction::Psi => 0.5,
+        }
+    }
+
+    /// Number of knot intervals per unit cell: 1 for φ, 2 for ψ.
+    pub fn intervals_per_cell(self) -> i64 {
+        match self {
+            AxisFunction::Phi => 1,
+            AxisFunction::Psi => 2,
+        }
+    }
+
+    /// The factor's polynomial pieces, one per knot interval (see [`BSpline::phi_pieces`],
+    /// [`BSpline::psi_pieces`]).
+    pub fn pieces(self, bs: &BSpline) -> &PiecewisePoly {
+        match self {
+            AxisFunction::Phi => bs.phi_pieces(),
+            AxisFunction::Psi => bs.psi_pieces(),
+        }
+    }
+
+    /// Point value (half-open knot intervals), from [`BSpline::phi`] / [`BSpline::psi`].
+    pub fn eval(self, bs: &BSpline, x: f64) -> f64 {
+        match self {
+            AxisFunction::Phi => bs.phi(x),
+            AxisFunction::Psi => bs.psi(x),
+        }
+    }
+
+    /// `max over pieces of Σ_j |c_j|·(2h)^j` with `c_j` the piece's coefficients in its local
+    /// variable and `h` the knot step: bounds `Σ_k |a_k| Δ^k` for the piece composed with any
+    /// affine map that keeps the argument inside the knot interval (used by the error bound).
+    pub fn magnitude(self, bs: &BSpline) -> f64 {
+        let h2 = 2.0 * self.knot_step();
+        self.pieces(bs)
+            .pieces
+            .iter()
+            .map(|p| {
+                p.c.iter()
+                    .rev()
+                    .fold(0.0, |acc: f64, &c| acc * h2 + c.abs())
+            })
+            .fold(0.0, f64::max)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -11,7 +11,7 @@ use super::basis::Factor;
 use super::model::{Boundary, FogModel, Layer};
 use crate::bspline::BSpline;
 use crate::error::Result;
-use crate::wavelet::{self, Func, Kind, Transform};
+use crate::wavelet::{self, AxisFunction, Kind, Transform};
 
 /// Replaces `fog.layers` by the `levels`-step decomposition of the fogmap (`fog.spline`'s
 /// coefficients), zero mode with `fog.margin` extra translations per side; `levels = 0`
@@ -32,8 +32,8 @@ pub fn decompose(fog: &mut FogModel, levels: usize) -> Result<Option<f64>> {
     let pyr = wavelet::decompose_2d(&t, &s.coefs, [s.rows, s.cols])?;
     let phi = Factor::phi(fog.order)?;
     let psi = Factor::psi(fog.order)?;
-    let factor = |f: Func| {
-        if f == Func::Phi {
+    let factor = |f: AxisFunction| {
+        if f == AxisFunction::Phi {
             phi.clone()
         } else {
             psi.clone()

@@ -18,7 +18,7 @@
 
 use super::grid2::{self, Coeffs};
 use super::line::Span;
-use super::{Extension, Func, Kind, Pyramid, Scalar, Subband};
+use super::{AxisFunction, Extension, Kind, Pyramid, Scalar, Subband};
 
 /// `P_det` and `P_app`, each `L + 1` layers, level 0 first.
 #[derive(Clone, Debug, PartialEq)]
@@ -135,9 +135,14 @@ impl<T: Scalar> Pyramid<T> {
                 let mut c = layer_coeffs(layer);
                 // axis 1 (the only axis in 1D: funcs[0] there), then axis 0
                 let f1 = if dims == 1 { funcs[0] } else { funcs[1] };
-                c = upsample(&c, 1, if f1 == Func::Phi { p } else { q }, periodic);
+                c = upsample(&c, 1, if f1 == AxisFunction::Phi { p } else { q }, periodic);
                 if dims == 2 {
-                    c = upsample(&c, 0, if funcs[0] == Func::Phi { p } else { q }, periodic);
+                    c = upsample(
+                        &c,
+                        0,
+                        if funcs[0] == AxisFunction::Phi { p } else { q },
+                        periodic,
+                    );
                 }
                 sum = Some(match sum {
                     None => c,

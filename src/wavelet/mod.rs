@@ -51,6 +51,7 @@ pub use line::Span;
 pub use rows_first::{rows_first, Band, Packed};
 pub use scalar::Scalar;
 
+pub use crate::bspline::AxisFunction;
 use crate::bspline::BSpline;
 use crate::error::{Error, Result};
 pub use grid2::Filtering;
@@ -90,13 +91,6 @@ pub struct Margin(pub usize);
 pub const MAX_MARGIN: usize = 1 << 20;
 /// Largest number of levels accepted.
 pub const MAX_LEVELS: usize = 40;
-
-/// The basis function along one axis.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Func {
-    Phi,
-    Psi,
-}
 
 /// What a layer's functions are: 1D `Phi`/`Psi`; 2D `PhiPhi`, `PhiPsi` (φ along axis 1, ψ along
 /// axis 0), `PsiPhi`, `PsiPsi`.
@@ -138,8 +132,8 @@ impl Kind {
 
     /// The function along each axis, indexed by axis (`[axis 0]` in 1D, `[axis 0, axis 1]` in
     /// 2D).
-    pub fn funcs(&self) -> Vec<Func> {
-        use Func::*;
+    pub fn funcs(&self) -> Vec<AxisFunction> {
+        use AxisFunction::*;
         match self {
             Kind::Phi => vec![Phi],
             Kind::Psi => vec![Psi],
@@ -151,12 +145,12 @@ impl Kind {
     }
 
     /// The 2D kind from the axis-0 and axis-1 functions.
-    pub fn from_funcs(axis0: Func, axis1: Func) -> Kind {
+    pub fn from_funcs(axis0: AxisFunction, axis1: AxisFunction) -> Kind {
         match (axis1, axis0) {
-            (Func::Phi, Func::Phi) => Kind::PhiPhi,
-            (Func::Phi, Func::Psi) => Kind::PhiPsi,
-            (Func::Psi, Func::Phi) => Kind::PsiPhi,
-            (Func::Psi, Func::Psi) => Kind::PsiPsi,
+            (AxisFunction::Phi, AxisFunction::Phi) => Kind::PhiPhi,
+            (AxisFunction::Phi, AxisFunction::Psi) => Kind::PhiPsi,
+            (AxisFunction::Psi, AxisFunction::Phi) => Kind::PsiPhi,
+            (AxisFunction::Psi, AxisFunction::Psi) => Kind::PsiPsi,
         }
     }
 }
@@ -332,9 +326,10 @@ impl Transform {
         Ok(())
     }
 
-    /// The spans of the approximation (`Func::Phi`) or detail (`Func::Psi`) layers at level `j`
-    /// along an axis of `n` samples (`j = levels` returns the input's `[0, n)`).
-    pub fn span(&self, n: usize, j: usize, f: Func) -> Span {
+    /// The spans of the approximation (`AxisFunction::Phi`) or detail (`AxisFunction::Psi`)
+    /// layers at level `j` along an axis of `n` samples (`j = levels` returns the input's
+    /// `[0, n)`).
+    pub fn span(&self, n: usize, j: usize, f: AxisFunction) -> Span {
         let l = self.levels;
         if j >= l {
             return Span::new(0, n);
@@ -432,11 +427,11 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
     // refuse absurd growth before allocating
     let biggest: u128 = (0..t.levels.max(1))
         .map(|j| {
-            let s1 = t.span(n1, j, Func::Phi).len as u128;
+            let s1 = t.span(n1, j, AxisFunction::Phi).len as u128;
             let s0 = if dims == 1 {
                 1
             } else {
-                t.span(n0, j, Func::Phi).len as u128
+                t.span(n0, j, AxisFunction::Phi).len as u128
             };
             s0 * s1
         })
@@ -458,16 +453,16 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
     let mut a: Option<Coeffs<T>> = None;
     let mut details_rev: Vec<Vec<Subband<T>>> = Vec::new();
     for j in (0..t.levels).rev() {
-        let c1 = t.span(n1, j, Func::Phi);
-        let d1 = t.span(n1, j, Func::Psi);
+        let c1 = t.span(n1, j, AxisFunction::Phi);
+        let d1 = t.span(n1, j, AxisFunction::Psi);
         let av = a.as_ref().map(|c| c.view()).unwrap_or(input);
         let (lo, hi) = grid2::analyze_axis(av, 1, b, mode, c1, d1);
         if dims == 1 {
             details_rev.push(vec![Subband::from_coeffs(j, Kind::Psi, hi, 1)]);
             a = Some(lo);
         } else {
-            let c0 = t.span(n0, j, Func::Phi);
-            let d0 = t.span(n0, j, Func::Psi);
+            let c0 = t.span(n0, j, AxisFunction::Phi);
+            let d0 = t.span(n0, j, AxisFunction::Psi);
             let ((ll, lh), (hl, hh)) = (
                 grid2::analyze_axis(lo.view(), 0, b, mode, c0, d0),
                 grid2::analyze_axis(hi.view(), 0, b, mode, c0, d0),
@@ -709,8 +704,8 @@ impl<T: Scalar> Pyramid<T> {
             let mut per_axis: Vec<Vec<(usize, f64)>> = Vec::new();
             for (axis, f) in funcs.iter().enumerate() {
                 let support = match f {
-                    Func::Phi => b.phi_support(),
-                    Func::Psi => b.psi_support(),
+                    AxisFunction::Phi => b.phi_support(),
+                    AxisFunction::Psi => b.psi_support(),
                 } as f64;
                 let x = scale * u[axis];
                 let n = layer.shape[axis];
@@ -720,8 +715,8 @@ impl<T: Scalar> Pyramid<T> {
                 let thi = x.floor() as i64;
                 for tr in tlo..=thi {
                     let v = match f {
-                        Func::Phi => b.phi(x - tr as f64),
-                        Func::Psi => b.psi(x - tr as f64),
+                        AxisFunction::Phi => b.phi(x - tr as f64),
+                        AxisFunction::Psi => b.psi(x - tr as f64),
                     };
                     if v == 0.0 {
                         continue;

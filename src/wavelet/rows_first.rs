@@ -14,7 +14,7 @@
 
 use super::grid2::{self, Coeffs, PassMode};
 use super::line::Span;
-use super::{Extension, Func, Scalar, Transform};
+use super::{AxisFunction, Extension, Scalar, Transform};
 use crate::error::{Error, Result};
 use serde::{Deserialize, Serialize};
 
@@ -47,7 +47,7 @@ pub struct Packed<T> {
 fn expected_bands(t: &Transform, n: usize) -> Vec<Band> {
     let mut out = Vec::new();
     let mut start = 0;
-    let c = t.span(n, 0, Func::Phi);
+    let c = t.span(n, 0, AxisFunction::Phi);
     out.push(Band {
         band: "c".into(),
         level: 0,
@@ -57,7 +57,7 @@ fn expected_bands(t: &Transform, n: usize) -> Vec<Band> {
     });
     start += c.len;
     for j in 0..t.levels {
-        let d = t.span(n, j, Func::Psi);
+        let d = t.span(n, j, AxisFunction::Psi);
         out.push(Band {
             band: "d".into(),
             level: j,
@@ -84,8 +84,8 @@ fn decompose_axis<T: Scalar>(t: &Transform, g: Coeffs<T>, axis: usize, n: usize)
             axis,
             &t.basis,
             mode,
-            t.span(n, j, Func::Phi),
-            t.span(n, j, Func::Psi),
+            t.span(n, j, AxisFunction::Phi),
+            t.span(n, j, AxisFunction::Psi),
         );
         details.push(hi);
         a = lo;
