@@ -22,7 +22,7 @@ use brume::smoke::optical_depth::dda;
 use brume::smoke::propagate::{
     propagate, propagate_lights_f32, propagate_pingpong, propagate_sweep, Method, Occupancy,
 };
-use brume::smoke::render::{render_prepared, Prepared, RenderMethod};
+use brume::smoke::render::{render, RenderMethod, Setup};
 use brume::smoke::{InjectMode, Layout, Scene};
 use criterion::{criterion_group, BenchmarkId, Criterion};
 use glam::DVec3;
@@ -83,12 +83,13 @@ fn table12_1(c: &mut Criterion) {
             let ev = brume::smoke::extinction_volume(&sc, Layout::Xyz).unwrap();
             g.bench_function(BenchmarkId::new("propagate", &id), |b| {
                 b.iter(|| {
-                    brume::smoke::occlusion_volumes(&sc, &ev, Method::FlagAware, false).unwrap()
+                    brume::smoke::occlusion_volumes(&sc, &ev, Method::FlagAware, false, &|| {})
+                        .unwrap()
                 })
             });
-            let prep = Prepared::new(&sc, Layout::Xyz, RenderMethod::Stated).unwrap();
+            let prep = RenderMethod::Stated.build(&sc, Layout::Xyz).unwrap();
             g.bench_function(BenchmarkId::new("render128x96", &id), |b| {
-                b.iter(|| render_prepared(&prep, 1))
+                b.iter(|| render(prep.as_ref(), 1, &|| {}))
             });
         }
     }
@@ -141,7 +142,7 @@ fn table12_3(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("all_dynamic", n), |b| {
             b.iter(|| {
                 let ev = brume::smoke::extinction_volume(&sc, Layout::Xyz).unwrap();
-                brume::smoke::occlusion_volumes(&sc, &ev, Method::FlagAware, false).unwrap()
+                brume::smoke::occlusion_volumes(&sc, &ev, Method::FlagAware, false, &|| {}).unwrap()
             })
         });
         let vox = brume::smoke::voxelise::voxelise_scene(
@@ -159,9 +160,9 @@ fn table12_3(c: &mut Criterion) {
                 propagate(&ev, sc.lights[0].position, Method::FlagAware).unwrap()
             })
         });
-        let prep = Prepared::new(&sc, Layout::Xyz, RenderMethod::Stated).unwrap();
+        let prep = RenderMethod::Stated.build(&sc, Layout::Xyz).unwrap();
         g.bench_function(BenchmarkId::new("render_only128x96", n), |b| {
-            b.iter(|| render_prepared(&prep, 1))
+            b.iter(|| render(prep.as_ref(), 1, &|| {}))
         });
     }
     g.finish();
@@ -418,14 +419,15 @@ fn skipview() {
             let mut times = [0.0f64; 3];
             let mut imgs = Vec::new();
             for (v, slot) in times.iter_mut().enumerate() {
-                let mut p = Prepared::new(&sc, Layout::Xyz, m).unwrap();
-                p.skip_empty = v > 0;
-                p.skip_bricks = v > 1;
+                let mut setup = Setup::new(&sc, Layout::Xyz).unwrap();
+                setup.skip_empty = v > 0;
+                setup.skip_bricks = v > 1;
+                let p = m.build_from(setup).unwrap();
                 let mut ts = Vec::new();
                 let mut img = None;
                 for _ in 0..3 {
                     let t0 = Instant::now();
-                    img = Some(render_prepared(&p, 1));
+                    img = Some(render(p.as_ref(), 1, &|| {}));
                     ts.push(t0.elapsed().as_secs_f64());
                 }
                 *slot = median(ts);

@@ -16,6 +16,7 @@
 //! | [`num`] | — | numerical utilities: polynomials, quadrature, compensated sums, the deterministic RNG |
 //! | [`patch`] | 8.3.2.2 | exact segment integrals of φφ/φψ/ψφ/ψψ and the sampled patch tables |
 //! | [`grid`] | 8.3.3, 12.3 | dense grids with world placement; 2D and 3D DDA |
+//! | [`geometry`] | 12.3.3, 12.3.5 | ray–box clipping, triangles, the triangle grid |
 //! | [`fog`] | 8, 9, 11 | the fog model, scenes, ray integrators, sun single scattering |
 //! | [`smoke`] | 12 | RBFs, injection, voxelisation, occlusion propagation, smoke renderer |
 //! | [`oracle`] | — | metrics, diff, error budgets, sweeps |
@@ -32,6 +33,7 @@ pub mod camera;
 pub mod error;
 pub mod fog;
 pub mod fogmap;
+pub mod geometry;
 pub mod grid;
 pub mod io;
 pub mod num;

@@ -10,7 +10,7 @@ use brume::io::{write_npy, Dtype};
 use brume::num::quadrature::gauss_legendre_01;
 use brume::num::rng::Lcg;
 use brume::smoke::optical_depth::dda;
-use brume::smoke::render::{render_prepared, sample, Prepared, RenderMethod};
+use brume::smoke::render::{render, sample, RenderMethod};
 use brume::smoke::sampled::SampledMedium;
 use brume::smoke::{optical_depths, Layout, Sampler, Scene};
 use glam::DVec3;
@@ -276,7 +276,7 @@ fn exact_render_of_extinction_file_matches_dense_quadrature_both_samplers() {
     let g = volume(4);
     for sampler in ["nearest", "trilinear"] {
         let sc = write_scene(dir.path(), &g, sampler, 1e-6);
-        let prep = Prepared::new(&sc, Layout::Xyz, RenderMethod::Exact).unwrap();
+        let prep = RenderMethod::Exact.build(&sc, Layout::Xyz).unwrap();
         let o = DVec3::new(0.0, 0.0, 3.0);
         for d in [
             DVec3::new(0.05, 0.1, -1.0),
@@ -285,7 +285,7 @@ fn exact_render_of_extinction_file_matches_dense_quadrature_both_samplers() {
             DVec3::new(0.06, 0.11, -1.0), // passes 0.05 from light 0
         ] {
             let d = d.normalize();
-            let got = prep.radiance(o, d, None);
+            let got = prep.radiance(o, d);
             let want = radiance_ref(&sc, &g, o, d, 200);
             for c in 0..3 {
                 let e = (got[c] - want[c]).abs() / want[c];
@@ -326,8 +326,8 @@ fn exact_render_of_extinction_file_is_bit_identical_with_1_2_8_threads() {
     let dir = tempfile::tempdir().unwrap();
     let g = volume(7);
     let sc = write_scene(dir.path(), &g, "trilinear", 1e-4);
-    let prep = Prepared::new(&sc, Layout::Xyz, RenderMethod::Exact).unwrap();
-    let run = || render_prepared(&prep, 1).rgb;
+    let prep = RenderMethod::Exact.build(&sc, Layout::Xyz).unwrap();
+    let run = || render(prep.as_ref(), 1, &|| {}).rgb;
     let pool = |n: usize| common::in_pool(n, run);
     let a = pool(1);
     assert!(a.iter().any(|p| p[0] > 0.0));
@@ -337,7 +337,7 @@ fn exact_render_of_extinction_file_is_bit_identical_with_1_2_8_threads() {
 
 /// `smoke trace --method exact` lists the integral's panels with running sums: per light, the
 /// last running sum is that light's in-scattering × J (R channel), and over the lights they add
-/// up to the pixel's radiance (reference: `Prepared::radiance`, which sums the same panels in
+/// up to the pixel's radiance (reference: `Renderer::radiance`, which sums the same panels in
 /// refinement order, so agreement is to rounding, not bits). Also checks the view pieces'
 /// running τ_cam ends at the exact camera-ray optical depth (reference: `tau_ref`).
 #[test]

@@ -5,7 +5,9 @@
 mod common;
 
 use brume::io::{read_npy, write_npy, Dtype};
-use brume::smoke::render::{render_emulated, render_scene, GpuEmulation, MarchArith, RenderMethod};
+use brume::smoke::render::{
+    render_emulated, render_scene, GpuEmulation, MarchArith, RenderMethod, Renderer,
+};
 use brume::smoke::{InjectMode, Layout, Sampler, Scene};
 use std::path::{Path, PathBuf};
 
@@ -62,8 +64,8 @@ fn record_prechange_renders() {
     write_npy(&prechange_path(), &[v.len()], &v, Dtype::F64).unwrap();
 }
 
-/// Reference: the renders of the march as it was before it became generic over `Real` (the
-/// plain-f64 `Prepared::march` of commit 2028272), recorded by that code. The f64 instantiation
+/// Reference: the renders of the march as it was before it became generic over `Real` (a
+/// plain-f64 sample loop), recorded by that code. The f64 instantiation
 /// must reproduce every value bit for bit, for both marchers and every f64-march emulation.
 #[test]
 fn march_f64_instantiation_equals_prechange_f64_march() {
@@ -126,9 +128,10 @@ fn fetch_f32(g: &brume::grid::Grid3<f64>, p: [f32; 3]) -> f32 {
 /// those outside the box read 0). The EV and OPV are the oracle's (f64, rounded to f32 at
 /// each fetch, as the emulation does).
 fn plain_f32_render(sc: &Scene, offset: f32) -> Vec<f64> {
-    let prep = brume::smoke::render::Prepared::new(sc, Layout::Xyz, RenderMethod::Stated).unwrap();
+    let setup = brume::smoke::render::Setup::new(sc, Layout::Xyz).unwrap();
+    let prep = brume::smoke::render::StatedRenderer::new(setup).unwrap();
     let cam = sc.camera().unwrap();
-    let (ev, opv) = (&prep.ev.density, &prep.opv[0]);
+    let (ev, opv) = (&prep.setup.ev.density, &prep.opv[0]);
     let l = sc.lights[0];
     let lp = l.position.to_array().map(|v| v as f32);
     let j = l.intensity.map(|v| v as f32);
@@ -274,7 +277,9 @@ fn plain_f32_march_is_within_the_render_budget_half_step_offset_is_not() {
 
 /// The emulated march (`Gpu32<true, true>`, whose fast exp/rcp jitter is keyed by the
 /// argument's bits, not by the thread) is bit-identical with 1 and 3 rayon threads; and
-/// `Prepared::stated_radiance_in` refuses a `Prepared` built for another method.
+/// `StatedRenderer::stated_radiance_in` at f64 is the stated renderer's radiance. (That only
+/// the stated renderer offers it — formerly a run-time refusal — is now a type error, checked
+/// by the `compile_fail` example on `stated_radiance_in`; here: a corrected build is not it.)
 #[test]
 fn emulated_march_is_bit_identical_across_thread_counts_and_checks_its_method() {
     let dir = tempfile::tempdir().unwrap();
@@ -293,13 +298,11 @@ fn emulated_march_is_bit_identical_across_thread_counts_and_checks_its_method() 
     };
     let (a, b) = (run(1), run(3));
     assert!(a.iter().zip(&b).all(|(x, y)| x.to_bits() == y.to_bits()));
-    let prep =
-        brume::smoke::render::Prepared::new(&sc, Layout::Xyz, RenderMethod::Corrected).unwrap();
+    let corrected = RenderMethod::Corrected.build(&sc, Layout::Xyz).unwrap();
+    assert_eq!(corrected.method(), RenderMethod::Corrected);
     let (o, d) = sc.camera().unwrap().pixel_ray(8, 6);
-    assert!(prep.stated_radiance_in::<f64>(o, d).is_err());
-    let prep = brume::smoke::render::Prepared::new(&sc, Layout::Xyz, RenderMethod::Stated).unwrap();
-    assert_eq!(
-        prep.stated_radiance_in::<f64>(o, d).unwrap(),
-        prep.radiance(o, d, None)
-    );
+    let setup = brume::smoke::render::Setup::new(&sc, Layout::Xyz).unwrap();
+    let prep = brume::smoke::render::StatedRenderer::new(setup).unwrap();
+    assert_eq!(prep.method(), RenderMethod::Stated);
+    assert_eq!(prep.stated_radiance_in::<f64>(o, d), prep.radiance(o, d));
 }

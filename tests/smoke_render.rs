@@ -2,11 +2,12 @@
 
 use brume::num::rng::Lcg;
 
+use brume::geometry::TriGrid;
 use brume::grid::Grid3;
-use brume::smoke::mesh::{self, check_mesh, Mesh, TriGrid};
+use brume::smoke::mesh::{self, check_mesh, Mesh};
 use brume::smoke::optical_depth::exact_rbf;
 use brume::smoke::propagate::{propagate, Method};
-use brume::smoke::render::{render_prepared, render_prepared_progress, Prepared, RenderMethod};
+use brume::smoke::render::{render, RenderMethod, Setup};
 use brume::smoke::scene::Material;
 use brume::smoke::voxelise::{voxelise, Mode};
 use brume::smoke::{Layout, Scene};
@@ -214,7 +215,7 @@ fn triangle_grid_equals_brute_force_hits() {
         let brute = mesh::first_hit(std::slice::from_ref(&m), o, d, f64::INFINITY).map(|h| h.0);
         let fast = grid.first_hit(o, d, 0.0, f64::INFINITY).map(|h| h.0);
         assert_eq!(brute, fast);
-        let b1 = brume::smoke::render::segment_blocked(std::slice::from_ref(&m), o, target);
+        let b1 = brume::smoke::mesh::segment_blocked(std::slice::from_ref(&m), o, target);
         assert_eq!(b1, grid.blocked(o, target));
     }
 }
@@ -257,8 +258,8 @@ step = {dt}
     let sp = dir.path().join("s.toml");
     std::fs::write(&sp, text).unwrap();
     let scene = Scene::load(&sp).unwrap();
-    let prep = Prepared::new(&scene, Layout::Xyz, RenderMethod::Stated).unwrap();
-    let img = render_prepared(&prep, 1);
+    let prep = RenderMethod::Stated.build(&scene, Layout::Xyz).unwrap();
+    let img = render(prep.as_ref(), 1, &|| {});
     let h = 1.0 / n as f64;
     let depth = 2.0; // box exit at z = 0
     let nb = (depth / dt).floor() as usize;
@@ -310,10 +311,10 @@ tolerance = 1e-7
 #[test]
 fn exact_render_matches_brute_force_quadrature_near_a_light() {
     let scene = Scene::parse(GLOW, Path::new("glow.toml")).unwrap();
-    let prep = Prepared::new(&scene, Layout::Xyz, RenderMethod::Exact).unwrap();
+    let prep = RenderMethod::Exact.build(&scene, Layout::Xyz).unwrap();
     let o = DVec3::new(0.0, 0.0, 3.0);
     let d = DVec3::new(0.0, 0.0, -1.0);
-    let got = prep.radiance(o, d, None)[0];
+    let got = prep.radiance(o, d)[0];
     let (t0, t1) = (2.0, 4.0);
     let n = 400_000;
     let dt = (t1 - t0) / n as f64;
@@ -338,21 +339,33 @@ fn exact_render_matches_brute_force_quadrature_near_a_light() {
 #[test]
 fn corrected_render_converges_to_exact_stated_does_not() {
     let exact_scene = Scene::parse(GLOW, Path::new("glow.toml")).unwrap();
-    let exact = render_prepared(
-        &Prepared::new(&exact_scene, Layout::Xyz, RenderMethod::Exact).unwrap(),
+    let exact = render(
+        RenderMethod::Exact
+            .build(&exact_scene, Layout::Xyz)
+            .unwrap()
+            .as_ref(),
         1,
+        &|| {},
     );
     let mut errs = Vec::new();
     for n in [8, 32] {
         let text = GLOW.replace("[16, 16, 16]", &format!("[{n}, {n}, {n}]"));
         let sc = Scene::parse(&text, Path::new("glow.toml")).unwrap();
-        let img = render_prepared(
-            &Prepared::new(&sc, Layout::Xyz, RenderMethod::Corrected).unwrap(),
+        let img = render(
+            RenderMethod::Corrected
+                .build(&sc, Layout::Xyz)
+                .unwrap()
+                .as_ref(),
             1,
+            &|| {},
         );
-        let st = render_prepared(
-            &Prepared::new(&sc, Layout::Xyz, RenderMethod::Stated).unwrap(),
+        let st = render(
+            RenderMethod::Stated
+                .build(&sc, Layout::Xyz)
+                .unwrap()
+                .as_ref(),
             1,
+            &|| {},
         );
         let rel = |a: &[[f64; 3]]| {
             let num: f64 = a
@@ -381,9 +394,9 @@ fn rendering_is_bit_identical_with_1_2_8_threads() {
         RenderMethod::Exact,
     ] {
         let run = || {
-            let p = Prepared::new(&scene, Layout::Xyz, m).unwrap();
-            let mut v = render_prepared(&p, 2).rgb;
-            for o in &p.opv {
+            let p = m.build(&scene, Layout::Xyz).unwrap();
+            let mut v = render(p.as_ref(), 2, &|| {}).rgb;
+            for o in p.occlusion() {
                 v.extend(o.data.iter().map(|x| [*x; 3]));
             }
             v
@@ -399,15 +412,15 @@ fn render_progress_reports_every_row_once_and_changes_nothing() {
     use std::sync::atomic::{AtomicUsize, Ordering};
     let text = GLOW.replace("[8, 8]", "[6, 5]");
     let scene = Scene::parse(&text, Path::new("glow.toml")).unwrap();
-    let p = Prepared::new(&scene, Layout::Xyz, RenderMethod::Corrected).unwrap();
+    let p = RenderMethod::Corrected.build(&scene, Layout::Xyz).unwrap();
     let rows = AtomicUsize::new(0);
     let with = in_pool(3, || {
-        render_prepared_progress(&p, 2, &|| {
+        render(p.as_ref(), 2, &|| {
             rows.fetch_add(1, Ordering::Relaxed);
         })
     });
-    assert_eq!(rows.load(Ordering::Relaxed), p.camera.height as usize);
-    assert_eq!(with.rgb, render_prepared(&p, 2).rgb);
+    assert_eq!(rows.load(Ordering::Relaxed), p.setup().camera.height as usize);
+    assert_eq!(with.rgb, render(p.as_ref(), 2, &|| {}).rgb);
 }
 
 #[test]
@@ -424,13 +437,14 @@ fn propagation_progress_reports_every_light_once_and_changes_nothing() {
     let ev = brume::smoke::extinction_volume(&scene, Layout::Xyz).unwrap();
     let lights = AtomicUsize::new(0);
     let with = in_pool(3, || {
-        brume::smoke::occlusion_volumes_progress(&scene, &ev, Method::FlagAware, false, &|| {
+        brume::smoke::occlusion_volumes(&scene, &ev, Method::FlagAware, false, &|| {
             lights.fetch_add(1, Ordering::Relaxed);
         })
         .unwrap()
     });
     assert_eq!(lights.load(Ordering::Relaxed), 3);
-    let without = brume::smoke::occlusion_volumes(&scene, &ev, Method::FlagAware, false).unwrap();
+    let without =
+        brume::smoke::occlusion_volumes(&scene, &ev, Method::FlagAware, false, &|| {}).unwrap();
     assert_eq!(with.len(), without.len());
     for (a, b) in with.iter().zip(&without) {
         assert_eq!(a.data, b.data);
@@ -450,8 +464,8 @@ fn reference_scenes_load_and_render() {
         cam.width = 8;
         cam.height = 6;
         s.camera = Some(cam);
-        let p = Prepared::new(&s, Layout::Xyz, RenderMethod::Corrected).unwrap();
-        let img = render_prepared(&p, 1);
+        let p = RenderMethod::Corrected.build(&s, Layout::Xyz).unwrap();
+        let img = render(p.as_ref(), 1, &|| {});
         assert!(img
             .rgb
             .iter()
@@ -481,7 +495,7 @@ fn pipeline_recomputes_only_what_changed_and_matches_fresh_results() {
     assert!(!u.injected && u.propagated == vec![1]);
     let fresh = |s: &Scene| {
         let ev = brume::smoke::extinction_volume(s, Layout::Xyz).unwrap();
-        brume::smoke::occlusion_volumes(s, &ev, Method::FlagAware, false).unwrap()
+        brume::smoke::occlusion_volumes(s, &ev, Method::FlagAware, false, &|| {}).unwrap()
     };
     let f = fresh(&scene);
     for (a, b) in p.occlusion().iter().zip(&f) {
@@ -535,33 +549,50 @@ fn bits(img: &brume::smoke::render::Image) -> Vec<[u64; 3]> {
 /// Renders with no skipping (reference: every sample evaluated), with per-cell skipping only,
 /// and with bricks; returns (all three images the same bits, samples skipped with bricks).
 fn skip_vs_full(scene: &Scene, m: RenderMethod) -> (bool, u64) {
-    let mut full = Prepared::new(scene, Layout::Xyz, m).unwrap();
-    full.skip_empty = false;
-    let a = render_prepared(&full, 1);
+    let mut setup = Setup::new(scene, Layout::Xyz).unwrap();
+    setup.skip_empty = false;
+    let full = m.build_from(setup).unwrap();
+    let a = render(full.as_ref(), 1, &|| {});
     assert_eq!(
-        full.skipped.load(std::sync::atomic::Ordering::Relaxed),
+        full.setup()
+            .skipped
+            .load(std::sync::atomic::Ordering::Relaxed),
         0,
         "skip_empty = false skips nothing"
     );
-    let mut cells = Prepared::new(scene, Layout::Xyz, m).unwrap();
-    cells.skip_bricks = false;
-    let c = render_prepared(&cells, 1);
+    let mut setup = Setup::new(scene, Layout::Xyz).unwrap();
+    setup.skip_bricks = false;
+    let cells = m.build_from(setup).unwrap();
+    let c = render(cells.as_ref(), 1, &|| {});
     assert_eq!(
-        cells.brick_jumps.load(std::sync::atomic::Ordering::Relaxed),
+        cells
+            .setup()
+            .brick_jumps
+            .load(std::sync::atomic::Ordering::Relaxed),
         0,
         "skip_bricks = false jumps no brick"
     );
-    let skip = Prepared::new(scene, Layout::Xyz, m).unwrap();
-    let b = render_prepared(&skip, 1);
-    let jumps = skip.brick_jumps.load(std::sync::atomic::Ordering::Relaxed);
+    let skip = m.build(scene, Layout::Xyz).unwrap();
+    let b = render(skip.as_ref(), 1, &|| {});
+    let jumps = skip
+        .setup()
+        .brick_jumps
+        .load(std::sync::atomic::Ordering::Relaxed);
     eprintln!(
         "{m:?}: per-cell skipping skipped {}, with bricks {} in {jumps} jumps",
-        cells.skipped.load(std::sync::atomic::Ordering::Relaxed),
-        skip.skipped.load(std::sync::atomic::Ordering::Relaxed)
+        cells
+            .setup()
+            .skipped
+            .load(std::sync::atomic::Ordering::Relaxed),
+        skip.setup()
+            .skipped
+            .load(std::sync::atomic::Ordering::Relaxed)
     );
     (
         bits(&a) == bits(&b) && bits(&a) == bits(&c),
-        skip.skipped.load(std::sync::atomic::Ordering::Relaxed),
+        skip.setup()
+            .skipped
+            .load(std::sync::atomic::Ordering::Relaxed),
     )
 }
 
@@ -690,9 +721,12 @@ intensity = [0.5, 0.2, 0.1]
     for (sc, sampler, m) in sampler_marcher_cases(&scene) {
         let (same, skipped) = skip_vs_full(&sc, m);
         assert!(same, "{sampler:?} {m:?}: skipping changed bits");
-        let p = Prepared::new(&sc, Layout::Xyz, m).unwrap();
-        let _ = render_prepared(&p, 1);
-        let jumps = p.brick_jumps.load(std::sync::atomic::Ordering::Relaxed);
+        let p = m.build(&sc, Layout::Xyz).unwrap();
+        let _ = render(p.as_ref(), 1, &|| {});
+        let jumps = p
+            .setup()
+            .brick_jumps
+            .load(std::sync::atomic::Ordering::Relaxed);
         assert!(
             jumps > 33 * 25,
             "{sampler:?} {m:?}: only {jumps} brick jumps"

@@ -450,7 +450,7 @@ fn propagate(a: PropagateArgs, g: Global) -> anyhow::Result<u8> {
             }
         ),
     );
-    let vols = smoke::occlusion_volumes_progress(&scene, &ev, method, a.pingpong, &|| pb.inc(1));
+    let vols = smoke::occlusion_volumes(&scene, &ev, method, a.pingpong, &|| pb.inc(1));
     pb.finish_and_clear();
     let vols = vols?;
     let mut all = Vec::with_capacity(vols.len() * dims.iter().product::<usize>());
@@ -545,14 +545,14 @@ fn render(a: RenderArgs, g: Global) -> anyhow::Result<u8> {
         );
     }
     let pb = super::progress::spinner(g, &format!("preparing volumes ({})", a.method));
-    let prep = smoke::render::Prepared::new(&scene, layout, method)?;
+    let renderer = method.build(&scene, layout)?;
     pb.finish_and_clear();
     let pb = super::progress::bar(
         g,
-        u64::from(prep.camera.height),
+        u64::from(renderer.setup().camera.height),
         &format!("rendering rows ({})", a.method),
     );
-    let img = smoke::render::render_prepared_progress(&prep, n, &|| pb.inc(1));
+    let img = smoke::render::render(renderer.as_ref(), n, &|| pb.inc(1));
     pb.finish_and_clear();
     let (w, h) = (img.width, img.height);
     let png = a.out.with_extension("png");

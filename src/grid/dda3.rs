@@ -65,35 +65,9 @@ impl GridGeom {
         }
     }
     /// The parameter interval of the ray inside the box `[min, max)` intersected with
-    /// `[t0, t1]`, or `None` when empty or of zero length.
+    /// `[t0, t1]`, or `None` when empty or of zero length ([`crate::geometry::Aabb::clip`]).
     pub fn clip(&self, origin: DVec3, dir: DVec3, t0: f64, t1: f64) -> Option<(f64, f64)> {
-        if !origin.is_finite()
-            || !dir.is_finite()
-            || dir == DVec3::ZERO
-            || t0.is_nan()
-            || t1.is_nan()
-        {
-            return None;
-        }
-        let (mut lo, mut hi) = (t0, t1);
-        for a in 0..3 {
-            if dir[a] == 0.0 {
-                if !(origin[a] >= self.min[a] && origin[a] < self.max[a]) {
-                    return None;
-                }
-            } else {
-                let ta = (self.min[a] - origin[a]) / dir[a];
-                let tb = (self.max[a] - origin[a]) / dir[a];
-                let (a0, a1) = if ta <= tb { (ta, tb) } else { (tb, ta) };
-                lo = lo.max(a0);
-                hi = hi.min(a1);
-            }
-        }
-        if lo < hi && lo.is_finite() && hi.is_finite() {
-            Some((lo, hi))
-        } else {
-            None
-        }
+        crate::geometry::Aabb::new(self.min, self.max).clip(origin, dir, t0, t1)
     }
 }
 

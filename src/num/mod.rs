@@ -4,11 +4,13 @@
 //! | module | holds |
 //! | --- | --- |
 //! | [`poly`] | polynomials and piecewise polynomials: Horner evaluation, affine composition, exact integrals |
-//! | [`quadrature`] | Gauss–Legendre rules on [0, 1] (and their cache) |
+//! | [`quadrature`] | Gauss–Legendre rules on [0, 1] (and their cache), adaptive Gauss–Kronrod |
+//! | [`special`] | erf differences free of cancellation |
 //! | [`sum`] | Neumaier-compensated sums |
 //! | [`rng`] | the deterministic generator of tests, benches and randomised checks |
 
 pub mod poly;
 pub mod quadrature;
 pub mod rng;
+pub mod special;
 pub mod sum;

@@ -113,7 +113,7 @@ fn factor(p: &Rbf, g: &Grid3<f64>, h: DVec3, axis: usize, i: usize, mode: Inject
             } else {
                 g.min[axis] + (i + 1) as f64 * h[axis]
             };
-            super::model::erf_diff_w(a * (x0 - b), a * (x1 - x0))
+            crate::num::special::erf_diff_w(a * (x0 - b), a * (x1 - x0))
                 * (SQRT_PI / (2.0 * a * (x1 - x0)))
         }
     }

@@ -1,9 +1,12 @@
 //! Triangle meshes: OBJ loading (tobj), well-formedness checks (12.3.5.2 needs a clear inside
-//! and outside), ray–triangle intersection, and the Newell teapot tessellated from its
+//! and outside), brute-force first hits and shadow tests (references for
+//! [`crate::geometry::TriGrid`]), and the Newell teapot tessellated from its
 //! public-domain Bézier patches.
 
 use super::scene::{Material, MeshDesc, MeshSource, Scene};
 use crate::error::{Error, Result};
+use crate::geometry::ray_triangle;
+pub use crate::geometry::TriGrid;
 use glam::DVec3;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -68,6 +71,15 @@ impl Mesh {
             self.positions[b as usize],
             self.positions[c as usize],
         ]
+    }
+}
+
+impl crate::geometry::Triangles for Mesh {
+    fn len(&self) -> usize {
+        self.triangles.len()
+    }
+    fn triangle(&self, t: usize) -> [DVec3; 3] {
+        self.tri(t)
     }
 }
 
@@ -279,32 +291,6 @@ pub fn load_mesh(d: &MeshDesc) -> Result<Mesh> {
     })
 }
 
-/// Möller–Trumbore ray–triangle intersection: the parameter t > `t_min` of the hit, its
-/// barycentrics, or `None`. Exact up to rounding; rays within ~1e-12 relative of an edge may
-/// hit either side.
-pub fn ray_triangle(o: DVec3, d: DVec3, tri: [DVec3; 3], t_min: f64) -> Option<f64> {
-    let e1 = tri[1] - tri[0];
-    let e2 = tri[2] - tri[0];
-    let p = d.cross(e2);
-    let det = e1.dot(p);
-    if det == 0.0 || !det.is_finite() {
-        return None;
-    }
-    let inv = 1.0 / det;
-    let s = o - tri[0];
-    let u = s.dot(p) * inv;
-    if !(0.0..=1.0).contains(&u) {
-        return None;
-    }
-    let qv = s.cross(e1);
-    let v = d.dot(qv) * inv;
-    if v < 0.0 || u + v > 1.0 {
-        return None;
-    }
-    let t = e2.dot(qv) * inv;
-    (t > t_min).then_some(t)
-}
-
 /// The nearest hit of a ray among all meshes: (t, mesh index, unit geometric normal facing the
 /// ray's origin).
 pub fn first_hit(meshes: &[Mesh], o: DVec3, d: DVec3, t_max: f64) -> Option<(f64, usize, DVec3)> {
@@ -324,6 +310,22 @@ pub fn first_hit(meshes: &[Mesh], o: DVec3, d: DVec3, t_max: f64) -> Option<(f64
         }
     }
     best
+}
+
+/// Whether the open segment p → s crosses a mesh triangle (brute force; [`TriGrid::blocked`]
+/// gives the same answer faster). See also [`first_hit`], its first-hit sibling.
+pub fn segment_blocked(meshes: &[Mesh], p: DVec3, s: DVec3) -> bool {
+    let d = s - p;
+    for m in meshes {
+        for t in 0..m.triangles.len() {
+            if let Some(th) = ray_triangle(p, d, m.tri(t), 1e-9) {
+                if th < 1.0 - 1e-9 {
+                    return true;
+                }
+            }
+        }
+    }
+    false
 }
 
 #[cfg(test)]
@@ -412,162 +414,5 @@ mod tests {
         std::fs::write(&f, "v 0 0 nan\nv 1 0 0\nv 0 1 0\nf 1 2 3\n").unwrap();
         assert!(load_obj(&f).is_err());
         assert!(load_obj(&dir.path().join("missing.obj")).is_err());
-    }
-
-    #[test]
-    fn ray_triangle_hits_inside_misses_outside() {
-        let tri = [DVec3::ZERO, DVec3::X, DVec3::Y];
-        let t = ray_triangle(DVec3::new(0.2, 0.2, 1.0), -DVec3::Z, tri, 0.0).unwrap();
-        assert!((t - 1.0).abs() < 1e-15);
-        assert!(ray_triangle(DVec3::new(0.8, 0.8, 1.0), -DVec3::Z, tri, 0.0).is_none());
-    }
-}
-
-/// A uniform grid over all triangles of a set of meshes, traversed with the exact 3D DDA:
-/// first hits and shadow tests in O(cells crossed × triangles per cell) instead of
-/// O(triangles). Results are identical to the brute-force loops (the same ray–triangle test,
-/// nearest hit kept; tested).
-#[derive(Clone, Debug)]
-pub struct TriGrid {
-    geom: crate::grid::dda3::GridGeom,
-    /// Cell → range in `items`.
-    start: Vec<u32>,
-    /// (mesh, triangle) pairs.
-    items: Vec<(u32, u32)>,
-    tris: Vec<[DVec3; 3]>,
-    /// Index in `tris` of the first triangle of each mesh.
-    offsets: Vec<usize>,
-}
-
-impl TriGrid {
-    /// Builds the grid (about 2 triangles per cell on average, at most 128 cells a side).
-    pub fn new(meshes: &[Mesh]) -> TriGrid {
-        let mut tris = Vec::new();
-        let mut offsets = Vec::new();
-        let mut owner = Vec::new();
-        for (mi, m) in meshes.iter().enumerate() {
-            offsets.push(tris.len());
-            for t in 0..m.triangles.len() {
-                tris.push(m.tri(t));
-                owner.push((mi as u32, t as u32));
-            }
-        }
-        let (mut lo, mut hi) = (DVec3::splat(f64::MAX), DVec3::splat(f64::MIN));
-        for t in &tris {
-            for v in t {
-                lo = lo.min(*v);
-                hi = hi.max(*v);
-            }
-        }
-        if tris.is_empty() {
-            lo = DVec3::ZERO;
-            hi = DVec3::ONE;
-        }
-        let ext = (hi - lo).max(DVec3::splat(1e-9));
-        let pad = ext * 1e-6 + DVec3::splat(1e-12);
-        let (lo, hi) = (lo - pad, hi + pad);
-        let side = ((tris.len() as f64 / 2.0).cbrt().ceil() as usize).clamp(1, 128);
-        let geom = crate::grid::dda3::GridGeom {
-            dims: [side, side, side],
-            min: lo,
-            max: hi,
-        };
-        let g = crate::grid::Grid3::filled(geom.dims, lo, hi, 0.0);
-        let per: Vec<Vec<usize>> = {
-            use rayon::prelude::*;
-            tris.par_iter()
-                .map(|t| super::voxelise::conservative_cells(&g, *t))
-                .collect()
-        };
-        let n = side * side * side;
-        let mut count = vec![0u32; n + 1];
-        for cells in &per {
-            for &c in cells {
-                count[c + 1] += 1;
-            }
-        }
-        for i in 0..n {
-            count[i + 1] += count[i];
-        }
-        let mut fill = count.clone();
-        let mut items = vec![(0u32, 0u32); count[n] as usize];
-        for (ti, cells) in per.iter().enumerate() {
-            for &c in cells {
-                items[fill[c] as usize] = owner[ti];
-                fill[c] += 1;
-            }
-        }
-        TriGrid {
-            geom,
-            start: count,
-            items,
-            tris,
-            offsets,
-        }
-    }
-
-    fn cell_items(&self, c: [usize; 3]) -> &[(u32, u32)] {
-        let [_, ny, nz] = self.geom.dims;
-        let f = (c[0] * ny + c[1]) * nz + c[2];
-        &self.items[self.start[f] as usize..self.start[f + 1] as usize]
-    }
-
-    /// Nearest hit with t in (t_min, t_max): (t, mesh, triangle), ties broken by the smallest
-    /// (mesh, triangle).
-    pub fn first_hit(
-        &self,
-        o: DVec3,
-        d: DVec3,
-        t_min: f64,
-        t_max: f64,
-    ) -> Option<(f64, usize, usize)> {
-        let mut best: Option<(f64, usize, usize)> = None;
-        for (c, _ta, tb) in crate::grid::dda3::Dda3::ray(self.geom, o, d, 0.0, f64::INFINITY) {
-            for &(mi, ti) in self.cell_items(c) {
-                let tri = self.tris[self.offsets[mi as usize] + ti as usize];
-                if let Some(t) = ray_triangle(o, d, tri, t_min) {
-                    if t < t_max {
-                        let cand = (t, mi as usize, ti as usize);
-                        if best.map_or(true, |b| (cand.0, cand.1, cand.2) < (b.0, b.1, b.2)) {
-                            best = Some(cand);
-                        }
-                    }
-                }
-            }
-            if let Some(b) = best {
-                // a hit inside the cells crossed so far is final (rounding margin)
-                if b.0 <= tb * (1.0 - 1e-12) {
-                    break;
-                }
-            }
-        }
-        best
-    }
-
-    /// Whether the segment p → s (parameters in (1e-9, 1 − 1e-9)) crosses a triangle.
-    pub fn blocked(&self, p: DVec3, s: DVec3) -> bool {
-        let d = s - p;
-        for (c, _, _) in crate::grid::dda3::Dda3::ray(self.geom, p, d, 0.0, 1.0) {
-            for &(mi, ti) in self.cell_items(c) {
-                let tri = self.tris[self.offsets[mi as usize] + ti as usize];
-                if let Some(t) = ray_triangle(p, d, tri, 1e-9) {
-                    if t < 1.0 - 1e-9 {
-                        return true;
-                    }
-                }
-            }
-        }
-        false
-    }
-
-    /// Unit geometric normal of a triangle, facing against `d`.
-    pub fn normal(&self, mesh: usize, tri: usize, d: DVec3) -> DVec3 {
-        let t = self.tris[self.offsets[mesh] + tri];
-        let n = (t[1] - t[0]).cross(t[2] - t[0]).normalize_or_zero();
-        if n.dot(d) > 0.0 {
-            -n
-        } else {
-            n
-        }
     }
 }

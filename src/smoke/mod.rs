@@ -32,6 +32,7 @@ pub mod pipeline;
 pub mod propagate;
 pub mod render;
 pub mod sampled;
+pub mod sampler;
 pub mod scene;
 mod teapot_data;
 pub mod voxelise;
@@ -250,18 +251,13 @@ pub fn light_extinction(ev: &ExtinctionVolume, s: glam::DVec3) -> Grid3<f64> {
 /// ([`light_extinction`]) read at the OPV's cells ([`propagate::extinction_at`]), then
 /// propagated by `method` — by the single sweep, or by Algorithm 11's ping-pong passes when
 /// `pingpong` (same bits). Lights in parallel; refuses, naming the light, a light outside the box.
+///
+/// `on_light` is called once per finished light (from any worker thread, in no particular
+/// order): a front end's progress bar; pass `&|| {}` for none. The volumes do not depend on it.
+///
+/// # Errors
+/// A light outside the box, naming it.
 pub fn occlusion_volumes(
-    scene: &Scene,
-    ev: &ExtinctionVolume,
-    method: Method,
-    pingpong: bool,
-) -> Result<Vec<Grid3<f64>>> {
-    occlusion_volumes_progress(scene, ev, method, pingpong, &|| {})
-}
-
-/// [`occlusion_volumes`], calling `on_light` once per finished light (from any worker thread,
-/// in no particular order): a front end's progress bar. The volumes do not depend on it.
-pub fn occlusion_volumes_progress(
     scene: &Scene,
     ev: &ExtinctionVolume,
     method: Method,
@@ -376,7 +372,7 @@ pub fn optical_depths(
         }
         "exact" => {
             let meshes = mesh::load_scene_meshes(scene)?;
-            let grid = mesh::TriGrid::new(&meshes);
+            let grid = crate::geometry::TriGrid::new(&meshes);
             if scene.volume.extinction.is_some() {
                 let (medium, _) = medium_volume(scene, layout)?;
                 let med = sampled::SampledMedium::new(&medium, scene.sampler);

@@ -6,7 +6,7 @@
 //! is the sum of the cell values times the exact lengths of the ray inside each cell (3D DDA,
 //! [`crate::grid::dda3`]). With [`Sampler::Trilinear`] it is the trilinear interpolant of the
 //! texel values at the cell centres, clamped to the edge in the half-cell rim
-//! ([`super::render::sample`]): inside each cell of the *dual* grid (cells bounded by the
+//! ([`super::sampler::sample`]): inside each cell of the *dual* grid (cells bounded by the
 //! planes through the texel centres, plus the box faces) every interpolation fraction is an
 //! affine function of the ray parameter, so the density along the ray is a polynomial of degree
 //! ≤ 3 there, integrated exactly by the 2-point Gauss–Legendre rule
@@ -14,8 +14,8 @@
 //! the grid of n + 1 cells spanning [min − h/2, max + h/2], clipped to the box. Outside the box
 //! the medium is 0 (truncated to the box).
 
-use super::render::sample;
-use super::scene::Sampler;
+use super::sampler::{sample, Sampler};
+use crate::geometry::Aabb;
 use crate::grid::dda3::{Dda3, GridGeom};
 use crate::grid::Grid3;
 use glam::DVec3;
@@ -108,12 +108,7 @@ impl<'a> SampledMedium<'a> {
     /// exact integral. Empty when the ray misses the box.
     pub fn pieces(&self, o: DVec3, d: DVec3, t0: f64, t1: f64) -> Vec<Piece> {
         let g = self.grid;
-        let bx = GridGeom {
-            dims: [1, 1, 1],
-            min: g.min,
-            max: g.max,
-        };
-        let Some((a, b)) = bx.clip(o, d, t0, t1) else {
+        let Some((a, b)) = Aabb::new(g.min, g.max).clip(o, d, t0, t1) else {
             return Vec::new();
         };
         let len = d.length();
@@ -143,12 +138,7 @@ impl<'a> SampledMedium<'a> {
             Sampler::Nearest => super::optical_depth::dda(self.grid, p, s),
             Sampler::Trilinear | Sampler::Trilinear8 => {
                 let g = self.grid;
-                let bx = GridGeom {
-                    dims: [1, 1, 1],
-                    min: g.min,
-                    max: g.max,
-                };
-                let Some((a, b)) = bx.clip(p, d, 0.0, 1.0) else {
+                let Some((a, b)) = Aabb::new(g.min, g.max).clip(p, d, 0.0, 1.0) else {
                     return 0.0;
                 };
                 let mut t = 0.0;

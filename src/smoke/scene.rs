@@ -45,6 +45,7 @@
 //! names the file, the key (`rbf[3].inverse_width`) and the expected form.
 
 use super::model::{Light, Rbf};
+pub use super::sampler::Sampler;
 use crate::camera::{Camera, CameraDesc};
 use crate::error::{Error, Result};
 use crate::grid::Grid3;
@@ -202,39 +203,6 @@ impl InjectMode {
             "point" => Ok(InjectMode::Point),
             "average" => Ok(InjectMode::Average),
             _ => Err(Error::param("injection mode", "point or average", s)),
-        }
-    }
-}
-
-/// GPU sampler semantics for EV and OPV lookups (texel-centre convention, clamp to edge,
-/// 0 outside the box).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Sampler {
-    #[default]
-    Nearest,
-    Trilinear,
-    /// Trilinear with the interpolation weights held as a GPU texture unit holds them: NVIDIA
-    /// documents the fraction α of linear filtering as "stored in 9-bit fixed point format
-    /// with 8 bits of fractional value" (CUDA C++ Programming Guide, appendix "Texture
-    /// Fetching", linear filtering), so α ∈ {0, 1/256, …, 1}; brume rounds α·256 to nearest
-    /// (the rounding mode is not documented). The texel values and the lerps stay f64. TOML
-    /// name `trilinear-8bit`.
-    #[serde(rename = "trilinear-8bit")]
-    Trilinear8,
-}
-
-impl Sampler {
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "nearest" => Ok(Sampler::Nearest),
-            "trilinear" => Ok(Sampler::Trilinear),
-            "trilinear-8bit" => Ok(Sampler::Trilinear8),
-            _ => Err(Error::param(
-                "sampler",
-                "nearest, trilinear or trilinear-8bit",
-                s,
-            )),
         }
     }
 }

@@ -20,6 +20,7 @@
 use super::mesh::Mesh;
 use super::scene::Scene;
 use crate::error::{Error, Result};
+use crate::geometry::tri_grid::{cell_range, conservative_cells};
 use crate::grid::Grid3;
 use glam::DVec3;
 use rayon::prelude::*;
@@ -50,86 +51,6 @@ impl Mode {
 pub struct Voxels {
     pub density: Grid3<f64>,
     pub normal: Grid3<[f64; 3]>,
-}
-
-/// Separating-axis test: does the triangle meet the closed box `centre ± half`?
-/// Exact up to rounding of the projections (touching counts as overlap).
-pub fn tri_box_overlap(centre: DVec3, half: DVec3, tri: [DVec3; 3]) -> bool {
-    let v = [tri[0] - centre, tri[1] - centre, tri[2] - centre];
-    // box face normals
-    for a in 0..3 {
-        let mn = v[0][a].min(v[1][a]).min(v[2][a]);
-        let mx = v[0][a].max(v[1][a]).max(v[2][a]);
-        if mn > half[a] || mx < -half[a] {
-            return false;
-        }
-    }
-    let e = [v[1] - v[0], v[2] - v[1], v[0] - v[2]];
-    // triangle normal
-    let n = e[0].cross(e[1]);
-    let r = half.x * n.x.abs() + half.y * n.y.abs() + half.z * n.z.abs();
-    let d = n.dot(v[0]);
-    if d.abs() > r {
-        return false;
-    }
-    // nine edge × axis directions
-    for ed in e {
-        for a in 0..3 {
-            let mut axis = DVec3::ZERO;
-            axis[a] = 1.0;
-            let ax = ed.cross(axis);
-            if ax == DVec3::ZERO {
-                continue;
-            }
-            let p = [ax.dot(v[0]), ax.dot(v[1]), ax.dot(v[2])];
-            let mn = p[0].min(p[1]).min(p[2]);
-            let mx = p[0].max(p[1]).max(p[2]);
-            let r = half.x * ax.x.abs() + half.y * ax.y.abs() + half.z * ax.z.abs();
-            if mn > r || mx < -r {
-                return false;
-            }
-        }
-    }
-    true
-}
-
-fn cell_range(g: &Grid3<f64>, lo: DVec3, hi: DVec3) -> Option<([usize; 3], [usize; 3])> {
-    let h = g.cell_size();
-    let mut a = [0; 3];
-    let mut b = [0; 3];
-    for k in 0..3 {
-        let l = ((lo[k] - g.min[k]) / h[k]).floor().max(0.0);
-        let u = ((hi[k] - g.min[k]) / h[k])
-            .floor()
-            .min(g.dims[k] as f64 - 1.0);
-        if !(l <= u) {
-            return None;
-        }
-        a[k] = l as usize;
-        b[k] = u as usize;
-    }
-    Some((a, b))
-}
-
-/// Conservative cells of one triangle with its area-weighted normal.
-pub(crate) fn conservative_cells(g: &Grid3<f64>, tri: [DVec3; 3]) -> Vec<usize> {
-    let lo = tri[0].min(tri[1]).min(tri[2]);
-    let hi = tri[0].max(tri[1]).max(tri[2]);
-    let h = g.cell_size();
-    let Some((a, b)) = cell_range(g, lo - h * 1e-9, hi + h * 1e-9) else {
-        return Vec::new();
-    };
-    let mut out = Vec::new();
-    for i in a[0]..=b[0] {
-        for j in a[1]..=b[1] {
-            for k in a[2]..=b[2] {
-                if tri_box_overlap(g.cell_center(i, j, k), h * 0.5, tri) {
-                    out.push(g.index(i, j, k));
-                }
-            }
-        }
-    }
-    out
 }
 
 /// Sutherland–Hodgman: the part of polygon `p` with `x[a]·sign ≤ c·sign`.
@@ -360,6 +281,7 @@ pub fn compare(conservative: &Voxels, slices: &Voxels) -> Result<Comparison> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::geometry::tri_box_overlap;
 
     /// Independent reference for the SAT test: clip the triangle by the six box planes
     /// (Sutherland–Hodgman) and check that something is left.
