@@ -20,7 +20,7 @@ use brume::smoke::inject::inject;
 use brume::smoke::model::Rbf;
 use brume::smoke::optical_depth::dda;
 use brume::smoke::propagate::{
-    propagate, propagate_lights_f32, propagate_pingpong, propagate_sweep, Method, Occupancy,
+    propagate, propagate_lights_f32, propagate_pingpong, propagate_sweep, Occupancy, Propagation,
 };
 use brume::smoke::render::{render, RenderMethod, Setup};
 use brume::smoke::{InjectMode, Layout, Scene};
@@ -83,7 +83,7 @@ fn table12_1(c: &mut Criterion) {
             let ev = brume::smoke::extinction_volume(&sc, Layout::Xyz).unwrap();
             g.bench_function(BenchmarkId::new("propagate", &id), |b| {
                 b.iter(|| {
-                    brume::smoke::occlusion_volumes(&sc, &ev, Method::FlagAware, false, &|| {})
+                    brume::smoke::occlusion_volumes(&sc, &ev, Propagation::Stated, false, &|| {})
                         .unwrap()
                 })
             });
@@ -142,7 +142,8 @@ fn table12_3(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("all_dynamic", n), |b| {
             b.iter(|| {
                 let ev = brume::smoke::extinction_volume(&sc, Layout::Xyz).unwrap();
-                brume::smoke::occlusion_volumes(&sc, &ev, Method::FlagAware, false, &|| {}).unwrap()
+                brume::smoke::occlusion_volumes(&sc, &ev, Propagation::Stated, false, &|| {})
+                    .unwrap()
             })
         });
         let vox = brume::smoke::voxelise::voxelise_scene(
@@ -157,7 +158,7 @@ fn table12_3(c: &mut Criterion) {
                 for (d, v) in ev.data.iter_mut().zip(&vox.density.data) {
                     *d += v;
                 }
-                propagate(&ev, sc.lights[0].position, Method::FlagAware).unwrap()
+                propagate(&ev, sc.lights[0].position, Propagation::Stated).unwrap()
             })
         });
         let prep = RenderMethod::Stated.build(&sc, Layout::Xyz).unwrap();
@@ -238,31 +239,31 @@ fn ratio128() {
         let t0 = Instant::now();
         sweep = lights
             .iter()
-            .map(|&l| propagate(&k, l, Method::FlagAware).unwrap())
+            .map(|&l| propagate(&k, l, Propagation::Stated).unwrap())
             .collect::<Vec<_>>();
         sweep_runs.push(t0.elapsed().as_secs_f64());
     }
     let t0 = Instant::now();
     for (i, &l) in lights.iter().enumerate() {
-        let v = brume::smoke::propagate::propagate_manhattan(&k, l, Method::FlagAware).unwrap();
+        let v = brume::smoke::propagate::propagate_manhattan(&k, l, Propagation::Stated).unwrap();
         assert_eq!(v.data, sweep[i].data);
     }
     let manh = t0.elapsed().as_secs_f64();
     let mut par_runs = Vec::new();
     for _ in 0..3 {
         let t0 = Instant::now();
-        let v = brume::smoke::propagate_all(&k, &lights, Method::FlagAware).unwrap();
+        let v = brume::smoke::propagate_all(&k, &lights, Propagation::Stated).unwrap();
         par_runs.push(t0.elapsed().as_secs_f64());
         assert_eq!(v[7].data, sweep[7].data);
     }
     let corrected: Vec<Grid3<f64>> = lights
         .iter()
-        .map(|&l| propagate(&k, l, Method::Corrected).unwrap())
+        .map(|&l| propagate(&k, l, Propagation::Corrected).unwrap())
         .collect();
     let t0 = Instant::now();
     let mut passes = 0;
     for (i, &l) in lights.iter().enumerate() {
-        let (p, np) = propagate_pingpong(&k, l, Method::FlagAware).unwrap();
+        let (p, np) = propagate_pingpong(&k, l, Propagation::Stated).unwrap();
         passes += np;
         assert_eq!(p.data, sweep[i].data, "ping-pong differs from the sweep");
     }
@@ -360,10 +361,10 @@ fn skip128() {
         let mut res = None;
         for _ in 0..3 {
             let t0 = Instant::now();
-            let full = propagate_sweep::<f64>(&k, l, Method::FlagAware, None).unwrap();
+            let full = propagate_sweep::<f64>(&k, l, Propagation::Stated, None).unwrap();
             tu.push(t0.elapsed().as_secs_f64());
             let t0 = Instant::now();
-            let sk = propagate_sweep::<f64>(&k, l, Method::FlagAware, occ.as_ref()).unwrap();
+            let sk = propagate_sweep::<f64>(&k, l, Propagation::Stated, occ.as_ref()).unwrap();
             ts.push(t0.elapsed().as_secs_f64());
             assert!(
                 sk.tau.data.iter().map(|v| v.to_bits()).eq(full
@@ -465,7 +466,7 @@ fn mem256() {
     let k = big_medium(n);
     let lights = lights_at_centres(&k, n);
     let t0 = Instant::now();
-    let vols = propagate_lights_f32(&k, &lights, Method::FlagAware, 4).unwrap();
+    let vols = propagate_lights_f32(&k, &lights, Propagation::Stated, 4).unwrap();
     let t = t0.elapsed().as_secs_f64();
     let rss = peak_rss_kib().unwrap_or(0);
     println!(
@@ -486,8 +487,8 @@ fn errtable() {
         let c = n / 2;
         let l = k.cell_center(c, c, c);
         for (name, m) in [
-            ("as stated", Method::FlagAware),
-            ("corrected", Method::Corrected),
+            ("as stated", Propagation::Stated),
+            ("corrected", Propagation::Corrected),
         ] {
             let t = propagate(&k, l, m).unwrap();
             let mut row = format!("| {n}³ | {name} |");

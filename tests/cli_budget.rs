@@ -149,8 +149,8 @@ fn budget_refuses_bad_input() {
 fn smoke_budget_accepts_an_unbudgeted_f32_configuration_and_rejects_literal_algorithm_12() {
     use brume::real::Gpu32;
     use brume::smoke::{
-        extinction_volume, light_extinction, propagate, propagate_in, InjectMode, Layout, Method,
-        Scene,
+        extinction_volume, light_extinction, propagate, propagate_in, InjectMode, Layout,
+        Propagation, Scene,
     };
     let scene_path = fixture("smoke/fig12_4_particles.toml");
     let dir = tempfile::tempdir().unwrap();
@@ -180,9 +180,9 @@ fn smoke_budget_accepts_an_unbudgeted_f32_configuration_and_rejects_literal_algo
     let s = scene.lights[0].position;
     let ev = extinction_volume(&scene, Layout::Xyz).unwrap();
     let k = propagate::extinction_at(&light_extinction(&ev, s), scene.volume.occlusion_resolution);
-    let gpu = propagate_in::<Gpu32<false, true>>(&k, s, Method::FlagAware).unwrap();
-    let literal = propagate(&k, s, Method::Literal).unwrap();
-    let reference = propagate(&k, s, Method::FlagAware).unwrap();
+    let gpu = propagate_in::<Gpu32<false, true>>(&k, s, Propagation::Stated).unwrap();
+    let literal = propagate(&k, s, Propagation::StatedLiteral).unwrap();
+    let reference = propagate(&k, s, Propagation::Stated).unwrap();
     assert!(
         gpu.data != reference.data,
         "f32 arithmetic changes some cell"

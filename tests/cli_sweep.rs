@@ -330,8 +330,8 @@ fn smoke_opv_error_cli_vs_library_opv_against_exact() {
             }
         }
     }
-    let opv = optical_depths(&scene, Layout::Xyz, &pts, 0, "opv").unwrap();
-    let exact = optical_depths(&scene, Layout::Xyz, &pts, 0, "exact").unwrap();
+    let opv = optical_depths(&scene, Layout::Xyz, &pts, 0, "opv".parse().unwrap()).unwrap();
+    let exact = optical_depths(&scene, Layout::Xyz, &pts, 0, "exact".parse().unwrap()).unwrap();
     let want = rel_rms_by_hand(&opv, &exact);
     assert!(want > 0.0);
     assert!((res[0].error - want).abs() <= 1e-12 * want);

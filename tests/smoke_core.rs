@@ -9,7 +9,7 @@ use brume::smoke::inject::{inject, inject_alg10_as_stated, inject_dense};
 use brume::smoke::model::{Rbf, SQRT_PI};
 use brume::smoke::optical_depth::{dda, exact_rbf};
 use brume::smoke::propagate::{
-    propagate, propagate_all, propagate_manhattan, propagate_pingpong, Method,
+    propagate, propagate_all, propagate_manhattan, propagate_pingpong, Propagation,
 };
 use brume::smoke::InjectMode;
 use glam::DVec3;
@@ -317,7 +317,11 @@ fn sweep_equals_pingpong_bit_for_bit_for_every_method() {
         k.min + DVec3::new(1e-12, 0.0, 0.0),                       // on the min corner
     ];
     for &l in &lights {
-        for m in [Method::Literal, Method::FlagAware, Method::Corrected] {
+        for m in [
+            Propagation::StatedLiteral,
+            Propagation::Stated,
+            Propagation::Corrected,
+        ] {
             let s = propagate(&k, l, m).unwrap();
             let (p, passes) = propagate_pingpong(&k, l, m).unwrap();
             assert_eq!(s.data, p.data, "{m:?} light {l}");
@@ -339,13 +343,13 @@ fn sweep_equals_pingpong_bit_for_bit_for_every_method() {
 fn literal_equals_flag_aware_iff_light_at_cell_centre() {
     let k = random_medium([10, 10, 10], 2);
     let c = k.cell_center(3, 6, 4);
-    let a = propagate(&k, c, Method::Literal).unwrap();
-    let b = propagate(&k, c, Method::FlagAware).unwrap();
+    let a = propagate(&k, c, Propagation::StatedLiteral).unwrap();
+    let b = propagate(&k, c, Propagation::Stated).unwrap();
     assert_eq!(a.data, b.data);
     let h = k.cell_size();
     let off = c + DVec3::new(0.3, -0.2, 0.1) * h;
-    let a = propagate(&k, off, Method::Literal).unwrap();
-    let b = propagate(&k, off, Method::FlagAware).unwrap();
+    let a = propagate(&k, off, Propagation::StatedLiteral).unwrap();
+    let b = propagate(&k, off, Propagation::Stated).unwrap();
     let mut worst = 0.0f64;
     let mut count = 0;
     for (x, y) in a.data.iter().zip(&b.data) {
@@ -374,7 +378,7 @@ fn homogeneous_medium_closed_forms_stated_and_corrected() {
     let h = 3.0 / n as f64;
     let l = [5usize, 2, 7];
     let lc = k.cell_center(l[0], l[1], l[2]);
-    for m in [Method::Literal, Method::FlagAware] {
+    for m in [Propagation::StatedLiteral, Propagation::Stated] {
         let t = propagate(&k, lc, m).unwrap();
         for i in 0..n {
             for j in 0..n {
@@ -390,7 +394,7 @@ fn homogeneous_medium_closed_forms_stated_and_corrected() {
     let mut r = Lcg(4);
     for _ in 0..3 {
         let s = lc + (r.v(DVec3::ZERO, DVec3::ONE) - 0.5) * h * 0.999;
-        let t = propagate(&k, s, Method::Corrected).unwrap();
+        let t = propagate(&k, s, Propagation::Corrected).unwrap();
         for i in 0..n {
             for j in 0..n {
                 for z in 0..n {
@@ -407,7 +411,7 @@ fn homogeneous_medium_closed_forms_stated_and_corrected() {
     // non-cubic cells: the corrected variant stays exact
     let k2 = Grid3::filled([6, 9, 5], DVec3::ZERO, DVec3::new(1.0, 3.0, 0.7), kk);
     let s = k2.cell_center(2, 4, 1) + DVec3::new(0.01, -0.1, 0.03);
-    let t = propagate(&k2, s, Method::Corrected).unwrap();
+    let t = propagate(&k2, s, Propagation::Corrected).unwrap();
     for f in 0..t.data.len() {
         let c = brume::io::unravel(f, &[6, 9, 5]);
         let want = kk * (k2.cell_center(c[0], c[1], c[2]) - s).length();
@@ -425,8 +429,8 @@ fn stated_error_by_direction_matches_manhattan_closed_form() {
     let n = 17;
     let k = Grid3::filled([n, n, n], DVec3::ZERO, DVec3::splat(n as f64), kk);
     let lc = k.cell_center(0, 0, 0);
-    let t = propagate(&k, lc, Method::FlagAware).unwrap();
-    let c = propagate(&k, lc, Method::Corrected).unwrap();
+    let t = propagate(&k, lc, Propagation::Stated).unwrap();
+    let c = propagate(&k, lc, Propagation::Corrected).unwrap();
     let m = n - 1;
     for (name, cell, exact, cells) in [
         ("axis", [m, 0, 0], m as f64, m + 1),
@@ -452,7 +456,7 @@ fn corrected_equals_dda_on_axes_through_light_at_cell_centre() {
     let k = random_medium([11, 9, 13], 8);
     let l = [5usize, 4, 6];
     let s = k.cell_center(l[0], l[1], l[2]);
-    let t = propagate(&k, s, Method::Corrected).unwrap();
+    let t = propagate(&k, s, Propagation::Corrected).unwrap();
     let mut checked = 0;
     for a in 0..3 {
         for i in 0..k.dims[a] {
@@ -473,11 +477,11 @@ fn corrected_equals_dda_on_axes_through_light_at_cell_centre() {
 #[test]
 fn light_outside_volume_is_refused_with_reason() {
     let k = random_medium([4, 4, 4], 3);
-    let e = propagate(&k, DVec3::new(5.0, 0.0, 0.0), Method::FlagAware)
+    let e = propagate(&k, DVec3::new(5.0, 0.0, 0.0), Propagation::Stated)
         .unwrap_err()
         .to_string();
     assert!(e.contains("outside") && e.contains("exact"), "{e}");
-    assert!(propagate_pingpong(&k, DVec3::splat(f64::NAN), Method::Literal).is_err());
+    assert!(propagate_pingpong(&k, DVec3::splat(f64::NAN), Propagation::StatedLiteral).is_err());
 }
 
 #[test]
@@ -489,11 +493,11 @@ fn propagation_is_bit_identical_with_1_2_8_threads() {
         .collect();
     let run = || {
         let mut v = Vec::new();
-        for g in propagate_all(&k, &lights, Method::Corrected).unwrap() {
+        for g in propagate_all(&k, &lights, Propagation::Corrected).unwrap() {
             v.extend(g.data);
         }
         v.extend(
-            propagate_pingpong(&k, lights[1], Method::Literal)
+            propagate_pingpong(&k, lights[1], Propagation::StatedLiteral)
                 .unwrap()
                 .0
                 .data,

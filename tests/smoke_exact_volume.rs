@@ -313,7 +313,7 @@ fn optical_depth_exact_on_extinction_file_scene_matches_reference() {
     for sampler in ["nearest", "trilinear"] {
         let sc = write_scene(dir.path(), &g, sampler, 1e-4);
         let pts: Vec<DVec3> = segments(&g).into_iter().map(|x| x.0).collect();
-        let t = optical_depths(&sc, Layout::Xyz, &pts, 1, "exact").unwrap();
+        let t = optical_depths(&sc, Layout::Xyz, &pts, 1, "exact".parse().unwrap()).unwrap();
         for (i, p) in pts.iter().enumerate() {
             let want = tau_ref(&g, sc.sampler, *p, sc.lights[1].position);
             assert!((t[i] - want).abs() <= 1e-13 * (1.0 + want), "{sampler} {i}");

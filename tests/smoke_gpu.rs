@@ -11,7 +11,7 @@ use brume::grid::Grid3;
 use brume::num::rng::Lcg;
 use brume::real::Gpu32;
 use brume::smoke::propagate::{
-    propagate, propagate_in, propagate_manhattan, propagate_pingpong, Method,
+    propagate, propagate_in, propagate_manhattan, propagate_pingpong, Propagation,
 };
 use glam::DVec3;
 
@@ -51,7 +51,11 @@ fn generic_f64_sweep_equals_f64_pingpong_and_manhattan_bit_for_bit() {
         k.max - DVec3::splat(1e-9),
     ];
     for &l in &lights {
-        for m in [Method::Literal, Method::FlagAware, Method::Corrected] {
+        for m in [
+            Propagation::StatedLiteral,
+            Propagation::Stated,
+            Propagation::Corrected,
+        ] {
             let g = propagate_in::<f64>(&k, l, m).unwrap();
             let (p, _) = propagate_pingpong(&k, l, m).unwrap();
             assert_eq!(g.data, p.data, "{m:?} light {l}: generic f64 vs ping-pong");
@@ -63,7 +67,7 @@ fn generic_f64_sweep_equals_f64_pingpong_and_manhattan_bit_for_bit() {
     }
 }
 
-fn homogeneous_error<const F: bool, const A: bool>(m: Method) -> (f64, f64) {
+fn homogeneous_error<const F: bool, const A: bool>(m: Propagation) -> (f64, f64) {
     let kk = 1.7;
     let n = 20;
     let k = Grid3::filled(
@@ -101,7 +105,7 @@ fn homogeneous_error<const F: bool, const A: bool>(m: Method) -> (f64, f64) {
 /// relative, with and without FMA and with fast division.
 #[test]
 fn f32_sweep_error_within_manhattan_bound_of_closed_form_homogeneous() {
-    for m in [Method::Literal, Method::FlagAware] {
+    for m in [Propagation::StatedLiteral, Propagation::Stated] {
         let r = [
             homogeneous_error::<false, false>(m),
             homogeneous_error::<true, false>(m),
@@ -126,7 +130,7 @@ fn f32_corrected_sweep_error_within_bound_homogeneous() {
     let k = Grid3::filled([n, n, n], DVec3::ZERO, DVec3::splat(2.0), kk);
     let s = k.cell_center(5, 9, 4) + DVec3::new(0.013, -0.021, 0.007);
     let l = [5usize, 9, 4];
-    let t = propagate_in::<Gpu32<true, false>>(&k, s, Method::Corrected).unwrap();
+    let t = propagate_in::<Gpu32<true, false>>(&k, s, Propagation::Corrected).unwrap();
     let mut worst = 0.0f64;
     for f in 0..t.data.len() {
         let c = brume::io::unravel(f, &k.dims);
@@ -147,7 +151,11 @@ fn f32_corrected_sweep_error_within_bound_homogeneous() {
 fn fma_and_non_fma_f32_sweeps_differ_on_heterogeneous_volume() {
     let k = heterogeneous([12, 9, 10], 3);
     let s = k.cell_center(4, 4, 6) + DVec3::new(0.01, 0.02, -0.03);
-    for m in [Method::Literal, Method::FlagAware, Method::Corrected] {
+    for m in [
+        Propagation::StatedLiteral,
+        Propagation::Stated,
+        Propagation::Corrected,
+    ] {
         let a = propagate_in::<Gpu32<false, false>>(&k, s, m).unwrap();
         let b = propagate_in::<Gpu32<true, false>>(&k, s, m).unwrap();
         let c = propagate_in::<Gpu32<true, true>>(&k, s, m).unwrap();

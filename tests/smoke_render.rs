@@ -6,7 +6,7 @@ use brume::geometry::TriGrid;
 use brume::grid::Grid3;
 use brume::smoke::mesh::{self, check_mesh, Mesh};
 use brume::smoke::optical_depth::exact_rbf;
-use brume::smoke::propagate::{propagate, Method};
+use brume::smoke::propagate::{propagate, Propagation};
 use brume::smoke::render::{render, RenderMethod, Setup};
 use brume::smoke::scene::Material;
 use brume::smoke::voxelise::{voxelise, Mode};
@@ -112,7 +112,7 @@ fn thin_wall_blocks_light_in_conservative_mode() {
         }
     }
     let light = DVec3::new(0.1875, 0.5625, 0.5625);
-    let t = propagate(&v.density, light, Method::Corrected).unwrap();
+    let t = propagate(&v.density, light, Propagation::Corrected).unwrap();
     let front = t.data[t.index(3, 4, 4)];
     let behind = t.data[t.index(6, 4, 4)];
     assert!(
@@ -186,10 +186,10 @@ intensity = 1
     };
     let s = scene.lights[0].position;
     let k = brume::smoke::light_extinction(&ev, s);
-    let tau = propagate(&k, s, Method::Corrected).unwrap();
+    let tau = propagate(&k, s, Propagation::Corrected).unwrap();
     let top = tau.data[tau.index(8, 11, 8)]; // the cell holding y = 0.7 (0.6875 .. 0.75)
     let bottom = tau.data[tau.index(8, 4, 8)]; // y = 0.3 (0.25 .. 0.3125)
-    let raw = propagate(&ev.density, s, Method::Corrected).unwrap();
+    let raw = propagate(&ev.density, s, Propagation::Corrected).unwrap();
     assert!(top < 1e-9, "top face optical depth {top}");
     assert!(raw.data[raw.index(8, 11, 8)] > 1.0);
     // on the axis through the light, the corrected volume equals the exact DDA through the
@@ -419,7 +419,10 @@ fn render_progress_reports_every_row_once_and_changes_nothing() {
             rows.fetch_add(1, Ordering::Relaxed);
         })
     });
-    assert_eq!(rows.load(Ordering::Relaxed), p.setup().camera.height as usize);
+    assert_eq!(
+        rows.load(Ordering::Relaxed),
+        p.setup().camera.height as usize
+    );
     assert_eq!(with.rgb, render(p.as_ref(), 2, &|| {}).rgb);
 }
 
@@ -437,14 +440,14 @@ fn propagation_progress_reports_every_light_once_and_changes_nothing() {
     let ev = brume::smoke::extinction_volume(&scene, Layout::Xyz).unwrap();
     let lights = AtomicUsize::new(0);
     let with = in_pool(3, || {
-        brume::smoke::occlusion_volumes(&scene, &ev, Method::FlagAware, false, &|| {
+        brume::smoke::occlusion_volumes(&scene, &ev, Propagation::Stated, false, &|| {
             lights.fetch_add(1, Ordering::Relaxed);
         })
         .unwrap()
     });
     assert_eq!(lights.load(Ordering::Relaxed), 3);
     let without =
-        brume::smoke::occlusion_volumes(&scene, &ev, Method::FlagAware, false, &|| {}).unwrap();
+        brume::smoke::occlusion_volumes(&scene, &ev, Propagation::Stated, false, &|| {}).unwrap();
     assert_eq!(with.len(), without.len());
     for (a, b) in with.iter().zip(&without) {
         assert_eq!(a.data, b.data);
@@ -485,7 +488,7 @@ fn pipeline_recomputes_only_what_changed_and_matches_fresh_results() {
         position: DVec3::new(-0.5, 0.2, 0.3),
         intensity: [1.0; 3],
     });
-    let mut p = Pipeline::new(Method::FlagAware, Mode::Conservative);
+    let mut p = Pipeline::new(Propagation::Stated, Mode::Conservative);
     let u = p.update(&scene, Layout::Xyz).unwrap();
     assert!(u.injected && u.voxelised && u.propagated == vec![0, 1]);
     let u = p.update(&scene, Layout::Xyz).unwrap();
@@ -495,7 +498,7 @@ fn pipeline_recomputes_only_what_changed_and_matches_fresh_results() {
     assert!(!u.injected && u.propagated == vec![1]);
     let fresh = |s: &Scene| {
         let ev = brume::smoke::extinction_volume(s, Layout::Xyz).unwrap();
-        brume::smoke::occlusion_volumes(s, &ev, Method::FlagAware, false, &|| {}).unwrap()
+        brume::smoke::occlusion_volumes(s, &ev, Propagation::Stated, false, &|| {}).unwrap()
     };
     let f = fresh(&scene);
     for (a, b) in p.occlusion().iter().zip(&f) {

@@ -9,11 +9,15 @@ use brume::num::rng::Lcg;
 use brume::real::Gpu32;
 use brume::real::Real;
 use brume::smoke::propagate::{
-    propagate_all, propagate_pingpong, propagate_sweep, Method, Occupancy,
+    propagate_all, propagate_pingpong, propagate_sweep, Occupancy, Propagation,
 };
 use glam::DVec3;
 
-const METHODS: [Method; 3] = [Method::Literal, Method::FlagAware, Method::Corrected];
+const METHODS: [Propagation; 3] = [
+    Propagation::StatedLiteral,
+    Propagation::Stated,
+    Propagation::Corrected,
+];
 
 /// A 16×14×12 grid, non-cubic cells, medium only in cells [5, 9]×[4, 8]×[3, 6] (with a few
 /// zero cells inside it) and −0.0 scattered in the empty space.
@@ -239,7 +243,7 @@ fn skipping_propagation_is_bit_identical_with_1_2_8_threads() {
     let ls: Vec<DVec3> = lights(&g).into_iter().map(|x| x.1).collect();
     let run = || {
         let mut v = Vec::new();
-        for t in propagate_all(&g, &ls, Method::FlagAware).unwrap() {
+        for t in propagate_all(&g, &ls, Propagation::Stated).unwrap() {
             v.extend(bits(&t.data));
         }
         v

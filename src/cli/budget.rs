@@ -191,7 +191,7 @@ fn smoke(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Ve
         return smoke_render(a, pb);
     }
     use brume::real::Gpu32;
-    use brume::smoke::{occlusion_volume_in, Method, Scene};
+    use brume::smoke::{occlusion_volume_in, Propagation, Scene};
     let scene = Scene::load(&a.scene)?;
     scene.light(a.light)?;
     let dims = scene.volume.occlusion_resolution;
@@ -201,7 +201,7 @@ fn smoke(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Ve
         &scene,
         &points,
         a.light,
-        Method::FlagAware,
+        Propagation::Stated,
         Dtype::F64,
     )?;
     pb.inc(1);
@@ -211,7 +211,7 @@ fn smoke(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Ve
         ("f16 EV and OPV", Dtype::F16),
     ] {
         let values =
-            super::sweep::stored_optical_depths(&scene, &points, a.light, Method::FlagAware, dt)?;
+            super::sweep::stored_optical_depths(&scene, &points, a.light, Propagation::Stated, dt)?;
         runs.push(EmulatedRun {
             name: name.into(),
             values,
@@ -229,8 +229,8 @@ fn smoke(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Ve
             })
             .collect()
     };
-    let f = Method::FlagAware;
-    type OpvFn = fn(&Scene, usize, Method, Dtype) -> brume::Result<brume::grid::Grid3<f64>>;
+    let f = Propagation::Stated;
+    type OpvFn = fn(&Scene, usize, Propagation, Dtype) -> brume::Result<brume::grid::Grid3<f64>>;
     let arithmetic: [(&str, OpvFn, Dtype); 4] = [
         (
             "f32 arithmetic",

@@ -278,7 +278,15 @@ fn smoke(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()
         .grid(scene.volume.occlusion_resolution, 0.0)
         .cell_centers();
     step(pb, "smoke: optical depth, exact 3D DDA");
-    let (dda, secs) = timed(|| Ok(optical_depths(&scene, Layout::Xyz, &points, 0, "dda")?))?;
+    let (dda, secs) = timed(|| {
+        Ok(optical_depths(
+            &scene,
+            Layout::Xyz,
+            &points,
+            0,
+            "dda".parse()?,
+        )?)
+    })?;
     pb.inc(1);
     rows.push(Row {
         stage: "smoke",
@@ -289,7 +297,15 @@ fn smoke(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()
         what: "",
     });
     step(pb, "smoke: optical depth, closed-form erf");
-    let (exact, secs) = timed(|| Ok(optical_depths(&scene, Layout::Xyz, &points, 0, "exact")?))?;
+    let (exact, secs) = timed(|| {
+        Ok(optical_depths(
+            &scene,
+            Layout::Xyz,
+            &points,
+            0,
+            "exact".parse()?,
+        )?)
+    })?;
     pb.inc(1);
     rows.push(Row {
         stage: "smoke",
@@ -305,7 +321,7 @@ fn smoke(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()
         ("corrected", "OPV, corrected step"),
     ] {
         step(pb, &format!("smoke: {label}"));
-        let (t, secs) = timed(|| Ok(optical_depths(&scene, Layout::Xyz, &points, 0, m)?))?;
+        let (t, secs) = timed(|| Ok(optical_depths(&scene, Layout::Xyz, &points, 0, m.parse()?)?))?;
         pb.inc(1);
         rows.push(Row {
             stage: "smoke",

@@ -3,7 +3,7 @@
 use super::Global;
 use anyhow::{bail, Context};
 use brume::io::{write_json, write_npy, Dtype};
-use brume::smoke::{self, Layout, Method, Scene};
+use brume::smoke::{self, Layout, Propagation, Scene};
 use glam::DVec3;
 use std::path::{Path, PathBuf};
 
@@ -406,13 +406,11 @@ fn voxelize(a: VoxelizeArgs, g: Global) -> anyhow::Result<u8> {
     Ok(0)
 }
 
-fn parse_method(s: &str) -> anyhow::Result<Method> {
-    Ok(match s {
-        "opv" => Method::FlagAware,
-        "opv-literal" => Method::Literal,
-        "corrected" => Method::Corrected,
-        _ => bail!("--method: expected opv, opv-literal or corrected, got {s}"),
-    })
+fn parse_method(s: &str) -> anyhow::Result<Propagation> {
+    match Propagation::parse(s) {
+        Ok(m) => Ok(m),
+        Err(_) => bail!("--method: expected opv, opv-literal or corrected, got {s}"),
+    }
 }
 
 fn propagate(a: PropagateArgs, g: Global) -> anyhow::Result<u8> {
@@ -519,7 +517,8 @@ fn optical_depth(a: OpticalDepthArgs, g: Global) -> anyhow::Result<u8> {
         .map(|c| DVec3::new(c[0], c[1], c[2]))
         .collect();
     let pb = super::progress::spinner(g, &format!("optical depths ({})", a.method));
-    let taus = smoke::optical_depths(&scene, layout, &points, a.light, &a.method)
+    let taus = smoke::OpticalDepthMethod::parse(&a.method)
+        .and_then(|m| smoke::optical_depths(&scene, layout, &points, a.light, m))
         .with_context(|| format!("light {} at {}", a.light, light.position))?;
     pb.finish_and_clear();
     write_npy(&a.out, &[taus.len()], &taus, Dtype::F64)?;

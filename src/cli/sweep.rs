@@ -481,7 +481,7 @@ pub(super) fn stored_optical_depths(
     scene: &brume::smoke::Scene,
     points: &[glam::DVec3],
     light: usize,
-    method: brume::smoke::Method,
+    method: brume::smoke::Propagation,
     dtype: brume::io::Dtype,
 ) -> anyhow::Result<Vec<f64>> {
     let opv = brume::smoke::occlusion_volume_in::<f64>(scene, light, method, dtype)?;
@@ -498,7 +498,7 @@ pub(super) fn stored_optical_depths(
 fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
     use brume::io::Dtype;
     use brume::smoke::render::{render_scene, RenderMethod};
-    use brume::smoke::{optical_depths, Layout, Method, Scene};
+    use brume::smoke::{optical_depths, Layout, Propagation, Scene};
     let knob = a.knob.as_str();
     match knob {
         "ev-resolution" | "opv-resolution" | "cutoff" | "storage" | "step" => {}
@@ -622,9 +622,9 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
 
     // optical-depth knobs
     let (mname, method) = match a.method.as_deref().unwrap_or("opv") {
-        "opv" => ("opv", Method::FlagAware),
-        "opv-literal" => ("opv-literal", Method::Literal),
-        "corrected" => ("corrected", Method::Corrected),
+        "opv" => ("opv", Propagation::Stated),
+        "opv-literal" => ("opv-literal", Propagation::StatedLiteral),
+        "corrected" => ("corrected", Propagation::Corrected),
         other => {
             bail!("--method {other}: the optical-depth knobs take opv, opv-literal or corrected")
         }
@@ -657,7 +657,7 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
         .grid(scene.volume.occlusion_resolution, 0.0)
         .cell_centers();
     let pb = progress::spinner(g, &format!("smoke: {reference_name} reference"));
-    let reference = optical_depths(&scene, Layout::Xyz, &pts, 0, reference_name)?;
+    let reference = optical_depths(&scene, Layout::Xyz, &pts, 0, reference_name.parse()?)?;
     pb.finish_and_clear();
     let keep: Vec<bool> = reference.iter().map(|t| t.is_finite()).collect();
     let dropped = keep.iter().filter(|&&k| !k).count();
@@ -706,7 +706,7 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
                     _ => sc.inject_tolerance = v,
                 }
                 timed(a.repeats, &pb, || {
-                    Ok(optical_depths(&sc, Layout::Xyz, &pts, 0, mname)?)
+                    Ok(optical_depths(&sc, Layout::Xyz, &pts, 0, mname.parse()?)?)
                 })?
             }
         };

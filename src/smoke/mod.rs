@@ -39,7 +39,8 @@ pub mod voxelise;
 
 pub use inject::{inject, Injection};
 pub use model::{Light, Rbf};
-pub use propagate::{propagate, propagate_all, propagate_in, propagate_pingpong, Method};
+pub use optical_depth::OpticalDepthMethod;
+pub use propagate::{propagate, propagate_all, propagate_in, propagate_pingpong, Propagation};
 pub use scene::{InjectMode, Sampler, Scene};
 
 use crate::error::{Error, Result};
@@ -260,7 +261,7 @@ pub fn light_extinction(ev: &ExtinctionVolume, s: glam::DVec3) -> Grid3<f64> {
 pub fn occlusion_volumes(
     scene: &Scene,
     ev: &ExtinctionVolume,
-    method: Method,
+    method: Propagation,
     pingpong: bool,
     on_light: &(dyn Fn() + Sync),
 ) -> Result<Vec<Grid3<f64>>> {
@@ -296,7 +297,7 @@ pub fn occlusion_volumes(
 pub fn occlusion_volume_in<R: crate::real::Real>(
     scene: &Scene,
     light: usize,
-    method: Method,
+    method: Propagation,
     storage: crate::io::Dtype,
 ) -> Result<Grid3<f64>> {
     let s = scene.light(light)?.position;
@@ -317,34 +318,33 @@ pub fn occlusion_volume_in<R: crate::real::Real>(
 }
 
 /// Optical depths from each of `points` to light `light` by `method` (the contract of
-/// `brume smoke optical-depth`):
-/// - `opv` / `opv-literal` / `corrected`: the propagation (flag-aware as stated, literal as
+/// `brume smoke optical-depth`; [`OpticalDepthMethod`] names in brackets):
+/// - `opv` / `opv-literal` / `corrected` ([`OpticalDepthMethod::Propagated`]): the propagation (flag-aware as stated, literal as
 ///   stated, corrected) over the EV point-sampled at cell centres, read at the OPV cell
 ///   containing each point (a point outside the box is refused, naming its index);
-/// - `dda`: that same piecewise-constant EV (at `extinction_resolution`, geometry included)
+/// - `dda` ([`OpticalDepthMethod::Dda`]): that same piecewise-constant EV (at `extinction_resolution`, geometry included)
 ///   integrated exactly along the segment by the 3D DDA;
-/// - `exact`: the continuous RBF medium in closed form ([`optical_depth::exact_rbf`]); when the
+/// - `exact` ([`OpticalDepthMethod::Exact`]): the continuous RBF medium in closed form ([`optical_depth::exact_rbf`]); when the
 ///   scene's medium comes from an extinction file, that volume as the scene's sampler
 ///   reconstructs it, integrated exactly ([`sampled::SampledMedium::optical_depth`]); a
 ///   segment crossing a mesh triangle is fully blocked (+∞).
+///
+/// # Errors
+/// An unknown light index, a scene that cannot be prepared, a light outside the box, or (for
+/// the propagated methods) a point outside the box.
 pub fn optical_depths(
     scene: &Scene,
     layout: Layout,
     points: &[glam::DVec3],
     light: usize,
-    method: &str,
+    method: OpticalDepthMethod,
 ) -> Result<Vec<f64>> {
     use rayon::prelude::*;
     let s = scene.light(light)?.position;
     let mut sc = scene.clone();
     sc.inject_mode = InjectMode::Point;
     match method {
-        "opv" | "opv-literal" | "corrected" => {
-            let m = match method {
-                "opv" => Method::FlagAware,
-                "opv-literal" => Method::Literal,
-                _ => Method::Corrected,
-            };
+        OpticalDepthMethod::Propagated(m) => {
             let ev = extinction_volume(&sc, layout)?;
             let k =
                 propagate::extinction_at(&light_extinction(&ev, s), sc.volume.occlusion_resolution);
@@ -363,14 +363,14 @@ pub fn optical_depths(
                 })
                 .collect()
         }
-        "dda" => {
+        OpticalDepthMethod::Dda => {
             let ev = extinction_volume(&sc, layout)?;
             Ok(points
                 .par_iter()
                 .map(|&p| optical_depth::dda(&ev.density, p, s))
                 .collect())
         }
-        "exact" => {
+        OpticalDepthMethod::Exact => {
             let meshes = mesh::load_scene_meshes(scene)?;
             let grid = crate::geometry::TriGrid::new(&meshes);
             if scene.volume.extinction.is_some() {
@@ -404,10 +404,5 @@ pub fn optical_depths(
                 })
                 .collect())
         }
-        _ => Err(Error::param(
-            "method",
-            "opv, opv-literal, corrected, dda or exact",
-            method,
-        )),
     }
 }

@@ -8,9 +8,50 @@
 //! Both give K·|P − S| for a constant medium to rounding (tests).
 
 use super::model::Rbf;
+use super::propagate::Propagation;
+use crate::error::{Error, Result};
 use crate::grid::dda3::{integrate_segment, GridGeom};
 use crate::grid::Grid3;
 use glam::DVec3;
+
+/// How [`crate::smoke::optical_depths`] computes τ(P, S): the recipe of `brume smoke
+/// optical-depth --method` (CLI names in [`OpticalDepthMethod::parse`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum OpticalDepthMethod {
+    /// Read from an occlusion volume propagated by this method (`opv`, `opv-literal`,
+    /// `corrected`).
+    Propagated(Propagation),
+    /// The EV integrated exactly by the 3D DDA ([`dda`]; `dda`).
+    Dda,
+    /// The continuous medium integrated exactly ([`exact_rbf`], or the sampled volume;
+    /// `exact`).
+    Exact,
+}
+
+impl OpticalDepthMethod {
+    /// Parses `opv`, `opv-literal`, `corrected` ([`Propagation::parse`]), `dda` or `exact`.
+    ///
+    /// # Errors
+    /// A parameter error naming the accepted values for any other string.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "dda" => Ok(OpticalDepthMethod::Dda),
+            "exact" => Ok(OpticalDepthMethod::Exact),
+            _ => Propagation::parse(s)
+                .map(OpticalDepthMethod::Propagated)
+                .map_err(|_| {
+                    Error::param("method", "opv, opv-literal, corrected, dda or exact", s)
+                }),
+        }
+    }
+}
+
+impl std::str::FromStr for OpticalDepthMethod {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        OpticalDepthMethod::parse(s)
+    }
+}
 
 /// τ(P, S) through the piecewise-constant EV, 0 outside its box.
 ///

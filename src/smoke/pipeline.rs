@@ -9,7 +9,9 @@
 use super::mesh::{load_scene_meshes, Mesh};
 use super::scene::{InjectMode, MeshDesc, Scene, Volume};
 use super::voxelise::{voxelise_scene, Mode, Voxels};
-use super::{light_extinction, medium_volume, propagate, ExtinctionVolume, Layout, Method, Rbf};
+use super::{
+    light_extinction, medium_volume, propagate, ExtinctionVolume, Layout, Propagation, Rbf,
+};
 use crate::error::Result;
 use crate::grid::Grid3;
 use glam::DVec3;
@@ -28,7 +30,7 @@ pub struct Update {
 
 /// Cached stages of one scene's pipeline.
 pub struct Pipeline {
-    pub method: Method,
+    pub method: Propagation,
     pub voxelisation: Mode,
     medium_key: Option<MediumKey>,
     geom_key: Option<GeomKey>,
@@ -40,7 +42,7 @@ pub struct Pipeline {
 }
 
 impl Pipeline {
-    pub fn new(method: Method, voxelisation: Mode) -> Self {
+    pub fn new(method: Propagation, voxelisation: Mode) -> Self {
         Pipeline {
             method,
             voxelisation,

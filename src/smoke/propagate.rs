@@ -6,18 +6,18 @@
 //! the normalised ratio of 12.8). Directions are taken in the fixed order +x, −x, +y, −y, +z,
 //! −z, so every implementation performs the same floating-point operations in the same order.
 //!
-//! Methods ([`Method`]):
-//! - **as stated, literal**: Algorithm 12 as written. A cell is computed once, when first reached
+//! Methods ([`Propagation`]):
+//! - **as stated, literal** ([`Propagation::StatedLiteral`]): Algorithm 12 as written. A cell is computed once, when first reached
 //!   (some positive-weight neighbour already visited), from *all* positive-weight neighbours;
 //!   an unreached neighbour reads 0 but keeps its weight (a neighbour outside the grid is read
 //!   through clamp-to-edge, i.e. the unvisited cell itself: 0, weight kept);
-//! - **as stated, flag-aware**: only neighbours visited at an earlier wavefront step contribute
+//! - **as stated, flag-aware** ([`Propagation::Stated`]): only neighbours visited at an earlier wavefront step contribute
 //!   (value and weight);
 //!   both: τ(X) = K(X)·h + Σ Wᵢ τ(Nᵢ)/Σ Wᵢ, the light's cell starting at K(L)·h. Algorithm 12
 //!   reads the neighbours' *densities* and adds K(X) without a length; brume reads their optical
 //!   depths and multiplies by the cell length, the evident intent (notes/errata.md). In a
 //!   homogeneous medium this gives (Manhattan distance + 1)·K·h;
-//! - **corrected** (beyond the thesis, same cost): flag-aware gathering, the step length taken
+//! - **corrected** ([`Propagation::Corrected`], beyond the thesis, same cost): flag-aware gathering, the step length taken
 //!   as |x − S| − Σ Wᵢ|nᵢ − S|/Σ Wᵢ, the extinction over the step the trapezoid mean
 //!   ½(K(X) + Σ Wᵢ K(Nᵢ)/Σ Wᵢ), and the light's cell starting at K(L)·|c_L − S|: exact (to
 //!   rounding) in a homogeneous medium, and equal to the exact DDA along the axes through a
@@ -39,16 +39,53 @@ use crate::real::Real;
 use glam::DVec3;
 use rayon::prelude::*;
 
-/// Propagation method.
+/// Propagation method, named by the project's Stated / Corrected / Exact rule (the exact
+/// reference is the DDA through the EV, [`crate::smoke::optical_depth::dda`]). CLI and
+/// manifest names: `opv-literal`, `opv`, `corrected` (serialised as `literal`, `flag-aware`,
+/// `corrected`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Method {
-    /// Algorithm 12 as written (unreached neighbours read 0, keep their weight).
-    Literal,
-    /// As stated, gathering only from neighbours reached at an earlier step.
-    FlagAware,
+pub enum Propagation {
+    /// Algorithm 12 as written, literally (unreached neighbours read 0, keep their weight).
+    #[serde(rename = "literal")]
+    StatedLiteral,
+    /// As stated, gathering only from neighbours reached at an earlier step (the "flag-aware"
+    /// reading of Algorithm 12; what the stated renderer reads).
+    #[serde(rename = "flag-aware")]
+    Stated,
     /// Flag-aware with the corrected step length: exact in a homogeneous medium.
+    #[serde(rename = "corrected")]
     Corrected,
+}
+
+impl Propagation {
+    /// Parses a CLI name: `opv` (Stated), `opv-literal` (StatedLiteral) or `corrected`.
+    ///
+    /// # Errors
+    /// A parameter error naming the accepted values for any other string.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "opv" => Ok(Propagation::Stated),
+            "opv-literal" => Ok(Propagation::StatedLiteral),
+            "corrected" => Ok(Propagation::Corrected),
+            _ => Err(Error::param("method", "opv, opv-literal or corrected", s)),
+        }
+    }
+
+    /// The CLI name [`Propagation::parse`] reads.
+    pub fn name(self) -> &'static str {
+        match self {
+            Propagation::Stated => "opv",
+            Propagation::StatedLiteral => "opv-literal",
+            Propagation::Corrected => "corrected",
+        }
+    }
+}
+
+impl std::str::FromStr for Propagation {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        Propagation::parse(s)
+    }
 }
 
 /// The EV read at the OPV's cells when the resolutions differ (12.3.6): each OPV cell takes the
@@ -89,7 +126,7 @@ struct Ctx<'a> {
     s: DVec3,
     h: DVec3,
     cubic: bool,
-    method: Method,
+    method: Propagation,
     /// Cell-centre coordinates per axis, computed as `Grid3::cell_center` does (same bits).
     cen: [Vec<f64>; 3],
 }
@@ -97,7 +134,7 @@ struct Ctx<'a> {
 const DIRS: [(usize, i64); 6] = [(0, 1), (0, -1), (1, 1), (1, -1), (2, 1), (2, -1)];
 
 impl Ctx<'_> {
-    fn new(k: &Grid3<f64>, s: DVec3, method: Method) -> Ctx<'_> {
+    fn new(k: &Grid3<f64>, s: DVec3, method: Propagation) -> Ctx<'_> {
         let h = k.cell_size();
         let cen = [0, 1, 2].map(|a| {
             (0..k.dims[a])
@@ -122,7 +159,7 @@ impl Ctx<'_> {
     fn start(&self, c: [usize; 3]) -> f64 {
         let kk = self.k.data[self.k.index(c[0], c[1], c[2])];
         match self.method {
-            Method::Corrected => kk * (self.centre(c) - self.s).length(),
+            Propagation::Corrected => kk * (self.centre(c) - self.s).length(),
             _ => {
                 let h = if self.cubic {
                     self.h.x
@@ -159,7 +196,7 @@ impl Ctx<'_> {
                 n[a] = ni as usize;
             }
             let seen = inside && visited(n);
-            if !seen && self.method != Method::Literal {
+            if !seen && self.method != Propagation::StatedLiteral {
                 continue;
             }
             wsum += w;
@@ -167,7 +204,7 @@ impl Ctx<'_> {
                 tsum += w * tau(n);
             }
             match self.method {
-                Method::Corrected => {
+                Propagation::Corrected => {
                     let nx = self.centre(n);
                     dsum += w * (nx - self.s).length();
                     ksum += w * self.k.data[self.k.index(n[0], n[1], n[2])];
@@ -181,7 +218,7 @@ impl Ctx<'_> {
         }
         let mut kk = self.k.data[self.k.index(c[0], c[1], c[2])];
         let step = match self.method {
-            Method::Corrected => {
+            Propagation::Corrected => {
                 // trapezoid: the step runs from the neighbours' centres (mean extinction
                 // ksum/wsum) to this cell's centre
                 kk = 0.5 * (kk + ksum / wsum);
@@ -239,12 +276,12 @@ struct CtxR<'a, R: Real> {
     s: [R; 3],
     h: [R; 3],
     cubic: bool,
-    method: Method,
+    method: Propagation,
     cen: [Vec<R>; 3],
 }
 
 impl<R: Real> CtxR<'_, R> {
-    fn new(k: &Grid3<f64>, s: DVec3, method: Method) -> CtxR<'_, R> {
+    fn new(k: &Grid3<f64>, s: DVec3, method: Propagation) -> CtxR<'_, R> {
         let min = [0, 1, 2].map(|a| R::from_f64(k.min[a]));
         // Grid3::cell_size: (max − min)/n, in R
         let h = [0, 1, 2].map(|a| (R::from_f64(k.max[a]) - min[a]) / R::from_f64(k.dims[a] as f64));
@@ -283,7 +320,7 @@ impl<R: Real> CtxR<'_, R> {
     fn start(&self, c: [usize; 3]) -> R {
         let kk = self.ext(c);
         match self.method {
-            Method::Corrected => kk * Self::length(self.to_light(c)),
+            Propagation::Corrected => kk * Self::length(self.to_light(c)),
             _ => {
                 let h = if self.cubic {
                     self.h[0]
@@ -318,7 +355,7 @@ impl<R: Real> CtxR<'_, R> {
                 n[a] = ni as usize;
             }
             let seen = inside && visited(n);
-            if !seen && self.method != Method::Literal {
+            if !seen && self.method != Propagation::StatedLiteral {
                 continue;
             }
             wsum += w;
@@ -326,7 +363,7 @@ impl<R: Real> CtxR<'_, R> {
                 tsum = w.mad(tau(n), tsum);
             }
             match self.method {
-                Method::Corrected => {
+                Propagation::Corrected => {
                     dsum = w.mad(Self::length(self.to_light(n)), dsum);
                     ksum = w.mad(self.ext(n), ksum);
                 }
@@ -339,7 +376,7 @@ impl<R: Real> CtxR<'_, R> {
         }
         let mut kk = self.ext(c);
         let step = match self.method {
-            Method::Corrected => {
+            Propagation::Corrected => {
                 kk = R::from_f64(0.5) * (kk + ksum / wsum);
                 Self::length(sx) - dsum / wsum
             }
@@ -460,7 +497,7 @@ pub struct Sweep {
 /// relative in a homogeneous medium and equals the DDA on the axes through a light at a cell
 /// centre; the as-stated methods overestimate by up to √3 far from the light along body
 /// diagonals, and by 2× next to it (tabulated in notes/benchmarks.md).
-pub fn propagate(k: &Grid3<f64>, light: DVec3, method: Method) -> Result<Grid3<f64>> {
+pub fn propagate(k: &Grid3<f64>, light: DVec3, method: Propagation) -> Result<Grid3<f64>> {
     propagate_in::<f64>(k, light, method)
 }
 
@@ -475,7 +512,11 @@ pub fn propagate(k: &Grid3<f64>, light: DVec3, method: Method) -> Result<Grid3<f
 /// relative error grows at most linearly with the Manhattan distance M from the light's cell;
 /// in a homogeneous medium (closed form (M + 1)·K·h) it stays within (M + 2)·8·2⁻²⁴ relative
 /// for the as-stated methods (tested, tests/smoke_gpu.rs).
-pub fn propagate_in<R: Real>(k: &Grid3<f64>, light: DVec3, method: Method) -> Result<Grid3<f64>> {
+pub fn propagate_in<R: Real>(
+    k: &Grid3<f64>,
+    light: DVec3,
+    method: Propagation,
+) -> Result<Grid3<f64>> {
     let occ = Occupancy::of(k);
     Ok(propagate_sweep::<R>(k, light, method, occ.as_ref())?.tau)
 }
@@ -525,7 +566,7 @@ fn zero_gathers_are_zero<R: Real>(k: &Grid3<f64>, light: DVec3) -> bool {
 pub fn propagate_sweep<R: Real>(
     k: &Grid3<f64>,
     light: DVec3,
-    method: Method,
+    method: Propagation,
     occupancy: Option<&Occupancy>,
 ) -> Result<Sweep> {
     let l = light_cell(k, light)?;
@@ -597,7 +638,11 @@ pub fn propagate_sweep<R: Real>(
 /// The single sweep literally in order of Manhattan distance from the light's cell, shell by
 /// shell. Same values, bit for bit, as [`propagate`] and [`propagate_pingpong`] (its shells
 /// jump through memory, so [`propagate`] is the faster equivalent).
-pub fn propagate_manhattan(k: &Grid3<f64>, light: DVec3, method: Method) -> Result<Grid3<f64>> {
+pub fn propagate_manhattan(
+    k: &Grid3<f64>,
+    light: DVec3,
+    method: Propagation,
+) -> Result<Grid3<f64>> {
     let l = light_cell(k, light)?;
     let ctx = Ctx::new(k, light, method);
     let [nx, ny, nz] = k.dims;
@@ -649,7 +694,11 @@ pub fn propagate_manhattan(k: &Grid3<f64>, light: DVec3, method: Method) -> Resu
 
 /// [`propagate`] for several lights, the lights in parallel (each light's sweep sequential),
 /// results in light order.
-pub fn propagate_all(k: &Grid3<f64>, lights: &[DVec3], method: Method) -> Result<Vec<Grid3<f64>>> {
+pub fn propagate_all(
+    k: &Grid3<f64>,
+    lights: &[DVec3],
+    method: Propagation,
+) -> Result<Vec<Grid3<f64>>> {
     for &l in lights {
         light_cell(k, l)?;
     }
@@ -669,7 +718,7 @@ pub fn propagate_all(k: &Grid3<f64>, lights: &[DVec3], method: Method) -> Result
 pub fn propagate_lights_f32(
     k: &Grid3<f64>,
     lights: &[DVec3],
-    method: Method,
+    method: Propagation,
     concurrent: usize,
 ) -> Result<Vec<Vec<f32>>> {
     for &l in lights {
@@ -695,14 +744,14 @@ pub fn propagate_lights_f32(
 }
 
 /// Algorithm 11 run as a GPU runs it: ping-pong passes over *every* cell, with per-light
-/// visited flags, until a pass reaches no new cell. `method` is [`Method::Literal`],
-/// [`Method::FlagAware`] or [`Method::Corrected`]. Returns the volume and the number of passes
+/// visited flags, until a pass reaches no new cell. `method` is [`Propagation::StatedLiteral`],
+/// [`Propagation::Stated`] or [`Propagation::Corrected`]. Returns the volume and the number of passes
 /// (the largest Manhattan distance from the light's cell). Cost O(cells × passes); each pass is
 /// parallel over x-slabs (disjoint outputs, so thread-independent).
 pub fn propagate_pingpong(
     k: &Grid3<f64>,
     light: DVec3,
-    method: Method,
+    method: Propagation,
 ) -> Result<(Grid3<f64>, usize)> {
     let l = light_cell(k, light)?;
     let ctx = Ctx::new(k, light, method);

@@ -12,7 +12,7 @@ use super::trace::{NoTrace, Step, Trace};
 use super::{RenderMethod, Renderer};
 use crate::error::Result;
 use crate::grid::Grid3;
-use crate::smoke::propagate::Method;
+use crate::smoke::propagate::Propagation;
 use crate::smoke::sampler::sample;
 use glam::DVec3;
 
@@ -32,7 +32,7 @@ impl<'a> CorrectedRenderer<'a> {
         let opv = crate::smoke::occlusion_volumes(
             setup.scene,
             &setup.ev,
-            Method::Corrected,
+            Propagation::Corrected,
             false,
             &|| {},
         )?;

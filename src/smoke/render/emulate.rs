@@ -7,7 +7,7 @@ use super::{pixels, render, Image, Setup};
 use crate::error::Result;
 use crate::real::Real;
 use crate::smoke::scene::{InjectMode, Sampler, Scene};
-use crate::smoke::{occlusion_volume_in, Layout, Method};
+use crate::smoke::{occlusion_volume_in, Layout, Propagation};
 
 /// The arithmetic of the occlusion sweep in [`render_emulated`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -80,7 +80,7 @@ pub fn render_emulated(scene: &Scene, em: GpuEmulation) -> Result<Image> {
             }
         }
         for i in 0..sc.lights.len() {
-            let m = Method::FlagAware;
+            let m = Propagation::Stated;
             prep.opv[i] = match em.sweep {
                 SweepArith::F64 => occlusion_volume_in::<f64>(&sc, i, m, em.storage)?,
                 SweepArith::F32 => {

@@ -18,7 +18,7 @@ use super::{RenderMethod, Renderer};
 use crate::error::Result;
 use crate::grid::Grid3;
 use crate::real::Real;
-use crate::smoke::propagate::Method;
+use crate::smoke::propagate::Propagation;
 use crate::smoke::sampler::sample_in;
 use glam::DVec3;
 
@@ -38,7 +38,7 @@ impl<'a> StatedRenderer<'a> {
         let opv = crate::smoke::occlusion_volumes(
             setup.scene,
             &setup.ev,
-            Method::FlagAware,
+            Propagation::Stated,
             false,
             &|| {},
         )?;
