@@ -20,7 +20,7 @@
 //! | [`fog`] | 8, 9, 11 | the fog model, scenes, ray integrators, sun single scattering |
 //! | [`smoke`] | 12 | RBFs, injection, voxelisation, occlusion propagation, smoke renderer |
 //! | [`oracle`] | — | metrics, diff, error budgets, sweeps |
-//! | [`real`] | — | arithmetic models: the f64 oracle and emulated GPU f32 (FMA, fast exp) |
+//! | [`real`] | — | GPU emulation: the f64 oracle, emulated f32 (FMA, fast exp/rcp), storage rounding, the [`real::Arith`] enum and its dispatch |
 //! | [`camera`] | — | the pinhole camera shared by fog and smoke scenes |
 //! | [`image`] | — | the rendered image of both halves, its pixel loop, EXR and sRGB PNG writers |
 //! | [`io`] | — | `.npy`, EXR, PNG, JSON manifests, atomic writes, validation |

@@ -190,7 +190,7 @@ fn smoke(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Ve
     if a.quantity == "render" {
         return smoke_render(a, pb);
     }
-    use brume::real::Gpu32;
+    use brume::real::{Arith, ArithFn, Real};
     use brume::smoke::{occlusion_volume_in, Propagation, Scene};
     let scene = Scene::load(&a.scene)?;
     scene.light(a.light)?;
@@ -229,33 +229,30 @@ fn smoke(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Ve
             })
             .collect()
     };
-    let f = Propagation::Stated;
-    type OpvFn = fn(&Scene, usize, Propagation, Dtype) -> brume::Result<brume::grid::Grid3<f64>>;
-    let arithmetic: [(&str, OpvFn, Dtype); 4] = [
-        (
-            "f32 arithmetic",
-            occlusion_volume_in::<Gpu32<false, false>>,
-            Dtype::F64,
-        ),
-        (
-            "f32 + FMA",
-            occlusion_volume_in::<Gpu32<true, false>>,
-            Dtype::F64,
-        ),
-        (
-            "f32 + FMA + fast division",
-            occlusion_volume_in::<Gpu32<true, true>>,
-            Dtype::F64,
-        ),
-        (
-            "f32 + FMA + f16 EV and OPV",
-            occlusion_volume_in::<Gpu32<true, false>>,
-            Dtype::F16,
-        ),
+    let arithmetic: [(&str, Arith, Dtype); 4] = [
+        ("f32 arithmetic", Arith::F32, Dtype::F64),
+        ("f32 + FMA", Arith::F32Fma, Dtype::F64),
+        ("f32 + FMA + fast division", Arith::F32FmaApprox, Dtype::F64),
+        ("f32 + FMA + f16 EV and OPV", Arith::F32Fma, Dtype::F16),
     ];
     pb.set_length(pb.position() + arithmetic.len() as u64);
-    for (name, opv, dt) in arithmetic {
-        let opv = opv(&scene, a.light, f, dt);
+    struct Opv<'a> {
+        scene: &'a Scene,
+        light: usize,
+        storage: Dtype,
+    }
+    impl ArithFn for Opv<'_> {
+        type Output = brume::Result<brume::grid::Grid3<f64>>;
+        fn call<R: Real>(self) -> Self::Output {
+            occlusion_volume_in::<R>(self.scene, self.light, Propagation::Stated, self.storage)
+        }
+    }
+    for (name, arith, storage) in arithmetic {
+        let opv = arith.dispatch(Opv {
+            scene: &scene,
+            light: a.light,
+            storage,
+        });
         let values = read(opv.with_context(|| format!("emulated run `{name}`"))?)?;
         runs.push(EmulatedRun {
             name: name.into(),

@@ -3,45 +3,17 @@
 
 use super::{atomic_write, MAX_ELEMENTS};
 use crate::error::{Error, Result};
+use crate::real::Dtype;
 use npyz::WriterBuilder;
 use std::io::Seek;
 use std::path::Path;
 
-/// Storage precision of an array in a file.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Dtype {
-    F16,
-    F32,
-    F64,
-}
-
-impl Dtype {
-    /// Rounds `v` to this precision (round to nearest, ties to even) and back to f64.
-    pub fn round(self, v: f64) -> f64 {
-        match self {
-            Dtype::F16 => half::f16::from_f64(v).to_f64(),
-            Dtype::F32 => v as f32 as f64,
-            Dtype::F64 => v,
-        }
-    }
-
-    /// Parses `f16`, `f32` or `f64`.
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "f16" => Ok(Dtype::F16),
-            "f32" => Ok(Dtype::F32),
-            "f64" => Ok(Dtype::F64),
-            _ => Err(Error::param("precision", "f16, f32 or f64", s)),
-        }
-    }
-
-    fn bytes(self) -> u64 {
-        match self {
-            Dtype::F16 => 2,
-            Dtype::F32 => 4,
-            Dtype::F64 => 8,
-        }
+/// Bytes per element of `dtype` in a `.npy` file.
+fn dtype_bytes(dtype: Dtype) -> u64 {
+    match dtype {
+        Dtype::F16 => 2,
+        Dtype::F32 => 4,
+        Dtype::F64 => 8,
     }
 }
 
@@ -134,7 +106,7 @@ pub fn read_npy(path: &Path) -> Result<Array> {
             ))
         }
     };
-    let need = count * dtype.bytes();
+    let need = count * dtype_bytes(dtype);
     if file_len.saturating_sub(pos) < need {
         return Err(Error::format(
             path,

@@ -15,7 +15,9 @@ mod array;
 mod field;
 mod image_io;
 
-pub use array::{read_npy, write_npy, Array, Dtype};
+/// The storage precision of an array in a file; its rounding lives with the GPU emulation.
+pub use crate::real::Dtype;
+pub use array::{read_npy, write_npy, Array};
 pub use field::{read_field, Field};
 pub use image_io::{
     read_exr, read_map, read_png_gray, write_exr, write_png_gray16, write_png_rgb8, ExrImage,

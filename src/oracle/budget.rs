@@ -16,8 +16,7 @@ use super::metrics::{compare, Metrics, Tolerance};
 use crate::error::{Error, Result};
 use crate::fog::render::optical_depths;
 use crate::fog::{Integrator, IntegratorOptions, Layered, PatchEval, PatchSource, Ray, Scene};
-use crate::io::Dtype;
-use crate::real::{Gpu32, Real};
+use crate::real::{Arith, ArithFn, Dtype, Real};
 use serde::Serialize;
 
 /// One emulated run of a kernel: its configuration's name and its outputs.
@@ -120,9 +119,7 @@ pub fn thesis_fog_run<R: Real>(
     } else {
         sc = scene.clone();
         for layer in sc.fog.layers.iter_mut() {
-            for c in layer.coefs.iter_mut() {
-                *c = storage.coefficients.round(*c);
-            }
+            storage.coefficients.round_all(&mut layer.coefs);
         }
         &sc
     };
@@ -137,17 +134,40 @@ pub fn thesis_fog_run<R: Real>(
     Ok(optical_depths(rays, &layered.in_arithmetic::<R>()))
 }
 
-type FogRunFn = fn(&Scene, &[Ray], FogStorage) -> Result<Vec<f64>>;
+/// [`thesis_fog_run`] in the arithmetic `arith` names ([`Arith::dispatch`]).
+pub fn thesis_fog_run_as(
+    scene: &Scene,
+    rays: &[Ray],
+    storage: FogStorage,
+    arith: Arith,
+) -> Result<Vec<f64>> {
+    struct Run<'a> {
+        scene: &'a Scene,
+        rays: &'a [Ray],
+        storage: FogStorage,
+    }
+    impl ArithFn for Run<'_> {
+        type Output = Result<Vec<f64>>;
+        fn call<R: Real>(self) -> Result<Vec<f64>> {
+            thesis_fog_run::<R>(self.scene, self.rays, self.storage)
+        }
+    }
+    arith.dispatch(Run {
+        scene,
+        rays,
+        storage,
+    })
+}
 
 /// The emulated runs of [`thesis_fog`]: name, storage, arithmetic.
-pub const THESIS_FOG_RUNS: [(&str, FogStorage, FogRunFn); 9] = [
+pub const THESIS_FOG_RUNS: [(&str, FogStorage, Arith); 9] = [
     (
         "f16 patch table",
         FogStorage {
             table: Dtype::F16,
             coefficients: Dtype::F64,
         },
-        thesis_fog_run::<f64>,
+        Arith::F64,
     ),
     (
         "f16 coefficients",
@@ -155,42 +175,34 @@ pub const THESIS_FOG_RUNS: [(&str, FogStorage, FogRunFn); 9] = [
             table: Dtype::F32,
             coefficients: Dtype::F16,
         },
-        thesis_fog_run::<f64>,
+        Arith::F64,
     ),
     (
         "f16 patch table + f16 coefficients",
         FogStorage::F16,
-        thesis_fog_run::<f64>,
+        Arith::F64,
     ),
-    (
-        "f32 arithmetic",
-        FogStorage::ORACLE,
-        thesis_fog_run::<Gpu32<false, false>>,
-    ),
-    (
-        "f32 + FMA",
-        FogStorage::ORACLE,
-        thesis_fog_run::<Gpu32<true, false>>,
-    ),
+    ("f32 arithmetic", FogStorage::ORACLE, Arith::F32),
+    ("f32 + FMA", FogStorage::ORACLE, Arith::F32Fma),
     (
         "f32 + fast exp/rcp/division",
         FogStorage::ORACLE,
-        thesis_fog_run::<Gpu32<false, true>>,
+        Arith::F32Approx,
     ),
     (
         "f32 + FMA + fast exp/rcp/division",
         FogStorage::ORACLE,
-        thesis_fog_run::<Gpu32<true, true>>,
+        Arith::F32FmaApprox,
     ),
     (
         "f32 + FMA + f16 table and coefficients",
         FogStorage::F16,
-        thesis_fog_run::<Gpu32<true, false>>,
+        Arith::F32Fma,
     ),
     (
         "f32 + FMA + fast exp/rcp/division + f16 table and coefficients",
         FogStorage::F16,
-        thesis_fog_run::<Gpu32<true, true>>,
+        Arith::F32FmaApprox,
     ),
 ];
 
@@ -205,10 +217,10 @@ pub fn thesis_fog_runs(
     let reference = thesis_fog_run::<f64>(scene, rays, FogStorage::ORACLE)?;
     progress();
     let mut runs = Vec::with_capacity(THESIS_FOG_RUNS.len());
-    for (name, storage, run) in THESIS_FOG_RUNS {
+    for (name, storage, arith) in THESIS_FOG_RUNS {
         runs.push(EmulatedRun {
             name: name.into(),
-            values: run(scene, rays, storage)?,
+            values: thesis_fog_run_as(scene, rays, storage, arith)?,
         });
         progress();
     }
