@@ -83,13 +83,13 @@ fn table12_1(c: &mut Criterion) {
             let ev = brume::smoke::extinction_volume(&sc, Layout::Xyz).unwrap();
             g.bench_function(BenchmarkId::new("propagate", &id), |b| {
                 b.iter(|| {
-                    brume::smoke::occlusion_volumes(&sc, &ev, Propagation::Stated, false, &|| {})
+                    brume::smoke::occlusion_volumes(&sc, &ev, Propagation::Stated, false, None)
                         .unwrap()
                 })
             });
             let prep = RenderMethod::Stated.build(&sc, Layout::Xyz).unwrap();
             g.bench_function(BenchmarkId::new("render128x96", &id), |b| {
-                b.iter(|| render(prep.as_ref(), 1, &|| {}))
+                b.iter(|| render(prep.as_ref(), 1, None))
             });
         }
     }
@@ -142,8 +142,7 @@ fn table12_3(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("all_dynamic", n), |b| {
             b.iter(|| {
                 let ev = brume::smoke::extinction_volume(&sc, Layout::Xyz).unwrap();
-                brume::smoke::occlusion_volumes(&sc, &ev, Propagation::Stated, false, &|| {})
-                    .unwrap()
+                brume::smoke::occlusion_volumes(&sc, &ev, Propagation::Stated, false, None).unwrap()
             })
         });
         let vox = brume::smoke::voxelise::voxelise_scene(
@@ -163,7 +162,7 @@ fn table12_3(c: &mut Criterion) {
         });
         let prep = RenderMethod::Stated.build(&sc, Layout::Xyz).unwrap();
         g.bench_function(BenchmarkId::new("render_only128x96", n), |b| {
-            b.iter(|| render(prep.as_ref(), 1, &|| {}))
+            b.iter(|| render(prep.as_ref(), 1, None))
         });
     }
     g.finish();
@@ -428,7 +427,7 @@ fn skipview() {
                 let mut img = None;
                 for _ in 0..3 {
                     let t0 = Instant::now();
-                    img = Some(render(p.as_ref(), 1, &|| {}));
+                    img = Some(render(p.as_ref(), 1, None));
                     ts.push(t0.elapsed().as_secs_f64());
                 }
                 *slot = median(ts);
@@ -436,9 +435,9 @@ fn skipview() {
             }
             let b = |i: usize| -> Vec<u64> {
                 imgs[i]
-                    .rgb
+                    .radiance
                     .iter()
-                    .flat_map(|p| p.map(f64::to_bits))
+                    .flat_map(|p| p.to_array().map(f64::to_bits))
                     .collect()
             };
             assert!(b(0) == b(1) && b(0) == b(2), "skipping changed bits");

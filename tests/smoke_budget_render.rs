@@ -104,12 +104,12 @@ fn render_emulated_oracle_is_the_stated_render_and_runs_differ() {
     for em in common::single_knob_emulations() {
         let c = render_emulated(&sc, em).unwrap();
         let d = c
-            .rgb
+            .radiance
             .iter()
-            .zip(&a.rgb)
+            .zip(&a.radiance)
             .map(|(x, y)| (x[0] - y[0]).abs())
             .fold(0.0, f64::max);
-        let peak = a.rgb.iter().map(|x| x[0]).fold(0.0, f64::max);
+        let peak = a.radiance.iter().map(|x| x[0]).fold(0.0, f64::max);
         assert!(
             d > 0.0 && d < 0.05 * peak,
             "{em:?}: max |Δ| {d} (peak {peak})"
@@ -155,8 +155,9 @@ fn budget_render_map_bounds_every_emulated_run() {
         },
     )
     .unwrap();
-    let flat =
-        |i: &brume::smoke::render::Image| -> Vec<f64> { i.rgb.iter().flatten().copied().collect() };
+    let flat = |i: &brume::smoke::render::Image| -> Vec<f64> {
+        i.radiance.iter().flat_map(|p| p.to_array()).collect()
+    };
     let (r, e) = (flat(&oracle), flat(&f16));
     let mut hit = false;
     for i in 0..r.len() {

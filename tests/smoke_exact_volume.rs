@@ -327,7 +327,7 @@ fn exact_render_of_extinction_file_is_bit_identical_with_1_2_8_threads() {
     let g = volume(7);
     let sc = write_scene(dir.path(), &g, "trilinear", 1e-4);
     let prep = RenderMethod::Exact.build(&sc, Layout::Xyz).unwrap();
-    let run = || render(prep.as_ref(), 1, &|| {}).rgb;
+    let run = || render(prep.as_ref(), 1, None).radiance;
     let pool = |n: usize| common::in_pool(n, run);
     let a = pool(1);
     assert!(a.iter().any(|p| p[0] > 0.0));

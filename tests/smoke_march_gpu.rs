@@ -5,9 +5,7 @@
 mod common;
 
 use brume::io::{read_npy, write_npy, Dtype};
-use brume::smoke::render::{
-    render_emulated, render_scene, GpuEmulation, MarchArith, RenderMethod, Renderer,
-};
+use brume::smoke::render::{render_emulated, render_scene, GpuEmulation, RenderMethod, Renderer};
 use brume::smoke::{InjectMode, Layout, Sampler, Scene};
 use std::path::{Path, PathBuf};
 
@@ -23,7 +21,7 @@ fn fixture(name: &str, w: u32, h: u32) -> Scene {
 }
 
 fn flat(i: &brume::smoke::render::Image) -> Vec<f64> {
-    i.rgb.iter().flatten().copied().collect()
+    i.radiance.iter().flat_map(|p| p.to_array()).collect()
 }
 
 /// The renders recorded in tests/data/smoke_march_prechange.npy: the particles (trilinear and
@@ -186,7 +184,7 @@ fn simple_scene(dir: &Path) -> (PathBuf, Scene) {
 
 /// Reference: [`plain_f32_render`], a second implementation of the stated march written
 /// directly in f32 (own fetch, own box exit, no skipping, `libm::expf`), against the library's
-/// `render_emulated` with the march in `Gpu32<false, false>` (`MarchArith::F32`). Both round
+/// `render_emulated` with the march in `Gpu32<false, false>` (`Arith::F32`). Both round
 /// the same f64 volumes to f32; they may differ by the rounding of exp (`libm::expf` vs the
 /// correctly rounded emulation: ≤ 1 ulp per sample, propagated through the sum) and by box
 /// boundary samples (the puff is ~1e-9 of its peak at the box faces). Bound: |Δ| ≤ 1e-6·|v|
@@ -198,7 +196,7 @@ fn gpu32_march_matches_plain_f32_stated_march_on_one_puff() {
     let (_, sc) = simple_scene(dir.path());
     let plain = plain_f32_render(&sc, 0.0);
     let em = GpuEmulation {
-        march: MarchArith::F32,
+        march: brume::real::Arith::F32,
         ..GpuEmulation::ORACLE
     };
     let lib = flat(&render_emulated(&sc, em).unwrap());
@@ -285,7 +283,7 @@ fn emulated_march_is_bit_identical_across_thread_counts_and_checks_its_method() 
     let dir = tempfile::tempdir().unwrap();
     let (_, sc) = simple_scene(dir.path());
     let em = GpuEmulation {
-        march: MarchArith::F32FmaApprox,
+        march: brume::real::Arith::F32FmaApprox,
         storage: Dtype::F16,
         ..GpuEmulation::ORACLE
     };

@@ -259,7 +259,7 @@ step = {dt}
     std::fs::write(&sp, text).unwrap();
     let scene = Scene::load(&sp).unwrap();
     let prep = RenderMethod::Stated.build(&scene, Layout::Xyz).unwrap();
-    let img = render(prep.as_ref(), 1, &|| {});
+    let img = render(prep.as_ref(), 1, None);
     let h = 1.0 / n as f64;
     let depth = 2.0; // box exit at z = 0
     let nb = (depth / dt).floor() as usize;
@@ -275,7 +275,7 @@ step = {dt}
         let att = 1.0 / (z - 0.5625).powi(2);
         rad += kk * j * att * (-dens - occ).exp();
     }
-    let got = img.rgb[0][0];
+    let got = img.radiance[0][0];
     assert!((got - rad).abs() <= 1e-12 * rad, "{got} vs {rad}");
 }
 
@@ -345,7 +345,7 @@ fn corrected_render_converges_to_exact_stated_does_not() {
             .unwrap()
             .as_ref(),
         1,
-        &|| {},
+        None,
     );
     let mut errs = Vec::new();
     for n in [8, 32] {
@@ -357,7 +357,7 @@ fn corrected_render_converges_to_exact_stated_does_not() {
                 .unwrap()
                 .as_ref(),
             1,
-            &|| {},
+            None,
         );
         let st = render(
             RenderMethod::Stated
@@ -365,18 +365,18 @@ fn corrected_render_converges_to_exact_stated_does_not() {
                 .unwrap()
                 .as_ref(),
             1,
-            &|| {},
+            None,
         );
-        let rel = |a: &[[f64; 3]]| {
+        let rel = |a: &[glam::DVec3]| {
             let num: f64 = a
                 .iter()
-                .zip(&exact.rgb)
+                .zip(&exact.radiance)
                 .map(|(x, y)| (x[0] - y[0]).abs())
                 .sum();
-            let den: f64 = exact.rgb.iter().map(|y| y[0]).sum();
+            let den: f64 = exact.radiance.iter().map(|y| y[0]).sum();
             num / den
         };
-        errs.push((n, rel(&img.rgb), rel(&st.rgb)));
+        errs.push((n, rel(&img.radiance), rel(&st.radiance)));
     }
     eprintln!("relative L1 error vs exact (n, corrected, stated): {errs:?}");
     assert!(errs[1].1 < errs[0].1, "{errs:?}");
@@ -395,9 +395,9 @@ fn rendering_is_bit_identical_with_1_2_8_threads() {
     ] {
         let run = || {
             let p = m.build(&scene, Layout::Xyz).unwrap();
-            let mut v = render(p.as_ref(), 2, &|| {}).rgb;
+            let mut v = render(p.as_ref(), 2, None).radiance;
             for o in p.occlusion() {
-                v.extend(o.data.iter().map(|x| [*x; 3]));
+                v.extend(o.data.iter().map(|x| glam::DVec3::splat(*x)));
             }
             v
         };
@@ -415,15 +415,19 @@ fn render_progress_reports_every_row_once_and_changes_nothing() {
     let p = RenderMethod::Corrected.build(&scene, Layout::Xyz).unwrap();
     let rows = AtomicUsize::new(0);
     let with = in_pool(3, || {
-        render(p.as_ref(), 2, &|| {
-            rows.fetch_add(1, Ordering::Relaxed);
-        })
+        render(
+            p.as_ref(),
+            2,
+            Some(&|| {
+                rows.fetch_add(1, Ordering::Relaxed);
+            }),
+        )
     });
     assert_eq!(
         rows.load(Ordering::Relaxed),
         p.setup().camera.height as usize
     );
-    assert_eq!(with.rgb, render(p.as_ref(), 2, &|| {}).rgb);
+    assert_eq!(with.radiance, render(p.as_ref(), 2, None).radiance);
 }
 
 #[test]
@@ -440,14 +444,15 @@ fn propagation_progress_reports_every_light_once_and_changes_nothing() {
     let ev = brume::smoke::extinction_volume(&scene, Layout::Xyz).unwrap();
     let lights = AtomicUsize::new(0);
     let with = in_pool(3, || {
-        brume::smoke::occlusion_volumes(&scene, &ev, Propagation::Stated, false, &|| {
+        let tick = || {
             lights.fetch_add(1, Ordering::Relaxed);
-        })
-        .unwrap()
+        };
+        brume::smoke::occlusion_volumes(&scene, &ev, Propagation::Stated, false, Some(&tick))
+            .unwrap()
     });
     assert_eq!(lights.load(Ordering::Relaxed), 3);
     let without =
-        brume::smoke::occlusion_volumes(&scene, &ev, Propagation::Stated, false, &|| {}).unwrap();
+        brume::smoke::occlusion_volumes(&scene, &ev, Propagation::Stated, false, None).unwrap();
     assert_eq!(with.len(), without.len());
     for (a, b) in with.iter().zip(&without) {
         assert_eq!(a.data, b.data);
@@ -468,12 +473,12 @@ fn reference_scenes_load_and_render() {
         cam.height = 6;
         s.camera = Some(cam);
         let p = RenderMethod::Corrected.build(&s, Layout::Xyz).unwrap();
-        let img = render(p.as_ref(), 1, &|| {});
+        let img = render(p.as_ref(), 1, None);
         assert!(img
-            .rgb
+            .radiance
             .iter()
-            .all(|p| p.iter().all(|v| v.is_finite() && *v >= 0.0)));
-        assert!(img.rgb.iter().any(|p| p[0] > 0.0), "{f} is black");
+            .all(|p| p.to_array().iter().all(|v| v.is_finite() && *v >= 0.0)));
+        assert!(img.radiance.iter().any(|p| p[0] > 0.0), "{f} is black");
     }
 }
 
@@ -498,7 +503,7 @@ fn pipeline_recomputes_only_what_changed_and_matches_fresh_results() {
     assert!(!u.injected && u.propagated == vec![1]);
     let fresh = |s: &Scene| {
         let ev = brume::smoke::extinction_volume(s, Layout::Xyz).unwrap();
-        brume::smoke::occlusion_volumes(s, &ev, Propagation::Stated, false, &|| {}).unwrap()
+        brume::smoke::occlusion_volumes(s, &ev, Propagation::Stated, false, None).unwrap()
     };
     let f = fresh(&scene);
     for (a, b) in p.occlusion().iter().zip(&f) {
@@ -543,7 +548,7 @@ fn voxelisation_is_bit_identical_with_1_2_8_threads() {
 // ------------------------------------------------- empty-space skipping (issue 4, part 5)
 
 fn bits(img: &brume::smoke::render::Image) -> Vec<[u64; 3]> {
-    img.rgb
+    img.radiance
         .iter()
         .map(|p| [p[0].to_bits(), p[1].to_bits(), p[2].to_bits()])
         .collect()
@@ -555,7 +560,7 @@ fn skip_vs_full(scene: &Scene, m: RenderMethod) -> (bool, u64) {
     let mut setup = Setup::new(scene, Layout::Xyz).unwrap();
     setup.skip_empty = false;
     let full = m.build_from(setup).unwrap();
-    let a = render(full.as_ref(), 1, &|| {});
+    let a = render(full.as_ref(), 1, None);
     assert_eq!(
         full.setup()
             .skipped
@@ -566,7 +571,7 @@ fn skip_vs_full(scene: &Scene, m: RenderMethod) -> (bool, u64) {
     let mut setup = Setup::new(scene, Layout::Xyz).unwrap();
     setup.skip_bricks = false;
     let cells = m.build_from(setup).unwrap();
-    let c = render(cells.as_ref(), 1, &|| {});
+    let c = render(cells.as_ref(), 1, None);
     assert_eq!(
         cells
             .setup()
@@ -576,7 +581,7 @@ fn skip_vs_full(scene: &Scene, m: RenderMethod) -> (bool, u64) {
         "skip_bricks = false jumps no brick"
     );
     let skip = m.build(scene, Layout::Xyz).unwrap();
-    let b = render(skip.as_ref(), 1, &|| {});
+    let b = render(skip.as_ref(), 1, None);
     let jumps = skip
         .setup()
         .brick_jumps
@@ -725,7 +730,7 @@ intensity = [0.5, 0.2, 0.1]
         let (same, skipped) = skip_vs_full(&sc, m);
         assert!(same, "{sampler:?} {m:?}: skipping changed bits");
         let p = m.build(&sc, Layout::Xyz).unwrap();
-        let _ = render(p.as_ref(), 1, &|| {});
+        let _ = render(p.as_ref(), 1, None);
         let jumps = p
             .setup()
             .brick_jumps

@@ -90,11 +90,12 @@ fn smoke_render(
     a: &Args,
     pb: &ProgressBar,
 ) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
-    use brume::smoke::render::{render_emulated, GpuEmulation, MarchArith, SweepArith};
+    use brume::real::Arith;
+    use brume::smoke::render::{render_emulated, GpuEmulation};
     let scene = brume::smoke::Scene::load(&a.scene)?;
     let flat = |em: GpuEmulation, name: &str| -> anyhow::Result<Vec<f64>> {
         let img = render_emulated(&scene, em).with_context(|| format!("run `{name}`"))?;
-        Ok(img.rgb.iter().flatten().copied().collect())
+        Ok(img.radiance.iter().flat_map(|p| p.to_array()).collect())
     };
     let cam = scene.camera()?;
     let shape = vec![cam.height as usize, cam.width as usize, 3];
@@ -106,55 +107,49 @@ fn smoke_render(
         filter8,
         march,
     };
-    use MarchArith as M;
+    use Arith as M;
     let tri = scene.sampler == brume::smoke::Sampler::Trilinear;
     let mut list = vec![
-        (
-            "f32 EV and OPV",
-            em(Dtype::F32, SweepArith::F64, false, M::F64),
-        ),
-        (
-            "f16 EV and OPV",
-            em(Dtype::F16, SweepArith::F64, false, M::F64),
-        ),
+        ("f32 EV and OPV", em(Dtype::F32, Arith::F64, false, M::F64)),
+        ("f16 EV and OPV", em(Dtype::F16, Arith::F64, false, M::F64)),
         (
             "f32 sweep arithmetic",
-            em(Dtype::F64, SweepArith::F32, false, M::F64),
+            em(Dtype::F64, Arith::F32, false, M::F64),
         ),
         (
             "f32 + FMA sweep",
-            em(Dtype::F64, SweepArith::F32Fma, false, M::F64),
+            em(Dtype::F64, Arith::F32Fma, false, M::F64),
         ),
     ];
     if tri {
         list.push((
             "8-bit filter weights",
-            em(Dtype::F64, SweepArith::F64, true, M::F64),
+            em(Dtype::F64, Arith::F64, true, M::F64),
         ));
         list.push((
             "f16 + f32 FMA sweep + 8-bit weights",
-            em(Dtype::F16, SweepArith::F32Fma, true, M::F64),
+            em(Dtype::F16, Arith::F32Fma, true, M::F64),
         ));
     } else {
         list.push((
             "f16 + f32 FMA sweep",
-            em(Dtype::F16, SweepArith::F32Fma, false, M::F64),
+            em(Dtype::F16, Arith::F32Fma, false, M::F64),
         ));
     }
     // the march itself in emulated GPU arithmetic (Prepared::stated_radiance_in)
     list.extend([
-        ("f32 march", em(Dtype::F64, SweepArith::F64, false, M::F32)),
+        ("f32 march", em(Dtype::F64, Arith::F64, false, M::F32)),
         (
             "f32 + FMA march",
-            em(Dtype::F64, SweepArith::F64, false, M::F32Fma),
+            em(Dtype::F64, Arith::F64, false, M::F32Fma),
         ),
         (
             "f32 + fast exp/rcp march",
-            em(Dtype::F64, SweepArith::F64, false, M::F32Approx),
+            em(Dtype::F64, Arith::F64, false, M::F32Approx),
         ),
         (
             "f32 + FMA + fast exp/rcp march",
-            em(Dtype::F64, SweepArith::F64, false, M::F32FmaApprox),
+            em(Dtype::F64, Arith::F64, false, M::F32FmaApprox),
         ),
     ]);
     // the thesis' configuration: f16 textures, 8-bit weights (trilinear scenes), everything
@@ -164,7 +159,7 @@ fn smoke_render(
     } else {
         "f16 + f32 FMA sweep and march"
     };
-    list.push((thesis, em(Dtype::F16, SweepArith::F32Fma, tri, M::F32Fma)));
+    list.push((thesis, em(Dtype::F16, Arith::F32Fma, tri, M::F32Fma)));
     let thesis_fast = if tri {
         "f16 + 8-bit weights + f32 FMA sweep + FMA fast march"
     } else {
@@ -172,7 +167,7 @@ fn smoke_render(
     };
     list.push((
         thesis_fast,
-        em(Dtype::F16, SweepArith::F32Fma, tri, M::F32FmaApprox),
+        em(Dtype::F16, Arith::F32Fma, tri, M::F32FmaApprox),
     ));
     pb.set_length(pb.position() + list.len() as u64);
     let mut runs = Vec::new();

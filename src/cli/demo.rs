@@ -357,7 +357,7 @@ fn smoke(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()
         what: "",
     });
     let flat = |img: &brume::smoke::render::Image| -> Vec<f64> {
-        img.rgb.iter().flat_map(|p| p.iter().copied()).collect()
+        img.radiance.iter().flat_map(|p| p.to_array()).collect()
     };
     for (m, label) in [
         (RenderMethod::Stated, "render: Algorithm 13 as stated"),

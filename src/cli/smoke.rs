@@ -448,7 +448,7 @@ fn propagate(a: PropagateArgs, g: Global) -> anyhow::Result<u8> {
             }
         ),
     );
-    let vols = smoke::occlusion_volumes(&scene, &ev, method, a.pingpong, &|| pb.inc(1));
+    let vols = smoke::occlusion_volumes(&scene, &ev, method, a.pingpong, Some(&|| pb.inc(1)));
     pb.finish_and_clear();
     let vols = vols?;
     let mut all = Vec::with_capacity(vols.len() * dims.iter().product::<usize>());
@@ -551,7 +551,7 @@ fn render(a: RenderArgs, g: Global) -> anyhow::Result<u8> {
         u64::from(renderer.setup().camera.height),
         &format!("rendering rows ({})", a.method),
     );
-    let img = smoke::render::render(renderer.as_ref(), n, &|| pb.inc(1));
+    let img = smoke::render::render(renderer.as_ref(), n, Some(&|| pb.inc(1)));
     pb.finish_and_clear();
     let (w, h) = (img.width, img.height);
     let png = a.out.with_extension("png");

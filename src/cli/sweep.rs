@@ -569,7 +569,7 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
         };
         scene.camera()?;
         let flat = |img: &brume::smoke::render::Image| -> Vec<f64> {
-            img.rgb.iter().flat_map(|p| p.iter().copied()).collect()
+            img.radiance.iter().flat_map(|p| p.to_array()).collect()
         };
         let pb = progress::spinner(g, "smoke: exact single-scattering reference");
         let reference = flat(&render_scene(&scene, Layout::Xyz, RenderMethod::Exact, 1)?);

@@ -253,8 +253,9 @@ pub fn light_extinction(ev: &ExtinctionVolume, s: glam::DVec3) -> Grid3<f64> {
 /// propagated by `method` — by the single sweep, or by Algorithm 11's ping-pong passes when
 /// `pingpong` (same bits). Lights in parallel; refuses, naming the light, a light outside the box.
 ///
-/// `on_light` is called once per finished light (from any worker thread, in no particular
-/// order): a front end's progress bar; pass `&|| {}` for none. The volumes do not depend on it.
+/// `progress` is called once per finished light (from any worker thread, in no particular
+/// order; [`crate::image::Progress`]): a front end's progress bar. The volumes do not depend on
+/// it.
 ///
 /// # Errors
 /// A light outside the box, naming it.
@@ -263,7 +264,7 @@ pub fn occlusion_volumes(
     ev: &ExtinctionVolume,
     method: Propagation,
     pingpong: bool,
-    on_light: &(dyn Fn() + Sync),
+    progress: crate::image::Progress<'_>,
 ) -> Result<Vec<Grid3<f64>>> {
     use rayon::prelude::*;
     let dims = scene.volume.occlusion_resolution;
@@ -282,7 +283,9 @@ pub fn occlusion_volumes(
             } else {
                 propagate(&k, l.position, method)
             };
-            on_light();
+            if let Some(p) = progress {
+                p();
+            }
             v
         })
         .collect()

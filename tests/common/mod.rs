@@ -21,14 +21,15 @@ pub fn in_pool<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
 /// The emulations that change one GPU knob of the oracle's configuration each: 16-bit
 /// storage, the sweep in f32 with FMA, 8-bit trilinear weights.
 pub fn single_knob_emulations() -> [brume::smoke::render::GpuEmulation; 3] {
-    use brume::smoke::render::{GpuEmulation, SweepArith};
+    use brume::real::Arith;
+    use brume::smoke::render::GpuEmulation;
     [
         GpuEmulation {
             storage: brume::io::Dtype::F16,
             ..GpuEmulation::ORACLE
         },
         GpuEmulation {
-            sweep: SweepArith::F32Fma,
+            sweep: Arith::F32Fma,
             ..GpuEmulation::ORACLE
         },
         GpuEmulation {

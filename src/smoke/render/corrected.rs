@@ -34,7 +34,7 @@ impl<'a> CorrectedRenderer<'a> {
             &setup.ev,
             Propagation::Corrected,
             false,
-            &|| {},
+            None,
         )?;
         Ok(CorrectedRenderer { setup, opv })
     }

@@ -3,35 +3,12 @@
 //! marches ([`StatedRenderer::stated_radiance_in`] in emulated f32, ± FMA, ± fast math).
 
 use super::stated::StatedRenderer;
-use super::{pixels, render, Image, Setup};
+use super::{pixels, Image, Setup};
 use crate::error::Result;
-use crate::real::Real;
+use crate::grid::Grid3;
+use crate::real::{Arith, ArithFn, Real};
 use crate::smoke::scene::{InjectMode, Sampler, Scene};
 use crate::smoke::{occlusion_volume_in, Layout, Propagation};
-
-/// The arithmetic of the occlusion sweep in [`render_emulated`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SweepArith {
-    F64,
-    /// Emulated f32, no fused multiply-add ([`crate::real::Gpu32`]).
-    F32,
-    /// Emulated f32 with fused multiply-add.
-    F32Fma,
-}
-
-/// The arithmetic of the stated march in [`render_emulated`] ([`StatedRenderer::stated_radiance_in`]).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum MarchArith {
-    F64,
-    /// Emulated f32, IEEE `exp`/division, no fused multiply-add (`Gpu32<false, false>`).
-    F32,
-    /// Emulated f32 with fused multiply-add (`Gpu32<true, false>`).
-    F32Fma,
-    /// Emulated f32 with the vendor-bound fast `exp`/`rcp`/division (`Gpu32<false, true>`).
-    F32Approx,
-    /// Both (`Gpu32<true, true>`).
-    F32FmaApprox,
-}
 
 /// What a GPU port of the stated renderer (Algorithm 13) does differently from the f64
 /// oracle, for error budgets: the EV and OPV stored in `storage` (round to nearest
@@ -41,18 +18,20 @@ pub enum MarchArith {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GpuEmulation {
     pub storage: crate::io::Dtype,
-    pub sweep: SweepArith,
+    /// The arithmetic of the occlusion sweep ([`occlusion_volume_in`]).
+    pub sweep: Arith,
     pub filter8: bool,
-    pub march: MarchArith,
+    /// The arithmetic of the stated march ([`StatedRenderer::stated_radiance_in`]).
+    pub march: Arith,
 }
 
 impl GpuEmulation {
     /// The oracle itself: f64 storage and arithmetic, exact filter weights.
     pub const ORACLE: GpuEmulation = GpuEmulation {
         storage: crate::io::Dtype::F64,
-        sweep: SweepArith::F64,
+        sweep: Arith::F64,
         filter8: false,
-        march: MarchArith::F64,
+        march: Arith::F64,
     };
 }
 
@@ -65,14 +44,13 @@ impl GpuEmulation {
 /// # Errors
 /// The scene cannot be prepared, or a light lies outside the box.
 pub fn render_emulated(scene: &Scene, em: GpuEmulation) -> Result<Image> {
-    use crate::real::Gpu32;
     let mut sc = scene.clone();
     sc.inject_mode = InjectMode::Point;
     if em.filter8 && sc.sampler == Sampler::Trilinear {
         sc.sampler = Sampler::Trilinear8;
     }
     let mut prep = StatedRenderer::new(Setup::new(&sc, Layout::Xyz)?)?;
-    if em.storage != crate::io::Dtype::F64 || em.sweep != SweepArith::F64 {
+    if em.storage != crate::io::Dtype::F64 || em.sweep != Arith::F64 {
         let ev = &mut prep.setup.ev;
         for grid in [&mut ev.medium, &mut ev.geometry, &mut ev.density] {
             for v in grid.data.iter_mut() {
@@ -80,29 +58,40 @@ pub fn render_emulated(scene: &Scene, em: GpuEmulation) -> Result<Image> {
             }
         }
         for i in 0..sc.lights.len() {
-            let m = Propagation::Stated;
-            prep.opv[i] = match em.sweep {
-                SweepArith::F64 => occlusion_volume_in::<f64>(&sc, i, m, em.storage)?,
-                SweepArith::F32 => {
-                    occlusion_volume_in::<Gpu32<false, false>>(&sc, i, m, em.storage)?
-                }
-                SweepArith::F32Fma => {
-                    occlusion_volume_in::<Gpu32<true, false>>(&sc, i, m, em.storage)?
-                }
-            };
+            prep.opv[i] = em.sweep.dispatch(Sweep {
+                scene: &sc,
+                light: i,
+                storage: em.storage,
+            })?;
         }
     }
-    // the march in R
-    fn marched<R: Real>(prep: &StatedRenderer) -> Image {
-        pixels(&prep.setup.camera, 1, &|| {}, |o, d| {
+    Ok(em.march.dispatch(March(&prep)))
+}
+
+/// The occlusion sweep of one light in the arithmetic [`Arith::dispatch`] picks.
+struct Sweep<'a> {
+    scene: &'a Scene,
+    light: usize,
+    storage: crate::io::Dtype,
+}
+
+impl ArithFn for Sweep<'_> {
+    type Output = Result<Grid3<f64>>;
+    fn call<R: Real>(self) -> Self::Output {
+        occlusion_volume_in::<R>(self.scene, self.light, Propagation::Stated, self.storage)
+    }
+}
+
+/// The stated march of every pixel centre in the arithmetic [`Arith::dispatch`] picks (at f64
+/// the bits of [`super::render`]: the same `stated_in::<f64>`).
+struct March<'a, 'b>(&'a StatedRenderer<'b>);
+
+impl ArithFn for March<'_, '_> {
+    type Output = Image;
+    fn call<R: Real>(self) -> Image {
+        let prep = self.0;
+        pixels(&prep.setup.camera, 1, None, |o, d| {
             prep.stated_radiance_in::<R>(o, d)
         })
     }
-    Ok(match em.march {
-        MarchArith::F64 => render(&prep, 1, &|| {}),
-        MarchArith::F32 => marched::<Gpu32<false, false>>(&prep),
-        MarchArith::F32Fma => marched::<Gpu32<true, false>>(&prep),
-        MarchArith::F32Approx => marched::<Gpu32<false, true>>(&prep),
-        MarchArith::F32FmaApprox => marched::<Gpu32<true, true>>(&prep),
-    })
 }

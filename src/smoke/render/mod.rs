@@ -11,8 +11,8 @@
 //!
 //! and around them: [`Setup`] (the volumes every renderer reads, [`setup`]), the shared sample
 //! loop ([`march`]), empty-space skipping ([`empty_space`]), RBF culling ([`cull`]), the GPU
-//! emulation of the stated render ([`emulate`]), traces ([`trace`]) and the image with its
-//! preview ([`image`]). Texture sampling lives in [`crate::smoke::sampler`].
+//! emulation of the stated render ([`emulate`]) and traces ([`trace`]). Texture sampling lives
+//! in [`crate::smoke::sampler`]; the image, its pixel loop and its writers in [`crate::image`].
 //!
 //! Phong (12.3.5.2): Ph = J ⊙ (k_d·max(n·l, 0) + k_s·max(r·v, 0)^shininess) with n the
 //! geometric normal facing the viewer; the material's ambient term is added once, attenuated by
@@ -23,18 +23,17 @@ pub mod cull;
 pub mod empty_space;
 pub mod emulate;
 pub mod exact;
-pub mod image;
 pub mod march;
 pub mod setup;
 pub mod stated;
 pub mod trace;
 
+pub use crate::image::Image;
 pub use corrected::CorrectedRenderer;
 pub use cull::cull;
 pub use empty_space::BRICK;
-pub use emulate::{render_emulated, GpuEmulation, MarchArith, SweepArith};
+pub use emulate::{render_emulated, GpuEmulation};
 pub use exact::ExactRenderer;
-pub use image::{preview_srgb, Image};
 pub use setup::Setup;
 pub use stated::StatedRenderer;
 pub use trace::{trace_pixel, NoTrace, Step, TextTrace, Trace};
@@ -45,10 +44,10 @@ pub use crate::smoke::sampler::{sample, sample_in};
 use crate::camera::Camera;
 use crate::error::{Error, Result};
 use crate::grid::Grid3;
+use crate::image::{pixel_loop, Preview, Progress};
 use crate::smoke::scene::Scene;
 use crate::smoke::Layout;
 use glam::DVec3;
-use rayon::prelude::*;
 
 /// Which renderer: the recipe [`RenderMethod::build`] turns into a [`Renderer`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -135,24 +134,24 @@ pub trait Renderer: Sync {
 /// The scene cannot be prepared, or a light lies outside the box.
 pub fn render_scene(scene: &Scene, layout: Layout, method: RenderMethod, n: u32) -> Result<Image> {
     let r = method.build(scene, layout)?;
-    Ok(render(r.as_ref(), n, &|| {}))
+    Ok(render(r.as_ref(), n, None))
 }
 
-/// Renders `renderer`'s camera view with `n`×`n` stratified samples per pixel, calling `on_row`
-/// once per finished image row (from any worker thread, in no particular order: a front end's
-/// progress bar; pass `&|| {}` for none). The image does not depend on it.
-pub fn render(renderer: &dyn Renderer, n: u32, on_row: &(dyn Fn() + Sync)) -> Image {
-    pixels(&renderer.setup().camera, n, on_row, |o, d| {
+/// Renders `renderer`'s camera view with `n`×`n` stratified samples per pixel (tone-mapped
+/// preview), calling `progress` once per finished image row ([`Progress`]). The image does not
+/// depend on it.
+pub fn render(renderer: &dyn Renderer, n: u32, progress: Progress<'_>) -> Image {
+    pixels(&renderer.setup().camera, n, progress, |o, d| {
         renderer.radiance(o, d)
     })
 }
 
-/// The pixel loop: `radiance(o, d)` for each camera ray, `n`×`n` stratified samples averaged
-/// per pixel, rows in parallel, `on_row` after each.
+/// The smoke pixel: `radiance(o, d)` for each camera ray, `n`×`n` stratified samples averaged
+/// per pixel, through [`pixel_loop`] (rows in parallel, `progress` after each).
 pub(crate) fn pixels(
     cam: &Camera,
     n: u32,
-    on_row: &(dyn Fn() + Sync),
+    progress: Progress<'_>,
     radiance: impl Fn(DVec3, DVec3) -> [f64; 3] + Sync,
 ) -> Image {
     let (w, h) = (cam.width as usize, cam.height as usize);
@@ -169,18 +168,8 @@ pub(crate) fn pixels(
         let k = offs.len() as f64;
         [acc[0] / k, acc[1] / k, acc[2] / k]
     };
-    let mut rgb = vec![[0.0; 3]; w * h];
-    rgb.par_chunks_mut(w.max(1))
-        .enumerate()
-        .for_each(|(y, row)| {
-            for (x, px) in row.iter_mut().enumerate() {
-                *px = pixel(x as u32, y as u32);
-            }
-            on_row();
-        });
-    Image {
-        width: w,
-        height: h,
-        rgb,
-    }
+    let rgb = pixel_loop(w, h, progress, |x, y| {
+        DVec3::from_array(pixel(x as u32, y as u32))
+    });
+    Image::new(w, h, rgb, Preview::ToneMapped)
 }

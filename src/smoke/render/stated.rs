@@ -40,7 +40,7 @@ impl<'a> StatedRenderer<'a> {
             &setup.ev,
             Propagation::Stated,
             false,
-            &|| {},
+            None,
         )?;
         Ok(StatedRenderer { setup, opv })
     }
