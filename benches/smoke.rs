@@ -9,7 +9,7 @@
 //!   sweep vs flag-aware ping-pong vs exact DDA over all cells (medians of repeated runs for the
 //!   fast ones), with the errors;
 //! - `BRUME_SMOKE_BIG=skip128 cargo bench --bench smoke`: 128³, empty-region skipping of the
-//!   sweep (issue 4 part 5) against the unskipped sweep, same run, bit-identical outputs checked;
+//!   sweep against the unskipped sweep, same run, bit-identical outputs checked;
 //! - `BRUME_SMOKE_BIG=skipview cargo bench --bench smoke`: view-ray empty-space skipping
 //!   (none / bbox + per-cell / bbox + per-cell + bricks), same run, bit-identical images checked;
 //! - `BRUME_SMOKE_BIG=mem256 cargo bench --bench smoke`: 256³, 8 lights through the sweep with

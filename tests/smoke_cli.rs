@@ -1,4 +1,4 @@
-//! `brume smoke …`: the command-line contract of issue 4, end to end, and its refusals.
+//! `brume smoke …`: the command-line contract, end to end, and its refusals.
 
 use brume::io::{read_npy, write_npy, Dtype};
 use std::path::Path;

@@ -5,7 +5,7 @@ mod common;
 use brume::grid::dda3::{Dda3, GridGeom};
 use brume::grid::Grid3;
 use brume::num::rng::Lcg;
-use brume::smoke::inject::{inject, inject_alg10_as_stated, inject_dense};
+use brume::smoke::inject::{inject, inject_dense, inject_stated};
 use brume::smoke::model::{Rbf, SQRT_PI};
 use brume::smoke::optical_depth::{dda, exact_rbf};
 use brume::smoke::propagate::{
@@ -99,7 +99,7 @@ fn alg10_as_stated_misses_wide_particle_behind_narrow_one_fixed_sweep_does_not()
     let tol = 1e-6;
     let dense = inject_dense(&rbfs, dims, min, max, InjectMode::Point);
     let fixed = inject(&rbfs, dims, min, max, InjectMode::Point, tol);
-    let stated = inject_alg10_as_stated(&rbfs, dims, min, max, tol);
+    let stated = inject_stated(&rbfs, dims, min, max, tol);
     let ef = max_abs_diff(&fixed.ev.data, &dense.data);
     let es = max_abs_diff(&stated.data, &dense.data);
     assert!(ef <= fixed.cutoff_bound, "fixed sweep error {ef}");

@@ -545,7 +545,7 @@ fn voxelisation_is_bit_identical_with_1_2_8_threads() {
     }
 }
 
-// ------------------------------------------------- empty-space skipping (issue 4, part 5)
+// ------------------------------------------------- empty-space skipping
 
 fn bits(img: &brume::smoke::render::Image) -> Vec<[u64; 3]> {
     img.radiance

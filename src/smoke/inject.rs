@@ -5,7 +5,7 @@
 //! touch it, additive blending — and fixes its two faults (notes/errata.md): particles are
 //! sorted on their *first* slice (z − r) and kept in an active set until their *last* slice
 //! (z + r), so a wide particle sorted behind a narrow one is never missed, and each slice is drawn
-//! with its own bounds. [`inject_alg10_as_stated`] keeps the faults, for comparison.
+//! with its own bounds. [`inject_stated`] keeps the faults, for comparison.
 //!
 //! Cost grows with the particles' footprints (Σ cells within r of each centre, box-shaped), not
 //! with particles × cells. Each Gaussian is cut off outside the axis-aligned box of half-side
@@ -215,7 +215,7 @@ pub fn inject(
 /// lower bound, both bounds advanced by one slice *before* slice s is drawn, and the particles
 /// from farthest to nearest drawn on slice s. Kept to show what the faults cost; use
 /// [`inject`].
-pub fn inject_alg10_as_stated(
+pub fn inject_stated(
     rbfs: &[Rbf],
     dims: [usize; 3],
     min: DVec3,

@@ -1,23 +1,33 @@
 //! Smoke (thesis ch. 12): a medium of Gaussian RBFs and voxelised meshes, lit by point lights
 //! through an occlusion propagation volume, rendered by single scattering.
 //!
-//! The pipeline, stage by stage, each in its own module and each in an *as stated* and an
-//! *exact* form:
+//! The pipeline in thesis order (12.3.1), stage by stage, each in its own module; the
+//! functions of this file are the stages' library entry points, in that order:
 //!
-//! | stage | thesis | as stated | exact / reference |
+//! | stage | thesis | module | entry point |
 //! | --- | --- | --- | --- |
-//! | [`model`] | 12.2, eq. 12.1–12.7 | — | closed-form point, line and box integrals of Gaussians |
-//! | [`scene`] | — | the TOML contract | — |
-//! | [`inject`](mod@inject) | 12.3.2, Alg. 10 | [`inject::inject_alg10_as_stated`] | fixed sweep [`inject::inject`], dense [`inject::inject_dense`] |
-//! | [`propagate`](mod@propagate) | 12.3.4, eq. 12.8–12.9, Alg. 11–12 | literal / flag-aware, ping-pong or sweep | corrected variant |
-//! | [`optical_depth`] | eq. 12.4 | — | DDA through the EV, closed-form erf for RBFs |
-//! | [`sampled`] | eq. 12.4, 12.6 | — | an extinction-file medium as its sampler reconstructs it, integrated exactly |
-//! | [`voxelise`] | 12.3.3 | three slice rasterisations, averaged | conservative triangle–box overlap |
-//! | [`mesh`] | 12.3.3, 12.3.5.2 | — | OBJ loading, well-formedness checks, Newell teapot |
-//! | [`render`] | 12.3.5, eq. 12.6, 12.10–12.12, Alg. 13 | Algorithm 13 | consistent variant; exact single scattering |
+//! | scene | — | [`scene`] (the TOML contract), [`model`] (eq. 12.1–12.7: RBFs, lights, closed-form integrals) | [`Scene::load`] |
+//! | 1. inject | 12.3.2, Alg. 10 | [`inject`](mod@inject) | [`medium_volume`] |
+//! | 1. voxelise | 12.3.3 | [`mesh`] (OBJ, checks, teapot), [`voxelise`] | [`extinction_volume`] |
+//! | 2. EV | 12.3.1 | this file | [`ExtinctionVolume`], [`light_extinction`] |
+//! | 3. propagate | 12.3.4, eq. 12.8–12.9, Alg. 11–12 | [`propagate`](mod@propagate) | [`occlusion_volumes`], [`occlusion_volume_in`] |
+//! | optical depths | eq. 12.4 | [`optical_depth`], [`sampled`] | [`optical_depths`] |
+//! | 4. render | 12.3.5, eq. 12.6, 12.10–12.12, Alg. 13 | [`render`] (one file per renderer), [`sampler`] | [`render::render_scene`], [`render::RenderMethod::build`] |
 //!
-//! Library entry points (what `brume smoke …` calls): [`Scene::load`], [`extinction_volume`],
-//! [`occlusion_volumes`], [`optical_depths`], [`render::render_scene`].
+//! [`pipeline`] re-runs only the stages a scene edit invalidates. Geometry (ray–box,
+//! triangles, the triangle grid) lives in [`crate::geometry`]; numerics (erf differences,
+//! Gauss–Kronrod) in [`crate::num`].
+//!
+//! Naming (the project's rule: **Stated** = the thesis' formula as written, **Corrected** = the
+//! thesis' method with its errata fixed, **Exact** = to f64 rounding), per family:
+//!
+//! | family | Stated | Corrected | Exact | CLI names |
+//! | --- | --- | --- | --- | --- |
+//! | render ([`render::RenderMethod`]) | `Stated` | `Corrected` | `Exact` | `stated`, `corrected`, `exact` |
+//! | propagation ([`Propagation`]) | `Stated` (flag-aware reading), `StatedLiteral` (Alg. 12 literally) | `Corrected` | — (the DDA, [`optical_depth::dda`]) | `opv`, `opv-literal`, `corrected` |
+//! | optical depth ([`OpticalDepthMethod`]) | `Propagated(Stated / StatedLiteral)` | `Propagated(Corrected)` | `Dda` (of the EV), `Exact` (of the medium) | `opv`, `opv-literal`, `corrected`, `dda`, `exact` |
+//! | voxelisation ([`voxelise::Mode`]) | `Slices` (three slice rasterisations, 12.3.3) | — | `Conservative` (exact triangle–box overlap) | `slices`, `conservative` |
+//! | injection ([`inject`](mod@inject)) | [`inject::inject_stated`] (Alg. 10 as printed) | the fixed sweep [`inject::inject`] | [`inject::inject_dense`] (no cut-off) | — ([`InjectMode`] `point` / `average` picks the sampling) |
 //!
 //! Conventions (a contract): volumes are [`Grid3`]s over the scene's box, C-order
 //! `[ix, iy, iz]`, half-open cells `[min + i·h, min + (i+1)·h)` with centres at
@@ -291,7 +301,7 @@ pub fn occlusion_volumes(
         .collect()
 }
 
-/// The occlusion volume of light `light` as a GPU port computes it (issue 5, error budgets):
+/// The occlusion volume of light `light` as a GPU port computes it (for error budgets):
 /// the EV point-sampled at cell centres and stored in `storage` (its medium, geometry and
 /// density grids rounded to nearest even), the light's extinction ([`light_extinction`]) read
 /// at the OPV's cells, the single sweep run in arithmetic `R` ([`propagate_in`]), and the OPV

@@ -491,7 +491,7 @@ pub struct Sweep {
 /// wavefront's "visited at an earlier step"), which lie towards the light on their axis and so
 /// are already final: the order is equivalent to the Manhattan-distance order
 /// ([`propagate_manhattan`]) and the values equal [`propagate_pingpong`]'s bit for bit (tests).
-/// Empty regions are not swept (issue 4 part 5, see [`propagate_sweep`]).
+/// Empty regions are not swept (see [`propagate_sweep`]).
 ///
 /// Error against the exact τ: the corrected method is exact to ~(Manhattan distance)·4ε
 /// relative in a homogeneous medium and equals the DDA on the axes through a light at a cell
@@ -511,7 +511,7 @@ pub fn propagate(k: &Grid3<f64>, light: DVec3, method: Propagation) -> Result<Gr
 /// Error of the f32 runs against the f64 one: each gather rounds a handful of times, so the
 /// relative error grows at most linearly with the Manhattan distance M from the light's cell;
 /// in a homogeneous medium (closed form (M + 1)·K·h) it stays within (M + 2)·8·2⁻²⁴ relative
-/// for the as-stated methods (tested, tests/smoke_gpu.rs).
+/// for the as-stated methods (tested, tests/smoke_propagate_real.rs).
 pub fn propagate_in<R: Real>(
     k: &Grid3<f64>,
     light: DVec3,

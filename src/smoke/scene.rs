@@ -1,4 +1,4 @@
-//! Smoke scenes: the TOML contract of issue 4, parsed and validated.
+//! Smoke scenes: the TOML contract, parsed and validated.
 //!
 //! ```toml
 //! [volume]

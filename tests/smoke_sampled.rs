@@ -1,4 +1,4 @@
-//! Smoke (issue 4): the exact reference for scenes whose medium is an `[volume] extinction`
+//! smoke::sampled and smoke::render::exact: the exact reference for scenes whose medium is an `[volume] extinction`
 //! array, read through the scene's sampler (src/smoke/sampled.rs and the renderer's exact
 //! method), against independent computations: plane crossings found by sorting every plane's
 //! intersection parameter (no DDA) with 5-point Gauss–Legendre per piece, closed forms, and a

@@ -1,4 +1,4 @@
-//! Smoke (issue 4 part 5): "empty regions are not swept" — the occlusion sweep skips the cells
+//! smoke::propagate: "empty regions are not swept" — the occlusion sweep skips the cells
 //! whose predecessor box (light's cell to cell) holds no medium. The skipped sweep must equal
 //! the unskipped sweep and the ping-pong passes (an independent implementation, `Ctx` in f64,
 //! which never skips) bit for bit, and skip exactly the cells a brute-force box scan says it may.

@@ -1,5 +1,5 @@
-//! Smoke parts of issue 5: the 8-bit fixed-point trilinear sampler and the budget of the stated
-//! render (`brume budget SCENE --quantity render`).
+//! smoke::sampler's 8-bit fixed-point trilinear sampler and smoke::render::emulate, the GPU
+//! emulation of the stated render behind its budget (`brume budget SCENE --quantity render`).
 
 mod common;
 use brume::grid::Grid3;

@@ -1,4 +1,5 @@
-//! The stated render's march generic over `brume::real::Real` (issue 5, error budgets): the f64
+//! The stated renderer's march generic over `brume::real::Real` (render::stated, for error
+//! budgets): the f64
 //! instantiation against the pre-change march, the emulated f32 march against an independent
 //! plain-f32 re-implementation, and the render budget's coverage.
 
@@ -54,7 +55,7 @@ fn prechange_path() -> PathBuf {
 }
 
 /// Writes tests/data/smoke_march_prechange.npy. Run once, on the code *before* the march became
-/// generic (commit 2028272): `cargo test --release --test smoke_march_gpu -- --ignored record`.
+/// generic: `cargo test --release --test smoke_render_stated -- --ignored record`.
 #[test]
 #[ignore]
 fn record_prechange_renders() {
