@@ -1,0 +1,210 @@
+//! The extinction volume (12.3.1 steps 1–2): the medium (injected, or read from an `.npy`
+//! file in a [`Layout`]) plus the voxelised geometry with its normals, and the extinction one
+//! light sees (12.3.5.2's self-occlusion offset).
+
+use super::scene::Scene;
+use super::{inject, mesh, voxelise};
+use crate::error::{Error, Result};
+use crate::grid::Grid3;
+use std::path::Path;
+
+/// Axis order of `.npy` volumes on disk.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Layout {
+    /// C-order `[ix, iy, iz]` (brume's own order).
+    #[default]
+    Xyz,
+    /// `[iz, iy, ix]`, the order of a GPU 3D-texture readback.
+    Zyx,
+}
+
+impl Layout {
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "xyz" => Ok(Layout::Xyz),
+            "zyx" => Ok(Layout::Zyx),
+            _ => Err(Error::param("layout", "xyz or zyx", s)),
+        }
+    }
+
+    /// The file shape of a volume of `dims = [nx, ny, nz]`.
+    pub fn shape(self, dims: [usize; 3]) -> [usize; 3] {
+        match self {
+            Layout::Xyz => dims,
+            Layout::Zyx => [dims[2], dims[1], dims[0]],
+        }
+    }
+
+    /// Reorders C-order `[ix, iy, iz]` data into this layout.
+    pub fn to_file(self, dims: [usize; 3], data: &[f64]) -> Vec<f64> {
+        match self {
+            Layout::Xyz => data.to_vec(),
+            Layout::Zyx => transpose_xyz(dims, data),
+        }
+    }
+
+    /// Reorders data in this layout into C-order `[ix, iy, iz]`.
+    pub fn from_file(self, dims: [usize; 3], data: &[f64]) -> Vec<f64> {
+        match self {
+            Layout::Xyz => data.to_vec(),
+            Layout::Zyx => transpose_xyz([dims[2], dims[1], dims[0]], data),
+        }
+    }
+}
+
+/// `[a, b, c]` C-order → `[c, b, a]` C-order.
+fn transpose_xyz(dims: [usize; 3], data: &[f64]) -> Vec<f64> {
+    let [na, nb, nc] = dims;
+    let mut out = vec![0.0; data.len()];
+    for a in 0..na {
+        for b in 0..nb {
+            for c in 0..nc {
+                out[(c * nb + b) * na + a] = data[(a * nb + b) * nc + c];
+            }
+        }
+    }
+    out
+}
+
+/// Reads an extinction volume `.npy` for `scene` (shape `extinction_resolution` in `layout`),
+/// refusing a wrong shape, non-finite or negative values (naming the index).
+pub fn read_volume(
+    path: &Path,
+    scene: &Scene,
+    dims: [usize; 3],
+    layout: Layout,
+) -> Result<Grid3<f64>> {
+    let a = crate::io::read_npy(path)?;
+    let want = layout.shape(dims);
+    if a.shape != want {
+        return Err(Error::Shape {
+            what: path.display().to_string(),
+            got: a.shape.clone(),
+            expected: format!("{want:?} (layout {layout:?} of the scene's resolution {dims:?})"),
+        });
+    }
+    crate::io::check_finite(&path.display().to_string(), &a.shape, &a.data)?;
+    if let Some(i) = a.data.iter().position(|&v| v < 0.0) {
+        return Err(Error::format(
+            path,
+            format!(
+                "negative extinction {} at index {:?}; expected values ≥ 0",
+                a.data[i],
+                crate::io::unravel(i, &a.shape)
+            ),
+        ));
+    }
+    let mut g = scene.volume.grid(dims, 0.0);
+    g.data = layout.from_file(dims, &a.data);
+    Ok(g)
+}
+
+/// The scene's extinction volume of the medium: the `volume.extinction` file if given (in
+/// `layout`), else the RBFs injected with the scene's `[injection]` mode and tolerance.
+/// Returns the EV and the injection's cut-off bound (0 for a file).
+pub fn medium_volume(scene: &Scene, layout: Layout) -> Result<(Grid3<f64>, f64)> {
+    let dims = scene.volume.extinction_resolution;
+    match &scene.volume.extinction {
+        Some(p) => Ok((read_volume(p, scene, dims, layout)?, 0.0)),
+        None => {
+            let inj = inject(
+                &scene.rbfs,
+                dims,
+                scene.volume.min,
+                scene.volume.max,
+                scene.inject_mode,
+                scene.inject_tolerance,
+            );
+            Ok((inj.ev, inj.cutoff_bound))
+        }
+    }
+}
+
+/// The extinction volume of 12.3.1 steps 1–2: the medium (injected or read from file) plus the
+/// voxelised geometry, with the voxels' normals (the RGBA texture of 12.3.3, kept as separate
+/// grids), all at `extinction_resolution`.
+#[derive(Clone, Debug)]
+pub struct ExtinctionVolume {
+    /// The medium alone.
+    pub medium: Grid3<f64>,
+    /// The voxelised geometry's extinction (zero without meshes).
+    pub geometry: Grid3<f64>,
+    /// Unit surface normals of the geometry voxels (zero elsewhere).
+    pub normal: Grid3<[f64; 3]>,
+    /// medium + geometry: what light and view rays see.
+    pub density: Grid3<f64>,
+    /// The injection's cut-off bound (see [`Injection::cutoff_bound`]).
+    pub cutoff_bound: f64,
+    /// The scene's meshes, loaded and checked.
+    pub meshes: Vec<mesh::Mesh>,
+}
+
+/// Builds the scene's [`ExtinctionVolume`]: the medium by [`medium_volume`], the meshes
+/// voxelised conservatively (see [`voxelise`]).
+pub fn extinction_volume(scene: &Scene, layout: Layout) -> Result<ExtinctionVolume> {
+    extinction_volume_with(scene, layout, voxelise::Mode::Conservative)
+}
+
+/// [`extinction_volume`] with a chosen voxelisation mode.
+pub fn extinction_volume_with(
+    scene: &Scene,
+    layout: Layout,
+    mode: voxelise::Mode,
+) -> Result<ExtinctionVolume> {
+    let (medium, cutoff_bound) = medium_volume(scene, layout)?;
+    let meshes = mesh::load_scene_meshes(scene)?;
+    let dims = medium.dims;
+    let vox = voxelise::voxelise_scene(scene, &meshes, dims, mode);
+    let mut density = medium.clone();
+    for (d, g) in density.data.iter_mut().zip(&vox.density.data) {
+        *d += g;
+    }
+    Ok(ExtinctionVolume {
+        medium,
+        geometry: vox.density,
+        normal: vox.normal,
+        density,
+        cutoff_bound,
+        meshes,
+    })
+}
+
+/// The extinction that light `s` sees, with 12.3.5.2's self-occlusion offset applied at the
+/// propagation stage: a geometry voxel whose normal faces the light (n·(S − x) > 0) blocks
+/// light one cell *behind* its surface — its extinction is moved to the cell containing
+/// x − n⊙h (h the cell lengths), so the surface lying inside it can be lit — while a voxel whose
+/// surface faces away from the light (n·(S − x) ≤ 0, the rear of a well-formed object) keeps
+/// its extinction and stays shadowed. Voxels with no defined normal stay. Where several voxels
+/// land in one cell the largest extinction is kept. The medium is untouched.
+pub fn light_extinction(ev: &ExtinctionVolume, s: glam::DVec3) -> Grid3<f64> {
+    if ev.geometry.data.iter().all(|&g| g == 0.0) {
+        return ev.density.clone();
+    }
+    let g = &ev.geometry;
+    let h = g.cell_size();
+    let [_, ny, nz] = g.dims;
+    let mut moved = vec![0.0f64; g.data.len()];
+    for f in 0..g.data.len() {
+        let k = g.data[f];
+        if k == 0.0 {
+            continue;
+        }
+        let (i, j, l) = (f / (ny * nz), (f / nz) % ny, f % nz);
+        let x = g.cell_center(i, j, l);
+        let n = glam::DVec3::from_array(ev.normal.data[f]);
+        let target = if n != glam::DVec3::ZERO && n.dot(s - x) > 0.0 {
+            g.cell_of(x - n * h).map(|[a, b, c]| g.index(a, b, c))
+        } else {
+            Some(f)
+        };
+        if let Some(t) = target {
+            moved[t] = moved[t].max(k);
+        }
+    }
+    let mut out = ev.medium.clone();
+    for (d, m) in out.data.iter_mut().zip(&moved) {
+        *d += m;
+    }
+    out
+}

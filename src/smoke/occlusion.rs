@@ -1,0 +1,172 @@
+//! Occlusion volumes of a scene (12.3.4: one per light, by [`super::propagate`]) and the optical
+//! depths of `brume smoke optical-depth` (eq. 12.4) by any [`OpticalDepthMethod`].
+
+use super::extinction::{extinction_volume, light_extinction, medium_volume, Layout};
+use super::optical_depth::{self, OpticalDepthMethod};
+use super::propagate::{self, propagate, propagate_in, propagate_pingpong, Propagation};
+use super::scene::{InjectMode, Scene};
+use super::{mesh, sampled, ExtinctionVolume};
+use crate::error::{Error, Result};
+use crate::grid::Grid3;
+
+/// One occlusion volume per light at `occlusion_resolution` (12.3.4): the light's extinction
+/// ([`light_extinction`]) read at the OPV's cells ([`propagate::extinction_at`]), then
+/// propagated by `method` — by the single sweep, or by Algorithm 11's ping-pong passes when
+/// `pingpong` (same bits). Lights in parallel; refuses, naming the light, a light outside the box.
+///
+/// `progress` is called once per finished light (from any worker thread, in no particular
+/// order; [`crate::image::Progress`]): a front end's progress bar. The volumes do not depend on
+/// it.
+///
+/// # Errors
+/// A light outside the box, naming it.
+pub fn occlusion_volumes(
+    scene: &Scene,
+    ev: &ExtinctionVolume,
+    method: Propagation,
+    pingpong: bool,
+    progress: crate::image::Progress<'_>,
+) -> Result<Vec<Grid3<f64>>> {
+    use rayon::prelude::*;
+    let dims = scene.volume.occlusion_resolution;
+    let probe = scene.volume.grid([1, 1, 1], 0.0);
+    for (i, l) in scene.lights.iter().enumerate() {
+        propagate::light_cell(&probe, l.position)
+            .map_err(|e| Error::Unsupported(format!("light[{i}]: {e}")))?;
+    }
+    scene
+        .lights
+        .par_iter()
+        .map(|l| {
+            let k = propagate::extinction_at(&light_extinction(ev, l.position), dims);
+            let v = if pingpong {
+                propagate_pingpong(&k, l.position, method).map(|r| r.0)
+            } else {
+                propagate(&k, l.position, method)
+            };
+            if let Some(p) = progress {
+                p();
+            }
+            v
+        })
+        .collect()
+}
+
+/// The occlusion volume of light `light` as a GPU port computes it (for error budgets):
+/// the EV point-sampled at cell centres and stored in `storage` (its medium, geometry and
+/// density grids rounded to nearest even), the light's extinction ([`light_extinction`]) read
+/// at the OPV's cells, the single sweep run in arithmetic `R` ([`propagate_in`]), and the OPV
+/// stored in `storage`. With `R = f64` and `Dtype::F64` it is the as-stated oracle's OPV,
+/// bit for bit. Refuses a light outside the box (naming why) and an unknown light index.
+pub fn occlusion_volume_in<R: crate::real::Real>(
+    scene: &Scene,
+    light: usize,
+    method: Propagation,
+    storage: crate::io::Dtype,
+) -> Result<Grid3<f64>> {
+    let s = scene.light(light)?.position;
+    let mut sc = scene.clone();
+    sc.inject_mode = InjectMode::Point;
+    let mut ev = extinction_volume(&sc, Layout::Xyz)?;
+    for grid in [&mut ev.medium, &mut ev.geometry, &mut ev.density] {
+        for v in grid.data.iter_mut() {
+            *v = storage.round(*v);
+        }
+    }
+    let k = propagate::extinction_at(&light_extinction(&ev, s), sc.volume.occlusion_resolution);
+    let mut opv = propagate_in::<R>(&k, s, method)?;
+    for v in opv.data.iter_mut() {
+        *v = storage.round(*v);
+    }
+    Ok(opv)
+}
+
+/// Optical depths from each of `points` to light `light` by `method` (the contract of
+/// `brume smoke optical-depth`; [`OpticalDepthMethod`] names in brackets):
+/// - `opv` / `opv-literal` / `corrected` ([`OpticalDepthMethod::Propagated`]): the propagation (flag-aware as stated, literal as
+///   stated, corrected) over the EV point-sampled at cell centres, read at the OPV cell
+///   containing each point (a point outside the box is refused, naming its index);
+/// - `dda` ([`OpticalDepthMethod::Dda`]): that same piecewise-constant EV (at `extinction_resolution`, geometry included)
+///   integrated exactly along the segment by the 3D DDA;
+/// - `exact` ([`OpticalDepthMethod::Exact`]): the continuous RBF medium in closed form ([`optical_depth::exact_rbf`]); when the
+///   scene's medium comes from an extinction file, that volume as the scene's sampler
+///   reconstructs it, integrated exactly ([`sampled::SampledMedium::optical_depth`]); a
+///   segment crossing a mesh triangle is fully blocked (+∞).
+///
+/// # Errors
+/// An unknown light index, a scene that cannot be prepared, a light outside the box, or (for
+/// the propagated methods) a point outside the box.
+pub fn optical_depths(
+    scene: &Scene,
+    layout: Layout,
+    points: &[glam::DVec3],
+    light: usize,
+    method: OpticalDepthMethod,
+) -> Result<Vec<f64>> {
+    use rayon::prelude::*;
+    let s = scene.light(light)?.position;
+    let mut sc = scene.clone();
+    sc.inject_mode = InjectMode::Point;
+    match method {
+        OpticalDepthMethod::Propagated(m) => {
+            let ev = extinction_volume(&sc, layout)?;
+            let k =
+                propagate::extinction_at(&light_extinction(&ev, s), sc.volume.occlusion_resolution);
+            let opv = propagate(&k, s, m)?;
+            points
+                .iter()
+                .enumerate()
+                .map(|(i, &p)| {
+                    propagate::read_cell(&opv, p).ok_or_else(|| {
+                        Error::param(
+                            format!("points[{i}]"),
+                            "a point inside the volume's box (the OPV is read at the cell containing it)",
+                            p,
+                        )
+                    })
+                })
+                .collect()
+        }
+        OpticalDepthMethod::Dda => {
+            let ev = extinction_volume(&sc, layout)?;
+            Ok(points
+                .par_iter()
+                .map(|&p| optical_depth::dda(&ev.density, p, s))
+                .collect())
+        }
+        OpticalDepthMethod::Exact => {
+            let meshes = mesh::load_scene_meshes(scene)?;
+            let grid = crate::geometry::TriGrid::new(&meshes);
+            if scene.volume.extinction.is_some() {
+                let (medium, _) = medium_volume(scene, layout)?;
+                let med = sampled::SampledMedium::new(&medium, scene.sampler);
+                return Ok(points
+                    .par_iter()
+                    .map(|&p| {
+                        if grid.blocked(p, s) {
+                            f64::INFINITY
+                        } else {
+                            med.optical_depth(p, s)
+                        }
+                    })
+                    .collect());
+            }
+            Ok(points
+                .par_iter()
+                .map(|&p| {
+                    if grid.blocked(p, s) {
+                        f64::INFINITY
+                    } else {
+                        optical_depth::exact_rbf(
+                            &scene.rbfs,
+                            scene.volume.min,
+                            scene.volume.max,
+                            p,
+                            s,
+                        )
+                    }
+                })
+                .collect())
+        }
+    }
+}
