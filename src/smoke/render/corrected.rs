@@ -7,9 +7,9 @@
 //! darken it by e^{−K_geom·Σ}). Second order in Δ for smooth media.
 
 use super::march::ray_at;
+use super::renderer::{RenderMethod, Renderer};
 use super::setup::{Hit, Setup};
 use super::trace::{NoTrace, Step, Trace};
-use super::{RenderMethod, Renderer};
 use crate::error::Result;
 use crate::grid::Grid3;
 use crate::smoke::propagate::Propagation;

@@ -2,10 +2,12 @@
 //! stores (EV and OPV in f32/f16), how it sweeps the occlusion (emulated f32, ± FMA) and how it
 //! marches ([`StatedRenderer::stated_radiance_in`] in emulated f32, ± FMA, ± fast math).
 
+use super::pixels::pixels;
+use super::setup::Setup;
 use super::stated::StatedRenderer;
-use super::{pixels, Image, Setup};
 use crate::error::Result;
 use crate::grid::Grid3;
+use crate::image::Image;
 use crate::real::{Arith, ArithFn, Real};
 use crate::smoke::scene::{InjectMode, Sampler, Scene};
 use crate::smoke::{occlusion_volume_in, Layout, Propagation};

@@ -18,9 +18,9 @@
 //! estimate, running sum) for both media.
 
 use super::cull::cull;
+use super::renderer::{RenderMethod, Renderer};
 use super::setup::{Hit, Setup};
 use super::trace::{NoTrace, Step, Trace};
-use super::{RenderMethod, Renderer};
 use crate::num::quadrature::{adaptive_gk_panels, Panel};
 use crate::smoke::model::{density, Rbf};
 use crate::smoke::optical_depth::exact_rbf;

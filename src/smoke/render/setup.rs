@@ -12,7 +12,7 @@ use glam::DVec3;
 use std::sync::atomic::{AtomicU64, Ordering};
 
 /// The scene's volumes and acceleration structures as every renderer reads them (built by
-/// [`Setup::new`]; a renderer is then built from it by [`super::RenderMethod::build_from`] or
+/// [`Setup::new`]; a renderer is then built from it by [`super::RenderMethod::build_from`] (in the render module) or
 /// one of the renderer types' `new`).
 pub struct Setup<'a> {
     pub scene: &'a Scene,

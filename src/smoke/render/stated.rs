@@ -12,9 +12,9 @@
 //! step) and 1/(4π); they agree to first order in K only (notes/errata.md).
 
 use super::march::{dist2, ray_at, v3};
+use super::renderer::{RenderMethod, Renderer};
 use super::setup::{Hit, Setup};
 use super::trace::{NoTrace, Step, Trace};
-use super::{RenderMethod, Renderer};
 use crate::error::Result;
 use crate::grid::Grid3;
 use crate::real::Real;

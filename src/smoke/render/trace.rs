@@ -1,12 +1,9 @@
 //! Traces of one view ray: the renderers report each step to a [`Trace`] as a [`Step`]
 //! (the arithmetic is the render's, bit for bit: a render passes [`NoTrace`], which records
 //! nothing and lets the marchers skip empty space); [`TextTrace`] formats the steps as the text
-//! of `smoke trace`, one line each, and [`trace_pixel`] traces one pixel's centre ray.
+//! of `smoke trace`, one line each ([`super::trace_pixel`] traces one pixel's centre ray).
 
-use super::RenderMethod;
-use crate::error::{Error, Result};
-use crate::smoke::scene::{Sampler, Scene};
-use crate::smoke::Layout;
+use crate::smoke::scene::Sampler;
 use std::fmt;
 
 /// One recorded step of a renderer along a view ray (all values as the renderer computed
@@ -182,46 +179,4 @@ impl Trace for Vec<Step> {
     fn record(&mut self, step: Step) {
         self.push(step);
     }
-}
-
-/// The march of one pixel's centre ray by `method`, step by step, as text: a header line, the
-/// renderer's [`Step`]s, what a render would skip as empty space, and the radiance.
-///
-/// # Errors
-/// The scene cannot be prepared ([`super::Setup::new`]), or the pixel lies outside the image.
-pub fn trace_pixel(
-    scene: &Scene,
-    layout: Layout,
-    method: RenderMethod,
-    x: u32,
-    y: u32,
-) -> Result<String> {
-    let r = method.build(scene, layout)?;
-    let cam = &r.setup().camera;
-    if x >= cam.width || y >= cam.height {
-        return Err(Error::param(
-            "pixel",
-            format!("X in 0..{}, Y in 0..{}", cam.width, cam.height),
-            format!("{x},{y}"),
-        ));
-    }
-    let (o, d) = cam.pixel_ray(x, y);
-    let mut log = TextTrace::default();
-    log.line(format_args!(
-        "pixel {x},{y} ray origin {o} direction {d} method {method:?} step {} sampler {:?}",
-        scene.step, scene.sampler
-    ));
-    let rad = r.trace(o, d, &mut log);
-    match r.would_skip(o, d) {
-        Some((ta, tb)) if ta <= tb => log.line(format_args!(
-            "empty space: a render skips the samples outside t ∈ [{ta:.6}, {tb:.6}] (ρ = 0 there), and inside it those whose cell has a zero neighbourhood"
-        )),
-        Some(_) => log.line("empty space: a render skips every sample of this ray (ρ = 0)"),
-        None => {}
-    }
-    log.line(format_args!(
-        "radiance R {:.9e} G {:.9e} B {:.9e}",
-        rad[0], rad[1], rad[2]
-    ));
-    Ok(log.text)
 }
