@@ -2,8 +2,9 @@
 //! file in a [`Layout`]) plus the voxelised geometry with its normals, and the extinction one
 //! light sees (12.3.5.2's self-occlusion offset).
 
+use super::inject::inject;
 use super::scene::Scene;
-use super::{inject, mesh, voxelise};
+use super::{mesh, voxelise};
 use crate::error::{Error, Result};
 use crate::grid::Grid3;
 use std::path::Path;

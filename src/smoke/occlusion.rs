@@ -1,11 +1,12 @@
 //! Occlusion volumes of a scene (12.3.4: one per light, by [`super::propagate`]) and the optical
 //! depths of `brume smoke optical-depth` (eq. 12.4) by any [`OpticalDepthMethod`].
 
+use super::extinction::ExtinctionVolume;
 use super::extinction::{extinction_volume, light_extinction, medium_volume, Layout};
 use super::optical_depth::{self, OpticalDepthMethod};
 use super::propagate::{self, propagate, propagate_in, propagate_pingpong, Propagation};
 use super::scene::{InjectMode, Scene};
-use super::{mesh, sampled, ExtinctionVolume};
+use super::{mesh, sampled};
 use crate::error::{Error, Result};
 use crate::grid::Grid3;
 

@@ -6,8 +6,8 @@ use super::empty_space::Occupancy;
 use crate::camera::Camera;
 use crate::error::Result;
 use crate::geometry::{Aabb, TriGrid};
+use crate::smoke::extinction::{extinction_volume, ExtinctionVolume, Layout};
 use crate::smoke::scene::Scene;
-use crate::smoke::{extinction_volume, ExtinctionVolume, Layout};
 use glam::DVec3;
 use std::sync::atomic::{AtomicU64, Ordering};
 
