@@ -9,7 +9,7 @@
 //!   sweep vs flag-aware ping-pong vs exact DDA over all cells (medians of repeated runs for the
 //!   fast ones), with the errors;
 //! - `BRUME_SMOKE_BIG=skip128 cargo bench --bench smoke`: 128³, empty-region skipping of the
-//!   sweep (issue 4 part 5) against the unskipped sweep, same run, bit-identical outputs checked;
+//!   sweep against the unskipped sweep, same run, bit-identical outputs checked;
 //! - `BRUME_SMOKE_BIG=skipview cargo bench --bench smoke`: view-ray empty-space skipping
 //!   (none / bbox + per-cell / bbox + per-cell + bricks), same run, bit-identical images checked;
 //! - `BRUME_SMOKE_BIG=mem256 cargo bench --bench smoke`: 256³, 8 lights through the sweep with
@@ -20,9 +20,9 @@ use brume::smoke::inject::inject;
 use brume::smoke::model::Rbf;
 use brume::smoke::optical_depth::dda;
 use brume::smoke::propagate::{
-    propagate, propagate_lights_f32, propagate_pingpong, propagate_sweep, Method, Occupancy,
+    propagate, propagate_lights_f32, propagate_pingpong, propagate_sweep, Occupancy, Propagation,
 };
-use brume::smoke::render::{render_prepared, Prepared, RenderMethod};
+use brume::smoke::render::{render, RenderMethod, Setup};
 use brume::smoke::{InjectMode, Layout, Scene};
 use criterion::{criterion_group, BenchmarkId, Criterion};
 use glam::DVec3;
@@ -83,12 +83,13 @@ fn table12_1(c: &mut Criterion) {
             let ev = brume::smoke::extinction_volume(&sc, Layout::Xyz).unwrap();
             g.bench_function(BenchmarkId::new("propagate", &id), |b| {
                 b.iter(|| {
-                    brume::smoke::occlusion_volumes(&sc, &ev, Method::FlagAware, false).unwrap()
+                    brume::smoke::occlusion_volumes(&sc, &ev, Propagation::Stated, false, None)
+                        .unwrap()
                 })
             });
-            let prep = Prepared::new(&sc, Layout::Xyz, RenderMethod::Stated).unwrap();
+            let prep = RenderMethod::Stated.build(&sc, Layout::Xyz).unwrap();
             g.bench_function(BenchmarkId::new("render128x96", &id), |b| {
-                b.iter(|| render_prepared(&prep, 1))
+                b.iter(|| render(prep.as_ref(), 1, None))
             });
         }
     }
@@ -141,7 +142,7 @@ fn table12_3(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("all_dynamic", n), |b| {
             b.iter(|| {
                 let ev = brume::smoke::extinction_volume(&sc, Layout::Xyz).unwrap();
-                brume::smoke::occlusion_volumes(&sc, &ev, Method::FlagAware, false).unwrap()
+                brume::smoke::occlusion_volumes(&sc, &ev, Propagation::Stated, false, None).unwrap()
             })
         });
         let vox = brume::smoke::voxelise::voxelise_scene(
@@ -156,12 +157,12 @@ fn table12_3(c: &mut Criterion) {
                 for (d, v) in ev.data.iter_mut().zip(&vox.density.data) {
                     *d += v;
                 }
-                propagate(&ev, sc.lights[0].position, Method::FlagAware).unwrap()
+                propagate(&ev, sc.lights[0].position, Propagation::Stated).unwrap()
             })
         });
-        let prep = Prepared::new(&sc, Layout::Xyz, RenderMethod::Stated).unwrap();
+        let prep = RenderMethod::Stated.build(&sc, Layout::Xyz).unwrap();
         g.bench_function(BenchmarkId::new("render_only128x96", n), |b| {
-            b.iter(|| render_prepared(&prep, 1))
+            b.iter(|| render(prep.as_ref(), 1, None))
         });
     }
     g.finish();
@@ -237,31 +238,31 @@ fn ratio128() {
         let t0 = Instant::now();
         sweep = lights
             .iter()
-            .map(|&l| propagate(&k, l, Method::FlagAware).unwrap())
+            .map(|&l| propagate(&k, l, Propagation::Stated).unwrap())
             .collect::<Vec<_>>();
         sweep_runs.push(t0.elapsed().as_secs_f64());
     }
     let t0 = Instant::now();
     for (i, &l) in lights.iter().enumerate() {
-        let v = brume::smoke::propagate::propagate_manhattan(&k, l, Method::FlagAware).unwrap();
+        let v = brume::smoke::propagate::propagate_manhattan(&k, l, Propagation::Stated).unwrap();
         assert_eq!(v.data, sweep[i].data);
     }
     let manh = t0.elapsed().as_secs_f64();
     let mut par_runs = Vec::new();
     for _ in 0..3 {
         let t0 = Instant::now();
-        let v = brume::smoke::propagate_all(&k, &lights, Method::FlagAware).unwrap();
+        let v = brume::smoke::propagate_all(&k, &lights, Propagation::Stated).unwrap();
         par_runs.push(t0.elapsed().as_secs_f64());
         assert_eq!(v[7].data, sweep[7].data);
     }
     let corrected: Vec<Grid3<f64>> = lights
         .iter()
-        .map(|&l| propagate(&k, l, Method::Corrected).unwrap())
+        .map(|&l| propagate(&k, l, Propagation::Corrected).unwrap())
         .collect();
     let t0 = Instant::now();
     let mut passes = 0;
     for (i, &l) in lights.iter().enumerate() {
-        let (p, np) = propagate_pingpong(&k, l, Method::FlagAware).unwrap();
+        let (p, np) = propagate_pingpong(&k, l, Propagation::Stated).unwrap();
         passes += np;
         assert_eq!(p.data, sweep[i].data, "ping-pong differs from the sweep");
     }
@@ -359,10 +360,10 @@ fn skip128() {
         let mut res = None;
         for _ in 0..3 {
             let t0 = Instant::now();
-            let full = propagate_sweep::<f64>(&k, l, Method::FlagAware, None).unwrap();
+            let full = propagate_sweep::<f64>(&k, l, Propagation::Stated, None).unwrap();
             tu.push(t0.elapsed().as_secs_f64());
             let t0 = Instant::now();
-            let sk = propagate_sweep::<f64>(&k, l, Method::FlagAware, occ.as_ref()).unwrap();
+            let sk = propagate_sweep::<f64>(&k, l, Propagation::Stated, occ.as_ref()).unwrap();
             ts.push(t0.elapsed().as_secs_f64());
             assert!(
                 sk.tau.data.iter().map(|v| v.to_bits()).eq(full
@@ -418,14 +419,15 @@ fn skipview() {
             let mut times = [0.0f64; 3];
             let mut imgs = Vec::new();
             for (v, slot) in times.iter_mut().enumerate() {
-                let mut p = Prepared::new(&sc, Layout::Xyz, m).unwrap();
-                p.skip_empty = v > 0;
-                p.skip_bricks = v > 1;
+                let mut setup = Setup::new(&sc, Layout::Xyz).unwrap();
+                setup.skip_empty = v > 0;
+                setup.skip_bricks = v > 1;
+                let p = m.build_from(setup).unwrap();
                 let mut ts = Vec::new();
                 let mut img = None;
                 for _ in 0..3 {
                     let t0 = Instant::now();
-                    img = Some(render_prepared(&p, 1));
+                    img = Some(render(p.as_ref(), 1, None));
                     ts.push(t0.elapsed().as_secs_f64());
                 }
                 *slot = median(ts);
@@ -433,9 +435,9 @@ fn skipview() {
             }
             let b = |i: usize| -> Vec<u64> {
                 imgs[i]
-                    .rgb
+                    .radiance
                     .iter()
-                    .flat_map(|p| p.map(f64::to_bits))
+                    .flat_map(|p| p.to_array().map(f64::to_bits))
                     .collect()
             };
             assert!(b(0) == b(1) && b(0) == b(2), "skipping changed bits");
@@ -463,7 +465,7 @@ fn mem256() {
     let k = big_medium(n);
     let lights = lights_at_centres(&k, n);
     let t0 = Instant::now();
-    let vols = propagate_lights_f32(&k, &lights, Method::FlagAware, 4).unwrap();
+    let vols = propagate_lights_f32(&k, &lights, Propagation::Stated, 4).unwrap();
     let t = t0.elapsed().as_secs_f64();
     let rss = peak_rss_kib().unwrap_or(0);
     println!(
@@ -484,8 +486,8 @@ fn errtable() {
         let c = n / 2;
         let l = k.cell_center(c, c, c);
         for (name, m) in [
-            ("as stated", Method::FlagAware),
-            ("corrected", Method::Corrected),
+            ("as stated", Propagation::Stated),
+            ("corrected", Propagation::Corrected),
         ] {
             let t = propagate(&k, l, m).unwrap();
             let mut row = format!("| {n}³ | {name} |");

@@ -16,11 +16,13 @@
 //! | [`num`] | — | numerical utilities: polynomials, quadrature, compensated sums, the deterministic RNG |
 //! | [`patch`] | 8.3.2.2 | exact segment integrals of φφ/φψ/ψφ/ψψ and the sampled patch tables |
 //! | [`grid`] | 8.3.3, 12.3 | dense grids with world placement; 2D and 3D DDA |
+//! | [`geometry`] | 12.3.3, 12.3.5 | ray–box clipping, triangles, the triangle grid |
 //! | [`fog`] | 8, 9, 11 | the fog model, scenes, ray integrators, sun single scattering |
 //! | [`smoke`] | 12 | RBFs, injection, voxelisation, occlusion propagation, smoke renderer |
 //! | [`oracle`] | — | metrics, diff, error budgets, sweeps |
 //! | [`real`] | — | GPU emulation: the f64 oracle, emulated f32 (FMA, fast exp/rcp), storage rounding, the [`real::Arith`] enum and its dispatch |
 //! | [`camera`] | — | the pinhole camera shared by fog and smoke scenes |
+//! | [`image`] | — | the rendered image of both halves, its pixel loop, EXR and sRGB PNG writers |
 //! | [`io`] | — | `.npy`, EXR, PNG, JSON manifests, atomic writes, validation |
 //!
 //! Transcendental functions go through the `libm` crate so results are bit-identical across
@@ -32,7 +34,9 @@ pub mod camera;
 pub mod error;
 pub mod fog;
 pub mod fogmap;
+pub mod geometry;
 pub mod grid;
+pub mod image;
 pub mod io;
 pub mod num;
 pub mod oracle;

@@ -3,9 +3,10 @@
 //! composite Gauss–Legendre). The reference shares no code with the integrator beyond
 //! `bspline::n_eval`'s point values.
 
-mod support; use support::fog as fog_common;
+mod support;
 use brume::fog::{Exact, RayIntegrator};
 use fog_common::*;
+use support::fog as fog_common;
 
 fn fog(m: usize, gamma: f64, periodic: bool, h: f64) -> RefFog {
     RefFog {

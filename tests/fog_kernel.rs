@@ -7,10 +7,11 @@
 //! every branch of the kernel (|c| ≤ 1/4, 1/4 < |c| ≤ 1, |c| > 1, γ = 1, near-horizontal,
 //! vertical).
 
-mod support; use support::fog as fog_common;
+mod support;
 use brume::fog::expint::exp_moments;
 use brume::fog::{Exact, ExactLayers, RayIntegrator};
 use fog_common::*;
+use support::fog as fog_common;
 
 const EPS: f64 = f64::EPSILON;
 

@@ -3,7 +3,7 @@
 //! independent pointwise reference (`BSpline::phi`/`psi` evaluated by the two-scale sum and
 //! Cox–de Boor recursion, brute-force breakpoints, Gauss–Legendre).
 
-mod support; use support::fog as fog_common;
+mod support;
 use brume::bspline::BSpline;
 use brume::fog::basis::Factor;
 use brume::fog::{
@@ -12,6 +12,7 @@ use brume::fog::{
 };
 use fog_common::*;
 use glam::DVec3;
+use support::fog as fog_common;
 
 /// A synthetic 3-level pyramid (cell sizes 4h, 4h, 2h, h) with approx φφ and φψ/ψφ/ψψ details.
 fn pyramid(m: usize, gamma: f64, boundary: Boundary) -> FogModel {

@@ -4,12 +4,13 @@
 //! (each finest cell's level, density = P_app of that level), integrated by fog_common's
 //! quadrature.
 
-mod support; use support::fog as fog_common;
+mod support;
 use brume::fog::layers::{decompose, deconstructed};
 use brume::fog::{
     Boundary, ExactLayers, FogModel, NonRegular, RayIntegrator, Vertical, VerticalForm,
 };
 use fog_common::*;
+use support::fog as fog_common;
 
 fn model(m: usize, b: Boundary, map: &[f64]) -> FogModel {
     let mut f = FogModel::from_fogmap(

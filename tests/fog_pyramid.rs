@@ -3,7 +3,7 @@
 //! against quadrature in fog_exact.rs) and `ExactLayers` (checked against pointwise quadrature
 //! on φ/ψ layers in fog_layered.rs).
 
-mod support; use support::fog as fog_common;
+mod support;
 use brume::fog::layers::decompose;
 use brume::fog::{
     Boundary, Exact, ExactLayers, FogModel, Layered, PatchEval, RayIntegrator, Vertical,
@@ -11,6 +11,7 @@ use brume::fog::{
 };
 use fog_common::*;
 use std::sync::Arc;
+use support::fog as fog_common;
 
 fn model(m: usize, boundary: Boundary, levels: usize, gamma: f64) -> FogModel {
     let map = fogmap(16, 16, 5 + m as u64);

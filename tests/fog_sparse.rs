@@ -2,10 +2,11 @@
 //! against pointwise quadrature in fog_layered.rs): with d_ε = 0 and the exact vertical factor
 //! they must agree to rounding; dropping coefficients is bounded by what was dropped.
 
-mod support; use support::fog as fog_common;
+mod support;
 use brume::fog::layers::decompose;
 use brume::fog::{Boundary, ExactLayers, FogModel, RayIntegrator, Sparse, Vertical, VerticalForm};
 use fog_common::*;
+use support::fog as fog_common;
 
 fn model(m: usize, b: Boundary) -> FogModel {
     let map = fogmap(8, 8, 3 + m as u64);

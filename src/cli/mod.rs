@@ -63,7 +63,6 @@ pub enum Command {
     Demo(demo::Args),
 }
 
-
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
     // Ctrl-C: remove the temporary files of writes in flight, then exit 130 (outputs are only

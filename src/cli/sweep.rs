@@ -494,7 +494,7 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
 
     // optical-depth knobs
     let other = a.method.as_deref().unwrap_or("opv");
-    let Some((mname, method)) = lib::depth_method(other) else {
+    let Ok(method) = brume::smoke::Propagation::parse(other) else {
         bail!("--method {other}: the optical-depth knobs take opv, opv-literal or corrected")
     };
     let reference_name = a
@@ -556,7 +556,7 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
         &keep,
         &ref_kept,
         sk,
-        (mname, method),
+        method,
         &values,
         &a.values,
         a.repeats,
@@ -574,7 +574,8 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
     Ok(Sweep {
         title: format!("smoke {}: {knob}, time against error", file_name(&a.scene)),
         method: format!(
-            "optical depth to light 0 by {mname} (EV {}, OPV {}, cut-off {:e} unless swept)",
+            "optical depth to light 0 by {} (EV {}, OPV {}, cut-off {:e} unless swept)",
+            method.name(),
             res(scene.volume.extinction_resolution),
             res(scene.volume.occlusion_resolution),
             scene.inject_tolerance

@@ -23,7 +23,7 @@ use super::map::EmulatedRun;
 use crate::error::{Error, Result};
 use crate::grid::Grid3;
 use crate::real::{Arith, ArithFn, Dtype, Real};
-use crate::smoke::{occlusion_volume_in, Method, Scene};
+use crate::smoke::{occlusion_volume_in, Propagation, Scene};
 use glam::DVec3;
 
 /// What the render budget measures, in words (budget.json's `quantity`).
@@ -64,7 +64,7 @@ pub fn stored_optical_depths(
     scene: &Scene,
     points: &[DVec3],
     light: usize,
-    method: Method,
+    method: Propagation,
     dtype: Dtype,
 ) -> Result<Vec<f64>> {
     let opv = occlusion_volume_in::<f64>(scene, light, method, dtype)?;
@@ -113,7 +113,7 @@ pub fn occlusion_volume_as(
     impl ArithFn for Opv<'_> {
         type Output = Result<Grid3<f64>>;
         fn call<R: Real>(self) -> Self::Output {
-            occlusion_volume_in::<R>(self.scene, self.light, Method::FlagAware, self.storage)
+            occlusion_volume_in::<R>(self.scene, self.light, Propagation::Stated, self.storage)
         }
     }
     arith.dispatch(Opv {
@@ -139,11 +139,11 @@ pub fn opv_runs(
     scene.light(light)?;
     let dims = scene.volume.occlusion_resolution;
     let points = scene.volume.grid(dims, 0.0).cell_centers();
-    let reference = stored_optical_depths(scene, &points, light, Method::FlagAware, Dtype::F64)?;
+    let reference = stored_optical_depths(scene, &points, light, Propagation::Stated, Dtype::F64)?;
     progress();
     let mut runs = Vec::new();
     for (name, dt) in OPV_STORAGE_RUNS {
-        let values = stored_optical_depths(scene, &points, light, Method::FlagAware, dt)?;
+        let values = stored_optical_depths(scene, &points, light, Propagation::Stated, dt)?;
         runs.push(EmulatedRun {
             name: name.into(),
             values,
@@ -178,62 +178,57 @@ pub fn opv_runs(
 /// runs (march in f64), the march in each emulated arithmetic, and the thesis' configuration
 /// with and without the fast functions. The 8-bit filter-weight runs only for a trilinear scene.
 pub fn render_emulations(scene: &Scene) -> Vec<(&'static str, crate::smoke::render::GpuEmulation)> {
-    use crate::smoke::render::{GpuEmulation, MarchArith, SweepArith};
+    use crate::real::Arith;
+    use crate::smoke::render::GpuEmulation;
     let em = |storage, sweep, filter8, march| GpuEmulation {
         storage,
         sweep,
         filter8,
         march,
     };
-    use MarchArith as M;
+    use Arith as M;
     let tri = scene.sampler == crate::smoke::Sampler::Trilinear;
     let mut list = vec![
-        (
-            "f32 EV and OPV",
-            em(Dtype::F32, SweepArith::F64, false, M::F64),
-        ),
-        (
-            "f16 EV and OPV",
-            em(Dtype::F16, SweepArith::F64, false, M::F64),
-        ),
+        ("f32 EV and OPV", em(Dtype::F32, Arith::F64, false, M::F64)),
+        ("f16 EV and OPV", em(Dtype::F16, Arith::F64, false, M::F64)),
         (
             "f32 sweep arithmetic",
-            em(Dtype::F64, SweepArith::F32, false, M::F64),
+            em(Dtype::F64, Arith::F32, false, M::F64),
         ),
         (
             "f32 + FMA sweep",
-            em(Dtype::F64, SweepArith::F32Fma, false, M::F64),
+            em(Dtype::F64, Arith::F32Fma, false, M::F64),
         ),
     ];
     if tri {
         list.push((
             "8-bit filter weights",
-            em(Dtype::F64, SweepArith::F64, true, M::F64),
+            em(Dtype::F64, Arith::F64, true, M::F64),
         ));
         list.push((
             "f16 + f32 FMA sweep + 8-bit weights",
-            em(Dtype::F16, SweepArith::F32Fma, true, M::F64),
+            em(Dtype::F16, Arith::F32Fma, true, M::F64),
         ));
     } else {
         list.push((
             "f16 + f32 FMA sweep",
-            em(Dtype::F16, SweepArith::F32Fma, false, M::F64),
+            em(Dtype::F16, Arith::F32Fma, false, M::F64),
         ));
     }
     // the march itself in emulated GPU arithmetic (Prepared::stated_radiance_in)
     list.extend([
-        ("f32 march", em(Dtype::F64, SweepArith::F64, false, M::F32)),
+        ("f32 march", em(Dtype::F64, Arith::F64, false, M::F32)),
         (
             "f32 + FMA march",
-            em(Dtype::F64, SweepArith::F64, false, M::F32Fma),
+            em(Dtype::F64, Arith::F64, false, M::F32Fma),
         ),
         (
             "f32 + fast exp/rcp march",
-            em(Dtype::F64, SweepArith::F64, false, M::F32Approx),
+            em(Dtype::F64, Arith::F64, false, M::F32Approx),
         ),
         (
             "f32 + FMA + fast exp/rcp march",
-            em(Dtype::F64, SweepArith::F64, false, M::F32FmaApprox),
+            em(Dtype::F64, Arith::F64, false, M::F32FmaApprox),
         ),
     ]);
     // the thesis' configuration: f16 textures, 8-bit weights (trilinear scenes), everything
@@ -243,7 +238,7 @@ pub fn render_emulations(scene: &Scene) -> Vec<(&'static str, crate::smoke::rend
     } else {
         "f16 + f32 FMA sweep and march"
     };
-    list.push((thesis, em(Dtype::F16, SweepArith::F32Fma, tri, M::F32Fma)));
+    list.push((thesis, em(Dtype::F16, Arith::F32Fma, tri, M::F32Fma)));
     let thesis_fast = if tri {
         "f16 + 8-bit weights + f32 FMA sweep + FMA fast march"
     } else {
@@ -251,7 +246,7 @@ pub fn render_emulations(scene: &Scene) -> Vec<(&'static str, crate::smoke::rend
     };
     list.push((
         thesis_fast,
-        em(Dtype::F16, SweepArith::F32Fma, tri, M::F32FmaApprox),
+        em(Dtype::F16, Arith::F32Fma, tri, M::F32FmaApprox),
     ));
     list
 }
@@ -259,7 +254,7 @@ pub fn render_emulations(scene: &Scene) -> Vec<(&'static str, crate::smoke::rend
 /// A render's linear RGB as one vector: row-major pixels, R, G, B each (the layout of the
 /// render budgets and sweeps).
 pub(crate) fn flat_rgb(img: &crate::smoke::render::Image) -> Vec<f64> {
-    img.rgb.iter().flatten().copied().collect()
+    img.radiance.iter().flat_map(|p| p.to_array()).collect()
 }
 
 /// The render budget's shape (`[height, width, 3]`), its f64 reference (the stated render of

@@ -16,8 +16,9 @@ use crate::error::Result;
 use crate::oracle::budget::{flat_rgb, stored_optical_depths};
 use crate::oracle::rel_rms;
 use crate::real::Dtype;
+use crate::smoke::optical_depth::OpticalDepthMethod;
 use crate::smoke::render::{render_scene, RenderMethod};
-use crate::smoke::{optical_depths, Layout, Method, Scene};
+use crate::smoke::{optical_depths, Layout, Propagation, Scene};
 use glam::DVec3;
 
 /// A smoke knob: what a sweep value sets.
@@ -80,17 +81,6 @@ pub fn storage_dtype(bits: f64) -> Dtype {
     }
 }
 
-/// The optical-depth method named `s`: `opv` (flag-aware as stated), `opv-literal` (the
-/// thesis' listing literally) or `corrected`; with its canonical name.
-pub fn depth_method(s: &str) -> Option<(&'static str, Method)> {
-    match s {
-        "opv" => Some(("opv", Method::FlagAware)),
-        "opv-literal" => Some(("opv-literal", Method::Literal)),
-        "corrected" => Some(("corrected", Method::Corrected)),
-        _ => None,
-    }
-}
-
 /// The render sweep's reference: the exact single-scattering render (eq. 12.6), flat.
 ///
 /// # Errors
@@ -147,12 +137,17 @@ pub fn depth_reference(scene: &Scene, reference: &str) -> Result<(Vec<DVec3>, Ve
         .volume
         .grid(scene.volume.occlusion_resolution, 0.0)
         .cell_centers();
-    let tau = optical_depths(scene, Layout::Xyz, &pts, 0, reference)?;
+    let tau = optical_depths(
+        scene,
+        Layout::Xyz,
+        &pts,
+        0,
+        OpticalDepthMethod::parse(reference)?,
+    )?;
     Ok((pts, tau))
 }
 
-/// Runs an optical-depth sweep of `knob` with the method `method` (named `name`, see
-/// [`depth_method`]) at `points`: for each value the knob is set and τ to light 0 computed
+/// Runs an optical-depth sweep of `knob` with the propagation `method` at `points`: for each value the knob is set and τ to light 0 computed
 /// `repeats` times (median time kept); the error is measured over the points where `keep` is
 /// set, against `reference_kept` (the reference at those points). `progress(Some(label))`
 /// before each value, `progress(None)` after each timed run.
@@ -166,7 +161,7 @@ pub fn depth_sweep(
     keep: &[bool],
     reference_kept: &[f64],
     knob: SmokeKnob,
-    (name, method): (&str, Method),
+    method: Propagation,
     values: &[f64],
     labels: &[String],
     repeats: usize,
@@ -197,7 +192,13 @@ pub fn depth_sweep(
                     _ => sc.inject_tolerance = v,
                 }
                 timed(repeats, &mut || progress(None), || {
-                    optical_depths(&sc, Layout::Xyz, points, 0, name)
+                    optical_depths(
+                        &sc,
+                        Layout::Xyz,
+                        points,
+                        0,
+                        OpticalDepthMethod::Propagated(method),
+                    )
                 })?
             }
         };
@@ -224,7 +225,5 @@ mod tests {
         assert_eq!(storage_dtype(16.0), Dtype::F16);
         assert_eq!(storage_dtype(32.0), Dtype::F32);
         assert_eq!(storage_dtype(64.0), Dtype::F64);
-        assert_eq!(depth_method("opv-literal").unwrap().1, Method::Literal);
-        assert!(depth_method("dda").is_none());
     }
 }

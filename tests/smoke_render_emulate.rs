@@ -1,7 +1,7 @@
-//! Smoke parts of issue 5: the 8-bit fixed-point trilinear sampler and the budget of the stated
-//! render (`brume budget SCENE --quantity render`).
+//! smoke::sampler's 8-bit fixed-point trilinear sampler and smoke::render::emulate, the GPU
+//! emulation of the stated render behind its budget (`brume budget SCENE --quantity render`).
 
-mod support; use support as common;
+mod support;
 use brume::grid::Grid3;
 use brume::io::{read_npy, Dtype};
 use brume::num::rng::Lcg;
@@ -10,6 +10,7 @@ use brume::smoke::{InjectMode, Layout, Sampler, Scene};
 use glam::DVec3;
 use std::path::Path;
 use std::process::Command;
+use support as common;
 
 fn int_volume(seed: u64) -> Grid3<f64> {
     let mut r = Lcg(seed);
@@ -104,12 +105,12 @@ fn render_emulated_oracle_is_the_stated_render_and_runs_differ() {
     for em in common::single_knob_emulations() {
         let c = render_emulated(&sc, em).unwrap();
         let d = c
-            .rgb
+            .radiance
             .iter()
-            .zip(&a.rgb)
+            .zip(&a.radiance)
             .map(|(x, y)| (x[0] - y[0]).abs())
             .fold(0.0, f64::max);
-        let peak = a.rgb.iter().map(|x| x[0]).fold(0.0, f64::max);
+        let peak = a.radiance.iter().map(|x| x[0]).fold(0.0, f64::max);
         assert!(
             d > 0.0 && d < 0.05 * peak,
             "{em:?}: max |Δ| {d} (peak {peak})"
@@ -155,8 +156,9 @@ fn budget_render_map_bounds_every_emulated_run() {
         },
     )
     .unwrap();
-    let flat =
-        |i: &brume::smoke::render::Image| -> Vec<f64> { i.rgb.iter().flatten().copied().collect() };
+    let flat = |i: &brume::smoke::render::Image| -> Vec<f64> {
+        i.radiance.iter().flat_map(|p| p.to_array()).collect()
+    };
     let (r, e) = (flat(&oracle), flat(&f16));
     let mut hit = false;
     for i in 0..r.len() {

@@ -1,19 +1,20 @@
-//! Smoke (issue 4): the exact reference for scenes whose medium is an `[volume] extinction`
+//! smoke::sampled and smoke::render::exact: the exact reference for scenes whose medium is an `[volume] extinction`
 //! array, read through the scene's sampler (src/smoke/sampled.rs and the renderer's exact
 //! method), against independent computations: plane crossings found by sorting every plane's
 //! intersection parameter (no DDA) with 5-point Gauss–Legendre per piece, closed forms, and a
 //! dense composite quadrature of eq. 12.6.
 
-mod support; use support as common;
+mod support;
 use brume::grid::Grid3;
 use brume::io::{write_npy, Dtype};
 use brume::num::quadrature::gauss_legendre_01;
 use brume::num::rng::Lcg;
 use brume::smoke::optical_depth::dda;
-use brume::smoke::render::{render_prepared, sample, Prepared, RenderMethod};
+use brume::smoke::render::{render, sample, RenderMethod};
 use brume::smoke::sampled::SampledMedium;
 use brume::smoke::{optical_depths, Layout, Sampler, Scene};
 use glam::DVec3;
+use support as common;
 
 const DIMS: [usize; 3] = [7, 6, 5];
 
@@ -276,7 +277,7 @@ fn exact_render_of_extinction_file_matches_dense_quadrature_both_samplers() {
     let g = volume(4);
     for sampler in ["nearest", "trilinear"] {
         let sc = write_scene(dir.path(), &g, sampler, 1e-6);
-        let prep = Prepared::new(&sc, Layout::Xyz, RenderMethod::Exact).unwrap();
+        let prep = RenderMethod::Exact.build(&sc, Layout::Xyz).unwrap();
         let o = DVec3::new(0.0, 0.0, 3.0);
         for d in [
             DVec3::new(0.05, 0.1, -1.0),
@@ -285,7 +286,7 @@ fn exact_render_of_extinction_file_matches_dense_quadrature_both_samplers() {
             DVec3::new(0.06, 0.11, -1.0), // passes 0.05 from light 0
         ] {
             let d = d.normalize();
-            let got = prep.radiance(o, d, None);
+            let got = prep.radiance(o, d);
             let want = radiance_ref(&sc, &g, o, d, 200);
             for c in 0..3 {
                 let e = (got[c] - want[c]).abs() / want[c];
@@ -313,7 +314,7 @@ fn optical_depth_exact_on_extinction_file_scene_matches_reference() {
     for sampler in ["nearest", "trilinear"] {
         let sc = write_scene(dir.path(), &g, sampler, 1e-4);
         let pts: Vec<DVec3> = segments(&g).into_iter().map(|x| x.0).collect();
-        let t = optical_depths(&sc, Layout::Xyz, &pts, 1, "exact").unwrap();
+        let t = optical_depths(&sc, Layout::Xyz, &pts, 1, "exact".parse().unwrap()).unwrap();
         for (i, p) in pts.iter().enumerate() {
             let want = tau_ref(&g, sc.sampler, *p, sc.lights[1].position);
             assert!((t[i] - want).abs() <= 1e-13 * (1.0 + want), "{sampler} {i}");
@@ -326,8 +327,8 @@ fn exact_render_of_extinction_file_is_bit_identical_with_1_2_8_threads() {
     let dir = tempfile::tempdir().unwrap();
     let g = volume(7);
     let sc = write_scene(dir.path(), &g, "trilinear", 1e-4);
-    let prep = Prepared::new(&sc, Layout::Xyz, RenderMethod::Exact).unwrap();
-    let run = || render_prepared(&prep, 1).rgb;
+    let prep = RenderMethod::Exact.build(&sc, Layout::Xyz).unwrap();
+    let run = || render(prep.as_ref(), 1, None).radiance;
     let pool = |n: usize| common::in_pool(n, run);
     let a = pool(1);
     assert!(a.iter().any(|p| p[0] > 0.0));
@@ -337,7 +338,7 @@ fn exact_render_of_extinction_file_is_bit_identical_with_1_2_8_threads() {
 
 /// `smoke trace --method exact` lists the integral's panels with running sums: per light, the
 /// last running sum is that light's in-scattering × J (R channel), and over the lights they add
-/// up to the pixel's radiance (reference: `Prepared::radiance`, which sums the same panels in
+/// up to the pixel's radiance (reference: `Renderer::radiance`, which sums the same panels in
 /// refinement order, so agreement is to rounding, not bits). Also checks the view pieces'
 /// running τ_cam ends at the exact camera-ray optical depth (reference: `tau_ref`).
 #[test]

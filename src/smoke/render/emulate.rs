@@ -1,0 +1,99 @@
+//! GPU emulation of the stated render, for error budgets: what a GPU port of Algorithm 13
+//! stores (EV and OPV in f32/f16), how it sweeps the occlusion (emulated f32, ± FMA) and how it
+//! marches ([`StatedRenderer::stated_radiance_in`] in emulated f32, ± FMA, ± fast math).
+
+use super::pixels::pixels;
+use super::setup::Setup;
+use super::stated::StatedRenderer;
+use crate::error::Result;
+use crate::grid::Grid3;
+use crate::image::Image;
+use crate::real::{Arith, ArithFn, Real};
+use crate::smoke::scene::{InjectMode, Sampler, Scene};
+use crate::smoke::{occlusion_volume_in, Layout, Propagation};
+
+/// What a GPU port of the stated renderer (Algorithm 13) does differently from the f64
+/// oracle, for error budgets: the EV and OPV stored in `storage` (round to nearest
+/// even), the occlusion sweep run in `sweep` arithmetic, with `filter8` a trilinear scene
+/// sampled with 8-bit fixed-point filter weights ([`Sampler::Trilinear8`]; no effect on a
+/// nearest scene), and the march in `march` arithmetic ([`StatedRenderer::stated_radiance_in`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GpuEmulation {
+    pub storage: crate::io::Dtype,
+    /// The arithmetic of the occlusion sweep ([`occlusion_volume_in`]).
+    pub sweep: Arith,
+    pub filter8: bool,
+    /// The arithmetic of the stated march ([`StatedRenderer::stated_radiance_in`]).
+    pub march: Arith,
+}
+
+impl GpuEmulation {
+    /// The oracle itself: f64 storage and arithmetic, exact filter weights.
+    pub const ORACLE: GpuEmulation = GpuEmulation {
+        storage: crate::io::Dtype::F64,
+        sweep: Arith::F64,
+        filter8: false,
+        march: Arith::F64,
+    };
+}
+
+/// The stated render (pixel centres) of `scene` under `em`, the EV point-sampled at cell
+/// centres whatever the scene's injection mode (as a GPU pipeline injects). With
+/// [`GpuEmulation::ORACLE`] it is [`super::render_scene`]`(.., Stated, 1)` of that point-mode scene, bit
+/// for bit (the OPVs are [`occlusion_volume_in`]'s, which equal the oracle's at f64,
+/// and the f64 march is the oracle's).
+///
+/// # Errors
+/// The scene cannot be prepared, or a light lies outside the box.
+pub fn render_emulated(scene: &Scene, em: GpuEmulation) -> Result<Image> {
+    let mut sc = scene.clone();
+    sc.inject_mode = InjectMode::Point;
+    if em.filter8 && sc.sampler == Sampler::Trilinear {
+        sc.sampler = Sampler::Trilinear8;
+    }
+    let mut prep = StatedRenderer::new(Setup::new(&sc, Layout::Xyz)?)?;
+    if em.storage != crate::io::Dtype::F64 || em.sweep != Arith::F64 {
+        let ev = &mut prep.setup.ev;
+        for grid in [&mut ev.medium, &mut ev.geometry, &mut ev.density] {
+            for v in grid.data.iter_mut() {
+                *v = em.storage.round(*v);
+            }
+        }
+        for i in 0..sc.lights.len() {
+            prep.opv[i] = em.sweep.dispatch(Sweep {
+                scene: &sc,
+                light: i,
+                storage: em.storage,
+            })?;
+        }
+    }
+    Ok(em.march.dispatch(March(&prep)))
+}
+
+/// The occlusion sweep of one light in the arithmetic [`Arith::dispatch`] picks.
+struct Sweep<'a> {
+    scene: &'a Scene,
+    light: usize,
+    storage: crate::io::Dtype,
+}
+
+impl ArithFn for Sweep<'_> {
+    type Output = Result<Grid3<f64>>;
+    fn call<R: Real>(self) -> Self::Output {
+        occlusion_volume_in::<R>(self.scene, self.light, Propagation::Stated, self.storage)
+    }
+}
+
+/// The stated march of every pixel centre in the arithmetic [`Arith::dispatch`] picks (at f64
+/// the bits of [`super::render`]: the same `stated_in::<f64>`).
+struct March<'a, 'b>(&'a StatedRenderer<'b>);
+
+impl ArithFn for March<'_, '_> {
+    type Output = Image;
+    fn call<R: Real>(self) -> Image {
+        let prep = self.0;
+        pixels(&prep.setup.camera, 1, None, |o, d| {
+            prep.stated_radiance_in::<R>(o, d)
+        })
+    }
+}
