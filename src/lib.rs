@@ -21,6 +21,7 @@
 //! | [`oracle`] | — | metrics, diff, error budgets, sweeps |
 //! | [`real`] | — | arithmetic models: the f64 oracle and emulated GPU f32 (FMA, fast exp) |
 //! | [`camera`] | — | the pinhole camera shared by fog and smoke scenes |
+//! | [`image`] | — | the rendered image of both halves, its pixel loop, EXR and sRGB PNG writers |
 //! | [`io`] | — | `.npy`, EXR, PNG, JSON manifests, atomic writes, validation |
 //!
 //! Transcendental functions go through the `libm` crate so results are bit-identical across
@@ -33,6 +34,7 @@ pub mod error;
 pub mod fog;
 pub mod fogmap;
 pub mod grid;
+pub mod image;
 pub mod io;
 pub mod num;
 pub mod oracle;

@@ -113,7 +113,7 @@ fn render_writes_exr_channels_and_png_and_trace_sums_up() {
     let s = Scene::load(&scene_path()).unwrap();
     let want = fog::render_scene(&s, &Integrator::Exact).unwrap();
     let tau = img.channel("optical_depth").unwrap();
-    for (a, b) in tau.iter().zip(&want.optical_depth) {
+    for (a, b) in tau.iter().zip(want.channel("optical_depth").unwrap()) {
         assert_eq!(*a, *b as f32);
     }
     // trace: the last running sum is the pixel's optical depth by exact-patch (8.11 fixed)

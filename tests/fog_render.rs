@@ -85,8 +85,8 @@ fn render_bit_identical_with_1_2_8_threads() {
         let base = imgs.iter().find(|(m, i, _)| *m == 1 && i == integ).unwrap();
         let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
         assert_eq!(
-            bits(&img.optical_depth),
-            bits(&base.2.optical_depth),
+            bits(img.channel("optical_depth").unwrap()),
+            bits(base.2.channel("optical_depth").unwrap()),
             "{n} threads, {integ:?}"
         );
         assert_eq!(img.radiance, base.2.radiance);
@@ -110,7 +110,7 @@ fn pixel_colour_is_eq_8_6() {
             "{:?} {want:?}",
             img.radiance[i]
         );
-        assert!((img.transmittance[i] - t).abs() < 1e-15);
+        assert!((img.channel("transmittance").unwrap()[i] - t).abs() < 1e-15);
     }
 }
 
@@ -121,7 +121,7 @@ fn given_rays_render_like_the_camera() {
     let rays = fog::camera_rays(&s);
     let a = fog::render_scene(&s, &Integrator::Exact).unwrap();
     let b = fog::render_given_rays(&s, &rays, &Integrator::Exact).unwrap();
-    assert_eq!(a.optical_depth, b.optical_depth);
+    assert_eq!(a.channel("optical_depth"), b.channel("optical_depth"));
     assert_eq!(a.radiance, b.radiance);
 }
 
@@ -187,6 +187,9 @@ fn render_progress_reports_every_row_once_and_changes_nothing() {
     assert_eq!(rows.load(Ordering::Relaxed), s.camera.height as usize);
     let without = fog::render_scene(&s, &integ).unwrap();
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
-    assert_eq!(bits(&with.optical_depth), bits(&without.optical_depth));
+    assert_eq!(
+        bits(with.channel("optical_depth").unwrap()),
+        bits(without.channel("optical_depth").unwrap())
+    );
     assert_eq!(with.radiance, without.radiance);
 }

@@ -6,8 +6,8 @@
 //! - [`Integrator`] names an integrator and its options, [`Integrator::build`] binds it to a
 //!   scene into a [`RayIntegrator`];
 //! - [`optical_depth`] integrates given rays (K values, world units), [`render`] renders the
-//!   camera view and [`render_rays`] given rays, returning an [`Image`] (radiance, optical
-//!   depth, transmittance).
+//!   camera view and [`render_rays`] given rays, returning an [`Image`](crate::image::Image)
+//!   (radiance, optical depth, transmittance).
 //!
 //! Each integrator states its error model in its doc comment; the exact ones ([`Exact`],
 //! [`ExactLayers`]) are accurate to `1e-12·∫|ρ|ds` near the fog and
@@ -29,12 +29,13 @@ pub mod thesis;
 pub use integrate::{Exact, ExactLayers, FixedStep, Ray, RayIntegrator};
 pub use model::{Boundary, FogModel, Layer, Vertical, VerticalAlong};
 pub use nonregular::NonRegular;
-pub use render::{camera_rays, render, render_rays, shade, Image};
+pub use render::{camera_rays, render, render_rays, shade};
 pub use scene::Scene;
 pub use sparse::Sparse;
 pub use thesis::{Culling, Layered, PatchEval, TraceCell, TraceTerm, VerticalForm};
 
 use crate::error::{Error, Result};
+use crate::image::Image;
 
 /// Options of the integrators (the CLI's flags); each integrator reads the ones it needs.
 #[derive(Clone, Debug, Default, PartialEq)]

@@ -9,6 +9,7 @@
 
 use super::integrate::{Ray, RayIntegrator};
 use super::scene::Scene;
+use crate::image::{pixel_loop, Image, Preview};
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -118,18 +119,10 @@ pub fn trace_fixed_step(f: &super::FixedStep, ray: &Ray) -> Vec<TraceStep> {
     out
 }
 
-/// A rendered image: linear radiance, optical depth and transmittance per pixel, row 0 at the top.
-#[derive(Clone, Debug, PartialEq)]
-pub struct Image {
-    pub width: usize,
-    pub height: usize,
-    /// Linear RGB radiance L(O), row-major.
-    pub radiance: Vec<DVec3>,
-    /// Optical depth τ = ∫ρ ds along each pixel's ray.
-    pub optical_depth: Vec<f64>,
-    /// Transmittance T = e^{−τ}.
-    pub transmittance: Vec<f64>,
-}
+/// The name of a fog [`Image`]'s optical-depth channel: τ = ∫ρ ds along each pixel's ray.
+pub const OPTICAL_DEPTH: &str = "optical_depth";
+/// The name of a fog [`Image`]'s transmittance channel: T = e^{−τ}.
+pub const TRANSMITTANCE: &str = "transmittance";
 
 /// Eq. 8.6: the pixel radiance from the optical depth and the surface radiance L(P).
 #[inline]
@@ -189,20 +182,11 @@ fn camera_view(
     pixel: impl Fn(&Ray, DVec3) -> (DVec3, f64, f64) + Sync,
 ) -> Image {
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
-    let rows: Vec<Vec<(DVec3, f64, f64)>> = (0..h)
-        .into_par_iter()
-        .map(|y| {
-            let row = (0..w)
-                .map(|x| {
-                    let (ray, surf) = scene.pixel(x as u32, y as u32);
-                    pixel(&ray, surf)
-                })
-                .collect();
-            on_row();
-            row
-        })
-        .collect();
-    collect(w, h, rows.into_iter().flatten())
+    let px = pixel_loop(w, h, Some(on_row), |x, y| {
+        let (ray, surf) = scene.pixel(x as u32, y as u32);
+        pixel(&ray, surf)
+    });
+    collect(w, h, px)
 }
 
 /// Renders given rays as a `K × 1` image: each ray ends at `min(t_max, first analytic surface)`,
@@ -217,23 +201,18 @@ pub fn render_rays(scene: &Scene, rays: &[Ray], integrator: &dyn RayIntegrator) 
             (l, tau, t)
         })
         .collect();
-    collect(rays.len(), 1, px.into_iter())
+    collect(rays.len(), 1, px)
 }
 
-fn collect(w: usize, h: usize, it: impl Iterator<Item = (DVec3, f64, f64)>) -> Image {
-    let mut img = Image {
-        width: w,
-        height: h,
-        radiance: Vec::with_capacity(w * h),
-        optical_depth: Vec::with_capacity(w * h),
-        transmittance: Vec::with_capacity(w * h),
-    };
-    for (l, tau, t) in it {
-        img.radiance.push(l);
-        img.optical_depth.push(tau);
-        img.transmittance.push(t);
-    }
-    img
+/// The fog image of per-pixel (radiance, τ, transmittance): R, G, B, [`OPTICAL_DEPTH`],
+/// [`TRANSMITTANCE`], previewed clamped.
+fn collect(w: usize, h: usize, px: Vec<(DVec3, f64, f64)>) -> Image {
+    let radiance = px.iter().map(|p| p.0).collect();
+    let tau = px.iter().map(|p| p.1).collect();
+    let t = px.iter().map(|p| p.2).collect();
+    Image::new(w, h, radiance, Preview::Clamp)
+        .with_channel(OPTICAL_DEPTH, tau)
+        .with_channel(TRANSMITTANCE, t)
 }
 
 /// The camera's rays as `brume fog rays` writes them: one per pixel, row-major from the top-left,
@@ -247,48 +226,4 @@ pub fn camera_rays(scene: &Scene) -> Vec<Ray> {
         }
     }
     v
-}
-
-impl Image {
-    /// Writes the image as EXR (channels R, G, B, optical_depth, transmittance; f32) and an 8-bit
-    /// sRGB PNG preview of the radiance (clamped to [0, 1]) at `png` if given.
-    pub fn write(&self, exr: &std::path::Path, png: Option<&std::path::Path>) -> crate::Result<()> {
-        let ch = |f: &dyn Fn(usize) -> f64| -> Vec<f32> {
-            (0..self.width * self.height).map(|i| f(i) as f32).collect()
-        };
-        let r = ch(&|i| self.radiance[i].x);
-        let g = ch(&|i| self.radiance[i].y);
-        let b = ch(&|i| self.radiance[i].z);
-        let tau = ch(&|i| self.optical_depth[i]);
-        let t = ch(&|i| self.transmittance[i]);
-        crate::io::write_exr(
-            exr,
-            self.width,
-            self.height,
-            &[
-                ("R", &r),
-                ("G", &g),
-                ("B", &b),
-                ("optical_depth", &tau),
-                ("transmittance", &t),
-            ],
-        )?;
-        if let Some(p) = png {
-            let srgb = |v: f64| -> u8 {
-                let v = v.clamp(0.0, 1.0);
-                let s = if v <= 0.0031308 {
-                    12.92 * v
-                } else {
-                    1.055 * libm::pow(v, 1.0 / 2.4) - 0.055
-                };
-                (s * 255.0).round() as u8
-            };
-            let mut bytes = Vec::with_capacity(self.width * self.height * 3);
-            for l in &self.radiance {
-                bytes.extend_from_slice(&[srgb(l.x), srgb(l.y), srgb(l.z)]);
-            }
-            crate::io::write_png_rgb8(p, self.width, self.height, bytes)?;
-        }
-        Ok(())
-    }
 }
