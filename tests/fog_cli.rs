@@ -111,7 +111,7 @@ fn render_writes_exr_channels_and_png_and_trace_sums_up() {
     }
     assert!(d.path().join("img.png").exists());
     let s = Scene::load(&scene_path()).unwrap();
-    let want = fog::render_scene(&s, &Integrator::Exact).unwrap();
+    let want = fog::render_scene(&s, &Integrator::Exact, None).unwrap();
     let tau = img.channel("optical_depth").unwrap();
     for (a, b) in tau.iter().zip(want.channel("optical_depth").unwrap()) {
         assert_eq!(*a, *b as f32);

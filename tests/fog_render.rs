@@ -77,7 +77,7 @@ fn render_bit_identical_with_1_2_8_threads() {
             imgs.push((
                 n,
                 integ.clone(),
-                pool.install(|| fog::render_scene(&s, &integ).unwrap()),
+                pool.install(|| fog::render_scene(&s, &integ, None).unwrap()),
             ));
         }
     }
@@ -97,7 +97,7 @@ fn render_bit_identical_with_1_2_8_threads() {
 fn pixel_colour_is_eq_8_6() {
     // Reference: eq. 8.6 written out: L = T·L(P) + β·L_fog·(1 − T), T = e^{−τ}.
     let s = scene();
-    let img = fog::render_scene(&s, &Integrator::Exact).unwrap();
+    let img = fog::render_scene(&s, &Integrator::Exact, None).unwrap();
     let exact = Exact::new(&s.fog);
     for &(x, y) in &[(0u32, 0u32), (20, 16), (47, 31), (24, 25)] {
         let (ray, surf) = s.pixel(x, y);
@@ -119,7 +119,7 @@ fn given_rays_render_like_the_camera() {
     // `fog rays` then `fog render --rays` must reproduce the camera render exactly.
     let s = scene();
     let rays = fog::camera_rays(&s);
-    let a = fog::render_scene(&s, &Integrator::Exact).unwrap();
+    let a = fog::render_scene(&s, &Integrator::Exact, None).unwrap();
     let b = fog::render_given_rays(&s, &rays, &Integrator::Exact).unwrap();
     assert_eq!(a.channel("optical_depth"), b.channel("optical_depth"));
     assert_eq!(a.radiance, b.radiance);
@@ -179,13 +179,17 @@ fn render_progress_reports_every_row_once_and_changes_nothing() {
         .build()
         .unwrap();
     let with = pool.install(|| {
-        fog::render_scene_progress(&s, &integ, &|| {
-            rows.fetch_add(1, Ordering::Relaxed);
-        })
+        fog::render_scene(
+            &s,
+            &integ,
+            Some(&|| {
+                rows.fetch_add(1, Ordering::Relaxed);
+            }),
+        )
         .unwrap()
     });
     assert_eq!(rows.load(Ordering::Relaxed), s.camera.height as usize);
-    let without = fog::render_scene(&s, &integ).unwrap();
+    let without = fog::render_scene(&s, &integ, None).unwrap();
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     assert_eq!(
         bits(with.channel("optical_depth").unwrap()),

@@ -180,7 +180,7 @@ fn fog(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> 
             &Integrator::Exact,
         )?)
     })?;
-    let img = brume::fog::render_scene(&scene, &Integrator::Exact)?;
+    let img = brume::fog::render_scene(&scene, &Integrator::Exact, None)?;
     img.write(&dir.join("exact.exr"), Some(&dir.join("exact.png")))?;
     rows.push(Row {
         stage: "fog",
@@ -229,7 +229,7 @@ fn fog(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> 
             what: "RMS(τ − τ*) / RMS(τ*)",
         });
         if name.starts_with("thesis (") {
-            brume::fog::render_scene(&scene, &integ)?
+            brume::fog::render_scene(&scene, &integ, None)?
                 .write(&dir.join("thesis.exr"), Some(&dir.join("thesis.png")))?;
         }
         pb.inc(1);

@@ -188,7 +188,7 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
                     let culling = fog::LayeredOptions::parse(&integrator.options())?.culling;
                     let r = fog::sun::SunRenderer::new(&s, form, sun_nodes)?.with_culling(culling);
                     let pb = super::progress::bar(g, rows, "rendering rows (sun)");
-                    let img = fog::render::render_sun_progress(&s, &r, &|| pb.inc(1));
+                    let img = fog::render::render_sun(&s, &r, Some(&|| pb.inc(1)));
                     pb.finish_and_clear();
                     img
                 }
@@ -201,7 +201,7 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
                 }
                 (None, None) => {
                     let pb = super::progress::bar(g, rows, "rendering rows");
-                    let img = fog::render_scene_progress(&s, &integ, &|| pb.inc(1))?;
+                    let img = fog::render_scene(&s, &integ, Some(&|| pb.inc(1)))?;
                     pb.finish_and_clear();
                     img
                 }

@@ -3,8 +3,8 @@
 //! table-error sizes) show a [`bar`]; single long library calls show a [`spinner`].
 //!
 //! Per-row progress inside library calls: the library knows nothing of indicatif; its long
-//! renders take a plain `on_row: &(dyn Fn() + Sync)` hook ([`brume::fog::render::render_progress`],
-//! [`brume::smoke::render::render_prepared_progress`]) that the parallel row loop calls after
+//! renders take a plain `Option<&(dyn Fn() + Sync)>` hook ([`brume::image::Progress`]:
+//! [`brume::fog::render::render`], [`brume::smoke::render::render_prepared_progress`]) that the parallel row loop calls after
 //! each finished row, from rayon workers in completion order. It only feeds the bar, never the
 //! results, so outputs stay bit-identical whatever the thread count.
 

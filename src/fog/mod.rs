@@ -199,19 +199,18 @@ pub fn optical_depth(scene: &Scene, rays: &[Ray], integrator: &Integrator) -> Re
     Ok(render::optical_depths(rays, i.as_ref()))
 }
 
-/// Renders the scene's camera view with the chosen integrator (see [`render::render`]).
-pub fn render_scene(scene: &Scene, integrator: &Integrator) -> Result<Image> {
-    render_scene_progress(scene, integrator, &|| {})
-}
-
-/// [`render_scene`] calling `on_row` once per finished image row ([`render::render_progress`]).
-pub fn render_scene_progress(
+/// Renders the scene's camera view with the chosen integrator (see [`render::render`]);
+/// `progress` is called once per finished image row.
+///
+/// # Errors
+/// If the integrator cannot be built for the scene ([`Integrator::build`]).
+pub fn render_scene(
     scene: &Scene,
     integrator: &Integrator,
-    on_row: &(dyn Fn() + Sync),
+    progress: crate::image::Progress<'_>,
 ) -> Result<Image> {
     let i = integrator.build(scene)?;
-    Ok(render::render_progress(scene, i.as_ref(), on_row))
+    Ok(render::render(scene, i.as_ref(), progress))
 }
 
 /// Renders given rays as a K×1 image with the chosen integrator (see [`render::render_rays`]).

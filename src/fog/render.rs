@@ -9,7 +9,7 @@
 
 use super::integrate::{Ray, RayIntegrator};
 use super::scene::Scene;
-use crate::image::{pixel_loop, Image, Preview};
+use crate::image::{pixel_loop, Image, Preview, Progress};
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -140,19 +140,10 @@ pub fn optical_depths(rays: &[Ray], integrator: &dyn RayIntegrator) -> Vec<f64> 
 }
 
 /// Renders the scene's camera view (one ray through each pixel centre, clipped at the first
-/// surface or the G-buffer depth).
-pub fn render(scene: &Scene, integrator: &dyn RayIntegrator) -> Image {
-    render_progress(scene, integrator, &|| {})
-}
-
-/// [`render`], calling `on_row` once per finished image row (from any worker thread, in no
-/// particular order): a front end's progress bar. The image does not depend on it.
-pub fn render_progress(
-    scene: &Scene,
-    integrator: &dyn RayIntegrator,
-    on_row: &(dyn Fn() + Sync),
-) -> Image {
-    camera_view(scene, on_row, |ray, surf| {
+/// surface or the G-buffer depth); `progress` is called once per finished row
+/// ([`Progress`]), the image does not depend on it.
+pub fn render(scene: &Scene, integrator: &dyn RayIntegrator, progress: Progress<'_>) -> Image {
+    camera_view(scene, progress, |ray, surf| {
         let tau = integrator.optical_depth(ray);
         let (l, t) = shade(scene.beta, scene.fog_color, tau, surf);
         (l, tau, t)
@@ -161,28 +152,20 @@ pub fn render_progress(
 
 /// Renders the camera view lit by the scene's sun (chapter 11, [`super::sun`]); the surface
 /// radiance is shaded by the sun's visibility and transmittance, the fog by single scattering.
-pub fn render_sun(scene: &Scene, sun: &super::sun::SunRenderer) -> Image {
-    render_sun_progress(scene, sun, &|| {})
-}
-
-/// [`render_sun`] with a per-row progress hook, as [`render_progress`].
-pub fn render_sun_progress(
-    scene: &Scene,
-    sun: &super::sun::SunRenderer,
-    on_row: &(dyn Fn() + Sync),
-) -> Image {
-    camera_view(scene, on_row, |ray, surf| sun.shade(ray, surf))
+/// `progress` as in [`render`].
+pub fn render_sun(scene: &Scene, sun: &super::sun::SunRenderer, progress: Progress<'_>) -> Image {
+    camera_view(scene, progress, |ray, surf| sun.shade(ray, surf))
 }
 
 /// The camera view's pixel loop: `pixel(ray, surface colour)` → (radiance, τ, transmittance)
-/// for each pixel's ray, rows in parallel, `on_row` after each row.
+/// for each pixel's ray, through [`pixel_loop`].
 fn camera_view(
     scene: &Scene,
-    on_row: &(dyn Fn() + Sync),
+    progress: Progress<'_>,
     pixel: impl Fn(&Ray, DVec3) -> (DVec3, f64, f64) + Sync,
 ) -> Image {
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
-    let px = pixel_loop(w, h, Some(on_row), |x, y| {
+    let px = pixel_loop(w, h, progress, |x, y| {
         let (ray, surf) = scene.pixel(x as u32, y as u32);
         pixel(&ray, surf)
     });
