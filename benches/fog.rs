@@ -315,7 +315,7 @@ fn equal_error(c: &mut Criterion) {
         let m = &s.fog;
         let (mut pieces, mut empty) = (0usize, 0usize);
         for r in &rs {
-            fog::integrate::layer_optical_depth_range(
+            fog::integrators::exact::layer_optical_depth_range(
                 &m.spline,
                 &m.vertical,
                 m.origin,
@@ -333,7 +333,7 @@ fn equal_error(c: &mut Criterion) {
         }
         let samples: usize = rs
             .iter()
-            .filter_map(|r| fog::integrate::fog_interval(m, r, f64::INFINITY))
+            .filter_map(|r| fog::clip::fog_interval(m, r, f64::INFINITY))
             .map(|(a, b)| (((b - a) / st).ceil() as usize).max(1))
             .sum();
         println!(

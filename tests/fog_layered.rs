@@ -304,7 +304,7 @@ fn culling_drops_exactly_the_levels_beyond_d_max() {
             } else {
                 r.t_max.min(8.0 * 0.5f64.powi(l.level as i32))
             };
-            want += brume::fog::integrate::layer_optical_depth(
+            want += brume::fog::integrators::exact::layer_optical_depth(
                 l,
                 &model.vertical,
                 model.origin,

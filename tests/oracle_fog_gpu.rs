@@ -109,7 +109,7 @@ fn layered_f64_instantiation_equals_prechange_f64_traversal() {
 #[test]
 fn exp_affine_integral_f64_equals_piece_integral_bitwise() {
     use brume::fog::expint::piece_integral;
-    use brume::fog::thesis::exp_affine_integral;
+    use brume::fog::integrators::layered::exp_affine_integral;
     let mut n = 0;
     for &len in &[0.0, 1e-300, 1e-9, 0.37, 1.0, 17.5, 1e6] {
         for &e0 in &[

@@ -7,48 +7,26 @@
 //! Rendering is parallel over image rows (rayon); every pixel is computed independently from its
 //! own ray, so images are bit-identical whatever the number of threads.
 
-use super::integrate::{Ray, RayIntegrator};
+use super::integrators::exact::layer_optical_depth_range;
+use super::integrators::FixedStep;
+use super::model::{FogModel, Layer};
+use super::ray::Ray;
+use super::ray_integrator::{RayIntegrator, TraceStep};
 use super::scene::Scene;
 use crate::image::{pixel_loop, Image, Preview, Progress};
 use glam::DVec3;
 use rayon::prelude::*;
 
-/// One step of an integrator's work along a ray, as `brume fog trace` prints it: a polynomial
-/// cell of a layer (exact, exact-layers), a march sample (fixed-step), a coefficient's support
-/// (sparse) or a larger cell (non-regular).
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct TraceStep {
-    /// The layer (`spline`, `approx`, `detail_1_psi_phi`, `p_app_1`, an item `layer[i,j]`, or
-    /// `sample`).
-    pub what: String,
-    /// Pyramid level (0 for the spline and for samples).
-    pub level: usize,
-    /// Cell index `[x, z]`: a layer's piece cell (its piece grid), a sparse item's support origin
-    /// in level cells, a non-regular larger cell in its level's cells from the fog's origin, or
-    /// `[k, 0]` for march sample k.
-    pub cell: [i64; 2],
-    pub t_enter: f64,
-    pub t_exit: f64,
-    /// Sparse: the item's coefficient.
-    pub coefficient: Option<f64>,
-    /// Fixed-step: ρ at the sample (the midpoint of `[t_enter, t_exit]`).
-    pub density: Option<f64>,
-    /// The step's contribution to the optical depth.
-    pub integral: f64,
-    /// Optical depth accumulated so far.
-    pub running_sum: f64,
-}
-
 /// The exact integrators step by step: every polynomial piece (cell, split at fog_y) of each of
-/// `layers` in turn, with the piece's exact integral ([`super::integrate::layer_optical_depth_range`])
+/// `layers` in turn, with the piece's exact integral ([`layer_optical_depth_range`])
 /// and the running sum. `layers = [model.spline]` traces [`super::Exact`], `model.layers`
 /// [`super::ExactLayers`]; the last running sum equals their optical depth up to the order of
 /// the additions (a few ε of `∫|ρ|`).
-pub fn trace_exact(model: &super::FogModel, layers: &[super::Layer], ray: &Ray) -> Vec<TraceStep> {
+pub fn trace_exact(model: &FogModel, layers: &[Layer], ray: &Ray) -> Vec<TraceStep> {
     let mut out = Vec::new();
     let mut run = 0.0;
     for layer in layers {
-        super::integrate::layer_optical_depth_range(
+        layer_optical_depth_range(
             layer,
             &model.vertical,
             model.origin,
@@ -79,8 +57,8 @@ pub fn trace_exact(model: &super::FogModel, layers: &[super::Layer], ray: &Ray) 
 /// contribution ρ·Δ and the running sum `(Σρ)·Δ` — the last one is FixedStep's optical depth bit
 /// for bit (the same sum, multiplied by Δ at each step). A range of infinite length (γ = 1,
 /// vertical ray) is one step with the column's constant density times ∞.
-pub fn trace_fixed_step(f: &super::FixedStep, ray: &Ray) -> Vec<TraceStep> {
-    let Some((a, b)) = super::integrate::fog_interval(f.model, ray, f.slab) else {
+pub fn trace_fixed_step(f: &FixedStep, ray: &Ray) -> Vec<TraceStep> {
+    let Some((a, b)) = super::clip::fog_interval(f.model, ray, f.slab) else {
         return Vec::new();
     };
     let step = |k: i64, ta: f64, tb: f64, rho: f64, v: f64, run: f64| TraceStep {

@@ -44,7 +44,10 @@
 //! casters); G-buffer surfaces therefore cast no shadows, on the fog or on each other. A
 //! pipeline that needs them must give its casters as built-in geometry.
 
-use super::integrate::{layer_optical_depth_range, vertical_integral, Exact, Ray, RayIntegrator};
+use super::integrators::exact::{layer_optical_depth_range, Exact};
+use super::piece::vertical_integral;
+use super::ray::Ray;
+use super::ray_integrator::RayIntegrator;
 use super::scene::Scene;
 use crate::error::{Error, Result};
 use glam::DVec3;

@@ -26,13 +26,15 @@
 //! crossing formula, so both give the same bits (tests/fog_nonregular.rs; measured speed-up in
 //! notes/benchmarks.md).
 
-use super::expint::{piece_integral, MAX_LEN};
-use super::integrate::{
-    fog_interval, layer_optical_depth_range, vertical_integral, Ray, RayIntegrator,
-};
-use super::model::{Boundary, FogModel, Layer, Vertical};
-use super::thesis::VerticalForm;
+use super::exact::layer_optical_depth_range;
+use super::layered::VerticalForm;
 use crate::error::{Error, Result};
+use crate::fog::clip::fog_interval;
+use crate::fog::expint::{piece_integral, MAX_LEN};
+use crate::fog::model::{Boundary, FogModel, Layer, Vertical};
+use crate::fog::piece::vertical_integral;
+use crate::fog::ray::Ray;
+use crate::fog::ray_integrator::{RayIntegrator, TraceStep};
 use crate::grid::dda2::CellGrid2;
 
 /// The non-regular grid and its integrator.
@@ -70,7 +72,7 @@ impl<'a> NonRegular<'a> {
                 levels,
             ));
         }
-        let (det, app) = super::layers::deconstructed(model, levels)?;
+        let (det, app) = crate::fog::layers::deconstructed(model, levels)?;
         let l = levels;
         let finest = &app[l];
         let g = finest.piece_grid();
@@ -434,12 +436,12 @@ impl NonRegular<'_> {
     /// its index in that level's cells from the fog's origin, entry and exit parameters, its
     /// integral of P_app's spline and the running sum — whose last value is
     /// [`RayIntegrator::optical_depth`] bit for bit).
-    pub fn trace(&self, ray: &Ray) -> Vec<super::render::TraceStep> {
+    pub fn trace(&self, ray: &Ray) -> Vec<TraceStep> {
         let mut out = Vec::new();
         let mut run = 0.0;
         self.accumulate(ray, false, |j, cell, ta, tb, v| {
             run += v;
-            out.push(super::render::TraceStep {
+            out.push(TraceStep {
                 what: self.app[j].name.clone(),
                 level: j,
                 cell,

@@ -11,7 +11,7 @@
 //! with its dimensional fix, or exactly (see [`super::VerticalForm`]). Periodic layers contribute
 //! each coefficient's translates that meet the period box.
 //!
-//! Error model: with `d_ε = 0` and the exact vertical form, equal to [`super::ExactLayers`] to
+//! Error model: with `d_ε = 0` and the exact vertical form, equal to [`ExactLayers`] to
 //! rounding (tests/fog_sparse.rs); dropping coefficients removes at most
 //! `Σ_dropped |C|·∫|f|` (at most `d_ε·∫Σ|f|`); the 8.11 forms are segmented by supports, not by
 //! cells, so they differ from `thesis`/`exact-patch` under 8.11.
@@ -24,12 +24,14 @@
 //! tests/fog_sparse.rs). Cost per ray: buckets crossed + candidates·log(candidates) + one integral
 //! per crossed item.
 
-use super::integrate::{
-    fog_interval, layer_optical_depth_range, vertical_integral, Ray, RayIntegrator,
-};
-use super::model::{Boundary, FogModel, Layer, Vertical};
-use super::thesis::VerticalForm;
+use super::exact::layer_optical_depth_range;
+use super::layered::VerticalForm;
 use crate::error::{Error, Result};
+use crate::fog::clip::fog_interval;
+use crate::fog::model::{Boundary, FogModel, Layer, Vertical};
+use crate::fog::piece::vertical_integral;
+use crate::fog::ray::Ray;
+use crate::fog::ray_integrator::{RayIntegrator, TraceStep};
 use crate::grid::dda2::CellGrid2;
 
 /// Largest number of items accepted (refused before allocating).
@@ -332,12 +334,12 @@ impl Sparse<'_> {
     /// or periodic translate) whose support the ray crosses, in summation order, with its
     /// interval, coefficient, integral and the running sum — whose last value is
     /// [`RayIntegrator::optical_depth`] bit for bit (same additions in the same order).
-    pub fn trace(&self, ray: &Ray) -> Vec<super::render::TraceStep> {
+    pub fn trace(&self, ray: &Ray) -> Vec<TraceStep> {
         let mut out = Vec::new();
         let mut run = 0.0;
         self.accumulate(ray, true, |item, lo, hi, val| {
             run += val;
-            out.push(super::render::TraceStep {
+            out.push(TraceStep {
                 what: item.name.clone(),
                 level: item.level,
                 cell: item.off,

@@ -1,7 +1,12 @@
-//! The hot loop of the exact integrators ([`super::Exact`], [`super::ExactLayers`] and every
-//! caller of [`super::integrate::layer_optical_depth_range`]), specialised at compile time for
-//! the B-spline order `M` (1 to 4; higher orders take the generic path in
-//! [`super::integrate`]).
+//! The exact integrators: [`Exact`] (the fogmap's own spline) and [`ExactLayers`] (the stored
+//! pyramid layers), the per-layer exact integral [`layer_optical_depth_range`] they share with
+//! the other integrators, and its kernel with the per-layer [`CellCache`].
+//!
+//! ## The kernel
+//!
+//! The hot loop of [`Exact`], [`ExactLayers`] and every caller of [`layer_optical_depth_range`],
+//! specialised at compile time for the B-spline order `M` (1 to 4; higher orders take the
+//! generic path, `layer_optical_depth_generic`).
 //!
 //! Per crossed polynomial cell it computes what the generic path computes — ρ^XZ restricted to
 //! the cell composed with the ray's affine parametrisation (degree 2(M − 1) in the piece
@@ -9,12 +14,12 @@
 //! - **the cell's bivariate polynomial** `P(u, v) = Σ_{a,b<M} p_ba·u^a·v^b` in cell-local
 //!   coordinates `(u, v) ∈ [0, 1)²` ([`cell_poly`]: `Σ_ij C_ij·X_j(u)·Z_i(v)` over the cell's
 //!   overlapping coefficients, in a fixed order) is either read from a [`CellCache`] built once
-//!   per integrator ([`super::Exact::new`], [`super::ExactLayers::new`]) or computed on the fly
+//!   per integrator ([`Exact::new`], [`ExactLayers::new`]) or computed on the fly
 //!   by the same function — so the two give bit-identical results; a cell with no non-zero
 //!   coefficient is skipped before any polynomial work;
 //! - a piece costs composing `P` with the ray line, started at the piece's **far** end and run
 //!   backwards (`r(s) = P(exit − s·(exit − entry))`, [`compose2`]), and the moments
-//!   `J_k(c) = ∫_0^1 s^k e^{c(1−s)} ds` of [`super::expint::exp_moments`] (φ-functions by a
+//!   `J_k(c) = ∫_0^1 s^k e^{c(1−s)} ds` of [`crate::fog::expint::exp_moments`] (φ-functions by a
 //!   12- or 24-term Estrin polynomial and a forward recurrence, no division, no libm call):
 //!   `∫ piece = len·e^{e(t_a)}·Σ_k r_k·J_k(c)` with `c = de/dt·len` the exponent's change along
 //!   the piece, and the same recurrence gives `e^c`;
@@ -31,7 +36,7 @@
 //!   carried value falls below 1e-280, and every [`REANCHOR`] pieces. The carried factor's
 //!   relative error stays below `≈ 8·REANCHOR·ε ≈ 256 ε ≈ 5.7e-14` (per piece: ≤ 6ε for `e^c`,
 //!   worst at `|c| = 1`, plus the product's rounding), inside the `64·ε·(D/h + n_c)` term of
-//!   [`super::Exact`]'s bound and inside `1e-12`.
+//!   [`Exact`]'s bound and inside `1e-12`.
 //!
 //! Error of one piece: `r`'s coefficients come from `P`'s (O(Σ|C|) for B-spline pieces on a
 //! unit cell) by at most `2M` rounded multiply-adds each; the moments are accurate to
@@ -39,9 +44,248 @@
 //! — a few tens of ε relative to `len·e^{…}·Σ|r_k|/(k+1)`, the same form as
 //! [`super::expint`]'s bound.
 
-use super::expint::{exp_moments_unchecked, piece_integral, MAX_LEN};
-use super::integrate::{infinite_piece, Ray};
-use super::model::{Layer, Vertical};
+use crate::fog::expint::{exp_moments_unchecked, piece_integral, MAX_LEN};
+use crate::fog::model::{FogModel, Layer, Vertical};
+use crate::fog::piece::infinite_piece;
+use crate::fog::ray::Ray;
+use crate::fog::ray_integrator::RayIntegrator;
+
+/// Exact integral of one layer times ρ^Y along a ray (see [`Exact`] for the error bound).
+/// `origin` is the fog's world origin; the computation runs in fog-local coordinates.
+pub fn layer_optical_depth(layer: &Layer, vertical: &Vertical, origin: [f64; 2], ray: &Ray) -> f64 {
+    layer_optical_depth_range(
+        layer,
+        vertical,
+        origin,
+        ray,
+        0.0,
+        ray.t_max,
+        |_, _, _, _| {},
+    )
+}
+
+/// [`layer_optical_depth`] over `t ∈ [t0, t1]`, calling `visit(cell, t_enter, t_exit, integral)`
+/// for each polynomial piece (used by `fog trace`).
+pub fn layer_optical_depth_range(
+    layer: &Layer,
+    v: &Vertical,
+    origin: [f64; 2],
+    ray: &Ray,
+    t0: f64,
+    t1: f64,
+    visit: impl FnMut([usize; 2], f64, f64, f64),
+) -> f64 {
+    layer_range_dispatch(layer, None, v, origin, ray, t0, t1, visit)
+}
+
+/// [`layer_optical_depth_range`] with the layer's [`CellCache`] (bit-identical results; the
+/// cache only saves recomputing each cell's polynomial). `cache` must have been built from
+/// `layer` ([`CellCache::build`]).
+#[allow(clippy::too_many_arguments)]
+fn layer_range_dispatch(
+    layer: &Layer,
+    cache: Option<&CellCache>,
+    v: &Vertical,
+    origin: [f64; 2],
+    ray: &Ray,
+    t0: f64,
+    t1: f64,
+    mut visit: impl FnMut([usize; 2], f64, f64, f64),
+) -> f64 {
+    // a cache is built from its layer by the integrator that holds both (and borrows the model
+    // immutably), so it fits; the check stays in debug builds
+    debug_assert!(cache.map_or(true, |c| c.fits(layer)));
+    let w = &mut visit;
+    let order = match cache {
+        Some(c) => Some(c.order()),
+        None => fast_order(layer),
+    };
+    match order {
+        Some(1) => layer_range::<1, 1, _>(layer, cache, v, origin, ray, t0, t1, w),
+        Some(2) => layer_range::<2, 3, _>(layer, cache, v, origin, ray, t0, t1, w),
+        Some(3) => layer_range::<3, 5, _>(layer, cache, v, origin, ray, t0, t1, w),
+        Some(4) => layer_range::<4, 7, _>(layer, cache, v, origin, ray, t0, t1, w),
+        _ => layer_optical_depth_generic(layer, v, origin, ray, t0, t1, visit),
+    }
+}
+
+/// The order-generic path of [`layer_optical_depth_range`] (orders above 4, or factors of
+/// different orders): the same integral, without the carried vertical factor.
+fn layer_optical_depth_generic(
+    layer: &Layer,
+    v: &Vertical,
+    origin: [f64; 2],
+    ray: &Ray,
+    t0: f64,
+    t1: f64,
+    mut visit: impl FnMut([usize; 2], f64, f64, f64),
+) -> f64 {
+    let grid = layer.piece_grid();
+    let p = [ray.origin.x - origin[0], ray.origin.z - origin[1]];
+    let d = [ray.dir.x, ray.dir.z];
+    // altitude relative to fog_y: yr(t) = y0r + dy·t
+    let va = v.along(ray.origin.y, ray.dir.y);
+    let (y0r, dy, t_split) = (va.y0r, va.dy, va.t_split);
+    let expo = |t: f64| va.exponent(t);
+    let mut q = [0.0; MAX_LEN];
+    let mut sum = 0.0;
+    for step in grid.traverse(p, d, t0, t1) {
+        let (ta, tb) = (step.t_enter, step.t_exit);
+        if !(tb > ta) {
+            continue;
+        }
+        let local = |t: f64| -> [f64; 2] {
+            [
+                (p[0] + d[0] * t - grid.min[0]) / grid.cell[0] - step.cell[0] as f64,
+                (p[1] + d[1] * t - grid.min[1]) / grid.cell[1] - step.cell[1] as f64,
+            ]
+        };
+        let mut piece = |sa: f64, sb: f64| {
+            let val = if sb.is_infinite() {
+                infinite_piece(layer, step.cell, local(sa), v, y0r + dy * sa, dy, &mut q)
+            } else {
+                let n = layer.segment_poly(step.cell, local(sa), local(sb), &mut q);
+                piece_integral(&q[..n], sb - sa, expo(sa), expo(sb))
+            };
+            visit(step.cell, sa, sb, val);
+            sum += val;
+        };
+        if t_split > ta && t_split < tb {
+            piece(ta, t_split);
+            piece(t_split, tb);
+        } else {
+            piece(ta, tb);
+        }
+    }
+    sum
+}
+
+/// The exact optical depth of the fog **as designed**: the fogmap's own spline S = Σ C·φφ
+/// (whatever `levels` says) times ρ^Y, integrated piece by piece: the 2D DDA walks S's
+/// polynomial cells, each cell's piece is split where the ray crosses `fog_y`, and
+/// ∫(polynomial)·e^{affine} is computed by [`super::expint`] — stable for λ·Δ → 0 (γ → 1,
+/// near-horizontal rays) and for steep γ; γ = 1, vertical rays (XZ projection a point) and
+/// `t_max = ∞` are exact (∞ is returned where the true integral diverges). No slab, distance or
+/// threshold culling applies.
+///
+/// Error bound (tested in tests/fog_exact.rs against an independent quadrature): with
+/// `R = ∫|ρ| ds` along the segment, `D` the distance from the fog's origin to the ray's origin,
+/// `h` the cell size and `n_c` the number of cells crossed,
+/// - `|τ − τ*| ≤ 1e-12·R` for rays starting within a few fog widths of the fog (measured: a few
+///   ε·R on the test rays);
+/// - `|τ − τ*| ≤ 64·ε·(D/h + n_c)·R` in general: the ray is moved into fog-local coordinates
+///   once (an absolute position error of ε·D), each cell crossing is recomputed from the cell
+///   index (no accumulated drift), and each piece's polynomial×exponential integral carries a
+///   few tens of ε relative to its own ∫|ρ| (see [`super::expint`]).
+///
+/// Construction: [`Exact::new`] precomputes each cell's polynomial (a per-cell cache, while the
+/// integrator borrows the model immutably, so the cache cannot go stale); [`Exact::uncached`]
+/// computes them as it goes (for one-off rays). Both give bit-identical results.
+/// The fields are private so that a cache can never be paired with another model.
+pub struct Exact<'a> {
+    model: &'a FogModel,
+    cache: Option<CellCache>,
+}
+
+impl<'a> Exact<'a> {
+    /// The integrator with the spline's cell polynomials precomputed (none for orders above 4
+    /// or layers of more than 2²⁴ cached values, which are computed on the fly).
+    pub fn new(model: &'a FogModel) -> Exact<'a> {
+        Exact {
+            model,
+            cache: CellCache::build(&model.spline),
+        }
+    }
+
+    /// The integrator without a cache (cheaper to build, slower per ray; same results).
+    pub fn uncached(model: &'a FogModel) -> Exact<'a> {
+        Exact { model, cache: None }
+    }
+
+    /// The model it integrates.
+    pub fn model(&self) -> &'a FogModel {
+        self.model
+    }
+}
+
+impl RayIntegrator for Exact<'_> {
+    fn name(&self) -> &str {
+        "exact"
+    }
+    fn optical_depth(&self, ray: &Ray) -> f64 {
+        let m = self.model;
+        let c = self.cache.as_ref();
+        layer_range_dispatch(
+            &m.spline,
+            c,
+            &m.vertical,
+            m.origin,
+            ray,
+            0.0,
+            ray.t_max,
+            |_, _, _, _| {},
+        )
+    }
+}
+
+/// The exact optical depth of the **stored layers** (the pyramid, possibly truncated at its
+/// borders) times ρ^Y: each layer integrated exactly over its own level's cells, as [`Exact`]
+/// does for the spline, and the layers summed in a fixed order (coarsest first). Same error
+/// bound as [`Exact`], with `R` the sum over layers of `∫|layer·ρ^Y|`. Constructed as [`Exact`]
+/// is ([`ExactLayers::new`] with one cell cache per layer, or [`ExactLayers::uncached`]).
+pub struct ExactLayers<'a> {
+    model: &'a FogModel,
+    caches: Vec<Option<CellCache>>,
+}
+
+impl<'a> ExactLayers<'a> {
+    /// The integrator with every layer's cell polynomials precomputed.
+    pub fn new(model: &'a FogModel) -> ExactLayers<'a> {
+        ExactLayers {
+            model,
+            caches: model.layers.iter().map(CellCache::build).collect(),
+        }
+    }
+
+    /// The integrator without caches (same results).
+    pub fn uncached(model: &'a FogModel) -> ExactLayers<'a> {
+        ExactLayers {
+            model,
+            caches: Vec::new(),
+        }
+    }
+
+    /// The model it integrates.
+    pub fn model(&self) -> &'a FogModel {
+        self.model
+    }
+}
+
+impl RayIntegrator for ExactLayers<'_> {
+    fn name(&self) -> &str {
+        "exact-layers"
+    }
+    fn optical_depth(&self, ray: &Ray) -> f64 {
+        let m = self.model;
+        m.layers
+            .iter()
+            .enumerate()
+            .map(|(i, l)| {
+                let c = self.caches.get(i).and_then(|c| c.as_ref());
+                layer_range_dispatch(
+                    l,
+                    c,
+                    &m.vertical,
+                    m.origin,
+                    ray,
+                    0.0,
+                    ray.t_max,
+                    |_, _, _, _| {},
+                )
+            })
+            .sum()
+    }
+}
 
 /// Pieces after which the carried vertical factor is recomputed by a libm `exp`.
 pub const REANCHOR: usize = 32;
@@ -57,7 +301,7 @@ pub const CACHE_MAX_VALUES: usize = 1 << 24;
 /// order `1..=4`, with 1 or 2 pieces per unit and at most [`MAX_PIECES`] pieces.
 pub(crate) fn fast_order(layer: &Layer) -> Option<usize> {
     let (mx, mz) = (layer.fx.pieces[0].len(), layer.fz.pieces[0].len());
-    let fits = |f: &super::basis::Factor, m: usize| {
+    let fits = |f: &crate::fog::basis::Factor, m: usize| {
         (f.per_unit == 1 || f.per_unit == 2)
             && f.pieces.len() <= MAX_PIECES
             && f.pieces.iter().all(|q| q.len() == m)
@@ -128,7 +372,7 @@ fn gather(
     n: usize,
     periodic: bool,
     cell: usize,
-    out: &mut [(usize, usize); 2 * super::basis::MAX_ORDER],
+    out: &mut [(usize, usize); 2 * crate::fog::basis::MAX_ORDER],
 ) -> usize {
     let shift = pu - 1; // pu = 1 or 2
     let mut k = 0;
@@ -171,7 +415,7 @@ struct LayerCtx<'l, const M: usize> {
 
 impl<'l, const M: usize> LayerCtx<'l, M> {
     fn new(layer: &'l Layer) -> Self {
-        let pieces = |f: &super::basis::Factor| {
+        let pieces = |f: &crate::fog::basis::Factor| {
             let mut p = [[0.0; M]; MAX_PIECES];
             for (dst, src) in p.iter_mut().zip(&f.pieces) {
                 dst.copy_from_slice(&src[..M]);
@@ -187,7 +431,7 @@ impl<'l, const M: usize> LayerCtx<'l, M> {
             puz: layer.fz.per_unit,
             cols: layer.cols,
             rows: layer.rows,
-            periodic: layer.boundary == super::model::Boundary::Periodic,
+            periodic: layer.boundary == crate::fog::model::Boundary::Periodic,
             coefs: &layer.coefs,
         }
     }
@@ -198,8 +442,8 @@ impl<'l, const M: usize> LayerCtx<'l, M> {
 /// columns in gather order; `None` if every overlapping coefficient is 0.
 #[inline(always)]
 fn cell_poly<const M: usize>(ctx: &LayerCtx<M>, cell: [usize; 2]) -> Option<[[f64; M]; M]> {
-    let mut xs = [(0usize, 0usize); 2 * super::basis::MAX_ORDER];
-    let mut zs = [(0usize, 0usize); 2 * super::basis::MAX_ORDER];
+    let mut xs = [(0usize, 0usize); 2 * crate::fog::basis::MAX_ORDER];
+    let mut zs = [(0usize, 0usize); 2 * crate::fog::basis::MAX_ORDER];
     let nx = gather(ctx.pux, ctx.npx, ctx.cols, ctx.periodic, cell[0], &mut xs);
     let nz = gather(ctx.puz, ctx.npz, ctx.rows, ctx.periodic, cell[1], &mut zs);
     let mut p = [[0.0; M]; M];
@@ -233,8 +477,8 @@ fn cell_poly<const M: usize>(ctx: &LayerCtx<M>, cell: [usize; 2]) -> Option<[[f6
 }
 
 /// Each piece cell's bivariate polynomial ([`cell_poly`]) of one layer, computed once: what
-/// [`super::Exact::new`] and [`super::ExactLayers::new`] build. It borrows nothing; the
-/// integrators that hold it borrow their [`super::FogModel`] immutably, so the layer cannot
+/// [`Exact::new`] and [`ExactLayers::new`] build. It borrows nothing; the
+/// integrators that hold it borrow their [`FogModel`] immutably, so the layer cannot
 /// change while the cache is in use.
 #[derive(Clone, Debug)]
 pub struct CellCache {
@@ -425,7 +669,7 @@ impl<const L: usize> Pending<L> {
     }
 }
 
-/// The fast path of [`super::integrate::layer_optical_depth_range`] for order `M` (both
+/// The fast path of [`layer_optical_depth_range`] for order `M` (both
 /// factors of `M` coefficients per piece); `L = 2M − 1` is the length of ρ^XZ along a segment.
 /// `cache`, when given, must be the layer's own ([`CellCache::fits`]).
 #[allow(clippy::too_many_arguments)]

@@ -9,12 +9,12 @@
 //! Two ways to get each cell's basis-function integrals:
 //! - [`PatchEval::Exact`] (`exact-patch`): exact integrals of the overlapping pieces (the cell is
 //!   split at ψ's half-knots, and at `fog_y` for the exact vertical form). With
-//!   [`VerticalForm::Exact`] and no culling/slab this equals [`super::ExactLayers`] to rounding;
+//!   [`VerticalForm::Exact`] and no culling/slab this equals [`ExactLayers`] to rounding;
 //!   with the other forms the difference *is* the error of eq. 8.11.
 //! - [`PatchEval::Table`] (`thesis`): the sampled patch tables of 8.3.2.2, looked up with the
 //!   table's own snapping rule (see `crate::patch`).
 //!
-//! Error model: `exact-patch` with the exact vertical form: as [`super::Exact`]. Eq. 8.11 as
+//! Error model: `exact-patch` with the exact vertical form: as [`Exact`]. Eq. 8.11 as
 //! stated multiplies `∫ρ^XZ dt` by `∫ρ^Y dt` over each cell segment — a length too many: its
 //! result scales with the segment lengths (not even dimensionally an optical depth); the fixed
 //! form uses the mean of ρ^Y over the segment, whose error is `O(λ·Δt)` relative per cell
@@ -28,10 +28,13 @@
 //! qualify, and deconstructed (P_det) layers qualify only if their coefficients are ≥ 0, which
 //! 8.3.4's claim ("each new cell will only add opacity") does not guarantee.
 
-use super::expint::{piece_integral, MAX_LEN};
-use super::integrate::{fog_interval, infinite_piece, Ray, RayIntegrator};
-use super::model::{Boundary, FogModel, Layer};
 use crate::error::{Error, Result};
+use crate::fog::clip::fog_interval;
+use crate::fog::expint::{piece_integral, MAX_LEN};
+use crate::fog::model::{Boundary, FogModel, Layer};
+use crate::fog::piece::infinite_piece;
+use crate::fog::ray::Ray;
+use crate::fog::ray_integrator::{RayIntegrator, TraceTerm};
 use crate::grid::dda2::CellGrid2;
 use crate::real::Real;
 
@@ -564,7 +567,7 @@ pub fn exp_affine_integral<R: Real>(len: R, e0: R, e1: R) -> R {
     len * hi.exp() * exp_decay_integral(c)
 }
 
-/// `∫_0^1 e^{cσ} dσ` for `c ≤ 0` in `R`, by [`super::expint::int_decay`]'s three regimes
+/// `∫_0^1 e^{cσ} dσ` for `c ≤ 0` in `R`, by [`crate::fog::expint::int_decay`]'s three regimes
 /// (series for |c| ≤ 1, ⌈|c|⌉ re-expanded sub-pieces up to 64, integration by parts beyond).
 fn exp_decay_integral<R: Real>(c: R) -> R {
     let r = R::from_f64;
@@ -694,7 +697,7 @@ impl RayIntegrator for Layered<'_> {
 }
 
 /// A [`Layered`] traversal run in arithmetic `R` ([`Layered::trace_in`]) as a
-/// [`RayIntegrator`], e.g. for [`super::render::optical_depths`] over many rays.
+/// [`RayIntegrator`], e.g. for [`crate::fog::render::optical_depths`] over many rays.
 pub struct InArithmetic<'l, 'a, R> {
     layered: &'l Layered<'a>,
     arithmetic: std::marker::PhantomData<fn() -> R>,
@@ -717,21 +720,6 @@ impl<R: Real> RayIntegrator for InArithmetic<'_, '_, R> {
     fn optical_depth(&self, ray: &Ray) -> f64 {
         self.layered.optical_depth_in::<R>(ray)
     }
-}
-
-/// One basis function's share of a traced cell (eq. 8.18's `d_{p−r,q−s}·∫φψ_{p−r,q−s}`).
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct TraceTerm {
-    /// Layer name (`approx`, `detail_1_psi_phi`, `spline`, ...).
-    pub layer: String,
-    /// Coefficient indices `[i, j]` (row along z, column along x).
-    pub index: [usize; 2],
-    pub coefficient: f64,
-    /// Patch `(r, s)` of the function's support this cell is.
-    pub patch: [usize; 2],
-    /// Patch integral in cell units of arc length (exact, via `crate::patch`, or the table's
-    /// entry), for a unit coefficient and without ρ^Y.
-    pub patch_integral: f64,
 }
 
 /// One visited cell of a level.
