@@ -70,7 +70,7 @@ fn fog_budget_accepts_an_independent_f32_port_and_rejects_a_half_texel_bug() {
     .unwrap();
     let reference: Vec<f64> = rays
         .iter()
-        .map(|r| lay.trace(r, |_, _, _, _, _| {}))
+        .map(|r| lay.walk(r, |_, _, _, _, _| {}))
         .collect();
     let port = |shift: f32| -> Vec<f64> {
         rays.iter()

@@ -228,9 +228,9 @@ fn exact_patch_vertical_forms_relations() {
         let b = e.optical_depth(&r);
         assert!((a - b).abs() <= 1e-12 * b.abs().max(1.0));
         let mut cells = Vec::new();
-        fixed.trace(&r, |l, c, ta, tb, v| cells.push((l, c, ta, tb, v)));
+        fixed.walk(&r, |l, c, ta, tb, v| cells.push((l, c, ta, tb, v)));
         let mut k = 0;
-        stated.trace(&r, |l, c, ta, tb, v| {
+        stated.walk(&r, |l, c, ta, tb, v| {
             let f = cells[k];
             assert_eq!((l, c, ta, tb), (f.0, f.1, f.2, f.3));
             assert!((v - f.4 * (tb - ta)).abs() <= 1e-13 * (v.abs() + 1e-300));

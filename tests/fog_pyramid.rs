@@ -162,14 +162,14 @@ fn trace_terms_from_crate_patch_sum_to_each_cells_integral() {
         )
         .unwrap();
         for r in rays(6, 4) {
-            let cells = l.trace_cells(&r);
+            let cells = l.trace(&r);
             let total = l.optical_depth(&r);
             if let Some(c) = cells.last() {
                 assert!((c.running_sum - total).abs() <= 1e-14 * (1.0 + total.abs()));
             }
             for c in &cells {
-                let lu =
-                    ((c.exit[0] - c.entry[0]).powi(2) + (c.exit[1] - c.entry[1]).powi(2)).sqrt();
+                let (entry, exit) = (c.entry.unwrap(), c.exit.unwrap());
+                let lu = ((exit[0] - entry[0]).powi(2) + (exit[1] - entry[1]).powi(2)).sqrt();
                 let s: f64 = c
                     .terms
                     .iter()

@@ -76,7 +76,7 @@ fn run_configs(dir: &Path) -> Vec<f64> {
     out
 }
 
-/// `Layered::trace_in::<f64>` (the traversal generic over `Real`) against the output of the
+/// `Layered::walk_in::<f64>` (the traversal generic over `Real`) against the output of the
 /// traversal as it was before it became generic (the plain-f64 `Layered::trace` of commit
 /// 7055e47), recorded in tests/data/fog_layered_prechange.npy by that code on these 320 rays ×
 /// 6 configurations (table and exact patches, stated/fixed/exact vertical forms, 1–3 levels,
@@ -130,7 +130,7 @@ fn exp_affine_integral_f64_equals_piece_integral_bitwise() {
     assert_eq!(n, 7 * 11 * 11 * 2);
 }
 
-/// `Layered::trace_in::<Gpu32<false, false>>` (the emulated f32 traversal) against the
+/// `Layered::walk_in::<Gpu32<false, false>>` (the emulated f32 traversal) against the
 /// independent plain-f32 re-implementation of one as-stated step (tests/common/f32_fog.rs), cell by cell, on the
 /// camera rays of scene16 (linear, one φφ layer, eq. 8.11 fixed form):
 /// - with γ = 1 (ρ^Y ≡ 1, the vertical factor is the segment length over itself) every cell's
@@ -165,8 +165,8 @@ fn gpu32_thesis_cells_equal_independent_plain_f32_step() {
         for ray in rays.iter().step_by(7) {
             let mut got = Vec::new();
             let tau32 = lay
-                .trace_in::<Gpu32<false, false>>(ray, |_, c, ta, tb, v| got.push((c, ta, tb, v)));
-            let tau64 = lay.trace(ray, |_, _, _, _, _| {});
+                .walk_in::<Gpu32<false, false>>(ray, |_, c, ta, tb, v| got.push((c, ta, tb, v)));
+            let tau64 = lay.walk(ray, |_, _, _, _, _| {});
             differ_f64 += (tau32 != tau64) as usize;
             for &(c, ta, tb, v) in &got {
                 let (ta, tb) = (ta as f32, tb as f32);

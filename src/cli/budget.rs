@@ -7,10 +7,10 @@
 //!   integrator (Algorithm 9, n = 8 patch table, eq. 8.11 fixed form) over the camera's rays, with (a) the patch table and/or the coefficient layers stored as
 //!   16-bit floats (round to nearest even; the table is held in f32 otherwise), the traversal
 //!   in f64; (b) the traversal's arithmetic in emulated GPU f32
-//!   ([`brume::fog::Layered::trace_in`] with [`brume::real::Gpu32`]): IEEE f32, with and
+//!   ([`brume::fog::Layered::walk_in`] with [`brume::real::Gpu32`]): IEEE f32, with and
 //!   without fused multiply-add, with and without the vendor-bound fast `exp`/`rcp`/division,
 //!   and f32 + FMA (± fast functions) combined with the thesis' f16 table and coefficients.
-//!   What stays f64 in the f32 runs is listed at `trace_in`: the DDA's choice of cells (its
+//!   What stays f64 in the f32 runs is listed at `walk_in`: the DDA's choice of cells (its
 //!   crossing times are recomputed in f32) and the table's texel snapping on the f32
 //!   coordinates.
 //! - smoke scenes: the flag-aware as-stated occlusion propagation volume of one light at every

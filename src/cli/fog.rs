@@ -224,129 +224,41 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
                     s.camera.height
                 );
             }
-            let args = integrator.clone();
-            let o = args.options();
+            let name = integrator.integrator.clone();
+            let integ = integrator.build()?.build(&s)?;
             let (ray, _) = s.pixel(x, y);
-            let steps = match args.integrator.as_str() {
-                "exact-patch" | "thesis" => None,
-                "exact" => Some(fog::render::trace_exact(
-                    &s.fog,
-                    std::slice::from_ref(&s.fog.spline),
-                    &ray,
-                )),
-                "exact-layers" => Some(fog::render::trace_exact(&s.fog, &s.fog.layers, &ray)),
-                "fixed-step" => {
-                    let step = o.step.ok_or_else(|| {
-                        anyhow::anyhow!("--integrator fixed-step needs --step (world units)")
-                    })?;
-                    let f = fog::FixedStep::new(&s.fog, step, s.slab)?;
-                    Some(fog::render::trace_fixed_step(&f, &ray))
-                }
-                "sparse" => {
-                    let lo = fog::LayeredOptions::parse(&o)?;
-                    let sp = fog::Sparse::new(
-                        &s.fog,
-                        o.d_eps.unwrap_or(0.0),
-                        lo.vertical,
-                        lo.slab_for(&s),
-                    )?;
-                    Some(sp.trace(&ray))
-                }
-                "non-regular" => {
-                    let lo = fog::LayeredOptions::parse(&o)?;
-                    let nr = fog::NonRegular::new(
-                        &s.fog,
-                        s.fog.levels,
-                        o.d_eps.unwrap_or(0.0),
-                        lo.vertical,
-                        lo.slab_for(&s),
-                    )?;
-                    Some(nr.trace(&ray))
-                }
-                other => anyhow::bail!(
-                    "--integrator {other}: expected one of {}",
-                    fog::INTEGRATOR_NAMES
-                ),
-            };
-            if let Some(steps) = steps {
-                println!(
-                    "pixel ({x}, {y}), integrator {}: origin {:?} direction {:?} t_max {}",
-                    args.integrator,
-                    ray.origin.to_array(),
-                    ray.dir.to_array(),
-                    ray.t_max
-                );
-                println!(
-                    "{:<22} level  cell(x,z)      t_enter       t_exit        {:<14}  integral        running sum",
-                    "layer",
-                    match args.integrator.as_str() {
-                        "fixed-step" => "density",
-                        "sparse" => "coefficient",
-                        _ => "",
-                    }
-                );
-                for c in &steps {
-                    let extra = c
-                        .density
-                        .or(c.coefficient)
-                        .map_or(String::new(), |v| format!("{v:+.6e}"));
-                    println!(
-                        "{:<22} {:>5}  {:>5},{:<5}  {:<12.6} {:<12.6}  {:<14}  {:<+14.8e}  {:.10e}",
-                        c.what,
-                        c.level,
-                        c.cell[0],
-                        c.cell[1],
-                        c.t_enter,
-                        c.t_exit,
-                        extra,
-                        c.integral,
-                        c.running_sum
-                    );
-                }
-                let total = steps.last().map_or(0.0, |c| c.running_sum);
-                println!(
-                    "optical depth {total:.12e}, transmittance {:.12e}",
-                    (-total).exp()
-                );
-                if let Some(j) = json {
-                    brume::io::write_json(&j, &steps)?;
-                }
-                return Ok(0);
-            }
-            let lo = fog::LayeredOptions::parse(&o)?;
-            let patches = match args.integrator.as_str() {
-                "thesis" => {
-                    let bs = brume::bspline::BSpline::new(s.fog.order)?;
-                    let t = match &o.patch_table {
-                        Some(p) => brume::patch::PatchTable::read_exr(p, &bs)?,
-                        None => brume::patch::PatchTable::build(&bs, o.patch_n.unwrap_or(8))?,
-                    };
-                    fog::PatchEval::Table(std::sync::Arc::new(t))
-                }
-                _ => fog::PatchEval::Exact,
-            };
-            let l = fog::Layered::new(
-                &s.fog,
-                patches,
-                lo.vertical,
-                lo.culling,
-                lo.slab_for(&s),
-                lo.stop_transmittance,
-            )?;
-            let cells = l.trace_cells(&ray);
+            let steps = integ.trace(&ray);
             println!(
-                "pixel ({x}, {y}): origin {:?} direction {:?} t_max {}",
+                "pixel ({x}, {y}), integrator {name}: origin {:?} direction {:?} t_max {}",
                 ray.origin.to_array(),
                 ray.dir.to_array(),
                 ray.t_max
             );
             println!(
-                "level  cell(x,z)      t_enter       t_exit        cell integral   running sum"
+                "{:<22} level  cell(x,z)      t_enter       t_exit        {:<14}  integral        running sum",
+                "layer",
+                match name.as_str() {
+                    "fixed-step" => "density",
+                    "sparse" => "coefficient",
+                    _ => "",
+                }
             );
-            for c in &cells {
+            for c in &steps {
+                let extra = c
+                    .density
+                    .or(c.coefficient)
+                    .map_or(String::new(), |v| format!("{v:+.6e}"));
                 println!(
-                    "{:>5}  {:>5},{:<5}  {:<12.6} {:<12.6}  {:<14.8e}  {:.10e}",
-                    c.level, c.cell[0], c.cell[1], c.t_enter, c.t_exit, c.integral, c.running_sum
+                    "{:<22} {:>5}  {:>5},{:<5}  {:<12.6} {:<12.6}  {:<14}  {:<+14.8e}  {:.10e}",
+                    c.what,
+                    c.level,
+                    c.cell[0],
+                    c.cell[1],
+                    c.t_enter,
+                    c.t_exit,
+                    extra,
+                    c.integral,
+                    c.running_sum
                 );
                 for t in &c.terms {
                     if t.coefficient != 0.0 {
@@ -363,13 +275,13 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
                     }
                 }
             }
-            let total = cells.last().map_or(0.0, |c| c.running_sum);
+            let total = steps.last().map_or(0.0, |c| c.running_sum);
             println!(
                 "optical depth {total:.12e}, transmittance {:.12e}",
                 (-total).exp()
             );
             if let Some(j) = json {
-                brume::io::write_json(&j, &cells)?;
+                brume::io::write_json(&j, &steps)?;
             }
         }
     }

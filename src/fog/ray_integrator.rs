@@ -8,24 +8,38 @@ pub trait RayIntegrator: Sync {
     fn name(&self) -> &str;
     /// Optical depth `∫_0^{t_max} ρ(origin + t·dir) dt` as this integrator computes it.
     fn optical_depth(&self, ray: &Ray) -> f64;
+    /// The same integral step by step (what `brume fog trace` prints): each step's interval,
+    /// contribution and the running sum, in summation order. The last running sum is
+    /// [`RayIntegrator::optical_depth`], bit for bit where the integrator sums in that order
+    /// (each implementation says), else to a few ε of `∫|ρ| ds`. No steps if the ray misses.
+    fn trace(&self, ray: &Ray) -> Vec<TraceStep>;
 }
 
-/// One step of an integrator's work along a ray, as `brume fog trace` prints it: a polynomial
-/// cell of a layer (exact, exact-layers), a march sample (fixed-step), a coefficient's support
-/// (sparse) or a larger cell (non-regular).
+/// One step of an integrator's work along a ray ([`RayIntegrator::trace`]): a polynomial cell
+/// of a layer (exact, exact-layers), a march sample (fixed-step), a level's cell with its
+/// basis-function terms (layered), a coefficient's support (sparse) or a larger cell
+/// (non-regular).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct TraceStep {
-    /// The layer (`spline`, `approx`, `detail_1_psi_phi`, `p_app_1`, an item `layer[i,j]`, or
-    /// `sample`).
+    /// The layer (`spline`, `approx`, `detail_1_psi_phi`, `p_app_1`, an item `layer[i,j]`),
+    /// `sample` (fixed-step) or `cell` (a level's cell of the layered traversal).
     pub what: String,
     /// Pyramid level (0 for the spline and for samples).
     pub level: usize,
     /// Cell index `[x, z]`: a layer's piece cell (its piece grid), a sparse item's support origin
     /// in level cells, a non-regular larger cell in its level's cells from the fog's origin, or
-    /// `[k, 0]` for march sample k.
+    /// `[k, 0]` for march sample k, a layered level's cell in level cells from the fog's origin.
     pub cell: [i64; 2],
     pub t_enter: f64,
     pub t_exit: f64,
+    /// Layered: entry and exit points in the cell's unit coordinates.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub entry: Option<[f64; 2]>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub exit: Option<[f64; 2]>,
+    /// Layered: each overlapping basis function's share of the cell (eq. 8.18).
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub terms: Vec<TraceTerm>,
     /// Sparse: the item's coefficient.
     pub coefficient: Option<f64>,
     /// Fixed-step: ρ at the sample (the midpoint of `[t_enter, t_exit]`).

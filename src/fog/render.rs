@@ -7,95 +7,12 @@
 //! Rendering is parallel over image rows (rayon); every pixel is computed independently from its
 //! own ray, so images are bit-identical whatever the number of threads.
 
-use super::integrators::exact::layer_optical_depth_range;
-use super::integrators::FixedStep;
-use super::model::{FogModel, Layer};
 use super::ray::Ray;
-use super::ray_integrator::{RayIntegrator, TraceStep};
+use super::ray_integrator::RayIntegrator;
 use super::scene::Scene;
 use crate::image::{pixel_loop, Image, Preview, Progress};
 use glam::DVec3;
 use rayon::prelude::*;
-
-/// The exact integrators step by step: every polynomial piece (cell, split at fog_y) of each of
-/// `layers` in turn, with the piece's exact integral ([`layer_optical_depth_range`])
-/// and the running sum. `layers = [model.spline]` traces [`super::Exact`], `model.layers`
-/// [`super::ExactLayers`]; the last running sum equals their optical depth up to the order of
-/// the additions (a few ε of `∫|ρ|`).
-pub fn trace_exact(model: &FogModel, layers: &[Layer], ray: &Ray) -> Vec<TraceStep> {
-    let mut out = Vec::new();
-    let mut run = 0.0;
-    for layer in layers {
-        layer_optical_depth_range(
-            layer,
-            &model.vertical,
-            model.origin,
-            ray,
-            0.0,
-            ray.t_max,
-            |cell, a, b, v| {
-                run += v;
-                out.push(TraceStep {
-                    what: layer.name.clone(),
-                    level: layer.level,
-                    cell: [cell[0] as i64, cell[1] as i64],
-                    t_enter: a,
-                    t_exit: b,
-                    coefficient: None,
-                    density: None,
-                    integral: v,
-                    running_sum: run,
-                });
-            },
-        );
-    }
-    out
-}
-
-/// [`super::FixedStep`] step by step: its clipped range `[a, b]` (fog box ∩ slab) cut into
-/// `n = clamp(⌈(b − a)/step⌉, 1, max_steps)` equal sub-steps, ρ at each midpoint, the
-/// contribution ρ·Δ and the running sum `(Σρ)·Δ` — the last one is FixedStep's optical depth bit
-/// for bit (the same sum, multiplied by Δ at each step). A range of infinite length (γ = 1,
-/// vertical ray) is one step with the column's constant density times ∞.
-pub fn trace_fixed_step(f: &FixedStep, ray: &Ray) -> Vec<TraceStep> {
-    let Some((a, b)) = super::clip::fog_interval(f.model, ray, f.slab) else {
-        return Vec::new();
-    };
-    let step = |k: i64, ta: f64, tb: f64, rho: f64, v: f64, run: f64| TraceStep {
-        what: "sample".into(),
-        level: 0,
-        cell: [k, 0],
-        t_enter: ta,
-        t_exit: tb,
-        coefficient: None,
-        density: Some(rho),
-        integral: v,
-        running_sum: run,
-    };
-    if !(b - a).is_finite() {
-        let rho = f.model.density_xz(ray.origin.x, ray.origin.z);
-        let v = if rho == 0.0 { 0.0 } else { rho * f64::INFINITY };
-        return vec![step(0, a, b, rho, v, v)];
-    }
-    let n = (((b - a) / f.step).ceil() as usize).clamp(1, f.max_steps);
-    let dt = (b - a) / n as f64;
-    let mut out = Vec::with_capacity(n);
-    let mut sum = 0.0;
-    for k in 0..n {
-        let t = a + (k as f64 + 0.5) * dt;
-        let rho = f.model.density(ray.at(t));
-        sum += rho;
-        out.push(step(
-            k as i64,
-            a + k as f64 * dt,
-            a + (k + 1) as f64 * dt,
-            rho,
-            rho * dt,
-            sum * dt,
-        ));
-    }
-    out
-}
 
 /// The name of a fog [`Image`]'s optical-depth channel: τ = ∫ρ ds along each pixel's ray.
 pub const OPTICAL_DEPTH: &str = "optical_depth";

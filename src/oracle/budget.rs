@@ -98,7 +98,7 @@ impl FogStorage {
 /// Optical depths of `rays` by the `thesis` fog integrator (Algorithm 9, default options: n = 8
 /// patch table built in memory, eq. 8.11 fixed form, no culling, the scene's slab) with its
 /// textures stored as `storage` and its traversal computed in arithmetic `R`
-/// ([`crate::fog::Layered::trace_in`]). `thesis_fog_run::<f64>(…, FogStorage::ORACLE)` is
+/// ([`crate::fog::Layered::walk_in`]). `thesis_fog_run::<f64>(…, FogStorage::ORACLE)` is
 /// `fog::optical_depth` with the `thesis` integrator, bit for bit. Parallel over rays,
 /// bit-identical for any thread count.
 pub fn thesis_fog_run<R: Real>(

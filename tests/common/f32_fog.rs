@@ -1,8 +1,8 @@
 //! An independent plain-Rust-f32 re-implementation of the as-stated `thesis` integrator
 //! (Algorithm 9 with the sampled patch table, eq. 8.11 fixed form) for a fog whose layers are
 //! the single φφ layer of a `levels = 0` scene — what a straightforward shader port computes.
-//! It shares no arithmetic with `brume::fog::Layered::trace_in`: only the cell sequence and the
-//! crossing times come from the f64 oracle's DDA (`Layered::trace`), rounded to f32.
+//! It shares no arithmetic with `brume::fog::Layered::walk_in`: only the cell sequence and the
+//! crossing times come from the f64 oracle's DDA (`Layered::walk`), rounded to f32.
 
 use brume::fog::{Layered, Ray, Scene, Vertical};
 use brume::patch::{Factor, Patch, PatchTable, Product};
@@ -113,7 +113,7 @@ pub fn ray_optical_depth(
     texel_shift: f32,
 ) -> f64 {
     let mut cells = Vec::new();
-    layered.trace(ray, |_, c, ta, tb, _| cells.push((c, ta, tb)));
+    layered.walk(ray, |_, c, ta, tb, _| cells.push((c, ta, tb)));
     let (y0, dy) = (ray.origin.y as f32 as f64, ray.dir.y as f32 as f64);
     let mut tau = 0.0f32;
     for (c, ta, tb) in cells {

@@ -48,7 +48,7 @@ use crate::fog::expint::{exp_moments_unchecked, piece_integral, MAX_LEN};
 use crate::fog::model::{FogModel, Layer, Vertical};
 use crate::fog::piece::infinite_piece;
 use crate::fog::ray::Ray;
-use crate::fog::ray_integrator::RayIntegrator;
+use crate::fog::ray_integrator::{RayIntegrator, TraceStep};
 
 /// Exact integral of one layer times ρ^Y along a ray (see [`Exact`] for the error bound).
 /// `origin` is the fog's world origin; the computation runs in fog-local coordinates.
@@ -226,6 +226,9 @@ impl RayIntegrator for Exact<'_> {
             |_, _, _, _| {},
         )
     }
+    fn trace(&self, ray: &Ray) -> Vec<TraceStep> {
+        trace_layers(self.model, std::slice::from_ref(&self.model.spline), ray)
+    }
 }
 
 /// The exact optical depth of the **stored layers** (the pyramid, possibly truncated at its
@@ -285,6 +288,47 @@ impl RayIntegrator for ExactLayers<'_> {
             })
             .sum()
     }
+    fn trace(&self, ray: &Ray) -> Vec<TraceStep> {
+        trace_layers(self.model, &self.model.layers, ray)
+    }
+}
+
+/// [`Exact`]'s and [`ExactLayers`]' [`RayIntegrator::trace`]: every polynomial piece (cell, split at fog_y) of each of
+/// `layers` in turn, with the piece's exact integral ([`layer_optical_depth_range`])
+/// and the running sum. `layers = [model.spline]` traces [`Exact`], `model.layers`
+/// [`ExactLayers`]; the last running sum equals their optical depth up to the order of
+/// the additions (a few ε of `∫|ρ|`).
+fn trace_layers(model: &FogModel, layers: &[Layer], ray: &Ray) -> Vec<TraceStep> {
+    let mut out = Vec::new();
+    let mut run = 0.0;
+    for layer in layers {
+        layer_optical_depth_range(
+            layer,
+            &model.vertical,
+            model.origin,
+            ray,
+            0.0,
+            ray.t_max,
+            |cell, a, b, v| {
+                run += v;
+                out.push(TraceStep {
+                    what: layer.name.clone(),
+                    level: layer.level,
+                    cell: [cell[0] as i64, cell[1] as i64],
+                    t_enter: a,
+                    t_exit: b,
+                    entry: None,
+                    exit: None,
+                    terms: Vec::new(),
+                    coefficient: None,
+                    density: None,
+                    integral: v,
+                    running_sum: run,
+                });
+            },
+        );
+    }
+    out
 }
 
 /// Pieces after which the carried vertical factor is recomputed by a libm `exp`.

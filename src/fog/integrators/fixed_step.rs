@@ -4,7 +4,7 @@ use crate::error::{Error, Result};
 use crate::fog::clip::{fog_interval, slab_height};
 use crate::fog::model::FogModel;
 use crate::fog::ray::Ray;
-use crate::fog::ray_integrator::RayIntegrator;
+use crate::fog::ray_integrator::{RayIntegrator, TraceStep};
 
 /// Uniform midpoint-rule ray marching with step `step` — the naive baseline. The ray is clipped
 /// to the fog's box and to the slab `|y − fog_y| ≤ slab` (derived from γ and a density tolerance
@@ -65,4 +65,55 @@ impl RayIntegrator for FixedStep<'_> {
         }
         sum * dt
     }
+    fn trace(&self, ray: &Ray) -> Vec<TraceStep> {
+        trace(self, ray)
+    }
+}
+
+/// [`FixedStep`]'s [`RayIntegrator::trace`]: its clipped range `[a, b]` (fog box ∩ slab) cut into
+/// `n = clamp(⌈(b − a)/step⌉, 1, max_steps)` equal sub-steps, ρ at each midpoint, the
+/// contribution ρ·Δ and the running sum `(Σρ)·Δ` — the last one is FixedStep's optical depth bit
+/// for bit (the same sum, multiplied by Δ at each step). A range of infinite length (γ = 1,
+/// vertical ray) is one step with the column's constant density times ∞.
+fn trace(f: &FixedStep, ray: &Ray) -> Vec<TraceStep> {
+    let Some((a, b)) = fog_interval(f.model, ray, f.slab) else {
+        return Vec::new();
+    };
+    let step = |k: i64, ta: f64, tb: f64, rho: f64, v: f64, run: f64| TraceStep {
+        what: "sample".into(),
+        level: 0,
+        cell: [k, 0],
+        t_enter: ta,
+        t_exit: tb,
+        entry: None,
+        exit: None,
+        terms: Vec::new(),
+        coefficient: None,
+        density: Some(rho),
+        integral: v,
+        running_sum: run,
+    };
+    if !(b - a).is_finite() {
+        let rho = f.model.density_xz(ray.origin.x, ray.origin.z);
+        let v = if rho == 0.0 { 0.0 } else { rho * f64::INFINITY };
+        return vec![step(0, a, b, rho, v, v)];
+    }
+    let n = (((b - a) / f.step).ceil() as usize).clamp(1, f.max_steps);
+    let dt = (b - a) / n as f64;
+    let mut out = Vec::with_capacity(n);
+    let mut sum = 0.0;
+    for k in 0..n {
+        let t = a + (k as f64 + 0.5) * dt;
+        let rho = f.model.density(ray.at(t));
+        sum += rho;
+        out.push(step(
+            k as i64,
+            a + k as f64 * dt,
+            a + (k + 1) as f64 * dt,
+            rho,
+            rho * dt,
+            sum * dt,
+        ));
+    }
+    out
 }

@@ -34,7 +34,7 @@ use crate::fog::expint::{piece_integral, MAX_LEN};
 use crate::fog::model::{Boundary, FogModel, Layer};
 use crate::fog::piece::infinite_piece;
 use crate::fog::ray::Ray;
-use crate::fog::ray_integrator::{RayIntegrator, TraceTerm};
+use crate::fog::ray_integrator::{RayIntegrator, TraceStep, TraceTerm};
 use crate::grid::dda2::CellGrid2;
 use crate::real::Real;
 
@@ -279,13 +279,13 @@ impl<'a> Layered<'a> {
     }
 
     /// The optical depth, calling `visit` for every (level, cell, t_enter, t_exit, integral).
-    /// This is [`Layered::trace_in::<f64>`](Layered::trace_in).
-    pub fn trace(&self, ray: &Ray, visit: impl FnMut(usize, [i64; 2], f64, f64, f64)) -> f64 {
-        self.trace_in::<f64>(ray, visit)
+    /// This is [`Layered::walk_in::<f64>`](Layered::walk_in).
+    pub fn walk(&self, ray: &Ray, visit: impl FnMut(usize, [i64; 2], f64, f64, f64)) -> f64 {
+        self.walk_in::<f64>(ray, visit)
     }
 
     /// The optical depth computed in arithmetic `R` (see [`crate::real`]). With `R = f64` this
-    /// *is* the oracle's traversal ([`Layered::trace`]); with [`crate::real::Gpu32`] it is what a
+    /// *is* the oracle's traversal ([`Layered::walk`]); with [`crate::real::Gpu32`] it is what a
     /// shader running Algorithm 9 in f32 computes, with or without fused multiply-add and fast
     /// `exp`/`rcp`/division:
     /// - in `R`: the ray's origin relative to the fog and its direction (rounded once), each
@@ -309,7 +309,7 @@ impl<'a> Layered<'a> {
     /// a few f32 ulps plus the table-snapping changes where an `R`-rounded coordinate crosses a
     /// snapping boundary (a whole texel step, first order in the table's `1/n`); measured, not
     /// bounded a priori — that measurement is `brume budget`.
-    pub fn trace_in<R: Real>(
+    pub fn walk_in<R: Real>(
         &self,
         ray: &Ray,
         mut visit: impl FnMut(usize, [i64; 2], f64, f64, f64),
@@ -543,9 +543,9 @@ impl<'a> Layered<'a> {
     }
 
     /// [`Layered::optical_depth`](RayIntegrator::optical_depth) in arithmetic `R`
-    /// ([`Layered::trace_in`]).
+    /// ([`Layered::walk_in`]).
     pub fn optical_depth_in<R: Real>(&self, ray: &Ray) -> f64 {
-        self.trace_in::<R>(ray, |_, _, _, _, _| {})
+        self.walk_in::<R>(ray, |_, _, _, _, _| {})
     }
 }
 
@@ -692,11 +692,14 @@ impl RayIntegrator for Layered<'_> {
         self.name
     }
     fn optical_depth(&self, ray: &Ray) -> f64 {
-        self.trace(ray, |_, _, _, _, _| {})
+        self.walk(ray, |_, _, _, _, _| {})
+    }
+    fn trace(&self, ray: &Ray) -> Vec<TraceStep> {
+        self.trace_cells(ray)
     }
 }
 
-/// A [`Layered`] traversal run in arithmetic `R` ([`Layered::trace_in`]) as a
+/// A [`Layered`] traversal run in arithmetic `R` ([`Layered::walk_in`]) as a
 /// [`RayIntegrator`], e.g. for [`crate::fog::render::optical_depths`] over many rays.
 pub struct InArithmetic<'l, 'a, R> {
     layered: &'l Layered<'a>,
@@ -720,38 +723,44 @@ impl<R: Real> RayIntegrator for InArithmetic<'_, '_, R> {
     fn optical_depth(&self, ray: &Ray) -> f64 {
         self.layered.optical_depth_in::<R>(ray)
     }
-}
-
-/// One visited cell of a level.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct TraceCell {
-    pub level: usize,
-    /// Level cell indices `[x, z]` (in level cells from the fog's origin).
-    pub cell: [i64; 2],
-    pub t_enter: f64,
-    pub t_exit: f64,
-    /// Entry and exit points in the cell's unit coordinates.
-    pub entry: [f64; 2],
-    pub exit: [f64; 2],
-    pub terms: Vec<TraceTerm>,
-    /// The cell's contribution to the optical depth as the integrator computes it.
-    pub integral: f64,
-    /// Optical depth accumulated so far (levels in order, cells in ray order).
-    pub running_sum: f64,
+    /// The cells of [`Layered::walk_in`] in `R` (interval, integral, running sum; no terms).
+    fn trace(&self, ray: &Ray) -> Vec<TraceStep> {
+        let mut out = Vec::new();
+        let mut running = 0.0;
+        self.layered.walk_in::<R>(ray, |level, cell, ta, tb, val| {
+            running += val;
+            out.push(TraceStep {
+                what: "cell".into(),
+                level,
+                cell,
+                t_enter: ta,
+                t_exit: tb,
+                entry: None,
+                exit: None,
+                terms: Vec::new(),
+                coefficient: None,
+                density: None,
+                integral: val,
+                running_sum: running,
+            });
+        });
+        out
+    }
 }
 
 impl Layered<'_> {
-    /// Algorithm 9 step by step: every visited cell of every level with its entry and exit
-    /// parameters, each overlapping basis function's coefficient and patch integral, the cell's
-    /// integral and the running sum.
-    pub fn trace_cells(&self, ray: &Ray) -> Vec<TraceCell> {
+    /// Algorithm 9 step by step ([`RayIntegrator::trace`]): every visited cell of every level
+    /// with its entry and exit parameters, each overlapping basis function's coefficient and
+    /// patch integral, the cell's integral and the running sum (whose last value is
+    /// [`Layered::walk`]'s optical depth bit for bit).
+    fn trace_cells(&self, ray: &Ray) -> Vec<TraceStep> {
         let m = self.model;
         let bs = crate::bspline::BSpline::new(m.order).ok();
-        let mut out: Vec<TraceCell> = Vec::new();
+        let mut out: Vec<TraceStep> = Vec::new();
         let mut running = 0.0;
         let p = [ray.origin.x - m.origin[0], ray.origin.z - m.origin[1]];
         let d = [ray.dir.x, ray.dir.z];
-        self.trace(ray, |level, cell, ta, tb, val| {
+        self.walk(ray, |level, cell, ta, tb, val| {
             running += val;
             let g = self
                 .levels
@@ -801,14 +810,17 @@ impl Layered<'_> {
                     });
                 });
             }
-            out.push(TraceCell {
+            out.push(TraceStep {
+                what: "cell".into(),
                 level,
                 cell,
                 t_enter: ta,
                 t_exit: tb,
-                entry: ua,
-                exit: ub,
+                entry: Some(ua),
+                exit: Some(ub),
                 terms,
+                coefficient: None,
+                density: None,
                 integral: val,
                 running_sum: running,
             });

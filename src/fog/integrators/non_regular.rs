@@ -436,7 +436,7 @@ impl NonRegular<'_> {
     /// its index in that level's cells from the fog's origin, entry and exit parameters, its
     /// integral of P_app's spline and the running sum — whose last value is
     /// [`RayIntegrator::optical_depth`] bit for bit).
-    pub fn trace(&self, ray: &Ray) -> Vec<TraceStep> {
+    fn trace_steps(&self, ray: &Ray) -> Vec<TraceStep> {
         let mut out = Vec::new();
         let mut run = 0.0;
         self.accumulate(ray, false, |j, cell, ta, tb, v| {
@@ -447,6 +447,9 @@ impl NonRegular<'_> {
                 cell,
                 t_enter: ta,
                 t_exit: tb,
+                entry: None,
+                exit: None,
+                terms: Vec::new(),
                 coefficient: None,
                 density: None,
                 integral: v,
@@ -463,5 +466,8 @@ impl RayIntegrator for NonRegular<'_> {
     }
     fn optical_depth(&self, ray: &Ray) -> f64 {
         self.accumulate(ray, false, |_, _, _, _, _| {})
+    }
+    fn trace(&self, ray: &Ray) -> Vec<TraceStep> {
+        self.trace_steps(ray)
     }
 }

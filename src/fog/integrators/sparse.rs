@@ -334,7 +334,7 @@ impl Sparse<'_> {
     /// or periodic translate) whose support the ray crosses, in summation order, with its
     /// interval, coefficient, integral and the running sum — whose last value is
     /// [`RayIntegrator::optical_depth`] bit for bit (same additions in the same order).
-    pub fn trace(&self, ray: &Ray) -> Vec<TraceStep> {
+    fn trace_steps(&self, ray: &Ray) -> Vec<TraceStep> {
         let mut out = Vec::new();
         let mut run = 0.0;
         self.accumulate(ray, true, |item, lo, hi, val| {
@@ -345,6 +345,9 @@ impl Sparse<'_> {
                 cell: item.off,
                 t_enter: lo,
                 t_exit: hi,
+                entry: None,
+                exit: None,
+                terms: Vec::new(),
                 coefficient: Some(item.coefs[0]),
                 density: None,
                 integral: val,
@@ -361,5 +364,8 @@ impl RayIntegrator for Sparse<'_> {
     }
     fn optical_depth(&self, ray: &Ray) -> f64 {
         self.accumulate(ray, true, |_, _, _, _| {})
+    }
+    fn trace(&self, ray: &Ray) -> Vec<TraceStep> {
+        self.trace_steps(ray)
     }
 }
