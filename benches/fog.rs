@@ -424,7 +424,7 @@ fn sun(c: &mut Criterion) {
         "REPORT sun: exact 8 vs 16 nodes per piece: {:.3e}",
         rel_rms(&exact8, &exact)
     );
-    for f in [SunForm::Fixed, SunForm::Stated] {
+    for f in [SunForm::Corrected, SunForm::Stated] {
         println!(
             "REPORT sun: {f:?} vs exact (radiance R, {} rays): {:.3e}",
             rs.len(),
@@ -433,7 +433,7 @@ fn sun(c: &mut Criterion) {
     }
     for (name, f) in [
         ("exact", SunForm::Exact),
-        ("fixed", SunForm::Fixed),
+        ("fixed", SunForm::Corrected),
         ("stated", SunForm::Stated),
     ] {
         let r = SunRenderer::new(&s, f, 8).unwrap();

@@ -62,7 +62,7 @@ fn fog_budget_accepts_an_independent_f32_port_and_rejects_a_half_texel_bug() {
     let lay = Layered::new(
         &scene.fog,
         PatchEval::Table(std::sync::Arc::new(table.clone())),
-        VerticalForm::Fixed,
+        VerticalForm::Corrected,
         None,
         brume::fog::clip::slab_height(scene.fog.vertical.gamma, 1e-9),
         None,

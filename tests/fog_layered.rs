@@ -208,7 +208,7 @@ fn exact_patch_vertical_forms_relations() {
     let fixed = Layered::new(
         &model,
         PatchEval::Exact,
-        VerticalForm::Fixed,
+        VerticalForm::Corrected,
         None,
         f64::INFINITY,
         None,

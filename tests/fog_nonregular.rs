@@ -252,7 +252,7 @@ fn larger_cell_traversal_equals_finest_walk_bitwise_on_edge_rays() {
         )
         .unwrap();
         decompose(&mut f, 3).unwrap();
-        for form in [VerticalForm::Exact, VerticalForm::Fixed] {
+        for form in [VerticalForm::Exact, VerticalForm::Corrected] {
             let nr = NonRegular::new(&f, 3, eps, form, f64::INFINITY).unwrap();
             let per = nr.cells_per_level();
             assert!(

@@ -107,7 +107,7 @@ fn thesis_table_error_shrinks_with_n_against_exact_patch() {
     let f = model(2, Boundary::Zero, 1, 0.5);
     let bs = brume::bspline::BSpline::new(2).unwrap();
     let reference =
-        Layered::new(&f, PatchEval::Exact, VerticalForm::Fixed, None, 20.0, None).unwrap();
+        Layered::new(&f, PatchEval::Exact, VerticalForm::Corrected, None, 20.0, None).unwrap();
     let rs = rays(40, 3);
     let want: Vec<f64> = rs.iter().map(|r| reference.optical_depth(r)).collect();
     let mut errs = Vec::new();
@@ -116,7 +116,7 @@ fn thesis_table_error_shrinks_with_n_against_exact_patch() {
         let th = Layered::new(
             &f,
             PatchEval::Table(Arc::new(t)),
-            VerticalForm::Fixed,
+            VerticalForm::Corrected,
             None,
             20.0,
             None,
@@ -155,7 +155,7 @@ fn trace_terms_from_crate_patch_sum_to_each_cells_integral() {
         let l = Layered::new(
             &f,
             PatchEval::Exact,
-            VerticalForm::Fixed,
+            VerticalForm::Corrected,
             None,
             f64::INFINITY,
             None,

@@ -137,7 +137,7 @@ fn spatial_index_equals_brute_force_bitwise_on_edge_rays() {
             decompose(&mut f, 3).unwrap();
             for (eps, form) in [
                 (0.0, VerticalForm::Exact),
-                (0.05, VerticalForm::Fixed),
+                (0.05, VerticalForm::Corrected),
                 (0.02, VerticalForm::Stated),
             ] {
                 let s = Sparse::new(&f, eps, form, f64::INFINITY).unwrap();

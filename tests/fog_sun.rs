@@ -87,7 +87,7 @@ fn merged_cell_formula_is_exact_for_haar_column_vertical_sun_horizontal_ray() {
     // is the exact in-scattering of the cell, so Fixed must equal Exact.
     let s = scene("haar", 0.5, [0.0, 1.0, 0.0]);
     let ex = SunRenderer::new(&s, SunForm::Exact, 8).unwrap();
-    let fx = SunRenderer::new(&s, SunForm::Fixed, 8).unwrap();
+    let fx = SunRenderer::new(&s, SunForm::Corrected, 8).unwrap();
     for (o, d) in [
         ([-1.0, 0.2, 3.3], [1.0, 0.0, 0.0]),
         ([4.4, 0.9, -1.0], [0.0, 0.0, 1.0]),
@@ -148,7 +148,7 @@ fn stated_fixed_on_layers_vs_levels0_spline_for_exact_pyramids() {
         let s0 = scene_levels(basis, 0.6, [0.3, 1.0, 0.2], 0, b);
         let s2 = scene_levels(basis, 0.6, [0.3, 1.0, 0.2], 2, b);
         assert_eq!(s2.fog.layers.len(), 7);
-        for form in [SunForm::Stated, SunForm::Fixed] {
+        for form in [SunForm::Stated, SunForm::Corrected] {
             let (r0, r2) = (
                 SunRenderer::new(&s0, form, 8).unwrap(),
                 SunRenderer::new(&s2, form, 8).unwrap(),
@@ -186,14 +186,14 @@ fn sun_culling_vs_layers_removed_by_hand() {
     let mut coarse = s.clone();
     coarse.fog.layers.retain(|l| l.level == 0);
     assert!(coarse.fog.layers.len() < s.fog.layers.len());
-    let full = SunRenderer::new(&s, SunForm::Fixed, 8).unwrap();
-    let culled = SunRenderer::new(&s, SunForm::Fixed, 8)
+    let full = SunRenderer::new(&s, SunForm::Corrected, 8).unwrap();
+    let culled = SunRenderer::new(&s, SunForm::Corrected, 8)
         .unwrap()
         .with_culling(Some(Culling::new(1e-9, 1.0).unwrap()));
-    let far = SunRenderer::new(&s, SunForm::Fixed, 8)
+    let far = SunRenderer::new(&s, SunForm::Corrected, 8)
         .unwrap()
         .with_culling(Some(Culling::new(1e6, 1.0).unwrap()));
-    let by_hand = SunRenderer::new(&coarse, SunForm::Fixed, 8).unwrap();
+    let by_hand = SunRenderer::new(&coarse, SunForm::Corrected, 8).unwrap();
     let mut differs = false;
     for ray in view_rays() {
         let c = DVec3::splat(0.4);

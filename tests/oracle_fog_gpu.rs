@@ -155,7 +155,7 @@ fn gpu32_thesis_cells_equal_independent_plain_f32_step() {
         let lay = Layered::new(
             &sc.fog,
             PatchEval::Table(std::sync::Arc::new(table.clone())),
-            VerticalForm::Fixed,
+            VerticalForm::Corrected,
             None,
             f64::INFINITY,
             None,

@@ -407,7 +407,7 @@ fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
                 Integrator::parse(method, &o)?
             }
             "patch-n" => {
-                Integrator::Thesis(LayeredOptions::parse(&o)?, PatchSource::Build(v as usize))
+                Integrator::LayeredStated(LayeredOptions::parse(&o)?, PatchSource::Build(v as usize))
             }
             "mu" => {
                 o.mu = Some(v);

@@ -14,7 +14,7 @@
 //!   integrand is smooth on each piece except where the sun ray from x(u) crosses a knot line
 //!   (T_sun is C^{m−1} there), so the quadrature converges algebraically; the test checks it
 //!   against an independent fine midpoint rule to 1e-4.
-//! - [`SunForm::Stated`] and [`SunForm::Fixed`]: what the thesis' renderer has — the stored
+//! - [`SunForm::Stated`] and [`SunForm::Corrected`]: what the thesis' renderer has — the stored
 //!   layers (the decomposed pyramid when `levels > 0`, with eq. 8.19's culling when set by
 //!   [`SunRenderer::with_culling`]) — in one traversal of the merged cells
 //!   ([`SunRenderer::merged_cells`]: every layer's polynomial pieces along the view ray merged
@@ -25,7 +25,7 @@
 //!     above the fog (0 below), as printed — negative for γ < 1 (the sign error of 11.3), and
 //!     `η = |Sx|/horizontal distance = 1/√(l_x² + l_z²)` (eq. 11.6, infinite for a vertical sun);
 //!     γ = 1 gives an infinite I_Y (T_sun = 0);
-//!   - Fixed: `I_Y = ∫_0^∞ ρ^Y(x + s·l) ds` (the path integral, exact, which already carries the
+//!   - Corrected: `I_Y = ∫_0^∞ ρ^Y(x + s·l) ds` (the path integral, exact, which already carries the
 //!     inclination, so η = 1).
 //!
 //! Medium shadows on surfaces "by projection of the fogmap" (11.4): for the as-stated forms,
@@ -55,17 +55,23 @@ use glam::DVec3;
 /// How the sun's transmittance and the in-scattering are computed.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum SunForm {
+    /// The thesis' renderer as stated.
     Stated,
-    Fixed,
+    /// Its errata fixed (the name `fixed` is accepted for it).
+    Corrected,
+    /// To f64 rounding.
     Exact,
 }
 
 impl SunForm {
-    /// Parses `stated`, `fixed` or `exact`.
+    /// Parses `stated`, `fixed` (or `corrected`) or `exact`.
+    ///
+    /// # Errors
+    /// [`Error::Param`] naming the parameter `sun` for any other name.
     pub fn parse(s: &str) -> Result<SunForm> {
         match s {
             "stated" => Ok(SunForm::Stated),
-            "fixed" => Ok(SunForm::Fixed),
+            "fixed" | "corrected" => Ok(SunForm::Corrected),
             "exact" => Ok(SunForm::Exact),
             _ => Err(Error::param("sun", "stated, fixed or exact", s)),
         }

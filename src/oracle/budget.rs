@@ -107,7 +107,7 @@ pub fn thesis_fog_run<R: Real>(
     storage: FogStorage,
 ) -> Result<Vec<f64>> {
     let opts = IntegratorOptions::default();
-    let Integrator::Thesis(lo, PatchSource::Build(n)) = Integrator::parse("thesis", &opts)? else {
+    let Integrator::LayeredStated(lo, PatchSource::Build(n)) = Integrator::parse("thesis", &opts)? else {
         return Err(Error::Unsupported(
             "the thesis integrator's default options changed; expected an in-memory table".into(),
         ));

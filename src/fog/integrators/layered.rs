@@ -38,23 +38,28 @@ use crate::fog::ray_integrator::{RayIntegrator, TraceStep, TraceTerm};
 use crate::grid::dda2::CellGrid2;
 use crate::real::Real;
 
-/// How the vertical factor ρ^Y enters each cell's integral.
+/// How the vertical factor ρ^Y enters each cell's integral (eq. 8.11), in the crate's
+/// stated / corrected / exact vocabulary.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VerticalForm {
     /// Eq. 8.11 as printed: `∫ρ^XZ dt · ∫ρ^Y dt` per cell segment.
     Stated,
-    /// Eq. 8.11 with its evident dimensional fix: `∫ρ^XZ dt · (1/Δt)∫ρ^Y dt`.
-    Fixed,
+    /// Eq. 8.11 with its evident dimensional fix: `∫ρ^XZ dt · (1/Δt)∫ρ^Y dt` (the name `fixed`
+    /// is accepted for it).
+    Corrected,
     /// `∫ρ^XZ·ρ^Y dt` exactly (no approximation).
     Exact,
 }
 
 impl VerticalForm {
-    /// Parses `stated`, `fixed` or `exact`.
+    /// Parses `stated`, `fixed` (or `corrected`) or `exact`.
+    ///
+    /// # Errors
+    /// [`Error::Param`] naming the parameter `vertical` for any other name.
     pub fn parse(s: &str) -> Result<Self> {
         match s {
             "stated" => Ok(VerticalForm::Stated),
-            "fixed" => Ok(VerticalForm::Fixed),
+            "fixed" | "corrected" => Ok(VerticalForm::Corrected),
             "exact" => Ok(VerticalForm::Exact),
             _ => Err(Error::param("vertical", "stated, fixed or exact", s)),
         }
@@ -93,7 +98,7 @@ impl Culling {
 /// A sampled patch table: the integral, with respect to arc length in the function's own units,
 /// of one 2D basis function restricted to the unit cell `(r, s)` of its support, between an
 /// entry and an exit point given in that cell's unit coordinates, as the table returns it.
-pub trait PatchTable: Sync {
+pub trait PatchLookup: Sync {
     /// `psi = [x factor is ψ, z factor is ψ]`; `r`, `s` the unit cell within the support along
     /// x and z; `a0`, `a1` the entry and exit points in `[0, 1]²`.
     fn lookup(&self, psi: [bool; 2], r: usize, s: usize, a0: [f64; 2], a1: [f64; 2]) -> f64;
@@ -105,12 +110,12 @@ pub enum PatchEval {
     /// Exact integrals of the polynomial pieces.
     Exact,
     /// A sampled table (the thesis' method).
-    Table(std::sync::Arc<dyn PatchTable + Send>),
+    Table(std::sync::Arc<dyn PatchLookup + Send>),
 }
 
 /// The thesis' table ([`crate::patch::PatchTable`], its snapping rule and texel layout) as a
-/// [`PatchTable`]. A lookup the table refuses (a non-finite point) contributes 0.
-impl PatchTable for crate::patch::PatchTable {
+/// [`PatchLookup`]. A lookup the table refuses (a non-finite point) contributes 0.
+impl PatchLookup for crate::patch::PatchTable {
     fn lookup(&self, psi: [bool; 2], r: usize, s: usize, a0: [f64; 2], a1: [f64; 2]) -> f64 {
         use crate::patch::{Factor as F, Patch, Product};
         let f = |p: bool| if p { F::Psi } else { F::Phi };
@@ -520,7 +525,7 @@ impl<'a> Layered<'a> {
                             val * int_y(ta_r, tb_r)
                         }
                     }
-                    VerticalForm::Fixed => {
+                    VerticalForm::Corrected => {
                         if val == R::zero() {
                             R::zero()
                         } else if tb.is_finite() {

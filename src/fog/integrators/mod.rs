@@ -16,7 +16,7 @@ pub mod sparse;
 
 pub use exact::{Exact, ExactLayers};
 pub use fixed_step::FixedStep;
-pub use layered::{Culling, Layered, PatchEval, VerticalForm};
+pub use layered::{Culling, Layered, PatchEval, PatchLookup, VerticalForm};
 pub use non_regular::NonRegular;
 pub use sparse::Sparse;
 
@@ -68,10 +68,12 @@ pub enum Integrator {
     ExactLayers,
     /// [`FixedStep`] with the given step length (world units).
     FixedStep { step: f64 },
-    /// [`Layered`] with exact patch integrals (`exact-patch`).
-    ExactPatch(LayeredOptions),
-    /// [`Layered`] with the sampled patch table (`thesis`, Algorithm 9 as stated).
-    Thesis(LayeredOptions, PatchSource),
+    /// [`Layered`] with exact patch integrals (`exact-patch`): Algorithm 9 with the sampled
+    /// table's approximation removed (corrected; with [`VerticalForm::Exact`] and no culling or
+    /// slab it is exact).
+    LayeredCorrected(LayeredOptions),
+    /// [`Layered`] with the sampled patch table (`thesis`): Algorithm 9 as stated.
+    LayeredStated(LayeredOptions, PatchSource),
     /// [`Sparse`] (9.2) with threshold d_ε.
     Sparse(LayeredOptions, f64),
     /// [`NonRegular`] (9.1.3) with threshold d_ε, over the scene's `fog.levels`.
@@ -102,12 +104,12 @@ impl Integrator {
                     Error::param("step", "a step length for fixed-step (--step)", "none")
                 })?,
             },
-            "exact-patch" => Integrator::ExactPatch(LayeredOptions::parse(o)?),
+            "exact-patch" => Integrator::LayeredCorrected(LayeredOptions::parse(o)?),
             "sparse" => Integrator::Sparse(LayeredOptions::parse(o)?, o.d_eps.unwrap_or(0.0)),
             "non-regular" => {
                 Integrator::NonRegular(LayeredOptions::parse(o)?, o.d_eps.unwrap_or(0.0))
             }
-            "thesis" => Integrator::Thesis(
+            "thesis" => Integrator::LayeredStated(
                 LayeredOptions::parse(o)?,
                 match (&o.patch_table, o.patch_n) {
                     (Some(_), Some(_)) => {
@@ -139,7 +141,7 @@ impl Integrator {
             Integrator::FixedStep { step } => {
                 Box::new(FixedStep::new(&scene.fog, *step, scene.slab)?)
             }
-            Integrator::ExactPatch(o) => Box::new(Layered::new(
+            Integrator::LayeredCorrected(o) => Box::new(Layered::new(
                 &scene.fog,
                 PatchEval::Exact,
                 o.vertical,
@@ -160,7 +162,7 @@ impl Integrator {
                 o.vertical,
                 o.slab_for(scene),
             )?),
-            Integrator::Thesis(o, src) => {
+            Integrator::LayeredStated(o, src) => {
                 let bs = crate::bspline::BSpline::new(scene.fog.order)?;
                 let table = match src {
                     PatchSource::Build(n) => crate::patch::PatchTable::build(&bs, *n)?,
