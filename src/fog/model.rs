@@ -3,7 +3,7 @@
 //! and ρ^XZ a sum of 2D layers Σ C·f_x·f_z (eq. 8.12–8.13; the fogmap's own spline
 //! S = Σ C·φφ is the one-layer case).
 //!
-//! Coordinates (a contract, from the issue): the fog lives in world x (horizontal, columns) and
+//! Coordinates (a contract): the fog lives in world x (horizontal, columns) and
 //! z (horizontal, rows); coefficient `C[i][j]` of a layer of cell size `h_l` whose index offsets
 //! are `(off_x, off_z)` multiplies `f_x((x − x0)/h_l − j − off_x) · f_z((z − z0)/h_l − i − off_z)`.
 //! Axis 0 of every coefficient array is world z, axis 1 world x. All computations are done in
