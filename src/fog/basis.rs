@@ -34,7 +34,7 @@ impl Factor {
         if !(k >= 0.0) || k >= self.pieces.len() as f64 {
             return 0.0;
         }
-        super::expint::horner(&self.pieces[k as usize], s - k)
+        crate::num::poly::horner(&self.pieces[k as usize], s - k)
     }
 
     /// The scaling function φ = N_m (support [0, m)), one piece per unit interval, from

@@ -23,7 +23,9 @@
 //! `≈ 8·(deg + 2)·ε·Q·max(e^{e₀}, e^{e₁})·w` where `w = min(1, 1/|c|)·(1 + deg)` — i.e. a few
 //! tens of ε relative to `∫|q|·e^{…}` whenever `q` is not dominated by cancelling coefficients
 //! (true of B-spline pieces on a unit cell, whose coefficients are O(1)). Tested against
-//! closed forms and composite Gauss–Legendre quadrature in `tests/fog_core.rs`.
+//! closed forms and composite Gauss–Legendre quadrature in `tests/fog_kernel.rs`.
+
+use crate::num::poly::compose_affine;
 
 /// Largest polynomial length (degree + 1) the core accepts: ρ^XZ of order m has degree 2(m − 1).
 pub const MAX_LEN: usize = 16;
@@ -47,27 +49,6 @@ fn series(q: &[f64], c: f64) -> f64 {
         }
     }
     sum
-}
-
-/// `q(a + b·τ)` as coefficients in τ (affine composition, exact up to rounding).
-pub fn compose_affine(q: &[f64], a: f64, b: f64, out: &mut [f64]) {
-    let n = q.len();
-    for o in out.iter_mut().take(n) {
-        *o = 0.0;
-    }
-    // Horner on polynomials: r ← r·(a + bτ) + q_k
-    for k in (0..n).rev() {
-        // multiply out[0..n-1-k] by (a + bτ)
-        let len = n - 1 - k; // current length of r
-        let mut carry = 0.0;
-        for i in 0..=len {
-            let cur = if i < len { out[i] } else { 0.0 };
-            let new = cur * a + carry * b;
-            carry = cur;
-            out[i] = new;
-        }
-        out[0] += q[k];
-    }
 }
 
 /// `∫_0^1 q(σ) e^{cσ} dσ` for `c ≤ 0` (finite). See the module documentation.
@@ -256,27 +237,4 @@ pub(crate) fn exp_moments_unchecked<const L: usize>(c: f64) -> ([f64; L], f64) {
         k -= 1;
     }
     (j, 1.0 + c * phi)
-}
-
-/// Horner evaluation of `Σ q_k x^k`.
-#[inline]
-pub fn horner(q: &[f64], x: f64) -> f64 {
-    q.iter().rev().fold(0.0, |acc, &c| acc * x + c)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn compose_affine_matches_pointwise() {
-        let q = [1.0, -2.0, 3.0, 0.5];
-        let mut r = [0.0; 4];
-        compose_affine(&q, 0.3, -1.7, &mut r);
-        for &t in &[0.0, 0.25, 1.0, -2.0] {
-            let a = horner(&q, 0.3 - 1.7 * t);
-            let b = horner(&r, t);
-            assert!((a - b).abs() < 1e-13, "{a} {b}");
-        }
-    }
 }

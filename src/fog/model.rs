@@ -113,7 +113,7 @@ impl Layer {
         a1: [f64; 2],
         out: &mut [f64; super::expint::MAX_LEN],
     ) -> usize {
-        use super::expint::compose_affine;
+        use crate::num::poly::compose_affine;
         const M: usize = super::basis::MAX_ORDER;
         let dx = self.fx.pieces[0].len();
         let dz = self.fz.pieces[0].len();
@@ -179,11 +179,11 @@ impl Layer {
         let mut xv = [(0usize, 0.0f64); 2 * super::basis::MAX_ORDER];
         let mut n = 0;
         self.contributors(&self.fx, self.cols, cx, |j, p| {
-            xv[n] = (j, super::expint::horner(&self.fx.pieces[p], ax));
+            xv[n] = (j, crate::num::poly::horner(&self.fx.pieces[p], ax));
             n += 1;
         });
         self.contributors(&self.fz, self.rows, cz, |i, p| {
-            let vz = super::expint::horner(&self.fz.pieces[p], az);
+            let vz = crate::num::poly::horner(&self.fz.pieces[p], az);
             for &(j, vx) in &xv[..n] {
                 sum += self.coefs[i * self.cols + j] * vx * vz;
             }

@@ -30,10 +30,10 @@ impl Poly {
         self.c.len().saturating_sub(1)
     }
 
-    /// Horner evaluation.
+    /// Horner evaluation ([`horner`]).
     #[inline]
     pub fn eval(&self, t: f64) -> f64 {
-        self.c.iter().rev().fold(0.0, |acc, &c| acc * t + c)
+        horner(&self.c, t)
     }
 
     /// Product of two polynomials.
@@ -67,18 +67,12 @@ impl Poly {
         }
     }
 
-    /// The polynomial `t ↦ self(a + b·t)`, expanded by Horner's scheme on polynomials.
+    /// The polynomial `t ↦ self(a + b·t)`, expanded by Horner's scheme on polynomials
+    /// ([`compose_affine`]).
     pub fn compose_affine(&self, a: f64, b: f64) -> Poly {
-        let mut out = Poly::default();
-        let lin = Poly::new(vec![a, b]);
-        for &c in self.c.iter().rev() {
-            out = out.mul(&lin);
-            if out.c.is_empty() {
-                out.c.push(0.0);
-            }
-            out.c[0] += c;
-        }
-        out
+        let mut c = vec![0.0; self.c.len()];
+        compose_affine(&self.c, a, b, &mut c);
+        Poly { c }
     }
 
     /// The antiderivative vanishing at 0.
@@ -165,9 +159,75 @@ impl PiecewisePoly {
     }
 }
 
+/// Horner evaluation of `Σ q_k x^k` (coefficients lowest degree first).
+#[inline]
+pub fn horner(q: &[f64], x: f64) -> f64 {
+    q.iter().rev().fold(0.0, |acc, &c| acc * x + c)
+}
+
+/// `q(a + b·τ)` as coefficients in τ (affine composition, exact up to rounding), written to
+/// `out[..q.len()]`; Horner's scheme on polynomials, `r ← r·(a + bτ) + q_k`. See also
+/// [`Poly::compose_affine`] (the same, allocating).
+///
+/// # Panics
+/// If `out` is shorter than `q`.
+pub fn compose_affine(q: &[f64], a: f64, b: f64, out: &mut [f64]) {
+    let n = q.len();
+    for o in out.iter_mut().take(n) {
+        *o = 0.0;
+    }
+    // Horner on polynomials: r ← r·(a + bτ) + q_k
+    for k in (0..n).rev() {
+        // multiply out[0..n-1-k] by (a + bτ)
+        let len = n - 1 - k; // current length of r
+        let mut carry = 0.0;
+        for i in 0..=len {
+            let cur = if i < len { out[i] } else { 0.0 };
+            let new = cur * a + carry * b;
+            carry = cur;
+            out[i] = new;
+        }
+        out[0] += q[k];
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn compose_affine_matches_pointwise() {
+        let q = [1.0, -2.0, 3.0, 0.5];
+        let mut r = [0.0; 4];
+        compose_affine(&q, 0.3, -1.7, &mut r);
+        for &t in &[0.0, 0.25, 1.0, -2.0] {
+            let a = horner(&q, 0.3 - 1.7 * t);
+            let b = horner(&r, t);
+            assert!((a - b).abs() < 1e-13, "{a} {b}");
+        }
+    }
+
+    #[test]
+    fn horner_and_compose_affine_against_direct_sums() {
+        // reference: Σ q_k x^k by powers, and the composition checked pointwise
+        let q = [1.0, -2.0, 3.0, 0.5];
+        let direct = |c: &[f64], x: f64| -> f64 {
+            c.iter()
+                .enumerate()
+                .map(|(k, &v)| v * x.powi(k as i32))
+                .sum()
+        };
+        for &x in &[0.0, 0.25, 1.0, -2.0, 3.5] {
+            assert!((horner(&q, x) - direct(&q, x)).abs() <= 1e-13 * (1.0 + direct(&q, x).abs()));
+        }
+        let mut r = [0.0; 4];
+        compose_affine(&q, 0.3, -1.7, &mut r);
+        for &t in &[0.0, 0.25, 1.0, -2.0] {
+            let (a, b) = (direct(&q, 0.3 - 1.7 * t), direct(&r, t));
+            assert!((a - b).abs() < 1e-12, "{a} {b}");
+        }
+        assert_eq!(horner(&[], 2.0), 0.0);
+    }
 
     #[test]
     fn compose_and_integrate_match_hand_expansion() {
