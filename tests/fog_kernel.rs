@@ -1,4 +1,4 @@
-//! The exact kernel's new paths: the φ-function moments of `fog::expint::exp_moments` against
+//! The exact kernel's new paths: the φ-function moments of `num::expint::exp_moments` against
 //! Gauss–Legendre quadrature of `exp` (the reference shares no code with the routine: it
 //! samples `libm::exp` at 40 nodes per sub-interval) and closed forms; the cached integrators
 //! (`Exact::new`, `ExactLayers::new`) against their uncached forms, bit for bit (the cache
@@ -8,7 +8,7 @@
 //! vertical).
 
 mod fog_common;
-use brume::fog::expint::exp_moments;
+use brume::num::expint::exp_moments;
 use brume::fog::{Exact, ExactLayers, RayIntegrator};
 use fog_common::*;
 

@@ -101,14 +101,14 @@ fn layered_f64_instantiation_equals_prechange_f64_traversal() {
     }
 }
 
-/// `thesis::exp_affine_integral::<f64>` (the generic ∫ρ^Y) against `expint::piece_integral`
+/// `layered::exp_affine_integral::<f64>` (the generic ∫ρ^Y) against `expint::piece_integral`
 /// with the constant polynomial 1 (the f64 kernel the traversal used before): bit-identical over
 /// all three regimes (|c| ≤ 1, ≤ 64, > 64), both orientations, zero and tiny lengths. The
 /// reference is the exact kernel of the fog integrators, tested against closed forms and
 /// quadrature elsewhere.
 #[test]
 fn exp_affine_integral_f64_equals_piece_integral_bitwise() {
-    use brume::fog::expint::piece_integral;
+    use brume::num::expint::piece_integral;
     use brume::fog::integrators::layered::exp_affine_integral;
     let mut n = 0;
     for &len in &[0.0, 1e-300, 1e-9, 0.37, 1.0, 17.5, 1e6] {

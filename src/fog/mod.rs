@@ -15,7 +15,6 @@
 
 pub mod basis;
 pub mod clip;
-pub mod expint;
 pub mod integrators;
 pub mod layers;
 pub mod model;

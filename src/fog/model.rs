@@ -111,7 +111,7 @@ impl Layer {
         cell: [usize; 2],
         a0: [f64; 2],
         a1: [f64; 2],
-        out: &mut [f64; super::expint::MAX_LEN],
+        out: &mut [f64; crate::num::expint::MAX_LEN],
     ) -> usize {
         use crate::num::poly::compose_affine;
         const M: usize = super::basis::MAX_ORDER;

@@ -2,9 +2,9 @@
 //! factor ρ^Y alone ([`vertical_integral`]) and a piece of infinite length
 //! ([`infinite_piece`]).
 
-use super::expint::{piece_integral, MAX_LEN};
 use super::model::{Layer, Vertical};
 use super::ray::Ray;
+use crate::num::expint::{piece_integral, MAX_LEN};
 
 /// `∫_a^b ρ^Y(y(t)) dt` along a ray, in closed form (split where the ray crosses `fog_y`);
 /// `b` finite.

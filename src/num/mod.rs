@@ -4,10 +4,12 @@
 //! | module | holds |
 //! | --- | --- |
 //! | [`poly`] | polynomials and piecewise polynomials: Horner evaluation, affine composition, exact integrals |
+//! | [`expint`] | exponential moments: ∫ polynomial × exp(affine) over a piece, its φ-function moments |
 //! | [`quadrature`] | Gauss–Legendre rules on [0, 1] (and their cache) |
 //! | [`sum`] | Neumaier-compensated sums |
 //! | [`rng`] | the deterministic generator of tests, benches and randomised checks |
 
+pub mod expint;
 pub mod poly;
 pub mod quadrature;
 pub mod rng;

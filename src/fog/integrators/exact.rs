@@ -19,7 +19,7 @@
 //!   coefficient is skipped before any polynomial work;
 //! - a piece costs composing `P` with the ray line, started at the piece's **far** end and run
 //!   backwards (`r(s) = P(exit − s·(exit − entry))`, [`compose2`]), and the moments
-//!   `J_k(c) = ∫_0^1 s^k e^{c(1−s)} ds` of [`crate::fog::expint::exp_moments`] (φ-functions by a
+//!   `J_k(c) = ∫_0^1 s^k e^{c(1−s)} ds` of [`crate::num::expint::exp_moments`] (φ-functions by a
 //!   12- or 24-term Estrin polynomial and a forward recurrence, no division, no libm call):
 //!   `∫ piece = len·e^{e(t_a)}·Σ_k r_k·J_k(c)` with `c = de/dt·len` the exponent's change along
 //!   the piece, and the same recurrence gives `e^c`;
@@ -32,7 +32,7 @@
 //! - the vertical factor `e^{e(t)}` at a piece's start is **carried** from the previous piece
 //!   as `e^{e(t_a)}·e^{c}` (`c` computed from the piece length: relative error 2ε independent
 //!   of |e|); a libm `exp` re-anchors the carry at the first piece, after `fog_y`, after any
-//!   piece with `|c| > 1` (which takes the sub-divided path of [`super::expint`]), when the
+//!   piece with `|c| > 1` (which takes the sub-divided path of [`crate::num::expint`]), when the
 //!   carried value falls below 1e-280, and every [`REANCHOR`] pieces. The carried factor's
 //!   relative error stays below `≈ 8·REANCHOR·ε ≈ 256 ε ≈ 5.7e-14` (per piece: ≤ 6ε for `e^c`,
 //!   worst at `|c| = 1`, plus the product's rounding), inside the `64·ε·(D/h + n_c)` term of
@@ -42,13 +42,13 @@
 //! unit cell) by at most `2M` rounded multiply-adds each; the moments are accurate to
 //! `4(L + 3)·ε` relative, and every term of `Σ r_k·J_k` is bounded by `|r_k|·e^{max(0, c)}/(k+1)`
 //! — a few tens of ε relative to `len·e^{…}·Σ|r_k|/(k+1)`, the same form as
-//! [`super::expint`]'s bound.
+//! [`crate::num::expint`]'s bound.
 
-use crate::fog::expint::{exp_moments_unchecked, piece_integral, MAX_LEN};
 use crate::fog::model::{FogModel, Layer, Vertical};
 use crate::fog::piece::infinite_piece;
 use crate::fog::ray::Ray;
 use crate::fog::ray_integrator::{RayIntegrator, TraceStep};
+use crate::num::expint::{exp_moments_unchecked, piece_integral, MAX_LEN};
 
 /// Exact integral of one layer times ρ^Y along a ray (see [`Exact`] for the error bound).
 /// `origin` is the fog's world origin; the computation runs in fog-local coordinates.
@@ -163,7 +163,7 @@ fn layer_optical_depth_generic(
 /// The exact optical depth of the fog **as designed**: the fogmap's own spline S = Σ C·φφ
 /// (whatever `levels` says) times ρ^Y, integrated piece by piece: the 2D DDA walks S's
 /// polynomial cells, each cell's piece is split where the ray crosses `fog_y`, and
-/// ∫(polynomial)·e^{affine} is computed by [`super::expint`] — stable for λ·Δ → 0 (γ → 1,
+/// ∫(polynomial)·e^{affine} is computed by [`crate::num::expint`] — stable for λ·Δ → 0 (γ → 1,
 /// near-horizontal rays) and for steep γ; γ = 1, vertical rays (XZ projection a point) and
 /// `t_max = ∞` are exact (∞ is returned where the true integral diverges). No slab, distance or
 /// threshold culling applies.
@@ -176,7 +176,7 @@ fn layer_optical_depth_generic(
 /// - `|τ − τ*| ≤ 64·ε·(D/h + n_c)·R` in general: the ray is moved into fog-local coordinates
 ///   once (an absolute position error of ε·D), each cell crossing is recomputed from the cell
 ///   index (no accumulated drift), and each piece's polynomial×exponential integral carries a
-///   few tens of ε relative to its own ∫|ρ| (see [`super::expint`]).
+///   few tens of ε relative to its own ∫|ρ| (see [`crate::num::expint`]).
 ///
 /// Construction: [`Exact::new`] precomputes each cell's polynomial (a per-cell cache, while the
 /// integrator borrows the model immutably, so the cache cannot go stale); [`Exact::uncached`]

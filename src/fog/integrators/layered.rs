@@ -30,12 +30,12 @@
 
 use crate::error::{Error, Result};
 use crate::fog::clip::fog_interval;
-use crate::fog::expint::{piece_integral, MAX_LEN};
 use crate::fog::model::{Boundary, FogModel, Layer};
 use crate::fog::piece::infinite_piece;
 use crate::fog::ray::Ray;
 use crate::fog::ray_integrator::{RayIntegrator, TraceStep, TraceTerm};
 use crate::grid::dda2::CellGrid2;
+use crate::num::expint::{piece_integral, MAX_LEN};
 use crate::real::Real;
 
 /// How the vertical factor ρ^Y enters each cell's integral (eq. 8.11), in the crate's
@@ -572,7 +572,7 @@ pub fn exp_affine_integral<R: Real>(len: R, e0: R, e1: R) -> R {
     len * hi.exp() * exp_decay_integral(c)
 }
 
-/// `∫_0^1 e^{cσ} dσ` for `c ≤ 0` in `R`, by [`crate::fog::expint::int_decay`]'s three regimes
+/// `∫_0^1 e^{cσ} dσ` for `c ≤ 0` in `R`, by [`crate::num::expint::int_decay`]'s three regimes
 /// (series for |c| ≤ 1, ⌈|c|⌉ re-expanded sub-pieces up to 64, integration by parts beyond).
 fn exp_decay_integral<R: Real>(c: R) -> R {
     let r = R::from_f64;

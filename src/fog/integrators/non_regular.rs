@@ -30,12 +30,12 @@ use super::exact::layer_optical_depth_range;
 use super::layered::VerticalForm;
 use crate::error::{Error, Result};
 use crate::fog::clip::fog_interval;
-use crate::fog::expint::{piece_integral, MAX_LEN};
 use crate::fog::model::{Boundary, FogModel, Layer, Vertical};
 use crate::fog::piece::vertical_integral;
 use crate::fog::ray::Ray;
 use crate::fog::ray_integrator::{RayIntegrator, TraceStep};
 use crate::grid::dda2::CellGrid2;
+use crate::num::expint::{piece_integral, MAX_LEN};
 
 /// The non-regular grid and its integrator.
 pub struct NonRegular<'a> {
