@@ -456,12 +456,12 @@ impl Scene {
 
     /// The ray of pixel (x, y) with `t_max` at the first surface (G-buffer depth if given), and
     /// the surface radiance L(P) (the background if nothing is hit).
-    pub fn pixel(&self, x: u32, y: u32) -> (super::Ray, DVec3) {
+    pub fn pixel(&self, x: u32, y: u32) -> (super::ray::Ray, DVec3) {
         let (o, d) = self.camera.pixel_ray(x, y);
         if let Some(g) = &self.gbuffer {
             let i = y as usize * g.width + x as usize;
             let t = g.depth[i];
-            let ray = super::Ray {
+            let ray = super::ray::Ray {
                 origin: o,
                 dir: d,
                 t_max: t,
@@ -477,10 +477,10 @@ impl Scene {
     }
 
     /// A ray clipped at its first analytic surface within `t_max`, with L(P).
-    pub fn surface_ray(&self, o: DVec3, d: DVec3, t_max: f64) -> (super::Ray, DVec3) {
+    pub fn surface_ray(&self, o: DVec3, d: DVec3, t_max: f64) -> (super::ray::Ray, DVec3) {
         match self.hit(o, d, t_max) {
             Some((t, c)) => (
-                super::Ray {
+                super::ray::Ray {
                     origin: o,
                     dir: d,
                     t_max: t,
@@ -488,7 +488,7 @@ impl Scene {
                 c,
             ),
             None => (
-                super::Ray {
+                super::ray::Ray {
                     origin: o,
                     dir: d,
                     t_max,

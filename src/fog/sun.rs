@@ -87,7 +87,7 @@ pub struct SunRenderer<'a> {
     dir: DVec3,
     radiance: DVec3,
     gl: Vec<(f64, f64)>,
-    culling: Option<super::Culling>,
+    culling: Option<super::integrators::Culling>,
 }
 
 impl<'a> SunRenderer<'a> {
@@ -171,7 +171,7 @@ impl<'a> SunRenderer<'a> {
 
     /// Sets eq. 8.19's detail culling for the as-stated forms (levels `l ≥ 1` integrated only up
     /// to `d_ref·μ^l` along the view ray, as [`super::Layered`] does); the exact form ignores it.
-    pub fn with_culling(mut self, culling: Option<super::Culling>) -> Self {
+    pub fn with_culling(mut self, culling: Option<super::integrators::Culling>) -> Self {
         self.culling = culling;
         self
     }
