@@ -62,15 +62,15 @@ fn fog_budget_accepts_an_independent_f32_port_and_rejects_a_half_texel_bug() {
     let lay = Layered::new(
         &scene.fog,
         PatchEval::Table(std::sync::Arc::new(table.clone())),
-        VerticalForm::Fixed,
+        VerticalForm::Corrected,
         None,
-        brume::fog::integrate::slab_height(scene.fog.vertical.gamma, 1e-9),
+        brume::fog::clip::slab_height(scene.fog.vertical.gamma, 1e-9),
         None,
     )
     .unwrap();
     let reference: Vec<f64> = rays
         .iter()
-        .map(|r| lay.trace(r, |_, _, _, _, _| {}))
+        .map(|r| lay.walk(r, |_, _, _, _, _| {}))
         .collect();
     let port = |shift: f32| -> Vec<f64> {
         rays.iter()

@@ -209,7 +209,7 @@ fn exact_patch_vertical_forms_relations() {
     let fixed = Layered::new(
         &model,
         PatchEval::Exact,
-        VerticalForm::Fixed,
+        VerticalForm::Corrected,
         None,
         f64::INFINITY,
         None,
@@ -229,9 +229,9 @@ fn exact_patch_vertical_forms_relations() {
         let b = e.optical_depth(&r);
         assert!((a - b).abs() <= 1e-12 * b.abs().max(1.0));
         let mut cells = Vec::new();
-        fixed.trace(&r, |l, c, ta, tb, v| cells.push((l, c, ta, tb, v)));
+        fixed.walk(&r, |l, c, ta, tb, v| cells.push((l, c, ta, tb, v)));
         let mut k = 0;
-        stated.trace(&r, |l, c, ta, tb, v| {
+        stated.walk(&r, |l, c, ta, tb, v| {
             let f = cells[k];
             assert_eq!((l, c, ta, tb), (f.0, f.1, f.2, f.3));
             assert!((v - f.4 * (tb - ta)).abs() <= 1e-13 * (v.abs() + 1e-300));
@@ -305,7 +305,7 @@ fn culling_drops_exactly_the_levels_beyond_d_max() {
             } else {
                 r.t_max.min(8.0 * 0.5f64.powi(l.level as i32))
             };
-            want += brume::fog::integrate::layer_optical_depth(
+            want += brume::fog::integrators::exact::layer_optical_depth(
                 l,
                 &model.vertical,
                 model.origin,

@@ -107,8 +107,15 @@ fn thesis_table_error_shrinks_with_n_against_exact_patch() {
     // sampled table's error alone.
     let f = model(2, Boundary::Zero, 1, 0.5);
     let bs = brume::bspline::BSpline::new(2).unwrap();
-    let reference =
-        Layered::new(&f, PatchEval::Exact, VerticalForm::Fixed, None, 20.0, None).unwrap();
+    let reference = Layered::new(
+        &f,
+        PatchEval::Exact,
+        VerticalForm::Corrected,
+        None,
+        20.0,
+        None,
+    )
+    .unwrap();
     let rs = rays(40, 3);
     let want: Vec<f64> = rs.iter().map(|r| reference.optical_depth(r)).collect();
     let mut errs = Vec::new();
@@ -117,7 +124,7 @@ fn thesis_table_error_shrinks_with_n_against_exact_patch() {
         let th = Layered::new(
             &f,
             PatchEval::Table(Arc::new(t)),
-            VerticalForm::Fixed,
+            VerticalForm::Corrected,
             None,
             20.0,
             None,
@@ -156,21 +163,21 @@ fn trace_terms_from_crate_patch_sum_to_each_cells_integral() {
         let l = Layered::new(
             &f,
             PatchEval::Exact,
-            VerticalForm::Fixed,
+            VerticalForm::Corrected,
             None,
             f64::INFINITY,
             None,
         )
         .unwrap();
         for r in rays(6, 4) {
-            let cells = l.trace_cells(&r);
+            let cells = l.trace(&r);
             let total = l.optical_depth(&r);
             if let Some(c) = cells.last() {
                 assert!((c.running_sum - total).abs() <= 1e-14 * (1.0 + total.abs()));
             }
             for c in &cells {
-                let lu =
-                    ((c.exit[0] - c.entry[0]).powi(2) + (c.exit[1] - c.entry[1]).powi(2)).sqrt();
+                let (entry, exit) = (c.entry.unwrap(), c.exit.unwrap());
+                let lu = ((exit[0] - entry[0]).powi(2) + (exit[1] - entry[1]).powi(2)).sqrt();
                 let s: f64 = c
                     .terms
                     .iter()

@@ -76,7 +76,7 @@ fn run_configs(dir: &Path) -> Vec<f64> {
     out
 }
 
-/// `Layered::trace_in::<f64>` (the traversal generic over `Real`) against the output of the
+/// `Layered::walk_in::<f64>` (the traversal generic over `Real`) against the output of the
 /// traversal as it was before it became generic (the plain-f64 `Layered::trace` of commit
 /// 7055e47), recorded in fixtures/recorded/fog_layered_prechange.npy by that code on these 320
 /// rays × 6 configurations (table and exact patches, stated/fixed/exact vertical forms, 1–3 levels,
@@ -102,15 +102,15 @@ fn layered_f64_instantiation_equals_prechange_f64_traversal() {
     }
 }
 
-/// `thesis::exp_affine_integral::<f64>` (the generic ∫ρ^Y) against `expint::piece_integral`
+/// `layered::exp_affine_integral::<f64>` (the generic ∫ρ^Y) against `expint::piece_integral`
 /// with the constant polynomial 1 (the f64 kernel the traversal used before): bit-identical over
 /// all three regimes (|c| ≤ 1, ≤ 64, > 64), both orientations, zero and tiny lengths. The
 /// reference is the exact kernel of the fog integrators, tested against closed forms and
 /// quadrature elsewhere.
 #[test]
 fn exp_affine_integral_f64_equals_piece_integral_bitwise() {
-    use brume::fog::expint::piece_integral;
-    use brume::fog::thesis::exp_affine_integral;
+    use brume::fog::integrators::layered::exp_affine_integral;
+    use brume::num::expint::piece_integral;
     let mut n = 0;
     for &len in &[0.0, 1e-300, 1e-9, 0.37, 1.0, 17.5, 1e6] {
         for &e0 in &[
@@ -131,7 +131,7 @@ fn exp_affine_integral_f64_equals_piece_integral_bitwise() {
     assert_eq!(n, 7 * 11 * 11 * 2);
 }
 
-/// `Layered::trace_in::<Gpu32<false, false>>` (the emulated f32 traversal) against the
+/// `Layered::walk_in::<Gpu32<false, false>>` (the emulated f32 traversal) against the
 /// independent plain-f32 re-implementation of one as-stated step (tests/common/f32_fog.rs), cell by cell, on the
 /// camera rays of scene16 (linear, one φφ layer, eq. 8.11 fixed form):
 /// - with γ = 1 (ρ^Y ≡ 1, the vertical factor is the segment length over itself) every cell's
@@ -156,7 +156,7 @@ fn gpu32_thesis_cells_equal_independent_plain_f32_step() {
         let lay = Layered::new(
             &sc.fog,
             PatchEval::Table(std::sync::Arc::new(table.clone())),
-            VerticalForm::Fixed,
+            VerticalForm::Corrected,
             None,
             f64::INFINITY,
             None,
@@ -165,9 +165,9 @@ fn gpu32_thesis_cells_equal_independent_plain_f32_step() {
         let (mut cells, mut nonzero, mut differ_f64) = (0, 0, 0);
         for ray in rays.iter().step_by(7) {
             let mut got = Vec::new();
-            let tau32 = lay
-                .trace_in::<Gpu32<false, false>>(ray, |_, c, ta, tb, v| got.push((c, ta, tb, v)));
-            let tau64 = lay.trace(ray, |_, _, _, _, _| {});
+            let tau32 =
+                lay.walk_in::<Gpu32<false, false>>(ray, |_, c, ta, tb, v| got.push((c, ta, tb, v)));
+            let tau64 = lay.walk(ray, |_, _, _, _, _| {});
             differ_f64 += (tau32 != tau64) as usize;
             for &(c, ta, tb, v) in &got {
                 let (ta, tb) = (ta as f32, tb as f32);

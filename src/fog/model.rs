@@ -3,7 +3,7 @@
 //! and ρ^XZ a sum of 2D layers Σ C·f_x·f_z (eq. 8.12–8.13; the fogmap's own spline
 //! S = Σ C·φφ is the one-layer case).
 //!
-//! Coordinates (a contract, from the issue): the fog lives in world x (horizontal, columns) and
+//! Coordinates (a contract): the fog lives in world x (horizontal, columns) and
 //! z (horizontal, rows); coefficient `C[i][j]` of a layer of cell size `h_l` whose index offsets
 //! are `(off_x, off_z)` multiplies `f_x((x − x0)/h_l − j − off_x) · f_z((z − z0)/h_l − i − off_z)`.
 //! Axis 0 of every coefficient array is world z, axis 1 world x. All computations are done in
@@ -111,9 +111,9 @@ impl Layer {
         cell: [usize; 2],
         a0: [f64; 2],
         a1: [f64; 2],
-        out: &mut [f64; super::expint::MAX_LEN],
+        out: &mut [f64; crate::num::expint::MAX_LEN],
     ) -> usize {
-        use super::expint::compose_affine;
+        use crate::num::poly::compose_affine;
         const M: usize = super::basis::MAX_ORDER;
         let dx = self.fx.pieces[0].len();
         let dz = self.fz.pieces[0].len();
@@ -179,11 +179,11 @@ impl Layer {
         let mut xv = [(0usize, 0.0f64); 2 * super::basis::MAX_ORDER];
         let mut n = 0;
         self.contributors(&self.fx, self.cols, cx, |j, p| {
-            xv[n] = (j, super::expint::horner(&self.fx.pieces[p], ax));
+            xv[n] = (j, crate::num::poly::horner(&self.fx.pieces[p], ax));
             n += 1;
         });
         self.contributors(&self.fz, self.rows, cz, |i, p| {
-            let vz = super::expint::horner(&self.fz.pieces[p], az);
+            let vz = crate::num::poly::horner(&self.fz.pieces[p], az);
             for &(j, vx) in &xv[..n] {
                 sum += self.coefs[i * self.cols + j] * vx * vz;
             }

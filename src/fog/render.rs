@@ -7,117 +7,12 @@
 //! Rendering is parallel over image rows (rayon); every pixel is computed independently from its
 //! own ray, so images are bit-identical whatever the number of threads.
 
-use super::integrate::{Ray, RayIntegrator};
+use super::ray::Ray;
+use super::ray_integrator::RayIntegrator;
 use super::scene::Scene;
-use crate::image::{pixel_loop, Image, Preview};
+use crate::image::{pixel_loop, Image, Preview, Progress};
 use glam::DVec3;
 use rayon::prelude::*;
-
-/// One step of an integrator's work along a ray, as `brume fog trace` prints it: a polynomial
-/// cell of a layer (exact, exact-layers), a march sample (fixed-step), a coefficient's support
-/// (sparse) or a larger cell (non-regular).
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct TraceStep {
-    /// The layer (`spline`, `approx`, `detail_1_psi_phi`, `p_app_1`, an item `layer[i,j]`, or
-    /// `sample`).
-    pub what: String,
-    /// Pyramid level (0 for the spline and for samples).
-    pub level: usize,
-    /// Cell index `[x, z]`: a layer's piece cell (its piece grid), a sparse item's support origin
-    /// in level cells, a non-regular larger cell in its level's cells from the fog's origin, or
-    /// `[k, 0]` for march sample k.
-    pub cell: [i64; 2],
-    pub t_enter: f64,
-    pub t_exit: f64,
-    /// Sparse: the item's coefficient.
-    pub coefficient: Option<f64>,
-    /// Fixed-step: ρ at the sample (the midpoint of `[t_enter, t_exit]`).
-    pub density: Option<f64>,
-    /// The step's contribution to the optical depth.
-    pub integral: f64,
-    /// Optical depth accumulated so far.
-    pub running_sum: f64,
-}
-
-/// The exact integrators step by step: every polynomial piece (cell, split at fog_y) of each of
-/// `layers` in turn, with the piece's exact integral ([`super::integrate::layer_optical_depth_range`])
-/// and the running sum. `layers = [model.spline]` traces [`super::Exact`], `model.layers`
-/// [`super::ExactLayers`]; the last running sum equals their optical depth up to the order of
-/// the additions (a few ε of `∫|ρ|`).
-pub fn trace_exact(model: &super::FogModel, layers: &[super::Layer], ray: &Ray) -> Vec<TraceStep> {
-    let mut out = Vec::new();
-    let mut run = 0.0;
-    for layer in layers {
-        super::integrate::layer_optical_depth_range(
-            layer,
-            &model.vertical,
-            model.origin,
-            ray,
-            0.0,
-            ray.t_max,
-            |cell, a, b, v| {
-                run += v;
-                out.push(TraceStep {
-                    what: layer.name.clone(),
-                    level: layer.level,
-                    cell: [cell[0] as i64, cell[1] as i64],
-                    t_enter: a,
-                    t_exit: b,
-                    coefficient: None,
-                    density: None,
-                    integral: v,
-                    running_sum: run,
-                });
-            },
-        );
-    }
-    out
-}
-
-/// [`super::FixedStep`] step by step: its clipped range `[a, b]` (fog box ∩ slab) cut into
-/// `n = clamp(⌈(b − a)/step⌉, 1, max_steps)` equal sub-steps, ρ at each midpoint, the
-/// contribution ρ·Δ and the running sum `(Σρ)·Δ` — the last one is FixedStep's optical depth bit
-/// for bit (the same sum, multiplied by Δ at each step). A range of infinite length (γ = 1,
-/// vertical ray) is one step with the column's constant density times ∞.
-pub fn trace_fixed_step(f: &super::FixedStep, ray: &Ray) -> Vec<TraceStep> {
-    let Some((a, b)) = super::integrate::fog_interval(f.model, ray, f.slab) else {
-        return Vec::new();
-    };
-    let step = |k: i64, ta: f64, tb: f64, rho: f64, v: f64, run: f64| TraceStep {
-        what: "sample".into(),
-        level: 0,
-        cell: [k, 0],
-        t_enter: ta,
-        t_exit: tb,
-        coefficient: None,
-        density: Some(rho),
-        integral: v,
-        running_sum: run,
-    };
-    if !(b - a).is_finite() {
-        let rho = f.model.density_xz(ray.origin.x, ray.origin.z);
-        let v = if rho == 0.0 { 0.0 } else { rho * f64::INFINITY };
-        return vec![step(0, a, b, rho, v, v)];
-    }
-    let n = (((b - a) / f.step).ceil() as usize).clamp(1, f.max_steps);
-    let dt = (b - a) / n as f64;
-    let mut out = Vec::with_capacity(n);
-    let mut sum = 0.0;
-    for k in 0..n {
-        let t = a + (k as f64 + 0.5) * dt;
-        let rho = f.model.density(ray.at(t));
-        sum += rho;
-        out.push(step(
-            k as i64,
-            a + k as f64 * dt,
-            a + (k + 1) as f64 * dt,
-            rho,
-            rho * dt,
-            sum * dt,
-        ));
-    }
-    out
-}
 
 /// The name of a fog [`Image`]'s optical-depth channel: τ = ∫ρ ds along each pixel's ray.
 pub const OPTICAL_DEPTH: &str = "optical_depth";
@@ -140,19 +35,10 @@ pub fn optical_depths(rays: &[Ray], integrator: &dyn RayIntegrator) -> Vec<f64> 
 }
 
 /// Renders the scene's camera view (one ray through each pixel centre, clipped at the first
-/// surface or the G-buffer depth).
-pub fn render(scene: &Scene, integrator: &dyn RayIntegrator) -> Image {
-    render_progress(scene, integrator, &|| {})
-}
-
-/// [`render`], calling `on_row` once per finished image row (from any worker thread, in no
-/// particular order): a front end's progress bar. The image does not depend on it.
-pub fn render_progress(
-    scene: &Scene,
-    integrator: &dyn RayIntegrator,
-    on_row: &(dyn Fn() + Sync),
-) -> Image {
-    camera_view(scene, on_row, |ray, surf| {
+/// surface or the G-buffer depth); `progress` is called once per finished row
+/// ([`Progress`]), the image does not depend on it.
+pub fn render(scene: &Scene, integrator: &dyn RayIntegrator, progress: Progress<'_>) -> Image {
+    camera_view(scene, progress, |ray, surf| {
         let tau = integrator.optical_depth(ray);
         let (l, t) = shade(scene.beta, scene.fog_color, tau, surf);
         (l, tau, t)
@@ -161,28 +47,20 @@ pub fn render_progress(
 
 /// Renders the camera view lit by the scene's sun (chapter 11, [`super::sun`]); the surface
 /// radiance is shaded by the sun's visibility and transmittance, the fog by single scattering.
-pub fn render_sun(scene: &Scene, sun: &super::sun::SunRenderer) -> Image {
-    render_sun_progress(scene, sun, &|| {})
-}
-
-/// [`render_sun`] with a per-row progress hook, as [`render_progress`].
-pub fn render_sun_progress(
-    scene: &Scene,
-    sun: &super::sun::SunRenderer,
-    on_row: &(dyn Fn() + Sync),
-) -> Image {
-    camera_view(scene, on_row, |ray, surf| sun.shade(ray, surf))
+/// `progress` as in [`render`].
+pub fn render_sun(scene: &Scene, sun: &super::sun::SunRenderer, progress: Progress<'_>) -> Image {
+    camera_view(scene, progress, |ray, surf| sun.shade(ray, surf))
 }
 
 /// The camera view's pixel loop: `pixel(ray, surface colour)` → (radiance, τ, transmittance)
-/// for each pixel's ray, rows in parallel, `on_row` after each row.
+/// for each pixel's ray, through [`pixel_loop`].
 fn camera_view(
     scene: &Scene,
-    on_row: &(dyn Fn() + Sync),
+    progress: Progress<'_>,
     pixel: impl Fn(&Ray, DVec3) -> (DVec3, f64, f64) + Sync,
 ) -> Image {
     let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
-    let px = pixel_loop(w, h, Some(on_row), |x, y| {
+    let px = pixel_loop(w, h, progress, |x, y| {
         let (ray, surf) = scene.pixel(x as u32, y as u32);
         pixel(&ray, surf)
     });

@@ -1,11 +1,11 @@
 //! The fog budget: the `thesis` integrator (Algorithm 9, n = 8 patch table, eq. 8.11 fixed
 //! form) over a set of rays, with (a) the patch table and/or the coefficient layers stored as
 //! 16-bit floats (round to nearest even; the table is held in f32 otherwise), the traversal in
-//! f64; (b) the traversal's arithmetic in emulated GPU f32 ([`crate::fog::Layered::trace_in`]
+//! f64; (b) the traversal's arithmetic in emulated GPU f32 ([`crate::fog::Layered::walk_in`]
 //! with [`crate::real::Gpu32`]): IEEE f32, with and without fused multiply-add, with and
 //! without the vendor-bound fast `exp`/`rcp`/division, and f32 + FMA (± fast functions)
 //! combined with the thesis' f16 table and coefficients. What stays f64 in the f32 runs is
-//! listed at `trace_in`: the DDA's choice of cells (its crossing times are recomputed in f32)
+//! listed at `walk_in`: the DDA's choice of cells (its crossing times are recomputed in f32)
 //! and the table's texel snapping on the f32 coordinates. The table lookup is a nearest-texel
 //! fetch, which has no filter weights.
 
@@ -50,7 +50,7 @@ impl FogStorage {
 /// Optical depths of `rays` by the `thesis` fog integrator (Algorithm 9, default options: n = 8
 /// patch table built in memory, eq. 8.11 fixed form, no culling, the scene's slab) with its
 /// textures stored as `storage` and its traversal computed in arithmetic `R`
-/// ([`crate::fog::Layered::trace_in`]). `thesis_fog_run::<f64>(…, FogStorage::ORACLE)` is
+/// ([`crate::fog::Layered::walk_in`]). `thesis_fog_run::<f64>(…, FogStorage::ORACLE)` is
 /// `fog::optical_depth` with the `thesis` integrator, bit for bit. Parallel over rays,
 /// bit-identical for any thread count.
 ///
@@ -64,7 +64,8 @@ pub fn thesis_fog_run<R: Real>(
     storage: FogStorage,
 ) -> Result<Vec<f64>> {
     let opts = IntegratorOptions::default();
-    let Integrator::Thesis(lo, PatchSource::Build(n)) = Integrator::parse("thesis", &opts)? else {
+    let Integrator::LayeredStated(lo, PatchSource::Build(n)) = Integrator::parse("thesis", &opts)?
+    else {
         return Err(Error::Unsupported(
             "the thesis integrator's default options changed; expected an in-memory table".into(),
         ));

@@ -113,9 +113,10 @@ impl FogSweep<'_> {
                 o.d_eps = Some(v);
                 Integrator::parse(self.method, &o)?
             }
-            FogKnob::PatchN => {
-                Integrator::Thesis(LayeredOptions::parse(&o)?, PatchSource::Build(v as usize))
-            }
+            FogKnob::PatchN => Integrator::LayeredStated(
+                LayeredOptions::parse(&o)?,
+                PatchSource::Build(v as usize),
+            ),
             FogKnob::Mu => {
                 o.mu = Some(v);
                 Integrator::parse(self.method, &o)?

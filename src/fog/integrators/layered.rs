@@ -9,12 +9,12 @@
 //! Two ways to get each cell's basis-function integrals:
 //! - [`PatchEval::Exact`] (`exact-patch`): exact integrals of the overlapping pieces (the cell is
 //!   split at ψ's half-knots, and at `fog_y` for the exact vertical form). With
-//!   [`VerticalForm::Exact`] and no culling/slab this equals [`super::ExactLayers`] to rounding;
+//!   [`VerticalForm::Exact`] and no culling/slab this equals [`ExactLayers`] to rounding;
 //!   with the other forms the difference *is* the error of eq. 8.11.
 //! - [`PatchEval::Table`] (`thesis`): the sampled patch tables of 8.3.2.2, looked up with the
 //!   table's own snapping rule (see `crate::patch`).
 //!
-//! Error model: `exact-patch` with the exact vertical form: as [`super::Exact`]. Eq. 8.11 as
+//! Error model: `exact-patch` with the exact vertical form: as [`Exact`]. Eq. 8.11 as
 //! stated multiplies `∫ρ^XZ dt` by `∫ρ^Y dt` over each cell segment — a length too many: its
 //! result scales with the segment lengths (not even dimensionally an optical depth); the fixed
 //! form uses the mean of ρ^Y over the segment, whose error is `O(λ·Δt)` relative per cell
@@ -28,30 +28,38 @@
 //! qualify, and deconstructed (P_det) layers qualify only if their coefficients are ≥ 0, which
 //! 8.3.4's claim ("each new cell will only add opacity") does not guarantee.
 
-use super::expint::{piece_integral, MAX_LEN};
-use super::integrate::{fog_interval, infinite_piece, Ray, RayIntegrator};
-use super::model::{Boundary, FogModel, Layer};
 use crate::error::{Error, Result};
+use crate::fog::clip::fog_interval;
+use crate::fog::model::{Boundary, FogModel, Layer};
+use crate::fog::piece::infinite_piece;
+use crate::fog::ray::Ray;
+use crate::fog::ray_integrator::{RayIntegrator, TraceStep, TraceTerm};
 use crate::grid::dda2::CellGrid2;
+use crate::num::expint::{piece_integral, MAX_LEN};
 use crate::real::Real;
 
-/// How the vertical factor ρ^Y enters each cell's integral.
+/// How the vertical factor ρ^Y enters each cell's integral (eq. 8.11), in the crate's
+/// stated / corrected / exact vocabulary.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum VerticalForm {
     /// Eq. 8.11 as printed: `∫ρ^XZ dt · ∫ρ^Y dt` per cell segment.
     Stated,
-    /// Eq. 8.11 with its evident dimensional fix: `∫ρ^XZ dt · (1/Δt)∫ρ^Y dt`.
-    Fixed,
+    /// Eq. 8.11 with its evident dimensional fix: `∫ρ^XZ dt · (1/Δt)∫ρ^Y dt` (the name `fixed`
+    /// is accepted for it).
+    Corrected,
     /// `∫ρ^XZ·ρ^Y dt` exactly (no approximation).
     Exact,
 }
 
 impl VerticalForm {
-    /// Parses `stated`, `fixed` or `exact`.
+    /// Parses `stated`, `fixed` (or `corrected`) or `exact`.
+    ///
+    /// # Errors
+    /// [`Error::Param`] naming the parameter `vertical` for any other name.
     pub fn parse(s: &str) -> Result<Self> {
         match s {
             "stated" => Ok(VerticalForm::Stated),
-            "fixed" => Ok(VerticalForm::Fixed),
+            "fixed" | "corrected" => Ok(VerticalForm::Corrected),
             "exact" => Ok(VerticalForm::Exact),
             _ => Err(Error::param("vertical", "stated, fixed or exact", s)),
         }
@@ -90,7 +98,7 @@ impl Culling {
 /// A sampled patch table: the integral, with respect to arc length in the function's own units,
 /// of one 2D basis function restricted to the unit cell `(r, s)` of its support, between an
 /// entry and an exit point given in that cell's unit coordinates, as the table returns it.
-pub trait PatchTable: Sync {
+pub trait PatchLookup: Sync {
     /// `psi = [x factor is ψ, z factor is ψ]`; `r`, `s` the unit cell within the support along
     /// x and z; `a0`, `a1` the entry and exit points in `[0, 1]²`.
     fn lookup(&self, psi: [bool; 2], r: usize, s: usize, a0: [f64; 2], a1: [f64; 2]) -> f64;
@@ -102,12 +110,12 @@ pub enum PatchEval {
     /// Exact integrals of the polynomial pieces.
     Exact,
     /// A sampled table (the thesis' method).
-    Table(std::sync::Arc<dyn PatchTable + Send>),
+    Table(std::sync::Arc<dyn PatchLookup + Send>),
 }
 
 /// The thesis' table ([`crate::patch::PatchTable`], its snapping rule and texel layout) as a
-/// [`PatchTable`]. A lookup the table refuses (a non-finite point) contributes 0.
-impl PatchTable for crate::patch::PatchTable {
+/// [`PatchLookup`]. A lookup the table refuses (a non-finite point) contributes 0.
+impl PatchLookup for crate::patch::PatchTable {
     fn lookup(&self, psi: [bool; 2], r: usize, s: usize, a0: [f64; 2], a1: [f64; 2]) -> f64 {
         use crate::patch::{AxisFunction as F, Patch, Product};
         let f = |p: bool| if p { F::Psi } else { F::Phi };
@@ -276,13 +284,13 @@ impl<'a> Layered<'a> {
     }
 
     /// The optical depth, calling `visit` for every (level, cell, t_enter, t_exit, integral).
-    /// This is [`Layered::trace_in::<f64>`](Layered::trace_in).
-    pub fn trace(&self, ray: &Ray, visit: impl FnMut(usize, [i64; 2], f64, f64, f64)) -> f64 {
-        self.trace_in::<f64>(ray, visit)
+    /// This is [`Layered::walk_in::<f64>`](Layered::walk_in).
+    pub fn walk(&self, ray: &Ray, visit: impl FnMut(usize, [i64; 2], f64, f64, f64)) -> f64 {
+        self.walk_in::<f64>(ray, visit)
     }
 
     /// The optical depth computed in arithmetic `R` (see [`crate::real`]). With `R = f64` this
-    /// *is* the oracle's traversal ([`Layered::trace`]); with [`crate::real::Gpu32`] it is what a
+    /// *is* the oracle's traversal ([`Layered::walk`]); with [`crate::real::Gpu32`] it is what a
     /// shader running Algorithm 9 in f32 computes, with or without fused multiply-add and fast
     /// `exp`/`rcp`/division:
     /// - in `R`: the ray's origin relative to the fog and its direction (rounded once), each
@@ -306,7 +314,7 @@ impl<'a> Layered<'a> {
     /// a few f32 ulps plus the table-snapping changes where an `R`-rounded coordinate crosses a
     /// snapping boundary (a whole texel step, first order in the table's `1/n`); measured, not
     /// bounded a priori — that measurement is `brume budget`.
-    pub fn trace_in<R: Real>(
+    pub fn walk_in<R: Real>(
         &self,
         ray: &Ray,
         mut visit: impl FnMut(usize, [i64; 2], f64, f64, f64),
@@ -517,7 +525,7 @@ impl<'a> Layered<'a> {
                             val * int_y(ta_r, tb_r)
                         }
                     }
-                    VerticalForm::Fixed => {
+                    VerticalForm::Corrected => {
                         if val == R::zero() {
                             R::zero()
                         } else if tb.is_finite() {
@@ -540,9 +548,9 @@ impl<'a> Layered<'a> {
     }
 
     /// [`Layered::optical_depth`](RayIntegrator::optical_depth) in arithmetic `R`
-    /// ([`Layered::trace_in`]).
+    /// ([`Layered::walk_in`]).
     pub fn optical_depth_in<R: Real>(&self, ray: &Ray) -> f64 {
-        self.trace_in::<R>(ray, |_, _, _, _, _| {})
+        self.walk_in::<R>(ray, |_, _, _, _, _| {})
     }
 }
 
@@ -564,7 +572,7 @@ pub fn exp_affine_integral<R: Real>(len: R, e0: R, e1: R) -> R {
     len * hi.exp() * exp_decay_integral(c)
 }
 
-/// `∫_0^1 e^{cσ} dσ` for `c ≤ 0` in `R`, by [`super::expint::int_decay`]'s three regimes
+/// `∫_0^1 e^{cσ} dσ` for `c ≤ 0` in `R`, by [`crate::num::expint::int_decay`]'s three regimes
 /// (series for |c| ≤ 1, ⌈|c|⌉ re-expanded sub-pieces up to 64, integration by parts beyond).
 fn exp_decay_integral<R: Real>(c: R) -> R {
     let r = R::from_f64;
@@ -689,12 +697,15 @@ impl RayIntegrator for Layered<'_> {
         self.name
     }
     fn optical_depth(&self, ray: &Ray) -> f64 {
-        self.trace(ray, |_, _, _, _, _| {})
+        self.walk(ray, |_, _, _, _, _| {})
+    }
+    fn trace(&self, ray: &Ray) -> Vec<TraceStep> {
+        self.trace_cells(ray)
     }
 }
 
-/// A [`Layered`] traversal run in arithmetic `R` ([`Layered::trace_in`]) as a
-/// [`RayIntegrator`], e.g. for [`super::render::optical_depths`] over many rays.
+/// A [`Layered`] traversal run in arithmetic `R` ([`Layered::walk_in`]) as a
+/// [`RayIntegrator`], e.g. for [`crate::fog::render::optical_depths`] over many rays.
 pub struct InArithmetic<'l, 'a, R> {
     layered: &'l Layered<'a>,
     arithmetic: std::marker::PhantomData<fn() -> R>,
@@ -717,53 +728,44 @@ impl<R: Real> RayIntegrator for InArithmetic<'_, '_, R> {
     fn optical_depth(&self, ray: &Ray) -> f64 {
         self.layered.optical_depth_in::<R>(ray)
     }
-}
-
-/// One basis function's share of a traced cell (eq. 8.18's `d_{p−r,q−s}·∫φψ_{p−r,q−s}`).
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct TraceTerm {
-    /// Layer name (`approx`, `detail_1_psi_phi`, `spline`, ...).
-    pub layer: String,
-    /// Coefficient indices `[i, j]` (row along z, column along x).
-    pub index: [usize; 2],
-    pub coefficient: f64,
-    /// Patch `(r, s)` of the function's support this cell is.
-    pub patch: [usize; 2],
-    /// Patch integral in cell units of arc length (exact, via `crate::patch`, or the table's
-    /// entry), for a unit coefficient and without ρ^Y.
-    pub patch_integral: f64,
-}
-
-/// One visited cell of a level.
-#[derive(Clone, Debug, PartialEq, serde::Serialize)]
-pub struct TraceCell {
-    pub level: usize,
-    /// Level cell indices `[x, z]` (in level cells from the fog's origin).
-    pub cell: [i64; 2],
-    pub t_enter: f64,
-    pub t_exit: f64,
-    /// Entry and exit points in the cell's unit coordinates.
-    pub entry: [f64; 2],
-    pub exit: [f64; 2],
-    pub terms: Vec<TraceTerm>,
-    /// The cell's contribution to the optical depth as the integrator computes it.
-    pub integral: f64,
-    /// Optical depth accumulated so far (levels in order, cells in ray order).
-    pub running_sum: f64,
+    /// The cells of [`Layered::walk_in`] in `R` (interval, integral, running sum; no terms).
+    fn trace(&self, ray: &Ray) -> Vec<TraceStep> {
+        let mut out = Vec::new();
+        let mut running = 0.0;
+        self.layered.walk_in::<R>(ray, |level, cell, ta, tb, val| {
+            running += val;
+            out.push(TraceStep {
+                what: "cell".into(),
+                level,
+                cell,
+                t_enter: ta,
+                t_exit: tb,
+                entry: None,
+                exit: None,
+                terms: Vec::new(),
+                coefficient: None,
+                density: None,
+                integral: val,
+                running_sum: running,
+            });
+        });
+        out
+    }
 }
 
 impl Layered<'_> {
-    /// Algorithm 9 step by step: every visited cell of every level with its entry and exit
-    /// parameters, each overlapping basis function's coefficient and patch integral, the cell's
-    /// integral and the running sum.
-    pub fn trace_cells(&self, ray: &Ray) -> Vec<TraceCell> {
+    /// Algorithm 9 step by step ([`RayIntegrator::trace`]): every visited cell of every level
+    /// with its entry and exit parameters, each overlapping basis function's coefficient and
+    /// patch integral, the cell's integral and the running sum (whose last value is
+    /// [`Layered::walk`]'s optical depth bit for bit).
+    fn trace_cells(&self, ray: &Ray) -> Vec<TraceStep> {
         let m = self.model;
         let bs = crate::bspline::BSpline::new(m.order).ok();
-        let mut out: Vec<TraceCell> = Vec::new();
+        let mut out: Vec<TraceStep> = Vec::new();
         let mut running = 0.0;
         let p = [ray.origin.x - m.origin[0], ray.origin.z - m.origin[1]];
         let d = [ray.dir.x, ray.dir.z];
-        self.trace(ray, |level, cell, ta, tb, val| {
+        self.walk(ray, |level, cell, ta, tb, val| {
             running += val;
             let g = self
                 .levels
@@ -813,14 +815,17 @@ impl Layered<'_> {
                     });
                 });
             }
-            out.push(TraceCell {
+            out.push(TraceStep {
+                what: "cell".into(),
                 level,
                 cell,
                 t_enter: ta,
                 t_exit: tb,
-                entry: ua,
-                exit: ub,
+                entry: Some(ua),
+                exit: Some(ub),
                 terms,
+                coefficient: None,
+                density: None,
                 integral: val,
                 running_sum: running,
             });
