@@ -1,6 +1,6 @@
 //! `brume smoke`: injection, voxelisation, propagation, optical depths, rendering (thesis ch. 12).
 
-use super::Global;
+use super::global::Global;
 use anyhow::{bail, Context};
 use brume::io::{write_json, write_npy, Dtype};
 use brume::smoke::{self, Layout, Propagation, Scene};
