@@ -93,7 +93,7 @@ fn homogeneous_error<const F: bool, const A: bool>(m: Propagation) -> (f64, f64)
             "{m:?} f32(fma={F},approx={A}) cell {c:?} M={md}: {} vs {want}, rel {rel:e} > {bound:e}",
             t.data[f]
         );
-        // the f64 run is within 1e-13 of the closed form (smoke_core), so the same bound holds
+        // the f64 run is within 1e-13 of the closed form (smoke_propagate), so the same bound holds
         assert!((t.data[f] - t64.data[f]).abs() <= bound * want + 1e-13 * want);
         worst_ratio = worst_ratio.max(rel / ((md + 2) as f64 * EPS32));
         worst_rel = worst_rel.max(rel);

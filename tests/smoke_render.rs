@@ -1,9 +1,9 @@
 //! Smoke (ch. 12): voxelisation and rendering against independent references.
 
-use brume::num::rng::Lcg;
-
+mod support;
 use brume::geometry::TriGrid;
 use brume::grid::Grid3;
+use brume::num::rng::Lcg;
 use brume::smoke::mesh::{self, check_mesh, Mesh};
 use brume::smoke::optical_depth::exact_rbf;
 use brume::smoke::propagate::{propagate, Propagation};
@@ -13,14 +13,7 @@ use brume::smoke::voxelise::{voxelise, Mode};
 use brume::smoke::{Layout, Scene};
 use glam::DVec3;
 use std::path::Path;
-
-fn in_pool<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(n)
-        .build()
-        .unwrap()
-        .install(f)
-}
+use support::in_pool;
 
 fn mesh_of(positions: Vec<DVec3>, mut triangles: Vec<[u32; 3]>, extinction: f64) -> Mesh {
     let check = check_mesh(&positions, &mut triangles);

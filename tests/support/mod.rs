@@ -124,3 +124,20 @@ pub fn diff_code(a: &Path, b: &Path, extra: &Args) -> Option<i32> {
     args.extend_from_slice(extra);
     run(&args).status.code()
 }
+
+/// A seeded mix of narrow and wide smoke particles in [-1.2, 1.2]³ (every third one wide).
+pub fn mixed_particles(n: usize, seed: u64) -> Vec<brume::smoke::model::Rbf> {
+    let mut r = brume::num::rng::Lcg(seed);
+    (0..n)
+        .map(|i| brume::smoke::model::Rbf {
+            center: r.v(glam::DVec3::splat(-1.2), glam::DVec3::splat(1.2)),
+            density: 0.5 + 3.0 * r.f(),
+            // alternate narrow and wide particles
+            inverse_width: if i % 3 == 0 {
+                1.0 + r.f()
+            } else {
+                6.0 + 10.0 * r.f()
+            },
+        })
+        .collect()
+}
