@@ -21,6 +21,10 @@ pub enum Layout {
 }
 
 impl Layout {
+    /// Parses a TOML/CLI name: `xyz` or `zyx`.
+    ///
+    /// # Errors
+    /// A parameter error naming the accepted values for any other string.
     pub fn parse(s: &str) -> Result<Self> {
         match s {
             "xyz" => Ok(Layout::Xyz),
@@ -51,6 +55,13 @@ impl Layout {
             Layout::Xyz => data.to_vec(),
             Layout::Zyx => transpose_xyz([dims[2], dims[1], dims[0]], data),
         }
+    }
+}
+
+impl std::str::FromStr for Layout {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        Layout::parse(s)
     }
 }
 

@@ -198,12 +198,23 @@ pub enum InjectMode {
 }
 
 impl InjectMode {
+    /// Parses a TOML/CLI name: `point` or `average`.
+    ///
+    /// # Errors
+    /// A parameter error naming the accepted values for any other string.
     pub fn parse(s: &str) -> Result<Self> {
         match s {
             "point" => Ok(InjectMode::Point),
             "average" => Ok(InjectMode::Average),
             _ => Err(Error::param("injection mode", "point or average", s)),
         }
+    }
+}
+
+impl std::str::FromStr for InjectMode {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        InjectMode::parse(s)
     }
 }
 

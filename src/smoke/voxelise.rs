@@ -25,14 +25,21 @@ use crate::grid::Grid3;
 use glam::DVec3;
 use rayon::prelude::*;
 
-/// Voxelisation mode.
+/// Voxelisation mode (12.3.3). Under the Stated / Corrected / Exact rule `Slices` is the
+/// stated method and `Conservative` the exact one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Mode {
+    /// Every cell the surface touches (exact triangle-box overlap); TOML/CLI `conservative`.
     Conservative,
+    /// The thesis' three slice rasterisations, averaged; TOML/CLI `slices`.
     Slices,
 }
 
 impl Mode {
+    /// Parses a TOML/CLI name: `conservative` or `slices`.
+    ///
+    /// # Errors
+    /// A parameter error naming the accepted values for any other string.
     pub fn parse(s: &str) -> Result<Self> {
         match s {
             "conservative" => Ok(Mode::Conservative),
@@ -43,6 +50,13 @@ impl Mode {
                 s,
             )),
         }
+    }
+}
+
+impl std::str::FromStr for Mode {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        Mode::parse(s)
     }
 }
 
