@@ -1,0 +1,228 @@
+//! The single sweep in Manhattan order from the light's cell (Algorithm 11's result in one
+//! pass, O(cells)), with empty-region skipping, in any arithmetic [`Real`]; and its
+//! multi-light drivers.
+
+use super::cells::light_cell;
+use super::gather::{manhattan, CtxR};
+use super::method::Propagation;
+use super::occupancy::Occupancy;
+use crate::error::{Error, Result};
+use crate::grid::Grid3;
+use crate::real::Real;
+use glam::DVec3;
+use rayon::prelude::*;
+
+/// The result of [`propagate_sweep`].
+#[derive(Clone, Debug)]
+pub struct Sweep {
+    /// τ(X, S) per cell.
+    pub tau: Grid3<f64>,
+    /// Cells whose gather was skipped because their predecessor box holds no medium.
+    pub skipped: u64,
+}
+
+/// τ(X, S) for every cell of `k` (the extinction at the OPV's resolution, see
+/// [`extinction_at`](super::extinction_at)) by a single sweep: O(cells), sequential within a light (so trivially
+/// thread-independent). `propagate(k, light, method)` is [`propagate_in::<f64>`](propagate_in).
+///
+/// Order: the eight octants around the light's cell (+ before − on each axis, the light's
+/// planes in the + octants), each scanned outwards from the light, z fastest (contiguous in
+/// memory). Each cell's gather reads only neighbours of smaller Manhattan distance (the
+/// wavefront's "visited at an earlier step"), which lie towards the light on their axis and so
+/// are already final: the order is equivalent to the Manhattan-distance order
+/// ([`propagate_manhattan`](super::propagate_manhattan)) and the values equal [`propagate_pingpong`](super::propagate_pingpong)'s bit for bit (tests).
+/// Empty regions are not swept (see [`propagate_sweep`]).
+///
+/// Error against the exact τ: the corrected method is exact to ~(Manhattan distance)·4ε
+/// relative in a homogeneous medium and equals the DDA on the axes through a light at a cell
+/// centre; the as-stated methods overestimate by up to √3 far from the light along body
+/// diagonals, and by 2× next to it (tabulated in notes/benchmarks.md).
+pub fn propagate(k: &Grid3<f64>, light: DVec3, method: Propagation) -> Result<Grid3<f64>> {
+    propagate_in::<f64>(k, light, method)
+}
+
+/// [`propagate`] computed in arithmetic `R` (see [`crate::real`]): with `R = f64` it *is*
+/// [`propagate`]; with [`crate::real::Gpu32`] it is what a shader running the sweep in f32
+/// computes (the extinction read from `k` rounded to f32 at each fetch; box, light and cell
+/// lengths rounded to f32 once), with or without fused multiply-add and fast division. The
+/// results are converted back to f64 exactly. Storage rounding of the EV and OPV is separate
+/// ([`crate::io::Dtype::round`]).
+///
+/// Error of the f32 runs against the f64 one: each gather rounds a handful of times, so the
+/// relative error grows at most linearly with the Manhattan distance M from the light's cell;
+/// in a homogeneous medium (closed form (M + 1)·K·h) it stays within (M + 2)·8·2⁻²⁴ relative
+/// for the as-stated methods (tested, tests/smoke_propagate_real.rs).
+pub fn propagate_in<R: Real>(
+    k: &Grid3<f64>,
+    light: DVec3,
+    method: Propagation,
+) -> Result<Grid3<f64>> {
+    let occ = Occupancy::of(k);
+    Ok(propagate_sweep::<R>(k, light, method, occ.as_ref())?.tau)
+}
+
+/// Whether a gather in `R` over `k` whose inputs are all ±0 is guaranteed to give +0: the
+/// box, the light and the cell lengths are finite in `R`, four times the squared box diagonal
+/// is finite (so every centre-to-light length and step is finite), and 0 divided by a quarter
+/// of the smallest cell length is +0 (every weight sum is at least about half a cell length,
+/// so no 0/0 and no 0·∞ from an approximate reciprocal).
+fn zero_gathers_are_zero<R: Real>(k: &Grid3<f64>, light: DVec3) -> bool {
+    let fin = |v: R| v.to_f64().is_finite();
+    let mut diag2 = R::zero();
+    let mut hmin = f64::INFINITY;
+    for a in 0..3 {
+        let (lo, hi, s) = (
+            R::from_f64(k.min[a]),
+            R::from_f64(k.max[a]),
+            R::from_f64(light[a]),
+        );
+        let h = (hi - lo) / R::from_f64(k.dims[a] as f64);
+        if !(fin(lo) && fin(hi) && fin(s) && fin(h)) {
+            return false;
+        }
+        hmin = hmin.min(h.to_f64());
+        diag2 = (hi - lo).mad(hi - lo, diag2);
+    }
+    let q = R::from_f64(hmin) * R::from_f64(0.25);
+    fin(R::from_f64(4.0) * diag2) && (R::zero() / q).to_f64() == 0.0
+}
+
+/// The sweep of [`propagate_in`] with empty-region skipping made explicit: with `occupancy`
+/// (built by [`Occupancy::of`] on `k`, shareable between lights) every cell X whose
+/// *predecessor box* — the box of cells spanned by the light's cell L and X — holds no medium
+/// is left at +0 without computing its gather; with `None` every cell is computed (the
+/// unskipped baseline).
+///
+/// Why the skip changes no bit: a cell's gather reads only itself and neighbours of smaller
+/// Manhattan distance, each one step towards L on its axis, hence inside X's predecessor box,
+/// whose own predecessor boxes are inside X's. By induction over the sweep order, if X's box
+/// holds only ±0 extinction then every value the gather reads is +0 (a skipped or computed
+/// +0; L's own start K(L)·h may be −0, which reaches the sums as w·(−0) + (+0) = +0), and
+/// `K·step + Σ w·τ / Σ w` is ±0·finite + (+0)/positive = +0 — provided the arithmetic keeps
+/// those factors finite and non-zero, which [`zero_gathers_are_zero`] checks once per call
+/// (skipping is off where it fails). L's cell is always computed. In each octant row (z
+/// outwards from L) the empty boxes form a prefix, found by binary search on the table, so
+/// skipped rows cost O(log n).
+pub fn propagate_sweep<R: Real>(
+    k: &Grid3<f64>,
+    light: DVec3,
+    method: Propagation,
+    occupancy: Option<&Occupancy>,
+) -> Result<Sweep> {
+    let l = light_cell(k, light)?;
+    if let Some(o) = occupancy {
+        if o.dims() != k.dims {
+            return Err(Error::Unsupported(format!(
+                "occupancy table built for a {:?} grid, the extinction is {:?}",
+                o.dims(),
+                k.dims
+            )));
+        }
+    }
+    let occ = occupancy.filter(|_| zero_gathers_are_zero::<R>(k, light));
+    let ctx = CtxR::<R>::new(k, light, method);
+    let dims = k.dims;
+    let mut tau = vec![R::zero(); k.data.len()];
+    let li = k.index(l[0], l[1], l[2]);
+    tau[li] = ctx.start(l);
+    let mut skipped = 0u64;
+    // per axis: the + range (light plane included) then the − range, both outwards
+    let ranges =
+        |a: usize| -> [Vec<usize>; 2] { [(l[a]..dims[a]).collect(), (0..l[a]).rev().collect()] };
+    let (rx, ry, rz) = (ranges(0), ranges(1), ranges(2));
+    for xs in &rx {
+        for ys in &ry {
+            for zs in &rz {
+                for &i in xs {
+                    for &j in ys {
+                        // the prefix of this row whose predecessor boxes are empty
+                        let first = match occ {
+                            Some(o) if zs.first().is_some_and(|&z| o.box_empty(l, [i, j, z])) => {
+                                zs.partition_point(|&kk| o.box_empty(l, [i, j, kk]))
+                            }
+                            Some(_) => 0,
+                            None => 0,
+                        };
+                        let light_row = i == l[0] && j == l[1] && zs.first() == Some(&l[2]);
+                        skipped += first as u64 - (light_row && first > 0) as u64;
+                        for &kk in &zs[first..] {
+                            let c = [i, j, kk];
+                            let d = manhattan(c, l);
+                            if d == 0 {
+                                continue;
+                            }
+                            let data = &tau;
+                            let v = ctx.gather(
+                                c,
+                                |n| manhattan(n, l) < d,
+                                |n| data[k.index(n[0], n[1], n[2])],
+                            );
+                            tau[k.index(i, j, kk)] = v;
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // exact widening; for f64 the collect reuses the allocation (same layout)
+    Ok(Sweep {
+        tau: Grid3 {
+            dims: k.dims,
+            min: k.min,
+            max: k.max,
+            data: tau.into_iter().map(Real::to_f64).collect(),
+        },
+        skipped,
+    })
+}
+
+/// [`propagate`] for several lights, the lights in parallel (each light's sweep sequential),
+/// results in light order.
+pub fn propagate_all(
+    k: &Grid3<f64>,
+    lights: &[DVec3],
+    method: Propagation,
+) -> Result<Vec<Grid3<f64>>> {
+    for &l in lights {
+        light_cell(k, l)?;
+    }
+    let occ = Occupancy::of(k);
+    lights
+        .par_iter()
+        .map(|&l| Ok(propagate_sweep::<f64>(k, l, method, occ.as_ref())?.tau))
+        .collect()
+}
+
+/// [`propagate`] for many lights with f32 storage of the results, for large volumes: lights
+/// are processed `concurrent` at a time (each sweep sequential, in parallel with the others),
+/// each f64 result narrowed to f32 (round to nearest) as soon as it is done, so the peak
+/// memory is about `concurrent` × 8 + lights × 4 + 4 (the shared [`Occupancy`] table) bytes per
+/// cell on top of `k`. Results in
+/// light order, bit-identical whatever the thread count.
+pub fn propagate_lights_f32(
+    k: &Grid3<f64>,
+    lights: &[DVec3],
+    method: Propagation,
+    concurrent: usize,
+) -> Result<Vec<Vec<f32>>> {
+    for &l in lights {
+        light_cell(k, l)?;
+    }
+    let occ = Occupancy::of(k);
+    let mut out = Vec::with_capacity(lights.len());
+    for group in lights.chunks(concurrent.max(1)) {
+        let part: Result<Vec<Vec<f32>>> = group
+            .par_iter()
+            .map(|&l| {
+                Ok(propagate_sweep::<f64>(k, l, method, occ.as_ref())?
+                    .tau
+                    .data
+                    .iter()
+                    .map(|&v| v as f32)
+                    .collect())
+            })
+            .collect();
+        out.extend(part?);
+    }
+    Ok(out)
+}
