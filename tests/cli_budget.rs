@@ -1,6 +1,7 @@
 //! `brume budget` end to end. Each budget is checked with outputs that did not build it:
-//! - fog: an independent plain-f32 port of the `thesis` integrator (tests/common/f32_fog.rs:
-//!   closed-form vertical factor, plain f32 sums, no brume arithmetic) is accepted by
+//! - fog: an independent plain-f32 port of the `thesis` integrator (Algorithm 9, `Layered`;
+//!   tests/support/f32_fog.rs: closed-form vertical factor, plain f32 sums, no brume
+//!   arithmetic) is accepted by
 //!   `brume diff --budget`, errs no more than the emulated f32 runs, and the same port with a
 //!   classic GPU bug (a half-texel offset in the table coordinates) is rejected;
 //! - smoke: an OPV computed here in f32 *without* FMA but *with* fast division (a configuration

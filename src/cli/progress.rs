@@ -4,9 +4,9 @@
 //!
 //! Per-row progress inside library calls: the library knows nothing of indicatif; its long
 //! renders take a plain `Option<&(dyn Fn() + Sync)>` hook ([`brume::image::Progress`]:
-//! [`brume::fog::render::render`], [`brume::smoke::render::render_prepared_progress`]) that the parallel row loop calls after
-//! each finished row, from rayon workers in completion order. It only feeds the bar, never the
-//! results, so outputs stay bit-identical whatever the thread count.
+//! [`brume::fog::render::render`], [`brume::smoke::render::render`]) that the parallel row
+//! loop calls after each finished row, from rayon workers in completion order. It only feeds
+//! the bar, never the results, so outputs stay bit-identical whatever the thread count.
 
 use super::global::Global;
 use indicatif::{ProgressBar, ProgressStyle};

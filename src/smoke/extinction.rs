@@ -81,6 +81,10 @@ fn transpose_xyz(dims: [usize; 3], data: &[f64]) -> Vec<f64> {
 
 /// Reads an extinction volume `.npy` for `scene` (shape `extinction_resolution` in `layout`),
 /// refusing a wrong shape, non-finite or negative values (naming the index).
+///
+/// # Errors
+/// [`crate::io::read_npy`]'s errors; a shape error if the array is not the scene's
+/// resolution in `layout`; a format error naming the index of a non-finite or negative value.
 pub fn read_volume(
     path: &Path,
     scene: &Scene,
@@ -115,6 +119,9 @@ pub fn read_volume(
 /// The scene's extinction volume of the medium: the `volume.extinction` file if given (in
 /// `layout`), else the RBFs injected with the scene's `[injection]` mode and tolerance.
 /// Returns the EV and the injection's cut-off bound (0 for a file).
+///
+/// # Errors
+/// [`read_volume`]'s errors when the scene names an extinction file.
 pub fn medium_volume(scene: &Scene, layout: Layout) -> Result<(Grid3<f64>, f64)> {
     let dims = scene.volume.extinction_resolution;
     match &scene.volume.extinction {
@@ -154,11 +161,17 @@ pub struct ExtinctionVolume {
 
 /// Builds the scene's [`ExtinctionVolume`]: the medium by [`medium_volume`], the meshes
 /// voxelised conservatively (see [`voxelise`]).
+///
+/// # Errors
+/// As [`extinction_volume_with`].
 pub fn extinction_volume(scene: &Scene, layout: Layout) -> Result<ExtinctionVolume> {
     extinction_volume_with(scene, layout, voxelise::Mode::Conservative)
 }
 
 /// [`extinction_volume`] with a chosen voxelisation mode.
+///
+/// # Errors
+/// [`medium_volume`]'s and [`crate::smoke::mesh::load_scene_meshes`]' errors.
 pub fn extinction_volume_with(
     scene: &Scene,
     layout: Layout,

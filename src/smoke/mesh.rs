@@ -133,6 +133,10 @@ pub fn check_mesh(positions: &[DVec3], tris: &mut Vec<[u32; 3]>) -> MeshCheck {
 
 /// Reads an OBJ file (polygons triangulated), refusing non-finite coordinates, bad indices and
 /// absurd sizes; errors name the file.
+///
+/// # Errors
+/// An I/O error if the file cannot be read; a format error (naming the file) for an
+/// unparsable OBJ, a file over 2 GiB, non-finite coordinates, out-of-range indices or no faces.
 pub fn load_obj(path: &Path) -> Result<(Vec<DVec3>, Vec<[u32; 3]>)> {
     let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
     if meta.len() > 1 << 31 {
@@ -194,6 +198,9 @@ pub fn load_obj(path: &Path) -> Result<(Vec<DVec3>, Vec<[u32; 3]>)> {
 }
 
 /// Writes an OBJ (1-based indices), atomically.
+///
+/// # Errors
+/// An I/O error (naming the file) if it cannot be written or renamed into place.
 pub fn write_obj(path: &Path, positions: &[DVec3], tris: &[[u32; 3]]) -> Result<()> {
     use std::io::Write;
     crate::io::atomic_write(path, |w| {
@@ -267,11 +274,17 @@ pub fn teapot(n: usize) -> (Vec<DVec3>, Vec<[u32; 3]>) {
 }
 
 /// Loads every `[[mesh]]` of the scene (scaled, then translated) and checks it.
+///
+/// # Errors
+/// The first entry's error from [`load_mesh`].
 pub fn load_scene_meshes(scene: &Scene) -> Result<Vec<Mesh>> {
     scene.meshes.iter().map(load_mesh).collect()
 }
 
 /// Loads one mesh entry.
+///
+/// # Errors
+/// [`load_obj`]'s errors for an OBJ source (the built-in teapot cannot fail).
 pub fn load_mesh(d: &MeshDesc) -> Result<Mesh> {
     let (path, (mut positions, mut tris)) = match &d.source {
         MeshSource::Obj(p) => (p.clone(), load_obj(p)?),

@@ -59,6 +59,10 @@ pub fn occlusion_volumes(
 /// at the OPV's cells, the single sweep run in arithmetic `R` ([`propagate_in`]), and the OPV
 /// stored in `storage`. With `R = f64` and `Dtype::F64` it is the as-stated oracle's OPV,
 /// bit for bit. Refuses a light outside the box (naming why) and an unknown light index.
+///
+/// # Errors
+/// A parameter error for a light index out of range; [`extinction_volume`]'s errors;
+/// [`propagate_in`]'s refusal of a light outside the box.
 pub fn occlusion_volume_in<R: crate::real::Real>(
     scene: &Scene,
     light: usize,

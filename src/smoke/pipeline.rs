@@ -67,6 +67,10 @@ impl Pipeline {
     }
 
     /// Brings every stage up to date with `scene`, recomputing only what changed.
+    ///
+    /// # Errors
+    /// The errors of the stages it reruns: [`medium_volume`], [`load_scene_meshes`], and the
+    /// refusal of a light outside the box ([`crate::smoke::propagate::light_cell`]).
     pub fn update(&mut self, scene: &Scene, layout: Layout) -> Result<Update> {
         let mut up = Update::default();
         let mk: MediumKey = (

@@ -261,6 +261,10 @@ fn key_err(path: &Path, key: impl Into<String>, expected: impl Into<String>) -> 
 
 /// Validates a resolution `[nx, ny, nz]`: each side in 1..=[`MAX_SIDE`], product ≤
 /// [`MAX_CELLS`]; checked before anything is allocated.
+///
+/// # Errors
+/// A key error naming `key` for a side outside 1..=[`MAX_SIDE`] or more than
+/// [`MAX_CELLS`] cells.
 pub fn check_resolution(path: &Path, key: &str, r: [i64; 3]) -> Result<[usize; 3]> {
     let ok = r.iter().all(|&n| n >= 1 && n as usize <= MAX_SIDE)
         && r.iter().map(|&n| n as u128).product::<u128>() <= MAX_CELLS as u128;
@@ -280,12 +284,20 @@ impl Scene {
     /// Reads and validates a scene file. Relative paths inside it are resolved against the
     /// file's folder. Nothing large is allocated here (the optional extinction volume is read by
     /// [`super::medium_volume`]).
+    ///
+    /// # Errors
+    /// An I/O error if the file cannot be read; [`Scene::parse`]'s errors.
     pub fn load(path: &Path) -> Result<Scene> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
         Self::parse(&text, path)
     }
 
     /// Parses scene text; `path` names the file in errors and anchors relative paths.
+    ///
+    /// # Errors
+    /// A format error for text that is not a smoke scene (TOML syntax, unknown or missing
+    /// keys); a key error naming the key for an invalid value (non-finite numbers, an empty or
+    /// inverted box, a bad resolution, ...).
     pub fn parse(text: &str, path: &Path) -> Result<Scene> {
         let raw: RawScene = toml::from_str(text)
             .map_err(|e| Error::format(path, format!("invalid smoke scene: {e}")))?;
@@ -505,13 +517,19 @@ impl Scene {
     }
 
     /// The light `i`, or a parameter error naming the number of lights.
+    ///
+    /// # Errors
+    /// A parameter error naming the valid range for `i` ≥ the number of lights.
     pub fn light(&self, i: usize) -> Result<&Light> {
         self.lights.get(i).ok_or_else(|| {
             Error::param("light", format!("an index in 0..{}", self.lights.len()), i)
         })
     }
 
-    /// The camera, or an error saying that `[camera]` is required for `what`.
+    /// The camera, or an error saying that rendering needs a `[camera]` table.
+    ///
+    /// # Errors
+    /// A key error if the scene has no `[camera]` table.
     pub fn camera(&self) -> Result<&Camera> {
         self.camera
             .as_ref()

@@ -256,6 +256,9 @@ impl Comparison {
 
 /// Compares the conservative voxelisation `conservative` with the slice voxelisation `slices`
 /// cell by cell (see [`Comparison`]); refuses volumes of different dims.
+///
+/// # Errors
+/// A shape error if the two voxelisations have different dims.
 pub fn compare(conservative: &Voxels, slices: &Voxels) -> Result<Comparison> {
     let (a, b) = (&conservative.density, &slices.density);
     if a.dims != b.dims {

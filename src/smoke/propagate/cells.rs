@@ -27,6 +27,10 @@ pub fn extinction_at(ev: &Grid3<f64>, dims: [usize; 3]) -> Grid3<f64> {
 }
 
 /// The light's cell, or a refusal saying why propagation cannot start.
+///
+/// # Errors
+/// An unsupported-operation error, naming the box and the exact alternatives, if
+/// `light` is outside the box of `k`.
 pub fn light_cell(k: &Grid3<f64>, light: DVec3) -> Result<[usize; 3]> {
     k.cell_of(light).ok_or_else(|| {
         Error::Unsupported(format!(

@@ -11,6 +11,9 @@ use glam::DVec3;
 /// shell. Same values, bit for bit, as [`propagate`](super::propagate) and
 /// [`propagate_pingpong`](super::propagate_pingpong) (its shells
 /// jump through memory, so [`propagate`](super::propagate) is the faster equivalent).
+///
+/// # Errors
+/// [`light_cell`](super::light_cell)'s refusal of a light outside the box.
 pub fn propagate_manhattan(
     k: &Grid3<f64>,
     light: DVec3,

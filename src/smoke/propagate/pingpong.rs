@@ -14,6 +14,9 @@ use rayon::prelude::*;
 /// [`Propagation::Stated`] or [`Propagation::Corrected`]. Returns the volume and the number of passes
 /// (the largest Manhattan distance from the light's cell). Cost O(cells × passes); each pass is
 /// parallel over x-slabs (disjoint outputs, so thread-independent).
+///
+/// # Errors
+/// [`light_cell`](super::light_cell)'s refusal of a light outside the box.
 pub fn propagate_pingpong(
     k: &Grid3<f64>,
     light: DVec3,

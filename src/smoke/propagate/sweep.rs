@@ -37,6 +37,9 @@ pub struct Sweep {
 /// relative in a homogeneous medium and equals the DDA on the axes through a light at a cell
 /// centre; the as-stated methods overestimate by up to √3 far from the light along body
 /// diagonals, and by 2× next to it (tabulated in notes/benchmarks.md).
+///
+/// # Errors
+/// As [`propagate_in`].
 pub fn propagate(k: &Grid3<f64>, light: DVec3, method: Propagation) -> Result<Grid3<f64>> {
     propagate_in::<f64>(k, light, method)
 }
@@ -52,6 +55,10 @@ pub fn propagate(k: &Grid3<f64>, light: DVec3, method: Propagation) -> Result<Gr
 /// relative error grows at most linearly with the Manhattan distance M from the light's cell;
 /// in a homogeneous medium (closed form (M + 1)·K·h) it stays within (M + 2)·8·2⁻²⁴ relative
 /// for the as-stated methods (tested, tests/smoke_propagate_real.rs).
+///
+/// # Errors
+/// An unsupported-operation error if `light` is outside the box of `k`
+/// ([`light_cell`]).
 pub fn propagate_in<R: Real>(
     k: &Grid3<f64>,
     light: DVec3,
@@ -103,6 +110,10 @@ fn zero_gathers_are_zero<R: Real>(k: &Grid3<f64>, light: DVec3) -> bool {
 /// (skipping is off where it fails). L's cell is always computed. In each octant row (z
 /// outwards from L) the empty boxes form a prefix, found by binary search on the table, so
 /// skipped rows cost O(log n).
+///
+/// # Errors
+/// [`light_cell`]'s refusal of a light outside the box; an unsupported-operation
+/// error if `occupancy` was built for a grid of other dims.
 pub fn propagate_sweep<R: Real>(
     k: &Grid3<f64>,
     light: DVec3,
@@ -178,6 +189,10 @@ pub fn propagate_sweep<R: Real>(
 
 /// [`propagate`] for several lights, the lights in parallel (each light's sweep sequential),
 /// results in light order.
+///
+/// # Errors
+/// [`light_cell`]'s refusal, for the first light outside the box (checked before any
+/// work).
 pub fn propagate_all(
     k: &Grid3<f64>,
     lights: &[DVec3],
@@ -199,6 +214,9 @@ pub fn propagate_all(
 /// memory is about `concurrent` × 8 + lights × 4 + 4 (the shared [`Occupancy`] table) bytes per
 /// cell on top of `k`. Results in
 /// light order, bit-identical whatever the thread count.
+///
+/// # Errors
+/// As [`propagate_all`].
 pub fn propagate_lights_f32(
     k: &Grid3<f64>,
     lights: &[DVec3],
