@@ -159,6 +159,30 @@ pub struct ExtinctionVolume {
     pub meshes: Vec<mesh::Mesh>,
 }
 
+impl ExtinctionVolume {
+    /// Combines the medium (with its injection's cut-off bound) and the voxelised geometry of
+    /// `meshes`: `density = medium + geometry`, cell by cell.
+    pub fn combine(
+        medium: Grid3<f64>,
+        cutoff_bound: f64,
+        geometry: voxelise::Voxels,
+        meshes: Vec<mesh::Mesh>,
+    ) -> ExtinctionVolume {
+        let mut density = medium.clone();
+        for (d, g) in density.data.iter_mut().zip(&geometry.density.data) {
+            *d += g;
+        }
+        ExtinctionVolume {
+            medium,
+            geometry: geometry.density,
+            normal: geometry.normal,
+            density,
+            cutoff_bound,
+            meshes,
+        }
+    }
+}
+
 /// Builds the scene's [`ExtinctionVolume`]: the medium by [`medium_volume`], the meshes
 /// voxelised conservatively (see [`voxelise`]).
 ///
@@ -181,18 +205,7 @@ pub fn extinction_volume_with(
     let meshes = mesh::load_scene_meshes(scene)?;
     let dims = medium.dims;
     let vox = voxelise::voxelise_scene(scene, &meshes, dims, mode);
-    let mut density = medium.clone();
-    for (d, g) in density.data.iter_mut().zip(&vox.density.data) {
-        *d += g;
-    }
-    Ok(ExtinctionVolume {
-        medium,
-        geometry: vox.density,
-        normal: vox.normal,
-        density,
-        cutoff_bound,
-        meshes,
-    })
+    Ok(ExtinctionVolume::combine(medium, cutoff_bound, vox, meshes))
 }
 
 /// The extinction that light `s` sees, with 12.3.5.2's self-occlusion offset applied at the

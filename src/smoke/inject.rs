@@ -69,6 +69,32 @@ struct Footprint {
     hi: [usize; 3],
 }
 
+/// The cells of `g` within the cut-off radius `r` of particle `index` (centre `c`) on the
+/// first `axes` axes (the others left at 0..=0), or `None` if it misses the grid on one of them.
+fn footprint(
+    g: &Grid3<f64>,
+    h: DVec3,
+    index: usize,
+    c: DVec3,
+    r: f64,
+    axes: usize,
+    mode: InjectMode,
+) -> Option<Footprint> {
+    let mut lo = [0; 3];
+    let mut hi = [0; 3];
+    let mut ok = true;
+    for a in 0..axes {
+        match axis_range(g.min[a], h[a], g.dims[a], c[a], r, mode) {
+            Some((l, u)) => {
+                lo[a] = l;
+                hi[a] = u;
+            }
+            None => ok = false,
+        }
+    }
+    ok.then_some(Footprint { index, lo, hi })
+}
+
 fn footprints(rbfs: &[Rbf], g: &Grid3<f64>, mode: InjectMode, tol: f64) -> Vec<Footprint> {
     let h = g.cell_size();
     let mut out = Vec::new();
@@ -76,20 +102,8 @@ fn footprints(rbfs: &[Rbf], g: &Grid3<f64>, mode: InjectMode, tol: f64) -> Vec<F
         let Some(r) = p.cutoff_radius(tol) else {
             continue;
         };
-        let mut lo = [0; 3];
-        let mut hi = [0; 3];
-        let mut ok = true;
-        for a in 0..3 {
-            match axis_range(g.min[a], h[a], g.dims[a], p.center[a], r, mode) {
-                Some((l, u)) => {
-                    lo[a] = l;
-                    hi[a] = u;
-                }
-                None => ok = false,
-            }
-        }
-        if ok {
-            out.push(Footprint { index, lo, hi });
+        if let Some(f) = footprint(g, h, index, p.center, r, 3, mode) {
+            out.push(f);
         }
     }
     out
@@ -230,25 +244,8 @@ pub fn inject_stated(
         let Some(r) = p.cutoff_radius(tol) else {
             continue;
         };
-        let mut lo = [0; 3];
-        let mut hi = [0; 3];
-        let mut ok = true;
-        for a in 0..2 {
-            match axis_range(g.min[a], h[a], dims[a], p.center[a], r, mode) {
-                Some((l, u)) => {
-                    lo[a] = l;
-                    hi[a] = u;
-                }
-                None => ok = false,
-            }
-        }
-        if ok {
-            fps.push((
-                Footprint { index, lo, hi },
-                p.center[2],
-                p.center[2] - r,
-                p.center[2] + r,
-            ));
+        if let Some(f) = footprint(&g, h, index, p.center, r, 2, mode) {
+            fps.push((f, p.center[2], p.center[2] - r, p.center[2] + r));
         }
     }
     fps.sort_by(|a, b| a.1.total_cmp(&b.1).then(a.0.index.cmp(&b.0.index)));

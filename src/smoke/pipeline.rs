@@ -105,18 +105,7 @@ impl Pipeline {
         if up.injected || up.voxelised || self.ev.is_none() {
             let (medium, cutoff_bound) = self.medium.clone().expect("medium computed above");
             let (vox, meshes) = self.geometry.clone().expect("geometry computed above");
-            let mut density = medium.clone();
-            for (d, g) in density.data.iter_mut().zip(&vox.density.data) {
-                *d += g;
-            }
-            self.ev = Some(ExtinctionVolume {
-                medium,
-                geometry: vox.density,
-                normal: vox.normal,
-                density,
-                cutoff_bound,
-                meshes,
-            });
+            self.ev = Some(ExtinctionVolume::combine(medium, cutoff_bound, vox, meshes));
             self.lights.clear();
             self.opvs.clear();
         }

@@ -90,23 +90,8 @@ fn layer_coeffs<T: Scalar>(l: &Subband<T>) -> Coeffs<T> {
 }
 
 fn to_layer<T: Scalar>(c: Coeffs<T>, level: usize, dims: usize) -> Subband<T> {
-    if dims == 1 {
-        Subband {
-            level,
-            kind: Kind::Phi,
-            shape: vec![c.spans[1].len],
-            offset: vec![c.spans[1].lo],
-            data: c.data,
-        }
-    } else {
-        Subband {
-            level,
-            kind: Kind::PhiPhi,
-            shape: vec![c.spans[0].len, c.spans[1].len],
-            offset: vec![c.spans[0].lo, c.spans[1].lo],
-            data: c.data,
-        }
-    }
+    let kind = if dims == 1 { Kind::Phi } else { Kind::PhiPhi };
+    Subband::from_coeffs(level, kind, c, dims)
 }
 
 /// Refines a φ(φ) layer one level by the two-scale relation along every axis.

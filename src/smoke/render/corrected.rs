@@ -29,13 +29,7 @@ impl<'a> CorrectedRenderer<'a> {
     /// # Errors
     /// A light outside the box (see [`crate::smoke::occlusion_volumes`]).
     pub fn new(setup: Setup<'a>) -> Result<Self> {
-        let opv = crate::smoke::occlusion_volumes(
-            setup.scene,
-            &setup.ev,
-            Propagation::Corrected,
-            false,
-            None,
-        )?;
+        let opv = setup.occlusion_volumes(Propagation::Corrected)?;
         Ok(CorrectedRenderer { setup, opv })
     }
 

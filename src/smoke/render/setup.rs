@@ -6,7 +6,10 @@ use super::empty_space::Occupancy;
 use crate::camera::Camera;
 use crate::error::Result;
 use crate::geometry::{Aabb, TriGrid};
+use crate::grid::Grid3;
 use crate::smoke::extinction::{extinction_volume, ExtinctionVolume, Layout};
+use crate::smoke::occlusion::occlusion_volumes;
+use crate::smoke::propagate::Propagation;
 use crate::smoke::scene::Scene;
 use glam::DVec3;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -64,6 +67,15 @@ impl<'a> Setup<'a> {
             density,
             medium,
         })
+    }
+
+    /// One OPV per light of the scene, propagated by `method` over this setup's extinction
+    /// volume by the single sweep ([`crate::smoke::occlusion::occlusion_volumes`]).
+    ///
+    /// # Errors
+    /// A light outside the box, naming it.
+    pub(super) fn occlusion_volumes(&self, method: Propagation) -> Result<Vec<Grid3<f64>>> {
+        occlusion_volumes(self.scene, &self.ev, method, false, None)
     }
 
     /// Adds `n` to the skipped-sample counter (when non-zero).

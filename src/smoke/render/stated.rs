@@ -35,13 +35,7 @@ impl<'a> StatedRenderer<'a> {
     /// # Errors
     /// A light outside the box (see [`crate::smoke::occlusion_volumes`]).
     pub fn new(setup: Setup<'a>) -> Result<Self> {
-        let opv = crate::smoke::occlusion_volumes(
-            setup.scene,
-            &setup.ev,
-            Propagation::Stated,
-            false,
-            None,
-        )?;
+        let opv = setup.occlusion_volumes(Propagation::Stated)?;
         Ok(StatedRenderer { setup, opv })
     }
 
