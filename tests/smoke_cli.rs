@@ -40,6 +40,21 @@ fov = 40
 resolution = [6, 4]
 "#;
 
+/// fixtures/smoke/teapot_box.toml at extinction resolution `res` (its box OBJ by absolute path).
+fn teapot_box(res: &str) -> String {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/smoke/teapot_box.toml");
+    std::fs::read_to_string(&root)
+        .unwrap()
+        .replace("[40, 40, 40]", res)
+        .replace(
+            "cornell_box.obj",
+            Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("fixtures/smoke/cornell_box.obj")
+                .to_str()
+                .unwrap(),
+        )
+}
+
 fn scene(dir: &Path, text: &str) -> String {
     static N: std::sync::atomic::AtomicUsize = std::sync::atomic::AtomicUsize::new(0);
     let i = N.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
@@ -426,17 +441,7 @@ fn render_writes_exr_and_png_and_trace_lists_steps() {
 #[test]
 fn voxelize_reports_the_open_teapot_and_writes_normals() {
     let d = tempfile::tempdir().unwrap();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/smoke/teapot_box.toml");
-    let text = std::fs::read_to_string(&root)
-        .unwrap()
-        .replace("[40, 40, 40]", "[16, 16, 16]")
-        .replace(
-            "cornell_box.obj",
-            Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("fixtures/smoke/cornell_box.obj")
-                .to_str()
-                .unwrap(),
-        );
+    let text = teapot_box("[16, 16, 16]");
     let s = scene(d.path(), &text);
     let out = d.path().join("v");
     for mode in ["conservative", "slices"] {
@@ -467,17 +472,7 @@ fn voxelize_compare_counts_equal_independent_count() {
     use brume::smoke::mesh::load_scene_meshes;
     use brume::smoke::voxelise::{voxelise_scene, Mode};
     let d = tempfile::tempdir().unwrap();
-    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/smoke/teapot_box.toml");
-    let text = std::fs::read_to_string(&root)
-        .unwrap()
-        .replace("[40, 40, 40]", "[14, 12, 10]")
-        .replace(
-            "cornell_box.obj",
-            Path::new(env!("CARGO_MANIFEST_DIR"))
-                .join("fixtures/smoke/cornell_box.obj")
-                .to_str()
-                .unwrap(),
-        );
+    let text = teapot_box("[14, 12, 10]");
     let s = scene(d.path(), &text);
     let out = d.path().join("v");
     let (c, o, e) = brume(&[

@@ -9,7 +9,6 @@ use brume::smoke::render::{render_emulated, render_scene, sample, GpuEmulation, 
 use brume::smoke::{InjectMode, Layout, Sampler, Scene};
 use glam::DVec3;
 use std::path::Path;
-use std::process::Command;
 use support as common;
 
 fn int_volume(seed: u64) -> Grid3<f64> {
@@ -130,14 +129,15 @@ fn budget_render_map_bounds_every_emulated_run() {
     let scene_path = dir.path().join("s.toml");
     std::fs::write(&scene_path, &text).unwrap();
     let out = dir.path().join("b");
-    let o = Command::new(env!("CARGO_BIN_EXE_brume"))
-        .args(["--quiet", "budget"])
-        .arg(&scene_path)
-        .args(["--quantity", "render", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    common::run_ok(&[
+        &"--quiet",
+        &"budget",
+        &scene_path,
+        &"--quantity",
+        &"render",
+        &"--out",
+        &out,
+    ]);
     let map = read_npy(&out.join("budget.npy")).unwrap();
     let sc = Scene::load(&scene_path).unwrap();
     let cam = sc.camera().unwrap();

@@ -233,14 +233,15 @@ fn plain_f32_march_is_within_the_render_budget_half_step_offset_is_not() {
     let dir = tempfile::tempdir().unwrap();
     let (path, sc) = simple_scene(dir.path());
     let out = dir.path().join("b");
-    let o = std::process::Command::new(env!("CARGO_BIN_EXE_brume"))
-        .args(["--quiet", "budget"])
-        .arg(&path)
-        .args(["--quantity", "render", "--out"])
-        .arg(&out)
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    common::run_ok(&[
+        &"--quiet",
+        &"budget",
+        &path,
+        &"--quantity",
+        &"render",
+        &"--out",
+        &out,
+    ]);
     let map = read_npy(&out.join("budget.npy")).unwrap();
     let json: serde_json::Value = brume::io::read_json(&out.join("budget.json")).unwrap();
     let text = json.to_string();
