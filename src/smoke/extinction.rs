@@ -21,6 +21,10 @@ pub enum Layout {
 }
 
 impl Layout {
+    /// Parses a TOML/CLI name: `xyz` or `zyx`.
+    ///
+    /// # Errors
+    /// A parameter error naming the accepted values for any other string.
     pub fn parse(s: &str) -> Result<Self> {
         match s {
             "xyz" => Ok(Layout::Xyz),
@@ -54,6 +58,13 @@ impl Layout {
     }
 }
 
+impl std::str::FromStr for Layout {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self> {
+        Layout::parse(s)
+    }
+}
+
 /// `[a, b, c]` C-order → `[c, b, a]` C-order.
 fn transpose_xyz(dims: [usize; 3], data: &[f64]) -> Vec<f64> {
     let [na, nb, nc] = dims;
@@ -70,6 +81,10 @@ fn transpose_xyz(dims: [usize; 3], data: &[f64]) -> Vec<f64> {
 
 /// Reads an extinction volume `.npy` for `scene` (shape `extinction_resolution` in `layout`),
 /// refusing a wrong shape, non-finite or negative values (naming the index).
+///
+/// # Errors
+/// [`crate::io::read_npy`]'s errors; a shape error if the array is not the scene's
+/// resolution in `layout`; a format error naming the index of a non-finite or negative value.
 pub fn read_volume(
     path: &Path,
     scene: &Scene,
@@ -104,6 +119,9 @@ pub fn read_volume(
 /// The scene's extinction volume of the medium: the `volume.extinction` file if given (in
 /// `layout`), else the RBFs injected with the scene's `[injection]` mode and tolerance.
 /// Returns the EV and the injection's cut-off bound (0 for a file).
+///
+/// # Errors
+/// [`read_volume`]'s errors when the scene names an extinction file.
 pub fn medium_volume(scene: &Scene, layout: Layout) -> Result<(Grid3<f64>, f64)> {
     let dims = scene.volume.extinction_resolution;
     match &scene.volume.extinction {
@@ -141,13 +159,43 @@ pub struct ExtinctionVolume {
     pub meshes: Vec<mesh::Mesh>,
 }
 
+impl ExtinctionVolume {
+    /// Combines the medium (with its injection's cut-off bound) and the voxelised geometry of
+    /// `meshes`: `density = medium + geometry`, cell by cell.
+    pub fn combine(
+        medium: Grid3<f64>,
+        cutoff_bound: f64,
+        geometry: voxelise::Voxels,
+        meshes: Vec<mesh::Mesh>,
+    ) -> ExtinctionVolume {
+        let mut density = medium.clone();
+        for (d, g) in density.data.iter_mut().zip(&geometry.density.data) {
+            *d += g;
+        }
+        ExtinctionVolume {
+            medium,
+            geometry: geometry.density,
+            normal: geometry.normal,
+            density,
+            cutoff_bound,
+            meshes,
+        }
+    }
+}
+
 /// Builds the scene's [`ExtinctionVolume`]: the medium by [`medium_volume`], the meshes
 /// voxelised conservatively (see [`voxelise`]).
+///
+/// # Errors
+/// As [`extinction_volume_with`].
 pub fn extinction_volume(scene: &Scene, layout: Layout) -> Result<ExtinctionVolume> {
     extinction_volume_with(scene, layout, voxelise::Mode::Conservative)
 }
 
 /// [`extinction_volume`] with a chosen voxelisation mode.
+///
+/// # Errors
+/// [`medium_volume`]'s and [`crate::smoke::mesh::load_scene_meshes`]' errors.
 pub fn extinction_volume_with(
     scene: &Scene,
     layout: Layout,
@@ -157,18 +205,7 @@ pub fn extinction_volume_with(
     let meshes = mesh::load_scene_meshes(scene)?;
     let dims = medium.dims;
     let vox = voxelise::voxelise_scene(scene, &meshes, dims, mode);
-    let mut density = medium.clone();
-    for (d, g) in density.data.iter_mut().zip(&vox.density.data) {
-        *d += g;
-    }
-    Ok(ExtinctionVolume {
-        medium,
-        geometry: vox.density,
-        normal: vox.normal,
-        density,
-        cutoff_bound,
-        meshes,
-    })
+    Ok(ExtinctionVolume::combine(medium, cutoff_bound, vox, meshes))
 }
 
 /// The extinction that light `s` sees, with 12.3.5.2's self-occlusion offset applied at the
