@@ -7,7 +7,9 @@
 
 use brume::camera::{CameraDesc, FovAxis};
 use brume::fog::scene::{BasisDesc, FogDesc, GroundDesc, SceneDesc};
-use brume::fog::{self, Boundary, Integrator, IntegratorOptions, Ray, RayIntegrator, Scene};
+use brume::fog::{
+    self, Boundary, Culling, Integrator, LayeredOptions, PatchSource, Ray, RayIntegrator, Scene,
+};
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use std::path::Path;
 use std::time::Duration;
@@ -82,12 +84,13 @@ fn rel_rms(t: &[f64], reference: &[f64]) -> f64 {
     (num / den).sqrt()
 }
 
-fn opts() -> IntegratorOptions {
-    IntegratorOptions::default()
+/// The integrator `name` with the layered options `o` (the default patch table, d_ε = 0).
+fn with(name: &str, o: LayeredOptions) -> Integrator {
+    Integrator::with_options(name.parse().unwrap(), o, PatchSource::default(), 0.0).unwrap()
 }
 
-fn build<'a>(s: &'a Scene, name: &str, o: &IntegratorOptions) -> Box<dyn RayIntegrator + 'a> {
-    Integrator::parse(name, o).unwrap().build(s).unwrap()
+fn build<'a>(s: &'a Scene, i: &Integrator) -> Box<dyn RayIntegrator + 'a> {
+    i.build(s).unwrap()
 }
 
 fn time_of(c: &mut Criterion, id: &str, i: &dyn RayIntegrator, rays: &[Ray]) {
@@ -168,8 +171,8 @@ fn table_8_1(c: &mut Criterion) {
         for basis in ["haar", "linear", "quadratic"] {
             let s = scene(n, basis, 0);
             let rs = rays(&s);
-            let exact = build(&s, "exact", &opts());
-            let thesis = build(&s, "thesis", &opts());
+            let exact = build(&s, &with("exact", LayeredOptions::default()));
+            let thesis = build(&s, &with("thesis", LayeredOptions::default()));
             let e = taus(exact.as_ref(), &rs);
             let t = taus(thesis.as_ref(), &rs);
             println!("REPORT table8.1 {n}x{n} {basis}: thesis (n=8 table, fixed 8.11) error vs exact {:.3e}", rel_rms(&t, &e));
@@ -192,30 +195,23 @@ fn table_8_1(c: &mut Criterion) {
 fn table_8_2(c: &mut Criterion) {
     let s0 = scene_inside(0);
     let rs = rays(&s0);
-    let exact = build(&s0, "exact", &opts());
+    let exact = build(&s0, &with("exact", LayeredOptions::default()));
     let e = taus(exact.as_ref(), &rs);
     for levels in 0..=3 {
         let s = scene_inside(levels);
-        let ep = build(
-            &s,
-            "exact-patch",
-            &IntegratorOptions {
-                vertical: Some("fixed".into()),
-                ..opts()
-            },
-        );
+        let ep = build(&s, &with("exact-patch", LayeredOptions::default()));
         println!(
             "REPORT table8.2 steps={levels}: exact-patch (8.11 fixed, no culling) vs exact: tau {:.3}%",
             100.0 * rel_rms(&taus(ep.as_ref(), &rs), &e)
         );
         let mut full: Option<Vec<f64>> = None;
         for mu in [1.0, 0.8, 0.6, 0.4, 0.2, 0.0] {
-            let o = IntegratorOptions {
-                d_ref: Some(12.0),
-                mu: Some(mu),
-                ..opts()
+            let culling = Some(Culling::new(12.0, mu).unwrap());
+            let o = LayeredOptions {
+                culling,
+                ..LayeredOptions::default()
             };
-            let i = build(&s, "thesis", &o);
+            let i = build(&s, &with("thesis", o));
             let t = taus(i.as_ref(), &rs);
             // image-space RMS as the thesis: radiance with L(P) = 0, L_fog = 1: 1 − e^{−τ}
             let img = |v: &[f64]| v.iter().map(|x| -(-x).exp_m1()).collect::<Vec<f64>>();
@@ -243,18 +239,11 @@ fn table_8_2(c: &mut Criterion) {
 fn equal_error(c: &mut Criterion) {
     let s = scene(64, "linear", 0);
     let rs = rays(&s);
-    let exact = build(&s, "exact", &opts());
+    let exact = build(&s, &with("exact", LayeredOptions::default()));
     let e = taus(exact.as_ref(), &rs);
     let fixed = |step: f64| {
-        build(
-            &s,
-            "fixed-step",
-            &IntegratorOptions {
-                step: Some(step),
-                slab: Some(f64::INFINITY),
-                ..opts()
-            },
-        )
+        // the fixed-step integrator takes the scene's slab
+        build(&s, &Integrator::fixed_step(step).unwrap())
     };
     let err_at = |step: f64| rel_rms(&taus(fixed(step).as_ref(), &rs), &e);
     // The largest step whose error is ≤ target. The error is not monotone in the step (each ray
@@ -351,23 +340,8 @@ fn equal_error(c: &mut Criterion) {
     if std::env::var("BRUME_FOG_STEP").is_ok() {
         return;
     }
-    for (name, o) in [
-        (
-            "exact-patch",
-            IntegratorOptions {
-                vertical: Some("fixed".into()),
-                ..opts()
-            },
-        ),
-        (
-            "thesis",
-            IntegratorOptions {
-                vertical: Some("fixed".into()),
-                ..opts()
-            },
-        ),
-    ] {
-        let i = build(&s, name, &o);
+    for name in ["exact-patch", "thesis"] {
+        let i = build(&s, &with(name, LayeredOptions::default()));
         let own = rel_rms(&taus(i.as_ref(), &rs), &e);
         let (st2, err2) = step_for(own);
         println!("REPORT equal-error: {name} error {own:.3e}; fixed-step reaches {err2:.3e} at step {st2}");
@@ -490,7 +464,7 @@ fn nonregular(c: &mut Criterion) {
         let s = scene(64, basis, 3);
         let rs = rays(&s);
         let nr = NonRegular::new(&s.fog, 3, eps, VerticalForm::Exact, f64::INFINITY).unwrap();
-        let exact = build(&s, "exact", &opts());
+        let exact = build(&s, &with("exact", LayeredOptions::default()));
         let e = taus(exact.as_ref(), &rs);
         let t = taus(&nr, &rs);
         let walk: Vec<f64> = rs.iter().map(|r| nr.optical_depth_finest_walk(r)).collect();
@@ -503,7 +477,7 @@ fn nonregular(c: &mut Criterion) {
             steps as f64 / rs.len() as f64,
             rel_rms(&t, &e)
         );
-        let layers = build(&s, "exact-layers", &opts());
+        let layers = build(&s, &with("exact-layers", LayeredOptions::default()));
         time_of(
             c,
             &format!("nonregular/{basis}/{eps}/exact-layers"),
@@ -537,7 +511,7 @@ fn sparse(c: &mut Criterion) {
         let s = scene(64, basis, 3);
         let rs = rays(&s);
         let sp = Sparse::new(&s.fog, eps, VerticalForm::Exact, f64::INFINITY).unwrap();
-        let exact = build(&s, "exact", &opts());
+        let exact = build(&s, &with("exact", LayeredOptions::default()));
         let e = taus(exact.as_ref(), &rs);
         let t = taus(&sp, &rs);
         let brute: Vec<f64> = rs.iter().map(|r| sp.optical_depth_brute(r)).collect();
@@ -553,7 +527,7 @@ fn sparse(c: &mut Criterion) {
             crossed as f64 / rs.len() as f64,
             rel_rms(&t, &e)
         );
-        let layers = build(&s, "exact-layers", &opts());
+        let layers = build(&s, &with("exact-layers", LayeredOptions::default()));
         time_of(
             c,
             &format!("sparse/{basis}/{eps}/exact-layers"),

@@ -536,7 +536,7 @@ fn fog_margin_sweep_cli_vs_library_exact_layers_with_scene_margin_key() {
 /// relative RMS is exactly 1 (a closed form, whatever the scene).
 #[test]
 fn fog_d_eps_sweep_cli_vs_library_and_all_dropped_gives_one() {
-    use brume::fog::{optical_depth, Integrator, IntegratorOptions, Scene};
+    use brume::fog::{optical_depth, Integrator, LayeredOptions, PatchSource, Scene};
     let d = tempfile::tempdir().unwrap();
     let scene = fog_scene(d.path());
     for method in ["sparse", "non-regular"] {
@@ -561,11 +561,11 @@ fn fog_d_eps_sweep_cli_vs_library_and_all_dropped_gives_one() {
         let rays = brume::fog::camera_rays(&lib);
         let exact = optical_depth(&lib, &rays, &Integrator::Exact).unwrap();
         for (row, eps) in rows.iter().zip([0.0, 0.05]) {
-            let o = IntegratorOptions {
-                d_eps: Some(eps),
-                ..Default::default()
-            };
-            let tau = optical_depth(&lib, &rays, &Integrator::parse(method, &o).unwrap()).unwrap();
+            let o = LayeredOptions::default();
+            let integ =
+                Integrator::with_options(method.parse().unwrap(), o, PatchSource::default(), eps)
+                    .unwrap();
+            let tau = optical_depth(&lib, &rays, &integ).unwrap();
             let want = rel_rms_by_hand(&tau, &exact);
             assert!(
                 (row.error - want).abs() <= 1e-12 * want,

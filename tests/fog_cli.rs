@@ -42,7 +42,7 @@ fn rays_then_optical_depth_round_trip() {
         assert_eq!(got.shape, vec![48 * 32]);
         let s = Scene::load(&scene_path()).unwrap();
         let rays = Ray::from_rows(&a.shape, &a.data).unwrap();
-        let i = Integrator::parse(integ, &Default::default()).unwrap();
+        let i = Integrator::with_defaults(integ.parse().unwrap()).unwrap();
         let want = fog::optical_depth(&s, &rays, &i).unwrap();
         assert_eq!(got.data, want, "{integ}");
     }
@@ -155,7 +155,8 @@ fn render_writes_exr_channels_and_png_and_trace_sums_up() {
 /// integrators' totals are summed in another order).
 #[test]
 fn trace_every_integrator_running_sum_vs_library_optical_depth() {
-    use brume::fog::IntegratorOptions;
+    use brume::fog::{LayeredOptions, VerticalForm};
+    let dflt = |name: &str| Integrator::with_defaults(name.parse().unwrap()).unwrap();
     let d = tempfile::tempdir().unwrap();
     std::fs::copy(
         Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/fog/fogmap16.npy"),
@@ -168,42 +169,33 @@ fn trace_every_integrator_running_sum_vs_library_optical_depth() {
     let s = Scene::load(&sp).unwrap();
     let (px, py) = (24u32, 20u32);
     let (ray, _) = s.pixel(px, py);
-    let cases: &[(&str, &[&str], IntegratorOptions, bool)] = &[
-        ("exact", &[], IntegratorOptions::default(), false),
-        ("exact-layers", &[], IntegratorOptions::default(), false),
+    let stated = LayeredOptions::new(VerticalForm::Stated, None, None, None);
+    let cases: &[(&str, &[&str], Integrator, bool)] = &[
+        ("exact", &[], dflt("exact"), false),
+        ("exact-layers", &[], dflt("exact-layers"), false),
         (
             "fixed-step",
             &["--step", "0.3"],
-            IntegratorOptions {
-                step: Some(0.3),
-                ..Default::default()
-            },
+            Integrator::fixed_step(0.3).unwrap(),
             true,
         ),
-        ("sparse", &[], IntegratorOptions::default(), true),
+        ("sparse", &[], dflt("sparse"), true),
         (
             "sparse",
             &["--d-eps", "0.05", "--vertical", "stated"],
-            IntegratorOptions {
-                d_eps: Some(0.05),
-                vertical: Some("stated".into()),
-                ..Default::default()
-            },
+            Integrator::Sparse(stated, 0.05),
             true,
         ),
         (
             "non-regular",
             &["--d-eps", "0.05"],
-            IntegratorOptions {
-                d_eps: Some(0.05),
-                ..Default::default()
-            },
+            Integrator::NonRegular(LayeredOptions::default(), 0.05),
             true,
         ),
-        ("exact-patch", &[], IntegratorOptions::default(), false),
-        ("thesis", &[], IntegratorOptions::default(), false),
+        ("exact-patch", &[], dflt("exact-patch"), false),
+        ("thesis", &[], dflt("thesis"), false),
     ];
-    for (name, flags, opts, bitwise) in cases {
+    for (name, flags, integ, bitwise) in cases {
         let j = d.path().join("t.json");
         let out = bin()
             .args(["fog", "trace"])
@@ -243,7 +235,7 @@ fn trace_every_integrator_running_sum_vs_library_optical_depth() {
             );
         }
         let total = steps.last().unwrap()["running_sum"].as_f64().unwrap();
-        let integ = Integrator::parse(name, opts).unwrap();
+        assert_eq!(integ.name(), *name);
         let want = integ.build(&s).unwrap().optical_depth(&ray);
         assert!(want > 0.05, "{name}: τ = {want}");
         if *bitwise {

@@ -3,7 +3,7 @@
 //! validation.
 
 mod support;
-use brume::fog::{self, Exact, FixedStep, Integrator, IntegratorOptions, RayIntegrator, Scene};
+use brume::fog::{self, Exact, FixedStep, Integrator, IntegratorKind, RayIntegrator, Scene};
 use fog_common::*;
 use std::path::Path;
 use support::fog as fog_common;
@@ -161,12 +161,10 @@ fn scene_errors_name_the_key() {
         let e = Scene::load(&p).unwrap_err().to_string();
         assert!(e.contains(needle), "{to}: {e}");
     }
-    assert!(
-        Integrator::parse("fixed-step", &IntegratorOptions::default())
-            .unwrap_err()
-            .to_string()
-            .contains("step")
-    );
+    assert!(Integrator::with_defaults(IntegratorKind::FixedStep)
+        .unwrap_err()
+        .to_string()
+        .contains("step"));
 }
 
 #[test]

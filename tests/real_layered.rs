@@ -3,7 +3,9 @@
 
 mod support;
 
-use brume::fog::{optical_depth, Integrator, IntegratorOptions, Ray, Scene};
+use brume::fog::{
+    optical_depth, Culling, Integrator, LayeredOptions, PatchSource, Ray, Scene, VerticalForm,
+};
 use glam::DVec3;
 use std::path::{Path, PathBuf};
 
@@ -64,13 +66,11 @@ fn run_configs(dir: &Path) -> Vec<f64> {
     let mut out = Vec::new();
     for (basis, levels, boundary, name, vertical, d_ref) in CONFIGS {
         let sc = scene(dir, basis, levels, boundary);
-        let o = IntegratorOptions {
-            vertical: Some(vertical.into()),
-            d_ref,
-            mu: d_ref.map(|_| 0.5),
-            ..Default::default()
-        };
-        let integ = Integrator::parse(name, &o).unwrap();
+        let culling = Culling::optional(d_ref, d_ref.map(|_| 0.5)).unwrap();
+        let vertical = VerticalForm::parse(vertical).unwrap();
+        let o = LayeredOptions::new(vertical, culling, None, None);
+        let integ = Integrator::with_options(name.parse().unwrap(), o, PatchSource::default(), 0.0)
+            .unwrap();
         out.extend(optical_depth(&sc, &rays, &integ).unwrap());
     }
     out

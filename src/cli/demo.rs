@@ -167,7 +167,7 @@ color = [0.7, 0.3, 0.2]
 "#;
 
 fn fog(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> {
-    use brume::fog::{Integrator, IntegratorOptions, Scene};
+    use brume::fog::{Integrator, LayeredOptions, PatchSource, Scene, VerticalForm};
     let dir = out.join("fog");
     std::fs::create_dir_all(&dir)?;
     brume::io::write_bytes(&dir.join("scene.toml"), FOG_SCENE.as_bytes())?;
@@ -192,31 +192,22 @@ fn fog(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> 
         what: "",
     });
     pb.inc(1);
-    let opts = IntegratorOptions::default();
+    let stated = LayeredOptions::new(VerticalForm::Stated, None, None, None);
     let methods: Vec<(String, Integrator)> = vec![
         ("exact-layers".into(), Integrator::ExactLayers),
         (
             "exact-patch".into(),
-            Integrator::parse("exact-patch", &opts)?,
+            Integrator::LayeredCorrected(LayeredOptions::default()),
         ),
         (
             "thesis (Algorithm 9, n = 8)".into(),
-            Integrator::parse("thesis", &opts)?,
+            Integrator::LayeredStated(LayeredOptions::default(), PatchSource::Build(8)),
         ),
         (
             "thesis, eq. 8.11 as stated".into(),
-            Integrator::parse(
-                "thesis",
-                &IntegratorOptions {
-                    vertical: Some("stated".into()),
-                    ..opts.clone()
-                },
-            )?,
+            Integrator::LayeredStated(stated, PatchSource::Build(8)),
         ),
-        (
-            "fixed-step 0.05".into(),
-            Integrator::FixedStep { step: 0.05 },
-        ),
+        ("fixed-step 0.05".into(), Integrator::fixed_step(0.05)?),
     ];
     for (name, integ) in methods {
         step(pb, &format!("fog: {name}"));

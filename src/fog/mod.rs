@@ -26,8 +26,8 @@ pub mod scene;
 pub mod sun;
 
 pub use integrators::{
-    Culling, Exact, ExactLayers, FixedStep, Integrator, IntegratorOptions, Layered, LayeredOptions,
-    NonRegular, PatchEval, PatchSource, Sparse, VerticalForm, INTEGRATOR_NAMES,
+    Culling, Exact, ExactLayers, FixedStep, Integrator, IntegratorKind, Layered, LayeredOptions,
+    NonRegular, PatchEval, PatchSource, Sparse, VerticalForm, DEFAULT_PATCH_N, INTEGRATOR_NAMES,
 };
 pub use model::{Boundary, FogModel, Layer, Vertical, VerticalAlong};
 pub use ray::Ray;

@@ -75,6 +75,11 @@ pub struct Culling {
 
 impl Culling {
     /// Validates `d_ref > 0` and `μ ∈ [0, 1]`.
+    ///
+    /// # Errors
+    /// [`Error::Param`] (`d_ref`, `mu`) when either is out of range.
+    ///
+    /// See also [`Culling::optional`] (optional parts, μ defaulting to 1).
     pub fn new(d_ref: f64, mu: f64) -> Result<Culling> {
         if !(d_ref > 0.0) {
             return Err(Error::param("d_ref", "a positive distance", d_ref));
@@ -83,6 +88,19 @@ impl Culling {
             return Err(Error::param("mu", "a number in [0, 1]", mu));
         }
         Ok(Culling { d_ref, mu })
+    }
+
+    /// The culling of optional parts: none without `d_ref`, else [`Culling::new`] with μ
+    /// defaulting to 1.
+    ///
+    /// # Errors
+    /// Those of [`Culling::new`]; [`Error::Param`] (`mu`) for a μ without `d_ref`.
+    pub fn optional(d_ref: Option<f64>, mu: Option<f64>) -> Result<Option<Culling>> {
+        match d_ref {
+            Some(d) => Ok(Some(Culling::new(d, mu.unwrap_or(1.0))?)),
+            None if mu.is_some() => Err(Error::param("mu", "to be given with d_ref", "mu alone")),
+            None => Ok(None),
+        }
     }
 
     /// `d_max_l` (∞ for level 0).

@@ -25,41 +25,35 @@ use super::ray_integrator::RayIntegrator;
 use super::scene::Scene;
 use crate::error::{Error, Result};
 
-/// Options of the integrators (the CLI's flags); each integrator reads the ones it needs.
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct IntegratorOptions {
-    /// `fixed-step`: the step length (world units).
-    pub step: Option<f64>,
-    /// Layered integrators: the vertical form (`stated`, `fixed`, `exact`; default `fixed`).
-    pub vertical: Option<String>,
-    /// Layered integrators: eq. 8.19's reference distance (no culling when absent).
-    pub d_ref: Option<f64>,
-    /// Layered integrators: eq. 8.19's μ (default 1).
-    pub mu: Option<f64>,
-    /// As-stated integrators: slab half-height (default: the scene's `fog.slab`, else derived
-    /// from γ with a density tolerance of 1e-9); `inf` disables the slab.
-    pub slab: Option<f64>,
-    /// Layered integrators: early termination below this transmittance.
-    pub stop_transmittance: Option<f64>,
-    /// `thesis`: samples per cell axis of the patch table built in memory (default 8).
-    pub patch_n: Option<usize>,
-    /// `thesis`: read the patch table from this EXR (`brume patch table` output or a GPU
-    /// pipeline's own) instead of building it.
-    pub patch_table: Option<std::path::PathBuf>,
-    /// `sparse`: coefficients with |C| > d_ε are rendered (default 0).
-    pub d_eps: Option<f64>,
-}
-
-/// Options of the layered traversal.
+/// Options of the layered traversals ([`Layered`], [`Sparse`], [`NonRegular`]).
+///
+/// [`LayeredOptions::default`] is eq. 8.11's corrected vertical form, no culling, the scene's
+/// slab and no early stop.
 #[derive(Clone, Debug, PartialEq)]
 pub struct LayeredOptions {
+    /// Eq. 8.11's vertical factor.
     pub vertical: VerticalForm,
+    /// Eq. 8.19's detail culling (none when absent).
     pub culling: Option<Culling>,
+    /// The slab half-height around fog_y (default: [`LayeredOptions::slab_for`]); `inf`
+    /// disables the slab.
     pub slab: Option<f64>,
+    /// Early termination below this transmittance (8.3.4).
     pub stop_transmittance: Option<f64>,
 }
 
-/// Which integrator, with its options (as `--integrator NAME` and its flags select).
+impl Default for LayeredOptions {
+    fn default() -> Self {
+        LayeredOptions::new(VerticalForm::Corrected, None, None, None)
+    }
+}
+
+/// Which integrator, with its options: the recipe that [`Integrator::build`] binds to a scene.
+///
+/// Stated / corrected / exact: [`Integrator::LayeredStated`] is Algorithm 9 as stated (with
+/// [`VerticalForm::Stated`], literally), [`Integrator::LayeredCorrected`] the same method with
+/// exact patch integrals, [`Integrator::Exact`] and [`Integrator::ExactLayers`] exact to f64
+/// rounding.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Integrator {
     /// [`Exact`]: the fogmap's own spline, exactly.
@@ -81,6 +75,8 @@ pub enum Integrator {
 }
 
 /// Where the `thesis` integrator's patch table comes from.
+///
+/// [`PatchSource::default`] builds it with [`DEFAULT_PATCH_N`] samples per cell axis.
 #[derive(Clone, Debug, PartialEq)]
 pub enum PatchSource {
     /// Built in memory with `n` samples per cell axis.
@@ -89,51 +85,154 @@ pub enum PatchSource {
     File(std::path::PathBuf),
 }
 
-/// The integrator names `parse` accepts.
+/// The patch table's default samples per cell axis.
+pub const DEFAULT_PATCH_N: usize = 8;
+
+impl Default for PatchSource {
+    fn default() -> Self {
+        PatchSource::Build(DEFAULT_PATCH_N)
+    }
+}
+
+/// The integrators by name, without their options ([`Integrator::kind`]); parsed from and
+/// printed as the names of [`INTEGRATOR_NAMES`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum IntegratorKind {
+    /// `exact`: [`Integrator::Exact`].
+    Exact,
+    /// `exact-layers`: [`Integrator::ExactLayers`].
+    ExactLayers,
+    /// `fixed-step`: [`Integrator::FixedStep`].
+    FixedStep,
+    /// `exact-patch`: [`Integrator::LayeredCorrected`].
+    LayeredCorrected,
+    /// `thesis`: [`Integrator::LayeredStated`].
+    LayeredStated,
+    /// `sparse`: [`Integrator::Sparse`].
+    Sparse,
+    /// `non-regular`: [`Integrator::NonRegular`].
+    NonRegular,
+}
+
+/// The integrator names, in [`IntegratorKind::ALL`] order, as listed in errors.
 pub const INTEGRATOR_NAMES: &str =
     "exact, exact-layers, fixed-step, exact-patch, thesis, sparse, non-regular";
 
+impl IntegratorKind {
+    /// Every kind, in [`INTEGRATOR_NAMES`] order.
+    pub const ALL: [IntegratorKind; 7] = [
+        IntegratorKind::Exact,
+        IntegratorKind::ExactLayers,
+        IntegratorKind::FixedStep,
+        IntegratorKind::LayeredCorrected,
+        IntegratorKind::LayeredStated,
+        IntegratorKind::Sparse,
+        IntegratorKind::NonRegular,
+    ];
+
+    /// The kind's name (`exact`, `exact-layers`, `fixed-step`, `exact-patch`, `thesis`,
+    /// `sparse`, `non-regular`).
+    pub fn name(self) -> &'static str {
+        match self {
+            IntegratorKind::Exact => "exact",
+            IntegratorKind::ExactLayers => "exact-layers",
+            IntegratorKind::FixedStep => "fixed-step",
+            IntegratorKind::LayeredCorrected => "exact-patch",
+            IntegratorKind::LayeredStated => "thesis",
+            IntegratorKind::Sparse => "sparse",
+            IntegratorKind::NonRegular => "non-regular",
+        }
+    }
+}
+
+impl std::str::FromStr for IntegratorKind {
+    type Err = Error;
+
+    /// # Errors
+    /// [`Error::Param`] (`integrator`) for a name not in [`INTEGRATOR_NAMES`].
+    fn from_str(name: &str) -> Result<IntegratorKind> {
+        IntegratorKind::ALL
+            .into_iter()
+            .find(|k| k.name() == name)
+            .ok_or_else(|| Error::param("integrator", format!("one of {INTEGRATOR_NAMES}"), name))
+    }
+}
+
 impl Integrator {
-    /// Parses a name with its options.
-    pub fn parse(name: &str, o: &IntegratorOptions) -> Result<Integrator> {
-        Ok(match name {
-            "exact" => Integrator::Exact,
-            "exact-layers" => Integrator::ExactLayers,
-            "fixed-step" => Integrator::FixedStep {
-                step: o.step.ok_or_else(|| {
-                    Error::param("step", "a step length for fixed-step (--step)", "none")
-                })?,
-            },
-            "exact-patch" => Integrator::LayeredCorrected(LayeredOptions::parse(o)?),
-            "sparse" => Integrator::Sparse(LayeredOptions::parse(o)?, o.d_eps.unwrap_or(0.0)),
-            "non-regular" => {
-                Integrator::NonRegular(LayeredOptions::parse(o)?, o.d_eps.unwrap_or(0.0))
-            }
-            "thesis" => Integrator::LayeredStated(
-                LayeredOptions::parse(o)?,
-                match (&o.patch_table, o.patch_n) {
-                    (Some(_), Some(_)) => {
-                        return Err(Error::param(
-                            "patch-table",
-                            "either --patch-table or --patch-n, not both",
-                            "both",
-                        ))
-                    }
-                    (Some(p), None) => PatchSource::File(p.clone()),
-                    (None, n) => PatchSource::Build(n.unwrap_or(8)),
-                },
-            ),
-            _ => {
+    /// [`Integrator::FixedStep`] with step length `step` (world units).
+    ///
+    /// # Errors
+    /// [`Error::Param`] (`step`) unless `step` is positive and finite.
+    pub fn fixed_step(step: f64) -> Result<Integrator> {
+        if !(step > 0.0 && step.is_finite()) {
+            return Err(Error::param("step", "a positive finite length", step));
+        }
+        Ok(Integrator::FixedStep { step })
+    }
+
+    /// The integrator of `kind` with the layered traversals' options `layered`, the `thesis`
+    /// patch table's source `patch` and the sparse / non-regular threshold `d_eps`; each kind
+    /// takes the options it reads and ignores the others.
+    ///
+    /// # Errors
+    /// [`Error::Param`] (`step`) for [`IntegratorKind::FixedStep`], which has no default step
+    /// (see [`Integrator::fixed_step`]).
+    pub fn with_options(
+        kind: IntegratorKind,
+        layered: LayeredOptions,
+        patch: PatchSource,
+        d_eps: f64,
+    ) -> Result<Integrator> {
+        Ok(match kind {
+            IntegratorKind::Exact => Integrator::Exact,
+            IntegratorKind::ExactLayers => Integrator::ExactLayers,
+            IntegratorKind::FixedStep => {
                 return Err(Error::param(
-                    "integrator",
-                    format!("one of {INTEGRATOR_NAMES}"),
-                    name,
+                    "step",
+                    "a step length for fixed-step (Integrator::fixed_step)",
+                    "none",
                 ))
             }
+            IntegratorKind::LayeredCorrected => Integrator::LayeredCorrected(layered),
+            IntegratorKind::LayeredStated => Integrator::LayeredStated(layered, patch),
+            IntegratorKind::Sparse => Integrator::Sparse(layered, d_eps),
+            IntegratorKind::NonRegular => Integrator::NonRegular(layered, d_eps),
         })
     }
 
+    /// The integrator of `kind` with default options ([`LayeredOptions::default`],
+    /// [`PatchSource::default`], d_ε = 0).
+    ///
+    /// # Errors
+    /// As [`Integrator::with_options`]: [`IntegratorKind::FixedStep`] needs a step.
+    pub fn with_defaults(kind: IntegratorKind) -> Result<Integrator> {
+        Integrator::with_options(kind, LayeredOptions::default(), PatchSource::default(), 0.0)
+    }
+
+    /// Which integrator this is, without its options.
+    pub fn kind(&self) -> IntegratorKind {
+        match self {
+            Integrator::Exact => IntegratorKind::Exact,
+            Integrator::ExactLayers => IntegratorKind::ExactLayers,
+            Integrator::FixedStep { .. } => IntegratorKind::FixedStep,
+            Integrator::LayeredCorrected(_) => IntegratorKind::LayeredCorrected,
+            Integrator::LayeredStated(..) => IntegratorKind::LayeredStated,
+            Integrator::Sparse(..) => IntegratorKind::Sparse,
+            Integrator::NonRegular(..) => IntegratorKind::NonRegular,
+        }
+    }
+
+    /// The integrator's name ([`IntegratorKind::name`]).
+    pub fn name(&self) -> &'static str {
+        self.kind().name()
+    }
+
     /// Binds the integrator to a scene.
+    ///
+    /// # Errors
+    /// Those of the integrator's constructor ([`FixedStep::new`], [`Layered::new`],
+    /// [`Sparse::new`], [`NonRegular::new`]) and, for [`Integrator::LayeredStated`], of the
+    /// scene's B-spline and the patch table's build or read.
     pub fn build<'a>(&self, scene: &'a Scene) -> Result<Box<dyn RayIntegrator + 'a>> {
         Ok(match self {
             Integrator::Exact => Box::new(Exact::new(&scene.fog)),
@@ -182,26 +281,20 @@ impl Integrator {
 }
 
 impl LayeredOptions {
-    /// From the CLI-level options.
-    pub fn parse(o: &IntegratorOptions) -> Result<LayeredOptions> {
-        let vertical = VerticalForm::parse(o.vertical.as_deref().unwrap_or("fixed"))?;
-        let culling = match o.d_ref {
-            Some(d) => Some(Culling::new(d, o.mu.unwrap_or(1.0))?),
-            None if o.mu.is_some() => {
-                return Err(Error::param(
-                    "mu",
-                    "to be given with d_ref (--d-ref)",
-                    "mu alone",
-                ))
-            }
-            None => None,
-        };
-        Ok(LayeredOptions {
+    /// The options from their parts (validated when the integrator is built: the slab by
+    /// [`Layered::new`] and its siblings, the culling by [`Culling::new`]).
+    pub fn new(
+        vertical: VerticalForm,
+        culling: Option<Culling>,
+        slab: Option<f64>,
+        stop_transmittance: Option<f64>,
+    ) -> LayeredOptions {
+        LayeredOptions {
             vertical,
             culling,
-            slab: o.slab,
-            stop_transmittance: o.stop_transmittance,
-        })
+            slab,
+            stop_transmittance,
+        }
     }
 
     /// The slab half-height for a scene: the option, the scene's `fog.slab`, or derived from γ

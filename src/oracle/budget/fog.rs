@@ -12,7 +12,7 @@
 use super::map::{measure, Budget, EmulatedRun};
 use crate::error::{Error, Result};
 use crate::fog::render::optical_depths;
-use crate::fog::{Integrator, IntegratorOptions, Layered, PatchEval, PatchSource, Ray, Scene};
+use crate::fog::{Integrator, IntegratorKind, Layered, PatchEval, PatchSource, Ray, Scene};
 use crate::real::{Arith, ArithFn, Dtype, Real};
 
 /// What the fog budget measures, in words (budget.json's `quantity`).
@@ -63,8 +63,8 @@ pub fn thesis_fog_run<R: Real>(
     rays: &[Ray],
     storage: FogStorage,
 ) -> Result<Vec<f64>> {
-    let opts = IntegratorOptions::default();
-    let Integrator::LayeredStated(lo, PatchSource::Build(n)) = Integrator::parse("thesis", &opts)?
+    let Integrator::LayeredStated(lo, PatchSource::Build(n)) =
+        Integrator::with_defaults(IntegratorKind::LayeredStated)?
     else {
         return Err(Error::Unsupported(
             "the thesis integrator's default options changed; expected an in-memory table".into(),

@@ -8,7 +8,10 @@
 use super::plot::SweepPoint;
 use super::timing::timed;
 use crate::error::{Error, Result};
-use crate::fog::{Integrator, IntegratorOptions, LayeredOptions, PatchSource, Ray, Scene};
+use crate::fog::{
+    Culling, Integrator, IntegratorKind, LayeredOptions, PatchSource, Ray, Scene, VerticalForm,
+    DEFAULT_PATCH_N,
+};
 use crate::oracle::rel_rms;
 
 /// A fog knob: what a sweep value sets.
@@ -98,33 +101,33 @@ impl FogSweep<'_> {
     /// [`FogSweep::scene_at`]).
     ///
     /// # Errors
-    /// Those of [`Integrator::parse`] and [`LayeredOptions::parse`].
+    /// [`Error::Param`] for a method that is not an integrator name ([`IntegratorKind`]) or is
+    /// `fixed-step` outside the `step` knob; those of [`Culling::optional`].
     pub fn integrator(&self, v: f64) -> Result<Integrator> {
-        let mut o = IntegratorOptions {
-            d_ref: self.d_ref,
-            mu: self.mu,
-            patch_n: self.patch_n,
-            ..Default::default()
+        let layered = |d_ref, mu| -> Result<LayeredOptions> {
+            let culling = Culling::optional(d_ref, mu)?;
+            Ok(LayeredOptions::new(
+                VerticalForm::Corrected,
+                culling,
+                None,
+                None,
+            ))
+        };
+        let patch = PatchSource::Build(self.patch_n.unwrap_or(DEFAULT_PATCH_N));
+        let with = |d_ref, mu, d_eps| -> Result<Integrator> {
+            let kind = self.method.parse::<IntegratorKind>()?;
+            Integrator::with_options(kind, layered(d_ref, mu)?, patch.clone(), d_eps)
         };
         Ok(match self.knob {
             FogKnob::Step => Integrator::FixedStep { step: v },
-            FogKnob::Margin => Integrator::parse(self.method, &o)?,
-            FogKnob::DEps => {
-                o.d_eps = Some(v);
-                Integrator::parse(self.method, &o)?
-            }
+            FogKnob::Margin => with(self.d_ref, self.mu, 0.0)?,
+            FogKnob::DEps => with(self.d_ref, self.mu, v)?,
             FogKnob::PatchN => Integrator::LayeredStated(
-                LayeredOptions::parse(&o)?,
+                layered(self.d_ref, self.mu)?,
                 PatchSource::Build(v as usize),
             ),
-            FogKnob::Mu => {
-                o.mu = Some(v);
-                Integrator::parse(self.method, &o)?
-            }
-            FogKnob::DRef => {
-                o.d_ref = Some(v);
-                Integrator::parse(self.method, &o)?
-            }
+            FogKnob::Mu => with(self.d_ref, Some(v), 0.0)?,
+            FogKnob::DRef => with(Some(v), self.mu, 0.0)?,
         })
     }
 
