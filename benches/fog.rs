@@ -8,7 +8,8 @@
 use brume::camera::{CameraDesc, FovAxis};
 use brume::fog::scene::{BasisDesc, FogDesc, GroundDesc, SceneDesc};
 use brume::fog::{
-    self, Boundary, Culling, Integrator, LayeredOptions, PatchSource, Ray, RayIntegrator, Scene,
+    self, Culling, Integrator, LayerExtension, LayeredOptions, PatchSource, Ray, RayIntegrator,
+    Scene,
 };
 use criterion::{black_box, criterion_group, criterion_main, Criterion};
 use std::path::Path;
@@ -33,7 +34,7 @@ fn scene_at(n: usize, basis: &str, levels: i64, position: [f64; 3], target: [f64
             fogmap: format!("fogmap{n}.npy").into(),
             basis: BasisDesc::Name(basis.into()),
             levels,
-            boundary: Boundary::Zero,
+            boundary: LayerExtension::Zero,
             origin: [0.0, 0.0],
             cell_size: 32.0 / n as f64,
             gamma: 0.5,

@@ -5,9 +5,9 @@
 
 mod support;
 use brume::bspline::BSpline;
-use brume::fog::basis::Factor;
+use brume::fog::basis::AxisPieces;
 use brume::fog::{
-    Boundary, Culling, ExactLayers, FogModel, Layer, Layered, PatchEval, RayIntegrator,
+    Culling, ExactLayers, FogModel, Layer, LayerExtension, Layered, PatchEval, RayIntegrator,
     VerticalForm,
 };
 use fog_common::*;
@@ -15,7 +15,7 @@ use glam::DVec3;
 use support::fog as fog_common;
 
 /// A synthetic 3-level pyramid (cell sizes 4h, 4h, 2h, h) with approx φφ and φψ/ψφ/ψψ details.
-fn pyramid(m: usize, gamma: f64, boundary: Boundary) -> FogModel {
+fn pyramid(m: usize, gamma: f64, boundary: LayerExtension) -> FogModel {
     let f = RefFog {
         map: fogmap(4, 4, 1),
         rows: 4,
@@ -25,19 +25,19 @@ fn pyramid(m: usize, gamma: f64, boundary: Boundary) -> FogModel {
         origin: [0.5, -0.25],
         gamma,
         fog_y: 0.3,
-        periodic: boundary == Boundary::Periodic,
+        periodic: boundary == LayerExtension::Periodic,
     };
     let mut model = f.model();
-    let phi = Factor::phi(m).unwrap();
-    let psi = Factor::psi(m).unwrap();
+    let phi = AxisPieces::phi(m).unwrap();
+    let psi = AxisPieces::psi(m).unwrap();
     let mut layers = Vec::new();
     let n0 = 3;
     let mk = |name: &str,
               level: usize,
               h: f64,
               n: usize,
-              fx: &Factor,
-              fz: &Factor,
+              fx: &AxisPieces,
+              fz: &AxisPieces,
               seed: u64,
               off: i64| Layer {
         name: name.into(),
@@ -46,7 +46,7 @@ fn pyramid(m: usize, gamma: f64, boundary: Boundary) -> FogModel {
         rows: n,
         cols: n + 1,
         coefs: fogmap(n, n + 1, seed),
-        off: if boundary == Boundary::Zero {
+        off: if boundary == LayerExtension::Zero {
             [off, -off]
         } else {
             [0, 0]
@@ -61,7 +61,7 @@ fn pyramid(m: usize, gamma: f64, boundary: Boundary) -> FogModel {
     layers.push(mk("detail_0_psi_psi", 0, 4.0, n0, &psi, &psi, 14, -2));
     layers.push(mk("detail_1_psi_psi", 1, 2.0, 2 * n0, &psi, &psi, 15, -1));
     layers.push(mk("detail_2_phi_psi", 2, 1.0, 4 * n0, &phi, &psi, 16, 1));
-    if boundary == Boundary::Periodic {
+    if boundary == LayerExtension::Periodic {
         // periodic layers all span the same period: cols·h equal
         for l in &mut layers {
             let n = (12.0 / l.h) as usize;
@@ -86,7 +86,7 @@ fn reference_density(model: &FogModel) -> impl Fn(DVec3) -> f64 + '_ {
             let (px, pz) = (l.fx.per_unit == 2, l.fz.per_unit == 2);
             let (u, v) = (x / l.h, z / l.h);
             match l.boundary {
-                Boundary::Zero => {
+                LayerExtension::Zero => {
                     for i in 0..l.rows {
                         for j in 0..l.cols {
                             s += l.coefs[i * l.cols + j]
@@ -95,7 +95,7 @@ fn reference_density(model: &FogModel) -> impl Fn(DVec3) -> f64 + '_ {
                         }
                     }
                 }
-                Boundary::Periodic => {
+                LayerExtension::Periodic => {
                     if !(u >= 0.0 && u < l.cols as f64 && v >= 0.0 && v < l.rows as f64) {
                         continue;
                     }
@@ -133,7 +133,7 @@ fn rays(n: usize, seed: u64) -> Vec<brume::fog::Ray> {
 #[test]
 fn exact_layers_vs_pointwise_quadrature_on_synthetic_pyramid() {
     for m in 1..=3 {
-        for boundary in [Boundary::Zero, Boundary::Periodic] {
+        for boundary in [LayerExtension::Zero, LayerExtension::Periodic] {
             for &gamma in &[1.0, 0.6] {
                 let model = pyramid(m, gamma, boundary);
                 let rho = reference_density(&model);
@@ -166,7 +166,7 @@ fn exact_patch_with_exact_vertical_equals_exact_layers() {
     // Reference: ExactLayers (walks each layer's own piece grid; checked above against
     // quadrature). ExactPatch walks the levels' cells as Algorithm 9 does.
     for m in 1..=3 {
-        for boundary in [Boundary::Zero, Boundary::Periodic] {
+        for boundary in [LayerExtension::Zero, LayerExtension::Periodic] {
             for &gamma in &[1.0, 0.6, 1e-4] {
                 let model = pyramid(m, gamma, boundary);
                 let e = ExactLayers::new(&model);
@@ -204,7 +204,7 @@ fn exact_patch_with_exact_vertical_equals_exact_layers() {
 fn exact_patch_vertical_forms_relations() {
     // γ = 1: ρ^Y ≡ 1 so the fixed form of 8.11 is exact and the stated form multiplies each
     // cell's integral by its length. Reference: ExactLayers and a per-cell trace.
-    let model = pyramid(2, 1.0, Boundary::Zero);
+    let model = pyramid(2, 1.0, LayerExtension::Zero);
     let e = ExactLayers::new(&model);
     let fixed = Layered::new(
         &model,
@@ -244,7 +244,7 @@ fn exact_patch_vertical_forms_relations() {
 fn culling_drops_exactly_the_levels_beyond_d_max() {
     // Reference: ExactPatch over the level-0 layers alone (μ = 0: d_max_l = 0 for l ≥ 1), and
     // the uncut traversal (μ = 1, d_ref beyond every ray).
-    let model = pyramid(2, 0.7, Boundary::Zero);
+    let model = pyramid(2, 0.7, LayerExtension::Zero);
     let mut level0 = model.clone();
     level0.layers.retain(|l| l.level == 0);
     let full = Layered::new(
@@ -322,7 +322,7 @@ fn culling_drops_exactly_the_levels_beyond_d_max() {
 
 #[test]
 fn early_termination_only_for_non_negative_integrands() {
-    let model = pyramid(2, 0.7, Boundary::Zero);
+    let model = pyramid(2, 0.7, LayerExtension::Zero);
     let e = Layered::new(
         &model,
         PatchEval::Exact,

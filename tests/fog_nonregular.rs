@@ -7,12 +7,12 @@
 mod support;
 use brume::fog::layers::{decompose, deconstructed};
 use brume::fog::{
-    Boundary, ExactLayers, FogModel, NonRegular, RayIntegrator, Vertical, VerticalForm,
+    ExactLayers, FogModel, LayerExtension, NonRegular, RayIntegrator, Vertical, VerticalForm,
 };
 use fog_common::*;
 use support::fog as fog_common;
 
-fn model(m: usize, b: Boundary, map: &[f64]) -> FogModel {
+fn model(m: usize, b: LayerExtension, map: &[f64]) -> FogModel {
     let mut f = FogModel::from_fogmap(
         map,
         8,
@@ -46,7 +46,7 @@ fn rays(n: usize, seed: u64) -> Vec<brume::fog::Ray> {
 #[test]
 fn non_regular_at_zero_threshold_equals_exact_layers() {
     for m in 1..=3 {
-        for b in [Boundary::Zero, Boundary::Periodic] {
+        for b in [LayerExtension::Zero, LayerExtension::Periodic] {
             let f = model(m, b, &fogmap(8, 8, m as u64));
             let e = ExactLayers::new(&f);
             let nr = NonRegular::new(&f, 2, 0.0, VerticalForm::Exact, f64::INFINITY).unwrap();
@@ -75,7 +75,7 @@ fn non_regular_coarsens_flat_regions_and_matches_its_definition() {
                 map[i * 8 + j] = 0.5;
             }
         }
-        let f = model(m, Boundary::Periodic, &map);
+        let f = model(m, LayerExtension::Periodic, &map);
         let nr = NonRegular::new(&f, 2, 0.0, VerticalForm::Exact, f64::INFINITY).unwrap();
         let per = nr.cells_per_level();
         assert!(
@@ -94,7 +94,7 @@ fn non_regular_coarsens_flat_regions_and_matches_its_definition() {
     // d_ε > 0 (Haar): against the definition evaluated pointwise — density in each finest cell
     // = P_app at the cell's level, where the level is the coarsest whose cell has no
     // significant finer P_det coefficient (Haar: supports are the cells).
-    let f = model(1, Boundary::Zero, &fogmap(8, 8, 2));
+    let f = model(1, LayerExtension::Zero, &fogmap(8, 8, 2));
     let d_eps = 0.08;
     let nr = NonRegular::new(&f, 2, d_eps, VerticalForm::Exact, f64::INFINITY).unwrap();
     let (det, app) = deconstructed(&f, 2).unwrap();
@@ -159,7 +159,7 @@ fn non_regular_coarsens_flat_regions_and_matches_its_definition() {
             map[i * 8 + j] = 0.5;
         }
     }
-    let f = model(2, Boundary::Periodic, &map);
+    let f = model(2, LayerExtension::Periodic, &map);
     let zero = NonRegular::new(&f, 2, 0.0, VerticalForm::Exact, f64::INFINITY).unwrap();
     assert_eq!(zero.cells_per_level()[2], 64);
     // the coarsening is monotone in d_ε (a larger threshold never refines a cell)
@@ -234,12 +234,12 @@ fn larger_cell_traversal_equals_finest_walk_bitwise_on_edge_rays() {
     }
     let mut fewer = false;
     for (m, b, eps) in [
-        (1, Boundary::Zero, 0.0),
-        (1, Boundary::Zero, 0.05),
-        (1, Boundary::Periodic, 0.05),
-        (2, Boundary::Zero, 0.1),
-        (2, Boundary::Periodic, 0.1),
-        (3, Boundary::Zero, 0.2),
+        (1, LayerExtension::Zero, 0.0),
+        (1, LayerExtension::Zero, 0.05),
+        (1, LayerExtension::Periodic, 0.05),
+        (2, LayerExtension::Zero, 0.1),
+        (2, LayerExtension::Periodic, 0.1),
+        (3, LayerExtension::Zero, 0.2),
     ] {
         let mut f = FogModel::from_fogmap(
             &map,

@@ -6,14 +6,14 @@
 mod support;
 use brume::fog::layers::decompose;
 use brume::fog::{
-    Boundary, Exact, ExactLayers, FogModel, Layered, PatchEval, RayIntegrator, Vertical,
+    Exact, ExactLayers, FogModel, LayerExtension, Layered, PatchEval, RayIntegrator, Vertical,
     VerticalForm,
 };
 use fog_common::*;
 use std::sync::Arc;
 use support::fog as fog_common;
 
-fn model(m: usize, boundary: Boundary, levels: usize, gamma: f64) -> FogModel {
+fn model(m: usize, boundary: LayerExtension, levels: usize, gamma: f64) -> FogModel {
     let map = fogmap(16, 16, 5 + m as u64);
     let mut f = FogModel::from_fogmap(
         &map,
@@ -50,10 +50,10 @@ fn exact_layers_equal_exact_on_periodic_and_haar_pyramids() {
     // Periodic pyramids and Haar pyramids reconstruct the fogmap exactly (to rounding), so
     // integrating the layers must give the spline's optical depth.
     let cases = [
-        (1, Boundary::Zero),
-        (1, Boundary::Periodic),
-        (2, Boundary::Periodic),
-        (3, Boundary::Periodic),
+        (1, LayerExtension::Zero),
+        (1, LayerExtension::Periodic),
+        (2, LayerExtension::Periodic),
+        (3, LayerExtension::Periodic),
     ];
     for (m, b) in cases {
         for levels in [1, 2] {
@@ -77,7 +77,7 @@ fn exact_layers_equal_exact_on_periodic_and_haar_pyramids() {
 #[test]
 fn exact_patch_exact_vertical_equals_exact_layers_on_pyramids() {
     for m in 1..=3 {
-        for b in [Boundary::Zero, Boundary::Periodic] {
+        for b in [LayerExtension::Zero, LayerExtension::Periodic] {
             let f = model(m, b, 2, 0.5);
             let l = ExactLayers::new(&f);
             let p = Layered::new(
@@ -105,7 +105,7 @@ fn exact_patch_exact_vertical_equals_exact_layers_on_pyramids() {
 fn thesis_table_error_shrinks_with_n_against_exact_patch() {
     // Reference: ExactPatch with the same vertical form and traversal, so the difference is the
     // sampled table's error alone.
-    let f = model(2, Boundary::Zero, 1, 0.5);
+    let f = model(2, LayerExtension::Zero, 1, 0.5);
     let bs = brume::bspline::BSpline::new(2).unwrap();
     let reference = Layered::new(
         &f,
@@ -159,7 +159,7 @@ fn trace_terms_from_crate_patch_sum_to_each_cells_integral() {
     // knot lines independently of fog's polynomial cells). With γ = 1 each cell's integral must
     // be Σ C·patch·Δt/|exit − entry| (arc length in cell units → ray parameter).
     for m in 1..=3 {
-        let f = model(m, Boundary::Zero, 1, 1.0);
+        let f = model(m, LayerExtension::Zero, 1, 1.0);
         let l = Layered::new(
             &f,
             PatchEval::Exact,
@@ -214,7 +214,7 @@ fn margin_large_k_exact_layers_and_nonregular_match_exact_where_k0_does_not() {
                 16,
                 16,
                 m,
-                Boundary::Zero,
+                LayerExtension::Zero,
                 [-2.0, 1.0],
                 0.75,
                 Vertical::new(0.6, 0.2).unwrap(),

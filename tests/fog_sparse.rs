@@ -4,11 +4,13 @@
 
 mod support;
 use brume::fog::layers::decompose;
-use brume::fog::{Boundary, ExactLayers, FogModel, RayIntegrator, Sparse, Vertical, VerticalForm};
+use brume::fog::{
+    ExactLayers, FogModel, LayerExtension, RayIntegrator, Sparse, Vertical, VerticalForm,
+};
 use fog_common::*;
 use support::fog as fog_common;
 
-fn model(m: usize, b: Boundary) -> FogModel {
+fn model(m: usize, b: LayerExtension) -> FogModel {
     let map = fogmap(8, 8, 3 + m as u64);
     let mut f = FogModel::from_fogmap(
         &map,
@@ -43,7 +45,7 @@ fn rays(n: usize, seed: u64) -> Vec<brume::fog::Ray> {
 #[test]
 fn sparse_at_zero_threshold_equals_exact_layers() {
     for m in 1..=3 {
-        for b in [Boundary::Zero, Boundary::Periodic] {
+        for b in [LayerExtension::Zero, LayerExtension::Periodic] {
             let f = model(m, b);
             let e = ExactLayers::new(&f);
             let s = Sparse::new(&f, 0.0, VerticalForm::Exact, f64::INFINITY).unwrap();
@@ -62,7 +64,7 @@ fn sparse_at_zero_threshold_equals_exact_layers() {
 fn sparse_threshold_equals_exact_layers_of_the_thresholded_pyramid() {
     // Reference: ExactLayers on a copy of the pyramid whose coefficients with |C| ≤ d_ε are set
     // to zero — what "only the coefficients above d_ε" means.
-    for b in [Boundary::Zero, Boundary::Periodic] {
+    for b in [LayerExtension::Zero, LayerExtension::Periodic] {
         let f = model(2, b);
         let d_eps = 0.05;
         let mut cut = f.clone();
@@ -122,7 +124,7 @@ fn spatial_index_equals_brute_force_bitwise_on_edge_rays() {
     }
     let mut some = 0usize;
     for m in 1..=3 {
-        for b in [Boundary::Zero, Boundary::Periodic] {
+        for b in [LayerExtension::Zero, LayerExtension::Periodic] {
             let map = fogmap(16, 16, 20 + m as u64);
             let mut f = FogModel::from_fogmap(
                 &map,

@@ -5,15 +5,21 @@
 use brume::camera::{CameraDesc, FovAxis};
 use brume::fog::scene::{BasisDesc, FogDesc, SceneDesc, SunDesc};
 use brume::fog::sun::{SunForm, SunRenderer};
-use brume::fog::{Boundary, Ray, Scene};
+use brume::fog::{LayerExtension, Ray, Scene};
 use glam::DVec3;
 use std::path::Path;
 
 fn scene(basis: &str, gamma: f64, sun: [f64; 3]) -> Scene {
-    scene_levels(basis, gamma, sun, 0, Boundary::Zero)
+    scene_levels(basis, gamma, sun, 0, LayerExtension::Zero)
 }
 
-fn scene_levels(basis: &str, gamma: f64, sun: [f64; 3], levels: i64, boundary: Boundary) -> Scene {
+fn scene_levels(
+    basis: &str,
+    gamma: f64,
+    sun: [f64; 3],
+    levels: i64,
+    boundary: LayerExtension,
+) -> Scene {
     let desc = SceneDesc {
         fog: FogDesc {
             fogmap: "fogmap16.npy".into(),
@@ -141,9 +147,9 @@ fn view_rays() -> Vec<Ray> {
 #[test]
 fn stated_fixed_on_layers_vs_levels0_spline_for_exact_pyramids() {
     for (basis, b) in [
-        ("haar", Boundary::Zero),
-        ("linear", Boundary::Periodic),
-        ("quadratic", Boundary::Periodic),
+        ("haar", LayerExtension::Zero),
+        ("linear", LayerExtension::Periodic),
+        ("quadratic", LayerExtension::Periodic),
     ] {
         let s0 = scene_levels(basis, 0.6, [0.3, 1.0, 0.2], 0, b);
         let s2 = scene_levels(basis, 0.6, [0.3, 1.0, 0.2], 2, b);
@@ -182,7 +188,7 @@ fn stated_fixed_on_layers_vs_levels0_spline_for_exact_pyramids() {
 #[test]
 fn sun_culling_vs_layers_removed_by_hand() {
     use brume::fog::Culling;
-    let s = scene_levels("linear", 0.5, [0.3, 1.0, 0.2], 2, Boundary::Zero);
+    let s = scene_levels("linear", 0.5, [0.3, 1.0, 0.2], 2, LayerExtension::Zero);
     let mut coarse = s.clone();
     coarse.fog.layers.retain(|l| l.level == 0);
     assert!(coarse.fog.layers.len() < s.fog.layers.len());

@@ -279,7 +279,7 @@ fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
             .with_context(|| format!("--levels {l}: cannot decompose the fogmap"))?;
     }
     if knob == "margin" {
-        if scene.fog.boundary == brume::fog::Boundary::Periodic {
+        if scene.fog.boundary == brume::fog::LayerExtension::Periodic {
             bail!(
                 "knob margin: {} has boundary = \"periodic\", whose layers have no zero \
                  extension; the margin applies to boundary = \"zero\"",

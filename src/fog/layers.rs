@@ -7,8 +7,8 @@
 //! `[o0, o1]` become the fog layer's `off = [o1, o0]` (x, z). The approximation is level 0, as
 //! are the coarsest details (`detail_0_*`), which eq. 8.19 never culls.
 
-use super::basis::Factor;
-use super::model::{Boundary, FogModel, Layer};
+use super::basis::AxisPieces;
+use super::model::{FogModel, Layer, LayerExtension};
 use crate::bspline::BSpline;
 use crate::error::Result;
 use crate::wavelet::{self, AxisFunction, Kind, Transform};
@@ -25,13 +25,13 @@ pub fn decompose(fog: &mut FogModel, levels: usize) -> Result<Option<f64>> {
     }
     let s = &fog.spline;
     let boundary = match fog.boundary {
-        Boundary::Zero => wavelet::Extension::Zero,
-        Boundary::Periodic => wavelet::Extension::Periodic,
+        LayerExtension::Zero => wavelet::Extension::Zero,
+        LayerExtension::Periodic => wavelet::Extension::Periodic,
     };
     let t = transform(fog, levels, boundary)?;
     let pyr = wavelet::decompose_2d(&t, &s.coefs, [s.rows, s.cols])?;
-    let phi = Factor::phi(fog.order)?;
-    let psi = Factor::psi(fog.order)?;
+    let phi = AxisPieces::phi(fog.order)?;
+    let psi = AxisPieces::psi(fog.order)?;
     let factor = |f: AxisFunction| {
         if f == AxisFunction::Phi {
             phi.clone()
@@ -81,13 +81,13 @@ fn transform(fog: &FogModel, levels: usize, boundary: wavelet::Extension) -> Res
 pub fn deconstructed(fog: &FogModel, levels: usize) -> Result<(Vec<Layer>, Vec<Layer>)> {
     let s = &fog.spline;
     let boundary = match fog.boundary {
-        Boundary::Zero => wavelet::Extension::Zero,
-        Boundary::Periodic => wavelet::Extension::Periodic,
+        LayerExtension::Zero => wavelet::Extension::Zero,
+        LayerExtension::Periodic => wavelet::Extension::Periodic,
     };
     let t = transform(fog, levels, boundary)?;
     let pyr = wavelet::decompose_2d(&t, &s.coefs, [s.rows, s.cols])?;
     let d = pyr.deconstruct();
-    let phi = Factor::phi(fog.order)?;
+    let phi = AxisPieces::phi(fog.order)?;
     let conv = |v: &[wavelet::Subband<f64>], what: &str| -> Vec<Layer> {
         v.iter()
             .map(|l| Layer {

@@ -29,7 +29,7 @@ pub use integrators::{
     Culling, Exact, ExactLayers, FixedStep, Integrator, IntegratorKind, Layered, LayeredOptions,
     NonRegular, PatchEval, PatchSource, Sparse, VerticalForm, DEFAULT_PATCH_N, INTEGRATOR_NAMES,
 };
-pub use model::{Boundary, FogModel, Layer, Vertical, VerticalAlong};
+pub use model::{FogModel, Layer, LayerExtension, Vertical, VerticalAlong};
 pub use ray::Ray;
 pub use ray_integrator::{RayIntegrator, TraceStep, TraceTerm};
 pub use render::{camera_rays, render, render_rays, shade};

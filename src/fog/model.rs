@@ -9,13 +9,14 @@
 //! Axis 0 of every coefficient array is world z, axis 1 world x. All computations are done in
 //! fog-local coordinates (world minus `origin`).
 
-use super::basis::Factor;
+use super::basis::AxisPieces;
 use crate::error::{Error, Result};
 
-/// Boundary handling of a layer.
+/// How a layer's coefficient grid extends beyond its stored coefficients (the fog's
+/// counterpart of [`crate::wavelet::Extension`]; the scene key `fog.boundary`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
-pub enum Boundary {
+pub enum LayerExtension {
     /// No density outside the coefficients' supports.
     Zero,
     /// The fog is one period `[x0, x0 + n_x·h) × [z0, z0 + n_z·h)` of the periodic spline and
@@ -39,10 +40,10 @@ pub struct Layer {
     pub coefs: Vec<f64>,
     /// Index offsets along x and z, in level cells (zero mode).
     pub off: [i64; 2],
-    /// Factor along x (the first factor of φψ & co.) and along z.
-    pub fx: Factor,
-    pub fz: Factor,
-    pub boundary: Boundary,
+    /// The 1D factor along x (the first factor of φψ & co.) and along z, as polynomial pieces.
+    pub fx: AxisPieces,
+    pub fz: AxisPieces,
+    pub boundary: LayerExtension,
 }
 
 impl Layer {
@@ -51,12 +52,12 @@ impl Layer {
     pub fn piece_grid(&self) -> crate::grid::dda2::CellGrid2 {
         let (px, pz) = (self.fx.per_unit, self.fz.per_unit);
         match self.boundary {
-            Boundary::Periodic => crate::grid::dda2::CellGrid2 {
+            LayerExtension::Periodic => crate::grid::dda2::CellGrid2 {
                 min: [0.0, 0.0],
                 cell: [self.h / px as f64, self.h / pz as f64],
                 dims: [self.cols * px, self.rows * pz],
             },
-            Boundary::Zero => crate::grid::dda2::CellGrid2 {
+            LayerExtension::Zero => crate::grid::dda2::CellGrid2 {
                 min: [self.off[0] as f64 * self.h, self.off[1] as f64 * self.h],
                 cell: [self.h / px as f64, self.h / pz as f64],
                 dims: [
@@ -73,7 +74,7 @@ impl Layer {
     #[inline]
     pub(crate) fn contributors(
         &self,
-        f: &Factor,
+        f: &AxisPieces,
         n: usize,
         cell: usize,
         mut visit: impl FnMut(usize, usize),
@@ -86,14 +87,14 @@ impl Layer {
             if cell >= p {
                 let j = (cell - p) / pu;
                 match self.boundary {
-                    Boundary::Zero => {
+                    LayerExtension::Zero => {
                         if j < n {
                             visit(j, p);
                         }
                     }
-                    Boundary::Periodic => visit(j % n, p),
+                    LayerExtension::Periodic => visit(j % n, p),
                 }
-            } else if self.boundary == Boundary::Periodic {
+            } else if self.boundary == LayerExtension::Periodic {
                 // j negative: wrap
                 let back = (p - cell).div_ceil(pu);
                 let j = (n - back % n) % n;
@@ -274,7 +275,7 @@ impl VerticalAlong {
 pub struct FogModel {
     /// B-spline order m (1 Haar, 2 linear, 3 quadratic).
     pub order: usize,
-    pub boundary: Boundary,
+    pub boundary: LayerExtension,
     /// World (x0, z0) of the fog's index origin.
     pub origin: [f64; 2],
     /// Finest cell size h.
@@ -301,7 +302,7 @@ impl FogModel {
         rows: usize,
         cols: usize,
         order: usize,
-        boundary: Boundary,
+        boundary: LayerExtension,
         origin: [f64; 2],
         cell_size: f64,
         vertical: Vertical,
@@ -328,7 +329,7 @@ impl FogModel {
             ));
         }
         crate::io::check_finite("fogmap", &[rows, cols], fogmap)?;
-        let phi = Factor::phi(order)?;
+        let phi = AxisPieces::phi(order)?;
         let spline = Layer {
             name: "spline".into(),
             level: 0,

@@ -37,7 +37,7 @@
 //! `φ((x − x0)/h − j)·φ((z − z0)/h − i)`. Unknown keys are refused; every error names the file
 //! and the key.
 
-use super::model::{Boundary, FogModel, Vertical};
+use super::model::{FogModel, LayerExtension, Vertical};
 use crate::camera::{Camera, CameraDesc};
 use crate::error::{Error, Result};
 use glam::DVec3;
@@ -72,7 +72,7 @@ pub struct FogDesc {
     pub fogmap: PathBuf,
     pub basis: BasisDesc,
     pub levels: i64,
-    pub boundary: Boundary,
+    pub boundary: LayerExtension,
     pub origin: [f64; 2],
     pub cell_size: f64,
     pub gamma: f64,
@@ -293,7 +293,7 @@ impl Scene {
         let margin = match f.margin {
             None => 0,
             Some(k) => {
-                if f.boundary == Boundary::Periodic {
+                if f.boundary == LayerExtension::Periodic {
                     return Err(key_err(
                         path,
                         "fog.margin",

@@ -5,7 +5,7 @@
 #![allow(dead_code)]
 
 use brume::bspline::n_eval;
-use brume::fog::{Boundary, FogModel, Ray, Vertical};
+use brume::fog::{FogModel, LayerExtension, Ray, Vertical};
 use glam::DVec3;
 
 pub use brume::num::rng::Lcg;
@@ -65,9 +65,9 @@ impl RefFog {
             self.cols,
             self.m,
             if self.periodic {
-                Boundary::Periodic
+                LayerExtension::Periodic
             } else {
-                Boundary::Zero
+                LayerExtension::Zero
             },
             self.origin,
             self.h,

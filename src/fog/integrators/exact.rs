@@ -345,7 +345,7 @@ pub const CACHE_MAX_VALUES: usize = 1 << 24;
 /// order `1..=4`, with 1 or 2 pieces per unit and at most [`MAX_PIECES`] pieces.
 pub(crate) fn fast_order(layer: &Layer) -> Option<usize> {
     let (mx, mz) = (layer.fx.pieces[0].len(), layer.fz.pieces[0].len());
-    let fits = |f: &crate::fog::basis::Factor, m: usize| {
+    let fits = |f: &crate::fog::basis::AxisPieces, m: usize| {
         (f.per_unit == 1 || f.per_unit == 2)
             && f.pieces.len() <= MAX_PIECES
             && f.pieces.iter().all(|q| q.len() == m)
@@ -459,7 +459,7 @@ struct LayerCtx<'l, const M: usize> {
 
 impl<'l, const M: usize> LayerCtx<'l, M> {
     fn new(layer: &'l Layer) -> Self {
-        let pieces = |f: &crate::fog::basis::Factor| {
+        let pieces = |f: &crate::fog::basis::AxisPieces| {
             let mut p = [[0.0; M]; MAX_PIECES];
             for (dst, src) in p.iter_mut().zip(&f.pieces) {
                 dst.copy_from_slice(&src[..M]);
@@ -475,7 +475,7 @@ impl<'l, const M: usize> LayerCtx<'l, M> {
             puz: layer.fz.per_unit,
             cols: layer.cols,
             rows: layer.rows,
-            periodic: layer.boundary == crate::fog::model::Boundary::Periodic,
+            periodic: layer.boundary == crate::fog::model::LayerExtension::Periodic,
             coefs: &layer.coefs,
         }
     }

@@ -30,7 +30,7 @@
 
 use crate::error::{Error, Result};
 use crate::fog::clip::fog_interval;
-use crate::fog::model::{Boundary, FogModel, Layer};
+use crate::fog::model::{FogModel, Layer, LayerExtension};
 use crate::fog::piece::infinite_piece;
 use crate::fog::ray::Ray;
 use crate::fog::ray_integrator::{RayIntegrator, TraceStep, TraceTerm};
@@ -181,8 +181,8 @@ pub struct Layered<'a> {
 
 fn layer_cells(l: &Layer) -> ([i64; 2], [i64; 2]) {
     match l.boundary {
-        Boundary::Periodic => ([0, 0], [l.cols as i64, l.rows as i64]),
-        Boundary::Zero => (
+        LayerExtension::Periodic => ([0, 0], [l.cols as i64, l.rows as i64]),
+        LayerExtension::Zero => (
             [l.off[0], l.off[1]],
             [
                 l.off[0] + (l.cols - 1 + l.fx.support()) as i64,
@@ -670,8 +670,8 @@ fn for_each_term(l: &Layer, cell: [i64; 2], mut f: impl FnMut(Term)) {
 fn coef_index(l: &Layer, a: usize, start: i64) -> Option<usize> {
     let n = if a == 0 { l.cols } else { l.rows } as i64;
     match l.boundary {
-        Boundary::Periodic => Some(start.rem_euclid(n) as usize),
-        Boundary::Zero => {
+        LayerExtension::Periodic => Some(start.rem_euclid(n) as usize),
+        LayerExtension::Zero => {
             let j = start - l.off[a];
             (j >= 0 && j < n).then_some(j as usize)
         }
@@ -696,8 +696,8 @@ fn piece_cell(
         let pu = if a == 0 { l.fx.per_unit } else { l.fz.per_unit } as i64;
         let sub = if pu == 2 && mid[a] >= 0.5 { 1 } else { 0 };
         let first = match l.boundary {
-            Boundary::Periodic => 0,
-            Boundary::Zero => l.off[a],
+            LayerExtension::Periodic => 0,
+            LayerExtension::Zero => l.off[a],
         };
         let idx = (cell[a] - first) * pu + sub;
         if idx < 0 || idx >= g.dims[a] as i64 {

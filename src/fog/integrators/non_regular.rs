@@ -30,7 +30,7 @@ use super::exact::layer_optical_depth_range;
 use super::layered::VerticalForm;
 use crate::error::{Error, Result};
 use crate::fog::clip::fog_interval;
-use crate::fog::model::{Boundary, FogModel, Layer, Vertical};
+use crate::fog::model::{FogModel, Layer, LayerExtension, Vertical};
 use crate::fog::piece::vertical_integral;
 use crate::fog::ray::Ray;
 use crate::fog::ray_integrator::{RayIntegrator, TraceStep};
@@ -77,8 +77,8 @@ impl<'a> NonRegular<'a> {
         let finest = &app[l];
         let g = finest.piece_grid();
         let first = match finest.boundary {
-            Boundary::Periodic => [0, 0],
-            Boundary::Zero => finest.off,
+            LayerExtension::Periodic => [0, 0],
+            LayerExtension::Zero => finest.off,
         };
         let dims = g.dims;
         if dims[0].saturating_mul(dims[1]) > 1 << 26 {
@@ -86,7 +86,7 @@ impl<'a> NonRegular<'a> {
                 "non-regular grid larger than 2^26 cells".into(),
             ));
         }
-        let periodic = model.boundary == Boundary::Periodic;
+        let periodic = model.boundary == LayerExtension::Periodic;
         // per level k: the level-k cell range covering the fine grid
         let range = |k: usize| -> ([i64; 2], [usize; 2]) {
             let s = (l - k) as u32;
@@ -346,8 +346,8 @@ impl NonRegular<'_> {
                 return layer_optical_depth_range(layer, vv, m.origin, ray, a, b, noop);
             }
             let c = match layer.boundary {
-                Boundary::Zero => [blk[0] - layer.off[0], blk[1] - layer.off[1]],
-                Boundary::Periodic => blk,
+                LayerExtension::Zero => [blk[0] - layer.off[0], blk[1] - layer.off[1]],
+                LayerExtension::Periodic => blk,
             };
             if c[0] < 0 || c[1] < 0 || c[0] >= g.dims[0] as i64 || c[1] >= g.dims[1] as i64 {
                 return 0.0;

@@ -28,7 +28,7 @@ use super::exact::layer_optical_depth_range;
 use super::layered::VerticalForm;
 use crate::error::{Error, Result};
 use crate::fog::clip::fog_interval;
-use crate::fog::model::{Boundary, FogModel, Layer, Vertical};
+use crate::fog::model::{FogModel, Layer, LayerExtension, Vertical};
 use crate::fog::piece::vertical_integral;
 use crate::fog::ray::Ray;
 use crate::fog::ray_integrator::{RayIntegrator, TraceStep};
@@ -177,8 +177,10 @@ impl<'a> Sparse<'a> {
                         continue;
                     }
                     let (bx, bz): (Vec<i64>, Vec<i64>) = match l.boundary {
-                        Boundary::Zero => (vec![j as i64 + l.off[0]], vec![i as i64 + l.off[1]]),
-                        Boundary::Periodic => {
+                        LayerExtension::Zero => {
+                            (vec![j as i64 + l.off[0]], vec![i as i64 + l.off[1]])
+                        }
+                        LayerExtension::Periodic => {
                             let (nx, nz) = (l.cols as i64, l.rows as i64);
                             let tx = (-(lx + nx - 1) / nx..=0)
                                 .map(|k| j as i64 + k * nx)
@@ -203,7 +205,7 @@ impl<'a> Sparse<'a> {
                                 off: [sx, sz],
                                 fx: l.fx.clone(),
                                 fz: l.fz.clone(),
-                                boundary: Boundary::Zero,
+                                boundary: LayerExtension::Zero,
                             };
                             let b = [
                                 sx as f64 * l.h,
