@@ -269,7 +269,7 @@ impl Iterator for Dda2 {
 /// first of `1/dl` and of the product) — the same form as [`Dda2`]'s `ε·(|p| + |t·d|)/|d|`.
 /// Against [`Dda2`] on the same world ray, a crossing time differs by at most
 /// `8·ε·(|t| + (|pl| + |pl + dl·t| + 1)/|dl|)` (both iterators' errors, and the rounding of
-/// `pl`, `dl` from world units; tested on random rays in tests/fog_dda.rs). The cells are the
+/// `pl`, `dl` from world units; tested on random rays in tests/grid_dda2.rs). The cells are the
 /// same, in the same order, except where two crossing times lie within that bound of each
 /// other (a ray through, or within rounding of, a cell corner): there one iterator may visit a
 /// diagonal neighbour for a parameter length within the bound that the other skips.

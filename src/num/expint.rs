@@ -23,7 +23,7 @@
 //! `≈ 8·(deg + 2)·ε·Q·max(e^{e₀}, e^{e₁})·w` where `w = min(1, 1/|c|)·(1 + deg)` — i.e. a few
 //! tens of ε relative to `∫|q|·e^{…}` whenever `q` is not dominated by cancelling coefficients
 //! (true of B-spline pieces on a unit cell, whose coefficients are O(1)). Tested against
-//! closed forms and composite Gauss–Legendre quadrature in `tests/fog_kernel.rs`.
+//! closed forms and composite Gauss–Legendre quadrature in `tests/fog_exact_kernel.rs`.
 
 use crate::num::poly::compose_affine;
 
@@ -52,6 +52,16 @@ fn series(q: &[f64], c: f64) -> f64 {
 }
 
 /// `∫_0^1 q(σ) e^{cσ} dσ` for `c ≤ 0` (finite). See the module documentation.
+///
+/// Two codes of these regimes exist on purpose: this one, f64 only, is the exact integrators'
+/// kernel for any polynomial `q` (its Taylor shifts go through
+/// [`compose_affine`](crate::num::poly::compose_affine)); the as-stated Algorithm 9 only ever
+/// integrates the constant `q = 1` (ρ^Y over a segment) and needs it in a shader's arithmetic,
+/// so `fog::integrators::layered::exp_affine_integral` writes that constant case over
+/// [`crate::real::Real`], with a GPU's multiply-add (`Real::mad`) and its own `exp`. Its f64
+/// instantiation performs the same operations in the same order as `piece_integral(&[1.0], …)`
+/// and is tested bit-identical to it; one generic code would need a `Real` polynomial
+/// composition and would tie the exact kernel's rounding to the emulated GPU's.
 pub fn int_decay(q: &[f64], c: f64) -> f64 {
     debug_assert!(c <= 0.0);
     let n = q.len();
@@ -203,7 +213,7 @@ fn estrin24(c: &[f64], x: f64) -> f64 {
 /// `φ_{k} = 1/k! + c·φ_{k+1}` down to `φ_1` and `e^c = 1 + c·φ_1` (each step's multiplier
 /// `|c·φ_{k+1}/φ_k| ≤ 0.6` for `|c| ≤ 1`, so rounding errors are damped, not amplified).
 ///
-/// Error bound (tested in tests/fog_kernel.rs against Gauss–Legendre quadrature and closed
+/// Error bound (tested in tests/fog_exact_kernel.rs against Gauss–Legendre quadrature and closed
 /// forms at `c` = 0, subnormal, tiny, either side of the 1/4 switch and ±1): for `|c| ≤ 1`,
 /// relative error of each `J_k` below `4(L + 3)·ε` (measured: 4.3ε at worst) and of `e^c`
 /// below `8ε`. Returns `None` for `|c| > 1`, NaN, `L = 0` or `L > MOMENTS_MAX`.

@@ -577,6 +577,11 @@ impl<'a> Layered<'a> {
 /// [`Real`] so a shader's arithmetic can be emulated. For `R = f64` it performs the same
 /// operations in the same order as `piece_integral(&[1.0], len, e0, e1)` and is bit-identical
 /// to it (tested); error bound: as [`piece_integral`]'s with `Q = 1` and `R`'s ε.
+///
+/// Why a second code: [`crate::num::expint`] is the exact integrators' f64 kernel for any
+/// polynomial; this is only its constant case, in the emulated shader's arithmetic (`R`'s `exp`
+/// and multiply-add), so that the as-stated method's GPU error model is measured on the
+/// operations a GPU port would perform (see [`crate::num::expint::int_decay`]).
 pub fn exp_affine_integral<R: Real>(len: R, e0: R, e1: R) -> R {
     if len == R::zero() {
         return R::zero();

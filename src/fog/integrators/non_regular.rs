@@ -23,7 +23,7 @@
 //! and one integral per larger cell crossed. The intervals are those of the reference walk
 //! ([`NonRegular::optical_depth_finest_walk`]: the finest DDA with consecutive finest cells of one
 //! larger cell merged — a straight line never re-enters a convex cell), computed with the same
-//! crossing formula, so both give the same bits (tests/fog_nonregular.rs; measured speed-up in
+//! crossing formula, so both give the same bits (tests/fog_non_regular.rs; measured speed-up in
 //! notes/benchmarks.md).
 
 use super::exact::layer_optical_depth_range;
