@@ -51,6 +51,11 @@ pub const MAX_RESOLUTION: u32 = 1 << 15;
 
 impl Camera {
     /// Validates a `[camera]` table; errors name the key (prefixed `camera.`).
+    ///
+    /// # Errors
+    /// [`Error::Param`] (`camera.<key>`) for a non-finite vector, a field of view outside
+    /// (0, 180) degrees, a resolution outside the accepted sides, a target at the eye or an
+    /// `up` vector zero or parallel to the view direction.
     pub fn new(d: &CameraDesc) -> Result<Self> {
         let v = |a: [f64; 3]| DVec3::from_array(a);
         let key = |k: &str, exp: &str, got: String| Error::param(format!("camera.{k}"), exp, got);

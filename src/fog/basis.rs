@@ -40,6 +40,9 @@ impl AxisPieces {
 
     /// The scaling function φ = N_m (support [0, m)), one piece per unit interval, from
     /// [`crate::bspline::BSpline::phi_pieces`].
+    ///
+    /// # Errors
+    /// [`Error::Param`] (`basis`) for an order outside 1..=[`MAX_ORDER`].
     pub fn phi(m: usize) -> Result<AxisPieces> {
         check_order(m)?;
         let b = crate::bspline::BSpline::new(m)?;
@@ -49,6 +52,9 @@ impl AxisPieces {
     /// The wavelet ψ_m (support [0, 2m − 1)), two pieces per unit interval, from
     /// [`crate::bspline::BSpline::psi_pieces`] (pieces in `x − s/2` re-expressed in the half
     /// interval's own variable `a = 2·(x − s/2)`).
+    ///
+    /// # Errors
+    /// [`Error::Param`] (`basis`) for an order outside 1..=[`MAX_ORDER`].
     pub fn psi(m: usize) -> Result<AxisPieces> {
         check_order(m)?;
         let b = crate::bspline::BSpline::new(m)?;
@@ -71,6 +77,9 @@ impl AxisPieces {
 }
 
 /// Validates a B-spline order for the fog integrators.
+///
+/// # Errors
+/// [`Error::Param`] (`basis`) for an order outside 1..=[`MAX_ORDER`].
 pub fn check_order(m: usize) -> Result<()> {
     if m == 0 || m > MAX_ORDER {
         return Err(Error::param(

@@ -17,6 +17,10 @@ use crate::wavelet::{self, AxisFunction, Kind, Transform};
 /// coefficients), zero mode with `fog.margin` extra translations per side; `levels = 0`
 /// restores the single spline layer. Returns the zero mode's
 /// truncation residual `r` (see [`crate::wavelet::Pyramid::residual`]).
+///
+/// # Errors
+/// Those of the wavelet transform's construction and 2D decomposition (e.g. a grid too small
+/// for `levels`) and of [`AxisPieces::phi`] / [`AxisPieces::psi`].
 pub fn decompose(fog: &mut FogModel, levels: usize) -> Result<Option<f64>> {
     if levels == 0 {
         fog.layers = vec![fog.spline.clone()];
@@ -78,6 +82,9 @@ fn transform(fog: &FogModel, levels: usize, boundary: wavelet::Extension) -> Res
 /// The deconstructed pyramid (eq. 9.6–9.10, [`crate::wavelet::Pyramid::deconstruct`]) of the
 /// fogmap over `levels` levels (zero mode: margin `fog.margin`), as φφ fog layers:
 /// `(P_det, P_app)`, each `levels + 1` layers, level 0 first (cell size `h·2^{levels−j}`).
+///
+/// # Errors
+/// As [`decompose`].
 pub fn deconstructed(fog: &FogModel, levels: usize) -> Result<(Vec<Layer>, Vec<Layer>)> {
     let s = &fog.spline;
     let boundary = match fog.boundary {

@@ -41,6 +41,9 @@ use crate::image::Image;
 /// Optical depths `∫_0^{t_max} ρ ds` of `rays` (world units) by the chosen integrator, in input
 /// order, computed in parallel (bit-identical for any thread count). The exact integrators
 /// integrate the whole segment: no slab, distance or threshold culling applies to them.
+///
+/// # Errors
+/// If the integrator cannot be built for the scene ([`Integrator::build`]).
 pub fn optical_depth(scene: &Scene, rays: &[Ray], integrator: &Integrator) -> Result<Vec<f64>> {
     let i = integrator.build(scene)?;
     Ok(render::optical_depths(rays, i.as_ref()))
@@ -61,6 +64,9 @@ pub fn render_scene(
 }
 
 /// Renders given rays as a K×1 image with the chosen integrator (see [`render::render_rays`]).
+///
+/// # Errors
+/// If the integrator cannot be built for the scene ([`Integrator::build`]).
 pub fn render_given_rays(scene: &Scene, rays: &[Ray], integrator: &Integrator) -> Result<Image> {
     let i = integrator.build(scene)?;
     Ok(render::render_rays(scene, rays, i.as_ref()))

@@ -14,6 +14,10 @@ pub struct Ray {
 impl Ray {
     /// A ray from an origin, a direction of any non-zero finite length (normalised here) and
     /// `t_max ≥ 0` (world units along the ray, `+∞` allowed). `index` names the ray in errors.
+    ///
+    /// # Errors
+    /// [`Error::Param`] for a non-finite origin, a zero or non-finite direction, or a negative
+    /// or NaN `t_max`.
     pub fn new(origin: DVec3, dir: DVec3, t_max: f64, index: usize) -> Result<Ray> {
         if !origin.is_finite() {
             return Err(Error::param(
@@ -59,6 +63,10 @@ impl Ray {
 
     /// Rays from a K×7 array (origin xyz, direction xyz, t_max), as `brume fog optical-depth`
     /// reads them.
+    ///
+    /// # Errors
+    /// [`Error::Shape`] unless the array is K×7; [`Error::NonFinite`] and those of [`Ray::new`]
+    /// for an invalid row.
     pub fn from_rows(shape: &[usize], data: &[f64]) -> Result<Vec<Ray>> {
         if shape.len() != 2 || shape[1] != 7 {
             return Err(Error::Shape {

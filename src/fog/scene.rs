@@ -222,6 +222,9 @@ fn color(path: &Path, key: &str, c: [f64; 3]) -> Result<DVec3> {
 
 impl Scene {
     /// Reads and validates a scene file; relative paths are resolved against its folder.
+    ///
+    /// # Errors
+    /// Those of reading the TOML file and of [`Scene::from_desc`].
     pub fn load(path: &Path) -> Result<Scene> {
         let desc: SceneDesc = crate::io::read_toml(path)?;
         Scene::from_desc(desc, path)
@@ -229,6 +232,11 @@ impl Scene {
 
     /// Validates a parsed scene; `path` is the scene file (relative paths resolve against its
     /// folder, errors name it).
+    ///
+    /// # Errors
+    /// An error naming the scene file and the key for every value out of its documented range
+    /// (module documentation), and those of loading the fogmap, the camera and the
+    /// decomposition ([`crate::fog::layers::decompose`]).
     pub fn from_desc(desc: SceneDesc, path: &Path) -> Result<Scene> {
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let f = &desc.fog;

@@ -92,6 +92,10 @@ pub struct SunRenderer<'a> {
 
 impl<'a> SunRenderer<'a> {
     /// Needs a `[sun]` table in the scene.
+    ///
+    /// # Errors
+    /// [`Error::Unsupported`] without a `[sun]` table; [`Error::Param`] (`nodes`) outside
+    /// 1..=64.
     pub fn new(scene: &'a Scene, form: SunForm, nodes: usize) -> Result<SunRenderer<'a>> {
         let (dir, radiance) = scene.sun.ok_or_else(|| {
             Error::Unsupported(format!(

@@ -190,6 +190,8 @@ pub struct Exact<'a> {
 impl<'a> Exact<'a> {
     /// The integrator with the spline's cell polynomials precomputed (none for orders above 4
     /// or layers of more than 2²⁴ cached values, which are computed on the fly).
+    ///
+    /// See also [`Exact::uncached`] (no cache, bit-identical results).
     pub fn new(model: &'a FogModel) -> Exact<'a> {
         Exact {
             model,
@@ -198,6 +200,8 @@ impl<'a> Exact<'a> {
     }
 
     /// The integrator without a cache (cheaper to build, slower per ray; same results).
+    ///
+    /// See also [`Exact::new`] (cached).
     pub fn uncached(model: &'a FogModel) -> Exact<'a> {
         Exact { model, cache: None }
     }
@@ -243,6 +247,8 @@ pub struct ExactLayers<'a> {
 
 impl<'a> ExactLayers<'a> {
     /// The integrator with every layer's cell polynomials precomputed.
+    ///
+    /// See also [`ExactLayers::uncached`] (no caches, bit-identical results).
     pub fn new(model: &'a FogModel) -> ExactLayers<'a> {
         ExactLayers {
             model,
@@ -251,6 +257,8 @@ impl<'a> ExactLayers<'a> {
     }
 
     /// The integrator without caches (same results).
+    ///
+    /// See also [`ExactLayers::new`] (cached).
     pub fn uncached(model: &'a FogModel) -> ExactLayers<'a> {
         ExactLayers {
             model,

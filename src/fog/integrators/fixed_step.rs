@@ -26,6 +26,13 @@ pub struct FixedStep<'a> {
 
 impl<'a> FixedStep<'a> {
     /// Validates the step; the slab defaults to a density tolerance of 1e-9.
+    ///
+    /// # Errors
+    /// [`Error::Param`] unless `step` is positive and finite (`step`) and the slab positive
+    /// (`slab`).
+    ///
+    /// See also [`Integrator::fixed_step`](super::Integrator::fixed_step), the recipe's
+    /// checked constructor.
     pub fn new(model: &'a FogModel, step: f64, slab: Option<f64>) -> Result<FixedStep<'a>> {
         if !(step > 0.0 && step.is_finite()) {
             return Err(Error::param("step", "a positive finite length", step));

@@ -194,6 +194,12 @@ fn layer_cells(l: &Layer) -> ([i64; 2], [i64; 2]) {
 
 impl<'a> Layered<'a> {
     /// A layered traversal over `model.layers`.
+    ///
+    /// # Errors
+    /// [`Error::Param`] for a slab that is not positive (`slab`), a `stop_transmittance`
+    /// outside (0, 1) or an out-of-range culling; [`Error::Unsupported`] for a sampled patch
+    /// table with [`VerticalForm::Exact`] (the tables hold ∫ρ^XZ only) and for early
+    /// termination over layers whose integrand may be negative.
     pub fn new(
         model: &'a FogModel,
         patches: PatchEval,
@@ -211,8 +217,8 @@ impl<'a> Layered<'a> {
         }
         if matches!(patches, PatchEval::Table(_)) && vertical == VerticalForm::Exact {
             return Err(Error::Unsupported(
-                "the sampled patch tables hold ∫ρ^XZ only: the thesis integrator takes \
-                 --vertical stated or fixed (exact-patch offers the exact vertical factor)"
+                "the sampled patch tables hold ∫ρ^XZ only: the sampled-table traversal takes \
+                 the stated or corrected vertical form (exact patches offer the exact one)"
                     .into(),
             ));
         }
@@ -221,7 +227,7 @@ impl<'a> Layered<'a> {
             Some(t) => {
                 if !(t > 0.0 && t < 1.0) {
                     return Err(Error::param(
-                        "stop-transmittance",
+                        "stop_transmittance",
                         "a transmittance in (0, 1)",
                         t,
                     ));

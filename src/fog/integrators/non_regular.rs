@@ -55,6 +55,11 @@ pub struct NonRegular<'a> {
 
 impl<'a> NonRegular<'a> {
     /// Builds the grid from the `levels`-step deconstruction of the fogmap.
+    ///
+    /// # Errors
+    /// [`Error::Param`] for a negative or NaN `d_eps` or `levels` outside 1..=16; those of
+    /// [`crate::fog::layers::deconstructed`]; [`Error::Unsupported`] for a grid above 2^26
+    /// cells.
     pub fn new(
         model: &'a FogModel,
         levels: usize,
@@ -63,7 +68,7 @@ impl<'a> NonRegular<'a> {
         slab: f64,
     ) -> Result<NonRegular<'a>> {
         if !(d_eps >= 0.0) {
-            return Err(Error::param("d-eps", "a threshold ≥ 0", d_eps));
+            return Err(Error::param("d_eps", "a threshold ≥ 0", d_eps));
         }
         if levels == 0 || levels > 16 {
             return Err(Error::param(

@@ -140,6 +140,10 @@ impl Index {
 
 impl<'a> Sparse<'a> {
     /// Collects the coefficients with `|C| > d_eps` of `model.layers`.
+    ///
+    /// # Errors
+    /// [`Error::Param`] for a negative or NaN `d_eps` or a slab that is not positive;
+    /// [`Error::Unsupported`] beyond the bucket index's capacity.
     pub fn new(
         model: &'a FogModel,
         d_eps: f64,
@@ -147,7 +151,7 @@ impl<'a> Sparse<'a> {
         slab: f64,
     ) -> Result<Sparse<'a>> {
         if !(d_eps >= 0.0) {
-            return Err(Error::param("d-eps", "a threshold ≥ 0", d_eps));
+            return Err(Error::param("d_eps", "a threshold ≥ 0", d_eps));
         }
         if !(slab > 0.0) {
             return Err(Error::param(
