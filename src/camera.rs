@@ -53,7 +53,7 @@ impl Camera {
     /// Validates a `[camera]` table; errors name the key (prefixed `camera.`).
     ///
     /// # Errors
-    /// [`Error::Param`] (`camera.<key>`) for a non-finite vector, a field of view outside
+    /// [`Error::Parameter`] (`camera.<key>`) for a non-finite vector, a field of view outside
     /// (0, 180) degrees, a resolution outside the accepted sides, a target at the eye or an
     /// `up` vector zero or parallel to the view direction.
     pub fn new(d: &CameraDesc) -> Result<Self> {

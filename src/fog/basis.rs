@@ -42,7 +42,7 @@ impl AxisPieces {
     /// [`crate::bspline::BSpline::phi_pieces`].
     ///
     /// # Errors
-    /// [`Error::Param`] (`basis`) for an order outside 1..=[`MAX_ORDER`].
+    /// [`Error::Parameter`] (`basis`) for an order outside 1..=[`MAX_ORDER`].
     pub fn phi(m: usize) -> Result<AxisPieces> {
         check_order(m)?;
         let b = crate::bspline::BSpline::new(m)?;
@@ -54,7 +54,7 @@ impl AxisPieces {
     /// interval's own variable `a = 2·(x − s/2)`).
     ///
     /// # Errors
-    /// [`Error::Param`] (`basis`) for an order outside 1..=[`MAX_ORDER`].
+    /// [`Error::Parameter`] (`basis`) for an order outside 1..=[`MAX_ORDER`].
     pub fn psi(m: usize) -> Result<AxisPieces> {
         check_order(m)?;
         let b = crate::bspline::BSpline::new(m)?;
@@ -79,7 +79,7 @@ impl AxisPieces {
 /// Validates a B-spline order for the fog integrators.
 ///
 /// # Errors
-/// [`Error::Param`] (`basis`) for an order outside 1..=[`MAX_ORDER`].
+/// [`Error::Parameter`] (`basis`) for an order outside 1..=[`MAX_ORDER`].
 pub fn check_order(m: usize) -> Result<()> {
     if m == 0 || m > MAX_ORDER {
         return Err(Error::param(

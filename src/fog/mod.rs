@@ -5,8 +5,8 @@
 //! - [`Scene::load`] reads and validates a scene file ([`scene`] documents the TOML contract);
 //! - [`Integrator`] names an integrator and its options, [`Integrator::build`] binds it to a
 //!   scene into a [`RayIntegrator`];
-//! - [`optical_depth`] integrates given rays (K values, world units), [`render`] renders the
-//!   camera view and [`render_rays`] given rays, returning an [`Image`](crate::image::Image)
+//! - [`optical_depth`] integrates given rays (K values, world units), [`render()`] renders the
+//!   camera view and [`render_rays`] given rays, returning an [`Image`]
 //!   (radiance, optical depth, transmittance).
 //!
 //! Each integrator states its error model in its doc comment; the exact ones ([`Exact`],

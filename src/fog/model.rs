@@ -206,7 +206,7 @@ impl Vertical {
     /// Validates γ ∈ (0, 1] and a finite `fog_y`.
     ///
     /// # Errors
-    /// [`Error::Param`] (`fog.gamma`, `fog.fog_y`) when either is out of range.
+    /// [`Error::Parameter`] (`fog.gamma`, `fog.fog_y`) when either is out of range.
     pub fn new(gamma: f64, fog_y: f64) -> Result<Vertical> {
         if !(gamma > 0.0 && gamma <= 1.0) {
             return Err(Error::param("fog.gamma", "a number in (0, 1]", gamma));

@@ -1,6 +1,6 @@
 //! Closed-form integrals of one piece along a ray shared by the integrators: the vertical
 //! factor ρ^Y alone ([`vertical_integral`]) and a piece of infinite length
-//! ([`infinite_piece`]).
+//! (`infinite_piece`).
 
 use super::model::{Layer, Vertical};
 use super::ray::Ray;

@@ -16,7 +16,7 @@ impl Ray {
     /// `t_max ≥ 0` (world units along the ray, `+∞` allowed). `index` names the ray in errors.
     ///
     /// # Errors
-    /// [`Error::Param`] for a non-finite origin, a zero or non-finite direction, or a negative
+    /// [`Error::Parameter`] for a non-finite origin, a zero or non-finite direction, or a negative
     /// or NaN `t_max`.
     pub fn new(origin: DVec3, dir: DVec3, t_max: f64, index: usize) -> Result<Ray> {
         if !origin.is_finite() {

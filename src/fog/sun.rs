@@ -67,7 +67,7 @@ impl SunForm {
     /// Parses `stated`, `fixed` (or `corrected`) or `exact`.
     ///
     /// # Errors
-    /// [`Error::Param`] naming the parameter `sun` for any other name.
+    /// [`Error::Parameter`] naming the parameter `sun` for any other name.
     pub fn parse(s: &str) -> Result<SunForm> {
         match s {
             "stated" => Ok(SunForm::Stated),
@@ -94,7 +94,7 @@ impl<'a> SunRenderer<'a> {
     /// Needs a `[sun]` table in the scene.
     ///
     /// # Errors
-    /// [`Error::Unsupported`] without a `[sun]` table; [`Error::Param`] (`nodes`) outside
+    /// [`Error::Unsupported`] without a `[sun]` table; [`Error::Parameter`] (`nodes`) outside
     /// 1..=64.
     pub fn new(scene: &'a Scene, form: SunForm, nodes: usize) -> Result<SunRenderer<'a>> {
         let (dir, radiance) = scene.sun.ok_or_else(|| {

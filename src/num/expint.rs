@@ -55,7 +55,7 @@ fn series(q: &[f64], c: f64) -> f64 {
 ///
 /// Two codes of these regimes exist on purpose: this one, f64 only, is the exact integrators'
 /// kernel for any polynomial `q` (its Taylor shifts go through
-/// [`compose_affine`](crate::num::poly::compose_affine)); the as-stated Algorithm 9 only ever
+/// [`compose_affine`]); the as-stated Algorithm 9 only ever
 /// integrates the constant `q = 1` (ρ^Y over a segment) and needs it in a shader's arithmetic,
 /// so `fog::integrators::layered::exp_affine_integral` writes that constant case over
 /// [`crate::real::Real`], with a GPU's multiply-add (`Real::mad`) and its own `exp`. Its f64

@@ -12,13 +12,13 @@
 //! the cell composed with the ray's affine parametrisation (degree 2(M − 1) in the piece
 //! parameter), times ρ^Y integrated in closed form — in this form, exact to rounding:
 //! - **the cell's bivariate polynomial** `P(u, v) = Σ_{a,b<M} p_ba·u^a·v^b` in cell-local
-//!   coordinates `(u, v) ∈ [0, 1)²` ([`cell_poly`]: `Σ_ij C_ij·X_j(u)·Z_i(v)` over the cell's
+//!   coordinates `(u, v) ∈ [0, 1)²` (`cell_poly`: `Σ_ij C_ij·X_j(u)·Z_i(v)` over the cell's
 //!   overlapping coefficients, in a fixed order) is either read from a [`CellCache`] built once
 //!   per integrator ([`Exact::new`], [`ExactLayers::new`]) or computed on the fly
 //!   by the same function — so the two give bit-identical results; a cell with no non-zero
 //!   coefficient is skipped before any polynomial work;
 //! - a piece costs composing `P` with the ray line, started at the piece's **far** end and run
-//!   backwards (`r(s) = P(exit − s·(exit − entry))`, [`compose2`]), and the moments
+//!   backwards (`r(s) = P(exit − s·(exit − entry))`, `compose2`), and the moments
 //!   `J_k(c) = ∫_0^1 s^k e^{c(1−s)} ds` of [`crate::num::expint::exp_moments`] (φ-functions by a
 //!   12- or 24-term Estrin polynomial and a forward recurrence, no division, no libm call):
 //!   `∫ piece = len·e^{e(t_a)}·Σ_k r_k·J_k(c)` with `c = de/dt·len` the exponent's change along
@@ -451,7 +451,7 @@ fn gather(
     k
 }
 
-/// One layer's factors in fixed-size storage, with what [`cell_poly`] needs.
+/// One layer's factors in fixed-size storage, with what `cell_poly` needs.
 struct LayerCtx<'l, const M: usize> {
     fx: [[f64; M]; MAX_PIECES],
     fz: [[f64; M]; MAX_PIECES],
@@ -528,7 +528,7 @@ fn cell_poly<const M: usize>(ctx: &LayerCtx<M>, cell: [usize; 2]) -> Option<[[f6
     any.then_some(p)
 }
 
-/// Each piece cell's bivariate polynomial ([`cell_poly`]) of one layer, computed once: what
+/// Each piece cell's bivariate polynomial (`cell_poly`) of one layer, computed once: what
 /// [`Exact::new`] and [`ExactLayers::new`] build. It borrows nothing; the
 /// integrators that hold it borrow their [`FogModel`] immutably, so the layer cannot
 /// change while the cache is in use.

@@ -28,7 +28,7 @@ impl<'a> FixedStep<'a> {
     /// Validates the step; the slab defaults to a density tolerance of 1e-9.
     ///
     /// # Errors
-    /// [`Error::Param`] unless `step` is positive and finite (`step`) and the slab positive
+    /// [`Error::Parameter`] unless `step` is positive and finite (`step`) and the slab positive
     /// (`slab`).
     ///
     /// See also [`Integrator::fixed_step`](super::Integrator::fixed_step), the recipe's

@@ -9,12 +9,12 @@
 //! Two ways to get each cell's basis-function integrals:
 //! - [`PatchEval::Exact`] (`exact-patch`): exact integrals of the overlapping pieces (the cell is
 //!   split at ψ's half-knots, and at `fog_y` for the exact vertical form). With
-//!   [`VerticalForm::Exact`] and no culling/slab this equals [`ExactLayers`] to rounding;
+//!   [`VerticalForm::Exact`] and no culling/slab this equals [`ExactLayers`](super::ExactLayers) to rounding;
 //!   with the other forms the difference *is* the error of eq. 8.11.
 //! - [`PatchEval::Table`] (`thesis`): the sampled patch tables of 8.3.2.2, looked up with the
 //!   table's own snapping rule (see `crate::patch`).
 //!
-//! Error model: `exact-patch` with the exact vertical form: as [`Exact`]. Eq. 8.11 as
+//! Error model: `exact-patch` with the exact vertical form: as [`Exact`](super::Exact). Eq. 8.11 as
 //! stated multiplies `∫ρ^XZ dt` by `∫ρ^Y dt` over each cell segment — a length too many: its
 //! result scales with the segment lengths (not even dimensionally an optical depth); the fixed
 //! form uses the mean of ρ^Y over the segment, whose error is `O(λ·Δt)` relative per cell
@@ -55,7 +55,7 @@ impl VerticalForm {
     /// Parses `stated`, `fixed` (or `corrected`) or `exact`.
     ///
     /// # Errors
-    /// [`Error::Param`] naming the parameter `vertical` for any other name.
+    /// [`Error::Parameter`] naming the parameter `vertical` for any other name.
     pub fn parse(s: &str) -> Result<Self> {
         match s {
             "stated" => Ok(VerticalForm::Stated),
@@ -77,7 +77,7 @@ impl Culling {
     /// Validates `d_ref > 0` and `μ ∈ [0, 1]`.
     ///
     /// # Errors
-    /// [`Error::Param`] (`d_ref`, `mu`) when either is out of range.
+    /// [`Error::Parameter`] (`d_ref`, `mu`) when either is out of range.
     ///
     /// See also [`Culling::optional`] (optional parts, μ defaulting to 1).
     pub fn new(d_ref: f64, mu: f64) -> Result<Culling> {
@@ -94,7 +94,7 @@ impl Culling {
     /// defaulting to 1.
     ///
     /// # Errors
-    /// Those of [`Culling::new`]; [`Error::Param`] (`mu`) for a μ without `d_ref`.
+    /// Those of [`Culling::new`]; [`Error::Parameter`] (`mu`) for a μ without `d_ref`.
     pub fn optional(d_ref: Option<f64>, mu: Option<f64>) -> Result<Option<Culling>> {
         match d_ref {
             Some(d) => Ok(Some(Culling::new(d, mu.unwrap_or(1.0))?)),
@@ -196,7 +196,7 @@ impl<'a> Layered<'a> {
     /// A layered traversal over `model.layers`.
     ///
     /// # Errors
-    /// [`Error::Param`] for a slab that is not positive (`slab`), a `stop_transmittance`
+    /// [`Error::Parameter`] for a slab that is not positive (`slab`), a `stop_transmittance`
     /// outside (0, 1) or an out-of-range culling; [`Error::Unsupported`] for a sampled patch
     /// table with [`VerticalForm::Exact`] (the tables hold ∫ρ^XZ only) and for early
     /// termination over layers whose integrand may be negative.

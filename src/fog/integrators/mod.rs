@@ -149,7 +149,7 @@ impl std::str::FromStr for IntegratorKind {
     type Err = Error;
 
     /// # Errors
-    /// [`Error::Param`] (`integrator`) for a name not in [`INTEGRATOR_NAMES`].
+    /// [`Error::Parameter`] (`integrator`) for a name not in [`INTEGRATOR_NAMES`].
     fn from_str(name: &str) -> Result<IntegratorKind> {
         IntegratorKind::ALL
             .into_iter()
@@ -162,7 +162,7 @@ impl Integrator {
     /// [`Integrator::FixedStep`] with step length `step` (world units).
     ///
     /// # Errors
-    /// [`Error::Param`] (`step`) unless `step` is positive and finite.
+    /// [`Error::Parameter`] (`step`) unless `step` is positive and finite.
     pub fn fixed_step(step: f64) -> Result<Integrator> {
         if !(step > 0.0 && step.is_finite()) {
             return Err(Error::param("step", "a positive finite length", step));
@@ -175,7 +175,7 @@ impl Integrator {
     /// takes the options it reads and ignores the others.
     ///
     /// # Errors
-    /// [`Error::Param`] (`step`) for [`IntegratorKind::FixedStep`], which has no default step
+    /// [`Error::Parameter`] (`step`) for [`IntegratorKind::FixedStep`], which has no default step
     /// (see [`Integrator::fixed_step`]).
     pub fn with_options(
         kind: IntegratorKind,

@@ -57,7 +57,7 @@ impl<'a> NonRegular<'a> {
     /// Builds the grid from the `levels`-step deconstruction of the fogmap.
     ///
     /// # Errors
-    /// [`Error::Param`] for a negative or NaN `d_eps` or `levels` outside 1..=16; those of
+    /// [`Error::Parameter`] for a negative or NaN `d_eps` or `levels` outside 1..=16; those of
     /// [`crate::fog::layers::deconstructed`]; [`Error::Unsupported`] for a grid above 2^26
     /// cells.
     pub fn new(

@@ -11,7 +11,7 @@
 //! with its dimensional fix, or exactly (see [`super::VerticalForm`]). Periodic layers contribute
 //! each coefficient's translates that meet the period box.
 //!
-//! Error model: with `d_ε = 0` and the exact vertical form, equal to [`ExactLayers`] to
+//! Error model: with `d_ε = 0` and the exact vertical form, equal to [`ExactLayers`](super::ExactLayers) to
 //! rounding (tests/fog_sparse.rs); dropping coefficients removes at most
 //! `Σ_dropped |C|·∫|f|` (at most `d_ε·∫Σ|f|`); the 8.11 forms are segmented by supports, not by
 //! cells, so they differ from `thesis`/`exact-patch` under 8.11.
@@ -142,7 +142,7 @@ impl<'a> Sparse<'a> {
     /// Collects the coefficients with `|C| > d_eps` of `model.layers`.
     ///
     /// # Errors
-    /// [`Error::Param`] for a negative or NaN `d_eps` or a slab that is not positive;
+    /// [`Error::Parameter`] for a negative or NaN `d_eps` or a slab that is not positive;
     /// [`Error::Unsupported`] beyond the bucket index's capacity.
     pub fn new(
         model: &'a FogModel,

@@ -101,7 +101,7 @@ impl FogSweep<'_> {
     /// [`FogSweep::scene_at`]).
     ///
     /// # Errors
-    /// [`Error::Param`] for a method that is not an integrator name ([`IntegratorKind`]) or is
+    /// [`Error::Parameter`] for a method that is not an integrator name ([`IntegratorKind`]) or is
     /// `fixed-step` outside the `step` knob; those of [`Culling::optional`].
     pub fn integrator(&self, v: f64) -> Result<Integrator> {
         let layered = |d_ref, mu| -> Result<LayeredOptions> {
