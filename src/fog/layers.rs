@@ -7,8 +7,8 @@
 //! `[o0, o1]` become the fog layer's `off = [o1, o0]` (x, z). The approximation is level 0, as
 //! are the coarsest details (`detail_0_*`), which eq. 8.19 never culls.
 
-use super::basis::Factor;
-use super::model::{Boundary, FogModel, Layer};
+use super::basis::AxisPieces;
+use super::model::{FogModel, Layer, LayerExtension};
 use crate::bspline::BSpline;
 use crate::error::Result;
 use crate::wavelet::{self, AxisFunction, Kind, Transform};
@@ -17,6 +17,10 @@ use crate::wavelet::{self, AxisFunction, Kind, Transform};
 /// coefficients), zero mode with `fog.margin` extra translations per side; `levels = 0`
 /// restores the single spline layer. Returns the zero mode's
 /// truncation residual `r` (see [`crate::wavelet::Pyramid::residual`]).
+///
+/// # Errors
+/// Those of the wavelet transform's construction and 2D decomposition (e.g. a grid too small
+/// for `levels`) and of [`AxisPieces::phi`] / [`AxisPieces::psi`].
 pub fn decompose(fog: &mut FogModel, levels: usize) -> Result<Option<f64>> {
     if levels == 0 {
         fog.layers = vec![fog.spline.clone()];
@@ -25,13 +29,13 @@ pub fn decompose(fog: &mut FogModel, levels: usize) -> Result<Option<f64>> {
     }
     let s = &fog.spline;
     let boundary = match fog.boundary {
-        Boundary::Zero => wavelet::Extension::Zero,
-        Boundary::Periodic => wavelet::Extension::Periodic,
+        LayerExtension::Zero => wavelet::Extension::Zero,
+        LayerExtension::Periodic => wavelet::Extension::Periodic,
     };
     let t = transform(fog, levels, boundary)?;
     let pyr = wavelet::decompose_2d(&t, &s.coefs, [s.rows, s.cols])?;
-    let phi = Factor::phi(fog.order)?;
-    let psi = Factor::psi(fog.order)?;
+    let phi = AxisPieces::phi(fog.order)?;
+    let psi = AxisPieces::psi(fog.order)?;
     let factor = |f: AxisFunction| {
         if f == AxisFunction::Phi {
             phi.clone()
@@ -78,16 +82,19 @@ fn transform(fog: &FogModel, levels: usize, boundary: wavelet::Extension) -> Res
 /// The deconstructed pyramid (eq. 9.6–9.10, [`crate::wavelet::Pyramid::deconstruct`]) of the
 /// fogmap over `levels` levels (zero mode: margin `fog.margin`), as φφ fog layers:
 /// `(P_det, P_app)`, each `levels + 1` layers, level 0 first (cell size `h·2^{levels−j}`).
+///
+/// # Errors
+/// As [`decompose`].
 pub fn deconstructed(fog: &FogModel, levels: usize) -> Result<(Vec<Layer>, Vec<Layer>)> {
     let s = &fog.spline;
     let boundary = match fog.boundary {
-        Boundary::Zero => wavelet::Extension::Zero,
-        Boundary::Periodic => wavelet::Extension::Periodic,
+        LayerExtension::Zero => wavelet::Extension::Zero,
+        LayerExtension::Periodic => wavelet::Extension::Periodic,
     };
     let t = transform(fog, levels, boundary)?;
     let pyr = wavelet::decompose_2d(&t, &s.coefs, [s.rows, s.cols])?;
     let d = pyr.deconstruct();
-    let phi = Factor::phi(fog.order)?;
+    let phi = AxisPieces::phi(fog.order)?;
     let conv = |v: &[wavelet::Subband<f64>], what: &str| -> Vec<Layer> {
         v.iter()
             .map(|l| Layer {

@@ -5,8 +5,8 @@
 //! - [`Scene::load`] reads and validates a scene file ([`scene`] documents the TOML contract);
 //! - [`Integrator`] names an integrator and its options, [`Integrator::build`] binds it to a
 //!   scene into a [`RayIntegrator`];
-//! - [`optical_depth`] integrates given rays (K values, world units), [`render`] renders the
-//!   camera view and [`render_rays`] given rays, returning an [`Image`](crate::image::Image)
+//! - [`optical_depth`] integrates given rays (K values, world units), [`render()`] renders the
+//!   camera view and [`render_rays`] given rays, returning an [`Image`]
 //!   (radiance, optical depth, transmittance).
 //!
 //! Each integrator states its error model in its doc comment; the exact ones ([`Exact`],
@@ -26,10 +26,10 @@ pub mod scene;
 pub mod sun;
 
 pub use integrators::{
-    Culling, Exact, ExactLayers, FixedStep, Integrator, IntegratorOptions, Layered, LayeredOptions,
-    NonRegular, PatchEval, PatchSource, Sparse, VerticalForm, INTEGRATOR_NAMES,
+    Culling, Exact, ExactLayers, FixedStep, Integrator, IntegratorKind, Layered, LayeredOptions,
+    NonRegular, PatchEval, PatchSource, Sparse, VerticalForm, DEFAULT_PATCH_N, INTEGRATOR_NAMES,
 };
-pub use model::{Boundary, FogModel, Layer, Vertical, VerticalAlong};
+pub use model::{FogModel, Layer, LayerExtension, Vertical, VerticalAlong};
 pub use ray::Ray;
 pub use ray_integrator::{RayIntegrator, TraceStep, TraceTerm};
 pub use render::{camera_rays, render, render_rays, shade};
@@ -41,6 +41,9 @@ use crate::image::Image;
 /// Optical depths `∫_0^{t_max} ρ ds` of `rays` (world units) by the chosen integrator, in input
 /// order, computed in parallel (bit-identical for any thread count). The exact integrators
 /// integrate the whole segment: no slab, distance or threshold culling applies to them.
+///
+/// # Errors
+/// If the integrator cannot be built for the scene ([`Integrator::build`]).
 pub fn optical_depth(scene: &Scene, rays: &[Ray], integrator: &Integrator) -> Result<Vec<f64>> {
     let i = integrator.build(scene)?;
     Ok(render::optical_depths(rays, i.as_ref()))
@@ -61,6 +64,9 @@ pub fn render_scene(
 }
 
 /// Renders given rays as a K×1 image with the chosen integrator (see [`render::render_rays`]).
+///
+/// # Errors
+/// If the integrator cannot be built for the scene ([`Integrator::build`]).
 pub fn render_given_rays(scene: &Scene, rays: &[Ray], integrator: &Integrator) -> Result<Image> {
     let i = integrator.build(scene)?;
     Ok(render::render_rays(scene, rays, i.as_ref()))

@@ -37,7 +37,7 @@
 //! `φ((x − x0)/h − j)·φ((z − z0)/h − i)`. Unknown keys are refused; every error names the file
 //! and the key.
 
-use super::model::{Boundary, FogModel, Vertical};
+use super::model::{FogModel, LayerExtension, Vertical};
 use crate::camera::{Camera, CameraDesc};
 use crate::error::{Error, Result};
 use glam::DVec3;
@@ -72,7 +72,7 @@ pub struct FogDesc {
     pub fogmap: PathBuf,
     pub basis: BasisDesc,
     pub levels: i64,
-    pub boundary: Boundary,
+    pub boundary: LayerExtension,
     pub origin: [f64; 2],
     pub cell_size: f64,
     pub gamma: f64,
@@ -222,6 +222,9 @@ fn color(path: &Path, key: &str, c: [f64; 3]) -> Result<DVec3> {
 
 impl Scene {
     /// Reads and validates a scene file; relative paths are resolved against its folder.
+    ///
+    /// # Errors
+    /// Those of reading the TOML file and of [`Scene::from_desc`].
     pub fn load(path: &Path) -> Result<Scene> {
         let desc: SceneDesc = crate::io::read_toml(path)?;
         Scene::from_desc(desc, path)
@@ -229,6 +232,11 @@ impl Scene {
 
     /// Validates a parsed scene; `path` is the scene file (relative paths resolve against its
     /// folder, errors name it).
+    ///
+    /// # Errors
+    /// An error naming the scene file and the key for every value out of its documented range
+    /// (module documentation), and those of loading the fogmap, the camera and the
+    /// decomposition ([`crate::fog::layers::decompose`]).
     pub fn from_desc(desc: SceneDesc, path: &Path) -> Result<Scene> {
         let dir = path.parent().map(Path::to_path_buf).unwrap_or_default();
         let f = &desc.fog;
@@ -293,7 +301,7 @@ impl Scene {
         let margin = match f.margin {
             None => 0,
             Some(k) => {
-                if f.boundary == Boundary::Periodic {
+                if f.boundary == LayerExtension::Periodic {
                     return Err(key_err(
                         path,
                         "fog.margin",

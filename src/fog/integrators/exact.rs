@@ -12,13 +12,13 @@
 //! the cell composed with the ray's affine parametrisation (degree 2(M − 1) in the piece
 //! parameter), times ρ^Y integrated in closed form — in this form, exact to rounding:
 //! - **the cell's bivariate polynomial** `P(u, v) = Σ_{a,b<M} p_ba·u^a·v^b` in cell-local
-//!   coordinates `(u, v) ∈ [0, 1)²` ([`cell_poly`]: `Σ_ij C_ij·X_j(u)·Z_i(v)` over the cell's
+//!   coordinates `(u, v) ∈ [0, 1)²` (`cell_poly`: `Σ_ij C_ij·X_j(u)·Z_i(v)` over the cell's
 //!   overlapping coefficients, in a fixed order) is either read from a [`CellCache`] built once
 //!   per integrator ([`Exact::new`], [`ExactLayers::new`]) or computed on the fly
 //!   by the same function — so the two give bit-identical results; a cell with no non-zero
 //!   coefficient is skipped before any polynomial work;
 //! - a piece costs composing `P` with the ray line, started at the piece's **far** end and run
-//!   backwards (`r(s) = P(exit − s·(exit − entry))`, [`compose2`]), and the moments
+//!   backwards (`r(s) = P(exit − s·(exit − entry))`, `compose2`), and the moments
 //!   `J_k(c) = ∫_0^1 s^k e^{c(1−s)} ds` of [`crate::num::expint::exp_moments`] (φ-functions by a
 //!   12- or 24-term Estrin polynomial and a forward recurrence, no division, no libm call):
 //!   `∫ piece = len·e^{e(t_a)}·Σ_k r_k·J_k(c)` with `c = de/dt·len` the exponent's change along
@@ -190,6 +190,8 @@ pub struct Exact<'a> {
 impl<'a> Exact<'a> {
     /// The integrator with the spline's cell polynomials precomputed (none for orders above 4
     /// or layers of more than 2²⁴ cached values, which are computed on the fly).
+    ///
+    /// See also [`Exact::uncached`] (no cache, bit-identical results).
     pub fn new(model: &'a FogModel) -> Exact<'a> {
         Exact {
             model,
@@ -198,6 +200,8 @@ impl<'a> Exact<'a> {
     }
 
     /// The integrator without a cache (cheaper to build, slower per ray; same results).
+    ///
+    /// See also [`Exact::new`] (cached).
     pub fn uncached(model: &'a FogModel) -> Exact<'a> {
         Exact { model, cache: None }
     }
@@ -243,6 +247,8 @@ pub struct ExactLayers<'a> {
 
 impl<'a> ExactLayers<'a> {
     /// The integrator with every layer's cell polynomials precomputed.
+    ///
+    /// See also [`ExactLayers::uncached`] (no caches, bit-identical results).
     pub fn new(model: &'a FogModel) -> ExactLayers<'a> {
         ExactLayers {
             model,
@@ -251,6 +257,8 @@ impl<'a> ExactLayers<'a> {
     }
 
     /// The integrator without caches (same results).
+    ///
+    /// See also [`ExactLayers::new`] (cached).
     pub fn uncached(model: &'a FogModel) -> ExactLayers<'a> {
         ExactLayers {
             model,
@@ -345,7 +353,7 @@ pub const CACHE_MAX_VALUES: usize = 1 << 24;
 /// order `1..=4`, with 1 or 2 pieces per unit and at most [`MAX_PIECES`] pieces.
 pub(crate) fn fast_order(layer: &Layer) -> Option<usize> {
     let (mx, mz) = (layer.fx.pieces[0].len(), layer.fz.pieces[0].len());
-    let fits = |f: &crate::fog::basis::Factor, m: usize| {
+    let fits = |f: &crate::fog::basis::AxisPieces, m: usize| {
         (f.per_unit == 1 || f.per_unit == 2)
             && f.pieces.len() <= MAX_PIECES
             && f.pieces.iter().all(|q| q.len() == m)
@@ -443,7 +451,7 @@ fn gather(
     k
 }
 
-/// One layer's factors in fixed-size storage, with what [`cell_poly`] needs.
+/// One layer's factors in fixed-size storage, with what `cell_poly` needs.
 struct LayerCtx<'l, const M: usize> {
     fx: [[f64; M]; MAX_PIECES],
     fz: [[f64; M]; MAX_PIECES],
@@ -459,7 +467,7 @@ struct LayerCtx<'l, const M: usize> {
 
 impl<'l, const M: usize> LayerCtx<'l, M> {
     fn new(layer: &'l Layer) -> Self {
-        let pieces = |f: &crate::fog::basis::Factor| {
+        let pieces = |f: &crate::fog::basis::AxisPieces| {
             let mut p = [[0.0; M]; MAX_PIECES];
             for (dst, src) in p.iter_mut().zip(&f.pieces) {
                 dst.copy_from_slice(&src[..M]);
@@ -475,7 +483,7 @@ impl<'l, const M: usize> LayerCtx<'l, M> {
             puz: layer.fz.per_unit,
             cols: layer.cols,
             rows: layer.rows,
-            periodic: layer.boundary == crate::fog::model::Boundary::Periodic,
+            periodic: layer.boundary == crate::fog::model::LayerExtension::Periodic,
             coefs: &layer.coefs,
         }
     }
@@ -520,7 +528,7 @@ fn cell_poly<const M: usize>(ctx: &LayerCtx<M>, cell: [usize; 2]) -> Option<[[f6
     any.then_some(p)
 }
 
-/// Each piece cell's bivariate polynomial ([`cell_poly`]) of one layer, computed once: what
+/// Each piece cell's bivariate polynomial (`cell_poly`) of one layer, computed once: what
 /// [`Exact::new`] and [`ExactLayers::new`] build. It borrows nothing; the
 /// integrators that hold it borrow their [`FogModel`] immutably, so the layer cannot
 /// change while the cache is in use.

@@ -9,12 +9,12 @@
 //! Two ways to get each cell's basis-function integrals:
 //! - [`PatchEval::Exact`] (`exact-patch`): exact integrals of the overlapping pieces (the cell is
 //!   split at ψ's half-knots, and at `fog_y` for the exact vertical form). With
-//!   [`VerticalForm::Exact`] and no culling/slab this equals [`ExactLayers`] to rounding;
+//!   [`VerticalForm::Exact`] and no culling/slab this equals [`ExactLayers`](super::ExactLayers) to rounding;
 //!   with the other forms the difference *is* the error of eq. 8.11.
 //! - [`PatchEval::Table`] (`thesis`): the sampled patch tables of 8.3.2.2, looked up with the
 //!   table's own snapping rule (see `crate::patch`).
 //!
-//! Error model: `exact-patch` with the exact vertical form: as [`Exact`]. Eq. 8.11 as
+//! Error model: `exact-patch` with the exact vertical form: as [`Exact`](super::Exact). Eq. 8.11 as
 //! stated multiplies `∫ρ^XZ dt` by `∫ρ^Y dt` over each cell segment — a length too many: its
 //! result scales with the segment lengths (not even dimensionally an optical depth); the fixed
 //! form uses the mean of ρ^Y over the segment, whose error is `O(λ·Δt)` relative per cell
@@ -30,7 +30,7 @@
 
 use crate::error::{Error, Result};
 use crate::fog::clip::fog_interval;
-use crate::fog::model::{Boundary, FogModel, Layer};
+use crate::fog::model::{FogModel, Layer, LayerExtension};
 use crate::fog::piece::infinite_piece;
 use crate::fog::ray::Ray;
 use crate::fog::ray_integrator::{RayIntegrator, TraceStep, TraceTerm};
@@ -55,7 +55,7 @@ impl VerticalForm {
     /// Parses `stated`, `fixed` (or `corrected`) or `exact`.
     ///
     /// # Errors
-    /// [`Error::Param`] naming the parameter `vertical` for any other name.
+    /// [`Error::Parameter`] naming the parameter `vertical` for any other name.
     pub fn parse(s: &str) -> Result<Self> {
         match s {
             "stated" => Ok(VerticalForm::Stated),
@@ -75,6 +75,11 @@ pub struct Culling {
 
 impl Culling {
     /// Validates `d_ref > 0` and `μ ∈ [0, 1]`.
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] (`d_ref`, `mu`) when either is out of range.
+    ///
+    /// See also [`Culling::optional`] (optional parts, μ defaulting to 1).
     pub fn new(d_ref: f64, mu: f64) -> Result<Culling> {
         if !(d_ref > 0.0) {
             return Err(Error::param("d_ref", "a positive distance", d_ref));
@@ -83,6 +88,19 @@ impl Culling {
             return Err(Error::param("mu", "a number in [0, 1]", mu));
         }
         Ok(Culling { d_ref, mu })
+    }
+
+    /// The culling of optional parts: none without `d_ref`, else [`Culling::new`] with μ
+    /// defaulting to 1.
+    ///
+    /// # Errors
+    /// Those of [`Culling::new`]; [`Error::Parameter`] (`mu`) for a μ without `d_ref`.
+    pub fn optional(d_ref: Option<f64>, mu: Option<f64>) -> Result<Option<Culling>> {
+        match d_ref {
+            Some(d) => Ok(Some(Culling::new(d, mu.unwrap_or(1.0))?)),
+            None if mu.is_some() => Err(Error::param("mu", "to be given with d_ref", "mu alone")),
+            None => Ok(None),
+        }
     }
 
     /// `d_max_l` (∞ for level 0).
@@ -163,8 +181,8 @@ pub struct Layered<'a> {
 
 fn layer_cells(l: &Layer) -> ([i64; 2], [i64; 2]) {
     match l.boundary {
-        Boundary::Periodic => ([0, 0], [l.cols as i64, l.rows as i64]),
-        Boundary::Zero => (
+        LayerExtension::Periodic => ([0, 0], [l.cols as i64, l.rows as i64]),
+        LayerExtension::Zero => (
             [l.off[0], l.off[1]],
             [
                 l.off[0] + (l.cols - 1 + l.fx.support()) as i64,
@@ -176,6 +194,12 @@ fn layer_cells(l: &Layer) -> ([i64; 2], [i64; 2]) {
 
 impl<'a> Layered<'a> {
     /// A layered traversal over `model.layers`.
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] for a slab that is not positive (`slab`), a `stop_transmittance`
+    /// outside (0, 1) or an out-of-range culling; [`Error::Unsupported`] for a sampled patch
+    /// table with [`VerticalForm::Exact`] (the tables hold ∫ρ^XZ only) and for early
+    /// termination over layers whose integrand may be negative.
     pub fn new(
         model: &'a FogModel,
         patches: PatchEval,
@@ -193,8 +217,8 @@ impl<'a> Layered<'a> {
         }
         if matches!(patches, PatchEval::Table(_)) && vertical == VerticalForm::Exact {
             return Err(Error::Unsupported(
-                "the sampled patch tables hold ∫ρ^XZ only: the thesis integrator takes \
-                 --vertical stated or fixed (exact-patch offers the exact vertical factor)"
+                "the sampled patch tables hold ∫ρ^XZ only: the sampled-table traversal takes \
+                 the stated or corrected vertical form (exact patches offer the exact one)"
                     .into(),
             ));
         }
@@ -203,7 +227,7 @@ impl<'a> Layered<'a> {
             Some(t) => {
                 if !(t > 0.0 && t < 1.0) {
                     return Err(Error::param(
-                        "stop-transmittance",
+                        "stop_transmittance",
                         "a transmittance in (0, 1)",
                         t,
                     ));
@@ -559,6 +583,11 @@ impl<'a> Layered<'a> {
 /// [`Real`] so a shader's arithmetic can be emulated. For `R = f64` it performs the same
 /// operations in the same order as `piece_integral(&[1.0], len, e0, e1)` and is bit-identical
 /// to it (tested); error bound: as [`piece_integral`]'s with `Q = 1` and `R`'s ε.
+///
+/// Why a second code: [`crate::num::expint`] is the exact integrators' f64 kernel for any
+/// polynomial; this is only its constant case, in the emulated shader's arithmetic (`R`'s `exp`
+/// and multiply-add), so that the as-stated method's GPU error model is measured on the
+/// operations a GPU port would perform (see [`crate::num::expint::int_decay`]).
 pub fn exp_affine_integral<R: Real>(len: R, e0: R, e1: R) -> R {
     if len == R::zero() {
         return R::zero();
@@ -652,8 +681,8 @@ fn for_each_term(l: &Layer, cell: [i64; 2], mut f: impl FnMut(Term)) {
 fn coef_index(l: &Layer, a: usize, start: i64) -> Option<usize> {
     let n = if a == 0 { l.cols } else { l.rows } as i64;
     match l.boundary {
-        Boundary::Periodic => Some(start.rem_euclid(n) as usize),
-        Boundary::Zero => {
+        LayerExtension::Periodic => Some(start.rem_euclid(n) as usize),
+        LayerExtension::Zero => {
             let j = start - l.off[a];
             (j >= 0 && j < n).then_some(j as usize)
         }
@@ -678,8 +707,8 @@ fn piece_cell(
         let pu = if a == 0 { l.fx.per_unit } else { l.fz.per_unit } as i64;
         let sub = if pu == 2 && mid[a] >= 0.5 { 1 } else { 0 };
         let first = match l.boundary {
-            Boundary::Periodic => 0,
-            Boundary::Zero => l.off[a],
+            LayerExtension::Periodic => 0,
+            LayerExtension::Zero => l.off[a],
         };
         let idx = (cell[a] - first) * pu + sub;
         if idx < 0 || idx >= g.dims[a] as i64 {

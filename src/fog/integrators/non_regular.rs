@@ -23,14 +23,14 @@
 //! and one integral per larger cell crossed. The intervals are those of the reference walk
 //! ([`NonRegular::optical_depth_finest_walk`]: the finest DDA with consecutive finest cells of one
 //! larger cell merged — a straight line never re-enters a convex cell), computed with the same
-//! crossing formula, so both give the same bits (tests/fog_nonregular.rs; measured speed-up in
+//! crossing formula, so both give the same bits (tests/fog_non_regular.rs; measured speed-up in
 //! notes/benchmarks.md).
 
 use super::exact::layer_optical_depth_range;
 use super::layered::VerticalForm;
 use crate::error::{Error, Result};
 use crate::fog::clip::fog_interval;
-use crate::fog::model::{Boundary, FogModel, Layer, Vertical};
+use crate::fog::model::{FogModel, Layer, LayerExtension, Vertical};
 use crate::fog::piece::vertical_integral;
 use crate::fog::ray::Ray;
 use crate::fog::ray_integrator::{RayIntegrator, TraceStep};
@@ -55,6 +55,11 @@ pub struct NonRegular<'a> {
 
 impl<'a> NonRegular<'a> {
     /// Builds the grid from the `levels`-step deconstruction of the fogmap.
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] for a negative or NaN `d_eps` or `levels` outside 1..=16; those of
+    /// [`crate::fog::layers::deconstructed`]; [`Error::Unsupported`] for a grid above 2^26
+    /// cells.
     pub fn new(
         model: &'a FogModel,
         levels: usize,
@@ -63,7 +68,7 @@ impl<'a> NonRegular<'a> {
         slab: f64,
     ) -> Result<NonRegular<'a>> {
         if !(d_eps >= 0.0) {
-            return Err(Error::param("d-eps", "a threshold ≥ 0", d_eps));
+            return Err(Error::param("d_eps", "a threshold ≥ 0", d_eps));
         }
         if levels == 0 || levels > 16 {
             return Err(Error::param(
@@ -77,8 +82,8 @@ impl<'a> NonRegular<'a> {
         let finest = &app[l];
         let g = finest.piece_grid();
         let first = match finest.boundary {
-            Boundary::Periodic => [0, 0],
-            Boundary::Zero => finest.off,
+            LayerExtension::Periodic => [0, 0],
+            LayerExtension::Zero => finest.off,
         };
         let dims = g.dims;
         if dims[0].saturating_mul(dims[1]) > 1 << 26 {
@@ -86,7 +91,7 @@ impl<'a> NonRegular<'a> {
                 "non-regular grid larger than 2^26 cells".into(),
             ));
         }
-        let periodic = model.boundary == Boundary::Periodic;
+        let periodic = model.boundary == LayerExtension::Periodic;
         // per level k: the level-k cell range covering the fine grid
         let range = |k: usize| -> ([i64; 2], [usize; 2]) {
             let s = (l - k) as u32;
@@ -346,8 +351,8 @@ impl NonRegular<'_> {
                 return layer_optical_depth_range(layer, vv, m.origin, ray, a, b, noop);
             }
             let c = match layer.boundary {
-                Boundary::Zero => [blk[0] - layer.off[0], blk[1] - layer.off[1]],
-                Boundary::Periodic => blk,
+                LayerExtension::Zero => [blk[0] - layer.off[0], blk[1] - layer.off[1]],
+                LayerExtension::Periodic => blk,
             };
             if c[0] < 0 || c[1] < 0 || c[0] >= g.dims[0] as i64 || c[1] >= g.dims[1] as i64 {
                 return 0.0;

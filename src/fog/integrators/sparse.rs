@@ -11,7 +11,7 @@
 //! with its dimensional fix, or exactly (see [`super::VerticalForm`]). Periodic layers contribute
 //! each coefficient's translates that meet the period box.
 //!
-//! Error model: with `d_ε = 0` and the exact vertical form, equal to [`ExactLayers`] to
+//! Error model: with `d_ε = 0` and the exact vertical form, equal to [`ExactLayers`](super::ExactLayers) to
 //! rounding (tests/fog_sparse.rs); dropping coefficients removes at most
 //! `Σ_dropped |C|·∫|f|` (at most `d_ε·∫Σ|f|`); the 8.11 forms are segmented by supports, not by
 //! cells, so they differ from `thesis`/`exact-patch` under 8.11.
@@ -28,7 +28,7 @@ use super::exact::layer_optical_depth_range;
 use super::layered::VerticalForm;
 use crate::error::{Error, Result};
 use crate::fog::clip::fog_interval;
-use crate::fog::model::{Boundary, FogModel, Layer, Vertical};
+use crate::fog::model::{FogModel, Layer, LayerExtension, Vertical};
 use crate::fog::piece::vertical_integral;
 use crate::fog::ray::Ray;
 use crate::fog::ray_integrator::{RayIntegrator, TraceStep};
@@ -140,6 +140,10 @@ impl Index {
 
 impl<'a> Sparse<'a> {
     /// Collects the coefficients with `|C| > d_eps` of `model.layers`.
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] for a negative or NaN `d_eps` or a slab that is not positive;
+    /// [`Error::Unsupported`] beyond the bucket index's capacity.
     pub fn new(
         model: &'a FogModel,
         d_eps: f64,
@@ -147,7 +151,7 @@ impl<'a> Sparse<'a> {
         slab: f64,
     ) -> Result<Sparse<'a>> {
         if !(d_eps >= 0.0) {
-            return Err(Error::param("d-eps", "a threshold ≥ 0", d_eps));
+            return Err(Error::param("d_eps", "a threshold ≥ 0", d_eps));
         }
         if !(slab > 0.0) {
             return Err(Error::param(
@@ -177,8 +181,10 @@ impl<'a> Sparse<'a> {
                         continue;
                     }
                     let (bx, bz): (Vec<i64>, Vec<i64>) = match l.boundary {
-                        Boundary::Zero => (vec![j as i64 + l.off[0]], vec![i as i64 + l.off[1]]),
-                        Boundary::Periodic => {
+                        LayerExtension::Zero => {
+                            (vec![j as i64 + l.off[0]], vec![i as i64 + l.off[1]])
+                        }
+                        LayerExtension::Periodic => {
                             let (nx, nz) = (l.cols as i64, l.rows as i64);
                             let tx = (-(lx + nx - 1) / nx..=0)
                                 .map(|k| j as i64 + k * nx)
@@ -203,7 +209,7 @@ impl<'a> Sparse<'a> {
                                 off: [sx, sz],
                                 fx: l.fx.clone(),
                                 fz: l.fz.clone(),
-                                boundary: Boundary::Zero,
+                                boundary: LayerExtension::Zero,
                             };
                             let b = [
                                 sx as f64 * l.h,
