@@ -1,12 +1,11 @@
 //! `Exact` (cell-by-cell DDA + closed-form polynomial×exponential) against the independent
-//! reference of `fog_common` (pointwise Cox–de Boor evaluation, brute-force breakpoints,
+//! reference of `support::fog` (pointwise Cox–de Boor evaluation, brute-force breakpoints,
 //! composite Gauss–Legendre). The reference shares no code with the integrator beyond
 //! `bspline::n_eval`'s point values.
 
 mod support;
 use brume::fog::{Exact, RayIntegrator};
-use fog_common::*;
-use support::fog as fog_common;
+use support::fog::*;
 
 fn fog(m: usize, gamma: f64, periodic: bool, h: f64) -> RefFog {
     RefFog {

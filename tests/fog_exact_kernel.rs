@@ -3,15 +3,14 @@
 //! samples `libm::exp` at 40 nodes per sub-interval) and closed forms; the cached integrators
 //! (`Exact::new`, `ExactLayers::new`) against their uncached forms, bit for bit (the cache
 //! stores what the uncached path computes, so any difference is a cache-indexing bug), and
-//! against the independent quadrature reference of `fog_common` on rays whose pieces span
+//! against the independent quadrature reference of `support::fog` on rays whose pieces span
 //! every branch of the kernel (|c| ≤ 1/4, 1/4 < |c| ≤ 1, |c| > 1, γ = 1, near-horizontal,
 //! vertical).
 
 mod support;
 use brume::fog::{Exact, ExactLayers, RayIntegrator};
 use brume::num::expint::exp_moments;
-use fog_common::*;
-use support::fog as fog_common;
+use support::fog::*;
 
 const EPS: f64 = f64::EPSILON;
 

@@ -10,9 +10,8 @@ use brume::fog::{
     Culling, ExactLayers, FogModel, Layer, LayerExtension, Layered, PatchEval, RayIntegrator,
     VerticalForm,
 };
-use fog_common::*;
 use glam::DVec3;
-use support::fog as fog_common;
+use support::fog::*;
 
 /// A synthetic 3-level pyramid (cell sizes 4h, 4h, 2h, h) with approx φφ and φψ/ψφ/ψψ details.
 fn pyramid(m: usize, gamma: f64, boundary: LayerExtension) -> FogModel {

@@ -132,7 +132,7 @@ fn exp_affine_integral_f64_equals_piece_integral_bitwise() {
 }
 
 /// `Layered::walk_in::<Gpu32<false, false>>` (the emulated f32 traversal) against the
-/// independent plain-f32 re-implementation of one as-stated step (tests/common/f32_fog.rs), cell by cell, on the
+/// independent plain-f32 re-implementation of one as-stated step (tests/support/f32_fog.rs), cell by cell, on the
 /// camera rays of scene16 (linear, one φφ layer, eq. 8.11 fixed form):
 /// - with γ = 1 (ρ^Y ≡ 1, the vertical factor is the segment length over itself) every cell's
 ///   value is bit-identical: the coordinates, the texel choice, the sum and the scale are

@@ -9,9 +9,8 @@ use brume::fog::{
     Exact, ExactLayers, FogModel, LayerExtension, Layered, PatchEval, RayIntegrator, Vertical,
     VerticalForm,
 };
-use fog_common::*;
 use std::sync::Arc;
-use support::fog as fog_common;
+use support::fog::*;
 
 fn model(m: usize, boundary: LayerExtension, levels: usize, gamma: f64) -> FogModel {
     let map = fogmap(16, 16, 5 + m as u64);

@@ -1,7 +1,7 @@
 //! NonRegular (9.1.3) against ExactLayers and Exact. References: ExactLayers (exact layer
 //! integration, checked against pointwise quadrature) — at d_ε = 0 the non-regular grid is the
 //! same function; and, for d_ε > 0, a pointwise reference built here from its definition
-//! (each finest cell's level, density = P_app of that level), integrated by fog_common's
+//! (each finest cell's level, density = P_app of that level), integrated by support::fog's
 //! quadrature.
 
 mod support;
@@ -9,8 +9,7 @@ use brume::fog::layers::{decompose, deconstructed};
 use brume::fog::{
     ExactLayers, FogModel, LayerExtension, NonRegular, RayIntegrator, Vertical, VerticalForm,
 };
-use fog_common::*;
-use support::fog as fog_common;
+use support::fog::*;
 
 fn model(m: usize, b: LayerExtension, map: &[f64]) -> FogModel {
     let mut f = FogModel::from_fogmap(

@@ -4,9 +4,8 @@
 
 mod support;
 use brume::fog::{self, Exact, FixedStep, Integrator, IntegratorKind, RayIntegrator, Scene};
-use fog_common::*;
 use std::path::Path;
-use support::fog as fog_common;
+use support::fog::*;
 
 fn scene() -> Scene {
     Scene::load(Path::new(concat!(
@@ -40,7 +39,7 @@ fn fixed_step_converges_to_exact_at_midpoint_rate() {
 
 #[test]
 fn fixed_step_matches_quadrature_on_a_smooth_segment() {
-    // Reference: fog_common's quadrature; a ray inside one cell of a quadratic spline, γ = 1:
+    // Reference: support::fog's quadrature; a ray inside one cell of a quadratic spline, γ = 1:
     // the integrand is a smooth polynomial, so the midpoint rule's error is Δ²/24·L·max|ρ''|.
     let f = RefFog {
         map: fogmap(4, 4, 9),

@@ -7,8 +7,7 @@ use brume::fog::layers::decompose;
 use brume::fog::{
     ExactLayers, FogModel, LayerExtension, RayIntegrator, Sparse, Vertical, VerticalForm,
 };
-use fog_common::*;
-use support::fog as fog_common;
+use support::fog::*;
 
 fn model(m: usize, b: LayerExtension) -> FogModel {
     let map = fogmap(8, 8, 3 + m as u64);

@@ -12,7 +12,6 @@ use brume::smoke::propagate::{
     propagate_all, propagate_pingpong, propagate_sweep, Occupancy, Propagation,
 };
 use glam::DVec3;
-use support as common;
 
 const METHODS: [Propagation; 3] = [
     Propagation::StatedLiteral,
@@ -249,7 +248,7 @@ fn skipping_propagation_is_bit_identical_with_1_2_8_threads() {
         }
         v
     };
-    let pool = |n: usize| common::in_pool(n, run);
+    let pool = |n: usize| support::in_pool(n, run);
     let a = pool(1);
     assert_eq!(a, pool(2));
     assert_eq!(a, pool(8));

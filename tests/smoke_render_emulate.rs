@@ -9,7 +9,6 @@ use brume::smoke::render::{render_emulated, render_scene, sample, GpuEmulation, 
 use brume::smoke::{InjectMode, Layout, Sampler, Scene};
 use glam::DVec3;
 use std::path::Path;
-use support as common;
 
 fn int_volume(seed: u64) -> Grid3<f64> {
     let mut r = Lcg(seed);
@@ -101,7 +100,7 @@ fn render_emulated_oracle_is_the_stated_render_and_runs_differ() {
     let b = render_emulated(&sc, GpuEmulation::ORACLE).unwrap();
     assert_eq!(a, b);
     assert_eq!(sc.sampler, Sampler::Trilinear);
-    for em in common::single_knob_emulations() {
+    for em in support::single_knob_emulations() {
         let c = render_emulated(&sc, em).unwrap();
         let d = c
             .radiance
@@ -129,7 +128,7 @@ fn budget_render_map_bounds_every_emulated_run() {
     let scene_path = dir.path().join("s.toml");
     std::fs::write(&scene_path, &text).unwrap();
     let out = dir.path().join("b");
-    common::run_ok(&[
+    support::run_ok(&[
         &"--quiet",
         &"budget",
         &scene_path,

@@ -4,7 +4,6 @@
 //! plain-f32 re-implementation, and the render budget's coverage.
 
 mod support;
-use support as common;
 
 use brume::io::{read_npy, write_npy, Dtype};
 use brume::smoke::render::{render_emulated, render_scene, GpuEmulation, RenderMethod, Renderer};
@@ -44,7 +43,7 @@ fn prechange_renders() -> Vec<f64> {
         }
         let mut pt = sc.clone();
         pt.inject_mode = InjectMode::Point;
-        for em in common::single_knob_emulations() {
+        for em in support::single_knob_emulations() {
             out.extend(flat(&render_emulated(&pt, em).unwrap()));
         }
     }
@@ -233,7 +232,7 @@ fn plain_f32_march_is_within_the_render_budget_half_step_offset_is_not() {
     let dir = tempfile::tempdir().unwrap();
     let (path, sc) = simple_scene(dir.path());
     let out = dir.path().join("b");
-    common::run_ok(&[
+    support::run_ok(&[
         &"--quiet",
         &"budget",
         &path,

@@ -14,7 +14,6 @@ use brume::smoke::render::{render, sample, RenderMethod};
 use brume::smoke::sampled::SampledMedium;
 use brume::smoke::{optical_depths, Layout, Sampler, Scene};
 use glam::DVec3;
-use support as common;
 
 const DIMS: [usize; 3] = [7, 6, 5];
 
@@ -329,7 +328,7 @@ fn exact_render_of_extinction_file_is_bit_identical_with_1_2_8_threads() {
     let sc = write_scene(dir.path(), &g, "trilinear", 1e-4);
     let prep = RenderMethod::Exact.build(&sc, Layout::Xyz).unwrap();
     let run = || render(prep.as_ref(), 1, None).radiance;
-    let pool = |n: usize| common::in_pool(n, run);
+    let pool = |n: usize| support::in_pool(n, run);
     let a = pool(1);
     assert!(a.iter().any(|p| p[0] > 0.0));
     assert_eq!(a, pool(2));

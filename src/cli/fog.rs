@@ -1,7 +1,7 @@
 //! `brume fog`: per-ray optical depths, camera rays, rendering and step-by-step traces of the
 //! fog integrators (thesis ch. 8, 9, 11).
 
-use super::Global;
+use super::global::Global;
 use anyhow::Context;
 use brume::error::Error;
 use brume::fog::{
