@@ -50,6 +50,36 @@ pub struct TraceStep {
     pub running_sum: f64,
 }
 
+impl TraceStep {
+    /// A step with only the fields every integrator fills: what was crossed, where, over which
+    /// ray interval, its contribution and the running sum; the integrator-specific fields
+    /// (`entry`, `exit`, `terms`, `coefficient`, `density`) empty, to be set with struct-update
+    /// syntax.
+    pub fn new(
+        what: String,
+        level: usize,
+        cell: [i64; 2],
+        (t_enter, t_exit): (f64, f64),
+        integral: f64,
+        running_sum: f64,
+    ) -> TraceStep {
+        TraceStep {
+            what,
+            level,
+            cell,
+            t_enter,
+            t_exit,
+            entry: None,
+            exit: None,
+            terms: Vec::new(),
+            coefficient: None,
+            density: None,
+            integral,
+            running_sum,
+        }
+    }
+}
+
 /// One basis function's share of a traced cell (eq. 8.18's `d_{p−r,q−s}·∫φψ_{p−r,q−s}`).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct TraceTerm {

@@ -319,20 +319,14 @@ fn trace_layers(model: &FogModel, layers: &[Layer], ray: &Ray) -> Vec<TraceStep>
             ray.t_max,
             |cell, a, b, v| {
                 run += v;
-                out.push(TraceStep {
-                    what: layer.name.clone(),
-                    level: layer.level,
-                    cell: [cell[0] as i64, cell[1] as i64],
-                    t_enter: a,
-                    t_exit: b,
-                    entry: None,
-                    exit: None,
-                    terms: Vec::new(),
-                    coefficient: None,
-                    density: None,
-                    integral: v,
-                    running_sum: run,
-                });
+                out.push(TraceStep::new(
+                    layer.name.clone(),
+                    layer.level,
+                    [cell[0] as i64, cell[1] as i64],
+                    (a, b),
+                    v,
+                    run,
+                ));
             },
         );
     }

@@ -87,18 +87,8 @@ fn trace(f: &FixedStep, ray: &Ray) -> Vec<TraceStep> {
         return Vec::new();
     };
     let step = |k: i64, ta: f64, tb: f64, rho: f64, v: f64, run: f64| TraceStep {
-        what: "sample".into(),
-        level: 0,
-        cell: [k, 0],
-        t_enter: ta,
-        t_exit: tb,
-        entry: None,
-        exit: None,
-        terms: Vec::new(),
-        coefficient: None,
         density: Some(rho),
-        integral: v,
-        running_sum: run,
+        ..TraceStep::new("sample".into(), 0, [k, 0], (ta, tb), v, run)
     };
     if !(b - a).is_finite() {
         let rho = f.model.density_xz(ray.origin.x, ray.origin.z);

@@ -763,20 +763,14 @@ impl<R: Real> RayIntegrator for InArithmetic<'_, '_, R> {
         let mut running = 0.0;
         self.layered.walk_in::<R>(ray, |level, cell, ta, tb, val| {
             running += val;
-            out.push(TraceStep {
-                what: "cell".into(),
+            out.push(TraceStep::new(
+                "cell".into(),
                 level,
                 cell,
-                t_enter: ta,
-                t_exit: tb,
-                entry: None,
-                exit: None,
-                terms: Vec::new(),
-                coefficient: None,
-                density: None,
-                integral: val,
-                running_sum: running,
-            });
+                (ta, tb),
+                val,
+                running,
+            ));
         });
         out
     }
@@ -845,18 +839,10 @@ impl Layered<'_> {
                 });
             }
             out.push(TraceStep {
-                what: "cell".into(),
-                level,
-                cell,
-                t_enter: ta,
-                t_exit: tb,
                 entry: Some(ua),
                 exit: Some(ub),
                 terms,
-                coefficient: None,
-                density: None,
-                integral: val,
-                running_sum: running,
+                ..TraceStep::new("cell".into(), level, cell, (ta, tb), val, running)
             });
         });
         out

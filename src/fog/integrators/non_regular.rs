@@ -446,20 +446,14 @@ impl NonRegular<'_> {
         let mut run = 0.0;
         self.accumulate(ray, false, |j, cell, ta, tb, v| {
             run += v;
-            out.push(TraceStep {
-                what: self.app[j].name.clone(),
-                level: j,
+            out.push(TraceStep::new(
+                self.app[j].name.clone(),
+                j,
                 cell,
-                t_enter: ta,
-                t_exit: tb,
-                entry: None,
-                exit: None,
-                terms: Vec::new(),
-                coefficient: None,
-                density: None,
-                integral: v,
-                running_sum: run,
-            });
+                (ta, tb),
+                v,
+                run,
+            ));
         });
         out
     }

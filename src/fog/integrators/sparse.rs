@@ -346,18 +346,8 @@ impl Sparse<'_> {
         self.accumulate(ray, true, |item, lo, hi, val| {
             run += val;
             out.push(TraceStep {
-                what: item.name.clone(),
-                level: item.level,
-                cell: item.off,
-                t_enter: lo,
-                t_exit: hi,
-                entry: None,
-                exit: None,
-                terms: Vec::new(),
                 coefficient: Some(item.coefs[0]),
-                density: None,
-                integral: val,
-                running_sum: run,
+                ..TraceStep::new(item.name.clone(), item.level, item.off, (lo, hi), val, run)
             });
         });
         out
