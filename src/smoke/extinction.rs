@@ -153,7 +153,7 @@ pub struct ExtinctionVolume {
     pub normal: Grid3<[f64; 3]>,
     /// medium + geometry: what light and view rays see.
     pub density: Grid3<f64>,
-    /// The injection's cut-off bound (see [`Injection::cutoff_bound`]).
+    /// The injection's cut-off bound (see [`Injection::cutoff_bound`](super::inject::Injection::cutoff_bound)).
     pub cutoff_bound: f64,
     /// The scene's meshes, loaded and checked.
     pub meshes: Vec<mesh::Mesh>,

@@ -29,7 +29,7 @@
 //! | voxelisation ([`voxelise::Mode`]) | `Slices` (three slice rasterisations, 12.3.3) | — | `Conservative` (exact triangle–box overlap) | `slices`, `conservative` |
 //! | injection ([`inject`](mod@inject)) | [`inject::inject_stated`] (Alg. 10 as printed) | the fixed sweep [`inject::inject`] | [`inject::inject_dense`] (no cut-off) | — ([`InjectMode`] `point` / `average` picks the sampling) |
 //!
-//! Conventions (a contract): volumes are [`Grid3`]s over the scene's box, C-order
+//! Conventions (a contract): volumes are [`Grid3`](crate::grid::Grid3)s over the scene's box, C-order
 //! `[ix, iy, iz]`, half-open cells `[min + i·h, min + (i+1)·h)` with centres at
 //! `min + (i + ½)·h`; the medium is truncated to the box (0 outside); optical depths are ∫ρ ds
 //! in world units; scattering is isotropic with albedo 1 (eq. 12.5).

@@ -1,4 +1,4 @@
-//! Occlusion volumes of a scene (12.3.4: one per light, by [`super::propagate`]) and the optical
+//! Occlusion volumes of a scene (12.3.4: one per light, by [`super::propagate`](mod@super::propagate)) and the optical
 //! depths of `brume smoke optical-depth` (eq. 12.4) by any [`OpticalDepthMethod`].
 
 use super::extinction::ExtinctionVolume;

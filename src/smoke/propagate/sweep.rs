@@ -106,7 +106,7 @@ fn zero_gathers_are_zero<R: Real>(k: &Grid3<f64>, light: DVec3) -> bool {
 /// holds only ±0 extinction then every value the gather reads is +0 (a skipped or computed
 /// +0; L's own start K(L)·h may be −0, which reaches the sums as w·(−0) + (+0) = +0), and
 /// `K·step + Σ w·τ / Σ w` is ±0·finite + (+0)/positive = +0 — provided the arithmetic keeps
-/// those factors finite and non-zero, which [`zero_gathers_are_zero`] checks once per call
+/// those factors finite and non-zero, which `zero_gathers_are_zero` checks once per call
 /// (skipping is off where it fails). L's cell is always computed. In each octant row (z
 /// outwards from L) the empty boxes form a prefix, found by binary search on the table, so
 /// skipped rows cost O(log n).

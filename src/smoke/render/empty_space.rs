@@ -1,5 +1,5 @@
-//! Empty-space skipping along view rays: the live box of a volume ([`EmptySpace`]), the
-//! per-cell zero footprint and the empty bricks of [`BRICK`]³ cells ([`Bricks`]). The Stated and
+//! Empty-space skipping along view rays: the live box of a volume (`EmptySpace`), the
+//! per-cell zero footprint and the empty bricks of [`BRICK`]³ cells (`Bricks`). The Stated and
 //! Corrected marchers skip samples that read ρ = +0 — whole stretches of the ray outside the
 //! non-empty cells' bounding box (dilated by two cells), single samples whose cell's two-cell
 //! neighbourhood is zero, and every sample up to the ray's exit from an empty brick — except

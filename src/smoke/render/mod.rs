@@ -11,7 +11,7 @@
 //!
 //! The trait and the recipe live in [`renderer`], the image loop in [`pixels`]; around them:
 //! [`Setup`] (the volumes every renderer reads, [`setup`]), the shared sample
-//! loop ([`march`]), empty-space skipping ([`empty_space`]), RBF culling ([`cull`]), the GPU
+//! loop ([`march`]), empty-space skipping ([`empty_space`]), RBF culling ([`cull`](mod@cull)), the GPU
 //! emulation of the stated render ([`emulate`]) and traces ([`trace`]). Texture sampling lives
 //! in [`crate::smoke::sampler`]; the image, its pixel loop and its writers in [`crate::image`].
 //!
@@ -89,7 +89,7 @@ pub fn render_scene(scene: &Scene, layout: Layout, method: RenderMethod, n: u32)
 /// renderer's [`Step`]s, what a render would skip as empty space, and the radiance.
 ///
 /// # Errors
-/// The scene cannot be prepared ([`super::Setup::new`]), or the pixel lies outside the image.
+/// The scene cannot be prepared ([`Setup::new`]), or the pixel lies outside the image.
 pub fn trace_pixel(
     scene: &Scene,
     layout: Layout,

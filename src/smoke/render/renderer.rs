@@ -10,11 +10,11 @@ use glam::DVec3;
 /// Which renderer: the recipe [`RenderMethod::build`] turns into a [`Renderer`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum RenderMethod {
-    /// Algorithm 13 as printed ([`StatedRenderer`]).
+    /// Algorithm 13 as printed ([`StatedRenderer`](super::StatedRenderer)).
     Stated,
-    /// The consistent variant ([`CorrectedRenderer`]).
+    /// The consistent variant ([`CorrectedRenderer`](super::CorrectedRenderer)).
     Corrected,
-    /// Eq. 12.6 to a tolerance ([`ExactRenderer`]).
+    /// Eq. 12.6 to a tolerance ([`ExactRenderer`](super::ExactRenderer)).
     Exact,
 }
 
