@@ -24,7 +24,7 @@ use glam::DVec3;
 /// nearest, degree ≤ 3 for trilinear): parameters `[ta, tb]` and the exact integral of ρ over
 /// it in world length units.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Piece {
+pub struct DensityPiece {
     pub ta: f64,
     pub tb: f64,
     pub integral: f64,
@@ -106,14 +106,14 @@ impl<'a> SampledMedium<'a> {
 
     /// The pieces of the ray `o + t·d`, `t ∈ [t0, t1]`, inside the box, in order, each with its
     /// exact integral. Empty when the ray misses the box.
-    pub fn pieces(&self, o: DVec3, d: DVec3, t0: f64, t1: f64) -> Vec<Piece> {
+    pub fn pieces(&self, o: DVec3, d: DVec3, t0: f64, t1: f64) -> Vec<DensityPiece> {
         let g = self.grid;
         let Some((a, b)) = Aabb::new(g.min, g.max).clip(o, d, t0, t1) else {
             return Vec::new();
         };
         let len = d.length();
         Dda3::ray(self.piece_geom(), o, d, a, b)
-            .map(|(c, ta, tb)| Piece {
+            .map(|(c, ta, tb)| DensityPiece {
                 ta,
                 tb,
                 integral: self.piece_integral(o, d, len, ta, tb, c),
@@ -170,7 +170,7 @@ pub struct RayDepth<'a> {
     medium: SampledMedium<'a>,
     o: DVec3,
     d: DVec3,
-    pieces: Vec<Piece>,
+    pieces: Vec<DensityPiece>,
     /// `cum[i]` = Σ integrals of pieces before i.
     cum: Vec<f64>,
 }
@@ -194,7 +194,7 @@ impl<'a> RayDepth<'a> {
         }
     }
 
-    pub fn pieces(&self) -> &[Piece] {
+    pub fn pieces(&self) -> &[DensityPiece] {
         &self.pieces
     }
 
