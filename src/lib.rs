@@ -13,7 +13,7 @@
 //! | [`bspline`] | 4.2–4.4 | cardinal B-splines N_m, p_k, q_k, ψ_m, a_k/b_k, polynomial pieces |
 //! | [`wavelet`] | 4.4–4.5, 9.1.2 | Mallat's transform (1D/2D, boundary modes, orderings), deconstruction |
 //! | [`fogmap`] | 10 | Julia-set fogmaps |
-//! | [`num`] | — | numerical utilities: polynomials, quadrature, compensated sums, the deterministic RNG |
+//! | [`num`] | — | numerical utilities: polynomials, quadrature, exponential moments, erf differences, compensated sums, the deterministic RNGs |
 //! | [`patch`] | 8.3.2.2 | exact segment integrals of φφ/φψ/ψφ/ψψ and the sampled patch tables |
 //! | [`grid`] | 8.3.3, 12.3 | dense grids with world placement; 2D and 3D DDA |
 //! | [`geometry`] | 12.3.3, 12.3.5 | ray–box clipping, triangles, the triangle grid |
@@ -27,7 +27,8 @@
 //!
 //! Transcendental functions go through the `libm` crate so results are bit-identical across
 //! platforms, and every parallel loop writes disjoint outputs in a fixed order so results are
-//! bit-identical whatever the number of rayon threads.
+//! bit-identical whatever the number of rayon threads. `notes/architecture.md` follows the data
+//! flow through these modules by function name and gives the design's reasons.
 
 pub mod bspline;
 pub mod camera;
