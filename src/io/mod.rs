@@ -54,7 +54,8 @@ pub fn remove_inflight_temporaries() {
 }
 
 /// Writes a file atomically: `fill` writes into a temporary file created next to `path`, which
-/// is then renamed over `path`. On any error the temporary file is removed and `path` is left
+/// is then renamed over `path`. The file gets the usual permissions of a new file (on Unix
+/// 0666 less the process' umask). On any error the temporary file is removed and `path` is left
 /// as it was; on an interrupt see [`remove_inflight_temporaries`].
 ///
 /// # Errors
@@ -71,10 +72,13 @@ pub fn atomic_write(
     if !dir.exists() {
         std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
     }
-    let mut tmp = tempfile::Builder::new()
-        .prefix(".brume-tmp-")
-        .tempfile_in(dir)
-        .map_err(|e| Error::io(dir, e))?;
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".brume-tmp-");
+    // the usual permissions of a new file (0666 less the umask), not the temporary file's
+    // owner-only 0600, which the rename would otherwise carry over to the output
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
+    let mut tmp = builder.tempfile_in(dir).map_err(|e| Error::io(dir, e))?;
     let tmp_path = tmp.path().to_path_buf();
     inflight().push(tmp_path.clone());
     let result = fill_and_persist(path, &mut tmp, fill).and_then(|()| {
