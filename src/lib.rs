@@ -48,6 +48,10 @@ pub mod wavelet;
 
 pub use error::{Error, Result};
 
+/// The vector types of brume's public API (`DVec3` positions and directions, ...), re-exported so
+/// a crate depending on brume uses the same glam version.
+pub use glam;
+
 /// The README's examples, compiled and run as doc tests.
 #[cfg(doctest)]
 #[doc = include_str!("../README.md")]
