@@ -9,6 +9,8 @@
 //! for polynomials of degree ≤ 31 (the integrand has degree 2(m − 1) ≤ 10 here). Its rounding is
 //! of the same kind as the code's and no larger, so comparisons allow twice the stated bound.
 
+mod support;
+
 use brume::bspline::BSpline;
 use brume::patch::{
     closed_cell_integral, integral_of_pieces, segment_integral, segment_integral_bound,
@@ -16,31 +18,7 @@ use brume::patch::{
 };
 use brume::Error;
 use glam::DVec2;
-
-/// Gauss–Legendre nodes and weights on [−1, 1] by Newton's iteration on P_n.
-fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
-    let mut out = Vec::with_capacity(n);
-    for i in 0..n {
-        let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
-        let mut dp = 0.0;
-        for _ in 0..100 {
-            let (mut p0, mut p1) = (1.0, x);
-            for k in 2..=n {
-                let p2 = ((2 * k - 1) as f64 * x * p1 - (k - 1) as f64 * p0) / k as f64;
-                p0 = p1;
-                p1 = p2;
-            }
-            dp = n as f64 * (x * p1 - p0) / (x * x - 1.0);
-            let dx = p1 / dp;
-            x -= dx;
-            if dx.abs() < 1e-17 {
-                break;
-            }
-        }
-        out.push((x, 2.0 / ((1.0 - x * x) * dp * dp)));
-    }
-    out
-}
+use support::fog::gauss_legendre_pm1;
 
 fn in_cell(p: DVec2, cell: Option<(i64, i64)>) -> bool {
     match cell {
@@ -73,7 +51,7 @@ fn gl_reference(bs: &BSpline, f: Product, p0: DVec2, p1: DVec2, cell: Option<(i6
         }
     }
     ts.sort_by(f64::total_cmp);
-    let gl = gauss_legendre(16);
+    let gl = gauss_legendre_pm1(16);
     let mut sum = 0.0;
     for w in ts.windows(2) {
         let (a, b) = (w[0], w[1]);
@@ -114,7 +92,7 @@ fn gl_reference_closed(bs: &BSpline, f: Product, p0: DVec2, p1: DVec2, cell: (i6
         }
     }
     ts.sort_by(f64::total_cmp);
-    let gl = gauss_legendre(16);
+    let gl = gauss_legendre_pm1(16);
     let mut sum = 0.0;
     for w in ts.windows(2) {
         let (a, b) = (w[0], w[1]);

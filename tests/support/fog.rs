@@ -12,7 +12,16 @@ pub use brume::num::rng::Lcg;
 
 /// Gauss–Legendre nodes and weights on [0, 1] (Newton on P_n).
 pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
-    let mut out = Vec::new();
+    gauss_legendre_pm1(n)
+        .into_iter()
+        .map(|(x, w)| ((1.0 - x) / 2.0, w / 2.0))
+        .collect()
+}
+
+/// The `n`-point Gauss–Legendre nodes and weights on [−1, 1] by Newton's iteration on P_n,
+/// nodes descending (the tests' own rule, independent of `brume::num::quadrature`).
+pub fn gauss_legendre_pm1(n: usize) -> Vec<(f64, f64)> {
+    let mut out = Vec::with_capacity(n);
     for i in 0..n {
         let mut x = (std::f64::consts::PI * (i as f64 + 0.75) / (n as f64 + 0.5)).cos();
         let mut dp = 0.0;
@@ -30,8 +39,7 @@ pub fn gauss_legendre(n: usize) -> Vec<(f64, f64)> {
                 break;
             }
         }
-        let w = 2.0 / ((1.0 - x * x) * dp * dp);
-        out.push(((1.0 - x) / 2.0, w / 2.0));
+        out.push((x, 2.0 / ((1.0 - x * x) * dp * dp)));
     }
     out
 }
@@ -198,29 +206,7 @@ impl RefFog {
                 br.push(t);
             }
         }
-        br.sort_by(|a, b| a.partial_cmp(b).unwrap());
-        let gl = gauss_legendre(10);
-        let lam = -libm::log(self.gamma);
-        let (mut s, mut sa) = (0.0, 0.0);
-        for w in br.windows(2) {
-            let (a, b) = (w[0], w[1]);
-            if !(b > a) {
-                continue;
-            }
-            let n = ((lam * ray.dir.y.abs() * (b - a)) / 0.25)
-                .ceil()
-                .clamp(1.0, 1e5) as usize;
-            let dt = (b - a) / n as f64;
-            for k in 0..n {
-                let t0 = a + k as f64 * dt;
-                for &(x, wt) in &gl {
-                    let r = self.rho(ray.at(t0 + x * dt));
-                    s += wt * dt * r;
-                    sa += wt * dt * r.abs();
-                }
-            }
-        }
-        (s, sa)
+        composite_gauss_legendre(br, -libm::log(self.gamma), ray, &|p| self.rho(p))
     }
 }
 
@@ -263,10 +249,22 @@ pub fn integrate_fn(
             br.push(t);
         }
     }
-    br.sort_by(|a, b| a.partial_cmp(b).unwrap());
+    composite_gauss_legendre(br, lambda, ray, rho)
+}
+
+/// (∫ρ, ∫|ρ|) along `ray` between consecutive sorted `breaks`: a 10-point Gauss–Legendre rule
+/// on each stretch, sub-divided so that the exponent (slope ≤ `lambda`·|d_y|) changes by at most
+/// 0.25 per panel.
+fn composite_gauss_legendre(
+    mut breaks: Vec<f64>,
+    lambda: f64,
+    ray: &Ray,
+    rho: &dyn Fn(DVec3) -> f64,
+) -> (f64, f64) {
+    breaks.sort_by(|a, b| a.partial_cmp(b).unwrap());
     let gl = gauss_legendre(10);
     let (mut s, mut sa) = (0.0, 0.0);
-    for w in br.windows(2) {
+    for w in breaks.windows(2) {
         let (a, b) = (w[0], w[1]);
         if !(b > a) {
             continue;
