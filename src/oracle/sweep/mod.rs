@@ -10,12 +10,15 @@
 //! | `fog.rs` | [`fog::FogKnob`], [`fog::FogSweep`]: the fog knobs, their integrators, the runs |
 //! | `smoke.rs` | [`smoke::SmokeKnob`]: the smoke optical-depth and render knobs, references, runs |
 //! | `timing.rs` | [`timed`]: the median wall time of repeated runs |
-//! | `plot.rs` | [`SweepPoint`], [`pareto_front`], [`write_csv`], [`plot_png`] |
+//! | `plot.rs` | [`SweepPoint`], [`pareto_front`], [`write_csv`], `plot_png` (feature `plot`) |
 
 pub mod fog;
 mod plot;
 pub mod smoke;
 mod timing;
 
-pub use plot::{pareto_front, plot_png, write_csv, SweepPoint};
+pub use plot::{pareto_front, write_csv, SweepPoint};
+/// The sweep plot (PNG through plotters), with the `plot` feature (part of the default `cli`).
+#[cfg(feature = "plot")]
+pub use plot::plot_png;
 pub use timing::timed;

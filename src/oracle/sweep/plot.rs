@@ -1,7 +1,9 @@
 //! Run time against error: the points of a knob sweep, their Pareto front, and the CSV and PNG
 //! outputs.
 
-use crate::error::{Error, Result};
+#[cfg(feature = "plot")]
+use crate::error::Error;
+use crate::error::Result;
 use std::path::Path;
 
 /// One run of a sweep: the knob's value, the median wall time and the measured error.
@@ -62,6 +64,7 @@ pub fn write_csv(path: &Path, knob: &str, points: &[SweepPoint]) -> Result<()> {
 
 /// Registers a system sans-serif font for plot labels, once; false when none is found (plots
 /// are then drawn without text).
+#[cfg(feature = "plot")]
 fn ensure_font() -> bool {
     static FONT: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     *FONT.get_or_init(|| {
@@ -94,6 +97,7 @@ fn ensure_font() -> bool {
 /// # Errors
 /// [`Error::Unsupported`] when no point has a positive finite time and error; [`Error::Format`]
 /// when the plot cannot be drawn or encoded; [`Error::Io`] when the file cannot be written.
+#[cfg(feature = "plot")]
 pub fn plot_png(path: &Path, title: &str, knob: &str, points: &[SweepPoint]) -> Result<()> {
     use plotters::prelude::*;
     let front = pareto_front(points);
