@@ -5,8 +5,9 @@ use super::global::Global;
 use anyhow::{bail, Context};
 use brume::bspline::BSpline;
 use brume::io::{self, Dtype};
+use brume::wavelet::map::{decompose_map, MapPyramid};
 use brume::wavelet::store::{self, LayerEntry, Stored, SCHEMA_VERSION};
-use brume::wavelet::{self, Extension, Pyramid, Scalar, Transform};
+use brume::wavelet::{self, Extension, Scalar, Transform};
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Subcommand, Debug)]
@@ -69,39 +70,6 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
     }
 }
 
-fn rel_residual(x: &[f64], full: &wavelet::grid2::Coeffs<f64>, n0: usize, n1: usize) -> (f64, f64) {
-    let max_c = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
-    let (mut all, mut inside) = (0.0f64, 0.0f64);
-    for i in 0..full.rows() {
-        for k in 0..full.cols() {
-            let (ti, tk) = (full.spans[0].lo + i as i64, full.spans[1].lo + k as i64);
-            let ins = ti >= 0 && (ti as usize) < n0 && tk >= 0 && (tk as usize) < n1;
-            let o = if ins {
-                x[ti as usize * n1 + tk as usize]
-            } else {
-                0.0
-            };
-            let e = (full.data[i * full.cols() + k] - o).abs();
-            all = all.max(e);
-            if ins {
-                inside = inside.max(e);
-            }
-        }
-    }
-    if max_c == 0.0 {
-        (0.0, 0.0)
-    } else {
-        (all / max_c, inside / max_c)
-    }
-}
-
-fn to_f64_coeffs<T: Scalar>(c: wavelet::grid2::Coeffs<T>) -> wavelet::grid2::Coeffs<f64> {
-    wavelet::grid2::Coeffs {
-        spans: c.spans,
-        data: c.data.into_iter().map(|v| v.to_f64()).collect(),
-    }
-}
-
 fn decompose_as<T: Scalar>(
     a: &DecomposeArgs,
     t: &Transform,
@@ -110,78 +78,47 @@ fn decompose_as<T: Scalar>(
     precision: Dtype,
     g: Global,
 ) -> anyhow::Result<()> {
-    let xt: Vec<T> = x.iter().map(|&v| T::from_f64(v)).collect();
-    let xr: Vec<f64> = xt.iter().map(|v| v.to_f64()).collect();
-    let (n0, n1) = if shape.len() == 1 {
-        (1, shape[0])
-    } else {
-        (shape[0], shape[1])
-    };
-    match a.ordering.as_str() {
-        "alternating" => {
-            let mut t = t.clone();
-            let decompose = |t: &Transform| -> brume::Result<Pyramid<T>> {
-                if shape.len() == 1 {
-                    wavelet::decompose_1d(t, &xt)
-                } else {
-                    wavelet::decompose_2d(t, &xt, [shape[0], shape[1]])
-                }
-            };
-            let mut p = decompose(&t)?;
-            if let Some(tol) = a.tolerance {
-                if t.boundary != Extension::Zero {
-                    bail!("--tolerance applies to --boundary zero only");
-                }
-                if !(tol > 0.0 && tol.is_finite()) {
-                    bail!("parameter `tolerance`: expected a positive number, got {tol}");
-                }
-                let mut k = t.margin.0.max(1);
-                while p.residual.unwrap_or(0.0) > tol {
-                    if k > wavelet::MAX_MARGIN {
-                        bail!(
-                            "no margin up to {} reaches r ≤ {tol} (last r = {:e})",
-                            wavelet::MAX_MARGIN,
-                            p.residual.unwrap_or(0.0)
-                        );
-                    }
-                    t = t.clone().with_margin(k);
-                    p = decompose(&t)?;
-                    k *= 2;
-                }
-            }
-            let (r, rin) = rel_residual(&xr, &to_f64_coeffs(p.reconstruct_full()), n0, n1);
-            p.residual_inside = Some(rin);
-            store::write_pyramid(&a.out, &p, r, precision)?;
-            if !g.quiet {
-                println!(
-                    "{}: {} layers, {} levels, {} {}, margin {}, r = {r:.3e} (inside the map {rin:.3e})",
-                    a.out.display(),
-                    p.layers().count(),
-                    t.levels,
-                    t.basis.name(),
-                    t.boundary.name(),
-                    t.margin.0
-                );
-            }
-        }
-        "rows-first" => {
-            if shape.len() != 2 {
-                bail!(
-                    "--ordering rows-first needs a 2D map; {} has shape {shape:?}",
-                    a.input.display()
-                );
-            }
-            if a.tolerance.is_some() {
-                bail!("--tolerance is supported with --ordering alternating only");
-            }
-            let p = wavelet::rows_first(t, &xt, [shape[0], shape[1]])?;
-            let (r, _) = rel_residual(&xr, &to_f64_coeffs(p.reconstruct_full()), n0, n1);
-            store::write_packed(&a.out, &p, r, precision)?;
-            if !g.quiet {
-                println!("{}: packed {:?}, r = {r:.3e}", a.out.display(), p.shape);
-            }
-        }
+    let rows_first = match a.ordering.as_str() {
+        "alternating" => false,
+        "rows-first" => true,
         other => bail!("parameter `ordering`: expected alternating or rows-first, got {other}"),
+    };
+    if rows_first && shape.len() != 2 {
+        bail!(
+            "--ordering rows-first needs a 2D map; {} has shape {shape:?}",
+            a.input.display()
+        );
+    }
+    if let Some(tol) = a.tolerance {
+        if rows_first {
+            bail!("--tolerance is supported with --ordering alternating only");
+        }
+        if t.boundary != Extension::Zero {
+            bail!("--tolerance applies to --boundary zero only");
+        }
+        if !(tol > 0.0 && tol.is_finite()) {
+            bail!("parameter `tolerance`: expected a positive number, got {tol}");
+        }
+    }
+    let d = decompose_map::<T>(t, x, shape, rows_first, a.tolerance)?;
+    d.write(&a.out, precision)?;
+    if !g.quiet {
+        let r = d.r;
+        match &d.pyramid {
+            MapPyramid::Alternating(p) => println!(
+                "{}: {} layers, {} levels, {} {}, margin {}, r = {r:.3e} (inside the map {:.3e})",
+                a.out.display(),
+                p.layers().count(),
+                d.transform.levels,
+                d.transform.basis.name(),
+                d.transform.boundary.name(),
+                d.transform.margin.0,
+                d.r_inside
+            ),
+            MapPyramid::RowsFirst(p) => {
+                println!("{}: packed {:?}, r = {r:.3e}", a.out.display(), p.shape)
+            }
+        }
     }
     Ok(())
 }

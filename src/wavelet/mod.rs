@@ -43,6 +43,7 @@
 pub mod deconstruct;
 pub mod grid2;
 pub mod line;
+pub mod map;
 pub mod rows_first;
 pub mod scalar;
 pub mod store;
