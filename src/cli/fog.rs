@@ -3,11 +3,7 @@
 
 use super::global::Global;
 use anyhow::Context;
-use brume::error::Error;
-use brume::fog::{
-    self, Culling, Integrator, IntegratorKind, LayeredOptions, PatchSource, Ray, Scene,
-    VerticalForm,
-};
+use brume::fog::{self, Integrator, IntegratorOptions, Ray, Scene};
 use brume::io::{read_npy, write_npy, Dtype};
 use std::path::{Path, PathBuf};
 
@@ -120,88 +116,6 @@ pub struct IntegratorArgs {
     /// sparse, non-regular: the threshold d_ε on coefficients (default 0).
     #[arg(long)]
     pub d_eps: Option<f64>,
-}
-
-/// The integrator flags as values (`--step`, `--vertical`, `--d-ref`, `--mu`, `--slab`,
-/// `--stop-transmittance`, `--patch-n`, `--patch-table`, `--d-eps`); each integrator reads the
-/// ones it needs, [`IntegratorOptions::integrator`] maps them to the library's typed
-/// [`Integrator`].
-#[derive(Clone, Debug, Default, PartialEq)]
-pub struct IntegratorOptions {
-    /// `--step`: the fixed-step length (world units).
-    pub step: Option<f64>,
-    /// `--vertical`: eq. 8.11's form (`stated`, `fixed`, `exact`; default `fixed`).
-    pub vertical: Option<String>,
-    /// `--d-ref`: eq. 8.19's reference distance (no culling when absent).
-    pub d_ref: Option<f64>,
-    /// `--mu`: eq. 8.19's μ (default 1).
-    pub mu: Option<f64>,
-    /// `--slab`: slab half-height (default: the scene's `fog.slab`, else derived from γ);
-    /// `inf` disables the slab.
-    pub slab: Option<f64>,
-    /// `--stop-transmittance`: early termination below this transmittance.
-    pub stop_transmittance: Option<f64>,
-    /// `--patch-n`: samples per cell axis of the in-memory patch table (default 8).
-    pub patch_n: Option<usize>,
-    /// `--patch-table`: read the patch table from this EXR instead of building it.
-    pub patch_table: Option<PathBuf>,
-    /// `--d-eps`: the sparse / non-regular threshold d_ε (default 0).
-    pub d_eps: Option<f64>,
-}
-
-impl IntegratorOptions {
-    /// The integrator `--integrator NAME` and these flags select.
-    ///
-    /// # Errors
-    /// An unknown name; `fixed-step` without `--step`; `--patch-table` with `--patch-n`; those
-    /// of [`IntegratorOptions::layered`].
-    pub fn integrator(&self, name: &str) -> brume::error::Result<Integrator> {
-        let kind: IntegratorKind = name.parse()?;
-        if kind == IntegratorKind::FixedStep {
-            let step = self.step.ok_or_else(|| {
-                Error::param("step", "a step length for fixed-step (--step)", "none")
-            })?;
-            return Ok(Integrator::FixedStep { step });
-        }
-        let layered = match kind {
-            IntegratorKind::Exact | IntegratorKind::ExactLayers => LayeredOptions::default(),
-            _ => self.layered()?,
-        };
-        let patch = match (&self.patch_table, self.patch_n) {
-            (Some(_), Some(_)) if kind == IntegratorKind::LayeredStated => {
-                return Err(Error::param(
-                    "patch-table",
-                    "either --patch-table or --patch-n, not both",
-                    "both",
-                ))
-            }
-            (Some(p), None) => PatchSource::File(p.clone()),
-            (_, n) => PatchSource::Build(n.unwrap_or(fog::DEFAULT_PATCH_N)),
-        };
-        Integrator::with_options(kind, layered, patch, self.d_eps.unwrap_or(0.0))
-    }
-
-    /// The layered traversals' options these flags select.
-    ///
-    /// # Errors
-    /// An unknown `--vertical`; `--mu` without `--d-ref`; those of [`Culling::new`].
-    pub fn layered(&self) -> brume::error::Result<LayeredOptions> {
-        let vertical = VerticalForm::parse(self.vertical.as_deref().unwrap_or("fixed"))?;
-        if self.mu.is_some() && self.d_ref.is_none() {
-            return Err(Error::param(
-                "mu",
-                "to be given with d_ref (--d-ref)",
-                "mu alone",
-            ));
-        }
-        let culling = Culling::optional(self.d_ref, self.mu)?;
-        Ok(LayeredOptions::new(
-            vertical,
-            culling,
-            self.slab,
-            self.stop_transmittance,
-        ))
-    }
 }
 
 impl IntegratorArgs {

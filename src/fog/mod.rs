@@ -18,6 +18,7 @@ pub mod clip;
 pub mod integrators;
 pub mod layers;
 pub mod model;
+pub mod options;
 pub mod piece;
 pub mod ray;
 pub mod ray_integrator;
@@ -29,6 +30,7 @@ pub use integrators::{
     Culling, Exact, ExactLayers, FixedStep, Integrator, IntegratorKind, Layered, LayeredOptions,
     NonRegular, PatchEval, PatchSource, Sparse, VerticalForm, DEFAULT_PATCH_N, INTEGRATOR_NAMES,
 };
+pub use options::IntegratorOptions;
 pub use model::{FogModel, Layer, LayerExtension, Vertical, VerticalAlong};
 pub use ray::Ray;
 pub use ray_integrator::{RayIntegrator, TraceStep, TraceTerm};
