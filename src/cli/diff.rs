@@ -3,8 +3,8 @@
 use super::global::Global;
 use anyhow::Context;
 use brume::io::{read_field, Field};
-use brume::oracle::{compare, heatmap::heatmap, Metrics, Tolerance};
-use serde::Serialize;
+use brume::oracle::field_diff::diff_fields;
+use brume::oracle::{heatmap::heatmap, Metrics, Tolerance};
 use std::path::{Path, PathBuf};
 
 /// Compare A against the reference B: images (EXR any channels, PNG 8/16-bit) or arrays (.npy
@@ -48,24 +48,6 @@ pub struct Args {
     pub json: Option<PathBuf>,
 }
 
-/// Version of the JSON report's layout.
-pub const DIFF_SCHEMA_VERSION: u32 = 1;
-
-#[derive(Serialize)]
-struct Report<'a> {
-    schema_version: u32,
-    a: &'a Path,
-    b: &'a Path,
-    shape: &'a [usize],
-    tolerance: &'a Tolerance,
-    budget: Option<&'a Path>,
-    #[serde(flatten)]
-    all: &'a Metrics,
-    /// Channel the overall `max_abs` occurs in (images only).
-    max_abs_channel: Option<&'a str>,
-    channels: Option<serde_json::Map<String, serde_json::Value>>,
-}
-
 fn load(path: &Path, channels: &Option<Vec<String>>) -> anyhow::Result<Field> {
     let f = read_field(path)?;
     Ok(match channels {
@@ -84,56 +66,10 @@ pub fn run(args: Args, g: Global) -> anyhow::Result<u8> {
         (Ok(a), Ok(b)) => (a, b),
         (Err(e), _) | (_, Err(e)) => return incomparable(format!("{e:#}")),
     };
-    if a.shape != b.shape {
-        return incomparable(format!(
-            "{} has shape {:?} but {} has shape {:?}",
-            args.a.display(),
-            a.shape,
-            args.b.display(),
-            b.shape
-        ));
-    }
-    if a.names() != b.names() {
-        return incomparable(format!(
-            "{} has channels {:?} but {} has channels {:?}",
-            args.a.display(),
-            a.names(),
-            args.b.display(),
-            b.names()
-        ));
-    }
     let budget: Option<Field> = match &args.budget {
         None => None,
-        Some(p) => {
-            let f = read_field(p).with_context(|| "reading the budget map")?;
-            if f.shape != a.shape {
-                return incomparable(format!(
-                    "budget {} has shape {:?}, the inputs {:?}",
-                    p.display(),
-                    f.shape,
-                    a.shape
-                ));
-            }
-            Some(f)
-        }
+        Some(p) => Some(read_field(p).with_context(|| "reading the budget map")?),
     };
-    let budget_for = |name: &str| -> Option<&[f64]> {
-        let f = budget.as_ref()?;
-        if f.channels.len() == 1 {
-            return Some(&f.channels[0].1);
-        }
-        f.channels
-            .iter()
-            .find(|c| c.0 == name)
-            .map(|c| c.1.as_slice())
-    };
-    if let Some(f) = &budget {
-        if f.channels.len() > 1 {
-            if let Some(n) = a.names().into_iter().find(|n| budget_for(n).is_none()) {
-                return incomparable(format!("budget map has no channel `{n}`"));
-            }
-        }
-    }
     let tol = Tolerance {
         abs: args.abs,
         rel: args.rel,
@@ -143,60 +79,26 @@ pub fn run(args: Args, g: Global) -> anyhow::Result<u8> {
     if !(tol.abs >= 0.0 && tol.rel >= 0.0) {
         anyhow::bail!("--abs and --rel must be non-negative numbers");
     }
-    // all channels together: channel is the last (fastest) axis
-    let nc = a.channels.len();
+    let names = [
+        args.a.display().to_string(),
+        args.b.display().to_string(),
+        args.budget
+            .as_ref()
+            .map(|p| p.display().to_string())
+            .unwrap_or_default(),
+    ];
+    let diff = match diff_fields(
+        &a,
+        &b,
+        &tol,
+        budget.as_ref(),
+        [&names[0], &names[1], &names[2]],
+    ) {
+        Ok(d) => d,
+        Err(e) => return incomparable(e.to_string()),
+    };
     let n: usize = a.shape.iter().product();
-    let interleave = |f: &Field| -> Vec<f64> {
-        let mut v = Vec::with_capacity(n * nc);
-        for i in 0..n {
-            for c in &f.channels {
-                v.push(c.1[i]);
-            }
-        }
-        v
-    };
-    let (all, max_abs_channel, per_channel) = if nc == 1 {
-        let m = compare(
-            &a.channels[0].1,
-            &b.channels[0].1,
-            &a.shape,
-            &tol,
-            budget_for(&a.channels[0].0),
-        );
-        (m, None, None)
-    } else {
-        let mut shape_c = a.shape.clone();
-        shape_c.push(nc);
-        let bud = budget.as_ref().map(|_| {
-            let mut v = Vec::with_capacity(n * nc);
-            for i in 0..n {
-                for c in &a.channels {
-                    v.push(budget_for(&c.0).unwrap()[i]);
-                }
-            }
-            v
-        });
-        let mut all = compare(
-            &interleave(&a),
-            &interleave(&b),
-            &shape_c,
-            &tol,
-            bud.as_deref(),
-        );
-        let ch = all.max_abs_index.pop().map(|c| a.channels[c].0.as_str());
-        let per: Vec<(String, Metrics)> = a
-            .channels
-            .iter()
-            .zip(&b.channels)
-            .map(|(ca, cb)| {
-                (
-                    ca.0.clone(),
-                    compare(&ca.1, &cb.1, &a.shape, &tol, budget_for(&ca.0)),
-                )
-            })
-            .collect();
-        (all, ch, Some(per))
-    };
+    let (all, per_channel) = (&diff.all, &diff.channels);
     if !g.quiet {
         println!(
             "{} vs reference {} — shape {:?}",
@@ -224,7 +126,7 @@ pub fn run(args: Args, g: Global) -> anyhow::Result<u8> {
                 row(name, m);
             }
         }
-        row("all", &all);
+        row("all", all);
         println!(
             "{}",
             if all.within_tolerance {
@@ -259,27 +161,11 @@ pub fn run(args: Args, g: Global) -> anyhow::Result<u8> {
         brume::io::write_png_rgb8(path, w, h, rgb)?;
     }
     if let Some(path) = &args.json {
-        let channels = per_channel.as_ref().map(|per| {
-            per.iter()
-                .map(|(n, m)| {
-                    (
-                        n.clone(),
-                        serde_json::to_value(m).expect("metrics serialise"),
-                    )
-                })
-                .collect()
-        });
-        let report = Report {
-            schema_version: DIFF_SCHEMA_VERSION,
-            a: &args.a,
-            b: &args.b,
-            shape: &a.shape,
-            tolerance: &tol,
-            budget: args.budget.as_deref(),
-            all: &all,
-            max_abs_channel,
-            channels,
-        };
+        let report = diff.report(
+            [Some(&args.a), Some(&args.b), args.budget.as_deref()],
+            &a.shape,
+            &tol,
+        );
         brume::io::write_json(path, &report)?;
     }
     Ok(if all.within_tolerance { 0 } else { 1 })

@@ -5,6 +5,7 @@
 //! fog and smoke kernels themselves, so every oracle workflow of the CLI is a library call.
 
 pub mod budget;
+pub mod field_diff;
 pub mod heatmap;
 pub mod metrics;
 pub mod sweep;
