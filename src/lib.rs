@@ -46,6 +46,10 @@ pub mod real;
 pub mod smoke;
 pub mod wavelet;
 
+/// The Python extension module (feature `python`; no public Rust API).
+#[cfg(feature = "python")]
+mod python;
+
 pub use error::{Error, Result};
 
 /// The vector types of brume's public API (`DVec3` positions and directions, ...), re-exported so
