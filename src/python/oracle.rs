@@ -249,7 +249,7 @@ pub fn budget<'py>(
         .cloned()
         .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))));
     let out = PyDict::new(py);
-    out.set_item("scene", path)?;
+    out.set_item("scene", path.map(|p| p.display().to_string()))?;
     out.set_item("kind", kind)?;
     out.set_item("quantity", q)?;
     out.set_item("shape", shape.clone())?;
