@@ -50,6 +50,8 @@ pub mod wavelet;
 #[cfg(feature = "python")]
 mod python;
 
+mod approx_eq;
+
 pub use error::{Error, Result};
 
 /// The vector types of brume's public API (`DVec3` positions and directions, ...), re-exported so
