@@ -94,7 +94,9 @@ impl Camera {
         }
         let right = right.normalize();
         let up = right.cross(forward);
-        let t = (d.fov.to_radians() * 0.5).tan();
+        // libm, not the platform's tan: the same bits on every platform (< 1 ulp on (0, π/2),
+        // tested below against a double-double reference)
+        let t = libm::tan(d.fov.to_radians() * 0.5);
         let aspect = w as f64 / h as f64;
         let tan_half = match d.fov_axis {
             FovAxis::Y => [t * aspect, t],
@@ -188,5 +190,70 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("camera.fov"));
+    }
+
+    /// Double-double (≈106-bit) arithmetic for the tan reference: error-free sums and products.
+    fn two_sum(a: f64, b: f64) -> (f64, f64) {
+        let s = a + b;
+        let bb = s - a;
+        (s, (a - (s - bb)) + (b - bb))
+    }
+    fn dd_add(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+        let (s, e) = two_sum(a.0, b.0);
+        two_sum(s, e + a.1 + b.1)
+    }
+    fn dd_mul(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+        let p = a.0 * b.0;
+        let e = a.0.mul_add(b.0, -p);
+        two_sum(p, e + a.0 * b.1 + a.1 * b.0)
+    }
+    fn dd_div(a: (f64, f64), b: (f64, f64)) -> (f64, f64) {
+        let q1 = a.0 / b.0;
+        let r = dd_add(a, dd_mul((-q1, 0.0), b));
+        let q2 = r.0 / b.0;
+        let r = dd_add(r, dd_mul((-q2, 0.0), b));
+        let q3 = r.0 / b.0;
+        dd_add(two_sum(q1, q2), (q3, 0.0))
+    }
+
+    /// tan x for x ∈ (0, π/2) as sin/cos, both by their Taylor series summed in double-double
+    /// (no argument reduction needed; the terms' cancellation in cos near π/2 costs < 30 of the
+    /// 106 bits for the arguments below).
+    fn tan_reference(x: f64) -> (f64, f64) {
+        let x2 = dd_mul((x, 0.0), (x, 0.0));
+        let (mut s, mut c) = ((x, 0.0), (1.0, 0.0));
+        let (mut ts, mut tc) = ((x, 0.0), (1.0, 0.0));
+        for k in 1..40 {
+            let n = (2 * k) as f64;
+            tc = dd_div(dd_mul(tc, x2), (-(n - 1.0) * n, 0.0));
+            ts = dd_div(dd_mul(ts, x2), (-n * (n + 1.0), 0.0));
+            c = dd_add(c, tc);
+            s = dd_add(s, ts);
+        }
+        dd_div(s, c)
+    }
+
+    /// `libm::tan` on the camera's range fov/2 ∈ (0, π/2) (fov in (0°, 180°)) is within 1 ulp
+    /// of the double-double reference, the bound libm documents; plus the published IEEE value
+    /// tan(fl(π/4)) = 0.9999999999999999.
+    #[test]
+    fn libm_tan_is_within_one_ulp_on_the_fov_range() {
+        assert_eq!(libm::tan(std::f64::consts::FRAC_PI_4), 0.9999999999999999);
+        let fixtures = [30.0, 38.0, 40.0, 45.0, 50.0, 55.0, 60.0, 90.0];
+        let sweep = (1..20_000).map(|i| 180.0 * i as f64 / 20_000.0);
+        let mut worst = 0.0f64;
+        for fov in fixtures.into_iter().chain(sweep).chain([1e-3, 179.999]) {
+            let x = f64::to_radians(fov) * 0.5;
+            let t = libm::tan(x);
+            let (hi, lo) = tan_reference(x);
+            let ulp = f64::from_bits(hi.to_bits() + 1) - hi;
+            let err = ((t - hi) - lo).abs() / ulp;
+            worst = worst.max(err);
+            assert!(
+                err < 1.0,
+                "fov {fov}: libm::tan({x:e}) = {t:e}, reference {hi:e} + {lo:e}: {err} ulp"
+            );
+        }
+        assert!(worst > 0.0, "the reference carries more bits than f64");
     }
 }
