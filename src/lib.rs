@@ -29,6 +29,17 @@
 //! platforms, and every parallel loop writes disjoint outputs in a fixed order so results are
 //! bit-identical whatever the number of rayon threads. `notes/architecture.md` follows the data
 //! flow through these modules by function name and gives the design's reasons.
+//!
+//! # Features
+//! - `cli` (default): the `brume` binary and what only it needs (clap, indicatif, anyhow,
+//!   ctrlc) and `plot`. A crate depending on brume with `default-features = false` builds the
+//!   numerics alone.
+//! - `plot`: `oracle::sweep::plot_png` (plotters).
+//! - `python`: the Python extension module `brume` (PyO3, numpy), built by maturin from
+//!   `pyproject.toml`; it adds no Rust API.
+//!
+//! brume's comparable results ([`image::Image`], [`io::Field`], [`io::Array`],
+//! [`grid::Grid3`]) implement `approx`'s `AbsDiffEq`, `RelativeEq` and `UlpsEq`.
 
 pub mod bspline;
 pub mod camera;
