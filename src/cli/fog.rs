@@ -119,8 +119,17 @@ pub struct IntegratorArgs {
 }
 
 impl IntegratorArgs {
+    /// The integrator; a refused option is named by its flag too.
     fn build(&self) -> anyhow::Result<Integrator> {
-        Ok(self.options().integrator(&self.integrator)?)
+        self.options()
+            .integrator(&self.integrator)
+            .map_err(|e| match &e {
+                brume::Error::Parameter { name, .. } => {
+                    let flag = format!("--{}", name.replace('_', "-"));
+                    anyhow::Error::new(e).context(flag)
+                }
+                _ => e.into(),
+            })
     }
 
     fn options(&self) -> IntegratorOptions {
