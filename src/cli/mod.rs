@@ -26,7 +26,8 @@ pub struct Cli {
     /// No progress bars and no report beyond errors.
     #[arg(long, global = true)]
     pub quiet: bool,
-    /// Number of worker threads (default: all cores). Results do not depend on it.
+    /// Number of worker threads (default: all cores; at most 4 × the cores or 64, whichever is
+    /// larger). Results do not depend on it.
     #[arg(long, global = true)]
     pub threads: Option<usize>,
     #[command(subcommand)]
@@ -63,8 +64,24 @@ pub enum Command {
     Demo(demo::Args),
 }
 
+/// The smallest upper limit of `--threads`; the limit is this or 4 × the available cores,
+/// whichever is larger. Results do not depend on the thread count, so more threads than that
+/// only cost memory (a stack each) and start-up time.
+const MIN_THREAD_LIMIT: usize = 64;
+
+/// The largest `--threads` accepted on this machine.
+fn thread_limit() -> usize {
+    let cores = std::thread::available_parallelism().map_or(1, |n| n.get());
+    MIN_THREAD_LIMIT.max(cores.saturating_mul(4))
+}
+
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
+    // every command but `fixtures` (which rewrites its golden files on purpose) refuses an output
+    // that names one of its inputs or one of its earlier outputs
+    if !matches!(cli.command, Command::Fixtures(_)) {
+        brume::io::track_run();
+    }
     // Ctrl-C: remove the temporary files of writes in flight, then exit 130 (outputs are only
     // ever renamed into place whole, so nothing half-written is left behind)
     let _ = ctrlc::set_handler(|| {
@@ -72,6 +89,14 @@ pub fn main() -> ExitCode {
         std::process::exit(130);
     });
     if let Some(n) = cli.threads {
+        let limit = thread_limit();
+        if n > limit {
+            eprintln!(
+                "error: parameter `threads`: expected at most {limit} (4 × the {} available cores, or {MIN_THREAD_LIMIT}), got {n}",
+                std::thread::available_parallelism().map_or(1, |c| c.get())
+            );
+            return ExitCode::from(2);
+        }
         if let Err(e) = rayon::ThreadPoolBuilder::new()
             .num_threads(n.max(1))
             .build_global()

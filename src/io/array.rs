@@ -70,14 +70,18 @@ impl Array {
 
 /// Reads a `.npy` file of little- or big-endian f16, f32 or f64, C or Fortran order, rank 0–8.
 ///
-/// The header's shape is checked against the file's length before the data are allocated, so a
-/// forged header cannot make brume allocate more than the file holds.
+/// The header's shape is checked against the file's length and the memory budget
+/// ([`super::limits`]) before the data are allocated, so a forged header cannot make brume
+/// allocate more than the file holds. The file must not change while it is read.
 ///
 /// # Errors
 /// [`Error::Io`] when the file cannot be read; [`Error::Format`] for a malformed header, an
-/// unsupported dtype or rank, or a file shorter than its header declares.
+/// unsupported dtype or rank, a file shorter than its header declares or one that changed while
+/// it was read; [`Error::Unsupported`] when its values would exceed the memory budget.
 pub fn read_npy(path: &Path) -> Result<Array> {
+    let before = super::stamp(path)?;
     let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    super::note_input(path);
     let file_len = file.metadata().map_err(|e| Error::io(path, e))?.len();
     let mut reader = std::io::BufReader::new(file);
     let header = npyz::NpyHeader::from_reader(&mut reader)
@@ -127,6 +131,12 @@ pub fn read_npy(path: &Path) -> Result<Array> {
         ));
     }
     let fortran = npy.order() == npyz::Order::Fortran;
+    // the file's values, their f64 copy and (Fortran order) the transposed copy
+    let per_element = dtype_bytes(dtype) + if fortran { 16 } else { 8 };
+    super::check_allocation(
+        &format!("{}: reading shape {shape64:?}", path.display()),
+        count.checked_mul(per_element),
+    )?;
     let bad = |e: std::io::Error| Error::format(path, format!("cannot read data: {e}"));
     let data: Vec<f64> = match dtype {
         Dtype::F16 => npy
@@ -149,6 +159,7 @@ pub fn read_npy(path: &Path) -> Result<Array> {
     } else {
         data
     };
+    super::unchanged_since(path, before)?;
     Ok(Array { shape, data, dtype })
 }
 

@@ -6,8 +6,10 @@ use std::path::Path;
 
 /// Reads a PNG (8 or 16 bit; gray, gray + alpha, RGB or RGBA) as a `[height, width]` field with
 /// channels `Y` / `Y, A` / `R, G, B` / `R, G, B, A` and values `v / (2^bits − 1)`, no gamma
-/// decoding. The image's size is checked before its pixels are decoded.
+/// decoding. The header's size is checked against [`MAX_ELEMENTS`] and the memory budget
+/// ([`super::limits`]: the decoded pixels plus one f64 per sample) before any pixel is decoded.
 pub(super) fn read_png(path: &Path) -> Result<super::Field> {
+    let before = super::stamp(path)?;
     let open = || {
         image::ImageReader::open(path)
             .map_err(|e| Error::io(path, e))?
@@ -15,11 +17,26 @@ pub(super) fn read_png(path: &Path) -> Result<super::Field> {
             .map_err(|e| Error::io(path, e))
     };
     let bad = |e: image::ImageError| Error::format(path, format!("not a readable PNG: {e}"));
-    let (w, h) = open()?.into_dimensions().map_err(bad)?;
-    if (w as u64) * (h as u64) * 4 > MAX_ELEMENTS {
-        return Err(Error::format(path, format!("{w}x{h} image is too large")));
+    let decoder = open()?.into_decoder().map_err(bad)?;
+    super::note_input(path);
+    let (w, h) = image::ImageDecoder::dimensions(&decoder);
+    let color = image::ImageDecoder::color_type(&decoder);
+    let pixels = (w as u64) * (h as u64);
+    let samples = pixels * color.channel_count() as u64;
+    if samples > MAX_ELEMENTS {
+        return Err(Error::format(
+            path,
+            format!("{w}x{h} image is too large ({samples} samples > {MAX_ELEMENTS})"),
+        ));
     }
-    let img = open()?.decode().map_err(bad)?;
+    let bytes = pixels
+        .checked_mul(color.bytes_per_pixel() as u64)
+        .and_then(|b| b.checked_add(samples.checked_mul(8)?));
+    super::check_allocation(
+        &format!("{}: decoding a {w}x{h} PNG", path.display()),
+        bytes,
+    )?;
+    let img = image::DynamicImage::from_decoder(decoder).map_err(bad)?;
     let (w, h) = (w as usize, h as usize);
     let color = img.color();
     let names: &[&str] = match color.channel_count() {
@@ -28,8 +45,23 @@ pub(super) fn read_png(path: &Path) -> Result<super::Field> {
         3 => &["R", "G", "B"],
         _ => &["R", "G", "B", "A"],
     };
-    let (raw, scale): (Vec<f64>, f64) = if color.bytes_per_pixel() / color.channel_count() == 1 {
-        (img.into_bytes().into_iter().map(f64::from).collect(), 255.0)
+    let nc = names.len();
+    let channels = if color.bytes_per_pixel() / color.channel_count() == 1 {
+        let raw = img.into_bytes();
+        names
+            .iter()
+            .enumerate()
+            .map(|(c, n)| {
+                (
+                    n.to_string(),
+                    raw.iter()
+                        .skip(c)
+                        .step_by(nc)
+                        .map(|&v| f64::from(v) / 255.0)
+                        .collect(),
+                )
+            })
+            .collect()
     } else {
         let v = match color.channel_count() {
             1 => img.into_luma16().into_raw(),
@@ -37,19 +69,22 @@ pub(super) fn read_png(path: &Path) -> Result<super::Field> {
             3 => img.into_rgb16().into_raw(),
             _ => img.into_rgba16().into_raw(),
         };
-        (v.into_iter().map(f64::from).collect(), 65535.0)
+        names
+            .iter()
+            .enumerate()
+            .map(|(c, n)| {
+                (
+                    n.to_string(),
+                    v.iter()
+                        .skip(c)
+                        .step_by(nc)
+                        .map(|&x| f64::from(x) / 65535.0)
+                        .collect(),
+                )
+            })
+            .collect()
     };
-    let nc = names.len();
-    let channels = names
-        .iter()
-        .enumerate()
-        .map(|(c, n)| {
-            (
-                n.to_string(),
-                raw.iter().skip(c).step_by(nc).map(|v| v / scale).collect(),
-            )
-        })
-        .collect();
+    super::unchanged_since(path, before)?;
     Ok(super::Field {
         shape: vec![h, w],
         channels,
@@ -98,27 +133,46 @@ impl ExrImage {
     }
 }
 
-/// Reads the first layer of an EXR file, all channels, as f32. The data window's size is checked
-/// before the pixels are read.
+/// Reads the first layer of an EXR file, all channels, as f32. Every layer's data window is
+/// checked against [`MAX_ELEMENTS`] and the memory budget ([`super::limits`]: the file's samples
+/// plus their f32 copy) before any pixel is read. The file must not change while it is read.
 ///
 /// # Errors
-/// [`Error::Io`] when the file cannot be opened; [`Error::Format`] when it is not a readable EXR or
-/// its data window is too large.
+/// [`Error::Io`] when the file cannot be opened; [`Error::Format`] when it is not a readable EXR,
+/// its data window is too large or it changed while it was read; [`Error::Unsupported`] when its
+/// pixels would exceed the memory budget.
 pub fn read_exr(path: &Path) -> Result<ExrImage> {
+    let before = super::stamp(path)?;
     let bad = |e: exr::error::Error| Error::format(path, format!("not a readable EXR: {e}"));
     let meta = exr::meta::MetaData::read_from_file(path, false).map_err(bad)?;
-    let header = meta
-        .headers
-        .first()
-        .ok_or_else(|| Error::format(path, "EXR has no layer"))?;
-    let size = header.layer_size;
-    let total = (size.0 as u64) * (size.1 as u64) * header.channels.list.len() as u64;
-    if total > MAX_ELEMENTS {
-        return Err(Error::format(
-            path,
-            format!("EXR of {}x{} is too large", size.0, size.1),
-        ));
+    super::note_input(path);
+    if meta.headers.is_empty() {
+        return Err(Error::format(path, "EXR has no layer"));
     }
+    let mut total = 0u64;
+    for header in meta.headers.iter() {
+        let size = header.layer_size;
+        let samples = (size.0 as u64)
+            .checked_mul(size.1 as u64)
+            .and_then(|p| p.checked_mul(header.channels.list.len() as u64));
+        match samples.and_then(|n| total.checked_add(n)) {
+            Some(t) if t <= MAX_ELEMENTS => total = t,
+            _ => return Err(Error::format(
+                path,
+                format!(
+                    "EXR of {}x{} with {} channels is too large (more than {MAX_ELEMENTS} samples)",
+                    size.0,
+                    size.1,
+                    header.channels.list.len()
+                ),
+            )),
+        }
+    }
+    let size = meta.headers[0].layer_size;
+    super::check_allocation(
+        &format!("{}: decoding a {}x{} EXR", path.display(), size.0, size.1),
+        total.checked_mul(8),
+    )?;
     use exr::prelude::ReadChannels as _;
     use exr::prelude::ReadLayers as _;
     let image = exr::prelude::read()
@@ -137,6 +191,7 @@ pub fn read_exr(path: &Path) -> Result<ExrImage> {
         .iter()
         .map(|c| (c.name.to_string(), c.sample_data.values_as_f32().collect()))
         .collect();
+    super::unchanged_since(path, before)?;
     Ok(ExrImage {
         width,
         height,

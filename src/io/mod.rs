@@ -4,7 +4,9 @@
 //! shape of an array are checked against the file's length before anything is allocated, and
 //! errors name the file and what was expected. Every writer writes to a temporary file in the
 //! destination folder and renames it into place, so an interrupted run leaves no half-written
-//! output.
+//! output; a folder output (a pyramid) is written beside its target and swapped in whole
+//! ([`write_dir`]). Before anything is created an output path is checked ([`guard`]): links,
+//! directories and special files are refused, and in a tracked run so are the run's own inputs.
 //!
 //! Conventions (a contract for scripts and GPU harnesses):
 //! - arrays are C-order (row-major); a Fortran-order `.npy` is accepted and transposed on read;
@@ -13,15 +15,19 @@
 
 mod array;
 mod field;
+pub mod guard;
 mod image_io;
+pub mod limits;
 
 /// The storage precision of an array in a file; its rounding lives with the GPU emulation.
 pub use crate::real::Dtype;
 pub use array::{read_npy, write_npy, Array};
 pub use field::{read_field, Field};
+pub use guard::{note_input, track_run};
 pub use image_io::{
     read_exr, read_map, read_png_gray, write_exr, write_png_gray16, write_png_rgb8, ExrImage,
 };
+pub use limits::{check_allocation, memory_limit};
 
 use crate::error::{Error, Result};
 use std::io::Write;
@@ -44,27 +50,37 @@ pub fn inflight_temporaries() -> Vec<std::path::PathBuf> {
     inflight().clone()
 }
 
-/// Removes the temporary files of every write still in flight. The CLI calls it from its
-/// Ctrl-C handler before exiting, so an interrupted run leaves neither half-written outputs
-/// (those are only ever renamed into place whole) nor temporary files behind.
+/// Removes the temporary files and folders of every write still in flight. The CLI calls it
+/// from its Ctrl-C handler before exiting, so an interrupted run leaves neither half-written
+/// outputs (those are only ever renamed into place whole) nor temporary files behind. A folder
+/// swap in progress ([`write_dir`]) holds the same lock, so this waits until the swap is done:
+/// the target is then the old folder or the new one, never a mix.
 pub fn remove_inflight_temporaries() {
     for p in inflight().drain(..) {
-        let _ = std::fs::remove_file(p);
+        if p.is_dir() {
+            let _ = std::fs::remove_dir_all(p);
+        } else {
+            let _ = std::fs::remove_file(p);
+        }
     }
 }
 
 /// Writes a file atomically: `fill` writes into a temporary file created next to `path`, which
 /// is then renamed over `path`. The file gets the usual permissions of a new file (on Unix
-/// 0666 less the process' umask). On any error the temporary file is removed and `path` is left
-/// as it was; on an interrupt see [`remove_inflight_temporaries`].
+/// 0666 less the process' umask). On any error (a full disk included: the data are flushed and
+/// synced before the rename) the temporary file is removed and `path` is left as it was; on an
+/// interrupt see [`remove_inflight_temporaries`]. `path` is first checked by
+/// [`guard::check_output_file`].
 ///
 /// # Errors
-/// [`Error::Io`] when the folder or the temporary file cannot be created, written or renamed; any
-/// error of `fill`. `path` is left as it was.
+/// [`Error::Io`] when `path` is refused by [`guard::check_output_file`] (a link, a directory, a
+/// special file, an input of a tracked run, ...) or when the folder or the temporary file cannot
+/// be created, written or renamed; any error of `fill`. `path` is left as it was.
 pub fn atomic_write(
     path: &Path,
     fill: impl FnOnce(&mut std::io::BufWriter<&mut std::fs::File>) -> Result<()>,
 ) -> Result<()> {
+    guard::check_output_file(path)?;
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -121,12 +137,139 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
     write_bytes(path, text.as_bytes())
 }
 
+/// Writes a folder output (a pyramid: several files that only make sense together) as a whole
+/// or not at all. `dir` is checked by [`guard::check_output_dir`]; `fill` writes the files into a
+/// new temporary folder beside `dir` (same parent, so the swap is a rename); then, under the lock
+/// the Ctrl-C cleanup takes, an existing `dir` is renamed aside, the new folder renamed in and
+/// the old one removed. On any error of `fill` the temporary folder is removed and `dir` is
+/// left as it was.
+///
+/// An existing `dir` is replaced only when it is empty or looks like an earlier output of this
+/// kind: it holds `manifest.json` and nothing but regular `.npy` and `.json` files. Any other
+/// content is refused rather than deleted.
+///
+/// # Errors
+/// [`Error::Io`] when `dir` is refused (a link, a file, an input folder of a tracked run, a
+/// folder holding other files, the file-system root) or cannot be created, written or swapped;
+/// any error of `fill`.
+pub fn write_dir(dir: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
+    guard::check_output_dir(dir)?;
+    let refuse = |why: String| {
+        Error::io(
+            dir,
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                format!("refusing to write: {why}"),
+            ),
+        )
+    };
+    let name = dir
+        .file_name()
+        .filter(|n| *n != "." && *n != "..")
+        .map(|n| n.to_os_string());
+    let parent = match dir.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+        _ => std::path::PathBuf::from("."),
+    };
+    let (parent, name) = match name {
+        Some(n) => (parent, n),
+        None => {
+            // `.`, `..`, `a/..`: resolve to a real name, so the swap renames the folder itself
+            let c = std::fs::canonicalize(dir).map_err(|e| Error::io(dir, e))?;
+            match (c.parent(), c.file_name()) {
+                (Some(p), Some(n)) => (p.to_path_buf(), n.to_os_string()),
+                _ => return Err(refuse("it is the file-system root".into())),
+            }
+        }
+    };
+    let target = parent.join(&name);
+    let exists = match std::fs::symlink_metadata(&target) {
+        Ok(_) => {
+            check_replaceable(&target).map_err(refuse)?;
+            true
+        }
+        Err(_) => false,
+    };
+    std::fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, e))?;
+    let mut builder = tempfile::Builder::new();
+    builder.prefix(".brume-tmp-");
+    #[cfg(unix)]
+    builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o777));
+    let tmp = builder
+        .tempdir_in(&parent)
+        .map_err(|e| Error::io(&parent, e))?
+        .keep();
+    inflight().push(tmp.clone());
+    if let Err(e) = fill(&tmp) {
+        let mut list = inflight();
+        list.retain(|p| p != &tmp);
+        let _ = std::fs::remove_dir_all(&tmp);
+        return Err(e);
+    }
+    // the swap, under the lock the Ctrl-C cleanup takes: an interrupt waits for it
+    let mut list = inflight();
+    let result = swap_in(&tmp, &target, &parent, exists);
+    list.retain(|p| p != &tmp);
+    if result.is_err() {
+        let _ = std::fs::remove_dir_all(&tmp);
+    }
+    result
+}
+
+/// Why an existing folder may not be replaced by a folder output (see [`write_dir`]).
+fn check_replaceable(dir: &Path) -> std::result::Result<(), String> {
+    let entries = std::fs::read_dir(dir).map_err(|e| format!("cannot list it: {e}"))?;
+    let mut has_manifest = false;
+    let mut count = 0usize;
+    for e in entries {
+        let e = e.map_err(|e| format!("cannot list it: {e}"))?;
+        count += 1;
+        let name = e.file_name().to_string_lossy().to_string();
+        let regular = e.file_type().map(|t| t.is_file()).unwrap_or(false);
+        if !regular || !(name.ends_with(".npy") || name.ends_with(".json")) {
+            return Err(format!(
+                "it holds `{name}`, which is not a file of an earlier brume output (only .npy and .json files are replaced); name a new or empty folder"
+            ));
+        }
+        has_manifest |= name == "manifest.json";
+    }
+    if count > 0 && !has_manifest {
+        return Err(
+            "it holds files but no manifest.json, so it is not an earlier brume output; name a new or empty folder"
+                .into(),
+        );
+    }
+    Ok(())
+}
+
+fn swap_in(tmp: &Path, target: &Path, parent: &Path, exists: bool) -> Result<()> {
+    if !exists {
+        return std::fs::rename(tmp, target).map_err(|e| Error::io(target, e));
+    }
+    let aside = tempfile::Builder::new()
+        .prefix(".brume-old-")
+        .tempdir_in(parent)
+        .map_err(|e| Error::io(parent, e))?
+        .keep();
+    // rename onto an empty directory replaces it (POSIX)
+    std::fs::rename(target, &aside).map_err(|e| {
+        let _ = std::fs::remove_dir(&aside);
+        Error::io(target, e)
+    })?;
+    if let Err(e) = std::fs::rename(tmp, target) {
+        let _ = std::fs::rename(&aside, target);
+        return Err(Error::io(target, e));
+    }
+    std::fs::remove_dir_all(&aside).map_err(|e| Error::io(&aside, e))
+}
+
 /// Reads a JSON file into `T`, naming the file and serde's complaint on failure.
 ///
 /// # Errors
 /// [`Error::Io`] when the file cannot be read; [`Error::Format`] with serde's complaint when it is
 /// not valid JSON for `T`.
 pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    note_input(path);
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     serde_json::from_str(&text).map_err(|e| Error::format(path, format!("invalid JSON: {e}")))
 }
@@ -137,6 +280,7 @@ pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
 /// [`Error::Io`] when the file cannot be read; [`Error::Format`] naming the offending key when it
 /// is not valid TOML for `T`.
 pub fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
+    note_input(path);
     let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
     toml::from_str(&text).map_err(|e| Error::format(path, format!("invalid scene: {e}")))
 }
@@ -156,6 +300,30 @@ pub fn check_finite(what: &str, shape: &[usize], data: &[f64]) -> Result<()> {
             value: data[flat],
         }),
     }
+}
+
+/// What identifies a file's content cheaply: its length and modification time. A reader takes
+/// one before and one after reading; a difference means the file changed while it was read.
+pub(crate) fn stamp(path: &Path) -> Result<(u64, Option<std::time::SystemTime>)> {
+    let m = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
+    Ok((m.len(), m.modified().ok()))
+}
+
+/// Refuses a read whose file changed between `before` and now ([`stamp`]).
+///
+/// # Errors
+/// [`Error::Format`] naming the file when its length or modification time changed.
+pub(crate) fn unchanged_since(
+    path: &Path,
+    before: (u64, Option<std::time::SystemTime>),
+) -> Result<()> {
+    if stamp(path)? != before {
+        return Err(Error::format(
+            path,
+            "the file changed while it was being read; read it again once the writer is done",
+        ));
+    }
+    Ok(())
 }
 
 /// A path's extension, lower-cased (empty when it has none): how readers pick a format.

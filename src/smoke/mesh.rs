@@ -142,13 +142,22 @@ pub fn load_obj(path: &Path) -> Result<(Vec<DVec3>, Vec<[u32; 3]>)> {
     if meta.len() > 1 << 31 {
         return Err(Error::format(path, "OBJ file larger than 2 GiB"));
     }
+    crate::io::check_allocation(
+        &format!("{}: reading the OBJ", path.display()),
+        Some(meta.len()),
+    )?;
+    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    crate::io::note_input(path);
     let opts = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
         ..Default::default()
     };
-    let (models, _) = tobj::load_obj(path, &opts)
-        .map_err(|e| Error::format(path, format!("cannot read OBJ: {e}")))?;
+    // materials are not used: `mtllib` lines open nothing (a hostile one could name a device)
+    let (models, _) = tobj::load_obj_buf(&mut std::io::Cursor::new(&bytes), &opts, |_| {
+        Err(tobj::LoadError::OpenFileFailed)
+    })
+    .map_err(|e| Error::format(path, format!("cannot read OBJ: {e}")))?;
     let mut positions = Vec::new();
     let mut tris = Vec::new();
     for m in &models {

@@ -289,6 +289,7 @@ impl Scene {
     /// An I/O error if the file cannot be read; [`Scene::parse`]'s errors.
     pub fn load(path: &Path) -> Result<Scene> {
         let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        crate::io::note_input(path);
         Self::parse(&text, path)
     }
 

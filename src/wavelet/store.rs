@@ -108,23 +108,30 @@ fn base_manifest(
     }
 }
 
-fn create_dir(dir: &Path) -> Result<()> {
-    std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))
-}
-
 /// Writes an alternating-ordering pyramid: one `.npy` per layer (in `precision`), then the
-/// manifest (written last, atomically: a directory with a manifest is complete).
+/// manifest. The folder is replaced as a whole or not at all ([`io::write_dir`]: written beside
+/// `dir`, then swapped in), so an interrupted or failed write leaves the old pyramid intact and
+/// never a mix of old and new layers.
 ///
 /// # Errors
-/// [`Error::Io`] when the folder or a file cannot be written; those of [`io::write_npy`] and
-/// [`io::write_json`].
+/// [`Error::Io`] when `dir` is refused by [`io::write_dir`] (a link, a file, a folder holding
+/// other files or an input of a tracked run) or a file cannot be written; those of
+/// [`io::write_npy`] and [`io::write_json`].
 pub fn write_pyramid<T: super::Scalar>(
     dir: &Path,
     p: &Pyramid<T>,
     r: f64,
     precision: Dtype,
 ) -> Result<()> {
-    create_dir(dir)?;
+    io::write_dir(dir, |tmp| write_pyramid_files(tmp, p, r, precision))
+}
+
+fn write_pyramid_files<T: super::Scalar>(
+    dir: &Path,
+    p: &Pyramid<T>,
+    r: f64,
+    precision: Dtype,
+) -> Result<()> {
     let mut man = base_manifest(
         &p.transform,
         &p.input_shape,
@@ -148,7 +155,8 @@ pub fn write_pyramid<T: super::Scalar>(
     io::write_json(&dir.join("manifest.json"), &man)
 }
 
-/// Writes a rows-first decomposition (`packed.npy` + manifest).
+/// Writes a rows-first decomposition (`packed.npy` + manifest), replacing the folder as a
+/// whole or not at all (as [`write_pyramid`]).
 ///
 /// # Errors
 /// As [`write_pyramid`].
@@ -158,7 +166,15 @@ pub fn write_packed<T: super::Scalar>(
     r: f64,
     precision: Dtype,
 ) -> Result<()> {
-    create_dir(dir)?;
+    io::write_dir(dir, |tmp| write_packed_files(tmp, p, r, precision))
+}
+
+fn write_packed_files<T: super::Scalar>(
+    dir: &Path,
+    p: &Packed<T>,
+    r: f64,
+    precision: Dtype,
+) -> Result<()> {
     let mut man = base_manifest(
         &p.transform,
         &p.input_shape,
