@@ -117,6 +117,13 @@ pub fn run(args: Args, g: Global) -> anyhow::Result<u8> {
             Some(f)
         }
     };
+    let outputs: Vec<&std::path::Path> = args
+        .heatmap
+        .iter()
+        .chain(&args.json)
+        .map(|p| p.as_path())
+        .collect();
+    brume::io::guard::precheck_outputs(&outputs)?;
     let budget_for = |name: &str| -> Option<&[f64]> {
         let f = budget.as_ref()?;
         if f.channels.len() == 1 {

@@ -244,6 +244,7 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
         } => {
             let s = load(&scene)?;
             let rays = read_rays(&rays)?;
+            brume::io::guard::precheck_outputs(&[&out])?;
             let integ = integrator.build()?;
             let pb = super::progress::spinner(g, "optical depths");
             let tau = fog::optical_depth(&s, &rays, &integ)?;
@@ -265,6 +266,8 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
             sun_nodes,
         } => {
             let s = load(&scene)?;
+            let png = png.unwrap_or_else(|| out.with_extension("png"));
+            brume::io::guard::precheck_outputs(&[&out, &png])?;
             let integ = integrator.build()?;
             let rows = u64::from(s.camera.height);
             let img = match (rays, sun) {
@@ -292,7 +295,6 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
                     img
                 }
             };
-            let png = png.unwrap_or_else(|| out.with_extension("png"));
             img.write(&out, Some(&png))?;
         }
         Command::Trace {

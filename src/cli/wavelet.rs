@@ -135,6 +135,15 @@ fn decompose_as<T: Scalar>(
                 if !(tol > 0.0 && tol.is_finite()) {
                     bail!("parameter `tolerance`: expected a positive number, got {tol}");
                 }
+                // r includes the round trip's rounding, a few ε of the precision: no margin
+                // reaches a tolerance below 4ε
+                let floor = 4.0 * T::EPSILON;
+                if tol < floor {
+                    bail!(
+                        "parameter `tolerance`: expected at least {floor:e} (4 ε of {}: r includes the round trip's rounding, so no margin reaches less), got {tol:e}",
+                        a.precision
+                    );
+                }
                 let mut k = t.margin.0.max(1);
                 while p.residual.unwrap_or(0.0) > tol {
                     if k > wavelet::MAX_MARGIN {
@@ -145,7 +154,9 @@ fn decompose_as<T: Scalar>(
                         );
                     }
                     t = t.clone().with_margin(k);
-                    p = decompose(&t)?;
+                    p = decompose(&t).with_context(|| {
+                        format!("--tolerance {tol:e}: widening the margin to {k}")
+                    })?;
                     k *= 2;
                 }
             }

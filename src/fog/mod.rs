@@ -66,8 +66,16 @@ pub fn render_scene(
 /// Renders given rays as a K×1 image with the chosen integrator (see [`render::render_rays`]).
 ///
 /// # Errors
-/// If the integrator cannot be built for the scene ([`Integrator::build`]).
+/// [`crate::Error::Parameter`] for an empty `rays` (an image has at least one pixel); if the
+/// integrator cannot be built for the scene ([`Integrator::build`]).
 pub fn render_given_rays(scene: &Scene, rays: &[Ray], integrator: &Integrator) -> Result<Image> {
+    if rays.is_empty() {
+        return Err(crate::Error::param(
+            "rays",
+            "at least one ray (the image is K×1)",
+            "0 rays",
+        ));
+    }
     let i = integrator.build(scene)?;
     Ok(render::render_rays(scene, rays, i.as_ref()))
 }

@@ -179,6 +179,55 @@ pub fn check_output_file(path: &Path) -> Result<()> {
     Ok(())
 }
 
+/// Checks, before any work is done, the files a command will write: each as
+/// [`check_output_file`] would (special files always; inputs and earlier outputs in a tracked
+/// run) but without recording it, and all pairwise distinct after resolution (`--png x.exr --out
+/// x.exr`). A command calls it once its inputs are read, so a refusal costs no computation and
+/// no output is written before another is refused.
+///
+/// # Errors
+/// [`Error::Io`] (kind `InvalidInput`) naming the first path refused and why.
+pub fn precheck_outputs(paths: &[&Path]) -> Result<()> {
+    let mut seen: Vec<PathBuf> = Vec::new();
+    for path in paths {
+        if let Ok(meta) = std::fs::symlink_metadata(path) {
+            if let Some(kind) = special_kind(&meta) {
+                return Err(refuse(path, format!("it is {kind}")));
+            }
+        }
+        let p = resolve(path);
+        if seen.contains(&p) {
+            return Err(refuse(
+                path,
+                format!(
+                    "two outputs of this command name the same file {}",
+                    p.display()
+                ),
+            ));
+        }
+        if tracked() {
+            let r = registry();
+            if r.reads.contains(&p) {
+                return Err(refuse(
+                    path,
+                    format!(
+                        "it is an input of this run ({}); name another output",
+                        p.display()
+                    ),
+                ));
+            }
+            if r.writes.contains(&p) {
+                return Err(refuse(
+                    path,
+                    format!("this run already wrote {}", p.display()),
+                ));
+            }
+        }
+        seen.push(p);
+    }
+    Ok(())
+}
+
 /// Checks that `dir` may be replaced as a folder output (a pyramid): it is absent or a real
 /// directory (not a link, not a file), and, in a tracked run, neither is nor holds an input of
 /// this run nor was already written by it. Records it as written.

@@ -195,12 +195,23 @@ pub fn extinction_volume(scene: &Scene, layout: Layout) -> Result<ExtinctionVolu
 /// [`extinction_volume`] with a chosen voxelisation mode.
 ///
 /// # Errors
-/// [`medium_volume`]'s and [`crate::smoke::mesh::load_scene_meshes`]' errors.
+/// [`Error::Unsupported`] when the volume's grids (medium, geometry, combined density: 8 bytes a
+/// cell each; normals: 24) would exceed the memory budget ([`crate::io::limits`]), checked
+/// before anything is allocated; [`medium_volume`]'s and
+/// [`crate::smoke::mesh::load_scene_meshes`]' errors.
 pub fn extinction_volume_with(
     scene: &Scene,
     layout: Layout,
     mode: voxelise::Mode,
 ) -> Result<ExtinctionVolume> {
+    let r = scene.volume.extinction_resolution;
+    crate::io::check_allocation(
+        &format!("the extinction volume of {r:?} cells (48 bytes a cell)"),
+        (r[0] as u64)
+            .checked_mul(r[1] as u64)
+            .and_then(|n| n.checked_mul(r[2] as u64))
+            .and_then(|n| n.checked_mul(48)),
+    )?;
     let (medium, cutoff_bound) = medium_volume(scene, layout)?;
     let meshes = mesh::load_scene_meshes(scene)?;
     let dims = medium.dims;

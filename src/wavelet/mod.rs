@@ -444,6 +444,32 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
             t.margin.0,
         ));
     }
+    // every layer of the pyramid (approximation and details, each level) against the memory
+    // budget, before the first is allocated
+    let layers: u128 = (0..t.levels.max(1))
+        .map(|j| {
+            let (c1, d1) = (
+                t.span(n1, j, AxisFunction::Phi).len as u128,
+                t.span(n1, j, AxisFunction::Psi).len as u128,
+            );
+            if dims == 1 {
+                c1 + d1
+            } else {
+                let (c0, d0) = (
+                    t.span(n0, j, AxisFunction::Phi).len as u128,
+                    t.span(n0, j, AxisFunction::Psi).len as u128,
+                );
+                (c0 + d0) * (c1 + d1)
+            }
+        })
+        .sum();
+    crate::io::check_allocation(
+        &format!(
+            "a pyramid of {} levels with margin {} over {shape:?} samples",
+            t.levels, t.margin.0
+        ),
+        u64::try_from(layers * std::mem::size_of::<T>() as u128).ok(),
+    )?;
     let b = &t.basis;
     let mode = t.mode();
     let input = grid2::View {
