@@ -83,7 +83,7 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
         smoke(&a, &pb)?
     };
     pb.finish_and_clear();
-    let b = measure(&reference, &shape, &runs, a.safety);
+    let b = measure(&reference, &shape, &runs, a.safety)?;
     std::fs::create_dir_all(&a.out).with_context(|| a.out.display().to_string())?;
     write_npy(&a.out.join("budget.npy"), &shape, &b.map, Dtype::F64)?;
     let map_max = b

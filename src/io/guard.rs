@@ -100,13 +100,7 @@ fn resolve(path: &Path) -> PathBuf {
 }
 
 fn refuse(path: &Path, why: String) -> Error {
-    Error::io(
-        path,
-        std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            format!("refusing to write: {why}"),
-        ),
-    )
+    Error::format(path, format!("refusing to write: {why}"))
 }
 
 /// What kind of special file `path` is, if it is one (`None`: absent or a regular file).
@@ -144,7 +138,7 @@ fn special_kind(meta: &std::fs::Metadata) -> Option<&'static str> {
 /// records it as written. [`super::atomic_write`] calls it first.
 ///
 /// # Errors
-/// [`Error::Io`] (kind `InvalidInput`, the message says why) when `path` is a link, a directory
+/// [`Error::Format`] naming `path` and saying why when `path` is a link, a directory
 /// or a special file, or, in a tracked run, an input of the run or a file the run already wrote.
 pub fn check_output_file(path: &Path) -> Result<()> {
     if let Ok(meta) = std::fs::symlink_metadata(path) {
@@ -186,7 +180,7 @@ pub fn check_output_file(path: &Path) -> Result<()> {
 /// no output is written before another is refused.
 ///
 /// # Errors
-/// [`Error::Io`] (kind `InvalidInput`) naming the first path refused and why.
+/// [`Error::Format`] naming the path naming the first path refused and why.
 pub fn precheck_outputs(paths: &[&Path]) -> Result<()> {
     let mut seen: Vec<PathBuf> = Vec::new();
     for path in paths {
@@ -233,7 +227,7 @@ pub fn precheck_outputs(paths: &[&Path]) -> Result<()> {
 /// this run nor was already written by it. Records it as written.
 ///
 /// # Errors
-/// [`Error::Io`] (kind `InvalidInput`) saying which rule `dir` breaks.
+/// [`Error::Format`] naming the path saying which rule `dir` breaks.
 pub fn check_output_dir(dir: &Path) -> Result<()> {
     if let Ok(meta) = std::fs::symlink_metadata(dir) {
         let ft = meta.file_type();

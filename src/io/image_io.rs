@@ -157,15 +157,17 @@ pub fn read_exr(path: &Path) -> Result<ExrImage> {
             .and_then(|p| p.checked_mul(header.channels.list.len() as u64));
         match samples.and_then(|n| total.checked_add(n)) {
             Some(t) if t <= MAX_ELEMENTS => total = t,
-            _ => return Err(Error::format(
-                path,
-                format!(
+            _ => {
+                return Err(Error::format(
+                    path,
+                    format!(
                     "EXR of {}x{} with {} channels is too large (more than {MAX_ELEMENTS} samples)",
                     size.0,
                     size.1,
                     header.channels.list.len()
                 ),
-            )),
+                ))
+            }
         }
     }
     let size = meta.headers[0].layer_size;

@@ -73,8 +73,8 @@ pub fn remove_inflight_temporaries() {
 /// [`guard::check_output_file`].
 ///
 /// # Errors
-/// [`Error::Io`] when `path` is refused by [`guard::check_output_file`] (a link, a directory, a
-/// special file, an input of a tracked run, ...) or when the folder or the temporary file cannot
+/// [`Error::Format`] when `path` is refused by [`guard::check_output_file`] (a link, a directory,
+/// a special file, an input of a tracked run, ...); [`Error::Io`] when the folder or the temporary file cannot
 /// be created, written or renamed; any error of `fill`. `path` is left as it was.
 pub fn atomic_write(
     path: &Path,
@@ -149,20 +149,12 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
 /// content is refused rather than deleted.
 ///
 /// # Errors
-/// [`Error::Io`] when `dir` is refused (a link, a file, an input folder of a tracked run, a
-/// folder holding other files, the file-system root) or cannot be created, written or swapped;
-/// any error of `fill`.
+/// [`Error::Format`] when `dir` is refused (a link, a file, an input folder of a tracked run, a
+/// folder holding other files, the file-system root); [`Error::Io`] when it cannot be created,
+/// written or swapped; any error of `fill`.
 pub fn write_dir(dir: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<()> {
     guard::check_output_dir(dir)?;
-    let refuse = |why: String| {
-        Error::io(
-            dir,
-            std::io::Error::new(
-                std::io::ErrorKind::InvalidInput,
-                format!("refusing to write: {why}"),
-            ),
-        )
-    };
+    let refuse = |why: String| Error::format(dir, format!("refusing to write: {why}"));
     let name = dir
         .file_name()
         .filter(|n| *n != "." && *n != "..")

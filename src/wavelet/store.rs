@@ -114,8 +114,9 @@ fn base_manifest(
 /// never a mix of old and new layers.
 ///
 /// # Errors
-/// [`Error::Io`] when `dir` is refused by [`io::write_dir`] (a link, a file, a folder holding
-/// other files or an input of a tracked run) or a file cannot be written; those of
+/// [`Error::Format`] when `dir` is refused by [`io::write_dir`] (a link, a file, a folder
+/// holding other files or an input of a tracked run); [`Error::Io`] when a file cannot be
+/// written; those of
 /// [`io::write_npy`] and [`io::write_json`].
 pub fn write_pyramid<T: super::Scalar>(
     dir: &Path,

@@ -198,9 +198,9 @@ pub fn thesis_fog_runs(
 /// `compare(gpu, &reference, &[rays.len()], &tol, Some(&budget.map))`.
 ///
 /// # Errors
-/// Those of [`thesis_fog_run`].
+/// Those of [`thesis_fog_run`] and [`measure`] (an infinite budget is refused).
 pub fn thesis_fog(scene: &Scene, rays: &[Ray], safety: f64) -> Result<(Vec<f64>, Budget)> {
     let (reference, runs) = thesis_fog_runs(scene, rays, &mut || {})?;
-    let b = measure(&reference, &[rays.len()], &runs, safety);
+    let b = measure(&reference, &[rays.len()], &runs, safety)?;
     Ok((reference, b))
 }

@@ -1,6 +1,7 @@
 //! The budget map: the per-element tolerance measured from emulated runs against the f64
 //! reference.
 
+use crate::error::{Error, Result};
 use crate::oracle::metrics::{compare, Metrics, Tolerance};
 use serde::Serialize;
 
@@ -27,9 +28,26 @@ pub struct Budget {
 
 /// Builds the budget of `runs` against the f64 `reference`, C-order over `shape`.
 ///
+/// Every tolerance of the map is finite: a budget that would be infinite (a NaN or infinite
+/// reference or run value, or a difference that overflows once scaled by `safety`) would pass
+/// anything, so it is refused instead.
+///
+/// # Errors
+/// [`Error::Parameter`] for a `safety` that is not finite and ≥ 0; [`Error::NonFinite`] naming
+/// the first element whose tolerance would be infinite or NaN, with the runs' values there in
+/// `what`.
+///
 /// # Panics
 /// If a run's length differs from the reference's.
-pub fn measure(reference: &[f64], shape: &[usize], runs: &[EmulatedRun], safety: f64) -> Budget {
+pub fn measure(
+    reference: &[f64],
+    shape: &[usize],
+    runs: &[EmulatedRun],
+    safety: f64,
+) -> Result<Budget> {
+    if !(safety.is_finite() && safety >= 0.0) {
+        return Err(Error::param("safety", "a finite number ≥ 0", safety));
+    }
     let mut map = vec![0.0f64; reference.len()];
     let mut out = Vec::with_capacity(runs.len());
     for r in runs {
@@ -52,12 +70,27 @@ pub fn measure(reference: &[f64], shape: &[usize], runs: &[EmulatedRun], safety:
     for (m, &b) in map.iter_mut().zip(reference) {
         *m = safety * m.max(rel_floor * b.abs());
     }
-    Budget {
+    if let Some(i) = map.iter().position(|m| !m.is_finite()) {
+        let values: Vec<String> = runs
+            .iter()
+            .map(|r| format!("{} = {:e}", r.name, r.values[i]))
+            .collect();
+        return Err(Error::NonFinite {
+            what: format!(
+                "budget tolerance (an infinite budget would pass anything; f64 reference = {:e}, {}, safety {safety}, relative floor {rel_floor:e})",
+                reference[i],
+                values.join(", ")
+            ),
+            index: crate::io::unravel(i, shape),
+            value: map[i],
+        });
+    }
+    Ok(Budget {
         safety,
         rel_floor,
         map,
         runs: out,
-    }
+    })
 }
 
 #[cfg(test)]
@@ -77,7 +110,7 @@ mod tests {
                 values: vec![1.0, 2.25, 3.5],
             },
         ];
-        let b = measure(&reference, &[3], &runs, 2.0);
+        let b = measure(&reference, &[3], &runs, 2.0).unwrap();
         // relative L2: a = √(0.25 + 0 + 1)/√14, b = √(0 + 0.0625 + 0.25)/√14; the floor is a's
         let floor = (1.25f64 / 14.0).sqrt();
         assert_eq!(b.rel_floor, floor);
@@ -98,5 +131,29 @@ mod tests {
                 .within_tolerance
             );
         }
+    }
+
+    #[test]
+    fn an_infinite_budget_is_refused() {
+        let reference = [1.0, 2.0];
+        let nan_run = [EmulatedRun {
+            name: "f16".into(),
+            values: vec![1.0, f64::NAN],
+        }];
+        let e = measure(&reference, &[2], &nan_run, 2.0).unwrap_err();
+        match &e {
+            Error::NonFinite { index, value, .. } => {
+                assert_eq!(index, &vec![1]);
+                assert!(value.is_infinite());
+            }
+            other => panic!("{other}"),
+        }
+        // overflow once scaled: |Δ| = 1e308 times safety 4 is inf in f64
+        let big = [EmulatedRun {
+            name: "f32".into(),
+            values: vec![1.0, -1e308 + 2.0],
+        }];
+        assert!(measure(&reference, &[2], &big, 4.0).is_err());
+        assert!(measure(&reference, &[2], &[], f64::NAN).is_err());
     }
 }
