@@ -24,6 +24,7 @@
 //! | [`camera`] | — | the pinhole camera shared by fog and smoke scenes |
 //! | [`image`] | — | the rendered image of both halves, its pixel loop, EXR and sRGB PNG writers |
 //! | [`io`] | — | `.npy`, EXR, PNG, JSON manifests, atomic writes, validation |
+//! | [`stress`] | — | hostile inputs: mutation fuzzing of every parser and entry point |
 //!
 //! Transcendental functions go through the `libm` crate so results are bit-identical across
 //! platforms, and every parallel loop writes disjoint outputs in a fixed order so results are
@@ -44,6 +45,7 @@ pub mod oracle;
 pub mod patch;
 pub mod real;
 pub mod smoke;
+pub mod stress;
 pub mod wavelet;
 
 pub use error::{Error, Result};
