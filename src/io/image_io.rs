@@ -11,10 +11,14 @@ use std::path::Path;
 pub(super) fn read_png(path: &Path) -> Result<super::Field> {
     let before = super::stamp(path)?;
     let open = || {
-        image::ImageReader::open(path)
+        let mut r = image::ImageReader::open(path)
             .map_err(|e| Error::io(path, e))?
             .with_guessed_format()
-            .map_err(|e| Error::io(path, e))
+            .map_err(|e| Error::io(path, e))?;
+        // the memory budget below replaces the decoder's own fixed limits, so the refusal says
+        // what the image would need
+        r.no_limits();
+        Ok::<_, Error>(r)
     };
     let bad = |e: image::ImageError| Error::format(path, format!("not a readable PNG: {e}"));
     let decoder = open()?.into_decoder().map_err(bad)?;
