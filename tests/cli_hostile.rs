@@ -376,8 +376,8 @@ fn a_full_disk_or_an_unwritable_place_leaves_nothing_half_written() {
     let d = tempfile::tempdir().unwrap();
     let m = d.path().join("m.npy");
     let mut r = brume::num::rng::SplitMix64(5);
-    let data: Vec<f64> = (0..64 * 64).map(|_| r.f()).collect();
-    write_f64(&m, &[64, 64], &data);
+    let data: Vec<f64> = (0..128 * 128).map(|_| r.f()).collect();
+    write_f64(&m, &[128, 128], &data);
     // the parent of the output is a regular file
     let o = decompose(&m, &[], &m.join("P"));
     refused(&o, &["m.npy"]);
@@ -406,7 +406,7 @@ fn a_full_disk_or_an_unwritable_place_leaves_nothing_half_written() {
             eprintln!("cannot mount a tmpfs here (not root?): the full-disk case is skipped");
             return;
         }
-        // a 64×64 f64 pyramid (~100 KiB of layers) does not fit in 64 KiB
+        // a 128×128 f64 pyramid (about 150 KiB of layers) does not fit in 64 KiB
         let p = mnt.join("P");
         let o = decompose(&m, &[], &p);
         let e = refused(&o, &[]);

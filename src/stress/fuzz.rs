@@ -225,6 +225,21 @@ position = [0.7, 0.7, 0.6]
 const OBJ: &str = "# tetrahedron\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvn 0 0 1\nvt 0.5 0.5\n\
 f 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\ng quad\nf 1/1/1 2/1/1 3/1/1 4/1/1\n";
 
+/// The seeds, generated once per process (their writers sync every file, which costs more than
+/// the cases).
+fn cached_seeds() -> Result<&'static Seeds> {
+    static SEEDS: std::sync::OnceLock<Seeds> = std::sync::OnceLock::new();
+    if let Some(s) = SEEDS.get() {
+        return Ok(s);
+    }
+    let root = tempfile::Builder::new()
+        .prefix("brume-fuzz-seeds-")
+        .tempdir()
+        .map_err(|e| Error::io(std::env::temp_dir(), e))?;
+    let s = seeds(root.path())?;
+    Ok(SEEDS.get_or_init(|| s))
+}
+
 fn seeds(dir: &Path) -> Result<Seeds> {
     let read = |p: &Path| std::fs::read(p).map_err(|e| Error::io(p, e));
     let mut npy = Vec::new();
@@ -560,7 +575,7 @@ pub fn run(cases: u64, seed: u64) -> Result<FuzzReport> {
         .prefix("brume-fuzz-")
         .tempdir()
         .map_err(|e| Error::io(std::env::temp_dir(), e))?;
-    let seeds = seeds(&root.path().join("seeds").tap_create()?)?;
+    let seeds = cached_seeds()?;
     let mut report = FuzzReport {
         seed,
         per_target: TARGETS.iter().map(|t| (t.name(), 0, 0)).collect(),
@@ -578,10 +593,10 @@ pub fn run(cases: u64, seed: u64) -> Result<FuzzReport> {
             outcome = Err(Error::io(&dir, e));
             break;
         }
-        let input = regenerate(target, &seeds, &mut rng);
+        let input = regenerate(target, seeds, &mut rng);
         let t0 = Instant::now();
         let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            execute(target, &seeds, &dir, &input)
+            execute(target, seeds, &dir, &input)
         }));
         let elapsed = t0.elapsed();
         let _ = std::fs::remove_dir_all(&dir);
@@ -690,9 +705,9 @@ pub fn replay(target: Target, input: &[u8]) -> Result<()> {
         .prefix("brume-fuzz-")
         .tempdir()
         .map_err(|e| Error::io(std::env::temp_dir(), e))?;
-    let seeds = seeds(&root.path().join("seeds").tap_create()?)?;
+    let seeds = cached_seeds()?;
     let dir = root.path().join("case").tap_create()?;
-    execute(target, &seeds, &dir, input)?
+    execute(target, seeds, &dir, input)?
 }
 
 #[cfg(test)]
