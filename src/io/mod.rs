@@ -144,9 +144,9 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
 /// the old one removed. On any error of `fill` the temporary folder is removed and `dir` is
 /// left as it was.
 ///
-/// An existing `dir` is replaced only when it is empty or looks like an earlier output of this
-/// kind: it holds `manifest.json` and nothing but regular `.npy` and `.json` files. Any other
-/// content is refused rather than deleted.
+/// An existing `dir` is replaced only when it is empty or looks like an earlier brume output: it
+/// holds a `manifest.json` with a `schema_version` and nothing but regular `.npy`, `.json`,
+/// `.png` and `.exr` files. Any other content is refused rather than deleted.
 ///
 /// # Errors
 /// [`Error::Format`] when `dir` is refused (a link, a file, an input folder of a tracked run, a
@@ -218,16 +218,23 @@ fn check_replaceable(dir: &Path) -> std::result::Result<(), String> {
         count += 1;
         let name = e.file_name().to_string_lossy().to_string();
         let regular = e.file_type().map(|t| t.is_file()).unwrap_or(false);
-        if !regular || !(name.ends_with(".npy") || name.ends_with(".json")) {
+        let ours = [".npy", ".json", ".png", ".exr"]
+            .iter()
+            .any(|x| name.ends_with(x));
+        if !regular || !ours {
             return Err(format!(
-                "it holds `{name}`, which is not a file of an earlier brume output (only .npy and .json files are replaced); name a new or empty folder"
+                "it holds `{name}`, which is not a file of an earlier brume output (only .npy, .json, .png and .exr files are replaced); name a new or empty folder"
             ));
         }
-        has_manifest |= name == "manifest.json";
+        if name == "manifest.json" {
+            has_manifest = std::fs::read_to_string(e.path())
+                .map(|t| t.contains("\"schema_version\""))
+                .unwrap_or(false);
+        }
     }
     if count > 0 && !has_manifest {
         return Err(
-            "it holds files but no manifest.json, so it is not an earlier brume output; name a new or empty folder"
+            "it holds files but no manifest.json with a schema_version, so it is not an earlier brume output; name a new or empty folder"
                 .into(),
         );
     }
@@ -391,6 +398,56 @@ mod tests {
         assert!(!tmp.exists());
         assert!(!inflight_temporaries().contains(&tmp));
         assert_eq!(std::fs::read(&p).unwrap(), b"data");
+    }
+
+    #[test]
+    fn a_file_changing_while_read_is_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.npy");
+        write_npy(&p, &[4], &[1.0, 2.0, 3.0, 4.0], Dtype::F64).unwrap();
+        let before = stamp(&p).unwrap();
+        assert!(unchanged_since(&p, before).is_ok());
+        // another writer appends while the reader works
+        let mut f = std::fs::OpenOptions::new().append(true).open(&p).unwrap();
+        f.write_all(&[0u8; 8]).unwrap();
+        drop(f);
+        let e = unchanged_since(&p, before).unwrap_err().to_string();
+        assert!(e.contains("changed while it was being read"), "{e}");
+    }
+
+    #[test]
+    fn a_folder_output_is_swapped_in_whole_or_not_at_all() {
+        let root = tempfile::tempdir().unwrap();
+        let d = root.path().join("P");
+        write_dir(&d, |t| {
+            write_bytes(&t.join("manifest.json"), b"{\"schema_version\": 1}")?;
+            write_bytes(&t.join("a.npy"), b"old")
+        })
+        .unwrap();
+        // a failing rewrite leaves the old folder as it was and nothing beside it
+        let r = write_dir(&d, |t| {
+            write_bytes(&t.join("manifest.json"), b"{\"new\": 1}")?;
+            Err(Error::Unsupported("interrupted".into()))
+        });
+        assert!(r.is_err());
+        assert_eq!(std::fs::read(d.join("a.npy")).unwrap(), b"old");
+        assert_eq!(
+            std::fs::read(d.join("manifest.json")).unwrap(),
+            b"{\"schema_version\": 1}"
+        );
+        assert_eq!(std::fs::read_dir(root.path()).unwrap().count(), 1);
+        // a successful one replaces every file: the old layer is gone
+        write_dir(&d, |t| {
+            write_bytes(&t.join("manifest.json"), b"{\"schema_version\": 1}")
+        })
+        .unwrap();
+        assert!(!d.join("a.npy").exists());
+        assert_eq!(std::fs::read_dir(root.path()).unwrap().count(), 1);
+        // a folder with foreign content is refused, not deleted
+        std::fs::write(d.join("notes.txt"), b"mine").unwrap();
+        let e = write_dir(&d, |_| Ok(())).unwrap_err().to_string();
+        assert!(e.contains("notes.txt"), "{e}");
+        assert_eq!(std::fs::read(d.join("notes.txt")).unwrap(), b"mine");
     }
 
     #[test]

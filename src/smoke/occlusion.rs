@@ -20,7 +20,9 @@ use crate::grid::Grid3;
 /// it.
 ///
 /// # Errors
-/// A light outside the box, naming it.
+/// A light outside the box, naming it; [`Error::Unsupported`] when the volumes (per light: the
+/// output, the light's extinction at both resolutions and the ping-pong buffers, f64) would
+/// exceed the memory budget ([`crate::io::limits`]), checked before anything is allocated.
 pub fn occlusion_volumes(
     scene: &Scene,
     ev: &ExtinctionVolume,
@@ -30,6 +32,17 @@ pub fn occlusion_volumes(
 ) -> Result<Vec<Grid3<f64>>> {
     use rayon::prelude::*;
     let dims = scene.volume.occlusion_resolution;
+    let cells = |d: [usize; 3]| (d[0] as u64) * (d[1] as u64) * (d[2] as u64);
+    let (opv, ev_cells) = (cells(dims), ev.density.data.len() as u64);
+    crate::io::check_allocation(
+        &format!(
+            "{} occlusion volumes of {dims:?} cells (32 bytes an OPV cell and 8 an extinction cell, per light)",
+            scene.lights.len()
+        ),
+        opv.checked_mul(32)
+            .and_then(|b| b.checked_add(ev_cells.checked_mul(8)?))
+            .and_then(|b| b.checked_mul(scene.lights.len() as u64)),
+    )?;
     let probe = scene.volume.grid([1, 1, 1], 0.0);
     for (i, l) in scene.lights.iter().enumerate() {
         propagate::light_cell(&probe, l.position)
