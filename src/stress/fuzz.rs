@@ -220,6 +220,21 @@ inverse_width = 5.0
 
 [[light]]
 position = [0.7, 0.7, 0.6]
+intensity = [1.0, 0.8, 0.6]
+[[light]]
+position = [-0.6, -0.6, -0.6]
+intensity = 0.7
+
+[camera]
+position = [0.0, 0.0, 3.0]
+target = [0.0, 0.0, 0.0]
+up = [0.0, 1.0, 0.0]
+fov = 40.0
+resolution = [8, 6]
+
+[render]
+step = 0.125
+sampler = "trilinear"
 "#;
 
 const OBJ: &str = "# tetrahedron\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 0 0 1\nvn 0 0 1\nvt 0.5 0.5\n\
@@ -470,12 +485,14 @@ fn execute(target: Target, seeds: &Seeds, dir: &Path, input: &[u8]) -> Result<Re
         Target::Png => {
             let p = dir.join("a.png");
             write(&p, input)?;
-            io::read_field(&p).and_then(|_| io::read_map(&p).map(drop))
+            io::read_field(&p).and_then(|f| map_if_single(&p, &f))
         }
         Target::Exr => {
             let p = dir.join("a.exr");
             write(&p, input)?;
-            io::read_exr(&p).and_then(|_| io::read_map(&p).map(drop))
+            io::read_exr(&p)
+                .and_then(|_| io::read_field(&p))
+                .and_then(|f| map_if_single(&p, &f))
         }
         Target::PatchTable => {
             let p = dir.join("patch.exr");
@@ -550,6 +567,24 @@ fn execute(target: Target, seeds: &Seeds, dir: &Path, input: &[u8]) -> Result<Re
         }
     };
     Ok(result)
+}
+
+/// A single-channel image is also a scalar map ([`io::read_map`]), which must agree with the
+/// field.
+fn map_if_single(p: &Path, f: &io::Field) -> Result<()> {
+    if f.channels.len() != 1 {
+        return Ok(());
+    }
+    let m = io::read_map(p)?;
+    if m.shape != f.shape || m.data.len() != f.channels[0].1.len() {
+        return Err(Error::Unsupported(format!(
+            "BUG: {} reads as a map of shape {:?} but as a field of shape {:?}",
+            p.display(),
+            m.shape,
+            f.shape
+        )));
+    }
+    Ok(())
 }
 
 fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
