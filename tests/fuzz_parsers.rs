@@ -20,7 +20,7 @@ fn fuzz_every_parser_without_a_crash() {
     let cases: u64 = std::env::var("BRUME_FUZZ_CASES")
         .ok()
         .and_then(|v| v.parse().ok())
-        .unwrap_or(3000);
+        .unwrap_or(6000);
     let r = fuzz::run(cases, 0x0b5e_55ed).unwrap();
     println!("{r}");
     assert!(r.failures.is_empty(), "{r}");

@@ -41,6 +41,20 @@ pub const MAX_ELEMENTS: u64 = 1 << 32;
 /// ([`remove_inflight_temporaries`]).
 static INFLIGHT: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::new(Vec::new());
 
+/// Set by [`remove_inflight_temporaries`]: no write starts after it.
+static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
+
+/// Fails once the process is being interrupted (called under the [`inflight`] lock).
+fn not_interrupted(path: &Path) -> Result<()> {
+    if INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) {
+        return Err(Error::Unsupported(format!(
+            "{}: not written, the run is being interrupted",
+            path.display()
+        )));
+    }
+    Ok(())
+}
+
 fn inflight() -> std::sync::MutexGuard<'static, Vec<std::path::PathBuf>> {
     INFLIGHT.lock().unwrap_or_else(|e| e.into_inner())
 }
@@ -55,8 +69,14 @@ pub fn inflight_temporaries() -> Vec<std::path::PathBuf> {
 /// outputs (those are only ever renamed into place whole) nor temporary files behind. A folder
 /// swap in progress ([`write_dir`]) holds the same lock, so this waits until the swap is done:
 /// the target is then the old folder or the new one, never a mix.
+///
+/// From then on no write of this process starts: a writer that has not yet created its
+/// temporary file fails instead (creating a temporary and registering it happen under the same
+/// lock), so nothing new appears while the process exits.
 pub fn remove_inflight_temporaries() {
-    for p in inflight().drain(..) {
+    let mut list = inflight();
+    INTERRUPTED.store(true, std::sync::atomic::Ordering::SeqCst);
+    for p in list.drain(..) {
         if p.is_dir() {
             let _ = std::fs::remove_dir_all(p);
         } else {
@@ -85,23 +105,34 @@ pub fn atomic_write(
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
     };
-    if !dir.exists() {
-        std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
-    }
     let mut builder = tempfile::Builder::new();
     builder.prefix(".brume-tmp-");
     // the usual permissions of a new file (0666 less the umask), not the temporary file's
     // owner-only 0600, which the rename would otherwise carry over to the output
     #[cfg(unix)]
     builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666));
-    let mut tmp = builder.tempfile_in(dir).map_err(|e| Error::io(dir, e))?;
-    let tmp_path = tmp.path().to_path_buf();
-    inflight().push(tmp_path.clone());
-    let result = fill_and_persist(path, &mut tmp, fill).and_then(|()| {
+    // the folder and the temporary are created and registered under the interrupt lock
+    let (mut tmp, tmp_path) = {
+        let mut list = inflight();
+        not_interrupted(path)?;
+        if !dir.exists() {
+            std::fs::create_dir_all(dir).map_err(|e| Error::io(dir, e))?;
+        }
+        let tmp = builder.tempfile_in(dir).map_err(|e| Error::io(dir, e))?;
+        let tmp_path = tmp.path().to_path_buf();
+        list.push(tmp_path.clone());
+        (tmp, tmp_path)
+    };
+    let filled = fill_and_persist(path, &mut tmp, fill);
+    // the rename under the interrupt lock, so the cleanup never races a new name into a folder
+    // it is removing
+    let mut list = inflight();
+    let result = filled.and_then(|()| {
+        not_interrupted(path)?;
         tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
         Ok(())
     });
-    inflight().retain(|p| p != &tmp_path);
+    list.retain(|p| p != &tmp_path);
     result
 }
 
@@ -182,16 +213,21 @@ pub fn write_dir(dir: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<(
         }
         Err(_) => false,
     };
-    std::fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, e))?;
     let mut builder = tempfile::Builder::new();
     builder.prefix(".brume-tmp-");
     #[cfg(unix)]
     builder.permissions(std::os::unix::fs::PermissionsExt::from_mode(0o777));
-    let tmp = builder
-        .tempdir_in(&parent)
-        .map_err(|e| Error::io(&parent, e))?
-        .keep();
-    inflight().push(tmp.clone());
+    let tmp = {
+        let mut list = inflight();
+        not_interrupted(dir)?;
+        std::fs::create_dir_all(&parent).map_err(|e| Error::io(&parent, e))?;
+        let tmp = builder
+            .tempdir_in(&parent)
+            .map_err(|e| Error::io(&parent, e))?
+            .keep();
+        list.push(tmp.clone());
+        tmp
+    };
     if let Err(e) = fill(&tmp) {
         let mut list = inflight();
         list.retain(|p| p != &tmp);
@@ -200,6 +236,7 @@ pub fn write_dir(dir: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<(
     }
     // the swap, under the lock the Ctrl-C cleanup takes: an interrupt waits for it
     let mut list = inflight();
+    not_interrupted(dir)?;
     let result = swap_in(&tmp, &target, &parent, exists);
     list.retain(|p| p != &tmp);
     if result.is_err() {
