@@ -70,6 +70,13 @@ pub fn run(args: Args, g: Global) -> anyhow::Result<u8> {
         None => None,
         Some(p) => Some(read_field(p).with_context(|| "reading the budget map")?),
     };
+    let outputs: Vec<&std::path::Path> = args
+        .heatmap
+        .iter()
+        .chain(&args.json)
+        .map(|p| p.as_path())
+        .collect();
+    brume::io::guard::precheck_outputs(&outputs)?;
     let tol = Tolerance {
         abs: args.abs,
         rel: args.rel,

@@ -147,6 +147,18 @@ pub fn decompose_map<T: Scalar>(
         if !(tol > 0.0 && tol.is_finite()) {
             return Err(Error::param("tolerance", "a positive number", tol));
         }
+        // r includes the round trip's rounding, a few ε of the precision: no margin reaches a
+        // tolerance below 4ε
+        let floor = 4.0 * T::EPSILON;
+        if tol < floor {
+            return Err(Error::param(
+                "tolerance",
+                format!(
+                    "at least {floor:e} (4 ε of the precision: r includes the round trip's rounding, so no margin reaches less)"
+                ),
+                format!("{tol:e}"),
+            ));
+        }
         let mut k = t.margin.0.max(1);
         while p.residual.unwrap_or(0.0) > tol {
             if k > super::MAX_MARGIN {
