@@ -52,3 +52,32 @@ def test_brume_error_is_a_value_error():
     assert issubclass(brume.BrumeError, ValueError)
     with pytest.raises(ValueError):
         brume.fogmap_julia(size=(0, 4))
+
+
+def test_type_stub_matches_the_module():
+    """brume.pyi (installed beside the module) names every public function and class of the
+    module with the same parameters, kinds and defaults, and nothing else."""
+    import ast
+    import inspect
+    from pathlib import Path
+
+    from conftest import ROOT
+
+    tree = ast.parse((ROOT / "brume.pyi").read_text())
+    funcs = {n.name: n for n in tree.body if isinstance(n, ast.FunctionDef)}
+    classes = {n.name for n in tree.body if isinstance(n, ast.ClassDef)}
+    public = {n for n in dir(brume) if not n.startswith("_")} - {"brume"}  # minus the .so itself
+    assert public == set(funcs) | classes, public ^ (set(funcs) | classes)
+    for name, node in funcs.items():
+        sig = inspect.signature(getattr(brume, name))
+        a = node.args
+        stub = [(p.arg, inspect.Parameter.POSITIONAL_OR_KEYWORD) for p in a.args]
+        stub += [(p.arg, inspect.Parameter.KEYWORD_ONLY) for p in a.kwonlyargs]
+        got = [(p.name, p.kind) for p in sig.parameters.values()]
+        assert got == stub, (name, got, stub)
+        defaults = a.defaults + [d for d in a.kw_defaults if d is not None]
+        stub_defaults = [ast.literal_eval(d) for d in defaults]
+        got_defaults = [p.default for p in sig.parameters.values() if p.default is not p.empty]
+        assert got_defaults == stub_defaults, (name, got_defaults, stub_defaults)
+    installed = Path(brume.__file__).parent
+    assert (installed / "brume.pyi").exists() or (installed / "__init__.pyi").exists(), list(installed.iterdir())
