@@ -120,10 +120,12 @@ pub fn occlusion_volume<'py>(
         .detach(|| -> crate::Result<([usize; 3], Vec<f64>)> {
             let layout = Layout::parse(layout)?;
             let method = Propagation::parse(method)?;
-            s.light(light)?;
-            let ev = smoke::extinction_volume(&s, layout)?;
-            let vols = smoke::occlusion_volumes(&s, &ev, method, pingpong, None)?;
-            let v = &vols[light];
+            // the other lights do not enter a light's volume: propagate this one alone
+            let mut one = (*s).clone();
+            one.lights = vec![*s.light(light)?];
+            let ev = smoke::extinction_volume(&one, layout)?;
+            let vols = smoke::occlusion_volumes(&one, &ev, method, pingpong, None)?;
+            let v = &vols[0];
             Ok((layout.shape(v.dims), layout.to_file(v.dims, &v.data)))
         })
         .map_err(to_py)?;
