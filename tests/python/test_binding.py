@@ -81,3 +81,28 @@ def test_type_stub_matches_the_module():
         assert got_defaults == stub_defaults, (name, got_defaults, stub_defaults)
     installed = Path(brume.__file__).parent
     assert (installed / "brume.pyi").exists() or (installed / "__init__.pyi").exists(), list(installed.iterdir())
+
+
+def test_results_do_not_depend_on_the_thread_count():
+    """The same bits with 1, 2 and 5 rayon threads (each in a fresh interpreter)."""
+    import hashlib
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import brume, hashlib, numpy as np;"
+        f"s = brume.FogScene({str(SCENE)!r});"
+        "r = brume.fog_rays(s);"
+        "t = brume.fog_optical_depth(s, r, integrator='thesis');"
+        "i = brume.fog_render(s)['radiance'];"
+        f"o = brume.occlusion_volume({str(FIXTURES / 'smoke' / 'fig12_4_particles.toml')!r}, 1);"
+        "print(hashlib.sha256(t.tobytes() + i.tobytes() + o.tobytes()).hexdigest())"
+    )
+    digests = set()
+    for n in (1, 2, 5):
+        env = dict(os.environ, RAYON_NUM_THREADS=str(n))
+        p = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr
+        digests.add(p.stdout.strip())
+    assert len(digests) == 1, digests
