@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # A crate depending on brume with `default-features = false` gets the numerics only: it builds
 # (cargo check), and none of the command line's dependencies is in its tree.
-# Runs offline, with its own target dir under target/, pinned to brume's own Cargo.lock.
+# Pinned to brume's own Cargo.lock, with its own target dir under target/; offline when the
+# crates are already in the local registry (after `cargo test`), else through the registry.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 root=$PWD
@@ -28,7 +29,9 @@ pub fn julia_len() -> usize {
 RS
 cp Cargo.lock "$dir/Cargo.lock"
 cd "$dir"
-tree=$(cargo tree --offline --edges normal,build --prefix none)
+net=--offline
+cargo tree --offline --quiet >/dev/null 2>&1 || net=
+tree=$(cargo tree $net --edges normal,build --prefix none)
 bad=0
 for dep in clap indicatif plotters anyhow ctrlc pyo3 numpy; do
   if grep -qE "^$dep v" <<<"$tree"; then
@@ -37,5 +40,5 @@ for dep in clap indicatif plotters anyhow ctrlc pyo3 numpy; do
   fi
 done
 [ "$bad" = 0 ] || exit 1
-CARGO_TARGET_DIR="$root/$dir/target" cargo check --offline --quiet
+CARGO_TARGET_DIR="$root/$dir/target" cargo check $net --quiet
 echo "lean crate: builds without clap, indicatif, plotters, anyhow, ctrlc, pyo3, numpy"
