@@ -52,3 +52,57 @@ def test_brume_error_is_a_value_error():
     assert issubclass(brume.BrumeError, ValueError)
     with pytest.raises(ValueError):
         brume.fogmap_julia(size=(0, 4))
+
+
+def test_type_stub_matches_the_module():
+    """brume.pyi (installed beside the module) names every public function and class of the
+    module with the same parameters, kinds and defaults, and nothing else."""
+    import ast
+    import inspect
+    from pathlib import Path
+
+    from conftest import ROOT
+
+    tree = ast.parse((ROOT / "brume.pyi").read_text())
+    funcs = {n.name: n for n in tree.body if isinstance(n, ast.FunctionDef)}
+    classes = {n.name for n in tree.body if isinstance(n, ast.ClassDef)}
+    public = {n for n in dir(brume) if not n.startswith("_")} - {"brume"}  # minus the .so itself
+    assert public == set(funcs) | classes, public ^ (set(funcs) | classes)
+    for name, node in funcs.items():
+        sig = inspect.signature(getattr(brume, name))
+        a = node.args
+        stub = [(p.arg, inspect.Parameter.POSITIONAL_OR_KEYWORD) for p in a.args]
+        stub += [(p.arg, inspect.Parameter.KEYWORD_ONLY) for p in a.kwonlyargs]
+        got = [(p.name, p.kind) for p in sig.parameters.values()]
+        assert got == stub, (name, got, stub)
+        defaults = a.defaults + [d for d in a.kw_defaults if d is not None]
+        stub_defaults = [ast.literal_eval(d) for d in defaults]
+        got_defaults = [p.default for p in sig.parameters.values() if p.default is not p.empty]
+        assert got_defaults == stub_defaults, (name, got_defaults, stub_defaults)
+    installed = Path(brume.__file__).parent
+    assert (installed / "brume.pyi").exists() or (installed / "__init__.pyi").exists(), list(installed.iterdir())
+
+
+def test_results_do_not_depend_on_the_thread_count():
+    """The same bits with 1, 2 and 5 rayon threads (each in a fresh interpreter)."""
+    import hashlib
+    import os
+    import subprocess
+    import sys
+
+    code = (
+        "import brume, hashlib, numpy as np;"
+        f"s = brume.FogScene({str(SCENE)!r});"
+        "r = brume.fog_rays(s);"
+        "t = brume.fog_optical_depth(s, r, integrator='thesis');"
+        "i = brume.fog_render(s)['radiance'];"
+        f"o = brume.occlusion_volume({str(FIXTURES / 'smoke' / 'fig12_4_particles.toml')!r}, 1);"
+        "print(hashlib.sha256(t.tobytes() + i.tobytes() + o.tobytes()).hexdigest())"
+    )
+    digests = set()
+    for n in (1, 2, 5):
+        env = dict(os.environ, RAYON_NUM_THREADS=str(n))
+        p = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True)
+        assert p.returncode == 0, p.stderr
+        digests.add(p.stdout.strip())
+    assert len(digests) == 1, digests
