@@ -1,19 +1,29 @@
 //! `brume diff A B`: compare an output A against a reference B.
 
 use super::global::Global;
-use anyhow::Context;
+use brume::io::provenance::Provenance;
 use brume::io::{read_field, Field};
-use brume::oracle::{compare, heatmap::heatmap, Metrics, Tolerance};
-use serde::Serialize;
+use brume::oracle::figure::{with_legend, Picture};
+use brume::oracle::heatmap::heatmap_scaled;
+use brume::oracle::report::differences;
+use brume::oracle::{diff_report, Criteria, InputNames, Metrics, Tolerance, Verdict};
 use std::path::{Path, PathBuf};
 
 /// Compare A against the reference B: images (EXR any channels, PNG 8/16-bit) or arrays (.npy
 /// f16/f32/f64, rank 1–4).
 ///
-/// An element is over tolerance when |a − b| > abs + rel·|b| (+ the budget map's value), and,
-/// when --ulps N is given, its f32 ULP distance (both values rounded to f32) also exceeds N.
-/// NaN/Inf mismatches always count as over tolerance. Exit code: 0 within tolerance, 1 over it,
-/// 2 when the inputs cannot be compared.
+/// An element fails when |a − b| > abs + rel·|b| (+ the budget map's value), and, when --ulps N
+/// is given, its f32 ULP distance (both values rounded to f32) also exceeds N. NaN/Inf
+/// mismatches always fail. Pass criteria after OpenImageIO's idiff: the comparison fails when
+/// more elements fail than allowed (max of --fail-count and --fail-percent of all elements;
+/// default none), or any |a − b| exceeds --hard-fail; otherwise it warns when more elements
+/// than --warn-percent exceed --warn-abs + --warn-rel·|b|, or any exceeds --hard-warn;
+/// otherwise it passes. Elements are values (each channel of each pixel), where idiff counts
+/// pixels.
+///
+/// Exit code: 0 pass or warn (the JSON's "verdict" tells them apart), 1 fail, 2 when the inputs
+/// cannot be compared or an option is invalid. idiff's codes map as: 0 (OK) and 1 (warning)
+/// → 0, 2 (failure) → 1, 3 and 4 (size or file errors) → 2.
 #[derive(clap::Args, Debug)]
 #[command(verbatim_doc_comment)]
 pub struct Args {
@@ -21,8 +31,8 @@ pub struct Args {
     pub a: PathBuf,
     /// The reference.
     pub b: PathBuf,
-    /// Absolute tolerance.
-    #[arg(long = "abs", default_value_t = 0.0)]
+    /// Absolute tolerance of an element (idiff's -fail).
+    #[arg(long = "abs", visible_alias = "fail", default_value_t = 0.0)]
     pub abs: f64,
     /// Relative tolerance (times |b|).
     #[arg(long = "rel", default_value_t = 0.0)]
@@ -37,33 +47,52 @@ pub struct Args {
     #[arg(long, value_delimiter = ',')]
     pub channels: Option<Vec<String>>,
     /// Per-element tolerance map (a .npy of the inputs' shape, or an EXR with their channels),
-    /// as written by `brume budget`; added to abs + rel·|b|.
+    /// as written by `brume budget`; added to abs + rel·|b|. Its values must be finite and ≥ 0.
     #[arg(long)]
     pub budget: Option<PathBuf>,
-    /// Write a magnified difference image.
+    /// Percentage (0–100) of the elements allowed to fail (idiff's -failpercent).
+    #[arg(long, value_name = "P")]
+    pub fail_percent: Option<f64>,
+    /// Number of elements allowed to fail (idiff's -allowfailures).
+    #[arg(long, value_name = "N")]
+    pub fail_count: Option<usize>,
+    /// Fail if any |a − b| exceeds V, whatever the allowance (idiff's -hardfail).
+    #[arg(long, value_name = "V")]
+    pub hard_fail: Option<f64>,
+    /// Absolute warning threshold of an element (idiff's -warn).
+    #[arg(long, visible_alias = "warn", value_name = "V")]
+    pub warn_abs: Option<f64>,
+    /// Relative warning threshold (times |b|).
+    #[arg(long, value_name = "V")]
+    pub warn_rel: Option<f64>,
+    /// Percentage (0–100) of the elements allowed to warn (idiff's -warnpercent).
+    #[arg(long, value_name = "P")]
+    pub warn_percent: Option<f64>,
+    /// Warn if any |a − b| exceeds V (idiff's -hardwarn).
+    #[arg(long, value_name = "V")]
+    pub hard_warn: Option<f64>,
+    /// Write the difference heatmap (PNG): max over channels of |a − b|, black → red → yellow
+    /// → white, magnified to at least 480 pixels wide with a colour bar of its scale beneath.
     #[arg(long)]
     pub heatmap: Option<PathBuf>,
-    /// Write the JSON report.
+    /// The heatmap's white (default: the largest difference); larger differences saturate.
+    #[arg(long, value_name = "V")]
+    pub heatmap_max: Option<f64>,
+    /// The heatmap alone, one pixel per element (rank 3: slices side by side), no colour bar.
+    #[arg(long)]
+    pub no_legend: bool,
+    /// Write the float difference image: per channel |a − b| (a − b with --signed), as an f32
+    /// EXR (rank-2 inputs; an array's channel is named Y) or an f64 .npy (any rank; several
+    /// channels become a last axis in the inputs' channel order), by the extension.
+    #[arg(long, value_name = "PATH")]
+    pub diff_image: Option<PathBuf>,
+    /// The difference image holds a − b instead of |a − b|.
+    #[arg(long)]
+    pub signed: bool,
+    /// Write the JSON report; `-` writes it to standard output (the text report then goes to
+    /// standard error).
     #[arg(long)]
     pub json: Option<PathBuf>,
-}
-
-/// Version of the JSON report's layout.
-pub const DIFF_SCHEMA_VERSION: u32 = 1;
-
-#[derive(Serialize)]
-struct Report<'a> {
-    schema_version: u32,
-    a: &'a Path,
-    b: &'a Path,
-    shape: &'a [usize],
-    tolerance: &'a Tolerance,
-    budget: Option<&'a Path>,
-    #[serde(flatten)]
-    all: &'a Metrics,
-    /// Channel the overall `max_abs` occurs in (images only).
-    max_abs_channel: Option<&'a str>,
-    channels: Option<serde_json::Map<String, serde_json::Value>>,
 }
 
 fn load(path: &Path, channels: &Option<Vec<String>>) -> anyhow::Result<Field> {
@@ -79,135 +108,82 @@ fn incomparable(msg: String) -> anyhow::Result<u8> {
     Ok(2)
 }
 
+fn shown(p: &Path) -> String {
+    p.display().to_string()
+}
+
 pub fn run(args: Args, g: Global) -> anyhow::Result<u8> {
     let (a, b) = match (load(&args.a, &args.channels), load(&args.b, &args.channels)) {
         (Ok(a), Ok(b)) => (a, b),
         (Err(e), _) | (_, Err(e)) => return incomparable(format!("{e:#}")),
     };
-    if a.shape != b.shape {
-        return incomparable(format!(
-            "{} has shape {:?} but {} has shape {:?}",
-            args.a.display(),
-            a.shape,
-            args.b.display(),
-            b.shape
-        ));
-    }
-    if a.names() != b.names() {
-        return incomparable(format!(
-            "{} has channels {:?} but {} has channels {:?}",
-            args.a.display(),
-            a.names(),
-            args.b.display(),
-            b.names()
-        ));
-    }
     let budget: Option<Field> = match &args.budget {
         None => None,
-        Some(p) => {
-            let f = read_field(p).with_context(|| "reading the budget map")?;
-            if f.shape != a.shape {
-                return incomparable(format!(
-                    "budget {} has shape {:?}, the inputs {:?}",
-                    p.display(),
-                    f.shape,
-                    a.shape
-                ));
-            }
-            Some(f)
-        }
+        Some(p) => match read_field(p) {
+            Ok(f) => Some(f),
+            Err(e) => return incomparable(format!("reading the budget map: {e:#}")),
+        },
     };
-    let budget_for = |name: &str| -> Option<&[f64]> {
-        let f = budget.as_ref()?;
-        if f.channels.len() == 1 {
-            return Some(&f.channels[0].1);
-        }
-        f.channels
-            .iter()
-            .find(|c| c.0 == name)
-            .map(|c| c.1.as_slice())
-    };
-    if let Some(f) = &budget {
-        if f.channels.len() > 1 {
-            if let Some(n) = a.names().into_iter().find(|n| budget_for(n).is_none()) {
-                return incomparable(format!("budget map has no channel `{n}`"));
-            }
+    if let Some(m) = args.heatmap_max {
+        if !(m.is_finite() && m > 0.0) {
+            anyhow::bail!("--heatmap-max: expected a finite number > 0, got {m}");
         }
     }
-    let tol = Tolerance {
-        abs: args.abs,
-        rel: args.rel,
-        ulps: args.ulps,
-        peak: args.peak,
+    let criteria = Criteria {
+        tolerance: Tolerance {
+            abs: args.abs,
+            rel: args.rel,
+            ulps: args.ulps,
+            peak: args.peak,
+        },
+        fail_percent: args.fail_percent,
+        fail_count: args.fail_count,
+        hard_fail: args.hard_fail,
+        warn_abs: args.warn_abs,
+        warn_rel: args.warn_rel,
+        warn_percent: args.warn_percent,
+        hard_warn: args.hard_warn,
     };
-    if !(tol.abs >= 0.0 && tol.rel >= 0.0) {
-        anyhow::bail!("--abs and --rel must be non-negative numbers");
+    if let Err(e) = criteria.validate() {
+        // name the option, not the field
+        anyhow::bail!(
+            "{}",
+            e.to_string()
+                .replace('_', "-")
+                .replacen("parameter `", "option `--", 1)
+        );
     }
-    // all channels together: channel is the last (fastest) axis
-    let nc = a.channels.len();
-    let n: usize = a.shape.iter().product();
-    let interleave = |f: &Field| -> Vec<f64> {
-        let mut v = Vec::with_capacity(n * nc);
-        for i in 0..n {
-            for c in &f.channels {
-                v.push(c.1[i]);
-            }
-        }
-        v
+    let mut inputs = vec![args.a.clone(), args.b.clone()];
+    inputs.extend(args.budget.clone());
+    let names = InputNames {
+        a: shown(&args.a),
+        b: shown(&args.b),
+        budget: args.budget.as_deref().map(shown),
     };
-    let (all, max_abs_channel, per_channel) = if nc == 1 {
-        let m = compare(
-            &a.channels[0].1,
-            &b.channels[0].1,
-            &a.shape,
-            &tol,
-            budget_for(&a.channels[0].0),
-        );
-        (m, None, None)
-    } else {
-        let mut shape_c = a.shape.clone();
-        shape_c.push(nc);
-        let bud = budget.as_ref().map(|_| {
-            let mut v = Vec::with_capacity(n * nc);
-            for i in 0..n {
-                for c in &a.channels {
-                    v.push(budget_for(&c.0).unwrap()[i]);
-                }
-            }
-            v
-        });
-        let mut all = compare(
-            &interleave(&a),
-            &interleave(&b),
-            &shape_c,
-            &tol,
-            bud.as_deref(),
-        );
-        let ch = all.max_abs_index.pop().map(|c| a.channels[c].0.as_str());
-        let per: Vec<(String, Metrics)> = a
-            .channels
-            .iter()
-            .zip(&b.channels)
-            .map(|(ca, cb)| {
-                (
-                    ca.0.clone(),
-                    compare(&ca.1, &cb.1, &a.shape, &tol, budget_for(&ca.0)),
-                )
-            })
-            .collect();
-        (all, ch, Some(per))
+    let report = match diff_report(
+        &a,
+        &b,
+        budget.as_ref(),
+        &criteria,
+        names,
+        Provenance::new(&inputs),
+    ) {
+        Ok(r) => r,
+        Err(e) => return incomparable(e.to_string()),
     };
+    let to_stdout = args.json.as_deref() == Some(Path::new("-"));
     if !g.quiet {
-        println!(
-            "{} vs reference {} — shape {:?}",
+        let mut text = String::new();
+        text.push_str(&format!(
+            "{} vs reference {} — shape {:?}\n",
             args.a.display(),
             args.b.display(),
             a.shape
-        );
+        ));
         let row = |name: &str, m: &Metrics| {
             let f = |v: Option<f64>| v.map_or("—".to_string(), |x| format!("{x:.6e}"));
-            println!(
-                "{name:>8} max_abs {} at {:?}  rms {}  rel_l2 {}  max_ulps_f32 {}  psnr {} dB  over {} ({:.4} %)  nan/inf mismatches {}",
+            format!(
+                "{name:>8} max_abs {} at {:?}  rms {}  rel_l2 {}  max_ulps_f32 {}  psnr {} dB  over {} ({:.4} %)  nan/inf mismatches {}\n",
                 f(m.max_abs),
                 m.max_abs_index,
                 f(m.rms),
@@ -217,23 +193,41 @@ pub fn run(args: Args, g: Global) -> anyhow::Result<u8> {
                 m.over_tolerance_count,
                 100.0 * m.over_tolerance_fraction,
                 m.nan_mismatch_count
-            );
+            )
         };
-        if let Some(per) = &per_channel {
+        if let Some(per) = &report.channels {
             for (name, m) in per {
-                row(name, m);
+                text.push_str(&row(name, m));
             }
         }
-        row("all", &all);
-        println!(
-            "{}",
-            if all.within_tolerance {
-                "within tolerance"
-            } else {
-                "OVER tolerance"
+        text.push_str(&row("all", &report.all));
+        text.push_str(if report.all.within_tolerance {
+            "within tolerance\n"
+        } else {
+            "OVER tolerance\n"
+        });
+        let c = &report.criteria;
+        text.push_str(&format!(
+            "verdict: {} ({} failing, {} allowed{})\n",
+            match report.verdict {
+                Verdict::Pass => "PASS",
+                Verdict::Warn => "WARN",
+                Verdict::Fail => "FAIL",
+            },
+            report.all.over_tolerance_count,
+            c.allowed_failures,
+            match (report.warn_count, c.allowed_warnings) {
+                (Some(w), Some(aw)) => format!("; {w} warning, {aw} allowed"),
+                _ => String::new(),
             }
-        );
+        ));
+        if to_stdout {
+            eprint!("{text}");
+        } else {
+            print!("{text}");
+        }
     }
+    let n: usize = a.shape.iter().product();
     if let Some(path) = &args.heatmap {
         let d: Vec<f64> = (0..n)
             .map(|i| {
@@ -250,37 +244,104 @@ pub fn run(args: Args, g: Global) -> anyhow::Result<u8> {
                     })
             })
             .collect();
-        let (w, h, rgb) = heatmap(&d, &a.shape).ok_or_else(|| {
-            anyhow::anyhow!(
-                "--heatmap supports ranks 1 to 3, the inputs have shape {:?}",
-                a.shape
-            )
-        })?;
-        brume::io::write_png_rgb8(path, w, h, rgb)?;
+        let (w, h, rgb, scale) =
+            heatmap_scaled(&d, &a.shape, args.heatmap_max).ok_or_else(|| {
+                anyhow::anyhow!(
+                    "--heatmap supports ranks 1 to 3, the inputs have shape {:?}",
+                    a.shape
+                )
+            })?;
+        let pic = Picture::from_rgb(w, h, rgb)?;
+        if args.no_legend {
+            pic.write_png(path)?;
+        } else {
+            let what = if a.channels.len() > 1 {
+                "max over channels of |a − b|"
+            } else {
+                "|a − b|"
+            };
+            let label = if args.heatmap_max.is_some() {
+                format!("{what} (fixed scale; magenta: NaN/Inf)")
+            } else {
+                format!("{what} (white = largest; magenta: NaN/Inf)")
+            };
+            with_legend(&pic, scale, &label).write_png(path)?;
+        }
+    }
+    if let Some(path) = &args.diff_image {
+        write_difference(path, &a, &b, args.signed, &Provenance::new(&inputs))?;
     }
     if let Some(path) = &args.json {
-        let channels = per_channel.as_ref().map(|per| {
-            per.iter()
-                .map(|(n, m)| {
+        if to_stdout {
+            println!("{}", serde_json::to_string_pretty(&report)?);
+        } else {
+            brume::io::write_json(path, &report)?;
+        }
+    }
+    Ok(if report.verdict == Verdict::Fail {
+        1
+    } else {
+        0
+    })
+}
+
+/// Writes the float difference image of `a` against `b` (see `--diff-image`).
+fn write_difference(
+    path: &Path,
+    a: &Field,
+    b: &Field,
+    signed: bool,
+    provenance: &Provenance,
+) -> anyhow::Result<()> {
+    let d = differences(a, b, signed);
+    match path.extension().and_then(|e| e.to_str()) {
+        Some("exr") => {
+            let [h, w] = a.shape[..] else {
+                anyhow::bail!(
+                    "--diff-image: an EXR needs inputs of rank 2, these have shape {:?}; write a .npy instead",
+                    a.shape
+                );
+            };
+            let f32s: Vec<(String, Vec<f32>)> = d
+                .iter()
+                .map(|(n, v)| {
                     (
-                        n.clone(),
-                        serde_json::to_value(m).expect("metrics serialise"),
+                        if n.is_empty() {
+                            "Y".to_string()
+                        } else {
+                            n.clone()
+                        },
+                        v.iter().map(|&x| x as f32).collect(),
                     )
                 })
-                .collect()
-        });
-        let report = Report {
-            schema_version: DIFF_SCHEMA_VERSION,
-            a: &args.a,
-            b: &args.b,
-            shape: &a.shape,
-            tolerance: &tol,
-            budget: args.budget.as_deref(),
-            all: &all,
-            max_abs_channel,
-            channels,
-        };
-        brume::io::write_json(path, &report)?;
+                .collect();
+            let refs: Vec<(&str, &[f32])> = f32s
+                .iter()
+                .map(|(n, v)| (n.as_str(), v.as_slice()))
+                .collect();
+            brume::io::write_exr_with(path, w, h, &refs, provenance)?;
+        }
+        Some("npy") => {
+            let n: usize = a.shape.iter().product();
+            let (shape, data) = if d.len() == 1 {
+                (a.shape.clone(), d[0].1.clone())
+            } else {
+                let mut s = a.shape.clone();
+                s.push(d.len());
+                let mut v = Vec::with_capacity(n * d.len());
+                for i in 0..n {
+                    for c in &d {
+                        v.push(c.1[i]);
+                    }
+                }
+                (s, v)
+            };
+            brume::io::write_npy(path, &shape, &data, brume::io::Dtype::F64)?;
+        }
+        _ => anyhow::bail!(
+            "--diff-image {}: expected a .exr or .npy file name",
+            path.display()
+        ),
     }
-    Ok(if all.within_tolerance { 0 } else { 1 })
+    Ok(())
 }

@@ -96,9 +96,41 @@ fn run_command(
     Ok(())
 }
 
+/// Whether two outputs hold the same bits. EXR headers and JSON reports also carry their
+/// provenance (the command line names the thread count and the run's folder), so those are
+/// compared by content without it: EXR channels bit for bit, JSON values less `provenance`.
 fn bit_equal(a: &Path, b: &Path) -> anyhow::Result<bool> {
-    Ok(std::fs::read(a).with_context(|| a.display().to_string())?
-        == std::fs::read(b).with_context(|| b.display().to_string())?)
+    let (x, y) = (
+        std::fs::read(a).with_context(|| a.display().to_string())?,
+        std::fs::read(b).with_context(|| b.display().to_string())?,
+    );
+    if x == y {
+        return Ok(true);
+    }
+    let ext = a.extension().and_then(|e| e.to_str()).unwrap_or("");
+    Ok(match ext {
+        "exr" => {
+            let (p, q) = (brume::io::read_exr(a)?, brume::io::read_exr(b)?);
+            let bits = |i: &brume::io::ExrImage| -> Vec<(String, Vec<u32>)> {
+                i.channels
+                    .iter()
+                    .map(|(n, v)| (n.clone(), v.iter().map(|f| f.to_bits()).collect()))
+                    .collect()
+            };
+            (p.width, p.height, bits(&p)) == (q.width, q.height, bits(&q))
+        }
+        "json" => {
+            let strip = |bytes: &[u8]| -> Option<serde_json::Value> {
+                let mut v: serde_json::Value = serde_json::from_slice(bytes).ok()?;
+                if let Some(m) = v.as_object_mut() {
+                    m.remove("provenance");
+                }
+                Some(v)
+            };
+            matches!((strip(&x), strip(&y)), (Some(p), Some(q)) if p == q)
+        }
+        _ => false,
+    })
 }
 
 pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {

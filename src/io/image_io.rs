@@ -1,5 +1,6 @@
 //! EXR and PNG images. Row 0 is the top row of the picture and array row 0; column 0 the left.
 
+use super::provenance::Provenance;
 use super::{atomic_write, read_npy, Array, Dtype, MAX_ELEMENTS};
 use crate::error::{Error, Result};
 use std::path::Path;
@@ -182,7 +183,9 @@ pub fn read_map(path: &Path) -> Result<Array> {
 }
 
 /// Writes a `width × height` EXR with the given f32 channels (row 0 at the top), atomically.
-/// Channel names are sorted alphabetically in the file, as EXR requires.
+/// Channel names are sorted alphabetically in the file, as EXR requires. The header carries the
+/// provenance of this process with no input file named ([`Provenance::new`]); see
+/// [`write_exr_with`] to name them.
 ///
 /// # Errors
 /// [`Error::Io`] / [`Error::Format`] when the file cannot be written; nothing is left at `path`
@@ -193,9 +196,25 @@ pub fn write_exr(
     height: usize,
     channels: &[(&str, &[f32])],
 ) -> Result<()> {
+    write_exr_with(path, width, height, channels, &Provenance::new::<&str>(&[]))
+}
+
+/// [`write_exr`] with the given provenance in the header: one string attribute named
+/// [`super::provenance::EXR_ATTRIBUTE`] holding the block as ASCII JSON
+/// ([`Provenance::exr_attribute`]).
+///
+/// # Errors
+/// Those of [`write_exr`].
+pub fn write_exr_with(
+    path: &Path,
+    width: usize,
+    height: usize,
+    channels: &[(&str, &[f32])],
+    provenance: &Provenance,
+) -> Result<()> {
     use exr::prelude::{
-        AnyChannel, AnyChannels, Encoding, FlatSamples, Image, Layer, LayerAttributes, SmallVec,
-        WritableImage,
+        AnyChannel, AnyChannels, AttributeValue, Encoding, FlatSamples, Image, Layer,
+        LayerAttributes, SmallVec, Text, WritableImage,
     };
     for (name, data) in channels {
         if data.len() != width * height {
@@ -210,9 +229,15 @@ pub fn write_exr(
         .iter()
         .map(|(name, data)| AnyChannel::new(*name, FlatSamples::F32(data.to_vec())))
         .collect();
+    let mut attributes = LayerAttributes::named("brume");
+    let (name, text) = provenance.exr_attribute();
+    // both are ASCII by construction, so the conversion to EXR's 8-bit text cannot fail
+    if let (Some(n), Some(t)) = (Text::new_or_none(name), Text::new_or_none(text)) {
+        attributes.other.insert(n, AttributeValue::Text(t));
+    }
     let layer = Layer::new(
         (width, height),
-        LayerAttributes::named("brume"),
+        attributes,
         Encoding::SMALL_LOSSLESS,
         AnyChannels::sort(list),
     );
@@ -287,6 +312,30 @@ mod tests {
             .unwrap_err()
             .to_string()
             .contains("single-channel"));
+    }
+
+    /// Reference: the header as the exr crate's own metadata reader parses it.
+    #[test]
+    fn exr_header_carries_the_provenance() {
+        let dir = tempfile::tempdir().unwrap();
+        let p = dir.path().join("a.exr");
+        let prov = Provenance::new(&["scene.toml"]);
+        write_exr_with(&p, 1, 1, &[("Y", &[1.0])], &prov).unwrap();
+        let meta = exr::meta::MetaData::read_from_file(&p, false).unwrap();
+        let attrs = &meta.headers[0].own_attributes.other;
+        let (_, v) = attrs
+            .iter()
+            .find(|(k, _)| k.to_string() == "brume:provenance")
+            .expect("the provenance attribute");
+        let exr::meta::attribute::AttributeValue::Text(t) = v else {
+            panic!("not a text attribute: {v:?}")
+        };
+        let back: serde_json::Value = serde_json::from_str(&t.to_string()).unwrap();
+        assert_eq!(back["brume_version"], env!("CARGO_PKG_VERSION"));
+        assert_eq!(back["inputs"], serde_json::json!(["scene.toml"]));
+        assert!(back["command_line"]
+            .as_array()
+            .is_some_and(|a| !a.is_empty()));
     }
 
     #[test]

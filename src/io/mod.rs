@@ -14,13 +14,15 @@
 mod array;
 mod field;
 mod image_io;
+pub mod provenance;
 
 /// The storage precision of an array in a file; its rounding lives with the GPU emulation.
 pub use crate::real::Dtype;
 pub use array::{read_npy, write_npy, Array};
 pub use field::{read_field, Field};
 pub use image_io::{
-    read_exr, read_map, read_png_gray, write_exr, write_png_gray16, write_png_rgb8, ExrImage,
+    read_exr, read_map, read_png_gray, write_exr, write_exr_with, write_png_gray16, write_png_rgb8,
+    ExrImage,
 };
 
 use crate::error::{Error, Result};

@@ -17,5 +17,5 @@ mod plot;
 pub mod smoke;
 mod timing;
 
-pub use plot::{pareto_front, plot_png, write_csv, SweepPoint};
+pub use plot::{pareto_front, plot_png, tick_label, write_csv, SweepPoint};
 pub use timing::timed;

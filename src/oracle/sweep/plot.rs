@@ -60,36 +60,32 @@ pub fn write_csv(path: &Path, knob: &str, points: &[SweepPoint]) -> Result<()> {
     crate::io::write_bytes(path, s.as_bytes())
 }
 
-/// Registers a system sans-serif font for plot labels, once; false when none is found (plots
-/// are then drawn without text).
-fn ensure_font() -> bool {
-    static FONT: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    *FONT.get_or_init(|| {
-        const PATHS: [&str; 3] = [
-            "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf",
-            "/usr/share/fonts/TTF/DejaVuSans.ttf",
-            "/Library/Fonts/Arial.ttf",
-        ];
-        for p in PATHS {
-            if let Ok(bytes) = std::fs::read(p) {
-                let bytes: &'static [u8] = Box::leak(bytes.into_boxed_slice());
-                if plotters::style::register_font(
-                    "sans-serif",
-                    plotters::style::FontStyle::Normal,
-                    bytes,
-                )
-                .is_ok()
-                {
-                    return true;
-                }
-            }
-        }
-        false
-    })
+/// A short tick label: three significant digits at most, trailing zeros dropped, plain
+/// decimals for magnitudes in [10⁻³, 10⁴) and `me±x` otherwise (`0.3`, `25`, `1e-5`,
+/// `2.5e-7`), so a label never shows the binary rounding of its value
+/// (`0.30000000000000004`).
+pub fn tick_label(v: f64) -> String {
+    if v == 0.0 || !v.is_finite() {
+        return format!("{v}");
+    }
+    let sci = format!("{v:.2e}"); // "3.00e-1"
+    let Some((mant, exp)) = sci.split_once('e') else {
+        return sci;
+    };
+    let exp: i32 = exp.parse().unwrap_or(0);
+    if (-3..4).contains(&exp) {
+        // the value rounded to three significant digits, printed in its shortest form
+        let r: f64 = sci.parse().unwrap_or(v);
+        format!("{r}")
+    } else {
+        let mant = mant.trim_end_matches('0').trim_end_matches('.');
+        format!("{mant}e{exp}")
+    }
 }
 
 /// Plots error against time (log–log) with the Pareto front joined, as an 800×600 PNG,
-/// atomically.
+/// atomically. Text is set in the embedded font ([`crate::oracle::font`]); tick labels by
+/// [`tick_label`]; each point is labelled `knob=value` beside it.
 ///
 /// # Errors
 /// [`Error::Unsupported`] when no point has a positive finite time and error; [`Error::Format`]
@@ -111,7 +107,7 @@ pub fn plot_png(path: &Path, title: &str, knob: &str, points: &[SweepPoint]) -> 
     }
     let (w, h) = (800u32, 600u32);
     let mut buf = vec![0u8; (w * h * 3) as usize];
-    let text = ensure_font();
+    let font = crate::oracle::font::family();
     let fail = |e: String| Error::format(path, format!("cannot draw the plot: {e}"));
     {
         let root = BitMapBackend::with_buffer(&mut buf, (w, h)).into_drawing_area();
@@ -119,31 +115,35 @@ pub fn plot_png(path: &Path, title: &str, knob: &str, points: &[SweepPoint]) -> 
         let span = |v: Vec<f64>| {
             let lo = v.iter().cloned().fold(f64::INFINITY, f64::min);
             let hi = v.iter().cloned().fold(0.0, f64::max);
-            (lo / 1.5)..(hi * 1.5)
+            (lo / 2.0)..(hi * 2.0)
         };
         let xs = span(good.iter().map(|p| p.seconds).collect());
         let ys = span(good.iter().map(|p| p.error).collect());
         let mut b = ChartBuilder::on(&root);
-        b.margin(20)
-            .x_label_area_size(if text { 50 } else { 10 })
-            .y_label_area_size(if text { 80 } else { 10 });
-        if text {
-            b.caption(title, ("sans-serif", 22));
-        }
+        b.margin(24)
+            .x_label_area_size(56)
+            .y_label_area_size(84)
+            .caption(title, (font, 24));
         let mut chart = b
             .build_cartesian_2d(xs.log_scale(), ys.log_scale())
             .map_err(|e| fail(e.to_string()))?;
-        let mut mesh = chart.configure_mesh();
-        if text {
-            mesh.x_desc("median time per run (s)").y_desc("error");
-        } else {
-            mesh.disable_x_axis().disable_y_axis();
-        }
-        mesh.draw().map_err(|e| fail(e.to_string()))?;
+        let fmt = |v: &f64| tick_label(*v);
+        chart
+            .configure_mesh()
+            .x_desc("median time per run (s)")
+            .y_desc("error")
+            .x_labels(6)
+            .y_labels(6)
+            .x_label_formatter(&fmt)
+            .y_label_formatter(&fmt)
+            .label_style((font, 16))
+            .axis_desc_style((font, 18))
+            .draw()
+            .map_err(|e| fail(e.to_string()))?;
         chart
             .draw_series(
                 good.iter()
-                    .map(|p| Circle::new((p.seconds, p.error), 4, BLUE.filled())),
+                    .map(|p| Circle::new((p.seconds, p.error), 5, BLUE.filled())),
             )
             .map_err(|e| fail(e.to_string()))?;
         let mut f: Vec<(f64, f64)> = points
@@ -156,17 +156,16 @@ pub fn plot_png(path: &Path, title: &str, knob: &str, points: &[SweepPoint]) -> 
         chart
             .draw_series(LineSeries::new(f.clone(), RED.stroke_width(2)))
             .map_err(|e| fail(e.to_string()))?;
-        if text {
-            chart
-                .draw_series(good.iter().map(|p| {
-                    Text::new(
-                        format!("{knob}={}", p.value),
-                        (p.seconds, p.error),
-                        ("sans-serif", 13),
+        chart
+            .draw_series(good.iter().map(|p| {
+                EmptyElement::at((p.seconds, p.error))
+                    + Text::new(
+                        format!("{knob} = {}", tick_label(p.value)),
+                        (8, -18),
+                        (font, 15),
                     )
-                }))
-                .map_err(|e| fail(e.to_string()))?;
-        }
+            }))
+            .map_err(|e| fail(e.to_string()))?;
         root.present().map_err(|e| fail(e.to_string()))?;
     }
     crate::io::write_png_rgb8(path, w as usize, h as usize, buf)
@@ -207,6 +206,18 @@ mod tests {
                 assert_eq!(pareto_front(&pts), brute_front(&pts), "{pts:?}");
             }
         }
+    }
+
+    #[test]
+    fn tick_labels_are_short() {
+        assert_eq!(tick_label(0.1 + 0.2), "0.3");
+        assert_eq!(tick_label(25.0), "25");
+        assert_eq!(tick_label(0.025), "0.025");
+        assert_eq!(tick_label(1e-5), "1e-5");
+        assert_eq!(tick_label(2.5e-7), "2.5e-7");
+        assert_eq!(tick_label(123456.0), "1.23e5");
+        assert_eq!(tick_label(0.0012345), "0.00123");
+        assert_eq!(tick_label(-0.3), "-0.3");
     }
 
     #[test]

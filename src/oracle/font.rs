@@ -1,0 +1,19 @@
+//! The one typeface of brume's pictures: DejaVu Sans, embedded in the library
+//! (`assets/fonts/DejaVuSans.ttf`, the Bitstream Vera licence beside it in
+//! `assets/fonts/LICENSE`), so plots and figures have the same labels on every machine.
+
+/// The family name the embedded font is registered under with plotters.
+pub const FAMILY: &str = "sans-serif";
+
+static TTF: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
+
+/// Registers the embedded font with plotters (once per process) and returns its family name.
+/// Registration parses the embedded file, which is known good; should it ever fail, plotters
+/// draws no text and the pictures keep their data.
+pub fn family() -> &'static str {
+    static DONE: std::sync::Once = std::sync::Once::new();
+    DONE.call_once(|| {
+        let _ = plotters::style::register_font(FAMILY, plotters::style::FontStyle::Normal, TTF);
+    });
+    FAMILY
+}
