@@ -44,14 +44,14 @@ fn scene_at(n: usize, basis: &str, levels: i64, position: [f64; 3], target: [f64
             slab: None,
             margin: None,
         },
-        camera: CameraDesc {
+        camera: Some(CameraDesc {
             position,
             target,
             up: [0.0, 1.0, 0.0],
             fov: 60.0,
             fov_axis: FovAxis::Y,
             resolution: [W, H],
-        },
+        }),
         background: Some([0.3, 0.4, 0.7]),
         ground: Some(GroundDesc {
             y: 0.0,
@@ -66,7 +66,11 @@ fn scene_at(n: usize, basis: &str, levels: i64, position: [f64; 3], target: [f64
 }
 
 fn rays(s: &Scene) -> Vec<Ray> {
-    fog::camera_rays(s).into_iter().step_by(STRIDE).collect()
+    fog::camera_rays(s)
+        .unwrap()
+        .into_iter()
+        .step_by(STRIDE)
+        .collect()
 }
 
 fn taus(i: &dyn RayIntegrator, rays: &[Ray]) -> Vec<f64> {
@@ -383,7 +387,11 @@ fn sun(c: &mut Criterion) {
         direction: [0.0; 3],
         color: [1.0; 3],
     };
-    let rs: Vec<Ray> = fog::camera_rays(&s).into_iter().step_by(64 * 8).collect();
+    let rs: Vec<Ray> = fog::camera_rays(&s)
+        .unwrap()
+        .into_iter()
+        .step_by(64 * 8)
+        .collect();
     let shade = |f: SunForm, nodes: usize| -> Vec<f64> {
         let r = SunRenderer::new(&s, f, nodes).unwrap();
         rs.iter()

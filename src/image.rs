@@ -7,6 +7,10 @@
 //! progress hook only observes.
 
 use glam::DVec3;
+
+/// Version of the layout of the JSON sidecar beside an image written as `.npy`
+/// ([`Image::write_as`]).
+pub const NPY_LAYOUT_SCHEMA_VERSION: u32 = 1;
 use rayon::prelude::*;
 use std::path::Path;
 
@@ -91,6 +95,91 @@ impl Image {
     /// # Errors
     /// If a file cannot be written.
     pub fn write(&self, exr: &Path, png: Option<&Path>) -> crate::Result<()> {
+        self.write_exr(exr, &crate::io::provenance::Provenance::new::<&str>(&[]))?;
+        if let Some(png) = png {
+            crate::io::write_png_rgb8(png, self.width, self.height, self.preview(self.preview))?;
+        }
+        Ok(())
+    }
+
+    /// Names of the image's channels in file order: R, G, B, then [`Image::channels`].
+    pub fn channel_names(&self) -> Vec<&str> {
+        let mut v = vec!["R", "G", "B"];
+        v.extend(self.channels.iter().map(|c| c.name));
+        v
+    }
+
+    /// The image as one C-order `[height, width, channels]` array, channels in the order of
+    /// [`Image::channel_names`].
+    pub fn to_hwc(&self) -> Vec<f64> {
+        let nc = 3 + self.channels.len();
+        let mut v = Vec::with_capacity(self.width * self.height * nc);
+        for (i, l) in self.radiance.iter().enumerate() {
+            v.extend_from_slice(&[l.x, l.y, l.z]);
+            v.extend(self.channels.iter().map(|c| c.data[i]));
+        }
+        v
+    }
+
+    /// Writes the image by the extension of `out`, with `provenance` in the header or sidecar,
+    /// and, when `png` is given, the preview ([`Image::write`]'s):
+    /// - `.npy`: one `[height, width, channels]` C-order array ([`Image::to_hwc`]) stored as
+    ///   `dtype`, row 0 the top row, and beside it the JSON sidecar `out` with the extension
+    ///   `.json` ([`NPY_LAYOUT_SCHEMA_VERSION`]): `schema_version`, `provenance`, and `layout`
+    ///   with the keys `shape`, `axes` (`["y", "x", "channel"]`), `channels` (names in order),
+    ///   `dtype` (`"f16"`, `"f32"` or `"f64"`), `order` (`"C"`), `row0` (`"top"`) and `radiance`
+    ///   (`"linear"`);
+    /// - anything else: the f32 EXR of [`Image::write`], with the provenance header attribute.
+    ///
+    /// # Errors
+    /// If a file cannot be written.
+    pub fn write_as(
+        &self,
+        out: &Path,
+        png: Option<&Path>,
+        dtype: crate::io::Dtype,
+        provenance: &crate::io::provenance::Provenance,
+    ) -> crate::Result<()> {
+        let is_npy = out
+            .extension()
+            .and_then(|e| e.to_str())
+            .is_some_and(|e| e.eq_ignore_ascii_case("npy"));
+        if is_npy {
+            let names = self.channel_names();
+            let shape = [self.height, self.width, names.len()];
+            crate::io::write_npy(out, &shape, &self.to_hwc(), dtype)?;
+            let sidecar = serde_json::json!({
+                "schema_version": NPY_LAYOUT_SCHEMA_VERSION,
+                "provenance": provenance,
+                "layout": {
+                    "shape": shape,
+                    "axes": ["y", "x", "channel"],
+                    "channels": names,
+                    "dtype": match dtype {
+                        crate::io::Dtype::F16 => "f16",
+                        crate::io::Dtype::F32 => "f32",
+                        crate::io::Dtype::F64 => "f64",
+                    },
+                    "order": "C",
+                    "row0": "top",
+                    "radiance": "linear",
+                },
+            });
+            crate::io::write_json(&out.with_extension("json"), &sidecar)?;
+        } else {
+            self.write_exr(out, provenance)?;
+        }
+        if let Some(png) = png {
+            crate::io::write_png_rgb8(png, self.width, self.height, self.preview(self.preview))?;
+        }
+        Ok(())
+    }
+
+    fn write_exr(
+        &self,
+        exr: &Path,
+        provenance: &crate::io::provenance::Provenance,
+    ) -> crate::Result<()> {
         let rgb = |f: fn(&DVec3) -> f64| -> Vec<f32> {
             self.radiance.iter().map(|l| f(l) as f32).collect()
         };
@@ -104,16 +193,19 @@ impl Image {
         for (c, data) in self.channels.iter().zip(&extra) {
             channels.push((c.name, data));
         }
-        crate::io::write_exr(exr, self.width, self.height, &channels)?;
-        if let Some(png) = png {
-            crate::io::write_png_rgb8(png, self.width, self.height, self.preview(self.preview))?;
-        }
-        Ok(())
+        crate::io::write_exr_with(exr, self.width, self.height, &channels, provenance)
     }
 
     /// The 8-bit sRGB preview (R, G, B per pixel, row-major) by `mode`.
     pub fn preview(&self, mode: Preview) -> Vec<u8> {
-        let scale = match mode {
+        self.preview_scaled(mode, self.tone_scale(mode))
+    }
+
+    /// The exposure [`Preview::ToneMapped`] applies to this image: 1 / its 99th luminance
+    /// percentile (Rec. 709 weights, finite values only; 1 when that is not > 0); 1 for
+    /// [`Preview::Clamp`].
+    pub fn tone_scale(&self, mode: Preview) -> f64 {
+        match mode {
             Preview::Clamp => 1.0,
             Preview::ToneMapped => {
                 let mut lum: Vec<f64> = self
@@ -130,7 +222,13 @@ impl Image {
                     1.0
                 }
             }
-        };
+        }
+    }
+
+    /// The preview of `mode` with the tone-mapping exposure `scale` given (ignored by
+    /// [`Preview::Clamp`]), so that two images can be shown at one exposure (a comparison
+    /// panel shows an approximation at its reference's [`Image::tone_scale`]).
+    pub fn preview_scaled(&self, mode: Preview, scale: f64) -> Vec<u8> {
         let enc = |v: f64| match mode {
             Preview::Clamp => srgb8(v.clamp(0.0, 1.0)),
             Preview::ToneMapped => {

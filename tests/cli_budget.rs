@@ -56,7 +56,7 @@ fn fog_budget_accepts_an_independent_f32_port_and_rejects_a_half_texel_bug() {
     // the reference (the thesis integrator in f64, default options: n = 8, fixed form) and the
     // plain-f32 port, computed here
     let scene = Scene::load(&scene_path).unwrap();
-    let rays = camera_rays(&scene);
+    let rays = camera_rays(&scene).unwrap();
     assert_eq!(map.shape, vec![rays.len()]);
     let bs = brume::bspline::BSpline::new(scene.fog.order).unwrap();
     let table = brume::patch::PatchTable::build(&bs, 8).unwrap();

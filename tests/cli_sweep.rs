@@ -201,7 +201,7 @@ fn fog_step_error_cli_vs_library_fixedstep_against_exact() {
         &["--knob", "step", "--values", "0.3", "--repeats", "1"],
     );
     let scene = Scene::load(&path).unwrap();
-    let rays = brume::fog::camera_rays(&scene);
+    let rays = brume::fog::camera_rays(&scene).unwrap();
     let exact = optical_depth(&scene, &rays, &Integrator::Exact).unwrap();
     let tau = optical_depth(&scene, &rays, &Integrator::FixedStep { step: 0.3 }).unwrap();
     let want = rel_rms_by_hand(&tau, &exact);
@@ -517,7 +517,7 @@ fn fog_margin_sweep_cli_vs_library_exact_layers_with_scene_margin_key() {
             &format!("levels = 2\nmargin = {k}"),
         ))
         .unwrap();
-        let rays = brume::fog::camera_rays(&lib);
+        let rays = brume::fog::camera_rays(&lib).unwrap();
         let exact = optical_depth(&lib, &rays, &Integrator::Exact).unwrap();
         let layers = optical_depth(&lib, &rays, &Integrator::ExactLayers).unwrap();
         let want = rel_rms_by_hand(&layers, &exact);
@@ -558,7 +558,7 @@ fn fog_d_eps_sweep_cli_vs_library_and_all_dropped_gives_one() {
         );
         assert_eq!(rows.len(), 3);
         let lib = Scene::load(&fog_scene_with(d.path(), "levels = 1")).unwrap();
-        let rays = brume::fog::camera_rays(&lib);
+        let rays = brume::fog::camera_rays(&lib).unwrap();
         let exact = optical_depth(&lib, &rays, &Integrator::Exact).unwrap();
         for (row, eps) in rows.iter().zip([0.0, 0.05]) {
             let o = LayeredOptions::default();

@@ -133,7 +133,7 @@ fn render_writes_exr_channels_and_png_and_trace_sums_up() {
         .trim_end_matches(',')
         .parse()
         .unwrap();
-    let (ray, _) = s.pixel(24, 20);
+    let (ray, _) = s.pixel(24, 20).unwrap();
     let exact = fog::Exact::new(&s.fog);
     use brume::fog::RayIntegrator;
     let w = exact.optical_depth(&ray);
@@ -168,7 +168,7 @@ fn trace_every_integrator_running_sum_vs_library_optical_depth() {
     std::fs::write(&sp, text.replace("levels = 0", "levels = 2")).unwrap();
     let s = Scene::load(&sp).unwrap();
     let (px, py) = (24u32, 20u32);
-    let (ray, _) = s.pixel(px, py);
+    let (ray, _) = s.pixel(px, py).unwrap();
     let stated = LayeredOptions::new(VerticalForm::Stated, None, None, None);
     let cases: &[(&str, &[&str], Integrator, bool)] = &[
         ("exact", &[], dflt("exact"), false),

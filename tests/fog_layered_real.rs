@@ -148,7 +148,7 @@ fn gpu32_thesis_cells_equal_independent_plain_f32_step() {
     let sc0 = Scene::load(&fixtures().join("scene16.toml")).unwrap();
     let bs = brume::bspline::BSpline::new(sc0.fog.order).unwrap();
     let table = brume::patch::PatchTable::build(&bs, 8).unwrap();
-    let rays = camera_rays(&sc0);
+    let rays = camera_rays(&sc0).unwrap();
     assert_eq!(sc0.fog.layers.len(), 1);
     for gamma in [1.0, 0.5] {
         let mut sc = sc0.clone();

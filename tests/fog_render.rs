@@ -21,7 +21,7 @@ fn fixed_step_converges_to_exact_at_midpoint_rate() {
     // linear spline and of ρ^Y at fog_y, so halving Δ must shrink the error by ≳ 1.5× and
     // a fine step must come close.
     let s = scene();
-    let rays = fog::camera_rays(&s);
+    let rays = fog::camera_rays(&s).unwrap();
     let rays: Vec<_> = rays.into_iter().step_by(7).collect();
     let exact = fog::render::optical_depths(&rays, &Exact::new(&s.fog));
     let rms = |v: &[f64]| (v.iter().map(|x| x * x).sum::<f64>() / v.len() as f64).sqrt();
@@ -100,7 +100,7 @@ fn pixel_colour_is_eq_8_6() {
     let img = fog::render_scene(&s, &Integrator::Exact, None).unwrap();
     let exact = Exact::new(&s.fog);
     for &(x, y) in &[(0u32, 0u32), (20, 16), (47, 31), (24, 25)] {
-        let (ray, surf) = s.pixel(x, y);
+        let (ray, surf) = s.pixel(x, y).unwrap();
         let tau = exact.optical_depth(&ray);
         let t = (-tau).exp();
         let want = surf * t + s.fog_color * s.beta * (1.0 - t);
@@ -118,7 +118,7 @@ fn pixel_colour_is_eq_8_6() {
 fn given_rays_render_like_the_camera() {
     // `fog rays` then `fog render --rays` must reproduce the camera render exactly.
     let s = scene();
-    let rays = fog::camera_rays(&s);
+    let rays = fog::camera_rays(&s).unwrap();
     let a = fog::render_scene(&s, &Integrator::Exact, None).unwrap();
     let b = fog::render_given_rays(&s, &rays, &Integrator::Exact).unwrap();
     assert_eq!(a.channel("optical_depth"), b.channel("optical_depth"));
@@ -186,7 +186,10 @@ fn render_progress_reports_every_row_once_and_changes_nothing() {
         )
         .unwrap()
     });
-    assert_eq!(rows.load(Ordering::Relaxed), s.camera.height as usize);
+    assert_eq!(
+        rows.load(Ordering::Relaxed),
+        s.camera().unwrap().height as usize
+    );
     let without = fog::render_scene(&s, &integ, None).unwrap();
     let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
     assert_eq!(

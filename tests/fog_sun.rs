@@ -35,14 +35,14 @@ fn scene_levels(
             slab: None,
             margin: None,
         },
-        camera: CameraDesc {
+        camera: Some(CameraDesc {
             position: [8.0, 3.0, 24.0],
             target: [8.0, 0.0, 8.0],
             up: [0.0, 1.0, 0.0],
             fov: 50.0,
             fov_axis: FovAxis::Y,
             resolution: [4, 4],
-        },
+        }),
         background: None,
         ground: None,
         boxes: vec![],
@@ -260,7 +260,7 @@ fn gbuffer_point_sun_shadow_by_builtin_box_and_medium_vs_midpoint_rule() {
     let p = d.path().join("s.toml");
     std::fs::write(&p, text("")).unwrap();
     let open = Scene::load(&p).unwrap();
-    let (ray, col) = open.pixel(1, 2);
+    let (ray, col) = open.pixel(1, 2).unwrap();
     assert_eq!(ray.t_max, 12.0);
     assert_eq!(col, DVec3::new(0.5, 0.25, 0.125));
     let pt = ray.at(ray.t_max);

@@ -50,7 +50,7 @@ struct Summary<'a> {
 
 fn fog(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
     let scene = brume::fog::Scene::load(&a.scene)?;
-    let rays = brume::fog::camera_rays(&scene);
+    let rays = brume::fog::camera_rays(&scene)?;
     pb.set_length(1 + brume::oracle::budget::THESIS_FOG_RUNS.len() as u64);
     let (reference, runs) =
         brume::oracle::budget::thesis_fog_runs(&scene, &rays, &mut || pb.inc(1))

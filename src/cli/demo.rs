@@ -6,9 +6,12 @@
 use super::global::Global;
 use super::progress;
 use brume::bspline::BSpline;
+use brume::image::{Image, Preview};
 use brume::io::{write_npy, write_png_gray16, Dtype};
-use brume::oracle::rel_rms;
+use brume::oracle::figure::{legend_below, panel, Picture};
+use brume::oracle::heatmap::heatmap_scaled;
 use brume::oracle::sweep::{plot_png, write_csv, SweepPoint};
+use brume::oracle::{compare, rel_rms, Tolerance};
 use brume::wavelet::{decompose_2d, store::write_pyramid, Extension, Transform};
 use indicatif::ProgressBar;
 use std::path::{Path, PathBuf};
@@ -50,8 +53,9 @@ fn layer_png(path: &Path, rows: usize, cols: usize, data: &[f64]) -> anyhow::Res
 
 /// The demo's steps, each one tick of its progress bar: the fogmap, three wavelet bases, the
 /// fog's exact reference, five fog integrators and five fixed-step sweep values, the smoke's
-/// two optical-depth references, three propagation methods, the exact render and two renders.
-const DEMO_STEPS: u64 = 1 + 3 + (1 + 5 + 5) + (2 + 3 + 1 + 2);
+/// two optical-depth references, three propagation methods, the exact render and two renders,
+/// and the exact and as-stated renders of the two further smoke figures.
+const DEMO_STEPS: u64 = 1 + 3 + (1 + 5 + 5) + (2 + 3 + 1 + 2) + 2 * 2;
 
 /// Starts step `name` on the demo's bar (the previous one is done).
 fn step(pb: &ProgressBar, name: &str) {
@@ -134,7 +138,8 @@ fn wavelets(
     Ok(())
 }
 
-const FOG_SCENE: &str = r#"# brume demo: a 64×64 Julia fogmap as linear-B-spline fog, 3 decomposition levels.
+const FOG_SCENE: &str = r#"# brume demo: a 64×64 Julia fogmap (thesis ch. 10) as linear-B-spline fog, 3 decomposition
+# levels, over a ground plane, seen from above as in the thesis' fig. 8.7 (A) and 10.1.
 background = [0.55, 0.65, 0.8]
 
 [fog]
@@ -146,19 +151,19 @@ origin = [0.0, 0.0]
 cell_size = 0.25
 gamma = 0.3
 fog_y = 0.25
-beta = 0.35
+beta = 1.2
 color = [0.85, 0.88, 0.92]
 
 [camera]
-position = [8.0, 7.0, 19.0]
-target = [8.0, 0.0, 8.0]
+position = [8.0, 13.0, 23.0]
+target = [8.0, 0.0, 7.5]
 up = [0.0, 1.0, 0.0]
-fov = 55.0
-resolution = [160, 100]
+fov = 50.0
+resolution = [480, 300]
 
 [ground]
 y = 0.0
-color = [0.3, 0.45, 0.25]
+color = [0.1, 0.16, 0.09]
 
 [[boxes]]
 min = [6.5, 0.0, 6.5]
@@ -166,13 +171,104 @@ max = [8.0, 1.5, 8.0]
 color = [0.7, 0.3, 0.2]
 "#;
 
+/// The resolution of the fog figure's camera, and of the camera whose rays the fog rows of the
+/// report time (the same view, fewer rays).
+const FOG_FIGURE_RESOLUTION: &str = "resolution = [480, 300]";
+const FOG_TABLE_RESOLUTION: &str = "resolution = [160, 100]";
+
+/// Largest |a − b| over R, G, B of each pixel (NaN where any channel's is).
+fn radiance_difference(a: &Image, b: &Image) -> Vec<f64> {
+    a.radiance
+        .iter()
+        .zip(&b.radiance)
+        .map(|(p, q)| {
+            let d = (*p - *q).abs();
+            if d.is_nan() {
+                f64::NAN
+            } else {
+                d.max_element()
+            }
+        })
+        .collect()
+}
+
+/// RGB radiance of an image as one flat vector (R, G, B per pixel).
+fn flat(img: &Image) -> Vec<f64> {
+    img.radiance.iter().flat_map(|p| p.to_array()).collect()
+}
+
+/// The comparison panel of a reference and an approximation: exact | as stated | heatmap of
+/// their largest per-channel radiance difference with its colour bar, each tile magnified by
+/// the same whole factor to at least 400 pixels wide; `preview` is how both radiances are
+/// shown, at the reference's exposure. The heatmap's white is the 99th percentile of the
+/// differences (a point light's few pixels would otherwise leave the rest black); the caption
+/// gives it and the errors.
+fn comparison(
+    title: &str,
+    exact: &Image,
+    stated: &Image,
+    stated_name: &str,
+    preview: Preview,
+    mut caption: Vec<String>,
+) -> anyhow::Result<Picture> {
+    let (w, h) = (exact.width, exact.height);
+    let k = 400usize.div_ceil(w.max(1)).max(1);
+    let scale = exact.tone_scale(preview);
+    let a = Picture::from_rgb(w, h, exact.preview_scaled(preview, scale))?.magnified(k);
+    let b = Picture::from_rgb(w, h, stated.preview_scaled(preview, scale))?.magnified(k);
+    let d = radiance_difference(stated, exact);
+    let mut sorted: Vec<f64> = d.iter().copied().filter(|v| v.is_finite()).collect();
+    sorted.sort_by(f64::total_cmp);
+    let p99 = sorted.get(sorted.len() * 99 / 100).copied().unwrap_or(0.0);
+    let max = sorted.last().copied().unwrap_or(0.0);
+    let white = if p99 > 0.0 { p99 } else { max };
+    let (hw, hh, rgb, white) = heatmap_scaled(&d, &[h, w], Some(white))
+        .ok_or_else(|| anyhow::anyhow!("a {w}×{h} image is a 2D field"))?;
+    let heat = legend_below(
+        &Picture::from_rgb(hw, hh, rgb)?.magnified(k),
+        white,
+        "|L − L*|, largest of R, G, B",
+    );
+    let m = compare(
+        &flat(stated),
+        &flat(exact),
+        &[h, w, 3],
+        &Tolerance::default(),
+        None,
+    );
+    caption.push(format!(
+        "{stated_name} against exact: RMS(L − L*) / RMS(L*) = {:.3e}, max |L − L*| = {:.3e} at pixel (x {}, y {}), PSNR {} dB.",
+        rel_rms(&flat(stated), &flat(exact)),
+        m.max_abs.unwrap_or(0.0),
+        m.max_abs_index.get(1).copied().unwrap_or(0),
+        m.max_abs_index.first().copied().unwrap_or(0),
+        m.psnr.map_or("∞".to_string(), |p| format!("{p:.1}")),
+    ));
+    caption.push(format!(
+        "Heatmap: white = the 99th percentile of |L − L*| = {white:.3e} (larger differences saturate); {w}×{h} pixels shown {k}× magnified."
+    ));
+    Ok(panel(
+        title,
+        &[
+            ("exact (reference)", &a),
+            (stated_name, &b),
+            ("difference heatmap", &heat),
+        ],
+        &caption,
+    ))
+}
+
 fn fog(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> {
+    use brume::fog::render::OPTICAL_DEPTH;
     use brume::fog::{Integrator, LayeredOptions, PatchSource, Scene, VerticalForm};
     let dir = out.join("fog");
     std::fs::create_dir_all(&dir)?;
     brume::io::write_bytes(&dir.join("scene.toml"), FOG_SCENE.as_bytes())?;
-    let scene = Scene::load(&dir.join("scene.toml"))?;
-    let rays = brume::fog::camera_rays(&scene);
+    let figure_scene = Scene::load(&dir.join("scene.toml"))?;
+    let table = FOG_SCENE.replace(FOG_FIGURE_RESOLUTION, FOG_TABLE_RESOLUTION);
+    brume::io::write_bytes(&dir.join("scene_rays.toml"), table.as_bytes())?;
+    let scene = Scene::load(&dir.join("scene_rays.toml"))?;
+    let rays = brume::fog::camera_rays(&scene)?;
     step(pb, "fog: exact reference");
     let (reference, secs) = timed(|| {
         Ok(brume::fog::optical_depth(
@@ -181,7 +277,7 @@ fn fog(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> 
             &Integrator::Exact,
         )?)
     })?;
-    let img = brume::fog::render_scene(&scene, &Integrator::Exact, None)?;
+    let img = brume::fog::render_scene(&figure_scene, &Integrator::Exact, None)?;
     img.write(&dir.join("exact.exr"), Some(&dir.join("exact.png")))?;
     rows.push(Row {
         stage: "fog",
@@ -221,8 +317,25 @@ fn fog(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> 
             what: "RMS(τ − τ*) / RMS(τ*)",
         });
         if name.starts_with("thesis (") {
-            brume::fog::render_scene(&scene, &integ, None)?
-                .write(&dir.join("thesis.exr"), Some(&dir.join("thesis.png")))?;
+            let stated = brume::fog::render_scene(&figure_scene, &integ, None)?;
+            stated.write(&dir.join("thesis.exr"), Some(&dir.join("thesis.png")))?;
+            let tau = |i: &Image| i.channel(OPTICAL_DEPTH).map(<[f64]>::to_vec);
+            let tau_err = match (tau(&stated), tau(&img)) {
+                (Some(t), Some(r)) => format!("{:.3e}", rel_rms(&t, &r)),
+                _ => "—".into(),
+            };
+            let fig = comparison(
+                "Julia fog over a ground plane (thesis ch. 8, 10): exact | Algorithm 9 as stated | difference",
+                &img,
+                &stated,
+                "Algorithm 9, n = 8 (as stated)",
+                Preview::Clamp,
+                vec![
+                    "64×64 Julia fogmap (ch. 10, ρ = (μ/N)² outside the set), linear B-splines, 3 levels, zero boundary; seen from above as in fig. 8.7 (A).".into(),
+                    format!("Optical depth of the as-stated integrator against exact: RMS(τ − τ*) / RMS(τ*) = {tau_err} over the {}×{} camera rays.", img.width, img.height),
+                ],
+            )?;
+            fig.write_png(&out.join("figures").join("fog_julia.png"))?;
         }
         pb.inc(1);
     }
@@ -261,7 +374,8 @@ fn smoke(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()
     let dir = out.join("smoke");
     std::fs::create_dir_all(&dir)?;
     let path = dir.join("fig12_4_particles.toml");
-    brume::io::write_bytes(&path, SMOKE_SCENE.as_bytes())?;
+    let text = SMOKE_SCENE.replace(SMOKE_FIXTURE_RESOLUTION, "resolution = [240, 180]");
+    brume::io::write_bytes(&path, text.as_bytes())?;
     let scene = Scene::load(&path)?;
     // optical depth to light 0 at every OPV cell centre: propagation against the exact DDA
     let [nx, ny, nz] = scene.volume.occlusion_resolution;
@@ -348,9 +462,6 @@ fn smoke(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()
         error: None,
         what: "",
     });
-    let flat = |img: &brume::smoke::render::Image| -> Vec<f64> {
-        img.radiance.iter().flat_map(|p| p.to_array()).collect()
-    };
     for (m, label) in [
         (RenderMethod::Stated, "render: Algorithm 13 as stated"),
         (RenderMethod::Corrected, "render: consistent variant"),
@@ -374,11 +485,94 @@ fn smoke(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()
             error: Some(rel_rms(&flat(&img), &flat(&reference))),
             what: "RMS(L − L*) / RMS(L*)",
         });
+        if m == RenderMethod::Stated {
+            smoke_panel(
+                out,
+                "fig12_4_particles",
+                "Figure 12.4: particles lit by four sources",
+                &scene,
+                &reference,
+                &img,
+            )?;
+        }
     }
     Ok(())
 }
 
-fn write_rgb(stem: &Path, img: &brume::smoke::render::Image) -> anyhow::Result<()> {
+/// The fixture scenes' camera resolution line, replaced in the demo's copies.
+const SMOKE_FIXTURE_RESOLUTION: &str = "resolution = [64, 48]";
+const SMOKE_SQUARE_RESOLUTION: &str = "resolution = [48, 48]";
+const GLOW_SCENE: &str = include_str!("../../fixtures/smoke/fig12_6_glow.toml");
+const TEAPOT_SCENE: &str = include_str!("../../fixtures/smoke/teapot_box.toml");
+const CORNELL_BOX_OBJ: &str = include_str!("../../fixtures/smoke/cornell_box.obj");
+
+/// Writes `figures/smoke_<stem>.png`: exact | Algorithm 13 as stated | difference.
+fn smoke_panel(
+    out: &Path,
+    stem: &str,
+    title: &str,
+    scene: &brume::smoke::Scene,
+    exact: &Image,
+    stated: &Image,
+) -> anyhow::Result<()> {
+    let v = &scene.volume;
+    let [ex, ey, ez] = v.extinction_resolution;
+    let [ox, oy, oz] = v.occlusion_resolution;
+    let fig = comparison(
+        &format!("{title} (thesis ch. 12): exact | Algorithm 13 as stated | difference"),
+        exact,
+        stated,
+        "Algorithm 13 (as stated)",
+        Preview::ToneMapped,
+        vec![
+            format!(
+                "{} RBFs, {} light(s); EV {ex}×{ey}×{ez}, OPV {ox}×{oy}×{oz}, march step {}; exact = single scattering of eq. 12.6 in closed form.",
+                scene.rbfs.len(),
+                scene.lights.len(),
+                scene.step
+            ),
+            "Both tone-mapped alike: v/(1 + v) at the exact image's 99th-percentile exposure.".into(),
+        ],
+    )?;
+    fig.write_png(&out.join("figures").join(format!("smoke_{stem}.png")))?;
+    Ok(())
+}
+
+/// Figures 12.6 and the teapot box: the exact and the as-stated renders and their panels.
+fn smoke_figures(pb: &ProgressBar, out: &Path) -> anyhow::Result<()> {
+    use brume::smoke::{render::render_scene, render::RenderMethod, Layout, Scene};
+    let dir = out.join("smoke");
+    brume::io::write_bytes(&dir.join("cornell_box.obj"), CORNELL_BOX_OBJ.as_bytes())?;
+    for (stem, text, title) in [
+        (
+            "fig12_6_glow",
+            GLOW_SCENE,
+            "Figure 12.6: glow around a light in a thin fog",
+        ),
+        (
+            "teapot_box",
+            TEAPOT_SCENE,
+            "Teapot in a box with smoke (figures 12.7–12.9)",
+        ),
+    ] {
+        let path = dir.join(format!("{stem}.toml"));
+        let text = text.replace(SMOKE_SQUARE_RESOLUTION, "resolution = [200, 200]");
+        brume::io::write_bytes(&path, text.as_bytes())?;
+        let scene = Scene::load(&path)?;
+        step(pb, &format!("smoke: {stem}, exact render"));
+        let exact = render_scene(&scene, Layout::Xyz, RenderMethod::Exact, 1)?;
+        pb.inc(1);
+        step(pb, &format!("smoke: {stem}, as stated"));
+        let stated = render_scene(&scene, Layout::Xyz, RenderMethod::Stated, 1)?;
+        pb.inc(1);
+        write_rgb(&dir.join(format!("{stem}_exact")), &exact)?;
+        write_rgb(&dir.join(format!("{stem}_stated")), &stated)?;
+        smoke_panel(out, stem, title, &scene, &exact, &stated)?;
+    }
+    Ok(())
+}
+
+fn write_rgb(stem: &Path, img: &Image) -> anyhow::Result<()> {
     img.write(
         &stem.with_extension("exr"),
         Some(&stem.with_extension("png")),
@@ -394,7 +588,11 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
 
     let pb = progress::bar(g, DEMO_STEPS, "demo");
     step(&pb, "fogmap: Julia set (ch. 10)");
-    let p = brume::fogmap::JuliaParams::default();
+    // γ = 2 (the default 0.5 leaves escaping points at ρ ≈ 0.4): the fog's structure shows
+    let p = brume::fogmap::JuliaParams {
+        gamma: 2.0,
+        ..Default::default()
+    };
     let ((map, n), secs) = timed(|| Ok((brume::fogmap::julia(&p)?, p.size[0])))?;
     let fog_dir = out.join("fog");
     std::fs::create_dir_all(&fog_dir)?;
@@ -412,6 +610,7 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
     wavelets(&pb, &out, &map, n, &mut rows)?;
     fog(&pb, &out, &mut rows)?;
     smoke(&pb, &out, &mut rows)?;
+    smoke_figures(&pb, &out)?;
     debug_assert_eq!(pb.position(), DEMO_STEPS, "DEMO_STEPS counts every step");
     pb.finish_and_clear();
 

@@ -8,6 +8,7 @@ use brume::fog::{
     self, Culling, Integrator, IntegratorKind, LayeredOptions, PatchSource, Ray, Scene,
     VerticalForm,
 };
+use brume::io::provenance::Provenance;
 use brume::io::{read_npy, write_npy, Dtype};
 use std::path::{Path, PathBuf};
 
@@ -33,7 +34,9 @@ pub enum Command {
         out: PathBuf,
     },
     /// Renders the scene (EXR: linear R, G, B, optical_depth, transmittance; plus a PNG preview
-    /// beside it). With --rays, renders those rays instead as a K×1 image.
+    /// beside it). With --rays, renders those rays instead as a K×1 image. An --out ending in
+    /// .npy writes one [H, W, 5] array instead (channels R, G, B, optical_depth, transmittance;
+    /// row 0 the top; --dtype) with its layout in a JSON sidecar beside it (OUT.json).
     Render {
         scene: PathBuf,
         #[arg(long)]
@@ -42,6 +45,9 @@ pub enum Command {
         integrator: IntegratorArgs,
         #[arg(long)]
         out: PathBuf,
+        /// Element type of a .npy output: f32 or f64 (f16 also accepted).
+        #[arg(long, default_value = "f32")]
+        dtype: String,
         /// PNG preview path (default: OUT with the extension .png).
         #[arg(long)]
         png: Option<PathBuf>,
@@ -252,7 +258,7 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
         }
         Command::Rays { scene, out } => {
             let s = load(&scene)?;
-            let rays = fog::camera_rays(&s);
+            let rays = fog::camera_rays(&s)?;
             write_npy(&out, &[rays.len(), 7], &Ray::to_rows(&rays), Dtype::F64)?;
         }
         Command::Render {
@@ -260,13 +266,17 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
             rays,
             integrator,
             out,
+            dtype,
             png,
             sun,
             sun_nodes,
         } => {
+            let dtype = Dtype::parse(&dtype).context("--dtype")?;
+            let mut inputs = vec![scene.clone()];
+            inputs.extend(rays.clone());
             let s = load(&scene)?;
             let integ = integrator.build()?;
-            let rows = u64::from(s.camera.height);
+            let rows = u64::from(s.camera.as_ref().map_or(0, |c| c.height));
             let img = match (rays, sun) {
                 (Some(_), Some(_)) => anyhow::bail!("--sun renders the camera view: drop --rays"),
                 (None, Some(form)) => {
@@ -274,7 +284,7 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
                     let culling = integrator.options().layered()?.culling;
                     let r = fog::sun::SunRenderer::new(&s, form, sun_nodes)?.with_culling(culling);
                     let pb = super::progress::bar(g, rows, "rendering rows (sun)");
-                    let img = fog::render::render_sun(&s, &r, Some(&|| pb.inc(1)));
+                    let img = fog::render::render_sun(&s, &r, Some(&|| pb.inc(1)))?;
                     pb.finish_and_clear();
                     img
                 }
@@ -293,7 +303,7 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
                 }
             };
             let png = png.unwrap_or_else(|| out.with_extension("png"));
-            img.write(&out, Some(&png))?;
+            img.write_as(&out, Some(&png), dtype, &Provenance::new(&inputs))?;
         }
         Command::Trace {
             scene,
@@ -303,16 +313,17 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
         } => {
             let s = load(&scene)?;
             let (x, y) = pixel;
-            if x >= s.camera.width || y >= s.camera.height {
+            let cam = s.camera()?;
+            if x >= cam.width || y >= cam.height {
                 anyhow::bail!(
                     "--pixel {x},{y}: outside the {}x{} image",
-                    s.camera.width,
-                    s.camera.height
+                    cam.width,
+                    cam.height
                 );
             }
             let name = integrator.integrator.clone();
             let integ = integrator.build()?.build(&s)?;
-            let (ray, _) = s.pixel(x, y);
+            let (ray, _) = s.pixel(x, y)?;
             let steps = integ.trace(&ray);
             println!(
                 "pixel ({x}, {y}), integrator {name}: origin {:?} direction {:?} t_max {}",

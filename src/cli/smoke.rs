@@ -113,9 +113,14 @@ pub struct RenderArgs {
     /// the corrected OPV) or exact (the single-scattering reference of eq. 12.6).
     #[arg(long, default_value = "stated")]
     method: String,
-    /// Output EXR (linear radiance, R, G, B); a PNG preview is written beside it.
+    /// Output EXR (linear radiance, R, G, B); a PNG preview is written beside it. An --out
+    /// ending in .npy writes one [H, W, 3] array instead (R, G, B; row 0 the top; --dtype)
+    /// with its layout in a JSON sidecar beside it (OUT.json).
     #[arg(long)]
     out: PathBuf,
+    /// Element type of a .npy output: f32 or f64 (f16 also accepted).
+    #[arg(long, default_value = "f32")]
+    dtype: String,
     /// Samples per pixel (a square number: n×n stratified sub-pixel offsets); default 1 (pixel
     /// centres).
     #[arg(long, default_value_t = 1)]
@@ -555,7 +560,13 @@ fn render(a: RenderArgs, g: Global) -> anyhow::Result<u8> {
     pb.finish_and_clear();
     let (w, h) = (img.width, img.height);
     let png = a.out.with_extension("png");
-    img.write(&a.out, Some(&png))?;
+    let dtype = Dtype::parse(&a.dtype).context("--dtype")?;
+    img.write_as(
+        &a.out,
+        Some(&png),
+        dtype,
+        &brume::io::provenance::Provenance::new(&[&a.scene]),
+    )?;
     if !g.quiet {
         eprintln!(
             "{w}×{h} image ({}) written to {} and {}",

@@ -317,7 +317,7 @@ fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
                 .into(),
         );
     }
-    let rays = brume::fog::camera_rays(&scene);
+    let rays = brume::fog::camera_rays(&scene)?;
     let pb = progress::spinner(g, "fog: exact reference");
     let reference = brume::fog::optical_depth(&scene, &rays, &Integrator::Exact)?;
     pb.finish_and_clear();

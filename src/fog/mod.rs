@@ -53,14 +53,15 @@ pub fn optical_depth(scene: &Scene, rays: &[Ray], integrator: &Integrator) -> Re
 /// `progress` is called once per finished image row.
 ///
 /// # Errors
-/// If the integrator cannot be built for the scene ([`Integrator::build`]).
+/// If the integrator cannot be built for the scene ([`Integrator::build`]); if the scene has no
+/// camera ([`Scene::camera`]).
 pub fn render_scene(
     scene: &Scene,
     integrator: &Integrator,
     progress: crate::image::Progress<'_>,
 ) -> Result<Image> {
     let i = integrator.build(scene)?;
-    Ok(render::render(scene, i.as_ref(), progress))
+    render::render(scene, i.as_ref(), progress)
 }
 
 /// Renders given rays as a K×1 image with the chosen integrator (see [`render::render_rays`]).

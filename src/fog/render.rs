@@ -37,7 +37,14 @@ pub fn optical_depths(rays: &[Ray], integrator: &dyn RayIntegrator) -> Vec<f64> 
 /// Renders the scene's camera view (one ray through each pixel centre, clipped at the first
 /// surface or the G-buffer depth); `progress` is called once per finished row
 /// ([`Progress`]), the image does not depend on it.
-pub fn render(scene: &Scene, integrator: &dyn RayIntegrator, progress: Progress<'_>) -> Image {
+///
+/// # Errors
+/// Those of [`Scene::camera`].
+pub fn render(
+    scene: &Scene,
+    integrator: &dyn RayIntegrator,
+    progress: Progress<'_>,
+) -> crate::Result<Image> {
     camera_view(scene, progress, |ray, surf| {
         let tau = integrator.optical_depth(ray);
         let (l, t) = shade(scene.beta, scene.fog_color, tau, surf);
@@ -48,7 +55,14 @@ pub fn render(scene: &Scene, integrator: &dyn RayIntegrator, progress: Progress<
 /// Renders the camera view lit by the scene's sun (chapter 11, [`super::sun`]); the surface
 /// radiance is shaded by the sun's visibility and transmittance, the fog by single scattering.
 /// `progress` as in [`render`].
-pub fn render_sun(scene: &Scene, sun: &super::sun::SunRenderer, progress: Progress<'_>) -> Image {
+///
+/// # Errors
+/// Those of [`Scene::camera`].
+pub fn render_sun(
+    scene: &Scene,
+    sun: &super::sun::SunRenderer,
+    progress: Progress<'_>,
+) -> crate::Result<Image> {
     camera_view(scene, progress, |ray, surf| sun.shade(ray, surf))
 }
 
@@ -58,13 +72,14 @@ fn camera_view(
     scene: &Scene,
     progress: Progress<'_>,
     pixel: impl Fn(&Ray, DVec3) -> (DVec3, f64, f64) + Sync,
-) -> Image {
-    let (w, h) = (scene.camera.width as usize, scene.camera.height as usize);
+) -> crate::Result<Image> {
+    let cam = scene.camera()?;
+    let (w, h) = (cam.width as usize, cam.height as usize);
     let px = pixel_loop(w, h, progress, |x, y| {
-        let (ray, surf) = scene.pixel(x as u32, y as u32);
+        let (ray, surf) = scene.pixel_of(cam, x as u32, y as u32);
         pixel(&ray, surf)
     });
-    collect(w, h, px)
+    Ok(collect(w, h, px))
 }
 
 /// Renders given rays as a `K × 1` image: each ray ends at `min(t_max, first analytic surface)`,
@@ -95,13 +110,17 @@ fn collect(w: usize, h: usize, px: Vec<(DVec3, f64, f64)>) -> Image {
 
 /// The camera's rays as `brume fog rays` writes them: one per pixel, row-major from the top-left,
 /// `t_max` at the first surface (or the G-buffer depth), `inf` if none.
-pub fn camera_rays(scene: &Scene) -> Vec<Ray> {
-    let (w, h) = (scene.camera.width, scene.camera.height);
+///
+/// # Errors
+/// Those of [`Scene::camera`].
+pub fn camera_rays(scene: &Scene) -> crate::Result<Vec<Ray>> {
+    let cam = scene.camera()?;
+    let (w, h) = (cam.width, cam.height);
     let mut v = Vec::with_capacity((w * h) as usize);
     for y in 0..h {
         for x in 0..w {
-            v.push(scene.pixel(x, y).0);
+            v.push(scene.pixel_of(cam, x, y).0);
         }
     }
-    v
+    Ok(v)
 }

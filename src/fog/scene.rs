@@ -145,7 +145,9 @@ pub struct SunDesc {
 #[serde(deny_unknown_fields)]
 pub struct SceneDesc {
     pub fog: FogDesc,
-    pub camera: CameraDesc,
+    /// Needed only to render or to make camera rays ([`Scene::camera`]).
+    #[serde(default)]
+    pub camera: Option<CameraDesc>,
     #[serde(default)]
     pub background: Option<[f64; 3]>,
     #[serde(default)]
@@ -184,7 +186,8 @@ pub struct GBuffer {
 #[derive(Clone, Debug)]
 pub struct Scene {
     pub fog: FogModel,
-    pub camera: Camera,
+    /// The `[camera]` table, when the scene has one ([`Scene::camera`]).
+    pub camera: Option<Camera>,
     /// β and L_fog of eq. 8.6.
     pub beta: f64,
     pub fog_color: DVec3,
@@ -344,7 +347,7 @@ impl Scene {
                 expected: format!("a decomposition the fogmap allows: {e}"),
             })?;
         }
-        let camera = Camera::new(&desc.camera)?;
+        let camera = desc.camera.as_ref().map(Camera::new).transpose()?;
         let mut surfaces = Vec::new();
         if let Some(g) = &desc.ground {
             if !g.y.is_finite() {
@@ -374,13 +377,18 @@ impl Scene {
             Some(c) => color(path, "background", c)?,
             None => DVec3::ZERO,
         };
-        let gbuffer = match &desc.gbuffer {
-            None => None,
-            Some(g) => Some(load_gbuffer(
-                &dir.join(&g.color),
-                &dir.join(&g.depth),
-                &camera,
-            )?),
+        let gbuffer = match (&desc.gbuffer, &camera) {
+            (None, _) => None,
+            (Some(_), None) => {
+                return Err(key_err(
+                    path,
+                    "camera",
+                    "a [camera] table: the [gbuffer] is at the camera's resolution",
+                ))
+            }
+            (Some(g), Some(cam)) => {
+                Some(load_gbuffer(&dir.join(&g.color), &dir.join(&g.depth), cam)?)
+            }
         };
         let sun = match &desc.sun {
             None => None,
@@ -464,8 +472,33 @@ impl Scene {
 
     /// The ray of pixel (x, y) with `t_max` at the first surface (G-buffer depth if given), and
     /// the surface radiance L(P) (the background if nothing is hit).
-    pub fn pixel(&self, x: u32, y: u32) -> (super::ray::Ray, DVec3) {
-        let (o, d) = self.camera.pixel_ray(x, y);
+    ///
+    /// # Errors
+    /// Those of [`Scene::camera`].
+    pub fn pixel(&self, x: u32, y: u32) -> Result<(super::ray::Ray, DVec3)> {
+        Ok(self.pixel_of(self.camera()?, x, y))
+    }
+
+    /// The camera, or an error naming the scene file and the key `camera` when the scene has no
+    /// `[camera]` table (only rendering and camera rays need one: optical depths of given rays
+    /// do not).
+    ///
+    /// # Errors
+    /// [`Error::Key`] (`camera`) when the scene has no camera.
+    pub fn camera(&self) -> Result<&Camera> {
+        self.camera.as_ref().ok_or_else(|| {
+            key_err(
+                &self.path,
+                "camera",
+                "a [camera] table (rendering and camera rays need one)",
+            )
+        })
+    }
+
+    /// [`Scene::pixel`] through the given camera (the scene's own: the G-buffer, if any, is at
+    /// its resolution).
+    pub(crate) fn pixel_of(&self, camera: &Camera, x: u32, y: u32) -> (super::ray::Ray, DVec3) {
+        let (o, d) = camera.pixel_ray(x, y);
         if let Some(g) = &self.gbuffer {
             let i = y as usize * g.width + x as usize;
             let t = g.depth[i];

@@ -1,5 +1,5 @@
 //! Pictures for people: 8-bit RGB canvases with text in the embedded font
-//! ([`crate::oracle::font`]), a heatmap's colour bar with its values, and the comparison panel
+//! ([`crate::oracle::font`], laid out glyph by glyph with ab_glyph), a heatmap's colour bar with its values, and the comparison panel
 //! (exact | as stated | difference heatmap, titled, with caption lines) of `brume demo` and
 //! `brume diff --heatmap`.
 
@@ -91,17 +91,43 @@ impl Picture {
         }
     }
 
-    /// Draws `text` with its top-left corner at `(x, y)`, `size` pixels high.
+    /// Draws `text` with its top-left corner at `(x, y)`, `size` pixels high (the font's
+    /// ascent + descent), anti-aliased over what is there, clipped to the picture.
     pub fn text(&mut self, x: i32, y: i32, text: &str, size: f64, colour: [u8; 3]) {
-        use plotters::prelude::*;
-        let font = super::font::family();
-        let (w, h) = (self.width as u32, self.height as u32);
-        let root = BitMapBackend::with_buffer(&mut self.rgb, (w, h)).into_drawing_area();
-        let rgb = RGBColor(colour[0], colour[1], colour[2]);
-        let style = TextStyle::from((font, size).into_font()).color(&rgb);
-        // drawing text only fails for a font that cannot be loaded: the picture keeps its data
-        let _ = root.draw_text(text, &style, (x, y));
-        let _ = root.present();
+        use ab_glyph::{Font, ScaleFont};
+        let Some(font) = super::font::font() else {
+            return;
+        };
+        let scaled = font.as_scaled(size as f32);
+        let mut pen = x as f32;
+        let baseline = y as f32 + scaled.ascent();
+        let mut prev = None;
+        for c in text.chars() {
+            let id = scaled.glyph_id(c);
+            if let Some(p) = prev {
+                pen += scaled.kern(p, id);
+            }
+            prev = Some(id);
+            let glyph = id.with_scale_and_position(size as f32, ab_glyph::point(pen, baseline));
+            pen += scaled.h_advance(id);
+            let Some(outline) = font.outline_glyph(glyph) else {
+                continue;
+            };
+            let b = outline.px_bounds();
+            let (w, h) = (self.width as i64, self.height as i64);
+            outline.draw(|gx, gy, cov| {
+                let (px, py) = (b.min.x as i64 + gx as i64, b.min.y as i64 + gy as i64);
+                if px < 0 || py < 0 || px >= w || py >= h {
+                    return;
+                }
+                let i = ((py * w + px) * 3) as usize;
+                let a = cov.clamp(0.0, 1.0);
+                for k in 0..3 {
+                    let old = self.rgb[i + k] as f32;
+                    self.rgb[i + k] = (old + (colour[k] as f32 - old) * a).round() as u8;
+                }
+            });
+        }
     }
 
     /// Draws `text` centred horizontally on `cx`, top at `y`.
@@ -119,15 +145,25 @@ impl Picture {
     }
 }
 
-/// Width in pixels of `text` set `size` pixels high in the embedded font (0 when it cannot be
-/// measured).
+/// Width in pixels of `text` set `size` pixels high in the embedded font: the sum of its
+/// advances and kerning (0 when the font cannot be read).
 pub fn text_width(text: &str, size: f64) -> usize {
-    use plotters::style::IntoFont;
-    let font = super::font::family();
-    (font, size)
-        .into_font()
-        .box_size(text)
-        .map_or(0, |(w, _)| w as usize)
+    use ab_glyph::{Font, ScaleFont};
+    let Some(font) = super::font::font() else {
+        return 0;
+    };
+    let scaled = font.as_scaled(size as f32);
+    let mut w = 0.0f32;
+    let mut prev = None;
+    for c in text.chars() {
+        let id = scaled.glyph_id(c);
+        if let Some(p) = prev {
+            w += scaled.kern(p, id);
+        }
+        prev = Some(id);
+        w += scaled.h_advance(id);
+    }
+    w.ceil() as usize
 }
 
 /// A horizontal colour bar `width` pixels wide for a heatmap whose white is `max`: the ramp
@@ -154,12 +190,16 @@ pub fn colour_bar(width: usize, max: f64, label: &str) -> Picture {
 /// magnified to at least 480 pixels wide (whole factors, nearest neighbour).
 pub fn with_legend(heat: &Picture, max: f64, label: &str) -> Picture {
     let k = 480usize.div_ceil(heat.width.max(1)).max(1);
-    let big = heat.magnified(k);
-    let bar = colour_bar(big.width.max(360), max, label);
-    let w = big.width.max(bar.width);
-    let mut p = Picture::filled(w, big.height + bar.height + 8, WHITE);
-    p.blit((w - big.width) / 2, 0, &big);
-    p.blit((w - bar.width) / 2, big.height + 8, &bar);
+    legend_below(&heat.magnified(k), max, label)
+}
+
+/// `heat` as it is with its colour bar beneath (at least 360 pixels wide).
+pub fn legend_below(heat: &Picture, max: f64, label: &str) -> Picture {
+    let bar = colour_bar(heat.width.max(360), max, label);
+    let w = heat.width.max(bar.width);
+    let mut p = Picture::filled(w, heat.height + bar.height + 8, WHITE);
+    p.blit((w - heat.width) / 2, 0, heat);
+    p.blit((w - bar.width) / 2, heat.height + 8, &bar);
     p
 }
 

@@ -7,6 +7,14 @@ pub const FAMILY: &str = "sans-serif";
 
 static TTF: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
 
+/// The embedded font for direct glyph layout ([`crate::oracle::figure`]).
+pub fn font() -> Option<&'static ab_glyph::FontRef<'static>> {
+    static FONT: std::sync::OnceLock<Option<ab_glyph::FontRef<'static>>> =
+        std::sync::OnceLock::new();
+    FONT.get_or_init(|| ab_glyph::FontRef::try_from_slice(TTF).ok())
+        .as_ref()
+}
+
 /// Registers the embedded font with plotters (once per process) and returns its family name.
 /// Registration parses the embedded file, which is known good; should it ever fail, plotters
 /// draws no text and the pictures keep their data.
