@@ -239,10 +239,11 @@ fn budget_is_bit_identical_across_thread_counts() {
                 &"--out",
                 &out,
             ]);
-            outs.push((
-                std::fs::read(out.join("budget.npy")).unwrap(),
-                std::fs::read(out.join("budget.json")).unwrap(),
-            ));
+            // the summary less its provenance (whose command line names the thread count)
+            let mut summary = read_json(&out.join("budget.json"));
+            assert!(summary["provenance"]["command_line"].is_array());
+            summary.as_object_mut().unwrap().remove("provenance");
+            outs.push((std::fs::read(out.join("budget.npy")).unwrap(), summary));
         }
         assert!(outs[0] == outs[1], "{}", scene.display());
     }

@@ -101,7 +101,7 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
     };
     write_json(
         &a.out.join("budget.json"),
-        &Summary {
+        &brume::io::provenance::Provenance::new(&[&a.scene]).attach(&Summary {
             schema_version: 1,
             scene: &a.scene,
             kind,
@@ -110,7 +110,7 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
             arithmetic,
             budget: &b,
             map_max,
-        },
+        })?,
     )?;
     if !g.quiet {
         println!(

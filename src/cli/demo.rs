@@ -51,11 +51,97 @@ fn layer_png(path: &Path, rows: usize, cols: usize, data: &[f64]) -> anyhow::Res
     Ok(())
 }
 
+/// A signed layer as a grey picture: 50 % grey = 0, black and white = ∓ its largest |value|.
+fn grey_tile(rows: usize, cols: usize, data: &[f64], side: usize) -> anyhow::Result<Picture> {
+    let m = data.iter().fold(0.0f64, |m, v| m.max(v.abs()));
+    let rgb = data
+        .iter()
+        .flat_map(|&x| {
+            let g = if m > 0.0 { 0.5 + 0.5 * x / m } else { 0.5 };
+            [(g.clamp(0.0, 1.0) * 255.0).round() as u8; 3]
+        })
+        .collect();
+    let k = side.div_ceil(cols.max(1)).max(1);
+    Ok(Picture::from_rgb(cols, rows, rgb)?.magnified(k))
+}
+
+/// Writes `figures/wavelet_<basis>.png`: the fogmap, then per level (coarsest first) the
+/// approximation or the three detail layers, each magnified to about 160 pixels.
+fn wavelet_figure(
+    out: &Path,
+    basis: &str,
+    map: &[f64],
+    n: usize,
+    p: &brume::wavelet::Pyramid<f64>,
+) -> anyhow::Result<()> {
+    let side = 160;
+    let fogmap = grey_tile(n, n, map, side)?;
+    let approx = &p.approx;
+    let a = grey_tile(approx.shape[0], approx.shape[1], &approx.data, side)?;
+    let mut rows = vec![panel(
+        &format!(
+            "{basis} B-spline wavelets, {} levels, periodic (thesis ch. 4, 9.1.2): the {n}×{n} Julia fogmap and its pyramid",
+            p.details.len() / 3
+        ),
+        &[
+            (&format!("fogmap {n}×{n}"), &fogmap),
+            (
+                &format!("approximation {}×{}", approx.shape[0], approx.shape[1]),
+                &a,
+            ),
+        ],
+        &[],
+    )];
+    let mut levels: Vec<usize> = p.details.iter().map(|d| d.level).collect();
+    levels.dedup();
+    for level in levels {
+        let tiles: Vec<(String, Picture)> = p
+            .details
+            .iter()
+            .filter(|d| d.level == level)
+            .map(|d| {
+                let t = grey_tile(d.shape[0], d.shape[1], &d.data, side)?;
+                Ok((
+                    format!(
+                        "level {level} {} {}×{}",
+                        d.kind.name(),
+                        d.shape[0],
+                        d.shape[1]
+                    ),
+                    t,
+                ))
+            })
+            .collect::<anyhow::Result<_>>()?;
+        let refs: Vec<(&str, &Picture)> = tiles.iter().map(|(n, t)| (n.as_str(), t)).collect();
+        rows.push(panel("", &refs, &[]));
+    }
+    rows.push(panel(
+        "",
+        &[],
+        &["Each layer in grey: 50 % = 0, black / white = −/+ its largest |coefficient| (the values are in the .npy files beside the PNGs).".to_string()],
+    ));
+    stack(&rows).write_png(&out.join("figures").join(format!("wavelet_{basis}.png")))?;
+    Ok(())
+}
+
+/// Pictures one under the other, left-aligned on white.
+fn stack(pics: &[Picture]) -> Picture {
+    let w = pics.iter().map(|p| p.width).max().unwrap_or(0);
+    let h = pics.iter().map(|p| p.height).sum();
+    let mut out = Picture::filled(w, h, brume::oracle::figure::WHITE);
+    let mut y = 0;
+    for p in pics {
+        out.blit(0, y, p);
+        y += p.height;
+    }
+    out
+}
+
 /// The demo's steps, each one tick of its progress bar: the fogmap, three wavelet bases, the
 /// fog's exact reference, five fog integrators and five fixed-step sweep values, the smoke's
 /// two optical-depth references, three propagation methods, the exact render and two renders,
-/// and the exact and as-stated renders of the two further smoke figures.
-const DEMO_STEPS: u64 = 1 + 3 + (1 + 5 + 5) + (2 + 3 + 1 + 2) + 2 * 2;
+/// and the exact, as-stated and consistent renders of the two further smoke figures.
+const DEMO_STEPS: u64 = 1 + 3 + (1 + 5 + 5) + (2 + 3 + 1 + 2) + 2 * 3;
 
 /// Starts step `name` on the demo's bar (the previous one is done).
 fn step(pb: &ProgressBar, name: &str) {
@@ -86,6 +172,7 @@ fn wavelets(
             / max;
         let dir = out.join("wavelet").join(name);
         write_pyramid(&dir, &p, 0.0, Dtype::F64)?;
+        wavelet_figure(out, name, map, n, &p)?;
         for l in p.layers() {
             layer_png(
                 &dir.join(format!("{}.png", l.file_stem())),
@@ -325,7 +412,7 @@ fn fog(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> 
                 _ => "—".into(),
             };
             let fig = comparison(
-                "Julia fog over a ground plane (thesis ch. 8, 10): exact | Algorithm 9 as stated | difference",
+                "Julia fog over a ground plane (thesis ch. 8 and 10): exact | Algorithm 9 as stated | difference",
                 &img,
                 &stated,
                 "Algorithm 9, n = 8 (as stated)",
@@ -462,6 +549,7 @@ fn smoke(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()
         error: None,
         what: "",
     });
+    let mut renders = Vec::with_capacity(2);
     for (m, label) in [
         (RenderMethod::Stated, "render: Algorithm 13 as stated"),
         (RenderMethod::Corrected, "render: consistent variant"),
@@ -485,17 +573,17 @@ fn smoke(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()
             error: Some(rel_rms(&flat(&img), &flat(&reference))),
             what: "RMS(L − L*) / RMS(L*)",
         });
-        if m == RenderMethod::Stated {
-            smoke_panel(
-                out,
-                "fig12_4_particles",
-                "Figure 12.4: particles lit by four sources",
-                &scene,
-                &reference,
-                &img,
-            )?;
-        }
+        renders.push(img);
     }
+    smoke_panel(
+        out,
+        "fig12_4_particles",
+        "Thesis figure 12.4, particles lit by four sources",
+        &scene,
+        &reference,
+        &renders[0],
+        &renders[1],
+    )?;
     Ok(())
 }
 
@@ -506,7 +594,8 @@ const GLOW_SCENE: &str = include_str!("../../fixtures/smoke/fig12_6_glow.toml");
 const TEAPOT_SCENE: &str = include_str!("../../fixtures/smoke/teapot_box.toml");
 const CORNELL_BOX_OBJ: &str = include_str!("../../fixtures/smoke/cornell_box.obj");
 
-/// Writes `figures/smoke_<stem>.png`: exact | Algorithm 13 as stated | difference.
+/// Writes `figures/smoke_<stem>.png`: exact | Algorithm 13 as stated | difference, the caption
+/// with the consistent variant's error too.
 fn smoke_panel(
     out: &Path,
     stem: &str,
@@ -514,12 +603,13 @@ fn smoke_panel(
     scene: &brume::smoke::Scene,
     exact: &Image,
     stated: &Image,
+    corrected: &Image,
 ) -> anyhow::Result<()> {
     let v = &scene.volume;
     let [ex, ey, ez] = v.extinction_resolution;
     let [ox, oy, oz] = v.occlusion_resolution;
     let fig = comparison(
-        &format!("{title} (thesis ch. 12): exact | Algorithm 13 as stated | difference"),
+        &format!("{title}: exact | Algorithm 13 as stated | difference"),
         exact,
         stated,
         "Algorithm 13 (as stated)",
@@ -532,6 +622,10 @@ fn smoke_panel(
                 scene.step
             ),
             "Both tone-mapped alike: v/(1 + v) at the exact image's 99th-percentile exposure.".into(),
+            format!(
+                "The consistent variant (corrected OPV step, not shown) against exact: RMS(L − L*) / RMS(L*) = {:.3e}.",
+                rel_rms(&flat(corrected), &flat(exact))
+            ),
         ],
     )?;
     fig.write_png(&out.join("figures").join(format!("smoke_{stem}.png")))?;
@@ -565,9 +659,13 @@ fn smoke_figures(pb: &ProgressBar, out: &Path) -> anyhow::Result<()> {
         step(pb, &format!("smoke: {stem}, as stated"));
         let stated = render_scene(&scene, Layout::Xyz, RenderMethod::Stated, 1)?;
         pb.inc(1);
+        step(pb, &format!("smoke: {stem}, consistent variant"));
+        let corrected = render_scene(&scene, Layout::Xyz, RenderMethod::Corrected, 1)?;
+        pb.inc(1);
         write_rgb(&dir.join(format!("{stem}_exact")), &exact)?;
         write_rgb(&dir.join(format!("{stem}_stated")), &stated)?;
-        smoke_panel(out, stem, title, &scene, &exact, &stated)?;
+        write_rgb(&dir.join(format!("{stem}_corrected")), &corrected)?;
+        smoke_panel(out, stem, title, &scene, &exact, &stated, &corrected)?;
     }
     Ok(())
 }

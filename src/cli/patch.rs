@@ -192,6 +192,20 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
                         "rows": "EXR line r = texture row r; upload in file order, no flip; texelFetch(ivec2(col, row)); nearest filtering",
                         "units": "arc length in cell units, unit coefficient: multiply by the coefficient and the level's cell size",
                         "edges": "closed cell: on the upper/right edges the limit from inside the cell",
+                        "schema_version": 1,
+                        "layout": {
+                            "snap": {"scale": n - 1, "offset": 0.5, "rounding": "floor", "clamp": [0, n - 1], "coordinate": "cell-local u in [0, 1]"},
+                            "blocks": {"phi": {"first": 0, "count": s1}, "psi": {"first": s1, "count": s2}},
+                            "texel": {
+                                "col": {"block": "bx", "block_stride": n * n, "a_stride": n, "b_stride": 1},
+                                "row": {"block": "by", "block_stride": n * n, "c_stride": n, "d_stride": 1},
+                                "start": ["a", "b"], "end": ["c", "d"], "x_indices": ["a", "c"],
+                            },
+                            "rows": {"exr_line_is_row": true, "flip": false, "filter": "nearest"},
+                            "units": {"length": "cell", "coefficient": 1.0},
+                            "edges": "closed",
+                        },
+                        "provenance": brume::io::provenance::Provenance::new::<&str>(&[]),
                     }),
                 )?;
             }

@@ -163,6 +163,27 @@ fn box_json(s: &Scene) -> serde_json::Value {
     serde_json::json!({"min": s.volume.min.to_array(), "max": s.volume.max.to_array()})
 }
 
+/// The grid of a volume as fields: cell (i, j, k) spans `[min + i·h, min + (i+1)·h)` per
+/// axis, its centre at `min + (i + centre_offset)·h`; `axes` names the file's axes in order.
+fn cell_geometry(scene: &Scene, dims: [usize; 3], layout: Layout) -> serde_json::Value {
+    let (mn, mx) = (scene.volume.min, scene.volume.max);
+    let h = [
+        (mx.x - mn.x) / dims[0] as f64,
+        (mx.y - mn.y) / dims[1] as f64,
+        (mx.z - mn.z) / dims[2] as f64,
+    ];
+    serde_json::json!({
+        "min": mn.to_array(),
+        "cell_size": h,
+        "resolution_xyz": dims,
+        "centre_offset": 0.5,
+        "axes": match layout {
+            Layout::Xyz => ["x", "y", "z"],
+            Layout::Zyx => ["z", "y", "x"],
+        },
+    })
+}
+
 /// Writes one volume (C-order [ix, iy, iz] data) in `layout` with its manifest.
 #[allow(clippy::too_many_arguments)]
 fn write_volume(
@@ -192,8 +213,10 @@ fn write_volume(
         "shape": layout.shape(dims),
         "dtype": dtype,
         "cells": "cell (i, j, k) spans [min + i·h, min + (i+1)·h) on each axis, centre at min + (i + ½)·h",
+        "cell_geometry": cell_geometry(scene, dims, layout),
         "channel": meaning,
         "extra": extra,
+        "provenance": brume::io::provenance::Provenance::new(&[&scene.path]),
     });
     write_json(&dir.join(format!("{name}.json")), &manifest)?;
     Ok(())
@@ -232,8 +255,11 @@ fn write_rgba(
             "resolution": dims,
             "layout": "gpu-rgba: [iz, iy, ix, channel], 16-bit float texels",
             "shape": [nz, ny, nx, 4],
+            "axes": ["z", "y", "x", "channel"],
             "dtype": "f16",
             "channels": meaning,
+            "cell_geometry": cell_geometry(scene, dims, Layout::Zyx),
+            "provenance": brume::io::provenance::Provenance::new(&[&scene.path]),
         }),
     )?;
     Ok(())

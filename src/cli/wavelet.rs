@@ -282,7 +282,10 @@ fn deconstruct(dir: &Path, out: &Path, g: Global) -> anyhow::Result<u8> {
         p_app,
         convention: "element [i][k] of a level-j layer multiplies phi(2^(j-L)*u1 - k - o1) * phi(2^(j-L)*u0 - i - o0)",
     };
-    io::write_json(&out.join("manifest.json"), &m)?;
+    io::write_json(
+        &out.join("manifest.json"),
+        &io::provenance::Provenance::new(&[dir]).attach(&m)?,
+    )?;
     if !g.quiet {
         println!(
             "{}: P_det and P_app, {} levels each",

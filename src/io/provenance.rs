@@ -66,6 +66,25 @@ impl Provenance {
     }
 }
 
+impl Provenance {
+    /// `value` serialised as JSON with this block added under the key `provenance` (a value
+    /// that is not a JSON object is returned as it is: a top-level array has no key to hold it).
+    ///
+    /// # Errors
+    /// [`crate::Error::Unsupported`] when `value` cannot be serialised.
+    pub fn attach<T: Serialize>(&self, value: &T) -> crate::Result<serde_json::Value> {
+        let mut v = serde_json::to_value(value)
+            .map_err(|e| crate::Error::Unsupported(format!("cannot serialise JSON: {e}")))?;
+        if let Some(m) = v.as_object_mut() {
+            m.insert(
+                "provenance".into(),
+                serde_json::to_value(self).unwrap_or_default(),
+            );
+        }
+        Ok(v)
+    }
+}
+
 /// Name of the EXR header attribute that holds the provenance block.
 pub const EXR_ATTRIBUTE: &str = "brume:provenance";
 
@@ -88,6 +107,14 @@ mod tests {
         let back: serde_json::Value = serde_json::from_str(&text).unwrap();
         assert_eq!(back["inputs"][0], "é/ß.npy");
         assert_eq!(back, serde_json::to_value(&q).unwrap());
+        // attached to an object under its key; arrays are left alone
+        let o = p.attach(&serde_json::json!({"a": 1})).unwrap();
+        assert_eq!(
+            (o["a"].clone(), o["provenance"]["inputs"][1].clone()),
+            (1.into(), "c.exr".into())
+        );
+        let a = p.attach(&[1, 2]).unwrap();
+        assert_eq!(a, serde_json::json!([1, 2]));
         assert_eq!(v["inputs"][0], "a b.npy");
         assert_eq!(v["schema_version"], 1);
     }

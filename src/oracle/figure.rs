@@ -204,13 +204,27 @@ pub fn legend_below(heat: &Picture, max: f64, label: &str) -> Picture {
 }
 
 /// A comparison panel: the `tiles` side by side, each under its title, then the `caption`
-/// lines beneath, on white.
+/// lines beneath, on white; wide enough for the tiles, the title and every caption line.
 pub fn panel(title: &str, tiles: &[(&str, &Picture)], caption: &[String]) -> Picture {
     let gap = 16usize;
-    let (title_h, tile_title_h, line_h) = (34usize, 26usize, 20usize);
-    let w = tiles.iter().map(|t| t.1.width).sum::<usize>() + gap * (tiles.len() + 1);
+    let title_h = if title.is_empty() { 4 } else { 34 };
+    let tile_title_h = if tiles.is_empty() { 0 } else { 26 };
+    let line_h = 20usize;
+    let text_w = caption
+        .iter()
+        .map(|l| text_width(l, 15.0))
+        .chain(std::iter::once(text_width(title, 20.0)))
+        .max()
+        .unwrap_or(0)
+        + 2 * gap;
+    let w = (tiles.iter().map(|t| t.1.width).sum::<usize>() + gap * (tiles.len() + 1)).max(text_w);
     let tile_h = tiles.iter().map(|t| t.1.height).max().unwrap_or(0);
-    let h = title_h + tile_title_h + tile_h + gap + caption.len() * line_h + gap;
+    let caption_h = if caption.is_empty() {
+        0
+    } else {
+        caption.len() * line_h + gap
+    };
+    let h = title_h + tile_title_h + tile_h + gap + caption_h;
     let mut p = Picture::filled(w, h, WHITE);
     p.text(gap as i32, 8, title, 20.0, BLACK);
     let mut x = gap;

@@ -145,7 +145,10 @@ pub fn write_pyramid<T: super::Scalar>(
             offset: layer.offset.clone(),
         });
     }
-    io::write_json(&dir.join("manifest.json"), &man)
+    io::write_json(
+        &dir.join("manifest.json"),
+        &io::provenance::Provenance::new::<&str>(&[]).attach(&man)?,
+    )
 }
 
 /// Writes a rows-first decomposition (`packed.npy` + manifest).
@@ -174,7 +177,10 @@ pub fn write_packed<T: super::Scalar>(
         shape: p.shape.clone(),
         bands: p.bands.clone(),
     });
-    io::write_json(&dir.join("manifest.json"), &man)
+    io::write_json(
+        &dir.join("manifest.json"),
+        &io::provenance::Provenance::new::<&str>(&[]).attach(&man)?,
+    )
 }
 
 /// What a pyramid directory holds.
