@@ -297,6 +297,7 @@ fn comparison(
     stated_name: &str,
     preview: Preview,
     mut caption: Vec<String>,
+    after: Vec<String>,
 ) -> anyhow::Result<Picture> {
     let (w, h) = (exact.width, exact.height);
     let k = 400usize.div_ceil(w.max(1)).max(1);
@@ -334,6 +335,7 @@ fn comparison(
     caption.push(format!(
         "Heatmap: white = the 99th percentile of |L − L*| = {white:.3e} (larger differences saturate); {w}×{h} pixels shown {k}× magnified."
     ));
+    caption.extend(after);
     Ok(panel(
         title,
         &[
@@ -421,6 +423,7 @@ fn fog(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> 
                     "64×64 Julia fogmap (ch. 10, ρ = (μ/N)² outside the set), linear B-splines, 3 levels, zero boundary; seen from above as in fig. 8.7 (A).".into(),
                     format!("Optical depth of the as-stated integrator against exact: RMS(τ − τ*) / RMS(τ*) = {tau_err} over the {}×{} camera rays.", img.width, img.height),
                 ],
+                vec![],
             )?;
             fig.write_png(&out.join("figures").join("fog_julia.png"))?;
         }
@@ -622,11 +625,11 @@ fn smoke_panel(
                 scene.step
             ),
             "Both tone-mapped alike: v/(1 + v) at the exact image's 99th-percentile exposure.".into(),
-            format!(
-                "The consistent variant (corrected OPV step, not shown) against exact: RMS(L − L*) / RMS(L*) = {:.3e}.",
-                rel_rms(&flat(corrected), &flat(exact))
-            ),
         ],
+        vec![format!(
+            "The consistent variant (corrected OPV step, not shown) against exact: RMS(L − L*) / RMS(L*) = {:.3e}.",
+            rel_rms(&flat(corrected), &flat(exact))
+        )],
     )?;
     fig.write_png(&out.join("figures").join(format!("smoke_{stem}.png")))?;
     Ok(())
@@ -646,7 +649,7 @@ fn smoke_figures(pb: &ProgressBar, out: &Path) -> anyhow::Result<()> {
         (
             "teapot_box",
             TEAPOT_SCENE,
-            "Teapot in a box with smoke (figures 12.7–12.9)",
+            "Teapot in a box with smoke (thesis figures 12.7–12.9)",
         ),
     ] {
         let path = dir.join(format!("{stem}.toml"));
