@@ -1,5 +1,6 @@
-//! The oracle workflow: difference metrics ([`metrics`], [`heatmap`]) and the comparison
-//! report with its pass criteria ([`report`]), error budgets from
+//! The oracle workflow: difference metrics ([`metrics`], [`heatmap`]), the comparison report
+//! with its pass criteria ([`report`]), pictures for people ([`figure`], in the embedded
+//! [`font`]), error budgets from
 //! emulated GPU storage and arithmetic ([`budget`], over [`crate::real`]) for the fog and smoke
 //! as-stated kernels, and run-time-against-error sweeps of their accuracy knobs ([`sweep`]).
 //! The metrics know nothing of how a quantity was produced; the budgets and sweeps run the
