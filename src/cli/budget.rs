@@ -50,7 +50,7 @@ struct Summary<'a> {
 
 fn fog(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
     let scene = brume::fog::Scene::load(&a.scene)?;
-    let rays = brume::fog::camera_rays(&scene);
+    let rays = brume::fog::camera_rays(&scene)?;
     pb.set_length(1 + brume::oracle::budget::THESIS_FOG_RUNS.len() as u64);
     let (reference, runs) =
         brume::oracle::budget::thesis_fog_runs(&scene, &rays, &mut || pb.inc(1))
@@ -101,7 +101,7 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
     };
     write_json(
         &a.out.join("budget.json"),
-        &Summary {
+        &brume::io::provenance::Provenance::new(&[&a.scene]).attach(&Summary {
             schema_version: 1,
             scene: &a.scene,
             kind,
@@ -110,7 +110,7 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
             arithmetic,
             budget: &b,
             map_max,
-        },
+        })?,
     )?;
     if !g.quiet {
         println!(

@@ -4,6 +4,7 @@
 use super::global::Global;
 use anyhow::Context;
 use brume::fog::{self, Integrator, IntegratorOptions, Ray, Scene};
+use brume::io::provenance::Provenance;
 use brume::io::{read_npy, write_npy, Dtype};
 use std::path::{Path, PathBuf};
 
@@ -29,7 +30,9 @@ pub enum Command {
         out: PathBuf,
     },
     /// Renders the scene (EXR: linear R, G, B, optical_depth, transmittance; plus a PNG preview
-    /// beside it). With --rays, renders those rays instead as a K×1 image.
+    /// beside it). With --rays, renders those rays instead as a K×1 image. An --out ending in
+    /// .npy writes one [H, W, 5] array instead (channels R, G, B, optical_depth, transmittance;
+    /// row 0 the top; --dtype) with its layout in a JSON sidecar beside it (OUT.json).
     Render {
         scene: PathBuf,
         #[arg(long)]
@@ -38,6 +41,9 @@ pub enum Command {
         integrator: IntegratorArgs,
         #[arg(long)]
         out: PathBuf,
+        /// Element type of a .npy output: f32 or f64 (f16 also accepted).
+        #[arg(long, default_value = "f32")]
+        dtype: String,
         /// PNG preview path (default: OUT with the extension .png).
         #[arg(long)]
         png: Option<PathBuf>,
@@ -176,7 +182,7 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
         }
         Command::Rays { scene, out } => {
             let s = load(&scene)?;
-            let rays = fog::camera_rays(&s);
+            let rays = fog::camera_rays(&s)?;
             write_npy(&out, &[rays.len(), 7], &Ray::to_rows(&rays), Dtype::F64)?;
         }
         Command::Render {
@@ -184,15 +190,19 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
             rays,
             integrator,
             out,
+            dtype,
             png,
             sun,
             sun_nodes,
         } => {
+            let dtype = Dtype::parse(&dtype).context("--dtype")?;
+            let mut inputs = vec![scene.clone()];
+            inputs.extend(rays.clone());
             let s = load(&scene)?;
             let png = png.unwrap_or_else(|| out.with_extension("png"));
             brume::io::guard::precheck_outputs(&[&out, &png])?;
             let integ = integrator.build()?;
-            let rows = u64::from(s.camera.height);
+            let rows = u64::from(s.camera.as_ref().map_or(0, |c| c.height));
             let img = match (rays, sun) {
                 (Some(_), Some(_)) => anyhow::bail!("--sun renders the camera view: drop --rays"),
                 (None, Some(form)) => {
@@ -200,7 +210,7 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
                     let culling = integrator.options().layered()?.culling;
                     let r = fog::sun::SunRenderer::new(&s, form, sun_nodes)?.with_culling(culling);
                     let pb = super::progress::bar(g, rows, "rendering rows (sun)");
-                    let img = fog::render::render_sun(&s, &r, Some(&|| pb.inc(1)));
+                    let img = fog::render::render_sun(&s, &r, Some(&|| pb.inc(1)))?;
                     pb.finish_and_clear();
                     img
                 }
@@ -218,7 +228,7 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
                     img
                 }
             };
-            img.write(&out, Some(&png))?;
+            img.write_as(&out, Some(&png), dtype, &Provenance::new(&inputs))?;
         }
         Command::Trace {
             scene,
@@ -228,16 +238,17 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
         } => {
             let s = load(&scene)?;
             let (x, y) = pixel;
-            if x >= s.camera.width || y >= s.camera.height {
+            let cam = s.camera()?;
+            if x >= cam.width || y >= cam.height {
                 anyhow::bail!(
                     "--pixel {x},{y}: outside the {}x{} image",
-                    s.camera.width,
-                    s.camera.height
+                    cam.width,
+                    cam.height
                 );
             }
             let name = integrator.integrator.clone();
             let integ = integrator.build()?.build(&s)?;
-            let (ray, _) = s.pixel(x, y);
+            let (ray, _) = s.pixel(x, y)?;
             let steps = integ.trace(&ray);
             println!(
                 "pixel ({x}, {y}), integrator {name}: origin {:?} direction {:?} t_max {}",

@@ -113,9 +113,14 @@ pub struct RenderArgs {
     /// the corrected OPV) or exact (the single-scattering reference of eq. 12.6).
     #[arg(long, default_value = "stated")]
     method: String,
-    /// Output EXR (linear radiance, R, G, B); a PNG preview is written beside it.
+    /// Output EXR (linear radiance, R, G, B); a PNG preview is written beside it. An --out
+    /// ending in .npy writes one [H, W, 3] array instead (R, G, B; row 0 the top; --dtype)
+    /// with its layout in a JSON sidecar beside it (OUT.json).
     #[arg(long)]
     out: PathBuf,
+    /// Element type of a .npy output: f32 or f64 (f16 also accepted).
+    #[arg(long, default_value = "f32")]
+    dtype: String,
     /// Samples per pixel (a square number: n×n stratified sub-pixel offsets); default 1 (pixel
     /// centres).
     #[arg(long, default_value_t = 1)]
@@ -158,6 +163,27 @@ fn box_json(s: &Scene) -> serde_json::Value {
     serde_json::json!({"min": s.volume.min.to_array(), "max": s.volume.max.to_array()})
 }
 
+/// The grid of a volume as fields: cell (i, j, k) spans `[min + i·h, min + (i+1)·h)` per
+/// axis, its centre at `min + (i + centre_offset)·h`; `axes` names the file's axes in order.
+fn cell_geometry(scene: &Scene, dims: [usize; 3], layout: Layout) -> serde_json::Value {
+    let (mn, mx) = (scene.volume.min, scene.volume.max);
+    let h = [
+        (mx.x - mn.x) / dims[0] as f64,
+        (mx.y - mn.y) / dims[1] as f64,
+        (mx.z - mn.z) / dims[2] as f64,
+    ];
+    serde_json::json!({
+        "min": mn.to_array(),
+        "cell_size": h,
+        "resolution_xyz": dims,
+        "centre_offset": 0.5,
+        "axes": match layout {
+            Layout::Xyz => ["x", "y", "z"],
+            Layout::Zyx => ["z", "y", "x"],
+        },
+    })
+}
+
 /// Writes one volume (C-order [ix, iy, iz] data) in `layout` with its manifest.
 #[allow(clippy::too_many_arguments)]
 fn write_volume(
@@ -187,8 +213,10 @@ fn write_volume(
         "shape": layout.shape(dims),
         "dtype": dtype,
         "cells": "cell (i, j, k) spans [min + i·h, min + (i+1)·h) on each axis, centre at min + (i + ½)·h",
+        "cell_geometry": cell_geometry(scene, dims, layout),
         "channel": meaning,
         "extra": extra,
+        "provenance": brume::io::provenance::Provenance::new(&[&scene.path]),
     });
     write_json(&dir.join(format!("{name}.json")), &manifest)?;
     Ok(())
@@ -227,8 +255,11 @@ fn write_rgba(
             "resolution": dims,
             "layout": "gpu-rgba: [iz, iy, ix, channel], 16-bit float texels",
             "shape": [nz, ny, nx, 4],
+            "axes": ["z", "y", "x", "channel"],
             "dtype": "f16",
             "channels": meaning,
+            "cell_geometry": cell_geometry(scene, dims, Layout::Zyx),
+            "provenance": brume::io::provenance::Provenance::new(&[&scene.path]),
         }),
     )?;
     Ok(())
@@ -555,7 +586,13 @@ fn render(a: RenderArgs, g: Global) -> anyhow::Result<u8> {
     pb.finish_and_clear();
     let (w, h) = (img.width, img.height);
     let png = a.out.with_extension("png");
-    img.write(&a.out, Some(&png))?;
+    let dtype = Dtype::parse(&a.dtype).context("--dtype")?;
+    img.write_as(
+        &a.out,
+        Some(&png),
+        dtype,
+        &brume::io::provenance::Provenance::new(&[&a.scene]),
+    )?;
     if !g.quiet {
         eprintln!(
             "{w}×{h} image ({}) written to {} and {}",

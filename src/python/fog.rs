@@ -39,16 +39,16 @@ impl FogScene {
         self.path.clone()
     }
 
-    /// The camera's image width in pixels.
+    /// The camera's image width in pixels (None for a scene without a `[camera]`).
     #[getter]
-    fn width(&self) -> u32 {
-        self.scene.camera.width
+    fn width(&self) -> Option<u32> {
+        self.scene.camera.as_ref().map(|c| c.width)
     }
 
-    /// The camera's image height in pixels.
+    /// The camera's image height in pixels (None for a scene without a `[camera]`).
     #[getter]
-    fn height(&self) -> u32 {
-        self.scene.camera.height
+    fn height(&self) -> Option<u32> {
+        self.scene.camera.as_ref().map(|c| c.height)
     }
 
     fn __repr__(&self) -> String {
@@ -105,7 +105,7 @@ fn options(
 #[pyfunction]
 pub fn fog_rays<'py>(py: Python<'py>, scene: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyAny>> {
     let s = scene_arg(py, scene)?;
-    let rays = py.detach(|| fog::camera_rays(&s));
+    let rays = py.detach(|| fog::camera_rays(&s)).map_err(to_py)?;
     let rows = Ray::to_rows(&rays);
     out_f64(py, &[rays.len(), 7], rows)
 }
@@ -207,7 +207,7 @@ pub fn fog_render<'py>(
                     let form = fog::sun::SunForm::parse(form)?;
                     let culling = opts.layered()?.culling;
                     let r = fog::sun::SunRenderer::new(&s, form, sun_nodes)?.with_culling(culling);
-                    Ok(fog::render::render_sun(&s, &r, None))
+                    fog::render::render_sun(&s, &r, None)
                 }
                 (Some(r), None) => fog::render_given_rays(&s, r, &integ),
                 (None, None) => fog::render_scene(&s, &integ, None),

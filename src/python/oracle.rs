@@ -5,8 +5,8 @@ use super::convert::{as_path, f64_array, json_to_py, out_f64};
 use super::errors::{brume_err, to_py};
 use crate::io::{read_field as read_field_file, Field};
 use crate::oracle::budget::{self as lib, measure};
-use crate::oracle::field_diff::diff_fields;
-use crate::oracle::Tolerance;
+use crate::io::provenance::Provenance;
+use crate::oracle::{diff_report, Criteria, InputNames, Tolerance};
 use numpy::{PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
@@ -80,17 +80,21 @@ fn field_arg(
 }
 
 /// Compares the output `a` against the reference `b` as `brume diff A B --json` does and returns
-/// the same report (a dict: `schema_version`, `a`, `b`, `shape`, `tolerance`, the metrics,
-/// `within_tolerance`, `max_abs_channel`, `channels`). `a`, `b` and `budget` are paths (read as
-/// the CLI reads them; the report names them), arrays, or dicts of channel arrays (the report's
-/// `a`/`b`/`budget` are then None). An element is over tolerance when |a − b| > abs + rel·|b| (+
-/// the budget's value) and, with `ulps`, its f32 ULP distance exceeds `ulps`.
+/// the same report (a dict: `schema_version`, `provenance`, `a`, `b`, `shape`, `tolerance`, the
+/// metrics, `within_tolerance`, `verdict`, `passed`, `criteria`, `max_abs_channel`,
+/// `channels`, ...). `a`, `b` and `budget` are paths (read as the CLI reads them; the report
+/// names them), arrays, or dicts of channel arrays (the report then names them `a`, `b` and
+/// `budget`). An element is over tolerance when |a − b| > abs + rel·|b| (+ the budget's value)
+/// and, with `ulps`, its f32 ULP distance exceeds `ulps`. The pass criteria (`fail_percent`,
+/// `fail_count`, `hard_fail`) and the warning tier (`warn_abs`, `warn_rel`, `warn_percent`,
+/// `hard_warn`) are those of `brume diff`'s options of the same names.
 ///
-/// Raises BrumeError when the inputs cannot be compared (shapes, channels, budget shape) or a
-/// tolerance is negative.
+/// Raises BrumeError when the inputs cannot be compared (shapes, channels, budget shape), a
+/// criterion is negative or not finite, or the budget holds a NaN or negative value.
 #[pyfunction]
 #[pyo3(signature = (a, b, *, abs = 0.0, rel = 0.0, budget = None, ulps = None, peak = None,
-    channels = None))]
+    channels = None, fail_percent = None, fail_count = None, hard_fail = None, warn_abs = None,
+    warn_rel = None, warn_percent = None, hard_warn = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn compare<'py>(
     py: Python<'py>,
@@ -102,18 +106,30 @@ pub fn compare<'py>(
     ulps: Option<u64>,
     peak: Option<f64>,
     channels: Option<Vec<String>>,
+    fail_percent: Option<f64>,
+    fail_count: Option<usize>,
+    hard_fail: Option<f64>,
+    warn_abs: Option<f64>,
+    warn_rel: Option<f64>,
+    warn_percent: Option<f64>,
+    hard_warn: Option<f64>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let tol = Tolerance {
-        abs,
-        rel,
-        ulps,
-        peak,
+    let criteria = Criteria {
+        tolerance: Tolerance {
+            abs,
+            rel,
+            ulps,
+            peak,
+        },
+        fail_percent,
+        fail_count,
+        hard_fail,
+        warn_abs,
+        warn_rel,
+        warn_percent,
+        hard_warn,
     };
-    if !(tol.abs >= 0.0 && tol.rel >= 0.0) {
-        return Err(brume_err(format!(
-            "parameters `abs` and `rel`: expected non-negative numbers, got {abs} and {rel}"
-        )));
-    }
+    criteria.validate().map_err(to_py)?;
     let (fa, pa) = field_arg(py, a, "a", &channels)?;
     let (fb, pb) = field_arg(py, b, "b", &channels)?;
     let (fbud, pbud) = match budget {
@@ -127,23 +143,24 @@ pub fn compare<'py>(
         p.as_ref()
             .map_or(d.to_string(), |p| p.display().to_string())
     };
-    let names = [name(&pa, "a"), name(&pb, "b"), name(&pbud, "budget")];
-    let diff = py
+    let names = InputNames {
+        a: name(&pa, "a"),
+        b: name(&pb, "b"),
+        budget: fbud.as_ref().map(|_| name(&pbud, "budget")),
+    };
+    let inputs: Vec<&PathBuf> = [&pa, &pb, &pbud].into_iter().flatten().collect();
+    let report = py
         .detach(|| {
-            diff_fields(
+            diff_report(
                 &fa,
                 &fb,
-                &tol,
                 fbud.as_ref(),
-                [&names[0], &names[1], &names[2]],
+                &criteria,
+                names,
+                Provenance::new(&inputs),
             )
         })
         .map_err(|e| brume_err(format!("cannot compare: {e}")))?;
-    let report = diff.report(
-        [pa.as_deref(), pb.as_deref(), pbud.as_deref()],
-        &fa.shape,
-        &tol,
-    );
     json_to_py(py, &report)
 }
 
@@ -216,7 +233,7 @@ pub fn budget<'py>(
         let s = super::fog::scene_arg(py, scene)?;
         let (shape, reference, runs) = py
             .detach(|| -> crate::Result<_> {
-                let rays = crate::fog::camera_rays(&s);
+                let rays = crate::fog::camera_rays(&s)?;
                 let (reference, runs) = lib::thesis_fog_runs(&s, &rays, &mut || ())?;
                 Ok((vec![rays.len()], reference, runs))
             })
@@ -242,7 +259,9 @@ pub fn budget<'py>(
         };
         ("smoke", shape, reference, runs, q, a)
     };
-    let b = py.detach(|| measure(&reference, &shape, &runs, safety));
+    let b = py
+        .detach(|| measure(&reference, &shape, &runs, safety))
+        .map_err(to_py)?;
     let map_max = b
         .map
         .iter()

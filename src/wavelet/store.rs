@@ -153,7 +153,10 @@ fn write_pyramid_files<T: super::Scalar>(
             offset: layer.offset.clone(),
         });
     }
-    io::write_json(&dir.join("manifest.json"), &man)
+    io::write_json(
+        &dir.join("manifest.json"),
+        &io::provenance::Provenance::new::<&str>(&[]).attach(&man)?,
+    )
 }
 
 /// Writes a rows-first decomposition (`packed.npy` + manifest), replacing the folder as a
@@ -191,7 +194,10 @@ fn write_packed_files<T: super::Scalar>(
         shape: p.shape.clone(),
         bands: p.bands.clone(),
     });
-    io::write_json(&dir.join("manifest.json"), &man)
+    io::write_json(
+        &dir.join("manifest.json"),
+        &io::provenance::Provenance::new::<&str>(&[]).attach(&man)?,
+    )
 }
 
 /// What a pyramid directory holds.

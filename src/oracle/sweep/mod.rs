@@ -17,7 +17,7 @@ mod plot;
 pub mod smoke;
 mod timing;
 
-pub use plot::{pareto_front, write_csv, SweepPoint};
+pub use plot::{pareto_front, tick_label, write_csv, SweepPoint};
 /// The sweep plot (PNG through plotters), with the `plot` feature (part of the default `cli`).
 #[cfg(feature = "plot")]
 pub use plot::plot_png;
