@@ -546,6 +546,8 @@ fn render(a: RenderArgs, g: Global) -> anyhow::Result<u8> {
     let pb = super::progress::spinner(g, &format!("preparing volumes ({})", a.method));
     let renderer = method.build(&scene, layout)?;
     pb.finish_and_clear();
+    let png = a.out.with_extension("png");
+    brume::io::guard::precheck_outputs(&[&a.out, &png])?;
     let pb = super::progress::bar(
         g,
         u64::from(renderer.setup().camera.height),
@@ -554,7 +556,6 @@ fn render(a: RenderArgs, g: Global) -> anyhow::Result<u8> {
     let img = smoke::render::render(renderer.as_ref(), n, Some(&|| pb.inc(1)));
     pb.finish_and_clear();
     let (w, h) = (img.width, img.height);
-    let png = a.out.with_extension("png");
     img.write(&a.out, Some(&png))?;
     if !g.quiet {
         eprintln!(
