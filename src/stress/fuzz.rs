@@ -587,6 +587,11 @@ fn map_if_single(p: &Path, f: &io::Field) -> Result<()> {
     Ok(())
 }
 
+/// `f()`, or the message of its panic.
+fn caught<T>(f: impl FnOnce() -> T) -> std::result::Result<T, String> {
+    std::panic::catch_unwind(std::panic::AssertUnwindSafe(f)).map_err(|p| panic_message(p.as_ref()))
+}
+
 fn panic_message(p: &(dyn std::any::Any + Send)) -> String {
     if let Some(s) = p.downcast_ref::<&str>() {
         s.to_string()
@@ -630,9 +635,7 @@ pub fn run(cases: u64, seed: u64) -> Result<FuzzReport> {
         }
         let input = regenerate(target, seeds, &mut rng);
         let t0 = Instant::now();
-        let r = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
-            execute(target, seeds, &dir, &input)
-        }));
+        let r = caught(|| execute(target, seeds, &dir, &input));
         let elapsed = t0.elapsed();
         let _ = std::fs::remove_dir_all(&dir);
         let fail = |message: String, input: Vec<u8>| Failure {
@@ -642,10 +645,10 @@ pub fn run(cases: u64, seed: u64) -> Result<FuzzReport> {
             input,
         };
         match r {
-            Err(p) => {
+            Err(message) => {
                 report
                     .failures
-                    .push(fail(format!("panic: {}", panic_message(p.as_ref())), input));
+                    .push(fail(format!("panic: {message}"), input));
             }
             Ok(Err(e)) => {
                 outcome = Err(e);
@@ -777,6 +780,18 @@ mod tests {
         replay(Target::Manifest, m).unwrap();
         replay(Target::Rays, &s.rays).unwrap();
         replay(Target::Points, &s.points).unwrap();
+    }
+
+    #[test]
+    fn a_panic_is_caught_with_its_message() {
+        let hook = std::panic::take_hook();
+        std::panic::set_hook(Box::new(|_| {}));
+        let r = caught(|| -> u32 { panic!("index 7 out of range") });
+        let s = caught(|| -> u32 { panic!("{}", String::from("owned")) });
+        std::panic::set_hook(hook);
+        assert_eq!(r, Err("index 7 out of range".to_string()));
+        assert_eq!(s, Err("owned".to_string()));
+        assert_eq!(caught(|| 3), Ok(3));
     }
 
     #[test]
