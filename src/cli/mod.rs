@@ -118,6 +118,10 @@ pub fn main() -> ExitCode {
         Command::Fixtures(c) => fixtures::run(c, g),
         Command::Demo(a) => demo::run(a, g),
     };
+    // an interrupt that cancelled a write: the handler is exiting with 130, and so does this
+    if brume::io::interrupted() {
+        return ExitCode::from(130);
+    }
     match r {
         Ok(code) => ExitCode::from(code),
         Err(e) => {

@@ -44,6 +44,12 @@ static INFLIGHT: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::n
 /// Set by [`remove_inflight_temporaries`]: no write starts after it.
 static INTERRUPTED: std::sync::atomic::AtomicBool = std::sync::atomic::AtomicBool::new(false);
 
+/// Whether [`remove_inflight_temporaries`] has run: the process is being interrupted, and a
+/// write that failed for that reason should end the run as interrupted, not as an error.
+pub fn interrupted() -> bool {
+    INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst)
+}
+
 /// Fails once the process is being interrupted (called under the [`inflight`] lock).
 fn not_interrupted(path: &Path) -> Result<()> {
     if INTERRUPTED.load(std::sync::atomic::Ordering::SeqCst) {
