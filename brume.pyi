@@ -19,9 +19,9 @@ class FogScene:
     @property
     def path(self) -> _Path: ...
     @property
-    def width(self) -> int | None: ...
+    def width(self) -> Optional[int]: ...
     @property
-    def height(self) -> int | None: ...
+    def height(self) -> Optional[int]: ...
 
 class SmokeScene:
     def __init__(self, path: _Path) -> None: ...
@@ -120,6 +120,13 @@ def compare(
     ulps: Optional[int] = None,
     peak: Optional[float] = None,
     channels: Optional[Sequence[str]] = None,
+    fail_percent: Optional[float] = None,
+    fail_count: Optional[int] = None,
+    hard_fail: Optional[float] = None,
+    warn_abs: Optional[float] = None,
+    warn_rel: Optional[float] = None,
+    warn_percent: Optional[float] = None,
+    hard_warn: Optional[float] = None,
 ) -> dict[str, Any]: ...
 def budget(
     scene: Union[FogScene, SmokeScene, _Path],

@@ -43,6 +43,17 @@ def load_json(path):
         return json.load(f)
 
 
+def assert_same_report(got, cli_json):
+    """A report or manifest made in-process equals the CLI's, but for the provenance block (whose
+    command line is the process' own): both have one, from the same brume version."""
+    pg, pc = got.get("provenance"), cli_json.get("provenance")
+    assert pg is not None and pc is not None, (pg, pc)
+    assert pg["producer"] == pc["producer"] == "brume"
+    assert pg["brume_version"] == pc["brume_version"]
+    rest = lambda d: {k: v for k, v in d.items() if k != "provenance"}
+    assert rest(got) == rest(cli_json)
+
+
 def assert_bits(a, b):
     """Equal dtype, shape and bits (NaNs included)."""
     a, b = np.asarray(a), np.asarray(b)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 import brume
-from conftest import FIXTURES, assert_bits, load_json
+from conftest import FIXTURES, assert_bits, assert_same_report, load_json
 
 FOG = FIXTURES / "fog" / "scene16.toml"
 SMOKE = FIXTURES / "smoke" / "fig12_4_particles.toml"
@@ -38,7 +38,7 @@ def test_compare_is_the_diff_report(cli, fog_outputs, a, b, flags, kw):
     assert p.returncode in (0, 1)
     ref = load_json(d / "r.json")
     rep = brume.compare(str(d / a), str(d / b), **kw)
-    assert rep == ref
+    assert_same_report(rep, ref)
     assert rep["within_tolerance"] == (p.returncode == 0)
 
 
@@ -50,23 +50,24 @@ def test_compare_arrays_and_budget(cli, fog_outputs, tmp_path):
     ref = load_json(tmp_path / "r.json")
     rep = brume.compare(str(d / "thesis.npy"), str(d / "exact.npy"),
                         budget=str(tmp_path / "bud" / "budget.npy"))
-    assert rep == ref
-    # in-memory arrays: the same metrics, the inputs unnamed
+    assert_same_report(rep, ref)
+    # in-memory arrays: the same metrics, the inputs named a, b and budget
     a, b = np.load(d / "thesis.npy"), np.load(d / "exact.npy")
     bud = np.load(tmp_path / "bud" / "budget.npy")
     mem = brume.compare(a, b, budget=bud)
-    assert mem["a"] is None and mem["b"] is None and mem["budget"] is None
+    assert (mem["a"], mem["b"], mem["budget"]) == ("a", "b", "budget")
+    assert mem["provenance"]["inputs"] == []
     for k in ref:
-        if k not in ("a", "b", "budget"):
+        if k not in ("a", "b", "budget", "provenance"):
             assert mem[k] == ref[k], k
     assert p.returncode in (0, 1)
 
 
 def test_compare_errors(fog_outputs):
     d = fog_outputs
-    with pytest.raises(brume.BrumeError, match=r"has shape \[3\] but .* has shape \[4\]"):
+    with pytest.raises(brume.BrumeError, match=r"a has shape \[3\] but b.* shape \[4\]"):
         brume.compare(np.zeros(3), np.zeros(4))
-    with pytest.raises(brume.BrumeError, match="non-negative"):
+    with pytest.raises(brume.BrumeError, match="`abs`"):
         brume.compare(np.zeros(3), np.zeros(3), abs=-1.0)
     with pytest.raises(brume.BrumeError, match="channel"):
         brume.compare(str(d / "exact.exr"), str(d / "exact.exr"), channels=["Q"])

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 import brume
-from conftest import FIXTURES, assert_bits, load_json
+from conftest import FIXTURES, assert_bits, assert_same_report, load_json
 
 FOGMAP16 = FIXTURES / "fog" / "fogmap16.npy"
 
@@ -26,13 +26,13 @@ def test_decompose_matches_cli(cli, tmp_path, basis, levels, boundary, extra, kw
     man = load_json(out / "manifest.json")
     x = np.load(FOGMAP16)
     d = brume.wavelet_decompose(x, basis, levels, boundary, **kw)
-    assert d["manifest"] == man
+    assert_same_report(d["manifest"], man)
     assert sorted(d["layers"]) == sorted(e["file"][:-4] for e in man["layers"])
     for e in man["layers"]:
         assert_bits(d["layers"][e["file"][:-4]], np.load(out / e["file"]))
     # a path reads the map as the CLI does
     d2 = brume.wavelet_decompose(str(FOGMAP16), basis, levels, boundary, **kw)
-    assert d2["manifest"] == man
+    assert_same_report(d2["manifest"], man)
     # reconstruct: from the CLI's folder and from the dict, as `brume wavelet reconstruct`
     cli("wavelet", "reconstruct", out, "--out", tmp_path / "back.npy")
     back = np.load(tmp_path / "back.npy")
@@ -46,7 +46,7 @@ def test_rows_first_matches_cli(cli, tmp_path):
         "--boundary", "periodic", "--ordering", "rows-first", "--out", out)
     d = brume.wavelet_decompose(np.load(FOGMAP16), "linear", 2, "periodic", ordering="rows-first")
     man = load_json(out / "manifest.json")
-    assert d["manifest"] == man
+    assert_same_report(d["manifest"], man)
     assert_bits(d["packed"], np.load(out / man["packed"]["file"]))
     cli("wavelet", "reconstruct", out, "--out", tmp_path / "back.npy")
     assert_bits(brume.wavelet_reconstruct(d), np.load(tmp_path / "back.npy"))
