@@ -1,5 +1,6 @@
-//! The Python extension module `brume` (feature `python`, built by maturin from
-//! `pyproject.toml`): numpy arrays in and out, the GIL released while brume computes, brume's
+//! The Python extension module `brume._brume` (feature `python`, built by maturin from
+//! `pyproject.toml`; the package `src/python/brume/` re-exports it as `brume` and types it in
+//! `__init__.pyi`): numpy arrays in and out, the GIL released while brume computes, brume's
 //! errors raised as `brume.BrumeError` (a `ValueError`) with brume's message.
 //!
 //! Each function mirrors a command of the CLI with the same defaults, and returns what that
@@ -29,7 +30,7 @@ use pyo3::prelude::*;
 /// brume: the pure-CPU reference implementation and numerical oracle of Giroud (2012), from
 /// Python.
 #[pymodule]
-#[pyo3(name = "brume")]
+#[pyo3(name = "_brume")]
 fn brume_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("BrumeError", py.get_type::<errors::BrumeError>())?;

@@ -55,7 +55,7 @@ def test_brume_error_is_a_value_error():
 
 
 def test_type_stub_matches_the_module():
-    """brume.pyi (installed beside the module) names every public function and class of the
+    """The type stub src/python/brume/__init__.pyi (installed in the package) names every public function and class of the
     module with the same parameters, kinds and defaults, and nothing else."""
     import ast
     import inspect
@@ -63,10 +63,10 @@ def test_type_stub_matches_the_module():
 
     from conftest import ROOT
 
-    tree = ast.parse((ROOT / "brume.pyi").read_text())
+    tree = ast.parse((ROOT / "src" / "python" / "brume" / "__init__.pyi").read_text())
     funcs = {n.name: n for n in tree.body if isinstance(n, ast.FunctionDef)}
     classes = {n.name for n in tree.body if isinstance(n, ast.ClassDef)}
-    public = {n for n in dir(brume) if not n.startswith("_")} - {"brume"}  # minus the .so itself
+    public = {n for n in dir(brume) if not n.startswith("_")}
     assert public == set(funcs) | classes, public ^ (set(funcs) | classes)
     for name, node in funcs.items():
         sig = inspect.signature(getattr(brume, name))
@@ -80,7 +80,7 @@ def test_type_stub_matches_the_module():
         got_defaults = [p.default for p in sig.parameters.values() if p.default is not p.empty]
         assert got_defaults == stub_defaults, (name, got_defaults, stub_defaults)
     installed = Path(brume.__file__).parent
-    assert (installed / "brume.pyi").exists() or (installed / "__init__.pyi").exists(), list(installed.iterdir())
+    assert (installed / "__init__.pyi").exists() and (installed / "py.typed").exists(), list(installed.iterdir())
 
 
 def test_results_do_not_depend_on_the_thread_count():
