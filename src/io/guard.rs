@@ -141,17 +141,31 @@ fn special_kind(meta: &std::fs::Metadata) -> Option<&'static str> {
 /// [`Error::Format`] naming `path` and saying why when `path` is a link, a directory
 /// or a special file, or, in a tracked run, an input of the run or a file the run already wrote.
 pub fn check_output_file(path: &Path) -> Result<()> {
-    if let Ok(meta) = std::fs::symlink_metadata(path) {
-        if let Some(kind) = special_kind(&meta) {
-            return Err(refuse(path, format!("it is {kind}")));
-        }
-    }
+    refuse_special(path)?;
     if !tracked() {
         return Ok(());
     }
     let p = resolve(path);
     let mut r = registry();
-    if r.reads.contains(&p) {
+    refuse_claimed(path, &p, &r)?;
+    r.writes.push(p);
+    Ok(())
+}
+
+/// Refuses `path` when it is a link, a directory or a special file.
+fn refuse_special(path: &Path) -> Result<()> {
+    if let Ok(meta) = std::fs::symlink_metadata(path) {
+        if let Some(kind) = special_kind(&meta) {
+            return Err(refuse(path, format!("it is {kind}")));
+        }
+    }
+    Ok(())
+}
+
+/// Refuses `path` (resolved to `p`) when it is an input of this run or a file the run already
+/// wrote.
+fn refuse_claimed(path: &Path, p: &Path, r: &Registry) -> Result<()> {
+    if r.reads.iter().any(|q| q == p) {
         return Err(refuse(
             path,
             format!(
@@ -160,7 +174,7 @@ pub fn check_output_file(path: &Path) -> Result<()> {
             ),
         ));
     }
-    if r.writes.contains(&p) {
+    if r.writes.iter().any(|q| q == p) {
         return Err(refuse(
             path,
             format!(
@@ -169,7 +183,6 @@ pub fn check_output_file(path: &Path) -> Result<()> {
             ),
         ));
     }
-    r.writes.push(p);
     Ok(())
 }
 
@@ -184,11 +197,7 @@ pub fn check_output_file(path: &Path) -> Result<()> {
 pub fn precheck_outputs(paths: &[&Path]) -> Result<()> {
     let mut seen: Vec<PathBuf> = Vec::new();
     for path in paths {
-        if let Ok(meta) = std::fs::symlink_metadata(path) {
-            if let Some(kind) = special_kind(&meta) {
-                return Err(refuse(path, format!("it is {kind}")));
-            }
-        }
+        refuse_special(path)?;
         let p = resolve(path);
         if seen.contains(&p) {
             return Err(refuse(
@@ -200,22 +209,7 @@ pub fn precheck_outputs(paths: &[&Path]) -> Result<()> {
             ));
         }
         if tracked() {
-            let r = registry();
-            if r.reads.contains(&p) {
-                return Err(refuse(
-                    path,
-                    format!(
-                        "it is an input of this run ({}); name another output",
-                        p.display()
-                    ),
-                ));
-            }
-            if r.writes.contains(&p) {
-                return Err(refuse(
-                    path,
-                    format!("this run already wrote {}", p.display()),
-                ));
-            }
+            refuse_claimed(path, &p, &registry())?;
         }
         seen.push(p);
     }
