@@ -123,96 +123,102 @@ pub fn c_quadratic(l: i64) -> f64 {
     120.0 / (a1 - a2) * (libm::pow(b1, n) / (b1 - b2) - libm::pow(g1, n) / (g1 - g2))
 }
 
-/// `E` rewritten as a polynomial in `w = z + 1/z` (coefficients lowest degree first, degree
-/// `m − 1`), via `z^k + z^{−k} = D_k(w)`, `D_0 = 2`, `D_1 = w`, `D_{k+1} = w D_k − D_{k−1}`.
-fn ef_in_w(m: usize) -> Vec<f64> {
-    let e = euler_frobenius(m);
-    let mut out = vec![0.0; m];
-    out[0] = e[0];
-    let mut d_prev = vec![2.0];
-    let mut d = vec![0.0, 1.0];
-    for (k, &ek) in e.iter().enumerate().skip(1) {
-        for (i, &c) in d.iter().enumerate() {
-            out[i] += ek * c;
-        }
-        if k + 1 < m {
-            let mut next = vec![0.0; d.len() + 1];
-            for (i, &c) in d.iter().enumerate() {
-                next[i + 1] += c;
-            }
-            for (i, &c) in d_prev.iter().enumerate() {
-                next[i] -= c;
-            }
-            d_prev = std::mem::replace(&mut d, next);
-        }
+/// `p(z) = z^{m−1}·E(z) = Σ_{j=0}^{2m−2} e_{|j−(m−1)|} z^j` evaluated by compensated Horner
+/// (Graillat–Langlois–Louvet: the error-free transformations `two_sum` / `two_prod` by fused
+/// multiply–add), together with `p'(z)` by plain Horner. The value is as accurate as if computed
+/// in twice the working precision, then rounded: `|p̂ − p| ≤ ε|p| + γ_{4n}²·Σ|e_j z^j|`.
+fn ef_poly_compensated(e: &[f64], z: f64) -> (f64, f64) {
+    let m = e.len();
+    let coef = |j: usize| e[(j as i64 - (m as i64 - 1)).unsigned_abs() as usize];
+    let deg = 2 * m - 2;
+    let (mut s, mut c) = (coef(deg), 0.0f64);
+    let mut dp = 0.0f64;
+    for j in (0..deg).rev() {
+        dp = dp * z + s;
+        // s·z + coef(j) with its rounding errors
+        let p = s * z;
+        let pe = s.mul_add(z, -p);
+        let t = p + coef(j);
+        let bb = t - p;
+        let se = (p - (t - bb)) + (coef(j) - bb);
+        s = t;
+        c = c * z + (pe + se);
     }
-    out
-}
-
-fn horner_with_derivative(c: &[f64], x: f64) -> (f64, f64) {
-    let (mut p, mut dp) = (0.0, 0.0);
-    for &v in c.iter().rev() {
-        dp = dp * x + p;
-        p = p * x + v;
-    }
-    (p, dp)
+    (s + c, dp)
 }
 
 /// The `m − 1` roots of the centred Euler–Frobenius polynomial inside the unit circle, all real
 /// in `(−1, 0)`, ordered from the largest magnitude down (`m = 2`: `√3 − 2`; `m = 3`: `β_1`,
 /// `γ_1` of eq. 4.36–4.37). The other `m − 1` roots are their reciprocals.
 ///
-/// Method: `E` in `w = z + 1/z` is a real-rooted polynomial with all roots `< −2`; Newton's
-/// method started left of every root (Cauchy's bound) converges monotonically to the leftmost
-/// root, which is deflated; every root is then polished by Newton on the undeflated polynomial,
-/// and mapped back by `r = 2 / (w − √(w² − 4))` (no cancellation). Relative error of each root
-/// ≤ 64·m·ε (tested through `|E(r)|` and the closed forms).
+/// Method: `p(z) = z^{m−1} E(z)` has `2m − 2` simple real negative roots, so Newton's method
+/// started right of every root (`z = 0`, where `p = e_{m−1} > 0`) decreases monotonically to the
+/// root nearest zero. That root is divided out by forward deflation (stable when the roots are
+/// removed smallest magnitude first) and the next is found the same way; each root is then
+/// polished by Newton on the undeflated `p` evaluated by compensated Horner
+/// ([`ef_poly_compensated`]). The `m − 1` smallest roots are the ones inside the unit circle.
+/// Valid for every order `1 ≤ m ≤ MAX_ORDER` (roots span `−0.95` to `−2e−9` at m = 16).
+/// Relative error of each root ≤ 64·m·ε (tested through `|E(r)|` against the sum of the
+/// magnitudes of its terms, and against the closed forms for m = 2, 3).
 pub fn euler_frobenius_roots(m: usize) -> Vec<f64> {
-    let full = ef_in_w(m);
-    let mut poly = full.clone();
-    let mut ws = Vec::with_capacity(m.saturating_sub(1));
-    while poly.len() > 1 {
-        let lead = *poly.last().unwrap();
-        let bound = 1.0
-            + poly[..poly.len() - 1]
-                .iter()
-                .map(|c| (c / lead).abs())
-                .fold(0.0, f64::max);
-        let mut x = -bound;
-        for _ in 0..500 {
-            let (p, dp) = horner_with_derivative(&poly, x);
-            if dp == 0.0 {
+    if m < 2 {
+        return Vec::new();
+    }
+    let e = euler_frobenius(m);
+    let deg = 2 * m - 2;
+    // coefficients, highest degree first
+    let mut poly: Vec<f64> = (0..=deg)
+        .rev()
+        .map(|j| e[(j as i64 - (m as i64 - 1)).unsigned_abs() as usize])
+        .collect();
+    let horner = |c: &[f64], x: f64| -> (f64, f64) {
+        let (mut p, mut dp) = (0.0f64, 0.0f64);
+        for &v in c {
+            dp = dp * x + p;
+            p = p * x + v;
+        }
+        (p, dp)
+    };
+    let mut roots = Vec::with_capacity(m - 1);
+    let mut x = 0.0f64;
+    for _ in 0..m - 1 {
+        // monotone Newton from the right of every remaining root
+        for _ in 0..2000 {
+            let (p, dp) = horner(&poly, x);
+            if p == 0.0 || dp == 0.0 {
                 break;
             }
             let nx = x - p / dp;
-            if !(nx > x) {
-                break; // monotone convergence from the left has stalled: at the root
+            if !(nx < x) {
+                break; // stalled: at the root to rounding
             }
             x = nx;
         }
-        // polish on the undeflated polynomial
-        for _ in 0..4 {
-            let (p, dp) = horner_with_derivative(&full, x);
-            if dp != 0.0 {
-                x -= p / dp;
+        // polish on the undeflated polynomial (compensated evaluation)
+        for _ in 0..6 {
+            let (p, dp) = ef_poly_compensated(&e, x);
+            if p == 0.0 || dp == 0.0 {
+                break;
             }
+            let nx = x - p / dp;
+            if nx == x {
+                break;
+            }
+            x = nx;
         }
-        ws.push(x);
-        // deflate by (w − x): synthetic division
-        let n = poly.len() - 1;
-        let mut q = vec![0.0; n];
-        let mut carry = 0.0;
-        for i in (0..n).rev() {
-            carry = poly[i + 1] + carry * x;
-            q[i] = carry;
+        roots.push(x);
+        // forward deflation by (z − x): synthetic division from the leading coefficient
+        let mut q = Vec::with_capacity(poly.len() - 1);
+        let mut carry = 0.0f64;
+        for &c in &poly[..poly.len() - 1] {
+            carry = carry * x + c;
+            q.push(carry);
         }
         poly = q;
+        // every remaining root lies left of x: Newton restarts from x
     }
-    // leftmost w first gives the smallest |r| first; return the largest magnitude first
-    ws.iter()
-        .rev()
-        .map(|&w| 2.0 / (w - (w * w - 4.0).sqrt()))
-        .collect()
+    roots.reverse();
+    roots
 }
 
 /// Truncated analysis filters: `a[i]` is `a_{a_start + i}`, `b[i]` is `b_{b_start + i}`.
@@ -391,7 +397,7 @@ mod tests {
         let g1 = 0.5 * (a2 + (a2 * a2 - 4.0).sqrt());
         assert!((r3[0] - b1).abs() <= 1e-15, "{r3:?} {b1}");
         assert!((r3[1] - g1).abs() <= 1e-13 * g1.abs(), "{r3:?} {g1}");
-        for m in 2..=8 {
+        for m in 2..=crate::bspline::MAX_ORDER {
             let roots = euler_frobenius_roots(m);
             assert_eq!(roots.len(), m - 1);
             let e = euler_frobenius(m);

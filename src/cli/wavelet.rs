@@ -82,9 +82,9 @@ fn rel_residual(x: &[f64], full: &wavelet::grid2::Coeffs<f64>, n0: usize, n1: us
                 0.0
             };
             let e = (full.data[i * full.cols() + k] - o).abs();
-            all = all.max(e);
+            all = wavelet::nan_max(all, e);
             if ins {
-                inside = inside.max(e);
+                inside = wavelet::nan_max(inside, e);
             }
         }
     }
@@ -211,7 +211,7 @@ fn decompose(a: DecomposeArgs, g: Global) -> anyhow::Result<u8> {
 fn reconstruct(dir: &Path, out: &Path, g: Global) -> anyhow::Result<u8> {
     let (stored, man) = store::read_pyramid(dir)?;
     let data = match &stored {
-        Stored::Alternating(p) => p.reconstruct(),
+        Stored::Alternating(p) => p.try_reconstruct()?,
         Stored::RowsFirst(p) => p.reconstruct(),
     };
     io::write_npy(out, &man.input_shape, &data, man.precision)?;

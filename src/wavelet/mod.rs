@@ -444,6 +444,22 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
             t.margin.0,
         ));
     }
+    // Headroom: a map whose largest magnitude is within 2^HEADROOM_BITS of the type's overflow
+    // threshold is decomposed scaled by an exact power of two and unscaled afterwards (exact
+    // unless a scaled sample falls below the normal range, an absolute change ≤ 2^−1022·2^s,
+    // negligible against max|C|·ε), so the intermediate sums cannot overflow.
+    let max_c = nan_max_abs(x.iter().map(|v| v.to_f64()));
+    let shift = headroom_shift::<T>(max_c);
+    let scaled: Vec<T>;
+    let x: &[T] = if shift > 0 {
+        scaled = x
+            .iter()
+            .map(|v| T::from_f64(libm::ldexp(v.to_f64(), -shift)))
+            .collect();
+        &scaled
+    } else {
+        x
+    };
     let b = &t.basis;
     let mode = t.mode();
     let input = grid2::View {
@@ -490,7 +506,7 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
     };
     if t.boundary == Extension::Zero {
         let full = p.reconstruct_full();
-        let max_c = x.iter().fold(0.0f64, |acc, v| acc.max(v.to_f64().abs()));
+        let max_c = nan_max_abs(x.iter().map(|v| v.to_f64()));
         let mut max_d = 0.0f64;
         let mut max_in = 0.0f64;
         for i in 0..full.rows() {
@@ -503,16 +519,75 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
                     0.0
                 };
                 let e = (full.data[i * full.cols() + k].to_f64() - orig).abs();
-                max_d = max_d.max(e);
+                max_d = nan_max(max_d, e);
                 if inside {
-                    max_in = max_in.max(e);
+                    max_in = nan_max(max_in, e);
                 }
             }
         }
         p.residual = Some(if max_c > 0.0 { max_d / max_c } else { 0.0 });
         p.residual_inside = Some(if max_c > 0.0 { max_in / max_c } else { 0.0 });
     }
+    if shift > 0 {
+        for layer in std::iter::once(&mut p.approx).chain(p.details.iter_mut()) {
+            for v in layer.data.iter_mut() {
+                *v = T::from_f64(libm::ldexp(v.to_f64(), shift));
+            }
+        }
+    }
+    check_layers_finite(&p, libm::ldexp(max_c, shift))?;
     Ok(p)
+}
+
+/// Bits of headroom kept below the overflow threshold during a transform: the coefficients
+/// and every intermediate sum of the transforms brume accepts stay below `2^HEADROOM_BITS ·
+/// max|C|` (measured growth at m = 16, 40 levels: below 2^12).
+pub const HEADROOM_BITS: i32 = 64;
+
+/// The power of two `s ≥ 0` such that `max_abs · 2^−s ≤ T::MAX · 2^−HEADROOM_BITS`.
+pub(crate) fn headroom_shift<T: Scalar>(max_abs: f64) -> i32 {
+    let limit = libm::ldexp(T::MAX, -HEADROOM_BITS);
+    if !(max_abs > limit) || !max_abs.is_finite() {
+        return 0;
+    }
+    (libm::ilogb(max_abs) - libm::ilogb(limit)) + 1
+}
+
+/// `max(a, b)` that propagates NaN (`f64::max` drops it): an error figure that saw a NaN is NaN.
+pub fn nan_max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
+
+/// `max |v|` over the values, NaN if any is NaN (0 for none).
+pub fn nan_max_abs(values: impl Iterator<Item = f64>) -> f64 {
+    values.fold(0.0, |acc, v| nan_max(acc, v.abs()))
+}
+
+/// Every coefficient of `p` is finite, or an error naming the map's magnitude and the limit.
+fn check_layers_finite<T: Scalar>(p: &Pyramid<T>, max_c: f64) -> Result<()> {
+    for layer in p.layers() {
+        if let Some(i) = layer.data.iter().position(|v| !v.to_f64().is_finite()) {
+            return Err(Error::param(
+                "map magnitude",
+                format!(
+                    "max |sample| small enough that every coefficient is finite in {} \
+                     (layer {} element {i} overflows the largest finite value {:e}; {} {}, {} levels)",
+                    if T::MAX == f64::MAX { "f64" } else { "f32" },
+                    layer.file_stem(),
+                    T::MAX,
+                    p.transform.basis.name(),
+                    p.transform.boundary.name(),
+                    p.transform.levels
+                ),
+                format!("{max_c:e}"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 impl<T: Scalar> Pyramid<T> {
@@ -606,8 +681,51 @@ impl<T: Scalar> Pyramid<T> {
     }
 
     /// Reconstruction (eq. 4.29) onto every finest-level translation where it can be non-zero
-    /// (periodic: the map's own shape). Returns the coefficients with their spans.
+    /// (periodic: the map's own shape). Returns the coefficients with their spans. Coefficients
+    /// within `2^HEADROOM_BITS` of the overflow threshold are reconstructed scaled by an exact
+    /// power of two and unscaled afterwards, so a pyramid of a finite map reconstructs finite;
+    /// a value whose true result overflows comes out infinite ([`Pyramid::try_reconstruct`]
+    /// refuses it).
     pub fn reconstruct_full(&self) -> Coeffs<T> {
+        let max = nan_max_abs(
+            self.layers()
+                .flat_map(|l| l.data.iter().map(|v| v.to_f64())),
+        );
+        let shift = headroom_shift::<T>(max);
+        if shift == 0 {
+            return self.reconstruct_full_unscaled();
+        }
+        let mut scaled = self.clone();
+        for layer in std::iter::once(&mut scaled.approx).chain(scaled.details.iter_mut()) {
+            for v in layer.data.iter_mut() {
+                *v = T::from_f64(libm::ldexp(v.to_f64(), -shift));
+            }
+        }
+        let mut out = scaled.reconstruct_full_unscaled();
+        for v in out.data.iter_mut() {
+            *v = T::from_f64(libm::ldexp(v.to_f64(), shift));
+        }
+        out
+    }
+
+    /// [`Pyramid::reconstruct`] that refuses a non-finite result.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] naming the first map sample that is NaN or infinite (a coefficient
+    /// in the pyramid was, or the true value overflows the type).
+    pub fn try_reconstruct(&self) -> Result<Vec<T>> {
+        let out = self.reconstruct();
+        if let Some(i) = out.iter().position(|v| !v.to_f64().is_finite()) {
+            return Err(Error::NonFinite {
+                what: "reconstructed map".into(),
+                index: crate::io::unravel(i, &self.input_shape),
+                value: out[i].to_f64(),
+            });
+        }
+        Ok(out)
+    }
+
+    fn reconstruct_full_unscaled(&self) -> Coeffs<T> {
         let t = &self.transform;
         let b = &t.basis;
         let periodic = t.boundary == Extension::Periodic;

@@ -183,12 +183,39 @@ pub fn rows_first<T: Scalar>(t: &Transform, x: &[T], shape: [usize; 2]) -> Resul
     }
     t.check_size(0, shape[0])?;
     t.check_size(1, shape[1])?;
+    // the same exact power-of-two headroom scaling as the alternating transform
+    let max_c = super::nan_max_abs(x.iter().map(|v| v.to_f64()));
+    let shift = super::headroom_shift::<T>(max_c);
     let g = Coeffs {
         spans: [Span::new(0, shape[0]), Span::new(0, shape[1])],
-        data: x.to_vec(),
+        data: x
+            .iter()
+            .map(|v| {
+                if shift > 0 {
+                    T::from_f64(libm::ldexp(v.to_f64(), -shift))
+                } else {
+                    *v
+                }
+            })
+            .collect(),
     };
     let g = decompose_axis(t, g, 1, shape[1]);
-    let g = decompose_axis(t, g, 0, shape[0]);
+    let mut g = decompose_axis(t, g, 0, shape[0]);
+    if shift > 0 {
+        for v in g.data.iter_mut() {
+            *v = T::from_f64(libm::ldexp(v.to_f64(), shift));
+        }
+    }
+    if let Some(i) = g.data.iter().position(|v| !v.to_f64().is_finite()) {
+        return Err(Error::param(
+            "map magnitude",
+            format!(
+                "max |sample| small enough that every coefficient is finite (packed element {i} overflows {:e})",
+                T::MAX
+            ),
+            format!("{max_c:e}"),
+        ));
+    }
     Ok(Packed {
         transform: t.clone(),
         input_shape: shape.to_vec(),

@@ -29,6 +29,8 @@ pub trait Scalar:
     const EPSILON: f64;
     /// The `.npy` storage type of the type.
     const DTYPE: crate::io::Dtype;
+    /// The largest finite value of the type, as f64.
+    const MAX: f64;
     fn from_f64(v: f64) -> Self;
     fn to_f64(self) -> f64;
     #[inline]
@@ -40,6 +42,7 @@ pub trait Scalar:
 impl Scalar for f64 {
     const EPSILON: f64 = f64::EPSILON;
     const DTYPE: crate::io::Dtype = crate::io::Dtype::F64;
+    const MAX: f64 = f64::MAX;
     #[inline]
     fn from_f64(v: f64) -> Self {
         v
@@ -53,6 +56,7 @@ impl Scalar for f64 {
 impl Scalar for f32 {
     const EPSILON: f64 = f32::EPSILON as f64;
     const DTYPE: crate::io::Dtype = crate::io::Dtype::F32;
+    const MAX: f64 = f32::MAX as f64;
     #[inline]
     fn from_f64(v: f64) -> Self {
         v as f32
