@@ -21,14 +21,18 @@ pub enum FovAxis {
 #[derive(Clone, Debug, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct CameraDesc {
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub position: [f64; 3],
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub target: [f64; 3],
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub up: [f64; 3],
     /// Full field of view in degrees, in (0, 180).
     pub fov: f64,
     #[serde(default)]
     pub fov_axis: FovAxis,
     /// `[width, height]` in pixels.
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub resolution: [u32; 2],
 }
 

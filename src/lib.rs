@@ -33,6 +33,7 @@
 pub mod bspline;
 pub mod camera;
 pub mod error;
+pub mod fixed_array;
 pub mod fog;
 pub mod fogmap;
 pub mod geometry;

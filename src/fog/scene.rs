@@ -73,13 +73,14 @@ pub struct FogDesc {
     pub basis: BasisDesc,
     pub levels: i64,
     pub boundary: LayerExtension,
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub origin: [f64; 2],
     pub cell_size: f64,
     pub gamma: f64,
     pub fog_y: f64,
     #[serde(default = "one")]
     pub beta: f64,
-    #[serde(default = "white")]
+    #[serde(default = "white", deserialize_with = "crate::fixed_array::exact")]
     pub color: [f64; 3],
     #[serde(default)]
     pub slab: Option<f64>,
@@ -103,7 +104,7 @@ fn white() -> [f64; 3] {
 #[serde(deny_unknown_fields)]
 pub struct GroundDesc {
     pub y: f64,
-    #[serde(default = "grey")]
+    #[serde(default = "grey", deserialize_with = "crate::fixed_array::exact")]
     pub color: [f64; 3],
 }
 
@@ -115,9 +116,11 @@ fn grey() -> [f64; 3] {
 #[derive(Clone, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoxDesc {
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub min: [f64; 3],
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub max: [f64; 3],
-    #[serde(default = "grey")]
+    #[serde(default = "grey", deserialize_with = "crate::fixed_array::exact")]
     pub color: [f64; 3],
 }
 
@@ -134,9 +137,10 @@ pub struct GBufferDesc {
 #[serde(deny_unknown_fields)]
 pub struct SunDesc {
     /// Direction *towards* the sun (any non-zero length).
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub direction: [f64; 3],
     /// Radiance J of the sun (linear RGB).
-    #[serde(default = "white")]
+    #[serde(default = "white", deserialize_with = "crate::fixed_array::exact")]
     pub color: [f64; 3],
 }
 
@@ -146,7 +150,7 @@ pub struct SunDesc {
 pub struct SceneDesc {
     pub fog: FogDesc,
     pub camera: CameraDesc,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "crate::fixed_array::exact_opt")]
     pub background: Option<[f64; 3]>,
     #[serde(default)]
     pub ground: Option<GroundDesc>,

@@ -25,11 +25,20 @@ pub struct Light {
 }
 
 impl Rbf {
-    /// ρᵢ(x), with `libm::exp`. Relative error ≤ 2 ulp + the rounding of ‖x − b‖².
+    /// ρᵢ(x), with `libm::exp`. Relative error ≤ 2 ulp + the rounding of ‖x − b‖² (relative
+    /// ε·a²‖x − b‖²) wherever `exp(−a²‖x − b‖²)` is a normal number. Where it underflows
+    /// (or `a²`, `‖x − b‖²` overflow) while `c > 1`, the value is computed in the log domain,
+    /// `exp(ln c − (a‖x − b‖)²)` with the distance scaled by a power of two: relative error
+    /// ≤ 4 ulp + ε·(3·(a‖x − b‖)² + |ln c|) (≤ 1e−12 wherever the result is a normal number),
+    /// so `c = 1e300, a²‖x − b‖² = 1100` gives 5.7e−178 instead of an early 0.
     #[inline]
     pub fn eval(&self, x: DVec3) -> f64 {
         let a = self.inverse_width;
-        self.density * libm::exp(-(a * a) * (x - self.center).length_squared())
+        let v = libm::exp(-(a * a) * (x - self.center).length_squared());
+        if v >= f64::MIN_POSITIVE || !(self.density > 1.0) {
+            return self.density * v;
+        }
+        exp_log_domain(self.density, a, x - self.center)
     }
 
     /// The radius beyond which this Gaussian is below `tol` (absolute density): √(ln(c/tol))/a,
@@ -48,7 +57,9 @@ impl Rbf {
     /// c·e^{−a²d²}·√π/(2a)·[erf(a(t₁ − t_c)) − erf(a(t₀ − t_c))], d the distance from b to the
     /// line and t_c the closest approach, the erf difference taken by [`crate::num::special::erf_diff`]
     /// (cancellation-free). The perpendicular distance is computed from the perpendicular vector
-    /// (not ‖p−b‖² − t_c², which cancels). Relative error ≤ ~1e-14 (a few ulps per operation).
+    /// (not ‖p−b‖² − t_c², which cancels). Relative error ≤ ~1e-14 (a few ulps per operation);
+    /// where `e^{−a²d²}` underflows while `c > 1` the product `c·e^{−a²d²}` is formed in the
+    /// log domain as in [`Rbf::eval`] (relative error ≤ ε·(3a²d² + |ln c|) + 1e−14).
     pub fn line_integral(&self, p0: DVec3, p1: DVec3) -> f64 {
         let v = p1 - p0;
         let len = v.length();
@@ -61,10 +72,14 @@ impl Rbf {
         let perp = w - tc * u;
         let a = self.inverse_width;
         let d2 = perp.length_squared();
-        self.density
-            * libm::exp(-(a * a) * d2)
-            * (SQRT_PI / (2.0 * a))
-            * crate::num::special::erf_diff_w(-a * tc, a * len)
+        let g = libm::exp(-(a * a) * d2);
+        let g = if g >= f64::MIN_POSITIVE || !(self.density > 1.0) {
+            self.density * g
+        } else {
+            // the perpendicular factor underflows before the multiplication by c: log domain
+            exp_log_domain(self.density, a, perp)
+        };
+        g * (SQRT_PI / (2.0 * a)) * crate::num::special::erf_diff_w(-a * tc, a * len)
     }
 
     /// The mean of ρᵢ over the axis-aligned box `[lo, hi]` (a product of three erf differences),
@@ -85,6 +100,23 @@ impl Rbf {
         }
         m
     }
+}
+
+/// `c·exp(−(a·‖d‖)²)` as `exp(ln c − (a·‖d‖)²)`, `‖d‖` computed with `d` scaled by a power
+/// of two (no overflow or underflow of the squares); `c > 0`.
+fn exp_log_domain(c: f64, a: f64, d: DVec3) -> f64 {
+    let big = d.abs().max_element();
+    if big == 0.0 {
+        return c;
+    }
+    let s = libm::ilogb(big);
+    let ds = DVec3::new(
+        libm::ldexp(d.x, -s),
+        libm::ldexp(d.y, -s),
+        libm::ldexp(d.z, -s),
+    );
+    let r = a * libm::ldexp(ds.length(), s);
+    libm::exp(libm::log(c) - r * r)
 }
 
 pub use crate::num::special::SQRT_PI;

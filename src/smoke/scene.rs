@@ -78,9 +78,13 @@ struct RawScene {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawVolume {
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     min: [f64; 3],
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     max: [f64; 3],
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     extinction_resolution: [i64; 3],
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     occlusion_resolution: [i64; 3],
     extinction: Option<PathBuf>,
 }
@@ -88,6 +92,7 @@ struct RawVolume {
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawRbf {
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     center: [f64; 3],
     density: f64,
     inverse_width: f64,
@@ -97,12 +102,14 @@ struct RawRbf {
 #[serde(untagged)]
 enum RawIntensity {
     Grey(f64),
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     Rgb([f64; 3]),
 }
 
 #[derive(Deserialize)]
 #[serde(deny_unknown_fields)]
 struct RawLight {
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     position: [f64; 3],
     intensity: RawIntensity,
 }
@@ -115,10 +122,14 @@ struct RawMesh {
     tessellation: Option<i64>,
     extinction: f64,
     scale: Option<f64>,
+    #[serde(default, deserialize_with = "crate::fixed_array::exact_opt")]
     translate: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "crate::fixed_array::exact_opt")]
     diffuse: Option<[f64; 3]>,
+    #[serde(default, deserialize_with = "crate::fixed_array::exact_opt")]
     specular: Option<[f64; 3]>,
     shininess: Option<f64>,
+    #[serde(default, deserialize_with = "crate::fixed_array::exact_opt")]
     ambient: Option<[f64; 3]>,
 }
 
