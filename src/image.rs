@@ -27,6 +27,9 @@ pub enum Preview {
     ToneMapped,
 }
 
+/// The channel name under which `+∞` is a valid value ([`Image::check_finite`]).
+pub const OPTICAL_DEPTH_CHANNEL: &str = "optical_depth";
+
 /// A named scalar channel of an [`Image`] (written to the EXR after R, G, B).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Channel {
@@ -84,13 +87,55 @@ impl Image {
             .map(|c| c.data.as_slice())
     }
 
+    /// Checks that every radiance value is finite and within the f32 range the EXR file stores,
+    /// and every channel value likewise, except `+∞` in [`OPTICAL_DEPTH_CHANNEL`] (an optical
+    /// depth that diverges along an infinite ray, a documented result).
+    ///
+    /// # Errors
+    /// [`crate::Error::NonFinite`] naming the radiance or channel and the pixel `[row, column]`.
+    pub fn check_finite(&self) -> crate::Result<()> {
+        let limit = f32::MAX as f64;
+        let bad = |v: f64| !(v.abs() <= limit);
+        let at = |i: usize| vec![i / self.width.max(1), i % self.width.max(1)];
+        for (i, l) in self.radiance.iter().enumerate() {
+            for (c, v) in ["red", "green", "blue"].iter().zip(l.to_array()) {
+                if bad(v) {
+                    return Err(crate::Error::NonFinite {
+                        what: format!(
+                            "image radiance ({c}; beyond ±{limit:e}, the f32 range of the EXR output, or NaN)"
+                        ),
+                        index: at(i),
+                        value: v,
+                    });
+                }
+            }
+        }
+        for ch in &self.channels {
+            for (i, &v) in ch.data.iter().enumerate() {
+                let divergent = ch.name == OPTICAL_DEPTH_CHANNEL && v == f64::INFINITY;
+                if bad(v) && !divergent {
+                    return Err(crate::Error::NonFinite {
+                        what: format!(
+                            "image channel {} (beyond ±{limit:e}, the f32 range of the EXR output, or NaN)",
+                            ch.name
+                        ),
+                        index: at(i),
+                        value: v,
+                    });
+                }
+            }
+        }
+        Ok(())
+    }
+
     /// Writes the image as an f32 EXR (channels R, G, B, then [`Image::channels`] in order) and,
     /// when `png` is given, the 8-bit sRGB preview of [`Image::preview`] by the image's
     /// [`Preview`]; both atomically.
     ///
     /// # Errors
-    /// If a file cannot be written.
+    /// Those of [`Image::check_finite`] (nothing is written then); if a file cannot be written.
     pub fn write(&self, exr: &Path, png: Option<&Path>) -> crate::Result<()> {
+        self.check_finite()?;
         let rgb = |f: fn(&DVec3) -> f64| -> Vec<f32> {
             self.radiance.iter().map(|l| f(l) as f32).collect()
         };

@@ -20,6 +20,7 @@
 //! | [`fog`] | 8, 9, 11 | the fog model, scenes, ray integrators, sun single scattering |
 //! | [`smoke`] | 12 | RBFs, injection, voxelisation, occlusion propagation, smoke renderer |
 //! | [`oracle`] | — | metrics, diff, error budgets, sweeps |
+//! | [`stress`] | — | the stress suite: every algorithm at its extremes against independent references |
 //! | [`real`] | — | GPU emulation: the f64 oracle, emulated f32 (FMA, fast exp/rcp), storage rounding, the [`real::Arith`] enum and its dispatch |
 //! | [`camera`] | — | the pinhole camera shared by fog and smoke scenes |
 //! | [`image`] | — | the rendered image of both halves, its pixel loop, EXR and sRGB PNG writers |
@@ -45,6 +46,7 @@ pub mod oracle;
 pub mod patch;
 pub mod real;
 pub mod smoke;
+pub mod stress;
 pub mod wavelet;
 
 pub use error::{Error, Result};

@@ -157,9 +157,10 @@ fn ef_poly_compensated(e: &[f64], z: f64) -> (f64, f64) {
 /// removed smallest magnitude first) and the next is found the same way; each root is then
 /// polished by Newton on the undeflated `p` evaluated by compensated Horner
 /// ([`ef_poly_compensated`]). The `m − 1` smallest roots are the ones inside the unit circle.
-/// Valid for every order `1 ≤ m ≤ MAX_ORDER` (roots span `−0.95` to `−2e−9` at m = 16).
-/// Relative error of each root ≤ 64·m·ε (tested through `|E(r)|` against the sum of the
-/// magnitudes of its terms, and against the closed forms for m = 2, 3).
+/// Valid for every order `1 ≤ m ≤ MAX_ORDER` (roots span `−0.86` to `−5e−10` at m = 16).
+/// `|E(r)| ≤ 64·m·ε·Σ|terms|` (tested), and the relative error of each root is ≤ 128·m·ε
+/// (tested against mpmath at 80 digits from the exact rational coefficients; the coefficients
+/// `e_k` themselves carry 6·m·ε, which dominates).
 pub fn euler_frobenius_roots(m: usize) -> Vec<f64> {
     if m < 2 {
         return Vec::new();
@@ -262,6 +263,9 @@ fn compute_analysis_filters(m: usize) -> AnalysisFilters {
     // decay per tap of a_k is |r_1|^{1/2}; size the computation from E(−1)/E(1) crudely by
     // computing generously and trimming.
     let half: i64 = 80 + 60 * m as i64;
+    if m >= FILTERS_FROM_ROOTS {
+        return filters_from_roots(m, half);
+    }
     let lmax = (half as usize) / 2 + 2 * m + 2;
     let c = inverse_euler_frobenius(m, lmax);
     let cl = |l: i64| -> f64 { c.get(l.unsigned_abs() as usize).copied().unwrap_or(0.0) };
@@ -308,6 +312,83 @@ fn compute_analysis_filters(m: usize) -> AnalysisFilters {
         b: bb,
         b_start,
         dropped: da + db,
+    }
+}
+
+/// From this order on, [`analysis_filters`] takes the taps from the recursive form (the impulse
+/// responses of [`RecursiveAnalysis`]) instead of eq. 4.31's sums: those sums multiply the
+/// alternating `q_k` (Σ|q_k| grows like 2^m) by `c_l` and cancel, losing up to 1e−6 relative at
+/// m = 16, while the cascade on the roots keeps ≈ 4·ε·max|a| per tap. Below it, eq. 4.31 is
+/// exact to a few ε and is kept (it is the roots-free reference the recursive filter is
+/// checked against there).
+pub const FILTERS_FROM_ROOTS: usize = 9;
+
+/// `a_k`, `b_k` as the impulse responses of the recursive analysis on the infinite line: for an
+/// impulse at sample `l0 ∈ {0, 1}`, `c_k = a_{l0 − 2k}` and `d_k = b_{l0 − 2k}`. The polyphase
+/// FIR part is applied exactly (one tap), the cascade `1/E` by first-order causal then
+/// anticausal recursions on a window of `±(half + 8m)` samples (truncation `|r_1|^{half}`,
+/// far below ε).
+fn filters_from_roots(m: usize, half: i64) -> AnalysisFilters {
+    let r = recursive_analysis(m);
+    let kk = half + 8 * m as i64;
+    let len = (2 * kk + 1) as usize;
+    // response of gain·z^{−(m−1)}·(1/E-cascade) to the short sequence `u` (indices 0..),
+    // as a function of the output index k
+    let respond = |u: &[f64]| -> Vec<f64> {
+        let mut y = vec![0.0f64; len];
+        for (i, &v) in u.iter().enumerate() {
+            y[(kk as usize) + i] = v;
+        }
+        for &root in &r.roots {
+            for k in 1..len {
+                y[k] += root * y[k - 1];
+            }
+            for k in (0..len - 1).rev() {
+                y[k] += root * y[k + 1];
+            }
+        }
+        y.iter().map(|v| v * r.gain).collect()
+    };
+    let neg = |v: &[f64]| -> Vec<f64> { v.iter().map(|x| -x).collect() };
+    // c: u = Q_o·C_e − Q_e·C_o; d: v = P_e·C_o − P_o·C_e
+    let ca = [respond(&r.qo), respond(&neg(&r.qe))];
+    let db = [respond(&neg(&r.po)), respond(&r.pe)];
+    let s = r.shift as i64;
+    // tap j from the responses: j = l0 − 2k with l0 = j mod 2, output index k + s
+    let tap = |resp: &[Vec<f64>; 2], j: i64| -> f64 {
+        let l0 = j.rem_euclid(2);
+        let k = (l0 - j) / 2;
+        let idx = kk + k + s;
+        if idx >= 0 && (idx as usize) < len {
+            resp[l0 as usize][idx as usize]
+        } else {
+            0.0
+        }
+    };
+    let mm = m as i64;
+    let build = |resp: &[Vec<f64>; 2], centre2: i64| -> (Vec<f64>, i64, f64) {
+        let ks: Vec<i64> = (centre2 / 2 - half..=centre2 / 2 + half).collect();
+        let vals: Vec<f64> = ks.iter().map(|&k| tap(resp, k)).collect();
+        let max = vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let thr = f64::EPSILON / 4.0 * max;
+        let first = vals.iter().position(|v| v.abs() > thr).unwrap_or(0);
+        let last = vals.iter().rposition(|v| v.abs() > thr).unwrap_or(0);
+        let dropped = vals[..first]
+            .iter()
+            .chain(&vals[last + 1..])
+            .map(|v| v.abs())
+            .sum();
+        (vals[first..=last].to_vec(), ks[first], dropped)
+    };
+    let (a, a_start, da) = build(&ca, mm);
+    let (b, b_start, db2) = build(&db, 3 * mm - 2);
+    AnalysisFilters {
+        m,
+        a,
+        a_start,
+        b,
+        b_start,
+        dropped: da + db2,
     }
 }
 
@@ -473,7 +554,7 @@ mod tests {
     /// between the synthesis sequences (bspline, closed forms) and the analysis ones.
     #[test]
     fn analysis_filters_invert_synthesis() {
-        for m in 1..=6 {
+        for m in 1..=crate::bspline::MAX_ORDER {
             let f = analysis_filters(m);
             let b = BSpline::new(m).unwrap();
             let get = |v: &[f64], start: i64, k: i64| -> f64 {
@@ -493,9 +574,16 @@ mod tests {
                 "m={m} dropped={}",
                 f.dropped
             );
+            // m ≤ 6: 64ε; above, the rounding of Σ p·a + q·b grows with the filters' norms
+            let tol = if m <= 6 {
+                64.0 * f64::EPSILON
+            } else {
+                let n1 = |v: &[f64]| v.iter().map(|x| x.abs()).sum::<f64>();
+                64.0 * f64::EPSILON * (n1(b.p()) * n1(&f.a) + n1(b.q()) * n1(&f.b))
+            };
             for n in -3i64..4 {
                 for l in -3i64..4 {
-                    let s: f64 = (-200i64..200)
+                    let s: f64 = (-1200i64..1200)
                         .map(|k| {
                             get(b.p(), 0, n - 2 * k) * get(&f.a, f.a_start, l - 2 * k)
                                 + get(b.q(), 0, n - 2 * k) * get(&f.b, f.b_start, l - 2 * k)
@@ -503,7 +591,7 @@ mod tests {
                         .sum();
                     let want = if n == l { 1.0 } else { 0.0 };
                     assert!(
-                        (s - want).abs() <= 64.0 * f64::EPSILON,
+                        (s - want).abs() <= tol,
                         "m={m} n={n} l={l} s={s}"
                     );
                 }

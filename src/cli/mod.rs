@@ -14,6 +14,7 @@ mod global;
 mod patch;
 mod progress;
 mod smoke;
+mod stress;
 mod sweep;
 mod wavelet;
 
@@ -61,6 +62,9 @@ pub enum Command {
     Fixtures(fixtures::Command),
     /// Run the reference scenes end to end and print a report.
     Demo(demo::Args),
+    /// Every algorithm at its extremes against independent references: a table of case, error,
+    /// bound and verdict (exit 1 if any case fails).
+    Stress(stress::Args),
 }
 
 pub fn main() -> ExitCode {
@@ -92,6 +96,7 @@ pub fn main() -> ExitCode {
         Command::Sweep(a) => sweep::run(a, g),
         Command::Fixtures(c) => fixtures::run(c, g),
         Command::Demo(a) => demo::run(a, g),
+        Command::Stress(a) => stress::run(a, g),
     };
     match r {
         Ok(code) => ExitCode::from(code),

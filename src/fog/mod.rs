@@ -35,7 +35,7 @@ pub use ray_integrator::{RayIntegrator, TraceStep, TraceTerm};
 pub use render::{camera_rays, render, render_rays, shade};
 pub use scene::Scene;
 
-use crate::error::Result;
+use crate::error::{Error, Result};
 use crate::image::Image;
 
 /// Optical depths `∫_0^{t_max} ρ ds` of `rays` (world units) by the chosen integrator, in input
@@ -46,7 +46,29 @@ use crate::image::Image;
 /// If the integrator cannot be built for the scene ([`Integrator::build`]).
 pub fn optical_depth(scene: &Scene, rays: &[Ray], integrator: &Integrator) -> Result<Vec<f64>> {
     let i = integrator.build(scene)?;
-    Ok(render::optical_depths(rays, i.as_ref()))
+    let tau = render::optical_depths(rays, i.as_ref());
+    check_optical_depths(rays, &tau)?;
+    Ok(tau)
+}
+
+/// Checks optical depths computed along `rays`: NaN is never valid, and `+∞` only along a ray of
+/// infinite `t_max` (where the integral can diverge); along a finite ray of a finite fog the
+/// true value is finite, so `∞` means it overflowed the double range.
+///
+/// # Errors
+/// [`Error::NonFinite`] naming the ray's index.
+pub fn check_optical_depths(rays: &[Ray], tau: &[f64]) -> Result<()> {
+    for (i, (r, &t)) in rays.iter().zip(tau).enumerate() {
+        if t.is_nan() || t == f64::NEG_INFINITY || (t == f64::INFINITY && r.t_max.is_finite()) {
+            return Err(Error::NonFinite {
+                what: "optical depth of ray (NaN, or beyond the double range along a finite ray)"
+                    .into(),
+                index: vec![i],
+                value: t,
+            });
+        }
+    }
+    Ok(())
 }
 
 /// Renders the scene's camera view with the chosen integrator (see [`render::render`]);
@@ -60,7 +82,9 @@ pub fn render_scene(
     progress: crate::image::Progress<'_>,
 ) -> Result<Image> {
     let i = integrator.build(scene)?;
-    Ok(render::render(scene, i.as_ref(), progress))
+    let img = render::render(scene, i.as_ref(), progress);
+    img.check_finite()?;
+    Ok(img)
 }
 
 /// Renders given rays as a K×1 image with the chosen integrator (see [`render::render_rays`]).
@@ -69,5 +93,7 @@ pub fn render_scene(
 /// If the integrator cannot be built for the scene ([`Integrator::build`]).
 pub fn render_given_rays(scene: &Scene, rays: &[Ray], integrator: &Integrator) -> Result<Image> {
     let i = integrator.build(scene)?;
-    Ok(render::render_rays(scene, rays, i.as_ref()))
+    let img = render::render_rays(scene, rays, i.as_ref());
+    img.check_finite()?;
+    Ok(img)
 }

@@ -15,10 +15,8 @@ impl Ray {
     /// A ray from an origin, a direction of any non-zero finite length (normalised here) and
     /// `t_max ≥ 0` (world units along the ray, `+∞` allowed). `index` names the ray in errors.
     ///
-    /// Normalisation is scale-invariant: a direction whose largest component lies outside
-    /// `[2^−500, 2^501)` is first scaled by an exact power of two, so any finite non-zero vector,
-    /// subnormal components included, gives `dir/|dir|` with each component within 2 ulp + 2⁻¹⁰⁷⁴·2^s
-    /// of the exact quotient (tested from 5e−324 to 1.7e308 against exact rationals).
+    /// Normalisation is scale-invariant ([`crate::num::unit::normalize`]): any finite non-zero
+    /// vector, subnormal components included, gives `dir/|dir|` within 2 ulp per component.
     ///
     /// # Errors
     /// [`Error::Parameter`] for a non-finite origin, a zero or non-finite direction, or a negative
@@ -31,41 +29,22 @@ impl Ray {
                 format!("{origin}"),
             ));
         }
-        if !dir.is_finite() || dir == DVec3::ZERO {
-            return Err(Error::param(
-                format!("ray {index} direction"),
-                "a finite non-zero vector",
-                format!("{dir}"),
-            ));
-        }
-        // scale-invariant: bring the largest component to [1, 2) by an exact power of two
-        // (a no-op on the bits of the result wherever the unscaled length neither overflows nor
-        // loses bits to underflow), so every finite non-zero length normalises alike
-        let big = dir.abs().max_element();
-        let shift = libm::ilogb(big);
-        let dir = if !(-500..=500).contains(&shift) {
-            DVec3::new(
-                libm::ldexp(dir.x, -shift),
-                libm::ldexp(dir.y, -shift),
-                libm::ldexp(dir.z, -shift),
-            )
-        } else {
-            dir
+        let d = match crate::num::unit::normalize(dir) {
+            Some(d) => d,
+            None => {
+                return Err(Error::param(
+                    format!("ray {index} direction"),
+                    "a finite non-zero vector",
+                    format!("{dir}"),
+                ))
+            }
         };
-        let len = dir.length();
         if !(t_max >= 0.0) {
             return Err(Error::param(
                 format!("ray {index} t_max"),
                 "a length ≥ 0 (inf allowed)",
                 t_max,
             ));
-        }
-        let mut d = dir / len;
-        // keep exact zeros exact (and −0.0 as is): normalisation of (0, 0, −3) is (0, 0, −1)
-        for a in 0..3 {
-            if dir[a] == 0.0 {
-                d[a] = dir[a];
-            }
         }
         Ok(Ray {
             origin,

@@ -389,15 +389,19 @@ impl Scene {
         let sun = match &desc.sun {
             None => None,
             Some(s) => {
-                let d = DVec3::from_array(s.direction);
-                if !d.is_finite() || !(d.length() > 0.0) {
-                    return Err(key_err(
-                        path,
-                        "sun.direction",
-                        "a finite non-zero vector towards the sun",
-                    ));
-                }
-                Some((d.normalize(), color(path, "sun.color", s.color)?))
+                // scale-invariant: [1e300, 1e300, 1e300] is the direction (1, 1, 1)/√3; glam's
+                // v·(1/|v|) where the unscaled length is accurate (the bits of existing scenes)
+                let v = DVec3::from_array(s.direction);
+                let d = crate::num::unit::normalize(v).ok_or_else(|| {
+                    key_err(path, "sun.direction", "a finite non-zero vector towards the sun")
+                })?;
+                let big = v.abs().max_element();
+                let d = if big >= libm::ldexp(1.0, -500) && big < libm::ldexp(1.0, 501) {
+                    v.normalize()
+                } else {
+                    d
+                };
+                Some((d, color(path, "sun.color", s.color)?))
             }
         };
         Ok(Scene {

@@ -170,8 +170,9 @@ fn fortran_to_c(shape: &[usize], data: Vec<f64>) -> Vec<f64> {
 /// atomically. Values are rounded to nearest-even when narrowed.
 ///
 /// # Errors
-/// [`Error::Shape`] when `data.len()` is not the product of `shape`; [`Error::Io`] when the file
-/// cannot be written (nothing is left at `path`).
+/// [`Error::Shape`] when `data.len()` is not the product of `shape`; [`Error::Format`] for a
+/// finite value beyond the precision's range (f16: 65504; f32: 3.4e38); [`Error::Io`] when the
+/// file cannot be written (nothing is left at `path`).
 pub fn write_npy(path: &Path, shape: &[usize], data: &[f64], dtype: Dtype) -> Result<()> {
     let n: usize = shape.iter().product();
     if n != data.len() {
@@ -180,6 +181,20 @@ pub fn write_npy(path: &Path, shape: &[usize], data: &[f64], dtype: Dtype) -> Re
             got: shape.to_vec(),
             expected: format!("{} elements", data.len()),
         });
+    }
+    // a finite value the narrower type cannot hold would be stored as ±inf: refuse
+    if let Some(i) = data
+        .iter()
+        .position(|&v| v.is_finite() && !dtype.round(v).is_finite())
+    {
+        return Err(Error::format(
+            path,
+            format!(
+                "element {:?} = {:e} exceeds the largest finite {dtype:?} value; refusing to store it as infinity",
+                super::unravel(i, shape),
+                data[i]
+            ),
+        ));
     }
     let shape64: Vec<u64> = shape.iter().map(|&s| s as u64).collect();
     atomic_write(path, |w| {

@@ -9,6 +9,7 @@
 //! | [`special`] | erf differences free of cancellation |
 //! | [`sum`] | Neumaier-compensated sums |
 //! | [`rng`] | the deterministic generator of tests, benches and randomised checks |
+//! | [`unit`] | scale-invariant normalisation of vectors |
 
 pub mod expint;
 pub mod poly;
@@ -16,3 +17,4 @@ pub mod quadrature;
 pub mod rng;
 pub mod special;
 pub mod sum;
+pub mod unit;

@@ -444,14 +444,15 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
             t.margin.0,
         ));
     }
-    // Headroom: a map whose largest magnitude is within 2^HEADROOM_BITS of the type's overflow
-    // threshold is decomposed scaled by an exact power of two and unscaled afterwards (exact
-    // unless a scaled sample falls below the normal range, an absolute change ≤ 2^−1022·2^s,
-    // negligible against max|C|·ε), so the intermediate sums cannot overflow.
+    // Headroom: a map whose largest magnitude is within 2^HEADROOM_BITS of either end of the
+    // type's normal range is decomposed scaled by an exact power of two and unscaled afterwards
+    // (exact unless a scaled sample falls below the normal range, an absolute change ≤
+    // 2^−1074·2^s, negligible against max|C|·ε), so intermediate sums neither overflow nor lose
+    // digits to gradual underflow.
     let max_c = nan_max_abs(x.iter().map(|v| v.to_f64()));
     let shift = headroom_shift::<T>(max_c);
     let scaled: Vec<T>;
-    let x: &[T] = if shift > 0 {
+    let x: &[T] = if shift != 0 {
         scaled = x
             .iter()
             .map(|v| T::from_f64(libm::ldexp(v.to_f64(), -shift)))
@@ -528,14 +529,14 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
         p.residual = Some(if max_c > 0.0 { max_d / max_c } else { 0.0 });
         p.residual_inside = Some(if max_c > 0.0 { max_in / max_c } else { 0.0 });
     }
-    if shift > 0 {
+    if shift != 0 {
         for layer in std::iter::once(&mut p.approx).chain(p.details.iter_mut()) {
             for v in layer.data.iter_mut() {
                 *v = T::from_f64(libm::ldexp(v.to_f64(), shift));
             }
         }
     }
-    check_layers_finite(&p, libm::ldexp(max_c, shift))?;
+    check_layers_finite(&p, max_c)?;
     Ok(p)
 }
 
@@ -544,13 +545,22 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
 /// max|C|` (measured growth at m = 16, 40 levels: below 2^12).
 pub const HEADROOM_BITS: i32 = 64;
 
-/// The power of two `s ≥ 0` such that `max_abs · 2^−s ≤ T::MAX · 2^−HEADROOM_BITS`.
+/// The power of two `s` that brings `max_abs · 2^−s` within `2^HEADROOM_BITS` of neither end of
+/// the type's normal range: `s > 0` near overflow, `s < 0` for maps of tiny (subnormal)
+/// magnitude, 0 otherwise (and for 0 or non-finite `max_abs`). Scaling by `2^−s` is exact.
 pub(crate) fn headroom_shift<T: Scalar>(max_abs: f64) -> i32 {
-    let limit = libm::ldexp(T::MAX, -HEADROOM_BITS);
-    if !(max_abs > limit) || !max_abs.is_finite() {
+    if !(max_abs > 0.0 && max_abs.is_finite()) {
         return 0;
     }
-    (libm::ilogb(max_abs) - libm::ilogb(limit)) + 1
+    let hi = libm::ldexp(T::MAX, -HEADROOM_BITS);
+    let lo = libm::ldexp(T::MIN_POSITIVE, HEADROOM_BITS);
+    if max_abs > hi {
+        libm::ilogb(max_abs) - libm::ilogb(hi) + 1
+    } else if max_abs < lo {
+        libm::ilogb(max_abs) - libm::ilogb(lo)
+    } else {
+        0
+    }
 }
 
 /// `max(a, b)` that propagates NaN (`f64::max` drops it): an error figure that saw a NaN is NaN.
@@ -682,7 +692,7 @@ impl<T: Scalar> Pyramid<T> {
 
     /// Reconstruction (eq. 4.29) onto every finest-level translation where it can be non-zero
     /// (periodic: the map's own shape). Returns the coefficients with their spans. Coefficients
-    /// within `2^HEADROOM_BITS` of the overflow threshold are reconstructed scaled by an exact
+    /// within `2^HEADROOM_BITS` of either end of the normal range are reconstructed scaled by an exact
     /// power of two and unscaled afterwards, so a pyramid of a finite map reconstructs finite;
     /// a value whose true result overflows comes out infinite ([`Pyramid::try_reconstruct`]
     /// refuses it).

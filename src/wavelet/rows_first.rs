@@ -191,7 +191,7 @@ pub fn rows_first<T: Scalar>(t: &Transform, x: &[T], shape: [usize; 2]) -> Resul
         data: x
             .iter()
             .map(|v| {
-                if shift > 0 {
+                if shift != 0 {
                     T::from_f64(libm::ldexp(v.to_f64(), -shift))
                 } else {
                     *v
@@ -201,7 +201,7 @@ pub fn rows_first<T: Scalar>(t: &Transform, x: &[T], shape: [usize; 2]) -> Resul
     };
     let g = decompose_axis(t, g, 1, shape[1]);
     let mut g = decompose_axis(t, g, 0, shape[0]);
-    if shift > 0 {
+    if shift != 0 {
         for v in g.data.iter_mut() {
             *v = T::from_f64(libm::ldexp(v.to_f64(), shift));
         }

@@ -31,6 +31,8 @@ pub trait Scalar:
     const DTYPE: crate::io::Dtype;
     /// The largest finite value of the type, as f64.
     const MAX: f64;
+    /// The smallest positive normal value of the type, as f64.
+    const MIN_POSITIVE: f64;
     fn from_f64(v: f64) -> Self;
     fn to_f64(self) -> f64;
     #[inline]
@@ -43,6 +45,7 @@ impl Scalar for f64 {
     const EPSILON: f64 = f64::EPSILON;
     const DTYPE: crate::io::Dtype = crate::io::Dtype::F64;
     const MAX: f64 = f64::MAX;
+    const MIN_POSITIVE: f64 = f64::MIN_POSITIVE;
     #[inline]
     fn from_f64(v: f64) -> Self {
         v
@@ -57,6 +60,7 @@ impl Scalar for f32 {
     const EPSILON: f64 = f32::EPSILON as f64;
     const DTYPE: crate::io::Dtype = crate::io::Dtype::F32;
     const MAX: f64 = f32::MAX as f64;
+    const MIN_POSITIVE: f64 = f32::MIN_POSITIVE as f64;
     #[inline]
     fn from_f64(v: f64) -> Self {
         v as f32

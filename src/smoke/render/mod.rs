@@ -82,7 +82,9 @@ impl RenderMethod {
 /// The scene cannot be prepared, or a light lies outside the box.
 pub fn render_scene(scene: &Scene, layout: Layout, method: RenderMethod, n: u32) -> Result<Image> {
     let r = method.build(scene, layout)?;
-    Ok(render(r.as_ref(), n, None))
+    let img = render(r.as_ref(), n, None);
+    img.check_finite()?;
+    Ok(img)
 }
 
 /// The march of one pixel's centre ray by `method`, step by step, as text: a header line, the
