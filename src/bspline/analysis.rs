@@ -590,10 +590,7 @@ mod tests {
                         })
                         .sum();
                     let want = if n == l { 1.0 } else { 0.0 };
-                    assert!(
-                        (s - want).abs() <= tol,
-                        "m={m} n={n} l={l} s={s}"
-                    );
+                    assert!((s - want).abs() <= tol, "m={m} n={n} l={l} s={s}");
                 }
             }
         }

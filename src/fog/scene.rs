@@ -393,7 +393,11 @@ impl Scene {
                 // v·(1/|v|) where the unscaled length is accurate (the bits of existing scenes)
                 let v = DVec3::from_array(s.direction);
                 let d = crate::num::unit::normalize(v).ok_or_else(|| {
-                    key_err(path, "sun.direction", "a finite non-zero vector towards the sun")
+                    key_err(
+                        path,
+                        "sun.direction",
+                        "a finite non-zero vector towards the sun",
+                    )
                 })?;
                 let big = v.abs().max_element();
                 let d = if big >= libm::ldexp(1.0, -500) && big < libm::ldexp(1.0, 501) {

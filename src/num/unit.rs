@@ -42,7 +42,9 @@ mod tests {
     #[test]
     fn any_magnitude_normalises_to_the_exact_unit_vector() {
         for (v, den) in [([3.0, -4.0, 12.0], 13.0), ([1.0, 2.0, 2.0], 3.0)] {
-            for k in [-1074, -1060, -1023, -600, -501, -500, 0, 500, 501, 1000, 1019] {
+            for k in [
+                -1074, -1060, -1023, -600, -501, -500, 0, 500, 501, 1000, 1019,
+            ] {
                 let x = DVec3::new(
                     libm::ldexp(v[0], k),
                     libm::ldexp(v[1], k),
@@ -61,6 +63,9 @@ mod tests {
         assert_eq!(normalize(DVec3::ZERO), None);
         assert_eq!(normalize(DVec3::new(1.0, f64::INFINITY, 0.0)), None);
         let z = normalize(DVec3::new(0.0, -0.0, -3.0)).unwrap();
-        assert_eq!(z.to_array().map(f64::to_bits), [0.0, -0.0, -1.0].map(f64::to_bits));
+        assert_eq!(
+            z.to_array().map(f64::to_bits),
+            [0.0, -0.0, -1.0].map(f64::to_bits)
+        );
     }
 }

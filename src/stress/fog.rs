@@ -16,7 +16,9 @@
 
 use super::{max_err, rel_err, Case, Extent};
 use crate::error::Result;
-use crate::fog::{check_optical_depths, Exact, FogModel, LayerExtension, Ray, RayIntegrator, Vertical};
+use crate::fog::{
+    check_optical_depths, Exact, FogModel, LayerExtension, Ray, RayIntegrator, Vertical,
+};
 use glam::DVec3;
 
 const FAMILY: &str = "fog exact";
@@ -69,7 +71,13 @@ fn vertical_closed_form(lambda: f64, y0r: f64, dy: f64, t_max: f64) -> f64 {
 }
 
 fn direction_cases(out: &mut Vec<Case>, extent: Extent) {
-    let vecs = [([1.0, 2.0, 2.0], 3.0), ([3.0, -4.0, 12.0], 13.0)];
+    // (494839, 739482, −1480074)/1726939: a Pythagorean quadruple of 21-bit integers (from
+    // Euler's parametrisation, m, n, p, q = 1000, 333, 777, 111), whose squares need 42 bits
+    let vecs = [
+        ([1.0, 2.0, 2.0], 3.0),
+        ([3.0, -4.0, 12.0], 13.0),
+        ([494839.0, 739482.0, -1480074.0], 1726939.0),
+    ];
     // powers of two: the scaled integer vectors are exact, subnormal ones included
     let mut exps: Vec<i32> = vec![-1074, -1070, -1030, -1000, -548, -531, 0, 531, 1000, 1019];
     if extent == Extent::Full {
@@ -82,6 +90,9 @@ fn direction_cases(out: &mut Vec<Case>, extent: Extent) {
                 libm::ldexp(v[1], k),
                 libm::ldexp(v[2], k),
             );
+            if !d.is_finite() {
+                continue;
+            }
             let name = format!(
                 "ray direction ({}, {}, {})·2^{k} (|d| ≈ {:.1e})",
                 v[0],
@@ -165,6 +176,68 @@ fn gamma_cases(out: &mut Vec<Case>, extent: Extent) {
                 "closed form (constant fog × γ^|y|)",
             ));
         }
+        // a shallow ray crossing fog_y exactly on a cell boundary (x = 202): the piece ending at
+        // the boundary is integrated up to the exponent's value there, where y0r + dy·t cancels
+        let big = constant_fog([8, 256], 1.0, 1.0, [0.0, 0.0], g, 0.25).expect("valid fog");
+        for &y0r in &[10.0, 100.0] {
+            let ray = Ray::new(
+                DVec3::new(2.0, 0.25 + y0r, 4.5),
+                DVec3::new(200.0, -y0r, 0.0),
+                (200.0f64 * 200.0 + y0r * y0r).sqrt() * 1.2,
+                0,
+            )
+            .expect("valid ray");
+            let want = vertical_closed_form(big.vertical.lambda, y0r, ray.dir.y, ray.t_max);
+            let got = Exact::new(&big).optical_depth(&ray);
+            out.push(Case::measured(
+                FAMILY,
+                format!("γ = {g:e}, crossing fog_y on a cell boundary from {y0r} above"),
+                rel_err(got, want, want),
+                1e-12,
+                "closed form (constant fog × γ^|y|)",
+            ));
+        }
+        // the same rays through a ramp S(x) = x − 1 (fogmap C[i][k] = k): a degree-1 polynomial
+        // times the exponential on every piece
+        let ramp_map: Vec<f64> = (0..8 * 256).map(|i| (i % 256) as f64).collect();
+        let ramp = FogModel::from_fogmap(
+            &ramp_map,
+            8,
+            256,
+            2,
+            LayerExtension::Zero,
+            [0.0, 0.0],
+            1.0,
+            Vertical::new(g, 0.25).expect("valid γ"),
+        )
+        .expect("valid fog");
+        // (the crossing lands at x = 2 + run: a cell boundary lies 0.002 or 0.0005 cells before
+        // or after it, within the exponential's width 1/k for γ ≤ 1e-100)
+        for &(y0r, run) in &[
+            (10.0, 200.0),
+            (100.0, 200.002),
+            (100.0, 199.9995),
+            (30.0, 120.0005),
+            (3.0, 37.3),
+            (0.5, 150.0),
+        ] {
+            let ray = Ray::new(
+                DVec3::new(2.0, 0.25 + y0r, 4.5),
+                DVec3::new(run, -y0r, 0.0),
+                (run * run + y0r * y0r).sqrt() * 1.2,
+                0,
+            )
+            .expect("valid ray");
+            let want = ramp_closed_form(ramp.vertical.lambda, &ray, 0.25);
+            let got = Exact::new(&ramp).optical_depth(&ray);
+            out.push(Case::measured(
+                FAMILY,
+                format!("γ = {g:e}, ramp S = x − 1, crossing from {y0r} above over {run} cells"),
+                rel_err(got, want, want),
+                1e-12,
+                "closed form ∫(α + βs)·e^{−ks} ds on both sides of fog_y",
+            ));
+        }
         // nearly horizontal at fog_y: from just above, just below and on it
         for &(y0r, dy) in &[(1e-15, -1e-12), (-1e-13, 1e-12), (0.0, 1e-9), (0.3, 0.0)] {
             let ray = Ray::new(
@@ -205,11 +278,48 @@ fn gamma_cases(out: &mut Vec<Case>, extent: Extent) {
     ));
 }
 
+/// `∫_0^{t_max} (x(t) − 1)·e^{−λ|y(t) − fog_y|} dt` for a ray crossing `fog_y` (with
+/// `x(t) − 1 ≥ 0` along it), in closed form on either side of the crossing:
+/// `∫_0^L (α + βs)e^{−ks} ds = α·(−expm1(−kL))/k + β·(−expm1(−kL) − kL·e^{−kL})/k²`
+/// (the second term by its series for small `kL`).
+fn ramp_closed_form(lambda: f64, ray: &Ray, fog_y: f64) -> f64 {
+    let (x0, dx) = (ray.origin.x, ray.dir.x);
+    let y0r = ray.origin.y - fog_y;
+    let dy = ray.dir.y;
+    let ts = -y0r / dy;
+    let alpha = x0 + dx * ts - 1.0;
+    let f = |beta: f64, len: f64| -> f64 {
+        if lambda == 0.0 {
+            return alpha * len + beta * len * len / 2.0;
+        }
+        let k = lambda * dy.abs();
+        let u = k * len;
+        let e1 = -libm::expm1(-u);
+        // (1 − e^{−u}(1 + u))/u², by its alternating series Σ_{n≥2} (−1)^n (n − 1) u^{n−2}/n!
+        // below u = 0.5 (the closed form cancels there)
+        let g = if u < 0.5 {
+            let (mut term, mut sum) = (0.5f64, 0.0f64); // u^{n−2}/n! at n = 2
+            for n in 2..40 {
+                let sign = if n % 2 == 0 { 1.0 } else { -1.0 };
+                sum += sign * (n - 1) as f64 * term;
+                term *= u / (n + 1) as f64;
+            }
+            sum
+        } else {
+            (e1 - u * libm::exp(-u)) / (u * u)
+        };
+        alpha * e1 / k + beta * g * len * len
+    };
+    f(-dx, ts) + f(dx, ray.t_max - ts)
+}
+
 /// Cell sizes 1e−300..1e300 and coefficients over the exponent range, γ = 1.
 fn scale_cases(out: &mut Vec<Case>, extent: Extent) {
     let hs: &[f64] = match extent {
         Extent::Quick => &[1e-300, 1e-100, 1.0, 1e100, 1e300],
-        Extent::Full => &[1e-300, 1e-200, 1e-100, 1e-10, 1.0, 1e10, 1e100, 1e200, 1e300],
+        Extent::Full => &[
+            1e-300, 1e-200, 1e-100, 1e-10, 1.0, 1e10, 1e100, 1e200, 1e300,
+        ],
     };
     for &h in hs {
         let name = format!("cell size h = {h:e}, diagonal ray of length 10h");

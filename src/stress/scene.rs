@@ -63,7 +63,12 @@ fn smoke_scene(text: &str) -> Result<crate::smoke::Scene> {
 
 /// A fog scene in a fresh folder with a `rows × cols` fogmap of `value`s.
 fn fog_scene(dir: &Path, text: &str, value: f64, n: usize) -> Result<crate::fog::Scene> {
-    crate::io::write_npy(&dir.join("map.npy"), &[n, n], &vec![value; n * n], Dtype::F64)?;
+    crate::io::write_npy(
+        &dir.join("map.npy"),
+        &[n, n],
+        &vec![value; n * n],
+        Dtype::F64,
+    )?;
     let p = dir.join("scene.toml");
     std::fs::write(&p, text).map_err(|e| Error::io(&p, e))?;
     crate::fog::Scene::load(&p)
@@ -101,16 +106,17 @@ fn array_cases(out: &mut Vec<Case>) {
     out.push(Case::refusal(
         fam,
         "fog: sun direction of 4 numbers",
-        fog_desc(&format!("{FOG_SCENE}\n[sun]\ndirection = [1.0, 1.0, 1.0, 1.0]\n")),
+        fog_desc(&format!(
+            "{FOG_SCENE}\n[sun]\ndirection = [1.0, 1.0, 1.0, 1.0]\n"
+        )),
         &want,
     ));
     out.push(Case::refusal(
         fam,
         "smoke: volume.min = [−1, −1, −1, −1]",
-        smoke_scene(&SMOKE_SCENE.replace(
-            "min = [-1.0, -1.0, -1.0]",
-            "min = [-1.0, -1.0, -1.0, -1.0]",
-        )),
+        smoke_scene(
+            &SMOKE_SCENE.replace("min = [-1.0, -1.0, -1.0]", "min = [-1.0, -1.0, -1.0, -1.0]"),
+        ),
         &["invalid length 4", "exactly 3", "min"],
     ));
     out.push(Case::refusal(
@@ -143,12 +149,7 @@ fn array_cases(out: &mut Vec<Case>) {
 }
 
 /// Accepted with every output finite, or refused naming one of `names`.
-fn finite_or_refused<T>(
-    name: &str,
-    r: Result<T>,
-    names: &[&str],
-    note: &str,
-) -> Case {
+fn finite_or_refused<T>(name: &str, r: Result<T>, names: &[&str], note: &str) -> Case {
     match r {
         Ok(_) => Case {
             family: "scene extremes",
@@ -255,7 +256,11 @@ fn extreme_cases(out: &mut Vec<Case>) {
         "image finite and within f32",
     ));
     // storage: 1e308 into f16 (max 65504) and f32
-    for (dt, v) in [(Dtype::F16, 1e308), (Dtype::F16, 65520.0), (Dtype::F32, 1e308)] {
+    for (dt, v) in [
+        (Dtype::F16, 1e308),
+        (Dtype::F16, 65520.0),
+        (Dtype::F32, 1e308),
+    ] {
         out.push(Case::refusal(
             fam,
             format!("store {v:e} as {dt:?}"),

@@ -33,13 +33,10 @@ fn scaled_err(got: f64, want: f64, rel: f64) -> f64 {
 }
 
 fn eval_cases(out: &mut Vec<Case>, extent: Extent) {
-    for (i, line) in TABLE.lines().filter(|l| l.starts_with("eval")).enumerate() {
+    let _ = extent; // every line: microseconds
+    for line in TABLE.lines().filter(|l| l.starts_with("eval")) {
         let v = nums(line);
         if v.len() != 6 {
-            continue;
-        }
-        // the quick run takes every third line (all magnitudes still appear)
-        if extent == Extent::Quick && i % 3 != 0 {
             continue;
         }
         let (c, a, d, want) = (v[0], v[1], DVec3::new(v[2], v[3], v[4]), v[5]);
@@ -141,7 +138,11 @@ fn resolution_cases(out: &mut Vec<Case>) {
     out.push(Case::measured(
         "smoke volume",
         "resolution [4096, 4096, 16] (exactly 2^28 cells) accepted",
-        if at_limit.as_ref().map(|r| *r == [4096, 4096, 16]).unwrap_or(false) {
+        if at_limit
+            .as_ref()
+            .map(|r| *r == [4096, 4096, 16])
+            .unwrap_or(false)
+        {
             0.0
         } else {
             f64::NAN

@@ -75,10 +75,7 @@ fn synth_periodic(c: &[f64], m: usize) -> Vec<f64> {
 
 /// Applies [`synth_periodic`] along both axes of a row-major `[r, s]` array.
 fn synth_periodic_2d(c: &[f64], r: usize, s: usize, m: usize) -> Vec<f64> {
-    let rows: Vec<f64> = c
-        .chunks(s)
-        .flat_map(|row| synth_periodic(row, m))
-        .collect();
+    let rows: Vec<f64> = c.chunks(s).flat_map(|row| synth_periodic(row, m)).collect();
     let s2 = 2 * s;
     let mut out = vec![0.0; 4 * r * s];
     for col in 0..s2 {
@@ -92,7 +89,9 @@ fn synth_periodic_2d(c: &[f64], r: usize, s: usize, m: usize) -> Vec<f64> {
 
 /// Small integers in [−8, 8], not all zero.
 fn integers(rng: &mut Lcg, n: usize) -> Vec<f64> {
-    let mut v: Vec<f64> = (0..n).map(|_| (rng.next_u64() >> 60) as f64 - 8.0).collect();
+    let mut v: Vec<f64> = (0..n)
+        .map(|_| (rng.next_u64() >> 60) as f64 - 8.0)
+        .collect();
     v[0] = 7.0;
     v
 }
