@@ -194,9 +194,56 @@ impl Report {
         s
     }
 
-    /// The same table in Markdown, grouped by family, with the reference of each case.
+    /// Per family: the number of cases, passes, refusals, failures, and the passing case with
+    /// the largest error-to-bound ratio (how close the family comes to its bound), as Markdown.
+    pub fn summary_markdown(&self) -> String {
+        let mut s = String::from(
+            "| family | cases | pass | refused as documented | FAIL | largest error / bound (case) |\n| --- | ---: | ---: | ---: | ---: | --- |\n",
+        );
+        let mut families: Vec<&'static str> = Vec::new();
+        for c in &self.cases {
+            if !families.contains(&c.family) {
+                families.push(c.family);
+            }
+        }
+        for f in families {
+            let cs: Vec<&Case> = self.cases.iter().filter(|c| c.family == f).collect();
+            let n = |v: Verdict| cs.iter().filter(|c| c.verdict == v).count();
+            let worst = cs
+                .iter()
+                .filter(|c| c.verdict == Verdict::Pass)
+                .filter_map(|c| match (c.error, c.bound) {
+                    (Some(e), Some(b)) if b > 0.0 => Some((e / b, *c)),
+                    _ => None,
+                })
+                .fold(None, |acc: Option<(f64, &Case)>, (r, c)| match acc {
+                    Some((ra, _)) if ra >= r => acc,
+                    _ => Some((r, c)),
+                });
+            let w = match worst {
+                Some((r, c)) => format!(
+                    "{r:.2} ({}: {} ≤ {})",
+                    c.name.replace('|', "\\|"),
+                    fmt_opt(c.error),
+                    fmt_opt(c.bound)
+                ),
+                None => "-".into(),
+            };
+            s += &format!(
+                "| {f} | {} | {} | {} | {} | {w} |\n",
+                cs.len(),
+                n(Verdict::Pass),
+                n(Verdict::Refused),
+                n(Verdict::Fail)
+            );
+        }
+        s
+    }
+
+    /// The summary ([`Report::summary_markdown`]) and the whole table in Markdown, grouped by
+    /// family, with the reference of each case.
     pub fn markdown(&self) -> String {
-        let mut s = String::new();
+        let mut s = format!("## Summary\n\n{}\n## Cases\n", self.summary_markdown());
         let mut family = "";
         for c in &self.cases {
             if c.family != family {
