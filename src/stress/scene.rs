@@ -177,6 +177,13 @@ fn extreme_cases(out: &mut Vec<Case>) {
         }
     };
     let d = dir.path();
+    let first = out.len();
+    extreme_cases_in(out, d);
+    strip_tmp(&mut out[first..], d);
+}
+
+fn extreme_cases_in(out: &mut Vec<Case>, d: &Path) {
+    let fam = "scene extremes";
     let integ = crate::fog::Integrator::Exact;
     let render = |s: &crate::fog::Scene| crate::fog::render_scene(s, &integ, None);
     // β = 1e308: the fog's radiance β·L_fog·(1 − T) exceeds the f32 range of the image
@@ -283,4 +290,12 @@ pub fn cases(_extent: Extent) -> Vec<Case> {
     array_cases(&mut out);
     extreme_cases(&mut out);
     out
+}
+
+/// The messages without the temporary folder's name (so the table is the same on every run).
+fn strip_tmp(cases: &mut [Case], dir: &Path) {
+    let d = dir.display().to_string();
+    for c in cases {
+        c.note = c.note.replace(&d, "<tmp>");
+    }
 }
