@@ -394,8 +394,15 @@ fn check_data<T: Scalar>(shape: &[usize], data: &[T]) -> Result<()> {
 /// bound. Zero mode: the truncation residual is reported as [`Pyramid::residual`]; each kept
 /// coefficient is the exact one (from the previous, truncated level) to a few ε·Σ|a_k|.
 ///
+/// Every order `m ≤ 16` and level count: the periodic round trip and the coefficients of an
+/// exact projection are within `64·ε·L·κ_m·max|x|`, `κ_m = (Σ|a_k| + Σ|b_k|)·(Σ|p_k| + Σ|q_k|)`
+/// (`brume stress`, `notes/stability.md`). Maps within 2⁶⁴ of either end of the type's normal
+/// range are transformed scaled by an exact power of two ([`HEADROOM_BITS`]).
+///
 /// # Errors
-/// [`Error::NonFinite`] for a non-finite sample; those of [`Transform::check_size`].
+/// [`Error::NonFinite`] for a non-finite sample; those of [`Transform::check_size`];
+/// [`Error::Parameter`] naming `map magnitude` when a true coefficient exceeds the type's
+/// largest finite value.
 pub fn decompose_1d<T: Scalar>(t: &Transform, x: &[T]) -> Result<Pyramid<T>> {
     check_data(&[x.len()], x)?;
     t.check_size(0, x.len())?;
@@ -409,7 +416,8 @@ pub fn decompose_1d<T: Scalar>(t: &Transform, x: &[T]) -> Result<Pyramid<T>> {
 ///
 /// # Errors
 /// [`Error::Shape`] when `x.len()` is not `n0·n1`; [`Error::NonFinite`] for a non-finite sample;
-/// those of [`Transform::check_size`] for either axis.
+/// those of [`Transform::check_size`] for either axis; [`Error::Parameter`] naming
+/// `map magnitude` when a true coefficient exceeds the type's largest finite value.
 pub fn decompose_2d<T: Scalar>(t: &Transform, x: &[T], shape: [usize; 2]) -> Result<Pyramid<T>> {
     check_data(&shape, x)?;
     t.check_size(0, shape[0])?;
