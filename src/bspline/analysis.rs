@@ -123,96 +123,103 @@ pub fn c_quadratic(l: i64) -> f64 {
     120.0 / (a1 - a2) * (libm::pow(b1, n) / (b1 - b2) - libm::pow(g1, n) / (g1 - g2))
 }
 
-/// `E` rewritten as a polynomial in `w = z + 1/z` (coefficients lowest degree first, degree
-/// `m − 1`), via `z^k + z^{−k} = D_k(w)`, `D_0 = 2`, `D_1 = w`, `D_{k+1} = w D_k − D_{k−1}`.
-fn ef_in_w(m: usize) -> Vec<f64> {
-    let e = euler_frobenius(m);
-    let mut out = vec![0.0; m];
-    out[0] = e[0];
-    let mut d_prev = vec![2.0];
-    let mut d = vec![0.0, 1.0];
-    for (k, &ek) in e.iter().enumerate().skip(1) {
-        for (i, &c) in d.iter().enumerate() {
-            out[i] += ek * c;
-        }
-        if k + 1 < m {
-            let mut next = vec![0.0; d.len() + 1];
-            for (i, &c) in d.iter().enumerate() {
-                next[i + 1] += c;
-            }
-            for (i, &c) in d_prev.iter().enumerate() {
-                next[i] -= c;
-            }
-            d_prev = std::mem::replace(&mut d, next);
-        }
+/// `p(z) = z^{m−1}·E(z) = Σ_{j=0}^{2m−2} e_{|j−(m−1)|} z^j` evaluated by compensated Horner
+/// (Graillat–Langlois–Louvet: the error-free transformations `two_sum` / `two_prod` by fused
+/// multiply–add), together with `p'(z)` by plain Horner. The value is as accurate as if computed
+/// in twice the working precision, then rounded: `|p̂ − p| ≤ ε|p| + γ_{4n}²·Σ|e_j z^j|`.
+fn ef_poly_compensated(e: &[f64], z: f64) -> (f64, f64) {
+    let m = e.len();
+    let coef = |j: usize| e[(j as i64 - (m as i64 - 1)).unsigned_abs() as usize];
+    let deg = 2 * m - 2;
+    let (mut s, mut c) = (coef(deg), 0.0f64);
+    let mut dp = 0.0f64;
+    for j in (0..deg).rev() {
+        dp = dp * z + s;
+        // s·z + coef(j) with its rounding errors
+        let p = s * z;
+        let pe = s.mul_add(z, -p);
+        let t = p + coef(j);
+        let bb = t - p;
+        let se = (p - (t - bb)) + (coef(j) - bb);
+        s = t;
+        c = c * z + (pe + se);
     }
-    out
-}
-
-fn horner_with_derivative(c: &[f64], x: f64) -> (f64, f64) {
-    let (mut p, mut dp) = (0.0, 0.0);
-    for &v in c.iter().rev() {
-        dp = dp * x + p;
-        p = p * x + v;
-    }
-    (p, dp)
+    (s + c, dp)
 }
 
 /// The `m − 1` roots of the centred Euler–Frobenius polynomial inside the unit circle, all real
 /// in `(−1, 0)`, ordered from the largest magnitude down (`m = 2`: `√3 − 2`; `m = 3`: `β_1`,
 /// `γ_1` of eq. 4.36–4.37). The other `m − 1` roots are their reciprocals.
 ///
-/// Method: `E` in `w = z + 1/z` is a real-rooted polynomial with all roots `< −2`; Newton's
-/// method started left of every root (Cauchy's bound) converges monotonically to the leftmost
-/// root, which is deflated; every root is then polished by Newton on the undeflated polynomial,
-/// and mapped back by `r = 2 / (w − √(w² − 4))` (no cancellation). Relative error of each root
-/// ≤ 64·m·ε (tested through `|E(r)|` and the closed forms).
+/// Method: `p(z) = z^{m−1} E(z)` has `2m − 2` simple real negative roots, so Newton's method
+/// started right of every root (`z = 0`, where `p = e_{m−1} > 0`) decreases monotonically to the
+/// root nearest zero. That root is divided out by forward deflation (stable when the roots are
+/// removed smallest magnitude first) and the next is found the same way; each root is then
+/// polished by Newton on the undeflated `p` evaluated by compensated Horner
+/// ([`ef_poly_compensated`]). The `m − 1` smallest roots are the ones inside the unit circle.
+/// Valid for every order `1 ≤ m ≤ MAX_ORDER` (roots span `−0.86` to `−5e−10` at m = 16).
+/// `|E(r)| ≤ 64·m·ε·Σ|terms|` (tested), and the relative error of each root is ≤ 128·m·ε
+/// (tested against mpmath at 80 digits from the exact rational coefficients; the coefficients
+/// `e_k` themselves carry 6·m·ε, which dominates).
 pub fn euler_frobenius_roots(m: usize) -> Vec<f64> {
-    let full = ef_in_w(m);
-    let mut poly = full.clone();
-    let mut ws = Vec::with_capacity(m.saturating_sub(1));
-    while poly.len() > 1 {
-        let lead = *poly.last().unwrap();
-        let bound = 1.0
-            + poly[..poly.len() - 1]
-                .iter()
-                .map(|c| (c / lead).abs())
-                .fold(0.0, f64::max);
-        let mut x = -bound;
-        for _ in 0..500 {
-            let (p, dp) = horner_with_derivative(&poly, x);
-            if dp == 0.0 {
+    if m < 2 {
+        return Vec::new();
+    }
+    let e = euler_frobenius(m);
+    let deg = 2 * m - 2;
+    // coefficients, highest degree first
+    let mut poly: Vec<f64> = (0..=deg)
+        .rev()
+        .map(|j| e[(j as i64 - (m as i64 - 1)).unsigned_abs() as usize])
+        .collect();
+    let horner = |c: &[f64], x: f64| -> (f64, f64) {
+        let (mut p, mut dp) = (0.0f64, 0.0f64);
+        for &v in c {
+            dp = dp * x + p;
+            p = p * x + v;
+        }
+        (p, dp)
+    };
+    let mut roots = Vec::with_capacity(m - 1);
+    let mut x = 0.0f64;
+    for _ in 0..m - 1 {
+        // monotone Newton from the right of every remaining root
+        for _ in 0..2000 {
+            let (p, dp) = horner(&poly, x);
+            if p == 0.0 || dp == 0.0 {
                 break;
             }
             let nx = x - p / dp;
-            if !(nx > x) {
-                break; // monotone convergence from the left has stalled: at the root
+            if !(nx < x) {
+                break; // stalled: at the root to rounding
             }
             x = nx;
         }
-        // polish on the undeflated polynomial
-        for _ in 0..4 {
-            let (p, dp) = horner_with_derivative(&full, x);
-            if dp != 0.0 {
-                x -= p / dp;
+        // polish on the undeflated polynomial (compensated evaluation)
+        for _ in 0..6 {
+            let (p, dp) = ef_poly_compensated(&e, x);
+            if p == 0.0 || dp == 0.0 {
+                break;
             }
+            let nx = x - p / dp;
+            if nx == x {
+                break;
+            }
+            x = nx;
         }
-        ws.push(x);
-        // deflate by (w − x): synthetic division
-        let n = poly.len() - 1;
-        let mut q = vec![0.0; n];
-        let mut carry = 0.0;
-        for i in (0..n).rev() {
-            carry = poly[i + 1] + carry * x;
-            q[i] = carry;
+        roots.push(x);
+        // forward deflation by (z − x): synthetic division from the leading coefficient
+        let mut q = Vec::with_capacity(poly.len() - 1);
+        let mut carry = 0.0f64;
+        for &c in &poly[..poly.len() - 1] {
+            carry = carry * x + c;
+            q.push(carry);
         }
         poly = q;
+        // every remaining root lies left of x: Newton restarts from x
     }
-    // leftmost w first gives the smallest |r| first; return the largest magnitude first
-    ws.iter()
-        .rev()
-        .map(|&w| 2.0 / (w - (w * w - 4.0).sqrt()))
-        .collect()
+    roots.reverse();
+    roots
 }
 
 /// Truncated analysis filters: `a[i]` is `a_{a_start + i}`, `b[i]` is `b_{b_start + i}`.
@@ -256,6 +263,9 @@ fn compute_analysis_filters(m: usize) -> AnalysisFilters {
     // decay per tap of a_k is |r_1|^{1/2}; size the computation from E(−1)/E(1) crudely by
     // computing generously and trimming.
     let half: i64 = 80 + 60 * m as i64;
+    if m >= FILTERS_FROM_ROOTS {
+        return filters_from_roots(m, half);
+    }
     let lmax = (half as usize) / 2 + 2 * m + 2;
     let c = inverse_euler_frobenius(m, lmax);
     let cl = |l: i64| -> f64 { c.get(l.unsigned_abs() as usize).copied().unwrap_or(0.0) };
@@ -302,6 +312,83 @@ fn compute_analysis_filters(m: usize) -> AnalysisFilters {
         b: bb,
         b_start,
         dropped: da + db,
+    }
+}
+
+/// From this order on, [`analysis_filters`] takes the taps from the recursive form (the impulse
+/// responses of [`RecursiveAnalysis`]) instead of eq. 4.31's sums: those sums multiply the
+/// alternating `q_k` (Σ|q_k| grows like 2^m) by `c_l` and cancel, losing up to 1e−6 relative at
+/// m = 16, while the cascade on the roots keeps ≈ 4·ε·max|a| per tap. Below it, eq. 4.31 is
+/// exact to a few ε and is kept (it is the roots-free reference the recursive filter is
+/// checked against there).
+pub const FILTERS_FROM_ROOTS: usize = 9;
+
+/// `a_k`, `b_k` as the impulse responses of the recursive analysis on the infinite line: for an
+/// impulse at sample `l0 ∈ {0, 1}`, `c_k = a_{l0 − 2k}` and `d_k = b_{l0 − 2k}`. The polyphase
+/// FIR part is applied exactly (one tap), the cascade `1/E` by first-order causal then
+/// anticausal recursions on a window of `±(half + 8m)` samples (truncation `|r_1|^{half}`,
+/// far below ε).
+fn filters_from_roots(m: usize, half: i64) -> AnalysisFilters {
+    let r = recursive_analysis(m);
+    let kk = half + 8 * m as i64;
+    let len = (2 * kk + 1) as usize;
+    // response of gain·z^{−(m−1)}·(1/E-cascade) to the short sequence `u` (indices 0..),
+    // as a function of the output index k
+    let respond = |u: &[f64]| -> Vec<f64> {
+        let mut y = vec![0.0f64; len];
+        for (i, &v) in u.iter().enumerate() {
+            y[(kk as usize) + i] = v;
+        }
+        for &root in &r.roots {
+            for k in 1..len {
+                y[k] += root * y[k - 1];
+            }
+            for k in (0..len - 1).rev() {
+                y[k] += root * y[k + 1];
+            }
+        }
+        y.iter().map(|v| v * r.gain).collect()
+    };
+    let neg = |v: &[f64]| -> Vec<f64> { v.iter().map(|x| -x).collect() };
+    // c: u = Q_o·C_e − Q_e·C_o; d: v = P_e·C_o − P_o·C_e
+    let ca = [respond(&r.qo), respond(&neg(&r.qe))];
+    let db = [respond(&neg(&r.po)), respond(&r.pe)];
+    let s = r.shift as i64;
+    // tap j from the responses: j = l0 − 2k with l0 = j mod 2, output index k + s
+    let tap = |resp: &[Vec<f64>; 2], j: i64| -> f64 {
+        let l0 = j.rem_euclid(2);
+        let k = (l0 - j) / 2;
+        let idx = kk + k + s;
+        if idx >= 0 && (idx as usize) < len {
+            resp[l0 as usize][idx as usize]
+        } else {
+            0.0
+        }
+    };
+    let mm = m as i64;
+    let build = |resp: &[Vec<f64>; 2], centre2: i64| -> (Vec<f64>, i64, f64) {
+        let ks: Vec<i64> = (centre2 / 2 - half..=centre2 / 2 + half).collect();
+        let vals: Vec<f64> = ks.iter().map(|&k| tap(resp, k)).collect();
+        let max = vals.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+        let thr = f64::EPSILON / 4.0 * max;
+        let first = vals.iter().position(|v| v.abs() > thr).unwrap_or(0);
+        let last = vals.iter().rposition(|v| v.abs() > thr).unwrap_or(0);
+        let dropped = vals[..first]
+            .iter()
+            .chain(&vals[last + 1..])
+            .map(|v| v.abs())
+            .sum();
+        (vals[first..=last].to_vec(), ks[first], dropped)
+    };
+    let (a, a_start, da) = build(&ca, mm);
+    let (b, b_start, db2) = build(&db, 3 * mm - 2);
+    AnalysisFilters {
+        m,
+        a,
+        a_start,
+        b,
+        b_start,
+        dropped: da + db2,
     }
 }
 
@@ -391,7 +478,7 @@ mod tests {
         let g1 = 0.5 * (a2 + (a2 * a2 - 4.0).sqrt());
         assert!((r3[0] - b1).abs() <= 1e-15, "{r3:?} {b1}");
         assert!((r3[1] - g1).abs() <= 1e-13 * g1.abs(), "{r3:?} {g1}");
-        for m in 2..=8 {
+        for m in 2..=crate::bspline::MAX_ORDER {
             let roots = euler_frobenius_roots(m);
             assert_eq!(roots.len(), m - 1);
             let e = euler_frobenius(m);
@@ -467,7 +554,7 @@ mod tests {
     /// between the synthesis sequences (bspline, closed forms) and the analysis ones.
     #[test]
     fn analysis_filters_invert_synthesis() {
-        for m in 1..=6 {
+        for m in 1..=crate::bspline::MAX_ORDER {
             let f = analysis_filters(m);
             let b = BSpline::new(m).unwrap();
             let get = |v: &[f64], start: i64, k: i64| -> f64 {
@@ -487,19 +574,23 @@ mod tests {
                 "m={m} dropped={}",
                 f.dropped
             );
+            // m ≤ 6: 64ε; above, the rounding of Σ p·a + q·b grows with the filters' norms
+            let tol = if m <= 6 {
+                64.0 * f64::EPSILON
+            } else {
+                let n1 = |v: &[f64]| v.iter().map(|x| x.abs()).sum::<f64>();
+                64.0 * f64::EPSILON * (n1(b.p()) * n1(&f.a) + n1(b.q()) * n1(&f.b))
+            };
             for n in -3i64..4 {
                 for l in -3i64..4 {
-                    let s: f64 = (-200i64..200)
+                    let s: f64 = (-1200i64..1200)
                         .map(|k| {
                             get(b.p(), 0, n - 2 * k) * get(&f.a, f.a_start, l - 2 * k)
                                 + get(b.q(), 0, n - 2 * k) * get(&f.b, f.b_start, l - 2 * k)
                         })
                         .sum();
                     let want = if n == l { 1.0 } else { 0.0 };
-                    assert!(
-                        (s - want).abs() <= 64.0 * f64::EPSILON,
-                        "m={m} n={n} l={l} s={s}"
-                    );
+                    assert!((s - want).abs() <= tol, "m={m} n={n} l={l} s={s}");
                 }
             }
         }

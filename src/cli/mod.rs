@@ -14,6 +14,7 @@ mod global;
 mod patch;
 mod progress;
 mod smoke;
+mod stress;
 mod sweep;
 mod wavelet;
 
@@ -62,6 +63,9 @@ pub enum Command {
     Fixtures(fixtures::Command),
     /// Run the reference scenes end to end and print a report.
     Demo(demo::Args),
+    /// Every algorithm at its extremes against independent references: a table of case, error,
+    /// bound and verdict (exit 1 if any case fails).
+    Stress(stress::Args),
 }
 
 /// The smallest upper limit of `--threads`; the limit is this or 4 × the available cores,
@@ -77,9 +81,10 @@ fn thread_limit() -> usize {
 
 pub fn main() -> ExitCode {
     let cli = Cli::parse();
-    // every command but `fixtures` (which rewrites its golden files on purpose) refuses an output
-    // that names one of its inputs or one of its earlier outputs
-    if !matches!(cli.command, Command::Fixtures(_)) {
+    // every command but `fixtures` (which rewrites its golden files on purpose) and `stress`
+    // (whose cases write, reread and rewrite their own scratch files) refuses an output that
+    // names one of its inputs or one of its earlier outputs
+    if !matches!(cli.command, Command::Fixtures(_) | Command::Stress(_)) {
         brume::io::track_run();
     }
     // Ctrl-C: remove the temporary files of writes in flight, then exit 130 (outputs are only
@@ -117,6 +122,7 @@ pub fn main() -> ExitCode {
         Command::Sweep(a) => sweep::run(a, g),
         Command::Fixtures(c) => fixtures::run(c, g),
         Command::Demo(a) => demo::run(a, g),
+        Command::Stress(a) => stress::run(a, g),
     };
     // an interrupt that cancelled a write: the handler is exiting with 130, and so does this
     if brume::io::interrupted() {

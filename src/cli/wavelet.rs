@@ -148,7 +148,7 @@ fn decompose(a: DecomposeArgs, g: Global) -> anyhow::Result<u8> {
 fn reconstruct(dir: &Path, out: &Path, g: Global) -> anyhow::Result<u8> {
     let (stored, man) = store::read_pyramid(dir)?;
     let data = match &stored {
-        Stored::Alternating(p) => p.reconstruct(),
+        Stored::Alternating(p) => p.try_reconstruct()?,
         Stored::RowsFirst(p) => p.reconstruct(),
     };
     io::write_npy(out, &man.input_shape, &data, man.precision)?;

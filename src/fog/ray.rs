@@ -15,6 +15,9 @@ impl Ray {
     /// A ray from an origin, a direction of any non-zero finite length (normalised here) and
     /// `t_max ≥ 0` (world units along the ray, `+∞` allowed). `index` names the ray in errors.
     ///
+    /// Normalisation is scale-invariant ([`crate::num::unit::normalize`]): any finite non-zero
+    /// vector, subnormal components included, gives `dir/|dir|` within 2 ulp per component.
+    ///
     /// # Errors
     /// [`Error::Parameter`] for a non-finite origin, a zero or non-finite direction, or a negative
     /// or NaN `t_max`.
@@ -26,27 +29,22 @@ impl Ray {
                 format!("{origin}"),
             ));
         }
-        let len = dir.length();
-        if !(len > 0.0 && len.is_finite()) {
-            return Err(Error::param(
-                format!("ray {index} direction"),
-                "a finite non-zero vector",
-                format!("{dir}"),
-            ));
-        }
+        let d = match crate::num::unit::normalize(dir) {
+            Some(d) => d,
+            None => {
+                return Err(Error::param(
+                    format!("ray {index} direction"),
+                    "a finite non-zero vector",
+                    format!("{dir}"),
+                ))
+            }
+        };
         if !(t_max >= 0.0) {
             return Err(Error::param(
                 format!("ray {index} t_max"),
                 "a length ≥ 0 (inf allowed)",
                 t_max,
             ));
-        }
-        let mut d = dir / len;
-        // keep exact zeros exact (and −0.0 as is): normalisation of (0, 0, −3) is (0, 0, −1)
-        for a in 0..3 {
-            if dir[a] == 0.0 {
-                d[a] = dir[a];
-            }
         }
         Ok(Ray {
             origin,

@@ -73,13 +73,14 @@ pub struct FogDesc {
     pub basis: BasisDesc,
     pub levels: i64,
     pub boundary: LayerExtension,
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub origin: [f64; 2],
     pub cell_size: f64,
     pub gamma: f64,
     pub fog_y: f64,
     #[serde(default = "one")]
     pub beta: f64,
-    #[serde(default = "white")]
+    #[serde(default = "white", deserialize_with = "crate::fixed_array::exact")]
     pub color: [f64; 3],
     #[serde(default)]
     pub slab: Option<f64>,
@@ -103,7 +104,7 @@ fn white() -> [f64; 3] {
 #[serde(deny_unknown_fields)]
 pub struct GroundDesc {
     pub y: f64,
-    #[serde(default = "grey")]
+    #[serde(default = "grey", deserialize_with = "crate::fixed_array::exact")]
     pub color: [f64; 3],
 }
 
@@ -115,9 +116,11 @@ fn grey() -> [f64; 3] {
 #[derive(Clone, Debug, PartialEq, serde::Deserialize, serde::Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct BoxDesc {
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub min: [f64; 3],
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub max: [f64; 3],
-    #[serde(default = "grey")]
+    #[serde(default = "grey", deserialize_with = "crate::fixed_array::exact")]
     pub color: [f64; 3],
 }
 
@@ -134,9 +137,10 @@ pub struct GBufferDesc {
 #[serde(deny_unknown_fields)]
 pub struct SunDesc {
     /// Direction *towards* the sun (any non-zero length).
+    #[serde(deserialize_with = "crate::fixed_array::exact")]
     pub direction: [f64; 3],
     /// Radiance J of the sun (linear RGB).
-    #[serde(default = "white")]
+    #[serde(default = "white", deserialize_with = "crate::fixed_array::exact")]
     pub color: [f64; 3],
 }
 
@@ -148,7 +152,7 @@ pub struct SceneDesc {
     /// Needed only to render or to make camera rays ([`Scene::camera`]).
     #[serde(default)]
     pub camera: Option<CameraDesc>,
-    #[serde(default)]
+    #[serde(default, deserialize_with = "crate::fixed_array::exact_opt")]
     pub background: Option<[f64; 3]>,
     #[serde(default)]
     pub ground: Option<GroundDesc>,
@@ -393,15 +397,23 @@ impl Scene {
         let sun = match &desc.sun {
             None => None,
             Some(s) => {
-                let d = DVec3::from_array(s.direction);
-                if !d.is_finite() || !(d.length() > 0.0) {
-                    return Err(key_err(
+                // scale-invariant: [1e300, 1e300, 1e300] is the direction (1, 1, 1)/√3; glam's
+                // v·(1/|v|) where the unscaled length is accurate (the bits of existing scenes)
+                let v = DVec3::from_array(s.direction);
+                let d = crate::num::unit::normalize(v).ok_or_else(|| {
+                    key_err(
                         path,
                         "sun.direction",
                         "a finite non-zero vector towards the sun",
-                    ));
-                }
-                Some((d.normalize(), color(path, "sun.color", s.color)?))
+                    )
+                })?;
+                let big = v.abs().max_element();
+                let d = if big >= libm::ldexp(1.0, -500) && big < libm::ldexp(1.0, 501) {
+                    v.normalize()
+                } else {
+                    d
+                };
+                Some((d, color(path, "sun.color", s.color)?))
             }
         };
         Ok(Scene {

@@ -51,9 +51,9 @@ fn rel_residual(x: &[f64], full: &Coeffs<f64>, n0: usize, n1: usize) -> (f64, f6
                 0.0
             };
             let e = (full.data[i * full.cols() + k] - o).abs();
-            all = all.max(e);
+            all = super::nan_max(all, e);
             if ins {
-                inside = inside.max(e);
+                inside = super::nan_max(inside, e);
             }
         }
     }

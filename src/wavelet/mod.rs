@@ -395,8 +395,15 @@ fn check_data<T: Scalar>(shape: &[usize], data: &[T]) -> Result<()> {
 /// bound. Zero mode: the truncation residual is reported as [`Pyramid::residual`]; each kept
 /// coefficient is the exact one (from the previous, truncated level) to a few ε·Σ|a_k|.
 ///
+/// Every order `m ≤ 16` and level count: the periodic round trip and the coefficients of an
+/// exact projection are within `64·ε·L·κ_m·max|x|`, `κ_m = (Σ|a_k| + Σ|b_k|)·(Σ|p_k| + Σ|q_k|)`
+/// (`brume stress`, `notes/stability.md`). Maps within 2⁶⁴ of either end of the type's normal
+/// range are transformed scaled by an exact power of two ([`HEADROOM_BITS`]).
+///
 /// # Errors
-/// [`Error::NonFinite`] for a non-finite sample; those of [`Transform::check_size`].
+/// [`Error::NonFinite`] for a non-finite sample; those of [`Transform::check_size`];
+/// [`Error::Parameter`] naming `map magnitude` when a true coefficient exceeds the type's
+/// largest finite value.
 pub fn decompose_1d<T: Scalar>(t: &Transform, x: &[T]) -> Result<Pyramid<T>> {
     check_data(&[x.len()], x)?;
     t.check_size(0, x.len())?;
@@ -410,7 +417,8 @@ pub fn decompose_1d<T: Scalar>(t: &Transform, x: &[T]) -> Result<Pyramid<T>> {
 ///
 /// # Errors
 /// [`Error::Shape`] when `x.len()` is not `n0·n1`; [`Error::NonFinite`] for a non-finite sample;
-/// those of [`Transform::check_size`] for either axis.
+/// those of [`Transform::check_size`] for either axis; [`Error::Parameter`] naming
+/// `map magnitude` when a true coefficient exceeds the type's largest finite value.
 pub fn decompose_2d<T: Scalar>(t: &Transform, x: &[T], shape: [usize; 2]) -> Result<Pyramid<T>> {
     check_data(&shape, x)?;
     t.check_size(0, shape[0])?;
@@ -471,6 +479,23 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
         ),
         u64::try_from(layers * std::mem::size_of::<T>() as u128).ok(),
     )?;
+    // Headroom: a map whose largest magnitude is within 2^HEADROOM_BITS of either end of the
+    // type's normal range is decomposed scaled by an exact power of two and unscaled afterwards
+    // (exact unless a scaled sample falls below the normal range, an absolute change ≤
+    // 2^−1074·2^s, negligible against max|C|·ε), so intermediate sums neither overflow nor lose
+    // digits to gradual underflow.
+    let max_c = nan_max_abs(x.iter().map(|v| v.to_f64()));
+    let shift = headroom_shift::<T>(max_c);
+    let scaled: Vec<T>;
+    let x: &[T] = if shift != 0 {
+        scaled = x
+            .iter()
+            .map(|v| T::from_f64(libm::ldexp(v.to_f64(), -shift)))
+            .collect();
+        &scaled
+    } else {
+        x
+    };
     let b = &t.basis;
     let mode = t.mode();
     let input = grid2::View {
@@ -517,7 +542,7 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
     };
     if t.boundary == Extension::Zero {
         let full = p.reconstruct_full();
-        let max_c = x.iter().fold(0.0f64, |acc, v| acc.max(v.to_f64().abs()));
+        let max_c = nan_max_abs(x.iter().map(|v| v.to_f64()));
         let mut max_d = 0.0f64;
         let mut max_in = 0.0f64;
         for i in 0..full.rows() {
@@ -530,16 +555,84 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
                     0.0
                 };
                 let e = (full.data[i * full.cols() + k].to_f64() - orig).abs();
-                max_d = max_d.max(e);
+                max_d = nan_max(max_d, e);
                 if inside {
-                    max_in = max_in.max(e);
+                    max_in = nan_max(max_in, e);
                 }
             }
         }
         p.residual = Some(if max_c > 0.0 { max_d / max_c } else { 0.0 });
         p.residual_inside = Some(if max_c > 0.0 { max_in / max_c } else { 0.0 });
     }
+    if shift != 0 {
+        for layer in std::iter::once(&mut p.approx).chain(p.details.iter_mut()) {
+            for v in layer.data.iter_mut() {
+                *v = T::from_f64(libm::ldexp(v.to_f64(), shift));
+            }
+        }
+    }
+    check_layers_finite(&p, max_c)?;
     Ok(p)
+}
+
+/// Bits of headroom kept below the overflow threshold during a transform: the coefficients
+/// and every intermediate sum of the transforms brume accepts stay below `2^HEADROOM_BITS ·
+/// max|C|` (measured growth at m = 16, 40 levels: below 2^12).
+pub const HEADROOM_BITS: i32 = 64;
+
+/// The power of two `s` that brings `max_abs · 2^−s` within `2^HEADROOM_BITS` of neither end of
+/// the type's normal range: `s > 0` near overflow, `s < 0` for maps of tiny (subnormal)
+/// magnitude, 0 otherwise (and for 0 or non-finite `max_abs`). Scaling by `2^−s` is exact.
+pub(crate) fn headroom_shift<T: Scalar>(max_abs: f64) -> i32 {
+    if !(max_abs > 0.0 && max_abs.is_finite()) {
+        return 0;
+    }
+    let hi = libm::ldexp(T::MAX, -HEADROOM_BITS);
+    let lo = libm::ldexp(T::MIN_POSITIVE, HEADROOM_BITS);
+    if max_abs > hi {
+        libm::ilogb(max_abs) - libm::ilogb(hi) + 1
+    } else if max_abs < lo {
+        libm::ilogb(max_abs) - libm::ilogb(lo)
+    } else {
+        0
+    }
+}
+
+/// `max(a, b)` that propagates NaN (`f64::max` drops it): an error figure that saw a NaN is NaN.
+pub fn nan_max(a: f64, b: f64) -> f64 {
+    if a.is_nan() || b.is_nan() {
+        f64::NAN
+    } else {
+        a.max(b)
+    }
+}
+
+/// `max |v|` over the values, NaN if any is NaN (0 for none).
+pub fn nan_max_abs(values: impl Iterator<Item = f64>) -> f64 {
+    values.fold(0.0, |acc, v| nan_max(acc, v.abs()))
+}
+
+/// Every coefficient of `p` is finite, or an error naming the map's magnitude and the limit.
+fn check_layers_finite<T: Scalar>(p: &Pyramid<T>, max_c: f64) -> Result<()> {
+    for layer in p.layers() {
+        if let Some(i) = layer.data.iter().position(|v| !v.to_f64().is_finite()) {
+            return Err(Error::param(
+                "map magnitude",
+                format!(
+                    "max |sample| small enough that every coefficient is finite in {} \
+                     (layer {} element {i} overflows the largest finite value {:e}; {} {}, {} levels)",
+                    if T::MAX == f64::MAX { "f64" } else { "f32" },
+                    layer.file_stem(),
+                    T::MAX,
+                    p.transform.basis.name(),
+                    p.transform.boundary.name(),
+                    p.transform.levels
+                ),
+                format!("{max_c:e}"),
+            ));
+        }
+    }
+    Ok(())
 }
 
 impl<T: Scalar> Pyramid<T> {
@@ -633,8 +726,51 @@ impl<T: Scalar> Pyramid<T> {
     }
 
     /// Reconstruction (eq. 4.29) onto every finest-level translation where it can be non-zero
-    /// (periodic: the map's own shape). Returns the coefficients with their spans.
+    /// (periodic: the map's own shape). Returns the coefficients with their spans. Coefficients
+    /// within `2^HEADROOM_BITS` of either end of the normal range are reconstructed scaled by an exact
+    /// power of two and unscaled afterwards, so a pyramid of a finite map reconstructs finite;
+    /// a value whose true result overflows comes out infinite ([`Pyramid::try_reconstruct`]
+    /// refuses it).
     pub fn reconstruct_full(&self) -> Coeffs<T> {
+        let max = nan_max_abs(
+            self.layers()
+                .flat_map(|l| l.data.iter().map(|v| v.to_f64())),
+        );
+        let shift = headroom_shift::<T>(max);
+        if shift == 0 {
+            return self.reconstruct_full_unscaled();
+        }
+        let mut scaled = self.clone();
+        for layer in std::iter::once(&mut scaled.approx).chain(scaled.details.iter_mut()) {
+            for v in layer.data.iter_mut() {
+                *v = T::from_f64(libm::ldexp(v.to_f64(), -shift));
+            }
+        }
+        let mut out = scaled.reconstruct_full_unscaled();
+        for v in out.data.iter_mut() {
+            *v = T::from_f64(libm::ldexp(v.to_f64(), shift));
+        }
+        out
+    }
+
+    /// [`Pyramid::reconstruct`] that refuses a non-finite result.
+    ///
+    /// # Errors
+    /// [`Error::NonFinite`] naming the first map sample that is NaN or infinite (a coefficient
+    /// in the pyramid was, or the true value overflows the type).
+    pub fn try_reconstruct(&self) -> Result<Vec<T>> {
+        let out = self.reconstruct();
+        if let Some(i) = out.iter().position(|v| !v.to_f64().is_finite()) {
+            return Err(Error::NonFinite {
+                what: "reconstructed map".into(),
+                index: crate::io::unravel(i, &self.input_shape),
+                value: out[i].to_f64(),
+            });
+        }
+        Ok(out)
+    }
+
+    fn reconstruct_full_unscaled(&self) -> Coeffs<T> {
         let t = &self.transform;
         let b = &t.basis;
         let periodic = t.boundary == Extension::Periodic;
