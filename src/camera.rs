@@ -1,20 +1,28 @@
 //! The pinhole look-at camera shared by the fog and smoke scenes (the `[camera]` table).
 //!
 //! Contract: right-handed, y up; `fov` in degrees across the axis named by `fov_axis` (`y`
-//! default); `resolution = [width, height]`; pixel row 0 at the top, column 0 at the left; the
+//! default; `x`, `y`, `smaller`, `larger` or `diagonal`, as Mitsuba 3 names them); `resolution = [width, height]`; pixel row 0 at the top, column 0 at the left; the
 //! ray of pixel (x, y) passes through the pixel's centre (x + ½, y + ½) unless a sub-pixel offset
 //! is asked for. Directions are unit length.
 
 use crate::error::{Error, Result};
 use glam::DVec3;
 
-/// Which image axis `fov` spans.
+/// Which image extent `fov` spans (Mitsuba 3's `fov_axis`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
 pub enum FovAxis {
+    /// The width.
     X,
+    /// The height.
     #[default]
     Y,
+    /// The smaller of width and height (the width of a square image).
+    Smaller,
+    /// The larger of width and height (the width of a square image).
+    Larger,
+    /// The diagonal: the rays through opposite corners are `fov` apart.
+    Diagonal,
 }
 
 /// The `[camera]` table as written in a scene file.
@@ -102,9 +110,20 @@ impl Camera {
         // tested below against a double-double reference)
         let t = libm::tan(d.fov.to_radians() * 0.5);
         let aspect = w as f64 / h as f64;
+        let across_x = [t, t / aspect];
+        let across_y = [t * aspect, t];
         let tan_half = match d.fov_axis {
-            FovAxis::Y => [t * aspect, t],
-            FovAxis::X => [t, t / aspect],
+            FovAxis::Y => across_y,
+            FovAxis::X => across_x,
+            FovAxis::Smaller if w <= h => across_x,
+            FovAxis::Smaller => across_y,
+            FovAxis::Larger if w >= h => across_x,
+            FovAxis::Larger => across_y,
+            FovAxis::Diagonal => {
+                let (wf, hf) = (w as f64, h as f64);
+                let diag = wf.hypot(hf);
+                [t * (wf / diag), t * (hf / diag)]
+            }
         };
         Ok(Camera {
             position: v(d.position),
@@ -240,6 +259,44 @@ mod tests {
     /// `libm::tan` on the camera's range fov/2 ∈ (0, π/2) (fov in (0°, 180°)) is within 1 ulp
     /// of the double-double reference, the bound libm documents; plus the published IEEE value
     /// tan(fl(π/4)) = 0.9999999999999999.
+    /// The angle between the rays through image points (x0, y0) and (x1, y1) (pixel units from
+    /// the top-left corner).
+    fn angle(c: &Camera, p0: [f64; 2], p1: [f64; 2]) -> f64 {
+        let d = |p: [f64; 2]| c.direction(0, 0, p[0], p[1]);
+        d(p0).angle_between(d(p1)).to_degrees()
+    }
+
+    #[test]
+    fn fov_axis_spans_the_named_extent() {
+        // 300×200 and 200×300: the rays through the ends of the named extent are fov apart
+        for (w, h) in [(300u32, 200u32), (200, 300), (250, 250)] {
+            let (wf, hf) = (w as f64, h as f64);
+            let width = ([0.0, hf / 2.0], [wf, hf / 2.0]);
+            let height = ([wf / 2.0, 0.0], [wf / 2.0, hf]);
+            let diagonal = ([0.0, 0.0], [wf, hf]);
+            let (smaller, larger) = if w <= h { (width, height) } else { (height, width) };
+            for (axis, ends) in [
+                (FovAxis::X, width),
+                (FovAxis::Y, height),
+                (FovAxis::Smaller, smaller),
+                (FovAxis::Larger, larger),
+                (FovAxis::Diagonal, diagonal),
+            ] {
+                let d = CameraDesc {
+                    position: [0.0, 0.0, 0.0],
+                    target: [0.0, 0.0, -1.0],
+                    up: [0.0, 1.0, 0.0],
+                    fov: 50.0,
+                    fov_axis: axis,
+                    resolution: [w, h],
+                };
+                let c = Camera::new(&d).unwrap();
+                let a = angle(&c, ends.0, ends.1);
+                assert!((a - 50.0).abs() < 1e-9, "{axis:?} {w}x{h}: {a}");
+            }
+        }
+    }
+
     #[test]
     fn libm_tan_is_within_one_ulp_on_the_fov_range() {
         assert_eq!(libm::tan(std::f64::consts::FRAC_PI_4), 0.9999999999999999);

@@ -228,3 +228,28 @@ fn bad_input_is_refused_with_clear_errors() {
     let (ok, text) = wavelet(d.path(), "deconstruct", "rf", "x");
     assert!(!ok && text.contains("rows-first"), "{text}");
 }
+
+#[test]
+fn periodization_names_the_periodic_mode() {
+    // PyWavelets' name for brume's periodic mode: the same layers, bit for bit
+    let d = tempfile::tempdir().unwrap();
+    let x = map(16, 8);
+    io::write_npy(&d.path().join("m.npy"), &[16, 8], &x, Dtype::F64).unwrap();
+    for (mode, out) in [("periodic", "a"), ("periodization", "b")] {
+        let (ok, text) = decompose(d.path(), "m.npy", ["linear", "2", mode], &[], out);
+        assert!(ok, "{mode}: {text}");
+    }
+    let names: Vec<_> = std::fs::read_dir(d.path().join("a"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name())
+        .filter(|n| n.to_string_lossy().ends_with(".npy"))
+        .collect();
+    assert!(names.len() > 3, "{names:?}");
+    for n in names {
+        let a = std::fs::read(d.path().join("a").join(&n)).unwrap();
+        let b = std::fs::read(d.path().join("b").join(&n)).unwrap();
+        assert_eq!(a, b, "{n:?}");
+    }
+    let (ok, text) = decompose(d.path(), "m.npy", ["linear", "2", "symmetric"], &[], "c");
+    assert!(!ok && text.contains("periodization"), "{text}");
+}

@@ -158,13 +158,13 @@ fn decompose_as<'py, T: Scalar>(
 }
 
 /// Decomposes a 1D or 2D map (`brume wavelet decompose`): `basis` haar, linear, quadratic or
-/// bspline:M; `boundary` periodic or zero; `margin` and `tolerance` (zero mode) as the CLI's;
+/// bspline:M; `boundary` periodic (also `periodization`, PyWavelets' name) or zero; `margin` and `tolerance` (zero mode) as the CLI's;
 /// `ordering` alternating or rows-first; `precision` f32 or f64 (the arithmetic and the arrays).
 ///
 /// Returns `{"manifest": dict, "layers": {stem: array}}` (rows-first: `"packed"` instead of
 /// `"layers"`), the manifest being the CLI's `manifest.json`. With `layout="pywt"`: PyWavelets'
-/// `wavedec`/`wavedec2` coefficient list (Haar, periodic mode only; pywt's
-/// `mode="periodization"`). `map` is an array or the path of a map file (.npy, PNG, EXR).
+/// `wavedec`/`wavedec2` coefficient list (Haar, `boundary="periodization"` only, pywt's mode of
+/// that name; `"periodic"` is refused there, since pywt's `periodic` is another mode). `map` is an array or the path of a map file (.npy, PNG, EXR).
 #[pyfunction]
 #[pyo3(signature = (map, basis, levels, boundary, *, margin = None, tolerance = None,
     ordering = "alternating", precision = "f64", layout = "brume"))]
@@ -181,6 +181,11 @@ pub fn wavelet_decompose<'py>(
     precision: &str,
     layout: &str,
 ) -> PyResult<Bound<'py, PyAny>> {
+    if layout == "pywt" && boundary == "periodic" {
+        return Err(brume_err(
+            "parameter `boundary`: with layout=\"pywt\", \"periodic\" would name PyWavelets' mode \"periodic\", a different, redundant periodic extension that brume does not implement; brume's periodic mode is PyWavelets' \"periodization\": pass boundary=\"periodization\"",
+        ));
+    }
     let basis = BSpline::parse(basis).map_err(to_py)?;
     let boundary = Extension::parse(boundary).map_err(to_py)?;
     let precision = precision_arg(precision)?;

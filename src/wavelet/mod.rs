@@ -67,13 +67,20 @@ pub enum Extension {
 }
 
 impl Extension {
+    /// `periodic` (or `periodization`, PyWavelets' name for the same non-redundant periodic
+    /// mode) or `zero`.
+    ///
     /// # Errors
-    /// [`Error::Parameter`] naming `boundary` for any string but `periodic` or `zero`.
+    /// [`Error::Parameter`] naming `boundary` for any other string.
     pub fn parse(s: &str) -> Result<Self> {
         match s {
-            "periodic" => Ok(Extension::Periodic),
+            "periodic" | "periodization" => Ok(Extension::Periodic),
             "zero" => Ok(Extension::Zero),
-            _ => Err(Error::param("boundary", "periodic or zero", s)),
+            _ => Err(Error::param(
+                "boundary",
+                "periodic (PyWavelets' periodization) or zero",
+                s,
+            )),
         }
     }
     pub fn name(&self) -> &'static str {

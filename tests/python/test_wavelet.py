@@ -80,11 +80,24 @@ def test_decompose_errors_carry_brumes_message(cli, tmp_path):
         brume.wavelet_reconstruct(d)
 
 
+def test_periodization_is_brumes_periodic_mode():
+    """pywt's name for brume's periodic mode is accepted everywhere; pywt's own "periodic" (a
+    redundant extension brume lacks) is refused in pywt's layout, naming the mode to use."""
+    x = np.arange(64.0).reshape(8, 8) ** 0.5
+    a = brume.wavelet_decompose(x, "linear", 2, "periodic")
+    b = brume.wavelet_decompose(x, "linear", 2, "periodization")
+    assert a["layers"].keys() == b["layers"].keys()
+    for k in a["layers"]:
+        assert_bits(a["layers"][k], b["layers"][k])
+    with pytest.raises(brume.BrumeError, match="periodization"):
+        brume.wavelet_decompose(x, "haar", 2, "periodic", layout="pywt")
+
+
 def test_pywt_layout_matches_pywavelets():
     pywt = pytest.importorskip("pywt")
     rng = np.random.default_rng(7)
     x2 = rng.standard_normal((16, 32))
-    ours = brume.wavelet_decompose(x2, "haar", 3, "periodic", layout="pywt")
+    ours = brume.wavelet_decompose(x2, "haar", 3, "periodization", layout="pywt")
     ref = pywt.wavedec2(x2, "haar", mode="periodization", level=3)
     assert len(ours) == len(ref) == 4
     np.testing.assert_allclose(ours[0], ref[0], rtol=0, atol=1e-12)
@@ -92,7 +105,7 @@ def test_pywt_layout_matches_pywavelets():
         for a, b in zip(o, r):
             np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
     x1 = rng.standard_normal(32)
-    ours = brume.wavelet_decompose(x1, "haar", 3, "periodic", layout="pywt")
+    ours = brume.wavelet_decompose(x1, "haar", 3, "periodization", layout="pywt")
     ref = pywt.wavedec(x1, "haar", mode="periodization", level=3)
     for a, b in zip(ours, ref):
         np.testing.assert_allclose(a, b, rtol=0, atol=1e-12)
