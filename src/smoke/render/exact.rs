@@ -17,12 +17,13 @@
 //! and every final panel (t and θ range, ρ, τ_cam, τ_L at its midpoint, contribution, error
 //! estimate, running sum) for both media.
 
+use super::absorbed::AbsorbedSums;
 use super::cull::cull;
 use super::renderer::{RenderMethod, Renderer};
 use super::setup::{Hit, Setup};
 use super::trace::{NoTrace, Step, Trace};
 use crate::num::quadrature::{adaptive_gk_panels, Panel};
-use crate::smoke::model::{density, Rbf};
+use crate::smoke::model::density;
 use crate::smoke::optical_depth::exact_rbf;
 use crate::smoke::sampled::{RayDepth, SampledMedium};
 use glam::DVec3;
@@ -30,12 +31,28 @@ use glam::DVec3;
 /// Exact single scattering (see the module documentation); needs no OPV.
 pub struct ExactRenderer<'a> {
     pub setup: Setup<'a>,
+    /// Whether the RBF sums along the view ray and to the light skip the terms their running
+    /// sums absorb ([`AbsorbedSums`], the same bits) or compute every culled Gaussian.
+    absorbed: bool,
 }
 
 impl<'a> ExactRenderer<'a> {
     /// The exact renderer over `setup`.
     pub fn new(setup: Setup<'a>) -> Self {
-        ExactRenderer { setup }
+        ExactRenderer {
+            setup,
+            absorbed: true,
+        }
+    }
+
+    /// The exact renderer over `setup` with plain sums over every culled Gaussian (no absorbed
+    /// terms skipped): the reference [`ExactRenderer::new`] is tested against, bit for bit.
+    /// See also [`ExactRenderer::new`].
+    pub fn naive(setup: Setup<'a>) -> Self {
+        ExactRenderer {
+            setup,
+            absorbed: false,
+        }
     }
 
     fn exact<T: Trace + ?Sized>(&self, o: DVec3, d: DVec3, hit: Hit, trace: &mut T) -> [f64; 3] {
@@ -57,18 +74,33 @@ impl<'a> ExactRenderer<'a> {
                 let a = o + t0 * d;
                 let b = o + t1 * d;
                 let rbfs = cull(&sc.rbfs, a, b, s, tol * 0.1);
-                let view: Vec<Rbf> = rbfs.clone();
-                let tcam = |t: f64| exact_rbf(&view, bmin, bmax, a, o + t * d);
+                let sums = AbsorbedSums::new(rbfs.clone());
+                let absorbed = self.absorbed;
+                let rho_at = |x: DVec3| {
+                    if absorbed {
+                        sums.density(x)
+                    } else {
+                        density(&rbfs, x)
+                    }
+                };
+                let tau_of = |p: DVec3, q: DVec3| {
+                    if absorbed {
+                        sums.optical_depth(bmin, bmax, p, q)
+                    } else {
+                        exact_rbf(&rbfs, bmin, bmax, p, q)
+                    }
+                };
+                let tcam = |t: f64| tau_of(a, o + t * d);
                 let f = |t: f64| -> f64 {
                     let x = o + t * d;
-                    let rho = density(&rbfs, x);
+                    let rho = rho_at(x);
                     if rho == 0.0 {
                         return 0.0;
                     }
                     if setup.tris.blocked(x, s) {
                         return 0.0;
                     }
-                    rho * libm::exp(-tcam(t) - exact_rbf(&rbfs, bmin, bmax, x, s))
+                    rho * libm::exp(-tcam(t) - tau_of(x, s))
                 };
                 let (tc, dist) = closest_approach(o, d, s, bmin, bmax);
                 let mut brk = vec![t0, t1];

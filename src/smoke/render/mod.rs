@@ -19,6 +19,7 @@
 //! geometric normal facing the viewer; the material's ambient term is added once, attenuated by
 //! the camera transmittance.
 
+pub mod absorbed;
 pub mod corrected;
 pub mod cull;
 pub mod empty_space;
