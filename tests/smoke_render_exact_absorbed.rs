@@ -1,0 +1,71 @@
+//! The exact renderer's absorbed-term sums against its naive sibling (every culled Gaussian
+//! summed), bit for bit, on random RBF media.
+
+use brume::smoke::render::{render, ExactRenderer, Renderer, Setup};
+use brume::smoke::{Layout, Scene};
+use std::path::Path;
+
+fn random_scene(seed: u64, n: usize, lights: usize) -> String {
+    let mut g = brume::num::rng::Lcg(seed);
+    let mut t = String::from(
+        "[volume]\nmin = [-1, -1, -1]\nmax = [1, 1, 1]\nextinction_resolution = [8, 8, 8]\n\
+         occlusion_resolution = [8, 8, 8]\n[camera]\nposition = [0.1, 0.2, 3]\n\
+         target = [0, 0, 0]\nup = [0, 1, 0]\nfov = 45\nresolution = [7, 5]\n[render]\n\
+         tolerance = 1e-4\n",
+    );
+    for _ in 0..n {
+        t += &format!(
+            "[[rbf]]\ncenter = [{}, {}, {}]\ndensity = {}\ninverse_width = {}\n",
+            g.range(-0.9, 0.9),
+            g.range(-0.9, 0.9),
+            g.range(-0.9, 0.9),
+            libm::pow(10.0, g.range(-2.0, 1.0)),
+            g.range(3.0, 25.0)
+        );
+    }
+    for _ in 0..lights {
+        t += &format!(
+            "[[light]]\nposition = [{}, {}, {}]\nintensity = [1, 0.5, 2]\n",
+            g.range(-1.5, 1.5),
+            g.range(-0.5, 1.5),
+            g.range(-1.5, 1.5)
+        );
+    }
+    t
+}
+
+/// Reference: [`ExactRenderer::naive`], which sums every culled Gaussian's density and line
+/// integral (the renderer before absorbed terms were skipped). Every pixel's three channels
+/// agree to the bit, at 1 and 2 threads.
+#[test]
+fn absorbed_sums_render_the_naive_bits() {
+    for (seed, n, lights) in [(1, 40, 1), (2, 150, 2), (3, 300, 1)] {
+        let text = random_scene(seed, n, lights);
+        let scene = Scene::parse(&text, Path::new("random.toml")).unwrap();
+        let fast = ExactRenderer::new(Setup::new(&scene, Layout::Xyz).unwrap());
+        let naive = ExactRenderer::naive(Setup::new(&scene, Layout::Xyz).unwrap());
+        let want = render(&naive as &dyn Renderer, 1, None);
+        for threads in [1, 2] {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            let got = pool.install(|| render(&fast as &dyn Renderer, 1, None));
+            assert_eq!(got.radiance.len(), want.radiance.len());
+            let mut nonzero = 0;
+            for (i, (a, b)) in got.radiance.iter().zip(&want.radiance).enumerate() {
+                for c in 0..3 {
+                    assert_eq!(
+                        a[c].to_bits(),
+                        b[c].to_bits(),
+                        "seed {seed}, pixel {i}, channel {c}: {} vs {}",
+                        a[c],
+                        b[c]
+                    );
+                }
+                nonzero += (b[0] > 0.0) as usize;
+            }
+            assert!(nonzero > 0, "seed {seed}: the scene renders black");
+        }
+    }
+}
