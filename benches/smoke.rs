@@ -12,6 +12,8 @@
 //!   sweep against the unskipped sweep, same run, bit-identical outputs checked;
 //! - `BRUME_SMOKE_BIG=skipview cargo bench --bench smoke`: view-ray empty-space skipping
 //!   (none / bbox + per-cell / bbox + per-cell + bricks), same run, bit-identical images checked;
+//! - `BRUME_SMOKE_BIG=exact10k cargo bench --bench smoke`: the exact reference at 10 000 RBFs,
+//!   time per pixel of the naive RBF sums against the absorbed-term sums (same bits, checked);
 //! - `BRUME_SMOKE_BIG=mem256 cargo bench --bench smoke`: 256³, 8 lights through the sweep with
 //!   f32 storage, four lights at a time, peak RSS from /proc/self/status (VmHWM).
 
@@ -22,7 +24,7 @@ use brume::smoke::optical_depth::dda;
 use brume::smoke::propagate::{
     propagate, propagate_lights_f32, propagate_pingpong, propagate_sweep, Occupancy, Propagation,
 };
-use brume::smoke::render::{render, RenderMethod, Setup};
+use brume::smoke::render::{render, ExactRenderer, RenderMethod, Renderer, Setup};
 use brume::smoke::{InjectMode, Layout, Scene};
 use criterion::{criterion_group, BenchmarkId, Criterion};
 use glam::DVec3;
@@ -519,8 +521,55 @@ fn errtable() {
     }
 }
 
+/// The exact single-scattering reference at 10 000 RBFs (a = 20, c = 0.5, centres uniform in
+/// [−0.8, 0.8]³ inside the box [−1, 1]³, one light, tolerance 1e-4, 8×8 image): time per pixel
+/// (pixel centres, four fixed pixels per iteration) of the naive sums over every culled Gaussian
+/// against the absorbed-term sums, A/B in one criterion run, the radiances checked equal bit for
+/// bit first.
+fn exact10k() {
+    let mut t = String::from(
+        "[volume]\nmin = [-1, -1, -1]\nmax = [1, 1, 1]\nextinction_resolution = [8, 8, 8]\n\
+         occlusion_resolution = [8, 8, 8]\n[camera]\nposition = [0, 0, 3]\ntarget = [0, 0, 0]\n\
+         up = [0, 1, 0]\nfov = 40\nresolution = [8, 8]\n[render]\ntolerance = 1e-4\n\
+         [[light]]\nposition = [0.3, 0.5, 0.2]\nintensity = 1\n",
+    );
+    let mut g = brume::num::rng::Lcg(10_000);
+    for _ in 0..10_000 {
+        let (x, y, z) = (g.range(-0.8, 0.8), g.range(-0.8, 0.8), g.range(-0.8, 0.8));
+        t += &format!("[[rbf]]\ncenter = [{x}, {y}, {z}]\ndensity = 0.5\ninverse_width = 20\n");
+    }
+    let sc = Scene::parse(&t, Path::new("r10k.toml")).unwrap();
+    let naive = ExactRenderer::naive(Setup::new(&sc, Layout::Xyz).unwrap());
+    let fast = ExactRenderer::new(Setup::new(&sc, Layout::Xyz).unwrap());
+    let cam = &fast.setup.camera;
+    let rays: Vec<_> = [(1, 1), (3, 4), (4, 4), (6, 2)]
+        .iter()
+        .map(|&(x, y)| (cam.position, cam.direction(x, y, 0.5, 0.5)))
+        .collect();
+    let run = |r: &ExactRenderer| -> Vec<[f64; 3]> {
+        rays.iter().map(|&(o, d)| r.radiance(o, d)).collect()
+    };
+    let (a, b) = (run(&naive), run(&fast));
+    for (p, q) in a.iter().zip(&b) {
+        for c in 0..3 {
+            assert_eq!(p[c].to_bits(), q[c].to_bits(), "{p:?} vs {q:?}");
+        }
+    }
+    println!("exact10k: radiances of the 4 pixels equal bit for bit: {b:?}");
+    let mut c = Criterion::default().configure_from_args();
+    let mut grp = c.benchmark_group("exact10k");
+    grp.sample_size(10)
+        .warm_up_time(Duration::from_secs(1))
+        .measurement_time(Duration::from_secs(10));
+    grp.bench_function("naive_4px", |bch| bch.iter(|| run(&naive)));
+    grp.bench_function("absorbed_4px", |bch| bch.iter(|| run(&fast)));
+    grp.finish();
+    c.final_summary();
+}
+
 fn main() {
     match std::env::var("BRUME_SMOKE_BIG").as_deref() {
+        Ok("exact10k") => exact10k(),
         Ok("errtable") => errtable(),
         Ok("ratio128") => ratio128(),
         Ok("mem256") => mem256(),

@@ -14,9 +14,11 @@
 //! The term is skipped only when a²δ² exceeds ln(bound prefactor) − ln(ulp(s)/2) by 1 (a factor
 //! e of slack over the computed terms' few-ulp rounding) and s ≥ 2⁻⁸⁰⁰ (far from subnormal
 //! terms). Every other term is computed by the same function, on the same arguments, in the same
-//! order as the plain sums, so the results are the same bits (tested against them on random
-//! media).
+//! order as the plain sums (the line integrals by [`Rbf::line_integral`]'s operations, with the
+//! segment's length and direction computed once per segment instead of once per term), so the
+//! results are the same bits (tested against them on random media).
 
+use crate::num::special::erf_diff_w;
 use crate::smoke::model::{Rbf, SQRT_PI};
 use crate::smoke::optical_depth::clip_to_box;
 use glam::DVec3;
@@ -34,6 +36,8 @@ pub struct AbsorbedSums {
     ln_line: Vec<f64>,
     /// aᵢ².
     a2: Vec<f64>,
+    /// √π/(2aᵢ).
+    half_norm: Vec<f64>,
 }
 
 /// ln(ulp(s)/2) for a normal s ≥ [`MIN_SUM`] (exact: a power of two).
@@ -55,11 +59,16 @@ impl AbsorbedSums {
             .iter()
             .map(|r| r.inverse_width * r.inverse_width)
             .collect();
+        let half_norm = rbfs
+            .iter()
+            .map(|r| SQRT_PI / (2.0 * r.inverse_width))
+            .collect();
         AbsorbedSums {
             rbfs,
             ln_point,
             ln_line,
             a2,
+            half_norm,
         }
     }
 
@@ -91,13 +100,22 @@ impl AbsorbedSums {
         };
         let v = b - a;
         let len = v.length();
+        if !(len > 0.0) {
+            // every term is 0 (see Rbf::line_integral)
+            return 0.0;
+        }
         let u = v / len;
         let mut t = 0.0;
         for (i, r) in self.rbfs.iter().enumerate() {
-            if t >= MIN_SUM && len > 0.0 {
-                let w = r.center - a;
-                let tc = w.dot(u);
-                let perp = w - tc * u;
+            if r.density == 0.0 {
+                continue;
+            }
+            // Rbf::line_integral(a, b), with the segment's length and direction computed once
+            let w = r.center - a;
+            let tc = w.dot(u);
+            let perp = w - tc * u;
+            let d2 = perp.length_squared();
+            if t >= MIN_SUM {
                 let out = if tc < 0.0 {
                     -tc
                 } else if tc > len {
@@ -105,12 +123,16 @@ impl AbsorbedSums {
                 } else {
                     0.0
                 };
-                let e = self.a2[i] * (perp.length_squared() + out * out);
+                let e = self.a2[i] * (d2 + out * out);
                 if e > self.ln_line[i] - ln_half_ulp(t) {
                     continue;
                 }
             }
-            t += r.line_integral(a, b);
+            let ai = r.inverse_width;
+            t += r.density
+                * libm::exp(-self.a2[i] * d2)
+                * self.half_norm[i]
+                * erf_diff_w(-ai * tc, ai * len);
         }
         t
     }
