@@ -482,21 +482,29 @@ fn propagate(a: PropagateArgs, g: Global) -> anyhow::Result<u8> {
     let vols = smoke::occlusion_volumes(&scene, &ev, method, a.pingpong, Some(&|| pb.inc(1)));
     pb.finish_and_clear();
     let vols = vols?;
-    let mut all = Vec::with_capacity(vols.len() * dims.iter().product::<usize>());
-    for (i, v) in vols.iter().enumerate() {
-        write_volume(
-            &a.o.out,
-            &format!("occlusion_{i}"),
-            &scene,
-            dims,
-            &v.data,
-            layout,
-            dtype,
-            &format!("optical depth τ(X, S) from light {i} to the cell centre X (world units)"),
-            serde_json::json!({"method": a.method, "light": i,
+    // one volume per worker thread (the files are independent); the first failure in light
+    // order is the one reported
+    use rayon::prelude::*;
+    let written: Vec<anyhow::Result<()>> = vols
+        .par_iter()
+        .enumerate()
+        .map(|(i, v)| {
+            write_volume(
+                &a.o.out,
+                &format!("occlusion_{i}"),
+                &scene,
+                dims,
+                &v.data,
+                layout,
+                dtype,
+                &format!("optical depth τ(X, S) from light {i} to the cell centre X (world units)"),
+                serde_json::json!({"method": a.method, "light": i,
                 "position": scene.lights[i].position.to_array(), "pingpong": a.pingpong}),
-        )?;
-        all.push(&v.data);
+            )
+        })
+        .collect();
+    for w in written {
+        w?;
     }
     if a.o.gpu_layout {
         for (t, group) in vols.chunks(4).enumerate() {
