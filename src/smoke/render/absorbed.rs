@@ -145,7 +145,8 @@ mod tests {
     use crate::smoke::optical_depth::exact_rbf;
 
     /// Reference: the plain sums over the same list; random media of narrow and wide Gaussians
-    /// with densities over 12 decades, points and segments inside, across and outside the box.
+    /// with densities over 12 decades (and some zero), points and segments inside, across and
+    /// outside the box, and zero-length segments.
     #[test]
     fn absorbed_sums_equal_the_plain_sums_bit_for_bit() {
         let mut g = crate::num::rng::Lcg(99);
@@ -154,9 +155,13 @@ mod tests {
         for case in 0..40 {
             let n = 1 + case * 25;
             let rbfs: Vec<Rbf> = (0..n)
-                .map(|_| Rbf {
+                .map(|i| Rbf {
                     center: DVec3::new(g.range(-1.2, 1.2), g.range(-1.2, 1.2), g.range(-1.2, 1.2)),
-                    density: libm::pow(10.0, g.range(-8.0, 4.0)),
+                    density: if i % 7 == 3 {
+                        0.0
+                    } else {
+                        libm::pow(10.0, g.range(-8.0, 4.0))
+                    },
                     inverse_width: libm::pow(10.0, g.range(-0.5, 2.0)),
                 })
                 .collect();

@@ -5,7 +5,9 @@
 //! 1/r² peak of a light inside the medium: dt/r² = dθ/d) by adaptive Gauss–Kronrod (7/15,
 //! [`crate::num::quadrature::adaptive_gk_panels`]) to a relative tolerance. Gaussians are culled
 //! per ray and light ([`super::cull::cull`]) when the sum of their bounds stays below
-//! tolerance/10, an absolute bound on both the omitted ρ and the omitted τ.
+//! tolerance/10, an absolute bound on both the omitted ρ and the omitted τ; the sums over the
+//! kept Gaussians skip the terms their running sums absorb ([`super::absorbed`]: the same bits
+//! as summing every kept term, which [`ExactRenderer::naive`] does).
 //!
 //! For scenes whose medium is an `[volume] extinction` array, the exact renderer integrates that
 //! volume *as the scene's sampler reconstructs it* ([`crate::smoke::sampled`]): piecewise
