@@ -567,10 +567,17 @@ mod tests {
             };
             let sa: f64 = f.a.iter().sum();
             let sb: f64 = f.b.iter().sum();
-            assert!((sa - 1.0).abs() <= 64.0 * f64::EPSILON, "m={m} Σa={sa}");
-            assert!(sb.abs() <= 64.0 * f64::EPSILON, "m={m} Σb={sb}");
+            // m ≤ 6: 64ε; above, the slower decay of the taps (|r_1| → 0.86 at m = 16) leaves
+            // more taps below the ε/4 cut: 128·m·ε
+            let small = if m <= 6 {
+                64.0 * f64::EPSILON
+            } else {
+                128.0 * m as f64 * f64::EPSILON
+            };
+            assert!((sa - 1.0).abs() <= small, "m={m} Σa={sa}");
+            assert!(sb.abs() <= small, "m={m} Σb={sb}");
             assert!(
-                f.dropped <= 64.0 * f64::EPSILON,
+                f.dropped <= small,
                 "m={m} dropped={}",
                 f.dropped
             );
