@@ -261,15 +261,25 @@ impl VerticalAlong {
     /// itself (where the rounded `y0r + dy·t_split` need not vanish), so the two pieces beside
     /// a crossing both start from the exact peak. Elsewhere three roundings: absolute error
     /// ≤ λ·ε·(|y0r| + 3·|dy·t|) + ε·|result| (ε = 2⁻⁵³), tested against a fused reference.
-    ///
-    /// Near a crossing of a steep falloff (`λ·|y0r| > 64` and `|t − t_split| ≤ |t_split|/2`),
-    /// where `y0r + dy·t` cancels, the exponent is computed as `−λ·|dy|·|t − t_split|` instead
-    /// (`t − t_split` exact by Sterbenz' lemma): consistent with the exact zero at `t_split`, so
-    /// a piece beside the crossing keeps a relative error of a few ε instead of `λ·ε·|y0r|`
-    /// (which reached 3e−11 for γ ≤ 1e−200). Its absolute error there is
-    /// ≤ λ·ε·|y0r| + 2ε·|result|, inside the bound above; elsewhere the expression is unchanged.
     #[inline]
     pub fn exponent(&self, t: f64) -> f64 {
+        if self.lambda == 0.0 || t == self.t_split {
+            0.0
+        } else {
+            -self.lambda * (self.y0r + self.dy * t).abs()
+        }
+    }
+
+    /// [`VerticalAlong::exponent`] as the exact integrator evaluates it: near a crossing of a
+    /// steep falloff (`λ·|y0r| > 64` and `|t − t_split| ≤ |t_split|/2`), where `y0r + dy·t`
+    /// cancels, it is computed as `−λ·|dy|·|t − t_split|` (`t − t_split` exact by Sterbenz'
+    /// lemma): consistent with the exact zero at `t_split`, so a piece beside the crossing keeps
+    /// a relative error of a few ε instead of `λ·ε·|y0r|` (which reached 2.6e−12 for
+    /// γ ≤ 1e−300). Its absolute error there is ≤ λ·ε·|y0r| + 2ε·|result|, inside
+    /// `exponent`'s bound; elsewhere it is `exponent` bit for bit (the as-stated integrators keep
+    /// `exponent`, their recorded outputs are bit-identity tests).
+    #[inline]
+    pub fn exponent_exact(&self, t: f64) -> f64 {
         if self.lambda == 0.0 || t == self.t_split {
             0.0
         } else if self.lambda * self.y0r.abs() > 64.0

@@ -126,7 +126,7 @@ fn layer_optical_depth_generic(
     // altitude relative to fog_y: yr(t) = y0r + dy·t
     let va = v.along(ray.origin.y, ray.dir.y);
     let (y0r, dy, t_split) = (va.y0r, va.dy, va.t_split);
-    let expo = |t: f64| va.exponent(t);
+    let expo = |t: f64| va.exponent_exact(t);
     let mut q = [0.0; MAX_LEN];
     let mut sum = 0.0;
     for step in grid.traverse(p, d, t0, t1) {
@@ -736,7 +736,7 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
     let d = [ray.dir.x, ray.dir.z];
     let along = v.along(ray.origin.y, ray.dir.y);
     let (y0r, dy, t_split) = (along.y0r, along.dy, along.t_split);
-    let expo = |t: f64| along.exponent(t);
+    let expo = |t: f64| along.exponent_exact(t);
     // the ray in the piece grid's units (cell-local coordinate = pl − index + dl·t)
     let pl = [
         (p[0] - grid.min[0]) / grid.cell[0],
