@@ -147,9 +147,118 @@ fn ef_poly_compensated(e: &[f64], z: f64) -> (f64, f64) {
     (s + c, dp)
 }
 
+/// `E` rewritten as a polynomial in `w = z + 1/z` (coefficients lowest degree first, degree
+/// `m − 1`), via `z^k + z^{−k} = D_k(w)`, `D_0 = 2`, `D_1 = w`, `D_{k+1} = w D_k − D_{k−1}`.
+fn ef_in_w(m: usize) -> Vec<f64> {
+    let e = euler_frobenius(m);
+    let mut out = vec![0.0; m];
+    out[0] = e[0];
+    let mut d_prev = vec![2.0];
+    let mut d = vec![0.0, 1.0];
+    for (k, &ek) in e.iter().enumerate().skip(1) {
+        for (i, &c) in d.iter().enumerate() {
+            out[i] += ek * c;
+        }
+        if k + 1 < m {
+            let mut next = vec![0.0; d.len() + 1];
+            for (i, &c) in d.iter().enumerate() {
+                next[i + 1] += c;
+            }
+            for (i, &c) in d_prev.iter().enumerate() {
+                next[i] -= c;
+            }
+            d_prev = std::mem::replace(&mut d, next);
+        }
+    }
+    out
+}
+
+fn horner_with_derivative(c: &[f64], x: f64) -> (f64, f64) {
+    let (mut p, mut dp) = (0.0, 0.0);
+    for &v in c.iter().rev() {
+        dp = dp * x + p;
+        p = p * x + v;
+    }
+    (p, dp)
+}
+
+/// The roots of [`euler_frobenius_roots`] for `m < FILTERS_FROM_ROOTS`, through `w`.
+///
+/// Method: `E` in `w = z + 1/z` is a real-rooted polynomial with all roots `< −2`; Newton's
+/// method started left of every root (Cauchy's bound) converges monotonically to the leftmost
+/// root, which is deflated; every root is then polished by Newton on the undeflated polynomial,
+/// and mapped back by `r = 2 / (w − √(w² − 4))` (no cancellation). Relative error of each root
+/// ≤ 64·m·ε (tested through `|E(r)|`, the closed forms and mpmath). From `m = 9` the
+/// polynomial in `w` is too ill-conditioned (its coefficients grow like `4^m` while the roots
+/// crowd near `w = −2`) and this route loses every digit: [`roots_in_z`] takes over there.
+fn roots_in_w(m: usize) -> Vec<f64> {
+    let full = ef_in_w(m);
+    let mut poly = full.clone();
+    let mut ws = Vec::with_capacity(m.saturating_sub(1));
+    while poly.len() > 1 {
+        let lead = *poly.last().unwrap();
+        let bound = 1.0
+            + poly[..poly.len() - 1]
+                .iter()
+                .map(|c| (c / lead).abs())
+                .fold(0.0, f64::max);
+        let mut x = -bound;
+        for _ in 0..500 {
+            let (p, dp) = horner_with_derivative(&poly, x);
+            if dp == 0.0 {
+                break;
+            }
+            let nx = x - p / dp;
+            if !(nx > x) {
+                break; // monotone convergence from the left has stalled: at the root
+            }
+            x = nx;
+        }
+        // polish on the undeflated polynomial
+        for _ in 0..4 {
+            let (p, dp) = horner_with_derivative(&full, x);
+            if dp != 0.0 {
+                x -= p / dp;
+            }
+        }
+        ws.push(x);
+        // deflate by (w − x): synthetic division
+        let n = poly.len() - 1;
+        let mut q = vec![0.0; n];
+        let mut carry = 0.0;
+        for i in (0..n).rev() {
+            carry = poly[i + 1] + carry * x;
+            q[i] = carry;
+        }
+        poly = q;
+    }
+    // leftmost w first gives the smallest |r| first; return the largest magnitude first
+    ws.iter()
+        .rev()
+        .map(|&w| 2.0 / (w - (w * w - 4.0).sqrt()))
+        .collect()
+}
+
 /// The `m − 1` roots of the centred Euler–Frobenius polynomial inside the unit circle, all real
 /// in `(−1, 0)`, ordered from the largest magnitude down (`m = 2`: `√3 − 2`; `m = 3`: `β_1`,
 /// `γ_1` of eq. 4.36–4.37). The other `m − 1` roots are their reciprocals.
+///
+/// Two routes, each where it is accurate: for `m < FILTERS_FROM_ROOTS` (the orders whose
+/// recorded outputs fix these bits) [`roots_in_w`], Newton on `E` written in `w = z + 1/z`; from
+/// `m = FILTERS_FROM_ROOTS` on, [`roots_in_z`]. Both are tested against mpmath, and against each
+/// other where both are accurate.
+pub fn euler_frobenius_roots(m: usize) -> Vec<f64> {
+    if m < 2 {
+        return Vec::new();
+    }
+    if m < FILTERS_FROM_ROOTS {
+        roots_in_w(m)
+    } else {
+        roots_in_z(m)
+    }
+}
+
+/// The roots of [`euler_frobenius_roots`] directly in `z`, accurate for every order.
 ///
 /// Method: `p(z) = z^{m−1} E(z)` has `2m − 2` simple real negative roots, so Newton's method
 /// started right of every root (`z = 0`, where `p = e_{m−1} > 0`) decreases monotonically to the
@@ -161,10 +270,7 @@ fn ef_poly_compensated(e: &[f64], z: f64) -> (f64, f64) {
 /// `|E(r)| ≤ 64·m·ε·Σ|terms|` (tested), and the relative error of each root is ≤ 128·m·ε
 /// (tested against mpmath at 80 digits from the exact rational coefficients; the coefficients
 /// `e_k` themselves carry 6·m·ε, which dominates).
-pub fn euler_frobenius_roots(m: usize) -> Vec<f64> {
-    if m < 2 {
-        return Vec::new();
-    }
+fn roots_in_z(m: usize) -> Vec<f64> {
     let e = euler_frobenius(m);
     let deg = 2 * m - 2;
     // coefficients, highest degree first
@@ -495,6 +601,20 @@ mod tests {
                     v.abs() <= 64.0 * m as f64 * f64::EPSILON * mag,
                     "m={m} r={r} v={v}"
                 );
+            }
+        }
+    }
+
+    /// The two root routes agree where both are accurate (m < FILTERS_FROM_ROOTS), to the
+    /// 128·m·ε each is held to against mpmath.
+    #[test]
+    fn root_routes_in_w_and_in_z_agree_below_the_switch() {
+        for m in 2..FILTERS_FROM_ROOTS {
+            let (w, z) = (roots_in_w(m), roots_in_z(m));
+            assert_eq!(w.len(), z.len());
+            for (a, b) in w.iter().zip(&z) {
+                let rel = (a - b).abs() / b.abs();
+                assert!(rel <= 128.0 * m as f64 * f64::EPSILON, "m={m} {a} {b} rel={rel}");
             }
         }
     }
