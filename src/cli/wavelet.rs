@@ -5,7 +5,7 @@ use super::global::Global;
 use anyhow::{bail, Context};
 use brume::bspline::BSpline;
 use brume::io::{self, Dtype};
-use brume::wavelet::map::{decompose_map, MapPyramid};
+use brume::wavelet::map::decompose_map_to_dir;
 use brume::wavelet::store::{self, LayerEntry, Stored, SCHEMA_VERSION};
 use brume::wavelet::{self, Extension, Scalar, Transform};
 use std::path::{Path, PathBuf};
@@ -73,7 +73,7 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
 fn decompose_as<T: Scalar>(
     a: &DecomposeArgs,
     t: &Transform,
-    x: &[f64],
+    x: Vec<f64>,
     shape: &[usize],
     precision: Dtype,
     g: Global,
@@ -100,23 +100,22 @@ fn decompose_as<T: Scalar>(
             bail!("parameter `tolerance`: expected a positive number, got {tol}");
         }
     }
-    let d = decompose_map::<T>(t, x, shape, rows_first, a.tolerance)?;
-    d.write(&a.out, precision)?;
+    let d = decompose_map_to_dir::<T>(t, x, shape, rows_first, a.tolerance, &a.out, precision)?;
     if !g.quiet {
         let r = d.r;
-        match &d.pyramid {
-            MapPyramid::Alternating(p) => println!(
+        match &d.packed_shape {
+            None => println!(
                 "{}: {} layers, {} levels, {} {}, margin {}, r = {r:.3e} (inside the map {:.3e})",
                 a.out.display(),
-                p.layers().count(),
+                d.layers,
                 d.transform.levels,
                 d.transform.basis.name(),
                 d.transform.boundary.name(),
                 d.transform.margin.0,
                 d.r_inside
             ),
-            MapPyramid::RowsFirst(p) => {
-                println!("{}: packed {:?}, r = {r:.3e}", a.out.display(), p.shape)
+            Some(shape) => {
+                println!("{}: packed {shape:?}, r = {r:.3e}", a.out.display())
             }
         }
     }
@@ -137,9 +136,10 @@ fn decompose(a: DecomposeArgs, g: Global) -> anyhow::Result<u8> {
     let t = Transform::new(basis, a.levels, boundary).with_margin(a.margin.unwrap_or(0));
     let map = io::read_map(&a.input)?;
     map.expect_rank(&a.input.display().to_string(), &[1, 2])?;
+    let (data, shape) = (map.data, map.shape);
     match precision {
-        Dtype::F32 => decompose_as::<f32>(&a, &t, &map.data, &map.shape, precision, g),
-        _ => decompose_as::<f64>(&a, &t, &map.data, &map.shape, precision, g),
+        Dtype::F32 => decompose_as::<f32>(&a, &t, data, &shape, precision, g),
+        _ => decompose_as::<f64>(&a, &t, data, &shape, precision, g),
     }
     .with_context(|| format!("decomposing {}", a.input.display()))?;
     Ok(0)

@@ -5,7 +5,7 @@ use super::{atomic_write, MAX_ELEMENTS};
 use crate::error::{Error, Result};
 use crate::real::Dtype;
 use npyz::WriterBuilder;
-use std::io::Seek;
+use std::io::{Seek, Write};
 use std::path::Path;
 
 /// Bytes per element of `dtype` in a `.npy` file.
@@ -87,7 +87,7 @@ pub fn read_npy(path: &Path) -> Result<Array> {
     let header = npyz::NpyHeader::from_reader(&mut reader)
         .map_err(|e| Error::format(path, format!("not a valid .npy file: {e}")))?;
     let pos = reader.stream_position().map_err(|e| Error::io(path, e))?;
-    let npy = npyz::NpyFile::with_header(header, reader);
+    let npy = npyz::NpyFile::with_header(header, &mut reader);
     let shape64 = npy.shape().to_vec();
     if shape64.len() > 8 {
         return Err(Error::format(
@@ -137,22 +137,10 @@ pub fn read_npy(path: &Path) -> Result<Array> {
         &format!("{}: reading shape {shape64:?}", path.display()),
         count.checked_mul(per_element),
     )?;
+    let big_endian = descr.starts_with('>');
+    drop(npy);
     let bad = |e: std::io::Error| Error::format(path, format!("cannot read data: {e}"));
-    let data: Vec<f64> = match dtype {
-        Dtype::F16 => npy
-            .into_vec::<half::f16>()
-            .map_err(bad)?
-            .into_iter()
-            .map(|v| v.to_f64())
-            .collect(),
-        Dtype::F32 => npy
-            .into_vec::<f32>()
-            .map_err(bad)?
-            .into_iter()
-            .map(f64::from)
-            .collect(),
-        Dtype::F64 => npy.into_vec::<f64>().map_err(bad)?,
-    };
+    let data = read_values(&mut reader, count as usize, dtype, big_endian).map_err(bad)?;
     let shape: Vec<usize> = shape64.iter().map(|&n| n as usize).collect();
     let data = if fortran {
         fortran_to_c(&shape, data)
@@ -161,6 +149,59 @@ pub fn read_npy(path: &Path) -> Result<Array> {
     };
     super::unchanged_since(path, before)?;
     Ok(Array { shape, data, dtype })
+}
+
+/// Reads `count` values of `dtype` (little- or big-endian) in blocks, widened to f64.
+fn read_values(
+    r: &mut impl std::io::Read,
+    count: usize,
+    dtype: Dtype,
+    big_endian: bool,
+) -> std::io::Result<Vec<f64>> {
+    const BLOCK: usize = 8192;
+    let size = dtype_bytes(dtype) as usize;
+    let mut out = Vec::with_capacity(count);
+    let mut buf = vec![0u8; BLOCK * size];
+    let mut left = count;
+    while left > 0 {
+        let n = left.min(BLOCK);
+        let bytes = &mut buf[..n * size];
+        r.read_exact(bytes)?;
+        match (dtype, big_endian) {
+            (Dtype::F16, false) => out.extend(
+                bytes
+                    .chunks_exact(2)
+                    .map(|b| half::f16::from_le_bytes([b[0], b[1]]).to_f64()),
+            ),
+            (Dtype::F16, true) => out.extend(
+                bytes
+                    .chunks_exact(2)
+                    .map(|b| half::f16::from_be_bytes([b[0], b[1]]).to_f64()),
+            ),
+            (Dtype::F32, false) => out.extend(
+                bytes
+                    .chunks_exact(4)
+                    .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]) as f64),
+            ),
+            (Dtype::F32, true) => out.extend(
+                bytes
+                    .chunks_exact(4)
+                    .map(|b| f32::from_be_bytes([b[0], b[1], b[2], b[3]]) as f64),
+            ),
+            (Dtype::F64, false) => out.extend(
+                bytes
+                    .chunks_exact(8)
+                    .map(|b| f64::from_le_bytes(b.try_into().expect("8 bytes"))),
+            ),
+            (Dtype::F64, true) => out.extend(
+                bytes
+                    .chunks_exact(8)
+                    .map(|b| f64::from_be_bytes(b.try_into().expect("8 bytes"))),
+            ),
+        }
+        left -= n;
+    }
+    Ok(out)
 }
 
 fn fortran_to_c(shape: &[usize], data: Vec<f64>) -> Vec<f64> {
@@ -184,6 +225,25 @@ fn fortran_to_c(shape: &[usize], data: Vec<f64>) -> Vec<f64> {
 /// [`Error::Shape`] when `data.len()` is not the product of `shape`; [`Error::Io`] when the file
 /// cannot be written (nothing is left at `path`).
 pub fn write_npy(path: &Path, shape: &[usize], data: &[f64], dtype: Dtype) -> Result<()> {
+    write_npy_map(path, shape, data, |v| v, dtype)
+}
+
+/// [`write_npy`] of `data` through `value` (an exact widening to f64, such as a wavelet
+/// scalar's `to_f64`), without an f64 copy of the array: the same bytes as [`write_npy`] of
+/// the widened values.
+///
+/// The header is npyz's (so the layout is exactly the one [`read_npy`] and NumPy read); the
+/// values are converted and written in blocks.
+///
+/// # Errors
+/// As [`write_npy`].
+pub fn write_npy_map<T: Copy>(
+    path: &Path,
+    shape: &[usize],
+    data: &[T],
+    value: impl Fn(T) -> f64,
+    dtype: Dtype,
+) -> Result<()> {
     let n: usize = shape.iter().product();
     if n != data.len() {
         return Err(Error::Shape {
@@ -192,48 +252,192 @@ pub fn write_npy(path: &Path, shape: &[usize], data: &[f64], dtype: Dtype) -> Re
             expected: format!("{} elements", data.len()),
         });
     }
-    let shape64: Vec<u64> = shape.iter().map(|&s| s as u64).collect();
+    let header = npy_header(shape, dtype).map_err(|e| Error::io(path, e))?;
     atomic_write(path, |w| {
         let io = |e: std::io::Error| Error::io(path, e);
-        match dtype {
-            Dtype::F16 => {
-                let mut wr = npyz::WriteOptions::<half::f16>::new()
-                    .default_dtype()
-                    .shape(&shape64)
-                    .writer(w)
-                    .begin_nd()
-                    .map_err(io)?;
-                wr.extend(data.iter().map(|&v| half::f16::from_f64(v)))
-                    .map_err(io)?;
-                wr.finish().map_err(io)
+        w.write_all(&header).map_err(io)?;
+        const BLOCK: usize = 8192;
+        let mut buf: Vec<u8> = Vec::with_capacity(BLOCK * 8);
+        for chunk in data.chunks(BLOCK) {
+            buf.clear();
+            match dtype {
+                Dtype::F16 => {
+                    for &v in chunk {
+                        buf.extend_from_slice(&half::f16::from_f64(value(v)).to_le_bytes());
+                    }
+                }
+                Dtype::F32 => {
+                    for &v in chunk {
+                        buf.extend_from_slice(&(value(v) as f32).to_le_bytes());
+                    }
+                }
+                Dtype::F64 => {
+                    for &v in chunk {
+                        buf.extend_from_slice(&value(v).to_le_bytes());
+                    }
+                }
             }
-            Dtype::F32 => {
-                let mut wr = npyz::WriteOptions::<f32>::new()
-                    .default_dtype()
-                    .shape(&shape64)
-                    .writer(w)
-                    .begin_nd()
-                    .map_err(io)?;
-                wr.extend(data.iter().map(|&v| v as f32)).map_err(io)?;
-                wr.finish().map_err(io)
-            }
-            Dtype::F64 => {
-                let mut wr = npyz::WriteOptions::<f64>::new()
-                    .default_dtype()
-                    .shape(&shape64)
-                    .writer(w)
-                    .begin_nd()
-                    .map_err(io)?;
-                wr.extend(data.iter().copied()).map_err(io)?;
-                wr.finish().map_err(io)
-            }
+            w.write_all(&buf).map_err(io)?;
         }
+        Ok(())
     })
+}
+
+/// The `.npy` header (magic, version, padded dictionary) npyz writes for a little-endian
+/// C-order array of `shape` and `dtype`.
+fn npy_header(shape: &[usize], dtype: Dtype) -> std::io::Result<Vec<u8>> {
+    let shape64: Vec<u64> = shape.iter().map(|&s| s as u64).collect();
+    let mut header = Vec::new();
+    // the writer is dropped unfinished: only the header it wrote on creation is kept
+    match dtype {
+        Dtype::F16 => drop(
+            npyz::WriteOptions::<half::f16>::new()
+                .default_dtype()
+                .shape(&shape64)
+                .writer(&mut header)
+                .begin_nd()?,
+        ),
+        Dtype::F32 => drop(
+            npyz::WriteOptions::<f32>::new()
+                .default_dtype()
+                .shape(&shape64)
+                .writer(&mut header)
+                .begin_nd()?,
+        ),
+        Dtype::F64 => drop(
+            npyz::WriteOptions::<f64>::new()
+                .default_dtype()
+                .shape(&shape64)
+                .writer(&mut header)
+                .begin_nd()?,
+        ),
+    }
+    Ok(header)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Reference: npyz's own element-by-element writer, the writer used before the block
+    /// writer; the files must be the same bytes, header and data, in every precision.
+    #[test]
+    fn block_writer_matches_npyz_byte_for_byte() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut g = crate::num::rng::Lcg(7);
+        let mut data: Vec<f64> = (0..20_011).map(|_| g.range(-1e6, 1e6)).collect();
+        data[..8].copy_from_slice(&[0.0, -0.0, 1e-310, -5e-324, 65504.0, 65520.0, 1e300, 3.0e-8]);
+        for shape in [
+            vec![20_011],
+            vec![1, 20_011],
+            vec![127, 1, 1, 1, 1, 1, 1, 1],
+        ] {
+            let n: usize = shape.iter().product();
+            let d = &data[..n.min(data.len())];
+            let shape64: Vec<u64> = shape.iter().map(|&s| s as u64).collect();
+            for dt in [Dtype::F16, Dtype::F32, Dtype::F64] {
+                let mut want = Vec::new();
+                match dt {
+                    Dtype::F16 => {
+                        let mut w = npyz::WriteOptions::<half::f16>::new()
+                            .default_dtype()
+                            .shape(&shape64)
+                            .writer(&mut want)
+                            .begin_nd()
+                            .unwrap();
+                        w.extend(d.iter().map(|&v| half::f16::from_f64(v))).unwrap();
+                        w.finish().unwrap();
+                    }
+                    Dtype::F32 => {
+                        let mut w = npyz::WriteOptions::<f32>::new()
+                            .default_dtype()
+                            .shape(&shape64)
+                            .writer(&mut want)
+                            .begin_nd()
+                            .unwrap();
+                        w.extend(d.iter().map(|&v| v as f32)).unwrap();
+                        w.finish().unwrap();
+                    }
+                    Dtype::F64 => {
+                        let mut w = npyz::WriteOptions::<f64>::new()
+                            .default_dtype()
+                            .shape(&shape64)
+                            .writer(&mut want)
+                            .begin_nd()
+                            .unwrap();
+                        w.extend(d.iter().copied()).unwrap();
+                        w.finish().unwrap();
+                    }
+                }
+                let p = dir.path().join("b.npy");
+                write_npy(&p, &shape, d, dt).unwrap();
+                assert_eq!(std::fs::read(&p).unwrap(), want, "{shape:?} {dt:?}");
+                // through f32 storage widened on the fly: the bytes of the widened values
+                let narrow: Vec<f32> = d.iter().map(|&v| v as f32).collect();
+                let wide: Vec<f64> = narrow.iter().map(|&v| v as f64).collect();
+                write_npy_map(&p, &shape, &narrow, f64::from, dt).unwrap();
+                let q = dir.path().join("c.npy");
+                write_npy(&q, &shape, &wide, dt).unwrap();
+                assert_eq!(std::fs::read(&p).unwrap(), std::fs::read(&q).unwrap());
+            }
+        }
+    }
+
+    /// Reference: npyz's own reader (the reader used before the block reader), on files of
+    /// both byte orders and every precision, with values that cross a block boundary.
+    #[test]
+    fn block_reader_matches_npyz() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut g = crate::num::rng::Lcg(11);
+        let n = 20_003;
+        for (descr, size) in [
+            ("<f2", 2),
+            (">f2", 2),
+            ("<f4", 4),
+            (">f4", 4),
+            ("<f8", 8),
+            (">f8", 8),
+        ] {
+            let mut header =
+                format!("{{'descr': '{descr}', 'fortran_order': False, 'shape': ({n},), }}");
+            while (10 + header.len() + 1) % 64 != 0 {
+                header.push(' ');
+            }
+            header.push('\n');
+            let mut bytes = b"\x93NUMPY\x01\x00".to_vec();
+            bytes.extend_from_slice(&(header.len() as u16).to_le_bytes());
+            bytes.extend_from_slice(header.as_bytes());
+            for _ in 0..n * size {
+                // random bits, but no NaN/inf patterns needed: any finite or not, both readers
+                // must agree bit for bit
+                bytes.push((g.f() * 256.0) as u8);
+            }
+            let p = dir.path().join("r.npy");
+            std::fs::write(&p, &bytes).unwrap();
+            let want: Vec<f64> = {
+                let npy = npyz::NpyFile::new(&bytes[..]).unwrap();
+                match size {
+                    2 => npy
+                        .into_vec::<half::f16>()
+                        .unwrap()
+                        .into_iter()
+                        .map(|v| v.to_f64())
+                        .collect(),
+                    4 => npy
+                        .into_vec::<f32>()
+                        .unwrap()
+                        .into_iter()
+                        .map(f64::from)
+                        .collect(),
+                    _ => npy.into_vec::<f64>().unwrap(),
+                }
+            };
+            let got = read_npy(&p).unwrap();
+            assert_eq!(got.shape, vec![n]);
+            let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+            assert_eq!(bits(&got.data), bits(&want), "{descr}");
+        }
+    }
 
     #[test]
     fn npy_round_trip_all_precisions() {

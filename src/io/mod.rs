@@ -22,7 +22,7 @@ pub mod provenance;
 
 /// The storage precision of an array in a file; its rounding lives with the GPU emulation.
 pub use crate::real::Dtype;
-pub use array::{read_npy, write_npy, Array};
+pub use array::{read_npy, write_npy, write_npy_map, Array};
 pub use field::{read_field, Field};
 pub use guard::{note_input, track_run};
 pub use image_io::{

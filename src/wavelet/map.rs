@@ -38,22 +38,34 @@ pub struct MapDecomposition<T> {
 
 /// Relative residual of a full-support reconstruction against the map `x` (`[n0, n1]`, 1D as
 /// `n0 = 1`), over the full support and over the map's samples only.
-fn rel_residual(x: &[f64], full: &Coeffs<f64>, n0: usize, n1: usize) -> (f64, f64) {
-    let max_c = x.iter().fold(0.0f64, |a, v| a.max(v.abs()));
+fn rel_residual<T: Scalar>(x: &[T], full: &Coeffs<T>, n0: usize, n1: usize) -> (f64, f64) {
+    let max_c = x.iter().fold(0.0f64, |a, v| a.max(v.to_f64().abs()));
     let (mut all, mut inside) = (0.0f64, 0.0f64);
-    for i in 0..full.rows() {
-        for k in 0..full.cols() {
-            let (ti, tk) = (full.spans[0].lo + i as i64, full.spans[1].lo + k as i64);
-            let ins = ti >= 0 && (ti as usize) < n0 && tk >= 0 && (tk as usize) < n1;
-            let o = if ins {
-                x[ti as usize * n1 + tk as usize]
-            } else {
-                0.0
-            };
-            let e = (full.data[i * full.cols() + k] - o).abs();
-            all = all.max(e);
-            if ins {
-                inside = inside.max(e);
+    if full.spans[0].lo == 0
+        && full.spans[0].len == n0
+        && full.spans[1].lo == 0
+        && full.spans[1].len == n1
+    {
+        // the reconstruction covers the map exactly (periodic mode): one pass, no outside
+        for (r, o) in full.data.iter().zip(x) {
+            inside = inside.max((r.to_f64() - o.to_f64()).abs());
+        }
+        all = inside;
+    } else {
+        for i in 0..full.rows() {
+            for k in 0..full.cols() {
+                let (ti, tk) = (full.spans[0].lo + i as i64, full.spans[1].lo + k as i64);
+                let ins = ti >= 0 && (ti as usize) < n0 && tk >= 0 && (tk as usize) < n1;
+                let o = if ins {
+                    x[ti as usize * n1 + tk as usize].to_f64()
+                } else {
+                    0.0
+                };
+                let e = (full.data[i * full.cols() + k].to_f64() - o).abs();
+                all = all.max(e);
+                if ins {
+                    inside = inside.max(e);
+                }
             }
         }
     }
@@ -64,10 +76,15 @@ fn rel_residual(x: &[f64], full: &Coeffs<f64>, n0: usize, n1: usize) -> (f64, f6
     }
 }
 
-fn to_f64_coeffs<T: Scalar>(c: Coeffs<T>) -> Coeffs<f64> {
-    Coeffs {
-        spans: c.spans,
-        data: c.data.into_iter().map(|v| v.to_f64()).collect(),
+/// The map rounded to `T`, reusing `x`'s memory when `T` is f64.
+fn rounded<T: Scalar>(x: Vec<f64>) -> Vec<T> {
+    let any: Box<dyn std::any::Any> = Box::new(x);
+    match any.downcast::<Vec<T>>() {
+        Ok(same) => *same,
+        Err(any) => match any.downcast::<Vec<f64>>() {
+            Ok(x) => x.iter().map(|&v| T::from_f64(v)).collect(),
+            Err(_) => unreachable!("the box holds the Vec<f64> it was made of"),
+        },
     }
 }
 
@@ -89,6 +106,21 @@ pub fn decompose_map<T: Scalar>(
     rows_first_ordering: bool,
     tolerance: Option<f64>,
 ) -> Result<MapDecomposition<T>> {
+    decompose_map_owned(t, x.to_vec(), shape, rows_first_ordering, tolerance)
+}
+
+/// [`decompose_map`] of a map the caller gives away: its memory holds the rounded map (no copy
+/// when `T` is f64). The same results, bit for bit.
+///
+/// # Errors
+/// As [`decompose_map`].
+pub fn decompose_map_owned<T: Scalar>(
+    t: &Transform,
+    x: Vec<f64>,
+    shape: &[usize],
+    rows_first_ordering: bool,
+    tolerance: Option<f64>,
+) -> Result<MapDecomposition<T>> {
     if shape.is_empty() || shape.len() > 2 {
         return Err(Error::param(
             "shape",
@@ -96,8 +128,7 @@ pub fn decompose_map<T: Scalar>(
             format!("{shape:?}"),
         ));
     }
-    let xt: Vec<T> = x.iter().map(|&v| T::from_f64(v)).collect();
-    let xr: Vec<f64> = xt.iter().map(|v| v.to_f64()).collect();
+    let xt: Vec<T> = rounded(x);
     let (n0, n1) = if shape.len() == 1 {
         (1, shape[0])
     } else {
@@ -119,7 +150,7 @@ pub fn decompose_map<T: Scalar>(
             ));
         }
         let p = rows_first(t, &xt, [shape[0], shape[1]])?;
-        let (r, r_inside) = rel_residual(&xr, &to_f64_coeffs(p.reconstruct_full()), n0, n1);
+        let (r, r_inside) = rel_residual(&xt, &p.reconstruct_full(), n0, n1);
         return Ok(MapDecomposition {
             pyramid: MapPyramid::RowsFirst(p),
             transform: t.clone(),
@@ -127,6 +158,25 @@ pub fn decompose_map<T: Scalar>(
             r_inside,
         });
     }
+    let (mut p, t, xt) = alternating::<T>(t, xt, shape, tolerance)?;
+    let (r, r_inside) = rel_residual(&xt, &p.reconstruct_full(), n0, n1);
+    p.residual_inside = Some(r_inside);
+    Ok(MapDecomposition {
+        pyramid: MapPyramid::Alternating(p),
+        transform: t,
+        r,
+        r_inside,
+    })
+}
+
+/// The alternating decomposition of the rounded map `xt` (the tolerance loop of
+/// [`decompose_map`]); returns the pyramid, the transform finally used and `xt`.
+fn alternating<T: Scalar>(
+    t: &Transform,
+    xt: Vec<T>,
+    shape: &[usize],
+    tolerance: Option<f64>,
+) -> Result<(Pyramid<T>, Transform, Vec<T>)> {
     let mut t = t.clone();
     let decompose = |t: &Transform| -> Result<Pyramid<T>> {
         if shape.len() == 1 {
@@ -177,13 +227,161 @@ pub fn decompose_map<T: Scalar>(
             k *= 2;
         }
     }
-    let (r, r_inside) = rel_residual(&xr, &to_f64_coeffs(p.reconstruct_full()), n0, n1);
-    p.residual_inside = Some(r_inside);
-    Ok(MapDecomposition {
-        pyramid: MapPyramid::Alternating(p),
-        transform: t,
+    Ok((p, t, xt))
+}
+
+/// The shape check and rounding of [`decompose_map`] for the alternating ordering.
+fn decompose_alternating<T: Scalar>(
+    t: &Transform,
+    x: Vec<f64>,
+    shape: &[usize],
+    tolerance: Option<f64>,
+) -> Result<(Pyramid<T>, Vec<T>)> {
+    if shape.is_empty() || shape.len() > 2 {
+        return Err(Error::param(
+            "shape",
+            "a 1D or 2D map",
+            format!("{shape:?}"),
+        ));
+    }
+    let (p, _, xt) = alternating::<T>(t, rounded(x), shape, tolerance)?;
+    Ok((p, xt))
+}
+
+/// [`Pyramid::reconstruct_full`] of a pyramid given away: the same operations in the same order
+/// (so the same bits, tested), but each level's layers are dropped as soon as they are used, so
+/// the reconstruction never holds the whole pyramid beside its finest level.
+pub fn reconstruct_full_owned<T: Scalar>(p: Pyramid<T>) -> Coeffs<T> {
+    use super::grid2;
+    let dims = p.input_shape.len();
+    let b = p.transform.basis.clone();
+    let periodic = p.transform.boundary == Extension::Periodic;
+    let levels = p.transform.levels;
+    let per = if dims == 1 { 1 } else { 3 };
+    let approx = p.approx;
+    let mut details = p.details.into_iter();
+    let mut a: Option<Coeffs<T>> = None;
+    for _ in 0..levels {
+        let ls: Vec<_> = details.by_ref().take(per).collect();
+        let next = {
+            let av = a.as_ref().map(|c| c.view()).unwrap_or(approx.view());
+            if dims == 1 {
+                grid2::synthesize_axis(av, ls[0].view(), 1, &b, periodic)
+            } else {
+                let (lh, hl, hh) = (ls[0].view(), ls[1].view(), ls[2].view());
+                let u1 = grid2::union(av.spans[1], lh.spans[1]);
+                let (ll_own, lh_own);
+                let ll = if av.spans[1] == u1 {
+                    av
+                } else {
+                    ll_own = av.embed([av.spans[0], u1]);
+                    ll_own.view()
+                };
+                let lh = if lh.spans[1] == u1 {
+                    lh
+                } else {
+                    lh_own = lh.embed([lh.spans[0], u1]);
+                    lh_own.view()
+                };
+                let (lo, hi) = if ll.data.len() >= grid2::PAR_ELEMENTS {
+                    rayon::join(
+                        || grid2::synthesize_axis(ll, lh, 0, &b, periodic),
+                        || grid2::synthesize_axis(hl, hh, 0, &b, periodic),
+                    )
+                } else {
+                    (
+                        grid2::synthesize_axis(ll, lh, 0, &b, periodic),
+                        grid2::synthesize_axis(hl, hh, 0, &b, periodic),
+                    )
+                };
+                // the level's inputs are not needed any more
+                drop(ls);
+                drop(a.take());
+                let u0 = grid2::union(lo.spans[0], hi.spans[0]);
+                let lo = if lo.spans[0] == u0 {
+                    lo
+                } else {
+                    lo.view().embed([u0, lo.spans[1]])
+                };
+                let hi = if hi.spans[0] == u0 {
+                    hi
+                } else {
+                    hi.view().embed([u0, hi.spans[1]])
+                };
+                grid2::synthesize_axis(lo.view(), hi.view(), 1, &b, periodic)
+            }
+        };
+        a = Some(next);
+    }
+    a.unwrap_or_else(|| Coeffs {
+        spans: approx.spans(),
+        data: approx.data,
+    })
+}
+
+/// What [`decompose_map_to_dir`] wrote.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Written {
+    /// The transform finally used (as [`MapDecomposition::transform`]).
+    pub transform: Transform,
+    /// As [`MapDecomposition::r`].
+    pub r: f64,
+    /// As [`MapDecomposition::r_inside`].
+    pub r_inside: f64,
+    /// Alternating ordering: the number of layers; rows-first: 1.
+    pub layers: usize,
+    /// Rows-first ordering: the packed array's shape.
+    pub packed_shape: Option<Vec<usize>>,
+}
+
+/// [`decompose_map_owned`] then [`MapDecomposition::write`], in less memory: the layers are
+/// written first, then the round trip that measures `r` consumes the pyramid
+/// ([`reconstruct_full_owned`]), then the manifest is written. The same files, bit for bit, as
+/// the two calls (tested); the folder is still replaced as a whole or not at all.
+///
+/// # Errors
+/// Those of [`decompose_map`] and [`store::write_pyramid`].
+pub fn decompose_map_to_dir<T: Scalar>(
+    t: &Transform,
+    x: Vec<f64>,
+    shape: &[usize],
+    rows_first_ordering: bool,
+    tolerance: Option<f64>,
+    dir: &Path,
+    precision: Dtype,
+) -> Result<Written> {
+    if rows_first_ordering {
+        // one packed array: no layer to drop early
+        let d = decompose_map_owned::<T>(t, x, shape, true, tolerance)?;
+        d.write(dir, precision)?;
+        let MapPyramid::RowsFirst(p) = &d.pyramid else {
+            unreachable!("rows-first ordering gives a packed decomposition")
+        };
+        return Ok(Written {
+            transform: d.transform.clone(),
+            r: d.r,
+            r_inside: d.r_inside,
+            layers: 1,
+            packed_shape: Some(p.shape.clone()),
+        });
+    }
+    let (p, xt) = decompose_alternating::<T>(t, x, shape, tolerance)?;
+    let (n0, n1) = if shape.len() == 1 {
+        (1, shape[0])
+    } else {
+        (shape[0], shape[1])
+    };
+    let transform = p.transform.clone();
+    let layers = p.layers().count();
+    let (r, r_inside) = store::write_pyramid_then_residual(dir, p, precision, |p| {
+        rel_residual(&xt, &reconstruct_full_owned(p), n0, n1)
+    })?;
+    Ok(Written {
+        transform,
         r,
         r_inside,
+        layers,
+        packed_shape: None,
     })
 }
 
@@ -215,15 +413,22 @@ mod tests {
             spans: [Span { lo: 0, len: 1 }, Span { lo: -1, len: 4 }],
             data: vec![0.5, 2.0, -3.0, 0.25],
         };
-        let (all, inside) = rel_residual(&[2.0, -4.0], &full, 1, 2);
+        let (all, inside) = rel_residual(&[2.0f64, -4.0], &full, 1, 2);
         assert_eq!(all, 1.0 / 4.0); // |-3 - -4| = 1 over max 4
         assert_eq!(inside, 1.0 / 4.0);
         let full2 = Coeffs {
             data: vec![2.0, 2.0, -4.0, 0.0],
             ..full
         };
-        let (all, inside) = rel_residual(&[2.0, -4.0], &full2, 1, 2);
+        let (all, inside) = rel_residual(&[2.0f64, -4.0], &full2, 1, 2);
         assert_eq!((all, inside), (0.5, 0.0)); // outside element 2 over max 4
+                                               // a reconstruction on the map's own span (periodic mode's one-pass branch)
+        let own = Coeffs {
+            spans: [Span { lo: 0, len: 1 }, Span { lo: 0, len: 2 }],
+            data: vec![2.5, -4.0],
+        };
+        let (all, inside) = rel_residual(&[2.0f64, -4.0], &own, 1, 2);
+        assert_eq!((all, inside), (0.125, 0.125)); // |2.5 - 2| over max 4
     }
 
     #[test]
@@ -238,5 +443,128 @@ mod tests {
         assert!(e.to_string().contains("ordering"), "{e}");
         let e = decompose_map::<f64>(&t, &x, &[2, 2, 4], false, None).unwrap_err();
         assert!(e.to_string().contains("shape"), "{e}");
+    }
+
+    fn test_map(n0: usize, n1: usize) -> Vec<f64> {
+        let mut g = crate::num::rng::Lcg(5);
+        (0..n0 * n1).map(|_| g.range(-3.0, 3.0)).collect()
+    }
+
+    /// Reference: the borrowing [`Pyramid::reconstruct_full`]; the consuming one must give the
+    /// same spans and bits, every basis, both boundaries, 1D and 2D, f32 and f64.
+    #[test]
+    fn owned_reconstruction_is_bit_identical() {
+        for basis in ["haar", "linear", "quadratic"] {
+            for boundary in [Extension::Periodic, Extension::Zero] {
+                let t = Transform::new(BSpline::parse(basis).unwrap(), 3, boundary);
+                let x = test_map(16, 24);
+                let p = decompose_2d(&t, &x, [16, 24]).unwrap();
+                let want = p.reconstruct_full();
+                let got = reconstruct_full_owned(p);
+                assert_eq!(got.spans, want.spans, "{basis} {boundary:?}");
+                let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                assert_eq!(bits(&got.data), bits(&want.data), "{basis} {boundary:?}");
+                let x1 = test_map(1, 40);
+                let p = decompose_1d(&t, &x1).unwrap();
+                let want = p.reconstruct_full();
+                let got = reconstruct_full_owned(p);
+                assert_eq!(bits(&got.data), bits(&want.data), "1D {basis} {boundary:?}");
+                let x32: Vec<f32> = x.iter().map(|&v| v as f32).collect();
+                let p = decompose_2d(&t, &x32, [16, 24]).unwrap();
+                let want = p.reconstruct_full();
+                assert_eq!(reconstruct_full_owned(p).data, want.data, "f32 {basis}");
+            }
+        }
+    }
+
+    /// Reference: [`decompose_map`] then [`MapDecomposition::write`] (the two-step path); the
+    /// one-step writer must leave the same files, the same bytes (manifest included, but for
+    /// its provenance block, which records the process).
+    #[test]
+    fn writing_while_reconstructing_gives_the_same_files() {
+        let dir = tempfile::tempdir().unwrap();
+        let cases: [(&str, Extension, Option<f64>, bool, Vec<usize>); 5] = [
+            ("haar", Extension::Periodic, None, false, vec![16, 32]),
+            ("quadratic", Extension::Periodic, None, false, vec![16, 32]),
+            ("linear", Extension::Zero, Some(1e-6), false, vec![16, 32]),
+            ("quadratic", Extension::Zero, None, false, vec![48]),
+            ("linear", Extension::Periodic, None, true, vec![16, 32]),
+        ];
+        for (c, (basis, boundary, tol, rows_first, shape)) in cases.iter().enumerate() {
+            let t = Transform::new(BSpline::parse(basis).unwrap(), 2, *boundary);
+            let x = test_map(1, shape.iter().product());
+            for precision in [Dtype::F64, Dtype::F32] {
+                let (a, b) = (
+                    dir.path().join(format!("a{c}")),
+                    dir.path().join(format!("b{c}")),
+                );
+                let written = if precision == Dtype::F64 {
+                    let d = decompose_map::<f64>(&t, &x, shape, *rows_first, *tol).unwrap();
+                    d.write(&a, precision).unwrap();
+                    let w = decompose_map_to_dir::<f64>(
+                        &t,
+                        x.clone(),
+                        shape,
+                        *rows_first,
+                        *tol,
+                        &b,
+                        precision,
+                    )
+                    .unwrap();
+                    assert_eq!(
+                        (w.r, w.r_inside, &w.transform),
+                        (d.r, d.r_inside, &d.transform)
+                    );
+                    w
+                } else {
+                    let d = decompose_map::<f32>(&t, &x, shape, *rows_first, *tol).unwrap();
+                    d.write(&a, precision).unwrap();
+                    let w = decompose_map_to_dir::<f32>(
+                        &t,
+                        x.clone(),
+                        shape,
+                        *rows_first,
+                        *tol,
+                        &b,
+                        precision,
+                    )
+                    .unwrap();
+                    assert_eq!(
+                        (w.r, w.r_inside, &w.transform),
+                        (d.r, d.r_inside, &d.transform)
+                    );
+                    w
+                };
+                let mut names: Vec<_> = std::fs::read_dir(&a)
+                    .unwrap()
+                    .map(|e| e.unwrap().file_name())
+                    .collect();
+                names.sort();
+                let mut names_b: Vec<_> = std::fs::read_dir(&b)
+                    .unwrap()
+                    .map(|e| e.unwrap().file_name())
+                    .collect();
+                names_b.sort();
+                assert_eq!(names, names_b, "case {c}");
+                let layers = if *rows_first { 1 } else { names.len() - 1 };
+                assert_eq!(written.layers, layers);
+                for n in &names {
+                    let (fa, fb) = (
+                        std::fs::read(a.join(n)).unwrap(),
+                        std::fs::read(b.join(n)).unwrap(),
+                    );
+                    if n == "manifest.json" {
+                        let strip = |bytes: &[u8]| {
+                            let mut v: serde_json::Value = serde_json::from_slice(bytes).unwrap();
+                            v.as_object_mut().unwrap().remove("provenance");
+                            v
+                        };
+                        assert_eq!(strip(&fa), strip(&fb), "case {c} manifest");
+                    } else {
+                        assert_eq!(fa, fb, "case {c} {n:?}");
+                    }
+                }
+            }
+        }
     }
 }

@@ -133,18 +133,35 @@ fn write_pyramid_files<T: super::Scalar>(
     r: f64,
     precision: Dtype,
 ) -> Result<()> {
+    let mut man = write_layers(dir, p, precision)?;
+    man.r = r;
+    write_manifest(dir, &man)
+}
+
+/// Writes every layer of `p` into `dir`; returns the manifest listing them, its `r` still 0 and
+/// its `r_inside` the pyramid's.
+fn write_layers<T: super::Scalar>(
+    dir: &Path,
+    p: &Pyramid<T>,
+    precision: Dtype,
+) -> Result<Manifest> {
     let mut man = base_manifest(
         &p.transform,
         &p.input_shape,
-        r,
+        0.0,
         p.residual_inside,
         "alternating",
         precision,
     );
     for layer in p.layers() {
         let file = format!("{}.npy", layer.file_stem());
-        let data: Vec<f64> = layer.data.iter().map(|v| v.to_f64()).collect();
-        io::write_npy(&dir.join(&file), &layer.shape, &data, precision)?;
+        io::write_npy_map(
+            &dir.join(&file),
+            &layer.shape,
+            &layer.data,
+            |v| v.to_f64(),
+            precision,
+        )?;
         man.layers.push(LayerEntry {
             file,
             level: layer.level,
@@ -153,10 +170,38 @@ fn write_pyramid_files<T: super::Scalar>(
             offset: layer.offset.clone(),
         });
     }
+    Ok(man)
+}
+
+fn write_manifest(dir: &Path, man: &Manifest) -> Result<()> {
     io::write_json(
         &dir.join("manifest.json"),
-        &io::provenance::Provenance::new::<&str>(&[]).attach(&man)?,
+        &io::provenance::Provenance::new::<&str>(&[]).attach(man)?,
     )
+}
+
+/// [`write_pyramid`] of a pyramid given away, whose residual is measured only once its layers
+/// are written: `residual` consumes the pyramid and returns `(r, r_inside)`, which the manifest
+/// records; they are returned too. The same files as [`write_pyramid`] with those values.
+///
+/// # Errors
+/// As [`write_pyramid`].
+pub fn write_pyramid_then_residual<T: super::Scalar>(
+    dir: &Path,
+    p: Pyramid<T>,
+    precision: Dtype,
+    residual: impl FnOnce(Pyramid<T>) -> (f64, f64),
+) -> Result<(f64, f64)> {
+    let mut out = (0.0, 0.0);
+    io::write_dir(dir, |tmp| {
+        let mut man = write_layers(tmp, &p, precision)?;
+        let (r, r_inside) = residual(p);
+        man.r = r;
+        man.r_inside = Some(r_inside);
+        out = (r, r_inside);
+        write_manifest(tmp, &man)
+    })?;
+    Ok(out)
 }
 
 /// Writes a rows-first decomposition (`packed.npy` + manifest), replacing the folder as a
@@ -187,8 +232,13 @@ fn write_packed_files<T: super::Scalar>(
         "rows-first",
         precision,
     );
-    let data: Vec<f64> = p.data.iter().map(|v| v.to_f64()).collect();
-    io::write_npy(&dir.join("packed.npy"), &p.shape, &data, precision)?;
+    io::write_npy_map(
+        &dir.join("packed.npy"),
+        &p.shape,
+        &p.data,
+        |v| v.to_f64(),
+        precision,
+    )?;
     man.packed = Some(PackedEntry {
         file: "packed.npy".into(),
         shape: p.shape.clone(),
