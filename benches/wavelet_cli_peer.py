@@ -7,7 +7,7 @@ PyWavelets side, the same work and I/O: np.load, wavedec2(..., 'haar', 'periodiz
 np.save per layer, load them back, waverec2, np.save.
 
 Runs alternate (brume, pywt, brume, pywt, ...); prints medians, the ratio brume / pywt, and the
-peak RSS of every decompose (os.wait4's ru_maxrss) against the input's size.
+peak RSS of every decompose (/usr/bin/time's %M) against the input's size.
 
 usage: wavelet_cli_peer.py BRUME_BINARY [--repeats N] [--n 4096] [--basis haar ...] [--work DIR]
        [--baseline OTHER_BRUME_BINARY]   (an A/B of two builds, alternating too)
@@ -36,14 +36,17 @@ in_bytes = os.path.getsize(src)
 
 
 def run(cmd):
-    """Runs cmd, returns (wall seconds, peak RSS bytes)."""
+    """Runs cmd under /usr/bin/time, returns (wall seconds, peak RSS bytes of cmd itself)."""
+    rss_file = os.path.join(a.work, "rss.txt")
     t = time.perf_counter()
-    p = subprocess.Popen(cmd, stdout=subprocess.DEVNULL)
-    _, status, ru = os.wait4(p.pid, 0)
+    p = subprocess.run(["/usr/bin/time", "-f", "%M", "-o", rss_file] + cmd,
+                       stdout=subprocess.DEVNULL)
     dt = time.perf_counter() - t
-    if status != 0:
-        sys.exit(f"{cmd} failed: {status}")
-    return dt, ru.ru_maxrss * 1024
+    if p.returncode != 0:
+        sys.exit(f"{cmd} failed: {p.returncode}")
+    with open(rss_file) as f:
+        rss = int(f.read().split()[-1]) * 1024
+    return dt, rss
 
 
 def brume(binary, basis, tag):

@@ -100,7 +100,18 @@ fn decompose_as<T: Scalar>(
             bail!("parameter `tolerance`: expected a positive number, got {tol}");
         }
     }
-    let d = decompose_map_to_dir::<T>(t, x, shape, rows_first, a.tolerance, &a.out, precision)?;
+    // the map is read again for r rather than held beside the pyramid and its round trip
+    let reload = || -> brume::Result<Vec<f64>> { Ok(io::read_map(&a.input)?.data) };
+    let d = decompose_map_to_dir::<T>(
+        t,
+        x,
+        shape,
+        rows_first,
+        a.tolerance,
+        &a.out,
+        precision,
+        Some(&reload),
+    )?;
     if !g.quiet {
         let r = d.r;
         match &d.packed_shape {

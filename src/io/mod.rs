@@ -183,6 +183,12 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
 /// the old one removed. On any error of `fill` the temporary folder is removed and `dir` is
 /// left as it was.
 ///
+/// Durability: every file written by [`atomic_write`] inside the folder is synced before its
+/// rename, so after a crash or power loss the folder under `dir` is the old one or the whole
+/// new one, never one with a half-written file; after the swap the parent folder is synced
+/// once, so the new folder's name is durable when this returns (notes/benchmarks.md measures
+/// what the syncs cost).
+///
 /// An existing `dir` is replaced only when it is empty or looks like an earlier brume output: it
 /// holds a `manifest.json` with a `schema_version` and nothing but regular `.npy`, `.json`,
 /// `.png` and `.exr` files. Any other content is refused rather than deleted.
@@ -250,7 +256,24 @@ pub fn write_dir(dir: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<(
     if result.is_err() {
         let _ = std::fs::remove_dir_all(&tmp);
     }
+    drop(list);
+    if result.is_ok() {
+        sync_folder(&parent);
+    }
     result
+}
+
+/// Makes the renames in `dir` durable (an fsync of the folder itself), best effort: the files
+/// renamed in are complete whether or not it succeeds (their data were synced before the
+/// rename); what it adds is that the new names survive a power loss once the call returns. A
+/// file system that cannot sync a folder (an error here) leaves the output as complete.
+fn sync_folder(dir: &Path) {
+    #[cfg(unix)]
+    if let Ok(f) = std::fs::File::open(dir) {
+        let _ = f.sync_all();
+    }
+    #[cfg(not(unix))]
+    let _ = dir;
 }
 
 /// Why an existing folder may not be replaced by a folder output (see [`write_dir`]).

@@ -339,8 +339,13 @@ pub struct Written {
 /// ([`reconstruct_full_owned`]), then the manifest is written. The same files, bit for bit, as
 /// the two calls (tested); the folder is still replaced as a whole or not at all.
 ///
+/// `reload` (alternating ordering), a way to read the map again (its file): then the map is not
+/// held during the round trip but read again for `r`, and refused if its values' fingerprint
+/// changed; without it the map is kept in memory.
+///
 /// # Errors
-/// Those of [`decompose_map`] and [`store::write_pyramid`].
+/// Those of [`decompose_map`] and [`store::write_pyramid`]; those of `reload`;
+/// [`Error::Parameter`] naming `map` when the map read again differs from the one decomposed.
 pub fn decompose_map_to_dir<T: Scalar>(
     t: &Transform,
     x: Vec<f64>,
@@ -349,6 +354,7 @@ pub fn decompose_map_to_dir<T: Scalar>(
     tolerance: Option<f64>,
     dir: &Path,
     precision: Dtype,
+    reload: Option<&dyn Fn() -> Result<Vec<f64>>>,
 ) -> Result<Written> {
     if rows_first_ordering {
         // one packed array: no layer to drop early
@@ -373,8 +379,35 @@ pub fn decompose_map_to_dir<T: Scalar>(
     };
     let transform = p.transform.clone();
     let layers = p.layers().count();
+    // with a way to read the map again, it is not held beside the pyramid and the round trip:
+    // only its fingerprint, checked when it is read back for r
+    let (kept, print) = match reload {
+        None => (Some(xt), 0),
+        Some(_) => {
+            let print = fingerprint(&xt);
+            drop(xt);
+            (None, print)
+        }
+    };
     let (r, r_inside) = store::write_pyramid_then_residual(dir, p, precision, |p| {
-        rel_residual(&xt, &reconstruct_full_owned(p), n0, n1)
+        let full = reconstruct_full_owned(p);
+        let again;
+        let x = match (&kept, reload) {
+            (Some(x), _) => x,
+            (None, Some(reload)) => {
+                again = rounded::<T>(reload()?);
+                if again.len() != n0 * n1 || fingerprint(&again) != print {
+                    return Err(Error::param(
+                        "map",
+                        "the same map when it is read again to measure r",
+                        "a map that changed while it was decomposed",
+                    ));
+                }
+                &again
+            }
+            (None, None) => unreachable!("the map is kept when it cannot be read again"),
+        };
+        Ok(rel_residual(x, &full, n0, n1))
     })?;
     Ok(Written {
         transform,
@@ -383,6 +416,22 @@ pub fn decompose_map_to_dir<T: Scalar>(
         layers,
         packed_shape: None,
     })
+}
+
+/// A 64-bit fingerprint of the values' bits (blocks mixed in parallel, combined in order).
+fn fingerprint<T: Scalar>(x: &[T]) -> u64 {
+    use crate::num::rng::splitmix64_mix;
+    use rayon::prelude::*;
+    let blocks: Vec<u64> = x
+        .par_chunks(1 << 16)
+        .map(|c| {
+            c.iter()
+                .fold(0u64, |h, v| splitmix64_mix(h ^ v.to_f64().to_bits()))
+        })
+        .collect();
+    blocks
+        .iter()
+        .fold(x.len() as u64, |h, &b| splitmix64_mix(h ^ b))
 }
 
 impl<T: Scalar> MapDecomposition<T> {
@@ -509,6 +558,7 @@ mod tests {
                         *tol,
                         &b,
                         precision,
+                        None,
                     )
                     .unwrap();
                     assert_eq!(
@@ -527,6 +577,7 @@ mod tests {
                         *tol,
                         &b,
                         precision,
+                        Some(&|| Ok(x.clone())),
                     )
                     .unwrap();
                     assert_eq!(
@@ -535,6 +586,38 @@ mod tests {
                     );
                     w
                 };
+                if precision == Dtype::F64 {
+                    // the map read again: the same r; a changed map is refused
+                    let c2 = dir.path().join(format!("c{c}"));
+                    let w = decompose_map_to_dir::<f64>(
+                        &t,
+                        x.clone(),
+                        shape,
+                        *rows_first,
+                        *tol,
+                        &c2,
+                        precision,
+                        Some(&|| Ok(x.clone())),
+                    )
+                    .unwrap();
+                    assert_eq!((w.r, w.r_inside), (written.r, written.r_inside));
+                    if !*rows_first {
+                        let mut y = x.clone();
+                        y[3] = f64::from_bits(y[3].to_bits() ^ 1);
+                        let e = decompose_map_to_dir::<f64>(
+                            &t,
+                            x.clone(),
+                            shape,
+                            false,
+                            *tol,
+                            &c2,
+                            precision,
+                            Some(&|| Ok(y.clone())),
+                        )
+                        .unwrap_err();
+                        assert!(e.to_string().contains("map"), "{e}");
+                    }
+                }
                 let mut names: Vec<_> = std::fs::read_dir(&a)
                     .unwrap()
                     .map(|e| e.unwrap().file_name())

@@ -185,17 +185,17 @@ fn write_manifest(dir: &Path, man: &Manifest) -> Result<()> {
 /// records; they are returned too. The same files as [`write_pyramid`] with those values.
 ///
 /// # Errors
-/// As [`write_pyramid`].
+/// As [`write_pyramid`]; those of `residual` (then nothing is left at `dir`).
 pub fn write_pyramid_then_residual<T: super::Scalar>(
     dir: &Path,
     p: Pyramid<T>,
     precision: Dtype,
-    residual: impl FnOnce(Pyramid<T>) -> (f64, f64),
+    residual: impl FnOnce(Pyramid<T>) -> Result<(f64, f64)>,
 ) -> Result<(f64, f64)> {
     let mut out = (0.0, 0.0);
     io::write_dir(dir, |tmp| {
         let mut man = write_layers(tmp, &p, precision)?;
-        let (r, r_inside) = residual(p);
+        let (r, r_inside) = residual(p)?;
         man.r = r;
         man.r_inside = Some(r_inside);
         out = (r, r_inside);
