@@ -274,7 +274,11 @@ mod tests {
             let width = ([0.0, hf / 2.0], [wf, hf / 2.0]);
             let height = ([wf / 2.0, 0.0], [wf / 2.0, hf]);
             let diagonal = ([0.0, 0.0], [wf, hf]);
-            let (smaller, larger) = if w <= h { (width, height) } else { (height, width) };
+            let (smaller, larger) = if w <= h {
+                (width, height)
+            } else {
+                (height, width)
+            };
             for (axis, ends) in [
                 (FovAxis::X, width),
                 (FovAxis::Y, height),

@@ -614,7 +614,10 @@ mod tests {
             assert_eq!(w.len(), z.len());
             for (a, b) in w.iter().zip(&z) {
                 let rel = (a - b).abs() / b.abs();
-                assert!(rel <= 128.0 * m as f64 * f64::EPSILON, "m={m} {a} {b} rel={rel}");
+                assert!(
+                    rel <= 128.0 * m as f64 * f64::EPSILON,
+                    "m={m} {a} {b} rel={rel}"
+                );
             }
         }
     }
@@ -696,11 +699,7 @@ mod tests {
             };
             assert!((sa - 1.0).abs() <= small, "m={m} Σa={sa}");
             assert!(sb.abs() <= small, "m={m} Σb={sb}");
-            assert!(
-                f.dropped <= small,
-                "m={m} dropped={}",
-                f.dropped
-            );
+            assert!(f.dropped <= small, "m={m} dropped={}", f.dropped);
             // m ≤ 6: 64ε; above, the rounding of Σ p·a + q·b grows with the filters' norms
             let tol = if m <= 6 {
                 64.0 * f64::EPSILON

@@ -30,8 +30,8 @@ pub use integrators::{
     Culling, Exact, ExactLayers, FixedStep, Integrator, IntegratorKind, Layered, LayeredOptions,
     NonRegular, PatchEval, PatchSource, Sparse, VerticalForm, DEFAULT_PATCH_N, INTEGRATOR_NAMES,
 };
-pub use options::IntegratorOptions;
 pub use model::{FogModel, Layer, LayerExtension, Vertical, VerticalAlong};
+pub use options::IntegratorOptions;
 pub use ray::Ray;
 pub use ray_integrator::{RayIntegrator, TraceStep, TraceTerm};
 pub use render::{camera_rays, render, render_rays, shade};

@@ -3,9 +3,9 @@
 
 use super::convert::{as_path, f64_array, json_to_py, out_f64};
 use super::errors::{brume_err, to_py};
+use crate::io::provenance::Provenance;
 use crate::io::{read_field as read_field_file, Field};
 use crate::oracle::budget::{self as lib, measure};
-use crate::io::provenance::Provenance;
 use crate::oracle::{diff_report, Criteria, InputNames, Tolerance};
 use numpy::{PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyTypeError;

@@ -17,8 +17,8 @@ mod plot;
 pub mod smoke;
 mod timing;
 
-pub use plot::{pareto_front, tick_label, write_csv, SweepPoint};
 /// The sweep plot (PNG through plotters), with the `plot` feature (part of the default `cli`).
 #[cfg(feature = "plot")]
 pub use plot::plot_png;
+pub use plot::{pareto_front, tick_label, write_csv, SweepPoint};
 pub use timing::timed;
