@@ -268,47 +268,16 @@ pub fn reconstruct_full_owned<T: Scalar>(p: Pyramid<T>) -> Coeffs<T> {
             if dims == 1 {
                 grid2::synthesize_axis(av, ls[0].view(), 1, &b, periodic)
             } else {
-                let (lh, hl, hh) = (ls[0].view(), ls[1].view(), ls[2].view());
-                let u1 = grid2::union(av.spans[1], lh.spans[1]);
-                let (ll_own, lh_own);
-                let ll = if av.spans[1] == u1 {
-                    av
-                } else {
-                    ll_own = av.embed([av.spans[0], u1]);
-                    ll_own.view()
-                };
-                let lh = if lh.spans[1] == u1 {
-                    lh
-                } else {
-                    lh_own = lh.embed([lh.spans[0], u1]);
-                    lh_own.view()
-                };
-                let (lo, hi) = if ll.data.len() >= grid2::PAR_ELEMENTS {
-                    rayon::join(
-                        || grid2::synthesize_axis(ll, lh, 0, &b, periodic),
-                        || grid2::synthesize_axis(hl, hh, 0, &b, periodic),
-                    )
-                } else {
-                    (
-                        grid2::synthesize_axis(ll, lh, 0, &b, periodic),
-                        grid2::synthesize_axis(hl, hh, 0, &b, periodic),
-                    )
-                };
+                let (lo, hi) = super::synthesize_level_axis0(
+                    av,
+                    [ls[0].view(), ls[1].view(), ls[2].view()],
+                    &b,
+                    periodic,
+                );
                 // the level's inputs are not needed any more
                 drop(ls);
                 drop(a.take());
-                let u0 = grid2::union(lo.spans[0], hi.spans[0]);
-                let lo = if lo.spans[0] == u0 {
-                    lo
-                } else {
-                    lo.view().embed([u0, lo.spans[1]])
-                };
-                let hi = if hi.spans[0] == u0 {
-                    hi
-                } else {
-                    hi.view().embed([u0, hi.spans[1]])
-                };
-                grid2::synthesize_axis(lo.view(), hi.view(), 1, &b, periodic)
+                super::synthesize_level_axis1(lo, hi, &b, periodic)
             }
         };
         a = Some(next);

@@ -789,45 +789,13 @@ impl<T: Scalar> Pyramid<T> {
             if self.dims() == 1 {
                 a = Some(grid2::synthesize_axis(av, ls[0].view(), 1, b, periodic));
             } else {
-                let (lh, hl, hh) = (ls[0].view(), ls[1].view(), ls[2].view());
-                // along axis 0: (LL, LH) → L and (HL, HH) → H; LL and LH must share axis-1 spans
-                let u1 = grid2::union(av.spans[1], lh.spans[1]);
-                let (ll_own, lh_own);
-                let ll = if av.spans[1] == u1 {
-                    av
-                } else {
-                    ll_own = av.embed([av.spans[0], u1]);
-                    ll_own.view()
-                };
-                let lh = if lh.spans[1] == u1 {
-                    lh
-                } else {
-                    lh_own = lh.embed([lh.spans[0], u1]);
-                    lh_own.view()
-                };
-                let (lo, hi) = if ll.data.len() >= grid2::PAR_ELEMENTS {
-                    rayon::join(
-                        || grid2::synthesize_axis(ll, lh, 0, b, periodic),
-                        || grid2::synthesize_axis(hl, hh, 0, b, periodic),
-                    )
-                } else {
-                    (
-                        grid2::synthesize_axis(ll, lh, 0, b, periodic),
-                        grid2::synthesize_axis(hl, hh, 0, b, periodic),
-                    )
-                };
-                let u0 = grid2::union(lo.spans[0], hi.spans[0]);
-                let lo = if lo.spans[0] == u0 {
-                    lo
-                } else {
-                    lo.view().embed([u0, lo.spans[1]])
-                };
-                let hi = if hi.spans[0] == u0 {
-                    hi
-                } else {
-                    hi.view().embed([u0, hi.spans[1]])
-                };
-                a = Some(grid2::synthesize_axis(lo.view(), hi.view(), 1, b, periodic));
+                let (lo, hi) = synthesize_level_axis0(
+                    av,
+                    [ls[0].view(), ls[1].view(), ls[2].view()],
+                    b,
+                    periodic,
+                );
+                a = Some(synthesize_level_axis1(lo, hi, b, periodic));
             }
         }
         a.unwrap_or_else(|| Coeffs {
@@ -915,4 +883,63 @@ impl<T: Scalar> Pyramid<T> {
         }
         total
     }
+}
+
+/// The first half of one level of 2D synthesis: along axis 0, (LL, LH) → L and (HL, HH) → H,
+/// LL and LH first embedded in the union of their axis-1 spans; the two halves run in parallel
+/// from [`grid2::PAR_ELEMENTS`] elements. `[lh, hl, hh]` are the level's details in pyramid
+/// order.
+pub(crate) fn synthesize_level_axis0<T: Scalar>(
+    ll: grid2::View<'_, T>,
+    [lh, hl, hh]: [grid2::View<'_, T>; 3],
+    b: &BSpline,
+    periodic: bool,
+) -> (Coeffs<T>, Coeffs<T>) {
+    let u1 = grid2::union(ll.spans[1], lh.spans[1]);
+    let (ll_own, lh_own);
+    let ll = if ll.spans[1] == u1 {
+        ll
+    } else {
+        ll_own = ll.embed([ll.spans[0], u1]);
+        ll_own.view()
+    };
+    let lh = if lh.spans[1] == u1 {
+        lh
+    } else {
+        lh_own = lh.embed([lh.spans[0], u1]);
+        lh_own.view()
+    };
+    if ll.data.len() >= grid2::PAR_ELEMENTS {
+        rayon::join(
+            || grid2::synthesize_axis(ll, lh, 0, b, periodic),
+            || grid2::synthesize_axis(hl, hh, 0, b, periodic),
+        )
+    } else {
+        (
+            grid2::synthesize_axis(ll, lh, 0, b, periodic),
+            grid2::synthesize_axis(hl, hh, 0, b, periodic),
+        )
+    }
+}
+
+/// The second half of one level of 2D synthesis: (L, H) of [`synthesize_level_axis0`], embedded
+/// in the union of their axis-0 spans, synthesised along axis 1 into the finer approximation.
+pub(crate) fn synthesize_level_axis1<T: Scalar>(
+    lo: Coeffs<T>,
+    hi: Coeffs<T>,
+    b: &BSpline,
+    periodic: bool,
+) -> Coeffs<T> {
+    let u0 = grid2::union(lo.spans[0], hi.spans[0]);
+    let lo = if lo.spans[0] == u0 {
+        lo
+    } else {
+        lo.view().embed([u0, lo.spans[1]])
+    };
+    let hi = if hi.spans[0] == u0 {
+        hi
+    } else {
+        hi.view().embed([u0, hi.spans[1]])
+    };
+    grid2::synthesize_axis(lo.view(), hi.view(), 1, b, periodic)
 }
