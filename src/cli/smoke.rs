@@ -467,13 +467,19 @@ fn propagate(a: PropagateArgs, g: Global) -> anyhow::Result<u8> {
     pb.finish_and_clear();
     let ev = ev?;
     let dims = scene.volume.occlusion_resolution;
+    // the sweep reports each light; ping-pong each pass, at most nx + ny + nz − 2 a light
+    let steps = if a.pingpong {
+        (dims.iter().sum::<usize>() as u64).saturating_sub(2)
+    } else {
+        1
+    };
     let pb = super::progress::bar(
         g,
-        scene.lights.len() as u64,
+        scene.lights.len() as u64 * steps,
         &format!(
             "propagating lights through {dims:?} cells ({})",
             if a.pingpong {
-                "ping-pong passes"
+                "ping-pong passes, at most"
             } else {
                 "sweep"
             }

@@ -354,6 +354,19 @@ mod tests {
             let d = &data[..n.min(data.len())];
             let shape64: Vec<u64> = shape.iter().map(|&s| s as u64).collect();
             for dt in [Dtype::F16, Dtype::F32, Dtype::F64] {
+                // values the precision cannot hold are refused (not stored as infinity); the
+                // bytes are compared on the data clamped to the precision's largest finite value
+                let max = match dt {
+                    Dtype::F16 => 65504.0,
+                    Dtype::F32 => f32::MAX as f64,
+                    Dtype::F64 => f64::MAX,
+                };
+                if dt != Dtype::F64 {
+                    let e = write_npy(&dir.path().join("r.npy"), &shape, d, dt).unwrap_err();
+                    assert!(e.to_string().contains("exceeds the largest finite"), "{e}");
+                }
+                let clamped: Vec<f64> = d.iter().map(|&v| v.clamp(-max, max)).collect();
+                let d = &clamped[..];
                 let mut want = Vec::new();
                 match dt {
                     Dtype::F16 => {

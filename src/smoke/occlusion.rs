@@ -4,7 +4,7 @@
 use super::extinction::ExtinctionVolume;
 use super::extinction::{extinction_volume, light_extinction, medium_volume, Layout};
 use super::optical_depth::{self, OpticalDepthMethod};
-use super::propagate::{self, propagate, propagate_in, propagate_pingpong, Propagation};
+use super::propagate::{self, propagate, propagate_in, propagate_pingpong_progress, Propagation};
 use super::scene::{InjectMode, Scene};
 use super::{mesh, sampled};
 use crate::error::{Error, Result};
@@ -15,8 +15,9 @@ use crate::grid::Grid3;
 /// propagated by `method` — by the single sweep, or by Algorithm 11's ping-pong passes when
 /// `pingpong` (same bits). Lights in parallel; refuses, naming the light, a light outside the box.
 ///
-/// `progress` is called once per finished light (from any worker thread, in no particular
-/// order; [`crate::image::Progress`]): a front end's progress bar. The volumes do not depend on
+/// `progress` is called once per finished light with the sweep, once per ping-pong pass with
+/// `pingpong` (at most `nx + ny + nz − 2` passes a light), from any worker thread, in no
+/// particular order ([`crate::image::Progress`]): a front end's progress bar. The volumes do not depend on
 /// it.
 ///
 /// # Errors
@@ -53,15 +54,15 @@ pub fn occlusion_volumes(
         .par_iter()
         .map(|l| {
             let k = propagate::extinction_at(&light_extinction(ev, l.position), dims);
-            let v = if pingpong {
-                propagate_pingpong(&k, l.position, method).map(|r| r.0)
+            if pingpong {
+                propagate_pingpong_progress(&k, l.position, method, progress).map(|r| r.0)
             } else {
-                propagate(&k, l.position, method)
-            };
-            if let Some(p) = progress {
-                p();
+                let v = propagate(&k, l.position, method);
+                if let Some(p) = progress {
+                    p();
+                }
+                v
             }
-            v
         })
         .collect()
 }

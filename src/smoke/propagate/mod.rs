@@ -50,7 +50,7 @@ pub use cells::{extinction_at, light_cell, read_cell};
 pub use manhattan::propagate_manhattan;
 pub use method::Propagation;
 pub use occupancy::Occupancy;
-pub use pingpong::propagate_pingpong;
+pub use pingpong::{propagate_pingpong, propagate_pingpong_progress};
 pub use sweep::{
     propagate, propagate_all, propagate_in, propagate_lights_f32, propagate_sweep, Sweep,
 };

@@ -22,6 +22,20 @@ pub fn propagate_pingpong(
     light: DVec3,
     method: Propagation,
 ) -> Result<(Grid3<f64>, usize)> {
+    propagate_pingpong_progress(k, light, method, None)
+}
+
+/// [`propagate_pingpong`], calling `progress` after every pass (at most `nx + ny + nz − 2`
+/// passes, the last one reaching no new cell), so a long propagation shows it advancing.
+///
+/// # Errors
+/// As [`propagate_pingpong`].
+pub fn propagate_pingpong_progress(
+    k: &Grid3<f64>,
+    light: DVec3,
+    method: Propagation,
+    progress: crate::image::Progress<'_>,
+) -> Result<(Grid3<f64>, usize)> {
     let l = light_cell(k, light)?;
     let ctx = Ctx::new(k, light, method);
     let [_, ny, nz] = k.dims;
@@ -67,6 +81,9 @@ pub fn propagate_pingpong(
             .sum();
         std::mem::swap(&mut read, &mut write);
         std::mem::swap(&mut read_flag, &mut write_flag);
+        if let Some(p) = progress {
+            p();
+        }
         if changed == 0 {
             break;
         }
