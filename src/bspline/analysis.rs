@@ -243,10 +243,10 @@ fn roots_in_w(m: usize) -> Vec<f64> {
 /// in `(−1, 0)`, ordered from the largest magnitude down (`m = 2`: `√3 − 2`; `m = 3`: `β_1`,
 /// `γ_1` of eq. 4.36–4.37). The other `m − 1` roots are their reciprocals.
 ///
-/// Two routes, each where it is accurate: for `m < FILTERS_FROM_ROOTS` (the orders whose
-/// recorded outputs fix these bits) [`roots_in_w`], Newton on `E` written in `w = z + 1/z`; from
-/// `m = FILTERS_FROM_ROOTS` on, [`roots_in_z`]. Both are tested against mpmath, and against each
-/// other where both are accurate.
+/// Two routes, each where it is accurate: for `m < FILTERS_FROM_ROOTS`, Newton on `E` written
+/// in `w = z + 1/z` (`roots_in_w`); from `m = FILTERS_FROM_ROOTS` on, Newton directly in `z`
+/// (`roots_in_z`), where the polynomial in `w` is too ill-conditioned. Both are tested against
+/// mpmath, and against each other where both are accurate.
 pub fn euler_frobenius_roots(m: usize) -> Vec<f64> {
     if m < 2 {
         return Vec::new();

@@ -9,7 +9,7 @@
 //! | [`special`] | erf differences free of cancellation |
 //! | [`sum`] | Neumaier-compensated sums |
 //! | [`rng`] | the deterministic generator of tests, benches and randomised checks |
-//! | [`unit`] | scale-invariant normalisation of vectors |
+//! | [`unit`](mod@unit) | scale-invariant normalisation of vectors |
 
 pub mod expint;
 pub mod poly;

@@ -14,7 +14,7 @@
 //! The bound is [`crate::fog::Exact`]'s: `1e−12·R` for rays starting within a few fog widths,
 //! `64·ε·(D/h + n_c)·R` in general (`R = ∫|ρ|`, here the optical depth itself).
 
-use super::{max_err, rel_err, Case, Extent};
+use super::case::{max_err, rel_err, Case, Extent};
 use crate::error::Result;
 use crate::fog::{
     check_optical_depths, Exact, FogModel, LayerExtension, Ray, RayIntegrator, Vertical,

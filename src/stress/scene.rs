@@ -4,7 +4,7 @@
 //! direction against the exact `(1, 1, 1)/√3`, renders against "every value finite" (their
 //! exactness is the integrators' cases).
 
-use super::{Case, Extent, Verdict};
+use super::case::{Case, Extent, Verdict};
 use crate::error::{Error, Result};
 use crate::real::Dtype;
 use std::path::Path;
@@ -215,10 +215,10 @@ fn extreme_cases_in(out: &mut Vec<Case>, d: &Path) {
         Ok(s) => {
             let want = 1.0 / 3f64.sqrt();
             let e = match s.sun {
-                Some((dir, _)) => super::max_err(
+                Some((dir, _)) => super::case::max_err(
                     dir.to_array()
                         .iter()
-                        .map(|&c| super::rel_err(c, want, want)),
+                        .map(|&c| super::case::rel_err(c, want, want)),
                 ),
                 None => f64::NAN,
             };

@@ -9,7 +9,7 @@
 //! `ε·(8 + 3·a²q + |ln c|)` for a density, `1e−14 + ε·(3·a²d² + |ln c|)` for a line integral,
 //! plus two subnormal ulps (`2·2⁻¹⁰⁷⁴`) absolute where the exact value is below the normal range.
 
-use super::{Case, Extent};
+use super::case::{Case, Extent};
 use crate::smoke::model::Rbf;
 use glam::DVec3;
 

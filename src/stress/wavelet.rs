@@ -21,7 +21,7 @@
 //! them), ε of the arithmetic; in 2D `2·α_m·B(m, L)` with `α_m = Σ|a_k| + Σ|b_k|` (the second
 //! pass of a level amplifies the first pass' rounding).
 
-use super::{max_err, Case, Extent};
+use super::case::{max_err, Case, Extent};
 use crate::bspline::{analysis, BSpline, MAX_ORDER};
 use crate::num::rng::Lcg;
 use crate::wavelet::{
@@ -112,12 +112,12 @@ fn projection_error<T: Scalar>(p: &Pyramid<T>, c0: &[f64], scale: f64) -> f64 {
             .data
             .iter()
             .zip(c0)
-            .map(|(v, c)| super::rel_err(v.to_f64(), c * scale, max_c)),
+            .map(|(v, c)| super::case::rel_err(v.to_f64(), c * scale, max_c)),
     );
     let e_d = max_err(p.details.iter().flat_map(|l| {
         l.data
             .iter()
-            .map(move |v| super::rel_err(v.to_f64(), 0.0, max_c))
+            .map(move |v| super::case::rel_err(v.to_f64(), 0.0, max_c))
     }));
     if p.approx.data.len() != c0.len() {
         return f64::NAN;
@@ -149,7 +149,7 @@ fn roots_cases(out: &mut Vec<Case>) {
             max_err(
                 got.iter()
                     .zip(&want)
-                    .map(|(g, w)| super::rel_err(*g, *w, w.abs())),
+                    .map(|(g, w)| super::case::rel_err(*g, *w, w.abs())),
             )
         };
         out.push(Case::measured(
@@ -217,7 +217,7 @@ fn periodic_1d<T: Scalar>(
             let e = max_err(
                 rec.iter()
                     .zip(&xt)
-                    .map(|(a, b)| super::rel_err(a.to_f64(), b.to_f64(), mx)),
+                    .map(|(a, b)| super::case::rel_err(a.to_f64(), b.to_f64(), mx)),
             );
             out.push(Case::measured(
                 family,
@@ -285,7 +285,11 @@ fn round_trip_mixed(out: &mut Vec<Case>, m: usize, lo: i32, hi: i32) {
         Ok(p) => {
             let rec = p.reconstruct();
             let mx = max_err(x.iter().map(|v| v.abs()));
-            let e = max_err(rec.iter().zip(&x).map(|(a, b)| super::rel_err(*a, *b, mx)));
+            let e = max_err(
+                rec.iter()
+                    .zip(&x)
+                    .map(|(a, b)| super::case::rel_err(*a, *b, mx)),
+            );
             out.push(Case::measured(
                 "wavelet periodic",
                 name,
@@ -365,12 +369,12 @@ fn zero_mode(out: &mut Vec<Case>, m: usize, levels: usize) {
                 } else {
                     0.0
                 };
-                super::rel_err(*v, want, max_c)
+                super::case::rel_err(*v, want, max_c)
             }));
             let e_d = max_err(
                 pyr.details
                     .iter()
-                    .flat_map(|l| l.data.iter().map(|v| super::rel_err(*v, 0.0, max_c))),
+                    .flat_map(|l| l.data.iter().map(|v| super::case::rel_err(*v, 0.0, max_c))),
             );
             out.push(Case::measured(
                 "wavelet zero",
@@ -399,7 +403,7 @@ fn near_overflow(out: &mut Vec<Case>, m: usize) {
                 let e = max_err(
                     rec.iter()
                         .zip(&x)
-                        .map(|(a, b)| super::rel_err(*a, *b, f64::MAX)),
+                        .map(|(a, b)| super::case::rel_err(*a, *b, f64::MAX)),
                 );
                 out.push(Case::measured(
                     "wavelet periodic",
