@@ -8,7 +8,8 @@
 use super::grid2::Coeffs;
 use super::store::{self};
 use super::{
-    decompose_1d, decompose_2d, rows_first, Extension, Packed, Pyramid, Scalar, Transform,
+    decompose_1d, decompose_2d, rel_residual, rows_first, Extension, Packed, Pyramid, Scalar,
+    Transform,
 };
 use crate::error::{Error, Result};
 use crate::io::Dtype;
@@ -34,46 +35,6 @@ pub struct MapDecomposition<T> {
     pub r: f64,
     /// The same maximum over the map's own samples only.
     pub r_inside: f64,
-}
-
-/// Relative residual of a full-support reconstruction against the map `x` (`[n0, n1]`, 1D as
-/// `n0 = 1`), over the full support and over the map's samples only.
-fn rel_residual<T: Scalar>(x: &[T], full: &Coeffs<T>, n0: usize, n1: usize) -> (f64, f64) {
-    let max_c = x.iter().fold(0.0f64, |a, v| a.max(v.to_f64().abs()));
-    let (mut all, mut inside) = (0.0f64, 0.0f64);
-    if full.spans[0].lo == 0
-        && full.spans[0].len == n0
-        && full.spans[1].lo == 0
-        && full.spans[1].len == n1
-    {
-        // the reconstruction covers the map exactly (periodic mode): one pass, no outside
-        for (r, o) in full.data.iter().zip(x) {
-            inside = super::nan_max(inside, (r.to_f64() - o.to_f64()).abs());
-        }
-        all = inside;
-    } else {
-        for i in 0..full.rows() {
-            for k in 0..full.cols() {
-                let (ti, tk) = (full.spans[0].lo + i as i64, full.spans[1].lo + k as i64);
-                let ins = ti >= 0 && (ti as usize) < n0 && tk >= 0 && (tk as usize) < n1;
-                let o = if ins {
-                    x[ti as usize * n1 + tk as usize].to_f64()
-                } else {
-                    0.0
-                };
-                let e = (full.data[i * full.cols() + k].to_f64() - o).abs();
-                all = super::nan_max(all, e);
-                if ins {
-                    inside = super::nan_max(inside, e);
-                }
-            }
-        }
-    }
-    if max_c == 0.0 {
-        (0.0, 0.0)
-    } else {
-        (all / max_c, inside / max_c)
-    }
 }
 
 /// The map rounded to `T`, reusing `x`'s memory when `T` is f64.

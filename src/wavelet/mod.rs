@@ -548,28 +548,9 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
         residual_inside: None,
     };
     if t.boundary == Extension::Zero {
-        let full = p.reconstruct_full();
-        let max_c = nan_max_abs(x.iter().map(|v| v.to_f64()));
-        let mut max_d = 0.0f64;
-        let mut max_in = 0.0f64;
-        for i in 0..full.rows() {
-            for k in 0..full.cols() {
-                let (ti, tk) = (full.spans[0].lo + i as i64, full.spans[1].lo + k as i64);
-                let inside = ti >= 0 && (ti as usize) < n0 && tk >= 0 && (tk as usize) < n1;
-                let orig = if inside {
-                    x[ti as usize * n1 + tk as usize].to_f64()
-                } else {
-                    0.0
-                };
-                let e = (full.data[i * full.cols() + k].to_f64() - orig).abs();
-                max_d = nan_max(max_d, e);
-                if inside {
-                    max_in = nan_max(max_in, e);
-                }
-            }
-        }
-        p.residual = Some(if max_c > 0.0 { max_d / max_c } else { 0.0 });
-        p.residual_inside = Some(if max_c > 0.0 { max_in / max_c } else { 0.0 });
+        let (r, r_inside) = rel_residual(x, &p.reconstruct_full(), n0, n1);
+        p.residual = Some(r);
+        p.residual_inside = Some(r_inside);
     }
     if shift != 0 {
         for layer in std::iter::once(&mut p.approx).chain(p.details.iter_mut()) {
@@ -580,6 +561,52 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
     }
     check_layers_finite(&p, max_c)?;
     Ok(p)
+}
+
+/// Relative residual of a full-support reconstruction against the map `x` (`[n0, n1]`, 1D as
+/// `n0 = 1`), over the full support and over the map's samples only: max |error| / max |x|, NaN
+/// when either is NaN (a NaN never reads as a small residual).
+pub(crate) fn rel_residual<T: Scalar>(
+    x: &[T],
+    full: &Coeffs<T>,
+    n0: usize,
+    n1: usize,
+) -> (f64, f64) {
+    let max_c = nan_max_abs(x.iter().map(|v| v.to_f64()));
+    let (mut all, mut inside) = (0.0f64, 0.0f64);
+    if full.spans[0].lo == 0
+        && full.spans[0].len == n0
+        && full.spans[1].lo == 0
+        && full.spans[1].len == n1
+    {
+        // the reconstruction covers the map exactly (periodic mode): one pass, no outside
+        for (r, o) in full.data.iter().zip(x) {
+            inside = nan_max(inside, (r.to_f64() - o.to_f64()).abs());
+        }
+        all = inside;
+    } else {
+        for i in 0..full.rows() {
+            for k in 0..full.cols() {
+                let (ti, tk) = (full.spans[0].lo + i as i64, full.spans[1].lo + k as i64);
+                let ins = ti >= 0 && (ti as usize) < n0 && tk >= 0 && (tk as usize) < n1;
+                let o = if ins {
+                    x[ti as usize * n1 + tk as usize].to_f64()
+                } else {
+                    0.0
+                };
+                let e = (full.data[i * full.cols() + k].to_f64() - o).abs();
+                all = nan_max(all, e);
+                if ins {
+                    inside = nan_max(inside, e);
+                }
+            }
+        }
+    }
+    if max_c == 0.0 {
+        (0.0, 0.0)
+    } else {
+        (all / max_c, inside / max_c)
+    }
 }
 
 /// Bits of headroom kept below the overflow threshold during a transform: the coefficients
