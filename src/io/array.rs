@@ -304,31 +304,23 @@ pub fn write_npy_map<T: Copy>(
 /// The `.npy` header (magic, version, padded dictionary) npyz writes for a little-endian
 /// C-order array of `shape` and `dtype`.
 fn npy_header(shape: &[usize], dtype: Dtype) -> std::io::Result<Vec<u8>> {
+    fn begin<T: npyz::AutoSerialize>(shape: &[u64], header: &mut Vec<u8>) -> std::io::Result<()> {
+        // the writer is dropped unfinished: only the header it wrote on creation is kept
+        drop(
+            npyz::WriteOptions::<T>::new()
+                .default_dtype()
+                .shape(shape)
+                .writer(header)
+                .begin_nd()?,
+        );
+        Ok(())
+    }
     let shape64: Vec<u64> = shape.iter().map(|&s| s as u64).collect();
     let mut header = Vec::new();
-    // the writer is dropped unfinished: only the header it wrote on creation is kept
     match dtype {
-        Dtype::F16 => drop(
-            npyz::WriteOptions::<half::f16>::new()
-                .default_dtype()
-                .shape(&shape64)
-                .writer(&mut header)
-                .begin_nd()?,
-        ),
-        Dtype::F32 => drop(
-            npyz::WriteOptions::<f32>::new()
-                .default_dtype()
-                .shape(&shape64)
-                .writer(&mut header)
-                .begin_nd()?,
-        ),
-        Dtype::F64 => drop(
-            npyz::WriteOptions::<f64>::new()
-                .default_dtype()
-                .shape(&shape64)
-                .writer(&mut header)
-                .begin_nd()?,
-        ),
+        Dtype::F16 => begin::<half::f16>(&shape64, &mut header)?,
+        Dtype::F32 => begin::<f32>(&shape64, &mut header)?,
+        Dtype::F64 => begin::<f64>(&shape64, &mut header)?,
     }
     Ok(header)
 }
