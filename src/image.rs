@@ -313,11 +313,24 @@ pub fn pixel_loop<P: Clone + Default + Send>(
     progress: Progress<'_>,
     pixel: impl Fn(usize, usize) -> P + Sync,
 ) -> Vec<P> {
-    let mut out = vec![P::default(); width * height];
+    pixel_loop_rows(width, 0..height, progress, pixel)
+}
+
+/// [`pixel_loop`] over the image rows `rows` only (a shard's band of the image): `pixel(x, y)`
+/// with `y` the row's index in the whole image, returned row-major from `rows.start`. Each
+/// pixel is the one [`pixel_loop`] computes, bit for bit.
+pub fn pixel_loop_rows<P: Clone + Default + Send>(
+    width: usize,
+    rows: std::ops::Range<usize>,
+    progress: Progress<'_>,
+    pixel: impl Fn(usize, usize) -> P + Sync,
+) -> Vec<P> {
+    let mut out = vec![P::default(); width * rows.len()];
     if width == 0 {
         return out;
     }
-    out.par_chunks_mut(width).enumerate().for_each(|(y, row)| {
+    out.par_chunks_mut(width).enumerate().for_each(|(r, row)| {
+        let y = rows.start + r;
         for (x, px) in row.iter_mut().enumerate() {
             *px = pixel(x, y);
         }
@@ -361,6 +374,11 @@ mod tests {
         assert_eq!(pixel_loop(3, 4, None, |x, y| x + 10 * y), {
             (0..12).map(|i| i % 3 + 10 * (i / 3)).collect::<Vec<_>>()
         });
+        // a band of rows: the same pixels, row indices of the whole image
+        assert_eq!(pixel_loop_rows(3, 1..3, None, |x, y| x + 10 * y), {
+            (3..9).map(|i| i % 3 + 10 * (i / 3)).collect::<Vec<_>>()
+        });
+        assert!(pixel_loop_rows(3, 2..2, None, |x, y| x + y).is_empty());
     }
 
     #[test]

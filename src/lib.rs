@@ -19,6 +19,7 @@
 //! | [`geometry`] | 12.3.3, 12.3.5 | ray–box clipping, triangles, the triangle grid |
 //! | [`fog`] | 8, 9, 11 | the fog model, scenes, ray integrators, sun single scattering |
 //! | [`smoke`] | 12 | RBFs, injection, voxelisation, occlusion propagation, smoke renderer |
+//! | [`shard`] | — | scale-out on batch engines: the partition into shards, their parts, the merge |
 //! | [`oracle`] | — | metrics, diff, error budgets, sweeps |
 //! | [`stress`] | — | the stress suite: every algorithm at its extremes against independent references |
 //! | [`real`] | — | GPU emulation: the f64 oracle, emulated f32 (FMA, fast exp/rcp), storage rounding, the [`real::Arith`] enum and its dispatch |
@@ -57,6 +58,7 @@ pub mod num;
 pub mod oracle;
 pub mod patch;
 pub mod real;
+pub mod shard;
 pub mod smoke;
 pub mod stress;
 pub mod wavelet;

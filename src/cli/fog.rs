@@ -2,6 +2,7 @@
 //! fog integrators (thesis ch. 8, 9, 11).
 
 use super::global::Global;
+use super::shard::ShardArg;
 use anyhow::Context;
 use brume::fog::{self, Integrator, IntegratorOptions, Ray, Scene};
 use brume::io::provenance::Provenance;
@@ -21,6 +22,8 @@ pub enum Command {
         integrator: IntegratorArgs,
         #[arg(long)]
         out: PathBuf,
+        #[command(flatten)]
+        shard: ShardArg,
     },
     /// Writes the camera's rays (one per pixel centre, row-major from the top-left, t_max at the
     /// first surface or the G-buffer depth, inf if none) as a K×7 .npy.
@@ -28,6 +31,8 @@ pub enum Command {
         scene: PathBuf,
         #[arg(long)]
         out: PathBuf,
+        #[command(flatten)]
+        shard: ShardArg,
     },
     /// Renders the scene (EXR: linear R, G, B, optical_depth, transmittance; plus a PNG preview
     /// beside it). With --rays, renders those rays instead as a K×1 image. An --out ending in
@@ -55,6 +60,9 @@ pub enum Command {
         /// --sun exact: Gauss–Legendre nodes per polynomial piece of the view ray.
         #[arg(long, default_value_t = 8)]
         sun_nodes: usize,
+        /// Rows of the camera image; with --rays, ranges of the rays.
+        #[command(flatten)]
+        shard: ShardArg,
     },
     /// One pixel's ray step by step, for every integrator, each line with its entry and exit
     /// parameters, its integral and the running sum (the last one is the optical depth):
@@ -138,6 +146,20 @@ impl IntegratorArgs {
             })
     }
 
+    /// The options as a shard's fingerprint keys, one per flag.
+    fn keys(&self, k: brume::shard::Fingerprint) -> brume::shard::Fingerprint {
+        k.with("option.integrator", &self.integrator)
+            .with_debug("option.step", &self.step)
+            .with_debug("option.vertical", &self.vertical)
+            .with_debug("option.d_ref", &self.d_ref)
+            .with_debug("option.mu", &self.mu)
+            .with_debug("option.slab", &self.slab)
+            .with_debug("option.stop_transmittance", &self.stop_transmittance)
+            .with_debug("option.patch_n", &self.patch_n)
+            .with_debug("option.patch_table", &self.patch_table)
+            .with_debug("option.d_eps", &self.d_eps)
+    }
+
     fn options(&self) -> IntegratorOptions {
         IntegratorOptions {
             step: self.step,
@@ -170,19 +192,53 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
             rays,
             integrator,
             out,
+            shard,
         } => {
             let s = load(&scene)?;
-            let rays = read_rays(&rays)?;
+            let rays_path = rays;
+            let rays = read_rays(&rays_path)?;
             brume::io::guard::precheck_outputs(&[&out])?;
             let integ = integrator.build()?;
+            if let Some(sh) = shard.get()? {
+                let r = sh.range(rays.len());
+                let pb = super::progress::spinner(g, "optical depths");
+                let tau = fog::optical_depth(&s, &rays[r], &integ)?;
+                pb.finish_and_clear();
+                let keys = super::shard::input_keys(&[("scene", &scene), ("rays", &rays_path)])?;
+                let keys = integrator.keys(keys);
+                let meta = brume::shard::PartMeta::new(
+                    "fog optical-depth",
+                    sh,
+                    "rays",
+                    rays.len(),
+                    &out,
+                    &[],
+                    keys,
+                );
+                return super::shard::write(g, &meta, &tau, &[&scene, &rays_path]);
+            }
             let pb = super::progress::spinner(g, "optical depths");
             let tau = fog::optical_depth(&s, &rays, &integ)?;
             pb.finish_and_clear();
             write_npy(&out, &[tau.len()], &tau, Dtype::F64)?;
         }
-        Command::Rays { scene, out } => {
+        Command::Rays { scene, out, shard } => {
             let s = load(&scene)?;
             let rays = fog::camera_rays(&s)?;
+            if let Some(sh) = shard.get()? {
+                let rows = Ray::to_rows(&rays[sh.range(rays.len())]);
+                let keys = super::shard::input_keys(&[("scene", &scene)])?;
+                let meta = brume::shard::PartMeta::new(
+                    "fog rays",
+                    sh,
+                    "rays",
+                    rays.len(),
+                    &out,
+                    &[7],
+                    keys,
+                );
+                return super::shard::write(g, &meta, &rows, &[&scene]);
+            }
             write_npy(&out, &[rays.len(), 7], &Ray::to_rows(&rays), Dtype::F64)?;
         }
         Command::Render {
@@ -194,14 +250,33 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
             png,
             sun,
             sun_nodes,
+            shard,
         } => {
-            let dtype = Dtype::parse(&dtype).context("--dtype")?;
+            let dtype_name = dtype;
+            let dtype = Dtype::parse(&dtype_name).context("--dtype")?;
             let mut inputs = vec![scene.clone()];
             inputs.extend(rays.clone());
             let s = load(&scene)?;
+            let png_given = png.clone();
             let png = png.unwrap_or_else(|| out.with_extension("png"));
             brume::io::guard::precheck_outputs(&[&out, &png])?;
             let integ = integrator.build()?;
+            if let Some(sh) = shard.get()? {
+                return render_shard(
+                    g,
+                    sh,
+                    &s,
+                    &scene,
+                    rays.as_deref(),
+                    &integrator,
+                    &integ,
+                    sun.as_deref(),
+                    sun_nodes,
+                    &out,
+                    &dtype_name,
+                    png_given.as_deref(),
+                );
+            }
             let rows = u64::from(s.camera.as_ref().map_or(0, |c| c.height));
             let img = match (rays, sun) {
                 (Some(_), Some(_)) => anyhow::bail!("--sun renders the camera view: drop --rays"),
@@ -308,4 +383,85 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
         }
     }
     Ok(0)
+}
+
+/// `fog render --shard`: the shard's rows of the camera image (or its range of the given rays)
+/// written as a part.
+#[allow(clippy::too_many_arguments)]
+fn render_shard(
+    g: Global,
+    sh: brume::shard::Shard,
+    s: &Scene,
+    scene: &Path,
+    rays: Option<&Path>,
+    integrator: &IntegratorArgs,
+    integ: &Integrator,
+    sun: Option<&str>,
+    sun_nodes: usize,
+    out: &Path,
+    dtype: &str,
+    png: Option<&Path>,
+) -> anyhow::Result<u8> {
+    let (img, total, by_rows) = match (rays, sun) {
+        (Some(_), Some(_)) => anyhow::bail!("--sun renders the camera view: drop --rays"),
+        (None, Some(form)) => {
+            let total = s.camera()?.height as usize;
+            let r = sh.range(total);
+            let form = fog::sun::SunForm::parse(form)?;
+            let culling = integrator.options().layered()?.culling;
+            let sr = fog::sun::SunRenderer::new(s, form, sun_nodes)?.with_culling(culling);
+            let pb = super::progress::bar(g, r.len() as u64, "rendering rows (sun)");
+            let img = fog::render::render_sun_rows(s, &sr, Some(r), Some(&|| pb.inc(1)))?;
+            pb.finish_and_clear();
+            (img, total, true)
+        }
+        (Some(path), None) => {
+            let all = read_rays(path)?;
+            let r = sh.range(all.len());
+            let pb = super::progress::spinner(g, "rendering rays");
+            let img = if all.is_empty() {
+                // the single run's refusal of an empty ray set
+                fog::render_given_rays(s, &all, integ)?
+            } else {
+                let built = integ.build(s)?;
+                fog::render::render_rays(s, &all[r], built.as_ref())
+            };
+            pb.finish_and_clear();
+            (img, all.len(), false)
+        }
+        (None, None) => {
+            let total = s.camera()?.height as usize;
+            let r = sh.range(total);
+            let pb = super::progress::bar(g, r.len() as u64, "rendering rows");
+            let img = fog::render_scene_rows(s, integ, Some(r), Some(&|| pb.inc(1)))?;
+            pb.finish_and_clear();
+            (img, total, true)
+        }
+    };
+    img.check_finite()?;
+    let mut named = vec![("scene", scene)];
+    named.extend(rays.map(|r| ("rays", r)));
+    let keys = super::shard::input_keys(&named)?;
+    let keys = integrator
+        .keys(keys)
+        .with_debug("option.sun", &sun)
+        .with("option.sun_nodes", sun_nodes)
+        .with("output.dtype", dtype)
+        .with(
+            "output.png",
+            png.map_or("(default)".into(), |p| p.display().to_string()),
+        );
+    let keys = brume::shard::image_keys(keys, &img, by_rows);
+    let meta = brume::shard::PartMeta::new(
+        "fog render",
+        sh,
+        if by_rows { "rows" } else { "rays" },
+        total,
+        out,
+        &brume::shard::image_item_shape(&img, by_rows),
+        keys,
+    );
+    let mut inputs = vec![scene];
+    inputs.extend(rays);
+    super::shard::write(g, &meta, &img.to_hwc(), &inputs)
 }

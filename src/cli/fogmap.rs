@@ -42,6 +42,9 @@ pub struct JuliaArgs {
     /// Animations write STEM_000.EXT, STEM_001.EXT, ...
     #[arg(long)]
     out: PathBuf,
+    /// Frames of the animation (--frames).
+    #[command(flatten)]
+    shard: super::shard::ShardArg,
 }
 
 fn parse_list(name: &str, s: &str, n: usize) -> anyhow::Result<Vec<f64>> {
@@ -52,7 +55,7 @@ fn parse_list(name: &str, s: &str, n: usize) -> anyhow::Result<Vec<f64>> {
     }
 }
 
-fn write_map(path: &Path, w: usize, h: usize, data: &[f64]) -> anyhow::Result<()> {
+pub(super) fn write_map(path: &Path, w: usize, h: usize, data: &[f64]) -> anyhow::Result<()> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -109,6 +112,9 @@ fn julia(a: JuliaArgs, g: Global) -> anyhow::Result<u8> {
     let [w, h] = p.size;
     match (a.frames, &a.c_to) {
         (None, None) => {
+            if a.shard.shard.is_some() {
+                bail!("--shard splits an animation's frames: it needs --frames K and --c-to RE,IM");
+            }
             let m = fogmap::julia(&p)?;
             write_map(&a.out, w, h, &m)?;
             if !g.quiet {
@@ -122,27 +128,39 @@ fn julia(a: JuliaArgs, g: Global) -> anyhow::Result<u8> {
         }
         (Some(k), Some(ct)) => {
             let v = parse_list("c-to", ct, 2)?;
-            let frames = fogmap::julia_animation(&p, (v[0], v[1]), k)?;
-            let stem = a
-                .out
-                .file_stem()
-                .and_then(|s| s.to_str())
-                .context("--out needs a file name")?
-                .to_string();
-            let ext = a
-                .out
-                .extension()
-                .and_then(|e| e.to_str())
-                .unwrap_or("npy")
-                .to_string();
-            let dir = match a.out.parent() {
-                Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
-                _ => PathBuf::from("."),
-            };
-            for (f, m) in frames.iter().enumerate() {
-                let path = dir.join(format!("{stem}_{f:03}.{ext}"));
-                write_map(&path, w, h, m)?;
+            let (dir, stem, ext) = frame_names(&a.out)?;
+            if let Some(sh) = a.shard.get()? {
+                if !["npy", "png", "exr"].contains(&ext.to_ascii_lowercase().as_str()) {
+                    bail!(
+                        "{}: unknown output type; expected .npy, .png or .exr",
+                        a.out.display()
+                    );
+                }
+                let r = sh.range(k);
+                let frames = fogmap::julia_animation_frames(&p, (v[0], v[1]), k, r)?;
+                let keys = brume::shard::Fingerprint::new()
+                    .with_debug("option.c", &p.c)
+                    .with_debug("option.c_to", &(v[0], v[1]))
+                    .with_debug("option.window", &p.window)
+                    .with_debug("option.size", &p.size)
+                    .with("option.iterations", p.iterations)
+                    .with_debug("option.bailout", &p.bailout)
+                    .with_debug("option.gamma", &p.gamma);
+                let meta = brume::shard::PartMeta::new(
+                    "fogmap julia",
+                    sh,
+                    "frames",
+                    k,
+                    &a.out,
+                    &[h, w],
+                    keys,
+                );
+                let data: Vec<f64> = frames.concat();
+                let none: [&Path; 0] = [];
+                return super::shard::write(g, &meta, &data, &none);
             }
+            let frames = fogmap::julia_animation(&p, (v[0], v[1]), k)?;
+            write_frames(&a.out, w, h, frames.iter().map(Vec::as_slice))?;
             if !g.quiet {
                 println!(
                     "{}: {k} frames {stem}_000.{ext} … in {}",
@@ -154,4 +172,37 @@ fn julia(a: JuliaArgs, g: Global) -> anyhow::Result<u8> {
         _ => bail!("an animation needs both --frames K and --c-to RE,IM"),
     }
     Ok(0)
+}
+
+/// The folder, stem and extension of an animation's frame files `STEM_000.EXT`, … from --out.
+fn frame_names(out: &Path) -> anyhow::Result<(PathBuf, String, String)> {
+    let stem = out
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .context("--out needs a file name")?
+        .to_string();
+    let ext = out
+        .extension()
+        .and_then(|e| e.to_str())
+        .unwrap_or("npy")
+        .to_string();
+    let dir = match out.parent() {
+        Some(d) if !d.as_os_str().is_empty() => d.to_path_buf(),
+        _ => PathBuf::from("."),
+    };
+    Ok((dir, stem, ext))
+}
+
+/// Writes an animation's frames (each H×W, row-major) as `STEM_000.EXT`, … beside `out`.
+pub(super) fn write_frames<'a>(
+    out: &Path,
+    w: usize,
+    h: usize,
+    frames: impl Iterator<Item = &'a [f64]>,
+) -> anyhow::Result<()> {
+    let (dir, stem, ext) = frame_names(out)?;
+    for (f, m) in frames.enumerate() {
+        write_map(&dir.join(format!("{stem}_{f:03}.{ext}")), w, h, m)?;
+    }
+    Ok(())
 }

@@ -11,8 +11,10 @@ mod fixtures;
 mod fog;
 mod fogmap;
 mod global;
+mod merge;
 mod patch;
 mod progress;
+mod shard;
 mod smoke;
 mod stress;
 mod sweep;
@@ -58,6 +60,8 @@ pub enum Command {
     Budget(budget::Args),
     /// Run time against error for one accuracy knob: CSV and PNG with the Pareto front.
     Sweep(sweep::Args),
+    /// Reassemble the parts written by `--shard I/N` runs into the single run's output.
+    Merge(merge::Args),
     /// Golden outputs: recompute and diff them, or rewrite them deliberately.
     #[command(subcommand)]
     Fixtures(fixtures::Command),
@@ -120,6 +124,7 @@ pub fn main() -> ExitCode {
         Command::Diff(a) => diff::run(a, g),
         Command::Budget(a) => budget::run(a, g),
         Command::Sweep(a) => sweep::run(a, g),
+        Command::Merge(a) => merge::run(a, g),
         Command::Fixtures(c) => fixtures::run(c, g),
         Command::Demo(a) => demo::run(a, g),
         Command::Stress(a) => stress::run(a, g),

@@ -1,6 +1,7 @@
 //! `brume smoke`: injection, voxelisation, propagation, optical depths, rendering (thesis ch. 12).
 
 use super::global::Global;
+use super::shard::ShardArg;
 use anyhow::{bail, Context};
 use brume::io::{write_json, write_npy, Dtype};
 use brume::smoke::{self, Layout, Propagation, Scene};
@@ -104,6 +105,9 @@ pub struct OpticalDepthArgs {
     /// Layout of the scene's extinction volume file, if any.
     #[arg(long, default_value = "xyz")]
     layout: String,
+    /// Ranges of the points.
+    #[command(flatten)]
+    shard: ShardArg,
 }
 
 #[derive(clap::Args, Debug)]
@@ -128,6 +132,9 @@ pub struct RenderArgs {
     /// Layout of the scene's extinction volume file, if any.
     #[arg(long, default_value = "xyz")]
     layout: String,
+    /// Rows of the image.
+    #[command(flatten)]
+    shard: ShardArg,
 }
 
 #[derive(clap::Args, Debug)]
@@ -561,11 +568,29 @@ fn optical_depth(a: OpticalDepthArgs, g: Global) -> anyhow::Result<u8> {
         .chunks(3)
         .map(|c| DVec3::new(c[0], c[1], c[2]))
         .collect();
+    let shard = a.shard.get()?;
+    let range = shard.map_or(0..points.len(), |s| s.range(points.len()));
     let pb = super::progress::spinner(g, &format!("optical depths ({})", a.method));
     let taus = smoke::OpticalDepthMethod::parse(&a.method)
-        .and_then(|m| smoke::optical_depths(&scene, layout, &points, a.light, m))
+        .and_then(|m| smoke::optical_depths(&scene, layout, &points[range], a.light, m))
         .with_context(|| format!("light {} at {}", a.light, light.position))?;
     pb.finish_and_clear();
+    if let Some(sh) = shard {
+        let keys = super::shard::input_keys(&[("scene", &a.scene), ("points", &a.points)])?
+            .with("option.light", a.light)
+            .with("option.method", &a.method)
+            .with("option.layout", &a.layout);
+        let meta = brume::shard::PartMeta::new(
+            "smoke optical-depth",
+            sh,
+            "points",
+            points.len(),
+            &a.out,
+            &[],
+            keys,
+        );
+        return super::shard::write(g, &meta, &taus, &[&a.scene, &a.points]);
+    }
     write_npy(&a.out, &[taus.len()], &taus, Dtype::F64)?;
     if !g.quiet {
         eprintln!(
@@ -593,13 +618,38 @@ fn render(a: RenderArgs, g: Global) -> anyhow::Result<u8> {
     pb.finish_and_clear();
     let png = a.out.with_extension("png");
     brume::io::guard::precheck_outputs(&[&a.out, &png])?;
+    let shard = a.shard.get()?;
+    let height = renderer.setup().camera.height as usize;
+    let rows = shard.map_or(0..height, |s| s.range(height));
     let pb = super::progress::bar(
         g,
-        u64::from(renderer.setup().camera.height),
+        rows.len() as u64,
         &format!("rendering rows ({})", a.method),
     );
-    let img = smoke::render::render(renderer.as_ref(), n, Some(&|| pb.inc(1)));
+    let img =
+        smoke::render::pixels::render_rows(renderer.as_ref(), n, Some(rows), Some(&|| pb.inc(1)));
     pb.finish_and_clear();
+    if let Some(sh) = shard {
+        img.check_finite()?;
+        Dtype::parse(&a.dtype).context("--dtype")?;
+        let keys = super::shard::input_keys(&[("scene", &a.scene)])?
+            .with("option.method", &a.method)
+            .with("option.spp", a.spp)
+            .with("option.layout", &a.layout)
+            .with("output.dtype", &a.dtype)
+            .with("output.png", "(default)");
+        let keys = brume::shard::image_keys(keys, &img, true);
+        let meta = brume::shard::PartMeta::new(
+            "smoke render",
+            sh,
+            "rows",
+            height,
+            &a.out,
+            &brume::shard::image_item_shape(&img, true),
+            keys,
+        );
+        return super::shard::write(g, &meta, &img.to_hwc(), &[&a.scene]);
+    }
     let (w, h) = (img.width, img.height);
     let dtype = Dtype::parse(&a.dtype).context("--dtype")?;
     img.write_as(

@@ -61,6 +61,9 @@ pub struct Args {
     /// Smoke optical-depth knobs: the reference, exact (default) or dda.
     #[arg(long)]
     pub reference: Option<String>,
+    /// Sweep points (the values); each shard computes the reference again.
+    #[command(flatten)]
+    pub shard: super::shard::ShardArg,
 }
 
 /// Largest patch-table n accepted (the table has (n²·support)² texels).
@@ -141,15 +144,18 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
         bail!("--values: expected a comma-separated list of values, with no empty entry");
     }
     let kind = scene_kind(&a.scene)?;
+    let stem = format!("sweep_{}", a.knob);
+    let csv = a.out.join(format!("{stem}.csv"));
+    let png = a.out.join(format!("{stem}.png"));
+    if let Some(sh) = a.shard.get()? {
+        return sweep_shard(a, g, sh, kind, &csv);
+    }
     let sweep = match kind {
         "fog" => fog(&a, g)?,
         _ => smoke(&a, g)?,
     };
     std::fs::create_dir_all(&a.out)
         .with_context(|| format!("cannot create the output folder {}", a.out.display()))?;
-    let stem = format!("sweep_{}", a.knob);
-    let csv = a.out.join(format!("{stem}.csv"));
-    let png = a.out.join(format!("{stem}.png"));
     write_csv(&csv, &a.knob, &sweep.points)?;
     let plotted = match plot_png(&png, &sweep.title, &a.knob, &sweep.points) {
         Ok(()) => true,
@@ -194,6 +200,80 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
         );
     }
     Ok(0)
+}
+
+/// `sweep --shard`: the shard's values swept (the reference computed again) and written as a
+/// part of the CSV `csv`: one item per value, (value, seconds, error).
+fn sweep_shard(
+    mut a: Args,
+    g: Global,
+    sh: brume::shard::Shard,
+    kind: &str,
+    csv: &Path,
+) -> anyhow::Result<u8> {
+    let all = a.values.clone();
+    let r = sh.range(all.len());
+    let keys = super::shard::input_keys(&[("scene", &a.scene)])?
+        .with("option.knob", &a.knob)
+        .with("option.values", all.join(","))
+        .with("option.repeats", a.repeats)
+        .with_debug("option.method", &a.method)
+        .with_debug("option.d_ref", &a.d_ref)
+        .with_debug("option.mu", &a.mu)
+        .with_debug("option.patch_n", &a.patch_n)
+        .with_debug("option.levels", &a.levels)
+        .with_debug("option.reference", &a.reference);
+    // the plot's title (the one the single run gives it), known before any work so that an
+    // empty shard has it too
+    let name = file_name(&a.scene);
+    let title = match (kind, a.knob.as_str()) {
+        ("fog", knob) => format!("fog {name}: {knob}, time against error"),
+        (_, "step") => format!("smoke {name}: render step, time against error"),
+        (_, knob) => format!("smoke {name}: {knob}, time against error"),
+    };
+    let keys = keys.with("sweep.knob", &a.knob).with("sweep.title", &title);
+    let points = if r.is_empty() {
+        Vec::new()
+    } else {
+        a.values = all[r].to_vec();
+        let s = match kind {
+            "fog" => fog(&a, g)?,
+            _ => smoke(&a, g)?,
+        };
+        if s.title != title {
+            bail!("internal: sweep title `{}` expected `{title}`", s.title);
+        }
+        s.points
+    };
+    let data: Vec<f64> = points
+        .iter()
+        .flat_map(|p| [p.value, p.seconds, p.error])
+        .collect();
+    let meta = brume::shard::PartMeta::new("sweep", sh, "sweep points", all.len(), csv, &[3], keys);
+    super::shard::write(g, &meta, &data, &[&a.scene])
+}
+
+/// Writes a merged sweep: the CSV at `csv` and its plot beside it (`.png`).
+pub(super) fn write_merged(m: &brume::shard::Merged, csv: &Path, g: Global) -> anyhow::Result<()> {
+    let knob = m.key("sweep.knob")?;
+    let points: Vec<SweepPoint> = m
+        .data
+        .chunks(3)
+        .map(|c| SweepPoint {
+            value: c[0],
+            seconds: c[1],
+            error: c[2],
+        })
+        .collect();
+    write_csv(csv, knob, &points)?;
+    let title = m.key("sweep.title")?.to_string();
+    let png = csv.with_extension("png");
+    if let Err(e) = plot_png(&png, &title, knob, &points) {
+        if !g.quiet {
+            eprintln!("warning: no plot written: {e}");
+        }
+    }
+    Ok(())
 }
 
 // ---------------------------------------------------------------------------------------------

@@ -84,8 +84,22 @@ pub fn render_scene(
     integrator: &Integrator,
     progress: crate::image::Progress<'_>,
 ) -> Result<Image> {
+    render_scene_rows(scene, integrator, None, progress)
+}
+
+/// [`render_scene`] of the image rows `rows` only (all rows for `None`): the same pixels, bit
+/// for bit ([`render::render_rows`]).
+///
+/// # Errors
+/// As [`render_scene`].
+pub fn render_scene_rows(
+    scene: &Scene,
+    integrator: &Integrator,
+    rows: Option<std::ops::Range<usize>>,
+    progress: crate::image::Progress<'_>,
+) -> Result<Image> {
     let i = integrator.build(scene)?;
-    let img = render::render(scene, i.as_ref(), progress)?;
+    let img = render::render_rows(scene, i.as_ref(), rows, progress)?;
     img.check_finite()?;
     Ok(img)
 }

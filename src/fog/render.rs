@@ -10,7 +10,7 @@
 use super::ray::Ray;
 use super::ray_integrator::RayIntegrator;
 use super::scene::Scene;
-use crate::image::{pixel_loop, Image, Preview, Progress};
+use crate::image::{pixel_loop_rows, Image, Preview, Progress};
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -45,7 +45,22 @@ pub fn render(
     integrator: &dyn RayIntegrator,
     progress: Progress<'_>,
 ) -> crate::Result<Image> {
-    camera_view(scene, progress, |ray, surf| {
+    render_rows(scene, integrator, None, progress)
+}
+
+/// [`render`] of the image rows `rows` only (all rows for `None`): an image of the camera's
+/// width and `rows.len()` rows whose pixels are those of [`render`], bit for bit (row
+/// `rows.start` first). Rows beyond the camera's height are clamped away.
+///
+/// # Errors
+/// Those of [`Scene::camera`].
+pub fn render_rows(
+    scene: &Scene,
+    integrator: &dyn RayIntegrator,
+    rows: Option<std::ops::Range<usize>>,
+    progress: Progress<'_>,
+) -> crate::Result<Image> {
+    camera_view(scene, rows, progress, |ray, surf| {
         let tau = integrator.optical_depth(ray);
         let (l, t) = shade(scene.beta, scene.fog_color, tau, surf);
         (l, tau, t)
@@ -63,23 +78,39 @@ pub fn render_sun(
     sun: &super::sun::SunRenderer,
     progress: Progress<'_>,
 ) -> crate::Result<Image> {
-    camera_view(scene, progress, |ray, surf| sun.shade(ray, surf))
+    render_sun_rows(scene, sun, None, progress)
+}
+
+/// [`render_sun`] of the image rows `rows` only (all rows for `None`), as [`render_rows`].
+///
+/// # Errors
+/// Those of [`Scene::camera`].
+pub fn render_sun_rows(
+    scene: &Scene,
+    sun: &super::sun::SunRenderer,
+    rows: Option<std::ops::Range<usize>>,
+    progress: Progress<'_>,
+) -> crate::Result<Image> {
+    camera_view(scene, rows, progress, |ray, surf| sun.shade(ray, surf))
 }
 
 /// The camera view's pixel loop: `pixel(ray, surface colour)` → (radiance, τ, transmittance)
-/// for each pixel's ray, through [`pixel_loop`].
+/// for each pixel's ray of the rows `rows` (all for `None`), through [`pixel_loop_rows`].
 fn camera_view(
     scene: &Scene,
+    rows: Option<std::ops::Range<usize>>,
     progress: Progress<'_>,
     pixel: impl Fn(&Ray, DVec3) -> (DVec3, f64, f64) + Sync,
 ) -> crate::Result<Image> {
     let cam = scene.camera()?;
     let (w, h) = (cam.width as usize, cam.height as usize);
-    let px = pixel_loop(w, h, progress, |x, y| {
+    let rows = rows.map_or(0..h, |r| r.start.min(h)..r.end.min(h));
+    let n = rows.len();
+    let px = pixel_loop_rows(w, rows, progress, |x, y| {
         let (ray, surf) = scene.pixel_of(cam, x as u32, y as u32);
         pixel(&ray, surf)
     });
-    Ok(collect(w, h, px))
+    Ok(collect(w, n, px))
 }
 
 /// Renders given rays as a `K × 1` image: each ray ends at `min(t_max, first analytic surface)`,

@@ -191,6 +191,21 @@ pub fn julia(p: &JuliaParams) -> Result<Vec<f64>> {
 /// Those of [`JuliaParams::validate`]; [`Error::Parameter`] for `frames` outside `1..=100000` or a
 /// non-finite `c_to`.
 pub fn julia_animation(p: &JuliaParams, c_to: (f64, f64), frames: usize) -> Result<Vec<Vec<f64>>> {
+    julia_animation_frames(p, c_to, frames, 0..frames)
+}
+
+/// The frames `which` (indices into `0..frames`, clamped to it) of [`julia_animation`]: each
+/// frame is the one [`julia_animation`] computes, bit for bit (frame `f`'s `c` depends on `f`
+/// and `frames` only).
+///
+/// # Errors
+/// As [`julia_animation`].
+pub fn julia_animation_frames(
+    p: &JuliaParams,
+    c_to: (f64, f64),
+    frames: usize,
+    which: std::ops::Range<usize>,
+) -> Result<Vec<Vec<f64>>> {
     if frames == 0 || frames > 100_000 {
         return Err(Error::param("frames", "1 ≤ K ≤ 100000", frames));
     }
@@ -201,7 +216,7 @@ pub fn julia_animation(p: &JuliaParams, c_to: (f64, f64), frames: usize) -> Resu
             format!("{},{}", c_to.0, c_to.1),
         ));
     }
-    (0..frames)
+    (which.start.min(frames)..which.end.min(frames))
         .map(|f| {
             let s = if frames == 1 {
                 0.0

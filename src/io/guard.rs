@@ -66,6 +66,12 @@ pub fn note_input(path: &Path) {
     }
 }
 
+/// The files read so far in a tracked run (resolved paths, in the order first read); empty
+/// when the run is not tracked.
+pub fn inputs_read() -> Vec<PathBuf> {
+    registry().reads.clone()
+}
+
 /// The resolved form of a path that may not exist yet: the canonical parent (the nearest
 /// existing ancestor, canonicalised, with the rest appended) joined with the file name.
 fn resolve(path: &Path) -> PathBuf {
