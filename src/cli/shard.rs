@@ -16,7 +16,7 @@ pub struct ShardArg {
     /// variables: SLURM_ARRAY_TASK_ID and SLURM_ARRAY_TASK_COUNT (less SLURM_ARRAY_TASK_MIN),
     /// JOB_COMPLETION_INDEX with BRUME_SHARD_COUNT (a Kubernetes Indexed Job), or
     /// BRUME_SHARD_INDEX with BRUME_SHARD_COUNT.
-    #[arg(long, value_name = "I/N|auto")]
+    #[arg(long, value_name = "I/N|auto", allow_hyphen_values = true)]
     pub shard: Option<String>,
 }
 
