@@ -735,3 +735,46 @@ fn shard_auto_reads_slurm_and_kubernetes_variables() {
     assert!(c.output().unwrap().status.success());
     assert_eq!(bytes(&one), bytes(&x));
 }
+
+#[test]
+fn hostile_sidecars_are_refused_without_a_panic() {
+    let d = tempfile::tempdir().unwrap();
+    let rays = some_rays(d.path());
+    let out = d.path().join("tau.npy");
+    let base: [&dyn AsRef<std::ffi::OsStr>; 7] =
+        [&"fog", &"optical-depth", &scene16(), &"--rays", &rays, &"--out", &out];
+    let parts = run_shards(&base, &out, 2);
+    let good = support::read_json(&parts[1]);
+    type Edit = fn(&mut serde_json::Value);
+    let edits: [(&str, Edit); 12] = [
+        ("shard", |j| j["shard"]["count"] = 0.into()),
+        ("shard", |j| j["shard"]["index"] = 7.into()),
+        ("count", |j| j["shard"]["count"] = (-1).into()),
+        ("start", |j| j["start"] = 0.into()),
+        ("total", |j| j["total"] = u64::MAX.into()),
+        ("payload", |j| j["payload"]["dtype"] = "f32".into()),
+        ("payload.file", |j| j["payload"]["file"] = "../tau.npy".into()),
+        ("payload", |j| j["payload"]["shape"] = serde_json::json!([])),
+        ("schema_version", |j| j["schema_version"] = 99.into()),
+        ("producer", |j| j["producer"] = "someone".into()),
+        ("keys", |j| j["keys"] = "x".into()),
+        ("missing field", |j| {
+            j.as_object_mut().unwrap().remove("unit");
+        }),
+    ];
+    for (what, edit) in edits {
+        let mut j = good.clone();
+        edit(&mut j);
+        std::fs::write(&parts[1], serde_json::to_string(&j).unwrap()).unwrap();
+        let o = run(&[&"--quiet", &"merge", &parts[0], &parts[1]]);
+        assert_eq!(o.status.code(), Some(2), "{what}: {}", support::stderr(&o));
+        let e = support::stderr(&o);
+        assert!(e.contains(&*parts[1].file_name().unwrap().to_string_lossy()), "{what}: {e}");
+    }
+    // a part whose data file does not hold its payload's shape
+    std::fs::write(&parts[1], serde_json::to_string(&good).unwrap()).unwrap();
+    write_f64(&parts[1].with_extension("npy"), &[2], &[1.0, 2.0]);
+    let e = run_code(2, &[&"merge", &parts[0], &parts[1]]);
+    assert!(e.contains("payload") || e.contains("shape"), "{e}");
+    assert!(!out.exists());
+}

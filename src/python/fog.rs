@@ -117,7 +117,7 @@ pub fn fog_rays<'py>(py: Python<'py>, scene: &Bound<'py, PyAny>) -> PyResult<Bou
 #[pyfunction]
 #[pyo3(signature = (scene, rays, integrator = "exact", *, step = None, vertical = None,
     d_ref = None, mu = None, slab = None, stop_transmittance = None, patch_n = None,
-    patch_table = None, d_eps = None))]
+    patch_table = None, d_eps = None, shard = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn fog_optical_depth<'py>(
     py: Python<'py>,
@@ -133,6 +133,7 @@ pub fn fog_optical_depth<'py>(
     patch_n: Option<usize>,
     patch_table: Option<PathBuf>,
     d_eps: Option<f64>,
+    shard: Option<(usize, usize)>,
 ) -> PyResult<Bound<'py, PyAny>> {
     let s = scene_arg(py, scene)?;
     let rays = rays_arg(rays)?;
@@ -147,12 +148,23 @@ pub fn fog_optical_depth<'py>(
         patch_table,
         d_eps,
     );
+    let part = shard.map(super::shard::shard_arg).transpose()?;
+    let range = part.map_or(0..rays.len(), |p| p.range(rays.len()));
     let tau = py
         .detach(|| {
             let integ = opts.integrator(integrator)?;
-            fog::optical_depth(&s, &rays, &integ)
+            fog::optical_depth(&s, &rays[range], &integ)
         })
         .map_err(to_py)?;
+    if let Some(p) = part {
+        let keys = super::shard::scene_keys(scene)?;
+        let keys = super::shard::array_key(keys, "rays", &Ray::to_rows(&rays))
+            .with("option.integrator", integrator)
+            .with_debug("option.options", &opts);
+        let d =
+            super::shard::depth_part(py, "fog optical-depth", p, "rays", rays.len(), tau, keys)?;
+        return Ok(d.into_any());
+    }
     out_f64(py, &[tau.len()], tau)
 }
 
@@ -162,7 +174,7 @@ pub fn fog_optical_depth<'py>(
 #[pyfunction]
 #[pyo3(signature = (scene, rays = None, integrator = "exact", *, sun = None, sun_nodes = 8,
     step = None, vertical = None, d_ref = None, mu = None, slab = None,
-    stop_transmittance = None, patch_n = None, patch_table = None, d_eps = None))]
+    stop_transmittance = None, patch_n = None, patch_table = None, d_eps = None, shard = None))]
 #[allow(clippy::too_many_arguments)]
 pub fn fog_render<'py>(
     py: Python<'py>,
@@ -180,9 +192,11 @@ pub fn fog_render<'py>(
     patch_n: Option<usize>,
     patch_table: Option<PathBuf>,
     d_eps: Option<f64>,
+    shard: Option<(usize, usize)>,
 ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
     let s = scene_arg(py, scene)?;
     let rays = rays.map(rays_arg).transpose()?;
+    let part = shard.map(super::shard::shard_arg).transpose()?;
     let opts = options(
         step,
         vertical,
@@ -199,6 +213,13 @@ pub fn fog_render<'py>(
             "sun renders the camera view: pass either rays or sun, not both",
         ));
     }
+    let total = match (&rays, s.camera.as_ref()) {
+        (Some(r), _) => r.len(),
+        (None, Some(c)) => c.height as usize,
+        (None, None) => 0,
+    };
+    // a shard's rows of the camera image, or its range of the rays
+    let range = part.map(|p| p.range(total));
     let img = py
         .detach(|| -> crate::Result<crate::image::Image> {
             let integ = opts.integrator(integrator)?;
@@ -207,12 +228,31 @@ pub fn fog_render<'py>(
                     let form = fog::sun::SunForm::parse(form)?;
                     let culling = opts.layered()?.culling;
                     let r = fog::sun::SunRenderer::new(&s, form, sun_nodes)?.with_culling(culling);
-                    fog::render::render_sun(&s, &r, None)
+                    fog::render::render_sun_rows(&s, &r, range.clone(), None)
                 }
-                (Some(r), None) => fog::render_given_rays(&s, r, &integ),
-                (None, None) => fog::render_scene(&s, &integ, None),
+                (Some(r), None) => match &range {
+                    Some(k) if !r.is_empty() => {
+                        let built = integ.build(&s)?;
+                        let img = fog::render::render_rays(&s, &r[k.clone()], built.as_ref());
+                        img.check_finite()?;
+                        Ok(img)
+                    }
+                    _ => fog::render_given_rays(&s, r, &integ),
+                },
+                (None, None) => fog::render_scene_rows(&s, &integ, range.clone(), None),
             }
         })
         .map_err(to_py)?;
+    if let Some(p) = part {
+        let mut keys = super::shard::scene_keys(scene)?
+            .with("option.integrator", integrator)
+            .with_debug("option.options", &opts)
+            .with_debug("option.sun", &sun)
+            .with("option.sun_nodes", sun_nodes);
+        if let Some(r) = &rays {
+            keys = super::shard::array_key(keys, "rays", &Ray::to_rows(r));
+        }
+        return super::shard::image_part(py, "fog render", p, total, rays.is_none(), img, keys);
+    }
     image_to_py(py, img)
 }

@@ -17,11 +17,13 @@
 //! | `fog.rs` | `FogScene`, `fog_rays`, `fog_optical_depth`, `fog_render` |
 //! | `smoke.rs` | `SmokeScene`, `optical_depths`, `occlusion_volume`, `render` |
 //! | `oracle.rs` | `compare`, `budget`, `read_field` |
+//! | `shard.rs` | the parts of `shard=(i, n)` calls and `merge` |
 
 mod convert;
 mod errors;
 mod fog;
 mod oracle;
+mod shard;
 mod smoke;
 mod wavelet;
 
@@ -49,5 +51,6 @@ fn brume_module(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(oracle::compare, m)?)?;
     m.add_function(wrap_pyfunction!(oracle::budget, m)?)?;
     m.add_function(wrap_pyfunction!(oracle::read_field, m)?)?;
+    m.add_function(wrap_pyfunction!(shard::merge, m)?)?;
     Ok(())
 }

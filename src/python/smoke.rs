@@ -66,7 +66,7 @@ pub fn scene_arg(py: Python<'_>, x: &Bound<'_, PyAny>) -> PyResult<Arc<Scene>> {
 /// (`opv`, `opv-literal`, `corrected`, `dda`, `exact`), as `brume smoke optical-depth`: a float64
 /// array of K values.
 #[pyfunction]
-#[pyo3(signature = (scene, points, light, method, *, layout = "xyz"))]
+#[pyo3(signature = (scene, points, light, method, *, layout = "xyz", shard = None))]
 pub fn optical_depths<'py>(
     py: Python<'py>,
     scene: &Bound<'py, PyAny>,
@@ -74,7 +74,9 @@ pub fn optical_depths<'py>(
     light: usize,
     method: &str,
     layout: &str,
+    shard: Option<(usize, usize)>,
 ) -> PyResult<Bound<'py, PyAny>> {
+    let part = shard.map(super::shard::shard_arg).transpose()?;
     let s = scene_arg(py, scene)?;
     let a = f64_array(points, "points")?;
     let ro = a.readonly();
@@ -96,9 +98,21 @@ pub fn optical_depths<'py>(
                 .map(|c| DVec3::new(c[0], c[1], c[2]))
                 .collect();
             let m = smoke::OpticalDepthMethod::parse(method)?;
-            smoke::optical_depths(&s, layout, &pts, light, m)
+            let range = part.map_or(0..pts.len(), |p| p.range(pts.len()));
+            smoke::optical_depths(&s, layout, &pts[range], light, m)
         })
         .map_err(to_py)?;
+    if let Some(p) = part {
+        let keys = super::shard::scene_keys(scene)?;
+        let keys = super::shard::array_key(keys, "points", data)
+            .with("option.light", light)
+            .with("option.method", method)
+            .with("option.layout", layout);
+        let total = data.len() / 3;
+        let d =
+            super::shard::depth_part(py, "smoke optical-depth", p, "points", total, taus, keys)?;
+        return Ok(d.into_any());
+    }
     out_f64(py, &[taus.len()], taus)
 }
 
@@ -136,14 +150,16 @@ pub fn occlusion_volume<'py>(
 /// `corrected`, `exact`) with `spp` samples per pixel (a square number): the image dict
 /// (`radiance` (H, W, 3) float64 and the named channels).
 #[pyfunction]
-#[pyo3(signature = (scene, method = "stated", *, spp = 1, layout = "xyz"))]
+#[pyo3(signature = (scene, method = "stated", *, spp = 1, layout = "xyz", shard = None))]
 pub fn render<'py>(
     py: Python<'py>,
     scene: &Bound<'py, PyAny>,
     method: &str,
     spp: u32,
     layout: &str,
+    shard: Option<(usize, usize)>,
 ) -> PyResult<Bound<'py, pyo3::types::PyDict>> {
+    let part = shard.map(super::shard::shard_arg).transpose()?;
     let s = scene_arg(py, scene)?;
     let n = (spp as f64).sqrt().round() as u32;
     if spp == 0 || n * n != spp || n > 64 {
@@ -152,12 +168,26 @@ pub fn render<'py>(
         )));
     }
     let img = py
-        .detach(|| -> crate::Result<crate::image::Image> {
+        .detach(|| -> crate::Result<(crate::image::Image, usize)> {
             let layout = Layout::parse(layout)?;
             let method = smoke::render::RenderMethod::parse(method)?;
             let renderer = method.build(&s, layout)?;
-            Ok(smoke::render::render(renderer.as_ref(), n, None))
+            let h = renderer.setup().camera.height as usize;
+            let rows = part.map(|p| p.range(h));
+            Ok((
+                smoke::render::pixels::render_rows(renderer.as_ref(), n, rows, None),
+                h,
+            ))
         })
         .map_err(to_py)?;
+    let (img, height) = img;
+    if let Some(p) = part {
+        img.check_finite().map_err(to_py)?;
+        let keys = super::shard::scene_keys(scene)?
+            .with("option.method", method)
+            .with("option.spp", spp)
+            .with("option.layout", layout);
+        return super::shard::image_part(py, "smoke render", p, height, true, img, keys);
+    }
     image_to_py(py, img)
 }

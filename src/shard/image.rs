@@ -69,6 +69,9 @@ pub fn merged_image(m: &Merged) -> Result<Image> {
                 format!("channels among R, G, B, {}, got `{n}`", CHANNELS.join(", ")),
             ));
         };
+        if extra.contains(s) {
+            return Err(bad("image.channels", format!("each channel once, got `{n}` twice")));
+        }
         extra.push(*s);
     }
     let preview = match m.key("image.preview")? {

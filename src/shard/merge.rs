@@ -159,10 +159,14 @@ pub fn check_set(parts: &[(PathBuf, &PartMeta)]) -> Result<Vec<usize>> {
             .iter()
             .map(|&i| {
                 let s = Shard { index: i, count };
-                part_paths(Path::new(&first.output), s)
-                    .0
-                    .display()
-                    .to_string()
+                if first.output.is_empty() {
+                    format!("shard {}", s.label())
+                } else {
+                    part_paths(Path::new(&first.output), s)
+                        .0
+                        .display()
+                        .to_string()
+                }
             })
             .collect();
         return Err(Error::format(

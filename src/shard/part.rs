@@ -50,7 +50,7 @@ pub struct PartMeta {
     pub start: usize,
     pub end: usize,
     pub total: usize,
-    /// The merged output, as the command was given it.
+    /// The merged output, as the command was given it (empty for parts held in memory).
     pub output: String,
     pub payload: Payload,
     /// [`Fingerprint::digest`] of `keys`.

@@ -69,7 +69,8 @@ def fog_optical_depth(
     patch_n: Optional[int] = None,
     patch_table: Optional[_Path] = None,
     d_eps: Optional[float] = None,
-) -> _F64: ...
+    shard: Optional[tuple[int, int]] = None,
+) -> Union[_F64, dict[str, Any]]: ...
 def fog_render(
     scene: Union[FogScene, _Path],
     rays: Optional[_Array] = None,
@@ -86,7 +87,8 @@ def fog_render(
     patch_n: Optional[int] = None,
     patch_table: Optional[_Path] = None,
     d_eps: Optional[float] = None,
-) -> dict[str, _F64]: ...
+    shard: Optional[tuple[int, int]] = None,
+) -> dict[str, Any]: ...
 def optical_depths(
     scene: Union[SmokeScene, _Path],
     points: _Array,
@@ -94,7 +96,8 @@ def optical_depths(
     method: str,
     *,
     layout: str = "xyz",
-) -> _F64: ...
+    shard: Optional[tuple[int, int]] = None,
+) -> Union[_F64, dict[str, Any]]: ...
 def occlusion_volume(
     scene: Union[SmokeScene, _Path],
     light: int = 0,
@@ -109,7 +112,8 @@ def render(
     *,
     spp: int = 1,
     layout: str = "xyz",
-) -> dict[str, _F64]: ...
+    shard: Optional[tuple[int, int]] = None,
+) -> dict[str, Any]: ...
 def compare(
     a: Union[_Array, dict[str, _Array], _Path],
     b: Union[_Array, dict[str, _Array], _Path],
@@ -136,3 +140,4 @@ def budget(
     quantity: str = "opv",
 ) -> dict[str, Any]: ...
 def read_field(path: _Path) -> Union[_F64, dict[str, _F64]]: ...
+def merge(parts: Sequence[dict[str, Any]]) -> Union[_F64, dict[str, _F64]]: ...
