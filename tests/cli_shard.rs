@@ -741,8 +741,15 @@ fn hostile_sidecars_are_refused_without_a_panic() {
     let d = tempfile::tempdir().unwrap();
     let rays = some_rays(d.path());
     let out = d.path().join("tau.npy");
-    let base: [&dyn AsRef<std::ffi::OsStr>; 7] =
-        [&"fog", &"optical-depth", &scene16(), &"--rays", &rays, &"--out", &out];
+    let base: [&dyn AsRef<std::ffi::OsStr>; 7] = [
+        &"fog",
+        &"optical-depth",
+        &scene16(),
+        &"--rays",
+        &rays,
+        &"--out",
+        &out,
+    ];
     let parts = run_shards(&base, &out, 2);
     let good = support::read_json(&parts[1]);
     type Edit = fn(&mut serde_json::Value);
@@ -753,7 +760,9 @@ fn hostile_sidecars_are_refused_without_a_panic() {
         ("start", |j| j["start"] = 0.into()),
         ("total", |j| j["total"] = u64::MAX.into()),
         ("payload", |j| j["payload"]["dtype"] = "f32".into()),
-        ("payload.file", |j| j["payload"]["file"] = "../tau.npy".into()),
+        ("payload.file", |j| {
+            j["payload"]["file"] = "../tau.npy".into()
+        }),
         ("payload", |j| j["payload"]["shape"] = serde_json::json!([])),
         ("schema_version", |j| j["schema_version"] = 99.into()),
         ("producer", |j| j["producer"] = "someone".into()),
@@ -769,7 +778,10 @@ fn hostile_sidecars_are_refused_without_a_panic() {
         let o = run(&[&"--quiet", &"merge", &parts[0], &parts[1]]);
         assert_eq!(o.status.code(), Some(2), "{what}: {}", support::stderr(&o));
         let e = support::stderr(&o);
-        assert!(e.contains(&*parts[1].file_name().unwrap().to_string_lossy()), "{what}: {e}");
+        assert!(
+            e.contains(&*parts[1].file_name().unwrap().to_string_lossy()),
+            "{what}: {e}"
+        );
     }
     // a part whose data file does not hold its payload's shape
     std::fs::write(&parts[1], serde_json::to_string(&good).unwrap()).unwrap();

@@ -107,7 +107,6 @@ fn part_data(name: &str, part: &Bound<'_, PyDict>, m: &PartMeta) -> PyResult<Vec
             .ok_or_else(|| brume_err(format!("{name}: no key `{k}`")))?;
         let a = f64_array(&v, &format!("{name}[{k:?}]"))?;
         let ro = a.readonly();
-        let _ = ro.shape();
         Ok(ro
             .as_slice()
             .map_err(|e| brume_err(format!("{name}[{k:?}]: {e}")))?

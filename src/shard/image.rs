@@ -70,7 +70,10 @@ pub fn merged_image(m: &Merged) -> Result<Image> {
             ));
         };
         if extra.contains(s) {
-            return Err(bad("image.channels", format!("each channel once, got `{n}` twice")));
+            return Err(bad(
+                "image.channels",
+                format!("each channel once, got `{n}` twice"),
+            ));
         }
         extra.push(*s);
     }
