@@ -790,3 +790,53 @@ fn hostile_sidecars_are_refused_without_a_panic() {
     assert!(e.contains("payload") || e.contains("shape"), "{e}");
     assert!(!out.exists());
 }
+
+#[test]
+fn a_shards_error_names_the_item_as_the_single_run_does() {
+    let d = tempfile::tempdir().unwrap();
+    let scene = d.path().join("smoke.toml");
+    std::fs::write(&scene, SMOKE).unwrap();
+    // point 5 of 7 lies outside the box: the propagated method refuses it by index
+    let mut p: Vec<f64> = (0..7)
+        .flat_map(|i| [0.1 * i as f64 - 0.3, 0.0, 0.1])
+        .collect();
+    p[5 * 3] = 3.0;
+    let pts = d.path().join("pts.npy");
+    write_f64(&pts, &[7, 3], &p);
+    let out = d.path().join("od.npy");
+    let args = |shard: Option<&str>| -> Vec<String> {
+        let mut v: Vec<String> = ["smoke", "optical-depth"].map(String::from).to_vec();
+        v.push(scene.display().to_string());
+        v.extend(["--points".into(), pts.display().to_string()]);
+        v.extend(["--light", "0", "--method", "opv", "--out"].map(String::from));
+        v.push(out.display().to_string());
+        if let Some(s) = shard {
+            v.extend(["--shard".into(), s.into()]);
+        }
+        v
+    };
+    let one = args(None);
+    let e1 = run_code(
+        2,
+        &one.iter()
+            .map(|x| x as &dyn AsRef<std::ffi::OsStr>)
+            .collect::<Vec<_>>(),
+    );
+    assert!(e1.contains("points[5]"), "{e1}");
+    // shard 1/2 holds points 3..7: its error names points[5] too, not points[2]
+    let sh = args(Some("1/2"));
+    let e2 = run_code(
+        2,
+        &sh.iter()
+            .map(|x| x as &dyn AsRef<std::ffi::OsStr>)
+            .collect::<Vec<_>>(),
+    );
+    assert_eq!(e1, e2);
+    // shard 0/2 (points 0..3) has no bad point
+    let ok = args(Some("0/2"));
+    run_ok(
+        &ok.iter()
+            .map(|x| x as &dyn AsRef<std::ffi::OsStr>)
+            .collect::<Vec<_>>(),
+    );
+}

@@ -202,7 +202,9 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
             if let Some(sh) = shard.get()? {
                 let r = sh.range(rays.len());
                 let pb = super::progress::spinner(g, "optical depths");
-                let tau = fog::optical_depth(&s, &rays[r], &integ)?;
+                let start = r.start;
+                let tau = fog::optical_depth(&s, &rays[r], &integ)
+                    .map_err(|e| brume::shard::in_whole(e, 0, start))?;
                 pb.finish_and_clear();
                 let keys = super::shard::input_keys(&[("scene", &scene), ("rays", &rays_path)])?;
                 let keys = integrator.keys(keys);
@@ -402,7 +404,8 @@ fn render_shard(
     dtype: &str,
     png: Option<&Path>,
 ) -> anyhow::Result<u8> {
-    let (img, total, by_rows) = match (rays, sun) {
+    // an error names its pixel or ray as the single run does: [row, column] of the whole image
+    let (img, total, by_rows, start) = match (rays, sun) {
         (Some(_), Some(_)) => anyhow::bail!("--sun renders the camera view: drop --rays"),
         (None, Some(form)) => {
             let total = s.camera()?.height as usize;
@@ -411,13 +414,15 @@ fn render_shard(
             let culling = integrator.options().layered()?.culling;
             let sr = fog::sun::SunRenderer::new(s, form, sun_nodes)?.with_culling(culling);
             let pb = super::progress::bar(g, r.len() as u64, "rendering rows (sun)");
+            let start = r.start;
             let img = fog::render::render_sun_rows(s, &sr, Some(r), Some(&|| pb.inc(1)))?;
             pb.finish_and_clear();
-            (img, total, true)
+            (img, total, true, start)
         }
         (Some(path), None) => {
             let all = read_rays(path)?;
             let r = sh.range(all.len());
+            let start = r.start;
             let pb = super::progress::spinner(g, "rendering rays");
             let img = if all.is_empty() {
                 // the single run's refusal of an empty ray set
@@ -427,18 +432,21 @@ fn render_shard(
                 fog::render::render_rays(s, &all[r], built.as_ref())
             };
             pb.finish_and_clear();
-            (img, all.len(), false)
+            (img, all.len(), false, start)
         }
         (None, None) => {
             let total = s.camera()?.height as usize;
             let r = sh.range(total);
             let pb = super::progress::bar(g, r.len() as u64, "rendering rows");
-            let img = fog::render_scene_rows(s, integ, Some(r), Some(&|| pb.inc(1)))?;
+            let start = r.start;
+            let img = fog::render_scene_rows(s, integ, Some(r), Some(&|| pb.inc(1)))
+                .map_err(|e| brume::shard::in_whole(e, 0, start))?;
             pb.finish_and_clear();
-            (img, total, true)
+            (img, total, true, start)
         }
     };
-    img.check_finite()?;
+    img.check_finite()
+        .map_err(|e| brume::shard::in_whole(e, if by_rows { 0 } else { 1 }, start))?;
     let mut named = vec![("scene", scene)];
     named.extend(rays.map(|r| ("rays", r)));
     let keys = super::shard::input_keys(&named)?;

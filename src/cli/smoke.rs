@@ -570,9 +570,11 @@ fn optical_depth(a: OpticalDepthArgs, g: Global) -> anyhow::Result<u8> {
         .collect();
     let shard = a.shard.get()?;
     let range = shard.map_or(0..points.len(), |s| s.range(points.len()));
+    let start = range.start;
     let pb = super::progress::spinner(g, &format!("optical depths ({})", a.method));
     let taus = smoke::OpticalDepthMethod::parse(&a.method)
         .and_then(|m| smoke::optical_depths(&scene, layout, &points[range], a.light, m))
+        .map_err(|e| brume::shard::in_whole(e, 0, start))
         .with_context(|| format!("light {} at {}", a.light, light.position))?;
     pb.finish_and_clear();
     if let Some(sh) = shard {
@@ -621,6 +623,7 @@ fn render(a: RenderArgs, g: Global) -> anyhow::Result<u8> {
     let shard = a.shard.get()?;
     let height = renderer.setup().camera.height as usize;
     let rows = shard.map_or(0..height, |s| s.range(height));
+    let start = rows.start;
     let pb = super::progress::bar(
         g,
         rows.len() as u64,
@@ -630,7 +633,8 @@ fn render(a: RenderArgs, g: Global) -> anyhow::Result<u8> {
         smoke::render::pixels::render_rows(renderer.as_ref(), n, Some(rows), Some(&|| pb.inc(1)));
     pb.finish_and_clear();
     if let Some(sh) = shard {
-        img.check_finite()?;
+        img.check_finite()
+            .map_err(|e| brume::shard::in_whole(e, 0, start))?;
         Dtype::parse(&a.dtype).context("--dtype")?;
         let keys = super::shard::input_keys(&[("scene", &a.scene)])?
             .with("option.method", &a.method)

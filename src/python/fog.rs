@@ -153,7 +153,9 @@ pub fn fog_optical_depth<'py>(
     let tau = py
         .detach(|| {
             let integ = opts.integrator(integrator)?;
+            let start = range.start;
             fog::optical_depth(&s, &rays[range], &integ)
+                .map_err(|e| crate::shard::in_whole(e, 0, start))
         })
         .map_err(to_py)?;
     if let Some(p) = part {
@@ -234,12 +236,17 @@ pub fn fog_render<'py>(
                     Some(k) if !r.is_empty() => {
                         let built = integ.build(&s)?;
                         let img = fog::render::render_rays(&s, &r[k.clone()], built.as_ref());
-                        img.check_finite()?;
+                        img.check_finite()
+                            .map_err(|e| crate::shard::in_whole(e, 1, k.start))?;
                         Ok(img)
                     }
                     _ => fog::render_given_rays(&s, r, &integ),
                 },
-                (None, None) => fog::render_scene_rows(&s, &integ, range.clone(), None),
+                (None, None) => {
+                    fog::render_scene_rows(&s, &integ, range.clone(), None).map_err(|e| {
+                        crate::shard::in_whole(e, 0, range.as_ref().map_or(0, |r| r.start))
+                    })
+                }
             }
         })
         .map_err(to_py)?;

@@ -11,7 +11,7 @@ use super::convert::{f64_array, image_to_py, json_to_py, out_f64};
 use super::errors::{brume_err, to_py};
 use crate::image::Image;
 use crate::shard::{self, Fingerprint, PartMeta, Shard};
-use numpy::{PyArrayMethods, PyUntypedArrayMethods};
+use numpy::PyArrayMethods;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use std::path::{Path, PathBuf};

@@ -99,7 +99,9 @@ pub fn optical_depths<'py>(
                 .collect();
             let m = smoke::OpticalDepthMethod::parse(method)?;
             let range = part.map_or(0..pts.len(), |p| p.range(pts.len()));
+            let start = range.start;
             smoke::optical_depths(&s, layout, &pts[range], light, m)
+                .map_err(|e| crate::shard::in_whole(e, 0, start))
         })
         .map_err(to_py)?;
     if let Some(p) = part {
@@ -182,7 +184,9 @@ pub fn render<'py>(
         .map_err(to_py)?;
     let (img, height) = img;
     if let Some(p) = part {
-        img.check_finite().map_err(to_py)?;
+        img.check_finite()
+            .map_err(|e| crate::shard::in_whole(e, 0, p.range(height).start))
+            .map_err(to_py)?;
         let keys = super::shard::scene_keys(scene)?
             .with("option.method", method)
             .with("option.spp", spp)

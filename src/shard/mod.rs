@@ -30,4 +30,4 @@ pub use fingerprint::{fnv1a_128, Fingerprint};
 pub use image::{image_item_shape, image_keys, merged_image};
 pub use merge::{check_set, merge_parts, merge_read, Merged};
 pub use part::{part_paths, read_part, write_part, PartMeta, PART_SCHEMA_VERSION};
-pub use partition::{Shard, MAX_SHARDS};
+pub use partition::{in_whole, Shard, MAX_SHARDS};

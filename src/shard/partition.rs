@@ -89,11 +89,64 @@ mod tests {
     }
 
     #[test]
+    fn errors_name_the_item_of_the_whole() {
+        let e = in_whole(
+            Error::NonFinite {
+                what: "x".into(),
+                index: vec![2, 3],
+                value: f64::NAN,
+            },
+            0,
+            10,
+        );
+        assert!(matches!(e, Error::NonFinite { ref index, .. } if index == &[12, 3]));
+        let e = in_whole(Error::param("points[4]", "inside", 1), 0, 7);
+        assert!(e.to_string().starts_with("parameter `points[11]`"), "{e}");
+        let e = in_whole(Error::param("light", "an index", 9), 0, 7);
+        assert!(e.to_string().starts_with("parameter `light`"), "{e}");
+    }
+
+    #[test]
     fn invalid_shards_are_refused_naming_the_parameter() {
         for (i, n) in [(0, 0), (3, 2), (2, 2), (1, 0), (0, MAX_SHARDS + 1)] {
             let e = Shard::new(i, n).unwrap_err().to_string();
             assert!(e.starts_with("parameter `shard`"), "{e}");
             assert!(e.contains(&format!("{i}/{n}")), "{e}");
         }
+    }
+}
+
+/// `e`, an error of a computation over a shard's slice of the items starting at item `start`,
+/// with the item index it names moved from the slice to the whole (so that a shard's error
+/// names the item as the single run names it): axis `axis` of a [`Error::NonFinite`] index, and
+/// the `N` of a parameter named `NAME[N]`.
+pub fn in_whole(e: Error, axis: usize, start: usize) -> Error {
+    match e {
+        Error::NonFinite {
+            what,
+            mut index,
+            value,
+        } => {
+            if let Some(i) = index.get_mut(axis) {
+                *i += start;
+            }
+            Error::NonFinite { what, index, value }
+        }
+        Error::Parameter {
+            name,
+            expected,
+            got,
+        } => {
+            let moved = name
+                .strip_suffix(']')
+                .and_then(|s| s.rsplit_once('['))
+                .and_then(|(n, i)| Some(format!("{n}[{}]", i.parse::<usize>().ok()? + start)));
+            Error::Parameter {
+                name: moved.unwrap_or(name),
+                expected,
+                got,
+            }
+        }
+        e => e,
     }
 }
