@@ -16,10 +16,9 @@ from dask.distributed import Client, LocalCluster
 
 def map_shards(client, fn, n, *args, **kwargs):
     """`fn(*args, shard=(i, n), **kwargs)` for i in 0..n on the cluster, merged on the client."""
-    futures = [
-        client.submit(fn, *args, shard=(i, n), key=f"brume-shard-{i}-of-{n}-{id(args)}", **kwargs)
-        for i in range(n)
-    ]
+    # pure=False: a fresh task key for every call (a scene file may change between two calls
+    # with the same arguments), so a result is never served from an earlier call's task
+    futures = [client.submit(fn, *args, shard=(i, n), pure=False, **kwargs) for i in range(n)]
     return brume.merge(client.gather(futures))
 
 
