@@ -18,6 +18,7 @@ pub mod clip;
 pub mod integrators;
 pub mod layers;
 pub mod model;
+pub mod occupancy;
 pub mod options;
 pub mod piece;
 pub mod ray;

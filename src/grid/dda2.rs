@@ -374,6 +374,124 @@ impl Dda2Recip {
     }
 }
 
+impl Dda2Recip {
+    /// The direction the walk moves along axis `a`: `1`, `-1`, or `0` (never steps along it).
+    #[inline]
+    pub fn direction(&self, a: usize) -> i64 {
+        self.inc[a]
+    }
+
+    /// The parameter at which the ray leaves cell `index` along axis `a` in its direction of
+    /// motion, `(index + off)·inv` — the expression every step evaluates, so the same bits as
+    /// the crossing the walk reports there; `+∞` along an axis it never moves along.
+    #[inline]
+    pub fn exit_crossing(&self, a: usize, index: i64) -> f64 {
+        if self.inc[a] == 0 {
+            f64::INFINITY
+        } else {
+            (index as f64 + self.off[a]) * self.inv[a]
+        }
+    }
+
+    /// The first cell index along axis `a`, from the current one in the direction of motion,
+    /// whose exit crossing is `> tau`; `None` if even the last cell's is `≤ tau`. Crossings are
+    /// non-decreasing in the index (a monotone rounding of a monotone expression), so the
+    /// first such index is found from an estimate and a few exact comparisons.
+    fn first_after(&self, a: usize, tau: f64) -> Option<i64> {
+        let (inc, from, stop) = (self.inc[a], self.cell[a], self.stop[a]);
+        let t = |c: i64| (c as f64 + self.off[a]) * self.inv[a];
+        if t(stop) <= tau {
+            return None;
+        }
+        if t(from) > tau {
+            return Some(from);
+        }
+        // estimate: (c + off)·inv > tau ⇔ c > tau/inv − off (inc = 1) or c < tau/inv − off
+        let x = tau / self.inv[a] - self.off[a];
+        let guess = if inc > 0 { x.floor() + 1.0 } else { x.ceil() - 1.0 };
+        let (lo, hi) = if inc > 0 { (from, stop) } else { (stop, from) };
+        let mut c = if guess >= hi as f64 {
+            hi
+        } else if guess >= lo as f64 {
+            guess as i64
+        } else {
+            lo
+        };
+        // t(stop) > tau: the first loop ends at stop at the latest; t(from) ≤ tau: the second
+        // at from + inc at the latest
+        while t(c) <= tau {
+            c += inc;
+        }
+        while c != from && t(c - inc) > tau {
+            c -= inc;
+        }
+        Some(c)
+    }
+
+    /// Skips, exactly, the steps the walk would yield while their exit crossing is `≤ tau`: the
+    /// walk is left in the state [`Iterator::next`] would have reached after yielding them (the
+    /// same cell, crossing times and entry parameter, bit for bit), or ended if one of them
+    /// would have been its last. Does nothing when the next step leaves after `tau` (or `tau`
+    /// is NaN). O(1) plus a few comparisons, whatever the number of steps skipped.
+    ///
+    /// Why it is exact: a step crosses every pending face crossing equal to the smallest one,
+    /// so the walk consumes each axis' (non-decreasing) crossing sequence in time order; after
+    /// every crossing `≤ tau` is consumed, axis `a` stands at the first index whose crossing
+    /// exceeds `tau`, its entry parameter is the running maximum of the consumed crossings, and
+    /// the walk has ended iff one of them reached the range's end (the last cell's exit is at
+    /// least the end: [`Dda2Recip`]'s documentation).
+    pub fn advance_past(&mut self, tau: f64) {
+        let t_next = if self.tc[1] < self.tc[0] {
+            self.tc[1]
+        } else {
+            self.tc[0]
+        };
+        if self.done || !(t_next <= tau) {
+            return;
+        }
+        let mut cell = self.cell;
+        let mut t = self.t;
+        let mut advanced = 0usize;
+        for a in 0..2 {
+            if self.inc[a] == 0 {
+                continue;
+            }
+            let Some(c) = self.first_after(a, tau) else {
+                self.done = true;
+                return;
+            };
+            if c != self.cell[a] {
+                let last = self.exit_crossing(a, c - self.inc[a]);
+                if last > t {
+                    t = last;
+                }
+                advanced += (c - self.cell[a]).unsigned_abs() as usize;
+            }
+            cell[a] = c;
+        }
+        if t >= self.t_end {
+            self.done = true;
+            return;
+        }
+        // each step advances at least one axis, so `steps_left` (n0 + n1 + 1 at the start)
+        // never reaches 0 before the walk's natural end, with or without skips
+        self.steps_left = self.steps_left.saturating_sub(advanced).max(1);
+        self.cell = cell;
+        self.t = t;
+        for a in 0..2 {
+            if self.inc[a] != 0 {
+                self.tc[a] = self.exit_crossing(a, cell[a]);
+            }
+        }
+    }
+
+    /// Whether the walk has ended (the next [`Iterator::next`] yields nothing).
+    #[inline]
+    pub fn is_done(&self) -> bool {
+        self.done
+    }
+}
+
 impl CellGrid2 {
     /// The cells crossed by `p + t·d` for `t ∈ [t0, t1]`, in order, by the division-free
     /// [`Dda2Recip`] (crossing times within its documented bound of [`Self::traverse`]'s).

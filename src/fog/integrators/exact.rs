@@ -44,7 +44,8 @@
 //! — a few tens of ε relative to `len·e^{…}·Σ|r_k|/(k+1)`, the same form as
 //! [`crate::num::expint`]'s bound.
 
-use crate::fog::model::{FogModel, Layer, Vertical};
+use crate::fog::model::{FogModel, Layer, Vertical, VerticalAlong};
+use crate::fog::occupancy::Occupancy;
 use crate::fog::piece::infinite_piece;
 use crate::fog::ray::Ray;
 use crate::fog::ray_integrator::{RayIntegrator, TraceStep};
@@ -75,16 +76,18 @@ pub fn layer_optical_depth_range(
     t1: f64,
     visit: impl FnMut([usize; 2], f64, f64, f64),
 ) -> f64 {
-    layer_range_dispatch(layer, None, v, origin, ray, t0, t1, visit)
+    layer_range_dispatch(layer, None, None, v, origin, ray, t0, t1, visit)
 }
 
 /// [`layer_optical_depth_range`] with the layer's [`CellCache`] (bit-identical results; the
-/// cache only saves recomputing each cell's polynomial). `cache` must have been built from
-/// `layer` ([`CellCache::build`]).
+/// cache only saves recomputing each cell's polynomial) and its [`LayerSkip`] (bit-identical
+/// results; skipped pieces are not visited, so `skip` is only given where `visit` ignores its
+/// calls). Both must have been built from `layer` ([`CellCache::build`], [`LayerSkip::build`]).
 #[allow(clippy::too_many_arguments)]
 fn layer_range_dispatch(
     layer: &Layer,
     cache: Option<&CellCache>,
+    skip: Option<&LayerSkip>,
     v: &Vertical,
     origin: [f64; 2],
     ray: &Ray,
@@ -95,16 +98,17 @@ fn layer_range_dispatch(
     // a cache is built from its layer by the integrator that holds both (and borrows the model
     // immutably), so it fits; the check stays in debug builds
     debug_assert!(cache.map_or(true, |c| c.fits(layer)));
+    debug_assert!(skip.map_or(true, |s| s.fits(layer)));
     let w = &mut visit;
     let order = match cache {
         Some(c) => Some(c.order()),
         None => fast_order(layer),
     };
     match order {
-        Some(1) => layer_range::<1, 1, _>(layer, cache, v, origin, ray, t0, t1, w),
-        Some(2) => layer_range::<2, 3, _>(layer, cache, v, origin, ray, t0, t1, w),
-        Some(3) => layer_range::<3, 5, _>(layer, cache, v, origin, ray, t0, t1, w),
-        Some(4) => layer_range::<4, 7, _>(layer, cache, v, origin, ray, t0, t1, w),
+        Some(1) => layer_range::<1, 1, _>(layer, cache, skip, v, origin, ray, t0, t1, w),
+        Some(2) => layer_range::<2, 3, _>(layer, cache, skip, v, origin, ray, t0, t1, w),
+        Some(3) => layer_range::<3, 5, _>(layer, cache, skip, v, origin, ray, t0, t1, w),
+        Some(4) => layer_range::<4, 7, _>(layer, cache, skip, v, origin, ray, t0, t1, w),
         _ => layer_optical_depth_generic(layer, v, origin, ray, t0, t1, visit),
     }
 }
@@ -179,12 +183,16 @@ fn layer_optical_depth_generic(
 ///   few tens of ε relative to its own ∫|ρ| (see [`crate::num::expint`]).
 ///
 /// Construction: [`Exact::new`] precomputes each cell's polynomial (a per-cell cache, while the
-/// integrator borrows the model immutably, so the cache cannot go stale); [`Exact::uncached`]
-/// computes them as it goes (for one-off rays). Both give bit-identical results.
+/// integrator borrows the model immutably, so the cache cannot go stale) and what lets a ray
+/// skip provably-zero work ([`LayerSkip`]: the cells of the map that are empty, as an occupancy
+/// pyramid, and where the vertical factor underflows); [`Exact::uncached`] computes the
+/// polynomials as it goes and skips nothing (for one-off rays); [`Exact::without_skipping`]
+/// integrates every crossed cell. All give bit-identical results.
 /// The fields are private so that a cache can never be paired with another model.
 pub struct Exact<'a> {
     model: &'a FogModel,
     cache: Option<CellCache>,
+    skip: Option<LayerSkip>,
 }
 
 impl<'a> Exact<'a> {
@@ -196,14 +204,26 @@ impl<'a> Exact<'a> {
         Exact {
             model,
             cache: CellCache::build(&model.spline),
+            skip: LayerSkip::build(&model.spline),
         }
     }
 
-    /// The integrator without a cache (cheaper to build, slower per ray; same results).
+    /// The integrator without a cache and without skipping (cheaper to build, slower per ray;
+    /// same results).
     ///
-    /// See also [`Exact::new`] (cached).
+    /// See also [`Exact::new`] (cached, skipping).
     pub fn uncached(model: &'a FogModel) -> Exact<'a> {
-        Exact { model, cache: None }
+        Exact {
+            model,
+            cache: None,
+            skip: None,
+        }
+    }
+
+    /// The same integrator walking every crossed cell (no [`LayerSkip`]): the reference the
+    /// skipping walk is compared with, bit for bit.
+    pub fn without_skipping(self) -> Exact<'a> {
+        Exact { skip: None, ..self }
     }
 
     /// The model it integrates.
@@ -222,6 +242,7 @@ impl RayIntegrator for Exact<'_> {
         layer_range_dispatch(
             &m.spline,
             c,
+            self.skip.as_ref(),
             &m.vertical,
             m.origin,
             ray,
@@ -239,10 +260,12 @@ impl RayIntegrator for Exact<'_> {
 /// borders) times ρ^Y: each layer integrated exactly over its own level's cells, as [`Exact`]
 /// does for the spline, and the layers summed in a fixed order (coarsest first). Same error
 /// bound as [`Exact`], with `R` the sum over layers of `∫|layer·ρ^Y|`. Constructed as [`Exact`]
-/// is ([`ExactLayers::new`] with one cell cache per layer, or [`ExactLayers::uncached`]).
+/// is ([`ExactLayers::new`] with one cell cache and one [`LayerSkip`] per layer,
+/// [`ExactLayers::uncached`], [`ExactLayers::without_skipping`]).
 pub struct ExactLayers<'a> {
     model: &'a FogModel,
     caches: Vec<Option<CellCache>>,
+    skips: Vec<Option<LayerSkip>>,
 }
 
 impl<'a> ExactLayers<'a> {
@@ -253,16 +276,26 @@ impl<'a> ExactLayers<'a> {
         ExactLayers {
             model,
             caches: model.layers.iter().map(CellCache::build).collect(),
+            skips: model.layers.iter().map(LayerSkip::build).collect(),
         }
     }
 
-    /// The integrator without caches (same results).
+    /// The integrator without caches and without skipping (same results).
     ///
-    /// See also [`ExactLayers::new`] (cached).
+    /// See also [`ExactLayers::new`] (cached, skipping).
     pub fn uncached(model: &'a FogModel) -> ExactLayers<'a> {
         ExactLayers {
             model,
             caches: Vec::new(),
+            skips: Vec::new(),
+        }
+    }
+
+    /// The same integrator walking every crossed cell of every layer (no [`LayerSkip`]).
+    pub fn without_skipping(self) -> ExactLayers<'a> {
+        ExactLayers {
+            skips: Vec::new(),
+            ..self
         }
     }
 
@@ -283,9 +316,11 @@ impl RayIntegrator for ExactLayers<'_> {
             .enumerate()
             .map(|(i, l)| {
                 let c = self.caches.get(i).and_then(|c| c.as_ref());
+                let s = self.skips.get(i).and_then(|s| s.as_ref());
                 layer_range_dispatch(
                     l,
                     c,
+                    s,
                     &m.vertical,
                     m.origin,
                     ray,
@@ -602,6 +637,168 @@ impl CellCache {
     }
 }
 
+/// What the exact kernel may skip on one layer without changing a bit of its result (module
+/// documentation, "Skipping"): the layer's empty piece cells as an [`Occupancy`] pyramid (a
+/// cell is empty when every coefficient overlapping it is 0, exactly where `cell_poly` finds
+/// no polynomial), and whether its coefficients are small enough (`|C| ≤ 1e200`, factor pieces
+/// `≤ 1e6`) that every piece's polynomial part is finite, so that a piece whose vertical
+/// factor underflows to 0 integrates to ±0. Built by [`Exact::new`] and [`ExactLayers::new`].
+#[derive(Clone, Debug)]
+pub struct LayerSkip {
+    occupancy: Occupancy,
+    underflow: bool,
+}
+
+impl LayerSkip {
+    /// The skip data of `layer`, or `None` where the fast path does not apply
+    /// ([`CellCache::build`]'s condition on the factors).
+    pub fn build(layer: &Layer) -> Option<LayerSkip> {
+        fast_order(layer)?;
+        let dims = layer.piece_grid().dims;
+        let periodic = layer.boundary == crate::fog::model::LayerExtension::Periodic;
+        let (pux, npx, puz, npz) = (
+            layer.fx.per_unit,
+            layer.fx.pieces.len(),
+            layer.fz.per_unit,
+            layer.fz.pieces.len(),
+        );
+        let (cols, rows) = (layer.cols, layer.rows);
+        if layer.coefs.len() != cols.checked_mul(rows)? {
+            return None;
+        }
+        let nonzero: Vec<bool> = layer.coefs.iter().map(|&c| c != 0.0).collect();
+        // separably, as `cell_poly` gathers: row i has a non-zero coefficient overlapping
+        // piece column cx, then piece cell (cx, cz) has one in a row overlapping cz
+        let mut buf = [(0usize, 0usize); 2 * crate::fog::basis::MAX_ORDER];
+        let xs: Vec<Vec<usize>> = (0..dims[0])
+            .map(|cx| {
+                let n = gather(pux, npx, cols, periodic, cx, &mut buf);
+                buf[..n].iter().map(|&(j, _)| j).collect()
+            })
+            .collect();
+        let mut row_occ = vec![false; rows * dims[0]];
+        for i in 0..rows {
+            let c = &nonzero[i * cols..][..cols];
+            if !c.iter().any(|&b| b) {
+                continue;
+            }
+            for (cx, js) in xs.iter().enumerate() {
+                row_occ[i * dims[0] + cx] = js.iter().any(|&j| c[j]);
+            }
+        }
+        let mut occ = vec![false; dims[0].checked_mul(dims[1])?];
+        for cz in 0..dims[1] {
+            let n = gather(puz, npz, rows, periodic, cz, &mut buf);
+            let out = &mut occ[cz * dims[0]..][..dims[0]];
+            for &(i, _) in &buf[..n] {
+                for (o, &r) in out.iter_mut().zip(&row_occ[i * dims[0]..][..dims[0]]) {
+                    *o |= r;
+                }
+            }
+        }
+        let max_c = layer.coefs.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+        let max_f = [&layer.fx, &layer.fz]
+            .iter()
+            .flat_map(|f| f.pieces.iter().flatten())
+            .fold(0.0f64, |m, c| m.max(c.abs()));
+        Some(LayerSkip {
+            occupancy: Occupancy::from_cells(dims, occ)?,
+            underflow: max_c <= 1e200 && max_f <= 1e6,
+        })
+    }
+
+    /// The layer's occupancy pyramid over its piece cells.
+    pub fn occupancy(&self) -> &Occupancy {
+        &self.occupancy
+    }
+
+    /// Whether this was built for `layer`'s piece grid.
+    pub(crate) fn fits(&self, layer: &Layer) -> bool {
+        layer.piece_grid().dims == self.occupancy.dims()
+    }
+
+    /// The parameter up to which the walk `it`, having just left the empty cell `cell`,
+    /// crosses empty cells only: the largest exit crossing of an empty region holding `cell`
+    /// (its aligned empty block of the pyramid; the slab beyond the occupied cells' bounding box
+    /// along an axis, whose exit is `+∞` when the ray moves away from the box; `+∞` for a
+    /// layer without an occupied cell).
+    fn empty_until(&self, it: &crate::grid::dda2::Dda2Recip, cell: [usize; 2]) -> f64 {
+        let o = &self.occupancy;
+        let Some((blo, bhi)) = o.bbox() else {
+            return f64::INFINITY;
+        };
+        let mut until = f64::NEG_INFINITY;
+        if let Some((lo, hi)) = o.empty_block(cell) {
+            let mut t = f64::INFINITY;
+            for a in 0..2 {
+                let last = match it.direction(a) {
+                    1 => hi[a],
+                    -1 => lo[a],
+                    _ => continue,
+                };
+                t = t.min(it.exit_crossing(a, last as i64));
+            }
+            until = until.max(t);
+        }
+        for a in 0..2 {
+            let dir = it.direction(a);
+            let t = if cell[a] < blo[a] {
+                if dir > 0 {
+                    it.exit_crossing(a, blo[a] as i64 - 1)
+                } else {
+                    f64::INFINITY
+                }
+            } else if cell[a] > bhi[a] {
+                if dir < 0 {
+                    it.exit_crossing(a, bhi[a] as i64 + 1)
+                } else {
+                    f64::INFINITY
+                }
+            } else {
+                continue;
+            };
+            until = until.max(t);
+        }
+        until
+    }
+}
+
+/// Bound on the exponent of ρ^Y beyond which the exact kernel's vertical factor is skipped:
+/// where the exact exponent `−λ·|y0r + dy·t|` is below `−UNDERFLOW_EXPONENT`, the computed one
+/// is below −746 (module documentation, "Skipping"), where `libm::exp` returns exactly 0.
+const UNDERFLOW_EXPONENT: f64 = 768.0;
+
+/// `(t_lo, t_hi)` such that every piece of the ray inside `t ≤ t_lo` or `t ≥ t_hi` has a
+/// vertical factor that underflows to exactly 0 in the kernel's arithmetic (module
+/// documentation, "Skipping"); `(−∞, +∞)` where no such bound is claimed (γ = 1, or
+/// `λ·|y0r| > 1e15`, where the exponent's rounding is not small against the margin), and
+/// `(+∞, −∞)` for a horizontal ray whose constant exponent underflows.
+fn underflow_window(a: &VerticalAlong) -> (f64, f64) {
+    let none = (f64::NEG_INFINITY, f64::INFINITY);
+    let (lambda, y0r, dy) = (a.lambda, a.y0r, a.dy);
+    if !(lambda > 0.0) || !(lambda * y0r.abs() <= 1e15) {
+        return none;
+    }
+    let l = UNDERFLOW_EXPONENT / lambda;
+    if !l.is_finite() {
+        return none;
+    }
+    if dy == 0.0 {
+        // the exponent is −λ·|y0r| at every t, bit for bit (t_split is NaN)
+        return if lambda * y0r.abs() >= UNDERFLOW_EXPONENT {
+            (f64::INFINITY, f64::NEG_INFINITY)
+        } else {
+            none
+        };
+    }
+    let (u, w) = ((-l - y0r) / dy, (l - y0r) / dy);
+    if u < w {
+        (u, w)
+    } else {
+        (w, u)
+    }
+}
+
 /// The carried vertical factor e^{e(t)} of the exact kernel (module documentation): valid at
 /// the next piece's start while `n > 0`, re-anchored by `libm::exp` every [`REANCHOR`] pieces.
 struct Carry {
@@ -717,11 +914,13 @@ impl<const L: usize> Pending<L> {
 
 /// The fast path of [`layer_optical_depth_range`] for order `M` (both
 /// factors of `M` coefficients per piece); `L = 2M − 1` is the length of ρ^XZ along a segment.
-/// `cache`, when given, must be the layer's own ([`CellCache::fits`]).
+/// `cache` and `skip`, when given, must be the layer's own ([`CellCache::fits`],
+/// [`LayerSkip::fits`]); with `skip`, the pieces it skips are not visited.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f64, f64, f64)>(
     layer: &Layer,
     cache: Option<&CellCache>,
+    skip: Option<&LayerSkip>,
     v: &Vertical,
     origin: [f64; 2],
     ray: &Ray,
@@ -737,6 +936,16 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
     let along = v.along(ray.origin.y, ray.dir.y);
     let (y0r, dy, t_split) = (along.y0r, along.dy, along.t_split);
     let expo = |t: f64| along.exponent_exact(t);
+    // pieces inside t ≤ t_lo or t ≥ t_hi integrate to ±0 and leave the carry dropped
+    let (t_lo, t_hi) = match skip {
+        Some(s) if s.underflow => underflow_window(&along),
+        _ => (f64::NEG_INFINITY, f64::INFINITY),
+    };
+    if t1 <= t_lo || t0 >= t_hi {
+        // every piece integrates to ±0, and a sum of zeros from +0 is +0
+        return 0.0;
+    }
+    let occupancy = skip.map(|s| &s.occupancy);
     // the ray in the piece grid's units (cell-local coordinate = pl − index + dl·t)
     let pl = [
         (p[0] - grid.min[0]) / grid.cell[0],
@@ -785,13 +994,22 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
         // at a time: bit-identical).
         let mut prev = Pending::<L>::EMPTY;
         let mut waiting = false;
-        for step in grid.traverse_recip(p, d, ra, rb) {
+        let mut walk = grid.traverse_recip(p, d, ra, rb);
+        // the pieces before t_lo are zeros that drop the carry: at a side's start nothing is
+        // pending and the carry is fresh, so skipping them changes nothing
+        walk.advance_past(t_lo);
+        while let Some(step) = walk.next() {
             let (sa, sb) = (step.t_enter, step.t_exit);
             if !(sb > sa) {
                 continue;
             }
+            if sa >= t_hi {
+                // this piece and every later one integrate to ±0
+                break;
+            }
             let cell = step.cell;
             let poly = match (cache, &ctx) {
+                _ if occupancy.is_some_and(|o| !o.occupied(cell)) => None,
                 (Some(c), _) => c.get::<M>(cell),
                 (None, Some(ctx)) => cell_poly::<M>(ctx, cell),
                 (None, None) => unreachable!("the context is built when there is no cache"),
@@ -832,8 +1050,14 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
             }
             carry.n = 0;
             let val = match poly {
-                // ρ^XZ ≡ 0 on this cell: the piece integrates to 0 (the carry is dropped)
-                None => 0.0,
+                // ρ^XZ ≡ 0 on this cell: the piece integrates to 0 (the carry is dropped), and
+                // so does every piece up to the end of the empty region around it
+                None => {
+                    if let Some(s) = skip {
+                        walk.advance_past(s.empty_until(&walk, cell));
+                    }
+                    0.0
+                }
                 Some(_) if sb.is_infinite() => {
                     infinite_piece(layer, cell, local(sa), v, y0r + dy * sa, dy, &mut qbuf)
                 }
