@@ -453,6 +453,9 @@ fn selected(c: &mut Criterion) {
     if only.is_empty() || only == "sparse" {
         sparse(c);
     }
+    if only.is_empty() || only == "skip" {
+        skip(c);
+    }
 }
 
 criterion_group! { name = benches; config = config(); targets = selected }
@@ -547,5 +550,82 @@ fn sparse(c: &mut Criterion) {
         c.bench_function(&format!("sparse/{basis}/{eps}/brute"), |b| {
             b.iter(|| black_box(rs.iter().map(|r| sp.optical_depth_brute(r)).sum::<f64>()))
         });
+    }
+}
+
+/// The exact integrator's skipping of provably-zero work (`Exact::new`) against the walk that
+/// integrates every crossed cell (`Exact::new(..).without_skipping()`), outputs asserted
+/// bit-identical, on n² quadratic fogmaps (cell 1, γ = 0.9, fog_y = 0): dense random, 16
+/// non-zero coefficients, all zero; rays at y = 10 000 (γ^|Δy| below the smallest double) and
+/// rays through the fog (y = 0.5), all crossing the whole map along x. `BRUME_FOG_BENCH=skip`
+/// (`BRUME_FOG_SKIP_ROUNDS`, default 3).
+fn skip(_c: &mut Criterion) {
+    use brume::fog::{Exact, FogModel, Vertical};
+    use brume::num::rng::Lcg;
+    let rounds: usize = std::env::var("BRUME_FOG_SKIP_ROUNDS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3);
+    for (n, kind, count) in [
+        (512, "dense", 20_000),
+        (512, "sparse16", 20_000),
+        (512, "zero", 20_000),
+        (4096, "sparse16", 2_000),
+        (4096, "zero", 2_000),
+    ] {
+        let mut rng = Lcg(7);
+        let mut map = vec![0.0; n * n];
+        match kind {
+            "dense" => map.iter_mut().for_each(|v| *v = rng.range(0.0, 1.0)),
+            "sparse16" => {
+                for _ in 0..16 {
+                    let k = (rng.f() * (n * n) as f64) as usize % (n * n);
+                    map[k] = rng.range(0.5, 1.0);
+                }
+            }
+            _ => {}
+        }
+        let fm = FogModel::from_fogmap(
+            &map,
+            n,
+            n,
+            3,
+            LayerExtension::Zero,
+            [0.0, 0.0],
+            1.0,
+            Vertical::new(0.9, 0.0).unwrap(),
+        )
+        .unwrap();
+        let t = std::time::Instant::now();
+        let skipping = Exact::new(&fm);
+        let built = t.elapsed().as_secs_f64();
+        let full = Exact::new(&fm).without_skipping();
+        for (where_, y) in [("y=10000", 10_000.0), ("in-fog", 0.5)] {
+            let rays: Vec<Ray> = (0..count)
+                .map(|_| {
+                    let z = rng.range(0.0, n as f64);
+                    Ray::new(
+                        glam::DVec3::new(-1.0, y, z),
+                        glam::DVec3::new(1.0, rng.range(-1e-3, 1e-3), rng.range(-0.2, 0.2)),
+                        n as f64 + 2.0,
+                        0,
+                    )
+                    .unwrap()
+                })
+                .collect();
+            for r in &rays {
+                let (a, b) = (skipping.optical_depth(r), full.optical_depth(r));
+                assert_eq!(a.to_bits(), b.to_bits(), "{r:?}");
+            }
+            println!(
+                "REPORT skip {n}² {kind}: Exact::new (cache + skip data) built in {built:.3} s"
+            );
+            interleaved(
+                &format!("skip {n}² {kind} {where_} ({count} rays)"),
+                &[("full", &full), ("skip", &skipping)],
+                &rays,
+                rounds,
+            );
+        }
     }
 }

@@ -408,7 +408,11 @@ impl Dda2Recip {
         }
         // estimate: (c + off)·inv > tau ⇔ c > tau/inv − off (inc = 1) or c < tau/inv − off
         let x = tau / self.inv[a] - self.off[a];
-        let guess = if inc > 0 { x.floor() + 1.0 } else { x.ceil() - 1.0 };
+        let guess = if inc > 0 {
+            x.floor() + 1.0
+        } else {
+            x.ceil() - 1.0
+        };
         let (lo, hi) = if inc > 0 { (from, stop) } else { (stop, from) };
         let mut c = if guess >= hi as f64 {
             hi

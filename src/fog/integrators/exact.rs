@@ -38,6 +38,42 @@
 //!   worst at `|c| = 1`, plus the product's rounding), inside the `64·ε·(D/h + n_c)` term of
 //!   [`Exact`]'s bound and inside `1e-12`.
 //!
+//! ## Skipping
+//!
+//! [`Exact::new`] and [`ExactLayers::new`] also skip work whose result is provably `±0`,
+//! without changing a bit of the optical depth (tested against the full walk,
+//! [`Exact::without_skipping`], in tests/fog_skip.rs). What a skipped piece would have done is
+//! replayed exactly: it adds `±0` to a sum that starts at `+0` (so it is never `−0`, and adding
+//! `±0` leaves every other value unchanged), and it drops the carried vertical factor (the next
+//! piece re-anchors by `libm::exp`), which the skip also does; skipped pieces are not visited,
+//! so skipping is only applied by `optical_depth`, never by `trace`. The walk resumes by
+//! [`crate::grid::dda2::Dda2Recip::advance_past`], in the state stepping would have reached (the
+//! same cells and crossing times, bit for bit).
+//! - **Empty cells**: a cell none of whose overlapping coefficients is non-zero integrates to
+//!   0 and drops the carry. An [`Occupancy`] pyramid over the layer's piece cells gives, at such
+//!   a cell, the largest aligned empty block around it and the bounding box of the occupied
+//!   cells (the support of the non-zero coefficients' `φ_{j,k}`, clipped exactly on the cells
+//!   the walk crosses); the walk jumps to the block's exit, or to where the ray enters the box
+//!   (or ends, if it moves away from it). A ray's cost then grows with the occupied cells and
+//!   the empty blocks it crosses (logarithmically many per occupied stretch), not with the
+//!   map's width; a ray missing the support costs one cell.
+//! - **Underflowing vertical factor**: where the exact exponent `−λ·|y0r + dy·t|` is below
+//!   `−768` (`t ≤ t_lo` or `t ≥ t_hi`, `underflow_window`), the computed one is below `−746`:
+//!   with `λ·|y0r| ≤ 1e15` (checked per ray), `exponent_exact`'s absolute error is at most
+//!   `4λε|y0r| + 4ε|e| ≤ 0.45 + 4ε|e|`, and the rounding of `t_lo`, `t_hi` moves the exact
+//!   exponent by at most `3ε·(768 + λ|y0r|) ≤ 0.34`. `libm::exp` returns exactly 0 below
+//!   `−745.14`, so a piece there has `e^{e(t_a)} = 0` — the carry cannot supply it instead:
+//!   a carried value is the last anchor's `exp` times at most 31 factors `e^c`, within
+//!   `e^{±1}` of `e^{e(t_a)}` by the same bounds, so below `1e-280` before such a piece and
+//!   already dropped — and the piece integrates to `len·0·Σ r_k J_k = ±0` (`|c| > 1` pieces
+//!   and unbounded ones likewise: `0·(finite)`). The sums are finite because the layer's
+//!   coefficients are bounded (`|C| ≤ 1e200`, factor pieces `≤ 1e6`: [`LayerSkip`]); layers
+//!   beyond that skip no underflow. Pieces before `t_lo` come first on their side (nothing
+//!   pending, carry fresh): the walk starts past them; a piece starting after `t_hi` ends its
+//!   side; a range entirely outside `(t_lo, t_hi)` returns `+0` at once. A horizontal ray's
+//!   exponent is `−λ·|y0r|` at every `t`, bit for bit, so it is skipped whole when that is
+//!   below `−768`.
+//!
 //! Error of one piece: `r`'s coefficients come from `P`'s (O(Σ|C|) for B-spline pieces on a
 //! unit cell) by at most `2M` rounded multiply-adds each; the moments are accurate to
 //! `4(L + 3)·ε` relative, and every term of `Σ r_k·J_k` is bounded by `|r_k|·e^{max(0, c)}/(k+1)`
