@@ -4,16 +4,18 @@
 //!
 //! Level 0 is the grid itself; level `k` has one entry per aligned block of `2^k × 2^k` cells
 //! (clipped at the grid's max faces), set when any cell of the block is occupied; the top level
-//! is a single block covering the grid. Building costs one pass over the cells plus a third of
-//! that for the upper levels; a query reads at most one entry per level.
+//! is a single block covering the grid. Flags are stored as bits (a 4096² grid's level 0 takes
+//! 2 MiB). Building costs one pass over the cells plus a third of that for the upper levels; a
+//! query for the largest empty block reads the levels from the top down, so the coarse (small,
+//! cache-resident) levels first, and stops at the first empty one.
 
 /// The occupancy pyramid of a grid of `dims` cells (axis 0, axis 1), cells row-major
 /// (`cell[1]·dims[0] + cell[0]`).
 #[derive(Clone, Debug)]
 pub struct Occupancy {
     dims: [usize; 2],
-    /// Per level `k`: its dimensions (`⌈dims/2^k⌉`) and one flag per block, row-major.
-    levels: Vec<([usize; 2], Vec<bool>)>,
+    /// Per level `k`: its dimensions (`⌈dims/2^k⌉`) and one bit per block, row-major.
+    levels: Vec<([usize; 2], Bits)>,
     /// Inclusive `(min, max)` cell indices of the occupied cells per axis; `None` if none is.
     bbox: Option<([usize; 2], [usize; 2])>,
 }
@@ -37,18 +39,22 @@ impl Occupancy {
                 Some((lo, hi)) => ([lo[0].min(x0), lo[1]], [hi[0].max(x1), z]),
             });
         }
-        let mut levels = vec![(dims, occupied)];
+        let mut level0 = Bits::new(occupied.len());
+        for (k, _) in occupied.iter().enumerate().filter(|(_, &o)| o) {
+            level0.set(k);
+        }
+        let mut levels = vec![(dims, level0)];
         loop {
             let (d, prev) = levels.last().expect("level 0 is there");
             if d[0] <= 1 && d[1] <= 1 {
                 break;
             }
             let nd = [d[0].div_ceil(2), d[1].div_ceil(2)];
-            let mut next = vec![false; nd[0] * nd[1]];
+            let mut next = Bits::new(nd[0] * nd[1]);
             for z in 0..d[1] {
                 for x in 0..d[0] {
-                    if prev[z * d[0] + x] {
-                        next[(z / 2) * nd[0] + x / 2] = true;
+                    if prev.get(z * d[0] + x) {
+                        next.set((z / 2) * nd[0] + x / 2);
                     }
                 }
             }
@@ -65,7 +71,7 @@ impl Occupancy {
     /// Whether cell `cell` (inside the grid) is occupied.
     #[inline]
     pub fn occupied(&self, cell: [usize; 2]) -> bool {
-        self.levels[0].1[cell[1] * self.dims[0] + cell[0]]
+        self.levels[0].1.get(cell[1] * self.dims[0] + cell[0])
     }
 
     /// Inclusive `(min, max)` indices of the occupied cells per axis, `None` if the grid is
@@ -80,16 +86,18 @@ impl Occupancy {
     /// `None` if the cell is occupied.
     #[inline]
     pub fn empty_block(&self, cell: [usize; 2]) -> Option<([usize; 2], [usize; 2])> {
-        if self.occupied(cell) {
-            return None;
-        }
-        let mut k = 0;
-        while k + 1 < self.levels.len() {
-            let (d, flags) = &self.levels[k + 1];
-            if flags[(cell[1] >> (k + 1)) * d[0] + (cell[0] >> (k + 1))] {
+        // a block is empty only if every block it contains is: the first empty level from the
+        // top is the largest
+        let mut k = self.levels.len();
+        loop {
+            if k == 0 {
+                return None;
+            }
+            k -= 1;
+            let (d, flags) = &self.levels[k];
+            if !flags.get((cell[1] >> k) * d[0] + (cell[0] >> k)) {
                 break;
             }
-            k += 1;
         }
         let lo = [(cell[0] >> k) << k, (cell[1] >> k) << k];
         let hi = [
@@ -97,6 +105,26 @@ impl Occupancy {
             (lo[1] + (1 << k) - 1).min(self.dims[1] - 1),
         ];
         Some((lo, hi))
+    }
+}
+
+/// A fixed-length bit set.
+#[derive(Clone, Debug)]
+struct Bits(Vec<u64>);
+
+impl Bits {
+    fn new(n: usize) -> Bits {
+        Bits(vec![0; n.div_ceil(64)])
+    }
+
+    #[inline]
+    fn set(&mut self, k: usize) {
+        self.0[k >> 6] |= 1 << (k & 63);
+    }
+
+    #[inline]
+    fn get(&self, k: usize) -> bool {
+        self.0[k >> 6] >> (k & 63) & 1 != 0
     }
 }
 

@@ -981,7 +981,15 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
         // every piece integrates to ±0, and a sum of zeros from +0 is +0
         return 0.0;
     }
-    let occupancy = skip.map(|s| &s.occupancy);
+    if skip.is_some_and(|s| s.occupancy.bbox().is_none()) {
+        // no cell of the layer holds a non-zero coefficient: every piece integrates to 0
+        return 0.0;
+    }
+    // consulted before computing a cell's polynomial (with a cache, its own test is as cheap)
+    let occupancy = match cache {
+        None => skip.map(|s| &s.occupancy),
+        Some(_) => None,
+    };
     // the ray in the piece grid's units (cell-local coordinate = pl − index + dl·t)
     let pl = [
         (p[0] - grid.min[0]) / grid.cell[0],
@@ -994,11 +1002,9 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
     } else {
         -v.lambda * dy
     };
-    // the factors in fixed-size storage, only where cell polynomials are computed on the fly
-    let ctx = match cache {
-        Some(_) => None,
-        None => Some(LayerCtx::<M>::new(layer)),
-    };
+    // the factors in fixed-size storage, only where cell polynomials are computed on the fly,
+    // built at the first cell that needs it
+    let mut ctx: Option<LayerCtx<M>> = None;
     let mut qbuf = [0.0; MAX_LEN];
     let mut sum = 0.0;
     // ρ^Y's exponent is affine in t on each side of fog_y: each side is traversed on its own,
@@ -1044,11 +1050,10 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
                 break;
             }
             let cell = step.cell;
-            let poly = match (cache, &ctx) {
+            let poly = match cache {
                 _ if occupancy.is_some_and(|o| !o.occupied(cell)) => None,
-                (Some(c), _) => c.get::<M>(cell),
-                (None, Some(ctx)) => cell_poly::<M>(ctx, cell),
-                (None, None) => unreachable!("the context is built when there is no cache"),
+                Some(c) => c.get::<M>(cell),
+                None => cell_poly::<M>(ctx.get_or_insert_with(|| LayerCtx::new(layer)), cell),
             };
             // (through i64: the same value for any index < 2⁶³, one signed conversion instead of
             // the unsigned sequence x86-64 needs)
