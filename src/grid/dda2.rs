@@ -376,7 +376,7 @@ impl Dda2Recip {
 
 impl Dda2Recip {
     /// The direction the walk moves along axis `a`: `1`, `-1`, or `0` (never steps along it).
-    #[inline]
+    #[inline(always)]
     pub fn direction(&self, a: usize) -> i64 {
         self.inc[a]
     }
@@ -384,7 +384,7 @@ impl Dda2Recip {
     /// The parameter at which the ray leaves cell `index` along axis `a` in its direction of
     /// motion, `(index + off)·inv` — the expression every step evaluates, so the same bits as
     /// the crossing the walk reports there; `+∞` along an axis it never moves along.
-    #[inline]
+    #[inline(always)]
     pub fn exit_crossing(&self, a: usize, index: i64) -> f64 {
         if self.inc[a] == 0 {
             f64::INFINITY
@@ -397,6 +397,7 @@ impl Dda2Recip {
     /// whose exit crossing is `> tau`; `None` if even the last cell's is `≤ tau`. Crossings are
     /// non-decreasing in the index (a monotone rounding of a monotone expression), so the
     /// first such index is found from an estimate and a few exact comparisons.
+    #[inline(always)]
     fn first_after(&self, a: usize, tau: f64) -> Option<i64> {
         let (inc, from, stop) = (self.inc[a], self.cell[a], self.stop[a]);
         let t = |c: i64| (c as f64 + self.off[a]) * self.inv[a];
@@ -436,7 +437,8 @@ impl Dda2Recip {
     /// walk is left in the state [`Iterator::next`] would have reached after yielding them (the
     /// same cell, crossing times and entry parameter, bit for bit), or ended if one of them
     /// would have been its last. Does nothing when the next step leaves after `tau` (or `tau`
-    /// is NaN). O(1) plus a few comparisons, whatever the number of steps skipped.
+    /// is NaN). O(1) plus a few comparisons, whatever the number of steps skipped. Inlined, so
+    /// that a walk it is called on can stay in registers.
     ///
     /// Why it is exact: a step crosses every pending face crossing equal to the smallest one,
     /// so the walk consumes each axis' (non-decreasing) crossing sequence in time order; after
@@ -444,6 +446,7 @@ impl Dda2Recip {
     /// exceeds `tau`, its entry parameter is the running maximum of the consumed crossings, and
     /// the walk has ended iff one of them reached the range's end (the last cell's exit is at
     /// least the end: [`Dda2Recip`]'s documentation).
+    #[inline(always)]
     pub fn advance_past(&mut self, tau: f64) {
         let t_next = if self.tc[1] < self.tc[0] {
             self.tc[1]

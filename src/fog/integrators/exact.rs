@@ -758,6 +758,7 @@ impl LayerSkip {
     /// (its aligned empty block of the pyramid; the slab beyond the occupied cells' bounding box
     /// along an axis, whose exit is `+∞` when the ray moves away from the box; `+∞` for a
     /// layer without an occupied cell).
+    #[inline(always)]
     fn empty_until(&self, it: &crate::grid::dda2::Dda2Recip, cell: [usize; 2]) -> f64 {
         let o = &self.occupancy;
         let Some((blo, bhi)) = o.bbox() else {
