@@ -38,13 +38,50 @@
 //!   worst at `|c| = 1`, plus the product's rounding), inside the `64·ε·(D/h + n_c)` term of
 //!   [`Exact`]'s bound and inside `1e-12`.
 //!
+//! ## Skipping
+//!
+//! [`Exact::new`] and [`ExactLayers::new`] also skip work whose result is provably `±0`,
+//! without changing a bit of the optical depth (tested against the full walk,
+//! [`Exact::without_skipping`], in tests/fog_skip.rs). What a skipped piece would have done is
+//! replayed exactly: it adds `±0` to a sum that starts at `+0` (so it is never `−0`, and adding
+//! `±0` leaves every other value unchanged), and it drops the carried vertical factor (the next
+//! piece re-anchors by `libm::exp`), which the skip also does; skipped pieces are not visited,
+//! so skipping is only applied by `optical_depth`, never by `trace`. The walk resumes by
+//! [`crate::grid::dda2::Dda2Recip::advance_past`], in the state stepping would have reached (the
+//! same cells and crossing times, bit for bit).
+//! - **Empty cells**: a cell none of whose overlapping coefficients is non-zero integrates to
+//!   0 and drops the carry. An [`Occupancy`] pyramid over the layer's piece cells gives, at such
+//!   a cell, the largest aligned empty block around it and the bounding box of the occupied
+//!   cells (the support of the non-zero coefficients' `φ_{j,k}`, clipped exactly on the cells
+//!   the walk crosses); the walk jumps to the block's exit, or to where the ray enters the box
+//!   (or ends, if it moves away from it). A ray's cost then grows with the occupied cells and
+//!   the empty blocks it crosses (logarithmically many per occupied stretch), not with the
+//!   map's width; a ray missing the support costs one cell.
+//! - **Underflowing vertical factor**: where the exact exponent `−λ·|y0r + dy·t|` is below
+//!   `−768` (`t ≤ t_lo` or `t ≥ t_hi`, `underflow_window`), the computed one is below `−746`:
+//!   with `λ·|y0r| ≤ 1e15` (checked per ray), `exponent_exact`'s absolute error is at most
+//!   `4λε|y0r| + 4ε|e| ≤ 0.45 + 4ε|e|`, and the rounding of `t_lo`, `t_hi` moves the exact
+//!   exponent by at most `3ε·(768 + λ|y0r|) ≤ 0.34`. `libm::exp` returns exactly 0 below
+//!   `−745.14`, so a piece there has `e^{e(t_a)} = 0` — the carry cannot supply it instead:
+//!   a carried value is the last anchor's `exp` times at most 31 factors `e^c`, within
+//!   `e^{±1}` of `e^{e(t_a)}` by the same bounds, so below `1e-280` before such a piece and
+//!   already dropped — and the piece integrates to `len·0·Σ r_k J_k = ±0` (`|c| > 1` pieces
+//!   and unbounded ones likewise: `0·(finite)`). The sums are finite because the layer's
+//!   coefficients are bounded (`|C| ≤ 1e200`, factor pieces `≤ 1e6`: [`LayerSkip`]); layers
+//!   beyond that skip no underflow. Pieces before `t_lo` come first on their side (nothing
+//!   pending, carry fresh): the walk starts past them; a piece starting after `t_hi` ends its
+//!   side; a range entirely outside `(t_lo, t_hi)` returns `+0` at once. A horizontal ray's
+//!   exponent is `−λ·|y0r|` at every `t`, bit for bit, so it is skipped whole when that is
+//!   below `−768`.
+//!
 //! Error of one piece: `r`'s coefficients come from `P`'s (O(Σ|C|) for B-spline pieces on a
 //! unit cell) by at most `2M` rounded multiply-adds each; the moments are accurate to
 //! `4(L + 3)·ε` relative, and every term of `Σ r_k·J_k` is bounded by `|r_k|·e^{max(0, c)}/(k+1)`
 //! — a few tens of ε relative to `len·e^{…}·Σ|r_k|/(k+1)`, the same form as
 //! [`crate::num::expint`]'s bound.
 
-use crate::fog::model::{FogModel, Layer, Vertical};
+use crate::fog::model::{FogModel, Layer, Vertical, VerticalAlong};
+use crate::fog::occupancy::Occupancy;
 use crate::fog::piece::infinite_piece;
 use crate::fog::ray::Ray;
 use crate::fog::ray_integrator::{RayIntegrator, TraceStep};
@@ -75,16 +112,18 @@ pub fn layer_optical_depth_range(
     t1: f64,
     visit: impl FnMut([usize; 2], f64, f64, f64),
 ) -> f64 {
-    layer_range_dispatch(layer, None, v, origin, ray, t0, t1, visit)
+    layer_range_dispatch(layer, None, None, v, origin, ray, t0, t1, visit)
 }
 
 /// [`layer_optical_depth_range`] with the layer's [`CellCache`] (bit-identical results; the
-/// cache only saves recomputing each cell's polynomial). `cache` must have been built from
-/// `layer` ([`CellCache::build`]).
+/// cache only saves recomputing each cell's polynomial) and its [`LayerSkip`] (bit-identical
+/// results; skipped pieces are not visited, so `skip` is only given where `visit` ignores its
+/// calls). Both must have been built from `layer` ([`CellCache::build`], [`LayerSkip::build`]).
 #[allow(clippy::too_many_arguments)]
 fn layer_range_dispatch(
     layer: &Layer,
     cache: Option<&CellCache>,
+    skip: Option<&LayerSkip>,
     v: &Vertical,
     origin: [f64; 2],
     ray: &Ray,
@@ -95,16 +134,17 @@ fn layer_range_dispatch(
     // a cache is built from its layer by the integrator that holds both (and borrows the model
     // immutably), so it fits; the check stays in debug builds
     debug_assert!(cache.map_or(true, |c| c.fits(layer)));
+    debug_assert!(skip.map_or(true, |s| s.fits(layer)));
     let w = &mut visit;
     let order = match cache {
         Some(c) => Some(c.order()),
         None => fast_order(layer),
     };
     match order {
-        Some(1) => layer_range::<1, 1, _>(layer, cache, v, origin, ray, t0, t1, w),
-        Some(2) => layer_range::<2, 3, _>(layer, cache, v, origin, ray, t0, t1, w),
-        Some(3) => layer_range::<3, 5, _>(layer, cache, v, origin, ray, t0, t1, w),
-        Some(4) => layer_range::<4, 7, _>(layer, cache, v, origin, ray, t0, t1, w),
+        Some(1) => layer_range::<1, 1, _>(layer, cache, skip, v, origin, ray, t0, t1, w),
+        Some(2) => layer_range::<2, 3, _>(layer, cache, skip, v, origin, ray, t0, t1, w),
+        Some(3) => layer_range::<3, 5, _>(layer, cache, skip, v, origin, ray, t0, t1, w),
+        Some(4) => layer_range::<4, 7, _>(layer, cache, skip, v, origin, ray, t0, t1, w),
         _ => layer_optical_depth_generic(layer, v, origin, ray, t0, t1, visit),
     }
 }
@@ -179,12 +219,16 @@ fn layer_optical_depth_generic(
 ///   few tens of ε relative to its own ∫|ρ| (see [`crate::num::expint`]).
 ///
 /// Construction: [`Exact::new`] precomputes each cell's polynomial (a per-cell cache, while the
-/// integrator borrows the model immutably, so the cache cannot go stale); [`Exact::uncached`]
-/// computes them as it goes (for one-off rays). Both give bit-identical results.
+/// integrator borrows the model immutably, so the cache cannot go stale) and what lets a ray
+/// skip provably-zero work ([`LayerSkip`]: the cells of the map that are empty, as an occupancy
+/// pyramid, and where the vertical factor underflows); [`Exact::uncached`] computes the
+/// polynomials as it goes and skips nothing (for one-off rays); [`Exact::without_skipping`]
+/// integrates every crossed cell. All give bit-identical results.
 /// The fields are private so that a cache can never be paired with another model.
 pub struct Exact<'a> {
     model: &'a FogModel,
     cache: Option<CellCache>,
+    skip: Option<LayerSkip>,
 }
 
 impl<'a> Exact<'a> {
@@ -196,14 +240,26 @@ impl<'a> Exact<'a> {
         Exact {
             model,
             cache: CellCache::build(&model.spline),
+            skip: LayerSkip::build(&model.spline),
         }
     }
 
-    /// The integrator without a cache (cheaper to build, slower per ray; same results).
+    /// The integrator without a cache and without skipping (cheaper to build, slower per ray;
+    /// same results).
     ///
-    /// See also [`Exact::new`] (cached).
+    /// See also [`Exact::new`] (cached, skipping).
     pub fn uncached(model: &'a FogModel) -> Exact<'a> {
-        Exact { model, cache: None }
+        Exact {
+            model,
+            cache: None,
+            skip: None,
+        }
+    }
+
+    /// The same integrator walking every crossed cell (no [`LayerSkip`]): the reference the
+    /// skipping walk is compared with, bit for bit.
+    pub fn without_skipping(self) -> Exact<'a> {
+        Exact { skip: None, ..self }
     }
 
     /// The model it integrates.
@@ -222,6 +278,7 @@ impl RayIntegrator for Exact<'_> {
         layer_range_dispatch(
             &m.spline,
             c,
+            self.skip.as_ref(),
             &m.vertical,
             m.origin,
             ray,
@@ -239,10 +296,12 @@ impl RayIntegrator for Exact<'_> {
 /// borders) times ρ^Y: each layer integrated exactly over its own level's cells, as [`Exact`]
 /// does for the spline, and the layers summed in a fixed order (coarsest first). Same error
 /// bound as [`Exact`], with `R` the sum over layers of `∫|layer·ρ^Y|`. Constructed as [`Exact`]
-/// is ([`ExactLayers::new`] with one cell cache per layer, or [`ExactLayers::uncached`]).
+/// is ([`ExactLayers::new`] with one cell cache and one [`LayerSkip`] per layer,
+/// [`ExactLayers::uncached`], [`ExactLayers::without_skipping`]).
 pub struct ExactLayers<'a> {
     model: &'a FogModel,
     caches: Vec<Option<CellCache>>,
+    skips: Vec<Option<LayerSkip>>,
 }
 
 impl<'a> ExactLayers<'a> {
@@ -253,16 +312,26 @@ impl<'a> ExactLayers<'a> {
         ExactLayers {
             model,
             caches: model.layers.iter().map(CellCache::build).collect(),
+            skips: model.layers.iter().map(LayerSkip::build).collect(),
         }
     }
 
-    /// The integrator without caches (same results).
+    /// The integrator without caches and without skipping (same results).
     ///
-    /// See also [`ExactLayers::new`] (cached).
+    /// See also [`ExactLayers::new`] (cached, skipping).
     pub fn uncached(model: &'a FogModel) -> ExactLayers<'a> {
         ExactLayers {
             model,
             caches: Vec::new(),
+            skips: Vec::new(),
+        }
+    }
+
+    /// The same integrator walking every crossed cell of every layer (no [`LayerSkip`]).
+    pub fn without_skipping(self) -> ExactLayers<'a> {
+        ExactLayers {
+            skips: Vec::new(),
+            ..self
         }
     }
 
@@ -283,9 +352,11 @@ impl RayIntegrator for ExactLayers<'_> {
             .enumerate()
             .map(|(i, l)| {
                 let c = self.caches.get(i).and_then(|c| c.as_ref());
+                let s = self.skips.get(i).and_then(|s| s.as_ref());
                 layer_range_dispatch(
                     l,
                     c,
+                    s,
                     &m.vertical,
                     m.origin,
                     ray,
@@ -602,6 +673,169 @@ impl CellCache {
     }
 }
 
+/// What the exact kernel may skip on one layer without changing a bit of its result (module
+/// documentation, "Skipping"): the layer's empty piece cells as an [`Occupancy`] pyramid (a
+/// cell is empty when every coefficient overlapping it is 0, exactly where `cell_poly` finds
+/// no polynomial), and whether its coefficients are small enough (`|C| ≤ 1e200`, factor pieces
+/// `≤ 1e6`) that every piece's polynomial part is finite, so that a piece whose vertical
+/// factor underflows to 0 integrates to ±0. Built by [`Exact::new`] and [`ExactLayers::new`].
+#[derive(Clone, Debug)]
+pub struct LayerSkip {
+    occupancy: Occupancy,
+    underflow: bool,
+}
+
+impl LayerSkip {
+    /// The skip data of `layer`, or `None` where the fast path does not apply
+    /// ([`CellCache::build`]'s condition on the factors).
+    pub fn build(layer: &Layer) -> Option<LayerSkip> {
+        fast_order(layer)?;
+        let dims = layer.piece_grid().dims;
+        let periodic = layer.boundary == crate::fog::model::LayerExtension::Periodic;
+        let (pux, npx, puz, npz) = (
+            layer.fx.per_unit,
+            layer.fx.pieces.len(),
+            layer.fz.per_unit,
+            layer.fz.pieces.len(),
+        );
+        let (cols, rows) = (layer.cols, layer.rows);
+        if layer.coefs.len() != cols.checked_mul(rows)? {
+            return None;
+        }
+        let nonzero: Vec<bool> = layer.coefs.iter().map(|&c| c != 0.0).collect();
+        // separably, as `cell_poly` gathers: row i has a non-zero coefficient overlapping
+        // piece column cx, then piece cell (cx, cz) has one in a row overlapping cz
+        let mut buf = [(0usize, 0usize); 2 * crate::fog::basis::MAX_ORDER];
+        let xs: Vec<Vec<usize>> = (0..dims[0])
+            .map(|cx| {
+                let n = gather(pux, npx, cols, periodic, cx, &mut buf);
+                buf[..n].iter().map(|&(j, _)| j).collect()
+            })
+            .collect();
+        let mut row_occ = vec![false; rows * dims[0]];
+        for i in 0..rows {
+            let c = &nonzero[i * cols..][..cols];
+            if !c.iter().any(|&b| b) {
+                continue;
+            }
+            for (cx, js) in xs.iter().enumerate() {
+                row_occ[i * dims[0] + cx] = js.iter().any(|&j| c[j]);
+            }
+        }
+        let mut occ = vec![false; dims[0].checked_mul(dims[1])?];
+        for cz in 0..dims[1] {
+            let n = gather(puz, npz, rows, periodic, cz, &mut buf);
+            let out = &mut occ[cz * dims[0]..][..dims[0]];
+            for &(i, _) in &buf[..n] {
+                for (o, &r) in out.iter_mut().zip(&row_occ[i * dims[0]..][..dims[0]]) {
+                    *o |= r;
+                }
+            }
+        }
+        let max_c = layer.coefs.iter().fold(0.0f64, |m, c| m.max(c.abs()));
+        let max_f = [&layer.fx, &layer.fz]
+            .iter()
+            .flat_map(|f| f.pieces.iter().flatten())
+            .fold(0.0f64, |m, c| m.max(c.abs()));
+        Some(LayerSkip {
+            occupancy: Occupancy::from_cells(dims, occ)?,
+            underflow: max_c <= 1e200 && max_f <= 1e6,
+        })
+    }
+
+    /// The layer's occupancy pyramid over its piece cells.
+    pub fn occupancy(&self) -> &Occupancy {
+        &self.occupancy
+    }
+
+    /// Whether this was built for `layer`'s piece grid.
+    pub(crate) fn fits(&self, layer: &Layer) -> bool {
+        layer.piece_grid().dims == self.occupancy.dims()
+    }
+
+    /// The parameter up to which the walk `it`, having just left the empty cell `cell`,
+    /// crosses empty cells only: the largest exit crossing of an empty region holding `cell`
+    /// (its aligned empty block of the pyramid; the slab beyond the occupied cells' bounding box
+    /// along an axis, whose exit is `+∞` when the ray moves away from the box; `+∞` for a
+    /// layer without an occupied cell).
+    #[inline(always)]
+    fn empty_until(&self, it: &crate::grid::dda2::Dda2Recip, cell: [usize; 2]) -> f64 {
+        let o = &self.occupancy;
+        let Some((blo, bhi)) = o.bbox() else {
+            return f64::INFINITY;
+        };
+        let mut until = f64::NEG_INFINITY;
+        if let Some((lo, hi)) = o.empty_block(cell) {
+            let mut t = f64::INFINITY;
+            for a in 0..2 {
+                let last = match it.direction(a) {
+                    1 => hi[a],
+                    -1 => lo[a],
+                    _ => continue,
+                };
+                t = t.min(it.exit_crossing(a, last as i64));
+            }
+            until = until.max(t);
+        }
+        for a in 0..2 {
+            let dir = it.direction(a);
+            let t = if cell[a] < blo[a] {
+                if dir > 0 {
+                    it.exit_crossing(a, blo[a] as i64 - 1)
+                } else {
+                    f64::INFINITY
+                }
+            } else if cell[a] > bhi[a] {
+                if dir < 0 {
+                    it.exit_crossing(a, bhi[a] as i64 + 1)
+                } else {
+                    f64::INFINITY
+                }
+            } else {
+                continue;
+            };
+            until = until.max(t);
+        }
+        until
+    }
+}
+
+/// Bound on the exponent of ρ^Y beyond which the exact kernel's vertical factor is skipped:
+/// where the exact exponent `−λ·|y0r + dy·t|` is below `−UNDERFLOW_EXPONENT`, the computed one
+/// is below −746 (module documentation, "Skipping"), where `libm::exp` returns exactly 0.
+const UNDERFLOW_EXPONENT: f64 = 768.0;
+
+/// `(t_lo, t_hi)` such that every piece of the ray inside `t ≤ t_lo` or `t ≥ t_hi` has a
+/// vertical factor that underflows to exactly 0 in the kernel's arithmetic (module
+/// documentation, "Skipping"); `(−∞, +∞)` where no such bound is claimed (γ = 1, or
+/// `λ·|y0r| > 1e15`, where the exponent's rounding is not small against the margin), and
+/// `(+∞, −∞)` for a horizontal ray whose constant exponent underflows.
+fn underflow_window(a: &VerticalAlong) -> (f64, f64) {
+    let none = (f64::NEG_INFINITY, f64::INFINITY);
+    let (lambda, y0r, dy) = (a.lambda, a.y0r, a.dy);
+    if !(lambda > 0.0) || !(lambda * y0r.abs() <= 1e15) {
+        return none;
+    }
+    let l = UNDERFLOW_EXPONENT / lambda;
+    if !l.is_finite() {
+        return none;
+    }
+    if dy == 0.0 {
+        // the exponent is −λ·|y0r| at every t, bit for bit (t_split is NaN)
+        return if lambda * y0r.abs() >= UNDERFLOW_EXPONENT {
+            (f64::INFINITY, f64::NEG_INFINITY)
+        } else {
+            none
+        };
+    }
+    let (u, w) = ((-l - y0r) / dy, (l - y0r) / dy);
+    if u < w {
+        (u, w)
+    } else {
+        (w, u)
+    }
+}
+
 /// The carried vertical factor e^{e(t)} of the exact kernel (module documentation): valid at
 /// the next piece's start while `n > 0`, re-anchored by `libm::exp` every [`REANCHOR`] pieces.
 struct Carry {
@@ -717,11 +951,13 @@ impl<const L: usize> Pending<L> {
 
 /// The fast path of [`layer_optical_depth_range`] for order `M` (both
 /// factors of `M` coefficients per piece); `L = 2M − 1` is the length of ρ^XZ along a segment.
-/// `cache`, when given, must be the layer's own ([`CellCache::fits`]).
+/// `cache` and `skip`, when given, must be the layer's own ([`CellCache::fits`],
+/// [`LayerSkip::fits`]); with `skip`, the pieces it skips are not visited.
 #[allow(clippy::too_many_arguments)]
 pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f64, f64, f64)>(
     layer: &Layer,
     cache: Option<&CellCache>,
+    skip: Option<&LayerSkip>,
     v: &Vertical,
     origin: [f64; 2],
     ray: &Ray,
@@ -737,6 +973,24 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
     let along = v.along(ray.origin.y, ray.dir.y);
     let (y0r, dy, t_split) = (along.y0r, along.dy, along.t_split);
     let expo = |t: f64| along.exponent_exact(t);
+    // pieces inside t ≤ t_lo or t ≥ t_hi integrate to ±0 and leave the carry dropped
+    let (t_lo, t_hi) = match skip {
+        Some(s) if s.underflow => underflow_window(&along),
+        _ => (f64::NEG_INFINITY, f64::INFINITY),
+    };
+    if t1 <= t_lo || t0 >= t_hi {
+        // every piece integrates to ±0, and a sum of zeros from +0 is +0
+        return 0.0;
+    }
+    if skip.is_some_and(|s| s.occupancy.bbox().is_none()) {
+        // no cell of the layer holds a non-zero coefficient: every piece integrates to 0
+        return 0.0;
+    }
+    // consulted before computing a cell's polynomial (with a cache, its own test is as cheap)
+    let occupancy = match cache {
+        None => skip.map(|s| &s.occupancy),
+        Some(_) => None,
+    };
     // the ray in the piece grid's units (cell-local coordinate = pl − index + dl·t)
     let pl = [
         (p[0] - grid.min[0]) / grid.cell[0],
@@ -749,11 +1003,9 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
     } else {
         -v.lambda * dy
     };
-    // the factors in fixed-size storage, only where cell polynomials are computed on the fly
-    let ctx = match cache {
-        Some(_) => None,
-        None => Some(LayerCtx::<M>::new(layer)),
-    };
+    // the factors in fixed-size storage, only where cell polynomials are computed on the fly,
+    // built at the first cell that needs it
+    let mut ctx: Option<LayerCtx<M>> = None;
     let mut qbuf = [0.0; MAX_LEN];
     let mut sum = 0.0;
     // ρ^Y's exponent is affine in t on each side of fog_y: each side is traversed on its own,
@@ -785,16 +1037,24 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
         // at a time: bit-identical).
         let mut prev = Pending::<L>::EMPTY;
         let mut waiting = false;
-        for step in grid.traverse_recip(p, d, ra, rb) {
+        let mut walk = grid.traverse_recip(p, d, ra, rb);
+        // the pieces before t_lo are zeros that drop the carry: at a side's start nothing is
+        // pending and the carry is fresh, so skipping them changes nothing
+        walk.advance_past(t_lo);
+        while let Some(step) = walk.next() {
             let (sa, sb) = (step.t_enter, step.t_exit);
             if !(sb > sa) {
                 continue;
             }
+            if sa >= t_hi {
+                // this piece and every later one integrate to ±0
+                break;
+            }
             let cell = step.cell;
-            let poly = match (cache, &ctx) {
-                (Some(c), _) => c.get::<M>(cell),
-                (None, Some(ctx)) => cell_poly::<M>(ctx, cell),
-                (None, None) => unreachable!("the context is built when there is no cache"),
+            let poly = match cache {
+                _ if occupancy.is_some_and(|o| !o.occupied(cell)) => None,
+                Some(c) => c.get::<M>(cell),
+                None => cell_poly::<M>(ctx.get_or_insert_with(|| LayerCtx::new(layer)), cell),
             };
             // (through i64: the same value for any index < 2⁶³, one signed conversion instead of
             // the unsigned sequence x86-64 needs)
@@ -832,8 +1092,14 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
             }
             carry.n = 0;
             let val = match poly {
-                // ρ^XZ ≡ 0 on this cell: the piece integrates to 0 (the carry is dropped)
-                None => 0.0,
+                // ρ^XZ ≡ 0 on this cell: the piece integrates to 0 (the carry is dropped), and
+                // so does every piece up to the end of the empty region around it
+                None => {
+                    if let Some(s) = skip {
+                        walk.advance_past(s.empty_until(&walk, cell));
+                    }
+                    0.0
+                }
                 Some(_) if sb.is_infinite() => {
                     infinite_piece(layer, cell, local(sa), v, y0r + dy * sa, dy, &mut qbuf)
                 }
