@@ -1,4 +1,4 @@
-//! The exact renderer's absorbed-term sums against its naive sibling (every culled Gaussian
+//! The exact renderer's absorbed-term sums (`ExactRenderer::absorbed`) against its naive sibling (every culled Gaussian
 //! summed), bit for bit, on random RBF media.
 
 use brume::smoke::render::{render, ExactRenderer, Renderer, Setup};
@@ -42,7 +42,7 @@ fn absorbed_sums_render_the_naive_bits() {
     for (seed, n, lights) in [(1, 40, 1), (2, 150, 2), (3, 300, 1)] {
         let text = random_scene(seed, n, lights);
         let scene = Scene::parse(&text, Path::new("random.toml")).unwrap();
-        let fast = ExactRenderer::new(Setup::new(&scene, Layout::Xyz).unwrap());
+        let fast = ExactRenderer::absorbed(Setup::new(&scene, Layout::Xyz).unwrap());
         let naive = ExactRenderer::naive(Setup::new(&scene, Layout::Xyz).unwrap());
         let want = render(&naive as &dyn Renderer, 1, None);
         for threads in [1, 2] {

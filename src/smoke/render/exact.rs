@@ -21,6 +21,7 @@
 
 use super::absorbed::AbsorbedSums;
 use super::cull::cull;
+use super::rbf_index::FanIndex;
 use super::renderer::{RenderMethod, Renderer};
 use super::setup::{Hit, Setup};
 use super::trace::{NoTrace, Step, Trace};
@@ -30,30 +31,65 @@ use crate::smoke::optical_depth::exact_rbf;
 use crate::smoke::sampled::{RayDepth, SampledMedium};
 use glam::DVec3;
 
+/// Share of `render.tolerance` the cull may drop (an absolute bound on the omitted ρ and on the
+/// omitted τ of one segment, [`cull`]).
+const CULL_SHARE: f64 = 0.1;
+
+/// Share of `render.tolerance` each of the optical depths τ_cam and τ_L may drop at one point
+/// ([`FanIndex`]: an absolute bound on the dropped and replaced terms).
+const DROP_SHARE_TAU: f64 = 0.1;
+
+/// Share of `render.tolerance` the density ρ may drop at one point ([`FanIndex`]); smaller
+/// than the optical depths' share because it is absolute where theirs acts relatively
+/// (e^{−τ} changes by a factor e^{±δτ}).
+const DROP_SHARE_RHO: f64 = 1e-3;
+
 /// Exact single scattering (see the module documentation); needs no OPV.
 pub struct ExactRenderer<'a> {
     pub setup: Setup<'a>,
-    /// Whether the RBF sums along the view ray and to the light skip the terms their running
-    /// sums absorb ([`AbsorbedSums`], the same bits) or compute every culled Gaussian.
-    absorbed: bool,
+    /// How the RBF sums along the view ray and to the light are taken.
+    sums: Sums,
+}
+
+/// The RBF sums of an [`ExactRenderer`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Sums {
+    /// Every culled Gaussian's term.
+    Naive,
+    /// The culled Gaussians' terms less those the running sums absorb ([`AbsorbedSums`]: the
+    /// naive bits).
+    Absorbed,
+    /// The culled Gaussians' terms above ε = (tolerance/10)/K per term ([`FanIndex`]).
+    Indexed,
 }
 
 impl<'a> ExactRenderer<'a> {
-    /// The exact renderer over `setup`.
+    /// The exact renderer over `setup`: the culled Gaussians' sums through [`FanIndex`]
+    /// (terms below (tolerance/10)/K dropped, K the culled count; the error bound is in the
+    /// module documentation). See also [`ExactRenderer::naive`], its reference.
     pub fn new(setup: Setup<'a>) -> Self {
         ExactRenderer {
             setup,
-            absorbed: true,
+            sums: Sums::Indexed,
         }
     }
 
-    /// The exact renderer over `setup` with plain sums over every culled Gaussian (no absorbed
-    /// terms skipped): the reference [`ExactRenderer::new`] is tested against, bit for bit.
-    /// See also [`ExactRenderer::new`].
+    /// The exact renderer over `setup` with plain sums over every culled Gaussian at every
+    /// point: the reference [`ExactRenderer::new`] is tested against (within the bound of the
+    /// module documentation) and [`ExactRenderer::absorbed`] is tested against (bit for bit).
     pub fn naive(setup: Setup<'a>) -> Self {
         ExactRenderer {
             setup,
-            absorbed: false,
+            sums: Sums::Naive,
+        }
+    }
+
+    /// The exact renderer over `setup` with the culled Gaussians' sums skipping the terms their
+    /// running sums absorb ([`AbsorbedSums`]): the bits of [`ExactRenderer::naive`].
+    pub fn absorbed(setup: Setup<'a>) -> Self {
+        ExactRenderer {
+            setup,
+            sums: Sums::Absorbed,
         }
     }
 
@@ -75,34 +111,44 @@ impl<'a> ExactRenderer<'a> {
             if let Some((t0, t1)) = clip {
                 let a = o + t0 * d;
                 let b = o + t1 * d;
-                let rbfs = cull(&sc.rbfs, a, b, s, tol * 0.1);
-                let sums = AbsorbedSums::new(rbfs.clone());
-                let absorbed = self.absorbed;
-                let rho_at = |x: DVec3| {
-                    if absorbed {
-                        sums.density(x)
-                    } else {
-                        density(&rbfs, x)
-                    }
+                let rbfs = cull(&sc.rbfs, a, b, s, tol * CULL_SHARE);
+                let mode = self.sums;
+                let sums = (mode == Sums::Absorbed).then(|| AbsorbedSums::new(rbfs.clone()));
+                let index = (mode == Sums::Indexed).then(|| {
+                    FanIndex::new(
+                        &rbfs,
+                        (o, d),
+                        (t0, t1),
+                        s,
+                        (bmin, bmax),
+                        (tol * DROP_SHARE_RHO, tol * DROP_SHARE_TAU),
+                    )
+                });
+                // ρ(x(t)), τ_cam(t) = τ(a, x(t)) and τ_L(t) = τ(x(t), s) over the culled list
+                let rho_at = |t: f64| match (&index, &sums) {
+                    (Some(ix), _) => ix.density(t),
+                    (None, Some(sm)) => sm.density(o + t * d),
+                    (None, None) => density(&rbfs, o + t * d),
                 };
-                let tau_of = |p: DVec3, q: DVec3| {
-                    if absorbed {
-                        sums.optical_depth(bmin, bmax, p, q)
-                    } else {
-                        exact_rbf(&rbfs, bmin, bmax, p, q)
-                    }
+                let tcam = |t: f64| match (&index, &sums) {
+                    (Some(ix), _) => ix.tau_cam(t),
+                    (None, Some(sm)) => sm.optical_depth(bmin, bmax, a, o + t * d),
+                    (None, None) => exact_rbf(&rbfs, bmin, bmax, a, o + t * d),
                 };
-                let tcam = |t: f64| tau_of(a, o + t * d);
+                let tlight = |t: f64| match (&index, &sums) {
+                    (Some(ix), _) => ix.tau_light(t),
+                    (None, Some(sm)) => sm.optical_depth(bmin, bmax, o + t * d, s),
+                    (None, None) => exact_rbf(&rbfs, bmin, bmax, o + t * d, s),
+                };
                 let f = |t: f64| -> f64 {
-                    let x = o + t * d;
-                    let rho = rho_at(x);
+                    let rho = rho_at(t);
                     if rho == 0.0 {
                         return 0.0;
                     }
-                    if setup.tris.blocked(x, s) {
+                    if setup.tris.blocked(o + t * d, s) {
                         return 0.0;
                     }
-                    rho * libm::exp(-tcam(t) - tau_of(x, s))
+                    rho * libm::exp(-tcam(t) - tlight(t))
                 };
                 let (tc, dist) = closest_approach(o, d, s, bmin, bmax);
                 let mut brk = vec![t0, t1];
@@ -125,19 +171,15 @@ impl<'a> ExactRenderer<'a> {
                         brk.push(tb);
                     }
                 }
-                let (integral, panels) = in_scatter((tc, dist), brk, 2, 600, tol, &f);
+                let per_piece = if mode == Sums::Indexed { 1 } else { 2 };
+                let (integral, panels) = in_scatter((tc, dist), brk, per_piece, 600, tol, &f);
                 let integral = integral / (4.0 * std::f64::consts::PI);
                 for c in 0..3 {
                     px[c] += integral * light.intensity[c];
                 }
                 if trace.active() {
                     trace_panels(trace, li, (tc, dist), &panels, light.intensity[0], |t| {
-                        let x = o + t * d;
-                        (
-                            density(&rbfs, x),
-                            tcam(t),
-                            exact_rbf(&rbfs, bmin, bmax, x, s),
-                        )
+                        (rho_at(t), tcam(t), tlight(t))
                     });
                     trace.record(Step::InScatter {
                         light: li,

@@ -27,6 +27,7 @@ pub mod emulate;
 pub mod exact;
 pub mod march;
 pub mod pixels;
+pub mod rbf_index;
 pub mod renderer;
 pub mod setup;
 pub mod stated;
