@@ -1,13 +1,32 @@
-//! The exact renderer — eq. 12.6 to the tolerance `render.tolerance`. For pure-RBF media: τ_cam
-//! and τ_L in closed form ([`crate::smoke::optical_depth::exact_rbf`]) and mesh shadows by exact
-//! ray–triangle tests; the in-scattering integral split at each light's closest approach and at
-//! the Gaussians' closest approaches, and integrated in θ = atan((t − t_c)/d) (which absorbs the
-//! 1/r² peak of a light inside the medium: dt/r² = dθ/d) by adaptive Gauss–Kronrod (7/15,
-//! [`crate::num::quadrature::adaptive_gk_panels`]) to a relative tolerance. Gaussians are culled
-//! per ray and light ([`super::cull::cull`]) when the sum of their bounds stays below
-//! tolerance/10, an absolute bound on both the omitted ρ and the omitted τ; the sums over the
-//! kept Gaussians skip the terms their running sums absorb ([`super::absorbed`]: the same bits
-//! as summing every kept term, which [`ExactRenderer::naive`] does).
+//! The exact renderer — eq. 12.6 to the tolerance `render.tolerance` (call it η). For pure-RBF
+//! media: τ_cam and τ_L in closed form ([`crate::smoke::optical_depth::exact_rbf`]'s terms)
+//! and mesh shadows by exact ray–triangle tests; the in-scattering integral split at each
+//! light's closest approach and at the Gaussians' closest approaches, and integrated in
+//! θ = atan((t − t_c)/d) (which absorbs the 1/r² peak of a light inside the medium:
+//! dt/r² = dθ/d) by adaptive Gauss–Kronrod (7/15,
+//! [`crate::num::quadrature::adaptive_gk_panels`]) to the relative tolerance η, from one
+//! panel per piece (two with the naive and absorbed sums).
+//!
+//! Gaussians are culled per ray and light ([`super::cull::cull`]) while the sum of their
+//! bounds stays below η/10, an absolute bound on both the omitted ρ and the omitted τ of any
+//! segment in the triangle (view segment, light). Over the K Gaussians kept, the sums at each
+//! point of the view ray go through [`FanIndex`]: terms below ε = B/K are dropped (or replaced
+//! within ε), found by bins along the view segment instead of by visiting all K, with
+//! B_ρ = η/1000 for ρ and B = η/10 for each of τ_cam and τ_L; τ_cam reuses the completed
+//! Gaussians' integrals through a prefix sum. So at every point |ρ̃ − ρ_K| ≤ B_ρ and
+//! |τ̃ − τ_K| ≤ 2B (τ̃ = τ̃_cam + τ̃_L, ρ_K and τ_K the sums over the K kept Gaussians), and each
+//! light's in-scattering integral I = ∫ρe^{−τ}/(4πr²) dt differs from the one over the kept
+//! Gaussians by at most
+//!
+//! |Ĩ − I_K| ≤ B_ρ·e^{2B}·Γ + (e^{2B} − 1)·I_K, Γ = ∫dt/(4πr²) ≤ 1/(4·dist)
+//!
+//! (dist the light's distance to the view line), to which the quadrature's estimate
+//! (≤ η·|I|) and the cull's share add. The first term is absolute: on a pixel fainter than
+//! B_ρ·Γ the result is not within η relative (neither was the cull's share). With
+//! [`ExactRenderer::naive`] every kept Gaussian is summed at every point (the reference the
+//! bound is tested against); [`ExactRenderer::absorbed`] skips only the terms the running sums
+//! absorb ([`super::absorbed`]: the naive bits). The results depend on the scene and the ray
+//! alone, not on the number of threads.
 //!
 //! For scenes whose medium is an `[volume] extinction` array, the exact renderer integrates that
 //! volume *as the scene's sampler reconstructs it* ([`crate::smoke::sampled`]): piecewise
