@@ -335,3 +335,56 @@ fn cull_and_index_budgets_add() {
         assert!((ix.density(t) - rho).abs() <= 0.2 * tol, "t {t}");
     }
 }
+
+/// Reference: `ExactRenderer::naive`. The fixture scenes (particles of fig. 12.4 with four
+/// lights, the glow of fig. 12.6, the tetrahedron and the teapot box with mesh shadows and
+/// surface terms): every pixel of a sampled subset within the documented bound, and within the
+/// relative tolerance wherever the naive pixel is at least 1e-3 of the image's brightest.
+#[test]
+fn indexed_render_matches_the_naive_reference_on_the_fixture_scenes() {
+    for (file, every) in [
+        ("fig12_4_particles.toml", 5),
+        ("fig12_6_glow.toml", 5),
+        ("mesh_tetra.toml", 1),
+        ("teapot_box.toml", 7),
+    ] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("fixtures/smoke")
+            .join(file);
+        let scene = Scene::load(&path).unwrap();
+        let fast = ExactRenderer::new(Setup::new(&scene, Layout::Xyz).unwrap());
+        let naive = ExactRenderer::naive(Setup::new(&scene, Layout::Xyz).unwrap());
+        let cam = &fast.setup.camera;
+        let (w, h) = (cam.width, cam.height);
+        let mut rows = Vec::new();
+        for k in (0..w * h).step_by(every) {
+            let (x, y) = (k % w, k / w);
+            let (o, d) = (cam.position, cam.direction(x, y, 0.5, 0.5));
+            rows.push((x, y, o, d, fast.radiance(o, d), naive.radiance(o, d)));
+        }
+        let top = rows.iter().map(|r| r.5[0]).fold(0.0, f64::max);
+        assert!(top > 0.0, "{file}: black");
+        let mut worst: f64 = 0.0;
+        for (x, y, o, d, a, b) in rows {
+            for c in 0..3 {
+                let diff = (a[c] - b[c]).abs();
+                assert!(
+                    diff <= bound(&scene, o, d, b, a, c),
+                    "{file}, pixel ({x}, {y}), channel {c}: {} vs naive {}",
+                    a[c],
+                    b[c]
+                );
+                if b[c] >= 1e-3 * top {
+                    worst = worst.max(diff / b[c]);
+                    assert!(
+                        diff <= scene.render_tolerance * b[c],
+                        "{file}, pixel ({x}, {y}), channel {c}: {} vs naive {}",
+                        a[c],
+                        b[c]
+                    );
+                }
+            }
+        }
+        eprintln!("{file}: largest |new − naive|/naive on lit pixels = {worst:e}");
+    }
+}

@@ -5,7 +5,8 @@
 //! θ = atan((t − t_c)/d) (which absorbs the 1/r² peak of a light inside the medium:
 //! dt/r² = dθ/d) by adaptive Gauss–Kronrod (7/15,
 //! [`crate::num::quadrature::adaptive_gk_panels`]) to the relative tolerance η, from one
-//! panel per piece (two with the naive and absorbed sums).
+//! panel per piece and breaks at 16 Gaussians (two panels per piece and 32 Gaussians with the
+//! naive and absorbed sums, whose bits stay those of the renderer before the index).
 //!
 //! Gaussians are culled per ray and light ([`super::cull::cull`]) while the sum of their
 //! bounds stays below η/10, an absolute bound on both the omitted ρ and the omitted τ of any
@@ -172,8 +173,8 @@ impl<'a> ExactRenderer<'a> {
                 let (tc, dist) = closest_approach(o, d, s, bmin, bmax);
                 let mut brk = vec![t0, t1];
                 // break at the closest approaches of the Gaussians that dominate the ray: the
-                // 32 largest on-ray peaks c·e^{−a²d²} within 1e-3 of the largest (the adaptive
-                // rule refines the rest)
+                // 16 (32 for the naive and absorbed sums) largest on-ray peaks c·e^{−a²d²}
+                // within 1e-3 of the largest (the adaptive rule refines the rest)
                 let mut peaks: Vec<(f64, f64)> = rbfs
                     .iter()
                     .filter_map(|r| {
@@ -185,7 +186,10 @@ impl<'a> ExactRenderer<'a> {
                     .collect();
                 peaks.sort_by(|x, y| y.0.total_cmp(&x.0).then(x.1.total_cmp(&y.1)));
                 let top = peaks.first().map_or(0.0, |p| p.0);
-                for &(pk, tb) in peaks.iter().take(32) {
+                for &(pk, tb) in peaks
+                    .iter()
+                    .take(if mode == Sums::Indexed { 16 } else { 32 })
+                {
                     if pk >= 1e-3 * top {
                         brk.push(tb);
                     }
