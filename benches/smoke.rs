@@ -13,7 +13,8 @@
 //! - `BRUME_SMOKE_BIG=skipview cargo bench --bench smoke`: view-ray empty-space skipping
 //!   (none / bbox + per-cell / bbox + per-cell + bricks), same run, bit-identical images checked;
 //! - `BRUME_SMOKE_BIG=exact10k cargo bench --bench smoke`: the exact reference at 10 000 RBFs,
-//!   time per pixel of the naive RBF sums against the absorbed-term sums (same bits, checked);
+//!   time per pixel of the naive RBF sums, the absorbed-term sums (same bits, checked) and the
+//!   indexed sums of `ExactRenderer::new` (within the tolerance of the naive, checked);
 //! - `BRUME_SMOKE_BIG=mem256 cargo bench --bench smoke`: 256³, 8 lights through the sweep with
 //!   f32 storage, four lights at a time, peak RSS from /proc/self/status (VmHWM).
 
@@ -540,6 +541,7 @@ fn exact10k() {
     }
     let sc = Scene::parse(&t, Path::new("r10k.toml")).unwrap();
     let naive = ExactRenderer::naive(Setup::new(&sc, Layout::Xyz).unwrap());
+    let absorbed = ExactRenderer::absorbed(Setup::new(&sc, Layout::Xyz).unwrap());
     let fast = ExactRenderer::new(Setup::new(&sc, Layout::Xyz).unwrap());
     let cam = &fast.setup.camera;
     let rays: Vec<_> = [(1, 1), (3, 4), (4, 4), (6, 2)]
@@ -549,20 +551,28 @@ fn exact10k() {
     let run = |r: &ExactRenderer| -> Vec<[f64; 3]> {
         rays.iter().map(|&(o, d)| r.radiance(o, d)).collect()
     };
-    let (a, b) = (run(&naive), run(&fast));
-    for (p, q) in a.iter().zip(&b) {
+    let (a, b, f) = (run(&naive), run(&absorbed), run(&fast));
+    let mut worst: f64 = 0.0;
+    for ((p, q), r) in a.iter().zip(&b).zip(&f) {
         for c in 0..3 {
             assert_eq!(p[c].to_bits(), q[c].to_bits(), "{p:?} vs {q:?}");
+            let rel = (r[c] - p[c]).abs() / p[c];
+            assert!(rel <= 1e-4, "indexed {r:?} vs naive {p:?}");
+            worst = worst.max(rel);
         }
     }
-    println!("exact10k: radiances of the 4 pixels equal bit for bit: {b:?}");
+    println!(
+        "exact10k: naive and absorbed radiances of the 4 pixels equal bit for bit: {b:?}; \
+         indexed within {worst:e} relative of them"
+    );
     let mut c = Criterion::default().configure_from_args();
     let mut grp = c.benchmark_group("exact10k");
     grp.sample_size(10)
         .warm_up_time(Duration::from_secs(1))
         .measurement_time(Duration::from_secs(10));
     grp.bench_function("naive_4px", |bch| bch.iter(|| run(&naive)));
-    grp.bench_function("absorbed_4px", |bch| bch.iter(|| run(&fast)));
+    grp.bench_function("absorbed_4px", |bch| bch.iter(|| run(&absorbed)));
+    grp.bench_function("indexed_4px", |bch| bch.iter(|| run(&fast)));
     grp.finish();
     c.final_summary();
 }
