@@ -20,7 +20,10 @@ pub fn cull(rbfs: &[Rbf], a: DVec3, b: DVec3, s: DVec3, budget: f64) -> Vec<Rbf>
             (bound, i)
         })
         .collect();
-    bounds.sort_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
+    // a bound above the budget is never dropped: sort the others only (the keys are distinct,
+    // so the unstable sort gives the stable order)
+    bounds.retain(|b| !(b.0 > budget));
+    bounds.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
     let mut dropped = 0.0;
     let mut keep = vec![true; rbfs.len()];
     for &(bd, i) in &bounds {

@@ -34,7 +34,8 @@
 //!   closed form — or, when both ends of the segment are at least Rᵢ from bᵢ, as the whole
 //!   line's integral cᵢe^{−aᵢ²d_⊥²}·√π/aᵢ (each of the two tails beyond the ends is ≤ ε/2 by
 //!   the bound above, so the replacement is within ε). A Gaussian's bins are taken as the run
-//!   from the first to the last bin it is near.
+//!   from the first to the last bin it is near, searched inside the groups of eight bins it is
+//!   near by the same bound (a group's segments lie within half its width of its middle one).
 //!
 //! Every list is in the Gaussians' order and every sum is taken in a fixed order, so the
 //! results depend on the inputs alone (not on threads). Valid for any K ≥ 1, B > 0 and
@@ -45,6 +46,9 @@ use crate::num::special::erf_diff_w;
 use crate::smoke::model::{Rbf, SQRT_PI};
 use crate::smoke::optical_depth::clip_to_box;
 use glam::DVec3;
+
+/// Bins per group in the search for a Gaussian's bins.
+const GROUP: usize = 8;
 
 /// Relative slack on the squared distances that decide a bin's lists (covers the rounding of
 /// the closest-point computations; a wider list only costs time).
@@ -197,12 +201,12 @@ impl FanIndex {
             ix.cam_lo.push(cam_lo);
             ix.cam_hi.push(cam_hi);
         }
-        // about four bins per mean radius Rᵢ, at most 256
+        // about eight bins per mean radius Rᵢ, at most 512
         if radius_n > 0 && len > 0.0 {
             let mean = radius_sum / radius_n as f64;
-            let want = (4.0 * len / mean).ceil();
-            ix.bins = if want >= 256.0 {
-                256
+            let want = (8.0 * len / mean).ceil();
+            ix.bins = if want >= 512.0 {
+                512
             } else {
                 (want as usize).max(1)
             };
@@ -271,13 +275,12 @@ impl FanIndex {
         (self.view_start, self.view) = csr(self.bins, &runs);
     }
 
-    /// Whether Gaussian i can exceed ε on a segment x(t) → s of bin j: its distance to the
-    /// bin's middle segment less h/2 (every point s + λ(x(t) − s) of a segment of the bin is
-    /// within λ·|t − t_mid| ≤ h/2 of the middle segment's point s + λ(x(t_mid) − s)) is a
+    /// Whether Gaussian i can exceed ε on a segment x(t) → s with |t − t_mid| ≤ half: its
+    /// distance to the middle segment x(t_mid) → s less `half` (every point s + λ(x(t) − s)
+    /// is within λ·|t − t_mid| ≤ half of the middle segment's point s + λ(x(t_mid) − s)) is a
     /// lower bound of its distance to each of them, robust for any triangle shape.
-    fn near_bin(&self, i: usize, j: usize) -> bool {
-        let tm = self.t0 + (j as f64 + 0.5) * self.h;
-        let v = self.at(tm) - self.s;
+    fn near(&self, i: usize, t_mid: f64, half: f64) -> bool {
+        let v = self.at(t_mid) - self.s;
         let w = self.center[i] - self.s;
         let vv = v.length_squared();
         let lam = if vv > 0.0 {
@@ -285,19 +288,35 @@ impl FanIndex {
         } else {
             0.0
         };
-        let dist = (w - lam * v).length() - 0.5 * self.h;
+        let dist = (w - lam * v).length() - half;
         let dist = dist.max(0.0) * (1.0 - SLACK);
         self.a2[i] * dist * dist < self.l_line[i]
     }
 
+    /// Whether Gaussian i can exceed ε on a segment of bins `j..j + n` (n bins).
+    fn near_bins(&self, i: usize, j: usize, n: usize) -> bool {
+        let t_mid = self.t0 + (j as f64 + 0.5 * n as f64) * self.h;
+        // a little over half the width, for the rounding of t_mid
+        self.near(i, t_mid, 0.5 * n as f64 * self.h * (1.0 + SLACK))
+    }
+
+    /// Each Gaussian's run of bins: groups of [`GROUP`] bins first (a bin is near only if its
+    /// group is), then the first and last near bin inside the near groups.
     fn build_light(&mut self) {
+        let groups = self.bins.div_ceil(GROUP);
         let runs: Vec<_> = (0..self.tb.len())
             .map(|i| {
                 if !(self.l_line[i] > 0.0) {
                     return None;
                 }
-                let lo = (0..self.bins).find(|&j| self.near_bin(i, j))?;
-                let hi = (lo..self.bins).rev().find(|&j| self.near_bin(i, j))?;
+                let size = |g: usize| GROUP.min(self.bins - g * GROUP);
+                let g_lo = (0..groups).find(|&g| self.near_bins(i, g * GROUP, size(g)))?;
+                let g_hi = (g_lo..groups)
+                    .rev()
+                    .find(|&g| self.near_bins(i, g * GROUP, size(g)))?;
+                let (b_lo, b_hi) = (g_lo * GROUP, g_hi * GROUP + size(g_hi));
+                let lo = (b_lo..b_hi).find(|&j| self.near_bins(i, j, 1))?;
+                let hi = (lo..b_hi).rev().find(|&j| self.near_bins(i, j, 1))?;
                 Some((lo, hi))
             })
             .collect();
