@@ -198,12 +198,15 @@ fn write_volume(
     extra: serde_json::Value,
 ) -> anyhow::Result<()> {
     let file = dir.join(format!("{name}.npy"));
-    write_npy(
-        &file,
-        &layout.shape(dims),
-        &layout.to_file(dims, data),
-        dtype,
-    )?;
+    // C order is the xyz layout: written as it is, without a copy
+    let reordered;
+    let on_disk = if layout == Layout::Xyz {
+        data
+    } else {
+        reordered = layout.to_file(dims, data);
+        &reordered
+    };
+    write_npy(&file, &layout.shape(dims), on_disk, dtype)?;
     let manifest = serde_json::json!({
         "schema_version": SCHEMA_VERSION,
         "file": format!("{name}.npy"),
