@@ -79,7 +79,8 @@ enum Sums {
     /// The culled Gaussians' terms less those the running sums absorb ([`AbsorbedSums`]: the
     /// naive bits).
     Absorbed,
-    /// The culled Gaussians' terms above ε = (tolerance/10)/K per term ([`FanIndex`]).
+    /// The culled Gaussians' terms above ε = B/K ([`FanIndex`]; B = tolerance/1000 for ρ,
+    /// tolerance/10 for τ_cam and τ_L, K the culled count).
     Indexed,
 }
 

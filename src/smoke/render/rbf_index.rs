@@ -37,8 +37,10 @@
 //!   from the first to the last bin it is near, searched inside the groups of eight bins it is
 //!   near by the same bound (a group's segments lie within half its width of its middle one).
 //!
-//! Every list is in the Gaussians' order and every sum is taken in a fixed order, so the
-//! results depend on the inputs alone (not on threads). Valid for any K ≥ 1, B > 0 and
+//! The sums do not depend on the bins (their number or the search): a bin's list only has to
+//! hold every Gaussian that the per-point windows or the per-segment test keep, and it holds
+//! them in the Gaussians' order. Every sum is taken in a fixed order, so the results depend on
+//! the inputs alone (not on threads). Valid for any K ≥ 1, B > 0 and
 //! non-negative densities; a Gaussian with cᵢ = 0 or a bound prefactor below ε is dropped
 //! everywhere.
 
