@@ -11,8 +11,8 @@
 //!
 //! The trait and the recipe live in [`renderer`], the image loop in [`pixels`]; around them:
 //! [`Setup`] (the volumes every renderer reads, [`setup`]), the shared sample
-//! loop ([`march`]), empty-space skipping ([`empty_space`]), RBF culling ([`cull`](mod@cull)) and the exact renderer's per-ray index
-//! ([`rbf_index`]), the GPU
+//! loop ([`march`]), empty-space skipping ([`empty_space`]), RBF culling ([`cull`](mod@cull))
+//! and the exact renderer's per-ray index ([`rbf_index`]), the GPU
 //! emulation of the stated render ([`emulate`]) and traces ([`trace`]). Texture sampling lives
 //! in [`crate::smoke::sampler`]; the image, its pixel loop and its writers in [`crate::image`].
 //!
