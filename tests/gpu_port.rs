@@ -10,6 +10,8 @@
 //! `BRUME_GPU_REQUIRED=1` a missing adapter fails instead. A first argument that is not a flag
 //! runs only the cases whose name contains it.
 
+#[path = "gpu/fog.rs"]
+mod fog;
 #[path = "gpu/harness.rs"]
 mod harness;
 #[path = "gpu/probe.rs"]
@@ -43,10 +45,11 @@ fn main() -> ExitCode {
     #[allow(unused_mut)]
     let mut failed = 0;
     let wanted = |name: &str| filter.as_deref().is_none_or(|f| name.contains(f));
+    let facts = probe::facts(&gpu);
     if wanted("probe") {
-        let f = probe::facts(&gpu);
-        println!("gpu_port: probe {f:?}");
+        println!("gpu_port: probe {facts:?}");
     }
+    failed += fog::run(&gpu, &facts, filter.as_deref());
     if failed > 0 {
         println!("gpu_port: {failed} case(s) FAILED");
         return ExitCode::FAILURE;

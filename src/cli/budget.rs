@@ -3,8 +3,8 @@
 //! tolerance map for `brume diff --budget`.
 //!
 //! The runs are the library's ([`brume::oracle::budget`]): fog scenes
-//! [`brume::oracle::budget::thesis_fog_runs`] (the `thesis` integrator, Algorithm 9, over the
-//! camera's rays); smoke scenes [`brume::oracle::budget::opv_runs`] (one light's occlusion
+//! [`brume::oracle::budget::fog_port_runs`] (the `thesis` integrator, Algorithm 9, over the
+//! camera's rays or `--rays`, with the port's options and declared storage); smoke scenes [`brume::oracle::budget::opv_runs`] (one light's occlusion
 //! volume at every OPV cell) or, with `--quantity render`,
 //! [`brume::oracle::budget::render_runs`] (the stated render's radiance at every pixel). This
 //! file picks the list, shows progress, and writes and prints the budget. The JSON's
@@ -34,6 +34,103 @@ pub struct Args {
     /// `render` (the stated render's linear radiance, [height, width, 3], all lights).
     #[arg(long, default_value = "opv", value_parser = ["opv", "render"])]
     pub quantity: String,
+    #[command(flatten)]
+    pub fog: FogArgs,
+}
+
+/// Fog: the rays and the port's declared options and storage.
+#[derive(clap::Args, Debug, Default)]
+pub struct FogArgs {
+    /// Fog: budget these rays (a K×7 .npy, the `brume fog optical-depth --rays` contract;
+    /// the budget's shape is [K]) instead of the camera's.
+    #[arg(long)]
+    pub rays: Option<PathBuf>,
+    /// Fog: the storage of the port's patch table, f16 | f32 (with --coefficients; without
+    /// both, every storage is budgeted).
+    #[arg(long)]
+    pub table: Option<String>,
+    /// Fog: the storage of the port's coefficient textures, f16 | f32 | f64 (with --table).
+    #[arg(long)]
+    pub coefficients: Option<String>,
+    /// Fog: eq. 8.19 reference distance d_ref of the port's culling (none when absent).
+    #[arg(long)]
+    pub d_ref: Option<f64>,
+    /// Fog: eq. 8.19 μ in [0, 1] (default 1).
+    #[arg(long)]
+    pub mu: Option<f64>,
+    /// Fog: slab half-height around fog_y (default: the scene's fog.slab, else derived from γ
+    /// and a density tolerance of 1e-9); inf disables it.
+    #[arg(long)]
+    pub slab: Option<f64>,
+    /// Fog: samples per cell axis of the port's patch table (default 8).
+    #[arg(long)]
+    pub patch_n: Option<usize>,
+}
+
+impl FogArgs {
+    fn any(&self) -> bool {
+        self.rays.is_some()
+            || self.table.is_some()
+            || self.coefficients.is_some()
+            || self.d_ref.is_some()
+            || self.mu.is_some()
+            || self.slab.is_some()
+            || self.patch_n.is_some()
+    }
+
+    /// The port these flags describe (the `thesis` integrator's options, parsed as `brume fog`
+    /// parses them, and the declared storage).
+    fn port(&self) -> anyhow::Result<brume::oracle::budget::FogPort> {
+        use brume::oracle::budget::{FogPort, FogStorage};
+        let opts = brume::fog::IntegratorOptions {
+            d_ref: self.d_ref,
+            mu: self.mu,
+            slab: self.slab,
+            patch_n: self.patch_n,
+            ..Default::default()
+        };
+        let integ = opts.integrator("thesis").map_err(|e| match &e {
+            brume::Error::Parameter { name, .. } => {
+                let flag = format!("--{}", name.replace('_', "-"));
+                anyhow::Error::new(e).context(flag)
+            }
+            _ => e.into(),
+        })?;
+        let mut port = FogPort::thesis()?;
+        match integ {
+            brume::fog::Integrator::LayeredStated(options, brume::fog::PatchSource::Build(n)) => {
+                port.options = options;
+                port.patch_n = n;
+            }
+            other => anyhow::bail!("unexpected integrator for the fog budget: {other:?}"),
+        }
+        port.storage = match (&self.table, &self.coefficients) {
+            (None, None) => None,
+            (Some(t), Some(c)) => {
+                let table = Dtype::parse(t).context("--table")?;
+                if table == Dtype::F64 {
+                    anyhow::bail!(
+                        "--table: the patch table is stored as f16 or f32 (its texels are f32 \
+                         values), got f64"
+                    );
+                }
+                let coefficients = Dtype::parse(c).context("--coefficients")?;
+                Some(FogStorage {
+                    table,
+                    coefficients,
+                })
+            }
+            (Some(_), None) => anyhow::bail!(
+                "--table declares the port's storage together with --coefficients; \
+                 --coefficients is missing"
+            ),
+            (None, Some(_)) => anyhow::bail!(
+                "--coefficients declares the port's storage together with --table; --table is \
+                 missing"
+            ),
+        };
+        Ok(port)
+    }
 }
 
 #[derive(serde::Serialize)]
@@ -49,11 +146,22 @@ struct Summary<'a> {
 }
 
 fn fog(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
+    let port = a.fog.port()?;
     let scene = brume::fog::Scene::load(&a.scene)?;
-    let rays = brume::fog::camera_rays(&scene)?;
-    pb.set_length(1 + brume::oracle::budget::THESIS_FOG_RUNS.len() as u64);
+    let rays = match &a.fog.rays {
+        Some(p) => {
+            let arr = brume::io::read_npy(p).with_context(|| format!("--rays {}", p.display()))?;
+            brume::fog::Ray::from_rows(&arr.shape, &arr.data)
+                .with_context(|| format!("--rays: reading rays from {}", p.display()))?
+        }
+        None => brume::fog::camera_rays(&scene)?,
+    };
+    if rays.is_empty() {
+        anyhow::bail!("--rays: the file holds no rays (K = 0)");
+    }
+    pb.set_length(1 + port.runs().len() as u64);
     let (reference, runs) =
-        brume::oracle::budget::thesis_fog_runs(&scene, &rays, &mut || pb.inc(1))
+        brume::oracle::budget::fog_port_runs(&scene, &rays, &port, &mut || pb.inc(1))
             .context("emulated runs of the thesis integrator")?;
     Ok((vec![rays.len()], reference, runs))
 }
@@ -76,6 +184,13 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
         anyhow::bail!("--safety must be a finite number ≥ 1, got {}", a.safety);
     }
     let kind = super::sweep::scene_kind(&a.scene)?;
+    if kind != "fog" && a.fog.any() {
+        anyhow::bail!(
+            "--rays, --table, --coefficients, --d-ref, --mu, --slab and --patch-n apply to fog \
+             scenes; {} is a {kind} scene",
+            a.scene.display()
+        );
+    }
     let pb = super::progress::bar(g, 1, &format!("budget: emulated runs of the {kind} scene"));
     let (shape, reference, runs) = if kind == "fog" {
         fog(&a, &pb)?
@@ -92,7 +207,9 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
         .cloned()
         .fold(None, |m: Option<f64>, v| Some(m.map_or(v, |m| m.max(v))));
     use brume::oracle::budget as lib;
-    let (quantity, arithmetic) = if kind == "fog" {
+    let (quantity, arithmetic) = if kind == "fog" && a.fog.rays.is_some() {
+        (lib::FOG_RAYS_QUANTITY, lib::THESIS_FOG_ARITHMETIC)
+    } else if kind == "fog" {
         (lib::THESIS_FOG_QUANTITY, lib::THESIS_FOG_ARITHMETIC)
     } else if a.quantity == "render" {
         (lib::RENDER_QUANTITY, lib::RENDER_ARITHMETIC)
@@ -101,7 +218,12 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
     };
     write_json(
         &a.out.join("budget.json"),
-        &brume::io::provenance::Provenance::new(&[&a.scene]).attach(&Summary {
+        &brume::io::provenance::Provenance::new(
+            &std::iter::once(&a.scene)
+                .chain(a.fog.rays.as_ref())
+                .collect::<Vec<_>>(),
+        )
+        .attach(&Summary {
             schema_version: 1,
             scene: &a.scene,
             kind,

@@ -24,10 +24,12 @@
 //! APPROX>` instantiation of a generic kernel, the only place that match is written.
 
 mod arith;
+mod biased;
 mod gpu32;
 mod storage;
 
 pub use arith::{Arith, ArithFn};
+pub use biased::{device_exp_ulps, Gpu32ExpBiased};
 pub use gpu32::{expf_ulp_bound, Gpu32};
 pub use storage::Dtype;
 

@@ -120,6 +120,13 @@ pub trait PatchLookup: Sync {
     /// `psi = [x factor is ψ, z factor is ψ]`; `r`, `s` the unit cell within the support along
     /// x and z; `a0`, `a1` the entry and exit points in `[0, 1]²`.
     fn lookup(&self, psi: [bool; 2], r: usize, s: usize, a0: [f64; 2], a1: [f64; 2]) -> f64;
+
+    /// Samples per cell axis `n` of a table snapping to the positions `k/(n − 1)` (the thesis'
+    /// layout), so that a caller can snap on its own and look up the sample exactly; `None`
+    /// (the default) for a lookup without such samples.
+    fn samples(&self) -> Option<usize> {
+        None
+    }
 }
 
 /// Where each cell's basis-function integrals come from.
@@ -149,6 +156,10 @@ impl PatchLookup for crate::patch::PatchTable {
             glam::DVec2::from_array(a1),
         )
         .unwrap_or(0.0)
+    }
+
+    fn samples(&self) -> Option<usize> {
+        Some(self.n())
     }
 }
 
@@ -576,6 +587,259 @@ impl<'a> Layered<'a> {
     pub fn optical_depth_in<R: Real>(&self, ray: &Ray) -> f64 {
         self.walk_in::<R>(ray, |_, _, _, _, _| {})
     }
+
+    /// The optical depth as a shader running Algorithm 9 entirely in arithmetic `R` computes it
+    /// (the device traversal; compare [`Layered::walk_in`], which chooses the cells in f64):
+    /// everything [`Layered::walk_in`] computes in `R`, and also
+    /// - the ray's interval in the fog's box ∩ slab (`(bound − o)/d` per axis in `R`, the box
+    ///   and slab bounds rounded to `R`, `t_max` rounded to `R`);
+    /// - each level's entry and exit on its grid (the same slab test on the grid's box, whose
+    ///   far face is `min + dims·h` in `R`), eq. 8.19's `d_max_l` rounded to `R`;
+    /// - the DDA's choice of cells: the entry cell `floor((p + d·t_enter − min)/h)` (clamped to
+    ///   the grid) or the boundary cell of the entry face, then the exit crossing times
+    ///   `(min + (i + 1)·h − p)/d` (`(min + i·h − p)/d` for `d < 0`) from the cell index, the
+    ///   axis (both at a tie) whose crossing is smallest steps — [`crate::grid::dda2`]'s
+    ///   algorithm and half-open conventions on `R`'s values, so near a cell corner the
+    ///   device may visit a diagonal neighbour the f64 walk skips (or skip one it visits);
+    /// - the patch table's texel snapping `floor(u·(n − 1) + ½)` on the `R` coordinates
+    ///   (`u·(n − 1) + ½` as one `mad`: fused or not with `R`), where the table reports its
+    ///   samples ([`PatchLookup::samples`]; otherwise the table snaps the `R` coordinates in
+    ///   f64, as [`Layered::walk_in`] does).
+    ///
+    /// Every `a·b + c` a compiler may contract is a [`Real::mad`]: with `Gpu32<false, _>` two
+    /// roundings (an unfused device), with `Gpu32<true, _>` one. Sums are accumulated in the
+    /// traversal's order (levels, cells, layers, patch rows, patch columns).
+    ///
+    /// The sampled table only: with [`PatchEval::Exact`] (an oracle form, not a device method)
+    /// or the exact vertical form this is [`Layered::walk_in`]. With `R = f64` the cells and
+    /// snapping agree with [`Layered::walk`] except where f64 rounding decides differently
+    /// between the two formulations (a corner or snapping tie within a few ulps), so it is not
+    /// the oracle; the oracle is [`Layered::walk`].
+    ///
+    /// Error against [`Layered::walk`]: each cell's value carries a relative error of a few
+    /// `R` ulps; in addition a snapping decision within `R`'s rounding of a tie may go the
+    /// other way (a whole sample step of the table) and a corner within rounding may be
+    /// crossed through the other diagonal neighbour (a segment of length within rounding,
+    /// which snaps to equal samples and contributes 0 unless it also meets a snapping tie).
+    /// Measured, not bounded a priori: that measurement is `brume budget`.
+    pub fn walk_device_in<R: Real>(
+        &self,
+        ray: &Ray,
+        mut visit: impl FnMut(usize, [i64; 2], f64, f64, f64),
+    ) -> f64 {
+        let table = match &self.patches {
+            PatchEval::Table(t) if self.vertical != VerticalForm::Exact => t,
+            _ => return self.walk_in::<R>(ray, visit),
+        };
+        let m = self.model;
+        let v = &m.vertical;
+        let r = R::from_f64;
+        let (zero, one) = (R::zero(), r(1.0));
+        let rmin = |x: R, y: R| if y < x { y } else { x };
+        let rmax = |x: R, y: R| if y > x { y } else { x };
+        let floor = |x: R| libm::floor(x.to_f64());
+        let o = [r(ray.origin.x), r(ray.origin.z), r(ray.origin.y)];
+        let dir = [r(ray.dir.x), r(ray.dir.z), r(ray.dir.y)];
+        // the fog's box (x, z) and slab (y)
+        let b = m.bbox_xz();
+        let mut bounds = vec![(r(b[0][0]), r(b[0][1])), (r(b[1][0]), r(b[1][1]))];
+        if self.slab.is_finite() {
+            bounds.push((r(v.fog_y) - r(self.slab), r(v.fog_y) + r(self.slab)));
+        }
+        let (mut t0, mut t1) = (zero, r(ray.t_max));
+        for (a, &(lo, hi)) in bounds.iter().enumerate() {
+            if dir[a] == zero {
+                if !(o[a] >= lo && o[a] <= hi) {
+                    return 0.0;
+                }
+                continue;
+            }
+            let (ta, tb) = ((lo - o[a]) / dir[a], (hi - o[a]) / dir[a]);
+            t0 = rmax(t0, rmin(ta, tb));
+            t1 = rmin(t1, rmax(ta, tb));
+        }
+        if !(t0 < t1) {
+            return 0.0;
+        }
+        let pr = [o[0] - r(m.origin[0]), o[1] - r(m.origin[1])];
+        let dr = [dir[0], dir[1]];
+        let y0r_r = o[2] - r(v.fog_y);
+        let dy_r = dir[2];
+        let lambda = r(v.lambda);
+        let t_split_r = if dy_r != zero {
+            -y0r_r / dy_r
+        } else {
+            r(f64::NAN)
+        };
+        let expo_r = |t: R| -> R {
+            if lambda == zero || t == t_split_r {
+                zero
+            } else {
+                -lambda * dy_r.mad(t, y0r_r).abs()
+            }
+        };
+        let int_y = |a: R, b: R| -> R {
+            if t_split_r > a && t_split_r < b {
+                exp_affine_integral(t_split_r - a, expo_r(a), zero)
+                    + exp_affine_integral(b - t_split_r, zero, expo_r(b))
+            } else {
+                exp_affine_integral(b - a, expo_r(a), expo_r(b))
+            }
+        };
+        let n = table.samples();
+        let snap = |u: R| -> f64 {
+            match n {
+                Some(n) => {
+                    let k = floor(u.mad(r((n - 1) as f64), r(0.5)));
+                    let k = if k.is_nan() || k <= 0.0 {
+                        0.0
+                    } else {
+                        k.min((n - 1) as f64)
+                    };
+                    k / (n - 1) as f64
+                }
+                None => u.to_f64(),
+            }
+        };
+        let mut total = zero;
+        for g in &self.levels {
+            let tl = match self.culling {
+                Some(c) if g.level >= 1 => rmin(t1, r(c.d_max(g.level))),
+                _ => t1,
+            };
+            if !(tl > t0) {
+                continue;
+            }
+            let h = r(g.h);
+            let mn = [r(g.grid.min[0]), r(g.grid.min[1])];
+            let dims = [g.grid.dims[0] as i64, g.grid.dims[1] as i64];
+            let (mut lo, mut hi, mut lo_axis) = (t0, tl, None);
+            let mut miss = false;
+            for a in 0..2 {
+                let mx = r(dims[a] as f64).mad(h, mn[a]);
+                if dr[a] == zero {
+                    miss |= !(pr[a] >= mn[a] && pr[a] < mx);
+                    continue;
+                }
+                let (ta, tb) = ((mn[a] - pr[a]) / dr[a], (mx - pr[a]) / dr[a]);
+                let (near, far) = if dr[a] > zero { (ta, tb) } else { (tb, ta) };
+                if near > lo {
+                    lo = near;
+                    lo_axis = Some(a);
+                }
+                if far < hi {
+                    hi = far;
+                }
+            }
+            if miss || !(lo < hi) || dims[0] == 0 || dims[1] == 0 {
+                continue;
+            }
+            let mut cell = [0i64; 2];
+            for a in 0..2 {
+                cell[a] = if lo_axis == Some(a) {
+                    if dr[a] > zero {
+                        0
+                    } else {
+                        dims[a] - 1
+                    }
+                } else {
+                    let u = floor((dr[a].mad(lo, pr[a]) - mn[a]) / h);
+                    if u >= 0.0 {
+                        (u as i64).min(dims[a] - 1)
+                    } else {
+                        0
+                    }
+                };
+            }
+            let crossing = |a: usize, i: i64| -> R {
+                if dr[a] > zero {
+                    (r((i + 1) as f64).mad(h, mn[a]) - pr[a]) / dr[a]
+                } else if dr[a] < zero {
+                    (r(i as f64).mad(h, mn[a]) - pr[a]) / dr[a]
+                } else {
+                    r(f64::INFINITY)
+                }
+            };
+            let mut t = lo;
+            for _ in 0..(dims[0] + dims[1] + 1) {
+                let tc = [crossing(0, cell[0]), crossing(1, cell[1])];
+                let t_next = rmin(tc[0], tc[1]);
+                let last = t_next >= hi;
+                let te = rmax(rmin(t_next, hi), t);
+                if te > t {
+                    let gc = [g.first[0] + cell[0], g.first[1] + cell[1]];
+                    let gcr = [r(gc[0] as f64), r(gc[1] as f64)];
+                    let unit = |t: R| -> [R; 2] {
+                        [
+                            dr[0].mad(t, pr[0]) / h - gcr[0],
+                            dr[1].mad(t, pr[1]) / h - gcr[1],
+                        ]
+                    };
+                    let (ua, ub) = (unit(t), unit(te));
+                    let (ex, ez) = (ub[0] - ua[0], ub[1] - ua[1]);
+                    let lu = ex.mad(ex, ez * ez).sqrt();
+                    let mut val = zero;
+                    if lu > zero {
+                        let c01 = |x: R| rmin(rmax(x, zero), one);
+                        let sa = [snap(c01(ua[0])), snap(c01(ua[1]))];
+                        let sb = [snap(c01(ub[0])), snap(c01(ub[1]))];
+                        let mut s = zero;
+                        for &li in &g.layers {
+                            for_each_term(&m.layers[li], gc, |term| {
+                                if term.c != 0.0 {
+                                    let patch = table.lookup(term.psi, term.rx, term.rz, sa, sb);
+                                    s = r(term.c).mad(r(patch), s);
+                                }
+                            });
+                        }
+                        val = s * ((te - t) / lu);
+                    }
+                    if val != zero {
+                        val = match self.vertical {
+                            VerticalForm::Stated => val * int_y(t, te),
+                            _ => val * int_y(t, te) / (te - t),
+                        };
+                    }
+                    visit(g.level, gc, t.to_f64(), te.to_f64(), val.to_f64());
+                    total += val;
+                    if let Some(s) = self.stop_tau {
+                        if total.to_f64() >= s {
+                            return total.to_f64();
+                        }
+                    }
+                }
+                if last {
+                    break;
+                }
+                let mut out = false;
+                for a in 0..2 {
+                    if tc[a] <= t_next {
+                        if dr[a] > zero {
+                            if cell[a] + 1 >= dims[a] {
+                                out = true;
+                            } else {
+                                cell[a] += 1;
+                            }
+                        } else if cell[a] == 0 {
+                            out = true;
+                        } else {
+                            cell[a] -= 1;
+                        }
+                    }
+                }
+                if out {
+                    break;
+                }
+                t = te;
+            }
+        }
+        total.to_f64()
+    }
+
+    /// [`Layered::walk_device_in`]'s optical depth.
+    pub fn optical_depth_device_in<R: Real>(&self, ray: &Ray) -> f64 {
+        self.walk_device_in::<R>(ray, |_, _, _, _, _| {})
+    }
 }
 
 /// `len·∫_0^1 exp(e0 + (e1 − e0)·σ) dσ` in arithmetic `R`: the constant-polynomial case of
@@ -737,14 +1001,27 @@ impl RayIntegrator for Layered<'_> {
 /// [`RayIntegrator`], e.g. for [`crate::fog::render::optical_depths`] over many rays.
 pub struct InArithmetic<'l, 'a, R> {
     layered: &'l Layered<'a>,
+    /// [`Layered::walk_device_in`] instead of [`Layered::walk_in`].
+    device: bool,
     arithmetic: std::marker::PhantomData<fn() -> R>,
 }
 
 impl<'a> Layered<'a> {
-    /// This traversal in arithmetic `R`.
+    /// This traversal in arithmetic `R` ([`Layered::walk_in`]: the cells chosen in f64).
     pub fn in_arithmetic<R: Real>(&self) -> InArithmetic<'_, 'a, R> {
         InArithmetic {
             layered: self,
+            device: false,
+            arithmetic: std::marker::PhantomData,
+        }
+    }
+
+    /// This traversal as a device computes it in arithmetic `R` ([`Layered::walk_device_in`]:
+    /// the cells, the fog interval and the table snapping in `R` too).
+    pub fn in_device_arithmetic<R: Real>(&self) -> InArithmetic<'_, 'a, R> {
+        InArithmetic {
+            layered: self,
+            device: true,
             arithmetic: std::marker::PhantomData,
         }
     }
@@ -755,13 +1032,18 @@ impl<R: Real> RayIntegrator for InArithmetic<'_, '_, R> {
         self.layered.name
     }
     fn optical_depth(&self, ray: &Ray) -> f64 {
-        self.layered.optical_depth_in::<R>(ray)
+        if self.device {
+            self.layered.optical_depth_device_in::<R>(ray)
+        } else {
+            self.layered.optical_depth_in::<R>(ray)
+        }
     }
-    /// The cells of [`Layered::walk_in`] in `R` (interval, integral, running sum; no terms).
+    /// The cells of [`Layered::walk_in`] (or [`Layered::walk_device_in`]) in `R` (interval,
+    /// integral, running sum; no terms).
     fn trace(&self, ray: &Ray) -> Vec<TraceStep> {
         let mut out = Vec::new();
         let mut running = 0.0;
-        self.layered.walk_in::<R>(ray, |level, cell, ta, tb, val| {
+        let step = |level, cell, ta, tb, val: f64| {
             running += val;
             out.push(TraceStep::new(
                 "cell".into(),
@@ -771,7 +1053,12 @@ impl<R: Real> RayIntegrator for InArithmetic<'_, '_, R> {
                 val,
                 running,
             ));
-        });
+        };
+        if self.device {
+            self.layered.walk_device_in::<R>(ray, step);
+        } else {
+            self.layered.walk_in::<R>(ray, step);
+        }
         out
     }
 }

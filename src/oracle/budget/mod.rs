@@ -15,7 +15,7 @@
 //! | file | holds |
 //! | --- | --- |
 //! | `map.rs` | [`measure`]: runs → [`Budget`] (the map, the floor, each run's metrics) |
-//! | `fog.rs` | the fog runs ([`thesis_fog_runs`], [`THESIS_FOG_RUNS`]) |
+//! | `fog.rs` | the fog runs ([`thesis_fog_runs`], [`THESIS_FOG_RUNS`]; a port's: [`FogPort`], [`fog_port_runs`]) |
 //! | `smoke.rs` | the smoke runs: the OPV ([`opv_runs`]) and the stated render ([`render_runs`]) |
 
 mod fog;
@@ -23,7 +23,8 @@ mod map;
 mod smoke;
 
 pub use fog::{
-    thesis_fog, thesis_fog_run, thesis_fog_run_as, thesis_fog_runs, FogStorage,
+    fog_port_budget, fog_port_run, fog_port_runs, thesis_fog, thesis_fog_run, thesis_fog_run_as,
+    thesis_fog_runs, FogArith, FogPort, FogStorage, FOG_DEVICE_RUNS, FOG_RAYS_QUANTITY,
     THESIS_FOG_ARITHMETIC, THESIS_FOG_QUANTITY, THESIS_FOG_RUNS,
 };
 pub use map::{measure, Budget, EmulatedRun};
