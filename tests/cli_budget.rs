@@ -248,3 +248,259 @@ fn budget_is_bit_identical_across_thread_counts() {
         assert!(outs[0] == outs[1], "{}", scene.display());
     }
 }
+
+/// The declared-storage fog budget (`--table f32 --coefficients f32`): at most the undeclared
+/// map at every ray (it runs a subset of the device configurations), tight enough that the
+/// independent plain-f32 port (tests/support/f32_fog.rs) with a 16-bit table — the port that
+/// claims 32 bits and uses 16 — is rejected, while the same port with its f32 table is
+/// accepted, and the undeclared budget accepts both.
+#[test]
+fn fog_budget_declared_f32_storage_is_tight_and_within_the_default() {
+    use brume::fog::{camera_rays, Layered, PatchEval, Scene, VerticalForm};
+    let scene_path = fixture("fog/scene16.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let (dflt, decl) = (dir.path().join("default"), dir.path().join("declared"));
+    run_ok(&[&"--quiet", &"budget", &scene_path, &"--out", &dflt]);
+    run_ok(&[
+        &"--quiet",
+        &"budget",
+        &scene_path,
+        &"--table",
+        &"f32",
+        &"--coefficients",
+        &"f32",
+        &"--out",
+        &decl,
+    ]);
+    let map_d = read_npy(&dflt.join("budget.npy")).unwrap();
+    let map_f = read_npy(&decl.join("budget.npy")).unwrap();
+    assert_eq!(map_d.shape, map_f.shape);
+    for (i, (f, d)) in map_f.data.iter().zip(&map_d.data).enumerate() {
+        assert!(f <= d, "ray {i}: declared {f:e} > default {d:e}");
+    }
+    let runs = read_json(&decl.join("budget.json"))["budget"]["runs"].to_string();
+    assert!(
+        !runs.contains("f16"),
+        "a declared f32 budget runs no f16 storage: {runs}"
+    );
+    assert!(runs.contains("device f32 unfused, f32 table, f32 coefficients"));
+
+    let scene = Scene::load(&scene_path).unwrap();
+    let rays = camera_rays(&scene).unwrap();
+    let bs = brume::bspline::BSpline::new(scene.fog.order).unwrap();
+    let table = brume::patch::PatchTable::build(&bs, 8).unwrap();
+    let table16 = table.rounded(brume::io::Dtype::F16);
+    let lay = Layered::new(
+        &scene.fog,
+        PatchEval::Table(std::sync::Arc::new(table.clone())),
+        VerticalForm::Corrected,
+        None,
+        brume::fog::clip::slab_height(scene.fog.vertical.gamma, 1e-9),
+        None,
+    )
+    .unwrap();
+    let reference: Vec<f64> = rays
+        .iter()
+        .map(|r| lay.walk(r, |_, _, _, _, _| {}))
+        .collect();
+    let port = |t: &brume::patch::PatchTable| -> Vec<f64> {
+        rays.iter()
+            .map(|r| support::f32_fog::ray_optical_depth(&scene, t, &lay, r, 0.0))
+            .collect()
+    };
+    let (p32, p16) = (port(&table), port(&table16));
+    let (a, b, c) = (
+        dir.path().join("p32.npy"),
+        dir.path().join("ref.npy"),
+        dir.path().join("p16.npy"),
+    );
+    write_f64(&a, &[rays.len()], &p32);
+    write_f64(&b, &[rays.len()], &reference);
+    write_f64(&c, &[rays.len()], &p16);
+    let (md, mf) = (dflt.join("budget.npy"), decl.join("budget.npy"));
+    let by_default: [&dyn AsRef<OsStr>; 2] = [&"--budget", &md];
+    let declared: [&dyn AsRef<OsStr>; 2] = [&"--budget", &mf];
+    assert_eq!(
+        diff_code(&a, &b, &declared),
+        Some(0),
+        "f32 port, declared f32"
+    );
+    assert_eq!(diff_code(&a, &b, &by_default), Some(0), "f32 port, default");
+    assert_eq!(
+        diff_code(&c, &b, &by_default),
+        Some(0),
+        "f16-table port, default"
+    );
+    assert_eq!(
+        diff_code(&c, &b, &declared),
+        Some(1),
+        "a 16-bit table where the port declares 32 bits"
+    );
+}
+
+/// `--rays`: the budget of given rays has shape [K] and, for the camera's own rays written by
+/// `brume fog rays`, is the camera budget bit for bit; a subset of them (every 5th ray, one
+/// given a finite t_max) is budgeted with the f64 optical depths `brume fog optical-depth
+/// --integrator thesis` computes, and the plain-f32 port of those rays is within it.
+#[test]
+fn fog_budget_of_given_rays() {
+    let scene_path = fixture("fog/scene16.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let all = dir.path().join("rays.npy");
+    run_ok(&[&"fog", &"rays", &scene_path, &"--out", &all]);
+    let (cam, given) = (dir.path().join("cam"), dir.path().join("given"));
+    run_ok(&[&"--quiet", &"budget", &scene_path, &"--out", &cam]);
+    run_ok(&[
+        &"--quiet",
+        &"budget",
+        &scene_path,
+        &"--rays",
+        &all,
+        &"--out",
+        &given,
+    ]);
+    assert_eq!(
+        std::fs::read(cam.join("budget.npy")).unwrap(),
+        std::fs::read(given.join("budget.npy")).unwrap()
+    );
+    let s = read_json(&given.join("budget.json"));
+    assert!(s["quantity"].as_str().unwrap().contains("given ray"));
+
+    let rows = read_npy(&all).unwrap();
+    let mut sub: Vec<f64> = rows
+        .data
+        .chunks(7)
+        .step_by(5)
+        .flat_map(|r| r.to_vec())
+        .collect();
+    let k = sub.len() / 7;
+    sub[7 * (k / 2) + 6] = 9.5; // a ray ending inside the fog
+    let subset = dir.path().join("sub.npy");
+    write_f64(&subset, &[k, 7], &sub);
+    let out = dir.path().join("subb");
+    run_ok(&[
+        &"--quiet",
+        &"budget",
+        &scene_path,
+        &"--rays",
+        &subset,
+        &"--out",
+        &out,
+    ]);
+    let map = read_npy(&out.join("budget.npy")).unwrap();
+    assert_eq!(map.shape, vec![k]);
+    assert_eq!(
+        read_json(&out.join("budget.json"))["shape"],
+        serde_json::json!([k])
+    );
+    let tau = dir.path().join("tau.npy");
+    run_ok(&[
+        &"fog",
+        &"optical-depth",
+        &scene_path,
+        &"--rays",
+        &subset,
+        &"--integrator",
+        &"thesis",
+        &"--out",
+        &tau,
+    ]);
+    let reference = read_npy(&tau).unwrap().data;
+    let scene = brume::fog::Scene::load(&scene_path).unwrap();
+    let rays = brume::fog::Ray::from_rows(&[k, 7], &sub).unwrap();
+    let bs = brume::bspline::BSpline::new(scene.fog.order).unwrap();
+    let table = brume::patch::PatchTable::build(&bs, 8).unwrap();
+    let lay = brume::fog::Layered::new(
+        &scene.fog,
+        brume::fog::PatchEval::Table(std::sync::Arc::new(table.clone())),
+        brume::fog::VerticalForm::Corrected,
+        None,
+        brume::fog::clip::slab_height(scene.fog.vertical.gamma, 1e-9),
+        None,
+    )
+    .unwrap();
+    let port: Vec<f64> = rays
+        .iter()
+        .map(|r| support::f32_fog::ray_optical_depth(&scene, &table, &lay, r, 0.0))
+        .collect();
+    assert!(reference.iter().filter(|v| **v > 1e-3).count() > k / 4);
+    let (a, b) = (dir.path().join("p.npy"), dir.path().join("r.npy"));
+    write_f64(&a, &[k], &port);
+    write_f64(&b, &[k], &reference);
+    let m = out.join("budget.npy");
+    let budget: [&dyn AsRef<OsStr>; 2] = [&"--budget", &m];
+    assert_eq!(diff_code(&a, &b, &budget), Some(0));
+}
+
+/// Hostile fog budget inputs: each refused with exit 2 and a message naming the flag or file.
+#[test]
+fn fog_budget_refuses_bad_rays_and_storage() {
+    let scene = fixture("fog/scene16.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let six = dir.path().join("six.npy");
+    write_f64(
+        &six,
+        &[2, 6],
+        &[0.0, 1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0],
+    );
+    let nan = dir.path().join("nan.npy");
+    write_f64(
+        &nan,
+        &[1, 7],
+        &[8.0, 3.0, 24.0, 0.0, f64::NAN, -1.0, f64::INFINITY],
+    );
+    let empty = dir.path().join("empty.npy");
+    write_f64(&empty, &[0, 7], &[]);
+    let smoke = fixture("smoke/fig12_4_particles.toml");
+    let cases: Vec<(Vec<&dyn AsRef<OsStr>>, &str)> = vec![
+        (vec![&"--rays", &six], "K×7"),
+        (vec![&"--rays", &nan], "nan"),
+        (vec![&"--rays", &empty], "no rays"),
+        (
+            vec![&"--rays", &dir.path().join("missing.npy")],
+            "missing.npy",
+        ),
+        (
+            vec![&"--table", &"f8", &"--coefficients", &"f32"],
+            "--table",
+        ),
+        (
+            vec![&"--table", &"f32", &"--coefficients", &"bf16"],
+            "--coefficients",
+        ),
+        (
+            vec![&"--table", &"f64", &"--coefficients", &"f32"],
+            "f16 or f32",
+        ),
+        (vec![&"--table", &"f32"], "--coefficients is missing"),
+        (vec![&"--coefficients", &"f32"], "--table is missing"),
+        (vec![&"--mu", &"0.5"], "mu"),
+        (vec![&"--d-ref", &"-1"], "d-ref"),
+    ];
+    for (extra, want) in cases {
+        let out_dir = dir.path().join("o");
+        let mut args: Vec<&dyn AsRef<OsStr>> = vec![&"budget", &scene, &"--out", &out_dir];
+        args.extend(extra);
+        let out = run(&args);
+        let e = stderr(&out);
+        assert_eq!(out.status.code(), Some(2), "{want}: {e}");
+        assert!(
+            e.to_lowercase().contains(&want.to_lowercase()),
+            "want `{want}` in: {e}"
+        );
+    }
+    let out = run(&[
+        &"budget",
+        &smoke,
+        &"--table",
+        &"f32",
+        &"--coefficients",
+        &"f32",
+    ]);
+    assert_eq!(out.status.code(), Some(2));
+    assert!(
+        stderr(&out).contains("apply to fog scenes"),
+        "{}",
+        stderr(&out)
+    );
+}
