@@ -1135,3 +1135,58 @@ impl Layered<'_> {
         out
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::real::Gpu32;
+
+    fn scene16(basis: &str, levels: i64) -> crate::fog::Scene {
+        let path =
+            std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/fog/scene16.toml");
+        let mut desc: crate::fog::scene::SceneDesc = crate::io::read_toml(&path).unwrap();
+        desc.fog.basis = crate::fog::scene::BasisDesc::Name(basis.into());
+        desc.fog.levels = levels;
+        crate::fog::Scene::from_desc(desc, &path).unwrap()
+    }
+
+    /// The device traversal in f64 picks the same cells and samples as the oracle's DDA and
+    /// f64 snapping (an independent formulation: `Dda2` with its own clip): same optical depth
+    /// to rounding on every camera ray; in f32 it differs from f64 (the model measures
+    /// something) by f32 rounding, not by method.
+    #[test]
+    fn device_walk_in_f64_agrees_with_the_oracle_walk() {
+        for (basis, levels) in [("linear", 0), ("quadratic", 2)] {
+            let sc = scene16(basis, levels);
+            let bs = crate::bspline::BSpline::new(sc.fog.order).unwrap();
+            let table = crate::patch::PatchTable::build(&bs, 8).unwrap();
+            let lay = Layered::new(
+                &sc.fog,
+                PatchEval::Table(std::sync::Arc::new(table)),
+                VerticalForm::Corrected,
+                None,
+                crate::fog::clip::slab_height(sc.fog.vertical.gamma, 1e-9),
+                None,
+            )
+            .unwrap();
+            let rays = crate::fog::camera_rays(&sc).unwrap();
+            let (mut nonzero, mut differ32) = (0, 0);
+            for ray in &rays {
+                let oracle = lay.walk(ray, |_, _, _, _, _| {});
+                let dev = lay.optical_depth_device_in::<f64>(ray);
+                assert!(
+                    (dev - oracle).abs() <= 1e-12 * (1.0 + oracle.abs()),
+                    "{basis} L{levels}: device {dev} vs oracle {oracle}"
+                );
+                let d32 = lay.optical_depth_device_in::<Gpu32<false, false>>(ray);
+                assert!((d32 - oracle).abs() <= 1e-5 * (1.0 + oracle.abs()));
+                nonzero += (oracle > 1e-3) as usize;
+                differ32 += (d32 != oracle) as usize;
+            }
+            assert!(
+                nonzero > rays.len() / 4 && differ32 > nonzero / 2,
+                "{nonzero} {differ32}"
+            );
+        }
+    }
+}
