@@ -252,9 +252,9 @@ fn budget_is_bit_identical_across_thread_counts() {
 /// The declared-storage fog budget (`--table f32 --coefficients f32`): at most the undeclared
 /// map at every ray (it runs a subset of the device configurations), tight enough that the
 /// independent plain-f32 port (tests/support/f32_fog.rs) with a 16-bit table — the port that
-/// claims 32 bits and uses 16 — is rejected, while the same port with its f32 table is within
-/// it except on at most two rays that graze the fog (a known limit, asserted), and the
-/// undeclared budget accepts both.
+/// claims 32 bits and uses 16 — is rejected, while the same port with its f32 table is
+/// accepted (on the ray that grazes the fog thanks to the walk-end floor), and the undeclared
+/// budget accepts both.
 #[test]
 fn fog_budget_declared_f32_storage_is_tight_and_within_the_default() {
     use brume::fog::{camera_rays, Layered, PatchEval, Scene, VerticalForm};
@@ -321,18 +321,10 @@ fn fog_budget_declared_f32_storage_is_tight_and_within_the_default() {
     let (md, mf) = (dflt.join("budget.npy"), decl.join("budget.npy"));
     let by_default: [&dyn AsRef<OsStr>; 2] = [&"--budget", &md];
     let declared: [&dyn AsRef<OsStr>; 2] = [&"--budget", &mf];
-    // the independent port is not the device model (its cells and crossing times are the f64
-    // walk's, its vertical factor f64 from f32 inputs): under the declared f32 budget it errs at
-    // most 1.05× the map, on 1 ray (τ = 1.0e-3, |Δ| 1.2e-8: the map has no absolute floor for
-    // rays that graze the fog; notes/errata.md, "Device model, checked against a real port")
-    let over: Vec<(usize, f64)> = (0..rays.len())
-        .map(|i| (i, (p32[i] - reference[i]).abs() / map_f.data[i]))
-        .filter(|(_, q)| *q > 1.0)
-        .collect();
-    eprintln!("declared f32: the independent f32 port is over the map at {over:?}");
-    assert!(
-        over.len() <= 2 && over.iter().all(|(i, q)| *q <= 1.25 && reference[*i] < 1e-2),
-        "{over:?}"
+    assert_eq!(
+        diff_code(&a, &b, &declared),
+        Some(0),
+        "f32 port, declared f32"
     );
     assert_eq!(diff_code(&a, &b, &by_default), Some(0), "f32 port, default");
     assert_eq!(

@@ -145,7 +145,12 @@ struct Summary<'a> {
     map_max: Option<f64>,
 }
 
-fn fog(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
+/// The fog runs; for a declared storage also the walk-end floor of the map (`floor`).
+fn fog(
+    a: &Args,
+    pb: &ProgressBar,
+    floor: &mut Option<Vec<f64>>,
+) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
     let port = a.fog.port()?;
     let scene = brume::fog::Scene::load(&a.scene)?;
     let rays = match &a.fog.rays {
@@ -163,6 +168,11 @@ fn fog(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<
     let (reference, runs) =
         brume::oracle::budget::fog_port_runs(&scene, &rays, &port, &mut || pb.inc(1))
             .context("emulated runs of the thesis integrator")?;
+    if port.storage.is_some() {
+        *floor = Some(brume::oracle::budget::fog_walk_end_floor(
+            &scene, &rays, &port,
+        )?);
+    }
     Ok((vec![rays.len()], reference, runs))
 }
 
@@ -192,13 +202,17 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
         );
     }
     let pb = super::progress::bar(g, 1, &format!("budget: emulated runs of the {kind} scene"));
+    let mut floor = None;
     let (shape, reference, runs) = if kind == "fog" {
-        fog(&a, &pb)?
+        fog(&a, &pb, &mut floor)?
     } else {
         smoke(&a, &pb)?
     };
     pb.finish_and_clear();
-    let b = measure(&reference, &shape, &runs, a.safety)?;
+    let mut b = measure(&reference, &shape, &runs, a.safety)?;
+    if let Some(f) = &floor {
+        brume::oracle::budget::apply_floor(&mut b, f);
+    }
     std::fs::create_dir_all(&a.out).with_context(|| a.out.display().to_string())?;
     write_npy(&a.out.join("budget.npy"), &shape, &b.map, Dtype::F64)?;
     let map_max = b

@@ -318,9 +318,56 @@ pub fn fog_port_runs(
     Ok((reference, runs))
 }
 
+/// The part of a declared port's budget its runs cannot sample: where each level's walk starts
+/// and ends. A port computes the ends of its walks (the fog's box ∩ slab, the level's grid, the
+/// culling distance) in f32 in its own way, so its first and last segment per level may be
+/// longer or shorter than any run's by about an f32 ulp of `t`, which changes the optical
+/// depth by the cell's mean extinction times that shift: the runs' own shifts are comparable in
+/// size but not in sign, and on a ray that only grazes the fog (one short segment) that term is
+/// the whole error. Per ray: `Σ_levels (ρ̄_first·|t_first| + ρ̄_last·|t_last|)·2⁻²²` (two f32
+/// ulps of each end parameter; `ρ̄ = value/(t_exit − t_enter)` of the f64 walk's first and last
+/// non-empty cell of the level). A first-order estimate, not a bound.
+///
+/// # Errors
+/// Those of [`fog_port_run`].
+pub fn fog_walk_end_floor(scene: &Scene, rays: &[Ray], port: &FogPort) -> Result<Vec<f64>> {
+    let bs = crate::bspline::BSpline::new(scene.fog.order)?;
+    let table = crate::patch::PatchTable::build(&bs, port.patch_n)?;
+    let lo = &port.options;
+    let layered = Layered::new(
+        &scene.fog,
+        PatchEval::Table(std::sync::Arc::new(table)),
+        lo.vertical,
+        lo.culling,
+        lo.slab_for(scene),
+        lo.stop_transmittance,
+    )?;
+    use rayon::prelude::*;
+    Ok(rays
+        .par_iter()
+        .map(|ray| {
+            // per level: (first ρ̄·|t_enter|, last ρ̄·|t_exit|)
+            let mut ends: Vec<(usize, f64, f64)> = Vec::new();
+            layered.walk(ray, |level, _, ta, tb, v| {
+                if !(tb > ta) || !tb.is_finite() {
+                    return;
+                }
+                let rho = (v / (tb - ta)).abs();
+                match ends.last_mut() {
+                    Some(e) if e.0 == level => e.2 = rho * tb.abs(),
+                    _ => ends.push((level, rho * ta.abs(), rho * tb.abs())),
+                }
+            });
+            ends.iter().map(|e| e.1 + e.2).sum::<f64>() * 2f64.powi(-22)
+        })
+        .collect())
+}
+
 /// The error budget of a faithful GPU port `port` of the `thesis` fog integrator on `rays`: the
 /// f64 optical depths and the budget measured from [`fog_port_runs`] with `safety`
-/// ([`measure`]). Use as `compare(gpu, &reference, &[rays.len()], &tol, Some(&budget.map))`.
+/// ([`measure`]); for a declared storage the map is then raised to the walk-end floor
+/// ([`fog_walk_end_floor`], [`apply_floor`]). Use as `compare(gpu, &reference,
+/// &[rays.len()], &tol, Some(&budget.map))`.
 ///
 /// # Errors
 /// Those of [`fog_port_runs`] and [`measure`] (an infinite budget is refused).
@@ -331,8 +378,23 @@ pub fn fog_port_budget(
     safety: f64,
 ) -> Result<(Vec<f64>, Budget)> {
     let (reference, runs) = fog_port_runs(scene, rays, port, &mut || {})?;
-    let b = measure(&reference, &[rays.len()], &runs, safety)?;
+    let mut b = measure(&reference, &[rays.len()], &runs, safety)?;
+    if port.storage.is_some() {
+        apply_floor(&mut b, &fog_walk_end_floor(scene, rays, port)?);
+    }
     Ok((reference, b))
+}
+
+/// Raises every element of `budget`'s map to at least `safety × floor` (the declared ports'
+/// [`fog_walk_end_floor`]).
+///
+/// # Panics
+/// If `floor`'s length differs from the map's.
+pub fn apply_floor(budget: &mut Budget, floor: &[f64]) {
+    assert_eq!(floor.len(), budget.map.len(), "floor and map lengths");
+    for (m, f) in budget.map.iter_mut().zip(floor) {
+        *m = m.max(budget.safety * f);
+    }
 }
 
 /// Optical depths of `rays` by the `thesis` fog integrator (Algorithm 9, default options: n = 8
