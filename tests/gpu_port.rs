@@ -14,6 +14,8 @@
 mod harness;
 #[path = "gpu/probe.rs"]
 mod probe;
+#[path = "gpu/smoke.rs"]
+mod smoke;
 
 use std::process::ExitCode;
 
@@ -43,10 +45,11 @@ fn main() -> ExitCode {
     #[allow(unused_mut)]
     let mut failed = 0;
     let wanted = |name: &str| filter.as_deref().is_none_or(|f| name.contains(f));
+    let facts = probe::facts(&gpu);
     if wanted("probe") {
-        let f = probe::facts(&gpu);
-        println!("gpu_port: probe {f:?}");
+        println!("gpu_port: probe {facts:?}");
     }
+    failed += smoke::run(&gpu, &facts, &wanted);
     if failed > 0 {
         println!("gpu_port: {failed} case(s) FAILED");
         return ExitCode::FAILURE;

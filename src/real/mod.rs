@@ -29,7 +29,7 @@ mod storage;
 
 pub use arith::{Arith, ArithFn};
 pub use gpu32::{expf_ulp_bound, Gpu32};
-pub use storage::Dtype;
+pub use storage::{Dtype, Rounding, Store};
 
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
 

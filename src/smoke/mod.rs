@@ -59,4 +59,6 @@ pub use extinction::{
     extinction_volume, extinction_volume_with, light_extinction, medium_volume, read_volume,
     ExtinctionVolume, Layout,
 };
-pub use occlusion::{occlusion_volume_in, occlusion_volumes, optical_depths};
+pub use occlusion::{
+    occlusion_volume_in, occlusion_volume_stored_in, occlusion_volumes, optical_depths,
+};

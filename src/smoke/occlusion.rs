@@ -71,8 +71,9 @@ pub fn occlusion_volumes(
 /// the EV point-sampled at cell centres and stored in `storage` (its medium, geometry and
 /// density grids rounded to nearest even), the light's extinction ([`light_extinction`]) read
 /// at the OPV's cells, the single sweep run in arithmetic `R` ([`propagate_in`]), and the OPV
-/// stored in `storage`. With `R = f64` and `Dtype::F64` it is the as-stated oracle's OPV,
-/// bit for bit. Refuses a light outside the box (naming why) and an unknown light index.
+/// stored in `storage` once, when finished. With `R = f64` and `Dtype::F64` it is the
+/// as-stated oracle's OPV, bit for bit. It is [`occlusion_volume_stored_in`] with
+/// round-to-nearest stores and no per-pass storage (the same bits).
 ///
 /// # Errors
 /// A parameter error for a light index out of range; [`extinction_volume`]'s errors;
@@ -83,19 +84,48 @@ pub fn occlusion_volume_in<R: crate::real::Real>(
     method: Propagation,
     storage: crate::io::Dtype,
 ) -> Result<Grid3<f64>> {
+    occlusion_volume_stored_in::<R>(
+        scene,
+        light,
+        method,
+        crate::real::Store::nearest(storage),
+        false,
+    )
+}
+
+/// [`occlusion_volume_in`] with the device's stores: the EV's grids stored through `store`
+/// ([`crate::real::Store::round`]: its format and its rounding, e.g. a 16-bit `textureStore`
+/// that truncates), and the OPV stored through `store` either once, when finished
+/// (`per_pass = false`), or at every write of the propagation (`per_pass = true`:
+/// [`propagate::propagate_stored_in`], Algorithm 11's ping-pong writing its 16-bit volume every
+/// pass and re-reading it in the next one). With `R = f64` and an f64 store the oracle's OPV,
+/// bit for bit, either way.
+///
+/// # Errors
+/// As [`occlusion_volume_in`].
+pub fn occlusion_volume_stored_in<R: crate::real::Real>(
+    scene: &Scene,
+    light: usize,
+    method: Propagation,
+    store: crate::real::Store,
+    per_pass: bool,
+) -> Result<Grid3<f64>> {
     let s = scene.light(light)?.position;
     let mut sc = scene.clone();
     sc.inject_mode = InjectMode::Point;
     let mut ev = extinction_volume(&sc, Layout::Xyz)?;
     for grid in [&mut ev.medium, &mut ev.geometry, &mut ev.density] {
         for v in grid.data.iter_mut() {
-            *v = storage.round(*v);
+            *v = store.round(*v);
         }
     }
     let k = propagate::extinction_at(&light_extinction(&ev, s), sc.volume.occlusion_resolution);
+    if per_pass {
+        return propagate::propagate_stored_in::<R>(&k, s, method, store);
+    }
     let mut opv = propagate_in::<R>(&k, s, method)?;
     for v in opv.data.iter_mut() {
-        *v = storage.round(*v);
+        *v = store.round(*v);
     }
     Ok(opv)
 }

@@ -54,6 +54,44 @@ impl std::str::FromStr for Sampler {
     }
 }
 
+/// The precision of a texture unit's trilinear filter weights — a device parameter of a GPU
+/// port's error budget. Mesa's lavapipe filters float textures with exact (f32) weights and
+/// 8-bit unorm textures with 8-bit weights; NVIDIA documents 8 fractional bits for linear
+/// filtering ([`Sampler::Trilinear8`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum FilterWeights {
+    /// The weights as computed (`Sampler::Trilinear`).
+    Exact,
+    /// Weights rounded to multiples of 1/256 (`Sampler::Trilinear8`).
+    #[serde(rename = "8bit")]
+    Fixed8,
+}
+
+impl FilterWeights {
+    /// Parses `exact` or `8bit`.
+    ///
+    /// # Errors
+    /// A parameter error naming `filter` and the accepted values for any other string.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "exact" => Ok(FilterWeights::Exact),
+            "8bit" => Ok(FilterWeights::Fixed8),
+            _ => Err(Error::param("filter", "exact or 8bit", s)),
+        }
+    }
+
+    /// The sampler a trilinear scene is read with under these weights (a nearest scene is
+    /// unchanged: it filters nothing).
+    pub fn sampler(self, scene: Sampler) -> Sampler {
+        match (scene, self) {
+            (Sampler::Nearest, _) => Sampler::Nearest,
+            (_, FilterWeights::Exact) => Sampler::Trilinear,
+            (_, FilterWeights::Fixed8) => Sampler::Trilinear8,
+        }
+    }
+}
+
 /// Samples a volume at `p` with GPU sampler semantics (see the module documentation: texel centres at the cell centres, 0 outside the box)..
 pub fn sample(g: &Grid3<f64>, p: DVec3, sampler: Sampler) -> f64 {
     sample_in::<f64>(g, [p.x, p.y, p.z], sampler)

@@ -22,8 +22,9 @@
 use super::map::EmulatedRun;
 use crate::error::{Error, Result};
 use crate::grid::Grid3;
-use crate::real::{Arith, ArithFn, Dtype, Real};
-use crate::smoke::{occlusion_volume_in, Propagation, Scene};
+use crate::real::{Arith, ArithFn, Dtype, Real, Rounding, Store};
+use crate::smoke::sampler::FilterWeights;
+use crate::smoke::{occlusion_volume_in, occlusion_volume_stored_in, Propagation, Scene};
 use glam::DVec3;
 
 /// What the render budget measures, in words (budget.json's `quantity`).
@@ -94,6 +95,133 @@ pub const OPV_ARITHMETIC_RUNS: [(&str, Arith, Dtype); 4] = [
     ("f32 + FMA + f16 EV and OPV", Arith::F32Fma, Dtype::F16),
 ];
 
+/// The device runs of [`opv_run_list`] beyond [`OPV_STORAGE_RUNS`] and
+/// [`OPV_ARITHMETIC_RUNS`]: name, the sweep's arithmetic, the EV and OPV store, and whether the
+/// OPV is stored at every write of the propagation (Algorithm 11's ping-pong writing its 16-bit
+/// volume every pass and re-reading it) rather than once. `textureStore` to r16float rounds
+/// toward zero on Mesa's lavapipe; `pack2x16float` and f16 buffers round to nearest; lavapipe's
+/// f32 arithmetic is unfused (`Arith::F32`).
+pub const OPV_DEVICE_RUNS: [(&str, Arith, Store, bool); 7] = [
+    ("f32 EV and OPV per pass", Arith::F64, Store::nearest(Dtype::F32), true),
+    ("f16 EV and OPV per pass", Arith::F64, Store::nearest(Dtype::F16), true),
+    ("f16 EV and OPV, toward zero", Arith::F64, F16_TOWARD_ZERO, false),
+    ("f16 EV and OPV per pass, toward zero", Arith::F64, F16_TOWARD_ZERO, true),
+    (
+        "f32 + FMA + f16 EV and OPV per pass",
+        Arith::F32Fma,
+        Store::nearest(Dtype::F16),
+        true,
+    ),
+    (
+        "f32 arithmetic + f16 EV and OPV per pass",
+        Arith::F32,
+        Store::nearest(Dtype::F16),
+        true,
+    ),
+    (
+        "f32 arithmetic + f16 EV and OPV per pass, toward zero",
+        Arith::F32,
+        F16_TOWARD_ZERO,
+        true,
+    ),
+];
+
+const F16_TOWARD_ZERO: Store = Store {
+    dtype: Dtype::F16,
+    rounding: Rounding::TowardZero,
+};
+
+/// What a GPU port declares about its smoke volumes and its texture unit, for a budget as tight
+/// as its configuration allows; a field left `None` is not declared, and the budget covers every
+/// alternative (the default budget: the superset of runs, so that a faithful port of either
+/// store path passes it).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct SmokeDevice {
+    /// The EV and OPV storage format: [`Dtype::F16`] or [`Dtype::F32`].
+    pub volumes: Option<Dtype>,
+    /// How 16-bit stores round.
+    pub store16: Option<Rounding>,
+    /// The trilinear filter's weights (render budgets of trilinear scenes only).
+    pub filter: Option<FilterWeights>,
+}
+
+impl SmokeDevice {
+    /// Checks the declaration.
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] naming `volumes` for an f64 storage format (a GPU texture holds
+    /// f16 or f32).
+    pub fn validate(&self) -> Result<()> {
+        if self.volumes == Some(Dtype::F64) {
+            return Err(Error::param("volumes", "f16 or f32", "f64"));
+        }
+        Ok(())
+    }
+
+    /// Whether a run storing the volumes in `store` belongs to this device's budget: f64
+    /// storage (an arithmetic-only run) always; otherwise the declared format, and for 16
+    /// bits the declared rounding.
+    pub fn admits(&self, store: Store) -> bool {
+        if store.dtype == Dtype::F64 {
+            return true;
+        }
+        if self.volumes.is_some_and(|v| v != store.dtype) {
+            return false;
+        }
+        !(store.dtype == Dtype::F16 && self.store16.is_some_and(|r| r != store.rounding))
+    }
+
+    /// Whether a render run with (`true`) or without 8-bit filter weights belongs to this
+    /// device's budget.
+    pub fn admits_filter(&self, filter8: bool) -> bool {
+        match self.filter {
+            None => true,
+            Some(FilterWeights::Exact) => !filter8,
+            Some(FilterWeights::Fixed8) => true,
+        }
+    }
+}
+
+/// One emulated OPV run: its name, the sweep's arithmetic, the EV and OPV store, per-pass
+/// storage.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct OpvRun {
+    pub name: &'static str,
+    pub arith: Arith,
+    pub store: Store,
+    pub per_pass: bool,
+}
+
+/// The OPV runs of `device`'s budget, in order: [`OPV_STORAGE_RUNS`], [`OPV_ARITHMETIC_RUNS`]
+/// and [`OPV_DEVICE_RUNS`], each kept where [`SmokeDevice::admits`] its store.
+pub fn opv_run_list(device: &SmokeDevice) -> Vec<OpvRun> {
+    let storage = OPV_STORAGE_RUNS.iter().map(|&(name, dt)| OpvRun {
+        name,
+        arith: Arith::F64,
+        store: Store::nearest(dt),
+        per_pass: false,
+    });
+    let arith = OPV_ARITHMETIC_RUNS.iter().map(|&(name, arith, dt)| OpvRun {
+        name,
+        arith,
+        store: Store::nearest(dt),
+        per_pass: false,
+    });
+    let dev = OPV_DEVICE_RUNS
+        .iter()
+        .map(|&(name, arith, store, per_pass)| OpvRun {
+            name,
+            arith,
+            store,
+            per_pass,
+        });
+    storage
+        .chain(arith)
+        .chain(dev)
+        .filter(|r| device.admits(r.store))
+        .collect()
+}
+
 /// The OPV of light `light` by the flag-aware as-stated sweep ([`occlusion_volume_in`]) in the
 /// arithmetic `arith` names ([`Arith::dispatch`]), EV and OPV stored in `storage`.
 ///
@@ -105,73 +233,120 @@ pub fn occlusion_volume_as(
     storage: Dtype,
     arith: Arith,
 ) -> Result<Grid3<f64>> {
+    occlusion_volume_run(scene, light, Store::nearest(storage), false, arith)
+}
+
+/// The OPV of light `light` by the flag-aware as-stated sweep in the arithmetic `arith` names,
+/// EV and OPV stored through `store`, the OPV per pass or once
+/// ([`occlusion_volume_stored_in`]).
+///
+/// # Errors
+/// Those of [`occlusion_volume_stored_in`].
+pub fn occlusion_volume_run(
+    scene: &Scene,
+    light: usize,
+    store: Store,
+    per_pass: bool,
+    arith: Arith,
+) -> Result<Grid3<f64>> {
     struct Opv<'a> {
         scene: &'a Scene,
         light: usize,
-        storage: Dtype,
+        store: Store,
+        per_pass: bool,
     }
     impl ArithFn for Opv<'_> {
         type Output = Result<Grid3<f64>>;
         fn call<R: Real>(self) -> Self::Output {
-            occlusion_volume_in::<R>(self.scene, self.light, Propagation::Stated, self.storage)
+            occlusion_volume_stored_in::<R>(
+                self.scene,
+                self.light,
+                Propagation::Stated,
+                self.store,
+                self.per_pass,
+            )
         }
     }
     arith.dispatch(Opv {
         scene,
         light,
-        storage,
+        store,
+        per_pass,
     })
 }
 
 /// The OPV budget's shape (the scene's OPV resolution), its f64 reference (the flag-aware
 /// as-stated optical depth to light `light` at every OPV cell centre, C-order) and every run of
-/// [`OPV_STORAGE_RUNS`] and [`OPV_ARITHMETIC_RUNS`], calling `progress` after each of the
-/// `1 + 2 + 4` computations.
+/// the default budget ([`opv_run_list`] of `SmokeDevice::default()`), calling `progress` after
+/// each computation. It is [`opv_runs_for`] with the default device and no points.
 ///
 /// # Errors
-/// [`Error::Parameter`] when the scene has no light `light`; those of [`occlusion_volume_in`],
-/// prefixed with the run's name for the emulated-arithmetic runs.
+/// As [`opv_runs_for`].
 pub fn opv_runs(
     scene: &Scene,
     light: usize,
     progress: &mut dyn FnMut(),
 ) -> Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
+    opv_runs_for(scene, light, &SmokeDevice::default(), None, progress)
+}
+
+/// The OPV budget of `device` ([`opv_run_list`]): its shape, f64 reference and runs, calling
+/// `progress` after each of the `1 + opv_run_list(device).len()` computations. With `points`
+/// (world points, the contract of `brume smoke optical-depth`) the budgeted quantity is the
+/// OPV read at the cell containing each point, shape `[K]`; without, every OPV cell centre,
+/// shape `[nx, ny, nz]`.
+///
+/// # Errors
+/// [`Error::Parameter`] when the scene has no light `light` or `device` is invalid
+/// ([`SmokeDevice::validate`]); [`Error::Unsupported`] naming the first point outside the
+/// volume's box; those of [`occlusion_volume_stored_in`], prefixed with the run's name.
+pub fn opv_runs_for(
+    scene: &Scene,
+    light: usize,
+    device: &SmokeDevice,
+    points: Option<&[DVec3]>,
+    progress: &mut dyn FnMut(),
+) -> Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
     scene.light(light)?;
+    device.validate()?;
     let dims = scene.volume.occlusion_resolution;
-    let points = scene.volume.grid(dims, 0.0).cell_centers();
-    let reference = stored_optical_depths(scene, &points, light, Propagation::Stated, Dtype::F64)?;
-    progress();
-    let mut runs = Vec::new();
-    for (name, dt) in OPV_STORAGE_RUNS {
-        let values = stored_optical_depths(scene, &points, light, Propagation::Stated, dt)?;
-        runs.push(EmulatedRun {
-            name: name.into(),
-            values,
-        });
-        progress();
-    }
-    // emulated GPU arithmetic in the sweep (and, for the last, f16 storage as well)
+    let centres;
+    let (points, shape) = match points {
+        Some(p) => (p, vec![p.len()]),
+        None => {
+            centres = scene.volume.grid(dims, 0.0).cell_centers();
+            (&centres[..], dims.to_vec())
+        }
+    };
     let read = |opv: Grid3<f64>| -> Result<Vec<f64>> {
         points
             .iter()
             .enumerate()
             .map(|(i, &p)| {
                 crate::smoke::propagate::read_cell(&opv, p).ok_or_else(|| {
-                    Error::Unsupported(format!("OPV cell centre {i} = {p} outside the box"))
+                    Error::Unsupported(format!("points[{i}] = {p} lies outside the volume's box"))
                 })
             })
             .collect()
     };
-    for (name, arith, storage) in OPV_ARITHMETIC_RUNS {
-        let opv = occlusion_volume_as(scene, light, storage, arith)
-            .map_err(|e| Error::Unsupported(format!("emulated run `{name}`: {e}")))?;
+    let reference = read(occlusion_volume_in::<f64>(
+        scene,
+        light,
+        Propagation::Stated,
+        Dtype::F64,
+    )?)?;
+    progress();
+    let mut runs = Vec::new();
+    for r in opv_run_list(device) {
+        let opv = occlusion_volume_run(scene, light, r.store, r.per_pass, r.arith)
+            .map_err(|e| Error::Unsupported(format!("emulated run `{}`: {e}", r.name)))?;
         runs.push(EmulatedRun {
-            name: name.into(),
+            name: r.name.into(),
             values: read(opv)?,
         });
         progress();
     }
-    Ok((dims.to_vec(), reference, runs))
+    Ok((shape, reference, runs))
 }
 
 /// The emulations of [`render_runs`] for `scene`, by name: storage, sweep and filter-weight
@@ -257,33 +432,130 @@ pub(crate) fn flat_rgb(img: &crate::smoke::render::Image) -> Vec<f64> {
     img.radiance.iter().flat_map(|p| p.to_array()).collect()
 }
 
-/// The render budget's shape (`[height, width, 3]`), its f64 reference (the stated render of
-/// the oracle, [`crate::smoke::render::GpuEmulation::ORACLE`], linear RGB in row-major pixel
-/// order) and the run of every [`render_emulations`], calling `progress` after each of the
-/// `1 + render_emulations(scene).len()` renders.
+/// One emulated render run: its name, the emulation, and the volume stores.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderRun {
+    pub name: &'static str,
+    pub em: crate::smoke::render::GpuEmulation,
+    pub stores: crate::smoke::render::VolumeStores,
+}
+
+/// The render runs of `device`'s budget for `scene`: [`render_emulations`] (volumes stored once,
+/// round to nearest) and the device runs — f16 volumes stored per pass (nearest and toward zero),
+/// alone and with the sweep and march in unfused f32 (lavapipe's arithmetic, ± fast `exp`), and
+/// f32 volumes per pass with f32 sweep and fast march — each kept where
+/// [`SmokeDevice::admits`] its store and [`SmokeDevice::admits_filter`] its filter weights.
+pub fn render_run_list(scene: &Scene, device: &SmokeDevice) -> Vec<RenderRun> {
+    use crate::smoke::render::{GpuEmulation, VolumeStores};
+    let em = |storage, sweep, march| GpuEmulation {
+        storage,
+        sweep,
+        filter8: false,
+        march,
+    };
+    let st = |rounding, per_pass| VolumeStores { rounding, per_pass };
+    let (near, tz) = (Rounding::NearestEven, Rounding::TowardZero);
+    let mut list: Vec<RenderRun> = render_emulations(scene)
+        .into_iter()
+        .map(|(name, em)| RenderRun {
+            name,
+            em,
+            stores: VolumeStores::default(),
+        })
+        .collect();
+    let (f16, f32_) = (Dtype::F16, Dtype::F32);
+    for (name, e, s) in [
+        ("f16 EV and OPV per pass", em(f16, Arith::F64, Arith::F64), st(near, true)),
+        (
+            "f16 EV and OPV per pass, toward zero",
+            em(f16, Arith::F64, Arith::F64),
+            st(tz, true),
+        ),
+        (
+            "f16 per pass + f32 sweep and march",
+            em(f16, Arith::F32, Arith::F32),
+            st(near, true),
+        ),
+        (
+            "f16 per pass, toward zero + f32 sweep and march",
+            em(f16, Arith::F32, Arith::F32),
+            st(tz, true),
+        ),
+        (
+            "f16 per pass, toward zero + f32 sweep + fast march",
+            em(f16, Arith::F32, Arith::F32Approx),
+            st(tz, true),
+        ),
+        (
+            "f32 per pass + f32 sweep + fast march",
+            em(f32_, Arith::F32, Arith::F32Approx),
+            st(near, true),
+        ),
+    ] {
+        list.push(RenderRun {
+            name,
+            em: e,
+            stores: s,
+        });
+    }
+    list.retain(|r| {
+        device.admits(Store {
+            dtype: r.em.storage,
+            rounding: r.stores.rounding,
+        }) && device.admits_filter(r.em.filter8)
+    });
+    list
+}
+
+/// brume's as-stated f64 render of `scene` (point injection; the render budget's reference):
+/// linear RGB, row-major pixels ([`crate::smoke::render::GpuEmulation::ORACLE`]).
 ///
 /// # Errors
-/// Those of [`crate::smoke::render::render_emulated`] (prefixed with the run's name) and
-/// [`Scene::camera`].
+/// Those of [`crate::smoke::render::render_emulated`].
+pub fn render_reference(scene: &Scene) -> Result<Vec<f64>> {
+    let img = crate::smoke::render::render_emulated(scene, crate::smoke::render::GpuEmulation::ORACLE)?;
+    Ok(flat_rgb(&img))
+}
+
+/// The render budget's shape (`[height, width, 3]`), its f64 reference (the stated render of
+/// the oracle, [`crate::smoke::render::GpuEmulation::ORACLE`], linear RGB in row-major pixel
+/// order) and the run of every [`render_run_list`] of the default device, calling `progress`
+/// after each render. It is [`render_runs_for`] with `SmokeDevice::default()`.
+///
+/// # Errors
+/// As [`render_runs_for`].
 pub fn render_runs(
     scene: &Scene,
     progress: &mut dyn FnMut(),
 ) -> Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
-    use crate::smoke::render::{render_emulated, GpuEmulation};
-    let flat = |em: GpuEmulation, name: &str| -> Result<Vec<f64>> {
-        let img = render_emulated(scene, em)
-            .map_err(|e| Error::Unsupported(format!("run `{name}`: {e}")))?;
-        Ok(flat_rgb(&img))
-    };
+    render_runs_for(scene, &SmokeDevice::default(), progress)
+}
+
+/// The render budget of `device` ([`render_run_list`]): shape, f64 reference and runs, calling
+/// `progress` after each of the `1 + render_run_list(scene, device).len()` renders.
+///
+/// # Errors
+/// [`SmokeDevice::validate`]'s; those of [`crate::smoke::render::render_emulated_with`]
+/// (prefixed with the run's name) and [`Scene::camera`].
+pub fn render_runs_for(
+    scene: &Scene,
+    device: &SmokeDevice,
+    progress: &mut dyn FnMut(),
+) -> Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
+    use crate::smoke::render::render_emulated_with;
+    device.validate()?;
     let cam = scene.camera()?;
     let shape = vec![cam.height as usize, cam.width as usize, 3];
-    let reference = flat(GpuEmulation::ORACLE, "f64 oracle")?;
+    let reference =
+        render_reference(scene).map_err(|e| Error::Unsupported(format!("run `f64 oracle`: {e}")))?;
     progress();
     let mut runs = Vec::new();
-    for (name, e) in render_emulations(scene) {
+    for r in render_run_list(scene, device) {
+        let img = render_emulated_with(scene, r.em, r.stores)
+            .map_err(|e| Error::Unsupported(format!("run `{}`: {e}", r.name)))?;
         runs.push(EmulatedRun {
-            name: name.into(),
-            values: flat(e, name)?,
+            name: r.name.into(),
+            values: flat_rgb(&img),
         });
         progress();
     }

@@ -52,5 +52,6 @@ pub use method::Propagation;
 pub use occupancy::Occupancy;
 pub use pingpong::{propagate_pingpong, propagate_pingpong_progress};
 pub use sweep::{
-    propagate, propagate_all, propagate_in, propagate_lights_f32, propagate_sweep, Sweep,
+    propagate, propagate_all, propagate_in, propagate_lights_f32, propagate_stored_in,
+    propagate_sweep, Sweep,
 };

@@ -8,7 +8,7 @@ use super::method::Propagation;
 use super::occupancy::Occupancy;
 use crate::error::{Error, Result};
 use crate::grid::Grid3;
-use crate::real::Real;
+use crate::real::{Real, Store};
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -120,6 +120,50 @@ pub fn propagate_sweep<R: Real>(
     method: Propagation,
     occupancy: Option<&Occupancy>,
 ) -> Result<Sweep> {
+    sweep_stored::<R>(k, light, method, occupancy, None)
+}
+
+/// [`propagate_in`] with every value stored in `store` as it is written — Algorithm 11's
+/// ping-pong on a GPU, whose passes write each newly reached cell to a texture of that format
+/// and whose later gathers read it back (12.3.6's 16-bit volumes), rather than one rounding
+/// of the finished volume. The light's start value and every gather's result pass through
+/// [`Store::round`] before any neighbour reads them. Re-storing an already stored value (the
+/// ping-pong's copy of visited cells) changes nothing for either [`crate::real::Rounding`],
+/// so this single sweep equals the ping-pong with per-pass storage, value for value (tests).
+///
+/// Error against the unstored sweep: each stored value carries its own rounding (≤ ½ unit in
+/// the last place of the format, nearest; < 1 unit, toward zero, always towards 0) and
+/// inherits the stored errors of its neighbours through the normalised weights, so the
+/// absolute error at Manhattan distance M is at most Σ over the M + 1 stores on the way of
+/// their units — for f16 about (M + 1)·2⁻¹¹·τ relative (nearest: half that, and in practice
+/// a random walk); measured by `brume budget`.
+///
+/// # Errors
+/// As [`propagate_in`].
+pub fn propagate_stored_in<R: Real>(
+    k: &Grid3<f64>,
+    light: DVec3,
+    method: Propagation,
+    store: Store,
+) -> Result<Grid3<f64>> {
+    let occ = Occupancy::of(k);
+    Ok(sweep_stored::<R>(k, light, method, occ.as_ref(), Some(store))?.tau)
+}
+
+/// The sweep of [`propagate_sweep`], each written value stored in `store` when given.
+fn sweep_stored<R: Real>(
+    k: &Grid3<f64>,
+    light: DVec3,
+    method: Propagation,
+    occupancy: Option<&Occupancy>,
+    store: Option<Store>,
+) -> Result<Sweep> {
+    let put = |v: R| -> R {
+        match store {
+            None => v,
+            Some(s) => R::from_f64(s.round(v.to_f64())),
+        }
+    };
     let l = light_cell(k, light)?;
     if let Some(o) = occupancy {
         if o.dims() != k.dims {
@@ -135,7 +179,7 @@ pub fn propagate_sweep<R: Real>(
     let dims = k.dims;
     let mut tau = vec![R::zero(); k.data.len()];
     let li = k.index(l[0], l[1], l[2]);
-    tau[li] = ctx.start(l);
+    tau[li] = put(ctx.start(l));
     let mut skipped = 0u64;
     // per axis: the + range (light plane included) then the − range, both outwards
     let ranges =
@@ -168,7 +212,7 @@ pub fn propagate_sweep<R: Real>(
                                 |n| manhattan(n, l) < d,
                                 |n| data[k.index(n[0], n[1], n[2])],
                             );
-                            tau[k.index(i, j, kk)] = v;
+                            tau[k.index(i, j, kk)] = put(v);
                         }
                     }
                 }

@@ -10,7 +10,7 @@ use crate::grid::Grid3;
 use crate::image::Image;
 use crate::real::{Arith, ArithFn, Real};
 use crate::smoke::scene::{InjectMode, Sampler, Scene};
-use crate::smoke::{occlusion_volume_in, Layout, Propagation};
+use crate::smoke::{occlusion_volume_stored_in, Layout, Propagation};
 
 /// What a GPU port of the stated renderer (Algorithm 13) does differently from the f64
 /// oracle, for error budgets: the EV and OPV stored in `storage` (round to nearest
@@ -20,7 +20,7 @@ use crate::smoke::{occlusion_volume_in, Layout, Propagation};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GpuEmulation {
     pub storage: crate::io::Dtype,
-    /// The arithmetic of the occlusion sweep ([`occlusion_volume_in`]).
+    /// The arithmetic of the occlusion sweep ([`crate::smoke::occlusion_volume_in`]).
     pub sweep: Arith,
     pub filter8: bool,
     /// The arithmetic of the stated march ([`StatedRenderer::stated_radiance_in`]).
@@ -37,15 +37,40 @@ impl GpuEmulation {
     };
 }
 
+/// How a GPU port's EV and OPV stores behave beyond their format ([`GpuEmulation::storage`]):
+/// how a store rounds, and whether the occlusion sweep stores (and re-reads) its volume at
+/// every write — Algorithm 11's ping-pong passes — or only once, when finished. The default is
+/// round to nearest, stored once.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub struct VolumeStores {
+    pub rounding: crate::real::Rounding,
+    pub per_pass: bool,
+}
+
 /// The stated render (pixel centres) of `scene` under `em`, the EV point-sampled at cell
 /// centres whatever the scene's injection mode (as a GPU pipeline injects). With
 /// [`GpuEmulation::ORACLE`] it is [`super::render_scene`]`(.., Stated, 1)` of that point-mode scene, bit
-/// for bit (the OPVs are [`occlusion_volume_in`]'s, which equal the oracle's at f64,
+/// for bit (the OPVs are [`crate::smoke::occlusion_volume_in`]'s, which equal the oracle's at f64,
 /// and the f64 march is the oracle's).
 ///
 /// # Errors
 /// The scene cannot be prepared, or a light lies outside the box.
 pub fn render_emulated(scene: &Scene, em: GpuEmulation) -> Result<Image> {
+    render_emulated_with(scene, em, VolumeStores::default())
+}
+
+/// [`render_emulated`] with the EV and OPV stores of `stores`: the EV's grids stored through
+/// `em.storage` with `stores.rounding`, and each OPV by
+/// [`crate::smoke::occlusion_volume_stored_in`] (per pass or once). With the default
+/// `stores` it is [`render_emulated`], bit for bit.
+///
+/// # Errors
+/// As [`render_emulated`].
+pub fn render_emulated_with(scene: &Scene, em: GpuEmulation, stores: VolumeStores) -> Result<Image> {
+    let store = crate::real::Store {
+        dtype: em.storage,
+        rounding: stores.rounding,
+    };
     let mut sc = scene.clone();
     sc.inject_mode = InjectMode::Point;
     if em.filter8 && sc.sampler == Sampler::Trilinear {
@@ -56,14 +81,15 @@ pub fn render_emulated(scene: &Scene, em: GpuEmulation) -> Result<Image> {
         let ev = &mut prep.setup.ev;
         for grid in [&mut ev.medium, &mut ev.geometry, &mut ev.density] {
             for v in grid.data.iter_mut() {
-                *v = em.storage.round(*v);
+                *v = store.round(*v);
             }
         }
         for i in 0..sc.lights.len() {
             prep.opv[i] = em.sweep.dispatch(Sweep {
                 scene: &sc,
                 light: i,
-                storage: em.storage,
+                store,
+                per_pass: stores.per_pass,
             })?;
         }
     }
@@ -74,13 +100,20 @@ pub fn render_emulated(scene: &Scene, em: GpuEmulation) -> Result<Image> {
 struct Sweep<'a> {
     scene: &'a Scene,
     light: usize,
-    storage: crate::io::Dtype,
+    store: crate::real::Store,
+    per_pass: bool,
 }
 
 impl ArithFn for Sweep<'_> {
     type Output = Result<Grid3<f64>>;
     fn call<R: Real>(self) -> Self::Output {
-        occlusion_volume_in::<R>(self.scene, self.light, Propagation::Stated, self.storage)
+        occlusion_volume_stored_in::<R>(
+            self.scene,
+            self.light,
+            Propagation::Stated,
+            self.store,
+            self.per_pass,
+        )
     }
 }
 
