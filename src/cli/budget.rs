@@ -34,6 +34,22 @@ pub struct Args {
     /// `render` (the stated render's linear radiance, [height, width, 3], all lights).
     #[arg(long, default_value = "opv", value_parser = ["opv", "render"])]
     pub quantity: String,
+    /// Smoke: the port's EV and OPV storage format (`f16` or `f32`); without it the budget
+    /// covers both.
+    #[arg(long, value_parser = ["f16", "f32"])]
+    pub volumes: Option<String>,
+    /// Smoke: how the port's 16-bit stores round (`nearest` even, or `toward-zero`, as
+    /// `textureStore` to r16float does on Mesa's lavapipe); without it the budget covers both.
+    #[arg(long, value_parser = ["nearest", "toward-zero"])]
+    pub store16: Option<String>,
+    /// Smoke render: the texture unit's trilinear filter weights (`exact`, or `8bit` fixed
+    /// point); without it the budget covers both.
+    #[arg(long, value_parser = ["exact", "8bit"])]
+    pub filter: Option<String>,
+    /// Smoke OPV: K×3 world points (.npy, the `smoke optical-depth` contract); the budget is
+    /// then for the OPV's optical depth to `--light` at the cell containing each point, shape [K].
+    #[arg(long)]
+    pub points: Option<PathBuf>,
 }
 
 #[derive(serde::Serialize)]
@@ -58,17 +74,81 @@ fn fog(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<
     Ok((vec![rays.len()], reference, runs))
 }
 
-fn smoke(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
-    use brume::oracle::budget::{
-        opv_runs, render_emulations, render_runs, OPV_ARITHMETIC_RUNS, OPV_STORAGE_RUNS,
+/// The smoke device a port declares with `--volumes`, `--store16` and `--filter`.
+fn smoke_device(a: &Args) -> anyhow::Result<brume::oracle::budget::SmokeDevice> {
+    use brume::real::Rounding;
+    let volumes = a.volumes.as_deref().map(Dtype::parse).transpose()?;
+    let store16 = match a.store16.as_deref() {
+        None => None,
+        Some("nearest") => Some(Rounding::NearestEven),
+        Some("toward-zero") => Some(Rounding::TowardZero),
+        Some(other) => anyhow::bail!("--store16: expected nearest or toward-zero, got {other}"),
     };
-    let scene = brume::smoke::Scene::load(&a.scene)?;
-    if a.quantity == "render" {
-        pb.set_length(1 + render_emulations(&scene).len() as u64);
-        return Ok(render_runs(&scene, &mut || pb.inc(1))?);
+    let filter = a
+        .filter
+        .as_deref()
+        .map(brume::smoke::sampler::FilterWeights::parse)
+        .transpose()?;
+    let d = brume::oracle::budget::SmokeDevice {
+        volumes,
+        store16,
+        filter,
+    };
+    d.validate()?;
+    Ok(d)
+}
+
+/// `--points`: a K×3 array of finite world points.
+fn smoke_points(p: &std::path::Path) -> anyhow::Result<Vec<glam::DVec3>> {
+    let pts = brume::io::read_npy(p)?;
+    if pts.ndim() != 2 || pts.shape[1] != 3 {
+        anyhow::bail!(
+            "{}: expected a K×3 array of world points, got shape {:?}",
+            p.display(),
+            pts.shape
+        );
     }
-    pb.set_length(1 + (OPV_STORAGE_RUNS.len() + OPV_ARITHMETIC_RUNS.len()) as u64);
-    Ok(opv_runs(&scene, a.light, &mut || pb.inc(1))?)
+    if pts.shape[0] == 0 {
+        anyhow::bail!("{}: expected at least one point (K ≥ 1), got K = 0", p.display());
+    }
+    brume::io::check_finite(&p.display().to_string(), &pts.shape, &pts.data)?;
+    Ok(pts
+        .data
+        .chunks(3)
+        .map(|c| glam::DVec3::new(c[0], c[1], c[2]))
+        .collect())
+}
+
+fn smoke(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Vec<EmulatedRun>)> {
+    use brume::oracle::budget::{opv_run_list, opv_runs_for, render_run_list, render_runs_for};
+    let scene = brume::smoke::Scene::load(&a.scene)?;
+    let device = smoke_device(a)?;
+    if a.quantity == "render" {
+        if let Some(p) = &a.points {
+            anyhow::bail!(
+                "--points {}: points are budgeted for --quantity opv (the OPV's optical depths), not for the render",
+                p.display()
+            );
+        }
+        pb.set_length(1 + render_run_list(&scene, &device).len() as u64);
+        return Ok(render_runs_for(&scene, &device, &mut || pb.inc(1))?);
+    }
+    if a.filter.is_some() {
+        anyhow::bail!("--filter applies to --quantity render (the OPV budget samples no texture)");
+    }
+    let points = a.points.as_deref().map(smoke_points).transpose()?;
+    pb.set_length(1 + opv_run_list(&device).len() as u64);
+    Ok(opv_runs_for(
+        &scene,
+        a.light,
+        &device,
+        points.as_deref(),
+        &mut || pb.inc(1),
+    )
+    .with_context(|| match &a.points {
+        Some(p) => format!("--points {}", p.display()),
+        None => "OPV budget".into(),
+    })?)
 }
 
 pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
@@ -96,6 +176,8 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
         (lib::THESIS_FOG_QUANTITY, lib::THESIS_FOG_ARITHMETIC)
     } else if a.quantity == "render" {
         (lib::RENDER_QUANTITY, lib::RENDER_ARITHMETIC)
+    } else if a.points.is_some() {
+        (lib::OPV_POINTS_QUANTITY, lib::OPV_ARITHMETIC)
     } else {
         (lib::OPV_QUANTITY, lib::OPV_ARITHMETIC)
     };

@@ -60,5 +60,5 @@ pub use extinction::{
     ExtinctionVolume, Layout,
 };
 pub use occlusion::{
-    occlusion_volume_in, occlusion_volume_stored_in, occlusion_volumes, optical_depths,
+    occlusion_volume_in, occlusion_volume_stored_in, occlusion_volumes, optical_depths, OpvDevice,
 };

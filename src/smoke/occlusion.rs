@@ -73,7 +73,7 @@ pub fn occlusion_volumes(
 /// at the OPV's cells, the single sweep run in arithmetic `R` ([`propagate_in`]), and the OPV
 /// stored in `storage` once, when finished. With `R = f64` and `Dtype::F64` it is the
 /// as-stated oracle's OPV, bit for bit. It is [`occlusion_volume_stored_in`] with
-/// round-to-nearest stores and no per-pass storage (the same bits).
+/// round-to-nearest stores, no per-pass storage and brume's injection (the same bits).
 ///
 /// # Errors
 /// A parameter error for a light index out of range; [`extinction_volume`]'s errors;
@@ -88,18 +88,40 @@ pub fn occlusion_volume_in<R: crate::real::Real>(
         scene,
         light,
         method,
-        crate::real::Store::nearest(storage),
-        false,
+        OpvDevice {
+            store: crate::real::Store::nearest(storage),
+            ..OpvDevice::ORACLE
+        },
     )
 }
 
-/// [`occlusion_volume_in`] with the device's stores: the EV's grids stored through `store`
+/// What a GPU port's occlusion volume goes through beyond its arithmetic, for
+/// [`occlusion_volume_stored_in`]: the store of its EV and OPV (format and rounding), whether
+/// the OPV is stored at every write of the propagation (Algorithm 11's ping-pong, re-read by
+/// the next pass) or once, and whether the EV's medium is point-sampled in the kernel's
+/// arithmetic ([`medium_in`]) rather than taken from brume's f64 injection.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct OpvDevice {
+    pub store: crate::real::Store,
+    pub per_pass: bool,
+    pub inject_in_arith: bool,
+}
+
+impl OpvDevice {
+    /// f64 storage, one final store, the f64 injection: the oracle.
+    pub const ORACLE: OpvDevice = OpvDevice {
+        store: crate::real::Store::nearest(crate::io::Dtype::F64),
+        per_pass: false,
+        inject_in_arith: false,
+    };
+}
+
+/// [`occlusion_volume_in`] on `device`: the EV's grids stored through `device.store`
 /// ([`crate::real::Store::round`]: its format and its rounding, e.g. a 16-bit `textureStore`
-/// that truncates), and the OPV stored through `store` either once, when finished
-/// (`per_pass = false`), or at every write of the propagation (`per_pass = true`:
-/// [`propagate::propagate_stored_in`], Algorithm 11's ping-pong writing its 16-bit volume every
-/// pass and re-reading it in the next one). With `R = f64` and an f64 store the oracle's OPV,
-/// bit for bit, either way.
+/// that truncates), the medium point-sampled in `R` when `device.inject_in_arith`, and the OPV
+/// stored through `device.store` either once, when finished, or at every write of the
+/// propagation ([`propagate::propagate_stored_in`]). With `R = f64` and
+/// [`OpvDevice::ORACLE`] the oracle's OPV, bit for bit.
 ///
 /// # Errors
 /// As [`occlusion_volume_in`].
@@ -107,20 +129,23 @@ pub fn occlusion_volume_stored_in<R: crate::real::Real>(
     scene: &Scene,
     light: usize,
     method: Propagation,
-    store: crate::real::Store,
-    per_pass: bool,
+    device: OpvDevice,
 ) -> Result<Grid3<f64>> {
     let s = scene.light(light)?.position;
     let mut sc = scene.clone();
     sc.inject_mode = InjectMode::Point;
     let mut ev = extinction_volume(&sc, Layout::Xyz)?;
+    if device.inject_in_arith {
+        inject_ev_in::<R>(&sc, &mut ev);
+    }
+    let store = device.store;
     for grid in [&mut ev.medium, &mut ev.geometry, &mut ev.density] {
         for v in grid.data.iter_mut() {
             *v = store.round(*v);
         }
     }
     let k = propagate::extinction_at(&light_extinction(&ev, s), sc.volume.occlusion_resolution);
-    if per_pass {
+    if device.per_pass {
         return propagate::propagate_stored_in::<R>(&k, s, method, store);
     }
     let mut opv = propagate_in::<R>(&k, s, method)?;
@@ -128,6 +153,62 @@ pub fn occlusion_volume_stored_in<R: crate::real::Real>(
         *v = store.round(*v);
     }
     Ok(opv)
+}
+
+/// Replaces `ev`'s medium by [`medium_in::<R>`] and its density by medium + geometry (in `R`).
+/// Scenes whose medium comes from an extinction file keep it.
+pub fn inject_ev_in<R: crate::real::Real>(scene: &Scene, ev: &mut ExtinctionVolume) {
+    if scene.volume.extinction.is_some() {
+        return;
+    }
+    ev.medium = medium_in::<R>(scene, ev.medium.dims);
+    for ((d, &m), &g) in ev
+        .density
+        .data
+        .iter_mut()
+        .zip(&ev.medium.data)
+        .zip(&ev.geometry.data)
+    {
+        *d = (R::from_f64(m) + R::from_f64(g)).to_f64();
+    }
+}
+
+/// The RBF medium point-sampled at the cell centres of a `dims` grid over the scene's box as a
+/// shader computes it (Algorithm 10's result), in arithmetic `R`: the centre
+/// `min + (i + ½)·h` (box corner and cell length rounded to `R`), per RBF — in scene order,
+/// those whose cut-off box (half-side √(ln(c/tol))/a, the injection's radius, tested in f64)
+/// holds the centre — `c·exp(−a²·|x − b|²)` with `R::exp` (a fast `exp` within the vendors'
+/// bound for the approximate arithmetics), summed in `R`. Error against brume's f64 injection:
+/// a few `R` ulps per term plus the exp's, relative to each term.
+pub fn medium_in<R: crate::real::Real>(scene: &Scene, dims: [usize; 3]) -> Grid3<f64> {
+    let g = scene.volume.grid(dims, 0.0);
+    let tol = scene.inject_tolerance;
+    let r = R::from_f64;
+    let min = [0, 1, 2].map(|a| r(g.min[a]));
+    let h = [0, 1, 2].map(|a| (r(g.max[a]) - min[a]) / r(dims[a] as f64));
+    let rbfs: Vec<_> = scene
+        .rbfs
+        .iter()
+        .filter_map(|p| p.cutoff_radius(tol).map(|rad| (p, rad)))
+        .collect();
+    let [_, ny, nz] = dims;
+    let mut out = g.clone();
+    for (f, v) in out.data.iter_mut().enumerate() {
+        let c = [f / (ny * nz), (f / nz) % ny, f % nz];
+        let x = [0, 1, 2].map(|a| r(c[a] as f64 + 0.5).mad(h[a], min[a]));
+        let mut m = R::zero();
+        for (p, rad) in &rbfs {
+            let d = [0, 1, 2].map(|a| x[a] - r(p.center[a]));
+            if !(0..3).all(|a| d[a].to_f64().abs() <= *rad) {
+                continue;
+            }
+            let a = r(p.inverse_width);
+            let d2 = d[2].mad(d[2], d[1].mad(d[1], d[0] * d[0]));
+            m = r(p.density).mad((-(a * a) * d2).exp(), m);
+        }
+        *v = m.to_f64();
+    }
+    out
 }
 
 /// Optical depths from each of `points` to light `light` by `method` (the contract of

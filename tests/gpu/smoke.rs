@@ -490,6 +490,9 @@ fn render_on_device(
             [f(t.diffuse, t.shininess), f(t.specular, 0.0), f(t.ambient, 0.0)]
         })
         .collect();
+    // wgpu refuses a binding smaller than its element type: a scene without meshes binds one
+    // unused material
+    let mats = if mats.is_empty() { vec![[0.0f32; 4]; 3] } else { mats };
     let gb = gpu.storage("gbuffer", &gbuffer(setup));
     let mb = gpu.storage("materials", &mats);
     let npix = (cam.width * cam.height) as usize;

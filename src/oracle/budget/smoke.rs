@@ -24,7 +24,7 @@ use crate::error::{Error, Result};
 use crate::grid::Grid3;
 use crate::real::{Arith, ArithFn, Dtype, Real, Rounding, Store};
 use crate::smoke::sampler::FilterWeights;
-use crate::smoke::{occlusion_volume_in, occlusion_volume_stored_in, Propagation, Scene};
+use crate::smoke::{occlusion_volume_in, occlusion_volume_stored_in, OpvDevice, Propagation, Scene};
 use glam::DVec3;
 
 /// What the render budget measures, in words (budget.json's `quantity`).
@@ -48,10 +48,19 @@ pub const RENDER_ARITHMETIC: &str =
 pub const OPV_QUANTITY: &str =
     "optical depth to the light at each OPV cell ([nx, ny, nz]), flag-aware as-stated OPV";
 
+/// What the OPV budget measures with given points, in words (budget.json's `quantity`).
+pub const OPV_POINTS_QUANTITY: &str =
+    "optical depth to the light at each given point ([K]), the flag-aware as-stated OPV read \
+     at the cell containing the point";
+
 /// Which arithmetic the OPV runs emulate, in words (budget.json's `arithmetic`).
 pub const OPV_ARITHMETIC: &str = "runs `f32 arithmetic`, `f32 + FMA`, `f32 + FMA + fast division` and `f32 + FMA + f16 EV and OPV`: the sweep in \
      emulated f32 (brume::real::Gpu32, IEEE round to nearest, FMA fused with one \
-     rounding, IEEE or fast division); the storage runs: f64 arithmetic";
+     rounding, IEEE or fast division); the storage runs: f64 arithmetic; runs `… per pass`: \
+     the OPV stored at every write of the propagation (Algorithm 11's ping-pong writing and \
+     re-reading its volume every pass), runs `… toward zero`: 16-bit stores that truncate \
+     (textureStore to r16float on Mesa's lavapipe); a declared device (--volumes, \
+     --store16) keeps the runs of its storage and rounding only";
 
 /// The optical depths to light `light` at `points` by the OPV as stated with `method`, with the
 /// EV and the OPV stored in `dtype` ([`occlusion_volume_in`] in f64 arithmetic), read at the
@@ -98,10 +107,12 @@ pub const OPV_ARITHMETIC_RUNS: [(&str, Arith, Dtype); 4] = [
 /// The device runs of [`opv_run_list`] beyond [`OPV_STORAGE_RUNS`] and
 /// [`OPV_ARITHMETIC_RUNS`]: name, the sweep's arithmetic, the EV and OPV store, and whether the
 /// OPV is stored at every write of the propagation (Algorithm 11's ping-pong writing its 16-bit
-/// volume every pass and re-reading it) rather than once. `textureStore` to r16float rounds
+/// volume every pass and re-reading it) rather than once. The per-pass runs model a whole
+/// device pipeline: the EV's medium is point-sampled in the run's arithmetic as well
+/// ([`crate::smoke::occlusion::medium_in`]; with the fast `exp` of the approximate ones). `textureStore` to r16float rounds
 /// toward zero on Mesa's lavapipe; `pack2x16float` and f16 buffers round to nearest; lavapipe's
 /// f32 arithmetic is unfused (`Arith::F32`).
-pub const OPV_DEVICE_RUNS: [(&str, Arith, Store, bool); 7] = [
+pub const OPV_DEVICE_RUNS: [(&str, Arith, Store, bool); 10] = [
     ("f32 EV and OPV per pass", Arith::F64, Store::nearest(Dtype::F32), true),
     ("f16 EV and OPV per pass", Arith::F64, Store::nearest(Dtype::F16), true),
     ("f16 EV and OPV, toward zero", Arith::F64, F16_TOWARD_ZERO, false),
@@ -121,6 +132,24 @@ pub const OPV_DEVICE_RUNS: [(&str, Arith, Store, bool); 7] = [
     (
         "f32 arithmetic + f16 EV and OPV per pass, toward zero",
         Arith::F32,
+        F16_TOWARD_ZERO,
+        true,
+    ),
+    (
+        "f32 + fast exp/division + f32 EV and OPV per pass",
+        Arith::F32Approx,
+        Store::nearest(Dtype::F32),
+        true,
+    ),
+    (
+        "f32 + fast exp/division + f16 EV and OPV per pass",
+        Arith::F32Approx,
+        Store::nearest(Dtype::F16),
+        true,
+    ),
+    (
+        "f32 + fast exp/division + f16 EV and OPV per pass, toward zero",
+        Arith::F32Approx,
         F16_TOWARD_ZERO,
         true,
     ),
@@ -262,8 +291,12 @@ pub fn occlusion_volume_run(
                 self.scene,
                 self.light,
                 Propagation::Stated,
-                self.store,
-                self.per_pass,
+                OpvDevice {
+                    store: self.store,
+                    per_pass: self.per_pass,
+                    // a device pipeline (per-pass stores) injects in its own arithmetic too
+                    inject_in_arith: self.per_pass,
+                },
             )
         }
     }

@@ -10,7 +10,7 @@ use crate::grid::Grid3;
 use crate::image::Image;
 use crate::real::{Arith, ArithFn, Real};
 use crate::smoke::scene::{InjectMode, Sampler, Scene};
-use crate::smoke::{occlusion_volume_stored_in, Layout, Propagation};
+use crate::smoke::{occlusion_volume_stored_in, Layout, OpvDevice, Propagation};
 
 /// What a GPU port of the stated renderer (Algorithm 13) does differently from the f64
 /// oracle, for error budgets: the EV and OPV stored in `storage` (round to nearest
@@ -40,7 +40,9 @@ impl GpuEmulation {
 /// How a GPU port's EV and OPV stores behave beyond their format ([`GpuEmulation::storage`]):
 /// how a store rounds, and whether the occlusion sweep stores (and re-reads) its volume at
 /// every write — Algorithm 11's ping-pong passes — or only once, when finished. The default is
-/// round to nearest, stored once.
+/// round to nearest, stored once. With `per_pass` and a non-f64 sweep the EV's medium is also
+/// point-sampled in the sweep's arithmetic ([`crate::smoke::occlusion::medium_in`]): the whole
+/// device pipeline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub struct VolumeStores {
     pub rounding: crate::real::Rounding,
@@ -79,6 +81,10 @@ pub fn render_emulated_with(scene: &Scene, em: GpuEmulation, stores: VolumeStore
     let mut prep = StatedRenderer::new(Setup::new(&sc, Layout::Xyz)?)?;
     if em.storage != crate::io::Dtype::F64 || em.sweep != Arith::F64 {
         let ev = &mut prep.setup.ev;
+        if stores.per_pass && em.sweep != Arith::F64 {
+            // a device pipeline injects the EV in its own arithmetic too
+            em.sweep.dispatch(Inject { scene: &sc, ev });
+        }
         for grid in [&mut ev.medium, &mut ev.geometry, &mut ev.density] {
             for v in grid.data.iter_mut() {
                 *v = store.round(*v);
@@ -88,8 +94,11 @@ pub fn render_emulated_with(scene: &Scene, em: GpuEmulation, stores: VolumeStore
             prep.opv[i] = em.sweep.dispatch(Sweep {
                 scene: &sc,
                 light: i,
-                store,
-                per_pass: stores.per_pass,
+                device: OpvDevice {
+                    store,
+                    per_pass: stores.per_pass,
+                    inject_in_arith: stores.per_pass && em.sweep != Arith::F64,
+                },
             })?;
         }
     }
@@ -100,20 +109,26 @@ pub fn render_emulated_with(scene: &Scene, em: GpuEmulation, stores: VolumeStore
 struct Sweep<'a> {
     scene: &'a Scene,
     light: usize,
-    store: crate::real::Store,
-    per_pass: bool,
+    device: OpvDevice,
+}
+
+/// The EV's medium point-sampled in the arithmetic [`Arith::dispatch`] picks.
+struct Inject<'a, 'b> {
+    scene: &'a Scene,
+    ev: &'b mut crate::smoke::extinction::ExtinctionVolume,
+}
+
+impl ArithFn for Inject<'_, '_> {
+    type Output = ();
+    fn call<R: Real>(self) {
+        crate::smoke::occlusion::inject_ev_in::<R>(self.scene, self.ev)
+    }
 }
 
 impl ArithFn for Sweep<'_> {
     type Output = Result<Grid3<f64>>;
     fn call<R: Real>(self) -> Self::Output {
-        occlusion_volume_stored_in::<R>(
-            self.scene,
-            self.light,
-            Propagation::Stated,
-            self.store,
-            self.per_pass,
-        )
+        occlusion_volume_stored_in::<R>(self.scene, self.light, Propagation::Stated, self.device)
     }
 }
 
