@@ -248,3 +248,218 @@ fn budget_is_bit_identical_across_thread_counts() {
         assert!(outs[0] == outs[1], "{}", scene.display());
     }
 }
+
+/// An OPV port written here, independently of brume's sweep: Algorithm 11's ping-pong over
+/// every cell with visited flags, flag-aware as stated, plain f32 arithmetic (unfused), the
+/// 16-bit volume stored (rounded by `store16`) at every pass and re-read by the next — the
+/// extinction from the library's stages (point injection, light extinction) stored the same
+/// way. Returns the OPV, C-order.
+fn independent_pingpong_f16(scene: &brume::smoke::Scene, light: usize, toward_zero: bool) -> Vec<f64> {
+    use brume::smoke::{extinction_volume, light_extinction, InjectMode, Layout};
+    let store = |v: f32| -> f32 {
+        let n = half::f16::from_f32(v);
+        if toward_zero && n.to_f32().abs() > v.abs() {
+            half::f16::from_bits(n.to_bits() - 1).to_f32()
+        } else {
+            n.to_f32()
+        }
+    };
+    let mut sc = scene.clone();
+    sc.inject_mode = InjectMode::Point;
+    let s = sc.lights[light].position;
+    let mut ev = extinction_volume(&sc, Layout::Xyz).unwrap();
+    for g in [&mut ev.medium, &mut ev.geometry, &mut ev.density] {
+        for v in g.data.iter_mut() {
+            *v = store(*v as f32) as f64;
+        }
+    }
+    let k = light_extinction(&ev, s);
+    let [nx, ny, nz] = k.dims;
+    let idx = |c: [i64; 3]| ((c[0] as usize * ny) + c[1] as usize) * nz + c[2] as usize;
+    let h = [0, 1, 2].map(|a| ((k.max[a] - k.min[a]) / k.dims[a] as f64) as f32);
+    let centre = |c: [i64; 3], a: usize| k.min[a] as f32 + (c[a] as f32 + 0.5) * h[a];
+    let sf = [s.x as f32, s.y as f32, s.z as f32];
+    let lc: [i64; 3] = [0, 1, 2].map(|a| ((s[a] - k.min[a]) / (h[a] as f64)).floor() as i64);
+    let dims = [nx as i64, ny as i64, nz as i64];
+    let (mut tau, mut flag) = (vec![0f32; nx * ny * nz], vec![false; nx * ny * nz]);
+    loop {
+        let (mut t2, mut f2) = (tau.clone(), flag.clone());
+        let mut changed = false;
+        for x in 0..dims[0] {
+            for y in 0..dims[1] {
+                for z in 0..dims[2] {
+                    let c = [x, y, z];
+                    let i = idx(c);
+                    if flag[i] {
+                        continue;
+                    }
+                    let kk = k.data[i] as f32;
+                    if c == lc {
+                        t2[i] = store(kk * h[0]);
+                        f2[i] = true;
+                        changed = true;
+                        continue;
+                    }
+                    let (mut ws, mut ts) = (0f32, 0f32);
+                    for a in 0..3 {
+                        for sign in [1i64, -1] {
+                            let w = sign as f32 * (centre(c, a) - sf[a]);
+                            let mut n = c;
+                            n[a] -= sign;
+                            if !(w > 0.0) || n[a] < 0 || n[a] >= dims[a] || !flag[idx(n)] {
+                                continue;
+                            }
+                            ws += w;
+                            ts += w * tau[idx(n)];
+                        }
+                    }
+                    if ws > 0.0 {
+                        t2[i] = store(kk * h[0] + ts / ws);
+                        f2[i] = true;
+                        changed = true;
+                    }
+                }
+            }
+        }
+        tau = t2;
+        flag = f2;
+        if !changed {
+            break;
+        }
+    }
+    tau.iter().map(|&v| v as f64).collect()
+}
+
+/// The OPV budget with the port's declarations: each declared map lies within the default map
+/// (the default covers every alternative), and an independent ping-pong with per-pass 16-bit
+/// storage — rounding to nearest and toward zero — lies within the default map and within
+/// the map of its own declaration; an f32 declaration's map is below the f16 one's wherever
+/// the f16 map is non-zero, and rejects the per-pass f16 port (it is not an f32 port).
+#[test]
+fn smoke_budget_declarations_and_a_per_pass_f16_port() {
+    let scene_path = fixture("smoke/fig12_4_particles.toml");
+    let scene = brume::smoke::Scene::load(&scene_path).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let budget = |name: &str, extra: &[&str]| -> Vec<f64> {
+        let out = dir.path().join(name);
+        let mut args: Vec<&dyn AsRef<OsStr>> = vec![&"--quiet", &"budget", &scene_path, &"--out", &out];
+        for e in extra {
+            args.push(e);
+        }
+        run_ok(&args);
+        read_npy(&out.join("budget.npy")).unwrap().data
+    };
+    let default = budget("default", &[]);
+    let near = budget("near", &["--volumes", "f16", "--store16", "nearest"]);
+    let tz = budget("tz", &["--volumes", "f16", "--store16", "toward-zero"]);
+    let f32m = budget("f32", &["--volumes", "f32"]);
+    for (name, m) in [("nearest", &near), ("toward-zero", &tz), ("f32", &f32m)] {
+        assert!(
+            m.iter().zip(&default).all(|(a, b)| a <= b),
+            "{name}: a declared map exceeds the default one"
+        );
+    }
+    assert!(f32m.iter().zip(&near).filter(|(_, b)| **b > 0.0).all(|(a, b)| a < b));
+    let summary = read_json(&dir.path().join("tz/budget.json"));
+    let runs = summary["budget"]["runs"].to_string();
+    assert!(runs.contains("per pass, toward zero") && !runs.contains("\"f16 EV and OPV per pass\""), "{runs}");
+
+    let reference = brume::smoke::occlusion_volume_in::<f64>(
+        &scene,
+        0,
+        brume::smoke::Propagation::Stated,
+        brume::io::Dtype::F64,
+    )
+    .unwrap()
+    .data;
+    let shape = scene.volume.occlusion_resolution.to_vec();
+    let within = |port: &[f64], map: &[f64]| {
+        brume::oracle::metrics::compare(
+            port,
+            &reference,
+            &shape,
+            &brume::oracle::metrics::Tolerance::default(),
+            Some(map),
+        )
+        .over_tolerance_count
+    };
+    for (tz_port, own) in [(false, &near), (true, &tz)] {
+        let port = independent_pingpong_f16(&scene, 0, tz_port);
+        assert!(port != reference);
+        assert_eq!(within(&port, &default), 0, "toward zero {tz_port}: default map");
+        assert_eq!(within(&port, own), 0, "toward zero {tz_port}: its declared map");
+        assert!(within(&port, &f32m) > 0, "toward zero {tz_port}: the f32 map accepts an f16 port");
+    }
+}
+
+/// `--points`: the OPV's optical depth at K given points, shape [K], with the reference of
+/// `brume smoke optical-depth --method opv` at those points inside the map's reach (a point
+/// at an OPV cell centre takes that cell's default-map value's reference); hostile inputs
+/// refused with the file, index or flag named.
+#[test]
+fn smoke_budget_points_and_hostile_flags() {
+    let scene_path = fixture("smoke/fig12_4_particles.toml");
+    let dir = tempfile::tempdir().unwrap();
+    let pts = dir.path().join("p.npy");
+    let points = [0.1, 0.2, -0.3, -0.9, 0.95, 0.0, 0.5, -0.5, 0.25, 0.0, 0.0, 0.0];
+    write_f64(&pts, &[4, 3], &points);
+    let out = dir.path().join("b");
+    run_ok(&[&"--quiet", &"budget", &scene_path, &"--points", &pts, &"--out", &out]);
+    let map = read_npy(&out.join("budget.npy")).unwrap();
+    assert_eq!(map.shape, vec![4]);
+    assert!(map.data.iter().all(|v| v.is_finite() && *v > 0.0), "{:?}", map.data);
+    let summary = read_json(&out.join("budget.json"));
+    assert_eq!(summary["shape"], serde_json::json!([4]));
+    assert!(summary["quantity"].as_str().unwrap().contains("given point"));
+    // the budget's runs, read at the points, against `smoke optical-depth --method opv`
+    let od = dir.path().join("od.npy");
+    run_ok(&[
+        &"--quiet", &"smoke", &"optical-depth", &scene_path, &"--points", &pts, &"--method", &"opv",
+        &"--out", &od,
+    ]);
+    let reference = read_npy(&od).unwrap().data;
+    let scene = brume::smoke::Scene::load(&scene_path).unwrap();
+    let port = independent_pingpong_f16(&scene, 0, true);
+    let g = scene.volume.grid(scene.volume.occlusion_resolution, 0.0);
+    for (i, p) in points.chunks(3).enumerate() {
+        let c = g.cell_of(glam::DVec3::new(p[0], p[1], p[2])).unwrap();
+        let v = port[g.index(c[0], c[1], c[2])];
+        assert!((v - reference[i]).abs() <= map.data[i], "point {i}: {v} vs {}", reference[i]);
+    }
+
+    // hostile inputs
+    let bad = dir.path().join("bad.npy");
+    write_f64(&bad, &[2, 2], &[0.0; 4]);
+    let o = run(&[&"budget", &scene_path, &"--points", &bad, &"--out", &out]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("K×3"), "{}", stderr(&o));
+    let outside = dir.path().join("outside.npy");
+    write_f64(&outside, &[2, 3], &[0.0, 0.0, 0.0, 3.0, 0.0, 0.0]);
+    let o = run(&[&"budget", &scene_path, &"--points", &outside, &"--out", &out]);
+    assert_eq!(o.status.code(), Some(2));
+    assert!(stderr(&o).contains("points[1]"), "{}", stderr(&o));
+    let nan = dir.path().join("nan.npy");
+    write_f64(&nan, &[1, 3], &[0.0, f64::NAN, 0.0]);
+    let o = run(&[&"budget", &scene_path, &"--points", &nan, &"--out", &out]);
+    assert_eq!(o.status.code(), Some(2));
+    for args in [
+        vec!["--volumes", "f64"],
+        vec!["--store16", "up"],
+        vec!["--filter", "9bit"],
+        vec!["--filter", "exact"],
+        vec!["--quantity", "render", "--points"],
+    ] {
+        let mut a: Vec<&dyn AsRef<OsStr>> = vec![&"budget", &scene_path, &"--out", &out];
+        for x in &args {
+            a.push(x);
+        }
+        if args.last() == Some(&"--points") {
+            a.push(&pts);
+        }
+        let o = run(&a);
+        assert_eq!(o.status.code(), Some(2), "{args:?}: {}", stderr(&o));
+        let e = stderr(&o);
+        let flag = args[0].trim_start_matches("--");
+        assert!(e.contains(flag) || e.contains("points"), "{args:?}: {e}");
+    }
+}

@@ -288,3 +288,79 @@ pub fn propagate_lights_f32(
     }
     Ok(out)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::Dtype;
+    use crate::real::Rounding;
+
+    /// A 1D chain of unit cells, the light at the centre of cell 0: every cell has one
+    /// positive-weight neighbour, with integer weight w = i, so the gather is exactly
+    /// τᵢ = K + τᵢ₋₁ (w·τ/w is exact for an 11-bit τ and w < 64), and with per-pass storage
+    /// τᵢ = store(K + τᵢ₋₁): the recurrence computed here with half's conversion and an
+    /// independent truncation, against the sweep; the store once at the end differs.
+    #[test]
+    fn per_pass_storage_is_the_stored_recurrence_of_a_chain() {
+        let n = 40;
+        let k16 = half::f16::from_f64(0.1).to_f64();
+        let mut k = Grid3::filled(
+            [n, 1, 1],
+            DVec3::ZERO,
+            DVec3::new(n as f64, 1.0, 1.0),
+            k16,
+        );
+        k.data[0] = k16;
+        let s = DVec3::new(0.5, 0.5, 0.5);
+        let near = |x: f64| half::f16::from_f64(x).to_f64();
+        let trunc = |x: f64| {
+            // the largest f16 ≤ x (x > 0): step down from the nearest when it is above
+            let t = half::f16::from_f64(x);
+            if t.to_f64() > x {
+                half::f16::from_bits(t.to_bits() - 1).to_f64()
+            } else {
+                t.to_f64()
+            }
+        };
+        for (rounding, round) in [
+            (Rounding::NearestEven, &near as &dyn Fn(f64) -> f64),
+            (Rounding::TowardZero, &trunc),
+        ] {
+            let store = Store {
+                dtype: Dtype::F16,
+                rounding,
+            };
+            let got = propagate_stored_in::<f64>(&k, s, Propagation::Stated, store).unwrap();
+            let mut want = vec![round(k16)];
+            for i in 1..n {
+                want.push(round(k16 + want[i - 1]));
+            }
+            assert_eq!(got.data, want, "{rounding:?}");
+            // one store of the unstored sweep is another volume (0.1 is not an f16)
+            let once: Vec<f64> = propagate(&k, s, Propagation::Stated)
+                .unwrap()
+                .data
+                .iter()
+                .map(|&v| store.round(v))
+                .collect();
+            assert_ne!(once, want, "{rounding:?}");
+        }
+        // toward zero loses on every store: strictly below the nearest-even chain at the end
+        let tz = propagate_stored_in::<f64>(
+            &k,
+            s,
+            Propagation::Stated,
+            Store {
+                dtype: Dtype::F16,
+                rounding: Rounding::TowardZero,
+            },
+        )
+        .unwrap();
+        let exact = (n as f64) * k16;
+        assert!(tz.data[n - 1] < exact);
+        // an f64 store is the unstored sweep, bit for bit
+        let f64s = propagate_stored_in::<f64>(&k, s, Propagation::Stated, Store::nearest(Dtype::F64))
+            .unwrap();
+        assert_eq!(f64s.data, propagate(&k, s, Propagation::Stated).unwrap().data);
+    }
+}
