@@ -105,6 +105,10 @@ pub struct OpvDevice {
     pub store: crate::real::Store,
     pub per_pass: bool,
     pub inject_in_arith: bool,
+    /// With `inject_in_arith`: every exponential of the injection moved by this many times
+    /// the vendors' fast-`exp` bound ([`crate::real::expf_ulp_bound`]) in f32 ulps (−1, 0 or 1:
+    /// a device whose `exp` errs the same way everywhere; see [`medium_in`]).
+    pub exp_bias: i8,
 }
 
 impl OpvDevice {
@@ -113,6 +117,7 @@ impl OpvDevice {
         store: crate::real::Store::nearest(crate::io::Dtype::F64),
         per_pass: false,
         inject_in_arith: false,
+        exp_bias: 0,
     };
 }
 
@@ -136,7 +141,7 @@ pub fn occlusion_volume_stored_in<R: crate::real::Real>(
     sc.inject_mode = InjectMode::Point;
     let mut ev = extinction_volume(&sc, Layout::Xyz)?;
     if device.inject_in_arith {
-        inject_ev_in::<R>(&sc, &mut ev);
+        inject_ev_in::<R>(&sc, &mut ev, device.exp_bias);
     }
     let store = device.store;
     for grid in [&mut ev.medium, &mut ev.geometry, &mut ev.density] {
@@ -155,13 +160,13 @@ pub fn occlusion_volume_stored_in<R: crate::real::Real>(
     Ok(opv)
 }
 
-/// Replaces `ev`'s medium by [`medium_in::<R>`] and its density by medium + geometry (in `R`).
-/// Scenes whose medium comes from an extinction file keep it.
-pub fn inject_ev_in<R: crate::real::Real>(scene: &Scene, ev: &mut ExtinctionVolume) {
+/// Replaces `ev`'s medium by [`medium_in::<R>`] (with `exp_bias`) and its density by medium +
+/// geometry (in `R`). Scenes whose medium comes from an extinction file keep it.
+pub fn inject_ev_in<R: crate::real::Real>(scene: &Scene, ev: &mut ExtinctionVolume, exp_bias: i8) {
     if scene.volume.extinction.is_some() {
         return;
     }
-    ev.medium = medium_in::<R>(scene, ev.medium.dims);
+    ev.medium = medium_in::<R>(scene, ev.medium.dims, exp_bias);
     for ((d, &m), &g) in ev
         .density
         .data
@@ -180,7 +185,14 @@ pub fn inject_ev_in<R: crate::real::Real>(scene: &Scene, ev: &mut ExtinctionVolu
 /// holds the centre — `c·exp(−a²·|x − b|²)` with `R::exp` (a fast `exp` within the vendors'
 /// bound for the approximate arithmetics), summed in `R`. Error against brume's f64 injection:
 /// a few `R` ulps per term plus the exp's, relative to each term.
-pub fn medium_in<R: crate::real::Real>(scene: &Scene, dims: [usize; 3]) -> Grid3<f64> {
+///
+/// `exp_bias` = ±1 moves every exponential by ± its fast-`exp` bound in f32 ulps
+/// ([`crate::real::expf_ulp_bound`]; 0: unchanged): a fast `exp`'s error is a pseudo-random
+/// offset per argument in [`crate::real::Gpu32`], which a sum of many terms averages out,
+/// while a device's `exp` may err the same way over a whole range of arguments. The medium is
+/// monotone in each term, and so is the propagated τ in the medium, so the two biased runs
+/// bracket any `exp` within the bound (up to the other operations' rounding).
+pub fn medium_in<R: crate::real::Real>(scene: &Scene, dims: [usize; 3], exp_bias: i8) -> Grid3<f64> {
     let g = scene.volume.grid(dims, 0.0);
     let tol = scene.inject_tolerance;
     let r = R::from_f64;
@@ -204,7 +216,17 @@ pub fn medium_in<R: crate::real::Real>(scene: &Scene, dims: [usize; 3]) -> Grid3
             }
             let a = r(p.inverse_width);
             let d2 = d[2].mad(d[2], d[1].mad(d[1], d[0] * d[0]));
-            m = r(p.density).mad((-(a * a) * d2).exp(), m);
+            let arg = -(a * a) * d2;
+            let mut e = arg.exp();
+            if exp_bias != 0 {
+                let ev = e.to_f64();
+                if ev > 0.0 && ev.is_finite() {
+                    let ulp = 2f64.powi(libm::ilogb(ev) - 23);
+                    let bound = crate::real::expf_ulp_bound(arg.to_f64() as f32) as f64;
+                    e = r(ev + f64::from(exp_bias) * bound * ulp);
+                }
+            }
+            m = r(p.density).mad(e, m);
         }
         *v = m.to_f64();
     }

@@ -524,6 +524,52 @@ fn render_on_device(
     (rgb, t)
 }
 
+/// The filter weights of the device's texture unit for `format` (r32float or r16float),
+/// measured: the largest deviation of a linear fetch between two texels holding 0 and 1 from
+/// the exact weight f and from f rounded to 8 fractional bits, over 4001 fractions.
+fn filter_probe(gpu: &Gpu, store: Store) -> (f64, f64) {
+    let fr: Vec<f32> = (0..=4000).map(|i| i as f32 / 4000.0).collect();
+    let bytes: Vec<u8> = match store {
+        Store::Tex16 => [half::f16::from_f32(0.0), half::f16::from_f32(1.0)]
+            .iter()
+            .flat_map(|h| h.to_bits().to_le_bytes())
+            .collect(),
+        _ => [0.0f32, 1.0].iter().flat_map(|v| v.to_le_bytes()).collect(),
+    };
+    let t = gpu.texture(
+        "filter probe",
+        wgpu::TextureDimension::D3,
+        wgpu::Extent3d {
+            width: 2,
+            height: 1,
+            depth_or_array_layers: 1,
+        },
+        store.format(),
+        store.bytes(),
+        false,
+        Some(&bytes),
+    );
+    let view = t.create_view(&Default::default());
+    let samp = gpu.device.create_sampler(&wgpu::SamplerDescriptor {
+        mag_filter: wgpu::FilterMode::Linear,
+        min_filter: wgpu::FilterMode::Linear,
+        ..Default::default()
+    });
+    let inp = gpu.storage("fractions", &fr);
+    let out = gpu.storage_zeroed::<f32>("filtered", fr.len());
+    let pl = gpu.pipeline("filter probe", include_str!("smoke_filter.wgsl"), "main");
+    let g = gpu.bind(&pl, &[Bind::Texture(&view), Bind::Sampler(&samp), Bind::Buffer(&inp), Bind::Buffer(&out)]);
+    gpu.dispatch(&pl, &g, [groups(fr.len(), 64), 1, 1]);
+    let r: Vec<f32> = gpu.read(&out);
+    let (mut exact, mut eight) = (0.0f64, 0.0f64);
+    for (f, v) in fr.iter().zip(&r) {
+        let (f, v) = (*f as f64, *v as f64);
+        exact = exact.max((v - f).abs());
+        eight = eight.max((v - (f * 256.0).round() / 256.0).abs());
+    }
+    (exact, eight)
+}
+
 /// Headroom of `gpu` against `reference` under `map`: brume's comparison (within tolerance,
 /// elements over), the largest |Δ|/budget and the fraction of elements above half the budget.
 struct Verdict {
@@ -531,11 +577,14 @@ struct Verdict {
     over: usize,
     worst: f64,
     half: f64,
+    /// Where the ratio is largest: (index, gpu, reference, budget).
+    at: (usize, f64, f64, f64),
 }
 
 fn judge(gpu: &[f64], reference: &[f64], shape: &[usize], map: &[f64]) -> Verdict {
     let m = compare(gpu, reference, shape, &Tolerance::default(), Some(map));
     let (mut worst, mut half) = (0.0f64, 0usize);
+    let mut at = (0, 0.0, 0.0, 0.0);
     for i in 0..gpu.len() {
         let d = (gpu[i] - reference[i]).abs();
         let r = if map[i] > 0.0 {
@@ -545,7 +594,11 @@ fn judge(gpu: &[f64], reference: &[f64], shape: &[usize], map: &[f64]) -> Verdic
         } else {
             f64::INFINITY
         };
-        worst = worst.max(if r.is_nan() { f64::INFINITY } else { r });
+        let r = if r.is_nan() { f64::INFINITY } else { r };
+        if r > worst {
+            worst = r;
+            at = (i, gpu[i], reference[i], map[i]);
+        }
         half += (r > 0.5) as usize;
     }
     Verdict {
@@ -553,6 +606,7 @@ fn judge(gpu: &[f64], reference: &[f64], shape: &[usize], map: &[f64]) -> Verdic
         over: m.over_tolerance_count,
         worst,
         half: half as f64 / gpu.len().max(1) as f64,
+        at,
     }
 }
 
@@ -573,6 +627,15 @@ struct BugRow {
 pub fn run(gpu: &Gpu, facts: &Facts, wanted: &dyn Fn(&str) -> bool) -> usize {
     let mut failed = 0;
     let mut bugs: Vec<BugRow> = Vec::new();
+    if wanted("smoke filter") {
+        for store in [Store::F32, Store::Tex16] {
+            let (exact, eight) = filter_probe(gpu, store);
+            println!(
+                "gpu_port: smoke filter {} linear weights: max |fetch − f| {exact:.2e}, max |fetch − round(256 f)/256| {eight:.2e}",
+                store.name()
+            );
+        }
+    }
     let stores = [Store::Tex16, Store::Pack16, Store::F32];
     for (short, file) in [("fig12_4", "fig12_4_particles.toml"), ("teapot_box", "teapot_box.toml")] {
         let prefix = format!("smoke {short}");
@@ -630,7 +693,12 @@ pub fn run(gpu: &Gpu, facts: &Facts, wanted: &dyn Fn(&str) -> bool) -> usize {
                         ms(t_cpu)
                     );
                     if !v.pass {
-                        println!("gpu_port:   {} of {} cells over budget", v.over, values.len());
+                        println!(
+                            "gpu_port:   {} of {} cells over budget; worst at {:?}",
+                            v.over,
+                            values.len(),
+                            v.at
+                        );
                         failed += 1;
                     }
                 }
@@ -665,7 +733,12 @@ pub fn run(gpu: &Gpu, facts: &Facts, wanted: &dyn Fn(&str) -> bool) -> usize {
                         ms(t_cpu)
                     );
                     if !v.pass {
-                        println!("gpu_port:   {} of {} values over budget", v.over, rgb.len());
+                        println!(
+                            "gpu_port:   {} of {} values over budget; worst at {:?}",
+                            v.over,
+                            rgb.len(),
+                            v.at
+                        );
                         failed += 1;
                     }
                 }

@@ -155,6 +155,23 @@ pub const OPV_DEVICE_RUNS: [(&str, Arith, Store, bool); 10] = [
     ),
 ];
 
+/// Per-pass device runs with every exponential of the EV's injection at ± the fast-`exp` bound
+/// ([`OpvDevice::exp_bias`]): name, arithmetic, store, bias.
+pub const OPV_EXP_BIAS_RUNS: [(&str, Arith, Store, i8); 2] = [
+    (
+        "f32 + fast division + exp at +bound + f32 EV and OPV per pass",
+        Arith::F32Approx,
+        Store::nearest(Dtype::F32),
+        1,
+    ),
+    (
+        "f32 + fast division + exp at −bound + f32 EV and OPV per pass",
+        Arith::F32Approx,
+        Store::nearest(Dtype::F32),
+        -1,
+    ),
+];
+
 const F16_TOWARD_ZERO: Store = Store {
     dtype: Dtype::F16,
     rounding: Rounding::TowardZero,
@@ -219,22 +236,35 @@ pub struct OpvRun {
     pub arith: Arith,
     pub store: Store,
     pub per_pass: bool,
+    /// The injection's `exp` bias ([`OpvDevice::exp_bias`]).
+    pub exp_bias: i8,
 }
 
 /// The OPV runs of `device`'s budget, in order: [`OPV_STORAGE_RUNS`], [`OPV_ARITHMETIC_RUNS`]
 /// and [`OPV_DEVICE_RUNS`], each kept where [`SmokeDevice::admits`] its store.
 pub fn opv_run_list(device: &SmokeDevice) -> Vec<OpvRun> {
+    let biased = OPV_EXP_BIAS_RUNS
+        .iter()
+        .map(|&(name, arith, store, exp_bias)| OpvRun {
+            name,
+            arith,
+            store,
+            per_pass: true,
+            exp_bias,
+        });
     let storage = OPV_STORAGE_RUNS.iter().map(|&(name, dt)| OpvRun {
         name,
         arith: Arith::F64,
         store: Store::nearest(dt),
         per_pass: false,
+        exp_bias: 0,
     });
     let arith = OPV_ARITHMETIC_RUNS.iter().map(|&(name, arith, dt)| OpvRun {
         name,
         arith,
         store: Store::nearest(dt),
         per_pass: false,
+        exp_bias: 0,
     });
     let dev = OPV_DEVICE_RUNS
         .iter()
@@ -243,10 +273,12 @@ pub fn opv_run_list(device: &SmokeDevice) -> Vec<OpvRun> {
             arith,
             store,
             per_pass,
+            exp_bias: 0,
         });
     storage
         .chain(arith)
         .chain(dev)
+        .chain(biased)
         .filter(|r| device.admits(r.store))
         .collect()
 }
@@ -296,6 +328,7 @@ pub fn occlusion_volume_run(
                     per_pass: self.per_pass,
                     // a device pipeline (per-pass stores) injects in its own arithmetic too
                     inject_in_arith: self.per_pass,
+                    exp_bias: 0,
                 },
             )
         }
@@ -305,6 +338,35 @@ pub fn occlusion_volume_run(
         light,
         store,
         per_pass,
+    })
+}
+
+/// The OPV of one run of [`opv_run_list`] ([`occlusion_volume_stored_in`] in the run's
+/// arithmetic; per-pass runs inject the EV in that arithmetic too, with the run's `exp` bias).
+///
+/// # Errors
+/// Those of [`occlusion_volume_stored_in`].
+pub fn occlusion_volume_device(scene: &Scene, light: usize, run: OpvRun) -> Result<Grid3<f64>> {
+    struct Opv<'a> {
+        scene: &'a Scene,
+        light: usize,
+        device: OpvDevice,
+    }
+    impl ArithFn for Opv<'_> {
+        type Output = Result<Grid3<f64>>;
+        fn call<R: Real>(self) -> Self::Output {
+            occlusion_volume_stored_in::<R>(self.scene, self.light, Propagation::Stated, self.device)
+        }
+    }
+    run.arith.dispatch(Opv {
+        scene,
+        light,
+        device: OpvDevice {
+            store: run.store,
+            per_pass: run.per_pass,
+            inject_in_arith: run.per_pass,
+            exp_bias: run.exp_bias,
+        },
     })
 }
 
@@ -371,7 +433,7 @@ pub fn opv_runs_for(
     progress();
     let mut runs = Vec::new();
     for r in opv_run_list(device) {
-        let opv = occlusion_volume_run(scene, light, r.store, r.per_pass, r.arith)
+        let opv = occlusion_volume_device(scene, light, r)
             .map_err(|e| Error::Unsupported(format!("emulated run `{}`: {e}", r.name)))?;
         runs.push(EmulatedRun {
             name: r.name.into(),
@@ -476,7 +538,9 @@ pub struct RenderRun {
 /// The render runs of `device`'s budget for `scene`: [`render_emulations`] (volumes stored once,
 /// round to nearest) and the device runs — f16 volumes stored per pass (nearest and toward zero),
 /// alone and with the sweep and march in unfused f32 (lavapipe's arithmetic, ± fast `exp`), and
-/// f32 volumes per pass with f32 sweep and fast march — each kept where
+/// f32 volumes per pass with f32 or fast sweep and fast march (the sweep's arithmetic also
+/// injects the EV of these per-pass runs, so a fast `exp` reaches ρ and, through Σρ, the
+/// exponent of every sample) — each kept where
 /// [`SmokeDevice::admits`] its store and [`SmokeDevice::admits_filter`] its filter weights.
 pub fn render_run_list(scene: &Scene, device: &SmokeDevice) -> Vec<RenderRun> {
     use crate::smoke::render::{GpuEmulation, VolumeStores};
@@ -486,7 +550,16 @@ pub fn render_run_list(scene: &Scene, device: &SmokeDevice) -> Vec<RenderRun> {
         filter8: false,
         march,
     };
-    let st = |rounding, per_pass| VolumeStores { rounding, per_pass };
+    let st = |rounding, per_pass| VolumeStores {
+        rounding,
+        per_pass,
+        exp_bias: 0,
+    };
+    let biased = |exp_bias| VolumeStores {
+        rounding: Rounding::NearestEven,
+        per_pass: true,
+        exp_bias,
+    };
     let (near, tz) = (Rounding::NearestEven, Rounding::TowardZero);
     let mut list: Vec<RenderRun> = render_emulations(scene)
         .into_iter()
@@ -523,6 +596,26 @@ pub fn render_run_list(scene: &Scene, device: &SmokeDevice) -> Vec<RenderRun> {
             "f32 per pass + f32 sweep + fast march",
             em(f32_, Arith::F32, Arith::F32Approx),
             st(near, true),
+        ),
+        (
+            "f32 per pass + fast sweep and march",
+            em(f32_, Arith::F32Approx, Arith::F32Approx),
+            st(near, true),
+        ),
+        (
+            "f16 per pass, toward zero + fast sweep and march",
+            em(f16, Arith::F32Approx, Arith::F32Approx),
+            st(tz, true),
+        ),
+        (
+            "f32 per pass + fast sweep and march, EV exp at +bound",
+            em(f32_, Arith::F32Approx, Arith::F32Approx),
+            biased(1),
+        ),
+        (
+            "f32 per pass + fast sweep and march, EV exp at −bound",
+            em(f32_, Arith::F32Approx, Arith::F32Approx),
+            biased(-1),
         ),
     ] {
         list.push(RenderRun {

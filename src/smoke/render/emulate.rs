@@ -47,6 +47,8 @@ impl GpuEmulation {
 pub struct VolumeStores {
     pub rounding: crate::real::Rounding,
     pub per_pass: bool,
+    /// The injection's `exp` bias ([`crate::smoke::OpvDevice::exp_bias`]).
+    pub exp_bias: i8,
 }
 
 /// The stated render (pixel centres) of `scene` under `em`, the EV point-sampled at cell
@@ -83,7 +85,11 @@ pub fn render_emulated_with(scene: &Scene, em: GpuEmulation, stores: VolumeStore
         let ev = &mut prep.setup.ev;
         if stores.per_pass && em.sweep != Arith::F64 {
             // a device pipeline injects the EV in its own arithmetic too
-            em.sweep.dispatch(Inject { scene: &sc, ev });
+            em.sweep.dispatch(Inject {
+                scene: &sc,
+                ev,
+                bias: stores.exp_bias,
+            });
         }
         for grid in [&mut ev.medium, &mut ev.geometry, &mut ev.density] {
             for v in grid.data.iter_mut() {
@@ -98,6 +104,7 @@ pub fn render_emulated_with(scene: &Scene, em: GpuEmulation, stores: VolumeStore
                     store,
                     per_pass: stores.per_pass,
                     inject_in_arith: stores.per_pass && em.sweep != Arith::F64,
+                    exp_bias: stores.exp_bias,
                 },
             })?;
         }
@@ -116,12 +123,13 @@ struct Sweep<'a> {
 struct Inject<'a, 'b> {
     scene: &'a Scene,
     ev: &'b mut crate::smoke::extinction::ExtinctionVolume,
+    bias: i8,
 }
 
 impl ArithFn for Inject<'_, '_> {
     type Output = ();
     fn call<R: Real>(self) {
-        crate::smoke::occlusion::inject_ev_in::<R>(self.scene, self.ev)
+        crate::smoke::occlusion::inject_ev_in::<R>(self.scene, self.ev, self.bias)
     }
 }
 
