@@ -414,7 +414,8 @@ fn smoke_budget_points_and_hostile_flags() {
     // the budget's runs, read at the points, against `smoke optical-depth --method opv`
     let od = dir.path().join("od.npy");
     run_ok(&[
-        &"--quiet", &"smoke", &"optical-depth", &scene_path, &"--points", &pts, &"--method", &"opv",
+        &"--quiet", &"smoke", &"optical-depth", &scene_path, &"--points", &pts, &"--light", &"0",
+        &"--method", &"opv",
         &"--out", &od,
     ]);
     let reference = read_npy(&od).unwrap().data;
