@@ -254,7 +254,11 @@ fn budget_is_bit_identical_across_thread_counts() {
 /// 16-bit volume stored (rounded by `store16`) at every pass and re-read by the next — the
 /// extinction from the library's stages (point injection, light extinction) stored the same
 /// way. Returns the OPV, C-order.
-fn independent_pingpong_f16(scene: &brume::smoke::Scene, light: usize, toward_zero: bool) -> Vec<f64> {
+fn independent_pingpong_f16(
+    scene: &brume::smoke::Scene,
+    light: usize,
+    toward_zero: bool,
+) -> Vec<f64> {
     use brume::smoke::{extinction_volume, light_extinction, InjectMode, Layout};
     let store = |v: f32| -> f32 {
         let n = half::f16::from_f32(v);
@@ -342,7 +346,8 @@ fn smoke_budget_declarations_and_a_per_pass_f16_port() {
     let dir = tempfile::tempdir().unwrap();
     let budget = |name: &str, extra: &[&str]| -> Vec<f64> {
         let out = dir.path().join(name);
-        let mut args: Vec<&dyn AsRef<OsStr>> = vec![&"--quiet", &"budget", &scene_path, &"--out", &out];
+        let mut args: Vec<&dyn AsRef<OsStr>> =
+            vec![&"--quiet", &"budget", &scene_path, &"--out", &out];
         for e in extra {
             args.push(e);
         }
@@ -359,10 +364,17 @@ fn smoke_budget_declarations_and_a_per_pass_f16_port() {
             "{name}: a declared map exceeds the default one"
         );
     }
-    assert!(f32m.iter().zip(&near).filter(|(_, b)| **b > 0.0).all(|(a, b)| a < b));
+    assert!(f32m
+        .iter()
+        .zip(&near)
+        .filter(|(_, b)| **b > 0.0)
+        .all(|(a, b)| a < b));
     let summary = read_json(&dir.path().join("tz/budget.json"));
     let runs = summary["budget"]["runs"].to_string();
-    assert!(runs.contains("per pass, toward zero") && !runs.contains("\"f16 EV and OPV per pass\""), "{runs}");
+    assert!(
+        runs.contains("per pass, toward zero") && !runs.contains("\"f16 EV and OPV per pass\""),
+        "{runs}"
+    );
 
     let reference = brume::smoke::occlusion_volume_in::<f64>(
         &scene,
@@ -386,9 +398,20 @@ fn smoke_budget_declarations_and_a_per_pass_f16_port() {
     for (tz_port, own) in [(false, &near), (true, &tz)] {
         let port = independent_pingpong_f16(&scene, 0, tz_port);
         assert!(port != reference);
-        assert_eq!(within(&port, &default), 0, "toward zero {tz_port}: default map");
-        assert_eq!(within(&port, own), 0, "toward zero {tz_port}: its declared map");
-        assert!(within(&port, &f32m) > 0, "toward zero {tz_port}: the f32 map accepts an f16 port");
+        assert_eq!(
+            within(&port, &default),
+            0,
+            "toward zero {tz_port}: default map"
+        );
+        assert_eq!(
+            within(&port, own),
+            0,
+            "toward zero {tz_port}: its declared map"
+        );
+        assert!(
+            within(&port, &f32m) > 0,
+            "toward zero {tz_port}: the f32 map accepts an f16 port"
+        );
     }
 }
 
@@ -401,22 +424,48 @@ fn smoke_budget_points_and_hostile_flags() {
     let scene_path = fixture("smoke/fig12_4_particles.toml");
     let dir = tempfile::tempdir().unwrap();
     let pts = dir.path().join("p.npy");
-    let points = [0.1, 0.2, -0.3, -0.9, 0.95, 0.0, 0.5, -0.5, 0.25, 0.0, 0.0, 0.0];
+    let points = [
+        0.1, 0.2, -0.3, -0.9, 0.95, 0.0, 0.5, -0.5, 0.25, 0.0, 0.0, 0.0,
+    ];
     write_f64(&pts, &[4, 3], &points);
     let out = dir.path().join("b");
-    run_ok(&[&"--quiet", &"budget", &scene_path, &"--points", &pts, &"--out", &out]);
+    run_ok(&[
+        &"--quiet",
+        &"budget",
+        &scene_path,
+        &"--points",
+        &pts,
+        &"--out",
+        &out,
+    ]);
     let map = read_npy(&out.join("budget.npy")).unwrap();
     assert_eq!(map.shape, vec![4]);
-    assert!(map.data.iter().all(|v| v.is_finite() && *v > 0.0), "{:?}", map.data);
+    assert!(
+        map.data.iter().all(|v| v.is_finite() && *v > 0.0),
+        "{:?}",
+        map.data
+    );
     let summary = read_json(&out.join("budget.json"));
     assert_eq!(summary["shape"], serde_json::json!([4]));
-    assert!(summary["quantity"].as_str().unwrap().contains("given point"));
+    assert!(summary["quantity"]
+        .as_str()
+        .unwrap()
+        .contains("given point"));
     // the budget's runs, read at the points, against `smoke optical-depth --method opv`
     let od = dir.path().join("od.npy");
     run_ok(&[
-        &"--quiet", &"smoke", &"optical-depth", &scene_path, &"--points", &pts, &"--light", &"0",
-        &"--method", &"opv",
-        &"--out", &od,
+        &"--quiet",
+        &"smoke",
+        &"optical-depth",
+        &scene_path,
+        &"--points",
+        &pts,
+        &"--light",
+        &"0",
+        &"--method",
+        &"opv",
+        &"--out",
+        &od,
     ]);
     let reference = read_npy(&od).unwrap().data;
     let scene = brume::smoke::Scene::load(&scene_path).unwrap();
@@ -425,7 +474,11 @@ fn smoke_budget_points_and_hostile_flags() {
     for (i, p) in points.chunks(3).enumerate() {
         let c = g.cell_of(glam::DVec3::new(p[0], p[1], p[2])).unwrap();
         let v = port[g.index(c[0], c[1], c[2])];
-        assert!((v - reference[i]).abs() <= map.data[i], "point {i}: {v} vs {}", reference[i]);
+        assert!(
+            (v - reference[i]).abs() <= map.data[i],
+            "point {i}: {v} vs {}",
+            reference[i]
+        );
     }
 
     // hostile inputs
@@ -436,7 +489,14 @@ fn smoke_budget_points_and_hostile_flags() {
     assert!(stderr(&o).contains("K×3"), "{}", stderr(&o));
     let outside = dir.path().join("outside.npy");
     write_f64(&outside, &[2, 3], &[0.0, 0.0, 0.0, 3.0, 0.0, 0.0]);
-    let o = run(&[&"budget", &scene_path, &"--points", &outside, &"--out", &out]);
+    let o = run(&[
+        &"budget",
+        &scene_path,
+        &"--points",
+        &outside,
+        &"--out",
+        &out,
+    ]);
     assert_eq!(o.status.code(), Some(2));
     assert!(stderr(&o).contains("points[1]"), "{}", stderr(&o));
     let nan = dir.path().join("nan.npy");

@@ -109,7 +109,10 @@ fn smoke_points(p: &std::path::Path) -> anyhow::Result<Vec<glam::DVec3>> {
         );
     }
     if pts.shape[0] == 0 {
-        anyhow::bail!("{}: expected at least one point (K ≥ 1), got K = 0", p.display());
+        anyhow::bail!(
+            "{}: expected at least one point (K ≥ 1), got K = 0",
+            p.display()
+        );
     }
     brume::io::check_finite(&p.display().to_string(), &pts.shape, &pts.data)?;
     Ok(pts
@@ -138,17 +141,15 @@ fn smoke(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Ve
     }
     let points = a.points.as_deref().map(smoke_points).transpose()?;
     pb.set_length(1 + opv_run_list(&device).len() as u64);
-    Ok(opv_runs_for(
-        &scene,
-        a.light,
-        &device,
-        points.as_deref(),
-        &mut || pb.inc(1),
+    Ok(
+        opv_runs_for(&scene, a.light, &device, points.as_deref(), &mut || {
+            pb.inc(1)
+        })
+        .with_context(|| match &a.points {
+            Some(p) => format!("--points {}", p.display()),
+            None => "OPV budget".into(),
+        })?,
     )
-    .with_context(|| match &a.points {
-        Some(p) => format!("--points {}", p.display()),
-        None => "OPV budget".into(),
-    })?)
 }
 
 pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {

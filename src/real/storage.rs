@@ -161,13 +161,19 @@ mod tests {
         }
         // 1 + 3·2⁻¹² (the probe's value): nearest 1 + 2⁻¹⁰, toward zero 1
         let v = 1.0 + 3.0 * 2f64.powi(-12);
-        assert_eq!(Dtype::F16.round_with(v, Rounding::NearestEven), 1.0 + 2f64.powi(-10));
+        assert_eq!(
+            Dtype::F16.round_with(v, Rounding::NearestEven),
+            1.0 + 2f64.powi(-10)
+        );
         assert_eq!(Dtype::F16.round_with(v, Rounding::TowardZero), 1.0);
         assert_eq!(Dtype::F16.round_with(-v, Rounding::TowardZero), -1.0);
         // f32: 1 + 2⁻²³·0.75 truncates to 1, rounds to 1 + 2⁻²³
         let w = 1.0 + 0.75 * 2f64.powi(-23);
         assert_eq!(Dtype::F32.round_with(w, Rounding::TowardZero), 1.0);
-        assert_eq!(Dtype::F32.round_with(w, Rounding::NearestEven), 1.0 + 2f64.powi(-23));
+        assert_eq!(
+            Dtype::F32.round_with(w, Rounding::NearestEven),
+            1.0 + 2f64.powi(-23)
+        );
         assert_eq!(Dtype::F64.round_with(0.1, Rounding::TowardZero), 0.1);
         assert_eq!(Store::nearest(Dtype::F16).round(v), Dtype::F16.round(v));
     }

@@ -192,7 +192,11 @@ pub fn inject_ev_in<R: crate::real::Real>(scene: &Scene, ev: &mut ExtinctionVolu
 /// while a device's `exp` may err the same way over a whole range of arguments. The medium is
 /// monotone in each term, and so is the propagated τ in the medium, so the two biased runs
 /// bracket any `exp` within the bound (up to the other operations' rounding).
-pub fn medium_in<R: crate::real::Real>(scene: &Scene, dims: [usize; 3], exp_bias: i8) -> Grid3<f64> {
+pub fn medium_in<R: crate::real::Real>(
+    scene: &Scene,
+    dims: [usize; 3],
+    exp_bias: i8,
+) -> Grid3<f64> {
     let g = scene.volume.grid(dims, 0.0);
     let tol = scene.inject_tolerance;
     let r = R::from_f64;

@@ -20,10 +20,10 @@ use super::harness::{groups, Bind, Gpu};
 use super::probe::{Facts, Rounding};
 use brume::io::Dtype;
 use brume::oracle::budget::{self, SmokeDevice};
-use brume::real::Rounding as StoreRounding;
-use brume::smoke::sampler::FilterWeights;
 use brume::oracle::metrics::{compare, Tolerance};
+use brume::real::Rounding as StoreRounding;
 use brume::smoke::extinction::{extinction_volume, light_extinction, ExtinctionVolume, Layout};
+use brume::smoke::sampler::FilterWeights;
 use brume::smoke::{InjectMode, Sampler, Scene};
 use std::time::{Duration, Instant};
 
@@ -233,7 +233,8 @@ fn ev_on_device(gpu: &Gpu, p: &Prepared, store: Store) -> ((Vol, Option<Vol>), D
     let sc = &p.scene;
     let dims = p.dims();
     let min = sc.volume.min;
-    let h = (sc.volume.max - min) / glam::DVec3::new(dims[0] as f64, dims[1] as f64, dims[2] as f64);
+    let h =
+        (sc.volume.max - min) / glam::DVec3::new(dims[0] as f64, dims[1] as f64, dims[2] as f64);
     let tol = sc.inject_tolerance;
     let mut rbfs: Vec<[f32; 4]> = Vec::new();
     for r in &sc.rbfs {
@@ -271,7 +272,10 @@ fn ev_on_device(gpu: &Gpu, p: &Prepared, store: Store) -> ((Vol, Option<Vol>), D
     let (snippet, vols) = match store {
         Store::Pack16 => {
             let b = gpu.storage_zeroed::<u32>("ev packed", dims.iter().product());
-            (include_str!("smoke_ev_pack.wgsl").to_string(), (Vol::Buf(b), None))
+            (
+                include_str!("smoke_ev_pack.wgsl").to_string(),
+                (Vol::Buf(b), None),
+            )
         }
         _ => (
             include_str!("smoke_ev_tex.wgsl").replace("FORMAT", store.wgsl_format()),
@@ -283,7 +287,12 @@ fn ev_on_device(gpu: &Gpu, p: &Prepared, store: Store) -> ((Vol, Option<Vol>), D
     };
     let src = include_str!("smoke_ev.wgsl").replace("//STORE", &snippet);
     let pl = gpu.pipeline("smoke ev", &src, "main");
-    let mut binds = vec![Bind::Buffer(&u), Bind::Buffer(&rb), Bind::Buffer(&gb), vols.0.bind()];
+    let mut binds = vec![
+        Bind::Buffer(&u),
+        Bind::Buffer(&rb),
+        Bind::Buffer(&gb),
+        vols.0.bind(),
+    ];
     if let Some(d) = &vols.1 {
         binds.push(d.bind());
     }
@@ -306,10 +315,12 @@ fn opv_on_device(
     let sc = &p.scene;
     let dims = p.dims();
     let min = sc.volume.min;
-    let hv = (sc.volume.max - min) / glam::DVec3::new(dims[0] as f64, dims[1] as f64, dims[2] as f64);
+    let hv =
+        (sc.volume.max - min) / glam::DVec3::new(dims[0] as f64, dims[1] as f64, dims[2] as f64);
     let s = sc.lights[l].position;
     // the light's cell, half-open: ⌊(S − min)/h⌋
-    let lc: [i32; 3] = [0, 1, 2].map(|a| (((s[a] - min[a]) / hv[a]).floor() as i32).clamp(0, dims[a] as i32 - 1));
+    let lc: [i32; 3] =
+        [0, 1, 2].map(|a| (((s[a] - min[a]) / hv[a]).floor() as i32).clamp(0, dims[a] as i32 - 1));
     let hl = if hv.x == hv.y && hv.y == hv.z {
         hv.x
     } else {
@@ -445,7 +456,12 @@ fn render_on_device(
     let mut lint = [[0.0; 4]; 4];
     for (i, l) in sc.lights.iter().enumerate() {
         lpos[i] = v4(l.position, 0.0);
-        lint[i] = [l.intensity[0] as f32, l.intensity[1] as f32, l.intensity[2] as f32, 0.0];
+        lint[i] = [
+            l.intensity[0] as f32,
+            l.intensity[1] as f32,
+            l.intensity[2] as f32,
+            0.0,
+        ];
     }
     let u = gpu.uniform(
         "render uniforms",
@@ -462,7 +478,12 @@ fn render_on_device(
             ],
             min: v4(sc.volume.min, 0.0),
             max: v4(sc.volume.max, 0.0),
-            misc: [sc.step as f32, sc.lights.len() as f32, bug as i32 as f32, 0.0],
+            misc: [
+                sc.step as f32,
+                sc.lights.len() as f32,
+                bug as i32 as f32,
+                0.0,
+            ],
             lpos,
             lint,
         },
@@ -487,12 +508,20 @@ fn render_on_device(
         .flat_map(|m| {
             let t = &m.material;
             let f = |a: [f64; 3], w: f64| [a[0] as f32, a[1] as f32, a[2] as f32, w as f32];
-            [f(t.diffuse, t.shininess), f(t.specular, 0.0), f(t.ambient, 0.0)]
+            [
+                f(t.diffuse, t.shininess),
+                f(t.specular, 0.0),
+                f(t.ambient, 0.0),
+            ]
         })
         .collect();
     // wgpu refuses a binding smaller than its element type: a scene without meshes binds one
     // unused material
-    let mats = if mats.is_empty() { vec![[0.0f32; 4]; 3] } else { mats };
+    let mats = if mats.is_empty() {
+        vec![[0.0f32; 4]; 3]
+    } else {
+        mats
+    };
     let gb = gpu.storage("gbuffer", &gbuffer(setup));
     let mb = gpu.storage("materials", &mats);
     let npix = (cam.width * cam.height) as usize;
@@ -514,7 +543,15 @@ fn render_on_device(
             Bind::Buffer(&out),
         ],
     );
-    let t = gpu.dispatch(&pl, &g, [groups(cam.width as usize, 8), groups(cam.height as usize, 8), 1]);
+    let t = gpu.dispatch(
+        &pl,
+        &g,
+        [
+            groups(cam.width as usize, 8),
+            groups(cam.height as usize, 8),
+            1,
+        ],
+    );
     let px: Vec<[f32; 4]> = gpu.read(&out);
     let rgb = px
         .iter()
@@ -558,7 +595,15 @@ fn filter_probe(gpu: &Gpu, store: Store) -> (f64, f64) {
     let inp = gpu.storage("fractions", &fr);
     let out = gpu.storage_zeroed::<f32>("filtered", fr.len());
     let pl = gpu.pipeline("filter probe", include_str!("smoke_filter.wgsl"), "main");
-    let g = gpu.bind(&pl, &[Bind::Texture(&view), Bind::Sampler(&samp), Bind::Buffer(&inp), Bind::Buffer(&out)]);
+    let g = gpu.bind(
+        &pl,
+        &[
+            Bind::Texture(&view),
+            Bind::Sampler(&samp),
+            Bind::Buffer(&inp),
+            Bind::Buffer(&out),
+        ],
+    );
     gpu.dispatch(&pl, &g, [groups(fr.len(), 64), 1, 1]);
     let r: Vec<f32> = gpu.read(&out);
     let (mut exact, mut eight) = (0.0f64, 0.0f64);
@@ -637,7 +682,10 @@ pub fn run(gpu: &Gpu, facts: &Facts, wanted: &dyn Fn(&str) -> bool) -> usize {
         }
     }
     let stores = [Store::Tex16, Store::Pack16, Store::F32];
-    for (short, file) in [("fig12_4", "fig12_4_particles.toml"), ("teapot_box", "teapot_box.toml")] {
+    for (short, file) in [
+        ("fig12_4", "fig12_4_particles.toml"),
+        ("teapot_box", "teapot_box.toml"),
+    ] {
         let prefix = format!("smoke {short}");
         let p = Prepared::load(file);
         let mut names = vec![format!("{prefix} render"), format!("{prefix} opv bugs")];
@@ -676,10 +724,14 @@ pub fn run(gpu: &Gpu, facts: &Facts, wanted: &dyn Fn(&str) -> bool) -> usize {
                     ("default budget", SmokeDevice::default()),
                     ("declared budget", declared(store, facts)),
                 ] {
-                    let (b_shape, b_ref, runs) = budget::opv_runs_for(&p.scene, l, &device, None, &mut || {})
-                        .expect("OPV budget runs");
+                    let (b_shape, b_ref, runs) =
+                        budget::opv_runs_for(&p.scene, l, &device, None, &mut || {})
+                            .expect("OPV budget runs");
                     assert_eq!(b_shape, shape);
-                    assert_eq!(b_ref, reference, "the budget's reference is brume's f64 OPV");
+                    assert_eq!(
+                        b_ref, reference,
+                        "the budget's reference is brume's f64 OPV"
+                    );
                     let b = budget::measure(&b_ref, &b_shape, &runs, 2.0).expect("budget");
                     let v = judge(&values, &reference, &shape, &b.map);
                     println!(
@@ -720,7 +772,10 @@ pub fn run(gpu: &Gpu, facts: &Facts, wanted: &dyn Fn(&str) -> bool) -> usize {
             for (store, density, opvs) in &per_store_opvs {
                 let (rgb, t) = render_on_device(gpu, &p, &setup, density, opvs, Bug::None);
                 let declared_b = render_budget(&p.scene, &declared(*store, facts), &reference);
-                for (label, map) in [("default budget", &default_b), ("declared budget", &declared_b)] {
+                for (label, map) in [
+                    ("default budget", &default_b),
+                    ("declared budget", &declared_b),
+                ] {
                     let v = judge(&rgb, &reference, &rshape, map);
                     println!(
                         "gpu_port: {render_name} {} ({label}) {} max |Δ|/budget {:.3}, {:.2} % > ½ \
@@ -743,7 +798,8 @@ pub fn run(gpu: &Gpu, facts: &Facts, wanted: &dyn Fn(&str) -> bool) -> usize {
                     }
                 }
                 if *store == Store::Tex16 {
-                    let (rgb, _) = render_on_device(gpu, &p, &setup, density, opvs, Bug::PixelCorners);
+                    let (rgb, _) =
+                        render_on_device(gpu, &p, &setup, density, opvs, Bug::PixelCorners);
                     let v = judge(&rgb, &reference, &rshape, &default_b);
                     bugs.push(BugRow {
                         case: format!("{render_name} {}", store.name()),
@@ -768,9 +824,14 @@ pub fn run(gpu: &Gpu, facts: &Facts, wanted: &dyn Fn(&str) -> bool) -> usize {
             .expect("reference OPV")
             .data;
             let (_, _, runs) =
-                budget::opv_runs_for(&p.scene, 0, &SmokeDevice::default(), None, &mut || {}).expect("runs");
+                budget::opv_runs_for(&p.scene, 0, &SmokeDevice::default(), None, &mut || {})
+                    .expect("runs");
             let b = budget::measure(&reference, &shape, &runs, 2.0).expect("budget");
-            for bug in [Bug::LightCellCentre, Bug::NoCellLength, Bug::LiteralAlgorithm12] {
+            for bug in [
+                Bug::LightCellCentre,
+                Bug::NoCellLength,
+                Bug::LiteralAlgorithm12,
+            ] {
                 let (_, values, _) = opv_on_device(gpu, &p, &medium, 0, store, bug);
                 let v = judge(&values, &reference, &shape, &b.map);
                 bugs.push(BugRow {
@@ -820,8 +881,13 @@ fn budget_render_reference(scene: &Scene) -> Vec<f64> {
 }
 
 fn render_budget(scene: &Scene, device: &SmokeDevice, reference: &[f64]) -> Vec<f64> {
-    let (shape, b_ref, runs) = budget::render_runs_for(scene, device, &mut || {}).expect("render runs");
-    assert_eq!(b_ref, reference, "the budget's reference is brume's f64 render");
-    budget::measure(&b_ref, &shape, &runs, 2.0).expect("render budget").map
+    let (shape, b_ref, runs) =
+        budget::render_runs_for(scene, device, &mut || {}).expect("render runs");
+    assert_eq!(
+        b_ref, reference,
+        "the budget's reference is brume's f64 render"
+    );
+    budget::measure(&b_ref, &shape, &runs, 2.0)
+        .expect("render budget")
+        .map
 }
-

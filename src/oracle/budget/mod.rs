@@ -29,8 +29,9 @@ pub use fog::{
 pub use map::{measure, Budget, EmulatedRun};
 pub(crate) use smoke::flat_rgb;
 pub use smoke::{
-    occlusion_volume_as, occlusion_volume_device, occlusion_volume_run, opv_run_list, opv_runs, opv_runs_for,
-    render_emulations, render_reference, render_run_list, render_runs, render_runs_for,
-    stored_optical_depths, OpvRun, RenderRun, SmokeDevice, OPV_ARITHMETIC, OPV_ARITHMETIC_RUNS,
-    OPV_DEVICE_RUNS, OPV_EXP_BIAS_RUNS, OPV_POINTS_QUANTITY, OPV_QUANTITY, OPV_STORAGE_RUNS, RENDER_ARITHMETIC, RENDER_QUANTITY,
+    occlusion_volume_as, occlusion_volume_device, occlusion_volume_run, opv_run_list, opv_runs,
+    opv_runs_for, render_emulations, render_reference, render_run_list, render_runs,
+    render_runs_for, stored_optical_depths, OpvRun, RenderRun, SmokeDevice, OPV_ARITHMETIC,
+    OPV_ARITHMETIC_RUNS, OPV_DEVICE_RUNS, OPV_EXP_BIAS_RUNS, OPV_POINTS_QUANTITY, OPV_QUANTITY,
+    OPV_STORAGE_RUNS, RENDER_ARITHMETIC, RENDER_QUANTITY,
 };

@@ -18,13 +18,24 @@
 //!   FMA, with and without the fast functions. What stays f64 in the f32 marches is listed at
 //!   `stated_radiance_in`: which samples are marched (box clip, empty-space skipping of samples
 //!   that read +0), the G-buffer (first hit, normal) and the Phong factor (rounded to f32).
+//! - Device runs ([`OPV_DEVICE_RUNS`], [`OPV_EXP_BIAS_RUNS`], the tail of [`render_run_list`]):
+//!   what a real port on a real driver does beyond the above — the OPV stored and re-read at
+//!   every pass of Algorithm 11 (not once at the end), 16-bit stores that round toward zero
+//!   (`textureStore` to r16float on Mesa's lavapipe) as well as to nearest, unfused f32, the EV
+//!   injected on the device in the same arithmetic, and the injection's `exp` at ± its fast
+//!   bound everywhere. A port declares its configuration in a [`SmokeDevice`] (`brume budget
+//!   --volumes/--store16/--filter`) and gets only the matching runs; undeclared, the budget
+//!   is the superset. Not modelled: a driver reassociating sums, a march `exp` (or Phong `pow`)
+//!   erring the same way over a range of arguments (notes/errata.md).
 
 use super::map::EmulatedRun;
 use crate::error::{Error, Result};
 use crate::grid::Grid3;
 use crate::real::{Arith, ArithFn, Dtype, Real, Rounding, Store};
 use crate::smoke::sampler::FilterWeights;
-use crate::smoke::{occlusion_volume_in, occlusion_volume_stored_in, OpvDevice, Propagation, Scene};
+use crate::smoke::{
+    occlusion_volume_in, occlusion_volume_stored_in, OpvDevice, Propagation, Scene,
+};
 use glam::DVec3;
 
 /// What the render budget measures, in words (budget.json's `quantity`).
@@ -42,7 +53,12 @@ pub const RENDER_ARITHMETIC: &str =
      emulated f32 with/without FMA, 8-bit fixed-point trilinear filter weights (only \
      for a trilinear scene: NVIDIA's 9-bit fixed point with 8 fractional bits), and \
      those combined; the runs `f16 + … sweep and march` / `… fast march` are the \
-     thesis' configuration (f16 textures, 8-bit weights, everything in f32 + FMA)";
+     thesis' configuration (f16 textures, 8-bit weights, everything in f32 + FMA); runs \
+     `… per pass`: the OPV stored at every write of the sweep (Algorithm 11's ping-pong) and \
+     the EV injected in the sweep's arithmetic, 16-bit stores rounding to nearest or \
+     `toward zero` (textureStore to r16float on Mesa's lavapipe), the injection's exp at \
+     ± its fast bound; a declared device (--volumes, --store16, --filter) keeps the runs of \
+     its storage, rounding and filter weights only";
 
 /// What the OPV budget measures, in words (budget.json's `quantity`).
 pub const OPV_QUANTITY: &str =
@@ -113,10 +129,30 @@ pub const OPV_ARITHMETIC_RUNS: [(&str, Arith, Dtype); 4] = [
 /// toward zero on Mesa's lavapipe; `pack2x16float` and f16 buffers round to nearest; lavapipe's
 /// f32 arithmetic is unfused (`Arith::F32`).
 pub const OPV_DEVICE_RUNS: [(&str, Arith, Store, bool); 10] = [
-    ("f32 EV and OPV per pass", Arith::F64, Store::nearest(Dtype::F32), true),
-    ("f16 EV and OPV per pass", Arith::F64, Store::nearest(Dtype::F16), true),
-    ("f16 EV and OPV, toward zero", Arith::F64, F16_TOWARD_ZERO, false),
-    ("f16 EV and OPV per pass, toward zero", Arith::F64, F16_TOWARD_ZERO, true),
+    (
+        "f32 EV and OPV per pass",
+        Arith::F64,
+        Store::nearest(Dtype::F32),
+        true,
+    ),
+    (
+        "f16 EV and OPV per pass",
+        Arith::F64,
+        Store::nearest(Dtype::F16),
+        true,
+    ),
+    (
+        "f16 EV and OPV, toward zero",
+        Arith::F64,
+        F16_TOWARD_ZERO,
+        false,
+    ),
+    (
+        "f16 EV and OPV per pass, toward zero",
+        Arith::F64,
+        F16_TOWARD_ZERO,
+        true,
+    ),
     (
         "f32 + FMA + f16 EV and OPV per pass",
         Arith::F32Fma,
@@ -355,7 +391,12 @@ pub fn occlusion_volume_device(scene: &Scene, light: usize, run: OpvRun) -> Resu
     impl ArithFn for Opv<'_> {
         type Output = Result<Grid3<f64>>;
         fn call<R: Real>(self) -> Self::Output {
-            occlusion_volume_stored_in::<R>(self.scene, self.light, Propagation::Stated, self.device)
+            occlusion_volume_stored_in::<R>(
+                self.scene,
+                self.light,
+                Propagation::Stated,
+                self.device,
+            )
         }
     }
     run.arith.dispatch(Opv {
@@ -571,7 +612,11 @@ pub fn render_run_list(scene: &Scene, device: &SmokeDevice) -> Vec<RenderRun> {
         .collect();
     let (f16, f32_) = (Dtype::F16, Dtype::F32);
     for (name, e, s) in [
-        ("f16 EV and OPV per pass", em(f16, Arith::F64, Arith::F64), st(near, true)),
+        (
+            "f16 EV and OPV per pass",
+            em(f16, Arith::F64, Arith::F64),
+            st(near, true),
+        ),
         (
             "f16 EV and OPV per pass, toward zero",
             em(f16, Arith::F64, Arith::F64),
@@ -639,7 +684,8 @@ pub fn render_run_list(scene: &Scene, device: &SmokeDevice) -> Vec<RenderRun> {
 /// # Errors
 /// Those of [`crate::smoke::render::render_emulated`].
 pub fn render_reference(scene: &Scene) -> Result<Vec<f64>> {
-    let img = crate::smoke::render::render_emulated(scene, crate::smoke::render::GpuEmulation::ORACLE)?;
+    let img =
+        crate::smoke::render::render_emulated(scene, crate::smoke::render::GpuEmulation::ORACLE)?;
     Ok(flat_rgb(&img))
 }
 
@@ -672,8 +718,8 @@ pub fn render_runs_for(
     device.validate()?;
     let cam = scene.camera()?;
     let shape = vec![cam.height as usize, cam.width as usize, 3];
-    let reference =
-        render_reference(scene).map_err(|e| Error::Unsupported(format!("run `f64 oracle`: {e}")))?;
+    let reference = render_reference(scene)
+        .map_err(|e| Error::Unsupported(format!("run `f64 oracle`: {e}")))?;
     progress();
     let mut runs = Vec::new();
     for r in render_run_list(scene, device) {

@@ -304,12 +304,7 @@ mod tests {
     fn per_pass_storage_is_the_stored_recurrence_of_a_chain() {
         let n = 40;
         let k16 = half::f16::from_f64(0.1).to_f64();
-        let mut k = Grid3::filled(
-            [n, 1, 1],
-            DVec3::ZERO,
-            DVec3::new(n as f64, 1.0, 1.0),
-            k16,
-        );
+        let mut k = Grid3::filled([n, 1, 1], DVec3::ZERO, DVec3::new(n as f64, 1.0, 1.0), k16);
         k.data[0] = k16;
         let s = DVec3::new(0.5, 0.5, 0.5);
         let near = |x: f64| half::f16::from_f64(x).to_f64();
@@ -359,8 +354,12 @@ mod tests {
         let exact = (n as f64) * k16;
         assert!(tz.data[n - 1] < exact);
         // an f64 store is the unstored sweep, bit for bit
-        let f64s = propagate_stored_in::<f64>(&k, s, Propagation::Stated, Store::nearest(Dtype::F64))
-            .unwrap();
-        assert_eq!(f64s.data, propagate(&k, s, Propagation::Stated).unwrap().data);
+        let f64s =
+            propagate_stored_in::<f64>(&k, s, Propagation::Stated, Store::nearest(Dtype::F64))
+                .unwrap();
+        assert_eq!(
+            f64s.data,
+            propagate(&k, s, Propagation::Stated).unwrap().data
+        );
     }
 }

@@ -70,7 +70,11 @@ pub fn render_emulated(scene: &Scene, em: GpuEmulation) -> Result<Image> {
 ///
 /// # Errors
 /// As [`render_emulated`].
-pub fn render_emulated_with(scene: &Scene, em: GpuEmulation, stores: VolumeStores) -> Result<Image> {
+pub fn render_emulated_with(
+    scene: &Scene,
+    em: GpuEmulation,
+    stores: VolumeStores,
+) -> Result<Image> {
     let store = crate::real::Store {
         dtype: em.storage,
         rounding: stores.rounding,
