@@ -129,7 +129,9 @@ pub fn propagate_sweep<R: Real>(
 /// of the finished volume. The light's start value and every gather's result pass through
 /// [`Store::round`] before any neighbour reads them. Re-storing an already stored value (the
 /// ping-pong's copy of visited cells) changes nothing for either [`crate::real::Rounding`],
-/// so this single sweep equals the ping-pong with per-pass storage, value for value (tests).
+/// so this single sweep equals the ping-pong with per-pass storage, value for value (a chain
+/// is checked against the stored recurrence below; the GPU port's ping-pong, tests/gpu/smoke.rs,
+/// meets the emulation's worst cell bit for bit).
 ///
 /// Error against the unstored sweep: each stored value carries its own rounding (≤ ½ unit in
 /// the last place of the format, nearest; < 1 unit, toward zero, always towards 0) and
