@@ -16,6 +16,8 @@ mod fog;
 mod harness;
 #[path = "gpu/probe.rs"]
 mod probe;
+#[path = "gpu/smoke.rs"]
+mod smoke;
 
 use std::process::ExitCode;
 
@@ -50,6 +52,7 @@ fn main() -> ExitCode {
         println!("gpu_port: probe {facts:?}");
     }
     failed += fog::run(&gpu, &facts, filter.as_deref());
+    failed += smoke::run(&gpu, &facts, &wanted);
     if failed > 0 {
         println!("gpu_port: {failed} case(s) FAILED");
         return ExitCode::FAILURE;

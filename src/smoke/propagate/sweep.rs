@@ -8,7 +8,7 @@ use super::method::Propagation;
 use super::occupancy::Occupancy;
 use crate::error::{Error, Result};
 use crate::grid::Grid3;
-use crate::real::Real;
+use crate::real::{Real, Store};
 use glam::DVec3;
 use rayon::prelude::*;
 
@@ -120,6 +120,52 @@ pub fn propagate_sweep<R: Real>(
     method: Propagation,
     occupancy: Option<&Occupancy>,
 ) -> Result<Sweep> {
+    sweep_stored::<R>(k, light, method, occupancy, None)
+}
+
+/// [`propagate_in`] with every value stored in `store` as it is written — Algorithm 11's
+/// ping-pong on a GPU, whose passes write each newly reached cell to a texture of that format
+/// and whose later gathers read it back (12.3.6's 16-bit volumes), rather than one rounding
+/// of the finished volume. The light's start value and every gather's result pass through
+/// [`Store::round`] before any neighbour reads them. Re-storing an already stored value (the
+/// ping-pong's copy of visited cells) changes nothing for either [`crate::real::Rounding`],
+/// so this single sweep equals the ping-pong with per-pass storage, value for value (a chain
+/// is checked against the stored recurrence below; the GPU port's ping-pong, tests/gpu/smoke.rs,
+/// meets the emulation's worst cell bit for bit).
+///
+/// Error against the unstored sweep: each stored value carries its own rounding (≤ ½ unit in
+/// the last place of the format, nearest; < 1 unit, toward zero, always towards 0) and
+/// inherits the stored errors of its neighbours through the normalised weights, so the
+/// absolute error at Manhattan distance M is at most Σ over the M + 1 stores on the way of
+/// their units — for f16 about (M + 1)·2⁻¹¹·τ relative (nearest: half that, and in practice
+/// a random walk); measured by `brume budget`.
+///
+/// # Errors
+/// As [`propagate_in`].
+pub fn propagate_stored_in<R: Real>(
+    k: &Grid3<f64>,
+    light: DVec3,
+    method: Propagation,
+    store: Store,
+) -> Result<Grid3<f64>> {
+    let occ = Occupancy::of(k);
+    Ok(sweep_stored::<R>(k, light, method, occ.as_ref(), Some(store))?.tau)
+}
+
+/// The sweep of [`propagate_sweep`], each written value stored in `store` when given.
+fn sweep_stored<R: Real>(
+    k: &Grid3<f64>,
+    light: DVec3,
+    method: Propagation,
+    occupancy: Option<&Occupancy>,
+    store: Option<Store>,
+) -> Result<Sweep> {
+    let put = |v: R| -> R {
+        match store {
+            None => v,
+            Some(s) => R::from_f64(s.round(v.to_f64())),
+        }
+    };
     let l = light_cell(k, light)?;
     if let Some(o) = occupancy {
         if o.dims() != k.dims {
@@ -135,7 +181,7 @@ pub fn propagate_sweep<R: Real>(
     let dims = k.dims;
     let mut tau = vec![R::zero(); k.data.len()];
     let li = k.index(l[0], l[1], l[2]);
-    tau[li] = ctx.start(l);
+    tau[li] = put(ctx.start(l));
     let mut skipped = 0u64;
     // per axis: the + range (light plane included) then the − range, both outwards
     let ranges =
@@ -168,7 +214,7 @@ pub fn propagate_sweep<R: Real>(
                                 |n| manhattan(n, l) < d,
                                 |n| data[k.index(n[0], n[1], n[2])],
                             );
-                            tau[k.index(i, j, kk)] = v;
+                            tau[k.index(i, j, kk)] = put(v);
                         }
                     }
                 }
@@ -243,4 +289,79 @@ pub fn propagate_lights_f32(
         out.extend(part?);
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::io::Dtype;
+    use crate::real::Rounding;
+
+    /// A 1D chain of unit cells, the light at the centre of cell 0: every cell has one
+    /// positive-weight neighbour, with integer weight w = i, so the gather is exactly
+    /// τᵢ = K + τᵢ₋₁ (w·τ/w is exact for an 11-bit τ and w < 64), and with per-pass storage
+    /// τᵢ = store(K + τᵢ₋₁): the recurrence computed here with half's conversion and an
+    /// independent truncation, against the sweep; the store once at the end differs.
+    #[test]
+    fn per_pass_storage_is_the_stored_recurrence_of_a_chain() {
+        let n = 40;
+        let k16 = half::f16::from_f64(0.1).to_f64();
+        let mut k = Grid3::filled([n, 1, 1], DVec3::ZERO, DVec3::new(n as f64, 1.0, 1.0), k16);
+        k.data[0] = k16;
+        let s = DVec3::new(0.5, 0.5, 0.5);
+        let near = |x: f64| half::f16::from_f64(x).to_f64();
+        let trunc = |x: f64| {
+            // the largest f16 ≤ x (x > 0): step down from the nearest when it is above
+            let t = half::f16::from_f64(x);
+            if t.to_f64() > x {
+                half::f16::from_bits(t.to_bits() - 1).to_f64()
+            } else {
+                t.to_f64()
+            }
+        };
+        for (rounding, round) in [
+            (Rounding::NearestEven, &near as &dyn Fn(f64) -> f64),
+            (Rounding::TowardZero, &trunc),
+        ] {
+            let store = Store {
+                dtype: Dtype::F16,
+                rounding,
+            };
+            let got = propagate_stored_in::<f64>(&k, s, Propagation::Stated, store).unwrap();
+            let mut want = vec![round(k16)];
+            for i in 1..n {
+                want.push(round(k16 + want[i - 1]));
+            }
+            assert_eq!(got.data, want, "{rounding:?}");
+            // one store of the unstored sweep is another volume (0.1 is not an f16)
+            let once: Vec<f64> = propagate(&k, s, Propagation::Stated)
+                .unwrap()
+                .data
+                .iter()
+                .map(|&v| store.round(v))
+                .collect();
+            assert_ne!(once, want, "{rounding:?}");
+        }
+        // toward zero loses on every store: strictly below the nearest-even chain at the end
+        let tz = propagate_stored_in::<f64>(
+            &k,
+            s,
+            Propagation::Stated,
+            Store {
+                dtype: Dtype::F16,
+                rounding: Rounding::TowardZero,
+            },
+        )
+        .unwrap();
+        let exact = (n as f64) * k16;
+        assert!(tz.data[n - 1] < exact);
+        // an f64 store is the unstored sweep, bit for bit
+        let f64s =
+            propagate_stored_in::<f64>(&k, s, Propagation::Stated, Store::nearest(Dtype::F64))
+                .unwrap();
+        assert_eq!(
+            f64s.data,
+            propagate(&k, s, Propagation::Stated).unwrap().data
+        );
+    }
 }
