@@ -19,6 +19,7 @@ pub struct Gpu {
     pub queue: wgpu::Queue,
     pub info: wgpu::AdapterInfo,
     /// The optional features this port asked for and the adapter granted.
+    #[allow(dead_code)] // for ports that branch on them; this one requests and reports them
     pub features: wgpu::Features,
 }
 

@@ -11,7 +11,8 @@ pub enum Rounding {
     Other,
 }
 
-/// The measured facts.
+/// The measured facts (printed by the test binary; the smoke port reads the store rounding).
+#[allow(dead_code)]
 #[derive(Clone, Debug)]
 pub struct Facts {
     /// WGSL `fma(a, b, c)` rounds once.
