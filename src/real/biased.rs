@@ -1,7 +1,7 @@
 //! Emulated GPU f32 whose `exp` errs by its whole bound in one direction ([`Gpu32ExpBiased`]):
 //! the worst case of a device whose `exp` error has a systematic sign.
 
-use super::gpu32::expf_ulp_bound;
+use super::gpu32::{expf_ulp_bound, step_ulps};
 use super::{Gpu32, Real};
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
 
@@ -22,15 +22,6 @@ pub struct Gpu32ExpBiased<const FMA: bool, const UP: bool>(pub f32);
 /// measured 59 ulps for 1 < |x| ≤ 80).
 pub fn device_exp_ulps(x: f32) -> u64 {
     expf_ulp_bound(x).max(3)
-}
-
-fn step_ulps(v: f32, k: i64) -> f32 {
-    if !v.is_finite() || v == 0.0 || k == 0 {
-        return v;
-    }
-    let mag = (v.to_bits() & 0x7fff_ffff) as i64;
-    let nm = (mag + k).clamp(1, 0x7f7f_ffff) as u32;
-    f32::from_bits(nm | (v.to_bits() & 0x8000_0000))
 }
 
 macro_rules! op {

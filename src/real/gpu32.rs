@@ -11,7 +11,7 @@ pub struct Gpu32<const FMA: bool, const APPROX: bool>(pub f32);
 
 /// Moves `v` by `k` f32 ulps (away from zero for k > 0), never crossing zero or leaving the
 /// finite range.
-fn step_ulps(v: f32, k: i64) -> f32 {
+pub(super) fn step_ulps(v: f32, k: i64) -> f32 {
     if !v.is_finite() || v == 0.0 || k == 0 {
         return v;
     }

@@ -233,16 +233,7 @@ pub fn fog_port_run<R: Real>(
     device: bool,
 ) -> Result<Vec<f64>> {
     let table = table.rounded(storage.table);
-    let mut sc;
-    let sc = if storage.coefficients == Dtype::F64 {
-        scene
-    } else {
-        sc = scene.clone();
-        for layer in sc.fog.layers.iter_mut() {
-            storage.coefficients.round_all(&mut layer.coefs);
-        }
-        &sc
-    };
+    let sc = &*stored_coefficients(scene, storage);
     let lo = &port.options;
     let layered = Layered::new(
         &sc.fog,
@@ -422,16 +413,7 @@ pub fn thesis_fog_run<R: Real>(
     };
     let bs = crate::bspline::BSpline::new(scene.fog.order)?;
     let table = crate::patch::PatchTable::build(&bs, n)?.rounded(storage.table);
-    let mut sc;
-    let sc = if storage.coefficients == Dtype::F64 {
-        scene
-    } else {
-        sc = scene.clone();
-        for layer in sc.fog.layers.iter_mut() {
-            storage.coefficients.round_all(&mut layer.coefs);
-        }
-        &sc
-    };
+    let sc = &*stored_coefficients(scene, storage);
     let layered = Layered::new(
         &sc.fog,
         PatchEval::Table(std::sync::Arc::new(table)),
@@ -544,4 +526,17 @@ pub fn thesis_fog(scene: &Scene, rays: &[Ray], safety: f64) -> Result<(Vec<f64>,
     let (reference, runs) = thesis_fog_runs(scene, rays, &mut || {})?;
     let b = measure(&reference, &[rays.len()], &runs, safety)?;
     Ok((reference, b))
+}
+
+/// `scene` with its coefficient layers stored as `storage.coefficients` (round to nearest
+/// even); the scene itself, not a copy, for f64 storage.
+fn stored_coefficients(scene: &Scene, storage: FogStorage) -> std::borrow::Cow<'_, Scene> {
+    if storage.coefficients == Dtype::F64 {
+        return std::borrow::Cow::Borrowed(scene);
+    }
+    let mut sc = scene.clone();
+    for layer in sc.fog.layers.iter_mut() {
+        storage.coefficients.round_all(&mut layer.coefs);
+    }
+    std::borrow::Cow::Owned(sc)
 }
