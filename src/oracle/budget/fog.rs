@@ -404,25 +404,10 @@ pub fn thesis_fog_run<R: Real>(
     rays: &[Ray],
     storage: FogStorage,
 ) -> Result<Vec<f64>> {
-    let Integrator::LayeredStated(lo, PatchSource::Build(n)) =
-        Integrator::with_defaults(IntegratorKind::LayeredStated)?
-    else {
-        return Err(Error::Unsupported(
-            "the thesis integrator's default options changed; expected an in-memory table".into(),
-        ));
-    };
+    let port = FogPort::thesis()?;
     let bs = crate::bspline::BSpline::new(scene.fog.order)?;
-    let table = crate::patch::PatchTable::build(&bs, n)?.rounded(storage.table);
-    let sc = &*stored_coefficients(scene, storage);
-    let layered = Layered::new(
-        &sc.fog,
-        PatchEval::Table(std::sync::Arc::new(table)),
-        lo.vertical,
-        lo.culling,
-        lo.slab_for(sc),
-        lo.stop_transmittance,
-    )?;
-    Ok(optical_depths(rays, &layered.in_arithmetic::<R>()))
+    let table = crate::patch::PatchTable::build(&bs, port.patch_n)?;
+    fog_port_run::<R>(scene, rays, &port, &table, storage, false)
 }
 
 /// [`thesis_fog_run`] in the arithmetic `arith` names ([`Arith::dispatch`]).
