@@ -3,7 +3,9 @@
 
 use brume::num::rng::Lcg;
 
+use brume::bspline::analysis::analysis_filters;
 use brume::bspline::BSpline;
+use brume::stress::wavelet::periodic_bound;
 use brume::wavelet::{decompose_1d, decompose_2d, Extension, Filtering, Scalar, Transform};
 use proptest::prelude::*;
 
@@ -85,9 +87,10 @@ proptest! {
         prop_assert!(max_diff(&x, &y) <= b, "m={m} {shape:?} err={:e} bound={b:e}", max_diff(&x, &y));
     }
 
-    /// The two periodic implementations agree coefficient by coefficient to the round-trip
-    /// bound. Reference: the FIR form (a_k, b_k from eq. 4.31 with Cholesky c_l, no roots); the
+    /// The two periodic implementations agree coefficient by coefficient.
+    /// Reference: the FIR form (a_k, b_k from eq. 4.31 with Cholesky c_l, no roots); the
     /// recursive form uses the Euler–Frobenius roots found by Newton and never forms a_k, b_k.
+    /// Bound: [`fir_recursive_bound`].
     #[test]
     fn periodic_fir_agrees_with_recursive_filter(
         m in 1usize..=5,
@@ -98,16 +101,85 @@ proptest! {
     ) {
         let n = (1usize << l) * odd;
         let x = signal(seed, n, 10f64.powi(exp));
-        let b = BSpline::new(m).unwrap();
-        let t = Transform::new(b, l, Extension::Periodic);
-        let pr = decompose_1d(&t.clone().with_filtering(Filtering::Recursive), &x).unwrap();
-        let pf = decompose_1d(&t.with_filtering(Filtering::Fir), &x).unwrap();
-        let bd = bound_m(m, n, &x);
-        for (a, c) in pr.layers().zip(pf.layers()) {
-            prop_assert_eq!(&a.shape, &c.shape);
-            let e = max_diff(&a.data, &c.data);
-            prop_assert!(e <= bd, "m={m} n={n} layer {} err={e:e} bound={bd:e}", a.file_stem());
-        }
+        fir_agrees_with_recursive(m, l, &x)?;
+    }
+}
+
+/// The bound on `|recursive − FIR|` for any coefficient of an `L`-level periodic 1D
+/// decomposition of order `m`: `2·B(m, L)·max|x|`, `B(m, L) = 64·ε·L·κ_m`
+/// ([`periodic_bound`]).
+///
+/// Derivation: neither side is the reference of the other; each computes the exact
+/// coefficients `c = A_L ⋯ A_1 x` with its own rounding. At level `j` a side's error is its
+/// error on the level's input, amplified at most by the step's norm `α_m = Σ|a_k| + Σ|b_k|`,
+/// plus the step's own rounding; `B(m, L)` (the documented coefficient bound of a periodic
+/// transform against an exact projection, `κ_m ≥ α_m` covering the amplification, `64·ε` the
+/// per-step rounding, `L` the levels) bounds each side's error against the exact `c`. By the
+/// triangle inequality `|rec − fir| ≤ |rec − c| + |c − fir| ≤ 2·B(m, L)·max|x|`. The round-trip
+/// bound `16·ε·log2(n)` is not one: it grows with `log2 n`, but for short periodic signals
+/// (`n = 4`, `m = 5`) the whole filter wraps onto a few samples and the rounding does not
+/// shrink with `n`.
+///
+/// The bound still catches a wrong filter: a tap off by a relative `δ` moves a coefficient by
+/// `δ·|a_k|·max|x|` on a signal peaking under that tap, and `2·B(m, L) < 1e-10·max|a_k|` over
+/// the property's range (`bound_is_far_below_a_perturbed_tap`): an error of 1e-10 in a leading
+/// tap fails the property.
+fn fir_recursive_bound(m: usize, levels: usize, x: &[f64]) -> f64 {
+    2.0 * periodic_bound(m, levels, f64::EPSILON) * max_abs(x)
+}
+
+fn fir_agrees_with_recursive(m: usize, l: usize, x: &[f64]) -> Result<(), TestCaseError> {
+    let n = x.len();
+    let b = BSpline::new(m).unwrap();
+    let t = Transform::new(b, l, Extension::Periodic);
+    let pr = decompose_1d(&t.clone().with_filtering(Filtering::Recursive), x).unwrap();
+    let pf = decompose_1d(&t.with_filtering(Filtering::Fir), x).unwrap();
+    let bd = fir_recursive_bound(m, l, x);
+    for (a, c) in pr.layers().zip(pf.layers()) {
+        prop_assert_eq!(&a.shape, &c.shape);
+        let e = max_diff(&a.data, &c.data);
+        prop_assert!(
+            e <= bd,
+            "m={m} n={n} layer {} err={e:e} bound={bd:e}",
+            a.file_stem()
+        );
+    }
+    Ok(())
+}
+
+/// A case the old (round-trip) bound refused: m = 5, n = 4, two levels, 1.18× that bound on
+/// the second layer; found by a sweep of 4000 seeds per (m, n).
+#[test]
+fn fir_agrees_with_recursive_short_periodic_regression() {
+    let x = signal(1956u64.wrapping_mul(0x9E37_79B9_7F4A_7C15), 4, 1.0);
+    let old = bound_m(5, 4, &x);
+    let t = Transform::new(BSpline::new(5).unwrap(), 2, Extension::Periodic);
+    let pr = decompose_1d(&t.clone().with_filtering(Filtering::Recursive), &x).unwrap();
+    let pf = decompose_1d(&t.with_filtering(Filtering::Fir), &x).unwrap();
+    let e = pr
+        .layers()
+        .zip(pf.layers())
+        .fold(0.0f64, |a, (u, v)| a.max(max_diff(&u.data, &v.data)));
+    assert!(
+        e > old,
+        "the regression case no longer exceeds the old bound: {e:e} ≤ {old:e}"
+    );
+    fir_agrees_with_recursive(5, 2, &x).unwrap();
+}
+
+/// The FIR/recursive bound is small enough to catch a leading filter tap off by a relative
+/// 1e-10.
+#[test]
+fn bound_is_far_below_a_perturbed_tap() {
+    for m in 1..=5 {
+        let f = analysis_filters(m);
+        let max_tap = f.a.iter().chain(&f.b).fold(0.0f64, |a, v| a.max(v.abs()));
+        // the largest bound of the property (L = 6), for max|x| = 1
+        let b = fir_recursive_bound(m, 6, &[1.0]);
+        assert!(
+            b < 1e-10 * max_tap,
+            "m={m}: bound {b:e}, largest tap {max_tap:e}"
+        );
     }
 }
 
