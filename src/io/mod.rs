@@ -96,9 +96,10 @@ pub fn remove_inflight_temporaries() {
 /// Writes a file atomically: `fill` writes into a temporary file created next to `path`, which
 /// is then renamed over `path`. The file gets the usual permissions of a new file (on Unix
 /// 0666 less the process' umask). On any error (a full disk included: the data are flushed and
-/// synced before the rename) the temporary file is removed and `path` is left as it was; on an
-/// interrupt see [`remove_inflight_temporaries`]. `path` is first checked by
-/// [`guard::check_output_file`].
+/// synced before the rename; inside a folder output being filled on this thread, [`write_dir`],
+/// the sync is done before the folder's swap instead) the temporary file is removed and `path`
+/// is left as it was; on an interrupt see [`remove_inflight_temporaries`]. `path` is first
+/// checked by [`guard::check_output_file`].
 ///
 /// # Errors
 /// [`Error::Format`] when `path` is refused by [`guard::check_output_file`] (a link, a directory,
@@ -131,31 +132,81 @@ pub fn atomic_write(
         list.push(tmp_path.clone());
         (tmp, tmp_path)
     };
-    let filled = fill_and_persist(path, &mut tmp, fill);
+    // inside a folder output the sync is left to the folder's sync thread ([`write_dir`])
+    let deferred = DEFERRED_SYNC.with(|d| d.borrow().as_ref().map(|w| w.sender.clone()));
+    let filled = fill_and_persist(path, &mut tmp, fill, deferred.is_none());
     // the rename under the interrupt lock, so the cleanup never races a new name into a folder
     // it is removing
     let mut list = inflight();
     let result = filled.and_then(|()| {
         not_interrupted(path)?;
-        tmp.persist(path).map_err(|e| Error::io(path, e.error))?;
-        Ok(())
+        tmp.persist(path).map_err(|e| Error::io(path, e.error))
     });
     list.retain(|p| p != &tmp_path);
-    result
+    drop(list);
+    let file = result?;
+    if let Some(tx) = deferred {
+        // the sync thread lives until the folder is swapped in (it ends only then)
+        let _ = tx.send((path.to_path_buf(), file));
+    }
+    Ok(())
 }
 
 fn fill_and_persist(
     path: &Path,
     tmp: &mut tempfile::NamedTempFile,
     fill: impl FnOnce(&mut std::io::BufWriter<&mut std::fs::File>) -> Result<()>,
+    sync: bool,
 ) -> Result<()> {
     {
         let mut w = std::io::BufWriter::new(tmp.as_file_mut());
         fill(&mut w)?;
         w.flush().map_err(|e| Error::io(path, e))?;
     }
-    tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
+    if sync {
+        tmp.as_file().sync_all().map_err(|e| Error::io(path, e))?;
+    }
     Ok(())
+}
+
+/// The sync thread of a folder output being filled on this thread ([`write_dir`]): the files
+/// [`atomic_write`] completes are sent to it and synced there, while the next ones are
+/// computed and written.
+struct SyncWorker {
+    sender: std::sync::mpsc::Sender<(std::path::PathBuf, std::fs::File)>,
+    thread: std::thread::JoinHandle<Result<()>>,
+}
+
+impl SyncWorker {
+    fn start() -> Self {
+        let (sender, rx) = std::sync::mpsc::channel::<(std::path::PathBuf, std::fs::File)>();
+        let thread = std::thread::spawn(move || {
+            // every file is synced even after a failure, the first failure is reported
+            let mut first = Ok(());
+            for (path, file) in rx {
+                if let Err(e) = file.sync_all() {
+                    if first.is_ok() {
+                        first = Err(Error::io(&path, e));
+                    }
+                }
+            }
+            first
+        });
+        Self { sender, thread }
+    }
+
+    /// Waits until every file sent is synced; the first failure, naming its file.
+    fn finish(self) -> Result<()> {
+        drop(self.sender);
+        self.thread
+            .join()
+            .unwrap_or_else(|_| Err(Error::Unsupported("the file sync thread failed".into())))
+    }
+}
+
+std::thread_local! {
+    static DEFERRED_SYNC: std::cell::RefCell<Option<SyncWorker>> =
+        const { std::cell::RefCell::new(None) };
 }
 
 /// Writes raw bytes atomically (see [`atomic_write`]).
@@ -183,11 +234,16 @@ pub fn write_json<T: serde::Serialize>(path: &Path, value: &T) -> Result<()> {
 /// the old one removed. On any error of `fill` the temporary folder is removed and `dir` is
 /// left as it was.
 ///
-/// Durability: every file written by [`atomic_write`] inside the folder is synced before its
-/// rename, so after a crash or power loss the folder under `dir` is the old one or the whole
-/// new one, never one with a half-written file; after the swap the parent folder is synced
-/// once, so the new folder's name is durable when this returns (notes/benchmarks.md measures
-/// what the syncs cost).
+/// Durability: after a crash or power loss the folder under `dir` is the old one or the whole
+/// new one, never one with a half-written or missing file. The files [`atomic_write`] writes
+/// into the temporary folder on the calling thread are synced by a helper thread while `fill`
+/// goes on (their final name is the folder's, which nothing sees before the swap, so a file
+/// need not be on disk before its rename inside the temporary folder); the swap waits until
+/// every one of them and the temporary folder's entries are synced, and a failed sync fails
+/// the write (naming the file) with `dir` left as it was. Files written on other threads are
+/// synced before their rename, as [`atomic_write`] always does. After the swap the parent
+/// folder is synced once, so the new folder's name is durable when this returns
+/// (notes/benchmarks.md measures what the syncs cost).
 ///
 /// An existing `dir` is replaced only when it is empty or looks like an earlier brume output: it
 /// holds a `manifest.json` with a `schema_version` and nothing but regular `.npy`, `.json`,
@@ -242,12 +298,19 @@ pub fn write_dir(dir: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<(
         list.push(tmp.clone());
         tmp
     };
-    if let Err(e) = fill(&tmp) {
+    // the files written on this thread are synced by a sync thread while the next ones are
+    // written; all of them, and the folder's entries, before the swap
+    let outer = DEFERRED_SYNC.with(|d| d.borrow_mut().replace(SyncWorker::start()));
+    let filled = fill(&tmp);
+    let worker = DEFERRED_SYNC.with(|d| std::mem::replace(&mut *d.borrow_mut(), outer));
+    let synced = worker.map_or(Ok(()), SyncWorker::finish);
+    if let Err(e) = filled.and(synced) {
         let mut list = inflight();
         list.retain(|p| p != &tmp);
         let _ = std::fs::remove_dir_all(&tmp);
         return Err(e);
     }
+    sync_folder(&tmp);
     // the swap, under the lock the Ctrl-C cleanup takes: an interrupt waits for it
     let mut list = inflight();
     not_interrupted(dir)?;
@@ -516,6 +579,39 @@ mod tests {
         let e = write_dir(&d, |_| Ok(())).unwrap_err().to_string();
         assert!(e.contains("notes.txt"), "{e}");
         assert_eq!(std::fs::read(d.join("notes.txt")).unwrap(), b"mine");
+    }
+
+    #[test]
+    fn a_folder_outputs_files_are_synced_by_its_sync_thread_only_while_it_is_filled() {
+        let deferred = || DEFERRED_SYNC.with(|d| d.borrow().is_some());
+        let root = tempfile::tempdir().unwrap();
+        assert!(!deferred());
+        let d = root.path().join("P");
+        write_dir(&d, |t| {
+            assert!(deferred());
+            // a file written on another thread is synced there, before its rename
+            let t2 = t.to_path_buf();
+            std::thread::spawn(move || {
+                assert!(!DEFERRED_SYNC.with(|d| d.borrow().is_some()));
+                write_bytes(&t2.join("b.npy"), b"other thread")
+            })
+            .join()
+            .unwrap()?;
+            write_bytes(&t.join("manifest.json"), b"{\"schema_version\": 1}")?;
+            write_bytes(&t.join("a.npy"), &[7u8; 100_000])
+        })
+        .unwrap();
+        assert!(!deferred());
+        assert_eq!(std::fs::read(d.join("a.npy")).unwrap(), vec![7u8; 100_000]);
+        assert_eq!(std::fs::read(d.join("b.npy")).unwrap(), b"other thread");
+        // a failed fill ends the sync thread too: later writes sync before their rename
+        let r = write_dir(&d, |t| {
+            write_bytes(&t.join("a.npy"), b"x")?;
+            Err(Error::Unsupported("interrupted".into()))
+        });
+        assert!(r.is_err() && !deferred());
+        assert_eq!(std::fs::read(d.join("a.npy")).unwrap(), vec![7u8; 100_000]);
+        assert_eq!(std::fs::read_dir(root.path()).unwrap().count(), 1);
     }
 
     #[test]
