@@ -301,7 +301,26 @@ pub fn decompose_map_to_dir<T: Scalar>(
             packed_shape: Some(p.shape.clone()),
         });
     }
-    let (p, xt) = decompose_alternating::<T>(t, x, shape, tolerance)?;
+    // with a way to read the map again, it is not held beside the pyramid and the round trip:
+    // only its fingerprint, checked when it is read back for r; without a tolerance loop the
+    // map is given to the decomposition, which releases it as soon as it has read it
+    let (p, kept, print) = match reload {
+        Some(_) if tolerance.is_none() && (1..=2).contains(&shape.len()) => {
+            let xt = rounded::<T>(x);
+            let print = fingerprint(&xt);
+            (super::decompose_owned(t, xt, shape)?, None, print)
+        }
+        Some(_) => {
+            let (p, xt) = decompose_alternating::<T>(t, x, shape, tolerance)?;
+            let print = fingerprint(&xt);
+            drop(xt);
+            (p, None, print)
+        }
+        None => {
+            let (p, xt) = decompose_alternating::<T>(t, x, shape, tolerance)?;
+            (p, Some(xt), 0)
+        }
+    };
     let (n0, n1) = if shape.len() == 1 {
         (1, shape[0])
     } else {
@@ -309,16 +328,6 @@ pub fn decompose_map_to_dir<T: Scalar>(
     };
     let transform = p.transform.clone();
     let layers = p.layers().count();
-    // with a way to read the map again, it is not held beside the pyramid and the round trip:
-    // only its fingerprint, checked when it is read back for r
-    let (kept, print) = match reload {
-        None => (Some(xt), 0),
-        Some(_) => {
-            let print = fingerprint(&xt);
-            drop(xt);
-            (None, print)
-        }
-    };
     let (r, r_inside) = store::write_pyramid_then_residual(dir, p, precision, |p| {
         let full = reconstruct_full_owned(p);
         let again;
@@ -454,6 +463,45 @@ mod tests {
                 assert_eq!(reconstruct_full_owned(p).data, want.data, "f32 {basis}");
             }
         }
+    }
+
+    /// Reference: the borrowing [`decompose_2d`] / [`decompose_1d`]; the map given away must
+    /// give the same layers, bit for bit, every basis, both boundaries, near the ends of the
+    /// normal range too (the scaled copy is the one released), and the same refusals.
+    #[test]
+    fn owned_decomposition_is_bit_identical() {
+        let bits = |p: &Pyramid<f64>| {
+            p.layers()
+                .flat_map(|l| l.data.iter().map(|v| v.to_bits()).collect::<Vec<_>>())
+                .collect::<Vec<_>>()
+        };
+        for basis in ["haar", "linear", "quadratic"] {
+            for boundary in [Extension::Periodic, Extension::Zero] {
+                for scale in [1.0, 1e-305, 1e305] {
+                    let t = Transform::new(BSpline::parse(basis).unwrap(), 3, boundary);
+                    let x: Vec<f64> = test_map(16, 24).iter().map(|v| v * scale).collect();
+                    let want = decompose_2d(&t, &x, [16, 24]).unwrap();
+                    let got = super::super::decompose_owned(&t, x.clone(), &[16, 24]).unwrap();
+                    assert_eq!(bits(&got), bits(&want), "{basis} {boundary:?} {scale:e}");
+                    assert_eq!(got.residual, want.residual);
+                    let x1: Vec<f64> = test_map(1, 40).iter().map(|v| v * scale).collect();
+                    let want = decompose_1d(&t, &x1).unwrap();
+                    let got = super::super::decompose_owned(&t, x1, &[40]).unwrap();
+                    assert_eq!(bits(&got), bits(&want), "1D {basis} {boundary:?} {scale:e}");
+                }
+            }
+        }
+        let t = Transform::new(BSpline::parse("haar").unwrap(), 3, Extension::Periodic);
+        let e = super::super::decompose_owned(&t, test_map(1, 12), &[12]).unwrap_err();
+        let want = decompose_1d(&t, &test_map(1, 12)).unwrap_err();
+        assert_eq!(e.to_string(), want.to_string());
+        let mut x = test_map(8, 8);
+        x[9] = f64::NAN;
+        let e = super::super::decompose_owned(&t, x.clone(), &[8, 8]).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            decompose_2d(&t, &x, [8, 8]).unwrap_err().to_string()
+        );
     }
 
     /// Reference: [`decompose_map`] then [`MapDecomposition::write`] (the two-step path); the

@@ -433,7 +433,44 @@ pub fn decompose_2d<T: Scalar>(t: &Transform, x: &[T], shape: [usize; 2]) -> Res
     decompose(t, &shape, x)
 }
 
+/// [`decompose_1d`] (`shape` of one axis) or [`decompose_2d`] of a map given away: the same
+/// operations and bits, but in periodic mode the map's memory is released as soon as the first
+/// level's pass along axis 1 has read it, before that level's layers are allocated.
+///
+/// # Errors
+/// As [`decompose_1d`] and [`decompose_2d`].
+pub(crate) fn decompose_owned<T: Scalar>(
+    t: &Transform,
+    x: Vec<T>,
+    shape: &[usize],
+) -> Result<Pyramid<T>> {
+    check_data(shape, &x)?;
+    for (axis, &n) in shape.iter().enumerate() {
+        t.check_size(axis, n)?;
+    }
+    decompose_from(t, shape, Input::Owned(x))
+}
+
+/// The map a decomposition reads: borrowed, or given away (then released once read).
+enum Input<'a, T> {
+    Borrowed(&'a [T]),
+    Owned(Vec<T>),
+}
+
+impl<T> Input<'_, T> {
+    fn as_slice(&self) -> &[T] {
+        match self {
+            Input::Borrowed(x) => x,
+            Input::Owned(x) => x,
+        }
+    }
+}
+
 fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyramid<T>> {
+    decompose_from(t, shape, Input::Borrowed(x))
+}
+
+fn decompose_from<T: Scalar>(t: &Transform, shape: &[usize], x: Input<T>) -> Result<Pyramid<T>> {
     let dims = shape.len();
     let (n0, n1) = if dims == 1 {
         (1, shape[0])
@@ -491,31 +528,44 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
     // (exact unless a scaled sample falls below the normal range, an absolute change ≤
     // 2^−1074·2^s, negligible against max|C|·ε), so intermediate sums neither overflow nor lose
     // digits to gradual underflow.
-    let max_c = nan_max_abs(x.iter().map(|v| v.to_f64()));
+    let max_c = nan_max_abs(x.as_slice().iter().map(|v| v.to_f64()));
     let shift = headroom_shift::<T>(max_c);
-    let scaled: Vec<T>;
-    let x: &[T] = if shift != 0 {
-        scaled = x
-            .iter()
-            .map(|v| T::from_f64(libm::ldexp(v.to_f64(), -shift)))
-            .collect();
-        &scaled
+    let x: Input<T> = if shift != 0 {
+        Input::Owned(
+            x.as_slice()
+                .iter()
+                .map(|v| T::from_f64(libm::ldexp(v.to_f64(), -shift)))
+                .collect(),
+        )
     } else {
         x
     };
+    // periodic mode reads the map only in the first pass: a map given away (or the scaled
+    // copy) is released after it
+    let release = t.boundary == Extension::Periodic && matches!(x, Input::Owned(_));
+    let mut x = Some(x);
     let b = &t.basis;
     let mode = t.mode();
-    let input = grid2::View {
-        spans: [Span::new(0, n0), Span::new(0, n1)],
-        data: x,
-    };
+    let spans = [Span::new(0, n0), Span::new(0, n1)];
     let mut a: Option<Coeffs<T>> = None;
     let mut details_rev: Vec<Vec<Subband<T>>> = Vec::new();
     for j in (0..t.levels).rev() {
         let c1 = t.span(n1, j, AxisFunction::Phi);
         let d1 = t.span(n1, j, AxisFunction::Psi);
-        let av = a.as_ref().map(|c| c.view()).unwrap_or(input);
-        let (lo, hi) = grid2::analyze_axis(av, 1, b, mode, c1, d1);
+        let (lo, hi) = {
+            let av = match (&a, &x) {
+                (Some(c), _) => c.view(),
+                (None, Some(x)) => grid2::View {
+                    spans,
+                    data: x.as_slice(),
+                },
+                (None, None) => unreachable!("the map is released only once it has been read"),
+            };
+            grid2::analyze_axis(av, 1, b, mode, c1, d1)
+        };
+        if release {
+            x = None;
+        }
         if dims == 1 {
             details_rev.push(vec![Subband::from_coeffs(j, Kind::Psi, hi, 1)]);
             a = Some(lo);
@@ -535,8 +585,12 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
         }
     }
     let a = a.unwrap_or_else(|| Coeffs {
-        spans: input.spans,
-        data: x.to_vec(),
+        spans,
+        data: match x.take() {
+            Some(Input::Owned(v)) => v,
+            Some(Input::Borrowed(v)) => v.to_vec(),
+            None => unreachable!("the map is released only once a level has read it"),
+        },
     });
     let approx_kind = if dims == 1 { Kind::Phi } else { Kind::PhiPhi };
     let mut p = Pyramid {
@@ -548,6 +602,8 @@ fn decompose<T: Scalar>(t: &Transform, shape: &[usize], x: &[T]) -> Result<Pyram
         residual_inside: None,
     };
     if t.boundary == Extension::Zero {
+        // zero mode keeps the map; with no level it became the approximation itself
+        let x = x.as_ref().map(|x| x.as_slice()).unwrap_or(&p.approx.data);
         let (r, r_inside) = rel_residual(x, &p.reconstruct_full(), n0, n1);
         p.residual = Some(r);
         p.residual_inside = Some(r_inside);
