@@ -178,21 +178,25 @@ struct SyncWorker {
 }
 
 impl SyncWorker {
-    fn start() -> Self {
+    /// `None` when no thread can be started: then every file is synced before its rename.
+    fn start() -> Option<Self> {
         let (sender, rx) = std::sync::mpsc::channel::<(std::path::PathBuf, std::fs::File)>();
-        let thread = std::thread::spawn(move || {
-            // every file is synced even after a failure, the first failure is reported
-            let mut first = Ok(());
-            for (path, file) in rx {
-                if let Err(e) = file.sync_all() {
-                    if first.is_ok() {
-                        first = Err(Error::io(&path, e));
+        let thread = std::thread::Builder::new()
+            .name("brume-fsync".into())
+            .spawn(move || {
+                // every file is synced even after a failure, the first failure is reported
+                let mut first = Ok(());
+                for (path, file) in rx {
+                    if let Err(e) = file.sync_all() {
+                        if first.is_ok() {
+                            first = Err(Error::io(&path, e));
+                        }
                     }
                 }
-            }
-            first
-        });
-        Self { sender, thread }
+                first
+            })
+            .ok()?;
+        Some(Self { sender, thread })
     }
 
     /// Waits until every file sent is synced; the first failure, naming its file.
@@ -300,7 +304,8 @@ pub fn write_dir(dir: &Path, fill: impl FnOnce(&Path) -> Result<()>) -> Result<(
     };
     // the files written on this thread are synced by a sync thread while the next ones are
     // written; all of them, and the folder's entries, before the swap
-    let outer = DEFERRED_SYNC.with(|d| d.borrow_mut().replace(SyncWorker::start()));
+    let outer =
+        DEFERRED_SYNC.with(|d| std::mem::replace(&mut *d.borrow_mut(), SyncWorker::start()));
     let filled = fill(&tmp);
     let worker = DEFERRED_SYNC.with(|d| std::mem::replace(&mut *d.borrow_mut(), outer));
     let synced = worker.map_or(Ok(()), SyncWorker::finish);
