@@ -282,10 +282,8 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
             a.scene.display()
         );
     }
-    let smoke_flags = a.volumes.is_some()
-        || a.store16.is_some()
-        || a.filter.is_some()
-        || a.points.is_some();
+    let smoke_flags =
+        a.volumes.is_some() || a.store16.is_some() || a.filter.is_some() || a.points.is_some();
     if kind == "fog" && smoke_flags {
         anyhow::bail!(
             "--volumes, --store16, --filter and --points apply to smoke scenes; {} is a fog scene",

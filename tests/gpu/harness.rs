@@ -241,7 +241,9 @@ impl Gpu {
             .create_command_encoder(&wgpu::CommandEncoderDescriptor { label: None });
         enc.copy_buffer_to_buffer(buffer, 0, &staging, 0, size);
         self.queue.submit([enc.finish()]);
-        staging.map_async(wgpu::MapMode::Read, .., |r| r.expect("map read-back buffer"));
+        staging.map_async(wgpu::MapMode::Read, .., |r| {
+            r.expect("map read-back buffer")
+        });
         self.wait();
         let v = bytemuck::cast_slice::<u8, T>(&staging.get_mapped_range(..).expect("mapped range"))
             .to_vec();
@@ -303,8 +305,8 @@ impl Gpu {
     pub fn read_texture(&self, t: &wgpu::Texture, bytes_per_texel: u32) -> Vec<u8> {
         let size = t.size();
         let row = bytes_per_texel * size.width;
-        let padded = row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
-            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let padded =
+            row.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
         let layers = size.depth_or_array_layers;
         let staging = self.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("texture read-back"),
@@ -333,7 +335,9 @@ impl Gpu {
             size,
         );
         self.queue.submit([enc.finish()]);
-        staging.map_async(wgpu::MapMode::Read, .., |r| r.expect("map texture read-back"));
+        staging.map_async(wgpu::MapMode::Read, .., |r| {
+            r.expect("map texture read-back")
+        });
         self.wait();
         let mapped = staging.get_mapped_range(..).expect("mapped range");
         let mut out = Vec::with_capacity((row * size.height * layers) as usize);

@@ -81,7 +81,10 @@ pub fn facts(gpu: &Gpu) -> Facts {
     );
     let view = tex.create_view(&Default::default());
     let p = gpu.pipeline("probe", include_str!("probe.wgsl"), "main");
-    let g = gpu.bind(&p, &[Bind::Buffer(&inp), Bind::Buffer(&out), Bind::Texture(&view)]);
+    let g = gpu.bind(
+        &p,
+        &[Bind::Buffer(&inp), Bind::Buffer(&out), Bind::Texture(&view)],
+    );
     gpu.dispatch(&p, &g, [groups(n, 64), 1, 1]);
     let r: Vec<[f32; 4]> = gpu.read(&out);
     let stored: Vec<half::f16> = bytemuck::cast_slice::<u8, u16>(&gpu.read_texture(&tex, 2))
