@@ -716,6 +716,7 @@ pub fn run(gpu: &Gpu, facts: &Facts, wanted: &dyn Fn(&str) -> bool) -> usize {
         let dims = p.dims();
         let shape = dims.to_vec();
         let mut per_store_opvs: Vec<(Store, Vol, Vec<Vol>)> = Vec::new();
+        let mut default_maps: Vec<Option<Vec<f64>>> = vec![None; p.scene.lights.len()];
         for &store in &stores {
             let ((medium, density), t_ev) = ev_on_device(gpu, &p, store);
             let mut opvs = Vec::new();
@@ -736,20 +737,32 @@ pub fn run(gpu: &Gpu, facts: &Facts, wanted: &dyn Fn(&str) -> bool) -> usize {
                 .expect("reference OPV")
                 .data;
                 let t_cpu = t_cpu.elapsed();
-                for (label, device) in [
-                    ("default budget", SmokeDevice::default()),
-                    ("declared budget", declared(store, facts)),
-                ] {
+                let budget_map = |device: &SmokeDevice| -> Vec<f64> {
                     let (b_shape, b_ref, runs) =
-                        budget::opv_runs_for(&p.scene, l, &device, None, &mut || {})
+                        budget::opv_runs_for(&p.scene, l, device, None, &mut || {})
                             .expect("OPV budget runs");
                     assert_eq!(b_shape, shape);
                     assert_eq!(
                         b_ref, reference,
                         "the budget's reference is brume's f64 OPV"
                     );
-                    let b = budget::measure(&b_ref, &b_shape, &runs, 2.0).expect("budget");
-                    let v = judge(&values, &reference, &shape, &b.map);
+                    budget::measure(&b_ref, &b_shape, &runs, 2.0)
+                        .expect("budget")
+                        .map
+                };
+                // the default budget of a light is the same for every store path: measured once
+                if default_maps[l].is_none() {
+                    default_maps[l] = Some(budget_map(&SmokeDevice::default()));
+                }
+                let declared_map = budget_map(&declared(store, facts));
+                for (label, map) in [
+                    (
+                        "default budget",
+                        default_maps[l].as_ref().expect("measured above"),
+                    ),
+                    ("declared budget", &declared_map),
+                ] {
+                    let v = judge(&values, &reference, &shape, map);
                     println!(
                         "gpu_port: {name} ({label}) {} max |Δ|/budget {:.3}, {:.2} % > ½ budget, \
                          gpu {:.1} ms (EV {:.1} ms), cpu {:.1} ms",
