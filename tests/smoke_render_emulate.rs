@@ -171,3 +171,48 @@ fn budget_render_map_bounds_every_emulated_run() {
     }
     assert!(hit);
 }
+
+/// `RayPerturbation::apply` against its closed form: the angle to the unperturbed direction is
+/// atan(|across|), the tilt lies along the stated axes (e₁ ⊥ d in the plane of d and the
+/// camera's right axis, e₂ = d × e₁), the length is 1 + stretch, and `NONE` is the identity
+/// bit for bit.
+#[test]
+fn ray_perturbation_matches_its_closed_form() {
+    use brume::smoke::render::RayPerturbation;
+    use glam::DVec3;
+    let right = DVec3::new(1.0, 0.0, 0.0);
+    for d in [
+        DVec3::new(0.0, 0.0, -1.0),
+        DVec3::new(0.3, -0.2, -0.9).normalize(),
+        DVec3::new(-0.6, 0.5, -0.62).normalize(),
+    ] {
+        assert_eq!(RayPerturbation::NONE.apply(d, right), d);
+        let e1 = (right - right.dot(d) * d).normalize();
+        let e2 = d.cross(e1);
+        for (across, stretch) in [
+            ([1e-6, 0.0], 0.0),
+            ([0.0, -2e-6], 0.0),
+            ([3e-7, 4e-7], 0.0),
+            ([0.0, 0.0], 2.4e-7),
+            ([0.0, 0.0], -2.4e-7),
+        ] {
+            let p = RayPerturbation { across, stretch }.apply(d, right);
+            let len = p.length();
+            assert!((len - (1.0 + stretch)).abs() < 1e-15, "length {len}");
+            let u = p / len;
+            let t = (across[0] * across[0] + across[1] * across[1]).sqrt();
+            let angle = u.cross(d).length().atan2(u.dot(d));
+            assert!(
+                (angle - t.atan()).abs() < 1e-15,
+                "angle {angle} vs {}",
+                t.atan()
+            );
+            // the tilt's components along e₁ and e₂, relative to the tilt
+            if t > 0.0 {
+                let off = u - u.dot(d) * d;
+                assert!((off.dot(e1) / off.length() - across[0] / t).abs() < 1e-9);
+                assert!((off.dot(e2) / off.length() - across[1] / t).abs() < 1e-9);
+            }
+        }
+    }
+}

@@ -178,6 +178,22 @@ pub fn inject_ev_in<R: crate::real::Real>(scene: &Scene, ev: &mut ExtinctionVolu
     }
 }
 
+/// How many f32 ulps (of the result) a device's `e = exp(arg)`, `arg = −(a·a)·|x − b|²`, may lie
+/// from brume's f32 evaluation of the same term ([`medium_in`]), from the same f32 operands
+/// `a` and `dᵢ = xᵢ − bᵢ`: the fast `exp`'s own bound ([`crate::real::expf_ulp_bound`]) plus
+/// ⌈10·|arg|⌉ for the argument.
+///
+/// The argument: evaluated in any order of the three-term sum and of the product, with or
+/// without fused multiply-adds, each evaluation is within γ₅ ≈ 5·2⁻²⁴ of the exact
+/// −a²·Σdᵢ² relative (a term meets at most its square, two additions, a·a and the product),
+/// so two evaluations differ by at most 10·2⁻²⁴·|arg| absolute, which moves e by that much
+/// relative, less than 10·|arg| ulps of e (an ulp of e is more than 2⁻²⁴·e). Not covered: a
+/// device computing the cell centre x or the difference x − b differently (for example with a
+/// fused multiply-add in min + (i + ½)·h), which moves the argument by up to 2a²|d|·ulp(x).
+pub fn injection_exp_bias_ulps(arg: f32) -> f64 {
+    crate::real::expf_ulp_bound(arg) as f64 + (10.0 * f64::from(arg).abs()).ceil()
+}
+
 /// The RBF medium point-sampled at the cell centres of a `dims` grid over the scene's box as a
 /// shader computes it (Algorithm 10's result), in arithmetic `R`: the centre
 /// `min + (i + ½)·h` (box corner and cell length rounded to `R`), per RBF — in scene order,
@@ -186,12 +202,13 @@ pub fn inject_ev_in<R: crate::real::Real>(scene: &Scene, ev: &mut ExtinctionVolu
 /// bound for the approximate arithmetics), summed in `R`. Error against brume's f64 injection:
 /// a few `R` ulps per term plus the exp's, relative to each term.
 ///
-/// `exp_bias` = ±1 moves every exponential by ± its fast-`exp` bound in f32 ulps
-/// ([`crate::real::expf_ulp_bound`]; 0: unchanged): a fast `exp`'s error is a pseudo-random
-/// offset per argument in [`crate::real::Gpu32`], which a sum of many terms averages out,
-/// while a device's `exp` may err the same way over a whole range of arguments. The medium is
-/// monotone in each term, and so is the propagated τ in the medium, so the two biased runs
-/// bracket any `exp` within the bound (up to the other operations' rounding).
+/// `exp_bias` = ±1 moves every exponential by ± [`injection_exp_bias_ulps`] f32 ulps (0:
+/// unchanged): a fast `exp`'s error is a pseudo-random offset per argument in
+/// [`crate::real::Gpu32`], which a sum of many terms averages out, while a device's `exp` may
+/// err the same way over a whole range of arguments, and a device may evaluate the argument
+/// in another order. Rounding is monotone, so when every term of the device lies between the
+/// two biased terms, so does its f32 sum in scene order, and (the propagation being monotone in
+/// the extinction) the propagated τ up to the propagation's own rounding.
 pub fn medium_in<R: crate::real::Real>(
     scene: &Scene,
     dims: [usize; 3],
@@ -226,7 +243,7 @@ pub fn medium_in<R: crate::real::Real>(
                 let ev = e.to_f64();
                 if ev > 0.0 && ev.is_finite() {
                     let ulp = 2f64.powi(libm::ilogb(ev) - 23);
-                    let bound = crate::real::expf_ulp_bound(arg.to_f64() as f32) as f64;
+                    let bound = injection_exp_bias_ulps(arg.to_f64() as f32);
                     e = r(ev + f64::from(exp_bias) * bound * ulp);
                 }
             }
@@ -324,5 +341,75 @@ pub fn optical_depths(
                 })
                 .collect())
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::injection_exp_bias_ulps;
+
+    /// The argument part of [`injection_exp_bias_ulps`] against brute force: −(a·a)·Σdᵢ²
+    /// evaluated in every order of the sum (unfused or with fused multiply-adds) and of the
+    /// product, `exp` correctly rounded, each result within ⌈10·|arg|⌉ ulps of brume's
+    /// unfused left-to-right order. The orders do differ, and by more than a quarter of the
+    /// bound somewhere (|arg| > 1): the bound is not vacuous.
+    #[test]
+    fn argument_orders_stay_within_the_bias() {
+        let mut seed = 0x9e37_79b9_7f4a_7c15u64;
+        let mut next = || {
+            seed = seed
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            (seed >> 40) as f32 / (1u64 << 24) as f32
+        };
+        let perms = [
+            [0, 1, 2],
+            [0, 2, 1],
+            [1, 0, 2],
+            [1, 2, 0],
+            [2, 0, 1],
+            [2, 1, 0],
+        ];
+        let (mut worst_ratio, mut any_gap) = (0.0f64, false);
+        for _ in 0..20_000 {
+            let a = 1.0 + 9.0 * next();
+            let d = [next() - 0.5, next() - 0.5, next() - 0.5].map(|v| v * 1.2);
+            let e = |arg: f32| libm::exp(arg as f64) as f32;
+            // brume's order (medium_in, unfused): ((d0² + d1²) + d2²), then −(a·a)·d2
+            let base_d2 = (d[0] * d[0] + d[1] * d[1]) + d[2] * d[2];
+            let base = -(a * a) * base_d2;
+            if base < -80.0 {
+                continue;
+            }
+            let eb = e(base);
+            for p in perms {
+                let q = p.map(|i| d[i]);
+                let unfused = (q[0] * q[0] + q[1] * q[1]) + q[2] * q[2];
+                let fused = q[2].mul_add(q[2], q[1].mul_add(q[1], q[0] * q[0]));
+                for d2 in [unfused, fused] {
+                    for arg in [-(a * a) * d2, -(a * (a * d2))] {
+                        let gap = (e(arg).to_bits() as i64 - eb.to_bits() as i64).abs();
+                        any_gap |= gap > 0;
+                        let allowed = (10.0 * (base as f64).abs()).ceil();
+                        let part = injection_exp_bias_ulps(base)
+                            - crate::real::expf_ulp_bound(base) as f64;
+                        assert_eq!(part, allowed);
+                        assert!(
+                            (gap as f64) <= allowed,
+                            "a {a} d {d:?}: gap {gap} ulps > {allowed}"
+                        );
+                        if base.abs() > 1.0 {
+                            worst_ratio = worst_ratio.max(gap as f64 / allowed);
+                        }
+                    }
+                }
+            }
+        }
+        assert!(
+            any_gap,
+            "no order changed the result: the test exercises nothing"
+        );
+        // measured 0.47: a bound of a quarter of this one would fail
+        assert!(worst_ratio > 0.25, "largest gap / bound {worst_ratio}");
     }
 }

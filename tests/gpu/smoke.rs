@@ -426,7 +426,7 @@ fn gbuffer(setup: &brume::smoke::render::Setup) -> Vec<[f32; 4]> {
 }
 
 /// Algorithm 13 on the device over `opvs` (one per light) and the EV density: linear RGB,
-/// row-major pixels, and the wall time.
+/// row-major pixels, the error of the device's camera-ray directions, and the wall time.
 fn render_on_device(
     gpu: &Gpu,
     p: &Prepared,
@@ -434,7 +434,7 @@ fn render_on_device(
     density: &Vol,
     opvs: &[Vol],
     bug: Bug,
-) -> (Vec<f64>, Duration) {
+) -> (Vec<f64>, RayError, Duration) {
     let sc = &p.scene;
     let cam = &setup.camera;
     assert!(sc.lights.len() <= 4, "the port binds at most 4 OPVs");
@@ -526,6 +526,7 @@ fn render_on_device(
     let mb = gpu.storage("materials", &mats);
     let npix = (cam.width * cam.height) as usize;
     let out = gpu.storage_zeroed::<[f32; 4]>("radiance", npix);
+    let dirs = gpu.storage_zeroed::<[f32; 4]>("ray directions", npix);
     let pl = gpu.pipeline("smoke render", include_str!("smoke_render.wgsl"), "main");
     let opv = |i: usize| opvs[i.min(opvs.len() - 1)].bind();
     let g = gpu.bind(
@@ -541,6 +542,7 @@ fn render_on_device(
             Bind::Buffer(&gb),
             Bind::Buffer(&mb),
             Bind::Buffer(&out),
+            Bind::Buffer(&dirs),
         ],
     );
     let t = gpu.dispatch(
@@ -553,12 +555,31 @@ fn render_on_device(
         ],
     );
     let px: Vec<[f32; 4]> = gpu.read(&out);
+    let dv: Vec<[f32; 4]> = gpu.read(&dirs);
+    let mut ray = RayError::default();
+    for y in 0..cam.height {
+        for x in 0..cam.width {
+            let q = dv[(y * cam.width + x) as usize];
+            let g = glam::DVec3::new(q[0] as f64, q[1] as f64, q[2] as f64);
+            let (_, d) = cam.pixel_ray(x, y);
+            ray.stretch = ray.stretch.max((g.length() - 1.0).abs());
+            ray.angle = ray.angle.max(g.normalize().cross(d).length().asin());
+        }
+    }
     let rgb = px
         .iter()
         .take(npix)
         .flat_map(|p| [p[0] as f64, p[1] as f64, p[2] as f64])
         .collect();
-    (rgb, t)
+    (rgb, ray, t)
+}
+
+/// How far the device's camera-ray directions are from brume's pixel-centre directions: the
+/// largest angle (radians) and the largest |‖d‖ − 1|, over the pixels.
+#[derive(Clone, Copy, Debug, Default)]
+struct RayError {
+    angle: f64,
+    stretch: f64,
 }
 
 /// The filter weights of the device's texture unit for `format` (r32float or r16float),
@@ -671,22 +692,6 @@ struct BugRow {
 /// faithful case over budget, or a seeded bug the budget does not catch).
 pub fn run(gpu: &Gpu, facts: &Facts, wanted: &dyn Fn(&str) -> bool) -> usize {
     let mut failed = 0;
-    // Failures under the declared f32 budget (`--volumes f32`) are a known defect of that
-    // budget on devices that reassociate sums and whose `exp`/`pow` err systematically
-    // (notes/errata.md, "Device model, checked against a real port — smoke"): reported on every
-    // run, counted apart, not failed. Every other case, and every seeded bug, fails the test.
-    let mut known = 0;
-    let mut count = |store: Store, label: &str, failed: &mut usize| {
-        if store == Store::F32 && label == "declared budget" {
-            println!(
-                "gpu_port:   KNOWN BUDGET DEFECT (declared f32 smoke budget; notes/errata.md): \
-                 counted apart, not failed"
-            );
-            known += 1;
-        } else {
-            *failed += 1;
-        }
-    };
     let mut bugs: Vec<BugRow> = Vec::new();
     if wanted("smoke filter") {
         for store in [Store::F32, Store::Tex16] {
@@ -780,7 +785,7 @@ pub fn run(gpu: &Gpu, facts: &Facts, wanted: &dyn Fn(&str) -> bool) -> usize {
                             values.len(),
                             v.at
                         );
-                        count(store, label, &mut failed);
+                        failed += 1;
                     }
                 }
             }
@@ -799,7 +804,22 @@ pub fn run(gpu: &Gpu, facts: &Facts, wanted: &dyn Fn(&str) -> bool) -> usize {
             let rshape = vec![cam.height as usize, cam.width as usize, 3];
             let default_b = render_budget(&p.scene, &SmokeDevice::default(), &reference);
             for (store, density, opvs) in &per_store_opvs {
-                let (rgb, t) = render_on_device(gpu, &p, &setup, density, opvs, Bug::None);
+                let (rgb, ray, t) = render_on_device(gpu, &p, &setup, density, opvs, Bug::None);
+                // the render budget's ray runs assume the device's directions this close
+                let u = 2f64.powi(-24);
+                let ok = ray.angle <= budget::RAY_ANGLE_BOUND
+                    && ray.stretch <= budget::RAY_STRETCH_BOUND;
+                println!(
+                    "gpu_port: {render_name} {} ray directions {}: max angle {:.2}·2⁻²⁴ rad, max \
+                     |‖d‖ − 1| {:.2}·2⁻²⁴ (the budget assumes ≤ {}·2⁻²⁴ and {}·2⁻²⁴)",
+                    store.name(),
+                    if ok { "PASS" } else { "FAIL" },
+                    ray.angle / u,
+                    ray.stretch / u,
+                    budget::RAY_ANGLE_BOUND / u,
+                    budget::RAY_STRETCH_BOUND / u
+                );
+                failed += !ok as usize;
                 let declared_b = render_budget(&p.scene, &declared(*store, facts), &reference);
                 for (label, map) in [
                     ("default budget", &default_b),
@@ -823,11 +843,11 @@ pub fn run(gpu: &Gpu, facts: &Facts, wanted: &dyn Fn(&str) -> bool) -> usize {
                             rgb.len(),
                             v.at
                         );
-                        count(*store, label, &mut failed);
+                        failed += 1;
                     }
                 }
                 if *store == Store::Tex16 {
-                    let (rgb, _) =
+                    let (rgb, _, _) =
                         render_on_device(gpu, &p, &setup, density, opvs, Bug::PixelCorners);
                     let v = judge(&rgb, &reference, &rshape, &default_b);
                     bugs.push(BugRow {
@@ -888,12 +908,6 @@ pub fn run(gpu: &Gpu, facts: &Facts, wanted: &dyn Fn(&str) -> bool) -> usize {
                 failed += 1;
             }
         }
-    }
-    if known > 0 {
-        println!(
-            "gpu_port: smoke: {known} case(s) over the declared f32 budget — a known budget \
-             defect, reported and not failed (notes/errata.md)"
-        );
     }
     failed
 }

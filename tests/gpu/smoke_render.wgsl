@@ -30,6 +30,8 @@ struct R {
 // per mesh: (diffuse, shininess), (specular, 0), (ambient, 0)
 @group(0) @binding(8) var<storage, read> mats: array<vec4<f32>>;
 @group(0) @binding(9) var<storage, read_write> outp: array<vec4<f32>>;
+// per pixel: the camera ray's direction as computed here (its error is a budget assumption)
+@group(0) @binding(10) var<storage, read_write> dirs: array<vec4<f32>>;
 
 fn inside(p: vec3<f32>) -> bool {
     return all(p >= u.minp.xyz) && all(p < u.maxp.xyz);
@@ -76,10 +78,11 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
     if (u.misc.z == 1.0) { off = 0.0; }
     let sx = (2.0 * (f32(gid.x) + off) / u.view.z - 1.0) * u.view.x;
     let sy = (1.0 - 2.0 * (f32(gid.y) + off) / u.view.w) * u.view.y;
-    let d = normalize(u.fwd.xyz + sx * u.right.xyz + sy * u.up.xyz);
+    var d = normalize(u.fwd.xyz + sx * u.right.xyz + sy * u.up.xyz);
     let o = u.cam.xyz;
     let g0 = gbuf[2u * pix];
     let n = gbuf[2u * pix + 1u].xyz;
+    if (u.misc.w == 1.0) { d = vec3<f32>(g0.z, g0.w, gbuf[2u * pix + 1u].w); }
     let depth = g0.x;
     let hit = g0.y > 0.5;
     let dt = u.misc.x;
@@ -121,4 +124,5 @@ fn main(@builtin(global_invocation_id) gid: vec3<u32>) {
         px = px + mats[3u * (u32(g0.y) - 1u) + 2u].xyz * exp(-dens);
     }
     outp[pix] = vec4<f32>(px, 0.0);
+    dirs[pix] = vec4<f32>(d, 0.0);
 }

@@ -35,5 +35,5 @@ pub use smoke::{
     opv_runs_for, render_emulations, render_reference, render_run_list, render_runs,
     render_runs_for, stored_optical_depths, OpvRun, RenderRun, SmokeDevice, OPV_ARITHMETIC,
     OPV_ARITHMETIC_RUNS, OPV_DEVICE_RUNS, OPV_EXP_BIAS_RUNS, OPV_POINTS_QUANTITY, OPV_QUANTITY,
-    OPV_STORAGE_RUNS, RENDER_ARITHMETIC, RENDER_QUANTITY,
+    OPV_STORAGE_RUNS, RAY_ANGLE_BOUND, RAY_STRETCH_BOUND, RENDER_ARITHMETIC, RENDER_QUANTITY,
 };

@@ -25,8 +25,14 @@
 //!   injected on the device in the same arithmetic, and the injection's `exp` at ± its fast
 //!   bound everywhere. A port declares its configuration in a [`SmokeDevice`] (`brume budget
 //!   --volumes/--store16/--filter`) and gets only the matching runs; undeclared, the budget
-//!   is the superset. Not modelled: a driver reassociating sums, a march `exp` (or Phong `pow`)
-//!   erring the same way over a range of arguments (notes/errata.md).
+//!   is the superset. The injection's `exp` bias covers the argument evaluated in another
+//!   order ([`crate::smoke::occlusion::injection_exp_bias_ulps`]).
+//! - Ray runs (the end of [`render_run_list`]): a port computes its camera rays in f32; every
+//!   ray tilted by [`RAY_ANGLE_BOUND`] along ±e₁ and ±e₂, or stretched by ±[`RAY_STRETCH_BOUND`]
+//!   ([`crate::smoke::render::RayPerturbation`]), f64 volumes, the march in f32 with the fast
+//!   functions. Not modelled: a driver reassociating the propagation's sums (the f32 runs'
+//!   own rounding walks stand in for it), a march `exp` or Phong `pow` erring the same way
+//!   over a range of arguments (notes/errata.md).
 
 use super::map::EmulatedRun;
 use crate::error::{Error, Result};
@@ -57,7 +63,9 @@ pub const RENDER_ARITHMETIC: &str =
      `… per pass`: the OPV stored at every write of the sweep (Algorithm 11's ping-pong) and \
      the EV injected in the sweep's arithmetic, 16-bit stores rounding to nearest or \
      `toward zero` (textureStore to r16float on Mesa's lavapipe), the injection's exp at \
-     ± its fast bound; a declared device (--volumes, --store16, --filter) keeps the runs of \
+     ± its fast bound plus its argument's rounding in any order; runs `… rays tilted / \
+     stretched / shrunk`: every camera ray's direction off by 2^-22 rad or 2^-22 in length \
+     (a port generating its rays in f32), march in f32 + fast functions; a declared device (--volumes, --store16, --filter) keeps the runs of \
      its storage, rounding and filter weights only";
 
 /// What the OPV budget measures, in words (budget.json's `quantity`).
@@ -496,6 +504,7 @@ pub fn render_emulations(scene: &Scene) -> Vec<(&'static str, crate::smoke::rend
         sweep,
         filter8,
         march,
+        ray: crate::smoke::render::RayPerturbation::NONE,
     };
     use Arith as M;
     let tri = scene.sampler == crate::smoke::Sampler::Trilinear;
@@ -576,20 +585,37 @@ pub struct RenderRun {
     pub stores: crate::smoke::render::VolumeStores,
 }
 
+/// The angle, in radians, by which a port's camera-ray directions may differ from brume's
+/// pixel-centre directions (`Camera::direction`): 2⁻²² = 4 f32 units of 2⁻²⁴. A direction
+/// computed in f32 as normalize(f + s_x·r + s_y·u) from the camera's axes rounded to f32 errs
+/// by a few units (axes rounded: ½ unit per component; s_x, s_y: about 3 units of tan(fov/2);
+/// the sum and the normalisation's per-component products: 1–2 units); Mesa's lavapipe
+/// measured 1.2 units on the fixtures' cameras (notes/errata.md). The render budget's
+/// ray runs tilt every ray by this angle, one direction at a time.
+pub const RAY_ANGLE_BOUND: f64 = 1.0 / (1u64 << 22) as f64;
+
+/// How far from 1 the length of a port's f32 ray direction may be (relative), 2⁻²²: the
+/// normalisation's own error (an `inverseSqrt` within 2 ulps, the products' rounding);
+/// lavapipe measured 2.1 units of 2⁻²⁴. The samples o + (k·Δ)·d then lie k·Δ·(|d| − 1) off
+/// along the ray.
+pub const RAY_STRETCH_BOUND: f64 = 1.0 / (1u64 << 22) as f64;
+
 /// The render runs of `device`'s budget for `scene`: [`render_emulations`] (volumes stored once,
 /// round to nearest) and the device runs — f16 volumes stored per pass (nearest and toward zero),
 /// alone and with the sweep and march in unfused f32 (lavapipe's arithmetic, ± fast `exp`), and
 /// f32 volumes per pass with f32 or fast sweep and fast march (the sweep's arithmetic also
 /// injects the EV of these per-pass runs, so a fast `exp` reaches ρ and, through Σρ, the
-/// exponent of every sample) — each kept where
+/// exponent of every sample), and the six ray runs (rays tilted or stretched by
+/// [`RAY_ANGLE_BOUND`], [`RAY_STRETCH_BOUND`]; f64 volumes) — each kept where
 /// [`SmokeDevice::admits`] its store and [`SmokeDevice::admits_filter`] its filter weights.
 pub fn render_run_list(scene: &Scene, device: &SmokeDevice) -> Vec<RenderRun> {
-    use crate::smoke::render::{GpuEmulation, VolumeStores};
+    use crate::smoke::render::{GpuEmulation, RayPerturbation, VolumeStores};
     let em = |storage, sweep, march| GpuEmulation {
         storage,
         sweep,
         filter8: false,
         march,
+        ray: RayPerturbation::NONE,
     };
     let st = |rounding, per_pass| VolumeStores {
         rounding,
@@ -667,6 +693,27 @@ pub fn render_run_list(scene: &Scene, device: &SmokeDevice) -> Vec<RenderRun> {
             name,
             em: e,
             stores: s,
+        });
+    }
+    // rays generated in f32: each direction tilted by the angle bound along ±e₁ and ±e₂, or
+    // stretched by the length bound (f64 volumes, admitted by every device; the march in f32
+    // with the fast functions)
+    let (a, l) = (RAY_ANGLE_BOUND, RAY_STRETCH_BOUND);
+    for (name, across, stretch) in [
+        ("f32 + fast march, rays tilted +e1", [a, 0.0], 0.0),
+        ("f32 + fast march, rays tilted −e1", [-a, 0.0], 0.0),
+        ("f32 + fast march, rays tilted +e2", [0.0, a], 0.0),
+        ("f32 + fast march, rays tilted −e2", [0.0, -a], 0.0),
+        ("f32 + fast march, rays stretched", [0.0, 0.0], l),
+        ("f32 + fast march, rays shrunk", [0.0, 0.0], -l),
+    ] {
+        list.push(RenderRun {
+            name,
+            em: GpuEmulation {
+                ray: RayPerturbation { across, stretch },
+                ..em(Dtype::F64, Arith::F64, Arith::F32Approx)
+            },
+            stores: VolumeStores::default(),
         });
     }
     list.retain(|r| {

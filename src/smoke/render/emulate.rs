@@ -11,12 +11,14 @@ use crate::image::Image;
 use crate::real::{Arith, ArithFn, Real};
 use crate::smoke::scene::{InjectMode, Sampler, Scene};
 use crate::smoke::{occlusion_volume_stored_in, Layout, OpvDevice, Propagation};
+use glam::DVec3;
 
 /// What a GPU port of the stated renderer (Algorithm 13) does differently from the f64
 /// oracle, for error budgets: the EV and OPV stored in `storage` (round to nearest
 /// even), the occlusion sweep run in `sweep` arithmetic, with `filter8` a trilinear scene
 /// sampled with 8-bit fixed-point filter weights ([`Sampler::Trilinear8`]; no effect on a
-/// nearest scene), and the march in `march` arithmetic ([`StatedRenderer::stated_radiance_in`]).
+/// nearest scene), the march in `march` arithmetic ([`StatedRenderer::stated_radiance_in`])
+/// along camera rays perturbed by `ray` (a port generating its rays in f32).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GpuEmulation {
     pub storage: crate::io::Dtype,
@@ -25,16 +27,51 @@ pub struct GpuEmulation {
     pub filter8: bool,
     /// The arithmetic of the stated march ([`StatedRenderer::stated_radiance_in`]).
     pub march: Arith,
+    /// How each pixel-centre ray's direction is perturbed before the march.
+    pub ray: RayPerturbation,
 }
 
 impl GpuEmulation {
-    /// The oracle itself: f64 storage and arithmetic, exact filter weights.
+    /// The oracle itself: f64 storage and arithmetic, exact filter weights, brume's rays.
     pub const ORACLE: GpuEmulation = GpuEmulation {
         storage: crate::io::Dtype::F64,
         sweep: Arith::F64,
         filter8: false,
         march: Arith::F64,
+        ray: RayPerturbation::NONE,
     };
+}
+
+/// A perturbation of a camera ray's unit direction d, to first order the error of a port that
+/// computes its ray directions in f32 (its own formula, its own rounding): d is tilted by
+/// `across[0]` radians along e₁ and `across[1]` along e₂ — e₁ the camera's right axis made
+/// orthogonal to d, e₂ = d × e₁ — then renormalised and scaled to the length 1 + `stretch`
+/// (the samples o + (k·Δ)·d of the march move along the ray by k·Δ·stretch).
+///
+/// Valid for |across|, |stretch| ≪ 1 (the budget uses a few f32 ulps); [`RayPerturbation::NONE`]
+/// returns d unchanged, bit for bit.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct RayPerturbation {
+    pub across: [f64; 2],
+    pub stretch: f64,
+}
+
+impl RayPerturbation {
+    /// No perturbation.
+    pub const NONE: RayPerturbation = RayPerturbation {
+        across: [0.0, 0.0],
+        stretch: 0.0,
+    };
+
+    /// `d` (unit) perturbed, `right` the camera's right axis (unit, not parallel to `d`).
+    pub fn apply(&self, d: DVec3, right: DVec3) -> DVec3 {
+        if *self == RayPerturbation::NONE {
+            return d;
+        }
+        let e1 = (right - right.dot(d) * d).normalize();
+        let e2 = d.cross(e1);
+        (d + self.across[0] * e1 + self.across[1] * e2).normalize() * (1.0 + self.stretch)
+    }
 }
 
 /// How a GPU port's EV and OPV stores behave beyond their format ([`GpuEmulation::storage`]):
@@ -113,7 +150,7 @@ pub fn render_emulated_with(
             })?;
         }
     }
-    Ok(em.march.dispatch(March(&prep)))
+    Ok(em.march.dispatch(March(&prep, em.ray)))
 }
 
 /// The occlusion sweep of one light in the arithmetic [`Arith::dispatch`] picks.
@@ -144,16 +181,18 @@ impl ArithFn for Sweep<'_> {
     }
 }
 
-/// The stated march of every pixel centre in the arithmetic [`Arith::dispatch`] picks (at f64
-/// the bits of [`super::render`]: the same `stated_in::<f64>`).
-struct March<'a, 'b>(&'a StatedRenderer<'b>);
+/// The stated march of every pixel centre in the arithmetic [`Arith::dispatch`] picks, along
+/// the rays perturbed as given (unperturbed at f64: the bits of [`super::render`], the same
+/// `stated_in::<f64>`).
+struct March<'a, 'b>(&'a StatedRenderer<'b>, RayPerturbation);
 
 impl ArithFn for March<'_, '_> {
     type Output = Image;
     fn call<R: Real>(self) -> Image {
-        let prep = self.0;
+        let (prep, ray) = (self.0, self.1);
+        let right = prep.setup.camera.right;
         pixels(&prep.setup.camera, 1, None, |o, d| {
-            prep.stated_radiance_in::<R>(o, d)
+            prep.stated_radiance_in::<R>(o, ray.apply(d, right))
         })
     }
 }

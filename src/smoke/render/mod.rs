@@ -38,7 +38,9 @@ pub use crate::image::Image;
 pub use corrected::CorrectedRenderer;
 pub use cull::cull;
 pub use empty_space::BRICK;
-pub use emulate::{render_emulated, render_emulated_with, GpuEmulation, VolumeStores};
+pub use emulate::{
+    render_emulated, render_emulated_with, GpuEmulation, RayPerturbation, VolumeStores,
+};
 pub use exact::ExactRenderer;
 pub use pixels::render;
 pub use renderer::{RenderMethod, Renderer};

@@ -51,7 +51,9 @@ impl<'a> StatedRenderer<'a> {
     /// # }
     /// ```
     ///
-    /// - in `R`: the ray's origin and direction (rounded once), the number of steps
+    /// - in `R`: the ray's origin and direction (rounded once: a port's own f32 ray
+    ///   generation errs more, which the render budget's ray runs cover by perturbing `d`
+    ///   before this call, [`crate::smoke::render::RayPerturbation`]), the number of steps
     ///   ⌊D/Δ⌋ (D, the G-buffer depth, rounded to `R`), each sample's position o + (k·Δ)·d,
     ///   the EV and OPV fetches ([`sample_in`]: texel coordinates, lerps, texels rounded as
     ///   fetched), the density accumulator, e^{−Σρ − τ} (`R::exp`), 1/|X − S|² (`R::recip`),
