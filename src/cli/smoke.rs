@@ -495,6 +495,37 @@ fn propagate(a: PropagateArgs, g: Global) -> anyhow::Result<u8> {
             }
         ),
     );
+    let write = |i: usize, v: &brume::grid::Grid3<f64>| {
+        write_volume(
+            &a.o.out,
+            &format!("occlusion_{i}"),
+            &scene,
+            dims,
+            &v.data,
+            layout,
+            dtype,
+            &format!("optical depth τ(X, S) from light {i} to the cell centre X (world units)"),
+            serde_json::json!({"method": a.method, "light": i,
+            "position": scene.lights[i].position.to_array(), "pingpong": a.pingpong}),
+        )
+    };
+    if !a.o.gpu_layout {
+        // each volume written by the worker that computed it, as soon as it is done, its
+        // buffers then reused for the worker's next light; the first failure in light order
+        // is the one reported
+        let done =
+            smoke::occlusion_volumes_each(&scene, &ev, method, a.pingpong, Some(&|| pb.inc(1)), write);
+        pb.finish_and_clear();
+        done?;
+        if !g.quiet {
+            eprintln!(
+                "{} occlusion volume(s) {dims:?} written to {}",
+                scene.lights.len(),
+                a.o.out.display()
+            );
+        }
+        return Ok(0);
+    }
     let vols = smoke::occlusion_volumes(&scene, &ev, method, a.pingpong, Some(&|| pb.inc(1)));
     pb.finish_and_clear();
     let vols = vols?;
@@ -504,20 +535,7 @@ fn propagate(a: PropagateArgs, g: Global) -> anyhow::Result<u8> {
     let written: Vec<anyhow::Result<()>> = vols
         .par_iter()
         .enumerate()
-        .map(|(i, v)| {
-            write_volume(
-                &a.o.out,
-                &format!("occlusion_{i}"),
-                &scene,
-                dims,
-                &v.data,
-                layout,
-                dtype,
-                &format!("optical depth τ(X, S) from light {i} to the cell centre X (world units)"),
-                serde_json::json!({"method": a.method, "light": i,
-                "position": scene.lights[i].position.to_array(), "pingpong": a.pingpong}),
-            )
-        })
+        .map(|(i, v)| write(i, v))
         .collect();
     for w in written {
         w?;

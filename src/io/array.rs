@@ -277,21 +277,28 @@ pub fn write_npy_map<T: Copy>(
         const BLOCK: usize = 8192;
         let mut buf: Vec<u8> = Vec::with_capacity(BLOCK * 8);
         for chunk in data.chunks(BLOCK) {
-            buf.clear();
+            // each value converted into its own fixed slot of the block (no per-value growth)
+            let width = match dtype {
+                Dtype::F16 => 2,
+                Dtype::F32 => 4,
+                Dtype::F64 => 8,
+            };
+            buf.resize(chunk.len() * width, 0);
+            let slots = buf.chunks_exact_mut(width).zip(chunk);
             match dtype {
                 Dtype::F16 => {
-                    for &v in chunk {
-                        buf.extend_from_slice(&half::f16::from_f64(value(v)).to_le_bytes());
+                    for (o, &v) in slots {
+                        o.copy_from_slice(&half::f16::from_f64(value(v)).to_le_bytes());
                     }
                 }
                 Dtype::F32 => {
-                    for &v in chunk {
-                        buf.extend_from_slice(&(value(v) as f32).to_le_bytes());
+                    for (o, &v) in slots {
+                        o.copy_from_slice(&(value(v) as f32).to_le_bytes());
                     }
                 }
                 Dtype::F64 => {
-                    for &v in chunk {
-                        buf.extend_from_slice(&value(v).to_le_bytes());
+                    for (o, &v) in slots {
+                        o.copy_from_slice(&value(v).to_le_bytes());
                     }
                 }
             }

@@ -168,10 +168,24 @@ impl ExtinctionVolume {
         geometry: voxelise::Voxels,
         meshes: Vec<mesh::Mesh>,
     ) -> ExtinctionVolume {
-        let mut density = medium.clone();
-        for (d, g) in density.data.iter_mut().zip(&geometry.density.data) {
-            *d += g;
-        }
+        use rayon::prelude::*;
+        let g = &geometry.density.data;
+        let density = if g.len() == medium.data.len() {
+            // cell by cell in parallel (each sum independent of the split), written straight
+            // into the new volume
+            Grid3 {
+                dims: medium.dims,
+                min: medium.min,
+                max: medium.max,
+                data: medium.data.par_iter().zip(g).map(|(m, g)| m + g).collect(),
+            }
+        } else {
+            let mut density = medium.clone();
+            for (d, g) in density.data.iter_mut().zip(g) {
+                *d += g;
+            }
+            density
+        };
         ExtinctionVolume {
             medium,
             geometry: geometry.density,
@@ -227,14 +241,48 @@ pub fn extinction_volume_with(
 /// its extinction and stays shadowed. Voxels with no defined normal stay. Where several voxels
 /// land in one cell the largest extinction is kept. The medium is untouched.
 pub fn light_extinction(ev: &ExtinctionVolume, s: glam::DVec3) -> Grid3<f64> {
-    if ev.geometry.data.iter().all(|&g| g == 0.0) {
-        return ev.density.clone();
+    let mut out = Vec::new();
+    light_extinction_into(ev, s, &mut Vec::new(), &mut out);
+    Grid3 {
+        dims: ev.density.dims,
+        min: ev.density.min,
+        max: ev.density.max,
+        data: out,
+    }
+}
+
+/// Whether [`light_extinction`] is the same for every light: the EV holds no geometry voxel,
+/// so every light sees the combined density unchanged.
+pub fn light_independent(ev: &ExtinctionVolume) -> bool {
+    ev.geometry.data.iter().all(|&g| g == 0.0)
+}
+
+/// [`light_extinction`]'s values (C order, the EV's cells) into `out`, with `moved` as working
+/// space: buffers a caller reuses from light to light. Both are resized to the EV's cell count
+/// and fully overwritten, so the result has the same bits as [`light_extinction`]'s whatever
+/// they held before.
+pub fn light_extinction_into(
+    ev: &ExtinctionVolume,
+    s: glam::DVec3,
+    moved: &mut Vec<f64>,
+    out: &mut Vec<f64>,
+) {
+    out.clear();
+    if light_independent(ev) {
+        out.extend_from_slice(&ev.density.data);
+        return;
     }
     let g = &ev.geometry;
     let h = g.cell_size();
     let [_, ny, nz] = g.dims;
-    let mut moved = vec![0.0f64; g.data.len()];
-    for f in 0..g.data.len() {
+    let n = g.data.len();
+    if moved.capacity() < n {
+        *moved = vec![0.0f64; n];
+    } else {
+        moved.clear();
+        moved.resize(n, 0.0);
+    }
+    for f in 0..n {
         let k = g.data[f];
         if k == 0.0 {
             continue;
@@ -251,9 +299,8 @@ pub fn light_extinction(ev: &ExtinctionVolume, s: glam::DVec3) -> Grid3<f64> {
             moved[t] = moved[t].max(k);
         }
     }
-    let mut out = ev.medium.clone();
-    for (d, m) in out.data.iter_mut().zip(&moved) {
+    out.extend_from_slice(&ev.medium.data);
+    for (d, m) in out.iter_mut().zip(moved.iter()) {
         *d += m;
     }
-    out
 }

@@ -165,18 +165,25 @@ fn draw_slice(
     (buf, evals)
 }
 
+/// Transposes the z-slices (each nx×ny, row-major [ix, iy]) into `g` (C-order [ix, iy, iz]),
+/// x-planes in parallel (a pure copy: every cell written once, whatever the split); returns
+/// the slices' evaluation count.
 fn scatter_slices(g: &mut Grid3<f64>, slices: Vec<(Vec<f64>, u64)>) -> u64 {
-    let [nx, ny, nz] = g.dims;
-    let mut evals = 0;
-    for (s, (buf, e)) in slices.into_iter().enumerate() {
-        evals += e;
-        for i in 0..nx {
-            for j in 0..ny {
-                g.data[(i * ny + j) * nz + s] = buf[i * ny + j];
-            }
-        }
+    let [_, ny, nz] = g.dims;
+    debug_assert_eq!(slices.len(), nz);
+    if ny * nz > 0 {
+        g.data
+            .par_chunks_mut(ny * nz)
+            .enumerate()
+            .for_each(|(i, plane)| {
+                for (j, row) in plane.chunks_exact_mut(nz).enumerate() {
+                    for (v, (buf, _)) in row.iter_mut().zip(&slices) {
+                        *v = buf[i * ny + j];
+                    }
+                }
+            });
     }
-    evals
+    slices.iter().map(|(_, e)| e).sum()
 }
 
 /// Injects `rbfs` into an EV of `dims` cells over `[min, max)` by the fixed plane sweep.

@@ -56,9 +56,10 @@ pub use propagate::{propagate, propagate_all, propagate_in, propagate_pingpong, 
 pub use scene::{InjectMode, Sampler, Scene};
 
 pub use extinction::{
-    extinction_volume, extinction_volume_with, light_extinction, medium_volume, read_volume,
-    ExtinctionVolume, Layout,
+    extinction_volume, extinction_volume_with, light_extinction, light_extinction_into,
+    light_independent, medium_volume, read_volume, ExtinctionVolume, Layout,
 };
 pub use occlusion::{
-    occlusion_volume_in, occlusion_volume_stored_in, occlusion_volumes, optical_depths, OpvDevice,
+    occlusion_volume_in, occlusion_volume_stored_in, occlusion_volumes, occlusion_volumes_each,
+    optical_depths, OpvDevice,
 };

@@ -2,7 +2,10 @@
 //! depths of `brume smoke optical-depth` (eq. 12.4) by any [`OpticalDepthMethod`].
 
 use super::extinction::ExtinctionVolume;
-use super::extinction::{extinction_volume, light_extinction, medium_volume, Layout};
+use super::extinction::{
+    extinction_volume, light_extinction, light_extinction_into, light_independent, medium_volume,
+    Layout,
+};
 use super::optical_depth::{self, OpticalDepthMethod};
 use super::propagate::{self, propagate, propagate_in, propagate_pingpong_progress, Propagation};
 use super::scene::{InjectMode, Scene};
@@ -14,11 +17,15 @@ use crate::grid::Grid3;
 /// ([`light_extinction`]) read at the OPV's cells ([`propagate::extinction_at`]), then
 /// propagated by `method` — by the single sweep, or by Algorithm 11's ping-pong passes when
 /// `pingpong` (same bits). Lights in parallel; refuses, naming the light, a light outside the box.
+/// When the EV holds no geometry ([`light_independent`]) every light sees the same extinction:
+/// it is resampled, and its [`propagate::Occupancy`] table built, once for all lights.
 ///
 /// `progress` is called once per finished light with the sweep, once per ping-pong pass with
 /// `pingpong` (at most `nx + ny + nz − 2` passes a light), from any worker thread, in no
 /// particular order ([`crate::image::Progress`]): a front end's progress bar. The volumes do not depend on
 /// it.
+///
+/// See [`occlusion_volumes_each`] for the volumes one at a time, without holding them all.
 ///
 /// # Errors
 /// A light outside the box, naming it; [`Error::Unsupported`] when the volumes (per light: the
@@ -32,39 +39,203 @@ pub fn occlusion_volumes(
     progress: crate::image::Progress<'_>,
 ) -> Result<Vec<Grid3<f64>>> {
     use rayon::prelude::*;
-    let dims = scene.volume.occlusion_resolution;
-    let cells = |d: [usize; 3]| (d[0] as u64) * (d[1] as u64) * (d[2] as u64);
-    let (opv, ev_cells) = (cells(dims), ev.density.data.len() as u64);
-    crate::io::check_allocation(
-        &format!(
-            "{} occlusion volumes of {dims:?} cells (32 bytes an OPV cell and 8 an extinction cell, per light)",
-            scene.lights.len()
-        ),
-        opv.checked_mul(32)
-            .and_then(|b| b.checked_add(ev_cells.checked_mul(8)?))
-            .and_then(|b| b.checked_mul(scene.lights.len() as u64)),
-    )?;
-    let probe = scene.volume.grid([1, 1, 1], 0.0);
-    for (i, l) in scene.lights.iter().enumerate() {
-        propagate::light_cell(&probe, l.position)
-            .map_err(|e| Error::Unsupported(format!("light[{i}]: {e}")))?;
-    }
-    scene
-        .lights
-        .par_iter()
-        .map(|l| {
-            let k = propagate::extinction_at(&light_extinction(ev, l.position), dims);
-            if pingpong {
-                propagate_pingpong_progress(&k, l.position, method, progress).map(|r| r.0)
-            } else {
-                let v = propagate(&k, l.position, method);
-                if let Some(p) = progress {
-                    p();
-                }
-                v
-            }
+    let inputs = LightInputs::new(scene, ev)?;
+    let pool = ScratchPool::default();
+    (0..scene.lights.len())
+        .into_par_iter()
+        .map(|i| {
+            pool.with(|scratch| {
+                let tau = if pingpong {
+                    Vec::new()
+                } else {
+                    vec![0.0; inputs.cells()]
+                };
+                inputs.run(i, scratch, method, pingpong, progress, tau)
+            })
         })
         .collect()
+}
+
+/// [`occlusion_volumes`] handed one at a time to `each(light index, volume)`, on the worker
+/// thread that computed it, in no particular order, so that only one volume per worker thread
+/// is held at once: each worker keeps one set of buffers (the light's extinction at both
+/// resolutions, τ) and reuses it for every light it propagates. Every buffer is fully
+/// overwritten for each light, so the volume handed to `each` has the same bits as
+/// [`occlusion_volumes`]' entry for that light, whichever worker ran it and whatever it ran
+/// before. `progress` as in [`occlusion_volumes`].
+///
+/// # Errors
+/// [`occlusion_volumes`]' refusals (converted into `E`), before any light is propagated;
+/// otherwise the first error in light order, of the propagation or of `each` (every light is
+/// still attempted).
+pub fn occlusion_volumes_each<E>(
+    scene: &Scene,
+    ev: &ExtinctionVolume,
+    method: Propagation,
+    pingpong: bool,
+    progress: crate::image::Progress<'_>,
+    each: impl Fn(usize, &Grid3<f64>) -> std::result::Result<(), E> + Sync,
+) -> std::result::Result<(), E>
+where
+    E: From<Error> + Send,
+{
+    use rayon::prelude::*;
+    let inputs = LightInputs::new(scene, ev)?;
+    let pool = ScratchPool::default();
+    let results: Vec<std::result::Result<(), E>> = (0..scene.lights.len())
+        .into_par_iter()
+        .map(|i| {
+            pool.with(|scratch| {
+                let tau = std::mem::take(&mut scratch.tau);
+                let v = inputs.run(i, scratch, method, pingpong, progress, tau)?;
+                let r = each(i, &v);
+                if !pingpong {
+                    scratch.tau = v.data;
+                }
+                r
+            })
+        })
+        .collect();
+    results.into_iter().collect()
+}
+
+/// What every light's propagation reads, prepared once: the EV, the OPV's dims, and — when no
+/// light moves geometry ([`light_independent`]) — the extinction at the OPV's cells shared by
+/// all lights, with its occupancy table.
+struct LightInputs<'a> {
+    scene: &'a Scene,
+    ev: &'a ExtinctionVolume,
+    dims: [usize; 3],
+    shared: Option<(std::borrow::Cow<'a, Grid3<f64>>, Option<propagate::Occupancy>)>,
+}
+
+impl<'a> LightInputs<'a> {
+    fn new(scene: &'a Scene, ev: &'a ExtinctionVolume) -> Result<Self> {
+        let dims = scene.volume.occlusion_resolution;
+        let cells = |d: [usize; 3]| (d[0] as u64) * (d[1] as u64) * (d[2] as u64);
+        let (opv, ev_cells) = (cells(dims), ev.density.data.len() as u64);
+        crate::io::check_allocation(
+            &format!(
+                "{} occlusion volumes of {dims:?} cells (32 bytes an OPV cell and 8 an extinction cell, per light)",
+                scene.lights.len()
+            ),
+            opv.checked_mul(32)
+                .and_then(|b| b.checked_add(ev_cells.checked_mul(8)?))
+                .and_then(|b| b.checked_mul(scene.lights.len() as u64)),
+        )?;
+        let probe = scene.volume.grid([1, 1, 1], 0.0);
+        for (i, l) in scene.lights.iter().enumerate() {
+            propagate::light_cell(&probe, l.position)
+                .map_err(|e| Error::Unsupported(format!("light[{i}]: {e}")))?;
+        }
+        let shared = light_independent(ev).then(|| {
+            let k = if ev.density.dims == dims {
+                std::borrow::Cow::Borrowed(&ev.density)
+            } else {
+                std::borrow::Cow::Owned(propagate::extinction_at(&ev.density, dims))
+            };
+            let occ = propagate::Occupancy::of(&k);
+            (k, occ)
+        });
+        Ok(LightInputs {
+            scene,
+            ev,
+            dims,
+            shared,
+        })
+    }
+
+    fn cells(&self) -> usize {
+        self.dims.iter().product()
+    }
+
+    /// Light `i`'s volume, its τ written into `tau` (any contents, reused) with the sweep; the
+    /// light's own extinction (when not shared) built in `scratch`.
+    fn run(
+        &self,
+        i: usize,
+        scratch: &mut Scratch,
+        method: Propagation,
+        pingpong: bool,
+        progress: crate::image::Progress<'_>,
+        mut tau: Vec<f64>,
+    ) -> Result<Grid3<f64>> {
+        let s = self.scene.lights[i].position;
+        let own_occ;
+        let (k, occ) = match &self.shared {
+            Some((k, occ)) => (&**k, occ.as_ref()),
+            None => {
+                let d = &self.ev.density;
+                light_extinction_into(self.ev, s, &mut scratch.moved, &mut scratch.ext.data);
+                (scratch.ext.dims, scratch.ext.min, scratch.ext.max) = (d.dims, d.min, d.max);
+                let k = if d.dims == self.dims {
+                    &scratch.ext
+                } else {
+                    propagate::extinction_at_into(&scratch.ext, self.dims, &mut scratch.k.data);
+                    (scratch.k.dims, scratch.k.min, scratch.k.max) = (self.dims, d.min, d.max);
+                    &scratch.k
+                };
+                own_occ = propagate::Occupancy::of(k);
+                (k, own_occ.as_ref())
+            }
+        };
+        if pingpong {
+            return propagate_pingpong_progress(k, s, method, progress).map(|r| r.0);
+        }
+        propagate::propagate_sweep_into(k, s, method, occ, &mut tau)?;
+        if let Some(p) = progress {
+            p();
+        }
+        Ok(Grid3 {
+            dims: k.dims,
+            min: k.min,
+            max: k.max,
+            data: tau,
+        })
+    }
+}
+
+/// One worker's buffers for [`LightInputs::run`], reused from light to light: the light's
+/// extinction and its moved geometry at the EV's resolution, that extinction at the OPV's
+/// cells, and τ.
+struct Scratch {
+    moved: Vec<f64>,
+    ext: Grid3<f64>,
+    k: Grid3<f64>,
+    tau: Vec<f64>,
+}
+
+impl Default for Scratch {
+    fn default() -> Self {
+        let empty = || Grid3 {
+            dims: [0; 3],
+            min: glam::DVec3::ZERO,
+            max: glam::DVec3::ZERO,
+            data: Vec::new(),
+        };
+        Scratch {
+            moved: Vec::new(),
+            ext: empty(),
+            k: empty(),
+            tau: Vec::new(),
+        }
+    }
+}
+
+/// The buffers of the lights being propagated: a worker takes a free set (or a new one) for
+/// each light and gives it back after, so there are at most as many sets as lights run at
+/// once.
+#[derive(Default)]
+struct ScratchPool(std::sync::Mutex<Vec<Scratch>>);
+
+impl ScratchPool {
+    fn with<T>(&self, f: impl FnOnce(&mut Scratch) -> T) -> T {
+        let lock = || self.0.lock().unwrap_or_else(|p| p.into_inner());
+        let mut scratch = lock().pop().unwrap_or_default();
+        let r = f(&mut scratch);
+        lock().push(scratch);
+        r
+    }
 }
 
 /// The occlusion volume of light `light` as a GPU port computes it (for error budgets):

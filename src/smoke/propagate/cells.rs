@@ -13,17 +13,34 @@ pub fn extinction_at(ev: &Grid3<f64>, dims: [usize; 3]) -> Grid3<f64> {
         return ev.clone();
     }
     let mut g = Grid3::filled(dims, ev.min, ev.max, 0.0);
-    let [_, ny, nz] = dims;
-    g.data = (0..g.data.len())
-        .map(|f| {
-            let c = g.cell_center(f / (ny * nz), (f / nz) % ny, f % nz);
-            match ev.cell_of(c) {
-                Some([i, j, k]) => ev.data[ev.index(i, j, k)],
-                None => 0.0,
-            }
-        })
-        .collect();
+    extinction_at_into(ev, dims, &mut g.data);
     g
+}
+
+/// [`extinction_at`]'s values (C order, `dims` cells over `ev`'s box) into `out`, a buffer a
+/// caller reuses from light to light: resized and fully overwritten, the same bits as
+/// [`extinction_at`]'s whatever it held before.
+pub fn extinction_at_into(ev: &Grid3<f64>, dims: [usize; 3], out: &mut Vec<f64>) {
+    out.clear();
+    if dims == ev.dims {
+        out.extend_from_slice(&ev.data);
+        return;
+    }
+    let g = Grid3 {
+        dims,
+        min: ev.min,
+        max: ev.max,
+        data: Vec::<f64>::new(),
+    };
+    let [_, ny, nz] = dims;
+    let n = dims[0] * ny * nz;
+    out.extend((0..n).map(|f| {
+        let c = g.cell_center(f / (ny * nz), (f / nz) % ny, f % nz);
+        match ev.cell_of(c) {
+            Some([i, j, k]) => ev.data[ev.index(i, j, k)],
+            None => 0.0,
+        }
+    }));
 }
 
 /// The light's cell, or a refusal saying why propagation cannot start.

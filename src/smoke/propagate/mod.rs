@@ -46,12 +46,12 @@ mod occupancy;
 mod pingpong;
 mod sweep;
 
-pub use cells::{extinction_at, light_cell, read_cell};
+pub use cells::{extinction_at, extinction_at_into, light_cell, read_cell};
 pub use manhattan::propagate_manhattan;
 pub use method::Propagation;
 pub use occupancy::Occupancy;
 pub use pingpong::{propagate_pingpong, propagate_pingpong_progress};
 pub use sweep::{
     propagate, propagate_all, propagate_in, propagate_lights_f32, propagate_stored_in,
-    propagate_sweep, Sweep,
+    propagate_sweep, propagate_sweep_into, Sweep,
 };

@@ -1,6 +1,7 @@
 //! Empty-region skipping for the sweep: the occupancy table ([`Occupancy`]).
 
 use crate::grid::Grid3;
+use rayon::prelude::*;
 
 /// Occupancy of a volume for skipping empty regions in the sweep ([`propagate_sweep`](super::propagate_sweep)): a 3D
 /// summed-area table of the cells whose value is not ±0 (a NaN counts as occupied), so the
@@ -22,31 +23,36 @@ impl Occupancy {
             return None;
         }
         let (sy, sz) = (ny + 1, nz + 1);
-        let mut sat = vec![0u32; (nx + 1) * sy * sz];
-        let at = |i: usize, j: usize, kk: usize| (i * sy + j) * sz + kk;
-        for i in 0..nx {
-            for j in 0..ny {
-                let base = k.index(i, j, 0);
-                let mut run = 0u32;
-                for kk in 0..nz {
-                    run += (k.data[base + kk] != 0.0) as u32;
-                    sat[at(i + 1, j + 1, kk + 1)] = run;
+        let plane = sy * sz;
+        let mut sat = vec![0u32; (nx + 1) * plane];
+        // per x-plane (in parallel: each plane's counts are its own): prefix along z, then y;
+        // integer sums, so the result does not depend on the split
+        sat[plane..]
+            .par_chunks_mut(plane)
+            .enumerate()
+            .for_each(|(i, p)| {
+                for j in 0..ny {
+                    let base = k.index(i, j, 0);
+                    let row = &mut p[(j + 1) * sz + 1..(j + 2) * sz];
+                    let mut run = 0u32;
+                    for (s, &v) in row.iter_mut().zip(&k.data[base..base + nz]) {
+                        run += (v != 0.0) as u32;
+                        *s = run;
+                    }
                 }
-            }
-        }
-        // prefix along y, then x (wrapping: counts modulo 2³²)
-        for i in 1..=nx {
-            for j in 2..=ny {
-                for kk in 1..=nz {
-                    sat[at(i, j, kk)] = sat[at(i, j, kk)].wrapping_add(sat[at(i, j - 1, kk)]);
+                // wrapping: counts modulo 2³²
+                for j in 2..=ny {
+                    let (prev, cur) = p.split_at_mut(j * sz);
+                    for (c, &q) in cur[..sz].iter_mut().zip(&prev[(j - 1) * sz..]) {
+                        *c = c.wrapping_add(q);
+                    }
                 }
-            }
-        }
+            });
+        // prefix along x, plane by plane
         for i in 2..=nx {
-            for j in 1..=ny {
-                for kk in 1..=nz {
-                    sat[at(i, j, kk)] = sat[at(i, j, kk)].wrapping_add(sat[at(i - 1, j, kk)]);
-                }
+            let (prev, cur) = sat.split_at_mut(i * plane);
+            for (c, &q) in cur[..plane].iter_mut().zip(&prev[(i - 1) * plane..]) {
+                *c = c.wrapping_add(q);
             }
         }
         Some(Occupancy { dims: k.dims, sat })

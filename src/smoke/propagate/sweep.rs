@@ -160,6 +160,49 @@ fn sweep_stored<R: Real>(
     occupancy: Option<&Occupancy>,
     store: Option<Store>,
 ) -> Result<Sweep> {
+    let mut tau = vec![R::zero(); k.data.len()];
+    let skipped = sweep_core::<R>(k, light, method, occupancy, store, &mut tau)?;
+    // exact widening; for f64 the collect reuses the allocation (same layout)
+    Ok(Sweep {
+        tau: Grid3 {
+            dims: k.dims,
+            min: k.min,
+            max: k.max,
+            data: tau.into_iter().map(Real::to_f64).collect(),
+        },
+        skipped,
+    })
+}
+
+/// [`propagate_sweep`] in f64 into `tau`, a buffer the caller reuses from light to light: on
+/// return `tau` holds the light's τ(X, S) per cell (resized to `k`'s cell count), the same bits
+/// as [`propagate_sweep`]'s, whatever `tau` held before (every cell is written, the skipped
+/// ones with +0). Returns the number of skipped cells.
+///
+/// # Errors
+/// As [`propagate_sweep`]; `tau` is then left in an unspecified state.
+pub fn propagate_sweep_into(
+    k: &Grid3<f64>,
+    light: DVec3,
+    method: Propagation,
+    occupancy: Option<&Occupancy>,
+    tau: &mut Vec<f64>,
+) -> Result<u64> {
+    tau.resize(k.data.len(), 0.0);
+    sweep_core::<f64>(k, light, method, occupancy, None, tau)
+}
+
+/// The sweep itself, writing every cell of `tau` (its length: `k`'s cell count) exactly once,
+/// so its previous contents do not matter; returns the skipped count.
+fn sweep_core<R: Real>(
+    k: &Grid3<f64>,
+    light: DVec3,
+    method: Propagation,
+    occupancy: Option<&Occupancy>,
+    store: Option<Store>,
+    tau: &mut [R],
+) -> Result<u64> {
+    debug_assert_eq!(tau.len(), k.data.len());
     let put = |v: R| -> R {
         match store {
             None => v,
@@ -179,7 +222,6 @@ fn sweep_stored<R: Real>(
     let occ = occupancy.filter(|_| zero_gathers_are_zero::<R>(k, light));
     let ctx = CtxR::<R>::new(k, light, method);
     let dims = k.dims;
-    let mut tau = vec![R::zero(); k.data.len()];
     let li = k.index(l[0], l[1], l[2]);
     tau[li] = put(ctx.start(l));
     let mut skipped = 0u64;
@@ -202,13 +244,21 @@ fn sweep_stored<R: Real>(
                         };
                         let light_row = i == l[0] && j == l[1] && zs.first() == Some(&l[2]);
                         skipped += first as u64 - (light_row && first > 0) as u64;
+                        // the skipped prefix is +0 (contiguous in memory, z fastest); the
+                        // light's cell, first of its row, keeps its start value
+                        if first > 0 {
+                            let (a, b) = (zs[0], zs[first - 1]);
+                            let row = &mut tau[k.index(i, j, a.min(b))..=k.index(i, j, a.max(b))];
+                            // the light's row runs + from the light's cell: row[0]
+                            row[light_row as usize..].fill(R::zero());
+                        }
                         for &kk in &zs[first..] {
                             let c = [i, j, kk];
                             let d = manhattan(c, l);
                             if d == 0 {
                                 continue;
                             }
-                            let data = &tau;
+                            let data = &*tau;
                             let v = ctx.gather(
                                 c,
                                 |n| manhattan(n, l) < d,
@@ -221,16 +271,7 @@ fn sweep_stored<R: Real>(
             }
         }
     }
-    // exact widening; for f64 the collect reuses the allocation (same layout)
-    Ok(Sweep {
-        tau: Grid3 {
-            dims: k.dims,
-            min: k.min,
-            max: k.max,
-            data: tau.into_iter().map(Real::to_f64).collect(),
-        },
-        skipped,
-    })
+    Ok(skipped)
 }
 
 /// [`propagate`] for several lights, the lights in parallel (each light's sweep sequential),
