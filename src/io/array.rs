@@ -253,30 +253,33 @@ pub fn write_npy_map<T: Copy>(
             expected: format!("{} elements", data.len()),
         });
     }
-    // a finite value the narrower type cannot hold would be stored as ±inf: refuse (f64 stores
-    // every f64)
-    if dtype != Dtype::F64 {
-        if let Some(i) = data.iter().position(|&v| {
-            let x = value(v);
-            x.is_finite() && !dtype.round(x).is_finite()
-        }) {
-            return Err(Error::format(
-                path,
-                format!(
-                    "element {:?} = {:e} exceeds the largest finite {dtype:?} value; refusing to store it as infinity",
-                    super::unravel(i, shape),
-                    value(data[i])
-                ),
-            ));
-        }
-    }
     let header = npy_header(shape, dtype).map_err(|e| Error::io(path, e))?;
     atomic_write(path, |w| {
         let io = |e: std::io::Error| Error::io(path, e);
         w.write_all(&header).map_err(io)?;
         const BLOCK: usize = 8192;
         let mut buf: Vec<u8> = Vec::with_capacity(BLOCK * 8);
-        for chunk in data.chunks(BLOCK) {
+        for (c, chunk) in data.chunks(BLOCK).enumerate() {
+            // a finite value the narrower type cannot hold would be stored as ±inf: refuse (f64
+            // stores every f64); checked block by block, just before the block is converted
+            // (while it is in cache), so the first such element is the one named and the
+            // temporary file is removed
+            if dtype != Dtype::F64 {
+                if let Some(i) = chunk.iter().position(|&v| {
+                    let x = value(v);
+                    x.is_finite() && !dtype.round(x).is_finite()
+                }) {
+                    let i = c * BLOCK + i;
+                    return Err(Error::format(
+                        path,
+                        format!(
+                            "element {:?} = {:e} exceeds the largest finite {dtype:?} value; refusing to store it as infinity",
+                            super::unravel(i, shape),
+                            value(data[i])
+                        ),
+                    ));
+                }
+            }
             // each value converted into its own fixed slot of the block (no per-value growth)
             let width = match dtype {
                 Dtype::F16 => 2,

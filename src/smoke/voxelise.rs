@@ -162,6 +162,13 @@ fn slice_cells(g: &Grid3<f64>, tri: [DVec3; 3], a: usize) -> Vec<usize> {
 /// larger extinction wins.
 pub fn voxelise(meshes: &[Mesh], dims: [usize; 3], min: DVec3, max: DVec3, mode: Mode) -> Voxels {
     let mut density = Grid3::filled(dims, min, max, 0.0);
+    if meshes.is_empty() {
+        // nothing to mark: zero extinction and normals (zeroed allocations, not written)
+        return Voxels {
+            density,
+            normal: Grid3::filled(dims, min, max, [0.0; 3]),
+        };
+    }
     let n = density.data.len();
     let mut nsum = vec![DVec3::ZERO; n];
     let mut cover = vec![0u8; n];
