@@ -513,8 +513,14 @@ fn propagate(a: PropagateArgs, g: Global) -> anyhow::Result<u8> {
         // each volume written by the worker that computed it, as soon as it is done, its
         // buffers then reused for the worker's next light; the first failure in light order
         // is the one reported
-        let done =
-            smoke::occlusion_volumes_each(&scene, &ev, method, a.pingpong, Some(&|| pb.inc(1)), write);
+        let done = smoke::occlusion_volumes_each(
+            &scene,
+            &ev,
+            method,
+            a.pingpong,
+            Some(&|| pb.inc(1)),
+            write,
+        );
         pb.finish_and_clear();
         done?;
         if !g.quiet {

@@ -106,7 +106,10 @@ struct LightInputs<'a> {
     scene: &'a Scene,
     ev: &'a ExtinctionVolume,
     dims: [usize; 3],
-    shared: Option<(std::borrow::Cow<'a, Grid3<f64>>, Option<propagate::Occupancy>)>,
+    shared: Option<(
+        std::borrow::Cow<'a, Grid3<f64>>,
+        Option<propagate::Occupancy>,
+    )>,
 }
 
 impl<'a> LightInputs<'a> {
