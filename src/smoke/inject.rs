@@ -133,17 +133,18 @@ fn factor(p: &Rbf, g: &Grid3<f64>, h: DVec3, axis: usize, i: usize, mode: Inject
     }
 }
 
-/// Draws the footprints `list` (in order) into z-slice `s` (an nx×ny buffer, row-major [ix, iy]).
+/// Draws the footprints `list` (in order) into z-slice `s`, `buf` (an nx×ny buffer, row-major
+/// [ix, iy], all +0 on entry); returns the evaluation count.
 fn draw_slice(
     rbfs: &[Rbf],
     g: &Grid3<f64>,
     list: &[Footprint],
     s: usize,
     mode: InjectMode,
-) -> (Vec<f64>, u64) {
-    let [nx, ny, _] = g.dims;
+    buf: &mut [f64],
+) -> u64 {
+    let [_, ny, _] = g.dims;
     let h = g.cell_size();
-    let mut buf = vec![0.0; nx * ny];
     let mut evals = 0u64;
     let mut fy = Vec::new();
     for f in list {
@@ -162,28 +163,29 @@ fn draw_slice(
         }
         evals += ((f.hi[0] - f.lo[0] + 1) * (f.hi[1] - f.lo[1] + 1)) as u64;
     }
-    (buf, evals)
+    evals
 }
 
-/// Transposes the z-slices (each nx×ny, row-major [ix, iy]) into `g` (C-order [ix, iy, iz]),
-/// x-planes in parallel (a pure copy: every cell written once, whatever the split); returns
-/// the slices' evaluation count.
-fn scatter_slices(g: &mut Grid3<f64>, slices: Vec<(Vec<f64>, u64)>) -> u64 {
-    let [_, ny, nz] = g.dims;
-    debug_assert_eq!(slices.len(), nz);
-    if ny * nz > 0 {
-        g.data
-            .par_chunks_mut(ny * nz)
-            .enumerate()
-            .for_each(|(i, plane)| {
-                for (j, row) in plane.chunks_exact_mut(nz).enumerate() {
-                    for (v, (buf, _)) in row.iter_mut().zip(&slices) {
-                        *v = buf[i * ny + j];
-                    }
-                }
-            });
+/// Transposes the z-slices (`slices`: nz consecutive nx×ny blocks, each row-major [ix, iy])
+/// into `g` (C-order [ix, iy, iz]), x-planes in parallel (a pure copy: every cell written
+/// once, whatever the split).
+fn scatter_slices(g: &mut Grid3<f64>, slices: &[f64]) {
+    let [nx, ny, nz] = g.dims;
+    debug_assert_eq!(slices.len(), nx * ny * nz);
+    if ny * nz == 0 {
+        return;
     }
-    slices.iter().map(|(_, e)| e).sum()
+    let slice = nx * ny;
+    g.data
+        .par_chunks_mut(ny * nz)
+        .enumerate()
+        .for_each(|(i, plane)| {
+            for (j, row) in plane.chunks_exact_mut(nz).enumerate() {
+                for (s, v) in row.iter_mut().enumerate() {
+                    *v = slices[s * slice + i * ny + j];
+                }
+            }
+        });
 }
 
 /// Injects `rbfs` into an EV of `dims` cells over `[min, max)` by the fixed plane sweep.
@@ -216,12 +218,25 @@ pub fn inject(
         active.retain(|f| f.hi[2] >= s);
         lists.push(active.clone());
     }
-    let slices: Vec<(Vec<f64>, u64)> = lists
-        .par_iter()
-        .enumerate()
-        .map(|(s, list)| draw_slice(rbfs, &g, list, s, mode))
-        .collect();
-    let evaluations = scatter_slices(&mut g, slices);
+    // the slices drawn side by side into one buffer (one allocation, not one per slice)
+    let slice = dims[0] * dims[1];
+    let mut slices = vec![0.0; slice * nz];
+    let evaluations = if slice == 0 {
+        0
+    } else {
+        slices
+            .par_chunks_mut(slice)
+            .zip(&lists)
+            .enumerate()
+            .map(|(s, (buf, list))| {
+                // written before the blending reads it: one page fault a page, not a read
+                // fault and then a write fault
+                buf.fill(0.0);
+                draw_slice(rbfs, &g, list, s, mode, buf)
+            })
+            .sum()
+    };
+    scatter_slices(&mut g, &slices);
     let cutoff_bound = rbfs.iter().map(|p| p.density.min(tol)).sum();
     Injection {
         ev: g,
@@ -259,7 +274,8 @@ pub fn inject_stated(
     let (mut nearest, mut farthest) = (0usize, 0usize);
     let mut z_lower = min[2];
     let mut z_upper = min[2] + h[2];
-    let mut slices = Vec::with_capacity(dims[2]);
+    let slice = dims[0] * dims[1];
+    let mut slices = vec![0.0; slice * dims[2]];
     for s in 0..dims[2] {
         z_lower += h[2];
         z_upper += h[2];
@@ -274,9 +290,16 @@ pub fn inject_stated(
         } else {
             Vec::new()
         };
-        slices.push(draw_slice(rbfs, &g, &list, s, mode));
+        draw_slice(
+            rbfs,
+            &g,
+            &list,
+            s,
+            mode,
+            &mut slices[s * slice..(s + 1) * slice],
+        );
     }
-    scatter_slices(&mut g, slices);
+    scatter_slices(&mut g, &slices);
     g
 }
 

@@ -188,7 +188,13 @@ pub fn propagate_sweep_into(
     occupancy: Option<&Occupancy>,
     tau: &mut Vec<f64>,
 ) -> Result<u64> {
-    tau.resize(k.data.len(), 0.0);
+    let n = k.data.len();
+    if tau.capacity() < n {
+        // a zeroed allocation, left untouched until the sweep writes it
+        *tau = vec![0.0; n];
+    } else {
+        tau.resize(n, 0.0);
+    }
     sweep_core::<f64>(k, light, method, occupancy, None, tau)
 }
 
