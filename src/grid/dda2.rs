@@ -181,16 +181,129 @@ impl Dda2 {
     /// never moves along `a`).
     #[inline]
     fn crossing(&self, a: usize) -> f64 {
+        self.crossing_at(a, self.cell[a])
+    }
+
+    /// Parameter at which the ray leaves cell `index` along axis `a` in its direction of
+    /// motion: the expression every step evaluates, so the same bits as the crossing the walk
+    /// computes there; `+∞` along an axis it never moves along.
+    #[inline]
+    pub fn crossing_at(&self, a: usize, index: usize) -> f64 {
         let d = self.d[a];
         if d > 0.0 {
-            let face = self.grid.min[a] + (self.cell[a] + 1) as f64 * self.grid.cell[a];
+            let face = self.grid.min[a] + (index + 1) as f64 * self.grid.cell[a];
             (face - self.p[a]) / d
         } else if d < 0.0 {
-            let face = self.grid.min[a] + self.cell[a] as f64 * self.grid.cell[a];
+            let face = self.grid.min[a] + index as f64 * self.grid.cell[a];
             (face - self.p[a]) / d
         } else {
             f64::INFINITY
         }
+    }
+
+    /// The cell the walk stands in (the next step's cell unless [`Dda2::is_done`]).
+    #[inline]
+    pub fn cell(&self) -> [usize; 2] {
+        self.cell
+    }
+
+    /// The next step's entry parameter (the last step's exit).
+    #[inline]
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+
+    /// Whether the walk has ended (the next [`Iterator::next`] yields nothing).
+    #[inline]
+    pub fn is_done(&self) -> bool {
+        self.done || self.steps_left == 0
+    }
+
+    /// The first cell index along axis `a`, from the current one in the direction of motion,
+    /// whose exit crossing is `> tau`; `None` if even the grid's last cell's is `≤ tau`.
+    /// Crossings are non-decreasing in the index along the motion (a correctly rounded,
+    /// monotone expression of the index), so it is found from an estimate and exact
+    /// comparisons of [`Dda2::crossing_at`].
+    fn first_after(&self, a: usize, tau: f64) -> Option<usize> {
+        let from = self.cell[a];
+        let up = self.d[a] > 0.0;
+        let stop = if up { self.grid.dims[a] - 1 } else { 0 };
+        let t = |c: usize| self.crossing_at(a, c);
+        if t(stop) <= tau {
+            return None;
+        }
+        if t(from) > tau {
+            return Some(from);
+        }
+        let x = (self.p[a] + self.d[a] * tau - self.grid.min[a]) / self.grid.cell[a];
+        let (lo, hi) = if up { (from, stop) } else { (stop, from) };
+        let mut c = if !(x >= lo as f64) {
+            lo
+        } else if x >= hi as f64 {
+            hi
+        } else {
+            x as usize
+        };
+        // t(stop) > tau: the first loop ends at stop at the latest; t(from) ≤ tau: the second
+        // one step past from at the latest
+        let next = |c: usize| if up { c + 1 } else { c - 1 };
+        let prev = |c: usize| if up { c - 1 } else { c + 1 };
+        while t(c) <= tau {
+            c = next(c);
+        }
+        while c != from && t(prev(c)) > tau {
+            c = prev(c);
+        }
+        Some(c)
+    }
+
+    /// Skips, exactly, the steps the walk would yield while their exit crossing is `≤ tau`:
+    /// the walk is left in the state [`Iterator::next`] would have reached after yielding them
+    /// (the same cell, crossing times and entry parameter, bit for bit), or ended if one of
+    /// them would have been its last. Does nothing when the next step's crossing is after
+    /// `tau` (or `tau` is NaN, or a crossing is).
+    ///
+    /// Why it is exact: a step crosses every pending face crossing equal to the smallest one,
+    /// so the walk consumes each axis' non-decreasing crossing sequence in time order; after
+    /// every crossing `≤ tau` is consumed, axis `a` stands at the first index whose crossing
+    /// exceeds `tau`, the entry parameter is the running maximum of the previous one and the
+    /// consumed crossings (clipped to the range's end), and the walk has ended iff one of them
+    /// reached the range's end or an axis would have left the grid. The steps yielded in
+    /// between are those whose exit crossing is `≤ tau`: each lies in the index box between
+    /// the current cell and the resumed one.
+    pub fn advance_past(&mut self, tau: f64) {
+        let t_next = self.tc[0].min(self.tc[1]);
+        if self.is_done() || !(t_next <= tau) || self.tc.iter().any(|t| t.is_nan()) {
+            return;
+        }
+        let mut cell = self.cell;
+        let mut last = f64::NEG_INFINITY;
+        let mut advanced = 0usize;
+        for a in 0..2 {
+            if self.d[a] == 0.0 {
+                continue;
+            }
+            let Some(c) = self.first_after(a, tau) else {
+                self.done = true;
+                return;
+            };
+            if c != self.cell[a] {
+                let before = if self.d[a] > 0.0 { c - 1 } else { c + 1 };
+                last = last.max(self.crossing_at(a, before));
+                advanced += c.abs_diff(self.cell[a]);
+            }
+            cell[a] = c;
+        }
+        if last >= self.t_end {
+            self.done = true;
+            return;
+        }
+        // each step advances at least one axis, so `steps_left` (n0 + n1 + 1 at the start)
+        // never reaches 0 before the walk's natural end, with or without skips
+        self.steps_left = self.steps_left.saturating_sub(advanced).max(1);
+        self.cell = cell;
+        self.t = last.min(self.t_end).max(self.t);
+        self.tc = [self.crossing(0), self.crossing(1)];
     }
 }
 

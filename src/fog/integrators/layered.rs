@@ -27,10 +27,38 @@
 //! contribution could otherwise lower the sum again; wavelet layers (ψ changes sign) never
 //! qualify, and deconstructed (P_det) layers qualify only if their coefficients are ≥ 0, which
 //! 8.3.4's claim ("each new cell will only add opacity") does not guarantee.
+//!
+//! ## Skipping
+//!
+//! [`Layered::new`] also skips work whose result is provably `+0`, without changing a bit of
+//! any output (tested against [`Layered::without_skipping`] in tests/fog_skip_layered.rs). A
+//! level cell is *empty* when no layer of the level has a non-zero coefficient among the basis
+//! functions either patch path gathers there (an [`Occupancy`] pyramid per level, built once).
+//! - **Every walk, every arithmetic** ([`Layered::walk_in`], [`Layered::walk_device_in`],
+//!   traces): at an empty cell the sampled-table path does not gather terms — every term has
+//!   `c = 0`, which the sum skips anyway, so the loop would add nothing. The exact-patch path
+//!   sets the cell's integral to `+0` when the cell is finite and `|t| ≤ 1e140` at its ends
+//!   and, for the exact vertical form, the exponents there are `≥ −1e300`: then each piece is
+//!   `len·e^{e0}·∫0·e^{cσ} = ±0` (finite length, finite `c`), and their sum from `+0` is `+0`,
+//!   which the full walk computes too. The cell's crossing times, visit and vertical factor
+//!   (`+0` skips it) are unchanged.
+//! - **Optical depth in f64** ([`RayIntegrator::optical_depth`]): at an empty cell the walk
+//!   jumps to where the ray leaves the pyramid's largest empty block around it
+//!   ([`crate::grid::dda2::Dda2::advance_past`]: the same cells and crossing times as stepping,
+//!   bit for bit). Every step skipped is a cell of the block or of zero length; with
+//!   `|t| ≤ 1e140` over the level's range (so a table cell's scale `Δt/|Δu|` is finite,
+//!   `|Δu| ≥ 2⁻⁵³⁷` when it is positive) and the exponent bound above, each would add `+0` to
+//!   a sum that is never `−0`, and early termination cannot trigger on an unchanged sum.
+//!   Skipped cells are not visited, so the jump is never taken by [`Layered::walk`]. A ray's
+//!   cost then grows with the occupied cells and the empty blocks it crosses, not with the
+//!   map's width. The R-arithmetic walks do not jump: their crossing times are recomputed in
+//!   `R`, whose division may not be monotone (approximate reciprocals), so the closed form of
+//!   the running maximum is not available there.
 
 use crate::error::{Error, Result};
 use crate::fog::clip::fog_interval;
 use crate::fog::model::{FogModel, Layer, LayerExtension};
+use crate::fog::occupancy::Occupancy;
 use crate::fog::piece::infinite_piece;
 use crate::fog::ray::Ray;
 use crate::fog::ray_integrator::{RayIntegrator, TraceStep, TraceTerm};
@@ -173,6 +201,9 @@ struct Level {
     grid: CellGrid2,
     layers: Vec<usize>,
     half: [bool; 2],
+    /// Which level cells hold a non-zero coefficient ([`level_occupancy`]); `None` where it
+    /// could not be built.
+    occ: Option<Occupancy>,
 }
 
 /// The layered traversal of Algorithm 9; see the module documentation.
@@ -188,6 +219,8 @@ pub struct Layered<'a> {
     patches: PatchEval,
     levels: Vec<Level>,
     name: &'static str,
+    /// Skip provably-zero work (module documentation, "Skipping").
+    skip: bool,
 }
 
 fn layer_cells(l: &Layer) -> ([i64; 2], [i64; 2]) {
@@ -293,10 +326,14 @@ impl<'a> Layered<'a> {
                     },
                     layers: vec![k],
                     half,
+                    occ: None,
                 }),
             }
         }
         levels.sort_by_key(|g| g.level);
+        for g in &mut levels {
+            g.occ = level_occupancy(&model.layers, g);
+        }
         let name = match &patches {
             PatchEval::Exact => "exact-patch",
             PatchEval::Table(_) => "thesis",
@@ -310,7 +347,18 @@ impl<'a> Layered<'a> {
             patches,
             levels,
             name,
+            skip: true,
         })
+    }
+
+    /// The same traversal without skipping anything: every crossed cell gathers its terms and
+    /// integrates (module documentation, "Skipping"); the same optical depths and visits, bit
+    /// for bit — the reference the skipping is tested against.
+    pub fn without_skipping(self) -> Layered<'a> {
+        Layered {
+            skip: false,
+            ..self
+        }
     }
 
     /// Number of pyramid levels traversed.
@@ -352,7 +400,19 @@ impl<'a> Layered<'a> {
     pub fn walk_in<R: Real>(
         &self,
         ray: &Ray,
+        visit: impl FnMut(usize, [i64; 2], f64, f64, f64),
+    ) -> f64 {
+        self.walk_impl::<R>(ray, visit, false)
+    }
+
+    /// [`Layered::walk_in`]; with `jump` (only for `R = f64` and a `visit` that ignores its
+    /// arguments: skipped cells are not visited) the walk also jumps over empty blocks of the
+    /// levels' occupancy (module documentation, "Skipping").
+    fn walk_impl<R: Real>(
+        &self,
+        ray: &Ray,
         mut visit: impl FnMut(usize, [i64; 2], f64, f64, f64),
+        jump: bool,
     ) -> f64 {
         let m = self.model;
         let Some((t0, t1)) = fog_interval(m, ray, self.slab) else {
@@ -410,9 +470,18 @@ impl<'a> Layered<'a> {
             // the crossing times in R, recomputed from each step's cell index exactly as the
             // DDA does (face = min + (i + 1)·h, t = (face − p)/d; never accumulated), so that
             // for R = f64 they are the DDA's own values
-            let Some((_, t_end, _)) = g.grid.clip(p, d, t0, tl) else {
+            let Some((t_lo, t_end, _)) = g.grid.clip(p, d, t0, tl) else {
                 continue;
             };
+            let occ = if self.skip { g.occ.as_ref() } else { None };
+            // an empty cell within this range integrates to +0 exactly (module documentation)
+            let zero_ok = |ta: f64, tb: f64| {
+                ta.abs() <= 1e140
+                    && tb.abs() <= 1e140
+                    && (self.vertical != VerticalForm::Exact
+                        || (expo(ta) >= -1e300 && expo(tb) >= -1e300))
+            };
+            let jump = jump && occ.is_some() && zero_ok(t_lo, t_end);
             let t_end_r = r(t_end);
             let grid_min = [r(g.grid.min[0]), r(g.grid.min[1])];
             let crossing = |a: usize, i: usize| -> R {
@@ -426,13 +495,29 @@ impl<'a> Layered<'a> {
             };
             let rmin = |x: R, y: R| if y < x { y } else { x };
             let mut t_prev_r: Option<R> = None;
-            for step in g.grid.traverse(p, d, t0, tl) {
+            let mut dda = g.grid.traverse(p, d, t0, tl);
+            while let Some(step) = dda.next() {
                 let (ta, tb) = (step.t_enter, step.t_exit);
                 let ta_r = t_prev_r.unwrap_or_else(|| r(ta));
                 let t_next_r = rmin(crossing(0, step.cell[0]), crossing(1, step.cell[1]));
                 let tb_r = rmin(t_next_r, t_end_r);
                 let tb_r = if tb_r < ta_r { ta_r } else { tb_r };
                 t_prev_r = Some(tb_r);
+                let occupied = occ.map_or(true, |o| o.occupied(step.cell));
+                if !occupied && jump {
+                    // this cell and every step up to the empty block's exit add +0: resume
+                    // where the walk leaves the block (steps of zero length on the way only)
+                    if let Some((blo, bhi)) = occ.and_then(|o| o.empty_block(step.cell)) {
+                        let mut tau = f64::INFINITY;
+                        for a in 0..2 {
+                            let end = if d[a] > 0.0 { bhi[a] } else { blo[a] };
+                            tau = tau.min(dda.crossing_at(a, end));
+                        }
+                        dda.advance_past(tau);
+                        t_prev_r = Some(r(dda.t()));
+                    }
+                    continue;
+                }
                 if !(tb > ta) {
                     continue;
                 }
@@ -454,6 +539,7 @@ impl<'a> Layered<'a> {
                     ]
                 };
                 let val = match &self.patches {
+                    PatchEval::Exact if !occupied && tb.is_finite() && zero_ok(ta, tb) => R::zero(),
                     PatchEval::Exact => {
                         // breakpoints: ψ half-knots, and fog_y for the exact form
                         let mut br = [ta, tb, tb, tb, tb];
@@ -539,7 +625,8 @@ impl<'a> Layered<'a> {
                             let (ua, ub) = (clamp(ua), clamp(ub));
                             let scale = (tb_r - ta_r) / lu;
                             let mut s = R::zero();
-                            for &li in &g.layers {
+                            // an empty cell's terms all have c = 0: the loop would add nothing
+                            for &li in g.layers.iter().filter(|_| occupied) {
                                 for_each_term(&m.layers[li], cell, |t| {
                                     if t.c != 0.0 {
                                         let patch = table.lookup(t.psi, t.rx, t.rz, ua, ub);
@@ -784,7 +871,12 @@ impl<'a> Layered<'a> {
                         let sa = [snap(c01(ua[0])), snap(c01(ua[1]))];
                         let sb = [snap(c01(ub[0])), snap(c01(ub[1]))];
                         let mut s = zero;
-                        for &li in &g.layers {
+                        // an empty cell's terms all have c = 0: the loop would add nothing
+                        let occupied = !self.skip
+                            || g.occ
+                                .as_ref()
+                                .map_or(true, |o| o.occupied([cell[0] as usize, cell[1] as usize]));
+                        for &li in g.layers.iter().filter(|_| occupied) {
                             for_each_term(&m.layers[li], gc, |term| {
                                 if term.c != 0.0 {
                                     let patch = table.lookup(term.psi, term.rx, term.rz, sa, sb);
@@ -940,6 +1032,75 @@ fn for_each_term(l: &Layer, cell: [i64; 2], mut f: impl FnMut(Term)) {
     }
 }
 
+/// Which cells of level `g`'s grid hold a non-zero (or non-finite) coefficient of one of the
+/// level's layers among the basis functions the walk gathers there: those [`for_each_term`]
+/// visits (the sampled-table path) and those [`Layer::segment_poly`] gathers on the cell's
+/// piece cells (the exact-patch path, [`piece_cell`]). Both sets are products of one set of
+/// coefficient columns and one of rows; the cell is marked when a coefficient in the product
+/// of the two paths' unions is non-zero (a superset of either path's, so an unmarked cell is
+/// empty for both). Built separably: `O(rows·n_x·s + n_z·n_x·s)` per layer for `s` functions
+/// per axis. `None` if a layer's coefficients do not fill `rows × cols`.
+fn level_occupancy(layers: &[Layer], g: &Level) -> Option<Occupancy> {
+    let dims = g.grid.dims;
+    let mut occ = vec![false; dims[0].checked_mul(dims[1])?];
+    for &li in &g.layers {
+        let l = &layers[li];
+        if l.coefs.len() != l.rows.checked_mul(l.cols)? {
+            return None;
+        }
+        let pdims = l.piece_grid().dims;
+        // per axis and level cell, the coefficient indices both paths may gather
+        let axis = |a: usize| -> Vec<Vec<usize>> {
+            let (f, n) = if a == 0 {
+                (&l.fx, l.cols)
+            } else {
+                (&l.fz, l.rows)
+            };
+            let pu = f.per_unit as i64;
+            let lfirst = match l.boundary {
+                LayerExtension::Periodic => 0,
+                LayerExtension::Zero => l.off[a],
+            };
+            (0..dims[a])
+                .map(|c| {
+                    let cell = g.first[a] + c as i64;
+                    let mut js: Vec<usize> = (0..f.support())
+                        .filter_map(|r| coef_index(l, a, cell - r as i64))
+                        .collect();
+                    for sub in 0..pu {
+                        let idx = (cell - lfirst) * pu + sub;
+                        if idx >= 0 && idx < pdims[a] as i64 {
+                            l.contributors(f, n, idx as usize, |j, _| js.push(j));
+                        }
+                    }
+                    js.sort_unstable();
+                    js.dedup();
+                    js
+                })
+                .collect()
+        };
+        let (xs, zs) = (axis(0), axis(1));
+        // row i has a non-zero coefficient among the columns gathered at level column cx
+        let mut row_any = vec![false; l.rows * dims[0]];
+        for i in 0..l.rows {
+            let row = &l.coefs[i * l.cols..][..l.cols];
+            for (cx, js) in xs.iter().enumerate() {
+                row_any[i * dims[0] + cx] = js.iter().any(|&j| row[j] != 0.0);
+            }
+        }
+        for (cz, is) in zs.iter().enumerate() {
+            let out = &mut occ[cz * dims[0]..][..dims[0]];
+            for &i in is {
+                let any = &row_any[i * dims[0]..][..dims[0]];
+                for (o, &a) in out.iter_mut().zip(any) {
+                    *o |= a;
+                }
+            }
+        }
+    }
+    Occupancy::from_cells(dims, occ)
+}
+
 /// Coefficient index along axis `a` (0 = x/cols, 1 = z/rows) of the basis function whose support
 /// starts at level cell `start`, or `None` outside the layer (zero mode).
 fn coef_index(l: &Layer, a: usize, start: i64) -> Option<usize> {
@@ -990,7 +1151,7 @@ impl RayIntegrator for Layered<'_> {
         self.name
     }
     fn optical_depth(&self, ray: &Ray) -> f64 {
-        self.walk(ray, |_, _, _, _, _| {})
+        self.walk_impl::<f64>(ray, |_, _, _, _, _| {}, true)
     }
     fn trace(&self, ray: &Ray) -> Vec<TraceStep> {
         self.trace_cells(ray)

@@ -1,0 +1,420 @@
+//! The as-stated layered traversal's skipping of provably-zero work (`Layered::new`) against
+//! the walk that gathers and integrates every crossed cell (`Layered::new(..)
+//! .without_skipping()`), bit for bit: optical depths, every visited cell's values, the
+//! traversal in emulated device arithmetics (`walk_in`, `walk_device_in`), on random dense,
+//! sparse, clustered, block-empty and all-zero maps at levels 0 and 2, orders 1–3, zero and
+//! periodic, sampled tables and exact patches, every vertical form, culling on and off, early
+//! termination. And the walk's jump itself, `Dda2::advance_past`, against stepping the walk.
+
+use brume::bspline::BSpline;
+use brume::fog::layers::decompose;
+use brume::fog::{
+    Culling, FogModel, LayerExtension, Layered, PatchEval, Ray, RayIntegrator, Vertical,
+    VerticalForm,
+};
+use brume::grid::dda2::{CellGrid2, Dda2Step};
+use brume::num::rng::Lcg;
+use brume::patch::PatchTable;
+use brume::real::Gpu32;
+use glam::DVec3;
+use proptest::prelude::*;
+use std::sync::Arc;
+
+/// A `rows × cols` map: `kind` 0 dense random, 1 a few isolated non-zero coefficients, 2 two
+/// small clusters (non-negative), 3 all zero, 4 dense with large empty blocks.
+fn map(rows: usize, cols: usize, kind: u32, rng: &mut Lcg) -> Vec<f64> {
+    let mut m = vec![0.0; rows * cols];
+    match kind {
+        0 => m.iter_mut().for_each(|v| *v = rng.range(-0.3, 1.0)),
+        1 => {
+            for _ in 0..4 {
+                let k = (rng.f() * (rows * cols) as f64) as usize % (rows * cols);
+                m[k] = rng.range(-0.5, 1.0);
+            }
+        }
+        2 => {
+            for _ in 0..2 {
+                let (i0, j0) = (
+                    (rng.f() * rows as f64) as usize % rows,
+                    (rng.f() * cols as f64) as usize % cols,
+                );
+                for i in i0..(i0 + 3).min(rows) {
+                    for j in j0..(j0 + 2).min(cols) {
+                        m[i * cols + j] = rng.range(0.1, 1.0);
+                    }
+                }
+            }
+            // a negative zero counts as zero
+            m[0] = -0.0;
+        }
+        4 => {
+            for i in 0..rows {
+                for j in 0..cols {
+                    if (i / 5 + j / 7) % 3 == 0 {
+                        m[i * cols + j] = rng.range(0.0, 1.0);
+                    }
+                }
+            }
+        }
+        _ => {}
+    }
+    m
+}
+
+fn model(
+    m: &[f64],
+    rows: usize,
+    cols: usize,
+    order: usize,
+    periodic: bool,
+    gamma: f64,
+) -> FogModel {
+    FogModel::from_fogmap(
+        m,
+        rows,
+        cols,
+        order,
+        if periodic {
+            LayerExtension::Periodic
+        } else {
+            LayerExtension::Zero
+        },
+        [0.25, -0.5],
+        0.5,
+        Vertical::new(gamma, 1.0).unwrap(),
+    )
+    .unwrap()
+}
+
+fn ray(o: [f64; 3], d: [f64; 3], t: f64) -> Ray {
+    Ray::new(DVec3::from_array(o), DVec3::from_array(d), t, 0).unwrap()
+}
+
+/// Rays of every kind over the box `b` (world x, z): through the fog, far above it,
+/// horizontal, grazing, along cell edges and through corners, finite and infinite.
+fn rays(rng: &mut Lcg, b: [[f64; 2]; 2], h: f64, n: usize) -> Vec<Ray> {
+    let (w, dz) = (b[0][1] - b[0][0], b[1][1] - b[1][0]);
+    let heights = [1.0, 1.3, 0.2, 10_000.0, -10_000.0, 701.0, 2.5];
+    let mut out = Vec::new();
+    for k in 0..n {
+        let y = heights[k % heights.len()];
+        let o = [
+            b[0][0] + rng.range(-0.5, 1.5) * w,
+            y + rng.range(-1.0, 1.0) * (k % 3) as f64,
+            b[1][0] + rng.range(-0.5, 1.5) * dz,
+        ];
+        let mut d = [
+            rng.range(-1.0, 1.0),
+            rng.range(-0.3, 0.3),
+            rng.range(-1.0, 1.0),
+        ];
+        match k % 8 {
+            0 => d[1] = 0.0,
+            1 => d = [1.0, rng.range(-1e-3, 1e-3), rng.range(-1e-12, 1e-12)],
+            2 => d = [rng.range(-1e-9, 1e-9), -0.01, -1.0],
+            3 => {
+                let j = (rng.f() * 8.0).floor();
+                out.push(ray(
+                    [b[0][0] - 1.0, y, b[1][0] + j * h],
+                    [1.0, 0.0, 0.0],
+                    w + 2.0,
+                ));
+                out.push(ray(
+                    [b[0][0] + j * h, y, b[1][1] + 1.0],
+                    [0.0, -1e-6, -1.0],
+                    f64::INFINITY,
+                ));
+                d = [1.0, 0.0, 1.0];
+            }
+            _ => {}
+        }
+        let t = match k % 5 {
+            0 => f64::INFINITY,
+            1 => 0.0,
+            _ => rng.range(0.0, 3.0) * (w + dz),
+        };
+        out.push(ray(o, d, t));
+    }
+    out
+}
+
+type Visit = (usize, [i64; 2], u64, u64, u64);
+
+fn visits(l: &Layered, r: &Ray, device: bool) -> (u64, Vec<Visit>) {
+    let mut v = Vec::new();
+    let f = |lv, c, a: f64, b: f64, x: f64| v.push((lv, c, a.to_bits(), b.to_bits(), x.to_bits()));
+    let t = if device {
+        l.walk_device_in::<Gpu32<false, false>>(r, f)
+    } else {
+        l.walk(r, f)
+    };
+    (t.to_bits(), v)
+}
+
+/// Every output of `a` (skipping) against `b` (not), bit for bit; the number of rays with a
+/// non-zero optical depth.
+fn check(label: &str, a: &Layered, b: &Layered, rays: &[Ray]) -> usize {
+    let mut nonzero = 0;
+    for (i, r) in rays.iter().enumerate() {
+        let want = b.optical_depth(r);
+        nonzero += usize::from(want != 0.0);
+        let got = a.optical_depth(r);
+        assert_eq!(
+            got.to_bits(),
+            want.to_bits(),
+            "{label} ray {i} {r:?}: skipped {got:e} vs unskipped {want:e}"
+        );
+        assert_eq!(visits(a, r, false), visits(b, r, false), "{label} ray {i}");
+        assert_eq!(
+            visits(a, r, true),
+            visits(b, r, true),
+            "{label} ray {i} device"
+        );
+        for (x, y) in [
+            (
+                a.optical_depth_in::<Gpu32<false, false>>(r),
+                b.optical_depth_in::<Gpu32<false, false>>(r),
+            ),
+            (
+                a.optical_depth_in::<Gpu32<true, true>>(r),
+                b.optical_depth_in::<Gpu32<true, true>>(r),
+            ),
+            (
+                a.optical_depth_device_in::<Gpu32<true, true>>(r),
+                b.optical_depth_device_in::<Gpu32<true, true>>(r),
+            ),
+        ] {
+            assert_eq!(x.to_bits(), y.to_bits(), "{label} ray {i} in f32");
+        }
+        assert_eq!(
+            format!("{:?}", a.trace(r)),
+            format!("{:?}", b.trace(r)),
+            "{label} ray {i} trace"
+        );
+    }
+    nonzero
+}
+
+fn layered<'a>(
+    fm: &'a FogModel,
+    patches: &PatchEval,
+    vertical: VerticalForm,
+    culling: Option<Culling>,
+    slab: f64,
+    stop: Option<f64>,
+) -> Option<Layered<'a>> {
+    Layered::new(fm, patches.clone(), vertical, culling, slab, stop).ok()
+}
+
+#[test]
+fn skipping_layered_is_bit_identical_to_the_full_walk() {
+    let mut rng = Lcg(4242);
+    let mut nonzero = 0;
+    let mut combos = 0;
+    for order in 1..=3 {
+        let bs = BSpline::new(order).unwrap();
+        let table = PatchEval::Table(Arc::new(PatchTable::build(&bs, 8).unwrap()));
+        for periodic in [false, true] {
+            for kind in 0..5 {
+                for levels in [0, 2] {
+                    let (rows, cols) = (16, 24);
+                    let m = map(rows, cols, kind, &mut rng);
+                    let gamma = [0.9, 0.5, 1e-4][(kind as usize + order) % 3];
+                    let mut fm = model(&m, rows, cols, order, periodic, gamma);
+                    if levels > 0 {
+                        decompose(&mut fm, levels).unwrap();
+                    }
+                    let rs = rays(&mut rng, fm.bbox_xz(), 0.5, 40);
+                    for patches in [&PatchEval::Exact, &table] {
+                        for vertical in [
+                            VerticalForm::Stated,
+                            VerticalForm::Corrected,
+                            VerticalForm::Exact,
+                        ] {
+                            for (culling, slab, stop) in [
+                                (None, f64::INFINITY, None),
+                                (Some(Culling::new(3.0, 0.5).unwrap()), 4.0, None),
+                                (None, f64::INFINITY, Some(0.5)),
+                            ] {
+                                let Some(a) = layered(&fm, patches, vertical, culling, slab, stop)
+                                else {
+                                    continue;
+                                };
+                                let b = layered(&fm, patches, vertical, culling, slab, stop)
+                                    .unwrap()
+                                    .without_skipping();
+                                let label = format!(
+                                    "order {order} periodic {periodic} map {kind} levels \
+                                     {levels} {} {vertical:?} {culling:?} {stop:?}",
+                                    a.name()
+                                );
+                                nonzero += check(&label, &a, &b, &rs);
+                                combos += 1;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    // not vacuous: every combination ran, early termination included, and many rays meet
+    // non-zero density
+    assert!(combos > 600 && nonzero > 4000, "{combos} {nonzero}");
+}
+
+#[test]
+fn empty_and_missed_maps_give_positive_zero() {
+    // independent of the code: ρ = 0 everywhere on an all-zero map, and on a ray that stays
+    // more than a support width away from the one non-zero coefficient
+    for order in 1..=3 {
+        let bs = BSpline::new(order).unwrap();
+        let table = PatchEval::Table(Arc::new(PatchTable::build(&bs, 8).unwrap()));
+        let zero = model(&vec![0.0; 64 * 64], 64, 64, order, false, 0.9);
+        let mut one = vec![0.0; 64 * 64];
+        one[3 * 64 + 3] = 1.0;
+        let one = model(&one, 64, 64, order, false, 0.9);
+        for patches in [PatchEval::Exact, table] {
+            for fm in [&zero, &one] {
+                let l = Layered::new(
+                    fm,
+                    patches.clone(),
+                    VerticalForm::Corrected,
+                    None,
+                    8.0,
+                    None,
+                )
+                .unwrap();
+                for k in 0..40 {
+                    // z ≥ 10 world units: ≥ 20 level cells from the coefficient's row 3
+                    let r = ray(
+                        [-1.0, 1.0 + 0.01 * k as f64, 10.0 + 0.37 * k as f64],
+                        [1.0, -0.001, 0.02 * (k % 7) as f64 - 0.06],
+                        f64::INFINITY,
+                    );
+                    assert_eq!(l.optical_depth(&r).to_bits(), 0, "{r:?}");
+                }
+            }
+        }
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 96, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn skipping_layered_proptest(
+        seed in any::<u64>(),
+        order in 1usize..=3,
+        kind in 0u32..5,
+        periodic in any::<bool>(),
+        levels in prop_oneof![Just(0usize), Just(2usize)],
+        o in prop::array::uniform3(-20.0f64..40.0),
+        d in prop::array::uniform3(-1.0f64..1.0),
+        t in prop_oneof![Just(f64::INFINITY), 0.0f64..80.0],
+        cull in any::<bool>(),
+        vertical in 0usize..3,
+        sampled in any::<bool>(),
+    ) {
+        prop_assume!(d.iter().any(|x| x.abs() > 1e-6));
+        let mut rng = Lcg(seed | 1);
+        let (rows, cols) = (32, 40);
+        let m = map(rows, cols, kind, &mut rng);
+        let mut fm = model(&m, rows, cols, order, periodic, 0.8);
+        if levels > 0 {
+            decompose(&mut fm, levels).unwrap();
+        }
+        let bs = BSpline::new(order).unwrap();
+        let patches = if sampled {
+            PatchEval::Table(Arc::new(PatchTable::build(&bs, 8).unwrap()))
+        } else {
+            PatchEval::Exact
+        };
+        let vertical = [VerticalForm::Stated, VerticalForm::Corrected, VerticalForm::Exact][vertical];
+        let culling = cull.then(|| Culling::new(6.0, 0.7).unwrap());
+        if let Some(a) = layered(&fm, &patches, vertical, culling, f64::INFINITY, None) {
+            let b = layered(&fm, &patches, vertical, culling, f64::INFINITY, None)
+                .unwrap()
+                .without_skipping();
+            let rs = [ray(o, d, t), ray([o[0], 1.0, o[2]], [d[0], 0.0, d[2]], t)];
+            check("proptest", &a, &b, &rs);
+        }
+    }
+}
+
+/// The steps of a full walk whose exit crossing (before clamping to the range's end) exceeds
+/// `tau`, from the first one on — what `advance_past(tau)` must leave.
+fn expected_after(all: &[Dda2Step], exits: &[f64], tau: f64) -> Vec<Dda2Step> {
+    match exits.iter().position(|&x| !(x <= tau)) {
+        Some(k) => all[k..].to_vec(),
+        None => vec![],
+    }
+}
+
+#[test]
+fn dda2_advance_past_leaves_the_walk_where_stepping_would() {
+    let mut rng = Lcg(77);
+    let mut jumps = 0;
+    for case in 0..4000 {
+        let n = [1 + (rng.f() * 40.0) as usize, 1 + (rng.f() * 40.0) as usize];
+        let g = CellGrid2 {
+            min: [rng.range(-3.0, 3.0), rng.range(-3.0, 3.0)],
+            cell: [rng.range(0.1, 2.0), rng.range(0.1, 2.0)],
+            dims: n,
+        };
+        let mut p = [rng.range(-30.0, 60.0), rng.range(-30.0, 60.0)];
+        let mut d = [rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)];
+        match case % 6 {
+            0 => d[(case / 6) % 2] = 0.0,
+            1 => {
+                p[0] = g.min[0] + (rng.f() * 5.0).floor() * g.cell[0];
+                d = [g.cell[0], g.cell[1]];
+            }
+            2 => d[1] *= 1e-13,
+            _ => {}
+        }
+        let t1 = if case % 7 == 0 {
+            f64::INFINITY
+        } else {
+            rng.range(0.0, 200.0)
+        };
+        let all: Vec<Dda2Step> = g.traverse(p, d, 0.0, t1).collect();
+        if all.is_empty() {
+            continue;
+        }
+        // a step's exit crossing before clamping: the reported exit except at the last step
+        let mut exits: Vec<f64> = all.iter().map(|s| s.t_exit).collect();
+        *exits.last_mut().unwrap() = f64::INFINITY;
+        for _ in 0..4 {
+            let k = (rng.f() * all.len() as f64) as usize % all.len();
+            let tau = match rng.next_u64() % 3 {
+                0 => all[k].t_exit,
+                1 => all[k].t_enter + rng.f() * (all[k].t_exit - all[k].t_enter),
+                _ => rng.range(-10.0, 300.0),
+            };
+            let s = (rng.f() * (k + 1) as f64) as usize;
+            let mut it = g.traverse(p, d, 0.0, t1);
+            for _ in 0..s {
+                it.next();
+            }
+            it.advance_past(tau);
+            let got: Vec<Dda2Step> = it.collect();
+            let mut want = expected_after(&all[s..], &exits[s..], tau);
+            let end = all.last().unwrap().t_exit;
+            if tau >= end && want.len() == 1 && got.is_empty() {
+                want.clear();
+            }
+            assert_eq!(
+                got.len(),
+                want.len(),
+                "case {case} tau {tau} s {s}: {got:?} vs {want:?}"
+            );
+            for (a, b) in got.iter().zip(&want) {
+                assert_eq!(a.cell, b.cell, "case {case}");
+                assert_eq!(a.t_enter.to_bits(), b.t_enter.to_bits(), "case {case}");
+                assert_eq!(a.t_exit.to_bits(), b.t_exit.to_bits(), "case {case}");
+            }
+            jumps += usize::from(want.len() + 1 < all.len() - s);
+        }
+    }
+    assert!(jumps > 1500, "{jumps}");
+}
