@@ -554,18 +554,26 @@ fn sparse(c: &mut Criterion) {
 }
 
 /// The exact integrator's skipping of provably-zero work (`Exact::new`) against the walk that
-/// integrates every crossed cell (`Exact::new(..).without_skipping()`), outputs asserted
-/// bit-identical, on n² quadratic fogmaps (cell 1, γ = 0.9, fog_y = 0): dense random, 16
-/// non-zero coefficients, all zero; rays at y = 10 000 (γ^|Δy| below the smallest double) and
-/// rays through the fog (y = 0.5), all crossing the whole map along x. `BRUME_FOG_BENCH=skip`
+/// integrates every crossed cell (`Exact::new(..).without_skipping()`), and the same for the
+/// as-stated traversal (`Layered::new`, the thesis' sampled table with the corrected eq. 8.11,
+/// no slab, against `without_skipping()`), outputs asserted bit-identical, on n² quadratic
+/// fogmaps (cell 1, γ = 0.9, fog_y = 0): dense random, 16 non-zero coefficients, all zero; rays
+/// at y = 10 000 (γ^|Δy| below the smallest double) and rays through the fog (y = 0.5), all
+/// crossing the whole map along x. The in-fog rays are also timed split into those that meet
+/// no non-zero density (the full exact walk's τ is +0; coefficients are ≥ 0, so τ > 0 exactly
+/// where a ray crosses a support) and those that do. `BRUME_FOG_BENCH=skip`
 /// (`BRUME_FOG_SKIP_ROUNDS`, default 3).
 fn skip(_c: &mut Criterion) {
-    use brume::fog::{Exact, FogModel, Vertical};
+    use brume::fog::{Exact, FogModel, Layered, PatchEval, Vertical, VerticalForm};
     use brume::num::rng::Lcg;
     let rounds: usize = std::env::var("BRUME_FOG_SKIP_ROUNDS")
         .ok()
         .and_then(|v| v.parse().ok())
         .unwrap_or(3);
+    let bs = brume::bspline::BSpline::new(3).unwrap();
+    let table = std::sync::Arc::new(
+        brume::patch::PatchTable::build(&bs, brume::fog::DEFAULT_PATCH_N).unwrap(),
+    );
     for (n, kind, count) in [
         (512, "dense", 20_000),
         (512, "sparse16", 20_000),
@@ -600,6 +608,30 @@ fn skip(_c: &mut Criterion) {
         let skipping = Exact::new(&fm);
         let built = t.elapsed().as_secs_f64();
         let full = Exact::new(&fm).without_skipping();
+        let stated = |skip: bool| {
+            let l = Layered::new(
+                &fm,
+                PatchEval::Table(table.clone()),
+                VerticalForm::Corrected,
+                None,
+                f64::INFINITY,
+                None,
+            )
+            .unwrap();
+            if skip {
+                l
+            } else {
+                l.without_skipping()
+            }
+        };
+        let t = std::time::Instant::now();
+        let stated_skip = stated(true);
+        let built_stated = t.elapsed().as_secs_f64();
+        let stated_full = stated(false);
+        println!(
+            "REPORT skip {n}² {kind}: Exact::new (cache + skip data) built in {built:.3} s, \
+             Layered::new (occupancy) in {built_stated:.3} s"
+        );
         for (where_, y) in [("y=10000", 10_000.0), ("in-fog", 0.5)] {
             let rays: Vec<Ray> = (0..count)
                 .map(|_| {
@@ -616,16 +648,36 @@ fn skip(_c: &mut Criterion) {
             for r in &rays {
                 let (a, b) = (skipping.optical_depth(r), full.optical_depth(r));
                 assert_eq!(a.to_bits(), b.to_bits(), "{r:?}");
+                let (a, b) = (stated_skip.optical_depth(r), stated_full.optical_depth(r));
+                assert_eq!(a.to_bits(), b.to_bits(), "{r:?}");
             }
-            println!(
-                "REPORT skip {n}² {kind}: Exact::new (cache + skip data) built in {built:.3} s"
-            );
-            interleaved(
-                &format!("skip {n}² {kind} {where_} ({count} rays)"),
-                &[("full", &full), ("skip", &skipping)],
-                &rays,
-                rounds,
-            );
+            let (miss, hit): (Vec<Ray>, Vec<Ray>) = rays
+                .iter()
+                .cloned()
+                .partition(|r| full.optical_depth(r) == 0.0);
+            let mut groups = vec![("all", &rays)];
+            if where_ == "in-fog" && kind == "sparse16" {
+                groups.push(("no density met", &miss));
+                groups.push(("density met", &hit));
+            }
+            for (group, rs) in groups {
+                if rs.is_empty() {
+                    continue;
+                }
+                let label = format!("skip {n}² {kind} {where_} {group} ({} rays)", rs.len());
+                interleaved(
+                    &format!("{label} exact"),
+                    &[("full", &full), ("skip", &skipping)],
+                    rs,
+                    rounds,
+                );
+                interleaved(
+                    &format!("{label} as-stated"),
+                    &[("full", &stated_full), ("skip", &stated_skip)],
+                    rs,
+                    rounds,
+                );
+            }
         }
     }
 }
