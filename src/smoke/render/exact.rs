@@ -40,7 +40,7 @@
 //! estimate, running sum) for both media.
 
 use super::absorbed::AbsorbedSums;
-use super::cull::cull;
+use super::cull::{cull, CullIndex};
 use super::rbf_index::FanIndex;
 use super::renderer::{RenderMethod, Renderer};
 use super::setup::{Hit, Setup};
@@ -69,6 +69,9 @@ pub struct ExactRenderer<'a> {
     pub setup: Setup<'a>,
     /// How the RBF sums along the view ray and to the light are taken.
     sums: Sums,
+    /// The scene's Gaussians indexed for the cull (the same lists as [`cull`], bit for bit);
+    /// `None`: [`cull`] over all of them.
+    cull_index: Option<CullIndex>,
 }
 
 /// The RBF sums of an [`ExactRenderer`].
@@ -89,9 +92,11 @@ impl<'a> ExactRenderer<'a> {
     /// (terms below (tolerance/10)/K dropped, K the culled count; the error bound is in the
     /// module documentation). See also [`ExactRenderer::naive`], its reference.
     pub fn new(setup: Setup<'a>) -> Self {
+        let cull_index = Some(CullIndex::new(&setup.scene.rbfs));
         ExactRenderer {
             setup,
             sums: Sums::Indexed,
+            cull_index,
         }
     }
 
@@ -99,18 +104,32 @@ impl<'a> ExactRenderer<'a> {
     /// point: the reference [`ExactRenderer::new`] is tested against (within the bound of the
     /// module documentation) and [`ExactRenderer::absorbed`] is tested against (bit for bit).
     pub fn naive(setup: Setup<'a>) -> Self {
+        let cull_index = Some(CullIndex::new(&setup.scene.rbfs));
         ExactRenderer {
             setup,
             sums: Sums::Naive,
+            cull_index,
         }
     }
 
     /// The exact renderer over `setup` with the culled Gaussians' sums skipping the terms their
     /// running sums absorb ([`AbsorbedSums`]): the bits of [`ExactRenderer::naive`].
     pub fn absorbed(setup: Setup<'a>) -> Self {
+        let cull_index = Some(CullIndex::new(&setup.scene.rbfs));
         ExactRenderer {
             setup,
             sums: Sums::Absorbed,
+            cull_index,
+        }
+    }
+
+    /// The same renderer culling over every Gaussian for every ray and light ([`cull`]) instead
+    /// of through the scene's [`CullIndex`]: the same lists, so the same bits (the reference
+    /// the index is tested against).
+    pub fn without_cull_index(self) -> Self {
+        ExactRenderer {
+            cull_index: None,
+            ..self
         }
     }
 
@@ -132,7 +151,10 @@ impl<'a> ExactRenderer<'a> {
             if let Some((t0, t1)) = clip {
                 let a = o + t0 * d;
                 let b = o + t1 * d;
-                let rbfs = cull(&sc.rbfs, a, b, s, tol * CULL_SHARE);
+                let rbfs = match &self.cull_index {
+                    Some(ix) => ix.cull(&sc.rbfs, a, b, s, tol * CULL_SHARE),
+                    None => cull(&sc.rbfs, a, b, s, tol * CULL_SHARE),
+                };
                 let mode = self.sums;
                 let sums = (mode == Sums::Absorbed).then(|| AbsorbedSums::new(rbfs.clone()));
                 let index = (mode == Sums::Indexed).then(|| {
