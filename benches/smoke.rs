@@ -15,6 +15,10 @@
 //! - `BRUME_SMOKE_BIG=exact10k cargo bench --bench smoke`: the exact reference at 10 000 RBFs,
 //!   time per pixel of the naive RBF sums, the absorbed-term sums (same bits, checked) and the
 //!   indexed sums of `ExactRenderer::new` (within the tolerance of the naive, checked);
+//! - `BRUME_SMOKE_BIG=cullindex cargo bench --bench smoke`: the exact reference's cull through
+//!   the scene's BVH (`ExactRenderer::new`) against the cull over all Gaussians
+//!   (`without_cull_index`), same run, bit-identical pixels checked, CPU time per pixel on a
+//!   10 000-RBF scene whose view mostly misses the puffs;
 //! - `BRUME_SMOKE_BIG=mem256 cargo bench --bench smoke`: 256³, 8 lights through the sweep with
 //!   f32 storage, four lights at a time, peak RSS from /proc/self/status (VmHWM).
 
@@ -585,9 +589,122 @@ fn main() {
         Ok("mem256") => mem256(),
         Ok("skip128") => skip128(),
         Ok("skipview") => skipview(),
+        Ok("cullindex") => cullindex(),
         _ => {
             benches();
             Criterion::default().configure_from_args().final_summary();
         }
+    }
+}
+
+/// CPU time of the calling thread, in seconds (`CLOCK_THREAD_CPUTIME_ID`).
+fn thread_cpu_s() -> f64 {
+    #[cfg(target_os = "linux")]
+    {
+        #[repr(C)]
+        struct Timespec {
+            s: i64,
+            ns: i64,
+        }
+        extern "C" {
+            fn clock_gettime(clock: i32, t: *mut Timespec) -> i32;
+        }
+        let mut t = Timespec { s: 0, ns: 0 };
+        // SAFETY: clock_gettime writes one timespec to a valid pointer; 3 = THREAD_CPUTIME_ID
+        if unsafe { clock_gettime(3, &mut t) } == 0 {
+            return t.s as f64 + t.ns as f64 * 1e-9;
+        }
+    }
+    use std::sync::OnceLock;
+    static T0: OnceLock<std::time::Instant> = OnceLock::new();
+    T0.get_or_init(std::time::Instant::now)
+        .elapsed()
+        .as_secs_f64()
+}
+
+/// The exact reference's cull through its index against the cull over all Gaussians, one
+/// thread, interleaved rounds (`BRUME_SMOKE_ROUNDS`, default 3): 10 000 Gaussians (a = 40,
+/// c = 2) in four puffs of radius 0.12 inside [−1, 1]³, one light above, 24×18 pixels of which
+/// most miss the puffs. Pixels timed split by whether any light's cull kept a Gaussian
+/// (radiance > 0) or none did.
+fn cullindex() {
+    let mut t = String::from(
+        "[volume]\nmin = [-1, -1, -1]\nmax = [1, 1, 1]\nextinction_resolution = [8, 8, 8]\n\
+         occlusion_resolution = [8, 8, 8]\n[camera]\nposition = [0, 0, 3]\ntarget = [0, 0, 0]\n\
+         up = [0, 1, 0]\nfov = 50\nresolution = [24, 18]\n[render]\ntolerance = 1e-4\n\
+         [[light]]\nposition = [0.2, 1.6, 0.3]\nintensity = 1\n",
+    );
+    let mut g = brume::num::rng::Lcg(4);
+    let puffs = [
+        [-0.5, -0.4, 0.1],
+        [0.45, 0.3, -0.3],
+        [0.0, -0.6, -0.5],
+        [0.6, -0.5, 0.4],
+    ];
+    for i in 0..10_000 {
+        let p = puffs[i % 4];
+        let (x, y, z) = (
+            p[0] + g.range(-0.12, 0.12),
+            p[1] + g.range(-0.12, 0.12),
+            p[2] + g.range(-0.12, 0.12),
+        );
+        t += &format!("[[rbf]]\ncenter = [{x}, {y}, {z}]\ndensity = 2\ninverse_width = 40\n");
+    }
+    let sc = Scene::parse(&t, Path::new("puffs10k.toml")).unwrap();
+    let built = Instant::now();
+    let indexed = ExactRenderer::new(Setup::new(&sc, Layout::Xyz).unwrap());
+    let built = built.elapsed().as_secs_f64();
+    let plain = ExactRenderer::new(Setup::new(&sc, Layout::Xyz).unwrap()).without_cull_index();
+    let cam = &indexed.setup.camera;
+    let rays: Vec<(DVec3, DVec3)> = (0..cam.height)
+        .flat_map(|y| (0..cam.width).map(move |x| (x, y)))
+        .map(|(x, y)| (cam.position, cam.direction(x, y, 0.5, 0.5)))
+        .collect();
+    let want: Vec<[f64; 3]> = rays.iter().map(|&(o, d)| plain.radiance(o, d)).collect();
+    for (k, &(o, d)) in rays.iter().enumerate() {
+        let got = indexed.radiance(o, d);
+        for c in 0..3 {
+            assert_eq!(got[c].to_bits(), want[k][c].to_bits(), "pixel {k}");
+        }
+    }
+    let (dark, lit): (Vec<usize>, Vec<usize>) = (0..rays.len()).partition(|&k| want[k][0] == 0.0);
+    let rounds: usize = std::env::var("BRUME_SMOKE_ROUNDS")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(3);
+    println!(
+        "REPORT cullindex: {} pixels, {} meet no density, index built in {built:.3} s",
+        rays.len(),
+        dark.len()
+    );
+    for (group, ks) in [("no density", &dark), ("density", &lit)] {
+        if ks.is_empty() {
+            continue;
+        }
+        let mut times = [Vec::new(), Vec::new()];
+        for r in 0..rounds {
+            for j in 0..2 {
+                let which = (j + r) % 2;
+                let rr = if which == 0 { &plain } else { &indexed };
+                let start = thread_cpu_s();
+                for &k in ks.iter() {
+                    std::hint::black_box(rr.radiance(rays[k].0, rays[k].1));
+                }
+                times[which].push((thread_cpu_s() - start) / ks.len() as f64);
+            }
+        }
+        let med = |v: &mut Vec<f64>| {
+            v.sort_by(f64::total_cmp);
+            v[v.len() / 2]
+        };
+        let (p, i) = (med(&mut times[0]), med(&mut times[1]));
+        println!(
+            "REPORT cullindex {group} ({} pixels, {rounds} rounds, CPU medians): without index \
+             {:.1} µs/pixel, with index {:.1} µs/pixel ({:.3}×)",
+            ks.len(),
+            p * 1e6,
+            i * 1e6,
+            i / p
+        );
     }
 }

@@ -8,7 +8,9 @@
 //! panel per piece and breaks at 16 Gaussians (two panels per piece and 32 Gaussians with the
 //! naive and absorbed sums, whose bits stay those of the renderer before the index).
 //!
-//! Gaussians are culled per ray and light ([`super::cull::cull`]) while the sum of their
+//! Gaussians are culled per ray and light ([`super::cull::cull`], found through the scene's
+//! [`CullIndex`], a hierarchy built once and shared by every pixel: the same lists bit for bit,
+//! in O(log N) plus the Gaussians near the ray's light triangle) while the sum of their
 //! bounds stays below η/10, an absolute bound on both the omitted ρ and the omitted τ of any
 //! segment in the triangle (view segment, light). Over the K Gaussians kept, the sums at each
 //! point of the view ray go through [`FanIndex`]: terms below ε = B/K are dropped (or replaced
