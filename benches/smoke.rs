@@ -623,16 +623,30 @@ fn thread_cpu_s() -> f64 {
 }
 
 /// The exact reference's cull through its index against the cull over all Gaussians, one
-/// thread, interleaved rounds (`BRUME_SMOKE_ROUNDS`, default 3): 10 000 Gaussians (a = 40,
-/// c = 2) in four puffs of radius 0.12 inside [−1, 1]³, one light above, 24×18 pixels of which
-/// most miss the puffs. Pixels timed split by whether any light's cull kept a Gaussian
-/// (radiance > 0) or none did.
+/// thread, interleaved rounds (`BRUME_SMOKE_ROUNDS`, default 3): 10 000 Gaussians (c = 2,
+/// a = 40 or 200) in four puffs of radius 0.12 inside [−1, 1]³, 24×18 pixels of which most
+/// miss the puffs, one light: beside the camera (each pixel's light triangle hugs its view
+/// ray, so it misses the puffs where the view ray does) or above the box (the triangles sweep
+/// through the puffs). The index can only leave out Gaussians whose bound is exactly 0, i.e.
+/// farther than ≈ 28.8/a from the triangle (0.72 at a = 40, 0.14 at a = 200). Pixels timed
+/// split by whether their radiance is 0 (the view ray meets no density).
 fn cullindex() {
-    let mut t = String::from(
+    for (a, where_, light) in [
+        (40.0, "beside the camera", "[0.3, 0.2, 2.6]"),
+        (40.0, "above", "[0.2, 1.6, 0.3]"),
+        (200.0, "beside the camera", "[0.3, 0.2, 2.6]"),
+    ] {
+        println!("REPORT cullindex: a = {a}, light {where_} at {light}");
+        cullindex_with(a, light);
+    }
+}
+
+fn cullindex_with(inverse_width: f64, light: &str) {
+    let mut t = format!(
         "[volume]\nmin = [-1, -1, -1]\nmax = [1, 1, 1]\nextinction_resolution = [8, 8, 8]\n\
          occlusion_resolution = [8, 8, 8]\n[camera]\nposition = [0, 0, 3]\ntarget = [0, 0, 0]\n\
          up = [0, 1, 0]\nfov = 50\nresolution = [24, 18]\n[render]\ntolerance = 1e-4\n\
-         [[light]]\nposition = [0.2, 1.6, 0.3]\nintensity = 1\n",
+         [[light]]\nposition = {light}\nintensity = 1\n",
     );
     let mut g = brume::num::rng::Lcg(4);
     let puffs = [
@@ -648,7 +662,9 @@ fn cullindex() {
             p[1] + g.range(-0.12, 0.12),
             p[2] + g.range(-0.12, 0.12),
         );
-        t += &format!("[[rbf]]\ncenter = [{x}, {y}, {z}]\ndensity = 2\ninverse_width = 40\n");
+        t += &format!(
+            "[[rbf]]\ncenter = [{x}, {y}, {z}]\ndensity = 2\ninverse_width = {inverse_width}\n"
+        );
     }
     let sc = Scene::parse(&t, Path::new("puffs10k.toml")).unwrap();
     let built = Instant::now();

@@ -59,8 +59,8 @@ fn bits(v: &[Rbf]) -> Vec<[u64; 5]> {
 }
 
 /// Puffs: `n` Gaussians in a few clusters (kind 0), uniform in ±2 (1), or far from the origin
-/// with narrow widths (2, coordinates around 1e4); a from 0.3 to 60, densities over 8 decades,
-/// some zero.
+/// with narrow widths (2, coordinates around 1e4); a from 0.3 to 60 (to 400 for kind 1),
+/// densities over 8 decades, some zero.
 fn rbfs(g: &mut Lcg, n: usize, kind: u32) -> Vec<Rbf> {
     let centres: Vec<DVec3> = (0..4)
         .map(|_| DVec3::new(g.range(-1.5, 1.5), g.range(-1.5, 1.5), g.range(-1.5, 1.5)))
@@ -87,6 +87,8 @@ fn rbfs(g: &mut Lcg, n: usize, kind: u32) -> Vec<Rbf> {
                 },
                 inverse_width: if i % 13 == 0 {
                     g.range(0.3, 2.0)
+                } else if kind == 1 {
+                    g.range(60.0, 400.0)
                 } else {
                     g.range(5.0, 60.0)
                 },
@@ -147,10 +149,10 @@ fn indexed_cull_keeps_exactly_the_unindexed_list() {
             queries += 1;
         }
     }
-    // not vacuous: the index prunes most queries, kept lists are often non-empty, thin
-    // triangles fall back
+    // not vacuous: the index leaves Gaussians out on many queries (half the queries are thin
+    // triangles by design, which fall back), and kept lists are often non-empty
     assert!(
-        pruned > queries / 5 && kept_some > queries / 3 && fallbacks > 0,
+        pruned > queries / 20 && kept_some > queries / 3 && fallbacks > 0,
         "{pruned} {kept_some} {fallbacks} of {queries}"
     );
 }

@@ -38,9 +38,11 @@ fn cull_among(
     s: DVec3,
     budget: f64,
 ) -> Vec<Rbf> {
+    // keyed by the slot in `among`: ascending, so (bound, slot) sorts as (bound, index)
     let mut bounds: Vec<(f64, usize)> = among
         .iter()
-        .map(|&i| (bound(&rbfs[i], a, b, s), i))
+        .enumerate()
+        .map(|(k, &i)| (bound(&rbfs[i], a, b, s), k))
         .collect();
     // a bound above the budget is never dropped: sort the others only (the keys are distinct,
     // so the unstable sort gives the stable order)
@@ -48,15 +50,12 @@ fn cull_among(
     bounds.sort_unstable_by(|x, y| x.0.total_cmp(&y.0).then(x.1.cmp(&y.1)));
     let mut dropped = 0.0;
     let mut keep = vec![true; among.len()];
-    // `among` is ascending: a Gaussian's slot in it by binary search
-    for &(bd, i) in &bounds {
+    for &(bd, k) in &bounds {
         if dropped + bd > budget {
             break;
         }
         dropped += bd;
-        if let Ok(k) = among.binary_search(&i) {
-            keep[k] = false;
-        }
+        keep[k] = false;
     }
     among
         .iter()
@@ -79,7 +78,12 @@ const MIN_SIN2: f64 = 1e-6;
 /// shared read-only by every pixel: [`CullIndex::cull`] returns exactly [`cull`]'s list (the
 /// same Gaussians in the same order, bit for bit) from the Gaussians whose sphere meets the
 /// triangle, found in O(log N) node visits plus those near it — a ray whose triangle meets no
-/// sphere costs O(log N) instead of [`cull`]'s O(N log N).
+/// sphere costs O(log N) instead of [`cull`]'s O(N log N). The spheres are large (radius
+/// ≈ 28.8/a, where the bound underflows to exactly 0; the bound exceeds a budget η/10 only
+/// within about `√ln(10c/η)/a`): a Gaussian with a tiny non-zero bound can still change the
+/// dropped sum's last bit and so the list, so only exact zeros may be left out. Where the
+/// Gaussians are wide relative to their spacing, most of them are candidates and the index
+/// saves little.
 ///
 /// Why the list is the same: Gaussian i's sphere has radius `REACH/aᵢ` (`REACH = 1.05·√750`)
 /// plus `1e-9·(1 + max |centre coordinate|)`, and a node's box, padded by `1e-9·(1 + max
@@ -111,7 +115,7 @@ struct Node {
 }
 
 /// Gaussians per leaf at most.
-const LEAF: usize = 4;
+const LEAF: usize = 16;
 
 impl CullIndex {
     /// The hierarchy over `rbfs` (median splits along the widest axis of the centres).
@@ -163,12 +167,16 @@ impl CullIndex {
                     .max(b.abs().max_element())
                     .max(s.abs().max_element()));
         let tri = [a, b, s];
+        let (tlo, thi) = (a.min(b).min(s), a.max(b).max(s));
         let start = out.len();
         let mut stack = vec![0usize];
         while let Some(k) = stack.pop() {
             let n = &self.nodes[k];
-            let half = 0.5 * (n.hi - n.lo) + DVec3::splat(pad);
-            if !tri_box_overlap(0.5 * (n.lo + n.hi), half, tri) {
+            let (lo, hi) = (n.lo - DVec3::splat(pad), n.hi + DVec3::splat(pad));
+            if tlo.cmpgt(hi).any() || thi.cmplt(lo).any() {
+                continue;
+            }
+            if !tri_box_overlap(0.5 * (lo + hi), 0.5 * (hi - lo), tri) {
                 continue;
             }
             if n.leaf {
