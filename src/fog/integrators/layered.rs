@@ -503,7 +503,7 @@ impl<'a> Layered<'a> {
                 let tb_r = rmin(t_next_r, t_end_r);
                 let tb_r = if tb_r < ta_r { ta_r } else { tb_r };
                 t_prev_r = Some(tb_r);
-                let occupied = occ.map_or(true, |o| o.occupied(step.cell));
+                let occupied = occ.is_none_or(|o| o.occupied(step.cell));
                 if !occupied && jump {
                     // this cell and every step up to the empty block's exit add +0: resume
                     // where the walk leaves the block (steps of zero length on the way only)
@@ -875,7 +875,7 @@ impl<'a> Layered<'a> {
                         let occupied = !self.skip
                             || g.occ
                                 .as_ref()
-                                .map_or(true, |o| o.occupied([cell[0] as usize, cell[1] as usize]));
+                                .is_none_or(|o| o.occupied([cell[0] as usize, cell[1] as usize]));
                         for &li in g.layers.iter().filter(|_| occupied) {
                             for_each_term(&m.layers[li], gc, |term| {
                                 if term.c != 0.0 {

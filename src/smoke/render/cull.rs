@@ -150,11 +150,11 @@ impl CullIndex {
             ac.length_squared(),
             bc.length_squared(),
         );
-        if !(c2 >= MIN_SIN2 * l_ab * l_ac
+        let thick = c2.is_finite()
+            && c2 >= MIN_SIN2 * l_ab * l_ac
             && c2 >= MIN_SIN2 * l_ab * l_bc
-            && c2 >= MIN_SIN2 * l_ac * l_bc)
-            || !c2.is_finite()
-        {
+            && c2 >= MIN_SIN2 * l_ac * l_bc;
+        if !thick {
             return false;
         }
         if self.nodes.is_empty() {
