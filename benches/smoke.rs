@@ -36,6 +36,10 @@ use glam::DVec3;
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+#[path = "support/cpu_time.rs"]
+mod cpu_time;
+use cpu_time::thread_cpu_s;
+
 fn scene_text(n: usize, lights: usize, rbfs: usize, img: [u32; 2]) -> String {
     let mut t = format!(
         "[volume]\nmin = [-1, -1, -1]\nmax = [1, 1, 1]\nextinction_resolution = [{n}, {n}, {n}]\n\
@@ -595,31 +599,6 @@ fn main() {
             Criterion::default().configure_from_args().final_summary();
         }
     }
-}
-
-/// CPU time of the calling thread, in seconds (`CLOCK_THREAD_CPUTIME_ID`).
-fn thread_cpu_s() -> f64 {
-    #[cfg(target_os = "linux")]
-    {
-        #[repr(C)]
-        struct Timespec {
-            s: i64,
-            ns: i64,
-        }
-        extern "C" {
-            fn clock_gettime(clock: i32, t: *mut Timespec) -> i32;
-        }
-        let mut t = Timespec { s: 0, ns: 0 };
-        // SAFETY: clock_gettime writes one timespec to a valid pointer; 3 = THREAD_CPUTIME_ID
-        if unsafe { clock_gettime(3, &mut t) } == 0 {
-            return t.s as f64 + t.ns as f64 * 1e-9;
-        }
-    }
-    use std::sync::OnceLock;
-    static T0: OnceLock<std::time::Instant> = OnceLock::new();
-    T0.get_or_init(std::time::Instant::now)
-        .elapsed()
-        .as_secs_f64()
 }
 
 /// The exact reference's cull through its index against the cull over all Gaussians, one

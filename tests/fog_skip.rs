@@ -257,76 +257,93 @@ fn expected_after(all: &[Dda2Step], exits: &[f64], tau: f64) -> Vec<Dda2Step> {
     }
 }
 
-#[test]
-fn advance_past_leaves_the_walk_where_stepping_would() {
-    let mut rng = Lcg(31);
-    let mut jumps = 0;
-    for case in 0..4000 {
-        let n = [1 + (rng.f() * 40.0) as usize, 1 + (rng.f() * 40.0) as usize];
-        let g = CellGrid2 {
-            min: [rng.range(-3.0, 3.0), rng.range(-3.0, 3.0)],
-            cell: [rng.range(0.1, 2.0), rng.range(0.1, 2.0)],
-            dims: n,
-        };
-        let mut p = [rng.range(-30.0, 60.0), rng.range(-30.0, 60.0)];
-        let mut d = [rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)];
-        match case % 6 {
-            0 => d[(case / 6) % 2] = 0.0,
-            1 => {
-                // along a grid line, through corners
-                p[0] = g.min[0] + (rng.f() * 5.0).floor() * g.cell[0];
-                d = [g.cell[0], g.cell[1]];
+/// `advance_past(τ)` of a 2D DDA (`traverse` or `traverse_recip`, the as-stated and the exact
+/// walks' stepping) against stepping one cell at a time: the same steps, bit for bit, after it.
+macro_rules! advance_past_test {
+    ($name:ident, $traverse:ident, $seed:expr) => {
+        #[test]
+        fn $name() {
+            let mut rng = Lcg($seed);
+            let mut jumps = 0;
+            for case in 0..4000 {
+                let n = [1 + (rng.f() * 40.0) as usize, 1 + (rng.f() * 40.0) as usize];
+                let g = CellGrid2 {
+                    min: [rng.range(-3.0, 3.0), rng.range(-3.0, 3.0)],
+                    cell: [rng.range(0.1, 2.0), rng.range(0.1, 2.0)],
+                    dims: n,
+                };
+                let mut p = [rng.range(-30.0, 60.0), rng.range(-30.0, 60.0)];
+                let mut d = [rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)];
+                match case % 6 {
+                    0 => d[(case / 6) % 2] = 0.0,
+                    1 => {
+                        // along a grid line, through corners
+                        p[0] = g.min[0] + (rng.f() * 5.0).floor() * g.cell[0];
+                        d = [g.cell[0], g.cell[1]];
+                    }
+                    2 => d[1] *= 1e-13,
+                    _ => {}
+                }
+                let t1 = if case % 7 == 0 {
+                    f64::INFINITY
+                } else {
+                    rng.range(0.0, 200.0)
+                };
+                let all: Vec<Dda2Step> = g.$traverse(p, d, 0.0, t1).collect();
+                if all.is_empty() {
+                    continue;
+                }
+                // a step's exit crossing before clamping: the reported exit except at the last step
+                let mut exits: Vec<f64> = all.iter().map(|s| s.t_exit).collect();
+                *exits.last_mut().unwrap() = f64::INFINITY;
+                for _ in 0..4 {
+                    // every step prefix and arbitrary values between crossings
+                    let k = (rng.f() * all.len() as f64) as usize % all.len();
+                    let tau = match rng.next_u64() % 3 {
+                        0 => all[k].t_exit,
+                        1 => all[k].t_enter + rng.f() * (all[k].t_exit - all[k].t_enter),
+                        _ => rng.range(-10.0, 300.0),
+                    };
+                    // after `s` steps taken one by one
+                    let s = (rng.f() * (k + 1) as f64) as usize;
+                    let mut it = g.$traverse(p, d, 0.0, t1);
+                    for _ in 0..s {
+                        it.next();
+                    }
+                    it.advance_past(tau);
+                    let got: Vec<Dda2Step> = it.collect();
+                    let mut want = expected_after(&all[s..], &exits[s..], tau);
+                    // the last step's own exit crossing is only known to be ≥ the range's end: at
+                    // tau ≥ the end it may have been skipped too
+                    let end = all.last().unwrap().t_exit;
+                    if tau >= end && want.len() == 1 && got.is_empty() {
+                        want.clear();
+                    }
+                    assert_eq!(
+                        got.len(),
+                        want.len(),
+                        "case {case} tau {tau} s {s}: {got:?} vs {want:?}"
+                    );
+                    for (a, b) in got.iter().zip(&want) {
+                        assert_eq!(a.cell, b.cell, "case {case}");
+                        assert_eq!(a.t_enter.to_bits(), b.t_enter.to_bits(), "case {case}");
+                        assert_eq!(a.t_exit.to_bits(), b.t_exit.to_bits(), "case {case}");
+                    }
+                    jumps += usize::from(want.len() + 1 < all.len() - s);
+                }
             }
-            2 => d[1] *= 1e-13,
-            _ => {}
+            assert!(jumps > 1500, "{jumps}");
         }
-        let t1 = if case % 7 == 0 {
-            f64::INFINITY
-        } else {
-            rng.range(0.0, 200.0)
-        };
-        let all: Vec<Dda2Step> = g.traverse_recip(p, d, 0.0, t1).collect();
-        if all.is_empty() {
-            continue;
-        }
-        // a step's exit crossing before clamping: the reported exit except at the last step
-        let mut exits: Vec<f64> = all.iter().map(|s| s.t_exit).collect();
-        *exits.last_mut().unwrap() = f64::INFINITY;
-        for _ in 0..4 {
-            // every step prefix and arbitrary values between crossings
-            let k = (rng.f() * all.len() as f64) as usize % all.len();
-            let tau = match rng.next_u64() % 3 {
-                0 => all[k].t_exit,
-                1 => all[k].t_enter + rng.f() * (all[k].t_exit - all[k].t_enter),
-                _ => rng.range(-10.0, 300.0),
-            };
-            // after `s` steps taken one by one
-            let s = (rng.f() * (k + 1) as f64) as usize;
-            let mut it = g.traverse_recip(p, d, 0.0, t1);
-            for _ in 0..s {
-                it.next();
-            }
-            it.advance_past(tau);
-            let got: Vec<Dda2Step> = it.collect();
-            let mut want = expected_after(&all[s..], &exits[s..], tau);
-            // the last step's own exit crossing is only known to be ≥ the range's end: at
-            // tau ≥ the end it may have been skipped too
-            let end = all.last().unwrap().t_exit;
-            if tau >= end && want.len() == 1 && got.is_empty() {
-                want.clear();
-            }
-            assert_eq!(
-                got.len(),
-                want.len(),
-                "case {case} tau {tau} s {s}: {got:?} vs {want:?}"
-            );
-            for (a, b) in got.iter().zip(&want) {
-                assert_eq!(a.cell, b.cell, "case {case}");
-                assert_eq!(a.t_enter.to_bits(), b.t_enter.to_bits(), "case {case}");
-                assert_eq!(a.t_exit.to_bits(), b.t_exit.to_bits(), "case {case}");
-            }
-            jumps += usize::from(want.len() + 1 < all.len() - s);
-        }
-    }
-    assert!(jumps > 1500, "{jumps}");
+    };
 }
+
+advance_past_test!(
+    advance_past_leaves_the_walk_where_stepping_would,
+    traverse_recip,
+    31
+);
+advance_past_test!(
+    dda2_advance_past_leaves_the_walk_where_stepping_would,
+    traverse,
+    77
+);

@@ -12,7 +12,6 @@ use brume::fog::{
     Culling, FogModel, LayerExtension, Layered, PatchEval, Ray, RayIntegrator, Vertical,
     VerticalForm,
 };
-use brume::grid::dda2::{CellGrid2, Dda2Step};
 use brume::num::rng::Lcg;
 use brume::patch::PatchTable;
 use brume::real::Gpu32;
@@ -339,82 +338,4 @@ proptest! {
             check("proptest", &a, &b, &rs);
         }
     }
-}
-
-/// The steps of a full walk whose exit crossing (before clamping to the range's end) exceeds
-/// `tau`, from the first one on — what `advance_past(tau)` must leave.
-fn expected_after(all: &[Dda2Step], exits: &[f64], tau: f64) -> Vec<Dda2Step> {
-    match exits.iter().position(|&x| !(x <= tau)) {
-        Some(k) => all[k..].to_vec(),
-        None => vec![],
-    }
-}
-
-#[test]
-fn dda2_advance_past_leaves_the_walk_where_stepping_would() {
-    let mut rng = Lcg(77);
-    let mut jumps = 0;
-    for case in 0..4000 {
-        let n = [1 + (rng.f() * 40.0) as usize, 1 + (rng.f() * 40.0) as usize];
-        let g = CellGrid2 {
-            min: [rng.range(-3.0, 3.0), rng.range(-3.0, 3.0)],
-            cell: [rng.range(0.1, 2.0), rng.range(0.1, 2.0)],
-            dims: n,
-        };
-        let mut p = [rng.range(-30.0, 60.0), rng.range(-30.0, 60.0)];
-        let mut d = [rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)];
-        match case % 6 {
-            0 => d[(case / 6) % 2] = 0.0,
-            1 => {
-                p[0] = g.min[0] + (rng.f() * 5.0).floor() * g.cell[0];
-                d = [g.cell[0], g.cell[1]];
-            }
-            2 => d[1] *= 1e-13,
-            _ => {}
-        }
-        let t1 = if case % 7 == 0 {
-            f64::INFINITY
-        } else {
-            rng.range(0.0, 200.0)
-        };
-        let all: Vec<Dda2Step> = g.traverse(p, d, 0.0, t1).collect();
-        if all.is_empty() {
-            continue;
-        }
-        // a step's exit crossing before clamping: the reported exit except at the last step
-        let mut exits: Vec<f64> = all.iter().map(|s| s.t_exit).collect();
-        *exits.last_mut().unwrap() = f64::INFINITY;
-        for _ in 0..4 {
-            let k = (rng.f() * all.len() as f64) as usize % all.len();
-            let tau = match rng.next_u64() % 3 {
-                0 => all[k].t_exit,
-                1 => all[k].t_enter + rng.f() * (all[k].t_exit - all[k].t_enter),
-                _ => rng.range(-10.0, 300.0),
-            };
-            let s = (rng.f() * (k + 1) as f64) as usize;
-            let mut it = g.traverse(p, d, 0.0, t1);
-            for _ in 0..s {
-                it.next();
-            }
-            it.advance_past(tau);
-            let got: Vec<Dda2Step> = it.collect();
-            let mut want = expected_after(&all[s..], &exits[s..], tau);
-            let end = all.last().unwrap().t_exit;
-            if tau >= end && want.len() == 1 && got.is_empty() {
-                want.clear();
-            }
-            assert_eq!(
-                got.len(),
-                want.len(),
-                "case {case} tau {tau} s {s}: {got:?} vs {want:?}"
-            );
-            for (a, b) in got.iter().zip(&want) {
-                assert_eq!(a.cell, b.cell, "case {case}");
-                assert_eq!(a.t_enter.to_bits(), b.t_enter.to_bits(), "case {case}");
-                assert_eq!(a.t_exit.to_bits(), b.t_exit.to_bits(), "case {case}");
-            }
-            jumps += usize::from(want.len() + 1 < all.len() - s);
-        }
-    }
-    assert!(jumps > 1500, "{jumps}");
 }
