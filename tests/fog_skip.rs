@@ -8,71 +8,11 @@
 //! infinite. And the walk's skip itself, `Dda2Recip::advance_past`, against stepping the walk.
 
 use brume::fog::layers::decompose;
-use brume::fog::{Exact, ExactLayers, FogModel, LayerExtension, Ray, RayIntegrator, Vertical};
+use brume::fog::{Exact, ExactLayers, Ray, RayIntegrator};
 use brume::grid::dda2::{CellGrid2, Dda2Step};
 use brume::num::rng::Lcg;
-use glam::DVec3;
-
-/// A `rows × cols` map: `kind` 0 dense random, 1 a few isolated non-zero coefficients, 2 two
-/// small clusters, 3 all zero.
-fn map(rows: usize, cols: usize, kind: u32, rng: &mut Lcg) -> Vec<f64> {
-    let mut m = vec![0.0; rows * cols];
-    match kind {
-        0 => m.iter_mut().for_each(|v| *v = rng.range(-0.3, 1.0)),
-        1 => {
-            for _ in 0..4 {
-                let k = (rng.f() * (rows * cols) as f64) as usize % (rows * cols);
-                m[k] = rng.range(-0.5, 1.0);
-            }
-        }
-        2 => {
-            for _ in 0..2 {
-                let (i0, j0) = (
-                    (rng.f() * rows as f64) as usize % rows,
-                    (rng.f() * cols as f64) as usize % cols,
-                );
-                for i in i0..(i0 + 3).min(rows) {
-                    for j in j0..(j0 + 2).min(cols) {
-                        m[i * cols + j] = rng.range(0.1, 1.0);
-                    }
-                }
-            }
-            // a negative zero counts as zero
-            m[0] = -0.0;
-        }
-        _ => {}
-    }
-    m
-}
-
-fn model(
-    m: &[f64],
-    rows: usize,
-    cols: usize,
-    order: usize,
-    periodic: bool,
-    gamma: f64,
-) -> FogModel {
-    FogModel::from_fogmap(
-        m,
-        rows,
-        cols,
-        order,
-        if periodic {
-            LayerExtension::Periodic
-        } else {
-            LayerExtension::Zero
-        },
-        [0.25, -0.5],
-        0.5,
-        Vertical::new(gamma, 1.0).unwrap(),
-    )
-    .unwrap()
-}
-
-fn ray(o: [f64; 3], d: [f64; 3], t: f64) -> Ray {
-    Ray::new(DVec3::from_array(o), DVec3::from_array(d), t, 0).unwrap()
-}
+mod support;
+use support::fog_skip::{map, model, ray};
 
 /// Rays of every kind over a map whose piece grid spans about `[x0, x1] × [z0, z1]` (world).
 fn rays(rng: &mut Lcg, b: [[f64; 2]; 2], h: f64) -> Vec<Ray> {

@@ -6,13 +6,15 @@
 //!   `run_ok(&[&"--quiet", &"budget", &scene, &"--out", &dir])`;
 //! - [`fog`]: independent references for the fog tests (brute-force spline evaluation and
 //!   breakpoints, their own Gauss–Legendre);
-//! - [`f32_fog`]: a plain-f32 re-implementation of the as-stated `thesis` integrator.
+//! - [`f32_fog`]: a plain-f32 re-implementation of the as-stated `thesis` integrator;
+//! - [`fog_skip`]: maps, models and rays of the fog skipping tests.
 //!
 //! Seeded randomness comes from `brume::num::rng`.
 #![allow(dead_code)]
 
 pub mod f32_fog;
 pub mod fog;
+pub mod fog_skip;
 
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
