@@ -343,7 +343,8 @@ pub fn occlusion_volume_as(
 
 /// The OPV of light `light` by the flag-aware as-stated sweep in the arithmetic `arith` names,
 /// EV and OPV stored through `store`, the OPV per pass or once
-/// ([`occlusion_volume_stored_in`]).
+/// ([`occlusion_volume_stored_in`]): [`occlusion_volume_device`] without an `exp` bias (a
+/// per-pass run injects the EV in `arith` too).
 ///
 /// # Errors
 /// Those of [`occlusion_volume_stored_in`].
@@ -354,35 +355,17 @@ pub fn occlusion_volume_run(
     per_pass: bool,
     arith: Arith,
 ) -> Result<Grid3<f64>> {
-    struct Opv<'a> {
-        scene: &'a Scene,
-        light: usize,
-        store: Store,
-        per_pass: bool,
-    }
-    impl ArithFn for Opv<'_> {
-        type Output = Result<Grid3<f64>>;
-        fn call<R: Real>(self) -> Self::Output {
-            occlusion_volume_stored_in::<R>(
-                self.scene,
-                self.light,
-                Propagation::Stated,
-                OpvDevice {
-                    store: self.store,
-                    per_pass: self.per_pass,
-                    // a device pipeline (per-pass stores) injects in its own arithmetic too
-                    inject_in_arith: self.per_pass,
-                    exp_bias: 0,
-                },
-            )
-        }
-    }
-    arith.dispatch(Opv {
+    occlusion_volume_device(
         scene,
         light,
-        store,
-        per_pass,
-    })
+        OpvRun {
+            name: "",
+            arith,
+            store,
+            per_pass,
+            exp_bias: 0,
+        },
+    )
 }
 
 /// The OPV of one run of [`opv_run_list`] ([`occlusion_volume_stored_in`] in the run's
