@@ -9,17 +9,33 @@ mod support;
 use std::path::{Path, PathBuf};
 use support::{fixture, run, run_code, run_ok, write_f64};
 
-/// Runs `brume --quiet ARGS… --shard i/n` for every i (separate processes) and returns the
-/// sidecars' paths (from the naming contract OUT.shard-IIII-of-NNNN.json).
-fn run_shards(args: &[&dyn AsRef<std::ffi::OsStr>], out: &Path, n: usize) -> Vec<PathBuf> {
+type Arg<'a> = &'a dyn AsRef<std::ffi::OsStr>;
+
+/// `brume --quiet ARGS… --out OUT`: the unsharded reference run.
+fn run_one(args: &[Arg], out: &Path) {
+    let mut a: Vec<Arg> = vec![&"--quiet"];
+    a.extend_from_slice(args);
+    a.extend_from_slice(&[&"--out", &out]);
+    run_ok(&a);
+}
+
+/// Runs `brume --quiet ARGS… --out OUT --shard i/n` for every i (separate processes) and
+/// returns the sidecars' paths (from the naming contract OUT.shard-IIII-of-NNNN.json).
+fn run_shards(args: &[Arg], out: &Path, n: usize) -> Vec<PathBuf> {
+    run_shards_named(args, out, out, n)
+}
+
+/// [`run_shards`] with `--out OUT` and the parts named after `named` (a folder output names
+/// its parts after the file it holds).
+fn run_shards_named(args: &[Arg], out: &Path, named: &Path, n: usize) -> Vec<PathBuf> {
     let mut parts = Vec::new();
     for i in 0..n {
         let s = format!("{i}/{n}");
-        let mut a: Vec<&dyn AsRef<std::ffi::OsStr>> = vec![&"--quiet"];
+        let mut a: Vec<Arg> = vec![&"--quiet"];
         a.extend_from_slice(args);
-        a.push(&"--shard");
-        a.push(&s);
+        a.extend_from_slice(&[&"--out", &out, &"--shard", &s]);
         run_ok(&a);
+        let out = named;
         let w = n.to_string().len().max(4);
         let json = PathBuf::from(format!("{}.shard-{i:0w$}-of-{n:0w$}.json", out.display()));
         assert!(json.exists(), "{} missing", json.display());
@@ -31,7 +47,7 @@ fn run_shards(args: &[&dyn AsRef<std::ffi::OsStr>], out: &Path, n: usize) -> Vec
 
 /// `brume --quiet merge PARTS… [--out OUT]`.
 fn merge(parts: &[PathBuf], out: Option<&Path>) {
-    let mut a: Vec<&dyn AsRef<std::ffi::OsStr>> = vec![&"--quiet", &"merge"];
+    let mut a: Vec<Arg> = vec![&"--quiet", &"merge"];
     for p in parts {
         a.push(p);
     }
@@ -86,13 +102,13 @@ fn fog_render_merged_equals_one_run_at_several_shard_counts() {
     let d = tempfile::tempdir().unwrap();
     let one = d.path().join("one.exr");
     let s = scene16();
-    run_ok(&[&"--quiet", &"fog", &"render", &s, &"--out", &one]);
+    run_one(&[&"fog", &"render", &s], &one);
     // 32 rows: one shard, uneven shards, one row each, more shards than rows
     for n in [1usize, 3, 7, 32, 45] {
         let dir = d.path().join(format!("n{n}"));
         std::fs::create_dir_all(&dir).unwrap();
         let out = dir.join("img.exr");
-        let parts = run_shards(&[&"fog", &"render", &s, &"--out", &out], &out, n);
+        let parts = run_shards(&[&"fog", &"render", &s], &out, n);
         merge(&parts, None);
         same_exr(&one, &out);
         assert_eq!(
@@ -103,30 +119,18 @@ fn fog_render_merged_equals_one_run_at_several_shard_counts() {
     }
     // the layered integrator and an .npy output (f64), with its sidecar
     let one = d.path().join("one.npy");
-    let args = |o: &Path| -> Vec<String> {
-        vec![
-            "fog".into(),
-            "render".into(),
-            s.display().to_string(),
-            "--integrator".into(),
-            "thesis".into(),
-            "--dtype".into(),
-            "f64".into(),
-            "--out".into(),
-            o.display().to_string(),
-        ]
-    };
-    let a1 = args(&one);
-    let mut v: Vec<&dyn AsRef<std::ffi::OsStr>> = vec![&"--quiet"];
-    v.extend(a1.iter().map(|x| x as &dyn AsRef<std::ffi::OsStr>));
-    run_ok(&v);
+    let args: [Arg; 7] = [
+        &"fog",
+        &"render",
+        &s,
+        &"--integrator",
+        &"thesis",
+        &"--dtype",
+        &"f64",
+    ];
+    run_one(&args, &one);
     let out = d.path().join("sharded.npy");
-    let a2 = args(&out);
-    let v: Vec<&dyn AsRef<std::ffi::OsStr>> = a2
-        .iter()
-        .map(|x| x as &dyn AsRef<std::ffi::OsStr>)
-        .collect();
-    let parts = run_shards(&v, &out, 5);
+    let parts = run_shards(&args, &out, 5);
     merge(&parts, None);
     assert_eq!(bytes(&one), bytes(&out));
     assert_eq!(
@@ -150,8 +154,8 @@ fn fog_sun_render_merged_equals_one_run() {
     let scene = d.path().join("sun.toml");
     std::fs::write(&scene, toml).unwrap();
     let one = d.path().join("one.exr");
-    let base: [&dyn AsRef<std::ffi::OsStr>; 5] = [&"fog", &"render", &scene, &"--sun", &"exact"];
-    let mut a: Vec<&dyn AsRef<std::ffi::OsStr>> = vec![&"--quiet"];
+    let base: [Arg; 5] = [&"fog", &"render", &scene, &"--sun", &"exact"];
+    let mut a: Vec<Arg> = vec![&"--quiet"];
     a.extend_from_slice(&base);
     a.extend_from_slice(&[&"--out", &one]);
     let o = run(&a);
@@ -160,9 +164,7 @@ fn fog_sun_render_merged_equals_one_run() {
         panic!("{}", support::stderr(&o));
     }
     let out = d.path().join("img.exr");
-    let mut a: Vec<&dyn AsRef<std::ffi::OsStr>> = base.to_vec();
-    a.extend_from_slice(&[&"--out", &out]);
-    let parts = run_shards(&a, &out, 4);
+    let parts = run_shards(&base, &out, 4);
     merge(&parts, None);
     same_exr(&one, &out);
     assert_eq!(
@@ -191,18 +193,17 @@ fn fog_rays_optical_depths_and_ray_renders_merge_by_ray_ranges() {
     let rays = some_rays(d.path());
     // fog rays: 1536 rays
     let one = d.path().join("rays_one.npy");
-    run_ok(&[&"--quiet", &"fog", &"rays", &s, &"--out", &one]);
+    run_one(&[&"fog", &"rays", &s], &one);
     for n in [2usize, 2000] {
         let out = d.path().join(format!("rays_{n}.npy"));
-        let parts = run_shards(&[&"fog", &"rays", &s, &"--out", &out], &out, n);
+        let parts = run_shards(&[&"fog", &"rays", &s], &out, n);
         merge(&parts, None);
         assert_eq!(bytes(&one), bytes(&out), "fog rays N={n}");
     }
     // optical depths of the 11 rays
     for integ in ["exact", "thesis"] {
         let one = d.path().join(format!("tau_{integ}.npy"));
-        run_ok(&[
-            &"--quiet",
+        let args: [Arg; 7] = [
             &"fog",
             &"optical-depth",
             &s,
@@ -210,42 +211,22 @@ fn fog_rays_optical_depths_and_ray_renders_merge_by_ray_ranges() {
             &rays,
             &"--integrator",
             &integ,
-            &"--out",
-            &one,
-        ]);
+        ];
+        run_one(&args, &one);
         for n in [1usize, 3, 11, 16] {
             let out = d.path().join(format!("tau_{integ}_{n}.npy"));
-            let parts = run_shards(
-                &[
-                    &"fog",
-                    &"optical-depth",
-                    &s,
-                    &"--rays",
-                    &rays,
-                    &"--integrator",
-                    &integ,
-                    &"--out",
-                    &out,
-                ],
-                &out,
-                n,
-            );
+            let parts = run_shards(&args, &out, n);
             merge(&parts, None);
             assert_eq!(bytes(&one), bytes(&out), "{integ} N={n}");
         }
     }
     // a render of the 11 rays (a K×1 image)
     let one = d.path().join("r_one.exr");
-    run_ok(&[
-        &"--quiet", &"fog", &"render", &s, &"--rays", &rays, &"--out", &one,
-    ]);
+    let args: [Arg; 5] = [&"fog", &"render", &s, &"--rays", &rays];
+    run_one(&args, &one);
     for n in [4usize, 13] {
         let out = d.path().join(format!("r_{n}.exr"));
-        let parts = run_shards(
-            &[&"fog", &"render", &s, &"--rays", &rays, &"--out", &out],
-            &out,
-            n,
-        );
+        let parts = run_shards(&args, &out, n);
         merge(&parts, None);
         same_exr(&one, &out);
         assert_eq!(
@@ -288,31 +269,11 @@ fn smoke_render_and_optical_depths_merged_equal_one_run() {
     // the tone-mapped preview depends on the whole image: the merge recomputes it
     for method in ["stated", "exact"] {
         let one = d.path().join(format!("{method}.exr"));
-        run_ok(&[
-            &"--quiet",
-            &"smoke",
-            &"render",
-            &scene,
-            &"--method",
-            &method,
-            &"--out",
-            &one,
-        ]);
+        let args: [Arg; 5] = [&"smoke", &"render", &scene, &"--method", &method];
+        run_one(&args, &one);
         for n in [1usize, 2, 5, 9] {
             let out = d.path().join(format!("{method}_{n}.exr"));
-            let parts = run_shards(
-                &[
-                    &"smoke",
-                    &"render",
-                    &scene,
-                    &"--method",
-                    &method,
-                    &"--out",
-                    &out,
-                ],
-                &out,
-                n,
-            );
+            let parts = run_shards(&args, &out, n);
             merge(&parts, None);
             same_exr(&one, &out);
             assert_eq!(
@@ -332,8 +293,7 @@ fn smoke_render_and_optical_depths_merged_equal_one_run() {
     write_f64(&pts, &[7, 3], &p);
     for method in ["exact", "opv", "dda"] {
         let one = d.path().join(format!("od_{method}.npy"));
-        run_ok(&[
-            &"--quiet",
+        let args: [Arg; 9] = [
             &"smoke",
             &"optical-depth",
             &scene,
@@ -343,28 +303,11 @@ fn smoke_render_and_optical_depths_merged_equal_one_run() {
             &"0",
             &"--method",
             &method,
-            &"--out",
-            &one,
-        ]);
+        ];
+        run_one(&args, &one);
         for n in [2usize, 7, 10] {
             let out = d.path().join(format!("od_{method}_{n}.npy"));
-            let parts = run_shards(
-                &[
-                    &"smoke",
-                    &"optical-depth",
-                    &scene,
-                    &"--points",
-                    &pts,
-                    &"--light",
-                    &"0",
-                    &"--method",
-                    &method,
-                    &"--out",
-                    &out,
-                ],
-                &out,
-                n,
-            );
+            let parts = run_shards(&args, &out, n);
             merge(&parts, None);
             assert_eq!(bytes(&one), bytes(&out), "{method} N={n}");
         }
@@ -377,36 +320,24 @@ fn julia_frames_merged_equal_one_run() {
     for ext in ["npy", "png"] {
         let one = d.path().join(format!("one/f.{ext}"));
         std::fs::create_dir_all(one.parent().unwrap()).unwrap();
-        let args = |o: &Path| -> Vec<String> {
-            [
-                "fogmap",
-                "julia",
-                "--size",
-                "16,12",
-                "--iterations",
-                "40",
-                "--frames",
-                "5",
-                "--c-to",
-                "-0.7,0.27",
-            ]
-            .iter()
-            .map(|s| s.to_string())
-            .chain(["--out".to_string(), o.display().to_string()])
-            .collect()
-        };
-        let a = args(&one);
-        let mut v: Vec<&dyn AsRef<std::ffi::OsStr>> = vec![&"--quiet"];
-        v.extend(a.iter().map(|x| x as &dyn AsRef<std::ffi::OsStr>));
-        run_ok(&v);
+        let args: [Arg; 10] = [
+            &"fogmap",
+            &"julia",
+            &"--size",
+            &"16,12",
+            &"--iterations",
+            &"40",
+            &"--frames",
+            &"5",
+            &"--c-to",
+            &"-0.7,0.27",
+        ];
+        run_one(&args, &one);
         for n in [2usize, 5, 8] {
             let dir = d.path().join(format!("{ext}{n}"));
             std::fs::create_dir_all(&dir).unwrap();
             let out = dir.join(format!("f.{ext}"));
-            let a = args(&out);
-            let v: Vec<&dyn AsRef<std::ffi::OsStr>> =
-                a.iter().map(|x| x as &dyn AsRef<std::ffi::OsStr>).collect();
-            let parts = run_shards(&v, &out, n);
+            let parts = run_shards(&args, &out, n);
             merge(&parts, None);
             for f in 0..5 {
                 let name = format!("f_{f:03}.{ext}");
@@ -451,7 +382,7 @@ fn sweep_rows(csv: &Path) -> Vec<String> {
 fn sweep_points_merged_equal_one_run_but_for_the_timings() {
     let d = tempfile::tempdir().unwrap();
     let s = scene16();
-    let base: [&dyn AsRef<std::ffi::OsStr>; 8] = [
+    let base: [Arg; 8] = [
         &"sweep",
         &s,
         &"--knob",
@@ -462,18 +393,13 @@ fn sweep_points_merged_equal_one_run_but_for_the_timings() {
         &"1",
     ];
     let one = d.path().join("one");
-    let mut a: Vec<&dyn AsRef<std::ffi::OsStr>> = vec![&"--quiet"];
-    a.extend_from_slice(&base);
-    a.extend_from_slice(&[&"--out", &one]);
-    run_ok(&a);
+    run_one(&base, &one);
     let want = sweep_rows(&one.join("sweep_step.csv"));
     assert_eq!(want.len(), 4);
     for n in [2usize, 5] {
         let dir = d.path().join(format!("n{n}"));
         let csv = dir.join("sweep_step.csv");
-        let mut a: Vec<&dyn AsRef<std::ffi::OsStr>> = base.to_vec();
-        a.extend_from_slice(&[&"--out", &dir]);
-        let parts = run_shards(&a, &csv, n);
+        let parts = run_shards_named(&base, &dir, &csv, n);
         merge(&parts, None);
         assert_eq!(sweep_rows(&csv), want, "N={n}");
         assert!(dir.join("sweep_step.png").exists());
@@ -486,7 +412,7 @@ fn merge_refuses_missing_duplicate_and_mismatched_parts_by_name() {
     let s = scene16();
     let rays = some_rays(d.path());
     let out = d.path().join("tau.npy");
-    let base: [&dyn AsRef<std::ffi::OsStr>; 7] = [
+    let base: [Arg; 7] = [
         &"fog",
         &"optical-depth",
         &s,
@@ -495,7 +421,7 @@ fn merge_refuses_missing_duplicate_and_mismatched_parts_by_name() {
         &"--out",
         &out,
     ];
-    let parts = run_shards(&base, &out, 3);
+    let parts = run_shards(&base[..5], &out, 3);
     let name = |p: &PathBuf| p.file_name().unwrap().to_string_lossy().into_owned();
     // missing: named by the part's file name
     let e = run_code(2, &[&"merge", &parts[0], &parts[2]]);
@@ -508,7 +434,7 @@ fn merge_refuses_missing_duplicate_and_mismatched_parts_by_name() {
     let e = run_code(2, &[&"merge", &parts[0], &parts[1], &parts[1], &parts[2]]);
     assert!(e.contains("shard 1/3 given twice"), "{e}");
     // mismatched option: the part and the key
-    let mut a: Vec<&dyn AsRef<std::ffi::OsStr>> = vec![&"--quiet"];
+    let mut a: Vec<Arg> = vec![&"--quiet"];
     a.extend_from_slice(&base);
     a.extend_from_slice(&[&"--integrator", &"thesis", &"--shard", &"1/3"]);
     run_ok(&a);
@@ -550,10 +476,7 @@ fn merge_refuses_missing_duplicate_and_mismatched_parts_by_name() {
         "{e}"
     );
     // another shard count
-    let mut a: Vec<&dyn AsRef<std::ffi::OsStr>> = vec![&"--quiet"];
-    a.extend_from_slice(&base);
-    a.extend_from_slice(&[&"--shard", &"1/2"]);
-    run_ok(&a);
+    run_ok(&base_with(&base, "1/2"));
     let half = PathBuf::from(format!("{}.shard-0001-of-0002.json", out.display()));
     let e = run_code(2, &[&"merge", &parts[0], &half, &parts[2]]);
     assert!(e.contains(&name(&half)) && e.contains("shard.count"), "{e}");
@@ -576,11 +499,9 @@ fn merge_refuses_missing_duplicate_and_mismatched_parts_by_name() {
     assert!(out.exists());
 }
 
-fn base_with<'a>(
-    base: &[&'a dyn AsRef<std::ffi::OsStr>],
-    shard: &'a str,
-) -> Vec<&'a dyn AsRef<std::ffi::OsStr>> {
-    let mut a: Vec<&dyn AsRef<std::ffi::OsStr>> = vec![&"--quiet"];
+/// `--quiet BASE… --shard SHARD`.
+fn base_with<'a>(base: &[Arg<'a>], shard: &'a str) -> Vec<Arg<'a>> {
+    let mut a: Vec<Arg> = vec![&"--quiet"];
     a.extend_from_slice(base);
     a.push(&"--shard");
     a.push(Box::leak(Box::new(shard.to_string())));
@@ -741,7 +662,7 @@ fn hostile_sidecars_are_refused_without_a_panic() {
     let d = tempfile::tempdir().unwrap();
     let rays = some_rays(d.path());
     let out = d.path().join("tau.npy");
-    let base: [&dyn AsRef<std::ffi::OsStr>; 7] = [
+    let base: [Arg; 7] = [
         &"fog",
         &"optical-depth",
         &scene16(),
@@ -750,7 +671,7 @@ fn hostile_sidecars_are_refused_without_a_panic() {
         &"--out",
         &out,
     ];
-    let parts = run_shards(&base, &out, 2);
+    let parts = run_shards(&base[..5], &out, 2);
     let good = support::read_json(&parts[1]);
     type Edit = fn(&mut serde_json::Value);
     let edits: [(&str, Edit); 12] = [
