@@ -213,6 +213,13 @@ impl Prepared {
         self.scene.volume.occlusion_resolution
     }
 
+    /// The cell lengths of the OPV (= EV) grid, (max − min)/dims in f64.
+    fn cell_size(&self) -> glam::DVec3 {
+        let v = &self.scene.volume;
+        let d = self.dims();
+        (v.max - v.min) / glam::DVec3::new(d[0] as f64, d[1] as f64, d[2] as f64)
+    }
+
     /// Light `l`'s share of the voxelised geometry after the self-occlusion offset: brume's
     /// `light_extinction` of the geometry alone (medium zeroed), C-order.
     fn moved(&self, l: usize) -> Vec<f32> {
@@ -233,8 +240,7 @@ fn ev_on_device(gpu: &Gpu, p: &Prepared, store: Store) -> ((Vol, Option<Vol>), D
     let sc = &p.scene;
     let dims = p.dims();
     let min = sc.volume.min;
-    let h =
-        (sc.volume.max - min) / glam::DVec3::new(dims[0] as f64, dims[1] as f64, dims[2] as f64);
+    let h = p.cell_size();
     let tol = sc.inject_tolerance;
     let mut rbfs: Vec<[f32; 4]> = Vec::new();
     for r in &sc.rbfs {
@@ -315,8 +321,7 @@ fn opv_on_device(
     let sc = &p.scene;
     let dims = p.dims();
     let min = sc.volume.min;
-    let hv =
-        (sc.volume.max - min) / glam::DVec3::new(dims[0] as f64, dims[1] as f64, dims[2] as f64);
+    let hv = p.cell_size();
     let s = sc.lights[l].position;
     // the light's cell, half-open: ⌊(S − min)/h⌋
     let lc: [i32; 3] =
