@@ -14,6 +14,26 @@ use brume::io::read_npy;
 use std::ffi::OsStr;
 use support::{diff_code, fixture, read_json, run, run_ok, stderr, write_f64};
 
+/// The `thesis` integrator with the command line's defaults (patch table n = 8, eq. 8.11 fixed,
+/// no culling, the slab of γ at 1e-9) over `scene`, and its table: what `brume budget` and
+/// `fog optical-depth --integrator thesis` use, built here from the library.
+fn thesis_defaults(
+    scene: &brume::fog::Scene,
+) -> (brume::patch::PatchTable, brume::fog::Layered<'_>) {
+    let bs = brume::bspline::BSpline::new(scene.fog.order).unwrap();
+    let table = brume::patch::PatchTable::build(&bs, 8).unwrap();
+    let lay = brume::fog::Layered::new(
+        &scene.fog,
+        brume::fog::PatchEval::Table(std::sync::Arc::new(table.clone())),
+        brume::fog::VerticalForm::Corrected,
+        None,
+        brume::fog::clip::slab_height(scene.fog.vertical.gamma, 1e-9),
+        None,
+    )
+    .unwrap();
+    (table, lay)
+}
+
 /// The largest `max_abs` of the budget's runs whose name starts with `f32` and involves no f16
 /// storage (the arithmetic-only runs).
 fn worst_f32_run(summary: &serde_json::Value) -> f64 {
@@ -31,7 +51,7 @@ fn worst_f32_run(summary: &serde_json::Value) -> f64 {
 
 #[test]
 fn fog_budget_accepts_an_independent_f32_port_and_rejects_a_half_texel_bug() {
-    use brume::fog::{camera_rays, Layered, PatchEval, Scene, VerticalForm};
+    use brume::fog::{camera_rays, Scene};
     let scene_path = fixture("fog/scene16.toml");
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("b");
@@ -58,17 +78,7 @@ fn fog_budget_accepts_an_independent_f32_port_and_rejects_a_half_texel_bug() {
     let scene = Scene::load(&scene_path).unwrap();
     let rays = camera_rays(&scene).unwrap();
     assert_eq!(map.shape, vec![rays.len()]);
-    let bs = brume::bspline::BSpline::new(scene.fog.order).unwrap();
-    let table = brume::patch::PatchTable::build(&bs, 8).unwrap();
-    let lay = Layered::new(
-        &scene.fog,
-        PatchEval::Table(std::sync::Arc::new(table.clone())),
-        VerticalForm::Corrected,
-        None,
-        brume::fog::clip::slab_height(scene.fog.vertical.gamma, 1e-9),
-        None,
-    )
-    .unwrap();
+    let (table, lay) = thesis_defaults(&scene);
     let reference: Vec<f64> = rays
         .iter()
         .map(|r| lay.walk(r, |_, _, _, _, _| {}))
@@ -257,7 +267,7 @@ fn budget_is_bit_identical_across_thread_counts() {
 /// budget accepts both.
 #[test]
 fn fog_budget_declared_f32_storage_is_tight_and_within_the_default() {
-    use brume::fog::{camera_rays, Layered, PatchEval, Scene, VerticalForm};
+    use brume::fog::{camera_rays, Scene};
     let scene_path = fixture("fog/scene16.toml");
     let dir = tempfile::tempdir().unwrap();
     let (dflt, decl) = (dir.path().join("default"), dir.path().join("declared"));
@@ -288,18 +298,8 @@ fn fog_budget_declared_f32_storage_is_tight_and_within_the_default() {
 
     let scene = Scene::load(&scene_path).unwrap();
     let rays = camera_rays(&scene).unwrap();
-    let bs = brume::bspline::BSpline::new(scene.fog.order).unwrap();
-    let table = brume::patch::PatchTable::build(&bs, 8).unwrap();
+    let (table, lay) = thesis_defaults(&scene);
     let table16 = table.rounded(brume::io::Dtype::F16);
-    let lay = Layered::new(
-        &scene.fog,
-        PatchEval::Table(std::sync::Arc::new(table.clone())),
-        VerticalForm::Corrected,
-        None,
-        brume::fog::clip::slab_height(scene.fog.vertical.gamma, 1e-9),
-        None,
-    )
-    .unwrap();
     let reference: Vec<f64> = rays
         .iter()
         .map(|r| lay.walk(r, |_, _, _, _, _| {}))
@@ -420,17 +420,7 @@ fn fog_budget_of_given_rays() {
     let reference = read_npy(&tau).unwrap().data;
     let scene = brume::fog::Scene::load(&scene_path).unwrap();
     let rays = brume::fog::Ray::from_rows(&[k, 7], &sub).unwrap();
-    let bs = brume::bspline::BSpline::new(scene.fog.order).unwrap();
-    let table = brume::patch::PatchTable::build(&bs, 8).unwrap();
-    let lay = brume::fog::Layered::new(
-        &scene.fog,
-        brume::fog::PatchEval::Table(std::sync::Arc::new(table.clone())),
-        brume::fog::VerticalForm::Corrected,
-        None,
-        brume::fog::clip::slab_height(scene.fog.vertical.gamma, 1e-9),
-        None,
-    )
-    .unwrap();
+    let (table, lay) = thesis_defaults(&scene);
     let port: Vec<f64> = rays
         .iter()
         .map(|r| support::f32_fog::ray_optical_depth(&scene, &table, &lay, r, 0.0))
