@@ -62,9 +62,10 @@ fn bytes(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
-/// Two EXR files hold the same channels with the same f32 bits (the headers differ only in the
-/// provenance attribute, the command line that wrote them).
-fn same_exr(a: &Path, b: &Path) {
+/// Two renders alike: the EXR files hold the same channels with the same f32 bits (the headers
+/// differ only in the provenance attribute, the command line that wrote them), and their PNG
+/// previews (beside them) are the same bytes.
+fn same_render(a: &Path, b: &Path) {
     let (x, y) = (
         brume::io::read_exr(a).unwrap(),
         brume::io::read_exr(b).unwrap(),
@@ -82,6 +83,12 @@ fn same_exr(a: &Path, b: &Path) {
             a.display()
         );
     }
+    assert!(
+        bytes(&a.with_extension("png")) == bytes(&b.with_extension("png")),
+        "{}: preview differs from {}",
+        b.display(),
+        a.display()
+    );
 }
 
 /// Two `.npy` JSON sidecars agree on everything but the provenance block.
@@ -110,12 +117,7 @@ fn fog_render_merged_equals_one_run_at_several_shard_counts() {
         let out = dir.join("img.exr");
         let parts = run_shards(&[&"fog", &"render", &s], &out, n);
         merge(&parts, None);
-        same_exr(&one, &out);
-        assert_eq!(
-            bytes(&one.with_extension("png")),
-            bytes(&dir.join("img.png")),
-            "N={n}"
-        );
+        same_render(&one, &out);
     }
     // the layered integrator and an .npy output (f64), with its sidecar
     let one = d.path().join("one.npy");
@@ -166,11 +168,7 @@ fn fog_sun_render_merged_equals_one_run() {
     let out = d.path().join("img.exr");
     let parts = run_shards(&base, &out, 4);
     merge(&parts, None);
-    same_exr(&one, &out);
-    assert_eq!(
-        bytes(&one.with_extension("png")),
-        bytes(&out.with_extension("png"))
-    );
+    same_render(&one, &out);
 }
 
 /// 11 rays of the scene's camera (a K×7 array), as a file.
@@ -228,11 +226,7 @@ fn fog_rays_optical_depths_and_ray_renders_merge_by_ray_ranges() {
         let out = d.path().join(format!("r_{n}.exr"));
         let parts = run_shards(&args, &out, n);
         merge(&parts, None);
-        same_exr(&one, &out);
-        assert_eq!(
-            bytes(&one.with_extension("png")),
-            bytes(&out.with_extension("png"))
-        );
+        same_render(&one, &out);
     }
 }
 
@@ -275,12 +269,7 @@ fn smoke_render_and_optical_depths_merged_equal_one_run() {
             let out = d.path().join(format!("{method}_{n}.exr"));
             let parts = run_shards(&args, &out, n);
             merge(&parts, None);
-            same_exr(&one, &out);
-            assert_eq!(
-                bytes(&one.with_extension("png")),
-                bytes(&out.with_extension("png")),
-                "{method} N={n}"
-            );
+            same_render(&one, &out);
         }
     }
     let pts = d.path().join("pts.npy");
