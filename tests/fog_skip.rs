@@ -136,6 +136,29 @@ fn skipping_exact_is_bit_identical_to_the_full_walk() {
 }
 
 #[test]
+fn skipping_exact_on_large_sparse_maps_is_bit_identical_to_the_full_walk() {
+    // maps large enough for the occupancy's blocks to keep the bounding boxes of their occupied
+    // cells, so that the walk leaves occupied blocks it provably misses
+    let mut rng = Lcg(31);
+    let mut nonzero_seen = 0;
+    for order in [1, 2, 4] {
+        for kind in [1, 2] {
+            for gamma in [0.9, 1e-100] {
+                let (rows, cols) = (150, 120);
+                let m = map(rows, cols, kind, &mut rng);
+                let fm = model(&m, rows, cols, order, false, gamma);
+                let (a, b) = (Exact::new(&fm), Exact::new(&fm).without_skipping());
+                let rs = rays(&mut rng, fm.bbox_xz(), 0.5 / fm.spline.fx.per_unit as f64);
+                nonzero_seen += rs.iter().filter(|r| b.optical_depth(r) != 0.0).count();
+                let label = format!("order {order} map {kind} γ {gamma} {rows}×{cols}");
+                check_all(&label, &a, &[&b], &rs);
+            }
+        }
+    }
+    assert!(nonzero_seen > 20, "{nonzero_seen}");
+}
+
+#[test]
 fn skipping_exact_layers_is_bit_identical_to_the_full_walk() {
     let mut rng = Lcg(99);
     for order in 1..=3 {

@@ -190,6 +190,41 @@ fn skipping_layered_is_bit_identical_to_the_full_walk() {
 }
 
 #[test]
+fn skipping_layered_on_large_sparse_maps_is_bit_identical_to_the_full_walk() {
+    // maps large enough for the occupancy's blocks to keep the bounding boxes of their occupied
+    // cells, so that the walk leaves occupied blocks it provably misses
+    let mut rng = Lcg(77);
+    let mut nonzero = 0;
+    for order in 1..=3 {
+        let bs = BSpline::new(order).unwrap();
+        let table = PatchEval::Table(Arc::new(PatchTable::build(&bs, 8).unwrap()));
+        for kind in [1, 2] {
+            for levels in [0, 2] {
+                let (rows, cols) = (120, 136);
+                let m = map(rows, cols, kind, &mut rng);
+                let mut fm = model(&m, rows, cols, order, kind == 2, 0.9);
+                if levels > 0 {
+                    decompose(&mut fm, levels).unwrap();
+                }
+                let rs = rays(&mut rng, fm.bbox_xz(), 0.5, 60);
+                for (patches, vertical) in [
+                    (&table, VerticalForm::Corrected),
+                    (&PatchEval::Exact, VerticalForm::Exact),
+                ] {
+                    let a = layered(&fm, patches, vertical, None, f64::INFINITY, None).unwrap();
+                    let b = layered(&fm, patches, vertical, None, f64::INFINITY, None)
+                        .unwrap()
+                        .without_skipping();
+                    let label = format!("order {order} map {kind} levels {levels} {}", a.name());
+                    nonzero += check(&label, &a, &b, &rs);
+                }
+            }
+        }
+    }
+    assert!(nonzero > 20, "{nonzero}");
+}
+
+#[test]
 fn empty_and_missed_maps_give_positive_zero() {
     // independent of the code: ρ = 0 everywhere on an all-zero map, and on a ray that stays
     // more than a support width away from the one non-zero coefficient
@@ -221,6 +256,53 @@ fn empty_and_missed_maps_give_positive_zero() {
                     assert_eq!(l.optical_depth(&r).to_bits(), 0, "{r:?}");
                 }
             }
+        }
+    }
+}
+
+#[test]
+fn far_above_the_fog_the_thesis_walk_skips_nothing_it_cannot_prove_zero() {
+    // independent of the code: 0.9^8000 is below the smallest double, so each cell's vertical
+    // factor is exactly 0 and a finite cell value times it is ±0 — but where the cell's value
+    // Σ c·patch·Δt/|Δu| overflows (coefficients of 4.5e307, a ray moving slowly across the
+    // map) it gives inf·0 = NaN, which a skip of the underflowing stretch would turn into 0:
+    // that map must keep its NaN
+    let bs = BSpline::new(2).unwrap();
+    let table = PatchEval::Table(Arc::new(PatchTable::build(&bs, 8).unwrap()));
+    let mut rng = Lcg(8);
+    for (value, want_nan) in [(0.8, false), (f64::MAX / 4.0, true)] {
+        let mut m = vec![0.0; 40 * 40];
+        for k in [19 * 40 + 19, 19 * 40 + 20, 20 * 40 + 19, 20 * 40 + 20] {
+            m[k] = value;
+        }
+        let fm = model(&m, 40, 40, 2, false, 0.9);
+        for vertical in [VerticalForm::Stated, VerticalForm::Corrected] {
+            let a = layered(&fm, &table, vertical, None, f64::INFINITY, None).unwrap();
+            let b = layered(&fm, &table, vertical, None, f64::INFINITY, None)
+                .unwrap()
+                .without_skipping();
+            let mut nan = 0;
+            for k in 0..60 {
+                // through the coefficients' cells (x ≈ 10, z ≈ 9.5), never below y = 8 000
+                let (y, dy) = [(10_000.0, 0.0), (-10_000.0, -0.3), (8_000.0, 0.2)][k % 3];
+                let speed = [1.0, 1e-3][k % 2];
+                let r = ray(
+                    [-1.0, y, 9.5 + rng.range(-0.5, 0.5)],
+                    [speed, dy, speed * rng.range(-0.02, 0.02)],
+                    f64::INFINITY,
+                );
+                let (x, w) = (a.optical_depth(&r), b.optical_depth(&r));
+                assert_eq!(
+                    x.to_bits(),
+                    w.to_bits(),
+                    "{value} {vertical:?} {r:?}: {x} vs {w}"
+                );
+                nan += usize::from(w.is_nan());
+                if !want_nan {
+                    assert_eq!(w.to_bits(), 0, "{r:?}");
+                }
+            }
+            assert_eq!(nan > 0, want_nan, "{value} {vertical:?}: {nan} NaN");
         }
     }
 }

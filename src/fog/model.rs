@@ -256,7 +256,46 @@ pub struct VerticalAlong {
     pub t_split: f64,
 }
 
+/// Bound on ρ^Y's exponent beyond which its factor is skipped as an exact zero
+/// ([`VerticalAlong::underflow_window`]).
+pub const UNDERFLOW_EXPONENT: f64 = 768.0;
+
 impl VerticalAlong {
+    /// `(t_lo, t_hi)` such that at every `t ≤ t_lo` and every `t ≥ t_hi` the exact exponent
+    /// `−λ·|y0r + dy·t|` is below `−UNDERFLOW_EXPONENT` (= −768) to within the rounding of
+    /// `t_lo`, `t_hi` (which moves it by at most `3ε·(768 + λ|y0r|) ≤ 0.34`), so that both
+    /// computed forms, [`VerticalAlong::exponent`] and [`VerticalAlong::exponent_exact`]
+    /// (absolute errors `≤ 4λε|y0r| + 4ε|e| ≤ 0.45 + 4ε|e|` there), are below −746, where
+    /// `libm::exp` returns exactly 0; `t_split` lies strictly inside. `(−∞, +∞)` where no such
+    /// bound is claimed (γ = 1, or `λ·|y0r| > 1e15`, where the exponent's rounding is not small
+    /// against the margin), and `(+∞, −∞)` for a horizontal ray whose constant exponent
+    /// underflows.
+    pub fn underflow_window(&self) -> (f64, f64) {
+        let none = (f64::NEG_INFINITY, f64::INFINITY);
+        let (lambda, y0r, dy) = (self.lambda, self.y0r, self.dy);
+        if !(lambda > 0.0) || !(lambda * y0r.abs() <= 1e15) {
+            return none;
+        }
+        let l = UNDERFLOW_EXPONENT / lambda;
+        if !l.is_finite() {
+            return none;
+        }
+        if dy == 0.0 {
+            // the exponent is −λ·|y0r| at every t, bit for bit (t_split is NaN)
+            return if lambda * y0r.abs() >= UNDERFLOW_EXPONENT {
+                (f64::INFINITY, f64::NEG_INFINITY)
+            } else {
+                none
+            };
+        }
+        let (u, w) = ((-l - y0r) / dy, (l - y0r) / dy);
+        if u < w {
+            (u, w)
+        } else {
+            (w, u)
+        }
+    }
+
     /// The exponent at `t`: `−λ·|y0r + dy·t|`, exactly 0 when λ = 0 (γ = 1) and at `t_split`
     /// itself (where the rounded `y0r + dy·t_split` need not vanish), so the two pieces beside
     /// a crossing both start from the exact peak. Elsewhere three roundings: absolute error

@@ -128,6 +128,9 @@ pub struct Dda2 {
     /// Crossing parameters of the current cell's exit faces per axis ([`Dda2::crossing`]),
     /// recomputed from the cell index whenever that axis steps.
     tc: [f64; 2],
+    /// `1/cell` and `1/d` per axis: only for estimates (the crossings divide).
+    inv_cell: [f64; 2],
+    inv_d: [f64; 2],
     steps_left: usize,
     done: bool,
 }
@@ -143,6 +146,8 @@ impl Dda2 {
             t: 0.0,
             t_end: 0.0,
             tc: [f64::INFINITY; 2],
+            inv_cell: [1.0 / grid.cell[0], 1.0 / grid.cell[1]],
+            inv_d: [1.0 / d[0], 1.0 / d[1]],
             steps_left: grid.dims[0].saturating_add(grid.dims[1]).saturating_add(1),
             done: true,
         };
@@ -201,6 +206,23 @@ impl Dda2 {
         }
     }
 
+    /// [`Dda2::crossing_at`] with the division by the direction replaced by a multiplication
+    /// with its reciprocal: within a few ulps of it (both round the same face offset), for
+    /// choosing which exact crossings are worth computing.
+    #[inline]
+    pub fn crossing_estimate(&self, a: usize, index: usize) -> f64 {
+        let d = self.d[a];
+        if d > 0.0 {
+            let face = self.grid.min[a] + (index + 1) as f64 * self.grid.cell[a];
+            (face - self.p[a]) * self.inv_d[a]
+        } else if d < 0.0 {
+            let face = self.grid.min[a] + index as f64 * self.grid.cell[a];
+            (face - self.p[a]) * self.inv_d[a]
+        } else {
+            f64::INFINITY
+        }
+    }
+
     /// The cell the walk stands in (the next step's cell unless [`Dda2::is_done`]).
     #[inline]
     pub fn cell(&self) -> [usize; 2] {
@@ -219,44 +241,6 @@ impl Dda2 {
         self.done || self.steps_left == 0
     }
 
-    /// The first cell index along axis `a`, from the current one in the direction of motion,
-    /// whose exit crossing is `> tau`; `None` if even the grid's last cell's is `≤ tau`.
-    /// Crossings are non-decreasing in the index along the motion (a correctly rounded,
-    /// monotone expression of the index), so it is found from an estimate and exact
-    /// comparisons of [`Dda2::crossing_at`].
-    fn first_after(&self, a: usize, tau: f64) -> Option<usize> {
-        let from = self.cell[a];
-        let up = self.d[a] > 0.0;
-        let stop = if up { self.grid.dims[a] - 1 } else { 0 };
-        let t = |c: usize| self.crossing_at(a, c);
-        if t(stop) <= tau {
-            return None;
-        }
-        if t(from) > tau {
-            return Some(from);
-        }
-        let x = (self.p[a] + self.d[a] * tau - self.grid.min[a]) / self.grid.cell[a];
-        let (lo, hi) = if up { (from, stop) } else { (stop, from) };
-        let mut c = if !(x >= lo as f64) {
-            lo
-        } else if x >= hi as f64 {
-            hi
-        } else {
-            x as usize
-        };
-        // t(stop) > tau: the first loop ends at stop at the latest; t(from) ≤ tau: the second
-        // one step past from at the latest
-        let next = |c: usize| if up { c + 1 } else { c - 1 };
-        let prev = |c: usize| if up { c - 1 } else { c + 1 };
-        while t(c) <= tau {
-            c = next(c);
-        }
-        while c != from && t(prev(c)) > tau {
-            c = prev(c);
-        }
-        Some(c)
-    }
-
     /// Skips, exactly, the steps the walk would yield while their exit crossing is `≤ tau`:
     /// the walk is left in the state [`Iterator::next`] would have reached after yielding them
     /// (the same cell, crossing times and entry parameter, bit for bit), or ended if one of
@@ -266,33 +250,51 @@ impl Dda2 {
     /// Why it is exact: a step crosses every pending face crossing equal to the smallest one,
     /// so the walk consumes each axis' non-decreasing crossing sequence in time order; after
     /// every crossing `≤ tau` is consumed, axis `a` stands at the first index whose crossing
-    /// exceeds `tau`, the entry parameter is the running maximum of the previous one and the
-    /// consumed crossings (clipped to the range's end), and the walk has ended iff one of them
-    /// reached the range's end or an axis would have left the grid. The steps yielded in
-    /// between are those whose exit crossing is `≤ tau`: each lies in the index box between
-    /// the current cell and the resumed one.
+    /// exceeds `tau` ([`first_after`]), the entry parameter is the running maximum of the
+    /// previous one and the consumed crossings (clipped to the range's end), and the walk has
+    /// ended iff one of them reached the range's end or an axis would have left the grid. The
+    /// steps yielded in between are those whose exit crossing is `≤ tau`: each lies in the
+    /// index box between the current cell and the resumed one.
     pub fn advance_past(&mut self, tau: f64) {
         let t_next = self.tc[0].min(self.tc[1]);
         if self.is_done() || !(t_next <= tau) || self.tc.iter().any(|t| t.is_nan()) {
             return;
         }
         let mut cell = self.cell;
+        let mut tc = self.tc;
         let mut last = f64::NEG_INFINITY;
         let mut advanced = 0usize;
         for a in 0..2 {
-            if self.d[a] == 0.0 {
+            let d = self.d[a];
+            if d == 0.0 {
                 continue;
             }
-            let Some(c) = self.first_after(a, tau) else {
+            let (inc, stop) = if d > 0.0 {
+                (1, self.grid.dims[a] - 1)
+            } else {
+                (-1, 0)
+            };
+            // where the ray is at tau, in cells: the estimate the search starts from
+            let x = (self.p[a] + d * tau - self.grid.min[a]) * self.inv_cell[a];
+            let Some((c, t_c, t_before)) = first_after(
+                self.cell[a] as i64,
+                stop as i64,
+                inc,
+                self.tc[a],
+                tau,
+                x.floor(),
+                |c| self.crossing_at(a, c as usize),
+            ) else {
                 self.done = true;
                 return;
             };
+            let c = c as usize;
             if c != self.cell[a] {
-                let before = if self.d[a] > 0.0 { c - 1 } else { c + 1 };
-                last = last.max(self.crossing_at(a, before));
+                last = last.max(t_before);
                 advanced += c.abs_diff(self.cell[a]);
             }
             cell[a] = c;
+            tc[a] = t_c;
         }
         if last >= self.t_end {
             self.done = true;
@@ -303,7 +305,69 @@ impl Dda2 {
         self.steps_left = self.steps_left.saturating_sub(advanced).max(1);
         self.cell = cell;
         self.t = last.min(self.t_end).max(self.t);
-        self.tc = [self.crossing(0), self.crossing(1)];
+        self.tc = tc;
+    }
+}
+
+/// The search both walks' `advance_past` make along one axis: the first cell index `c` from
+/// `from` towards `stop` (one step `inc = ±1` at a time) whose exit crossing `t(c)` is `> tau`,
+/// with `t(c)` and `t(c − inc)` (`−∞` when `c = from`); `None` if even `t(stop) ≤ tau`.
+/// `t_from` is `t(from)`, `guess` any estimate of `c` (a NaN or one out of range is clamped).
+///
+/// The crossings must be non-decreasing in the index along the motion (a correctly rounded,
+/// monotone expression of the index): then the answer is found from the estimate by exact
+/// comparisons only, each of the values returned being one `t` the caller would compute.
+/// Costs two evaluations of `t` when the estimate is right, one more per cell it is off by;
+/// none when `t_from > tau`.
+#[inline(always)]
+fn first_after(
+    from: i64,
+    stop: i64,
+    inc: i64,
+    t_from: f64,
+    tau: f64,
+    guess: f64,
+    t: impl Fn(i64) -> f64,
+) -> Option<(i64, f64, f64)> {
+    if t_from > tau {
+        return Some((from, t_from, f64::NEG_INFINITY));
+    }
+    if from == stop {
+        return None;
+    }
+    // t(from) ≤ tau: the answer lies in (from, stop]
+    let (lo, hi) = if inc > 0 {
+        (from + 1, stop)
+    } else {
+        (stop, from - 1)
+    };
+    let mut c = if guess >= hi as f64 {
+        hi
+    } else if guess >= lo as f64 {
+        guess as i64
+    } else {
+        lo
+    };
+    let mut t_c = t(c);
+    while t_c <= tau {
+        if c == stop {
+            return None;
+        }
+        c += inc;
+        t_c = t(c);
+    }
+    // t(c) > tau; step back while the previous crossing is after tau too
+    loop {
+        let b = c - inc;
+        if b == from {
+            return Some((c, t_c, t_from));
+        }
+        let t_b = t(b);
+        if t_b <= tau {
+            return Some((c, t_c, t_b));
+        }
+        c = b;
+        t_c = t_b;
     }
 }
 
@@ -393,6 +457,8 @@ pub struct Dda2Recip {
     stop: [i64; 2],
     off: [f64; 2],
     inv: [f64; 2],
+    /// `d/h` per moving axis: only for estimates.
+    dl: [f64; 2],
     t: f64,
     t_end: f64,
     tc: [f64; 2],
@@ -409,6 +475,7 @@ impl Dda2Recip {
             stop: [0, 0],
             off: [f64::INFINITY; 2],
             inv: [1.0; 2],
+            dl: [0.0; 2],
             t: 0.0,
             t_end: 0.0,
             tc: [f64::INFINITY; 2],
@@ -443,6 +510,7 @@ impl Dda2Recip {
             it.stop[a] = stop;
             it.off[a] = off;
             it.inv[a] = inv;
+            it.dl[a] = dl;
             let near = (before as f64 + off) * inv;
             let far = (last as f64 + off) * inv;
             if near > lo {
@@ -506,46 +574,6 @@ impl Dda2Recip {
         }
     }
 
-    /// The first cell index along axis `a`, from the current one in the direction of motion,
-    /// whose exit crossing is `> tau`; `None` if even the last cell's is `≤ tau`. Crossings are
-    /// non-decreasing in the index (a monotone rounding of a monotone expression), so the
-    /// first such index is found from an estimate and a few exact comparisons.
-    #[inline(always)]
-    fn first_after(&self, a: usize, tau: f64) -> Option<i64> {
-        let (inc, from, stop) = (self.inc[a], self.cell[a], self.stop[a]);
-        let t = |c: i64| (c as f64 + self.off[a]) * self.inv[a];
-        if t(stop) <= tau {
-            return None;
-        }
-        if t(from) > tau {
-            return Some(from);
-        }
-        // estimate: (c + off)·inv > tau ⇔ c > tau/inv − off (inc = 1) or c < tau/inv − off
-        let x = tau / self.inv[a] - self.off[a];
-        let guess = if inc > 0 {
-            x.floor() + 1.0
-        } else {
-            x.ceil() - 1.0
-        };
-        let (lo, hi) = if inc > 0 { (from, stop) } else { (stop, from) };
-        let mut c = if guess >= hi as f64 {
-            hi
-        } else if guess >= lo as f64 {
-            guess as i64
-        } else {
-            lo
-        };
-        // t(stop) > tau: the first loop ends at stop at the latest; t(from) ≤ tau: the second
-        // at from + inc at the latest
-        while t(c) <= tau {
-            c += inc;
-        }
-        while c != from && t(c - inc) > tau {
-            c -= inc;
-        }
-        Some(c)
-    }
-
     /// Skips, exactly, the steps the walk would yield while their exit crossing is `≤ tau`: the
     /// walk is left in the state [`Iterator::next`] would have reached after yielding them (the
     /// same cell, crossing times and entry parameter, bit for bit), or ended if one of them
@@ -556,9 +584,9 @@ impl Dda2Recip {
     /// Why it is exact: a step crosses every pending face crossing equal to the smallest one,
     /// so the walk consumes each axis' (non-decreasing) crossing sequence in time order; after
     /// every crossing `≤ tau` is consumed, axis `a` stands at the first index whose crossing
-    /// exceeds `tau`, its entry parameter is the running maximum of the consumed crossings, and
-    /// the walk has ended iff one of them reached the range's end (the last cell's exit is at
-    /// least the end: [`Dda2Recip`]'s documentation).
+    /// exceeds `tau` ([`first_after`]), its entry parameter is the running maximum of the
+    /// consumed crossings, and the walk has ended iff one of them reached the range's end (the
+    /// last cell's exit is at least the end: [`Dda2Recip`]'s documentation).
     #[inline(always)]
     pub fn advance_past(&mut self, tau: f64) {
         let t_next = if self.tc[1] < self.tc[0] {
@@ -570,24 +598,41 @@ impl Dda2Recip {
             return;
         }
         let mut cell = self.cell;
+        let mut tc = self.tc;
         let mut t = self.t;
         let mut advanced = 0usize;
         for a in 0..2 {
-            if self.inc[a] == 0 {
+            let inc = self.inc[a];
+            if inc == 0 {
                 continue;
             }
-            let Some(c) = self.first_after(a, tau) else {
+            // (c + off)·inv > tau ⇔ c > tau·dl − off (inc = 1) or c < tau·dl − off (inc = −1)
+            let x = tau * self.dl[a] - self.off[a];
+            let guess = if inc > 0 {
+                x.floor() + 1.0
+            } else {
+                x.ceil() - 1.0
+            };
+            let Some((c, t_c, t_before)) = first_after(
+                self.cell[a],
+                self.stop[a],
+                inc,
+                self.tc[a],
+                tau,
+                guess,
+                |c| self.exit_crossing(a, c),
+            ) else {
                 self.done = true;
                 return;
             };
             if c != self.cell[a] {
-                let last = self.exit_crossing(a, c - self.inc[a]);
-                if last > t {
-                    t = last;
+                if t_before > t {
+                    t = t_before;
                 }
                 advanced += (c - self.cell[a]).unsigned_abs() as usize;
             }
             cell[a] = c;
+            tc[a] = t_c;
         }
         if t >= self.t_end {
             self.done = true;
@@ -598,11 +643,7 @@ impl Dda2Recip {
         self.steps_left = self.steps_left.saturating_sub(advanced).max(1);
         self.cell = cell;
         self.t = t;
-        for a in 0..2 {
-            if self.inc[a] != 0 {
-                self.tc[a] = self.exit_crossing(a, cell[a]);
-            }
-        }
+        self.tc = tc;
     }
 
     /// Whether the walk has ended (the next [`Iterator::next`] yields nothing).

@@ -53,12 +53,15 @@
 //!   0 and drops the carry. An [`Occupancy`] pyramid over the layer's piece cells gives, at such
 //!   a cell, the largest aligned empty block around it and the bounding box of the occupied
 //!   cells (the support of the non-zero coefficients' `φ_{j,k}`, clipped exactly on the cells
-//!   the walk crosses); the walk jumps to the block's exit, or to where the ray enters the box
-//!   (or ends, if it moves away from it). A ray's cost then grows with the occupied cells and
-//!   the empty blocks it crosses (logarithmically many per occupied stretch), not with the
-//!   map's width; a ray missing the support costs one cell.
+//!   the walk crosses), and [`Occupancy::empty_until`] the exit of the largest empty region
+//!   around it that it finds: the block, a larger block whose occupied cells' bounding box the
+//!   walk provably never enters (tested in the walk's own crossing times), or where the ray
+//!   enters the occupied cells' box (the walk ends if it moves away from the box or misses
+//!   it). The walk jumps there. A ray's cost then grows with the occupied cells and the blocks
+//!   it crosses near them, not with the map's width; a ray missing the support costs one cell.
 //! - **Underflowing vertical factor**: where the exact exponent `−λ·|y0r + dy·t|` is below
-//!   `−768` (`t ≤ t_lo` or `t ≥ t_hi`, `underflow_window`), the computed one is below `−746`:
+//!   `−768` (`t ≤ t_lo` or `t ≥ t_hi`,
+//!   [`crate::fog::model::VerticalAlong::underflow_window`]), the computed one is below `−746`:
 //!   with `λ·|y0r| ≤ 1e15` (checked per ray), `exponent_exact`'s absolute error is at most
 //!   `4λε|y0r| + 4ε|e| ≤ 0.45 + 4ε|e|`, and the rounding of `t_lo`, `t_hi` moves the exact
 //!   exponent by at most `3ε·(768 + λ|y0r|) ≤ 0.34`. `libm::exp` returns exactly 0 below
@@ -80,7 +83,7 @@
 //! — a few tens of ε relative to `len·e^{…}·Σ|r_k|/(k+1)`, the same form as
 //! [`crate::num::expint`]'s bound.
 
-use crate::fog::model::{FogModel, Layer, Vertical, VerticalAlong};
+use crate::fog::model::{FogModel, Layer, Vertical};
 use crate::fog::occupancy::Occupancy;
 use crate::fog::piece::infinite_piece;
 use crate::fog::ray::Ray;
@@ -754,85 +757,14 @@ impl LayerSkip {
     }
 
     /// The parameter up to which the walk `it`, having just left the empty cell `cell`,
-    /// crosses empty cells only: the largest exit crossing of an empty region holding `cell`
-    /// (its aligned empty block of the pyramid; the slab beyond the occupied cells' bounding box
-    /// along an axis, whose exit is `+∞` when the ray moves away from the box; `+∞` for a
-    /// layer without an occupied cell).
+    /// crosses empty cells only ([`Occupancy::empty_until`]).
     #[inline(always)]
     fn empty_until(&self, it: &crate::grid::dda2::Dda2Recip, cell: [usize; 2]) -> f64 {
-        let o = &self.occupancy;
-        let Some((blo, bhi)) = o.bbox() else {
-            return f64::INFINITY;
-        };
-        let mut until = f64::NEG_INFINITY;
-        if let Some((lo, hi)) = o.empty_block(cell) {
-            let mut t = f64::INFINITY;
-            for a in 0..2 {
-                let last = match it.direction(a) {
-                    1 => hi[a],
-                    -1 => lo[a],
-                    _ => continue,
-                };
-                t = t.min(it.exit_crossing(a, last as i64));
-            }
-            until = until.max(t);
-        }
-        for a in 0..2 {
-            let dir = it.direction(a);
-            let t = if cell[a] < blo[a] {
-                if dir > 0 {
-                    it.exit_crossing(a, blo[a] as i64 - 1)
-                } else {
-                    f64::INFINITY
-                }
-            } else if cell[a] > bhi[a] {
-                if dir < 0 {
-                    it.exit_crossing(a, bhi[a] as i64 + 1)
-                } else {
-                    f64::INFINITY
-                }
-            } else {
-                continue;
-            };
-            until = until.max(t);
-        }
-        until
-    }
-}
-
-/// Bound on the exponent of ρ^Y beyond which the exact kernel's vertical factor is skipped:
-/// where the exact exponent `−λ·|y0r + dy·t|` is below `−UNDERFLOW_EXPONENT`, the computed one
-/// is below −746 (module documentation, "Skipping"), where `libm::exp` returns exactly 0.
-const UNDERFLOW_EXPONENT: f64 = 768.0;
-
-/// `(t_lo, t_hi)` such that every piece of the ray inside `t ≤ t_lo` or `t ≥ t_hi` has a
-/// vertical factor that underflows to exactly 0 in the kernel's arithmetic (module
-/// documentation, "Skipping"); `(−∞, +∞)` where no such bound is claimed (γ = 1, or
-/// `λ·|y0r| > 1e15`, where the exponent's rounding is not small against the margin), and
-/// `(+∞, −∞)` for a horizontal ray whose constant exponent underflows.
-fn underflow_window(a: &VerticalAlong) -> (f64, f64) {
-    let none = (f64::NEG_INFINITY, f64::INFINITY);
-    let (lambda, y0r, dy) = (a.lambda, a.y0r, a.dy);
-    if !(lambda > 0.0) || !(lambda * y0r.abs() <= 1e15) {
-        return none;
-    }
-    let l = UNDERFLOW_EXPONENT / lambda;
-    if !l.is_finite() {
-        return none;
-    }
-    if dy == 0.0 {
-        // the exponent is −λ·|y0r| at every t, bit for bit (t_split is NaN)
-        return if lambda * y0r.abs() >= UNDERFLOW_EXPONENT {
-            (f64::INFINITY, f64::NEG_INFINITY)
-        } else {
-            none
-        };
-    }
-    let (u, w) = ((-l - y0r) / dy, (l - y0r) / dy);
-    if u < w {
-        (u, w)
-    } else {
-        (w, u)
+        let dir = [it.direction(0), it.direction(1)];
+        let exit = |a, i: usize| it.exit_crossing(a, i as i64);
+        self.occupancy
+            .empty_until(cell, dir, exit, exit)
+            .unwrap_or(f64::NEG_INFINITY)
     }
 }
 
@@ -975,7 +907,7 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
     let expo = |t: f64| along.exponent_exact(t);
     // pieces inside t ≤ t_lo or t ≥ t_hi integrate to ±0 and leave the carry dropped
     let (t_lo, t_hi) = match skip {
-        Some(s) if s.underflow => underflow_window(&along),
+        Some(s) if s.underflow => along.underflow_window(),
         _ => (f64::NEG_INFINITY, f64::INFINITY),
     };
     if t1 <= t_lo || t0 >= t_hi {

@@ -43,15 +43,32 @@
 //!   which the full walk computes too. The cell's crossing times, visit and vertical factor
 //!   (`+0` skips it) are unchanged.
 //! - **Optical depth in f64** ([`RayIntegrator::optical_depth`]): at an empty cell the walk
-//!   jumps to where the ray leaves the pyramid's largest empty block around it
-//!   ([`crate::grid::dda2::Dda2::advance_past`]: the same cells and crossing times as stepping,
-//!   bit for bit). Every step skipped is a cell of the block or of zero length; with
+//!   jumps to where the ray leaves the largest empty region around it that the level's
+//!   occupancy finds ([`Occupancy::empty_until`]: the largest aligned empty block, a larger
+//!   block whose occupied cells' bounding box the walk provably never enters, the slab beyond
+//!   the occupied cells' box; a level without an occupied cell is not walked), by
+//!   [`crate::grid::dda2::Dda2::advance_past`] (the same cells and crossing times as stepping,
+//!   bit for bit). Every step skipped is an empty cell or of zero length; with
 //!   `|t| ≤ 1e140` over the level's range (so a table cell's scale `Δt/|Δu|` is finite,
 //!   `|Δu| ≥ 2⁻⁵³⁷` when it is positive) and the exponent bound above, each would add `+0` to
 //!   a sum that is never `−0`, and early termination cannot trigger on an unchanged sum.
 //!   Skipped cells are not visited, so the jump is never taken by [`Layered::walk`]. A ray's
-//!   cost then grows with the occupied cells and the empty blocks it crosses, not with the
-//!   map's width. The R-arithmetic walks do not jump: their crossing times are recomputed in
+//!   cost then grows with the occupied cells and the blocks it crosses near them, not with the
+//!   map's width.
+//! - **Underflowing vertical factor** (optical depth in f64, sampled table, stated or corrected
+//!   form): where the exponent of ρ^Y is below −768 (`t ≤ t_lo` or `t ≥ t_hi`,
+//!   [`crate::fog::model::VerticalAlong::underflow_window`]; its bound holds for the walk's
+//!   exponent, which is [`crate::fog::model::VerticalAlong::exponent`] in f64) both ends of a
+//!   cell's segment have `exp(e) = +0`, `fog_y` is not inside it, so `∫ρ^Y dt =
+//!   len·0·∫e^{cσ} = +0` (finite exponents: `λ·(|y0r| + |dy|·|t|) < 1e300` is checked per
+//!   level) and the cell adds `val·0 = ±0` (divided by `Δt` for the corrected form) — if `val`
+//!   is finite: `|Σ c·patch| ≤ 1e6` in every cell (checked when built, from the largest
+//!   coefficient per layer, the terms per cell and the table's largest texel,
+//!   [`PatchLookup::magnitude`]) and the scale bound above keep `|val| < 1e308`. The walk then
+//!   starts past `t_lo` and ends at `t_hi`; a level whose range lies outside `(t_lo, t_hi)` is
+//!   not walked. Maps whose bound fails, the exact patches and the exact form skip no
+//!   underflow.
+//! - The R-arithmetic walks do not jump: their crossing times are recomputed in
 //!   `R`, whose division may not be monotone (approximate reciprocals), so the closed form of
 //!   the running maximum is not available there.
 
@@ -155,6 +172,13 @@ pub trait PatchLookup: Sync {
     fn samples(&self) -> Option<usize> {
         None
     }
+
+    /// A bound on `|lookup(..)|` over every patch and every pair of points of the unit cell,
+    /// if the table knows one (the default: `None`). It lets the traversal skip cells whose
+    /// vertical factor underflows (module documentation, "Skipping").
+    fn magnitude(&self) -> Option<f64> {
+        None
+    }
 }
 
 /// Where each cell's basis-function integrals come from.
@@ -189,6 +213,16 @@ impl PatchLookup for crate::patch::PatchTable {
     fn samples(&self) -> Option<usize> {
         Some(self.n())
     }
+
+    /// The largest `|texel|` (a lookup returns one texel; non-finite texels give `None`).
+    fn magnitude(&self) -> Option<f64> {
+        let m = self
+            .texels()
+            .iter()
+            .fold(0.0f64, |m, &t| m.max((t as f64).abs()));
+        let finite = self.texels().iter().all(|t| t.is_finite());
+        finite.then_some(m)
+    }
 }
 
 /// The layers of one pyramid level and the level's cell grid (fog-local coordinates).
@@ -221,6 +255,9 @@ pub struct Layered<'a> {
     name: &'static str,
     /// Skip provably-zero work (module documentation, "Skipping").
     skip: bool,
+    /// Whether every cell's `|Σ c·patch|` is provably `≤ 1e6`, so that a cell whose vertical
+    /// factor underflows adds `±0` (module documentation, "Skipping").
+    underflow: bool,
 }
 
 fn layer_cells(l: &Layer) -> ([i64; 2], [i64; 2]) {
@@ -338,6 +375,34 @@ impl<'a> Layered<'a> {
             PatchEval::Exact => "exact-patch",
             PatchEval::Table(_) => "thesis",
         };
+        let underflow = vertical != VerticalForm::Exact
+            && match &patches {
+                PatchEval::Table(t) => t.magnitude().is_some_and(|p| {
+                    levels.iter().all(|g| {
+                        let sum: f64 = g
+                            .layers
+                            .iter()
+                            .map(|&li| {
+                                let l = &model.layers[li];
+                                let c = l
+                                    .coefs
+                                    .iter()
+                                    .map(|c| {
+                                        if c.is_finite() {
+                                            c.abs()
+                                        } else {
+                                            f64::INFINITY
+                                        }
+                                    })
+                                    .fold(0.0, f64::max);
+                                c * (l.fx.support() * l.fz.support()) as f64
+                            })
+                            .sum();
+                        sum * p <= 1e6
+                    })
+                }),
+                PatchEval::Exact => false,
+            };
         Ok(Layered {
             model,
             vertical,
@@ -348,6 +413,7 @@ impl<'a> Layered<'a> {
             levels,
             name,
             skip: true,
+            underflow,
         })
     }
 
@@ -482,6 +548,24 @@ impl<'a> Layered<'a> {
                         || (expo(ta) >= -1e300 && expo(tb) >= -1e300))
             };
             let jump = jump && occ.is_some() && zero_ok(t_lo, t_end);
+            if jump && occ.is_some_and(|o| o.bbox().is_none()) {
+                // no cell of the level holds a non-zero coefficient
+                continue;
+            }
+            // where ρ^Y underflows, every cell adds ±0 (module documentation, "Skipping")
+            let window = jump
+                && self.underflow
+                && v.lambda * (va.y0r.abs() + va.dy.abs() * t_lo.abs().max(t_end.abs())) < 1e300;
+            let (u_lo, u_hi) = if window {
+                va.underflow_window()
+            } else {
+                (f64::NEG_INFINITY, f64::INFINITY)
+            };
+            if t_end <= u_lo || t_lo >= u_hi {
+                continue;
+            }
+            let dir = d.map(|x| (x > 0.0) as i64 - (x < 0.0) as i64);
+            let mut after_occupied = false;
             let t_end_r = r(t_end);
             let grid_min = [r(g.grid.min[0]), r(g.grid.min[1])];
             let crossing = |a: usize, i: usize| -> R {
@@ -496,28 +580,41 @@ impl<'a> Layered<'a> {
             let rmin = |x: R, y: R| if y < x { y } else { x };
             let mut t_prev_r: Option<R> = None;
             let mut dda = g.grid.traverse(p, d, t0, tl);
+            if u_lo > t_lo {
+                dda.advance_past(u_lo);
+                t_prev_r = Some(r(dda.t()));
+            }
             while let Some(step) = dda.next() {
                 let (ta, tb) = (step.t_enter, step.t_exit);
+                if ta >= u_hi {
+                    break;
+                }
                 let ta_r = t_prev_r.unwrap_or_else(|| r(ta));
                 let t_next_r = rmin(crossing(0, step.cell[0]), crossing(1, step.cell[1]));
                 let tb_r = rmin(t_next_r, t_end_r);
                 let tb_r = if tb_r < ta_r { ta_r } else { tb_r };
                 t_prev_r = Some(tb_r);
-                let occupied = occ.is_none_or(|o| o.occupied(step.cell));
-                if !occupied && jump {
-                    // this cell and every step up to the empty block's exit add +0: resume
-                    // where the walk leaves the block (steps of zero length on the way only)
-                    if let Some((blo, bhi)) = occ.and_then(|o| o.empty_block(step.cell)) {
-                        let mut tau = f64::INFINITY;
-                        for a in 0..2 {
-                            let end = if d[a] > 0.0 { bhi[a] } else { blo[a] };
-                            tau = tau.min(dda.crossing_at(a, end));
+                let occupied = match occ {
+                    None => true,
+                    // after an occupied cell the next one is likely occupied too: its own bit
+                    // first; after a jump (or at the start) the pyramid from the top down
+                    Some(o) if jump && !(after_occupied && o.occupied(step.cell)) => {
+                        let exit = |a, i| dda.crossing_at(a, i);
+                        let estimate = |a, i| dda.crossing_estimate(a, i);
+                        if let Some(tau) = o.empty_until(step.cell, dir, exit, estimate) {
+                            // this cell and every step up to the empty region's exit add +0:
+                            // resume where the walk leaves it (steps of zero length on the
+                            // way only)
+                            dda.advance_past(tau);
+                            t_prev_r = Some(r(dda.t()));
+                            after_occupied = false;
+                            continue;
                         }
-                        dda.advance_past(tau);
-                        t_prev_r = Some(r(dda.t()));
+                        after_occupied = true;
+                        true
                     }
-                    continue;
-                }
+                    Some(o) => o.occupied(step.cell),
+                };
                 if !(tb > ta) {
                     continue;
                 }
