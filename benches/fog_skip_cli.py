@@ -9,14 +9,16 @@ the command on 2 000 and on 500 000 of them, alternating, one thread. The per-ra
 difference of the median wall (and user) times over the difference in ray count: the fixed cost
 (reading the 134 MB map, building the integrator and its occupancy) cancels.
 
-usage: fog_skip_cli.py BRUME_BINARY [--integrator exact|thesis ...] [--repeats N] [--work DIR]
+With several binaries (an A/B of builds) the runs alternate between them, in the same rounds.
+
+usage: fog_skip_cli.py BRUME_BINARY... [--integrator exact|thesis ...] [--repeats N] [--work DIR]
 """
 import argparse, os, subprocess, statistics
 
 import numpy as np
 
 ap = argparse.ArgumentParser()
-ap.add_argument("brume")
+ap.add_argument("brume", nargs="+")
 ap.add_argument("--integrator", nargs="+", default=["exact", "thesis"])
 ap.add_argument("--repeats", type=int, default=5)
 ap.add_argument("--work", default="target/fog-skip-cli")
@@ -56,9 +58,9 @@ r[:, 3], r[:, 4], r[:, 5], r[:, 6] = 1.0, rng.uniform(-1e-3, 1e-3, k), rng.unifo
 np.save(w("all.npy"), r)
 
 
-def run(rays, integrator, out):
+def run(rays, integrator, out, brume=a.brume[0]):
     t = w("time.txt")
-    subprocess.run(["/usr/bin/time", "-o", t, "-f", "%e %U", a.brume, "fog", "optical-depth",
+    subprocess.run(["/usr/bin/time", "-o", t, "-f", "%e %U", brume, "fog", "optical-depth",
                     w("scene.toml"), "--rays", rays, "--out", out, "--integrator", integrator,
                     "--threads", "1", "--quiet"], check=True)
     wall, user = open(t).read().split()[-2:]
@@ -72,13 +74,16 @@ for name, s in sizes.items():
     np.save(w(f"miss_{name}.npy"), miss[:s])
 print(f"{n}² sparse16: {len(miss)} of {k} rays meet no density; timing {sizes} of them")
 for integ in a.integrator:
-    times = {name: [] for name in sizes}
+    times = {(b, name): [] for b in a.brume for name in sizes}
     for _ in range(a.repeats):
-        for name in sizes:
-            times[name].append(run(w(f"miss_{name}.npy"), integ, w(f"out_{name}.npy")))
-    med = {name: [statistics.median(x[i] for x in v) for i in (0, 1)] for name, v in times.items()}
+        for b in a.brume:
+            for name in sizes:
+                times[b, name].append(run(w(f"miss_{name}.npy"), integ, w(f"out_{name}.npy"), b))
     dn = sizes["big"] - sizes["small"]
-    per_wall = (med["big"][0] - med["small"][0]) / dn * 1e9
-    per_user = (med["big"][1] - med["small"][1]) / dn * 1e9
-    print(f"{integ:<7} median wall small {med['small'][0]:.2f} s, big {med['big'][0]:.2f} s; "
-          f"per ray {per_wall:.0f} ns wall, {per_user:.0f} ns user")
+    for b in a.brume:
+        med = {name: [statistics.median(x[i] for x in times[b, name]) for i in (0, 1)]
+               for name in sizes}
+        per_wall = (med["big"][0] - med["small"][0]) / dn * 1e9
+        per_user = (med["big"][1] - med["small"][1]) / dn * 1e9
+        print(f"{integ:<7} {b}: median wall small {med['small'][0]:.2f} s, big {med['big'][0]:.2f} s; "
+              f"per ray {per_wall:.0f} ns wall, {per_user:.0f} ns user")

@@ -152,6 +152,18 @@ impl Occupancy {
     pub fn empty_block(&self, cell: [usize; 2]) -> Option<([usize; 2], [usize; 2])> {
         // a block is empty only if every block it contains is: the first empty level from the
         // top is the largest
+        self.first_level(cell, |_, _| false)
+            .map(|k| self.block(cell, k))
+    }
+
+    /// The first level `k` from the top whose block around `cell` is empty or is accepted by
+    /// `leave(k, block index)`; `None` if there is none (the cell is occupied).
+    #[inline(always)]
+    fn first_level(
+        &self,
+        cell: [usize; 2],
+        mut leave: impl FnMut(usize, usize) -> bool,
+    ) -> Option<usize> {
         let mut k = self.levels.len();
         loop {
             if k == 0 {
@@ -159,16 +171,23 @@ impl Occupancy {
             }
             k -= 1;
             let (d, flags) = &self.levels[k];
-            if !flags.get((cell[1] >> k) * d[0] + (cell[0] >> k)) {
-                break;
+            let b = (cell[1] >> k) * d[0] + (cell[0] >> k);
+            if !flags.get(b) || leave(k, b) {
+                return Some(k);
             }
         }
+    }
+
+    /// The level-`k` block holding `cell`, as inclusive `(min, max)` cell indices per axis
+    /// (clipped to the grid).
+    #[inline(always)]
+    fn block(&self, cell: [usize; 2], k: usize) -> ([usize; 2], [usize; 2]) {
         let lo = [(cell[0] >> k) << k, (cell[1] >> k) << k];
         let hi = [
             (lo[0] + (1 << k) - 1).min(self.dims[0] - 1),
             (lo[1] + (1 << k) - 1).min(self.dims[1] - 1),
         ];
-        Some((lo, hi))
+        (lo, hi)
     }
 
     /// For an empty cell (inside the grid) that a cell walk stands in, a parameter up to which
@@ -226,32 +245,16 @@ impl Occupancy {
         }
         // the block to leave: the largest empty one, or a larger one whose occupied cells the
         // walk misses
-        let mut k = self.levels.len();
-        loop {
-            if k == 0 {
-                return None;
-            }
-            k -= 1;
-            let (d, flags) = &self.levels[k];
-            let b = (cell[1] >> k) * d[0] + (cell[0] >> k);
-            if !flags.get(b) {
-                break;
-            }
-            if let Some(boxes) = k.checked_sub(BOX_LEVEL).and_then(|i| self.boxes.get(i)) {
-                let q = boxes[b];
-                let first = [(cell[0] >> k) << k, (cell[1] >> k) << k];
-                let lo = [first[0] + q[0] as usize, first[1] + q[1] as usize];
-                let hi = [first[0] + q[2] as usize, first[1] + q[3] as usize];
-                if misses(cell, dir, lo, hi, &estimate) && misses(cell, dir, lo, hi, &exit) {
-                    break;
-                }
-            }
-        }
-        let lo = [(cell[0] >> k) << k, (cell[1] >> k) << k];
-        let hi = [
-            (lo[0] + (1 << k) - 1).min(self.dims[0] - 1),
-            (lo[1] + (1 << k) - 1).min(self.dims[1] - 1),
-        ];
+        let k = self.first_level(cell, |k, b| {
+            let Some(boxes) = k.checked_sub(BOX_LEVEL).and_then(|i| self.boxes.get(i)) else {
+                return false;
+            };
+            let (q, first) = (boxes[b], self.block(cell, k).0);
+            let lo = [first[0] + q[0] as usize, first[1] + q[1] as usize];
+            let hi = [first[0] + q[2] as usize, first[1] + q[3] as usize];
+            misses(cell, dir, lo, hi, &estimate) && misses(cell, dir, lo, hi, &exit)
+        })?;
+        let (lo, hi) = self.block(cell, k);
         let mut t = f64::INFINITY;
         for a in 0..2 {
             let last = match dir[a] {
