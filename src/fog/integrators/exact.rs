@@ -756,15 +756,13 @@ impl LayerSkip {
         layer.piece_grid().dims == self.occupancy.dims()
     }
 
-    /// The parameter up to which the walk `it`, having just left the empty cell `cell`,
-    /// crosses empty cells only ([`Occupancy::empty_until`]).
+    /// The parameter up to which the walk `it`, having just left cell `cell`, crosses empty
+    /// cells only; `None` if `cell` is occupied ([`Occupancy::empty_until`]).
     #[inline(always)]
-    fn empty_until(&self, it: &crate::grid::dda2::Dda2Recip, cell: [usize; 2]) -> f64 {
+    fn empty_until(&self, it: &crate::grid::dda2::Dda2Recip, cell: [usize; 2]) -> Option<f64> {
         let dir = [it.direction(0), it.direction(1)];
         let exit = |a, i: usize| it.exit_crossing(a, i as i64);
-        self.occupancy
-            .empty_until(cell, dir, exit, exit)
-            .unwrap_or(f64::NEG_INFINITY)
+        self.occupancy.empty_until(cell, dir, exit, exit)
     }
 }
 
@@ -973,6 +971,8 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
         // the pieces before t_lo are zeros that drop the carry: at a side's start nothing is
         // pending and the carry is fresh, so skipping them changes nothing
         walk.advance_past(t_lo);
+        // whether the walk just jumped (or starts): the next cell is then likely empty too
+        let mut after_jump = true;
         while let Some(step) = walk.next() {
             let (sa, sb) = (step.t_enter, step.t_exit);
             if !(sb > sa) {
@@ -983,11 +983,20 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
                 break;
             }
             let cell = step.cell;
+            // after a jump, the pyramid from the top down first: on a large map cheaper than
+            // the cache's or the level-0 bit's read (an empty cell for one is empty for the
+            // others: `LayerSkip`)
+            let empty_until = match skip {
+                Some(s) if after_jump => s.empty_until(&walk, cell),
+                _ => None,
+            };
             let poly = match cache {
+                _ if empty_until.is_some() => None,
                 _ if occupancy.is_some_and(|o| !o.occupied(cell)) => None,
                 Some(c) => c.get::<M>(cell),
                 None => cell_poly::<M>(ctx.get_or_insert_with(|| LayerCtx::new(layer)), cell),
             };
+            after_jump = false;
             // (through i64: the same value for any index < 2⁶³, one signed conversion instead of
             // the unsigned sequence x86-64 needs)
             let (cxf, czf) = (pl[0] - cell[0] as i64 as f64, pl[1] - cell[1] as i64 as f64);
@@ -1028,7 +1037,9 @@ pub(crate) fn layer_range<const M: usize, const L: usize, F: FnMut([usize; 2], f
                 // so does every piece up to the end of the empty region around it
                 None => {
                     if let Some(s) = skip {
-                        walk.advance_past(s.empty_until(&walk, cell));
+                        let tau = empty_until.or_else(|| s.empty_until(&walk, cell));
+                        walk.advance_past(tau.unwrap_or(f64::NEG_INFINITY));
+                        after_jump = true;
                     }
                     0.0
                 }
