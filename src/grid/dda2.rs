@@ -207,7 +207,7 @@ impl Dda2 {
     }
 
     /// [`Dda2::crossing_at`] with the division by the direction replaced by a multiplication
-    /// with its reciprocal: within a few ulps of it (both round the same face offset), for
+    /// with its reciprocal: within 3ε relative of it (both round the same face offset), for
     /// choosing which exact crossings are worth computing.
     #[inline]
     pub fn crossing_estimate(&self, a: usize, index: usize) -> f64 {
@@ -740,5 +740,31 @@ mod tests {
             .collect();
         assert_eq!(v.len(), 4);
         assert!(v.iter().all(|s| s.cell[1] == 2));
+    }
+
+    #[test]
+    fn crossing_estimate_is_within_three_ulps_of_the_crossing() {
+        // (f − p)·fl(1/d) against fl((f − p)/d): two roundings against one, so at most
+        // (1 + ε)² / (1 − ε) − 1 < 3ε relative
+        let mut rng = crate::num::rng::Lcg(3);
+        let grid = CellGrid2 {
+            min: [-3.0, 1.5],
+            cell: [0.25, 2.0],
+            dims: [40, 17],
+        };
+        for _ in 0..2000 {
+            let p = [rng.range(-20.0, 20.0), rng.range(-20.0, 40.0)];
+            let d = [rng.range(-1.0, 1.0), rng.range(-1.0, 1.0)];
+            let w = grid.traverse(p, d, 0.0, f64::INFINITY);
+            for a in 0..2 {
+                for i in [0, 1, 7, 16] {
+                    let (e, t) = (w.crossing_estimate(a, i), w.crossing_at(a, i));
+                    assert!(
+                        (e - t).abs() <= 3.0 * f64::EPSILON / 2.0 * t.abs(),
+                        "{e} {t}"
+                    );
+                }
+            }
+        }
     }
 }
