@@ -250,7 +250,7 @@ impl Dda2 {
     /// Why it is exact: a step crosses every pending face crossing equal to the smallest one,
     /// so the walk consumes each axis' non-decreasing crossing sequence in time order; after
     /// every crossing `≤ tau` is consumed, axis `a` stands at the first index whose crossing
-    /// exceeds `tau` ([`first_after`]), the entry parameter is the running maximum of the
+    /// exceeds `tau` (`first_after`), the entry parameter is the running maximum of the
     /// previous one and the consumed crossings (clipped to the range's end), and the walk has
     /// ended iff one of them reached the range's end or an axis would have left the grid. The
     /// steps yielded in between are those whose exit crossing is `≤ tau`: each lies in the
@@ -584,7 +584,7 @@ impl Dda2Recip {
     /// Why it is exact: a step crosses every pending face crossing equal to the smallest one,
     /// so the walk consumes each axis' (non-decreasing) crossing sequence in time order; after
     /// every crossing `≤ tau` is consumed, axis `a` stands at the first index whose crossing
-    /// exceeds `tau` ([`first_after`]), its entry parameter is the running maximum of the
+    /// exceeds `tau` (`first_after`), its entry parameter is the running maximum of the
     /// consumed crossings, and the walk has ended iff one of them reached the range's end (the
     /// last cell's exit is at least the end: [`Dda2Recip`]'s documentation).
     #[inline(always)]

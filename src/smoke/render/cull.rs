@@ -95,7 +95,7 @@ const MIN_SIN2: f64 = 1e-6;
 /// error is a few ε/sin² of the smallest angle, ≤ 1e-9 for triangles with all `sin² ≥ 1e-6`,
 /// checked per query, thinner ones fall back to [`cull`]), so its computed `a²d²` is above
 /// `750·(1 − 1e-8) > 745.14`, `e^{−a²d²}` is exactly 0 and its bound is `+0` — which
-/// [`cull_among`] shows changes nothing. Tested against [`cull`] bit for bit on random scenes
+/// `cull_among` shows changes nothing. Tested against [`cull`] bit for bit on random scenes
 /// (smoke_render_exact_cull tests).
 #[derive(Clone, Debug)]
 pub struct CullIndex {
