@@ -12,70 +12,21 @@ use brume::fog::{Exact, ExactLayers, Ray, RayIntegrator};
 use brume::grid::dda2::{CellGrid2, Dda2Step};
 use brume::num::rng::Lcg;
 mod support;
-use support::fog_skip::{map, model, ray};
+use support::fog_skip::{map, model, ray, RaySet};
 
-/// Rays of every kind over a map whose piece grid spans about `[x0, x1] × [z0, z1]` (world).
+/// Rays of every kind over a map whose piece grid spans about `[x0, x1] × [z0, z1]` (world):
+/// the shared set, with rays far below the fog and steep ones, then rays descending through
+/// the underflow bound.
 fn rays(rng: &mut Lcg, b: [[f64; 2]; 2], h: f64) -> Vec<Ray> {
-    let (w, dz) = (b[0][1] - b[0][0], b[1][1] - b[1][0]);
-    let mut out = Vec::new();
-    let heights = [
-        1.0,
-        1.3,
-        0.2,
-        10_000.0,
-        -10_000.0,
-        1.0 + 700.0,
-        1.0 - 7_000.0,
-    ];
-    for k in 0..160 {
-        let y = heights[k % heights.len()];
-        let o = [
-            b[0][0] + rng.range(-0.5, 1.5) * w,
-            y + rng.range(-1.0, 1.0) * (k % 3) as f64,
-            b[1][0] + rng.range(-0.5, 1.5) * dz,
-        ];
-        let mut d = [
-            rng.range(-1.0, 1.0),
-            rng.range(-1.0, 1.0),
-            rng.range(-1.0, 1.0),
-        ];
-        match k % 8 {
-            // horizontal
-            0 => d[1] = 0.0,
-            // grazing: nearly along x or z
-            1 => {
-                d = [1.0, rng.range(-1e-3, 1e-3), rng.range(-1e-12, 1e-12)];
-            }
-            2 => {
-                d = [rng.range(-1e-9, 1e-9), -0.01, -1.0];
-            }
-            // along a cell edge (an exact multiple of the piece cell from the origin)
-            3 => {
-                let j = (rng.f() * 8.0).floor();
-                out.push(ray(
-                    [b[0][0] - 1.0, y, b[1][0] + j * h],
-                    [1.0, 0.0, 0.0],
-                    w + 2.0,
-                ));
-                out.push(ray(
-                    [b[0][0] + j * h, y, b[1][1] + 1.0],
-                    [0.0, -1e-6, -1.0],
-                    f64::INFINITY,
-                ));
-                // through cell corners
-                d = [1.0, 0.0, 1.0];
-            }
-            // steeply descending towards fog_y from far above, or climbing away
-            4 => d[1] = -(0.2 + rng.f()) * d[1].signum(),
-            _ => {}
-        }
-        let t = match k % 5 {
-            0 => f64::INFINITY,
-            1 => 0.0,
-            _ => rng.range(0.0, 3.0) * (w + dz),
-        };
-        out.push(ray(o, d, t));
-    }
+    let w = b[0][1] - b[0][0];
+    let heights = [1.0, 1.3, 0.2, 10_000.0, -10_000.0, 701.0, -6_999.0];
+    let set = RaySet {
+        count: 160,
+        heights: &heights,
+        dy: 1.0,
+        steep: true,
+    };
+    let mut out = support::fog_skip::rays(rng, b, h, &set);
     // rays descending from y = 10 000 over the whole fog: the exponent rises through the
     // underflow bound along the ray
     for k in 0..12 {

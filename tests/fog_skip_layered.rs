@@ -15,54 +15,18 @@ use brume::real::Gpu32;
 use proptest::prelude::*;
 use std::sync::Arc;
 mod support;
-use support::fog_skip::{map, model, ray};
+use support::fog_skip::{map, model, ray, RaySet};
 
-/// Rays of every kind over the box `b` (world x, z): through the fog, far above it,
-/// horizontal, grazing, along cell edges and through corners, finite and infinite.
+/// The shared ray set ([`support::fog_skip::rays`]) with `n` random rays.
 fn rays(rng: &mut Lcg, b: [[f64; 2]; 2], h: f64, n: usize) -> Vec<Ray> {
-    let (w, dz) = (b[0][1] - b[0][0], b[1][1] - b[1][0]);
     let heights = [1.0, 1.3, 0.2, 10_000.0, -10_000.0, 701.0, 2.5];
-    let mut out = Vec::new();
-    for k in 0..n {
-        let y = heights[k % heights.len()];
-        let o = [
-            b[0][0] + rng.range(-0.5, 1.5) * w,
-            y + rng.range(-1.0, 1.0) * (k % 3) as f64,
-            b[1][0] + rng.range(-0.5, 1.5) * dz,
-        ];
-        let mut d = [
-            rng.range(-1.0, 1.0),
-            rng.range(-0.3, 0.3),
-            rng.range(-1.0, 1.0),
-        ];
-        match k % 8 {
-            0 => d[1] = 0.0,
-            1 => d = [1.0, rng.range(-1e-3, 1e-3), rng.range(-1e-12, 1e-12)],
-            2 => d = [rng.range(-1e-9, 1e-9), -0.01, -1.0],
-            3 => {
-                let j = (rng.f() * 8.0).floor();
-                out.push(ray(
-                    [b[0][0] - 1.0, y, b[1][0] + j * h],
-                    [1.0, 0.0, 0.0],
-                    w + 2.0,
-                ));
-                out.push(ray(
-                    [b[0][0] + j * h, y, b[1][1] + 1.0],
-                    [0.0, -1e-6, -1.0],
-                    f64::INFINITY,
-                ));
-                d = [1.0, 0.0, 1.0];
-            }
-            _ => {}
-        }
-        let t = match k % 5 {
-            0 => f64::INFINITY,
-            1 => 0.0,
-            _ => rng.range(0.0, 3.0) * (w + dz),
-        };
-        out.push(ray(o, d, t));
-    }
-    out
+    let set = RaySet {
+        count: n,
+        heights: &heights,
+        dy: 0.3,
+        steep: false,
+    };
+    support::fog_skip::rays(rng, b, h, &set)
 }
 
 type Visit = (usize, [i64; 2], u64, u64, u64);

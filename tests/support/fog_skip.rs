@@ -76,3 +76,69 @@ pub fn model(
 pub fn ray(o: [f64; 3], d: [f64; 3], t: f64) -> Ray {
     Ray::new(DVec3::from_array(o), DVec3::from_array(d), t, 0).unwrap()
 }
+
+/// What differs between the skipping tests' ray sets ([`rays`]).
+pub struct RaySet<'a> {
+    /// Number of random rays (the edge-aligned case adds two more each).
+    pub count: usize,
+    /// Ray heights, cycled.
+    pub heights: &'a [f64],
+    /// Half-range of the random direction's y component.
+    pub dy: f64,
+    /// Whether one ray in eight descends steeply towards `fog_y` (or climbs away).
+    pub steep: bool,
+}
+
+/// Rays of every kind over the box `b` (world x, z; `h` the cell along z): through the fog,
+/// far above it, horizontal, grazing, along cell edges and through corners, finite and
+/// infinite.
+pub fn rays(rng: &mut Lcg, b: [[f64; 2]; 2], h: f64, set: &RaySet) -> Vec<Ray> {
+    let (w, dz) = (b[0][1] - b[0][0], b[1][1] - b[1][0]);
+    let mut out = Vec::new();
+    for k in 0..set.count {
+        let y = set.heights[k % set.heights.len()];
+        let o = [
+            b[0][0] + rng.range(-0.5, 1.5) * w,
+            y + rng.range(-1.0, 1.0) * (k % 3) as f64,
+            b[1][0] + rng.range(-0.5, 1.5) * dz,
+        ];
+        let mut d = [
+            rng.range(-1.0, 1.0),
+            rng.range(-set.dy, set.dy),
+            rng.range(-1.0, 1.0),
+        ];
+        match k % 8 {
+            // horizontal
+            0 => d[1] = 0.0,
+            // grazing: nearly along x or z
+            1 => d = [1.0, rng.range(-1e-3, 1e-3), rng.range(-1e-12, 1e-12)],
+            2 => d = [rng.range(-1e-9, 1e-9), -0.01, -1.0],
+            // along a cell edge (an exact multiple of the cell from the box's corner)
+            3 => {
+                let j = (rng.f() * 8.0).floor();
+                out.push(ray(
+                    [b[0][0] - 1.0, y, b[1][0] + j * h],
+                    [1.0, 0.0, 0.0],
+                    w + 2.0,
+                ));
+                out.push(ray(
+                    [b[0][0] + j * h, y, b[1][1] + 1.0],
+                    [0.0, -1e-6, -1.0],
+                    f64::INFINITY,
+                ));
+                // through cell corners
+                d = [1.0, 0.0, 1.0];
+            }
+            // steeply descending towards fog_y from far above, or climbing away
+            4 if set.steep => d[1] = -(0.2 + rng.f()) * d[1].signum(),
+            _ => {}
+        }
+        let t = match k % 5 {
+            0 => f64::INFINITY,
+            1 => 0.0,
+            _ => rng.range(0.0, 3.0) * (w + dz),
+        };
+        out.push(ray(o, d, t));
+    }
+    out
+}
