@@ -4,6 +4,8 @@
 use brume::smoke::render::{render, ExactRenderer, Renderer, Setup};
 use brume::smoke::{Layout, Scene};
 use std::path::Path;
+mod support;
+use support::{assert_same_radiance, in_pool};
 
 fn random_scene(seed: u64, n: usize, lights: usize) -> String {
     let mut g = brume::num::rng::Lcg(seed);
@@ -46,25 +48,8 @@ fn absorbed_sums_render_the_naive_bits() {
         let naive = ExactRenderer::naive(Setup::new(&scene, Layout::Xyz).unwrap());
         let want = render(&naive as &dyn Renderer, 1, None);
         for threads in [1, 2] {
-            let pool = rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap();
-            let got = pool.install(|| render(&fast as &dyn Renderer, 1, None));
-            assert_eq!(got.radiance.len(), want.radiance.len());
-            let mut nonzero = 0;
-            for (i, (a, b)) in got.radiance.iter().zip(&want.radiance).enumerate() {
-                for c in 0..3 {
-                    assert_eq!(
-                        a[c].to_bits(),
-                        b[c].to_bits(),
-                        "seed {seed}, pixel {i}, channel {c}: {} vs {}",
-                        a[c],
-                        b[c]
-                    );
-                }
-                nonzero += (b[0] > 0.0) as usize;
-            }
+            let got = in_pool(threads, || render(&fast as &dyn Renderer, 1, None));
+            let nonzero = assert_same_radiance(&got, &want, &format!("seed {seed}"));
             assert!(nonzero > 0, "seed {seed}: the scene renders black");
         }
     }

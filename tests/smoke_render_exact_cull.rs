@@ -12,6 +12,8 @@ use brume::smoke::render::{render, ExactRenderer, Renderer, Setup};
 use brume::smoke::{Layout, Scene};
 use glam::DVec3;
 use std::path::Path;
+mod support;
+use support::{assert_same_radiance, in_pool};
 
 /// The cull as it was before the index, verbatim: the reference.
 fn reference_cull(rbfs: &[Rbf], a: DVec3, b: DVec3, s: DVec3, budget: f64) -> Vec<Rbf> {
@@ -192,11 +194,7 @@ fn indexed_cull_renders_the_unindexed_bits_at_every_thread_count() {
     for (seed, n, lights) in [(3, 120, 2), (4, 40, 1)] {
         let scene = Scene::parse(&random_scene(seed, n, lights), Path::new("scene.toml")).unwrap();
         let run = |r: &ExactRenderer, threads: usize| {
-            rayon::ThreadPoolBuilder::new()
-                .num_threads(threads)
-                .build()
-                .unwrap()
-                .install(|| render(r as &dyn Renderer, 1, None))
+            in_pool(threads, || render(r as &dyn Renderer, 1, None))
         };
         let plain =
             ExactRenderer::new(Setup::new(&scene, Layout::Xyz).unwrap()).without_cull_index();
@@ -211,15 +209,7 @@ fn indexed_cull_renders_the_unindexed_bits_at_every_thread_count() {
             let want = run(&reference, 1);
             for threads in [1, 2, 8] {
                 let got = run(&indexed, threads);
-                for (i, (a, b)) in got.radiance.iter().zip(&want.radiance).enumerate() {
-                    for c in 0..3 {
-                        assert_eq!(
-                            a[c].to_bits(),
-                            b[c].to_bits(),
-                            "seed {seed}, {threads} threads, pixel {i}"
-                        );
-                    }
-                }
+                assert_same_radiance(&got, &want, &format!("seed {seed}, {threads} threads"));
             }
         }
     }

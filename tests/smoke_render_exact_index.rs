@@ -13,6 +13,8 @@ use brume::smoke::render::{render, ExactRenderer, Renderer, Setup};
 use brume::smoke::{Layout, Scene};
 use glam::DVec3;
 use std::path::Path;
+mod support;
+use support::{assert_same_radiance, in_pool};
 
 /// Random Gaussians: narrow and wide (a from 0.3, where the line bound's prefactor √π/a
 /// exceeds 1, to 40), densities over 8 decades (some above 1, some zero), centres inside,
@@ -272,26 +274,12 @@ fn indexed_render_is_bit_identical_across_threads() {
     let text = random_scene(9, 150, 1.2, 2, true, 1e-4);
     let scene = Scene::parse(&text, Path::new("scene.toml")).unwrap();
     let fast = ExactRenderer::new(Setup::new(&scene, Layout::Xyz).unwrap());
-    let run = |threads: usize| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(threads)
-            .build()
-            .unwrap()
-            .install(|| render(&fast as &dyn Renderer, 1, None))
-    };
+    let run = |threads: usize| in_pool(threads, || render(&fast as &dyn Renderer, 1, None));
     let want = run(1);
     assert!(want.radiance.iter().any(|p| p[0] > 0.0));
     for threads in [2, 8] {
         let got = run(threads);
-        for (i, (a, b)) in got.radiance.iter().zip(&want.radiance).enumerate() {
-            for c in 0..3 {
-                assert_eq!(
-                    a[c].to_bits(),
-                    b[c].to_bits(),
-                    "{threads} threads, pixel {i}"
-                );
-            }
-        }
+        assert_same_radiance(&got, &want, &format!("{threads} threads"));
     }
 }
 

@@ -1,7 +1,8 @@
 //! The one scaffolding module of the integration tests, reached as `mod support;`.
 //!
 //! - here: running the binary, fixture paths, reading and writing arrays and reports, rayon
-//!   pools of a given size ([`in_pool`]), the smoke emulations that change one GPU knob.
+//!   pools of a given size ([`in_pool`]), renders compared bit for bit
+//!   ([`assert_same_radiance`]), the smoke emulations that change one GPU knob.
 //!   Arguments are `&[&dyn AsRef<OsStr>]`, so strings and paths mix:
 //!   `run_ok(&[&"--quiet", &"budget", &scene, &"--out", &dir])`;
 //! - [`fog`]: independent references for the fog tests (brute-force spline evaluation and
@@ -19,6 +20,35 @@ pub mod fog_skip;
 use std::ffi::OsStr;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+
+/// Asserts that `got` has `want`'s radiance bit for bit, pixel by pixel and channel by channel
+/// (`label` names the case in the message); returns the number of `want`'s pixels with a
+/// positive red channel.
+pub fn assert_same_radiance(
+    got: &brume::image::Image,
+    want: &brume::image::Image,
+    label: &str,
+) -> usize {
+    assert_eq!(
+        got.radiance.len(),
+        want.radiance.len(),
+        "{label}: pixel count"
+    );
+    let mut lit = 0;
+    for (i, (a, b)) in got.radiance.iter().zip(&want.radiance).enumerate() {
+        for c in 0..3 {
+            assert_eq!(
+                a[c].to_bits(),
+                b[c].to_bits(),
+                "{label}, pixel {i}, channel {c}: {} vs {}",
+                a[c],
+                b[c]
+            );
+        }
+        lit += usize::from(b[0] > 0.0);
+    }
+    lit
+}
 
 /// `f()` run in a fresh rayon pool of `n` threads (the determinism tests compare 1, 2, 8).
 pub fn in_pool<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
