@@ -260,42 +260,31 @@ impl Dda2 {
         if self.is_done() || !(t_next <= tau) || self.tc.iter().any(|t| t.is_nan()) {
             return;
         }
-        let mut cell = self.cell;
-        let mut tc = self.tc;
-        let mut last = f64::NEG_INFINITY;
-        let mut advanced = 0usize;
-        for a in 0..2 {
-            let d = self.d[a];
-            if d == 0.0 {
-                continue;
-            }
-            let (inc, stop) = if d > 0.0 {
-                (1, self.grid.dims[a] - 1)
+        let dirs = self.d.map(|d| (d > 0.0) as i64 - (d < 0.0) as i64);
+        let stop = [0, 1].map(|a| {
+            if dirs[a] > 0 {
+                self.grid.dims[a] as i64 - 1
             } else {
-                (-1, 0)
-            };
-            // where the ray is at tau, in cells: the estimate the search starts from
-            let x = (self.p[a] + d * tau - self.grid.min[a]) * self.inv_cell[a];
-            let Some((c, t_c, t_before)) = first_after(
-                self.cell[a] as i64,
-                stop as i64,
-                inc,
-                self.tc[a],
-                tau,
-                x.floor(),
-                |c| self.crossing_at(a, c as usize),
-            ) else {
-                self.done = true;
-                return;
-            };
-            let c = c as usize;
-            if c != self.cell[a] {
-                last = last.max(t_before);
-                advanced += c.abs_diff(self.cell[a]);
+                0
             }
-            cell[a] = c;
-            tc[a] = t_c;
-        }
+        });
+        // where the ray is at tau, in cells: the estimates the searches start from
+        let guess = |a: usize| {
+            ((self.p[a] + self.d[a] * tau - self.grid.min[a]) * self.inv_cell[a]).floor()
+        };
+        let Some((cell, tc, last, advanced)) = advance_axes(
+            self.cell.map(|c| c as i64),
+            dirs,
+            stop,
+            self.tc,
+            tau,
+            guess,
+            |a, c| self.crossing_at(a, c as usize),
+        ) else {
+            self.done = true;
+            return;
+        };
+        let cell = cell.map(|c| c as usize);
         if last >= self.t_end {
             self.done = true;
             return;
@@ -307,6 +296,42 @@ impl Dda2 {
         self.t = last.min(self.t_end).max(self.t);
         self.tc = tc;
     }
+}
+
+/// Both walks' `advance_past` over the two axes: per moving axis (`inc[a] = ±1`; `0` never
+/// moves), the first index from `cell[a]` towards `stop[a]` whose exit crossing `t(a, ·)`
+/// exceeds `tau` ([`first_after`], started from `guess(a)`). Returns the new cells, their exit
+/// crossings, the largest crossing consumed (`−∞` if none) and the number of cells advanced;
+/// `None` if an axis would leave the grid (the walk ends).
+#[inline(always)]
+fn advance_axes(
+    cell: [i64; 2],
+    inc: [i64; 2],
+    stop: [i64; 2],
+    tc: [f64; 2],
+    tau: f64,
+    guess: impl Fn(usize) -> f64,
+    t: impl Fn(usize, i64) -> f64,
+) -> Option<([i64; 2], [f64; 2], f64, usize)> {
+    let (mut out, mut out_tc) = (cell, tc);
+    let mut last = f64::NEG_INFINITY;
+    let mut advanced = 0usize;
+    for a in 0..2 {
+        if inc[a] == 0 {
+            continue;
+        }
+        let (c, t_c, t_before) =
+            first_after(cell[a], stop[a], inc[a], tc[a], tau, guess(a), |c| t(a, c))?;
+        if c != cell[a] {
+            if t_before > last {
+                last = t_before;
+            }
+            advanced += (c - cell[a]).unsigned_abs() as usize;
+        }
+        out[a] = c;
+        out_tc[a] = t_c;
+    }
+    Some((out, out_tc, last, advanced))
 }
 
 /// The search both walks' `advance_past` make along one axis: the first cell index `c` from
@@ -597,43 +622,28 @@ impl Dda2Recip {
         if self.done || !(t_next <= tau) {
             return;
         }
-        let mut cell = self.cell;
-        let mut tc = self.tc;
-        let mut t = self.t;
-        let mut advanced = 0usize;
-        for a in 0..2 {
-            let inc = self.inc[a];
-            if inc == 0 {
-                continue;
-            }
-            // (c + off)·inv > tau ⇔ c > tau·dl − off (inc = 1) or c < tau·dl − off (inc = −1)
+        // (c + off)·inv > tau ⇔ c > tau·dl − off (inc = 1) or c < tau·dl − off (inc = −1)
+        let guess = |a: usize| {
             let x = tau * self.dl[a] - self.off[a];
-            let guess = if inc > 0 {
+            if self.inc[a] > 0 {
                 x.floor() + 1.0
             } else {
                 x.ceil() - 1.0
-            };
-            let Some((c, t_c, t_before)) = first_after(
-                self.cell[a],
-                self.stop[a],
-                inc,
-                self.tc[a],
-                tau,
-                guess,
-                |c| self.exit_crossing(a, c),
-            ) else {
-                self.done = true;
-                return;
-            };
-            if c != self.cell[a] {
-                if t_before > t {
-                    t = t_before;
-                }
-                advanced += (c - self.cell[a]).unsigned_abs() as usize;
             }
-            cell[a] = c;
-            tc[a] = t_c;
-        }
+        };
+        let Some((cell, tc, last, advanced)) = advance_axes(
+            self.cell,
+            self.inc,
+            self.stop,
+            self.tc,
+            tau,
+            guess,
+            |a, c| self.exit_crossing(a, c),
+        ) else {
+            self.done = true;
+            return;
+        };
+        let t = if last > self.t { last } else { self.t };
         if t >= self.t_end {
             self.done = true;
             return;
