@@ -245,8 +245,11 @@ impl Occupancy {
         }
         // the block to leave: the largest empty one, or a larger one whose occupied cells the
         // walk misses
+        let top = self.levels.len() - 1;
         let k = self.first_level(cell, |k, b| {
-            let Some(boxes) = k.checked_sub(BOX_LEVEL).and_then(|i| self.boxes.get(i)) else {
+            // (the top block's box is the occupied cells' box, tested above)
+            let boxes = k.checked_sub(BOX_LEVEL).and_then(|i| self.boxes.get(i));
+            let Some(boxes) = boxes.filter(|_| k < top) else {
                 return false;
             };
             let (q, first) = (boxes[b], self.block(cell, k).0);
