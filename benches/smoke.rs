@@ -27,7 +27,7 @@ use brume::smoke::inject::inject;
 use brume::smoke::model::Rbf;
 use brume::smoke::optical_depth::dda;
 use brume::smoke::propagate::{
-    propagate, propagate_lights_f32, propagate_pingpong, propagate_sweep, Occupancy, Propagation,
+    propagate_pingpong, OccupiedCells, Propagation, Propagator, SharedExtinction,
 };
 use brume::smoke::render::{render, ExactRenderer, RenderMethod, Renderer, Setup};
 use brume::smoke::{InjectMode, Layout, Scene};
@@ -94,7 +94,8 @@ fn table12_1(c: &mut Criterion) {
             let ev = brume::smoke::extinction_volume(&sc, Layout::Xyz).unwrap();
             g.bench_function(BenchmarkId::new("propagate", &id), |b| {
                 b.iter(|| {
-                    brume::smoke::occlusion_volumes(&sc, &ev, Propagation::Stated, false, None)
+                    Propagator::new(Propagation::Stated)
+                        .volumes(&brume::smoke::SceneLights::new(&sc, &ev).unwrap(), None)
                         .unwrap()
                 })
             });
@@ -153,7 +154,9 @@ fn table12_3(c: &mut Criterion) {
         g.bench_function(BenchmarkId::new("all_dynamic", n), |b| {
             b.iter(|| {
                 let ev = brume::smoke::extinction_volume(&sc, Layout::Xyz).unwrap();
-                brume::smoke::occlusion_volumes(&sc, &ev, Propagation::Stated, false, None).unwrap()
+                Propagator::new(Propagation::Stated)
+                    .volumes(&brume::smoke::SceneLights::new(&sc, &ev).unwrap(), None)
+                    .unwrap()
             })
         });
         let vox = brume::smoke::voxelise::voxelise_scene(
@@ -168,7 +171,9 @@ fn table12_3(c: &mut Criterion) {
                 for (d, v) in ev.data.iter_mut().zip(&vox.density.data) {
                     *d += v;
                 }
-                propagate(&ev, sc.lights[0].position, Propagation::Stated).unwrap()
+                Propagator::new(Propagation::Stated)
+                    .run(&ev, sc.lights[0].position)
+                    .unwrap()
             })
         });
         let prep = RenderMethod::Stated.build(&sc, Layout::Xyz).unwrap();
@@ -249,7 +254,7 @@ fn ratio128() {
         let t0 = Instant::now();
         sweep = lights
             .iter()
-            .map(|&l| propagate(&k, l, Propagation::Stated).unwrap())
+            .map(|&l| Propagator::new(Propagation::Stated).run(&k, l).unwrap())
             .collect::<Vec<_>>();
         sweep_runs.push(t0.elapsed().as_secs_f64());
     }
@@ -262,13 +267,15 @@ fn ratio128() {
     let mut par_runs = Vec::new();
     for _ in 0..3 {
         let t0 = Instant::now();
-        let v = brume::smoke::propagate_all(&k, &lights, Propagation::Stated).unwrap();
+        let v = Propagator::new(Propagation::Stated)
+            .volumes(&SharedExtinction::new(&k, &lights).unwrap(), None)
+            .unwrap();
         par_runs.push(t0.elapsed().as_secs_f64());
         assert_eq!(v[7].data, sweep[7].data);
     }
     let corrected: Vec<Grid3<f64>> = lights
         .iter()
-        .map(|&l| propagate(&k, l, Propagation::Corrected).unwrap())
+        .map(|&l| Propagator::new(Propagation::Corrected).run(&k, l).unwrap())
         .collect();
     let t0 = Instant::now();
     let mut passes = 0;
@@ -316,7 +323,7 @@ fn ratio128() {
     let sp = median(par_runs.clone());
     println!("  sweep shell by shell in Manhattan order (1 thread), 8 lights: {manh:.3} s");
     println!("  sweep (flag-aware), 8 lights one after the other (1 thread): median {s:.3} s of {sweep_runs:?}");
-    println!("  sweep (flag-aware), 8 lights in parallel (propagate_all): median {sp:.3} s of {par_runs:?}");
+    println!("  sweep (flag-aware), 8 lights in parallel (Propagator::volumes): median {sp:.3} s of {par_runs:?}");
     println!("  ping-pong (flag-aware, {passes} passes in all), 8 lights: {pingpong:.3} s  -> ratio {:.1}x (vs parallel sweep {:.1}x)", pingpong / s, pingpong / sp);
     println!(
         "  exact DDA over all cells, 8 lights: {dda_t:.3} s  -> ratio {:.1}x",
@@ -360,9 +367,9 @@ fn skip128() {
         ("inside", c(64, 64, 64)),
         ("inside off-centre", c(80, 60, 70)),
     ];
-    // one table for all the lights (as propagate_all shares it), timed separately
+    // one table for all the lights (as Propagator::volumes shares it), timed separately
     let t0 = Instant::now();
-    let occ = Occupancy::of(&k);
+    let occ = OccupiedCells::of(&k);
     let t_occ = t0.elapsed().as_secs_f64();
     let (mut tot_s, mut tot_u) = (0.0, 0.0);
     println!("| light | skipped cells | unskipped (s) | skipped (s) | ratio |");
@@ -371,20 +378,24 @@ fn skip128() {
         let mut res = None;
         for _ in 0..3 {
             let t0 = Instant::now();
-            let full = propagate_sweep::<f64>(&k, l, Propagation::Stated, None).unwrap();
+            let full = Propagator::new(Propagation::Stated)
+                .skip_empty(false)
+                .run_counted(&k, l)
+                .unwrap();
             tu.push(t0.elapsed().as_secs_f64());
             let t0 = Instant::now();
-            let sk = propagate_sweep::<f64>(&k, l, Propagation::Stated, occ.as_ref()).unwrap();
+            let mut tau = Vec::new();
+            let skipped = Propagator::new(Propagation::Stated)
+                .run_into(&k, l, occ.as_ref(), &mut tau)
+                .unwrap();
             ts.push(t0.elapsed().as_secs_f64());
             assert!(
-                sk.tau.data.iter().map(|v| v.to_bits()).eq(full
-                    .tau
-                    .data
-                    .iter()
-                    .map(|v| v.to_bits())),
+                tau.iter()
+                    .map(|v| v.to_bits())
+                    .eq(full.tau.data.iter().map(|v| v.to_bits())),
                 "skipping changed bits ({name})"
             );
-            res = Some(sk.skipped);
+            res = Some(skipped);
         }
         let (ms, mu) = (median(ts), median(tu));
         tot_s += ms;
@@ -476,7 +487,25 @@ fn mem256() {
     let k = big_medium(n);
     let lights = lights_at_centres(&k, n);
     let t0 = Instant::now();
-    let vols = propagate_lights_f32(&k, &lights, Propagation::Stated, 4).unwrap();
+    // four lights at a time, each volume narrowed to f32 as soon as it is done
+    let vols = std::sync::Mutex::new(vec![Vec::new(); lights.len()]);
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(4)
+        .build()
+        .unwrap()
+        .install(|| {
+            Propagator::new(Propagation::Stated).volumes_each(
+                &SharedExtinction::new(&k, &lights).unwrap(),
+                None,
+                |i, v| {
+                    let narrow: Vec<f32> = v.data.iter().map(|&x| x as f32).collect();
+                    vols.lock().unwrap()[i] = narrow;
+                    Ok::<(), brume::Error>(())
+                },
+            )
+        })
+        .unwrap();
+    let vols = vols.into_inner().unwrap();
     let t = t0.elapsed().as_secs_f64();
     let rss = peak_rss_kib().unwrap_or(0);
     println!(
@@ -500,7 +529,7 @@ fn errtable() {
             ("as stated", Propagation::Stated),
             ("corrected", Propagation::Corrected),
         ] {
-            let t = propagate(&k, l, m).unwrap();
+            let t = Propagator::new(m).run(&k, l).unwrap();
             let mut row = format!("| {n}³ | {name} |");
             for dir in 0..3 {
                 let (mut mx, mut sum, mut cnt) = (0.0f64, 0.0, 0);

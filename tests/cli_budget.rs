@@ -152,16 +152,16 @@ fn budget_refuses_bad_input() {
 
 /// Smoke scene: the budget lists the storage and arithmetic runs; an OPV computed here through
 /// the library's stages (injection, light extinction, sweep — not through
-/// `occlusion_volume_in`, which the command uses) in emulated f32 *without* FMA and *with* fast
+/// `occlusion_volume`, which the command uses) in emulated f32 *without* FMA and *with* fast
 /// division — a configuration the budget does not run — is within the map and errs no more
 /// than the budget's own f32 runs, while the literal Algorithm 12 (unreached neighbours read 0)
 /// is rejected.
 #[test]
 fn smoke_budget_accepts_an_unbudgeted_f32_configuration_and_rejects_literal_algorithm_12() {
-    use brume::real::Gpu32;
+    use brume::real::Arith;
     use brume::smoke::{
-        extinction_volume, light_extinction, propagate, propagate_in, InjectMode, Layout,
-        Propagation, Scene,
+        extinction_volume, light_extinction, propagate, InjectMode, Layout, Propagation,
+        Propagator, Scene,
     };
     let scene_path = fixture("smoke/fig12_4_particles.toml");
     let dir = tempfile::tempdir().unwrap();
@@ -191,9 +191,14 @@ fn smoke_budget_accepts_an_unbudgeted_f32_configuration_and_rejects_literal_algo
     let s = scene.lights[0].position;
     let ev = extinction_volume(&scene, Layout::Xyz).unwrap();
     let k = propagate::extinction_at(&light_extinction(&ev, s), scene.volume.occlusion_resolution);
-    let gpu = propagate_in::<Gpu32<false, true>>(&k, s, Propagation::Stated).unwrap();
-    let literal = propagate(&k, s, Propagation::StatedLiteral).unwrap();
-    let reference = propagate(&k, s, Propagation::Stated).unwrap();
+    let gpu = Propagator::new(Propagation::Stated)
+        .arith(Arith::F32Approx)
+        .run(&k, s)
+        .unwrap();
+    let literal = Propagator::new(Propagation::StatedLiteral)
+        .run(&k, s)
+        .unwrap();
+    let reference = Propagator::new(Propagation::Stated).run(&k, s).unwrap();
     assert!(
         gpu.data != reference.data,
         "f32 arithmetic changes some cell"
@@ -636,11 +641,11 @@ fn smoke_budget_declarations_and_a_per_pass_f16_port() {
         "{runs}"
     );
 
-    let reference = brume::smoke::occlusion_volume_in::<f64>(
+    let reference = brume::smoke::occlusion_volume(
         &scene,
         0,
-        brume::smoke::Propagation::Stated,
-        brume::io::Dtype::F64,
+        brume::smoke::Propagator::new(brume::smoke::Propagation::Stated),
+        brume::smoke::EvDevice::ORACLE,
     )
     .unwrap()
     .data;

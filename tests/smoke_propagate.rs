@@ -6,7 +6,7 @@ use brume::grid::Grid3;
 use brume::num::rng::Lcg;
 use brume::smoke::optical_depth::dda;
 use brume::smoke::propagate::{
-    propagate, propagate_all, propagate_manhattan, propagate_pingpong, Propagation,
+    propagate_manhattan, propagate_pingpong, Propagation, Propagator, SharedExtinction,
 };
 use glam::DVec3;
 use support::in_pool;
@@ -41,7 +41,7 @@ fn sweep_equals_pingpong_bit_for_bit_for_every_method() {
             Propagation::Stated,
             Propagation::Corrected,
         ] {
-            let s = propagate(&k, l, m).unwrap();
+            let s = Propagator::new(m).run(&k, l).unwrap();
             let (p, passes) = propagate_pingpong(&k, l, m).unwrap();
             assert_eq!(s.data, p.data, "{m:?} light {l}");
             let mh = propagate_manhattan(&k, l, m).unwrap();
@@ -62,13 +62,17 @@ fn sweep_equals_pingpong_bit_for_bit_for_every_method() {
 fn literal_equals_flag_aware_iff_light_at_cell_centre() {
     let k = random_medium([10, 10, 10], 2);
     let c = k.cell_center(3, 6, 4);
-    let a = propagate(&k, c, Propagation::StatedLiteral).unwrap();
-    let b = propagate(&k, c, Propagation::Stated).unwrap();
+    let a = Propagator::new(Propagation::StatedLiteral)
+        .run(&k, c)
+        .unwrap();
+    let b = Propagator::new(Propagation::Stated).run(&k, c).unwrap();
     assert_eq!(a.data, b.data);
     let h = k.cell_size();
     let off = c + DVec3::new(0.3, -0.2, 0.1) * h;
-    let a = propagate(&k, off, Propagation::StatedLiteral).unwrap();
-    let b = propagate(&k, off, Propagation::Stated).unwrap();
+    let a = Propagator::new(Propagation::StatedLiteral)
+        .run(&k, off)
+        .unwrap();
+    let b = Propagator::new(Propagation::Stated).run(&k, off).unwrap();
     let mut worst = 0.0f64;
     let mut count = 0;
     for (x, y) in a.data.iter().zip(&b.data) {
@@ -98,7 +102,7 @@ fn homogeneous_medium_closed_forms_stated_and_corrected() {
     let l = [5usize, 2, 7];
     let lc = k.cell_center(l[0], l[1], l[2]);
     for m in [Propagation::StatedLiteral, Propagation::Stated] {
-        let t = propagate(&k, lc, m).unwrap();
+        let t = Propagator::new(m).run(&k, lc).unwrap();
         for i in 0..n {
             for j in 0..n {
                 for z in 0..n {
@@ -113,7 +117,7 @@ fn homogeneous_medium_closed_forms_stated_and_corrected() {
     let mut r = Lcg(4);
     for _ in 0..3 {
         let s = lc + (r.v(DVec3::ZERO, DVec3::ONE) - 0.5) * h * 0.999;
-        let t = propagate(&k, s, Propagation::Corrected).unwrap();
+        let t = Propagator::new(Propagation::Corrected).run(&k, s).unwrap();
         for i in 0..n {
             for j in 0..n {
                 for z in 0..n {
@@ -130,7 +134,7 @@ fn homogeneous_medium_closed_forms_stated_and_corrected() {
     // non-cubic cells: the corrected variant stays exact
     let k2 = Grid3::filled([6, 9, 5], DVec3::ZERO, DVec3::new(1.0, 3.0, 0.7), kk);
     let s = k2.cell_center(2, 4, 1) + DVec3::new(0.01, -0.1, 0.03);
-    let t = propagate(&k2, s, Propagation::Corrected).unwrap();
+    let t = Propagator::new(Propagation::Corrected).run(&k2, s).unwrap();
     for f in 0..t.data.len() {
         let c = brume::io::unravel(f, &[6, 9, 5]);
         let want = kk * (k2.cell_center(c[0], c[1], c[2]) - s).length();
@@ -148,8 +152,8 @@ fn stated_error_by_direction_matches_manhattan_closed_form() {
     let n = 17;
     let k = Grid3::filled([n, n, n], DVec3::ZERO, DVec3::splat(n as f64), kk);
     let lc = k.cell_center(0, 0, 0);
-    let t = propagate(&k, lc, Propagation::Stated).unwrap();
-    let c = propagate(&k, lc, Propagation::Corrected).unwrap();
+    let t = Propagator::new(Propagation::Stated).run(&k, lc).unwrap();
+    let c = Propagator::new(Propagation::Corrected).run(&k, lc).unwrap();
     let m = n - 1;
     for (name, cell, exact, cells) in [
         ("axis", [m, 0, 0], m as f64, m + 1),
@@ -175,7 +179,7 @@ fn corrected_equals_dda_on_axes_through_light_at_cell_centre() {
     let k = random_medium([11, 9, 13], 8);
     let l = [5usize, 4, 6];
     let s = k.cell_center(l[0], l[1], l[2]);
-    let t = propagate(&k, s, Propagation::Corrected).unwrap();
+    let t = Propagator::new(Propagation::Corrected).run(&k, s).unwrap();
     let mut checked = 0;
     for a in 0..3 {
         for i in 0..k.dims[a] {
@@ -196,7 +200,8 @@ fn corrected_equals_dda_on_axes_through_light_at_cell_centre() {
 #[test]
 fn light_outside_volume_is_refused_with_reason() {
     let k = random_medium([4, 4, 4], 3);
-    let e = propagate(&k, DVec3::new(5.0, 0.0, 0.0), Propagation::Stated)
+    let e = Propagator::new(Propagation::Stated)
+        .run(&k, DVec3::new(5.0, 0.0, 0.0))
         .unwrap_err()
         .to_string();
     assert!(e.contains("outside") && e.contains("exact"), "{e}");
@@ -212,7 +217,10 @@ fn propagation_is_bit_identical_with_1_2_8_threads() {
         .collect();
     let run = || {
         let mut v = Vec::new();
-        for g in propagate_all(&k, &lights, Propagation::Corrected).unwrap() {
+        for g in Propagator::new(Propagation::Corrected)
+            .volumes(&SharedExtinction::new(&k, &lights).unwrap(), None)
+            .unwrap()
+        {
             v.extend(g.data);
         }
         v.extend(

@@ -9,10 +9,8 @@
 mod support;
 use brume::grid::Grid3;
 use brume::num::rng::Lcg;
-use brume::real::Gpu32;
-use brume::smoke::propagate::{
-    propagate, propagate_in, propagate_manhattan, propagate_pingpong, Propagation,
-};
+use brume::real::Arith;
+use brume::smoke::propagate::{propagate_manhattan, propagate_pingpong, Propagation, Propagator};
 use glam::DVec3;
 
 const EPS32: f64 = 1.0 / (1u64 << 24) as f64; // 2⁻²⁴, f32 unit roundoff
@@ -56,14 +54,25 @@ fn generic_f64_sweep_equals_f64_pingpong_and_manhattan_bit_for_bit() {
             Propagation::Stated,
             Propagation::Corrected,
         ] {
-            let g = propagate_in::<f64>(&k, l, m).unwrap();
+            let g = Propagator::new(m).run(&k, l).unwrap();
             let (p, _) = propagate_pingpong(&k, l, m).unwrap();
             assert_eq!(g.data, p.data, "{m:?} light {l}: generic f64 vs ping-pong");
             let mh = propagate_manhattan(&k, l, m).unwrap();
             assert_eq!(g.data, mh.data, "{m:?} light {l}: generic f64 vs Manhattan");
-            assert_eq!(g.data, propagate(&k, l, m).unwrap().data);
+            assert_eq!(g.data, Propagator::new(m).run(&k, l).unwrap().data);
             assert!(g.data.iter().all(|v| v.is_finite() && *v >= 0.0));
         }
+    }
+}
+
+/// The arithmetic of emulated f32 with (`F`) or without fused multiply-add and with (`A`) or
+/// without the fast `exp`/`rcp`/division.
+fn arith_of<const F: bool, const A: bool>() -> Arith {
+    match (F, A) {
+        (false, false) => Arith::F32,
+        (true, false) => Arith::F32Fma,
+        (false, true) => Arith::F32Approx,
+        (true, true) => Arith::F32FmaApprox,
     }
 }
 
@@ -79,8 +88,11 @@ fn homogeneous_error<const F: bool, const A: bool>(m: Propagation) -> (f64, f64)
     let h = 3.0 / n as f64;
     let l = [7usize, 3, 12];
     let s = k.cell_center(l[0], l[1], l[2]);
-    let t = propagate_in::<Gpu32<F, A>>(&k, s, m).unwrap();
-    let t64 = propagate(&k, s, m).unwrap();
+    let t = Propagator::new(m)
+        .arith(arith_of::<F, A>())
+        .run(&k, s)
+        .unwrap();
+    let t64 = Propagator::new(m).run(&k, s).unwrap();
     let (mut worst_ratio, mut worst_rel) = (0.0f64, 0.0f64);
     for f in 0..t.data.len() {
         let c = brume::io::unravel(f, &k.dims);
@@ -130,7 +142,10 @@ fn f32_corrected_sweep_error_within_bound_homogeneous() {
     let k = Grid3::filled([n, n, n], DVec3::ZERO, DVec3::splat(2.0), kk);
     let s = k.cell_center(5, 9, 4) + DVec3::new(0.013, -0.021, 0.007);
     let l = [5usize, 9, 4];
-    let t = propagate_in::<Gpu32<true, false>>(&k, s, Propagation::Corrected).unwrap();
+    let t = Propagator::new(Propagation::Corrected)
+        .arith(Arith::F32Fma)
+        .run(&k, s)
+        .unwrap();
     let mut worst = 0.0f64;
     for f in 0..t.data.len() {
         let c = brume::io::unravel(f, &k.dims);
@@ -156,10 +171,13 @@ fn fma_and_non_fma_f32_sweeps_differ_on_heterogeneous_volume() {
         Propagation::Stated,
         Propagation::Corrected,
     ] {
-        let a = propagate_in::<Gpu32<false, false>>(&k, s, m).unwrap();
-        let b = propagate_in::<Gpu32<true, false>>(&k, s, m).unwrap();
-        let c = propagate_in::<Gpu32<true, true>>(&k, s, m).unwrap();
-        let r = propagate(&k, s, m).unwrap();
+        let a = Propagator::new(m).arith(Arith::F32).run(&k, s).unwrap();
+        let b = Propagator::new(m).arith(Arith::F32Fma).run(&k, s).unwrap();
+        let c = Propagator::new(m)
+            .arith(Arith::F32FmaApprox)
+            .run(&k, s)
+            .unwrap();
+        let r = Propagator::new(m).run(&k, s).unwrap();
         let differ = a.data.iter().zip(&b.data).filter(|(x, y)| x != y).count();
         assert!(differ > 0, "{m:?}: FMA changes some cell");
         assert!(b.data != c.data, "{m:?}: fast division changes some cell");

@@ -1,5 +1,5 @@
-//! Occlusion volumes computed in buffers reused from light to light (`propagate_sweep_into`,
-//! `occlusion_volumes_each`, `brume smoke propagate`) against volumes computed from scratch
+//! Occlusion volumes computed in buffers reused from light to light (`Propagator::run_into`,
+//! `Propagator::volumes_each`, `brume smoke propagate`) against volumes computed from scratch
 //! by independent code: the light's extinction (12.3.5.2's offset) and the OPV resampling
 //! written out here, then Algorithm 11's ping-pong passes. Bit for bit, at 1, 2 and 8 threads,
 //! for lights whose empty (skipped) regions differ, so a value left over from an earlier light
@@ -8,11 +8,9 @@
 mod support;
 use brume::grid::Grid3;
 use brume::smoke::propagate::{
-    propagate_pingpong, propagate_sweep, propagate_sweep_into, Occupancy, Propagation,
+    propagate_pingpong, OccupiedCells, Propagation, Propagator, Schedule,
 };
-use brume::smoke::{
-    extinction_volume, occlusion_volumes, occlusion_volumes_each, ExtinctionVolume, Layout, Scene,
-};
+use brume::smoke::{extinction_volume, ExtinctionVolume, Layout, Scene, SceneLights};
 use glam::DVec3;
 use std::path::Path;
 use std::sync::Mutex;
@@ -38,7 +36,7 @@ fn patchy_medium(dims: [usize; 3], min: DVec3, max: DVec3) -> Grid3<f64> {
     g
 }
 
-/// `propagate_sweep_into` into a buffer that first holds NaN, then the previous light's (or
+/// `Propagator::run_into` into a buffer that first holds NaN, then the previous light's (or
 /// a larger grid's) volume, equals the fresh sweep and the ping-pong passes, cell for cell,
 /// bit for bit.
 #[test]
@@ -54,7 +52,7 @@ fn sweep_into_a_reused_buffer_equals_the_fresh_sweep_and_the_pingpong() {
     let mut buf = vec![f64::NAN; 14 * 11 * 9 + 5];
     let mut stale_would_show = false;
     for k in &grids {
-        let occ = Occupancy::of(k).unwrap();
+        let occ = OccupiedCells::of(k).unwrap();
         let h = k.cell_size();
         let [nx, ny, nz] = k.dims;
         let lights = [
@@ -70,8 +68,10 @@ fn sweep_into_a_reused_buffer_equals_the_fresh_sweep_and_the_pingpong() {
         ] {
             for &l in &lights {
                 let before = buf.clone();
-                let skipped = propagate_sweep_into(k, l, m, Some(&occ), &mut buf).unwrap();
-                let fresh = propagate_sweep::<f64>(k, l, m, Some(&occ)).unwrap();
+                let skipped = Propagator::new(m)
+                    .run_into(k, l, Some(&occ), &mut buf)
+                    .unwrap();
+                let fresh = Propagator::new(m).run_counted(k, l).unwrap();
                 let (ping, _) = propagate_pingpong(k, l, m).unwrap();
                 assert_eq!(skipped, fresh.skipped, "{m:?} {l}");
                 assert_eq!(buf.len(), k.data.len());
@@ -220,7 +220,10 @@ fn occlusion_volumes_each_with_reused_buffers_equals_the_fresh_reference() {
                 for pingpong in [false, true] {
                     let tag = format!("{what} {m:?} threads {threads} pingpong {pingpong}");
                     let all = in_pool(threads, || {
-                        occlusion_volumes(&sc, &ev, m, pingpong, None).unwrap()
+                        Propagator::new(m)
+                            .schedule(Schedule::pingpong(pingpong))
+                            .volumes(&SceneLights::new(&sc, &ev).unwrap(), None)
+                            .unwrap()
                     });
                     for (i, v) in all.iter().enumerate() {
                         assert_eq!(v.dims, opv_dims, "{tag}");
@@ -228,13 +231,15 @@ fn occlusion_volumes_each_with_reused_buffers_equals_the_fresh_reference() {
                     }
                     let got: Mutex<Vec<Option<Vec<u64>>>> = Mutex::new(vec![None; want.len()]);
                     in_pool(threads, || {
-                        occlusion_volumes_each(&sc, &ev, m, pingpong, None, |i, v| {
-                            assert_eq!(v.dims, opv_dims);
-                            let old = got.lock().unwrap()[i].replace(bits(&v.data));
-                            assert!(old.is_none(), "light {i} handed out twice");
-                            Ok::<(), brume::Error>(())
-                        })
-                        .unwrap()
+                        Propagator::new(m)
+                            .schedule(Schedule::pingpong(pingpong))
+                            .volumes_each(&SceneLights::new(&sc, &ev).unwrap(), None, |i, v| {
+                                assert_eq!(v.dims, opv_dims);
+                                let old = got.lock().unwrap()[i].replace(bits(&v.data));
+                                assert!(old.is_none(), "light {i} handed out twice");
+                                Ok::<(), brume::Error>(())
+                            })
+                            .unwrap()
                     });
                     for (i, g) in got.into_inner().unwrap().into_iter().enumerate() {
                         assert_eq!(
@@ -258,14 +263,18 @@ fn occlusion_volumes_each_reports_the_first_failure_in_light_order() {
     for threads in [1, 2, 8] {
         let seen = Mutex::new(Vec::new());
         let r = in_pool(threads, || {
-            occlusion_volumes_each(&sc, &ev, Propagation::Stated, false, None, |i, _| {
-                seen.lock().unwrap().push(i);
-                if i == 2 || i == 5 {
-                    Err(brume::Error::Unsupported(format!("sink failed at {i}")))
-                } else {
-                    Ok(())
-                }
-            })
+            Propagator::new(Propagation::Stated).volumes_each(
+                &SceneLights::new(&sc, &ev).unwrap(),
+                None,
+                |i, _| {
+                    seen.lock().unwrap().push(i);
+                    if i == 2 || i == 5 {
+                        Err(brume::Error::Unsupported(format!("sink failed at {i}")))
+                    } else {
+                        Ok(())
+                    }
+                },
+            )
         });
         assert_eq!(
             r.unwrap_err().to_string(),

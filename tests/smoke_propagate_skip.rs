@@ -1,15 +1,14 @@
 //! smoke::propagate: "empty regions are not swept" — the occlusion sweep skips the cells
 //! whose predecessor box (light's cell to cell) holds no medium. The skipped sweep must equal
-//! the unskipped sweep and the ping-pong passes (an independent implementation, `Ctx` in f64,
+//! the unskipped sweep and the ping-pong passes (an independent implementation, `Gather` in f64,
 //! which never skips) bit for bit, and skip exactly the cells a brute-force box scan says it may.
 
 mod support;
 use brume::grid::Grid3;
 use brume::num::rng::Lcg;
-use brume::real::Gpu32;
-use brume::real::Real;
+use brume::real::Arith;
 use brume::smoke::propagate::{
-    propagate_all, propagate_pingpong, propagate_sweep, Occupancy, Propagation,
+    propagate_pingpong, OccupiedCells, Propagation, Propagator, SharedExtinction,
 };
 use glam::DVec3;
 
@@ -117,19 +116,21 @@ fn bits(v: &[f64]) -> Vec<u64> {
     v.iter().map(|x| x.to_bits()).collect()
 }
 
-/// Reference: `propagate_pingpong` (Algorithm 11's passes over every cell, f64 `Ctx`, no
+/// Reference: `propagate_pingpong` (Algorithm 11's passes over every cell, f64 `Gather`, no
 /// skipping) and the same sweep with `occupancy = None`; both compared bit for bit (signs of
 /// zero included) with the skipping sweep.
 #[test]
 fn skipping_sweep_equals_unskipped_sweep_and_pingpong_bit_for_bit_lights_inside_outside_edge() {
     let g = sparse_medium();
-    let occ = Occupancy::of(&g).unwrap();
     for (name, l) in lights(&g) {
         let lc = g.cell_of(l).unwrap();
         let expect_skipped = brute_skippable(&g, lc);
         for m in METHODS {
-            let skip = propagate_sweep::<f64>(&g, l, m, Some(&occ)).unwrap();
-            let full = propagate_sweep::<f64>(&g, l, m, None).unwrap();
+            let skip = Propagator::new(m).run_counted(&g, l).unwrap();
+            let full = Propagator::new(m)
+                .skip_empty(false)
+                .run_counted(&g, l)
+                .unwrap();
             let (pp, _) = propagate_pingpong(&g, l, m).unwrap();
             assert_eq!(bits(&skip.tau.data), bits(&full.tau.data), "{name} {m:?}");
             assert_eq!(
@@ -151,19 +152,23 @@ fn skipping_sweep_equals_unskipped_sweep_and_pingpong_bit_for_bit_lights_inside_
     }
 }
 
-fn gpu_case<R: Real>(g: &Grid3<f64>, occ: &Occupancy) {
+fn gpu_case(a: Arith, g: &Grid3<f64>) {
     for (name, l) in lights(g) {
         for m in METHODS {
-            let skip = propagate_sweep::<R>(g, l, m, Some(occ)).unwrap();
-            let full = propagate_sweep::<R>(g, l, m, None).unwrap();
+            let skip = Propagator::new(m).arith(a).run_counted(g, l).unwrap();
+            let full = Propagator::new(m)
+                .arith(a)
+                .skip_empty(false)
+                .run_counted(g, l)
+                .unwrap();
             assert_eq!(
                 bits(&skip.tau.data),
                 bits(&full.tau.data),
                 "{} {name} {m:?}",
-                R::name()
+                a.name()
             );
             if !name.starts_with("inside") {
-                assert!(skip.skipped > 0, "{} {name} {m:?}", R::name());
+                assert!(skip.skipped > 0, "{} {name} {m:?}", a.name());
             }
         }
     }
@@ -173,10 +178,9 @@ fn gpu_case<R: Real>(g: &Grid3<f64>, occ: &Occupancy) {
 #[test]
 fn skipping_sweep_equals_unskipped_in_emulated_gpu_arithmetic() {
     let g = sparse_medium();
-    let occ = Occupancy::of(&g).unwrap();
-    gpu_case::<Gpu32<false, false>>(&g, &occ);
-    gpu_case::<Gpu32<true, false>>(&g, &occ);
-    gpu_case::<Gpu32<true, true>>(&g, &occ);
+    gpu_case(Arith::F32, &g);
+    gpu_case(Arith::F32Fma, &g);
+    gpu_case(Arith::F32FmaApprox, &g);
 }
 
 /// Where the arithmetic cannot keep an all-zero gather at +0 (a box so small that f32 cell
@@ -189,18 +193,28 @@ fn skipping_switches_off_where_zero_gathers_would_not_be_zero() {
         let mut g = sparse_medium();
         g.min *= scale;
         g.max *= scale;
-        let occ = Occupancy::of(&g).unwrap();
+        assert!(OccupiedCells::of(&g).is_some());
         let l = g.cell_center(13, 12, 10);
         for m in METHODS {
             let (a, b) = if f64_run {
                 (
-                    propagate_sweep::<f64>(&g, l, m, Some(&occ)).unwrap(),
-                    propagate_sweep::<f64>(&g, l, m, None).unwrap(),
+                    Propagator::new(m).run_counted(&g, l).unwrap(),
+                    Propagator::new(m)
+                        .skip_empty(false)
+                        .run_counted(&g, l)
+                        .unwrap(),
                 )
             } else {
                 (
-                    propagate_sweep::<Gpu32<true, true>>(&g, l, m, Some(&occ)).unwrap(),
-                    propagate_sweep::<Gpu32<true, true>>(&g, l, m, None).unwrap(),
+                    Propagator::new(m)
+                        .arith(Arith::F32FmaApprox)
+                        .run_counted(&g, l)
+                        .unwrap(),
+                    Propagator::new(m)
+                        .arith(Arith::F32FmaApprox)
+                        .skip_empty(false)
+                        .run_counted(&g, l)
+                        .unwrap(),
                 )
             };
             assert_eq!(bits(&a.tau.data), bits(&b.tau.data), "scale {scale} {m:?}");
@@ -213,7 +227,7 @@ fn skipping_switches_off_where_zero_gathers_would_not_be_zero() {
 #[test]
 fn occupancy_box_counts_match_brute_force() {
     let g = sparse_medium();
-    let occ = Occupancy::of(&g).unwrap();
+    let occ = OccupiedCells::of(&g).unwrap();
     let mut r = Lcg(3);
     for _ in 0..500 {
         let p = |r: &mut Lcg| [0, 1, 2].map(|a| (r.f() * g.dims[a] as f64) as usize);
@@ -243,7 +257,10 @@ fn skipping_propagation_is_bit_identical_with_1_2_8_threads() {
     let ls: Vec<DVec3> = lights(&g).into_iter().map(|x| x.1).collect();
     let run = || {
         let mut v = Vec::new();
-        for t in propagate_all(&g, &ls, Propagation::Stated).unwrap() {
+        for t in Propagator::new(Propagation::Stated)
+            .volumes(&SharedExtinction::new(&g, &ls).unwrap(), None)
+            .unwrap()
+        {
             v.extend(bits(&t.data));
         }
         v

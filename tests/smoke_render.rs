@@ -6,7 +6,7 @@ use brume::grid::Grid3;
 use brume::num::rng::Lcg;
 use brume::smoke::mesh::{self, check_mesh, Mesh};
 use brume::smoke::optical_depth::exact_rbf;
-use brume::smoke::propagate::{propagate, Propagation};
+use brume::smoke::propagate::{Propagation, Propagator};
 use brume::smoke::render::{render, RenderMethod, Setup};
 use brume::smoke::scene::Material;
 use brume::smoke::voxelise::{voxelise, Mode};
@@ -105,7 +105,9 @@ fn thin_wall_blocks_light_in_conservative_mode() {
         }
     }
     let light = DVec3::new(0.1875, 0.5625, 0.5625);
-    let t = propagate(&v.density, light, Propagation::Corrected).unwrap();
+    let t = Propagator::new(Propagation::Corrected)
+        .run(&v.density, light)
+        .unwrap();
     let front = t.data[t.index(3, 4, 4)];
     let behind = t.data[t.index(6, 4, 4)];
     assert!(
@@ -179,10 +181,12 @@ intensity = 1
     };
     let s = scene.lights[0].position;
     let k = brume::smoke::light_extinction(&ev, s);
-    let tau = propagate(&k, s, Propagation::Corrected).unwrap();
+    let tau = Propagator::new(Propagation::Corrected).run(&k, s).unwrap();
     let top = tau.data[tau.index(8, 11, 8)]; // the cell holding y = 0.7 (0.6875 .. 0.75)
     let bottom = tau.data[tau.index(8, 4, 8)]; // y = 0.3 (0.25 .. 0.3125)
-    let raw = propagate(&ev.density, s, Propagation::Corrected).unwrap();
+    let raw = Propagator::new(Propagation::Corrected)
+        .run(&ev.density, s)
+        .unwrap();
     assert!(top < 1e-9, "top face optical depth {top}");
     assert!(raw.data[raw.index(8, 11, 8)] > 1.0);
     // on the axis through the light, the corrected volume equals the exact DDA through the
@@ -440,12 +444,17 @@ fn propagation_progress_reports_every_light_once_and_changes_nothing() {
         let tick = || {
             lights.fetch_add(1, Ordering::Relaxed);
         };
-        brume::smoke::occlusion_volumes(&scene, &ev, Propagation::Stated, false, Some(&tick))
+        Propagator::new(Propagation::Stated)
+            .volumes(
+                &brume::smoke::SceneLights::new(&scene, &ev).unwrap(),
+                Some(&tick),
+            )
             .unwrap()
     });
     assert_eq!(lights.load(Ordering::Relaxed), 3);
-    let without =
-        brume::smoke::occlusion_volumes(&scene, &ev, Propagation::Stated, false, None).unwrap();
+    let without = Propagator::new(Propagation::Stated)
+        .volumes(&brume::smoke::SceneLights::new(&scene, &ev).unwrap(), None)
+        .unwrap();
     assert_eq!(with.len(), without.len());
     for (a, b) in with.iter().zip(&without) {
         assert_eq!(a.data, b.data);
@@ -477,7 +486,7 @@ fn reference_scenes_load_and_render() {
 
 /// The incremental pipeline against fresh computations: moving one light re-propagates only
 /// that light, changing the medium re-injects and re-propagates all, and every result equals
-/// `extinction_volume` + `occlusion_volumes` computed from scratch, bit for bit.
+/// `extinction_volume` + `Propagator::volumes` computed from scratch, bit for bit.
 #[test]
 fn pipeline_recomputes_only_what_changed_and_matches_fresh_results() {
     use brume::smoke::pipeline::Pipeline;
@@ -496,7 +505,9 @@ fn pipeline_recomputes_only_what_changed_and_matches_fresh_results() {
     assert!(!u.injected && u.propagated == vec![1]);
     let fresh = |s: &Scene| {
         let ev = brume::smoke::extinction_volume(s, Layout::Xyz).unwrap();
-        brume::smoke::occlusion_volumes(s, &ev, Propagation::Stated, false, None).unwrap()
+        Propagator::new(Propagation::Stated)
+            .volumes(&brume::smoke::SceneLights::new(s, &ev).unwrap(), None)
+            .unwrap()
     };
     let f = fresh(&scene);
     for (a, b) in p.occlusion().iter().zip(&f) {

@@ -1,4 +1,4 @@
-//! smoke::sampler's 8-bit fixed-point trilinear sampler and smoke::render::emulate, the GPU
+//! smoke::texture_sampler's 8-bit fixed-point trilinear sampler and smoke::render::emulate, the GPU
 //! emulation of the stated render behind its budget (`brume budget SCENE --quantity render`).
 
 mod support;

@@ -1,5 +1,5 @@
-//! smoke::sampled and smoke::render::exact: the exact reference for scenes whose medium is an `[volume] extinction`
-//! array, read through the scene's sampler (src/smoke/sampled.rs and the renderer's exact
+//! smoke::grid_medium and smoke::render::exact: the exact reference for scenes whose medium is an `[volume] extinction`
+//! array, read through the scene's sampler (src/smoke/grid_medium.rs and the renderer's exact
 //! method), against independent computations: plane crossings found by sorting every plane's
 //! intersection parameter (no DDA) with 5-point Gauss–Legendre per piece, closed forms, and a
 //! dense composite quadrature of eq. 12.6.
@@ -9,9 +9,9 @@ use brume::grid::Grid3;
 use brume::io::{write_npy, Dtype};
 use brume::num::quadrature::gauss_legendre_01;
 use brume::num::rng::Lcg;
+use brume::smoke::grid_medium::SampledMedium;
 use brume::smoke::optical_depth::dda;
 use brume::smoke::render::{render, sample, RenderMethod};
-use brume::smoke::sampled::SampledMedium;
 use brume::smoke::{optical_depths, Layout, Sampler, Scene};
 use glam::DVec3;
 

@@ -205,7 +205,7 @@ fn smoke_device(a: &Args) -> anyhow::Result<brume::oracle::budget::SmokeDevice> 
     let filter = a
         .filter
         .as_deref()
-        .map(brume::smoke::sampler::FilterWeights::parse)
+        .map(brume::smoke::texture_sampler::FilterWeights::parse)
         .transpose()?;
     let d = brume::oracle::budget::SmokeDevice {
         volumes,

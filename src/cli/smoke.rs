@@ -476,8 +476,10 @@ fn propagate(a: PropagateArgs, g: Global) -> anyhow::Result<u8> {
     let ev = smoke::extinction_volume(&scene, layout);
     pb.finish_and_clear();
     let ev = ev?;
+    let lights = smoke::SceneLights::new(&scene, &ev)?;
+    let propagator = smoke::Propagator::new(method).schedule(smoke::Schedule::pingpong(a.pingpong));
     let dims = scene.volume.occlusion_resolution;
-    // the sweep reports each light; ping-pong each pass, at most nx + ny + nz − 2 a light
+    // the wavefront pass reports each light; ping-pong each pass, at most nx + ny + nz − 2 a light
     let steps = if a.pingpong {
         (dims.iter().sum::<usize>() as u64).saturating_sub(2)
     } else {
@@ -513,14 +515,7 @@ fn propagate(a: PropagateArgs, g: Global) -> anyhow::Result<u8> {
         // each volume written by the worker that computed it, as soon as it is done, its
         // buffers then reused for the worker's next light; the first failure in light order
         // is the one reported
-        let done = smoke::occlusion_volumes_each(
-            &scene,
-            &ev,
-            method,
-            a.pingpong,
-            Some(&|| pb.inc(1)),
-            write,
-        );
+        let done = propagator.volumes_each(&lights, Some(&|| pb.inc(1)), write);
         pb.finish_and_clear();
         done?;
         if !g.quiet {
@@ -532,7 +527,7 @@ fn propagate(a: PropagateArgs, g: Global) -> anyhow::Result<u8> {
         }
         return Ok(0);
     }
-    let vols = smoke::occlusion_volumes(&scene, &ev, method, a.pingpong, Some(&|| pb.inc(1)));
+    let vols = propagator.volumes(&lights, Some(&|| pb.inc(1)));
     pb.finish_and_clear();
     let vols = vols?;
     // one volume per worker thread (the files are independent); the first failure in light

@@ -140,7 +140,9 @@ pub fn occlusion_volume<'py>(
             let mut one = (*s).clone();
             one.lights = vec![*s.light(light)?];
             let ev = smoke::extinction_volume(&one, layout)?;
-            let vols = smoke::occlusion_volumes(&one, &ev, method, pingpong, None)?;
+            let vols = smoke::Propagator::new(method)
+                .schedule(smoke::Schedule::pingpong(pingpong))
+                .volumes(&smoke::SceneLights::new(&one, &ev)?, None)?;
             let v = &vols[0];
             Ok((layout.shape(v.dims), layout.to_file(v.dims, &v.data)))
         })

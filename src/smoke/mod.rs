@@ -10,9 +10,9 @@
 //! | 1. inject | 12.3.2, Alg. 10 | [`inject`](mod@inject) | [`medium_volume`] |
 //! | 1. voxelise | 12.3.3 | [`mesh`] (OBJ, checks, teapot), [`voxelise`] | [`extinction_volume`] |
 //! | 2. EV | 12.3.1 | [`extinction`] | [`ExtinctionVolume`], [`light_extinction`] |
-//! | 3. propagate | 12.3.4, eq. 12.8–12.9, Alg. 11–12 | [`propagate`](mod@propagate) (the sweep), [`occlusion`] (per scene) | [`occlusion_volumes`], [`occlusion_volume_in`] |
-//! | optical depths | eq. 12.4 | [`optical_depth`], [`sampled`], [`occlusion`] | [`optical_depths`] |
-//! | 4. render | 12.3.5, eq. 12.6, 12.10–12.12, Alg. 13 | [`render`] (one file per renderer), [`sampler`] | [`render::render_scene`], [`render::RenderMethod::build`] |
+//! | 3. propagate | 12.3.4, eq. 12.8–12.9, Alg. 11–12 | [`propagate`](mod@propagate) (the recipe [`Propagator`], its wavefront pass and multi-light driver), [`occlusion`] (a scene's lights) | [`Propagator::volumes`] over [`SceneLights`], [`occlusion_volume`] |
+//! | optical depths | eq. 12.4 | [`optical_depth`], [`grid_medium`], [`occlusion`] | [`optical_depths`] |
+//! | 4. render | 12.3.5, eq. 12.6, 12.10–12.12, Alg. 13 | [`render`] (one file per renderer), [`texture_sampler`] | [`render::render_scene`], [`render::RenderMethod::build`] |
 //!
 //! [`pipeline`] re-runs only the stages a scene edit invalidates. Geometry (ray–box,
 //! triangles, the triangle grid) lives in [`crate::geometry`]; numerics (erf differences,
@@ -35,6 +35,7 @@
 //! in world units; scattering is isotropic with albedo 1 (eq. 12.5).
 
 pub mod extinction;
+pub mod grid_medium;
 pub mod inject;
 pub mod mesh;
 pub mod model;
@@ -43,23 +44,21 @@ pub mod optical_depth;
 pub mod pipeline;
 pub mod propagate;
 pub mod render;
-pub mod sampled;
-pub mod sampler;
 pub mod scene;
 mod teapot_data;
+pub mod texture_sampler;
 pub mod voxelise;
 
 pub use inject::{inject, Injection};
 pub use model::{Light, Rbf};
 pub use optical_depth::OpticalDepthMethod;
-pub use propagate::{propagate, propagate_all, propagate_in, propagate_pingpong, Propagation};
+pub use propagate::{
+    propagate_pingpong, Lights, Propagated, Propagation, Propagator, Schedule, Storage,
+};
 pub use scene::{InjectMode, Sampler, Scene};
 
 pub use extinction::{
     extinction_volume, extinction_volume_with, light_extinction, light_extinction_into,
     light_independent, medium_volume, read_volume, ExtinctionVolume, Layout,
 };
-pub use occlusion::{
-    occlusion_volume_in, occlusion_volume_stored_in, occlusion_volumes, occlusion_volumes_each,
-    optical_depths, OpvDevice,
-};
+pub use occlusion::{occlusion_volume, optical_depths, EvDevice, SceneLights};

@@ -1,5 +1,6 @@
-//! Occlusion volumes of a scene (12.3.4: one per light, by [`super::propagate`](mod@super::propagate)) and the optical
-//! depths of `brume smoke optical-depth` (eq. 12.4) by any [`OpticalDepthMethod`].
+//! Occlusion volumes of a scene (12.3.4: one per light, by a [`Propagator`] over
+//! [`SceneLights`]), the occlusion volume as a GPU port computes it ([`occlusion_volume`]), and
+//! the optical depths of `brume smoke optical-depth` (eq. 12.4) by any [`OpticalDepthMethod`].
 
 use super::extinction::ExtinctionVolume;
 use super::extinction::{
@@ -7,113 +8,37 @@ use super::extinction::{
     Layout,
 };
 use super::optical_depth::{self, OpticalDepthMethod};
-use super::propagate::{self, propagate, propagate_in, propagate_pingpong_progress, Propagation};
+use super::propagate::{self, Lights, Propagator};
 use super::scene::{InjectMode, Scene};
-use super::{mesh, sampled};
+use super::{grid_medium, mesh};
 use crate::error::{Error, Result};
 use crate::grid::Grid3;
 
-/// One occlusion volume per light at `occlusion_resolution` (12.3.4): the light's extinction
-/// ([`light_extinction`]) read at the OPV's cells ([`propagate::extinction_at`]), then
-/// propagated by `method` — by the single sweep, or by Algorithm 11's ping-pong passes when
-/// `pingpong` (same bits). Lights in parallel; refuses, naming the light, a light outside the box.
-/// When the EV holds no geometry ([`light_independent`]) every light sees the same extinction:
-/// it is resampled, and its [`propagate::Occupancy`] table built, once for all lights.
-///
-/// `progress` is called once per finished light with the sweep, once per ping-pong pass with
-/// `pingpong` (at most `nx + ny + nz − 2` passes a light), from any worker thread, in no
-/// particular order ([`crate::image::Progress`]): a front end's progress bar. The volumes do not depend on
-/// it.
-///
-/// See [`occlusion_volumes_each`] for the volumes one at a time, without holding them all.
-///
-/// # Errors
-/// A light outside the box, naming it; [`Error::Unsupported`] when the volumes (per light: the
-/// output, the light's extinction at both resolutions and the ping-pong buffers, f64) would
-/// exceed the memory budget ([`crate::io::limits`]), checked before anything is allocated.
-pub fn occlusion_volumes(
-    scene: &Scene,
-    ev: &ExtinctionVolume,
-    method: Propagation,
-    pingpong: bool,
-    progress: crate::image::Progress<'_>,
-) -> Result<Vec<Grid3<f64>>> {
-    use rayon::prelude::*;
-    let inputs = LightInputs::new(scene, ev)?;
-    let pool = ScratchPool::default();
-    (0..scene.lights.len())
-        .into_par_iter()
-        .map(|i| {
-            pool.with(|scratch| {
-                let tau = if pingpong {
-                    Vec::new()
-                } else {
-                    vec![0.0; inputs.cells()]
-                };
-                inputs.run(i, scratch, method, pingpong, progress, tau)
-            })
-        })
-        .collect()
-}
-
-/// [`occlusion_volumes`] handed one at a time to `each(light index, volume)`, on the worker
-/// thread that computed it, in no particular order, so that only one volume per worker thread
-/// is held at once: each worker keeps one set of buffers (the light's extinction at both
-/// resolutions, τ) and reuses it for every light it propagates. Every buffer is fully
-/// overwritten for each light, so the volume handed to `each` has the same bits as
-/// [`occlusion_volumes`]' entry for that light, whichever worker ran it and whatever it ran
-/// before. `progress` as in [`occlusion_volumes`].
-///
-/// # Errors
-/// [`occlusion_volumes`]' refusals (converted into `E`), before any light is propagated;
-/// otherwise the first error in light order, of the propagation or of `each` (every light is
-/// still attempted).
-pub fn occlusion_volumes_each<E>(
-    scene: &Scene,
-    ev: &ExtinctionVolume,
-    method: Propagation,
-    pingpong: bool,
-    progress: crate::image::Progress<'_>,
-    each: impl Fn(usize, &Grid3<f64>) -> std::result::Result<(), E> + Sync,
-) -> std::result::Result<(), E>
-where
-    E: From<Error> + Send,
-{
-    use rayon::prelude::*;
-    let inputs = LightInputs::new(scene, ev)?;
-    let pool = ScratchPool::default();
-    let results: Vec<std::result::Result<(), E>> = (0..scene.lights.len())
-        .into_par_iter()
-        .map(|i| {
-            pool.with(|scratch| {
-                let tau = std::mem::take(&mut scratch.tau);
-                let v = inputs.run(i, scratch, method, pingpong, progress, tau)?;
-                let r = each(i, &v);
-                if !pingpong {
-                    scratch.tau = v.data;
-                }
-                r
-            })
-        })
-        .collect();
-    results.into_iter().collect()
-}
-
-/// What every light's propagation reads, prepared once: the EV, the OPV's dims, and — when no
-/// light moves geometry ([`light_independent`]) — the extinction at the OPV's cells shared by
-/// all lights, with its occupancy table.
-struct LightInputs<'a> {
+/// A scene's lights over its extinction volume, for [`Propagator::volumes`] and
+/// [`Propagator::volumes_each`] (12.3.4: one occlusion volume per light at
+/// `occlusion_resolution`): each light's extinction ([`light_extinction`]) read at the OPV's
+/// cells ([`propagate::extinction_at`]). When the EV holds no geometry
+/// ([`light_independent`]) every light sees the same extinction: it is resampled, and its
+/// [`propagate::OccupiedCells`] table built, once for all lights; otherwise each worker builds
+/// a light's extinction in buffers it reuses from light to light (its moved geometry and
+/// extinction at the EV's resolution, that extinction at the OPV's cells), every buffer fully
+/// overwritten for each light.
+pub struct SceneLights<'a> {
     scene: &'a Scene,
     ev: &'a ExtinctionVolume,
     dims: [usize; 3],
-    shared: Option<(
-        std::borrow::Cow<'a, Grid3<f64>>,
-        Option<propagate::Occupancy>,
-    )>,
+    shared: Option<std::borrow::Cow<'a, Grid3<f64>>>,
 }
 
-impl<'a> LightInputs<'a> {
-    fn new(scene: &'a Scene, ev: &'a ExtinctionVolume) -> Result<Self> {
+impl<'a> SceneLights<'a> {
+    /// The lights of `scene` over `ev`.
+    ///
+    /// # Errors
+    /// A light outside the box, naming it; [`Error::Unsupported`] when the volumes (per light:
+    /// the output, the light's extinction at both resolutions and the ping-pong buffers, f64)
+    /// would exceed the memory budget ([`crate::io::limits`]), checked before anything is
+    /// allocated.
+    pub fn new(scene: &'a Scene, ev: &'a ExtinctionVolume) -> Result<Self> {
         let dims = scene.volume.occlusion_resolution;
         let cells = |d: [usize; 3]| (d[0] as u64) * (d[1] as u64) * (d[2] as u64);
         let (opv, ev_cells) = (cells(dims), ev.density.data.len() as u64);
@@ -132,83 +57,65 @@ impl<'a> LightInputs<'a> {
                 .map_err(|e| Error::Unsupported(format!("light[{i}]: {e}")))?;
         }
         let shared = light_independent(ev).then(|| {
-            let k = if ev.density.dims == dims {
+            if ev.density.dims == dims {
                 std::borrow::Cow::Borrowed(&ev.density)
             } else {
                 std::borrow::Cow::Owned(propagate::extinction_at(&ev.density, dims))
-            };
-            let occ = propagate::Occupancy::of(&k);
-            (k, occ)
+            }
         });
-        Ok(LightInputs {
+        Ok(SceneLights {
             scene,
             ev,
             dims,
             shared,
         })
     }
+}
+
+impl Lights for SceneLights<'_> {
+    type Scratch = LightScratch;
+
+    fn len(&self) -> usize {
+        self.scene.lights.len()
+    }
+
+    fn position(&self, i: usize) -> glam::DVec3 {
+        self.scene.lights[i].position
+    }
 
     fn cells(&self) -> usize {
         self.dims.iter().product()
     }
 
-    /// Light `i`'s volume, its τ written into `tau` (any contents, reused) with the sweep; the
-    /// light's own extinction (when not shared) built in `scratch`.
-    fn run(
-        &self,
-        i: usize,
-        scratch: &mut Scratch,
-        method: Propagation,
-        pingpong: bool,
-        progress: crate::image::Progress<'_>,
-        mut tau: Vec<f64>,
-    ) -> Result<Grid3<f64>> {
+    fn shared(&self) -> Option<&Grid3<f64>> {
+        self.shared.as_deref()
+    }
+
+    fn extinction<'s>(&'s self, i: usize, scratch: &'s mut LightScratch) -> &'s Grid3<f64> {
         let s = self.scene.lights[i].position;
-        let own_occ;
-        let (k, occ) = match &self.shared {
-            Some((k, occ)) => (&**k, occ.as_ref()),
-            None => {
-                let d = &self.ev.density;
-                light_extinction_into(self.ev, s, &mut scratch.moved, &mut scratch.ext.data);
-                (scratch.ext.dims, scratch.ext.min, scratch.ext.max) = (d.dims, d.min, d.max);
-                let k = if d.dims == self.dims {
-                    &scratch.ext
-                } else {
-                    propagate::extinction_at_into(&scratch.ext, self.dims, &mut scratch.k.data);
-                    (scratch.k.dims, scratch.k.min, scratch.k.max) = (self.dims, d.min, d.max);
-                    &scratch.k
-                };
-                own_occ = propagate::Occupancy::of(k);
-                (k, own_occ.as_ref())
-            }
-        };
-        if pingpong {
-            return propagate_pingpong_progress(k, s, method, progress).map(|r| r.0);
+        let d = &self.ev.density;
+        light_extinction_into(self.ev, s, &mut scratch.moved, &mut scratch.ext.data);
+        (scratch.ext.dims, scratch.ext.min, scratch.ext.max) = (d.dims, d.min, d.max);
+        if d.dims == self.dims {
+            &scratch.ext
+        } else {
+            propagate::extinction_at_into(&scratch.ext, self.dims, &mut scratch.k.data);
+            (scratch.k.dims, scratch.k.min, scratch.k.max) = (self.dims, d.min, d.max);
+            &scratch.k
         }
-        propagate::propagate_sweep_into(k, s, method, occ, &mut tau)?;
-        if let Some(p) = progress {
-            p();
-        }
-        Ok(Grid3 {
-            dims: k.dims,
-            min: k.min,
-            max: k.max,
-            data: tau,
-        })
     }
 }
 
-/// One worker's buffers for [`LightInputs::run`], reused from light to light: the light's
-/// extinction and its moved geometry at the EV's resolution, that extinction at the OPV's
-/// cells, and τ.
-struct Scratch {
+/// One worker's buffers for [`SceneLights`], reused from light to light: the light's
+/// extinction and its moved geometry at the EV's resolution, and that extinction at the OPV's
+/// cells.
+pub struct LightScratch {
     moved: Vec<f64>,
     ext: Grid3<f64>,
     k: Grid3<f64>,
-    tau: Vec<f64>,
 }
 
-impl Default for Scratch {
+impl Default for LightScratch {
     fn default() -> Self {
         let empty = || Grid3 {
             dims: [0; 3],
@@ -216,106 +123,53 @@ impl Default for Scratch {
             max: glam::DVec3::ZERO,
             data: Vec::new(),
         };
-        Scratch {
+        LightScratch {
             moved: Vec::new(),
             ext: empty(),
             k: empty(),
-            tau: Vec::new(),
         }
     }
 }
 
-/// The buffers of the lights being propagated: a worker takes a free set (or a new one) for
-/// each light and gives it back after, so there are at most as many sets as lights run at
-/// once.
-#[derive(Default)]
-struct ScratchPool(std::sync::Mutex<Vec<Scratch>>);
-
-impl ScratchPool {
-    fn with<T>(&self, f: impl FnOnce(&mut Scratch) -> T) -> T {
-        let lock = || self.0.lock().unwrap_or_else(|p| p.into_inner());
-        let mut scratch = lock().pop().unwrap_or_default();
-        let r = f(&mut scratch);
-        lock().push(scratch);
-        r
-    }
-}
-
-/// The occlusion volume of light `light` as a GPU port computes it (for error budgets):
-/// the EV point-sampled at cell centres and stored in `storage` (its medium, geometry and
-/// density grids rounded to nearest even), the light's extinction ([`light_extinction`]) read
-/// at the OPV's cells, the single sweep run in arithmetic `R` ([`propagate_in`]), and the OPV
-/// stored in `storage` once, when finished. With `R = f64` and `Dtype::F64` it is the
-/// as-stated oracle's OPV, bit for bit. It is [`occlusion_volume_stored_in`] with
-/// round-to-nearest stores, no per-pass storage and brume's injection (the same bits).
+/// The occlusion volume of light `light` as a GPU port computes it (for error budgets): the
+/// EV point-sampled at cell centres, its medium injected in `propagator`'s arithmetic when
+/// `device.inject_in_arith` ([`medium_in`]), its grids (medium, geometry, density) stored
+/// through `device.store` ([`crate::real::Store::round`]: its format and its rounding, e.g. a
+/// 16-bit `textureStore` that truncates), the light's extinction ([`light_extinction`]) read
+/// at the OPV's cells, then [`Propagator::run`] (its arithmetic, and its storage: the OPV stored
+/// once when finished, or at every write of the propagation). With [`Propagator::new`] and
+/// [`EvDevice::ORACLE`] it is the as-stated oracle's OPV, bit for bit.
 ///
 /// # Errors
 /// A parameter error for a light index out of range; [`extinction_volume`]'s errors;
-/// [`propagate_in`]'s refusal of a light outside the box.
-pub fn occlusion_volume_in<R: crate::real::Real>(
+/// [`Propagator::run`]'s refusal of a light outside the box.
+pub fn occlusion_volume(
     scene: &Scene,
     light: usize,
-    method: Propagation,
-    storage: crate::io::Dtype,
-) -> Result<Grid3<f64>> {
-    occlusion_volume_stored_in::<R>(
-        scene,
-        light,
-        method,
-        OpvDevice {
-            store: crate::real::Store::nearest(storage),
-            ..OpvDevice::ORACLE
-        },
-    )
-}
-
-/// What a GPU port's occlusion volume goes through beyond its arithmetic, for
-/// [`occlusion_volume_stored_in`]: the store of its EV and OPV (format and rounding), whether
-/// the OPV is stored at every write of the propagation (Algorithm 11's ping-pong, re-read by
-/// the next pass) or once, and whether the EV's medium is point-sampled in the kernel's
-/// arithmetic ([`medium_in`]) rather than taken from brume's f64 injection.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct OpvDevice {
-    pub store: crate::real::Store,
-    pub per_pass: bool,
-    pub inject_in_arith: bool,
-    /// With `inject_in_arith`: every exponential of the injection moved by this many times
-    /// the vendors' fast-`exp` bound ([`crate::real::expf_ulp_bound`]) in f32 ulps (−1, 0 or 1:
-    /// a device whose `exp` errs the same way everywhere; see [`medium_in`]).
-    pub exp_bias: i8,
-}
-
-impl OpvDevice {
-    /// f64 storage, one final store, the f64 injection: the oracle.
-    pub const ORACLE: OpvDevice = OpvDevice {
-        store: crate::real::Store::nearest(crate::io::Dtype::F64),
-        per_pass: false,
-        inject_in_arith: false,
-        exp_bias: 0,
-    };
-}
-
-/// [`occlusion_volume_in`] on `device`: the EV's grids stored through `device.store`
-/// ([`crate::real::Store::round`]: its format and its rounding, e.g. a 16-bit `textureStore`
-/// that truncates), the medium point-sampled in `R` when `device.inject_in_arith`, and the OPV
-/// stored through `device.store` either once, when finished, or at every write of the
-/// propagation ([`propagate::propagate_stored_in`]). With `R = f64` and
-/// [`OpvDevice::ORACLE`] the oracle's OPV, bit for bit.
-///
-/// # Errors
-/// As [`occlusion_volume_in`].
-pub fn occlusion_volume_stored_in<R: crate::real::Real>(
-    scene: &Scene,
-    light: usize,
-    method: Propagation,
-    device: OpvDevice,
+    propagator: Propagator,
+    device: EvDevice,
 ) -> Result<Grid3<f64>> {
     let s = scene.light(light)?.position;
     let mut sc = scene.clone();
     sc.inject_mode = InjectMode::Point;
     let mut ev = extinction_volume(&sc, Layout::Xyz)?;
     if device.inject_in_arith {
-        inject_ev_in::<R>(&sc, &mut ev, device.exp_bias);
+        struct Inject<'a, 'b> {
+            scene: &'a Scene,
+            ev: &'b mut ExtinctionVolume,
+            bias: i8,
+        }
+        impl crate::real::ArithFn for Inject<'_, '_> {
+            type Output = ();
+            fn call<R: crate::real::Real>(self) {
+                inject_ev_in::<R>(self.scene, self.ev, self.bias)
+            }
+        }
+        propagator.arithmetic().dispatch(Inject {
+            scene: &sc,
+            ev: &mut ev,
+            bias: device.exp_bias,
+        });
     }
     let store = device.store;
     for grid in [&mut ev.medium, &mut ev.geometry, &mut ev.density] {
@@ -324,14 +178,40 @@ pub fn occlusion_volume_stored_in<R: crate::real::Real>(
         }
     }
     let k = propagate::extinction_at(&light_extinction(&ev, s), sc.volume.occlusion_resolution);
-    if device.per_pass {
-        return propagate::propagate_stored_in::<R>(&k, s, method, store);
+    propagator.run(&k, s)
+}
+
+/// What a GPU port's extinction volume goes through before the propagation, for
+/// [`occlusion_volume`]: the store of its grids (format and rounding), and whether its medium
+/// is point-sampled in the propagation's arithmetic ([`medium_in`]) rather than taken from
+/// brume's f64 injection.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct EvDevice {
+    /// The store of the EV's medium, geometry and density grids.
+    pub store: crate::real::Store,
+    /// Whether the medium is injected in the propagation's arithmetic ([`inject_ev_in`]).
+    pub inject_in_arith: bool,
+    /// With `inject_in_arith`: every exponential of the injection moved by this many times
+    /// the vendors' fast-`exp` bound ([`crate::real::expf_ulp_bound`]) in f32 ulps (−1, 0 or 1:
+    /// a device whose `exp` errs the same way everywhere; see [`medium_in`]).
+    pub exp_bias: i8,
+}
+
+impl EvDevice {
+    /// f64 storage, the f64 injection: the oracle.
+    pub const ORACLE: EvDevice = EvDevice {
+        store: crate::real::Store::nearest(crate::io::Dtype::F64),
+        inject_in_arith: false,
+        exp_bias: 0,
+    };
+
+    /// The EV stored through `store`, brume's f64 injection.
+    pub const fn stored(store: crate::real::Store) -> EvDevice {
+        EvDevice {
+            store,
+            ..EvDevice::ORACLE
+        }
     }
-    let mut opv = propagate_in::<R>(&k, s, method)?;
-    for v in opv.data.iter_mut() {
-        *v = store.round(*v);
-    }
-    Ok(opv)
 }
 
 /// Replaces `ev`'s medium by [`medium_in::<R>`] (with `exp_bias`) and its density by medium +
@@ -437,7 +317,7 @@ pub fn medium_in<R: crate::real::Real>(
 ///   integrated exactly along the segment by the 3D DDA;
 /// - `exact` ([`OpticalDepthMethod::Exact`]): the continuous RBF medium in closed form ([`optical_depth::exact_rbf`]); when the
 ///   scene's medium comes from an extinction file, that volume as the scene's sampler
-///   reconstructs it, integrated exactly ([`sampled::SampledMedium::optical_depth`]); a
+///   reconstructs it, integrated exactly ([`grid_medium::SampledMedium::optical_depth`]); a
 ///   segment crossing a mesh triangle is fully blocked (+∞).
 ///
 /// # Errors
@@ -459,7 +339,7 @@ pub fn optical_depths(
             let ev = extinction_volume(&sc, layout)?;
             let k =
                 propagate::extinction_at(&light_extinction(&ev, s), sc.volume.occlusion_resolution);
-            let opv = propagate(&k, s, m)?;
+            let opv = Propagator::new(m).run(&k, s)?;
             points
                 .iter()
                 .enumerate()
@@ -486,7 +366,7 @@ pub fn optical_depths(
             let grid = crate::geometry::TriGrid::new(&meshes);
             if scene.volume.extinction.is_some() {
                 let (medium, _) = medium_volume(scene, layout)?;
-                let med = sampled::SampledMedium::new(&medium, scene.sampler);
+                let med = grid_medium::SampledMedium::new(&medium, scene.sampler);
                 return Ok(points
                     .par_iter()
                     .map(|&p| {

@@ -1,7 +1,7 @@
 //! Incremental pipeline (12.4.1's static/dynamic split): each stage reruns only when its inputs
 //! changed — the medium when the RBFs, the box, the resolution or the injection settings
 //! change; the geometry (voxelisation) when the meshes or the grid change; a light's OPV when
-//! that light moved or the medium or geometry changed. An empty extinction volume is not swept
+//! that light moved or the medium or geometry changed. An empty extinction volume is not propagated
 //! (its optical depths are exactly 0 for every method).
 //!
 //! Results are bit-identical to a fresh computation (tested): the cache only skips work.
@@ -10,7 +10,7 @@ use super::mesh::{load_scene_meshes, Mesh};
 use super::scene::{InjectMode, MeshDesc, Scene, Volume};
 use super::voxelise::{voxelise_scene, Mode, Voxels};
 use super::{
-    light_extinction, medium_volume, propagate, ExtinctionVolume, Layout, Propagation, Rbf,
+    light_extinction, medium_volume, ExtinctionVolume, Layout, Propagation, Propagator, Rbf,
 };
 use crate::error::Result;
 use crate::grid::Grid3;
@@ -126,7 +126,7 @@ impl Pipeline {
                 super::propagate::light_cell(&k, l.position)?;
                 Grid3::filled(dims, k.min, k.max, 0.0)
             } else {
-                propagate(&k, l.position, self.method)?
+                Propagator::new(self.method).run(&k, l.position)?
             };
             self.lights[i] = Some(l.position);
             up.propagated.push(i);

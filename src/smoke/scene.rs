@@ -45,7 +45,7 @@
 //! names the file, the key (`rbf[3].inverse_width`) and the expected form.
 
 use super::model::{Light, Rbf};
-pub use super::sampler::Sampler;
+pub use super::texture_sampler::Sampler;
 use crate::camera::{Camera, CameraDesc};
 use crate::error::{Error, Result};
 use crate::grid::Grid3;

@@ -23,7 +23,7 @@ use brume::oracle::budget::{self, SmokeDevice};
 use brume::oracle::metrics::{compare, Tolerance};
 use brume::real::Rounding as StoreRounding;
 use brume::smoke::extinction::{extinction_volume, light_extinction, ExtinctionVolume, Layout};
-use brume::smoke::sampler::FilterWeights;
+use brume::smoke::texture_sampler::FilterWeights;
 use brume::smoke::{InjectMode, Sampler, Scene};
 use std::time::{Duration, Instant};
 
@@ -738,11 +738,11 @@ pub fn run(gpu: &Gpu, facts: &Facts, wanted: &dyn Fn(&str) -> bool) -> usize {
                     continue;
                 }
                 let t_cpu = Instant::now();
-                let reference = brume::smoke::occlusion_volume_in::<f64>(
+                let reference = brume::smoke::occlusion_volume(
                     &p.scene,
                     l,
-                    brume::smoke::Propagation::Stated,
-                    brume::io::Dtype::F64,
+                    brume::smoke::Propagator::new(brume::smoke::Propagation::Stated),
+                    brume::smoke::EvDevice::ORACLE,
                 )
                 .expect("reference OPV")
                 .data;
@@ -869,11 +869,11 @@ pub fn run(gpu: &Gpu, facts: &Facts, wanted: &dyn Fn(&str) -> bool) -> usize {
         if wanted(&bug_name) {
             let store = Store::Tex16;
             let ((medium, _), _) = ev_on_device(gpu, &p, store);
-            let reference = brume::smoke::occlusion_volume_in::<f64>(
+            let reference = brume::smoke::occlusion_volume(
                 &p.scene,
                 0,
-                brume::smoke::Propagation::Stated,
-                brume::io::Dtype::F64,
+                brume::smoke::Propagator::new(brume::smoke::Propagation::Stated),
+                brume::smoke::EvDevice::ORACLE,
             )
             .expect("reference OPV")
             .data;

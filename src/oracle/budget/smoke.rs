@@ -3,7 +3,7 @@
 //! arithmetic against the same kernel in f64.
 //!
 //! - [`opv_runs`]: one light's optical depth at every OPV cell centre
-//!   ([`crate::smoke::occlusion_volume_in`]), with the extinction volume and/or the OPV stored
+//!   ([`crate::smoke::occlusion_volume`]), with the extinction volume and/or the OPV stored
 //!   as 16-bit or 32-bit floats ([`OPV_STORAGE_RUNS`]), and the sweep in emulated f32 with and
 //!   without fused multiply-add, with FMA and fast division, and f32 + FMA combined with f16 EV
 //!   and OPV storage, the thesis' texture format ([`OPV_ARITHMETIC_RUNS`]). Fast `exp`/`rcp` do
@@ -37,11 +37,9 @@
 use super::map::EmulatedRun;
 use crate::error::{Error, Result};
 use crate::grid::Grid3;
-use crate::real::{Arith, ArithFn, Dtype, Real, Rounding, Store};
-use crate::smoke::sampler::FilterWeights;
-use crate::smoke::{
-    occlusion_volume_in, occlusion_volume_stored_in, OpvDevice, Propagation, Scene,
-};
+use crate::real::{Arith, Dtype, Rounding, Store};
+use crate::smoke::texture_sampler::FilterWeights;
+use crate::smoke::{occlusion_volume, EvDevice, Propagation, Propagator, Scene, Storage};
 use glam::DVec3;
 
 /// What the render budget measures, in words (budget.json's `quantity`).
@@ -87,12 +85,12 @@ pub const OPV_ARITHMETIC: &str = "runs `f32 arithmetic`, `f32 + FMA`, `f32 + FMA
      --store16) keeps the runs of its storage and rounding only";
 
 /// The optical depths to light `light` at `points` by the OPV as stated with `method`, with the
-/// EV and the OPV stored in `dtype` ([`occlusion_volume_in`] in f64 arithmetic), read at the
+/// EV and the OPV stored in `dtype` ([`occlusion_volume`] in f64 arithmetic), read at the
 /// cell containing each point. With `Dtype::F64` this is `smoke::optical_depths(…, method)`
 /// exactly.
 ///
 /// # Errors
-/// Those of [`occlusion_volume_in`], and [`Error::Unsupported`] naming the first point outside
+/// Those of [`occlusion_volume`], and [`Error::Unsupported`] naming the first point outside
 /// the volume's box.
 pub fn stored_optical_depths(
     scene: &Scene,
@@ -101,7 +99,9 @@ pub fn stored_optical_depths(
     method: Propagation,
     dtype: Dtype,
 ) -> Result<Vec<f64>> {
-    let opv = occlusion_volume_in::<f64>(scene, light, method, dtype)?;
+    let store = Store::nearest(dtype);
+    let propagator = Propagator::new(method).storage(Storage::Once(store));
+    let opv = occlusion_volume(scene, light, propagator, EvDevice::stored(store))?;
     points
         .iter()
         .enumerate()
@@ -200,7 +200,7 @@ pub const OPV_DEVICE_RUNS: [(&str, Arith, Store, bool); 10] = [
 ];
 
 /// Per-pass device runs with every exponential of the EV's injection at ± the fast-`exp` bound
-/// ([`OpvDevice::exp_bias`]): name, arithmetic, store, bias.
+/// ([`EvDevice::exp_bias`]): name, arithmetic, store, bias.
 pub const OPV_EXP_BIAS_RUNS: [(&str, Arith, Store, i8); 2] = [
     (
         "f32 + fast division + exp at +bound + f32 EV and OPV per pass",
@@ -280,7 +280,7 @@ pub struct OpvRun {
     pub arith: Arith,
     pub store: Store,
     pub per_pass: bool,
-    /// The injection's `exp` bias ([`OpvDevice::exp_bias`]).
+    /// The injection's `exp` bias ([`EvDevice::exp_bias`]).
     pub exp_bias: i8,
 }
 
@@ -327,11 +327,11 @@ pub fn opv_run_list(device: &SmokeDevice) -> Vec<OpvRun> {
         .collect()
 }
 
-/// The OPV of light `light` by the flag-aware as-stated sweep ([`occlusion_volume_in`]) in the
+/// The OPV of light `light` by the flag-aware as-stated sweep ([`occlusion_volume`]) in the
 /// arithmetic `arith` names ([`Arith::dispatch`]), EV and OPV stored in `storage`.
 ///
 /// # Errors
-/// Those of [`occlusion_volume_in`].
+/// Those of [`occlusion_volume`].
 pub fn occlusion_volume_as(
     scene: &Scene,
     light: usize,
@@ -343,11 +343,11 @@ pub fn occlusion_volume_as(
 
 /// The OPV of light `light` by the flag-aware as-stated sweep in the arithmetic `arith` names,
 /// EV and OPV stored through `store`, the OPV per pass or once
-/// ([`occlusion_volume_stored_in`]): [`occlusion_volume_device`] without an `exp` bias (a
+/// ([`occlusion_volume`]): [`occlusion_volume_device`] without an `exp` bias (a
 /// per-pass run injects the EV in `arith` too).
 ///
 /// # Errors
-/// Those of [`occlusion_volume_stored_in`].
+/// Those of [`occlusion_volume`].
 pub fn occlusion_volume_run(
     scene: &Scene,
     light: usize,
@@ -368,38 +368,25 @@ pub fn occlusion_volume_run(
     )
 }
 
-/// The OPV of one run of [`opv_run_list`] ([`occlusion_volume_stored_in`] in the run's
+/// The OPV of one run of [`opv_run_list`] ([`occlusion_volume`] in the run's
 /// arithmetic; per-pass runs inject the EV in that arithmetic too, with the run's `exp` bias).
 ///
 /// # Errors
-/// Those of [`occlusion_volume_stored_in`].
+/// Those of [`occlusion_volume`].
 pub fn occlusion_volume_device(scene: &Scene, light: usize, run: OpvRun) -> Result<Grid3<f64>> {
-    struct Opv<'a> {
-        scene: &'a Scene,
-        light: usize,
-        device: OpvDevice,
-    }
-    impl ArithFn for Opv<'_> {
-        type Output = Result<Grid3<f64>>;
-        fn call<R: Real>(self) -> Self::Output {
-            occlusion_volume_stored_in::<R>(
-                self.scene,
-                self.light,
-                Propagation::Stated,
-                self.device,
-            )
-        }
-    }
-    run.arith.dispatch(Opv {
-        scene,
-        light,
-        device: OpvDevice {
-            store: run.store,
-            per_pass: run.per_pass,
-            inject_in_arith: run.per_pass,
-            exp_bias: run.exp_bias,
-        },
-    })
+    let propagator = Propagator::new(Propagation::Stated)
+        .arith(run.arith)
+        .storage(if run.per_pass {
+            Storage::PerWrite(run.store)
+        } else {
+            Storage::Once(run.store)
+        });
+    let device = EvDevice {
+        store: run.store,
+        inject_in_arith: run.per_pass,
+        exp_bias: run.exp_bias,
+    };
+    occlusion_volume(scene, light, propagator, device)
 }
 
 /// The OPV budget's shape (the scene's OPV resolution), its f64 reference (the flag-aware
@@ -426,7 +413,7 @@ pub fn opv_runs(
 /// # Errors
 /// [`Error::Parameter`] when the scene has no light `light` or `device` is invalid
 /// ([`SmokeDevice::validate`]); [`Error::Unsupported`] naming the first point outside the
-/// volume's box; those of [`occlusion_volume_stored_in`], prefixed with the run's name.
+/// volume's box; those of [`occlusion_volume`], prefixed with the run's name.
 pub fn opv_runs_for(
     scene: &Scene,
     light: usize,
@@ -456,11 +443,11 @@ pub fn opv_runs_for(
             })
             .collect()
     };
-    let reference = read(occlusion_volume_in::<f64>(
+    let reference = read(occlusion_volume(
         scene,
         light,
-        Propagation::Stated,
-        Dtype::F64,
+        Propagator::new(Propagation::Stated),
+        EvDevice::ORACLE,
     )?)?;
     progress();
     let mut runs = Vec::new();

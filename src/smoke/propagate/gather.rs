@@ -1,5 +1,5 @@
 //! The gather of eq. 12.8 at one cell, from its six face neighbours (weights eq. 12.9, fixed
-//! direction order +x, −x, +y, −y, +z, −z): [`Ctx`] in f64 for the references, [`CtxR`] in any
+//! direction order +x, −x, +y, −y, +z, −z): [`Gather`] in f64 for the references, [`GatherIn`] in any
 //! [`Real`] for the sweep, bit-identical for `R = f64`.
 
 use super::method::Propagation;
@@ -8,8 +8,8 @@ use crate::real::Real;
 use glam::DVec3;
 
 /// The gather of eq. 12.8 in f64 (`DVec3`), the independent reference the ping-pong and
-/// Manhattan propagations use ([`CtxR`] is the sweep's gather in any arithmetic).
-pub(super) struct Ctx<'a> {
+/// Manhattan propagations use ([`GatherIn`] is the sweep's gather in any arithmetic).
+pub(super) struct Gather<'a> {
     k: &'a Grid3<f64>,
     s: DVec3,
     h: DVec3,
@@ -21,15 +21,15 @@ pub(super) struct Ctx<'a> {
 
 pub(super) const DIRS: [(usize, i64); 6] = [(0, 1), (0, -1), (1, 1), (1, -1), (2, 1), (2, -1)];
 
-impl Ctx<'_> {
-    pub(super) fn new(k: &Grid3<f64>, s: DVec3, method: Propagation) -> Ctx<'_> {
+impl Gather<'_> {
+    pub(super) fn new(k: &Grid3<f64>, s: DVec3, method: Propagation) -> Gather<'_> {
         let h = k.cell_size();
         let cen = [0, 1, 2].map(|a| {
             (0..k.dims[a])
                 .map(|i| k.min[a] + (i as f64 + 0.5) * h[a])
                 .collect()
         });
-        Ctx {
+        Gather {
             k,
             s,
             h,
@@ -156,13 +156,13 @@ pub(super) fn manhattan(a: [usize; 3], b: [usize; 3]) -> usize {
 /// are all `R`; the extinction is read from `k` and rounded to `R` at each fetch (a texture
 /// read). Every `a·b + c` is written as [`Real::mad`] (what a shader compiler contracts to a
 /// fused multiply-add when the hardware has one), and every sum is ordered so that with
-/// `R = f64` each operation is the one [`Ctx`] performs, on the same operands: the f64
-/// instantiation is bit-identical to [`Ctx`] (IEEE `+` and `×` are commutative; tests compare
+/// `R = f64` each operation is the one [`Gather`] performs, on the same operands: the f64
+/// instantiation is bit-identical to [`Gather`] (IEEE `+` and `×` are commutative; tests compare
 /// [`propagate`](super::propagate) with
 /// [`propagate_pingpong`](super::propagate_pingpong) and
-/// [`propagate_manhattan`](super::propagate_manhattan), which use [`Ctx`]).
-/// [`Ctx`] stays as written, in `DVec3` f64, as the independent reference for that proof.
-pub(super) struct CtxR<'a, R: Real> {
+/// [`propagate_manhattan`](super::propagate_manhattan), which use [`Gather`]).
+/// [`Gather`] stays as written, in `DVec3` f64, as the independent reference for that proof.
+pub(super) struct GatherIn<'a, R: Real> {
     k: &'a Grid3<f64>,
     s: [R; 3],
     h: [R; 3],
@@ -171,8 +171,8 @@ pub(super) struct CtxR<'a, R: Real> {
     cen: [Vec<R>; 3],
 }
 
-impl<R: Real> CtxR<'_, R> {
-    pub(super) fn new(k: &Grid3<f64>, s: DVec3, method: Propagation) -> CtxR<'_, R> {
+impl<R: Real> GatherIn<'_, R> {
+    pub(super) fn new(k: &Grid3<f64>, s: DVec3, method: Propagation) -> GatherIn<'_, R> {
         let min = [0, 1, 2].map(|a| R::from_f64(k.min[a]));
         // Grid3::cell_size: (max − min)/n, in R
         let h = [0, 1, 2].map(|a| (R::from_f64(k.max[a]) - min[a]) / R::from_f64(k.dims[a] as f64));
@@ -181,7 +181,7 @@ impl<R: Real> CtxR<'_, R> {
                 .map(|i| R::from_f64(i as f64 + 0.5).mad(h[a], min[a]))
                 .collect()
         });
-        CtxR {
+        GatherIn {
             k,
             s: [0, 1, 2].map(|a| R::from_f64(s[a])),
             h,
@@ -223,7 +223,7 @@ impl<R: Real> CtxR<'_, R> {
         }
     }
 
-    /// [`Ctx::gather`] in `R`.
+    /// [`Gather::gather`] in `R`.
     #[inline]
     pub(super) fn gather(
         &self,

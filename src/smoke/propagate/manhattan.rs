@@ -1,7 +1,7 @@
 //! The Manhattan-order propagation shell by shell: an independent test reference for the sweep.
 
 use super::cells::light_cell;
-use super::gather::{manhattan, Ctx};
+use super::gather::{manhattan, Gather};
 use super::method::Propagation;
 use crate::error::Result;
 use crate::grid::Grid3;
@@ -20,7 +20,7 @@ pub fn propagate_manhattan(
     method: Propagation,
 ) -> Result<Grid3<f64>> {
     let l = light_cell(k, light)?;
-    let ctx = Ctx::new(k, light, method);
+    let ctx = Gather::new(k, light, method);
     let [nx, ny, nz] = k.dims;
     let mut tau = Grid3::filled(k.dims, k.min, k.max, 0.0);
     tau.data[k.index(l[0], l[1], l[2])] = ctx.start(l);

@@ -30,28 +30,41 @@
 //!
 //! Every cell is first reached at the step equal to its Manhattan distance from the light's
 //! cell (a positive-weight neighbour one step closer always exists), so the ping-pong passes of
-//! Algorithm 11 ([`propagate_pingpong`]) and a single sweep in order of Manhattan distance
-//! ([`propagate`]) compute the same values, bit for bit (tests).
+//! Algorithm 11 ([`propagate_pingpong`]) and a single pass in wavefront order (cells by
+//! Manhattan distance, [`Schedule::Wavefront`]) compute the same values, bit for bit (tests).
 //!
-//! Files: [`Propagation`] (method.rs), the gathers (gather.rs), the sweep and its drivers
-//! (sweep.rs, [`Occupancy`] in occupancy.rs), the independent references
-//! [`propagate_pingpong`] (pingpong.rs) and [`propagate_manhattan`] (manhattan.rs), cell access
-//! (cells.rs).
+//! The recipe: [`Propagator`] names the method, the schedule ([`Schedule`]), the arithmetic
+//! ([`crate::real::Arith`]), the storage ([`Storage`]) and empty-region skipping
+//! ([`OccupiedCells`]); [`Propagator::run`] propagates one light, [`Propagator::volumes`] and
+//! [`Propagator::volumes_each`] many, over the extinction each light sees ([`Lights`]:
+//! [`SharedExtinction`] here, a scene's lights in [`crate::smoke::occlusion`]).
+//!
+//! | file | what |
+//! | --- | --- |
+//! | method.rs | [`Propagation`], the methods and their CLI names |
+//! | recipe.rs | [`Propagator`], [`Schedule`], [`Storage`], [`Propagated`]: the recipe and its runs for one light |
+//! | lights.rs | [`Lights`], [`SharedExtinction`]: the multi-light driver |
+//! | wavefront.rs | the wavefront pass in any arithmetic (the kernel) |
+//! | gather.rs | the gathers of eq. 12.8: `Gather` (f64 reference), `GatherIn<R>` (the pass's) |
+//! | occupied_cells.rs | [`OccupiedCells`], the summed-area table behind empty-region skipping |
+//! | pingpong.rs, manhattan.rs | the independent references [`propagate_pingpong`], [`propagate_manhattan`] |
+//! | cells.rs | cell access: [`extinction_at`], [`light_cell`], [`read_cell`] |
 
 mod cells;
 mod gather;
+mod lights;
 mod manhattan;
 mod method;
-mod occupancy;
+mod occupied_cells;
 mod pingpong;
-mod sweep;
+mod recipe;
+mod wavefront;
 
-pub use cells::{extinction_at, extinction_at_into, light_cell, read_cell};
+pub(crate) use cells::extinction_at_into;
+pub use cells::{extinction_at, light_cell, read_cell};
+pub use lights::{Lights, SharedExtinction};
 pub use manhattan::propagate_manhattan;
 pub use method::Propagation;
-pub use occupancy::Occupancy;
-pub use pingpong::{propagate_pingpong, propagate_pingpong_progress};
-pub use sweep::{
-    propagate, propagate_all, propagate_in, propagate_lights_f32, propagate_stored_in,
-    propagate_sweep, propagate_sweep_into, Sweep,
-};
+pub use occupied_cells::OccupiedCells;
+pub use pingpong::propagate_pingpong;
+pub use recipe::{Propagated, Propagator, Schedule, Storage};

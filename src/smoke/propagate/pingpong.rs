@@ -2,7 +2,7 @@
 //! reference for the sweep.
 
 use super::cells::light_cell;
-use super::gather::Ctx;
+use super::gather::Gather;
 use super::method::Propagation;
 use crate::error::Result;
 use crate::grid::Grid3;
@@ -30,14 +30,14 @@ pub fn propagate_pingpong(
 ///
 /// # Errors
 /// As [`propagate_pingpong`].
-pub fn propagate_pingpong_progress(
+pub(super) fn propagate_pingpong_progress(
     k: &Grid3<f64>,
     light: DVec3,
     method: Propagation,
     progress: crate::image::Progress<'_>,
 ) -> Result<(Grid3<f64>, usize)> {
     let l = light_cell(k, light)?;
-    let ctx = Ctx::new(k, light, method);
+    let ctx = Gather::new(k, light, method);
     let [_, ny, nz] = k.dims;
     let n = k.data.len();
     let mut read = vec![0.0; n];

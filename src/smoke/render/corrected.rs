@@ -13,13 +13,13 @@ use super::trace::{NoTrace, Step, Trace};
 use crate::error::Result;
 use crate::grid::Grid3;
 use crate::smoke::propagate::Propagation;
-use crate::smoke::sampler::sample;
+use crate::smoke::texture_sampler::sample;
 use glam::DVec3;
 
 /// The consistent variant over the corrected OPVs (see the module documentation).
 pub struct CorrectedRenderer<'a> {
     pub setup: Setup<'a>,
-    /// One corrected OPV per light ([`crate::smoke::occlusion_volumes`]).
+    /// One corrected OPV per light ([`crate::smoke::Propagator::volumes`] over [`crate::smoke::SceneLights`]).
     pub opv: Vec<Grid3<f64>>,
 }
 
@@ -27,7 +27,7 @@ impl<'a> CorrectedRenderer<'a> {
     /// Propagates the corrected OPVs of `setup`'s scene.
     ///
     /// # Errors
-    /// A light outside the box (see [`crate::smoke::occlusion_volumes`]).
+    /// A light outside the box (see [`crate::smoke::SceneLights::new`]).
     pub fn new(setup: Setup<'a>) -> Result<Self> {
         let opv = setup.occlusion_volumes(Propagation::Corrected)?;
         Ok(CorrectedRenderer { setup, opv })

@@ -234,17 +234,17 @@ impl EmptySpace {
 /// ([`EmptySpace`]), its per-cell zero footprint ([`zero_footprint`]) and its empty bricks
 /// ([`Bricks`]).
 #[derive(Clone, Debug)]
-pub(super) struct Occupancy {
+pub(super) struct EmptySpaceGrid {
     pub(super) live: EmptySpace,
     pub(super) zero: Vec<bool>,
     pub(super) bricks: Bricks,
 }
 
-impl Occupancy {
+impl EmptySpaceGrid {
     pub(super) fn of(g: &Grid3<f64>, lights: &[Light]) -> Self {
         let live = EmptySpace::of(g);
         let zero = zero_footprint(g);
         let bricks = Bricks::of(g, &zero, lights);
-        Occupancy { live, zero, bricks }
+        EmptySpaceGrid { live, zero, bricks }
     }
 }

@@ -6,11 +6,10 @@ use super::pixels::pixels;
 use super::setup::Setup;
 use super::stated::StatedRenderer;
 use crate::error::Result;
-use crate::grid::Grid3;
 use crate::image::Image;
 use crate::real::{Arith, ArithFn, Real};
 use crate::smoke::scene::{InjectMode, Sampler, Scene};
-use crate::smoke::{occlusion_volume_stored_in, Layout, OpvDevice, Propagation};
+use crate::smoke::{occlusion_volume, EvDevice, Layout, Propagation, Propagator, Storage};
 use glam::DVec3;
 
 /// What a GPU port of the stated renderer (Algorithm 13) does differently from the f64
@@ -22,7 +21,7 @@ use glam::DVec3;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GpuEmulation {
     pub storage: crate::io::Dtype,
-    /// The arithmetic of the occlusion sweep ([`crate::smoke::occlusion_volume_in`]).
+    /// The arithmetic of the occlusion sweep ([`crate::smoke::occlusion_volume`]).
     pub sweep: Arith,
     pub filter8: bool,
     /// The arithmetic of the stated march ([`StatedRenderer::stated_radiance_in`]).
@@ -84,14 +83,14 @@ impl RayPerturbation {
 pub struct VolumeStores {
     pub rounding: crate::real::Rounding,
     pub per_pass: bool,
-    /// The injection's `exp` bias ([`crate::smoke::OpvDevice::exp_bias`]).
+    /// The injection's `exp` bias ([`crate::smoke::EvDevice::exp_bias`]).
     pub exp_bias: i8,
 }
 
 /// The stated render (pixel centres) of `scene` under `em`, the EV point-sampled at cell
 /// centres whatever the scene's injection mode (as a GPU pipeline injects). With
 /// [`GpuEmulation::ORACLE`] it is [`super::render_scene`]`(.., Stated, 1)` of that point-mode scene, bit
-/// for bit (the OPVs are [`crate::smoke::occlusion_volume_in`]'s, which equal the oracle's at f64,
+/// for bit (the OPVs are [`crate::smoke::occlusion_volume`]'s, which equal the oracle's at f64,
 /// and the f64 march is the oracle's).
 ///
 /// # Errors
@@ -102,7 +101,7 @@ pub fn render_emulated(scene: &Scene, em: GpuEmulation) -> Result<Image> {
 
 /// [`render_emulated`] with the EV and OPV stores of `stores`: the EV's grids stored through
 /// `em.storage` with `stores.rounding`, and each OPV by
-/// [`crate::smoke::occlusion_volume_stored_in`] (per pass or once). With the default
+/// [`crate::smoke::occlusion_volume`] (per pass or once). With the default
 /// `stores` it is [`render_emulated`], bit for bit.
 ///
 /// # Errors
@@ -137,27 +136,23 @@ pub fn render_emulated_with(
                 *v = store.round(*v);
             }
         }
+        let propagator = Propagator::new(Propagation::Stated)
+            .arith(em.sweep)
+            .storage(if stores.per_pass {
+                Storage::PerWrite(store)
+            } else {
+                Storage::Once(store)
+            });
+        let device = EvDevice {
+            store,
+            inject_in_arith: stores.per_pass && em.sweep != Arith::F64,
+            exp_bias: stores.exp_bias,
+        };
         for i in 0..sc.lights.len() {
-            prep.opv[i] = em.sweep.dispatch(Sweep {
-                scene: &sc,
-                light: i,
-                device: OpvDevice {
-                    store,
-                    per_pass: stores.per_pass,
-                    inject_in_arith: stores.per_pass && em.sweep != Arith::F64,
-                    exp_bias: stores.exp_bias,
-                },
-            })?;
+            prep.opv[i] = occlusion_volume(&sc, i, propagator, device)?;
         }
     }
     Ok(em.march.dispatch(March(&prep, em.ray)))
-}
-
-/// The occlusion sweep of one light in the arithmetic [`Arith::dispatch`] picks.
-struct Sweep<'a> {
-    scene: &'a Scene,
-    light: usize,
-    device: OpvDevice,
 }
 
 /// The EV's medium point-sampled in the arithmetic [`Arith::dispatch`] picks.
@@ -171,13 +166,6 @@ impl ArithFn for Inject<'_, '_> {
     type Output = ();
     fn call<R: Real>(self) {
         crate::smoke::occlusion::inject_ev_in::<R>(self.scene, self.ev, self.bias)
-    }
-}
-
-impl ArithFn for Sweep<'_> {
-    type Output = Result<Grid3<f64>>;
-    fn call<R: Real>(self) -> Self::Output {
-        occlusion_volume_stored_in::<R>(self.scene, self.light, Propagation::Stated, self.device)
     }
 }
 

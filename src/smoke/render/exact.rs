@@ -32,7 +32,7 @@
 //! alone, not on the number of threads.
 //!
 //! For scenes whose medium is an `[volume] extinction` array, the exact renderer integrates that
-//! volume *as the scene's sampler reconstructs it* ([`crate::smoke::sampled`]): piecewise
+//! volume *as the scene's sampler reconstructs it* ([`crate::smoke::grid_medium`]): piecewise
 //! constant per cell (nearest, by 3D DDA) or piecewise cubic along the ray in the cells of the
 //! dual grid (trilinear, 2-point Gauss–Legendre, exact), for τ_cam and τ_L alike; the
 //! in-scattering integral is broken at every piece of the view ray and at the light's closest
@@ -48,9 +48,9 @@ use super::renderer::{RenderMethod, Renderer};
 use super::setup::{Hit, Setup};
 use super::trace::{NoTrace, Step, Trace};
 use crate::num::quadrature::{adaptive_gk_panels, Panel};
+use crate::smoke::grid_medium::{RayDepth, SampledMedium};
 use crate::smoke::model::density;
 use crate::smoke::optical_depth::exact_rbf;
-use crate::smoke::sampled::{RayDepth, SampledMedium};
 use glam::DVec3;
 
 /// Share of `render.tolerance` the cull may drop (an absolute bound on the omitted ρ and on the
@@ -307,7 +307,7 @@ impl<'a> ExactRenderer<'a> {
     }
 
     /// Eq. 12.6 for a medium given as an extinction volume, read through the scene's sampler
-    /// ([`crate::smoke::sampled`]): τ_cam and τ_L exact for that reconstruction (piecewise
+    /// ([`crate::smoke::grid_medium`]): τ_cam and τ_L exact for that reconstruction (piecewise
     /// constant or piecewise cubic along the ray), mesh shadows by exact ray–triangle tests, the
     /// in-scattering integral by [`in_scatter`] with breaks at every piece of the view ray (ρ
     /// is a polynomial inside each, discontinuous across them for nearest) and at the light's

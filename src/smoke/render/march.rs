@@ -2,7 +2,7 @@
 //! [`Real`], with the empty-space skipping of [`super::empty_space`]; and the small vector
 //! helpers the marchers compute in `R`.
 
-use super::empty_space::{EmptySpace, Occupancy};
+use super::empty_space::{EmptySpace, EmptySpaceGrid};
 use super::setup::Setup;
 use crate::real::Real;
 use glam::DVec3;
@@ -80,7 +80,7 @@ impl Setup<'_> {
     #[allow(clippy::too_many_arguments)]
     pub(super) fn march<R: Real>(
         &self,
-        (g, occ): (&crate::grid::Grid3<f64>, &Occupancy),
+        (g, occ): (&crate::grid::Grid3<f64>, &EmptySpaceGrid),
         lights: &[[R; 3]],
         o: DVec3,
         d: DVec3,

@@ -14,7 +14,7 @@
 //! loop ([`march`]), empty-space skipping ([`empty_space`]), RBF culling ([`cull`](mod@cull))
 //! and the exact renderer's per-ray index ([`rbf_index`]), the GPU
 //! emulation of the stated render ([`emulate`]) and traces ([`trace`]). Texture sampling lives
-//! in [`crate::smoke::sampler`]; the image, its pixel loop and its writers in [`crate::image`].
+//! in [`crate::smoke::texture_sampler`]; the image, its pixel loop and its writers in [`crate::image`].
 //!
 //! Phong (12.3.5.2): Ph = J ⊙ (k_d·max(n·l, 0) + k_s·max(r·v, 0)^shininess) with n the
 //! geometric normal facing the viewer; the material's ambient term is added once, attenuated by
@@ -49,7 +49,7 @@ pub use stated::StatedRenderer;
 pub use trace::{NoTrace, Step, TextTrace, Trace};
 
 pub use crate::smoke::mesh::segment_blocked;
-pub use crate::smoke::sampler::{sample, sample_in};
+pub use crate::smoke::texture_sampler::{sample, sample_in};
 
 use crate::error::{Error, Result};
 use crate::smoke::scene::Scene;

@@ -2,14 +2,14 @@
 //! volume, the triangle grid (the G-buffer and shadow rays), the empty-space structures and
 //! the skipping switches and counters; the box clip, the G-buffer lookup and Phong shading.
 
-use super::empty_space::Occupancy;
+use super::empty_space::EmptySpaceGrid;
 use crate::camera::Camera;
 use crate::error::Result;
 use crate::geometry::{Aabb, TriGrid};
 use crate::grid::Grid3;
 use crate::smoke::extinction::{extinction_volume, ExtinctionVolume, Layout};
-use crate::smoke::occlusion::occlusion_volumes;
-use crate::smoke::propagate::Propagation;
+use crate::smoke::occlusion::SceneLights;
+use crate::smoke::propagate::{Propagation, Propagator};
 use crate::smoke::scene::Scene;
 use glam::DVec3;
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -36,8 +36,8 @@ pub struct Setup<'a> {
     /// Number of brick jumps (each skipping one or more samples) made by the marchers.
     pub brick_jumps: AtomicU64,
     /// The empty space of the EV's density (read by Stated) and of its medium (Corrected).
-    pub(super) density: Occupancy,
-    pub(super) medium: Occupancy,
+    pub(super) density: EmptySpaceGrid,
+    pub(super) medium: EmptySpaceGrid,
 }
 
 /// The G-buffer of one view ray: the first hit's distance, mesh and viewer-facing normal.
@@ -53,8 +53,8 @@ impl<'a> Setup<'a> {
         let camera = scene.camera()?.clone();
         let ev = extinction_volume(scene, layout)?;
         let tris = TriGrid::new(&ev.meshes);
-        let density = Occupancy::of(&ev.density, &scene.lights);
-        let medium = Occupancy::of(&ev.medium, &scene.lights);
+        let density = EmptySpaceGrid::of(&ev.density, &scene.lights);
+        let medium = EmptySpaceGrid::of(&ev.medium, &scene.lights);
         Ok(Setup {
             scene,
             camera,
@@ -70,12 +70,12 @@ impl<'a> Setup<'a> {
     }
 
     /// One OPV per light of the scene, propagated by `method` over this setup's extinction
-    /// volume by the single sweep ([`crate::smoke::occlusion::occlusion_volumes`]).
+    /// volume in wavefront order ([`Propagator::volumes`] over [`SceneLights`]).
     ///
     /// # Errors
     /// A light outside the box, naming it.
     pub(super) fn occlusion_volumes(&self, method: Propagation) -> Result<Vec<Grid3<f64>>> {
-        occlusion_volumes(self.scene, &self.ev, method, false, None)
+        Propagator::new(method).volumes(&SceneLights::new(self.scene, &self.ev)?, None)
     }
 
     /// Adds `n` to the skipped-sample counter (when non-zero).

@@ -19,13 +19,13 @@ use crate::error::Result;
 use crate::grid::Grid3;
 use crate::real::Real;
 use crate::smoke::propagate::Propagation;
-use crate::smoke::sampler::sample_in;
+use crate::smoke::texture_sampler::sample_in;
 use glam::DVec3;
 
 /// Algorithm 13 as stated over the flag-aware as-stated OPVs (see the module documentation).
 pub struct StatedRenderer<'a> {
     pub setup: Setup<'a>,
-    /// One flag-aware OPV per light ([`crate::smoke::occlusion_volumes`]).
+    /// One flag-aware OPV per light ([`crate::smoke::Propagator::volumes`] over [`crate::smoke::SceneLights`]).
     pub opv: Vec<Grid3<f64>>,
 }
 
@@ -33,7 +33,7 @@ impl<'a> StatedRenderer<'a> {
     /// Propagates the flag-aware OPVs of `setup`'s scene.
     ///
     /// # Errors
-    /// A light outside the box (see [`crate::smoke::occlusion_volumes`]).
+    /// A light outside the box (see [`crate::smoke::SceneLights::new`]).
     pub fn new(setup: Setup<'a>) -> Result<Self> {
         let opv = setup.occlusion_volumes(Propagation::Stated)?;
         Ok(StatedRenderer { setup, opv })

@@ -6,7 +6,7 @@
 //! is the sum of the cell values times the exact lengths of the ray inside each cell (3D DDA,
 //! [`crate::grid::dda3`]). With [`Sampler::Trilinear`] it is the trilinear interpolant of the
 //! texel values at the cell centres, clamped to the edge in the half-cell rim
-//! ([`super::sampler::sample`]): inside each cell of the *dual* grid (cells bounded by the
+//! ([`super::texture_sampler::sample`]): inside each cell of the *dual* grid (cells bounded by the
 //! planes through the texel centres, plus the box faces) every interpolation fraction is an
 //! affine function of the ray parameter, so the density along the ray is a polynomial of degree
 //! ≤ 3 there, integrated exactly by the 2-point Gauss–Legendre rule
@@ -14,7 +14,7 @@
 //! the grid of n + 1 cells spanning [min − h/2, max + h/2], clipped to the box. Outside the box
 //! the medium is 0 (truncated to the box).
 
-use super::sampler::{sample, Sampler};
+use super::texture_sampler::{sample, Sampler};
 use crate::geometry::Aabb;
 use crate::grid::dda3::{Dda3, GridGeom};
 use crate::grid::Grid3;

@@ -1,23 +1,23 @@
-//! Empty-region skipping for the sweep: the occupancy table ([`Occupancy`]).
+//! Empty-region skipping for the sweep: the occupancy table ([`OccupiedCells`]).
 
 use crate::grid::Grid3;
 use rayon::prelude::*;
 
-/// Occupancy of a volume for skipping empty regions in the sweep ([`propagate_sweep`](super::propagate_sweep)): a 3D
+/// OccupiedCells of a volume for skipping empty regions in the sweep ([`propagate_sweep`](super::propagate_sweep)): a 3D
 /// summed-area table of the cells whose value is not ±0 (a NaN counts as occupied), so the
 /// number of occupied cells in any axis-aligned box of cells is read in O(1) (8 table reads,
 /// inclusion–exclusion). Counts are held modulo 2³², exact for boxes of fewer than 2³² cells;
-/// [`Occupancy::of`] declines volumes with 2³² cells or more.
+/// [`OccupiedCells::of`] declines volumes with 2³² cells or more.
 #[derive(Clone, Debug)]
-pub struct Occupancy {
+pub struct OccupiedCells {
     dims: [usize; 3],
     /// `(nx + 1)·(ny + 1)·(nz + 1)` prefix counts, C-order, a zero plane before each axis.
     sat: Vec<u32>,
 }
 
-impl Occupancy {
+impl OccupiedCells {
     /// The table of `k`'s non-zero cells (`None` for 2³² cells or more, or no cells).
-    pub fn of(k: &Grid3<f64>) -> Option<Occupancy> {
+    pub fn of(k: &Grid3<f64>) -> Option<OccupiedCells> {
         let [nx, ny, nz] = k.dims;
         if k.data.is_empty() || k.data.len() as u64 >= 1 << 32 {
             return None;
@@ -55,7 +55,7 @@ impl Occupancy {
                 *c = c.wrapping_add(q);
             }
         }
-        Some(Occupancy { dims: k.dims, sat })
+        Some(OccupiedCells { dims: k.dims, sat })
     }
 
     /// The grid dimensions the table was built for.
