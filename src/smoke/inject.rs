@@ -1,6 +1,6 @@
 //! Density injection (12.3.2, Algorithm 10): the RBFs sampled into the extinction volume (EV).
 //!
-//! brume's sweep keeps Algorithm 10's structure — particles sorted once, a plane sweep along z
+//! brume's plane scan keeps Algorithm 10's structure — particles sorted once, a scan of the planes along z
 //! slice by slice, each slice drawing the footprints ("bounding quads") of the particles that
 //! touch it, additive blending — and fixes its two faults (notes/errata.md): particles are
 //! sorted on their *first* slice (z − r) and kept in an active set until their *last* slice
@@ -12,7 +12,7 @@
 //! r = √(ln(c/tol))/a, where its density is below `tol`; particles with c ≤ tol are skipped.
 //!
 //! Determinism: slices are computed in parallel into disjoint outputs; within a cell the
-//! particles are added in the sweep's order (sorted on first slice, ties by input index), which
+//! particles are added in the scan's order (sorted on first slice, ties by input index), which
 //! does not depend on the thread count.
 
 use super::model::{Rbf, SQRT_PI};
@@ -188,10 +188,10 @@ fn scatter_slices(g: &mut Grid3<f64>, slices: &[f64]) {
         });
 }
 
-/// Injects `rbfs` into an EV of `dims` cells over `[min, max)` by the fixed plane sweep.
+/// Injects `rbfs` into an EV of `dims` cells over `[min, max)` by the fixed plane scan.
 ///
 /// Error bound: every cell is within [`Injection::cutoff_bound`] = Σ min(cᵢ, tol) of the
-/// untruncated value, plus rounding (≤ ~4 ulp per particle term, summed in sweep order).
+/// untruncated value, plus rounding (≤ ~4 ulp per particle term, summed in scan order).
 /// `tol = 0` disables the cut-off (every particle covers every cell).
 pub fn inject(
     rbfs: &[Rbf],
@@ -305,7 +305,7 @@ pub fn inject_stated(
 
 /// The reference: every particle evaluated at every cell with no cut-off (O(particles × cells)),
 /// point values by [`Rbf::eval`] or cell means by [`Rbf::box_average`] — independent of the
-/// sweep's bookkeeping and of its separable factorisation.
+/// scan's bookkeeping and of its separable factorisation.
 pub fn inject_dense(
     rbfs: &[Rbf],
     dims: [usize; 3],

@@ -27,7 +27,7 @@
 //! | propagation ([`Propagation`]) | `Stated` (flag-aware reading), `StatedLiteral` (Alg. 12 literally) | `Corrected` | — (the DDA, [`optical_depth::dda`]) | `opv`, `opv-literal`, `corrected` |
 //! | optical depth ([`OpticalDepthMethod`]) | `Propagated(Stated / StatedLiteral)` | `Propagated(Corrected)` | `Dda` (of the EV), `Exact` (of the medium) | `opv`, `opv-literal`, `corrected`, `dda`, `exact` |
 //! | voxelisation ([`voxelise::Mode`]) | `Slices` (three slice rasterisations, 12.3.3) | — | `Conservative` (exact triangle–box overlap) | `slices`, `conservative` |
-//! | injection ([`inject`](mod@inject)) | [`inject::inject_stated`] (Alg. 10 as printed) | the fixed sweep [`inject::inject`] | [`inject::inject_dense`] (no cut-off) | — ([`InjectMode`] `point` / `average` picks the sampling) |
+//! | injection ([`inject`](mod@inject)) | [`inject::inject_stated`] (Alg. 10 as printed) | the fixed plane scan [`inject::inject`] | [`inject::inject_dense`] (no cut-off) | — ([`InjectMode`] `point` / `average` picks the sampling) |
 //!
 //! Conventions (a contract): volumes are [`Grid3`](crate::grid::Grid3)s over the scene's box, C-order
 //! `[ix, iy, iz]`, half-open cells `[min + i·h, min + (i+1)·h)` with centres at

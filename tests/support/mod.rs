@@ -60,7 +60,7 @@ pub fn in_pool<T: Send>(n: usize, f: impl FnOnce() -> T + Send) -> T {
 }
 
 /// The emulations that change one GPU knob of the oracle's configuration each: 16-bit
-/// storage, the sweep in f32 with FMA, 8-bit trilinear weights.
+/// storage, the propagation in f32 with FMA, 8-bit trilinear weights.
 pub fn single_knob_emulations() -> [brume::smoke::render::GpuEmulation; 3] {
     use brume::real::Arith;
     use brume::smoke::render::GpuEmulation;
@@ -70,7 +70,7 @@ pub fn single_knob_emulations() -> [brume::smoke::render::GpuEmulation; 3] {
             ..GpuEmulation::ORACLE
         },
         GpuEmulation {
-            sweep: Arith::F32Fma,
+            propagation: Arith::F32Fma,
             ..GpuEmulation::ORACLE
         },
         GpuEmulation {

@@ -1,20 +1,20 @@
-//! The smoke budgets: the occlusion propagation volume (Algorithm 12's sweep, flag-aware as
+//! The smoke budgets: the occlusion propagation volume (Algorithm 12's propagation, flag-aware as
 //! stated) and the stated render (Algorithm 13), each run in emulated GPU storage and
 //! arithmetic against the same kernel in f64.
 //!
 //! - [`opv_runs`]: one light's optical depth at every OPV cell centre
 //!   ([`crate::smoke::occlusion_volume`]), with the extinction volume and/or the OPV stored
-//!   as 16-bit or 32-bit floats ([`OPV_STORAGE_RUNS`]), and the sweep in emulated f32 with and
+//!   as 16-bit or 32-bit floats ([`OPV_STORAGE_RUNS`]), and the propagation in emulated f32 with and
 //!   without fused multiply-add, with FMA and fast division, and f32 + FMA combined with f16 EV
 //!   and OPV storage, the thesis' texture format ([`OPV_ARITHMETIC_RUNS`]). Fast `exp`/`rcp` do
-//!   not enter the OPV runs (the sweep divides but takes no exponential).
+//!   not enter the OPV runs (the propagation divides but takes no exponential).
 //! - [`render_runs`]: the stated render's radiance at every pixel
-//!   ([`crate::smoke::render::render_emulated`]) with f32/f16 EV and OPV storage, the sweep in
+//!   ([`crate::smoke::render::render_emulated`]) with f32/f16 EV and OPV storage, the propagation in
 //!   emulated f32 with/without FMA, 8-bit fixed-point trilinear filter weights (trilinear
 //!   scenes), and those combined (march in f64); the march itself
 //!   ([`crate::smoke::render::Prepared::stated_radiance_in`]) in emulated f32 with and without
 //!   FMA, with and without the vendor-bound fast `exp`/`rcp`/division; and the thesis'
-//!   configuration — f16 EV and OPV, 8-bit weights (trilinear scenes), sweep and march in f32 +
+//!   configuration — f16 EV and OPV, 8-bit weights (trilinear scenes), propagation and march in f32 +
 //!   FMA, with and without the fast functions. What stays f64 in the f32 marches is listed at
 //!   `stated_radiance_in`: which samples are marched (box clip, empty-space skipping of samples
 //!   that read +0), the G-buffer (first hit, normal) and the Phong factor (rounded to f32).
@@ -119,7 +119,7 @@ pub const OPV_STORAGE_RUNS: [(&str, Dtype); 2] = [
     ("f16 EV and OPV", Dtype::F16),
 ];
 
-/// The emulated-arithmetic runs of [`opv_runs`]: name, the sweep's arithmetic, EV and OPV
+/// The emulated-arithmetic runs of [`opv_runs`]: name, the propagation's arithmetic, EV and OPV
 /// storage.
 pub const OPV_ARITHMETIC_RUNS: [(&str, Arith, Dtype); 4] = [
     ("f32 arithmetic", Arith::F32, Dtype::F64),
@@ -129,7 +129,7 @@ pub const OPV_ARITHMETIC_RUNS: [(&str, Arith, Dtype); 4] = [
 ];
 
 /// The device runs of [`opv_run_list`] beyond [`OPV_STORAGE_RUNS`] and
-/// [`OPV_ARITHMETIC_RUNS`]: name, the sweep's arithmetic, the EV and OPV store, and whether the
+/// [`OPV_ARITHMETIC_RUNS`]: name, the propagation's arithmetic, the EV and OPV store, and whether the
 /// OPV is stored at every write of the propagation (Algorithm 11's ping-pong writing its 16-bit
 /// volume every pass and re-reading it) rather than once. The per-pass runs model a whole
 /// device pipeline: the EV's medium is point-sampled in the run's arithmetic as well
@@ -272,7 +272,7 @@ impl SmokeDevice {
     }
 }
 
-/// One emulated OPV run: its name, the sweep's arithmetic, the EV and OPV store, per-pass
+/// One emulated OPV run: its name, the propagation's arithmetic, the EV and OPV store, per-pass
 /// storage.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct OpvRun {
@@ -327,7 +327,7 @@ pub fn opv_run_list(device: &SmokeDevice) -> Vec<OpvRun> {
         .collect()
 }
 
-/// The OPV of light `light` by the flag-aware as-stated sweep ([`occlusion_volume`]) in the
+/// The OPV of light `light` by the flag-aware as-stated propagation ([`occlusion_volume`]) in the
 /// arithmetic `arith` names ([`Arith::dispatch`]), EV and OPV stored in `storage`.
 ///
 /// # Errors
@@ -341,7 +341,7 @@ pub fn occlusion_volume_as(
     occlusion_volume_run(scene, light, Store::nearest(storage), false, arith)
 }
 
-/// The OPV of light `light` by the flag-aware as-stated sweep in the arithmetic `arith` names,
+/// The OPV of light `light` by the flag-aware as-stated propagation in the arithmetic `arith` names,
 /// EV and OPV stored through `store`, the OPV per pass or once
 /// ([`occlusion_volume`]): [`occlusion_volume_device`] without an `exp` bias (a
 /// per-pass run injects the EV in `arith` too).
@@ -463,15 +463,15 @@ pub fn opv_runs_for(
     Ok((shape, reference, runs))
 }
 
-/// The emulations of [`render_runs`] for `scene`, by name: storage, sweep and filter-weight
+/// The emulations of [`render_runs`] for `scene`, by name: storage, propagation and filter-weight
 /// runs (march in f64), the march in each emulated arithmetic, and the thesis' configuration
 /// with and without the fast functions. The 8-bit filter-weight runs only for a trilinear scene.
 pub fn render_emulations(scene: &Scene) -> Vec<(&'static str, crate::smoke::render::GpuEmulation)> {
     use crate::real::Arith;
     use crate::smoke::render::GpuEmulation;
-    let em = |storage, sweep, filter8, march| GpuEmulation {
+    let em = |storage, propagation, filter8, march| GpuEmulation {
         storage,
-        sweep,
+        propagation,
         filter8,
         march,
         ray: crate::smoke::render::RayPerturbation::NONE,
@@ -572,17 +572,17 @@ pub const RAY_STRETCH_BOUND: f64 = 1.0 / (1u64 << 22) as f64;
 
 /// The render runs of `device`'s budget for `scene`: [`render_emulations`] (volumes stored once,
 /// round to nearest) and the device runs — f16 volumes stored per pass (nearest and toward zero),
-/// alone and with the sweep and march in unfused f32 (lavapipe's arithmetic, ± fast `exp`), and
-/// f32 volumes per pass with f32 or fast sweep and fast march (the sweep's arithmetic also
+/// alone and with the propagation and march in unfused f32 (lavapipe's arithmetic, ± fast `exp`), and
+/// f32 volumes per pass with f32 or fast propagation and fast march (the propagation's arithmetic also
 /// injects the EV of these per-pass runs, so a fast `exp` reaches ρ and, through Σρ, the
 /// exponent of every sample), and the six ray runs (rays tilted or stretched by
 /// [`RAY_ANGLE_BOUND`], [`RAY_STRETCH_BOUND`]; f64 volumes) — each kept where
 /// [`SmokeDevice::admits`] its store and [`SmokeDevice::admits_filter`] its filter weights.
 pub fn render_run_list(scene: &Scene, device: &SmokeDevice) -> Vec<RenderRun> {
     use crate::smoke::render::{GpuEmulation, RayPerturbation, VolumeStores};
-    let em = |storage, sweep, march| GpuEmulation {
+    let em = |storage, propagation, march| GpuEmulation {
         storage,
-        sweep,
+        propagation,
         filter8: false,
         march,
         ray: RayPerturbation::NONE,

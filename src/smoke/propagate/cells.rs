@@ -1,4 +1,4 @@
-//! Cell access around the sweep: the EV resampled at the OPV's cells, the light's cell, the OPV
+//! Cell access around the propagation: the EV resampled at the OPV's cells, the light's cell, the OPV
 //! read at a point.
 
 use crate::error::{Error, Result};

@@ -1,6 +1,6 @@
 //! The gather of eq. 12.8 at one cell, from its six face neighbours (weights eq. 12.9, fixed
 //! direction order +x, −x, +y, −y, +z, −z): [`Gather`] in f64 for the references, [`GatherIn`] in any
-//! [`Real`] for the sweep, bit-identical for `R = f64`.
+//! [`Real`] for the wavefront pass, bit-identical for `R = f64`.
 
 use super::method::Propagation;
 use crate::grid::Grid3;
@@ -8,7 +8,7 @@ use crate::real::Real;
 use glam::DVec3;
 
 /// The gather of eq. 12.8 in f64 (`DVec3`), the independent reference the ping-pong and
-/// Manhattan propagations use ([`GatherIn`] is the sweep's gather in any arithmetic).
+/// Manhattan propagations use ([`GatherIn`] is the wavefront pass's gather in any arithmetic).
 pub(super) struct Gather<'a> {
     k: &'a Grid3<f64>,
     s: DVec3,
@@ -158,7 +158,7 @@ pub(super) fn manhattan(a: [usize; 3], b: [usize; 3]) -> usize {
 /// fused multiply-add when the hardware has one), and every sum is ordered so that with
 /// `R = f64` each operation is the one [`Gather`] performs, on the same operands: the f64
 /// instantiation is bit-identical to [`Gather`] (IEEE `+` and `×` are commutative; tests compare
-/// [`propagate`](super::propagate) with
+/// [`Propagator::run`](super::Propagator::run) with
 /// [`propagate_pingpong`](super::propagate_pingpong) and
 /// [`propagate_manhattan`](super::propagate_manhattan), which use [`Gather`]).
 /// [`Gather`] stays as written, in `DVec3` f64, as the independent reference for that proof.

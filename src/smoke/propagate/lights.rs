@@ -9,7 +9,7 @@ use crate::grid::Grid3;
 use glam::DVec3;
 use rayon::prelude::*;
 
-/// What a multi-light propagation sweeps: the lights, and the extinction at the OPV's cells each
+/// What a multi-light propagation runs over: the lights, and the extinction at the OPV's cells each
 /// one sees — one volume shared by every light, or one per light (a light that moves geometry
 /// sees its own).
 pub trait Lights: Sync {

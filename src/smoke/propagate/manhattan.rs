@@ -1,4 +1,4 @@
-//! The Manhattan-order propagation shell by shell: an independent test reference for the sweep.
+//! The Manhattan-order propagation shell by shell: an independent test reference for the wavefront pass.
 
 use super::cells::light_cell;
 use super::gather::{manhattan, Gather};
@@ -7,10 +7,10 @@ use crate::error::Result;
 use crate::grid::Grid3;
 use glam::DVec3;
 
-/// The single sweep literally in order of Manhattan distance from the light's cell, shell by
-/// shell. Same values, bit for bit, as [`propagate`](super::propagate) and
+/// The wavefront pass literally in order of Manhattan distance from the light's cell, shell by
+/// shell. Same values, bit for bit, as [`Propagator::run`](super::Propagator::run) and
 /// [`propagate_pingpong`](super::propagate_pingpong) (its shells
-/// jump through memory, so [`propagate`](super::propagate) is the faster equivalent).
+/// jump through memory, so [`Propagator::run`](super::Propagator::run) is the faster equivalent).
 ///
 /// # Errors
 /// [`light_cell`](super::light_cell)'s refusal of a light outside the box.

@@ -1,9 +1,10 @@
-//! Empty-region skipping for the sweep: the occupancy table ([`OccupiedCells`]).
+//! Empty-region skipping for the wavefront pass: the table of occupied cells ([`OccupiedCells`]).
 
 use crate::grid::Grid3;
 use rayon::prelude::*;
 
-/// OccupiedCells of a volume for skipping empty regions in the sweep ([`propagate_sweep`](super::propagate_sweep)): a 3D
+/// The occupied cells of a volume, for skipping empty regions in the wavefront pass
+/// ([`Propagator`](super::Propagator)): a 3D
 /// summed-area table of the cells whose value is not ±0 (a NaN counts as occupied), so the
 /// number of occupied cells in any axis-aligned box of cells is read in O(1) (8 table reads,
 /// inclusion–exclusion). Counts are held modulo 2³², exact for boxes of fewer than 2³² cells;

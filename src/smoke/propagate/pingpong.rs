@@ -1,5 +1,5 @@
 //! Algorithm 11 as a GPU runs it: ping-pong passes with visited flags, an independent test
-//! reference for the sweep.
+//! reference for the wavefront pass.
 
 use super::cells::light_cell;
 use super::gather::Gather;

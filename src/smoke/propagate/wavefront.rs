@@ -206,7 +206,7 @@ mod tests {
                 want.push(round(k16 + want[i - 1]));
             }
             assert_eq!(got.data, want, "{rounding:?}");
-            // one store of the unstored sweep is another volume (0.1 is not an f16)
+            // one store of the unstored pass is another volume (0.1 is not an f16)
             let once: Vec<f64> = Propagator::new(Propagation::Stated)
                 .run(&k, s)
                 .unwrap()
@@ -227,7 +227,7 @@ mod tests {
         );
         let exact = (n as f64) * k16;
         assert!(tz.data[n - 1] < exact);
-        // an f64 store is the unstored sweep, bit for bit
+        // an f64 store is the unstored pass, bit for bit
         let f64s = stored(&k, s, Store::nearest(Dtype::F64));
         assert_eq!(
             f64s.data,

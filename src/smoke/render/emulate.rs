@@ -1,5 +1,5 @@
 //! GPU emulation of the stated render, for error budgets: what a GPU port of Algorithm 13
-//! stores (EV and OPV in f32/f16), how it sweeps the occlusion (emulated f32, ± FMA) and how it
+//! stores (EV and OPV in f32/f16), how it propagates the occlusion (emulated f32, ± FMA) and how it
 //! marches ([`StatedRenderer::stated_radiance_in`] in emulated f32, ± FMA, ± fast math).
 
 use super::pixels::pixels;
@@ -14,15 +14,15 @@ use glam::DVec3;
 
 /// What a GPU port of the stated renderer (Algorithm 13) does differently from the f64
 /// oracle, for error budgets: the EV and OPV stored in `storage` (round to nearest
-/// even), the occlusion sweep run in `sweep` arithmetic, with `filter8` a trilinear scene
+/// even), the occlusion propagation run in `propagation` arithmetic, with `filter8` a trilinear scene
 /// sampled with 8-bit fixed-point filter weights ([`Sampler::Trilinear8`]; no effect on a
 /// nearest scene), the march in `march` arithmetic ([`StatedRenderer::stated_radiance_in`])
 /// along camera rays perturbed by `ray` (a port generating its rays in f32).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GpuEmulation {
     pub storage: crate::io::Dtype,
-    /// The arithmetic of the occlusion sweep ([`crate::smoke::occlusion_volume`]).
-    pub sweep: Arith,
+    /// The arithmetic of the occlusion propagation ([`crate::smoke::occlusion_volume`]).
+    pub propagation: Arith,
     pub filter8: bool,
     /// The arithmetic of the stated march ([`StatedRenderer::stated_radiance_in`]).
     pub march: Arith,
@@ -34,7 +34,7 @@ impl GpuEmulation {
     /// The oracle itself: f64 storage and arithmetic, exact filter weights, brume's rays.
     pub const ORACLE: GpuEmulation = GpuEmulation {
         storage: crate::io::Dtype::F64,
-        sweep: Arith::F64,
+        propagation: Arith::F64,
         filter8: false,
         march: Arith::F64,
         ray: RayPerturbation::NONE,
@@ -74,10 +74,10 @@ impl RayPerturbation {
 }
 
 /// How a GPU port's EV and OPV stores behave beyond their format ([`GpuEmulation::storage`]):
-/// how a store rounds, and whether the occlusion sweep stores (and re-reads) its volume at
+/// how a store rounds, and whether the occlusion propagation stores (and re-reads) its volume at
 /// every write — Algorithm 11's ping-pong passes — or only once, when finished. The default is
-/// round to nearest, stored once. With `per_pass` and a non-f64 sweep the EV's medium is also
-/// point-sampled in the sweep's arithmetic ([`crate::smoke::occlusion::medium_in`]): the whole
+/// round to nearest, stored once. With `per_pass` and a non-f64 propagation the EV's medium is also
+/// point-sampled in the propagation's arithmetic ([`crate::smoke::occlusion::medium_in`]): the whole
 /// device pipeline.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
 pub struct VolumeStores {
@@ -121,11 +121,11 @@ pub fn render_emulated_with(
         sc.sampler = Sampler::Trilinear8;
     }
     let mut prep = StatedRenderer::new(Setup::new(&sc, Layout::Xyz)?)?;
-    if em.storage != crate::io::Dtype::F64 || em.sweep != Arith::F64 {
+    if em.storage != crate::io::Dtype::F64 || em.propagation != Arith::F64 {
         let ev = &mut prep.setup.ev;
-        if stores.per_pass && em.sweep != Arith::F64 {
+        if stores.per_pass && em.propagation != Arith::F64 {
             // a device pipeline injects the EV in its own arithmetic too
-            em.sweep.dispatch(Inject {
+            em.propagation.dispatch(Inject {
                 scene: &sc,
                 ev,
                 bias: stores.exp_bias,
@@ -137,7 +137,7 @@ pub fn render_emulated_with(
             }
         }
         let propagator = Propagator::new(Propagation::Stated)
-            .arith(em.sweep)
+            .arith(em.propagation)
             .storage(if stores.per_pass {
                 Storage::PerWrite(store)
             } else {
@@ -145,7 +145,7 @@ pub fn render_emulated_with(
             });
         let device = EvDevice {
             store,
-            inject_in_arith: stores.per_pass && em.sweep != Arith::F64,
+            inject_in_arith: stores.per_pass && em.propagation != Arith::F64,
             exp_bias: stores.exp_bias,
         };
         for i in 0..sc.lights.len() {
