@@ -286,21 +286,13 @@ fn equal_error(c: &mut Criterion) {
         let m = &s.fog;
         let (mut pieces, mut empty) = (0usize, 0usize);
         for r in &rs {
-            fog::integrators::exact::layer_optical_depth_range(
-                &m.spline,
-                &m.vertical,
-                m.origin,
-                r,
-                0.0,
-                r.t_max,
-                |_, _, _, v| {
-                    if v != 0.0 {
-                        pieces += 1
-                    } else {
-                        empty += 1
-                    }
-                },
-            );
+            fog::kernel::LayerKernel::of(m, &m.spline).range(r, 0.0, r.t_max, |_, _, _, v| {
+                if v != 0.0 {
+                    pieces += 1
+                } else {
+                    empty += 1
+                }
+            });
         }
         let samples: usize = rs
             .iter()

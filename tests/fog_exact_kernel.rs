@@ -1,14 +1,14 @@
 //! The exact kernel's new paths: the φ-function moments of `num::expint::exp_moments` against
 //! Gauss–Legendre quadrature of `exp` (the reference shares no code with the routine: it
 //! samples `libm::exp` at 40 nodes per sub-interval) and closed forms; the cached integrators
-//! (`Exact::new`, `ExactLayers::new`) against their uncached forms, bit for bit (the cache
+//! (`Exact::new`, `Exact::layers`) against their uncached forms, bit for bit (the cache
 //! stores what the uncached path computes, so any difference is a cache-indexing bug), and
 //! against the independent quadrature reference of `support::fog` on rays whose pieces span
 //! every branch of the kernel (|c| ≤ 1/4, 1/4 < |c| ≤ 1, |c| > 1, γ = 1, near-horizontal,
 //! vertical).
 
 mod support;
-use brume::fog::{Exact, ExactLayers, RayIntegrator};
+use brume::fog::{Exact, RayIntegrator};
 use brume::num::expint::exp_moments;
 use support::fog::*;
 
@@ -157,7 +157,7 @@ fn cached_exact_equals_uncached_exact_bit_for_bit() {
                 let f = fog(m, gamma, periodic, 0.8);
                 let model = f.model();
                 let (c, u) = (Exact::new(&model), Exact::uncached(&model));
-                let (cl, ul) = (ExactLayers::new(&model), ExactLayers::uncached(&model));
+                let (cl, ul) = (Exact::layers(&model), Exact::layers_uncached(&model));
                 let (ex, ez) = f.extent();
                 for _ in 0..40 {
                     let o = [

@@ -1,4 +1,4 @@
-//! The layered traversal (Algorithm 9) with exact patch integrals, `ExactLayers`, and a
+//! The layered traversal (Algorithm 9) with exact patch integrals, `Exact::layers`, and a
 //! synthetic multi-level pyramid with φ and ψ factors, offsets and coarse cells, against the
 //! independent pointwise reference (`BSpline::phi`/`psi` evaluated by the two-scale sum and
 //! Cox–de Boor recursion, brute-force breakpoints, Gauss–Legendre).
@@ -7,7 +7,7 @@ mod support;
 use brume::bspline::BSpline;
 use brume::fog::basis::AxisPieces;
 use brume::fog::{
-    Culling, ExactLayers, FogModel, Layer, LayerExtension, Layered, PatchEval, RayIntegrator,
+    Culling, Exact, FogModel, Layer, LayerExtension, Layered, PatchEval, RayIntegrator,
     VerticalForm,
 };
 use glam::DVec3;
@@ -136,7 +136,7 @@ fn exact_layers_vs_pointwise_quadrature_on_synthetic_pyramid() {
             for &gamma in &[1.0, 0.6] {
                 let model = pyramid(m, gamma, boundary);
                 let rho = reference_density(&model);
-                let e = ExactLayers::new(&model);
+                let e = Exact::layers(&model);
                 let mut hits = 0;
                 for r in rays(12, m as u64) {
                     let got = e.optical_depth(&r);
@@ -162,13 +162,13 @@ fn exact_layers_vs_pointwise_quadrature_on_synthetic_pyramid() {
 
 #[test]
 fn exact_patch_with_exact_vertical_equals_exact_layers() {
-    // Reference: ExactLayers (walks each layer's own piece grid; checked above against
+    // Reference: Exact::layers (walks each layer's own piece grid; checked above against
     // quadrature). ExactPatch walks the levels' cells as Algorithm 9 does.
     for m in 1..=3 {
         for boundary in [LayerExtension::Zero, LayerExtension::Periodic] {
             for &gamma in &[1.0, 0.6, 1e-4] {
                 let model = pyramid(m, gamma, boundary);
-                let e = ExactLayers::new(&model);
+                let e = Exact::layers(&model);
                 let p = Layered::new(
                     &model,
                     PatchEval::Exact,
@@ -202,9 +202,9 @@ fn exact_patch_with_exact_vertical_equals_exact_layers() {
 #[test]
 fn exact_patch_vertical_forms_relations() {
     // γ = 1: ρ^Y ≡ 1 so the fixed form of 8.11 is exact and the stated form multiplies each
-    // cell's integral by its length. Reference: ExactLayers and a per-cell trace.
+    // cell's integral by its length. Reference: Exact::layers and a per-cell trace.
     let model = pyramid(2, 1.0, LayerExtension::Zero);
-    let e = ExactLayers::new(&model);
+    let e = Exact::layers(&model);
     let fixed = Layered::new(
         &model,
         PatchEval::Exact,
@@ -304,12 +304,8 @@ fn culling_drops_exactly_the_levels_beyond_d_max() {
             } else {
                 r.t_max.min(8.0 * 0.5f64.powi(l.level as i32))
             };
-            want += brume::fog::integrators::exact::layer_optical_depth(
-                l,
-                &model.vertical,
-                model.origin,
-                &brume::fog::Ray { t_max: t, ..r },
-            );
+            want += brume::fog::kernel::LayerKernel::of(&model, l)
+                .optical_depth(&brume::fog::Ray { t_max: t, ..r });
         }
         let got = c.optical_depth(&r);
         assert!(

@@ -102,14 +102,14 @@ fn layered_f64_instantiation_equals_prechange_f64_traversal() {
     }
 }
 
-/// `layered::exp_affine_integral::<f64>` (the generic ∫ρ^Y) against `expint::piece_integral`
+/// `exp_affine::exp_affine_integral_in::<f64>` (the generic ∫ρ^Y) against `expint::piece_integral`
 /// with the constant polynomial 1 (the f64 kernel the traversal used before): bit-identical over
 /// all three regimes (|c| ≤ 1, ≤ 64, > 64), both orientations, zero and tiny lengths. The
 /// reference is the exact kernel of the fog integrators, tested against closed forms and
 /// quadrature elsewhere.
 #[test]
 fn exp_affine_integral_f64_equals_piece_integral_bitwise() {
-    use brume::fog::integrators::layered::exp_affine_integral;
+    use brume::num::exp_affine::exp_affine_integral_in;
     use brume::num::expint::piece_integral;
     let mut n = 0;
     for &len in &[0.0, 1e-300, 1e-9, 0.37, 1.0, 17.5, 1e6] {
@@ -121,7 +121,7 @@ fn exp_affine_integral_f64_equals_piece_integral_bitwise() {
             ] {
                 for (a, b) in [(e0, e0 - de), (e0 - de, e0)] {
                     let want = piece_integral(&[1.0], len, a, b);
-                    let got = exp_affine_integral::<f64>(len, a, b);
+                    let got = exp_affine_integral_in::<f64>(len, a, b);
                     assert_eq!(got.to_bits(), want.to_bits(), "len {len} e {a} {b}");
                     n += 1;
                 }

@@ -1,13 +1,12 @@
 //! Integrators on real wavelet pyramids (`fog::layers::decompose` of the fogmap).
 //! References: `Exact` on the fogmap's own spline (independent of the decomposition; checked
-//! against quadrature in fog_exact.rs) and `ExactLayers` (checked against pointwise quadrature
+//! against quadrature in fog_exact.rs) and `Exact::layers` (checked against pointwise quadrature
 //! on φ/ψ layers in fog_layered.rs).
 
 mod support;
 use brume::fog::layers::decompose;
 use brume::fog::{
-    Exact, ExactLayers, FogModel, LayerExtension, Layered, PatchEval, RayIntegrator, Vertical,
-    VerticalForm,
+    Exact, FogModel, LayerExtension, Layered, PatchEval, RayIntegrator, Vertical, VerticalForm,
 };
 use std::sync::Arc;
 use support::fog::*;
@@ -58,7 +57,7 @@ fn exact_layers_equal_exact_on_periodic_and_haar_pyramids() {
         for levels in [1, 2] {
             let f = model(m, b, levels, 0.6);
             assert_eq!(f.layers.len(), 1 + 3 * levels);
-            let (e, l) = (Exact::new(&f), ExactLayers::new(&f));
+            let (e, l) = (Exact::new(&f), Exact::layers(&f));
             let mut abs = 0.0;
             for r in rays(24, 1) {
                 let (a, c) = (e.optical_depth(&r), l.optical_depth(&r));
@@ -78,7 +77,7 @@ fn exact_patch_exact_vertical_equals_exact_layers_on_pyramids() {
     for m in 1..=3 {
         for b in [LayerExtension::Zero, LayerExtension::Periodic] {
             let f = model(m, b, 2, 0.5);
-            let l = ExactLayers::new(&f);
+            let l = Exact::layers(&f);
             let p = Layered::new(
                 &f,
                 PatchEval::Exact,
@@ -221,7 +220,7 @@ fn margin_large_k_exact_layers_and_nonregular_match_exact_where_k0_does_not() {
             .unwrap();
             f.margin = k;
             let r = decompose(&mut f, 2).unwrap().unwrap();
-            let (e, l) = (Exact::new(&f), ExactLayers::new(&f));
+            let (e, l) = (Exact::new(&f), Exact::layers(&f));
             let nr = NonRegular::new(&f, 2, 0.0, VerticalForm::Exact, f64::INFINITY).unwrap();
             let (mut worst, mut worst_nr, mut scale) = (0.0f64, 0.0f64, 0.0f64);
             for ray in rays(24, 7) {

@@ -1,4 +1,4 @@
-//! NonRegular (9.1.3) against ExactLayers and Exact. References: ExactLayers (exact layer
+//! NonRegular (9.1.3) against Exact::layers and Exact. References: Exact::layers (exact layer
 //! integration, checked against pointwise quadrature) — at d_ε = 0 the non-regular grid is the
 //! same function; and, for d_ε > 0, a pointwise reference built here from its definition
 //! (each finest cell's level, density = P_app of that level), integrated by support::fog's
@@ -7,7 +7,7 @@
 mod support;
 use brume::fog::layers::{decompose, deconstructed};
 use brume::fog::{
-    ExactLayers, FogModel, LayerExtension, NonRegular, RayIntegrator, Vertical, VerticalForm,
+    Exact, FogModel, LayerExtension, NonRegular, RayIntegrator, Vertical, VerticalForm,
 };
 use support::fog::*;
 
@@ -47,7 +47,7 @@ fn non_regular_at_zero_threshold_equals_exact_layers() {
     for m in 1..=3 {
         for b in [LayerExtension::Zero, LayerExtension::Periodic] {
             let f = model(m, b, &fogmap(8, 8, m as u64));
-            let e = ExactLayers::new(&f);
+            let e = Exact::layers(&f);
             let nr = NonRegular::new(&f, 2, 0.0, VerticalForm::Exact, f64::INFINITY).unwrap();
             for r in rays(12, 3) {
                 let (a, c) = (nr.optical_depth(&r), e.optical_depth(&r));
@@ -81,7 +81,7 @@ fn non_regular_coarsens_flat_regions_and_matches_its_definition() {
             per[0] + per[1] > 0,
             "m={m}: no coarse cell in a flat region: {per:?}"
         );
-        let e = ExactLayers::new(&f);
+        let e = Exact::layers(&f);
         for r in rays(10, 5) {
             let (a, c) = (nr.optical_depth(&r), e.optical_depth(&r));
             assert!(

@@ -1,5 +1,5 @@
 //! The exact integrators' skipping of provably-zero work against the walk that integrates every
-//! crossed cell, bit for bit: `Exact::new` / `ExactLayers::new` (cached, skipping empty blocks
+//! crossed cell, bit for bit: `Exact::new` / `Exact::layers` (cached, skipping empty blocks
 //! of an occupancy pyramid, the outside of the occupied cells' bounding box and the stretches
 //! where the vertical factor underflows) against `without_skipping()` and `uncached()` (every
 //! cell integrated), on random sparse, dense and empty maps of orders 1–4, zero and periodic,
@@ -8,7 +8,7 @@
 //! infinite. And the walk's skip itself, `Dda2Recip::advance_past`, against stepping the walk.
 
 use brume::fog::layers::decompose;
-use brume::fog::{Exact, ExactLayers, Ray, RayIntegrator};
+use brume::fog::{Exact, Ray, RayIntegrator};
 use brume::grid::dda2::{CellGrid2, Dda2Step};
 use brume::num::rng::Lcg;
 mod support;
@@ -121,9 +121,9 @@ fn skipping_exact_layers_is_bit_identical_to_the_full_walk() {
                     let mut fm = model(&m, rows, cols, order, periodic, gamma);
                     decompose(&mut fm, 2).unwrap();
                     let (a, b, c) = (
-                        ExactLayers::new(&fm),
-                        ExactLayers::new(&fm).without_skipping(),
-                        ExactLayers::uncached(&fm),
+                        Exact::layers(&fm),
+                        Exact::layers(&fm).without_skipping(),
+                        Exact::layers_uncached(&fm),
                     );
                     let rs = rays(&mut rng, fm.bbox_xz(), 0.5);
                     let label = format!("layers order {order} periodic {periodic} map {kind}");

@@ -1,12 +1,10 @@
-//! Sparse (9.2) against ExactLayers (reference: exact per-layer piece-grid integration, checked
+//! Sparse (9.2) against Exact::layers (reference: exact per-layer piece-grid integration, checked
 //! against pointwise quadrature in fog_layered.rs): with d_ε = 0 and the exact vertical factor
 //! they must agree to rounding; dropping coefficients is bounded by what was dropped.
 
 mod support;
 use brume::fog::layers::decompose;
-use brume::fog::{
-    ExactLayers, FogModel, LayerExtension, RayIntegrator, Sparse, Vertical, VerticalForm,
-};
+use brume::fog::{Exact, FogModel, LayerExtension, RayIntegrator, Sparse, Vertical, VerticalForm};
 use support::fog::*;
 
 fn model(m: usize, b: LayerExtension) -> FogModel {
@@ -46,7 +44,7 @@ fn sparse_at_zero_threshold_equals_exact_layers() {
     for m in 1..=3 {
         for b in [LayerExtension::Zero, LayerExtension::Periodic] {
             let f = model(m, b);
-            let e = ExactLayers::new(&f);
+            let e = Exact::layers(&f);
             let s = Sparse::new(&f, 0.0, VerticalForm::Exact, f64::INFINITY).unwrap();
             for r in rays(12, m as u64) {
                 let (a, c) = (s.optical_depth(&r), e.optical_depth(&r));
@@ -61,7 +59,7 @@ fn sparse_at_zero_threshold_equals_exact_layers() {
 
 #[test]
 fn sparse_threshold_equals_exact_layers_of_the_thresholded_pyramid() {
-    // Reference: ExactLayers on a copy of the pyramid whose coefficients with |C| ≤ d_ε are set
+    // Reference: Exact::layers on a copy of the pyramid whose coefficients with |C| ≤ d_ε are set
     // to zero — what "only the coefficients above d_ε" means.
     for b in [LayerExtension::Zero, LayerExtension::Periodic] {
         let f = model(2, b);
@@ -77,8 +75,8 @@ fn sparse_threshold_equals_exact_layers_of_the_thresholded_pyramid() {
         let all = Sparse::new(&f, 0.0, VerticalForm::Exact, f64::INFINITY).unwrap();
         let some = Sparse::new(&f, d_eps, VerticalForm::Exact, f64::INFINITY).unwrap();
         assert!(some.len() < all.len());
-        let e = ExactLayers::new(&cut);
-        let full = ExactLayers::new(&f);
+        let e = Exact::layers(&cut);
+        let full = Exact::layers(&f);
         let mut differs = false;
         for r in rays(12, 9) {
             let (a, c) = (some.optical_depth(&r), e.optical_depth(&r));

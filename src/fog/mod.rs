@@ -9,13 +9,14 @@
 //!   camera view and [`render_rays`] given rays, returning an [`Image`]
 //!   (radiance, optical depth, transmittance).
 //!
-//! Each integrator states its error model in its doc comment; the exact ones ([`Exact`],
-//! [`ExactLayers`]) are accurate to `1e-12·∫|ρ|ds` near the fog and
+//! Each integrator states its error model in its doc comment; the exact one ([`Exact`], over
+//! the spline or the stored layers) is accurate to `1e-12·∫|ρ|ds` near the fog and
 //! `64·ε·(D/h + cells crossed)·∫|ρ|ds` at distance D from the fog's origin.
 
 pub mod basis;
 pub mod clip;
 pub mod integrators;
+pub mod kernel;
 pub mod layers;
 pub mod model;
 pub mod occupancy;
@@ -28,10 +29,10 @@ pub mod scene;
 pub mod sun;
 
 pub use integrators::{
-    Culling, Exact, ExactLayers, FixedStep, Integrator, IntegratorKind, Layered, LayeredOptions,
-    NonRegular, PatchEval, PatchSource, Sparse, VerticalForm, DEFAULT_PATCH_N, INTEGRATOR_NAMES,
+    Culling, Exact, FixedStep, Integrator, IntegratorKind, Layered, LayeredOptions,
+    NonRegular, PatchEval, PatchSource, Sparse, DEFAULT_PATCH_N, INTEGRATOR_NAMES,
 };
-pub use model::{FogModel, Layer, LayerExtension, Vertical, VerticalAlong};
+pub use model::{FogModel, Layer, LayerExtension, Vertical, VerticalAlong, VerticalForm};
 pub use options::IntegratorOptions;
 pub use ray::Ray;
 pub use ray_integrator::{RayIntegrator, TraceStep, TraceTerm};

@@ -244,6 +244,34 @@ impl Vertical {
     }
 }
 
+/// How the vertical factor ρ^Y enters each cell's integral (eq. 8.11), in the crate's
+/// stated / corrected / exact vocabulary.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VerticalForm {
+    /// Eq. 8.11 as printed: `∫ρ^XZ dt · ∫ρ^Y dt` per cell segment.
+    Stated,
+    /// Eq. 8.11 with its evident dimensional fix: `∫ρ^XZ dt · (1/Δt)∫ρ^Y dt` (the name `fixed`
+    /// is accepted for it).
+    Corrected,
+    /// `∫ρ^XZ·ρ^Y dt` exactly (no approximation).
+    Exact,
+}
+
+impl VerticalForm {
+    /// Parses `stated`, `fixed` (or `corrected`) or `exact`.
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] naming the parameter `vertical` for any other name.
+    pub fn parse(s: &str) -> Result<Self> {
+        match s {
+            "stated" => Ok(VerticalForm::Stated),
+            "fixed" | "corrected" => Ok(VerticalForm::Corrected),
+            "exact" => Ok(VerticalForm::Exact),
+            _ => Err(Error::param("vertical", "stated, fixed or exact", s)),
+        }
+    }
+}
+
 /// ρ^Y's exponent along a ray (eq. 8.8): `ln ρ^Y(y(t)) = −λ·|y0r + dy·t|`, with `y0r = y0 −
 /// fog_y` the altitude relative to `fog_y`, and `t_split = −y0r/dy`, the parameter where the
 /// ray crosses `fog_y` (NaN for a horizontal ray: never equal, never inside an interval). Every

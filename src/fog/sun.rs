@@ -44,7 +44,8 @@
 //! casters); G-buffer surfaces therefore cast no shadows, on the fog or on each other. A
 //! pipeline that needs them must give its casters as built-in geometry.
 
-use super::integrators::exact::{layer_optical_depth_range, Exact};
+use super::integrators::exact::Exact;
+use super::kernel::LayerKernel;
 use super::piece::vertical_integral;
 use super::ray::Ray;
 use super::ray_integrator::RayIntegrator;
@@ -205,7 +206,7 @@ impl<'a> SunRenderer<'a> {
                 continue;
             }
             let (mut lo, mut hi) = (f64::INFINITY, f64::NEG_INFINITY);
-            layer_optical_depth_range(layer, &flat, fog.origin, ray, 0.0, end, |_, a, b, _| {
+            LayerKernel::new(layer, &flat, fog.origin).range(ray, 0.0, end, |_, a, b, _| {
                 cuts.push(a);
                 cuts.push(b);
                 lo = lo.min(a);
@@ -240,9 +241,9 @@ impl<'a> SunRenderer<'a> {
                     continue;
                 }
                 any = true;
-                dtau += layer_optical_depth_range(layer, v, fog.origin, ray, a, b, noop);
+                dtau += LayerKernel::new(layer, v, fog.origin).range(ray, a, b, noop);
                 if b.is_finite() {
-                    xz += layer_optical_depth_range(layer, &flat, fog.origin, ray, a, b, noop);
+                    xz += LayerKernel::new(layer, &flat, fog.origin).range(ray, a, b, noop);
                 }
             }
             if any {
@@ -264,15 +265,8 @@ impl<'a> SunRenderer<'a> {
         match self.form {
             SunForm::Exact => {
                 let mut pieces: Vec<(f64, f64, f64)> = Vec::new();
-                layer_optical_depth_range(
-                    &fog.spline,
-                    &fog.vertical,
-                    fog.origin,
-                    ray,
-                    0.0,
-                    ray.t_max,
-                    |_, a, b, v| pieces.push((a, b, v)),
-                );
+                LayerKernel::of(fog, &fog.spline)
+                    .range(ray, 0.0, ray.t_max, |_, a, b, v| pieces.push((a, b, v)));
                 for &(a, b, dtau) in &pieces {
                     if b.is_finite() {
                         for &(x, w) in &self.gl {
@@ -282,15 +276,8 @@ impl<'a> SunRenderer<'a> {
                             if rho == 0.0 || !self.visible(p) {
                                 continue;
                             }
-                            let part = layer_optical_depth_range(
-                                &fog.spline,
-                                &fog.vertical,
-                                fog.origin,
-                                ray,
-                                a,
-                                u,
-                                |_, _, _, _| {},
-                            );
+                            let part =
+                                LayerKernel::of(fog, &fog.spline).range(ray, a, u, |_, _, _, _| {});
                             inscatter += w
                                 * (b - a)
                                 * libm::exp(-(tau + part))

@@ -57,7 +57,7 @@ fn series(q: &[f64], c: f64) -> f64 {
 /// kernel for any polynomial `q` (its Taylor shifts go through
 /// [`compose_affine`]); the as-stated Algorithm 9 only ever
 /// integrates the constant `q = 1` (ρ^Y over a segment) and needs it in a shader's arithmetic,
-/// so `fog::integrators::layered::exp_affine_integral` writes that constant case over
+/// so [`crate::num::exp_affine::exp_affine_integral_in`] writes that constant case over
 /// [`crate::real::Real`], with a GPU's multiply-add (`Real::mad`) and its own `exp`. Its f64
 /// instantiation performs the same operations in the same order as `piece_integral(&[1.0], …)`
 /// and is tested bit-identical to it; one generic code would need a `Real` polynomial

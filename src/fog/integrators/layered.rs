@@ -9,7 +9,7 @@
 //! Two ways to get each cell's basis-function integrals:
 //! - [`PatchEval::Exact`] (`exact-patch`): exact integrals of the overlapping pieces (the cell is
 //!   split at ψ's half-knots, and at `fog_y` for the exact vertical form). With
-//!   [`VerticalForm::Exact`] and no culling/slab this equals [`ExactLayers`](super::ExactLayers) to rounding;
+//!   [`VerticalForm::Exact`] and no culling/slab this equals [`Exact::layers`](super::Exact::layers) to rounding;
 //!   with the other forms the difference *is* the error of eq. 8.11.
 //! - [`PatchEval::Table`] (`thesis`): the sampled patch tables of 8.3.2.2, looked up with the
 //!   table's own snapping rule (see `crate::patch`).
@@ -74,42 +74,15 @@
 
 use crate::error::{Error, Result};
 use crate::fog::clip::fog_interval;
-use crate::fog::model::{FogModel, Layer, LayerExtension};
+use crate::fog::model::{FogModel, Layer, LayerExtension, VerticalForm};
 use crate::fog::occupancy::Occupancy;
 use crate::fog::piece::infinite_piece;
 use crate::fog::ray::Ray;
 use crate::fog::ray_integrator::{RayIntegrator, TraceStep, TraceTerm};
 use crate::grid::dda2::CellGrid2;
+use crate::num::exp_affine::exp_affine_integral_in;
 use crate::num::expint::{piece_integral, MAX_LEN};
 use crate::real::Real;
-
-/// How the vertical factor ρ^Y enters each cell's integral (eq. 8.11), in the crate's
-/// stated / corrected / exact vocabulary.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum VerticalForm {
-    /// Eq. 8.11 as printed: `∫ρ^XZ dt · ∫ρ^Y dt` per cell segment.
-    Stated,
-    /// Eq. 8.11 with its evident dimensional fix: `∫ρ^XZ dt · (1/Δt)∫ρ^Y dt` (the name `fixed`
-    /// is accepted for it).
-    Corrected,
-    /// `∫ρ^XZ·ρ^Y dt` exactly (no approximation).
-    Exact,
-}
-
-impl VerticalForm {
-    /// Parses `stated`, `fixed` (or `corrected`) or `exact`.
-    ///
-    /// # Errors
-    /// [`Error::Parameter`] naming the parameter `vertical` for any other name.
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "stated" => Ok(VerticalForm::Stated),
-            "fixed" | "corrected" => Ok(VerticalForm::Corrected),
-            "exact" => Ok(VerticalForm::Exact),
-            _ => Err(Error::param("vertical", "stated, fixed or exact", s)),
-        }
-    }
-}
 
 /// Detail culling of eq. 8.19: levels `l ≥ 1` are integrated only up to `d_ref·μ^l` along the ray.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -516,10 +489,10 @@ impl<'a> Layered<'a> {
         // ∫ρ^Y dt over [a, b] (closed form, split at fog_y)
         let int_y = |a: R, b: R| -> R {
             if t_split_r > a && t_split_r < b {
-                exp_affine_integral(t_split_r - a, expo_r(a), R::zero())
-                    + exp_affine_integral(b - t_split_r, R::zero(), expo_r(b))
+                exp_affine_integral_in(t_split_r - a, expo_r(a), R::zero())
+                    + exp_affine_integral_in(b - t_split_r, R::zero(), expo_r(b))
             } else {
-                exp_affine_integral(b - a, expo_r(a), expo_r(b))
+                exp_affine_integral_in(b - a, expo_r(a), expo_r(b))
             }
         };
         let mut q = [0.0; MAX_LEN];
@@ -864,10 +837,10 @@ impl<'a> Layered<'a> {
         };
         let int_y = |a: R, b: R| -> R {
             if t_split_r > a && t_split_r < b {
-                exp_affine_integral(t_split_r - a, expo_r(a), zero)
-                    + exp_affine_integral(b - t_split_r, zero, expo_r(b))
+                exp_affine_integral_in(t_split_r - a, expo_r(a), zero)
+                    + exp_affine_integral_in(b - t_split_r, zero, expo_r(b))
             } else {
-                exp_affine_integral(b - a, expo_r(a), expo_r(b))
+                exp_affine_integral_in(b - a, expo_r(a), expo_r(b))
             }
         };
         let n = table.samples();
@@ -1029,67 +1002,6 @@ impl<'a> Layered<'a> {
     pub fn optical_depth_device_in<R: Real>(&self, ray: &Ray) -> f64 {
         self.walk_device_in::<R>(ray, |_, _, _, _, _| {})
     }
-}
-
-/// `len·∫_0^1 exp(e0 + (e1 − e0)·σ) dσ` in arithmetic `R`: the constant-polynomial case of
-/// [`piece_integral`] (the integral of ρ^Y over a segment on one side of `fog_y`), written over
-/// [`Real`] so a shader's arithmetic can be emulated. For `R = f64` it performs the same
-/// operations in the same order as `piece_integral(&[1.0], len, e0, e1)` and is bit-identical
-/// to it (tested); error bound: as [`piece_integral`]'s with `Q = 1` and `R`'s ε.
-///
-/// Why a second code: [`crate::num::expint`] is the exact integrators' f64 kernel for any
-/// polynomial; this is only its constant case, in the emulated shader's arithmetic (`R`'s `exp`
-/// and multiply-add), so that the as-stated method's GPU error model is measured on the
-/// operations a GPU port would perform (see [`crate::num::expint::int_decay`]).
-pub fn exp_affine_integral<R: Real>(len: R, e0: R, e1: R) -> R {
-    if len == R::zero() {
-        return R::zero();
-    }
-    // integrate in the decaying orientation (the constant is its own reflection σ ↦ 1 − σ)
-    let (hi, c) = if e1 <= e0 {
-        (e0, e1 - e0)
-    } else {
-        (e1, e0 - e1)
-    };
-    len * hi.exp() * exp_decay_integral(c)
-}
-
-/// `∫_0^1 e^{cσ} dσ` for `c ≤ 0` in `R`, by [`crate::num::expint::int_decay`]'s three regimes
-/// (series for |c| ≤ 1, ⌈|c|⌉ re-expanded sub-pieces up to 64, integration by parts beyond).
-fn exp_decay_integral<R: Real>(c: R) -> R {
-    let r = R::from_f64;
-    let series = |c: R| -> R {
-        let mut term = r(1.0);
-        let mut sum = R::zero();
-        for n in 0..22 {
-            let inner = R::zero() + r(1.0) / r((n + 1) as f64);
-            sum = term.mad(inner, sum);
-            term = term * (c / r((n + 1) as f64));
-            if term.abs().to_f64() * 2.72 <= 8.7e-19 {
-                break;
-            }
-        }
-        sum
-    };
-    let a = -c;
-    if a <= r(1.0) {
-        return series(c);
-    }
-    if a <= r(64.0) {
-        let pieces = libm::ceil(a.to_f64()) as usize;
-        let delta = r(1.0) / r(pieces as f64);
-        let cd = c * delta;
-        let mut sum = R::zero();
-        for i in 0..pieces {
-            let s0 = r(i as f64) * delta;
-            sum = ((c * s0).exp() * delta).mad(series(cd), sum);
-        }
-        return sum;
-    }
-    let scale = r(1.0) / c;
-    let at0 = R::zero() + scale * r(1.0);
-    let at1 = R::zero() + scale * r(1.0);
-    c.exp() * at1 - at0
 }
 
 /// One basis function of a layer overlapping a level cell (eq. 8.18's `d_{p−r,q−s}` and its

@@ -1,7 +1,6 @@
 //! The fog's ray integrators, one file each, and [`Integrator`], the recipe that names one with
 //! its options and [`Integrator::build`]s it for a scene into a [`RayIntegrator`]:
-//! - [`exact`]: [`Exact`] (the fogmap's own spline) and [`ExactLayers`] (the stored layers), to
-//!   f64 rounding;
+//! - [`exact`]: [`Exact`] (the fogmap's own spline, or the stored layers), to f64 rounding;
 //! - [`fixed_step`]: [`FixedStep`], midpoint-rule marching (the naive baseline);
 //! - [`layered`]: [`Layered`], Algorithm 9 (8.3), with exact patch integrals or the sampled
 //!   patch tables;
@@ -14,13 +13,14 @@ pub mod layered;
 pub mod non_regular;
 pub mod sparse;
 
-pub use exact::{Exact, ExactLayers};
+pub use exact::Exact;
 pub use fixed_step::FixedStep;
-pub use layered::{Culling, Layered, PatchEval, PatchLookup, VerticalForm};
+pub use layered::{Culling, Layered, PatchEval, PatchLookup};
 pub use non_regular::NonRegular;
 pub use sparse::Sparse;
 
 use super::clip::slab_height;
+use super::model::VerticalForm;
 use super::ray_integrator::RayIntegrator;
 use super::scene::Scene;
 use crate::error::{Error, Result};
@@ -56,9 +56,9 @@ impl Default for LayeredOptions {
 /// rounding.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Integrator {
-    /// [`Exact`]: the fogmap's own spline, exactly.
+    /// [`Exact::new`]: the fogmap's own spline, exactly.
     Exact,
-    /// [`ExactLayers`]: the stored pyramid layers, exactly.
+    /// [`Exact::layers`]: the stored pyramid layers, exactly.
     ExactLayers,
     /// [`FixedStep`] with the given step length (world units).
     FixedStep { step: f64 },
@@ -236,7 +236,7 @@ impl Integrator {
     pub fn build<'a>(&self, scene: &'a Scene) -> Result<Box<dyn RayIntegrator + 'a>> {
         Ok(match self {
             Integrator::Exact => Box::new(Exact::new(&scene.fog)),
-            Integrator::ExactLayers => Box::new(ExactLayers::new(&scene.fog)),
+            Integrator::ExactLayers => Box::new(Exact::layers(&scene.fog)),
             Integrator::FixedStep { step } => {
                 Box::new(FixedStep::new(&scene.fog, *step, scene.slab)?)
             }

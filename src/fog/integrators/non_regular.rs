@@ -26,11 +26,10 @@
 //! crossing formula, so both give the same bits (tests/fog_non_regular.rs; measured speed-up in
 //! notes/benchmarks.md).
 
-use super::exact::layer_optical_depth_range;
-use super::layered::VerticalForm;
 use crate::error::{Error, Result};
 use crate::fog::clip::fog_interval;
-use crate::fog::model::{FogModel, Layer, LayerExtension, Vertical};
+use crate::fog::kernel::LayerKernel;
+use crate::fog::model::{FogModel, Layer, LayerExtension, Vertical, VerticalForm};
 use crate::fog::piece::vertical_integral;
 use crate::fog::ray::Ray;
 use crate::fog::ray_integrator::{RayIntegrator, TraceStep};
@@ -348,7 +347,7 @@ impl NonRegular<'_> {
                 } else {
                     &flat
                 };
-                return layer_optical_depth_range(layer, vv, m.origin, ray, a, b, noop);
+                return LayerKernel::new(layer, vv, m.origin).range(ray, a, b, noop);
             }
             let c = match layer.boundary {
                 LayerExtension::Zero => [blk[0] - layer.off[0], blk[1] - layer.off[1]],

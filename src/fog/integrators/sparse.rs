@@ -8,10 +8,10 @@
 //! fixed order (layer order, then row-major), as additive blending would.
 //!
 //! The vertical factor is applied per item, over the item's own interval: as stated by 8.11,
-//! with its dimensional fix, or exactly (see [`super::VerticalForm`]). Periodic layers contribute
+//! with its dimensional fix, or exactly (see [`crate::fog::VerticalForm`]). Periodic layers contribute
 //! each coefficient's translates that meet the period box.
 //!
-//! Error model: with `d_ε = 0` and the exact vertical form, equal to [`ExactLayers`](super::ExactLayers) to
+//! Error model: with `d_ε = 0` and the exact vertical form, equal to [`Exact::layers`](super::Exact::layers) to
 //! rounding (tests/fog_sparse.rs); dropping coefficients removes at most
 //! `Σ_dropped |C|·∫|f|` (at most `d_ε·∫Σ|f|`); the 8.11 forms are segmented by supports, not by
 //! cells, so they differ from `thesis`/`exact-patch` under 8.11.
@@ -24,11 +24,10 @@
 //! tests/fog_sparse.rs). Cost per ray: buckets crossed + candidates·log(candidates) + one integral
 //! per crossed item.
 
-use super::exact::layer_optical_depth_range;
-use super::layered::VerticalForm;
 use crate::error::{Error, Result};
 use crate::fog::clip::fog_interval;
-use crate::fog::model::{FogModel, Layer, LayerExtension, Vertical};
+use crate::fog::kernel::LayerKernel;
+use crate::fog::model::{FogModel, Layer, LayerExtension, Vertical, VerticalForm};
 use crate::fog::piece::vertical_integral;
 use crate::fog::ray::Ray;
 use crate::fog::ray_integrator::{RayIntegrator, TraceStep};
@@ -305,11 +304,9 @@ impl Sparse<'_> {
             }
             let noop = |_: [usize; 2], _: f64, _: f64, _: f64| {};
             let val = match self.vertical {
-                VerticalForm::Exact => {
-                    layer_optical_depth_range(item, &m.vertical, m.origin, ray, lo, hi, noop)
-                }
+                VerticalForm::Exact => LayerKernel::of(m, item).range(ray, lo, hi, noop),
                 form => {
-                    let x = layer_optical_depth_range(item, &flat, m.origin, ray, lo, hi, noop);
+                    let x = LayerKernel::new(item, &flat, m.origin).range(ray, lo, hi, noop);
                     if x == 0.0 {
                         0.0
                     } else {
