@@ -5,7 +5,7 @@
 //! cell integrated), on random sparse, dense and empty maps of orders 1–4, zero and periodic,
 //! with rays along cell edges, grazing, horizontal, crossing fog_y, far above and below it
 //! (γ^|Δy| below the smallest double), starting inside and outside the map, finite and
-//! infinite. And the walk's skip itself, `Dda2Recip::advance_past`, against stepping the walk.
+//! infinite. And the walk's skip itself, `Dda2Fast::advance_past`, against stepping the walk.
 
 use brume::fog::layers::decompose;
 use brume::fog::{Exact, Ray, RayIntegrator};
@@ -171,7 +171,7 @@ fn expected_after(all: &[Dda2Step], exits: &[f64], tau: f64) -> Vec<Dda2Step> {
     }
 }
 
-/// `advance_past(τ)` of a 2D DDA (`traverse` or `traverse_recip`, the as-stated and the exact
+/// `advance_past(τ)` of a 2D DDA (`traverse` or `traverse_fast`, the as-stated and the exact
 /// walks' stepping) against stepping one cell at a time: the same steps, bit for bit, after it.
 macro_rules! advance_past_test {
     ($name:ident, $traverse:ident, $seed:expr) => {
@@ -253,7 +253,7 @@ macro_rules! advance_past_test {
 
 advance_past_test!(
     advance_past_leaves_the_walk_where_stepping_would,
-    traverse_recip,
+    traverse_fast,
     31
 );
 advance_past_test!(

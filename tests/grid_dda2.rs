@@ -193,14 +193,14 @@ fn dda2_boundary_start_zero_length_infinite_and_far_away() {
     assert!(g.traverse(far, d, 0.0, 1e300).count() <= 13);
 }
 
-/// `Dda2Recip` (division-free crossings, the exact kernel's traversal) against `Dda2` (the
+/// `Dda2Fast` (division-free crossings, the exact kernel's traversal) against `Dda2` (the
 /// reference: crossings by one division each from world coordinates, itself checked against
 /// the brute force above) and against the brute force: the same cells in the same order, and
-/// crossing times within `Dda2Recip`'s documented bound
+/// crossing times within `Dda2Fast`'s documented bound
 /// `8·ε·(|t| + (|pl| + |pl + dl·t| + 1)/|dl|)` of `Dda2`'s (the larger over the moving axes).
 fn check_recip(g: CellGrid2, p: [f64; 2], d: [f64; 2], t0: f64, t1: f64) {
     let want: Vec<_> = g.traverse(p, d, t0, t1).collect();
-    let got: Vec<_> = g.traverse_recip(p, d, t0, t1).collect();
+    let got: Vec<_> = g.traverse_fast(p, d, t0, t1).collect();
     let cells = |v: &[Dda2Step]| -> Vec<[usize; 2]> { v.iter().map(|s| s.cell).collect() };
     assert_eq!(
         cells(&got),
@@ -303,12 +303,11 @@ fn dda2_recip_vs_dda2_axis_parallel_zeros_corners_knot_lines_boundaries() {
     }
     // half-open box: on the max face outside, along the min face inside
     assert_eq!(
-        g.traverse_recip([5.5, 0.0], [0.0, 1.0], 0.0, 100.0).count(),
+        g.traverse_fast([5.5, 0.0], [0.0, 1.0], 0.0, 100.0).count(),
         0
     );
     assert_eq!(
-        g.traverse_recip([-1.5, 0.0], [0.0, 1.0], 0.0, 100.0)
-            .count(),
+        g.traverse_fast([-1.5, 0.0], [0.0, 1.0], 0.0, 100.0).count(),
         5
     );
     // through corners (both axes step at once), both diagonals, both ways, and slope 2
@@ -322,30 +321,20 @@ fn dda2_recip_vs_dda2_axis_parallel_zeros_corners_knot_lines_boundaries() {
         ([5.5, 7.0], [-2.0, -1.0]),
     ] {
         check_recip(g, p, d, 0.0, f64::INFINITY);
-        assert!(g.traverse_recip(p, d, 0.0, f64::INFINITY).count() <= 7);
+        assert!(g.traverse_fast(p, d, 0.0, f64::INFINITY).count() <= 7);
     }
     // starting on the boundary, going in / out; zero length; zero direction
     check_recip(g, [-1.5, 3.2], [1.0, 0.3], 0.0, 50.0);
     assert_eq!(
-        g.traverse_recip([-1.5, 3.2], [-1.0, 0.3], 0.0, 50.0)
-            .count(),
+        g.traverse_fast([-1.5, 3.2], [-1.0, 0.3], 0.0, 50.0).count(),
         0
     );
     check_recip(g, [5.5, 3.2], [-1.0, 0.3], 0.0, 50.0);
-    assert_eq!(
-        g.traverse_recip([0.0, 3.0], [1.0, 0.0], 2.0, 2.0).count(),
-        0
-    );
-    assert_eq!(
-        g.traverse_recip([0.0, 3.0], [0.0, 0.0], 0.0, 0.0).count(),
-        0
-    );
-    assert_eq!(
-        g.traverse_recip([0.0, 3.0], [1.0, 0.0], 3.0, 2.0).count(),
-        0
-    );
+    assert_eq!(g.traverse_fast([0.0, 3.0], [1.0, 0.0], 2.0, 2.0).count(), 0);
+    assert_eq!(g.traverse_fast([0.0, 3.0], [0.0, 0.0], 0.0, 0.0).count(), 0);
+    assert_eq!(g.traverse_fast([0.0, 3.0], [1.0, 0.0], 3.0, 2.0).count(), 0);
     let v: Vec<_> = g
-        .traverse_recip([0.0, 3.0], [0.0, -0.0], 0.0, f64::INFINITY)
+        .traverse_fast([0.0, 3.0], [0.0, -0.0], 0.0, f64::INFINITY)
         .collect();
     assert_eq!(
         v.iter()
@@ -355,17 +344,17 @@ fn dda2_recip_vs_dda2_axis_parallel_zeros_corners_knot_lines_boundaries() {
     );
     // non-finite inputs yield nothing, as Dda2
     assert_eq!(
-        g.traverse_recip([f64::NAN, 3.0], [1.0, 0.0], 0.0, 9.0)
+        g.traverse_fast([f64::NAN, 3.0], [1.0, 0.0], 0.0, 9.0)
             .count(),
         0
     );
     assert_eq!(
-        g.traverse_recip([0.0, 3.0], [f64::INFINITY, 0.0], 0.0, 9.0)
+        g.traverse_fast([0.0, 3.0], [f64::INFINITY, 0.0], 0.0, 9.0)
             .count(),
         0
     );
     assert_eq!(
-        g.traverse_recip([0.0, 3.0], [1.0, 0.0], f64::NAN, 9.0)
+        g.traverse_fast([0.0, 3.0], [1.0, 0.0], f64::NAN, 9.0)
             .count(),
         0
     );
@@ -373,5 +362,5 @@ fn dda2_recip_vs_dda2_axis_parallel_zeros_corners_knot_lines_boundaries() {
     let d = [0.8, 0.6];
     let far = [-1e6 * 0.8, 3.1 - 1e6 * 0.6];
     check_recip(g, far, d, 0.0, f64::INFINITY);
-    assert!(g.traverse_recip(far, d, 0.0, 1e300).count() <= 13);
+    assert!(g.traverse_fast(far, d, 0.0, 1e300).count() <= 13);
 }

@@ -15,7 +15,7 @@
 /// The occupancy pyramid of a grid of `dims` cells (axis 0, axis 1), cells row-major
 /// (`cell[1]·dims[0] + cell[0]`).
 #[derive(Clone, Debug)]
-pub struct Occupancy {
+pub struct OccupancyPyramid {
     dims: [usize; 2],
     /// Per level `k`: its dimensions (`⌈dims/2^k⌉`) and one bit per block, row-major.
     levels: Vec<([usize; 2], Bits)>,
@@ -78,10 +78,10 @@ fn misses(
     end <= start
 }
 
-impl Occupancy {
+impl OccupancyPyramid {
     /// The pyramid of a grid of `dims` cells whose level-0 flags are `occupied` (row-major).
     /// `None` if `occupied` does not hold `dims[0]·dims[1]` flags.
-    pub fn from_cells(dims: [usize; 2], occupied: Vec<bool>) -> Option<Occupancy> {
+    pub fn from_cells(dims: [usize; 2], occupied: Vec<bool>) -> Option<OccupancyPyramid> {
         if dims[0].checked_mul(dims[1])? != occupied.len() {
             return None;
         }
@@ -119,7 +119,7 @@ impl Occupancy {
             levels.push((nd, next));
         }
         let boxes = block_boxes(dims, &occupied, levels.len());
-        Some(Occupancy {
+        Some(OccupancyPyramid {
             dims,
             levels,
             bbox,
@@ -195,7 +195,7 @@ impl Occupancy {
     /// `cell` that the query finds — the slab beyond the occupied cells' bounding box along an
     /// axis (`+∞` when the walk moves away from the box, or misses it, and for a grid without
     /// an occupied cell), the largest aligned empty block of the pyramid
-    /// ([`Occupancy::empty_block`]), or a larger block whose occupied cells' bounding box the
+    /// ([`OccupancyPyramid::empty_block`]), or a larger block whose occupied cells' bounding box the
     /// walk provably never enters. `None` if the cell is occupied.
     ///
     /// `dir[a]` is the walk's direction along axis `a` (`1`, `-1`, or `0`: never moves along
@@ -207,9 +207,9 @@ impl Occupancy {
     /// the exact test; it never decides a result.
     ///
     /// Reads the pyramid from the top down, so a cell in a large empty block costs a few reads
-    /// of the small, cache-resident coarse levels — cheaper than [`Occupancy::occupied`] on a
-    /// large grid; a walk that expects an occupied cell (it just left one) is better served by
-    /// testing [`Occupancy::occupied`] first.
+    /// of the small, cache-resident coarse levels — cheaper than [`OccupancyPyramid::occupied`] on
+    /// a large grid; a walk that expects an occupied cell (it just left one) is better served by
+    /// testing [`OccupancyPyramid::occupied`] first.
     #[inline(always)]
     pub fn empty_until(
         &self,
@@ -272,7 +272,7 @@ impl Occupancy {
 }
 
 /// The occupied cells' bounding box of every block of levels [`BOX_LEVEL`] to `min(16, top)`
-/// (`Occupancy::boxes`), from the level-0 flags: one pass over the cells for the finest level,
+/// (`OccupancyPyramid::boxes`), from the level-0 flags: one pass over the cells for the finest level,
 /// then each level from the one below.
 fn block_boxes(dims: [usize; 2], occupied: &[bool], levels: usize) -> Vec<Vec<[u16; 4]>> {
     let top = levels.saturating_sub(1).min(16);
@@ -355,7 +355,7 @@ mod tests {
         for &(x, z) in &[(2, 1), (9, 5), (12, 6)] {
             occ[z * 13 + x] = true;
         }
-        let o = Occupancy::from_cells(dims, occ.clone()).unwrap();
+        let o = OccupancyPyramid::from_cells(dims, occ.clone()).unwrap();
         assert_eq!(o.bbox(), Some(([2, 1], [12, 6])));
         for z in 0..7 {
             for x in 0..13 {
@@ -375,10 +375,10 @@ mod tests {
                 }
             }
         }
-        let empty = Occupancy::from_cells([5, 3], vec![false; 15]).unwrap();
+        let empty = OccupancyPyramid::from_cells([5, 3], vec![false; 15]).unwrap();
         assert_eq!(empty.bbox(), None);
         assert_eq!(empty.empty_block([4, 2]), Some(([0, 0], [4, 2])));
-        assert!(Occupancy::from_cells([5, 3], vec![false; 14]).is_none());
+        assert!(OccupancyPyramid::from_cells([5, 3], vec![false; 14]).is_none());
     }
 
     /// A random grid: a few clusters of occupied cells (or none), sometimes far apart.
@@ -405,7 +405,7 @@ mod tests {
         let mut rng = crate::num::rng::Lcg(99);
         for _ in 0..200 {
             let (dims, occ) = random_grid(&mut rng);
-            let o = Occupancy::from_cells(dims, occ.clone()).unwrap();
+            let o = OccupancyPyramid::from_cells(dims, occ.clone()).unwrap();
             for (i, boxes) in o.boxes.iter().enumerate() {
                 let k = BOX_LEVEL + i;
                 let side = [dims[0].div_ceil(1 << k), dims[1].div_ceil(1 << k)];
@@ -448,7 +448,7 @@ mod tests {
         let (mut queries, mut beyond_block) = (0usize, 0usize);
         for case in 0..400 {
             let (dims, occ) = random_grid(&mut rng);
-            let o = Occupancy::from_cells(dims, occ.clone()).unwrap();
+            let o = OccupancyPyramid::from_cells(dims, occ.clone()).unwrap();
             let h = [0.5, 0.75];
             let grid = CellGrid2 {
                 min: [-1.0, 2.0],
@@ -478,9 +478,9 @@ mod tests {
                 }
                 let dir = d.map(|x| (x > 0.0) as i64 - (x < 0.0) as i64);
                 let steps: Vec<_> = grid.traverse(p, d, 0.0, f64::INFINITY).collect();
-                let recip: Vec<_> = grid.traverse_recip(p, d, 0.0, f64::INFINITY).collect();
+                let recip: Vec<_> = grid.traverse_fast(p, d, 0.0, f64::INFINITY).collect();
                 let walk = grid.traverse(p, d, 0.0, f64::INFINITY);
-                let walk_r = grid.traverse_recip(p, d, 0.0, f64::INFINITY);
+                let walk_r = grid.traverse_fast(p, d, 0.0, f64::INFINITY);
                 let exits: [&dyn Fn(usize, usize) -> f64; 2] =
                     [&|a, i| walk.crossing_at(a, i), &|a, i| {
                         walk_r.exit_crossing(a, i as i64)

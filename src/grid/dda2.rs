@@ -440,8 +440,10 @@ impl Iterator for Dda2 {
     }
 }
 
-/// The cells crossed by a ray, like [`Dda2`], with crossing times computed without division:
-/// the exact integrators' traversal ([`crate::fog::Exact`] and every caller of the fog kernel).
+/// The fast traversal: the cells crossed by a ray, like [`Dda2`] (the reference walk), with
+/// crossing times computed without division (one add and one multiply each, from precomputed
+/// reciprocals), within the bound below of [`Dda2`]'s: the walk of hot loops, the fog kernel
+/// ([`crate::fog::kernel`], behind [`crate::fog::Exact`]) and its callers.
 ///
 /// The ray is taken in the grid's cell units, `pl = (p − min)/h`, `dl = d/h` (the same
 /// expressions, so the same bits, as a caller that evaluates cell-local coordinates
@@ -476,7 +478,7 @@ impl Iterator for Dda2 {
 /// other (a ray through, or within rounding of, a cell corner): there one iterator may visit a
 /// diagonal neighbour for a parameter length within the bound that the other skips.
 #[derive(Clone, Debug)]
-pub struct Dda2Recip {
+pub struct Dda2Fast {
     cell: [i64; 2],
     inc: [i64; 2],
     stop: [i64; 2],
@@ -491,10 +493,10 @@ pub struct Dda2Recip {
     done: bool,
 }
 
-impl Dda2Recip {
-    /// Starts a traversal; see [`CellGrid2::traverse_recip`].
-    pub fn new(grid: CellGrid2, p: [f64; 2], d: [f64; 2], t0: f64, t1: f64) -> Dda2Recip {
-        let mut it = Dda2Recip {
+impl Dda2Fast {
+    /// Starts a traversal; see [`CellGrid2::traverse_fast`].
+    pub fn new(grid: CellGrid2, p: [f64; 2], d: [f64; 2], t0: f64, t1: f64) -> Dda2Fast {
+        let mut it = Dda2Fast {
             cell: [0, 0],
             inc: [0, 0],
             stop: [0, 0],
@@ -580,7 +582,7 @@ impl Dda2Recip {
     }
 }
 
-impl Dda2Recip {
+impl Dda2Fast {
     /// The direction the walk moves along axis `a`: `1`, `-1`, or `0` (never steps along it).
     #[inline(always)]
     pub fn direction(&self, a: usize) -> i64 {
@@ -611,7 +613,7 @@ impl Dda2Recip {
     /// every crossing `≤ tau` is consumed, axis `a` stands at the first index whose crossing
     /// exceeds `tau` (`first_after`), its entry parameter is the running maximum of the
     /// consumed crossings, and the walk has ended iff one of them reached the range's end (the
-    /// last cell's exit is at least the end: [`Dda2Recip`]'s documentation).
+    /// last cell's exit is at least the end: [`Dda2Fast`]'s documentation).
     #[inline(always)]
     pub fn advance_past(&mut self, tau: f64) {
         let t_next = if self.tc[1] < self.tc[0] {
@@ -665,13 +667,13 @@ impl Dda2Recip {
 
 impl CellGrid2 {
     /// The cells crossed by `p + t·d` for `t ∈ [t0, t1]`, in order, by the division-free
-    /// [`Dda2Recip`] (crossing times within its documented bound of [`Self::traverse`]'s).
-    pub fn traverse_recip(&self, p: [f64; 2], d: [f64; 2], t0: f64, t1: f64) -> Dda2Recip {
-        Dda2Recip::new(*self, p, d, t0, t1)
+    /// [`Dda2Fast`] (crossing times within its documented bound of [`Self::traverse`]'s).
+    pub fn traverse_fast(&self, p: [f64; 2], d: [f64; 2], t0: f64, t1: f64) -> Dda2Fast {
+        Dda2Fast::new(*self, p, d, t0, t1)
     }
 }
 
-impl Iterator for Dda2Recip {
+impl Iterator for Dda2Fast {
     type Item = Dda2Step;
 
     #[inline]

@@ -442,7 +442,7 @@ pub fn run(gpu: &Gpu, _facts: &Facts, filter: Option<&str>) -> usize {
             fog_port_budget(sc, rays, &port_of(case, None), SAFETY).expect("default budget");
         // brume's CPU time for the same as-stated work: the f64 run of the thesis integrator
         let t = Instant::now();
-        let _ = brume::oracle::budget::fog_port_run::<f64>(
+        let _ = brume::oracle::budget::fog_port_run_in::<f64>(
             sc,
             rays,
             port,
@@ -467,7 +467,7 @@ pub fn run(gpu: &Gpu, _facts: &Facts, filter: Option<&str>) -> usize {
             port.patch_n,
         )
         .unwrap();
-        let model = brume::oracle::budget::fog_port_run::<brume::real::Gpu32<false, false>>(
+        let model = brume::oracle::budget::fog_port_run_in::<brume::real::Gpu32<false, false>>(
             sc,
             rays,
             port,

@@ -272,7 +272,7 @@ impl LayerKernel<'_> {
             // at a time: bit-identical).
             let mut prev = RegularPiece::<L>::EMPTY;
             let mut waiting = false;
-            let mut walk = grid.traverse_recip(p, d, ra, rb);
+            let mut walk = grid.traverse_fast(p, d, ra, rb);
             // the pieces before t_lo are zeros that drop the carry: at a side's start nothing is
             // pending and the carry is fresh, so skipping them changes nothing
             walk.advance_past(t_lo);

@@ -29,7 +29,7 @@
 //!   `∫ piece = len·e^{e(t_a)}·Σ_k r_k·J_k(c)` with `c = de/dt·len` the exponent's change along
 //!   the piece, and the same recurrence gives `e^c`;
 //! - **each side of `fog_y` is traversed on its own** (ρ^Y's exponent is affine there), so a
-//!   piece is exactly one step of the division-free DDA ([`crate::grid::dda2::Dda2Recip`])
+//!   piece is exactly one step of the division-free DDA ([`crate::grid::dda2::Dda2Fast`])
 //!   and the exponent's slope has one sign per side; consecutive regular pieces are taken in
 //!   **pairs** whose moments are evaluated side by side (two independent dependency chains the
 //!   CPU overlaps), then finished, visited and summed in order — the operations and their
@@ -53,14 +53,16 @@
 //! carried vertical factor (the next piece re-anchors by `libm::exp`), which the skip also does;
 //! skipped pieces are not visited, so skipping is only applied by [`crate::fog::Exact`]'s
 //! `optical_depth`, never by `trace`. The walk resumes by
-//! [`crate::grid::dda2::Dda2Recip::advance_past`], in the state stepping would have reached (the
+//! [`crate::grid::dda2::Dda2Fast::advance_past`], in the state stepping would have reached (the
 //! same cells and crossing times, bit for bit).
 //! - **Empty cells**: a cell none of whose overlapping coefficients is non-zero integrates to
-//!   0 and drops the carry. An [`Occupancy`] pyramid over the layer's piece cells gives, at such
-//!   a cell, the largest aligned empty block around it and the bounding box of the occupied
+//!   0 and drops the carry. An occupancy pyramid
+//!   ([`OccupancyPyramid`](crate::fog::occupancy::OccupancyPyramid)) over the layer's piece
+//!   cells gives, at such a cell, the largest aligned empty block around it and the bounding box of the occupied
 //!   cells (the support of the non-zero coefficients' `φ_{j,k}`, clipped exactly on the cells
-//!   the walk crosses), and [`Occupancy::empty_until`] the exit of the largest empty region
-//!   around it that it finds: the block, a larger block whose occupied cells' bounding box the
+//!   the walk crosses), and
+//!   [`OccupancyPyramid::empty_until`](crate::fog::occupancy::OccupancyPyramid::empty_until)
+//!   the exit of the largest empty region around it that it finds: the block, a larger block whose occupied cells' bounding box the
 //!   walk provably never enters (tested in the walk's own crossing times), or where the ray
 //!   enters the occupied cells' box (the walk ends if it moves away from the box or misses
 //!   it). The walk jumps there. A ray's cost then grows with the occupied cells and the blocks

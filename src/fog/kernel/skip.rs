@@ -3,10 +3,10 @@
 
 use super::cell_cache::{fast_order, gather};
 use crate::fog::model::Layer;
-use crate::fog::occupancy::Occupancy;
+use crate::fog::occupancy::OccupancyPyramid;
 
 /// What the exact kernel may skip on one layer without changing a bit of its result (module
-/// documentation, "Skipping"): the layer's empty piece cells as an [`Occupancy`] pyramid (a
+/// documentation, "Skipping"): the layer's empty piece cells as an [`OccupancyPyramid`] (a
 /// cell is empty when every coefficient overlapping it is 0, exactly where `cell_poly` finds
 /// no polynomial), and whether its coefficients are small enough (`|C| ≤ 1e200`, factor pieces
 /// `≤ 1e6`) that every piece's polynomial part is finite, so that a piece whose vertical
@@ -14,7 +14,7 @@ use crate::fog::occupancy::Occupancy;
 /// [`crate::fog::Exact::layers`].
 #[derive(Clone, Debug)]
 pub struct LayerSkip {
-    pub(super) occupancy: Occupancy,
+    pub(super) occupancy: OccupancyPyramid,
     pub(super) underflow: bool,
 }
 
@@ -71,13 +71,13 @@ impl LayerSkip {
             .flat_map(|f| f.pieces.iter().flatten())
             .fold(0.0f64, |m, c| m.max(c.abs()));
         Some(LayerSkip {
-            occupancy: Occupancy::from_cells(dims, occ)?,
+            occupancy: OccupancyPyramid::from_cells(dims, occ)?,
             underflow: max_c <= 1e200 && max_f <= 1e6,
         })
     }
 
     /// The layer's occupancy pyramid over its piece cells.
-    pub fn occupancy(&self) -> &Occupancy {
+    pub fn occupancy(&self) -> &OccupancyPyramid {
         &self.occupancy
     }
 
@@ -87,11 +87,11 @@ impl LayerSkip {
     }
 
     /// The parameter up to which the walk `it`, having just left cell `cell`, crosses empty
-    /// cells only; `None` if `cell` is occupied ([`Occupancy::empty_until`]).
+    /// cells only; `None` if `cell` is occupied ([`OccupancyPyramid::empty_until`]).
     #[inline(always)]
     pub(super) fn empty_until(
         &self,
-        it: &crate::grid::dda2::Dda2Recip,
+        it: &crate::grid::dda2::Dda2Fast,
         cell: [usize; 2],
     ) -> Option<f64> {
         let dir = [it.direction(0), it.direction(1)];

@@ -224,7 +224,7 @@ pub const FOG_DEVICE_RUNS: [(FogStorage, Arith); 10] = {
 ///
 /// # Errors
 /// Those of [`Layered::new`].
-pub fn fog_port_run<R: Real>(
+pub fn fog_port_run_in<R: Real>(
     scene: &Scene,
     rays: &[Ray],
     port: &FogPort,
@@ -264,7 +264,7 @@ pub fn fog_port_runs(
 ) -> Result<(Vec<f64>, Vec<EmulatedRun>)> {
     let bs = crate::bspline::BSpline::new(scene.fog.order)?;
     let table = crate::patch::PatchTable::build(&bs, port.patch_n)?;
-    let reference = fog_port_run::<f64>(scene, rays, port, &table, FogStorage::ORACLE, false)?;
+    let reference = fog_port_run_in::<f64>(scene, rays, port, &table, FogStorage::ORACLE, false)?;
     progress();
     let mut runs = Vec::new();
     for (name, storage, arith, device) in port.runs() {
@@ -279,7 +279,7 @@ pub fn fog_port_runs(
         impl ArithFn for Run<'_> {
             type Output = Result<Vec<f64>>;
             fn call<R: Real>(self) -> Result<Vec<f64>> {
-                fog_port_run::<R>(
+                fog_port_run_in::<R>(
                     self.scene,
                     self.rays,
                     self.port,
@@ -320,7 +320,7 @@ pub fn fog_port_runs(
 /// non-empty cell of the level). A first-order estimate, not a bound.
 ///
 /// # Errors
-/// Those of [`fog_port_run`].
+/// Those of [`fog_port_run_in`].
 pub fn fog_walk_end_floor(scene: &Scene, rays: &[Ray], port: &FogPort) -> Result<Vec<f64>> {
     let bs = crate::bspline::BSpline::new(scene.fog.order)?;
     let table = crate::patch::PatchTable::build(&bs, port.patch_n)?;
@@ -391,7 +391,7 @@ pub fn apply_floor(budget: &mut Budget, floor: &[f64]) {
 /// Optical depths of `rays` by the `thesis` fog integrator (Algorithm 9, default options: n = 8
 /// patch table built in memory, eq. 8.11 fixed form, no culling, the scene's slab) with its
 /// textures stored as `storage` and its traversal computed in arithmetic `R`
-/// ([`crate::fog::Layered::walk_in`]). `thesis_fog_run::<f64>(…, FogStorage::ORACLE)` is
+/// ([`crate::fog::Layered::walk_in`]). `thesis_fog_run_in::<f64>(…, FogStorage::ORACLE)` is
 /// `fog::optical_depth` with the `thesis` integrator, bit for bit. Parallel over rays,
 /// bit-identical for any thread count.
 ///
@@ -399,7 +399,7 @@ pub fn apply_floor(budget: &mut Budget, floor: &[f64]) {
 /// Those of the scene's B-spline, the patch table's build and [`Layered::new`];
 /// [`Error::Unsupported`] if the `thesis` integrator's defaults no longer build the table in
 /// memory.
-pub fn thesis_fog_run<R: Real>(
+pub fn thesis_fog_run_in<R: Real>(
     scene: &Scene,
     rays: &[Ray],
     storage: FogStorage,
@@ -407,13 +407,13 @@ pub fn thesis_fog_run<R: Real>(
     let port = FogPort::thesis()?;
     let bs = crate::bspline::BSpline::new(scene.fog.order)?;
     let table = crate::patch::PatchTable::build(&bs, port.patch_n)?;
-    fog_port_run::<R>(scene, rays, &port, &table, storage, false)
+    fog_port_run_in::<R>(scene, rays, &port, &table, storage, false)
 }
 
-/// [`thesis_fog_run`] in the arithmetic `arith` names ([`Arith::dispatch`]).
+/// [`thesis_fog_run_in`] in the arithmetic `arith` names ([`Arith::dispatch`]).
 ///
 /// # Errors
-/// Those of [`thesis_fog_run`].
+/// Those of [`thesis_fog_run_in`].
 pub fn thesis_fog_run_as(
     scene: &Scene,
     rays: &[Ray],
@@ -428,7 +428,7 @@ pub fn thesis_fog_run_as(
     impl ArithFn for Run<'_> {
         type Output = Result<Vec<f64>>;
         fn call<R: Real>(self) -> Result<Vec<f64>> {
-            thesis_fog_run::<R>(self.scene, self.rays, self.storage)
+            thesis_fog_run_in::<R>(self.scene, self.rays, self.storage)
         }
     }
     arith.dispatch(Run {
@@ -506,7 +506,7 @@ pub fn thesis_fog_runs(
 /// `compare(gpu, &reference, &[rays.len()], &tol, Some(&budget.map))`.
 ///
 /// # Errors
-/// Those of [`thesis_fog_run`] and [`measure`] (an infinite budget is refused).
+/// Those of [`thesis_fog_run_in`] and [`measure`] (an infinite budget is refused).
 pub fn thesis_fog(scene: &Scene, rays: &[Ray], safety: f64) -> Result<(Vec<f64>, Budget)> {
     let (reference, runs) = thesis_fog_runs(scene, rays, &mut || {})?;
     let b = measure(&reference, &[rays.len()], &runs, safety)?;

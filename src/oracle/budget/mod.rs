@@ -23,8 +23,8 @@ mod map;
 mod smoke;
 
 pub use fog::{
-    apply_floor, fog_port_budget, fog_port_run, fog_port_runs, fog_walk_end_floor, thesis_fog,
-    thesis_fog_run, thesis_fog_run_as, thesis_fog_runs, FogArith, FogPort, FogStorage,
+    apply_floor, fog_port_budget, fog_port_run_in, fog_port_runs, fog_walk_end_floor, thesis_fog,
+    thesis_fog_run_as, thesis_fog_run_in, thesis_fog_runs, FogArith, FogPort, FogStorage,
     FOG_DEVICE_RUNS, FOG_RAYS_QUANTITY, THESIS_FOG_ARITHMETIC, THESIS_FOG_QUANTITY,
     THESIS_FOG_RUNS,
 };
