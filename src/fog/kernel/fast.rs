@@ -3,9 +3,8 @@
 //! ([`RegularPiece`]) and multiplied by the carried vertical factor ([`VerticalFactor`]).
 
 use super::cell_cache::{cell_poly, LayerCtx};
-use super::LayerKernel;
+use super::{LayerKernel, Span};
 use crate::fog::piece::infinite_piece;
-use crate::fog::ray::Ray;
 use crate::num::expint::{exp_moments_unchecked, piece_integral, MAX_LEN};
 
 /// Pieces after which the carried vertical factor is recomputed by a libm `exp`.
@@ -188,24 +187,26 @@ impl LayerKernel<'_> {
         F: FnMut([usize; 2], f64, f64, f64),
     >(
         &self,
-        ray: &Ray,
-        t0: f64,
-        t1: f64,
+        span: &Span,
         visit: &mut F,
     ) -> f64 {
         debug_assert!(L == 2 * M - 1);
         let LayerKernel {
             layer,
             vertical: v,
-            origin,
             cache,
             skip,
+            ..
         } = *self;
         debug_assert!(cache.map_or(true, |c| c.order() == M));
         let grid = layer.piece_grid();
-        let p = [ray.origin.x - origin[0], ray.origin.z - origin[1]];
-        let d = [ray.dir.x, ray.dir.z];
-        let along = v.along(ray.origin.y, ray.dir.y);
+        let Span {
+            p,
+            d,
+            along,
+            t0,
+            t1,
+        } = *span;
         let (y0r, dy, t_split) = (along.y0r, along.dy, along.t_split);
         let expo = |t: f64| along.exponent_exact(t);
         // pieces inside t ≤ t_lo or t ≥ t_hi integrate to ±0 and leave the carry dropped

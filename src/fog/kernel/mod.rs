@@ -99,11 +99,25 @@ pub use cell_cache::{CellCache, CACHE_MAX_VALUES};
 pub use fast::REANCHOR;
 pub use skip::LayerSkip;
 
-use crate::fog::model::{FogModel, Layer, Vertical};
+use crate::fog::model::{FogModel, Layer, Vertical, VerticalAlong};
 use crate::fog::piece::infinite_piece;
 use crate::fog::ray::Ray;
 use crate::num::expint::{piece_integral, MAX_LEN};
 use cell_cache::fast_order;
+
+/// A stretch `t ∈ [t0, t1]` of a ray in fog-local coordinates: what both paths of
+/// [`LayerKernel::range`] walk.
+#[derive(Clone, Copy)]
+struct Span {
+    /// The ray's horizontal origin relative to the fog's origin (x, z).
+    p: [f64; 2],
+    /// The ray's horizontal direction (x, z).
+    d: [f64; 2],
+    /// ρ^Y along the ray.
+    along: VerticalAlong,
+    t0: f64,
+    t1: f64,
+}
 
 /// The exact integral of one layer times ρ^Y along rays (see [`crate::fog::Exact`] for the
 /// error bound): the layer, the vertical profile and the fog's world origin (the computation
@@ -181,34 +195,43 @@ impl<'a> LayerKernel<'a> {
         mut visit: impl FnMut([usize; 2], f64, f64, f64),
     ) -> f64 {
         let w = &mut visit;
+        let span = Span {
+            p: [ray.origin.x - self.origin[0], ray.origin.z - self.origin[1]],
+            d: [ray.dir.x, ray.dir.z],
+            along: self.vertical.along(ray.origin.y, ray.dir.y),
+            t0,
+            t1,
+        };
         let order = match self.cache {
             Some(c) => Some(c.order()),
             None => fast_order(self.layer),
         };
         match order {
-            Some(1) => self.range_fast::<1, 1, _>(ray, t0, t1, w),
-            Some(2) => self.range_fast::<2, 3, _>(ray, t0, t1, w),
-            Some(3) => self.range_fast::<3, 5, _>(ray, t0, t1, w),
-            Some(4) => self.range_fast::<4, 7, _>(ray, t0, t1, w),
-            _ => self.range_generic(ray, t0, t1, visit),
+            Some(1) => self.range_fast::<1, 1, _>(&span, w),
+            Some(2) => self.range_fast::<2, 3, _>(&span, w),
+            Some(3) => self.range_fast::<3, 5, _>(&span, w),
+            Some(4) => self.range_fast::<4, 7, _>(&span, w),
+            _ => self.range_generic(&span, w),
         }
     }
 
     /// The order-generic path of [`LayerKernel::range`] (orders above 4, or factors of
     /// different orders): the same integral, without the carried vertical factor.
-    fn range_generic(
+    fn range_generic<F: FnMut([usize; 2], f64, f64, f64)>(
         &self,
-        ray: &Ray,
-        t0: f64,
-        t1: f64,
-        mut visit: impl FnMut([usize; 2], f64, f64, f64),
+        span: &Span,
+        visit: &mut F,
     ) -> f64 {
-        let (layer, v, origin) = (self.layer, self.vertical, self.origin);
+        let (layer, v) = (self.layer, self.vertical);
         let grid = layer.piece_grid();
-        let p = [ray.origin.x - origin[0], ray.origin.z - origin[1]];
-        let d = [ray.dir.x, ray.dir.z];
+        let Span {
+            p,
+            d,
+            along: va,
+            t0,
+            t1,
+        } = *span;
         // altitude relative to fog_y: yr(t) = y0r + dy·t
-        let va = v.along(ray.origin.y, ray.dir.y);
         let (y0r, dy, t_split) = (va.y0r, va.dy, va.t_split);
         let expo = |t: f64| va.exponent_exact(t);
         let mut q = [0.0; MAX_LEN];
