@@ -190,13 +190,13 @@ impl OccupancyPyramid {
         (lo, hi)
     }
 
-    /// For an empty cell (inside the grid) that a cell walk stands in, a parameter up to which
-    /// the walk crosses empty cells only: the largest exit crossing of an empty region holding
-    /// `cell` that the query finds — the slab beyond the occupied cells' bounding box along an
-    /// axis (`+∞` when the walk moves away from the box, or misses it, and for a grid without
-    /// an occupied cell), the largest aligned empty block of the pyramid
-    /// ([`OccupancyPyramid::empty_block`]), or a larger block whose occupied cells' bounding box the
-    /// walk provably never enters. `None` if the cell is occupied.
+    /// For an empty cell (inside the grid) that a cell walk stands in, a parameter up to which the
+    /// walk crosses empty cells only: the largest exit crossing of an empty region holding `cell`
+    /// that the query finds — the slab beyond the occupied cells' bounding box along an axis (`+∞`
+    /// when the walk moves away from the box, or misses it, and for a grid without an occupied
+    /// cell), the largest aligned empty block of the pyramid ([`OccupancyPyramid::empty_block`]),
+    /// or a larger block whose occupied cells' bounding box the walk provably never enters. `None`
+    /// if the cell is occupied.
     ///
     /// `dir[a]` is the walk's direction along axis `a` (`1`, `-1`, or `0`: never moves along
     /// it) and `exit(a, i)` the parameter at which it leaves cell `i` along `a` in that
@@ -272,8 +272,8 @@ impl OccupancyPyramid {
 }
 
 /// The occupied cells' bounding box of every block of levels [`BOX_LEVEL`] to `min(16, top)`
-/// (`OccupancyPyramid::boxes`), from the level-0 flags: one pass over the cells for the finest level,
-/// then each level from the one below.
+/// (`OccupancyPyramid::boxes`), from the level-0 flags: one pass over the cells for the finest
+/// level, then each level from the one below.
 fn block_boxes(dims: [usize; 2], occupied: &[bool], levels: usize) -> Vec<Vec<[u16; 4]>> {
     let top = levels.saturating_sub(1).min(16);
     if top < BOX_LEVEL {

@@ -7,14 +7,14 @@
 //! the surface (`t_max`), its function integrated over that interval, and the items summed in a
 //! fixed order (layer order, then row-major), as additive blending would.
 //!
-//! The vertical factor is applied per item, over the item's own interval: as stated by 8.11,
-//! with its dimensional fix, or exactly (see [`crate::fog::VerticalForm`]). Periodic layers contribute
+//! The vertical factor is applied per item, over the item's own interval: as stated by 8.11, with
+//! its dimensional fix, or exactly (see [`crate::fog::VerticalForm`]). Periodic layers contribute
 //! each coefficient's translates that meet the period box.
 //!
-//! Error model: with `d_ε = 0` and the exact vertical form, equal to [`Exact::layers`](super::Exact::layers) to
-//! rounding (tests/fog_sparse.rs); dropping coefficients removes at most
-//! `Σ_dropped |C|·∫|f|` (at most `d_ε·∫Σ|f|`); the 8.11 forms are segmented by supports, not by
-//! cells, so they differ from `thesis`/`exact-patch` under 8.11.
+//! Error model: with `d_ε = 0` and the exact vertical form, equal to
+//! [`Exact::layers`](super::Exact::layers) to rounding (tests/fog_sparse.rs); dropping coefficients
+//! removes at most `Σ_dropped |C|·∫|f|` (at most `d_ε·∫Σ|f|`); the 8.11 forms are segmented by
+//! supports, not by cells, so they differ from `thesis`/`exact-patch` under 8.11.
 //!
 //! Spatial index: a uniform grid of buckets (side h, the finest cell, doubled until at most 2^26
 //! (bucket, item) registrations) lists the items whose closed support box touches each bucket; a

@@ -142,7 +142,7 @@ pub(super) fn cell_poly<const M: usize>(
 
 /// Each piece cell's bivariate polynomial (`cell_poly`) of one layer, computed once: what
 /// [`crate::fog::Exact::new`] and [`crate::fog::Exact::layers`] build. It borrows nothing; the
-/// integrators that hold it borrow their [`FogModel`] immutably, so the layer cannot
+/// integrators that hold it borrow their [`crate::fog::FogModel`] immutably, so the layer cannot
 /// change while the cache is in use.
 #[derive(Clone, Debug)]
 pub struct CellCache {

@@ -179,7 +179,7 @@ impl<const L: usize> RegularPiece<L> {
 
 impl LayerKernel<'_> {
     /// The fast path of [`LayerKernel::range`] for order `M` (both factors of `M` coefficients
-    /// per piece); `L = 2M − 1` is the length of ρ^XZ along a segment. With a [`LayerSkip`],
+    /// per piece); `L = 2M − 1` is the length of ρ^XZ along a segment. With a [`super::LayerSkip`],
     /// the pieces it skips are not visited.
     pub(super) fn range_fast<
         const M: usize,

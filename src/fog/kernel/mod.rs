@@ -55,18 +55,19 @@
 //! `optical_depth`, never by `trace`. The walk resumes by
 //! [`crate::grid::dda2::Dda2Fast::advance_past`], in the state stepping would have reached (the
 //! same cells and crossing times, bit for bit).
-//! - **Empty cells**: a cell none of whose overlapping coefficients is non-zero integrates to
-//!   0 and drops the carry. An occupancy pyramid
-//!   ([`OccupancyPyramid`](crate::fog::occupancy::OccupancyPyramid)) over the layer's piece
-//!   cells gives, at such a cell, the largest aligned empty block around it and the bounding box of the occupied
-//!   cells (the support of the non-zero coefficients' `φ_{j,k}`, clipped exactly on the cells
-//!   the walk crosses), and
-//!   [`OccupancyPyramid::empty_until`](crate::fog::occupancy::OccupancyPyramid::empty_until)
-//!   the exit of the largest empty region around it that it finds: the block, a larger block whose occupied cells' bounding box the
-//!   walk provably never enters (tested in the walk's own crossing times), or where the ray
-//!   enters the occupied cells' box (the walk ends if it moves away from the box or misses
-//!   it). The walk jumps there. A ray's cost then grows with the occupied cells and the blocks
-//!   it crosses near them, not with the map's width; a ray missing the support costs one cell.
+//! - **Empty cells**: a cell none of whose overlapping coefficients is non-zero integrates to 0 and
+//!   drops the carry. An occupancy pyramid
+//!   ([`OccupancyPyramid`](crate::fog::occupancy::OccupancyPyramid)) over the layer's piece cells
+//!   gives, at such a cell, the largest aligned empty block around it and the bounding box of the
+//!   occupied cells (the support of the non-zero coefficients' `φ_{j,k}`, clipped exactly on the
+//!   cells the walk crosses), and
+//!   [`OccupancyPyramid::empty_until`](crate::fog::occupancy::OccupancyPyramid::empty_until) the
+//!   exit of the largest empty region around it that it finds: the block, a larger block whose
+//!   occupied cells' bounding box the walk provably never enters (tested in the walk's own crossing
+//!   times), or where the ray enters the occupied cells' box (the walk ends if it moves away from
+//!   the box or misses it). The walk jumps there. A ray's cost then grows with the occupied cells
+//!   and the blocks it crosses near them, not with the map's width; a ray missing the support costs
+//!   one cell.
 //! - **Underflowing vertical factor**: where the exact exponent `−λ·|y0r + dy·t|` is below
 //!   `−768` (`t ≤ t_lo` or `t ≥ t_hi`,
 //!   [`crate::fog::model::VerticalAlong::underflow_window`]), the computed one is below `−746`:

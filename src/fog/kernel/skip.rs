@@ -20,7 +20,7 @@ pub struct LayerSkip {
 
 impl LayerSkip {
     /// The skip data of `layer`, or `None` where the fast path does not apply
-    /// ([`CellCache::build`]'s condition on the factors).
+    /// ([`super::CellCache::build`]'s condition on the factors).
     pub fn build(layer: &Layer) -> Option<LayerSkip> {
         fast_order(layer)?;
         let dims = layer.piece_grid().dims;

@@ -24,8 +24,8 @@ impl Layered<'_> {
     ///   device may visit a diagonal neighbour the f64 walk skips (or skip one it visits);
     /// - the patch table's texel snapping `floor(u·(n − 1) + ½)` on the `R` coordinates
     ///   (`u·(n − 1) + ½` as one `mad`: fused or not with `R`), where the table reports its
-    ///   samples ([`PatchLookup::samples`]; otherwise the table snaps the `R` coordinates in
-    ///   f64, as [`Layered::walk_in`] does).
+    ///   samples ([`PatchLookup::samples`](super::PatchLookup::samples); otherwise the table
+    ///   snaps the `R` coordinates in f64, as [`Layered::walk_in`] does).
     ///
     /// Every `a·b + c` a compiler may contract is a [`Real::mad`]: with `Gpu32<false, _>` two
     /// roundings (an unfused device), with `Gpu32<true, _>` one. Sums are accumulated in the

@@ -22,13 +22,13 @@ pub(super) struct Level {
 }
 
 /// Which cells of level `g`'s grid hold a non-zero (or non-finite) coefficient of one of the
-/// level's layers among the basis functions the walk gathers there: those [`for_each_cell_function`]
-/// visits (the sampled-table path) and those [`Layer::segment_poly`] gathers on the cell's
-/// piece cells (the exact-patch path, [`piece_cell`]). Both sets are products of one set of
-/// coefficient columns and one of rows; the cell is marked when a coefficient in the product
-/// of the two paths' unions is non-zero (a superset of either path's, so an unmarked cell is
-/// empty for both). Built separably: `O(rows·n_x·s + n_z·n_x·s)` per layer for `s` functions
-/// per axis. `None` if a layer's coefficients do not fill `rows × cols`.
+/// level's layers among the basis functions the walk gathers there: those
+/// `for_each_cell_function` visits (the sampled-table path) and those [`Layer::segment_poly`]
+/// gathers on the cell's piece cells (the exact-patch path, `piece_cell`). Both sets are products
+/// of one set of coefficient columns and one of rows; the cell is marked when a coefficient in the
+/// product of the two paths' unions is non-zero (a superset of either path's, so an unmarked cell
+/// is empty for both). Built separably: `O(rows·n_x·s + n_z·n_x·s)` per layer for `s` functions per
+/// axis. `None` if a layer's coefficients do not fill `rows × cols`.
 pub(super) fn level_occupancy(layers: &[Layer], g: &Level) -> Option<OccupancyPyramid> {
     let dims = g.grid.dims;
     let mut occ = vec![false; dims[0].checked_mul(dims[1])?];

@@ -9,8 +9,9 @@
 //! Two ways to get each cell's basis-function integrals:
 //! - [`PatchEval::Exact`] (`exact-patch`): exact integrals of the overlapping pieces (the cell is
 //!   split at ψ's half-knots, and at `fog_y` for the exact vertical form). With
-//!   [`VerticalForm::Exact`] and no culling/slab this equals [`Exact::layers`](super::Exact::layers) to rounding;
-//!   with the other forms the difference *is* the error of eq. 8.11.
+//!   [`VerticalForm::Exact`] and no culling/slab this equals
+//!   [`Exact::layers`](super::Exact::layers) to rounding; with the other forms the difference *is*
+//!   the error of eq. 8.11.
 //! - [`PatchEval::Table`] (`thesis`): the sampled patch tables of 8.3.2.2, looked up with the
 //!   table's own snapping rule (see `crate::patch`).
 //!
@@ -43,20 +44,18 @@
 //!   `len·e^{e0}·∫0·e^{cσ} = ±0` (finite length, finite `c`), and their sum from `+0` is `+0`,
 //!   which the full walk computes too. The cell's crossing times, visit and vertical factor
 //!   (`+0` skips it) are unchanged.
-//! - **Optical depth in f64** ([`RayIntegrator::optical_depth`]): at an empty cell the walk
-//!   jumps to where the ray leaves the largest empty region around it that the level's
-//!   occupancy finds
-//!   ([`OccupancyPyramid::empty_until`](crate::fog::occupancy::OccupancyPyramid::empty_until):
-//!   the largest aligned empty block, a larger block whose occupied cells' bounding box the walk provably never enters, the slab beyond
-//!   the occupied cells' box; a level without an occupied cell is not walked), by
-//!   [`crate::grid::dda2::Dda2::advance_past`] (the same cells and crossing times as stepping,
-//!   bit for bit). Every step skipped is an empty cell or of zero length; with
-//!   `|t| ≤ 1e140` over the level's range (so a table cell's scale `Δt/|Δu|` is finite,
-//!   `|Δu| ≥ 2⁻⁵³⁷` when it is positive) and the exponent bound above, each would add `+0` to
-//!   a sum that is never `−0`, and early termination cannot trigger on an unchanged sum.
-//!   Skipped cells are not visited, so the jump is never taken by [`Layered::walk`]. A ray's
-//!   cost then grows with the occupied cells and the blocks it crosses near them, not with the
-//!   map's width.
+//! - **Optical depth in f64** ([`RayIntegrator::optical_depth`]): at an empty cell the walk jumps
+//!   to where the ray leaves the largest empty region around it that the level's occupancy finds
+//!   ([`OccupancyPyramid::empty_until`](crate::fog::occupancy::OccupancyPyramid::empty_until): the
+//!   largest aligned empty block, a larger block whose occupied cells' bounding box the walk
+//!   provably never enters, the slab beyond the occupied cells' box; a level without an occupied
+//!   cell is not walked), by [`crate::grid::dda2::Dda2::advance_past`] (the same cells and crossing
+//!   times as stepping, bit for bit). Every step skipped is an empty cell or of zero length; with
+//!   `|t| ≤ 1e140` over the level's range (so a table cell's scale `Δt/|Δu|` is finite, `|Δu| ≥
+//!   2⁻⁵³⁷` when it is positive) and the exponent bound above, each would add `+0` to a sum that is
+//!   never `−0`, and early termination cannot trigger on an unchanged sum. Skipped cells are not
+//!   visited, so the jump is never taken by [`Layered::walk`]. A ray's cost then grows with the
+//!   occupied cells and the blocks it crosses near them, not with the map's width.
 //! - **Underflowing vertical factor** (optical depth in f64, sampled table, stated or corrected
 //!   form): where the exponent of ρ^Y is below −768 (`t ≤ t_lo` or `t ≥ t_hi`,
 //!   [`crate::fog::model::VerticalAlong::underflow_window`]; its bound holds for the walk's

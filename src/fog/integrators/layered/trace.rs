@@ -1,5 +1,5 @@
-//! Algorithm 9 step by step ([`RayIntegrator::trace`] of [`Layered`]): each visited cell with
-//! its terms.
+//! Algorithm 9 step by step (the [`crate::fog::RayIntegrator::trace`] of [`Layered`]): each
+//! visited cell with its terms.
 
 use super::cell_functions::for_each_cell_function;
 use super::{Layered, PatchEval};
@@ -7,9 +7,9 @@ use crate::fog::ray::Ray;
 use crate::fog::ray_integrator::{TraceStep, TraceTerm};
 
 impl Layered<'_> {
-    /// Algorithm 9 step by step ([`RayIntegrator::trace`]): every visited cell of every level
-    /// with its entry and exit parameters, each overlapping basis function's coefficient and
-    /// patch integral, the cell's integral and the running sum (whose last value is
+    /// Algorithm 9 step by step ([`crate::fog::RayIntegrator::trace`]): every visited cell of
+    /// every level with its entry and exit parameters, each overlapping basis function's
+    /// coefficient and patch integral, the cell's integral and the running sum (whose last value is
     /// [`Layered::walk`]'s optical depth bit for bit).
     pub(super) fn trace_cells(&self, ray: &Ray) -> Vec<TraceStep> {
         let m = self.model;

@@ -346,7 +346,7 @@ impl<'a> Layered<'a> {
         total.to_f64()
     }
 
-    /// [`Layered::optical_depth`](RayIntegrator::optical_depth) in arithmetic `R`
+    /// [`Layered::optical_depth`](crate::fog::RayIntegrator::optical_depth) in arithmetic `R`
     /// ([`Layered::walk_in`]).
     pub fn optical_depth_in<R: Real>(&self, ray: &Ray) -> f64 {
         self.walk_in::<R>(ray, |_, _, _, _, _| {})
