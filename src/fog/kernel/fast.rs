@@ -198,7 +198,7 @@ impl LayerKernel<'_> {
             skip,
             ..
         } = *self;
-        debug_assert!(cache.map_or(true, |c| c.order() == M));
+        debug_assert!(cache.is_none_or(|c| c.order() == M));
         let grid = layer.piece_grid();
         let Span {
             p,

@@ -166,8 +166,8 @@ impl<'a> LayerKernel<'a> {
     ) -> LayerKernel<'a> {
         // a cache is built from its layer by the integrator that holds both (and borrows the
         // model immutably), so it fits; the check stays in debug builds
-        debug_assert!(cache.map_or(true, |c| c.fits(self.layer)));
-        debug_assert!(skip.map_or(true, |s| s.fits(self.layer)));
+        debug_assert!(cache.is_none_or(|c| c.fits(self.layer)));
+        debug_assert!(skip.is_none_or(|s| s.fits(self.layer)));
         LayerKernel {
             cache,
             skip,
