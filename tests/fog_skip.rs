@@ -1,14 +1,14 @@
 //! The exact integrators' skipping of provably-zero work against the walk that integrates every
-//! crossed cell, bit for bit: `Exact::new` / `ExactLayers::new` (cached, skipping empty blocks
+//! crossed cell, bit for bit: `Exact::new` / `Exact::layers` (cached, skipping empty blocks
 //! of an occupancy pyramid, the outside of the occupied cells' bounding box and the stretches
 //! where the vertical factor underflows) against `without_skipping()` and `uncached()` (every
 //! cell integrated), on random sparse, dense and empty maps of orders 1–4, zero and periodic,
 //! with rays along cell edges, grazing, horizontal, crossing fog_y, far above and below it
 //! (γ^|Δy| below the smallest double), starting inside and outside the map, finite and
-//! infinite. And the walk's skip itself, `Dda2Recip::advance_past`, against stepping the walk.
+//! infinite. And the walk's skip itself, `Dda2Fast::advance_past`, against stepping the walk.
 
 use brume::fog::layers::decompose;
-use brume::fog::{Exact, ExactLayers, Ray, RayIntegrator};
+use brume::fog::{Exact, Ray, RayIntegrator};
 use brume::grid::dda2::{CellGrid2, Dda2Step};
 use brume::num::rng::Lcg;
 mod support;
@@ -121,9 +121,9 @@ fn skipping_exact_layers_is_bit_identical_to_the_full_walk() {
                     let mut fm = model(&m, rows, cols, order, periodic, gamma);
                     decompose(&mut fm, 2).unwrap();
                     let (a, b, c) = (
-                        ExactLayers::new(&fm),
-                        ExactLayers::new(&fm).without_skipping(),
-                        ExactLayers::uncached(&fm),
+                        Exact::layers(&fm),
+                        Exact::layers(&fm).without_skipping(),
+                        Exact::layers_uncached(&fm),
                     );
                     let rs = rays(&mut rng, fm.bbox_xz(), 0.5);
                     let label = format!("layers order {order} periodic {periodic} map {kind}");
@@ -171,7 +171,7 @@ fn expected_after(all: &[Dda2Step], exits: &[f64], tau: f64) -> Vec<Dda2Step> {
     }
 }
 
-/// `advance_past(τ)` of a 2D DDA (`traverse` or `traverse_recip`, the as-stated and the exact
+/// `advance_past(τ)` of a 2D DDA (`traverse` or `traverse_fast`, the as-stated and the exact
 /// walks' stepping) against stepping one cell at a time: the same steps, bit for bit, after it.
 macro_rules! advance_past_test {
     ($name:ident, $traverse:ident, $seed:expr) => {
@@ -253,7 +253,7 @@ macro_rules! advance_past_test {
 
 advance_past_test!(
     advance_past_leaves_the_walk_where_stepping_would,
-    traverse_recip,
+    traverse_fast,
     31
 );
 advance_past_test!(
