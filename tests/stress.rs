@@ -8,7 +8,7 @@ mod support;
 use brume::bspline::BSpline;
 use brume::fog::{Exact, FogModel, LayerExtension, Ray, RayIntegrator, Vertical};
 use brume::glam::DVec3;
-use brume::stress::{self, Extent, Verdict};
+use brume::stress::{self, Extent, Outcome};
 use brume::wavelet::{decompose_1d, decompose_2d, Extension, Transform};
 
 #[test]
@@ -17,7 +17,7 @@ fn quick_mode_passes_and_exits_zero() {
     let fails: Vec<_> = r
         .cases
         .iter()
-        .filter(|c| c.verdict == Verdict::Fail)
+        .filter(|c| c.outcome == Outcome::Fail)
         .map(|c| {
             format!(
                 "{} / {}: {:?} > {:?} ({})",
@@ -54,11 +54,11 @@ fn quick_mode_passes_and_exits_zero() {
 #[test]
 fn a_failing_case_is_reported_as_fail() {
     let c = stress::Case::measured("x", "nan", f64::NAN, 1.0, "r");
-    assert_eq!(c.verdict, Verdict::Fail);
+    assert_eq!(c.outcome, Outcome::Fail);
     let c = stress::Case::measured("x", "big", 2.0, 1.0, "r");
-    assert_eq!(c.verdict, Verdict::Fail);
+    assert_eq!(c.outcome, Outcome::Fail);
     let c = stress::Case::refusal("x", "accepted", Ok::<(), brume::Error>(()), &["k"]);
-    assert_eq!(c.verdict, Verdict::Fail);
+    assert_eq!(c.outcome, Outcome::Fail);
     let r = stress::Report { cases: vec![c] };
     assert!(!r.ok());
     assert!(r.table().contains("FAIL"));

@@ -1,11 +1,12 @@
-//! The stress suite's table: one [`Case`] per row, its [`Verdict`], the [`Report`] of a run and
+//! The stress suite's table: one [`Case`] per row, its [`Outcome`], the [`Report`] of a run and
 //! its text and Markdown forms, and the NaN-aware error figures the cases use.
 
 use crate::error::Error;
 
-/// The outcome of one case.
+/// The outcome of one stress case (the `verdict` column of the table): a pass, a refusal as
+/// documented, or a failure.
 #[derive(Clone, Debug, PartialEq)]
-pub enum Verdict {
+pub enum Outcome {
     /// Accepted and within the bound.
     Pass,
     /// Refused with an error naming what the documentation says it names.
@@ -15,13 +16,13 @@ pub enum Verdict {
     Fail,
 }
 
-impl Verdict {
+impl Outcome {
     /// `pass`, `refused-as-documented` or `FAIL`.
     pub fn name(&self) -> &'static str {
         match self {
-            Verdict::Pass => "pass",
-            Verdict::Refused => "refused-as-documented",
-            Verdict::Fail => "FAIL",
+            Outcome::Pass => "pass",
+            Outcome::Refused => "refused-as-documented",
+            Outcome::Fail => "FAIL",
         }
     }
 }
@@ -37,7 +38,8 @@ pub struct Case {
     pub error: Option<f64>,
     /// The stated bound the error is held to (`None` for a refusal).
     pub bound: Option<f64>,
-    pub verdict: Verdict,
+    /// Whether the case passed, was refused as documented, or failed.
+    pub outcome: Outcome,
     /// The reference used, or the refusal's message.
     pub note: String,
 }
@@ -57,7 +59,7 @@ impl Case {
             name: name.into(),
             error: Some(error),
             bound: Some(bound),
-            verdict: if ok { Verdict::Pass } else { Verdict::Fail },
+            outcome: if ok { Outcome::Pass } else { Outcome::Fail },
             note: reference.into(),
         }
     }
@@ -70,15 +72,15 @@ impl Case {
         result: Result<T, Error>,
         names: &[&str],
     ) -> Case {
-        let (verdict, note) = match result {
-            Ok(_) => (Verdict::Fail, "accepted; expected a refusal".to_string()),
+        let (outcome, note) = match result {
+            Ok(_) => (Outcome::Fail, "accepted; expected a refusal".to_string()),
             Err(e) => {
                 let msg = e.to_string();
                 if names.iter().all(|n| msg.contains(n)) {
-                    (Verdict::Refused, msg)
+                    (Outcome::Refused, msg)
                 } else {
                     (
-                        Verdict::Fail,
+                        Outcome::Fail,
                         format!("refused without naming {names:?}: {msg}"),
                     )
                 }
@@ -89,7 +91,7 @@ impl Case {
             name: name.into(),
             error: None,
             bound: None,
-            verdict,
+            outcome,
             note,
         }
     }
@@ -101,7 +103,7 @@ impl Case {
             name: name.into(),
             error: None,
             bound: None,
-            verdict: Verdict::Fail,
+            outcome: Outcome::Fail,
             note: format!("refused unexpectedly: {e}"),
         }
     }
@@ -144,13 +146,13 @@ pub struct Report {
 impl Report {
     /// True when every case passed or was refused as documented.
     pub fn ok(&self) -> bool {
-        self.cases.iter().all(|c| c.verdict != Verdict::Fail)
+        self.cases.iter().all(|c| c.outcome != Outcome::Fail)
     }
 
     /// Counts of (pass, refused-as-documented, FAIL).
     pub fn counts(&self) -> (usize, usize, usize) {
-        let n = |v: Verdict| self.cases.iter().filter(|c| c.verdict == v).count();
-        (n(Verdict::Pass), n(Verdict::Refused), n(Verdict::Fail))
+        let n = |v: Outcome| self.cases.iter().filter(|c| c.outcome == v).count();
+        (n(Outcome::Pass), n(Outcome::Refused), n(Outcome::Fail))
     }
 
     /// A plain-text table, one line per case.
@@ -166,8 +168,8 @@ impl Report {
                 c.name,
                 fmt_opt(c.error),
                 fmt_opt(c.bound),
-                c.verdict.name(),
-                if c.verdict == Verdict::Pass {
+                c.outcome.name(),
+                if c.outcome == Outcome::Pass {
                     String::new()
                 } else {
                     format!(" ({})", c.note)
@@ -193,10 +195,10 @@ impl Report {
         }
         for f in families {
             let cs: Vec<&Case> = self.cases.iter().filter(|c| c.family == f).collect();
-            let n = |v: Verdict| cs.iter().filter(|c| c.verdict == v).count();
+            let n = |v: Outcome| cs.iter().filter(|c| c.outcome == v).count();
             let worst = cs
                 .iter()
-                .filter(|c| c.verdict == Verdict::Pass)
+                .filter(|c| c.outcome == Outcome::Pass)
                 .filter_map(|c| match (c.error, c.bound) {
                     (Some(e), Some(b)) if b > 0.0 => Some((e / b, *c)),
                     _ => None,
@@ -217,9 +219,9 @@ impl Report {
             s += &format!(
                 "| {f} | {} | {} | {} | {} | {w} |\n",
                 cs.len(),
-                n(Verdict::Pass),
-                n(Verdict::Refused),
-                n(Verdict::Fail)
+                n(Outcome::Pass),
+                n(Outcome::Refused),
+                n(Outcome::Fail)
             );
         }
         s
@@ -242,7 +244,7 @@ impl Report {
                 c.name.replace('|', "\\|"),
                 fmt_opt(c.error),
                 fmt_opt(c.bound),
-                c.verdict.name(),
+                c.outcome.name(),
                 c.note.replace('|', "\\|").replace('\n', " ")
             );
         }

@@ -20,7 +20,7 @@ pub mod wavelet;
 
 mod case;
 
-pub use case::{max_err, rel_err, Case, Extent, Report, Verdict};
+pub use case::{max_err, rel_err, Case, Extent, Outcome, Report};
 
 /// Runs every family's cases; `progress` is called with each family's name as it starts.
 /// Deterministic: the same table (bit for bit in every figure) whatever the thread count.

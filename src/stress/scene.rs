@@ -4,7 +4,7 @@
 //! direction against the exact `(1, 1, 1)/√3`, renders against "every value finite" (their
 //! exactness is the integrators' cases).
 
-use super::case::{Case, Extent, Verdict};
+use super::case::{Case, Extent, Outcome};
 use crate::error::{Error, Result};
 use crate::real::Dtype;
 use std::path::Path;
@@ -156,7 +156,7 @@ fn finite_or_refused<T>(name: &str, r: Result<T>, names: &[&str], note: &str) ->
             name: name.into(),
             error: Some(0.0),
             bound: Some(0.0),
-            verdict: Verdict::Pass,
+            outcome: Outcome::Pass,
             note: note.into(),
         },
         Err(e) => Case::refusal("scene extremes", name, Err::<(), _>(e), names),
