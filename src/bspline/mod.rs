@@ -22,6 +22,10 @@ pub mod analysis;
 /// Highest order brume accepts.
 pub const MAX_ORDER: usize = 16;
 
+// The exact patch integrals take the order-`m` Gauss–Legendre rule from the cache, which must
+// hold every order.
+const _: () = assert!(MAX_ORDER <= crate::num::quadrature::MAX_CACHED_NODES);
+
 /// The cardinal B-spline of order `m` and its semi-orthogonal wavelet.
 #[derive(Clone, Debug, PartialEq)]
 pub struct BSpline {

@@ -1,5 +1,5 @@
-//! Quadrature rules: Gauss–Legendre on [0, 1] (with a cache of the rules of 1..=MAX_ORDER
-//! nodes), the 8-point rule on [−1, 1] as a table, and adaptive Gauss–Kronrod (7/15) with its
+//! Quadrature rules: Gauss–Legendre on [0, 1] (with a cache of the rules of
+//! 1..=[`MAX_CACHED_NODES`] nodes), the 8-point rule on [−1, 1] as a table, and adaptive Gauss–Kronrod (7/15) with its
 //! panels.
 
 /// The `n`-point Gauss–Legendre rule on `[0, 1]` as (node, weight) pairs, nodes ascending: it
@@ -30,17 +30,17 @@ pub fn gauss_legendre_01(n: usize) -> Vec<(f64, f64)> {
         .collect()
 }
 
+/// The largest node count [`gauss_legendre_01_cached`] keeps. The exact B-spline patch
+/// integrals take a rule of as many nodes as the spline's order, so the B-splines' highest
+/// order is asserted at compile time not to exceed it.
+pub const MAX_CACHED_NODES: usize = 16;
+
 /// The Gauss–Legendre rules on [0, 1] ([`gauss_legendre_01`]) with k =
-/// 1..=[`crate::bspline::MAX_ORDER`] nodes, built once; `k` above the maximum gets the largest
-/// rule.
+/// 1..=[`MAX_CACHED_NODES`] nodes, built once; `k` above the maximum gets the largest rule.
 pub fn gauss_legendre_01_cached(k: usize) -> &'static [(f64, f64)] {
     static RULES: std::sync::OnceLock<Vec<Vec<(f64, f64)>>> = std::sync::OnceLock::new();
-    let rules = RULES.get_or_init(|| {
-        (0..=crate::bspline::MAX_ORDER)
-            .map(gauss_legendre_01)
-            .collect()
-    });
-    &rules[k.min(crate::bspline::MAX_ORDER)]
+    let rules = RULES.get_or_init(|| (0..=MAX_CACHED_NODES).map(gauss_legendre_01).collect());
+    &rules[k.min(MAX_CACHED_NODES)]
 }
 
 /// The 8-point Gauss–Legendre rule on [−1, 1] as (node, weight) for its four positive nodes,
