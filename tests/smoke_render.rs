@@ -1,7 +1,7 @@
 //! Smoke (ch. 12): voxelisation and rendering against independent references.
 
 mod support;
-use brume::geometry::TriGrid;
+use brume::grid::TriGrid;
 use brume::grid::Grid3;
 use brume::num::rng::Lcg;
 use brume::smoke::mesh::{self, check_mesh, Mesh};

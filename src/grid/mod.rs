@@ -1,5 +1,6 @@
 //! Dense 2D and 3D grids with their world placement, and (in submodules) the digital
-//! differential analysers that walk rays through them.
+//! differential analysers that walk rays through them and the uniform grid over a triangle set
+//! that they walk for first hits and shadow tests ([`tri_grid`]).
 //!
 //! Cell conventions (a contract): along an axis of `n` cells starting at `min` with cell length
 //! `h`, cell `i` spans the half-open interval `[min + i·h, min + (i+1)·h)` — a point on a face
@@ -7,6 +8,9 @@
 
 pub mod dda2;
 pub mod dda3;
+pub mod tri_grid;
+
+pub use tri_grid::{TriGrid, Triangles};
 
 /// A dense row-major 2D grid: `data[i * cols + j]` is row `i`, column `j`.
 #[derive(Clone, Debug, PartialEq)]

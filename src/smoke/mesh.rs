@@ -1,12 +1,12 @@
 //! Triangle meshes: OBJ loading (tobj), well-formedness checks (12.3.5.2 needs a clear inside
 //! and outside), brute-force first hits and shadow tests (references for
-//! [`crate::geometry::TriGrid`]), and the Newell teapot tessellated from its
+//! [`crate::grid::TriGrid`]), and the Newell teapot tessellated from its
 //! public-domain Bézier patches.
 
 use super::scene::{Material, MeshDesc, MeshSource, Scene};
 use crate::error::{Error, Result};
 use crate::geometry::ray_triangle;
-pub use crate::geometry::TriGrid;
+pub use crate::grid::TriGrid;
 use glam::DVec3;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
@@ -74,7 +74,7 @@ impl Mesh {
     }
 }
 
-impl crate::geometry::Triangles for Mesh {
+impl crate::grid::Triangles for Mesh {
     fn len(&self) -> usize {
         self.triangles.len()
     }

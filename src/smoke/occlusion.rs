@@ -483,7 +483,7 @@ pub fn optical_depths(
         }
         OpticalDepthMethod::Exact => {
             let meshes = mesh::load_scene_meshes(scene)?;
-            let grid = crate::geometry::TriGrid::new(&meshes);
+            let grid = crate::grid::TriGrid::new(&meshes);
             if scene.volume.extinction.is_some() {
                 let (medium, _) = medium_volume(scene, layout)?;
                 let med = sampled::SampledMedium::new(&medium, scene.sampler);

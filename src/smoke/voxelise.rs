@@ -20,7 +20,7 @@
 use super::mesh::Mesh;
 use super::scene::Scene;
 use crate::error::{Error, Result};
-use crate::geometry::tri_grid::{cell_range, conservative_cells};
+use crate::grid::tri_grid::{cell_range, conservative_cells};
 use crate::grid::Grid3;
 use glam::DVec3;
 use rayon::prelude::*;

@@ -5,8 +5,9 @@
 use super::empty_space::Occupancy;
 use crate::camera::Camera;
 use crate::error::Result;
-use crate::geometry::{Aabb, TriGrid};
+use crate::geometry::Aabb;
 use crate::grid::Grid3;
+use crate::grid::TriGrid;
 use crate::smoke::extinction::{extinction_volume, ExtinctionVolume, Layout};
 use crate::smoke::occlusion::occlusion_volumes;
 use crate::smoke::propagate::Propagation;
