@@ -15,18 +15,19 @@
 //! | [`fogmap`] | 10 | Julia-set fogmaps |
 //! | [`num`] | — | numerical utilities: polynomials, quadrature, exponential moments, erf differences, compensated sums, the deterministic RNGs |
 //! | [`patch`] | 8.3.2.2 | exact segment integrals of φφ/φψ/ψφ/ψψ and the sampled patch tables |
-//! | [`grid`] | 8.3.3, 12.3 | dense grids with world placement; 2D and 3D DDA |
-//! | [`geometry`] | 12.3.3, 12.3.5 | ray–box clipping, triangles, the triangle grid |
+//! | [`grid`] | 8.3.3, 12.3 | dense grids with world placement; 2D and 3D DDA; the triangle grid |
+//! | [`geometry`] | 12.3.3, 12.3.5 | ray–box clipping, triangles |
 //! | [`fog`] | 8, 9, 11 | the fog model, scenes, ray integrators, sun single scattering |
 //! | [`smoke`] | 12 | RBFs, injection, voxelisation, occlusion propagation, smoke renderer |
 //! | [`shard`] | — | scale-out on batch engines: the partition into shards, their parts, the merge |
 //! | [`oracle`] | — | metrics, diff, error budgets, sweeps |
-//! | [`stress`] | — | the stress suite: every algorithm at its extremes against independent references |
+//! | [`stress`] | — | the stress suite: every algorithm at its extremes against independent references, and the mutation fuzzing of every parser and entry point |
 //! | [`real`] | — | GPU emulation: the f64 oracle, emulated f32 (FMA, fast exp/rcp), storage rounding, the [`real::Arith`] enum and its dispatch |
 //! | [`camera`] | — | the pinhole camera shared by fog and smoke scenes |
 //! | [`image`] | — | the rendered image of both halves, its pixel loop, EXR and sRGB PNG writers |
 //! | [`io`] | — | `.npy`, EXR, PNG, JSON manifests, atomic writes, validation |
-//! | [`stress`] | — | hostile inputs: mutation fuzzing of every parser and entry point |
+//! | [`fixed_array`] | — | fixed-length arrays in scene files: readers that refuse any other length |
+//! | [`error`] | — | the library's one error type |
 //!
 //! Transcendental functions go through the `libm` crate so results are bit-identical across
 //! platforms, and every parallel loop writes disjoint outputs in a fixed order so results are
