@@ -6,16 +6,22 @@
 use super::global::Global;
 use super::progress;
 use brume::bspline::BSpline;
-use brume::image::{Image, Preview};
+use brume::image::Image;
 use brume::io::{write_npy, write_png_gray16, Dtype};
-use brume::oracle::figure::{legend_below, panel, Picture};
-use brume::oracle::heatmap::heatmap_scaled;
+use brume::oracle::figure::{fog_comparison, pyramid_figure, rgb_values, smoke_comparison};
+use brume::oracle::rel_rms;
 use brume::oracle::sweep::{plot_png, write_csv, SweepPoint};
-use brume::oracle::{compare, rel_rms, Tolerance};
 use brume::wavelet::{decompose_2d, store::write_pyramid, Extension, Transform};
 use indicatif::ProgressBar;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
+
+mod scenes;
+
+use scenes::{
+    CORNELL_BOX_OBJ, FOG_FIGURE_RESOLUTION, FOG_SCENE, FOG_TABLE_RESOLUTION, GLOW_SCENE,
+    SMOKE_FIXTURE_RESOLUTION, SMOKE_SCENE, SMOKE_SQUARE_RESOLUTION, TEAPOT_SCENE,
+};
 
 #[derive(clap::Args, Debug)]
 pub struct Args {
@@ -51,22 +57,8 @@ fn layer_png(path: &Path, rows: usize, cols: usize, data: &[f64]) -> anyhow::Res
     Ok(())
 }
 
-/// A signed layer as a grey picture: 50 % grey = 0, black and white = ∓ its largest |value|.
-fn grey_tile(rows: usize, cols: usize, data: &[f64], side: usize) -> anyhow::Result<Picture> {
-    let m = data.iter().fold(0.0f64, |m, v| m.max(v.abs()));
-    let rgb = data
-        .iter()
-        .flat_map(|&x| {
-            let g = if m > 0.0 { 0.5 + 0.5 * x / m } else { 0.5 };
-            [(g.clamp(0.0, 1.0) * 255.0).round() as u8; 3]
-        })
-        .collect();
-    let k = side.div_ceil(cols.max(1)).max(1);
-    Ok(Picture::from_rgb(cols, rows, rgb)?.magnified(k))
-}
-
 /// Writes `figures/wavelet_<basis>.png`: the fogmap, then per level (coarsest first) the
-/// approximation or the three detail layers, each magnified to about 160 pixels.
+/// approximation or the three detail layers ([`pyramid_figure`]).
 fn wavelet_figure(
     out: &Path,
     basis: &str,
@@ -74,67 +66,19 @@ fn wavelet_figure(
     n: usize,
     p: &brume::wavelet::Pyramid<f64>,
 ) -> anyhow::Result<()> {
-    let side = 160;
-    let fogmap = grey_tile(n, n, map, side)?;
-    let approx = &p.approx;
-    let a = grey_tile(approx.shape[0], approx.shape[1], &approx.data, side)?;
-    let mut rows = vec![panel(
+    let fig = pyramid_figure(
         &format!(
             "{basis} B-spline wavelets, {} levels, periodic (thesis ch. 4, 9.1.2): the {n}×{n} Julia fogmap and its pyramid",
             p.details.len() / 3
         ),
-        &[
-            (&format!("fogmap {n}×{n}"), &fogmap),
-            (
-                &format!("approximation {}×{}", approx.shape[0], approx.shape[1]),
-                &a,
-            ),
-        ],
-        &[],
-    )];
-    let mut levels: Vec<usize> = p.details.iter().map(|d| d.level).collect();
-    levels.dedup();
-    for level in levels {
-        let tiles: Vec<(String, Picture)> = p
-            .details
-            .iter()
-            .filter(|d| d.level == level)
-            .map(|d| {
-                let t = grey_tile(d.shape[0], d.shape[1], &d.data, side)?;
-                Ok((
-                    format!(
-                        "level {level} {} {}×{}",
-                        d.kind.name(),
-                        d.shape[0],
-                        d.shape[1]
-                    ),
-                    t,
-                ))
-            })
-            .collect::<anyhow::Result<_>>()?;
-        let refs: Vec<(&str, &Picture)> = tiles.iter().map(|(n, t)| (n.as_str(), t)).collect();
-        rows.push(panel("", &refs, &[]));
-    }
-    rows.push(panel(
-        "",
-        &[],
+        &format!("fogmap {n}×{n}"),
+        map,
+        [n, n],
+        p,
         &["Each layer in grey: 50 % = 0, black / white = −/+ its largest |coefficient| (the values are in the .npy files beside the PNGs).".to_string()],
-    ));
-    stack(&rows).write_png(&out.join("figures").join(format!("wavelet_{basis}.png")))?;
+    )?;
+    fig.write_png(&out.join("figures").join(format!("wavelet_{basis}.png")))?;
     Ok(())
-}
-
-/// Pictures one under the other, left-aligned on white.
-fn stack(pics: &[Picture]) -> Picture {
-    let w = pics.iter().map(|p| p.width).max().unwrap_or(0);
-    let h = pics.iter().map(|p| p.height).sum();
-    let mut out = Picture::filled(w, h, brume::oracle::figure::WHITE);
-    let mut y = 0;
-    for p in pics {
-        out.blit(0, y, p);
-        y += p.height;
-    }
-    out
 }
 
 /// The demo's steps, each one tick of its progress bar: the fogmap, three wavelet bases, the
@@ -225,130 +169,7 @@ fn wavelets(
     Ok(())
 }
 
-const FOG_SCENE: &str = r#"# brume demo: a 64×64 Julia fogmap (thesis ch. 10) as linear-B-spline fog, 3 decomposition
-# levels, over a ground plane, seen from above as in the thesis' fig. 8.7 (A) and 10.1.
-background = [0.55, 0.65, 0.8]
-
-[fog]
-fogmap = "julia64.npy"
-basis = "linear"
-levels = 3
-boundary = "zero"
-origin = [0.0, 0.0]
-cell_size = 0.25
-gamma = 0.3
-fog_y = 0.25
-beta = 1.2
-color = [0.85, 0.88, 0.92]
-
-[camera]
-position = [8.0, 13.0, 23.0]
-target = [8.0, 0.0, 7.5]
-up = [0.0, 1.0, 0.0]
-fov = 50.0
-resolution = [480, 300]
-
-[ground]
-y = 0.0
-color = [0.1, 0.16, 0.09]
-
-[[boxes]]
-min = [6.5, 0.0, 6.5]
-max = [8.0, 1.5, 8.0]
-color = [0.7, 0.3, 0.2]
-"#;
-
-/// The resolution of the fog figure's camera, and of the camera whose rays the fog rows of the
-/// report time (the same view, fewer rays).
-const FOG_FIGURE_RESOLUTION: &str = "resolution = [480, 300]";
-const FOG_TABLE_RESOLUTION: &str = "resolution = [160, 100]";
-
-/// Largest |a − b| over R, G, B of each pixel (NaN where any channel's is).
-fn radiance_difference(a: &Image, b: &Image) -> Vec<f64> {
-    a.radiance
-        .iter()
-        .zip(&b.radiance)
-        .map(|(p, q)| {
-            let d = (*p - *q).abs();
-            if d.is_nan() {
-                f64::NAN
-            } else {
-                d.max_element()
-            }
-        })
-        .collect()
-}
-
-/// RGB radiance of an image as one flat vector (R, G, B per pixel).
-fn flat(img: &Image) -> Vec<f64> {
-    img.radiance.iter().flat_map(|p| p.to_array()).collect()
-}
-
-/// The comparison panel of a reference and an approximation: exact | as stated | heatmap of
-/// their largest per-channel radiance difference with its colour bar, each tile magnified by
-/// the same whole factor to at least 400 pixels wide; `preview` is how both radiances are
-/// shown, at the reference's exposure. The heatmap's white is the 99th percentile of the
-/// differences (a point light's few pixels would otherwise leave the rest black); the caption
-/// gives it and the errors.
-fn comparison(
-    title: &str,
-    exact: &Image,
-    stated: &Image,
-    stated_name: &str,
-    preview: Preview,
-    mut caption: Vec<String>,
-    after: Vec<String>,
-) -> anyhow::Result<Picture> {
-    let (w, h) = (exact.width, exact.height);
-    let k = 400usize.div_ceil(w.max(1)).max(1);
-    let scale = exact.tone_scale(preview);
-    let a = Picture::from_rgb(w, h, exact.preview_scaled(preview, scale))?.magnified(k);
-    let b = Picture::from_rgb(w, h, stated.preview_scaled(preview, scale))?.magnified(k);
-    let d = radiance_difference(stated, exact);
-    let mut sorted: Vec<f64> = d.iter().copied().filter(|v| v.is_finite()).collect();
-    sorted.sort_by(f64::total_cmp);
-    let p99 = sorted.get(sorted.len() * 99 / 100).copied().unwrap_or(0.0);
-    let max = sorted.last().copied().unwrap_or(0.0);
-    let white = if p99 > 0.0 { p99 } else { max };
-    let (hw, hh, rgb, white) = heatmap_scaled(&d, &[h, w], Some(white))
-        .ok_or_else(|| anyhow::anyhow!("a {w}×{h} image is a 2D field"))?;
-    let heat = legend_below(
-        &Picture::from_rgb(hw, hh, rgb)?.magnified(k),
-        white,
-        "|L − L*|, largest of R, G, B",
-    );
-    let m = compare(
-        &flat(stated),
-        &flat(exact),
-        &[h, w, 3],
-        &Tolerance::default(),
-        None,
-    );
-    caption.push(format!(
-        "{stated_name} against exact: RMS(L − L*) / RMS(L*) = {:.3e}, max |L − L*| = {:.3e} at pixel (x {}, y {}), PSNR {} dB.",
-        rel_rms(&flat(stated), &flat(exact)),
-        m.max_abs.unwrap_or(0.0),
-        m.max_abs_index.get(1).copied().unwrap_or(0),
-        m.max_abs_index.first().copied().unwrap_or(0),
-        m.psnr.map_or("∞".to_string(), |p| format!("{p:.1}")),
-    ));
-    caption.push(format!(
-        "Heatmap: white = the 99th percentile of |L − L*| = {white:.3e} (larger differences saturate); {w}×{h} pixels shown {k}× magnified."
-    ));
-    caption.extend(after);
-    Ok(panel(
-        title,
-        &[
-            ("exact (reference)", &a),
-            (stated_name, &b),
-            ("difference heatmap", &heat),
-        ],
-        &caption,
-    ))
-}
-
 fn fog(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> {
-    use brume::fog::render::OPTICAL_DEPTH;
     use brume::fog::{Integrator, LayeredOptions, PatchSource, Scene, VerticalForm};
     let dir = out.join("fog");
     std::fs::create_dir_all(&dir)?;
@@ -408,22 +229,12 @@ fn fog(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> 
         if name.starts_with("thesis (") {
             let stated = brume::fog::render_scene(&figure_scene, &integ, None)?;
             stated.write(&dir.join("thesis.exr"), Some(&dir.join("thesis.png")))?;
-            let tau = |i: &Image| i.channel(OPTICAL_DEPTH).map(<[f64]>::to_vec);
-            let tau_err = match (tau(&stated), tau(&img)) {
-                (Some(t), Some(r)) => format!("{:.3e}", rel_rms(&t, &r)),
-                _ => "—".into(),
-            };
-            let fig = comparison(
+            let fig = fog_comparison(
                 "Julia fog over a ground plane (thesis ch. 8 and 10): exact | Algorithm 9 as stated | difference",
                 &img,
                 &stated,
                 "Algorithm 9, n = 8 (as stated)",
-                Preview::Clamp,
-                vec![
-                    "64×64 Julia fogmap (ch. 10, ρ = (μ/N)² outside the set), linear B-splines, 3 levels, zero boundary; seen from above as in fig. 8.7 (A).".into(),
-                    format!("Optical depth of the as-stated integrator against exact: RMS(τ − τ*) / RMS(τ*) = {tau_err} over the {}×{} camera rays.", img.width, img.height),
-                ],
-                vec![],
+                "64×64 Julia fogmap (ch. 10, ρ = (μ/N)² outside the set), linear B-splines, 3 levels, zero boundary; seen from above as in fig. 8.7 (A).".into(),
             )?;
             fig.write_png(&out.join("figures").join("fog_julia.png"))?;
         }
@@ -456,8 +267,6 @@ fn fog(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> 
     )?;
     Ok(())
 }
-
-const SMOKE_SCENE: &str = include_str!("../../fixtures/smoke/fig12_4_particles.toml");
 
 fn smoke(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()> {
     use brume::smoke::{optical_depths, render::render_scene, render::RenderMethod, Layout, Scene};
@@ -573,7 +382,7 @@ fn smoke(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()
             method: label.into(),
             reference: "exact".into(),
             seconds: secs,
-            error: Some(rel_rms(&flat(&img), &flat(&reference))),
+            error: Some(rel_rms(&rgb_values(&img), &rgb_values(&reference))),
             what: "RMS(L − L*) / RMS(L*)",
         });
         renders.push(img);
@@ -590,15 +399,8 @@ fn smoke(pb: &ProgressBar, out: &Path, rows: &mut Vec<Row>) -> anyhow::Result<()
     Ok(())
 }
 
-/// The fixture scenes' camera resolution line, replaced in the demo's copies.
-const SMOKE_FIXTURE_RESOLUTION: &str = "resolution = [64, 48]";
-const SMOKE_SQUARE_RESOLUTION: &str = "resolution = [48, 48]";
-const GLOW_SCENE: &str = include_str!("../../fixtures/smoke/fig12_6_glow.toml");
-const TEAPOT_SCENE: &str = include_str!("../../fixtures/smoke/teapot_box.toml");
-const CORNELL_BOX_OBJ: &str = include_str!("../../fixtures/smoke/cornell_box.obj");
-
 /// Writes `figures/smoke_<stem>.png`: exact | Algorithm 13 as stated | difference, the caption
-/// with the consistent variant's error too.
+/// with the consistent variant's error too ([`smoke_comparison`]).
 fn smoke_panel(
     out: &Path,
     stem: &str,
@@ -608,29 +410,7 @@ fn smoke_panel(
     stated: &Image,
     corrected: &Image,
 ) -> anyhow::Result<()> {
-    let v = &scene.volume;
-    let [ex, ey, ez] = v.extinction_resolution;
-    let [ox, oy, oz] = v.occlusion_resolution;
-    let fig = comparison(
-        &format!("{title}: exact | Algorithm 13 as stated | difference"),
-        exact,
-        stated,
-        "Algorithm 13 (as stated)",
-        Preview::ToneMapped,
-        vec![
-            format!(
-                "{} RBFs, {} light(s); EV {ex}×{ey}×{ez}, OPV {ox}×{oy}×{oz}, march step {}; exact = single scattering of eq. 12.6 in closed form.",
-                scene.rbfs.len(),
-                scene.lights.len(),
-                scene.step
-            ),
-            "Both tone-mapped alike: v/(1 + v) at the exact image's 99th-percentile exposure.".into(),
-        ],
-        vec![format!(
-            "The consistent variant (corrected OPV step, not shown) against exact: RMS(L − L*) / RMS(L*) = {:.3e}.",
-            rel_rms(&flat(corrected), &flat(exact))
-        )],
-    )?;
+    let fig = smoke_comparison(title, scene, exact, stated, corrected)?;
     fig.write_png(&out.join("figures").join(format!("smoke_{stem}.png")))?;
     Ok(())
 }

@@ -13,7 +13,9 @@ use std::path::Path;
 pub mod comparison;
 pub mod pyramid;
 
-pub use comparison::{comparison, fog_comparison, radiance_difference, rgb_values, smoke_comparison};
+pub use comparison::{
+    comparison, fog_comparison, radiance_difference, rgb_values, smoke_comparison,
+};
 pub use pyramid::{grey_tile, pyramid_figure};
 
 /// An 8-bit RGB picture, row 0 at the top, `rgb[(y·width + x)·3 + c]`.
