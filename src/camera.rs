@@ -121,7 +121,7 @@ impl Camera {
             FovAxis::Larger => across_y,
             FovAxis::Diagonal => {
                 let (wf, hf) = (w as f64, h as f64);
-                let diag = wf.hypot(hf);
+                let diag = libm::hypot(wf, hf);
                 [t * (wf / diag), t * (hf / diag)]
             }
         };
