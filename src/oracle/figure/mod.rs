@@ -1,9 +1,9 @@
 //! Pictures for people: 8-bit RGB canvases with text in the embedded font
 //! ([`crate::oracle::font`], laid out glyph by glyph with ab_glyph), a heatmap's colour bar with
 //! its values, and the titled panel of tiles with caption lines that `brume demo` and
-//! `brume diff --heatmap` show. The figures composed from them: [`comparison`] (exact | as
-//! stated | difference heatmap of two renders) and [`pyramid`] (a wavelet pyramid, layer by
-//! layer).
+//! `brume diff --heatmap` show. The figures composed from them:
+//! [`comparison`](mod@comparison) (exact | as stated | difference heatmap of two renders) and
+//! [`pyramid`] (a wavelet pyramid, layer by layer).
 
 use super::heatmap::ramp;
 use super::sweep::tick_label;
