@@ -1,12 +1,22 @@
 //! Pictures for people: 8-bit RGB canvases with text in the embedded font
-//! ([`crate::oracle::font`], laid out glyph by glyph with ab_glyph), a heatmap's colour bar with its values, and the comparison panel
-//! (exact | as stated | difference heatmap, titled, with caption lines) of `brume demo` and
-//! `brume diff --heatmap`.
+//! ([`crate::oracle::font`], laid out glyph by glyph with ab_glyph), a heatmap's colour bar with
+//! its values, and the titled panel of tiles with caption lines that `brume demo` and
+//! `brume diff --heatmap` show. The figures composed from them:
+//! [`comparison`](mod@comparison) (exact | as stated | difference heatmap of two renders) and
+//! [`pyramid`] (a wavelet pyramid, layer by layer).
 
 use super::heatmap::ramp;
 use super::sweep::tick_label;
 use crate::error::{Error, Result};
 use std::path::Path;
+
+pub mod comparison;
+pub mod pyramid;
+
+pub use comparison::{
+    comparison, fog_comparison, radiance_difference, rgb_values, smoke_comparison,
+};
+pub use pyramid::{grey_tile, pyramid_figure};
 
 /// An 8-bit RGB picture, row 0 at the top, `rgb[(y·width + x)·3 + c]`.
 #[derive(Clone, Debug, PartialEq)]
@@ -245,6 +255,19 @@ pub fn panel(title: &str, tiles: &[(&str, &Picture)], caption: &[String]) -> Pic
         y += line_h;
     }
     p
+}
+
+/// Pictures one under the other, left-aligned on white.
+pub fn stack(pics: &[Picture]) -> Picture {
+    let w = pics.iter().map(|p| p.width).max().unwrap_or(0);
+    let h = pics.iter().map(|p| p.height).sum();
+    let mut out = Picture::filled(w, h, WHITE);
+    let mut y = 0;
+    for p in pics {
+        out.blit(0, y, p);
+        y += p.height;
+    }
+    out
 }
 
 #[cfg(test)]

@@ -1,9 +1,9 @@
 //! The uniform grid over a set of triangle meshes ([`TriGrid`]) and the conservative cells of a
 //! triangle in a grid, which build it.
 
-use super::triangle::{ray_triangle, tri_box_overlap};
-use crate::grid::dda3::{Dda3, GridGeom};
-use crate::grid::Grid3;
+use super::dda3::{Dda3, GridGeom};
+use super::Grid3;
+use crate::geometry::{ray_triangle, tri_box_overlap};
 use glam::DVec3;
 
 /// A mesh as the triangle grid reads it: `len()` triangles, triangle `t` by its vertices.
