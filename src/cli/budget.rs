@@ -10,6 +10,7 @@
 //! file picks the list, shows progress, and writes and prints the budget. The JSON's
 //! `arithmetic` says which runs the budget covers.
 
+use super::flag::with_flag;
 use super::global::Global;
 use anyhow::Context;
 use brume::io::{write_json, write_npy, Dtype};
@@ -105,13 +106,7 @@ impl FogArgs {
             patch_n: self.patch_n,
             ..Default::default()
         };
-        let integ = opts.integrator("thesis").map_err(|e| match &e {
-            brume::Error::Parameter { name, .. } => {
-                let flag = format!("--{}", name.replace('_', "-"));
-                anyhow::Error::new(e).context(flag)
-            }
-            _ => e.into(),
-        })?;
+        let integ = opts.integrator("thesis").map_err(with_flag)?;
         let mut port = FogPort::thesis()?;
         match integ {
             brume::fog::Integrator::LayeredStated(options, brume::fog::PatchSource::Build(n)) => {
