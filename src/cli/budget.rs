@@ -266,9 +266,7 @@ fn smoke(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Ve
 }
 
 pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
-    if !(a.safety >= 1.0 && a.safety.is_finite()) {
-        anyhow::bail!("--safety must be a finite number ≥ 1, got {}", a.safety);
-    }
+    brume::oracle::budget::check_safety(a.safety).map_err(with_flag)?;
     let kind = super::sweep::scene_kind(&a.scene)?;
     if kind != "fog" && a.fog.any() {
         anyhow::bail!(

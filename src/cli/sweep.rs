@@ -7,12 +7,15 @@
 //! ([`brume::oracle::sweep`], Pareto front marked) and prints a table.
 //!
 //! The knobs, what they set, the references and the runs are the library's:
-//! [`brume::oracle::sweep::fog`] and [`brume::oracle::sweep::smoke`]. This file parses and
-//! validates the flags and values, shows progress and prints.
+//! [`brume::oracle::sweep::fog`] and [`brume::oracle::sweep::smoke`], and so are the knobs'
+//! domains and the options a fog sweep holds fixed. This file parses the flags, checks the
+//! scene-dependent preconditions, shows progress and prints.
 
+use super::flag::with_flag;
 use super::global::Global;
 use super::progress;
-use anyhow::{anyhow, bail, Context};
+use anyhow::{bail, Context};
+use brume::fog::IntegratorOptions;
 use brume::oracle::sweep::fog::{FogKnob, FogSweep, FOG_KNOBS};
 use brume::oracle::sweep::smoke::{SmokeKnob, SMOKE_KNOBS};
 use brume::oracle::sweep::{plot_png, write_csv, SweepPoint};
@@ -66,8 +69,6 @@ pub struct Args {
     pub shard: super::shard::ShardArg,
 }
 
-/// Largest patch-table n accepted (the table has (n²·support)² texels).
-const MAX_PATCH_N: usize = 256;
 /// Largest number of repeats.
 const MAX_REPEATS: usize = 1000;
 
@@ -86,31 +87,6 @@ pub(super) fn scene_kind(path: &Path) -> anyhow::Result<&'static str> {
             path.display()
         ),
     }
-}
-
-fn parse_f64(knob: &str, s: &str) -> anyhow::Result<f64> {
-    s.trim()
-        .parse::<f64>()
-        .map_err(|_| anyhow!("--values: `{s}` is not a number (knob {knob})"))
-}
-
-fn positive(knob: &str, s: &str) -> anyhow::Result<f64> {
-    let v = parse_f64(knob, s)?;
-    if !(v > 0.0 && v.is_finite()) {
-        bail!("--values: knob {knob} expects positive finite numbers, got `{s}`");
-    }
-    Ok(v)
-}
-
-fn integer(knob: &str, s: &str, lo: usize, hi: usize) -> anyhow::Result<usize> {
-    let v: usize = s
-        .trim()
-        .parse()
-        .map_err(|_| anyhow!("--values: knob {knob} expects integers in {lo}..={hi}, got `{s}`"))?;
-    if v < lo || v > hi {
-        bail!("--values: knob {knob} expects integers in {lo}..={hi}, got `{s}`");
-    }
-    Ok(v)
 }
 
 /// A progress callback for the library's sweeps: `Some(label)` before each value (the bar's
@@ -289,65 +265,20 @@ fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
         bail!("--reference applies to smoke scenes; the fog reference is always exact");
     }
     // validate every value before any work
-    let values: Vec<f64> = match knob {
-        "patch-n" => a
-            .values
-            .iter()
-            .map(|s| integer(knob, s, 1, MAX_PATCH_N).map(|n| n as f64))
-            .collect::<anyhow::Result<_>>()?,
-        "mu" => a
-            .values
-            .iter()
-            .map(|s| {
-                let v = parse_f64(knob, s)?;
-                if !(0.0..=1.0).contains(&v) {
-                    bail!("--values: knob mu expects numbers in [0, 1], got `{s}`");
-                }
-                Ok(v)
-            })
-            .collect::<anyhow::Result<_>>()?,
-        "margin" => a
-            .values
-            .iter()
-            .map(|s| integer(knob, s, 0, brume::fog::scene::MAX_MARGIN).map(|n| n as f64))
-            .collect::<anyhow::Result<_>>()?,
-        "d-eps" => a
-            .values
-            .iter()
-            .map(|s| {
-                let v = parse_f64(knob, s)?;
-                if !(v >= 0.0 && v.is_finite()) {
-                    bail!("--values: knob d-eps expects finite thresholds ≥ 0, got `{s}`");
-                }
-                Ok(v)
-            })
-            .collect::<anyhow::Result<_>>()?,
-        _ => a
-            .values
-            .iter()
-            .map(|s| positive(knob, s))
-            .collect::<anyhow::Result<_>>()?,
-    };
+    let values = fk.values(&a.values).map_err(with_flag)?;
     let Some(method) = fk.method(a.method.as_deref()) else {
         bail!(
             "--method {} does not apply to fog knob {knob}",
             a.method.as_deref().unwrap_or("(none)")
         )
     };
-    if knob == "mu" && a.d_ref.is_none() {
-        bail!("knob mu needs a fixed --d-ref (eq. 8.19 culls level l beyond d_ref·μ^l)");
-    }
-    if knob != "mu" && knob != "d-ref" && (a.d_ref.is_some() || a.mu.is_some()) {
-        bail!("--d-ref and --mu apply to the mu and d-ref knobs");
-    }
-    if knob == "patch-n" && a.patch_n.is_some() {
-        bail!("--patch-n is the swept knob here; give its values with --values");
-    }
-    if let Some(n) = a.patch_n {
-        if n == 0 || n > MAX_PATCH_N || method != "thesis" {
-            bail!("--patch-n: expected an integer in 1..={MAX_PATCH_N}, with the thesis method");
-        }
-    }
+    let held = IntegratorOptions {
+        d_ref: a.d_ref,
+        mu: a.mu,
+        patch_n: a.patch_n,
+        ..Default::default()
+    };
+    let sweep = FogSweep::new(fk, method, held).map_err(with_flag)?;
 
     let mut scene = Scene::load(&a.scene)?;
     let mut notes = Vec::new();
@@ -410,13 +341,6 @@ fn fog(a: &Args, g: Global) -> anyhow::Result<Sweep> {
 
     let labels: Vec<String> = a.values.iter().map(|s| s.trim().to_string()).collect();
     let raw: Vec<String> = a.values.clone();
-    let sweep = FogSweep {
-        knob: fk,
-        method,
-        d_ref: a.d_ref,
-        mu: a.mu,
-        patch_n: a.patch_n,
-    };
     let pb = progress::bar(
         g,
         (values.len() * a.repeats) as u64,
@@ -467,45 +391,8 @@ fn smoke(a: &Args, g: Global) -> anyhow::Result<Sweep> {
         bail!("--d-ref, --mu, --patch-n and --levels apply to fog scenes");
     }
     let scene = Scene::load(&a.scene)?;
-    let max_side = brume::smoke::scene::MAX_SIDE;
     // validate every value before any work
-    let values: Vec<f64> = match knob {
-        "ev-resolution" | "opv-resolution" => a
-            .values
-            .iter()
-            .map(|s| {
-                let n = integer(knob, s, 1, max_side)?;
-                brume::smoke::scene::check_resolution(&a.scene, knob, [n as i64; 3])?;
-                Ok(n as f64)
-            })
-            .collect::<anyhow::Result<_>>()?,
-        "cutoff" => a
-            .values
-            .iter()
-            .map(|s| {
-                let v = parse_f64(knob, s)?;
-                if !(v >= 0.0 && v.is_finite()) {
-                    bail!("--values: knob cutoff expects finite densities ≥ 0, got `{s}`");
-                }
-                Ok(v)
-            })
-            .collect::<anyhow::Result<_>>()?,
-        "storage" => a
-            .values
-            .iter()
-            .map(|s| match s.trim() {
-                "f16" => Ok(16.0),
-                "f32" => Ok(32.0),
-                "f64" => Ok(64.0),
-                _ => bail!("--values: knob storage expects f16, f32 or f64, got `{s}`"),
-            })
-            .collect::<anyhow::Result<_>>()?,
-        _ => a
-            .values
-            .iter()
-            .map(|s| positive(knob, s))
-            .collect::<anyhow::Result<_>>()?,
-    };
+    let values = sk.values(&a.values).map_err(with_flag)?;
     if sk.changes_ev() && scene.volume.extinction.is_some() {
         bail!(
             "knob {knob} changes the injected EV; this scene's medium is an extinction volume \

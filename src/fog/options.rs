@@ -1,5 +1,6 @@
-//! A fog integrator's options as plain optional values (the command line's and Python's
-//! arguments) and their mapping onto the typed [`Integrator`] recipe.
+//! A fog integrator's options as plain optional values (the command line's flags, Python's
+//! keyword arguments and a sweep's held options, each converted into this one value) and their
+//! mapping onto the typed [`Integrator`] recipe.
 
 use super::{
     Culling, Integrator, IntegratorKind, LayeredOptions, PatchSource, VerticalForm, DEFAULT_PATCH_N,
@@ -66,10 +67,11 @@ impl IntegratorOptions {
         Integrator::with_options(kind, layered, patch, self.d_eps.unwrap_or(0.0))
     }
 
-    /// The layered traversals' options these flags select.
+    /// The layered traversals' options these values select.
     ///
     /// # Errors
-    /// An unknown `--vertical`; `--mu` without `--d-ref`; those of [`Culling::new`].
+    /// [`Error::Parameter`] for an unknown `vertical`, or `mu` without `d_ref`; those of
+    /// [`Culling::new`].
     pub fn layered(&self) -> Result<LayeredOptions> {
         let vertical = VerticalForm::parse(self.vertical.as_deref().unwrap_or("fixed"))?;
         if self.mu.is_some() && self.d_ref.is_none() {

@@ -75,6 +75,8 @@ fn rays_arg(x: &Bound<'_, PyAny>) -> PyResult<Vec<Ray>> {
     Ray::from_rows(ro.shape(), data).map_err(to_py)
 }
 
+/// The integrator's keyword arguments as the library's options, converted here once for every
+/// function taking them (`fog_optical_depth`, `fog_render`).
 #[allow(clippy::too_many_arguments)]
 fn options(
     step: Option<f64>,

@@ -197,11 +197,7 @@ pub fn budget<'py>(
 ) -> PyResult<Bound<'py, PyDict>> {
     use super::fog::FogScene;
     use super::smoke::SmokeScene;
-    if !(safety >= 1.0 && safety.is_finite()) {
-        return Err(brume_err(format!(
-            "parameter `safety`: expected a finite number ≥ 1, got {safety}"
-        )));
-    }
+    lib::check_safety(safety).map_err(to_py)?;
     if quantity != "opv" && quantity != "render" {
         return Err(brume_err(format!(
             "parameter `quantity`: expected opv or render, got {quantity}"

@@ -26,6 +26,19 @@ pub struct Budget {
     pub runs: Vec<(String, Metrics)>,
 }
 
+/// Checks a requested budget's safety factor: finite and ≥ 1 (a budget no tighter than the
+/// worst emulated error), as `budget` requests take it; [`measure`] itself accepts any finite
+/// factor ≥ 0.
+///
+/// # Errors
+/// [`Error::Parameter`] (`safety`) otherwise.
+pub fn check_safety(safety: f64) -> Result<()> {
+    if !(safety >= 1.0 && safety.is_finite()) {
+        return Err(Error::param("safety", "a finite number ≥ 1", safety));
+    }
+    Ok(())
+}
+
 /// Builds the budget of `runs` against the f64 `reference`, C-order over `shape`.
 ///
 /// Every tolerance of the map is finite: a budget that would be infinite (a NaN or infinite

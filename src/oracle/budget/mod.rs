@@ -28,7 +28,7 @@ pub use fog::{
     FOG_DEVICE_RUNS, FOG_RAYS_QUANTITY, THESIS_FOG_ARITHMETIC, THESIS_FOG_QUANTITY,
     THESIS_FOG_RUNS,
 };
-pub use map::{measure, Budget, EmulatedRun};
+pub use map::{check_safety, measure, Budget, EmulatedRun};
 pub(crate) use smoke::flat_rgb;
 pub use smoke::{
     occlusion_volume_as, occlusion_volume_device, occlusion_volume_run, opv_run_list, opv_runs,

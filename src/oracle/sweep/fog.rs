@@ -5,13 +5,11 @@
 //! Timed: the per-ray integration only ([`crate::fog::render::optical_depths`]); building the
 //! integrator (e.g. the patch table) and re-decomposing the fogmap are precomputation.
 
+use super::domain::{integer, number_where, positive};
 use super::plot::SweepPoint;
 use super::timing::timed;
 use crate::error::{Error, Result};
-use crate::fog::{
-    Culling, Integrator, IntegratorKind, LayeredOptions, PatchSource, Ray, Scene, VerticalForm,
-    DEFAULT_PATCH_N,
-};
+use crate::fog::{Integrator, IntegratorOptions, Ray, Scene};
 use crate::oracle::rel_rms;
 
 /// A fog knob: what a sweep value sets.
@@ -35,6 +33,10 @@ pub enum FogKnob {
 
 /// The fog knobs' names, as listed in errors.
 pub const FOG_KNOBS: &str = "patch-n, mu, d-ref, step, margin, d-eps";
+
+/// Largest patch-table n a sweep accepts, swept or held fixed (the table has (n²·support)²
+/// texels).
+pub const MAX_PATCH_N: usize = 256;
 
 impl FogKnob {
     /// Every knob, in [`FOG_KNOBS`] order.
@@ -83,52 +85,133 @@ impl FogKnob {
             _ => return None,
         })
     }
+
+    /// Sweep value `s` (as given) of this knob, checked against the knob's domain: `patch-n` an
+    /// integer in 1..=[`MAX_PATCH_N`]; `mu` a number in [0, 1] (eq. 8.19); `margin` an integer
+    /// in 0..=[`crate::fog::scene::MAX_MARGIN`]; `d-eps` a finite threshold ≥ 0; `d-ref` and
+    /// `step` positive finite numbers.
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] (`values`) naming the knob and `s`.
+    pub fn value(self, s: &str) -> Result<f64> {
+        let knob = self.name();
+        match self {
+            FogKnob::PatchN => integer(knob, s, 1, MAX_PATCH_N).map(|n| n as f64),
+            FogKnob::Mu => number_where(knob, s, "numbers in [0, 1]", |v| (0.0..=1.0).contains(&v)),
+            FogKnob::Margin => integer(knob, s, 0, crate::fog::scene::MAX_MARGIN).map(|n| n as f64),
+            FogKnob::DEps => number_where(knob, s, "finite thresholds ≥ 0", |v| {
+                v >= 0.0 && v.is_finite()
+            }),
+            FogKnob::DRef | FogKnob::Step => positive(knob, s),
+        }
+    }
+
+    /// Every value of `labels` ([`FogKnob::value`]), checked before any work.
+    ///
+    /// # Errors
+    /// Those of [`FogKnob::value`], for the first value refused.
+    pub fn values(self, labels: &[String]) -> Result<Vec<f64>> {
+        labels.iter().map(|s| self.value(s)).collect()
+    }
 }
 
 /// A fog sweep: the knob, the integrator it runs ([`FogKnob::method`]) and the options held
-/// fixed (eq. 8.19's d_ref and μ, the patch table's n).
+/// fixed (eq. 8.19's d_ref and μ, the patch table's n; the others at their defaults, the
+/// vertical form fixed).
 #[derive(Clone, Debug)]
 pub struct FogSweep<'a> {
     pub knob: FogKnob,
     pub method: &'a str,
-    pub d_ref: Option<f64>,
-    pub mu: Option<f64>,
-    pub patch_n: Option<usize>,
+    pub options: IntegratorOptions,
+}
+
+impl<'a> FogSweep<'a> {
+    /// The sweep of `knob` by `method` with `options` held fixed, checked: `d_ref` is required
+    /// for the `mu` knob, and `d_ref` and `mu` apply to the `mu` and `d-ref` knobs only;
+    /// `patch_n` is in 1..=[`MAX_PATCH_N`], with the `thesis` method, and is not the swept knob;
+    /// no other option is held.
+    ///
+    /// # Errors
+    /// [`Error::Parameter`] naming the option refused.
+    pub fn new(knob: FogKnob, method: &'a str, options: IntegratorOptions) -> Result<Self> {
+        let o = &options;
+        let held = [
+            ("step", o.step.is_some()),
+            ("vertical", o.vertical.is_some()),
+            ("slab", o.slab.is_some()),
+            ("stop_transmittance", o.stop_transmittance.is_some()),
+            ("patch_table", o.patch_table.is_some()),
+            ("d_eps", o.d_eps.is_some()),
+        ];
+        if let Some((name, _)) = held.into_iter().find(|&(_, given)| given) {
+            return Err(Error::param(
+                name,
+                "none: a fog sweep holds only d_ref, mu and patch_n fixed",
+                "a value",
+            ));
+        }
+        let culled = matches!(knob, FogKnob::Mu | FogKnob::DRef);
+        if knob == FogKnob::Mu && o.d_ref.is_none() {
+            return Err(Error::param(
+                "d_ref",
+                "a fixed d_ref for knob mu (eq. 8.19 culls level l beyond d_ref·μ^l)",
+                "none",
+            ));
+        }
+        if !culled {
+            if let Some((name, v)) = [("d_ref", o.d_ref), ("mu", o.mu)]
+                .into_iter()
+                .find_map(|(n, v)| v.map(|v| (n, v)))
+            {
+                return Err(Error::param(
+                    name,
+                    "none: d_ref and mu apply to the mu and d-ref knobs",
+                    format!("{v} with knob {}", knob.name()),
+                ));
+            }
+        }
+        if let Some(n) = o.patch_n {
+            if knob == FogKnob::PatchN {
+                return Err(Error::param(
+                    "patch_n",
+                    "none while sweeping patch-n (the sweep's values set it)",
+                    n,
+                ));
+            }
+            if n == 0 || n > MAX_PATCH_N || method != "thesis" {
+                return Err(Error::param(
+                    "patch_n",
+                    format!("an integer in 1..={MAX_PATCH_N}, with the thesis method"),
+                    format!("{n} with method {method}"),
+                ));
+            }
+        }
+        Ok(FogSweep {
+            knob,
+            method,
+            options,
+        })
+    }
 }
 
 impl FogSweep<'_> {
     /// The integrator at knob value `v` (`margin`: the integrator on the re-decomposed scene of
-    /// [`FogSweep::scene_at`]).
+    /// [`FogSweep::scene_at`]): the held options with the knob's own set to `v`, mapped by
+    /// [`IntegratorOptions::integrator`] (vertical form fixed).
     ///
     /// # Errors
-    /// [`Error::Parameter`] for a method that is not an integrator name ([`IntegratorKind`]) or is
-    /// `fixed-step` outside the `step` knob; those of [`Culling::optional`].
+    /// Those of [`IntegratorOptions::integrator`] for the method and these options.
     pub fn integrator(&self, v: f64) -> Result<Integrator> {
-        let layered = |d_ref, mu| -> Result<LayeredOptions> {
-            let culling = Culling::optional(d_ref, mu)?;
-            Ok(LayeredOptions::new(
-                VerticalForm::Corrected,
-                culling,
-                None,
-                None,
-            ))
-        };
-        let patch = PatchSource::Build(self.patch_n.unwrap_or(DEFAULT_PATCH_N));
-        let with = |d_ref, mu, d_eps| -> Result<Integrator> {
-            let kind = self.method.parse::<IntegratorKind>()?;
-            Integrator::with_options(kind, layered(d_ref, mu)?, patch.clone(), d_eps)
-        };
-        Ok(match self.knob {
-            FogKnob::Step => Integrator::FixedStep { step: v },
-            FogKnob::Margin => with(self.d_ref, self.mu, 0.0)?,
-            FogKnob::DEps => with(self.d_ref, self.mu, v)?,
-            FogKnob::PatchN => Integrator::LayeredStated(
-                layered(self.d_ref, self.mu)?,
-                PatchSource::Build(v as usize),
-            ),
-            FogKnob::Mu => with(self.d_ref, Some(v), 0.0)?,
-            FogKnob::DRef => with(Some(v), self.mu, 0.0)?,
-        })
+        let mut o = self.options.clone();
+        match self.knob {
+            FogKnob::Step => o.step = Some(v),
+            FogKnob::Margin => {}
+            FogKnob::DEps => o.d_eps = Some(v),
+            FogKnob::PatchN => o.patch_n = Some(v as usize),
+            FogKnob::Mu => o.mu = Some(v),
+            FogKnob::DRef => o.d_ref = Some(v),
+        }
+        o.integrator(self.method)
     }
 
     /// The scene at knob value `v`: for `margin` the fogmap re-decomposed with margin `v` (same
@@ -156,7 +239,7 @@ impl FogSweep<'_> {
                 .to_string(),
             FogKnob::Mu => format!(
                 "{method}, eq. 8.19 culling with d_ref = {}",
-                self.d_ref.unwrap_or(0.0)
+                self.options.d_ref.unwrap_or(0.0)
             ),
             FogKnob::Margin => format!(
                 "{method} on the {}-level zero-mode decomposition with margin K (vertical form \
@@ -169,7 +252,7 @@ impl FogSweep<'_> {
             ),
             FogKnob::DRef => format!(
                 "{method}, eq. 8.19 culling with μ = {}",
-                self.mu.unwrap_or(1.0)
+                self.options.mu.unwrap_or(1.0)
             ),
         }
     }
@@ -251,5 +334,117 @@ mod tests {
         );
         assert_eq!(FogKnob::Step.method(Some("thesis")), None);
         assert_eq!(FogKnob::PatchN.method(Some("exact-patch")), None);
+    }
+
+    #[test]
+    fn values_are_checked_against_each_knob_domain() {
+        let v = |k: FogKnob, s: &str| k.value(s).map_err(|e| e.to_string());
+        assert_eq!(v(FogKnob::PatchN, " 16"), Ok(16.0));
+        assert!(v(FogKnob::PatchN, "0")
+            .unwrap_err()
+            .contains("knob patch-n"));
+        assert!(v(FogKnob::Mu, "1.5").unwrap_err().contains("[0, 1]"));
+        assert_eq!(v(FogKnob::Margin, "0"), Ok(0.0));
+        assert!(v(FogKnob::Margin, "-1").unwrap_err().contains("`-1`"));
+        assert!(v(FogKnob::DEps, "-0.5").unwrap_err().contains("≥ 0"));
+        assert!(v(FogKnob::Step, "inf").unwrap_err().contains("positive"));
+        let e = FogKnob::DRef
+            .values(&["1".into(), "abc".into()])
+            .unwrap_err();
+        assert!(
+            matches!(&e, Error::Parameter { name, .. } if name == "values"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn held_options_are_checked_and_the_integrators_are_the_knobs() {
+        let opts = |d_ref, mu, patch_n| IntegratorOptions {
+            d_ref,
+            mu,
+            patch_n,
+            ..Default::default()
+        };
+        let name = |r: Result<FogSweep>| match r {
+            Err(Error::Parameter { name, .. }) => name,
+            other => panic!("{other:?}"),
+        };
+        assert_eq!(
+            name(FogSweep::new(FogKnob::Mu, "thesis", opts(None, None, None))),
+            "d_ref"
+        );
+        assert_eq!(
+            name(FogSweep::new(
+                FogKnob::Step,
+                "fixed-step",
+                opts(None, Some(0.5), None)
+            )),
+            "mu"
+        );
+        assert_eq!(
+            name(FogSweep::new(
+                FogKnob::PatchN,
+                "thesis",
+                opts(None, None, Some(4))
+            )),
+            "patch_n"
+        );
+        assert_eq!(
+            name(FogSweep::new(
+                FogKnob::DEps,
+                "sparse",
+                opts(None, None, Some(4))
+            )),
+            "patch_n"
+        );
+        let slab = IntegratorOptions {
+            slab: Some(1.0),
+            ..Default::default()
+        };
+        assert_eq!(
+            name(FogSweep::new(FogKnob::Step, "fixed-step", slab)),
+            "slab"
+        );
+
+        // each knob's integrator: the method with the value set, vertical form fixed
+        use crate::fog::{Culling, LayeredOptions, PatchSource, VerticalForm, DEFAULT_PATCH_N};
+        let layered =
+            |c: Option<Culling>| LayeredOptions::new(VerticalForm::Corrected, c, None, None);
+        let sweep = |k, m, o| FogSweep::new(k, m, o).unwrap();
+        let s = sweep(FogKnob::Step, "fixed-step", opts(None, None, None));
+        assert_eq!(
+            s.integrator(0.25).unwrap(),
+            Integrator::FixedStep { step: 0.25 }
+        );
+        let s = sweep(FogKnob::PatchN, "thesis", opts(None, None, None));
+        assert_eq!(
+            s.integrator(4.0).unwrap(),
+            Integrator::LayeredStated(layered(None), PatchSource::Build(4))
+        );
+        let s = sweep(FogKnob::Mu, "exact-patch", opts(Some(8.0), None, None));
+        assert_eq!(
+            s.integrator(0.5).unwrap(),
+            Integrator::LayeredCorrected(layered(Some(Culling::new(8.0, 0.5).unwrap())))
+        );
+        let s = sweep(FogKnob::DRef, "thesis", opts(None, Some(0.5), Some(4)));
+        assert_eq!(
+            s.integrator(2.0).unwrap(),
+            Integrator::LayeredStated(
+                layered(Some(Culling::new(2.0, 0.5).unwrap())),
+                PatchSource::Build(4)
+            )
+        );
+        let s = sweep(FogKnob::DEps, "non-regular", opts(None, None, None));
+        assert_eq!(
+            s.integrator(0.125).unwrap(),
+            Integrator::NonRegular(layered(None), 0.125)
+        );
+        let s = sweep(FogKnob::Margin, "exact-layers", opts(None, None, None));
+        assert_eq!(s.integrator(3.0).unwrap(), Integrator::ExactLayers);
+        let s = sweep(FogKnob::Margin, "thesis", opts(None, None, None));
+        assert_eq!(
+            s.integrator(3.0).unwrap(),
+            Integrator::LayeredStated(layered(None), PatchSource::Build(DEFAULT_PATCH_N))
+        );
     }
 }

@@ -12,6 +12,7 @@
 //! | `timing.rs` | [`timed`]: the median wall time of repeated runs |
 //! | `plot.rs` | [`SweepPoint`], [`pareto_front`], [`write_csv`], `plot_png` (feature `plot`) |
 
+mod domain;
 pub mod fog;
 mod plot;
 pub mod smoke;

@@ -10,6 +10,7 @@
 //!
 //! Error everywhere: [`crate::oracle::rel_rms`].
 
+use super::domain::{integer, number_where, one_of, positive, refused};
 use super::plot::SweepPoint;
 use super::timing::timed;
 use crate::error::Result;
@@ -18,6 +19,7 @@ use crate::oracle::rel_rms;
 use crate::real::Dtype;
 use crate::smoke::optical_depth::OpticalDepthMethod;
 use crate::smoke::render::{render_scene, RenderMethod};
+use crate::smoke::scene::{MAX_CELLS, MAX_SIDE};
 use crate::smoke::{optical_depths, Layout, Propagation, Scene};
 use glam::DVec3;
 
@@ -69,6 +71,48 @@ impl SmokeKnob {
     /// the `exact` reference).
     pub fn changes_ev(self) -> bool {
         matches!(self, SmokeKnob::EvResolution | SmokeKnob::Cutoff)
+    }
+
+    /// Sweep value `s` (as given) of this knob, checked against the knob's domain: the
+    /// resolutions a cubic side N in 1..=[`MAX_SIDE`] with N³ ≤ [`MAX_CELLS`] cells; `cutoff` a
+    /// finite density ≥ 0; `storage` `f16`, `f32` or `f64` (as bits, [`storage_dtype`]); `step`
+    /// a positive finite number.
+    ///
+    /// # Errors
+    /// [`crate::Error::Parameter`] (`values`) naming the knob and `s`.
+    pub fn value(self, s: &str) -> Result<f64> {
+        let knob = self.name();
+        match self {
+            SmokeKnob::EvResolution | SmokeKnob::OpvResolution => {
+                let n = integer(knob, s, 1, MAX_SIDE)?;
+                if (n as u128).pow(3) > MAX_CELLS as u128 {
+                    return Err(refused(
+                        knob,
+                        &format!("a cubic side N with N³ ≤ {MAX_CELLS} cells"),
+                        s,
+                    ));
+                }
+                Ok(n as f64)
+            }
+            SmokeKnob::Cutoff => number_where(knob, s, "finite densities ≥ 0", |v| {
+                v >= 0.0 && v.is_finite()
+            }),
+            SmokeKnob::Storage => one_of(
+                knob,
+                s,
+                "f16, f32 or f64",
+                &[("f16", 16.0), ("f32", 32.0), ("f64", 64.0)],
+            ),
+            SmokeKnob::Step => positive(knob, s),
+        }
+    }
+
+    /// Every value of `labels` ([`SmokeKnob::value`]), checked before any work.
+    ///
+    /// # Errors
+    /// Those of [`SmokeKnob::value`], for the first value refused.
+    pub fn values(self, labels: &[String]) -> Result<Vec<f64>> {
+        labels.iter().map(|s| self.value(s)).collect()
     }
 }
 
