@@ -298,7 +298,7 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
             let total = steps.last().map_or(0.0, |c| c.running_sum);
             println!(
                 "optical depth {total:.12e}, transmittance {:.12e}",
-                (-total).exp()
+                libm::exp(-total)
             );
             if let Some(j) = json {
                 brume::io::write_json(&j, &steps)?;

@@ -112,7 +112,7 @@ impl TriGrid {
         let ext = (hi - lo).max(DVec3::splat(1e-9));
         let pad = ext * 1e-6 + DVec3::splat(1e-12);
         let (lo, hi) = (lo - pad, hi + pad);
-        let side = ((tris.len() as f64 / 2.0).cbrt().ceil() as usize).clamp(1, 128);
+        let side = (libm::cbrt(tris.len() as f64 / 2.0).ceil() as usize).clamp(1, 128);
         let geom = GridGeom {
             dims: [side, side, side],
             min: lo,
