@@ -6,8 +6,8 @@ use anyhow::{bail, Context};
 use brume::bspline::BSpline;
 use brume::io::{self, Dtype};
 use brume::wavelet::map::decompose_map_to_dir;
-use brume::wavelet::store::{self, LayerEntry, Stored, SCHEMA_VERSION};
-use brume::wavelet::{self, Extension, Scalar, Transform};
+use brume::wavelet::store::{self, Stored};
+use brume::wavelet::{Extension, Scalar, Transform};
 use std::path::{Path, PathBuf};
 
 #[derive(clap::Subcommand, Debug)]
@@ -169,23 +169,6 @@ fn reconstruct(dir: &Path, out: &Path, g: Global) -> anyhow::Result<u8> {
     Ok(0)
 }
 
-#[derive(serde::Serialize)]
-struct DeconstructionManifest {
-    schema_version: u32,
-    content: &'static str,
-    basis: String,
-    m: usize,
-    levels: usize,
-    boundary: Extension,
-    margin: usize,
-    r: f64,
-    precision: Dtype,
-    input_shape: Vec<usize>,
-    p_det: Vec<LayerEntry>,
-    p_app: Vec<LayerEntry>,
-    convention: &'static str,
-}
-
 fn deconstruct(dir: &Path, out: &Path, g: Global) -> anyhow::Result<u8> {
     let (stored, man) = store::read_pyramid(dir)?;
     let p = match stored {
@@ -196,47 +179,7 @@ fn deconstruct(dir: &Path, out: &Path, g: Global) -> anyhow::Result<u8> {
         ),
     };
     let d = p.deconstruct();
-    let write = |out: &Path| -> brume::Result<()> {
-        let entries =
-            |layers: &[wavelet::Subband<f64>], prefix: &str| -> brume::Result<Vec<LayerEntry>> {
-                let mut v = Vec::new();
-                for l in layers {
-                    let file = format!("{prefix}_{}.npy", l.level);
-                    io::write_npy(&out.join(&file), &l.shape, &l.data, man.precision)?;
-                    v.push(LayerEntry {
-                        file,
-                        level: l.level,
-                        kind: l.kind.name().into(),
-                        shape: l.shape.clone(),
-                        offset: l.offset.clone(),
-                    });
-                }
-                Ok(v)
-            };
-        let p_det = entries(&d.p_det, "p_det")?;
-        let p_app = entries(&d.p_app, "p_app")?;
-        let m = DeconstructionManifest {
-            schema_version: SCHEMA_VERSION,
-            content: "deconstruction (thesis 9.1.2.4): p_det[j] = level-j phi coefficients of the details of level j-1 (p_det[0] = approximation); p_app[j] = p_app[j-1] refined + p_det[j]",
-            basis: man.basis.clone(),
-            m: man.m,
-            levels: man.levels,
-            boundary: man.boundary,
-            margin: man.margin,
-            r: man.r,
-            precision: man.precision,
-            input_shape: man.input_shape.clone(),
-            p_det,
-            p_app,
-            convention: "element [i][k] of a level-j layer multiplies phi(2^(j-L)*u1 - k - o1) * phi(2^(j-L)*u0 - i - o0)",
-        };
-        io::write_json(
-            &out.join("manifest.json"),
-            &io::provenance::Provenance::new(&[dir]).attach(&m)?,
-        )
-    };
-    // the folder is replaced as a whole or not at all, like a pyramid
-    io::write_dir(out, write)?;
+    store::write_deconstruction(out, &d, &man, dir)?;
     if !g.quiet {
         println!(
             "{}: P_det and P_app, {} levels each",

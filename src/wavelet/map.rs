@@ -385,6 +385,15 @@ impl<T: Scalar> MapDecomposition<T> {
             MapPyramid::RowsFirst(p) => store::write_packed(dir, p, self.r, precision),
         }
     }
+
+    /// The manifest [`MapDecomposition::write`] writes ([`store::pyramid_manifest`] or
+    /// [`store::packed_manifest`]), built in memory.
+    pub fn manifest(&self, precision: Dtype) -> store::Manifest {
+        match &self.pyramid {
+            MapPyramid::Alternating(p) => store::pyramid_manifest(p, self.r, precision),
+            MapPyramid::RowsFirst(p) => store::packed_manifest(p, self.r, precision),
+        }
+    }
 }
 
 #[cfg(test)]
