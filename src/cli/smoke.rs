@@ -3,13 +3,11 @@
 use super::global::Global;
 use super::shard::ShardArg;
 use anyhow::{bail, Context};
-use brume::io::{write_json, write_npy, Dtype};
+use brume::io::{write_npy, Dtype};
+use brume::smoke::store::{write_rgba, write_volume};
 use brume::smoke::{self, Layout, Propagation, Scene};
 use glam::DVec3;
 use std::path::{Path, PathBuf};
-
-/// Manifest format version written beside every volume.
-const SCHEMA_VERSION: u32 = 1;
 
 #[derive(clap::Subcommand, Debug)]
 pub enum Command {
@@ -164,115 +162,6 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
 
 fn load(p: &Path) -> anyhow::Result<Scene> {
     Ok(Scene::load(p)?)
-}
-
-fn box_json(s: &Scene) -> serde_json::Value {
-    serde_json::json!({"min": s.volume.min.to_array(), "max": s.volume.max.to_array()})
-}
-
-/// The grid of a volume as fields: cell (i, j, k) spans `[min + i·h, min + (i+1)·h)` per
-/// axis, its centre at `min + (i + centre_offset)·h`; `axes` names the file's axes in order.
-fn cell_geometry(scene: &Scene, dims: [usize; 3], layout: Layout) -> serde_json::Value {
-    let (mn, mx) = (scene.volume.min, scene.volume.max);
-    let h = [
-        (mx.x - mn.x) / dims[0] as f64,
-        (mx.y - mn.y) / dims[1] as f64,
-        (mx.z - mn.z) / dims[2] as f64,
-    ];
-    serde_json::json!({
-        "min": mn.to_array(),
-        "cell_size": h,
-        "resolution_xyz": dims,
-        "centre_offset": 0.5,
-        "axes": match layout {
-            Layout::Xyz => ["x", "y", "z"],
-            Layout::Zyx => ["z", "y", "x"],
-        },
-    })
-}
-
-/// Writes one volume (C-order [ix, iy, iz] data) in `layout` with its manifest.
-#[allow(clippy::too_many_arguments)]
-fn write_volume(
-    dir: &Path,
-    name: &str,
-    scene: &Scene,
-    dims: [usize; 3],
-    data: &[f64],
-    layout: Layout,
-    dtype: Dtype,
-    meaning: &str,
-    extra: serde_json::Value,
-) -> anyhow::Result<()> {
-    let file = dir.join(format!("{name}.npy"));
-    // C order is the xyz layout: written as it is, without a copy
-    let reordered;
-    let on_disk = if layout == Layout::Xyz {
-        data
-    } else {
-        reordered = layout.to_file(dims, data);
-        &reordered
-    };
-    write_npy(&file, &layout.shape(dims), on_disk, dtype)?;
-    let manifest = serde_json::json!({
-        "schema_version": SCHEMA_VERSION,
-        "file": format!("{name}.npy"),
-        "box": box_json(scene),
-        "resolution": dims,
-        "layout": layout,
-        "shape": layout.shape(dims),
-        "dtype": dtype,
-        "cells": "cell (i, j, k) spans [min + i·h, min + (i+1)·h) on each axis, centre at min + (i + ½)·h",
-        "cell_geometry": cell_geometry(scene, dims, layout),
-        "channel": meaning,
-        "extra": extra,
-        "provenance": brume::io::provenance::Provenance::new(&[&scene.path]),
-    });
-    write_json(&dir.join(format!("{name}.json")), &manifest)?;
-    Ok(())
-}
-
-/// RGBA f16 texture `[iz, iy, ix, 4]` from up to four C-order [ix, iy, iz] channels.
-fn write_rgba(
-    dir: &Path,
-    name: &str,
-    scene: &Scene,
-    dims: [usize; 3],
-    channels: [Option<&[f64]>; 4],
-    meaning: [&str; 4],
-) -> anyhow::Result<()> {
-    let [nx, ny, nz] = dims;
-    let mut out = vec![0.0; nx * ny * nz * 4];
-    for (c, ch) in channels.iter().enumerate() {
-        if let Some(d) = ch {
-            for i in 0..nx {
-                for j in 0..ny {
-                    for k in 0..nz {
-                        out[((k * ny + j) * nx + i) * 4 + c] = d[(i * ny + j) * nz + k];
-                    }
-                }
-            }
-        }
-    }
-    let file = dir.join(format!("{name}.npy"));
-    write_npy(&file, &[nz, ny, nx, 4], &out, Dtype::F16)?;
-    write_json(
-        &dir.join(format!("{name}.json")),
-        &serde_json::json!({
-            "schema_version": SCHEMA_VERSION,
-            "file": format!("{name}.npy"),
-            "box": box_json(scene),
-            "resolution": dims,
-            "layout": "gpu-rgba: [iz, iy, ix, channel], 16-bit float texels",
-            "shape": [nz, ny, nx, 4],
-            "axes": ["z", "y", "x", "channel"],
-            "dtype": "f16",
-            "channels": meaning,
-            "cell_geometry": cell_geometry(scene, dims, Layout::Zyx),
-            "provenance": brume::io::provenance::Provenance::new(&[&scene.path]),
-        }),
-    )?;
-    Ok(())
 }
 
 fn inject(a: InjectArgs, g: Global) -> anyhow::Result<u8> {
@@ -538,7 +427,7 @@ fn propagate(a: PropagateArgs, g: Global) -> anyhow::Result<u8> {
     // one volume per worker thread (the files are independent); the first failure in light
     // order is the one reported
     use rayon::prelude::*;
-    let written: Vec<anyhow::Result<()>> = vols
+    let written: Vec<brume::Result<()>> = vols
         .par_iter()
         .enumerate()
         .map(|(i, v)| write(i, v))

@@ -1,120 +1,13 @@
 //! The extinction volume (12.3.1 steps 1–2): the medium (injected, or read from an `.npy`
-//! file in a [`Layout`]) plus the voxelised geometry with its normals, and the extinction one
+//! file in a [`Layout`], [`read_volume`]) plus the voxelised geometry with its normals, and the extinction one
 //! light sees (12.3.5.2's self-occlusion offset).
 
 use super::inject::inject;
 use super::scene::Scene;
+use super::store::{read_volume, Layout};
 use super::{mesh, voxelise};
-use crate::error::{Error, Result};
+use crate::error::Result;
 use crate::grid::Grid3;
-use std::path::Path;
-
-/// Axis order of `.npy` volumes on disk.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default, serde::Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Layout {
-    /// C-order `[ix, iy, iz]` (brume's own order).
-    #[default]
-    Xyz,
-    /// `[iz, iy, ix]`, the order of a GPU 3D-texture readback.
-    Zyx,
-}
-
-impl Layout {
-    /// Parses a TOML/CLI name: `xyz` or `zyx`.
-    ///
-    /// # Errors
-    /// A parameter error naming the accepted values for any other string.
-    pub fn parse(s: &str) -> Result<Self> {
-        match s {
-            "xyz" => Ok(Layout::Xyz),
-            "zyx" => Ok(Layout::Zyx),
-            _ => Err(Error::param("layout", "xyz or zyx", s)),
-        }
-    }
-
-    /// The file shape of a volume of `dims = [nx, ny, nz]`.
-    pub fn shape(self, dims: [usize; 3]) -> [usize; 3] {
-        match self {
-            Layout::Xyz => dims,
-            Layout::Zyx => [dims[2], dims[1], dims[0]],
-        }
-    }
-
-    /// Reorders C-order `[ix, iy, iz]` data into this layout.
-    pub fn to_file(self, dims: [usize; 3], data: &[f64]) -> Vec<f64> {
-        match self {
-            Layout::Xyz => data.to_vec(),
-            Layout::Zyx => transpose_xyz(dims, data),
-        }
-    }
-
-    /// Reorders data in this layout into C-order `[ix, iy, iz]`.
-    pub fn from_file(self, dims: [usize; 3], data: &[f64]) -> Vec<f64> {
-        match self {
-            Layout::Xyz => data.to_vec(),
-            Layout::Zyx => transpose_xyz([dims[2], dims[1], dims[0]], data),
-        }
-    }
-}
-
-impl std::str::FromStr for Layout {
-    type Err = Error;
-    fn from_str(s: &str) -> Result<Self> {
-        Layout::parse(s)
-    }
-}
-
-/// `[a, b, c]` C-order → `[c, b, a]` C-order.
-fn transpose_xyz(dims: [usize; 3], data: &[f64]) -> Vec<f64> {
-    let [na, nb, nc] = dims;
-    let mut out = vec![0.0; data.len()];
-    for a in 0..na {
-        for b in 0..nb {
-            for c in 0..nc {
-                out[(c * nb + b) * na + a] = data[(a * nb + b) * nc + c];
-            }
-        }
-    }
-    out
-}
-
-/// Reads an extinction volume `.npy` for `scene` (shape `extinction_resolution` in `layout`),
-/// refusing a wrong shape, non-finite or negative values (naming the index).
-///
-/// # Errors
-/// [`crate::io::read_npy`]'s errors; a shape error if the array is not the scene's
-/// resolution in `layout`; a format error naming the index of a non-finite or negative value.
-pub fn read_volume(
-    path: &Path,
-    scene: &Scene,
-    dims: [usize; 3],
-    layout: Layout,
-) -> Result<Grid3<f64>> {
-    let a = crate::io::read_npy(path)?;
-    let want = layout.shape(dims);
-    if a.shape != want {
-        return Err(Error::Shape {
-            what: path.display().to_string(),
-            got: a.shape.clone(),
-            expected: format!("{want:?} (layout {layout:?} of the scene's resolution {dims:?})"),
-        });
-    }
-    crate::io::check_finite(&path.display().to_string(), &a.shape, &a.data)?;
-    if let Some(i) = a.data.iter().position(|&v| v < 0.0) {
-        return Err(Error::format(
-            path,
-            format!(
-                "negative extinction {} at index {:?}; expected values ≥ 0",
-                a.data[i],
-                crate::io::unravel(i, &a.shape)
-            ),
-        ));
-    }
-    let mut g = scene.volume.grid(dims, 0.0);
-    g.data = layout.from_file(dims, &a.data);
-    Ok(g)
-}
 
 /// The scene's extinction volume of the medium: the `volume.extinction` file if given (in
 /// `layout`), else the RBFs injected with the scene's `[injection]` mode and tolerance.
@@ -209,7 +102,7 @@ pub fn extinction_volume(scene: &Scene, layout: Layout) -> Result<ExtinctionVolu
 /// [`extinction_volume`] with a chosen voxelisation mode.
 ///
 /// # Errors
-/// [`Error::Unsupported`] when the volume's grids (medium, geometry, combined density: 8 bytes a
+/// [`crate::Error::Unsupported`] when the volume's grids (medium, geometry, combined density: 8 bytes a
 /// cell each; normals: 24) would exceed the memory budget ([`crate::io::limits`]), checked
 /// before anything is allocated; [`medium_volume`]'s and
 /// [`crate::smoke::mesh::load_scene_meshes`]' errors.

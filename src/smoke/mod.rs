@@ -13,6 +13,7 @@
 //! | 3. propagate | 12.3.4, eq. 12.8–12.9, Alg. 11–12 | [`propagate`](mod@propagate) (the sweep), [`occlusion`] (per scene) | [`occlusion_volumes`], [`occlusion_volume_in`] |
 //! | optical depths | eq. 12.4 | [`optical_depth`], [`sampled`], [`occlusion`] | [`optical_depths`] |
 //! | 4. render | 12.3.5, eq. 12.6, 12.10–12.12, Alg. 13 | [`render`] (one file per renderer), [`sampler`] | [`render::render_scene`], [`render::RenderMethod::build`] |
+//! | files | — | [`store`] (volumes and RGBA textures on disk, their manifests) | [`store::write_volume`], [`read_volume`] |
 //!
 //! [`pipeline`] re-runs only the stages a scene edit invalidates. Geometry (ray–box,
 //! triangles, the triangle grid) lives in [`crate::geometry`]; numerics (erf differences,
@@ -46,6 +47,7 @@ pub mod render;
 pub mod sampled;
 pub mod sampler;
 pub mod scene;
+pub mod store;
 mod teapot_data;
 pub mod voxelise;
 
@@ -57,9 +59,10 @@ pub use scene::{InjectMode, Sampler, Scene};
 
 pub use extinction::{
     extinction_volume, extinction_volume_with, light_extinction, light_extinction_into,
-    light_independent, medium_volume, read_volume, ExtinctionVolume, Layout,
+    light_independent, medium_volume, ExtinctionVolume,
 };
 pub use occlusion::{
     occlusion_volume_in, occlusion_volume_stored_in, occlusion_volumes, occlusion_volumes_each,
     optical_depths, OpvDevice,
 };
+pub use store::{read_volume, Layout};

@@ -4,11 +4,11 @@
 use super::extinction::ExtinctionVolume;
 use super::extinction::{
     extinction_volume, light_extinction, light_extinction_into, light_independent, medium_volume,
-    Layout,
 };
 use super::optical_depth::{self, OpticalDepthMethod};
 use super::propagate::{self, propagate, propagate_in, propagate_pingpong_progress, Propagation};
 use super::scene::{InjectMode, Scene};
+use super::store::Layout;
 use super::{mesh, sampled};
 use crate::error::{Error, Result};
 use crate::grid::Grid3;

@@ -22,8 +22,9 @@ use brume::io::Dtype;
 use brume::oracle::budget::{self, SmokeDevice};
 use brume::oracle::metrics::{compare, Tolerance};
 use brume::real::Rounding as StoreRounding;
-use brume::smoke::extinction::{extinction_volume, light_extinction, ExtinctionVolume, Layout};
+use brume::smoke::extinction::{extinction_volume, light_extinction, ExtinctionVolume};
 use brume::smoke::sampler::FilterWeights;
+use brume::smoke::store::Layout;
 use brume::smoke::{InjectMode, Sampler, Scene};
 use std::time::{Duration, Instant};
 

@@ -7,10 +7,11 @@ use crate::camera::Camera;
 use crate::error::Result;
 use crate::geometry::{Aabb, TriGrid};
 use crate::grid::Grid3;
-use crate::smoke::extinction::{extinction_volume, ExtinctionVolume, Layout};
+use crate::smoke::extinction::{extinction_volume, ExtinctionVolume};
 use crate::smoke::occlusion::occlusion_volumes;
 use crate::smoke::propagate::Propagation;
 use crate::smoke::scene::Scene;
+use crate::smoke::store::Layout;
 use glam::DVec3;
 use std::sync::atomic::{AtomicU64, Ordering};
 
