@@ -2,7 +2,7 @@
 //! `wavelet_reconstruct`, `fogmap_julia`.
 //!
 //! `wavelet_decompose` returns what `brume wavelet decompose` writes: the manifest (the same
-//! JSON, read back from the library's own writer) and one array per layer keyed by its file
+//! JSON as the library's own writer writes, built in memory) and one array per layer keyed by its file
 //! stem (`approx`, `detail_{j}_{kind}`), or `packed` for the rows-first ordering. With
 //! `layout="pywt"` (Haar, periodic mode) it returns PyWavelets' `wavedec`/`wavedec2` list
 //! instead: orthonormal coefficients, coarsest first.
@@ -18,6 +18,7 @@ use crate::wavelet::{Extension, Scalar, Subband, Transform};
 use numpy::{PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList, PyTuple};
+use std::collections::HashMap;
 use std::path::Path;
 
 fn precision_arg(s: &str) -> PyResult<Dtype> {
@@ -47,16 +48,6 @@ fn layer_array<'py, T: Scalar>(
     } else {
         out_f64(py, shape, data.iter().map(|v| v.to_f64() * scale).collect())
     }
-}
-
-/// The decomposition's manifest exactly as the store writes it (written to a temporary folder by
-/// [`MapDecomposition::write`] and read back).
-fn manifest_json<T: Scalar>(d: &MapDecomposition<T>, precision: Dtype) -> crate::Result<String> {
-    let dir = tempfile::tempdir().map_err(|e| crate::Error::io(std::env::temp_dir(), e))?;
-    let out = dir.path().join("pyramid");
-    d.write(&out, precision)?;
-    let path = out.join("manifest.json");
-    std::fs::read_to_string(&path).map_err(|e| crate::Error::io(path, e))
 }
 
 /// PyWavelets' coefficient list of a periodic Haar pyramid: `[cA, cD_coarsest, ..., cD_finest]`
@@ -123,7 +114,7 @@ fn decompose_as<'py, T: Scalar>(
             let m = if pywt {
                 String::new()
             } else {
-                manifest_json(&d, precision)?
+                d.manifest(precision).to_json()?
             };
             Ok((d, m))
         })
@@ -252,8 +243,10 @@ pub fn wavelet_decompose<'py>(
     }
 }
 
-/// Writes a decomposition dict (as `wavelet_decompose` returns) as a pyramid folder.
-fn write_dict(d: &Bound<'_, PyDict>, dir: &Path) -> PyResult<()> {
+/// The parts of a decomposition dict (as `wavelet_decompose` returns): the manifest's JSON value
+/// and the arrays by the file name the manifest gives them (`{stem}.npy`, `packed.npy`), each
+/// rounded to the manifest's precision as the store would hold it.
+fn dict_parts(d: &Bound<'_, PyDict>) -> PyResult<(serde_json::Value, HashMap<String, io::Array>)> {
     let py = d.py();
     let man = d
         .get_item("manifest")?
@@ -262,26 +255,23 @@ fn write_dict(d: &Bound<'_, PyDict>, dir: &Path) -> PyResult<()> {
         .import("json")?
         .call_method1("dumps", (&man,))?
         .extract()?;
-    std::fs::create_dir_all(dir).map_err(|e| to_py(crate::Error::io(dir, e)))?;
     let value: serde_json::Value =
         serde_json::from_str(&text).map_err(|e| brume_err(format!("pyramid: manifest: {e}")))?;
     let precision = match value.get("precision").and_then(|v| v.as_str()) {
         Some("f32") => Dtype::F32,
         _ => Dtype::F64,
     };
-    let write = |name: &str, a: &Bound<'_, PyAny>| -> PyResult<()> {
+    let mut arrays = HashMap::new();
+    let mut add = |name: &str, a: &Bound<'_, PyAny>| -> PyResult<()> {
         let a = f64_array(a, name)?;
         let ro = a.readonly();
         let data = ro
             .as_slice()
             .map_err(|e| brume_err(format!("{name}: {e}")))?;
-        io::write_npy(
-            &dir.join(format!("{name}.npy")),
-            ro.shape(),
-            data,
-            precision,
-        )
-        .map_err(to_py)
+        let file = format!("{name}.npy");
+        let stored = stored_as(&file, ro.shape(), data, precision).map_err(to_py)?;
+        arrays.insert(file, stored);
+        Ok(())
     };
     if let Some(layers) = d.get_item("layers")? {
         let layers = layers
@@ -292,48 +282,84 @@ fn write_dict(d: &Bound<'_, PyDict>, dir: &Path) -> PyResult<()> {
             if name.contains(['/', '\\']) || name.starts_with('.') {
                 return Err(brume_err(format!("pyramid: layer name `{name}`")));
             }
-            write(&name, &v)?;
+            add(&name, &v)?;
         }
     }
     if let Some(p) = d.get_item("packed")? {
-        write("packed", &p)?;
+        add("packed", &p)?;
     }
-    let path = dir.join("manifest.json");
-    std::fs::write(&path, text).map_err(|e| to_py(crate::Error::io(path, e)))
+    Ok((value, arrays))
+}
+
+/// `data` as an array stored in `precision` holds it (rounded to nearest-even, as
+/// [`io::write_npy`] writes and [`io::read_npy`] reads it back), refusing a finite value the
+/// precision cannot hold as `write_npy` does.
+fn stored_as(
+    file: &str,
+    shape: &[usize],
+    data: &[f64],
+    precision: Dtype,
+) -> crate::Result<io::Array> {
+    let mut out = Vec::with_capacity(data.len());
+    for (i, &v) in data.iter().enumerate() {
+        let x = precision.round(v);
+        if v.is_finite() && !x.is_finite() {
+            return Err(crate::Error::format(
+                format!("pyramid/{file}"),
+                format!(
+                    "element {:?} = {v:e} exceeds the largest finite {precision:?} value; refusing to store it as infinity",
+                    io::unravel(i, shape)
+                ),
+            ));
+        }
+        out.push(x);
+    }
+    io::Array::new(shape.to_vec(), out)
 }
 
 /// Reconstructs the map (`brume wavelet reconstruct`) from a pyramid folder's path or a dict as
 /// `wavelet_decompose` returns: the map's shape, in the pyramid's precision. The pyramid is
-/// validated as a folder is (layer set, shapes, offsets against the manifest's transform).
+/// validated as a folder is (layer set, shapes, offsets against the manifest's transform); a
+/// dict is validated in memory, with errors naming its parts as the files of a folder `pyramid`.
 #[pyfunction]
 pub fn wavelet_reconstruct<'py>(
     py: Python<'py>,
     pyramid: &Bound<'py, PyAny>,
 ) -> PyResult<Bound<'py, PyAny>> {
-    let tmp;
-    let dir = if let Some(p) = as_path(pyramid) {
-        p
+    let reconstruct = |stored: &Stored| match stored {
+        Stored::Alternating(p) => p.reconstruct(),
+        Stored::RowsFirst(p) => p.reconstruct(),
+    };
+    let (data, man) = if let Some(dir) = as_path(pyramid) {
+        py.detach(|| -> crate::Result<_> {
+            let (stored, man) = store::read_pyramid(&dir)?;
+            Ok((reconstruct(&stored), man))
+        })
+        .map_err(to_py)?
     } else {
         let d = pyramid.cast::<PyDict>().map_err(|_| {
             pyo3::exceptions::PyTypeError::new_err(
                 "pyramid: expected the path of a pyramid folder or a dict from wavelet_decompose",
             )
         })?;
-        tmp = tempfile::tempdir().map_err(|e| to_py(crate::Error::io(std::env::temp_dir(), e)))?;
-        let dir = tmp.path().join("pyramid");
-        write_dict(d, &dir)?;
-        dir
-    };
-    let (data, man) = py
-        .detach(|| -> crate::Result<_> {
-            let (stored, man) = store::read_pyramid(&dir)?;
-            let data = match &stored {
-                Stored::Alternating(p) => p.reconstruct(),
-                Stored::RowsFirst(p) => p.reconstruct(),
-            };
-            Ok((data, man))
+        let (value, mut arrays) = dict_parts(d)?;
+        py.detach(|| -> crate::Result<_> {
+            let (stored, man) = store::pyramid_from_parts(value, Path::new("pyramid"), |file| {
+                arrays.remove(file).ok_or_else(|| {
+                    crate::Error::param(
+                        "pyramid",
+                        format!(
+                            "an array `{}` (under `layers`, or `packed`) for the manifest's file `{file}`",
+                            file.trim_end_matches(".npy")
+                        ),
+                        "a dict without it",
+                    )
+                })
+            })?;
+            Ok((reconstruct(&stored), man))
         })
-        .map_err(to_py)?;
+        .map_err(to_py)?
+    };
     if man.precision == Dtype::F32 {
         out_f32(
             py,
