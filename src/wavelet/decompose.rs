@@ -10,7 +10,11 @@ use super::transform::{Extension, Transform};
 use crate::bspline::AxisFunction;
 use crate::error::{Error, Result};
 
-fn check_data<T: Scalar>(shape: &[usize], data: &[T]) -> Result<()> {
+/// Checks a map before it is decomposed: `data` has the elements of `shape`, every one finite.
+///
+/// # Errors
+/// [`Error::Shape`] or [`Error::NonFinite`] naming `map`.
+pub(super) fn check_data<T: Scalar>(shape: &[usize], data: &[T]) -> Result<()> {
     let n: usize = shape.iter().product();
     if n != data.len() {
         return Err(Error::Shape {

@@ -637,4 +637,66 @@ mod tests {
             }
         }
     }
+
+    /// The manifest built in memory is the file written, byte for byte, and the pyramid
+    /// validated from parts in memory is the one read from the folder.
+    #[test]
+    fn in_memory_manifest_and_parts_are_the_stored_ones() {
+        let dir = tempfile::tempdir().unwrap();
+        let x: Vec<f64> = (0..16 * 32).map(|i| ((i * 7) % 11) as f64 * 0.25).collect();
+        let cases = [
+            ("quadratic", Extension::Zero, false),
+            ("linear", Extension::Periodic, false),
+            ("haar", Extension::Periodic, true),
+        ];
+        for (c, (basis, boundary, rows_first)) in cases.into_iter().enumerate() {
+            let t = Transform::new(BSpline::parse(basis).unwrap(), 2, boundary);
+            for precision in [Dtype::F64, Dtype::F32] {
+                let d = decompose_map::<f64>(&t, &x, &[16, 32], rows_first, None).unwrap();
+                let out = dir.path().join(format!("p{c}{precision:?}"));
+                d.write(&out, precision).unwrap();
+                let text = std::fs::read_to_string(out.join("manifest.json")).unwrap();
+                assert_eq!(d.manifest(precision).to_json().unwrap(), text);
+                let (from_dir, man) = store::read_pyramid(&out).unwrap();
+                let rounded = |v: &[f64]| v.iter().map(|&v| precision.round(v)).collect();
+                let mut arrays: std::collections::HashMap<String, crate::io::Array> =
+                    match &d.pyramid {
+                        MapPyramid::Alternating(p) => p
+                            .layers()
+                            .map(|l| {
+                                let a = crate::io::Array::new(l.shape.clone(), rounded(&l.data))
+                                    .unwrap();
+                                (format!("{}.npy", l.file_stem()), a)
+                            })
+                            .collect(),
+                        MapPyramid::RowsFirst(p) => [(
+                            "packed.npy".to_string(),
+                            crate::io::Array::new(p.shape.clone(), rounded(&p.data)).unwrap(),
+                        )]
+                        .into(),
+                    };
+                let value: serde_json::Value = serde_json::from_str(&text).unwrap();
+                let (from_parts, man2) =
+                    store::pyramid_from_parts(value.clone(), Path::new("memory"), |f| {
+                        Ok(arrays.remove(f).unwrap())
+                    })
+                    .unwrap();
+                assert_eq!(man, man2);
+                match (from_dir, from_parts) {
+                    (store::Stored::Alternating(a), store::Stored::Alternating(b)) => {
+                        assert_eq!(a, b)
+                    }
+                    (store::Stored::RowsFirst(a), store::Stored::RowsFirst(b)) => assert_eq!(a, b),
+                    _ => panic!("{basis}: the orderings differ"),
+                }
+                // a part that disagrees with the manifest is refused, named as a file of `origin`
+                let e = store::pyramid_from_parts(value, Path::new("memory"), |_| {
+                    crate::io::Array::new(vec![1], vec![0.0])
+                })
+                .unwrap_err()
+                .to_string();
+                assert!(e.starts_with("memory/"), "{e}");
+            }
+        }
+    }
 }

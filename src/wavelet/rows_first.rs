@@ -167,20 +167,7 @@ fn reconstruct_axis<T: Scalar>(
 /// [`Error::Shape`] when `x.len()` is not `n0·n1`; [`Error::NonFinite`] for a non-finite sample;
 /// those of [`Transform::check_size`] for either axis.
 pub fn rows_first<T: Scalar>(t: &Transform, x: &[T], shape: [usize; 2]) -> Result<Packed<T>> {
-    if shape[0] * shape[1] != x.len() {
-        return Err(Error::Shape {
-            what: "map".into(),
-            got: shape.to_vec(),
-            expected: format!("a shape with {} elements", x.len()),
-        });
-    }
-    if let Some(i) = x.iter().position(|v| !v.to_f64().is_finite()) {
-        return Err(Error::NonFinite {
-            what: "map".into(),
-            index: crate::io::unravel(i, &shape),
-            value: x[i].to_f64(),
-        });
-    }
+    super::decompose::check_data(&shape, x)?;
     t.check_size(0, shape[0])?;
     t.check_size(1, shape[1])?;
     // the same exact power-of-two headroom scaling as the alternating transform

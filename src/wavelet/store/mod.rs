@@ -71,15 +71,20 @@ fn write_layers<T: super::Scalar>(
 ) -> Result<Manifest> {
     let man = pyramid_manifest(p, r, precision);
     for (layer, entry) in p.layers().zip(&man.layers) {
-        io::write_npy_map(
-            &dir.join(&entry.file),
-            &layer.shape,
-            &layer.data,
-            |v| v.to_f64(),
-            precision,
-        )?;
+        write_array(dir, &entry.file, &layer.shape, &layer.data, precision)?;
     }
     Ok(man)
+}
+
+/// Writes one array of a pyramid, `dir/file`, in `precision` (without an f64 copy).
+fn write_array<T: super::Scalar>(
+    dir: &Path,
+    file: &str,
+    shape: &[usize],
+    data: &[T],
+    precision: Dtype,
+) -> Result<()> {
+    io::write_npy_map(&dir.join(file), shape, data, |v| v.to_f64(), precision)
 }
 
 /// Writes `manifest.json` ([`Manifest::to_json`]'s bytes) into `dir`.
@@ -124,13 +129,7 @@ pub fn write_packed<T: super::Scalar>(
 ) -> Result<()> {
     io::write_dir(dir, |tmp| {
         let man = packed_manifest(p, r, precision);
-        io::write_npy_map(
-            &tmp.join("packed.npy"),
-            &p.shape,
-            &p.data,
-            |v| v.to_f64(),
-            precision,
-        )?;
+        write_array(tmp, "packed.npy", &p.shape, &p.data, precision)?;
         write_manifest(tmp, &man)
     })
 }
@@ -311,68 +310,4 @@ fn declared<E: std::fmt::Display>(r: std::result::Result<(), E>, mpath: &Path) -
             format!("manifest does not match the transform it declares: {e}"),
         )
     })
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::wavelet::map::{decompose_map, MapPyramid};
-
-    /// The manifest built in memory is the file written, byte for byte, and the pyramid
-    /// validated from parts in memory is the one read from the folder.
-    #[test]
-    fn in_memory_manifest_and_parts_are_the_stored_ones() {
-        let dir = tempfile::tempdir().unwrap();
-        let x: Vec<f64> = (0..16 * 32).map(|i| ((i * 7) % 11) as f64 * 0.25).collect();
-        let cases = [
-            ("quadratic", Extension::Zero, false),
-            ("linear", Extension::Periodic, false),
-            ("haar", Extension::Periodic, true),
-        ];
-        for (c, (basis, boundary, rows_first)) in cases.into_iter().enumerate() {
-            let t = Transform::new(BSpline::parse(basis).unwrap(), 2, boundary);
-            for precision in [Dtype::F64, Dtype::F32] {
-                let d = decompose_map::<f64>(&t, &x, &[16, 32], rows_first, None).unwrap();
-                let out = dir.path().join(format!("p{c}{precision:?}"));
-                d.write(&out, precision).unwrap();
-                let text = std::fs::read_to_string(out.join("manifest.json")).unwrap();
-                assert_eq!(d.manifest(precision).to_json().unwrap(), text);
-                let (from_dir, man) = read_pyramid(&out).unwrap();
-                let rounded = |v: &[f64]| v.iter().map(|&v| precision.round(v)).collect();
-                let mut arrays: std::collections::HashMap<String, io::Array> = match &d.pyramid {
-                    MapPyramid::Alternating(p) => p
-                        .layers()
-                        .map(|l| {
-                            let a = io::Array::new(l.shape.clone(), rounded(&l.data)).unwrap();
-                            (format!("{}.npy", l.file_stem()), a)
-                        })
-                        .collect(),
-                    MapPyramid::RowsFirst(p) => [(
-                        "packed.npy".to_string(),
-                        io::Array::new(p.shape.clone(), rounded(&p.data)).unwrap(),
-                    )]
-                    .into(),
-                };
-                let value: serde_json::Value = serde_json::from_str(&text).unwrap();
-                let (from_parts, man2) =
-                    pyramid_from_parts(value.clone(), Path::new("memory"), |f| {
-                        Ok(arrays.remove(f).unwrap())
-                    })
-                    .unwrap();
-                assert_eq!(man, man2);
-                match (from_dir, from_parts) {
-                    (Stored::Alternating(a), Stored::Alternating(b)) => assert_eq!(a, b),
-                    (Stored::RowsFirst(a), Stored::RowsFirst(b)) => assert_eq!(a, b),
-                    _ => panic!("{basis}: the orderings differ"),
-                }
-                // a part that disagrees with the manifest is refused, named as a file of `origin`
-                let e = pyramid_from_parts(value, Path::new("memory"), |_| {
-                    io::Array::new(vec![1], vec![0.0])
-                })
-                .unwrap_err()
-                .to_string();
-                assert!(e.starts_with("memory/"), "{e}");
-            }
-        }
-    }
 }
