@@ -4,6 +4,7 @@ read-only and the temporary directory ($TMPDIR, Python's tempfile.tempdir) point
 that does not exist, so any temporary folder fails to be created (also as root, where a
 read-only mode does not stop writes), and no entry may appear in the working directory."""
 
+import contextlib
 import os
 import tempfile
 
@@ -11,7 +12,7 @@ import numpy as np
 import pytest
 
 import brume
-from conftest import FIXTURES, assert_bits
+from conftest import FIXTURES, assert_bits, assert_same_report
 
 FOGMAP16 = FIXTURES / "fog" / "fogmap16.npy"
 
@@ -24,18 +25,19 @@ CASES = [
 ]
 
 
-@pytest.fixture
+@contextlib.contextmanager
 def no_disk(tmp_path, monkeypatch):
     """A read-only working directory, and a temporary directory that does not exist."""
     ro = tmp_path / "read-only"
     ro.mkdir()
     missing = tmp_path / "no-such-tmp"
     os.chmod(ro, 0o555)
-    monkeypatch.chdir(ro)
-    monkeypatch.setenv("TMPDIR", str(missing))
-    monkeypatch.setattr(tempfile, "tempdir", str(missing))
     try:
-        yield
+        with monkeypatch.context() as m:
+            m.chdir(ro)
+            m.setenv("TMPDIR", str(missing))
+            m.setattr(tempfile, "tempdir", str(missing))
+            yield
     finally:
         os.chmod(ro, 0o755)
     assert os.listdir(ro) == []
@@ -43,26 +45,38 @@ def no_disk(tmp_path, monkeypatch):
 
 
 @pytest.mark.parametrize("basis,levels,boundary,kw", CASES)
-def test_decompose_and_reconstruct_touch_no_disk(basis, levels, boundary, kw, no_disk):
+def test_decompose_touches_no_disk(basis, levels, boundary, kw, tmp_path, monkeypatch):
+    x = np.load(FOGMAP16)
+    reference = brume.wavelet_decompose(x, basis, levels, boundary, **kw)
+    with no_disk(tmp_path, monkeypatch):
+        d = brume.wavelet_decompose(x, basis, levels, boundary, **kw)
+    assert_same_report(d["manifest"], reference["manifest"])
+    arrays = d.get("layers", {"packed": d.get("packed")})
+    for k, v in arrays.items():
+        assert_bits(v, reference.get("layers", {"packed": reference.get("packed")})[k])
+
+
+@pytest.mark.parametrize("basis,levels,boundary,kw", CASES)
+def test_reconstruct_of_a_dict_touches_no_disk(basis, levels, boundary, kw, tmp_path, monkeypatch):
     x = np.load(FOGMAP16)
     d = brume.wavelet_decompose(x, basis, levels, boundary, **kw)
-    man = d["manifest"]
-    assert man["schema_version"] == 1 and man["basis"] == basis and "provenance" in man
-    assert man["input_shape"] == list(x.shape)
-    back = brume.wavelet_reconstruct(d)
+    reference = brume.wavelet_reconstruct(d)
+    with no_disk(tmp_path, monkeypatch):
+        back = brume.wavelet_reconstruct(d)
+    assert_bits(back, reference)
     assert back.shape == x.shape
     if boundary == "periodic":
         np.testing.assert_allclose(back, x, rtol=0, atol=1e-5 * np.abs(x).max())
-    # the same dict reconstructs the same bits every time
-    assert_bits(brume.wavelet_reconstruct(d), back)
 
 
-def test_a_tampered_dict_is_refused_without_disk(no_disk):
-    x = np.load(FOGMAP16)
-    d = brume.wavelet_decompose(x, "haar", 2, "periodic")
+def test_a_tampered_dict_is_refused_without_disk(tmp_path, monkeypatch):
+    d = brume.wavelet_decompose(np.load(FOGMAP16), "haar", 2, "periodic")
     d["layers"]["approx"] = d["layers"]["approx"][:2]
-    with pytest.raises(brume.BrumeError, match="approx"):
-        brume.wavelet_reconstruct(d)
-    del d["layers"]["approx"]
-    with pytest.raises(brume.BrumeError, match="approx"):
-        brume.wavelet_reconstruct(d)
+    with no_disk(tmp_path, monkeypatch):
+        with pytest.raises(brume.BrumeError, match="approx") as short:
+            brume.wavelet_reconstruct(d)
+        del d["layers"]["approx"]
+        with pytest.raises(brume.BrumeError, match="approx") as missing:
+            brume.wavelet_reconstruct(d)
+    assert "shape" in str(short.value) and "no-such-tmp" not in str(short.value)
+    assert "no-such-tmp" not in str(missing.value)
