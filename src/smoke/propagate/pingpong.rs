@@ -1,8 +1,8 @@
 //! Algorithm 11 as a GPU runs it: ping-pong passes with visited flags, an independent test
-//! reference for the sweep.
+//! reference for the wavefront pass.
 
 use super::cells::light_cell;
-use super::gather::Ctx;
+use super::gather::Gather;
 use super::method::Propagation;
 use crate::error::Result;
 use crate::grid::Grid3;
@@ -30,14 +30,14 @@ pub fn propagate_pingpong(
 ///
 /// # Errors
 /// As [`propagate_pingpong`].
-pub fn propagate_pingpong_progress(
+pub(super) fn propagate_pingpong_progress(
     k: &Grid3<f64>,
     light: DVec3,
     method: Propagation,
     progress: crate::image::Progress<'_>,
 ) -> Result<(Grid3<f64>, usize)> {
     let l = light_cell(k, light)?;
-    let ctx = Ctx::new(k, light, method);
+    let ctx = Gather::new(k, light, method);
     let [_, ny, nz] = k.dims;
     let n = k.data.len();
     let mut read = vec![0.0; n];
