@@ -13,6 +13,7 @@
 //! | 3. propagate | 12.3.4, eq. 12.8–12.9, Alg. 11–12 | [`propagate`](mod@propagate) (the recipe [`Propagator`], its wavefront pass and multi-light driver), [`occlusion`] (a scene's lights) | [`Propagator::volumes`] over [`SceneLights`], [`occlusion_volume`] |
 //! | optical depths | eq. 12.4 | [`optical_depth`], [`grid_medium`], [`occlusion`] | [`optical_depths`] |
 //! | 4. render | 12.3.5, eq. 12.6, 12.10–12.12, Alg. 13 | [`render`] (one file per renderer), [`texture_sampler`] | [`render::render_scene`], [`render::RenderMethod::build`] |
+//! | files | — | [`store`] (volumes and RGBA textures on disk, their manifests) | [`store::write_volume`], [`read_volume`] |
 //!
 //! [`pipeline`] re-runs only the stages a scene edit invalidates. Geometry (ray–box,
 //! triangles, the triangle grid) lives in [`crate::geometry`]; numerics (erf differences,
@@ -45,6 +46,7 @@ pub mod pipeline;
 pub mod propagate;
 pub mod render;
 pub mod scene;
+pub mod store;
 mod teapot_data;
 pub mod texture_sampler;
 pub mod voxelise;
@@ -59,6 +61,7 @@ pub use scene::{InjectMode, Sampler, Scene};
 
 pub use extinction::{
     extinction_volume, extinction_volume_with, light_extinction, light_extinction_into,
-    light_independent, medium_volume, read_volume, ExtinctionVolume, Layout,
+    light_independent, medium_volume, ExtinctionVolume,
 };
 pub use occlusion::{occlusion_volume, optical_depths, EvDevice, SceneLights};
+pub use store::{read_volume, Layout};

@@ -8,10 +8,11 @@ use crate::error::Result;
 use crate::geometry::Aabb;
 use crate::grid::Grid3;
 use crate::grid::TriGrid;
-use crate::smoke::extinction::{extinction_volume, ExtinctionVolume, Layout};
+use crate::smoke::extinction::{extinction_volume, ExtinctionVolume};
 use crate::smoke::occlusion::SceneLights;
 use crate::smoke::propagate::{Propagation, Propagator};
 use crate::smoke::scene::Scene;
+use crate::smoke::store::Layout;
 use glam::DVec3;
 use std::sync::atomic::{AtomicU64, Ordering};
 
