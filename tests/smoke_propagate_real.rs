@@ -1,4 +1,4 @@
-//! Smoke (ch. 12): the occlusion sweep in emulated GPU arithmetic (`propagate_in::<R>`).
+//! Smoke (ch. 12): the propagation's wavefront pass in emulated GPU arithmetic (`Propagator::arith`, `wavefront_in::<R>`).
 //!
 //! References: the f64 instantiation is compared with the ping-pong passes and the
 //! Manhattan-order sweep, which keep their own f64 `DVec3` gather (written separately, not

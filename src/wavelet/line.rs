@@ -109,7 +109,7 @@ fn horizon(r: f64, eps: f64) -> usize {
     if r == 0.0 {
         return 1;
     }
-    ((eps * 0.5).ln() / r.abs().ln()).ceil().max(1.0) as usize
+    (libm::log(eps * 0.5) / libm::log(r.abs())).ceil().max(1.0) as usize
 }
 
 /// Lane counts from which a kernel splits its rows over rayon.
