@@ -1,8 +1,8 @@
 //! Smoke (ch. 12): voxelisation and rendering against independent references.
 
 mod support;
-use brume::grid::TriGrid;
 use brume::grid::Grid3;
+use brume::grid::TriGrid;
 use brume::num::rng::Lcg;
 use brume::smoke::mesh::{self, check_mesh, Mesh};
 use brume::smoke::optical_depth::exact_rbf;

@@ -29,8 +29,8 @@ pub mod scene;
 pub mod sun;
 
 pub use integrators::{
-    Culling, Exact, FixedStep, Integrator, IntegratorKind, Layered, LayeredOptions,
-    NonRegular, PatchEval, PatchSource, Sparse, DEFAULT_PATCH_N, INTEGRATOR_NAMES,
+    Culling, Exact, FixedStep, Integrator, IntegratorKind, Layered, LayeredOptions, NonRegular,
+    PatchEval, PatchSource, Sparse, DEFAULT_PATCH_N, INTEGRATOR_NAMES,
 };
 pub use model::{FogModel, Layer, LayerExtension, Vertical, VerticalAlong, VerticalForm};
 pub use options::IntegratorOptions;

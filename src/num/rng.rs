@@ -37,15 +37,9 @@ impl Lcg {
     }
 }
 
-/// The SplitMix64 finaliser of `z + γ` (γ = 0x9e37_79b9_7f4a_7c15, the golden-ratio Weyl
-/// increment): a bijective 64-bit mix, the output of [`SplitMix64`] for the state `z + γ`.
-#[inline]
-pub fn splitmix64_mix(z: u64) -> u64 {
-    let mut z = z.wrapping_add(0x9e37_79b9_7f4a_7c15);
-    z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-    z ^ (z >> 31)
-}
+/// The SplitMix64 finaliser, the output of [`SplitMix64`] for a state: defined beside the
+/// arithmetic models that hash with it ([`crate::real::splitmix64_mix`]), which sit below `num`.
+pub use crate::real::splitmix64_mix;
 
 /// SplitMix64: the state advances by γ per draw and the output is its finaliser
 /// ([`splitmix64_mix`] of the state before the advance).

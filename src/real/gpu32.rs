@@ -1,8 +1,8 @@
 //! Emulated GPU f32 arithmetic ([`Gpu32`]): IEEE f32 with optional fused multiply-add and
 //! vendor-bound fast transcendentals.
 
+use super::mix::splitmix64_mix;
 use super::Real;
-use crate::num::rng::splitmix64_mix;
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub};
 
 /// Emulated GPU f32 arithmetic: `FMA` fuses `mad`, `APPROX` uses fast `exp`/`rcp`/division.

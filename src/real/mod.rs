@@ -26,11 +26,13 @@
 mod arith;
 mod biased;
 mod gpu32;
+mod mix;
 mod storage;
 
 pub use arith::{Arith, ArithFn};
 pub use biased::{device_exp_ulps, Gpu32ExpBiased};
 pub use gpu32::{expf_ulp_bound, Gpu32};
+pub use mix::splitmix64_mix;
 pub use storage::{Dtype, Rounding, Store};
 
 use std::ops::{Add, AddAssign, Div, Mul, Neg, Sub};

@@ -109,17 +109,10 @@ impl Picture {
             return;
         };
         let scaled = font.as_scaled(size as f32);
-        let mut pen = x as f32;
         let baseline = y as f32 + scaled.ascent();
-        let mut prev = None;
-        for c in text.chars() {
-            let id = scaled.glyph_id(c);
-            if let Some(p) = prev {
-                pen += scaled.kern(p, id);
-            }
-            prev = Some(id);
+        let (glyphs, _) = pen_positions(&scaled, text, x as f32);
+        for (id, pen) in glyphs {
             let glyph = id.with_scale_and_position(size as f32, ab_glyph::point(pen, baseline));
-            pen += scaled.h_advance(id);
             let Some(outline) = font.outline_glyph(glyph) else {
                 continue;
             };
@@ -162,18 +155,30 @@ pub fn text_width(text: &str, size: f64) -> usize {
     let Some(font) = super::font::font() else {
         return 0;
     };
-    let scaled = font.as_scaled(size as f32);
-    let mut w = 0.0f32;
+    let (_, w) = pen_positions(&font.as_scaled(size as f32), text, 0.0);
+    w.ceil() as usize
+}
+
+/// Each glyph of `text` with the pen's x where it is drawn, starting at `start` (kerning before
+/// a glyph, its advance after), and the pen's x after the last glyph.
+fn pen_positions<F: ab_glyph::Font, S: ab_glyph::ScaleFont<F>>(
+    scaled: &S,
+    text: &str,
+    start: f32,
+) -> (Vec<(ab_glyph::GlyphId, f32)>, f32) {
+    let mut pen = start;
     let mut prev = None;
+    let mut glyphs = Vec::with_capacity(text.len());
     for c in text.chars() {
         let id = scaled.glyph_id(c);
         if let Some(p) = prev {
-            w += scaled.kern(p, id);
+            pen += scaled.kern(p, id);
         }
         prev = Some(id);
-        w += scaled.h_advance(id);
+        glyphs.push((id, pen));
+        pen += scaled.h_advance(id);
     }
-    w.ceil() as usize
+    (glyphs, pen)
 }
 
 /// A horizontal colour bar `width` pixels wide for a heatmap whose white is `max`: the ramp
