@@ -542,3 +542,81 @@ fn image_bombs_are_refused_from_their_headers() {
     refused(&o, &["gray.png", "would need", "BRUME_MEMORY_LIMIT=1G"]);
     assert!(t0.elapsed().as_secs() < 10, "{:?}", t0.elapsed());
 }
+
+/// `realdir/` holding a sentinel `sentinel` (bytes `keep me`), `dirlink -> realdir` and
+/// `filelink -> realdir/sentinel`, in `d`.
+#[cfg(unix)]
+fn linked_folder(d: &Path, sentinel: &str) -> (PathBuf, PathBuf, PathBuf) {
+    let real = d.join("realdir");
+    std::fs::create_dir_all(&real).unwrap();
+    let file = real.join(sentinel);
+    std::fs::write(&file, b"keep me").unwrap();
+    let dirlink = d.join("dirlink");
+    std::os::unix::fs::symlink(&real, &dirlink).unwrap();
+    let filelink = d.join("filelink");
+    std::os::unix::fs::symlink(&file, &filelink).unwrap();
+    (real, dirlink, filelink)
+}
+
+#[cfg(unix)]
+#[test]
+fn folder_outputs_given_as_links_are_refused_and_never_written_through() {
+    let smoke = support::fixture("smoke/fig12_4_particles.toml");
+    let tetra = support::fixture("smoke/mesh_tetra.toml");
+    let fog = support::fixture("fog/scene16.toml");
+    type Case<'a> = (&'a str, Vec<&'a dyn AsRef<std::ffi::OsStr>>);
+    let cases: Vec<Case> = vec![
+        ("extinction.npy", vec![&"smoke", &"inject", &smoke]),
+        ("geometry.npy", vec![&"smoke", &"voxelize", &tetra]),
+        ("occlusion_0.npy", vec![&"smoke", &"propagate", &smoke]),
+        ("budget.npy", vec![&"budget", &fog]),
+        (
+            "sweep_mu.csv",
+            vec![
+                &"sweep",
+                &fog,
+                &"--knob",
+                &"mu",
+                &"--values",
+                &"1",
+                &"--repeats",
+                &"1",
+            ],
+        ),
+        ("julia64.png", vec![&"demo"]),
+    ];
+    for (sentinel, head) in cases {
+        let d = tempfile::tempdir().unwrap();
+        let (real, dirlink, filelink) = linked_folder(d.path(), sentinel);
+        let before = snapshot(&real);
+        for (link, name) in [(&dirlink, "dirlink"), (&filelink, "filelink")] {
+            let mut args: Vec<&dyn AsRef<std::ffi::OsStr>> = vec![&"--quiet"];
+            args.extend(head.iter().copied());
+            args.extend([&"--out" as &dyn AsRef<std::ffi::OsStr>, link]);
+            let o = run(&args);
+            let e = refused(&o, &[name, "symbolic link", "output folder"]);
+            assert!(
+                std::fs::symlink_metadata(link)
+                    .unwrap()
+                    .file_type()
+                    .is_symlink(),
+                "{sentinel}: {e}"
+            );
+            assert_eq!(snapshot(&real), before, "{sentinel} via {name}: {e}");
+        }
+    }
+}
+
+#[test]
+fn a_folder_output_that_is_a_file_is_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let file = d.path().join("existing_file");
+    std::fs::write(&file, b"keep me").unwrap();
+    let o = run(&[&"--quiet", &"demo", &"--out", &file]);
+    refused(&o, &["existing_file", "not a directory", "output folder"]);
+    assert_eq!(std::fs::read(&file).unwrap(), b"keep me");
+    let smoke = support::fixture("smoke/fig12_4_particles.toml");
+    let o = run(&[&"--quiet", &"smoke", &"inject", &smoke, &"--out", &file]);
+    refused(&o, &["existing_file", "not a directory"]);
+    assert_eq!(std::fs::read(&file).unwrap(), b"keep me");
+}

@@ -268,6 +268,7 @@ fn smoke(a: &Args, pb: &ProgressBar) -> anyhow::Result<(Vec<usize>, Vec<f64>, Ve
 pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
     brume::oracle::budget::check_safety(a.safety).map_err(with_flag)?;
     let kind = super::sweep::scene_kind(&a.scene)?;
+    brume::io::guard::check_output_folder(&a.out)?;
     if kind != "fog" && a.fog.any() {
         anyhow::bail!(
             "--rays, --table, --coefficients, --d-ref, --mu, --slab and --patch-n apply to fog \

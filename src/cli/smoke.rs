@@ -177,6 +177,7 @@ fn inject(a: InjectArgs, g: Global) -> anyhow::Result<u8> {
         }
         scene.inject_tolerance = t;
     }
+    brume::io::guard::check_output_folder(&a.o.out)?;
     let pb = super::progress::spinner(
         g,
         &format!(
@@ -239,6 +240,7 @@ fn voxelize(a: VoxelizeArgs, g: Global) -> anyhow::Result<u8> {
     let layout = Layout::parse(&a.o.layout)?;
     let dtype = Dtype::parse(&a.o.precision)?;
     let mode = smoke::voxelise::Mode::parse(&a.mode)?;
+    brume::io::guard::check_output_folder(&a.o.out)?;
     let meshes = smoke::mesh::load_scene_meshes(&scene)?;
     let dims = scene.volume.extinction_resolution;
     let pb = super::progress::spinner(
@@ -354,6 +356,7 @@ fn propagate(a: PropagateArgs, g: Global) -> anyhow::Result<u8> {
             a.scene.display()
         );
     }
+    brume::io::guard::check_output_folder(&a.o.out)?;
     let pb = super::progress::spinner(
         g,
         &format!(

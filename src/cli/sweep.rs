@@ -123,6 +123,7 @@ pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
     let stem = format!("sweep_{}", a.knob);
     let csv = a.out.join(format!("{stem}.csv"));
     let png = a.out.join(format!("{stem}.png"));
+    brume::io::guard::check_output_folder(&a.out)?;
     if let Some(sh) = a.shard.get()? {
         return sweep_shard(a, g, sh, kind, &csv);
     }

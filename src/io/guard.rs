@@ -4,7 +4,9 @@
 //! (where a file is expected), a FIFO, a socket or a character or block device is refused, never
 //! replaced (a write renames a temporary file over its target, which would silently turn
 //! `/dev/null` or a link into a regular file). brume does not write through links: name the
-//! link's target itself.
+//! link's target itself. A folder output (a command's `--out` folder) is checked likewise,
+//! before any work, by [`check_output_folder`]: absent or a real directory, never a link (to a
+//! directory or to anything else) nor a file.
 //!
 //! In a tracked run ([`track_run`], which the command-line tool turns on for every command that
 //! reads inputs and writes outputs) a registry remembers every file read through [`crate::io`] and
@@ -222,19 +224,25 @@ pub fn precheck_outputs(paths: &[&Path]) -> Result<()> {
     Ok(())
 }
 
-/// Checks that `dir` may be replaced as a folder output (a pyramid): it is absent or a real
-/// directory (not a link, not a file), and, in a tracked run, neither is nor holds an input of
-/// this run nor was already written by it. Records it as written.
+/// Checks that `dir` may be used as a folder output, the one check every command that writes
+/// into a folder runs on it before any work: `dir` is absent (it is then created) or a real
+/// directory. It is looked at itself ([`std::fs::symlink_metadata`]): a symbolic link (to a
+/// directory or to anything else) is refused, never written through, and so is anything else
+/// that is not a directory. As for files, the folders above `dir` are not examined (a path
+/// through a linked parent folder is accepted). Nothing is recorded: the files written inside
+/// are checked one by one as they are written ([`check_output_file`]); a folder output replaced
+/// as a whole is checked by [`check_output_dir`], which runs this check first.
 ///
 /// # Errors
-/// [`Error::Format`] naming the path saying which rule `dir` breaks.
-pub fn check_output_dir(dir: &Path) -> Result<()> {
+/// [`Error::Format`] naming `dir` and saying that it is a link or not a directory, where an
+/// output folder is expected.
+pub fn check_output_folder(dir: &Path) -> Result<()> {
     if let Ok(meta) = std::fs::symlink_metadata(dir) {
         let ft = meta.file_type();
         if ft.is_symlink() {
             return Err(refuse(
                 dir,
-                "it is a symbolic link (brume neither replaces links nor writes through them; name the target itself)".into(),
+                "it is a symbolic link, where an output folder is expected (brume neither replaces links nor writes through them; name the target itself)".into(),
             ));
         }
         if !ft.is_dir() {
@@ -244,6 +252,18 @@ pub fn check_output_dir(dir: &Path) -> Result<()> {
             ));
         }
     }
+    Ok(())
+}
+
+/// Checks that `dir` may be replaced as a folder output (a pyramid): it passes
+/// [`check_output_folder`] (absent or a real directory, not a link, not a file), and, in a
+/// tracked run, neither is nor holds an input of this run nor was already written by it.
+/// Records it as written.
+///
+/// # Errors
+/// [`Error::Format`] naming the path saying which rule `dir` breaks.
+pub fn check_output_dir(dir: &Path) -> Result<()> {
+    check_output_folder(dir)?;
     if !tracked() {
         return Ok(());
     }
@@ -312,5 +332,32 @@ mod tests {
         assert!(check_output_file(&target).is_ok());
         let e = check_output_dir(&target).unwrap_err().to_string();
         assert!(e.contains("not a directory"), "{e}");
+    }
+
+    #[cfg(unix)]
+    #[test]
+    fn folder_outputs_that_are_links_or_files_are_refused() {
+        let dir = tempfile::tempdir().unwrap();
+        let real = dir.path().join("real");
+        std::fs::create_dir(&real).unwrap();
+        let file = dir.path().join("f");
+        std::fs::write(&file, b"keep").unwrap();
+        assert!(check_output_folder(&real).is_ok());
+        assert!(check_output_folder(&dir.path().join("absent")).is_ok());
+        for (target, name) in [(&real, "dirlink"), (&file, "filelink")] {
+            let link = dir.path().join(name);
+            std::os::unix::fs::symlink(target, &link).unwrap();
+            let e = check_output_folder(&link).unwrap_err().to_string();
+            assert!(e.contains(name) && e.contains("symbolic link"), "{e}");
+            let e = check_output_dir(&link).unwrap_err().to_string();
+            assert!(e.contains("symbolic link"), "{e}");
+        }
+        let e = check_output_folder(&file).unwrap_err().to_string();
+        assert!(
+            e.contains("not a directory") && e.contains("output folder"),
+            "{e}"
+        );
+        // the folders above are not examined, as for files
+        assert!(check_output_folder(&dir.path().join("dirlink").join("sub")).is_ok());
     }
 }

@@ -463,6 +463,11 @@ fn write_rgb(stem: &Path, img: &Image) -> anyhow::Result<()> {
 
 pub fn run(a: Args, g: Global) -> anyhow::Result<u8> {
     let out = a.out;
+    // the folder and the sub-folders the demo fills, before any work
+    brume::io::guard::check_output_folder(&out)?;
+    for sub in ["fog", "smoke", "figures", "wavelet"] {
+        brume::io::guard::check_output_folder(&out.join(sub))?;
+    }
     std::fs::create_dir_all(&out)?;
     let mut rows = Vec::new();
     let total = Instant::now();
