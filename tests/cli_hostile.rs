@@ -620,3 +620,165 @@ fn a_folder_output_that_is_a_file_is_refused() {
     refused(&o, &["existing_file", "not a directory"]);
     assert_eq!(std::fs::read(&file).unwrap(), b"keep me");
 }
+
+/// A `.npy` file whose header (padded like NumPy's) is `dict`, with `data` after it.
+fn npy_with_header(dict: &str, data: &[u8]) -> Vec<u8> {
+    // spaces and a newline end the header so the data start at a multiple of 64
+    let pad = " ".repeat(63 - (10 + dict.len()) % 64);
+    let header = format!("{dict}{pad}\n");
+    let len = (header.len() as u16).to_le_bytes();
+    [b"\x93NUMPY\x01\x00", &len[..], header.as_bytes(), data].concat()
+}
+
+/// The hostile `.npy` inputs kept in `fixtures/fuzz/`, built here by their definition: a
+/// header of 26 nested lists (its parse used to take time exponential in the depth: more than
+/// 10 s), and a 20-byte file declaring a header of 0xFFFFFFF0 bytes (allocated before anything
+/// was checked: 4 GiB, then an abort).
+fn hostile_npys() -> Vec<(&'static str, Vec<u8>)> {
+    let nested = npy_with_header(
+        &format!(
+            "{{'descr': {}'<f8'{}, 'fortran_order': False, 'shape': (2,), }}",
+            "[".repeat(26),
+            "]".repeat(26)
+        ),
+        &[0; 16],
+    );
+    let mut forged = b"\x93NUMPY\x02\x00".to_vec();
+    forged.extend_from_slice(&0xFFFF_FFF0u32.to_le_bytes());
+    forged.extend_from_slice(&[b' '; 8]);
+    vec![
+        ("npy_nested_26.npy", nested),
+        ("npy_header_len_4g.npy", forged),
+    ]
+}
+
+/// Every reader of arrays refuses the hostile headers at once, naming the file; the copies in
+/// `fixtures/fuzz/` are these very bytes.
+#[test]
+fn hostile_npy_headers_are_refused_at_once() {
+    let d = tempfile::tempdir().unwrap();
+    let good = d.path().join("good.npy");
+    write_f64(&good, &[2], &[0.0, 1.0]);
+    for (name, bytes) in hostile_npys() {
+        let stored = std::fs::read(support::fixture(&format!("fuzz/{name}"))).unwrap();
+        assert_eq!(
+            stored, bytes,
+            "fixtures/fuzz/{name} differs from its definition"
+        );
+        let p = d.path().join(name);
+        std::fs::write(&p, &bytes).unwrap();
+        let t0 = std::time::Instant::now();
+        let needle = if name.contains("nested") {
+            "nests brackets 27 deep"
+        } else {
+            "4294967280 bytes"
+        };
+        refused(&run(&[&"--quiet", &"diff", &p, &good]), &[name, needle]);
+        refused(&decompose(&p, &[], &d.path().join("P")), &[name, needle]);
+        let o = run(&[
+            &"--quiet",
+            &"fog",
+            &"optical-depth",
+            &support::fixture("fog/scene16.toml"),
+            &"--rays",
+            &p,
+            &"--out",
+            &d.path().join("od.npy"),
+        ]);
+        refused(&o, &[name, needle]);
+        assert!(t0.elapsed().as_secs() < 5, "{name}: {:?}", t0.elapsed());
+    }
+}
+
+/// Inputs read whole (a scene, an OBJ, a shard sidecar, a pyramid manifest, `golden.toml`)
+/// given as links to endless devices are refused at once, naming the link, instead of being
+/// read until memory runs out.
+#[cfg(unix)]
+#[test]
+fn device_inputs_are_refused_at_once() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("out");
+    for dev in ["/dev/zero", "/dev/urandom"] {
+        let t0 = std::time::Instant::now();
+        let link = |name: &str| {
+            let p = d.path().join(name);
+            let _ = std::fs::remove_file(&p);
+            std::os::unix::fs::symlink(dev, &p).unwrap();
+            p
+        };
+        let needle = "not a regular file";
+        let scene = link("scene.toml");
+        for cmd in [["fog", "render"], ["smoke", "render"]] {
+            let o = run(&[&"--quiet", &cmd[0], &cmd[1], &scene, &"--out", &out]);
+            refused(&o, &["scene.toml", needle]);
+        }
+        // a smoke scene whose mesh is the device
+        link("tetra.obj");
+        let mesh_scene = d.path().join("mesh.toml");
+        std::fs::copy(support::fixture("smoke/mesh_tetra.toml"), &mesh_scene).unwrap();
+        let o = run(&[
+            &"--quiet",
+            &"smoke",
+            &"voxelize",
+            &mesh_scene,
+            &"--out",
+            &out,
+        ]);
+        refused(&o, &["tetra.obj", needle]);
+        // a shard sidecar
+        let part = link("r.shard-0000-of-0001.json");
+        refused(
+            &run(&[&"--quiet", &"merge", &part]),
+            &["r.shard-0000-of-0001.json", needle],
+        );
+        // a pyramid's manifest
+        let p = d.path().join("P");
+        std::fs::create_dir_all(&p).unwrap();
+        let _ = std::fs::remove_file(p.join("manifest.json"));
+        std::os::unix::fs::symlink(dev, p.join("manifest.json")).unwrap();
+        let o = run(&[&"--quiet", &"wavelet", &"reconstruct", &p, &"--out", &out]);
+        refused(&o, &["manifest.json", needle]);
+        // golden.toml
+        let f = d.path().join("fx");
+        std::fs::create_dir_all(&f).unwrap();
+        let _ = std::fs::remove_file(f.join("golden.toml"));
+        std::os::unix::fs::symlink(dev, f.join("golden.toml")).unwrap();
+        let o = run(&[&"--quiet", &"fixtures", &"check", &"--fixtures", &f]);
+        refused(&o, &["golden.toml", needle]);
+        assert!(t0.elapsed().as_secs() < 10, "{dev}: {:?}", t0.elapsed());
+    }
+}
+
+/// `diff --heatmap` of a 5000 × 1 array used to magnify it 480 times (480 × 2.4 M pixels,
+/// 3.4 GB) and abort; now it is drawn unmagnified (its longer side is past 8192 / 2) above the
+/// 360-pixel colour bar, and refused against a budget too small for that figure.
+#[test]
+fn a_tall_heatmap_is_drawn_at_a_sensible_size_or_refused() {
+    let d = tempfile::tempdir().unwrap();
+    let (a, b) = (d.path().join("a.npy"), d.path().join("b.npy"));
+    write_f64(&a, &[5000, 1], &vec![0.0; 5000]);
+    write_f64(
+        &b,
+        &[5000, 1],
+        &(0..5000).map(|i| i as f64).collect::<Vec<_>>(),
+    );
+    let png = d.path().join("h.png");
+    let t0 = std::time::Instant::now();
+    let o = run(&[&"--quiet", &"diff", &a, &b, &"--heatmap", &png]);
+    assert_eq!(o.status.code(), Some(1), "{}", stderr(&o));
+    let (w, h) = image::image_dimensions(&png).unwrap();
+    // legend_below: 360 wide; the heatmap's 5000 rows, a gap of 8, the bar's 76 rows
+    assert_eq!((w, h), (360, 5000 + 8 + 76));
+    assert!(t0.elapsed().as_secs() < 10, "{:?}", t0.elapsed());
+    let o = support::brume()
+        .env("BRUME_MEMORY_LIMIT", "1M")
+        .args(["--quiet", "diff"])
+        .arg(&a)
+        .arg(&b)
+        .arg("--heatmap")
+        .arg(d.path().join("h2.png"))
+        .output()
+        .unwrap();
+    refused(&o, &["heatmap figure of 1x5000", "memory limit"]);
+    assert!(!d.path().join("h2.png").exists());
+}

@@ -273,7 +273,7 @@ pub fn run(args: Args, g: Global) -> anyhow::Result<u8> {
             } else {
                 format!("{what} (white = largest; magenta: NaN/Inf)")
             };
-            with_legend(&pic, scale, &label).write_png(path)?;
+            with_legend(&pic, scale, &label)?.write_png(path)?;
         }
     }
     if let Some(path) = &args.diff_image {

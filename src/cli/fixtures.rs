@@ -100,10 +100,8 @@ fn run_command(
 /// provenance (the command line names the thread count and the run's folder), so those are
 /// compared by content without it: EXR channels bit for bit, JSON values less `provenance`.
 fn bit_equal(a: &Path, b: &Path) -> anyhow::Result<bool> {
-    let (x, y) = (
-        std::fs::read(a).with_context(|| a.display().to_string())?,
-        std::fs::read(b).with_context(|| b.display().to_string())?,
-    );
+    let read = |p: &Path| brume::io::read_bytes(p, brume::io::memory_limit(), "an output");
+    let (x, y) = (read(a)?, read(b)?);
     if x == y {
         return Ok(true);
     }
@@ -223,7 +221,8 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
             };
             if regen {
                 std::fs::create_dir_all(old.parent().unwrap_or(Path::new(".")))?;
-                brume::io::write_bytes(&old, &std::fs::read(&new)?)?;
+                let bytes = brume::io::read_bytes(&new, brume::io::memory_limit(), "an output")?;
+                brume::io::write_bytes(&old, &bytes)?;
                 if !g.quiet {
                     say(format!(
                         "{} {f}: {}",

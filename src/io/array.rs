@@ -5,7 +5,7 @@ use super::{atomic_write, MAX_ELEMENTS};
 use crate::error::{Error, Result};
 use crate::real::Dtype;
 use npyz::WriterBuilder;
-use std::io::{Seek, Write};
+use std::io::Write;
 use std::path::Path;
 
 /// Bytes per element of `dtype` in a `.npy` file.
@@ -70,23 +70,23 @@ impl Array {
 
 /// Reads a `.npy` file of little- or big-endian f16, f32 or f64, C or Fortran order, rank 0–8.
 ///
-/// The header's shape is checked against the file's length and the memory budget
-/// ([`super::limits`]) before the data are allocated, so a forged header cannot make brume
-/// allocate more than the file holds. The file must not change while it is read.
+/// The header's length is checked against the file's length and [`super::MAX_NPY_HEADER`], its
+/// nesting against [`super::MAX_NPY_HEADER_DEPTH`], before it is read and parsed; its shape
+/// against the file's length and the memory budget ([`super::limits`]) before the data are
+/// allocated, so a forged header cannot make brume allocate more than the file holds or parse
+/// for long. Only a regular file is read. The file must not change while it is read.
 ///
 /// # Errors
-/// [`Error::Io`] when the file cannot be read; [`Error::Format`] for a malformed header, an
-/// unsupported dtype or rank, a file shorter than its header declares or one that changed while
+/// [`Error::Io`] when the file cannot be read; [`Error::Format`] for a file that is not a
+/// regular one, a malformed, overlong or too deeply nested header, an unsupported dtype or rank, a file shorter than its header declares or one that changed while
 /// it was read; [`Error::Unsupported`] when its values would exceed the memory budget.
 pub fn read_npy(path: &Path) -> Result<Array> {
     let before = super::stamp(path)?;
-    let file = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let file = super::open_regular(path)?;
     super::note_input(path);
     let file_len = file.metadata().map_err(|e| Error::io(path, e))?.len();
     let mut reader = std::io::BufReader::new(file);
-    let header = npyz::NpyHeader::from_reader(&mut reader)
-        .map_err(|e| Error::format(path, format!("not a valid .npy file: {e}")))?;
-    let pos = reader.stream_position().map_err(|e| Error::io(path, e))?;
+    let (header, pos) = super::npy_header::read_header(path, &mut reader, file_len)?;
     let npy = npyz::NpyFile::with_header(header, &mut reader);
     let shape64 = npy.shape().to_vec();
     if shape64.len() > 8 {

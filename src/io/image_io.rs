@@ -12,10 +12,14 @@ use std::path::Path;
 pub(super) fn read_png(path: &Path) -> Result<super::Field> {
     let before = super::stamp(path)?;
     let open = || {
-        let mut r = image::ImageReader::open(path)
-            .map_err(|e| Error::io(path, e))?
-            .with_guessed_format()
-            .map_err(|e| Error::io(path, e))?;
+        let file = std::io::BufReader::new(super::open_regular(path)?);
+        let mut r = image::ImageReader::new(file);
+        // the format the extension names unless the content says otherwise (as
+        // `ImageReader::open` does)
+        if let Ok(f) = image::ImageFormat::from_path(path) {
+            r.set_format(f);
+        }
+        let mut r = r.with_guessed_format().map_err(|e| Error::io(path, e))?;
         // the memory budget below replaces the decoder's own fixed limits, so the refusal says
         // what the image would need
         r.no_limits();
@@ -149,6 +153,8 @@ impl ExrImage {
 pub fn read_exr(path: &Path) -> Result<ExrImage> {
     let before = super::stamp(path)?;
     let bad = |e: exr::error::Error| Error::format(path, format!("not a readable EXR: {e}"));
+    // only a regular file: a FIFO would block the read below
+    drop(super::open_regular(path)?);
     let meta = exr::meta::MetaData::read_from_file(path, false).map_err(bad)?;
     super::note_input(path);
     if meta.headers.is_empty() {

@@ -14,15 +14,18 @@
 //! - grayscale PNGs read as `v / (2^bits − 1)`, with no gamma decoding.
 
 mod array;
+mod bounded;
 mod field;
 pub mod guard;
 mod image_io;
 pub mod limits;
+mod npy_header;
 pub mod provenance;
 
 /// The storage precision of an array in a file; its rounding lives with the GPU emulation.
 pub use crate::real::Dtype;
 pub use array::{read_npy, write_npy, write_npy_map, Array};
+pub use bounded::{open_regular, read_bytes, read_text, MAX_TEXT_BYTES};
 pub use field::{read_field, Field};
 pub use guard::{note_input, track_run};
 pub use image_io::{
@@ -30,6 +33,7 @@ pub use image_io::{
     ExrImage,
 };
 pub use limits::{check_allocation, memory_limit};
+pub use npy_header::{MAX_NPY_HEADER, MAX_NPY_HEADER_DEPTH};
 
 use crate::error::{Error, Result};
 use std::io::Write;
@@ -363,7 +367,7 @@ fn check_replaceable(dir: &Path) -> std::result::Result<(), String> {
             ));
         }
         if name == "manifest.json" {
-            has_manifest = std::fs::read_to_string(e.path())
+            has_manifest = read_text(&e.path(), "a manifest")
                 .map(|t| t.contains("\"schema_version\""))
                 .unwrap_or(false);
         }
@@ -401,22 +405,22 @@ fn swap_in(tmp: &Path, target: &Path, parent: &Path, exists: bool) -> Result<()>
 /// Reads a JSON file into `T`, naming the file and serde's complaint on failure.
 ///
 /// # Errors
-/// [`Error::Io`] when the file cannot be read; [`Error::Format`] with serde's complaint when it is
-/// not valid JSON for `T`.
+/// Those of [`read_text`] (a regular file of at most [`MAX_TEXT_BYTES`]); [`Error::Format`]
+/// with serde's complaint when it is not valid JSON for `T`.
 pub fn read_json<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     note_input(path);
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = read_text(path, "a JSON file")?;
     serde_json::from_str(&text).map_err(|e| Error::format(path, format!("invalid JSON: {e}")))
 }
 
 /// Reads a TOML file into `T`, naming the file and the offending key on failure.
 ///
 /// # Errors
-/// [`Error::Io`] when the file cannot be read; [`Error::Format`] naming the offending key when it
-/// is not valid TOML for `T`.
+/// Those of [`read_text`] (a regular file of at most [`MAX_TEXT_BYTES`]); [`Error::Format`]
+/// naming the offending key when it is not valid TOML for `T`.
 pub fn read_toml<T: serde::de::DeserializeOwned>(path: &Path) -> Result<T> {
     note_input(path);
-    let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+    let text = read_text(path, "a TOML file")?;
     toml::from_str(&text).map_err(|e| Error::format(path, format!("invalid scene: {e}")))
 }
 

@@ -35,7 +35,7 @@ pub fn fnv1a_128(bytes: &[u8]) -> String {
 /// # Errors
 /// [`Error::Io`] naming the file when it cannot be read.
 pub fn hash_file(path: &Path) -> Result<String> {
-    let mut f = std::fs::File::open(path).map_err(|e| Error::io(path, e))?;
+    let mut f = crate::io::open_regular(path)?;
     let mut state = FNV128_OFFSET;
     let mut buf = vec![0u8; 1 << 16];
     loop {

@@ -14,6 +14,9 @@ use std::path::{Path, PathBuf};
 /// Largest accepted number of triangles (or vertices) in one mesh.
 pub const MAX_TRIANGLES: usize = 1 << 24;
 
+/// Largest OBJ file read (2 GiB): beyond any mesh of [`MAX_TRIANGLES`] the voxeliser can use.
+pub const MAX_OBJ_BYTES: u64 = 1 << 31;
+
 /// What the checks found; a mesh is well formed when closed, manifold and consistently wound.
 #[derive(Clone, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct MeshCheck {
@@ -135,18 +138,10 @@ pub fn check_mesh(positions: &[DVec3], tris: &mut Vec<[u32; 3]>) -> MeshCheck {
 /// absurd sizes; errors name the file.
 ///
 /// # Errors
-/// An I/O error if the file cannot be read; a format error (naming the file) for an
-/// unparsable OBJ, a file over 2 GiB, non-finite coordinates, out-of-range indices or no faces.
+/// Those of [`crate::io::read_bytes`] (a regular file of at most [`MAX_OBJ_BYTES`], within
+/// the memory budget); a format error (naming the file) for an unparsable OBJ, non-finite coordinates, out-of-range indices or no faces.
 pub fn load_obj(path: &Path) -> Result<(Vec<DVec3>, Vec<[u32; 3]>)> {
-    let meta = std::fs::metadata(path).map_err(|e| Error::io(path, e))?;
-    if meta.len() > 1 << 31 {
-        return Err(Error::format(path, "OBJ file larger than 2 GiB"));
-    }
-    crate::io::check_allocation(
-        &format!("{}: reading the OBJ", path.display()),
-        Some(meta.len()),
-    )?;
-    let bytes = std::fs::read(path).map_err(|e| Error::io(path, e))?;
+    let bytes = crate::io::read_bytes(path, MAX_OBJ_BYTES, "an OBJ file")?;
     crate::io::note_input(path);
     let opts = tobj::LoadOptions {
         triangulate: true,

@@ -297,9 +297,10 @@ impl Scene {
     /// [`super::medium_volume`]).
     ///
     /// # Errors
-    /// An I/O error if the file cannot be read; [`Scene::parse`]'s errors.
+    /// Those of [`crate::io::read_text`] (a regular file of at most
+    /// [`crate::io::MAX_TEXT_BYTES`]); [`Scene::parse`]'s errors.
     pub fn load(path: &Path) -> Result<Scene> {
-        let text = std::fs::read_to_string(path).map_err(|e| Error::io(path, e))?;
+        let text = crate::io::read_text(path, "a smoke scene")?;
         crate::io::note_input(path);
         Self::parse(&text, path)
     }

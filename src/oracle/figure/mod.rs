@@ -201,11 +201,31 @@ pub fn colour_bar(width: usize, max: f64, label: &str) -> Picture {
     p
 }
 
+/// Longest side [`with_legend`] magnifies a heatmap to: a tall, narrow one (a 5000 × 1 array)
+/// is magnified less, down to not at all, rather than to 480 pixels wide.
+pub const MAX_LEGEND_SIDE: usize = 8192;
+
 /// A heatmap picture with its colour bar beneath (`max` its scale, `label` what it shows),
-/// magnified to at least 480 pixels wide (whole factors, nearest neighbour).
-pub fn with_legend(heat: &Picture, max: f64, label: &str) -> Picture {
-    let k = 480usize.div_ceil(heat.width.max(1)).max(1);
-    legend_below(&heat.magnified(k), max, label)
+/// magnified to at least 480 pixels wide (whole factors, nearest neighbour) unless that would
+/// take a side past [`MAX_LEGEND_SIDE`] (then by the largest factor that does not, or 1).
+///
+/// # Errors
+/// [`Error::Unsupported`] when the picture, its magnified copy and the figure would exceed the
+/// memory budget ([`crate::io::limits`]).
+pub fn with_legend(heat: &Picture, max: f64, label: &str) -> Result<Picture> {
+    let longest = heat.width.max(heat.height).max(1);
+    let k = 480usize
+        .div_ceil(heat.width.max(1))
+        .min(MAX_LEGEND_SIDE / longest)
+        .max(1);
+    let (w, h) = (heat.width as u64 * k as u64, heat.height as u64 * k as u64);
+    // legend_below's figure: at least 360 wide, the bar (76 rows) and a gap of 8 beneath
+    let figure = w.max(360).checked_mul(h + 84);
+    crate::io::check_allocation(
+        &format!("a heatmap figure of {}x{} pixels", heat.width, heat.height),
+        figure.and_then(|f| f.checked_add(w * h)?.checked_mul(3)),
+    )?;
+    Ok(legend_below(&heat.magnified(k), max, label))
 }
 
 /// `heat` as it is with its colour bar beneath (at least 360 pixels wide).
@@ -310,7 +330,22 @@ mod tests {
         let px = |x: usize| &bar.rgb[(10 * bar.width + x) * 3..(10 * bar.width + x) * 3 + 3];
         assert_eq!(px(40), &[0, 0, 0]);
         assert_eq!(px(400 - 41), &[255, 255, 255]);
-        let l = with_legend(&Picture::filled(10, 5, BLACK), 1.0, "x");
+        let l = with_legend(&Picture::filled(10, 5, BLACK), 1.0, "x").unwrap();
         assert!(l.width >= 480);
+    }
+
+    /// Reference: the sizes by the rule (magnified to 480 wide unless a side would pass
+    /// `MAX_LEGEND_SIDE`) and `legend_below`'s layout (at least 360 wide; a gap of 8 and the
+    /// bar's 76 rows beneath).
+    #[test]
+    fn tall_heatmaps_are_magnified_within_the_side_limit() {
+        let size = |w, h| {
+            let l = with_legend(&Picture::filled(w, h, BLACK), 1.0, "x").unwrap();
+            (l.width, l.height)
+        };
+        assert_eq!(size(16, 16), (480, 16 * 30 + 84));
+        assert_eq!(size(2, 1000), (360, 1000 * 8 + 84)); // 8192 / 1000 = 8, not 240
+        assert_eq!(size(1, 5000), (360, 5000 + 84)); // not 480 × 2 400 000
+        assert_eq!(size(5000, 1), (5000, 1 + 84));
     }
 }
