@@ -151,7 +151,7 @@ impl Picture {
 /// Width in pixels of `text` set `size` pixels high in the embedded font: the sum of its
 /// advances and kerning (0 when the font cannot be read).
 pub fn text_width(text: &str, size: f64) -> usize {
-    use ab_glyph::{Font, ScaleFont};
+    use ab_glyph::Font;
     let Some(font) = super::font::font() else {
         return 0;
     };
