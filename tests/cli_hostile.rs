@@ -782,3 +782,74 @@ fn a_tall_heatmap_is_drawn_at_a_sensible_size_or_refused() {
     refused(&o, &["heatmap figure of 1x5000", "memory limit"]);
     assert!(!d.path().join("h2.png").exists());
 }
+
+/// A golden case's tolerance must be a finite number ≥ 0: `abs = nan` made every comparison
+/// pass (NaN compares false both ways), so a changed golden file went through.
+#[test]
+fn golden_tolerances_that_are_not_finite_or_negative_are_refused() {
+    let d = tempfile::tempdir().unwrap();
+    for (key, v) in [
+        ("abs", "nan"),
+        ("rel", "inf"),
+        ("abs", "-1e-9"),
+        ("rel", "-inf"),
+    ] {
+        let toml = format!(
+            "[[case]]\nname = \"c\"\nrun = [[\"fogmap\", \"julia\", \"--size\", \"4,4\", \
+             \"--out\", \"{{out}}/j.npy\"]]\noutputs = [\"j.npy\"]\n{key} = {v}\n"
+        );
+        std::fs::write(d.path().join("golden.toml"), toml).unwrap();
+        let o = run(&[&"--quiet", &"fixtures", &"check", &"--fixtures", &d.path()]);
+        refused(
+            &o,
+            &[
+                "golden.toml",
+                "case[0] (c)",
+                &format!("`{key}`"),
+                "finite number ≥ 0",
+            ],
+        );
+    }
+}
+
+/// A numeric flag given a negative or infinite value reaches brume's own check, which names the
+/// flag and the range, instead of being taken for a flag by the parser (`-inf` read as `-i`).
+#[test]
+fn negative_and_infinite_numbers_reach_the_range_checks() {
+    let d = tempfile::tempdir().unwrap();
+    let smoke = support::fixture("smoke/fig12_4_particles.toml");
+    let out = d.path().join("V");
+    for v in ["-inf", "-1", "inf", "nan"] {
+        let o = run(&[
+            &"--quiet",
+            &"smoke",
+            &"inject",
+            &smoke,
+            &"--tolerance",
+            &v,
+            &"--out",
+            &out,
+        ]);
+        let e = refused(&o, &["--tolerance", "finite number ≥ 0"]);
+        assert!(!e.contains("unexpected argument"), "{v}: {e}");
+        assert!(!out.exists(), "{v}: nothing may be written");
+    }
+    let map = support::fixture("fog/fogmap16.npy");
+    let o = run(&[
+        &"--quiet",
+        &"wavelet",
+        &"decompose",
+        &map,
+        &"--basis",
+        &"linear",
+        &"--levels",
+        &"1",
+        &"--boundary",
+        &"zero",
+        &"--tolerance",
+        &"-inf",
+        &"--out",
+        &out,
+    ]);
+    refused(&o, &["tolerance", "positive number", "-inf"]);
+}

@@ -26,7 +26,7 @@ pub struct Args {
     #[arg(long, default_value = "brume-budget")]
     pub out: PathBuf,
     /// Factor applied to the worst emulated error at each element.
-    #[arg(long, default_value_t = 2.0)]
+    #[arg(allow_hyphen_values = true, long, default_value_t = 2.0)]
     pub safety: f64,
     /// Smoke: the light whose occlusion volume is budgeted.
     #[arg(long, default_value_t = 0)]
@@ -70,14 +70,14 @@ pub struct FogArgs {
     #[arg(long)]
     pub coefficients: Option<String>,
     /// Fog: eq. 8.19 reference distance d_ref of the port's culling (none when absent).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub d_ref: Option<f64>,
     /// Fog: eq. 8.19 μ in [0, 1] (default 1).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub mu: Option<f64>,
     /// Fog: slab half-height around fog_y (default: the scene's fog.slab, else derived from γ
     /// and a density tolerance of 1e-9); inf disables it.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub slab: Option<f64>,
     /// Fog: samples per cell axis of the port's patch table (default 8).
     #[arg(long)]

@@ -32,16 +32,21 @@ pub struct Args {
     /// The reference.
     pub b: PathBuf,
     /// Absolute tolerance of an element (idiff's -fail).
-    #[arg(long = "abs", visible_alias = "fail", default_value_t = 0.0)]
+    #[arg(
+        allow_hyphen_values = true,
+        long = "abs",
+        visible_alias = "fail",
+        default_value_t = 0.0
+    )]
     pub abs: f64,
     /// Relative tolerance (times |b|).
-    #[arg(long = "rel", default_value_t = 0.0)]
+    #[arg(allow_hyphen_values = true, long = "rel", default_value_t = 0.0)]
     pub rel: f64,
     /// Also require the f32 ULP distance to exceed N before an element counts as over.
     #[arg(long)]
     pub ulps: Option<u64>,
     /// Peak for PSNR (default: the reference's maximum absolute value).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub peak: Option<f64>,
     /// Compare only these channels (comma-separated names, e.g. R,G,B).
     #[arg(long, value_delimiter = ',')]
@@ -51,32 +56,37 @@ pub struct Args {
     #[arg(long)]
     pub budget: Option<PathBuf>,
     /// Percentage (0–100) of the elements allowed to fail (idiff's -failpercent).
-    #[arg(long, value_name = "P")]
+    #[arg(allow_hyphen_values = true, long, value_name = "P")]
     pub fail_percent: Option<f64>,
     /// Number of elements allowed to fail (idiff's -allowfailures).
     #[arg(long, value_name = "N")]
     pub fail_count: Option<usize>,
     /// Fail if any |a − b| exceeds V, whatever the allowance (idiff's -hardfail).
-    #[arg(long, value_name = "V")]
+    #[arg(allow_hyphen_values = true, long, value_name = "V")]
     pub hard_fail: Option<f64>,
     /// Absolute warning threshold of an element (idiff's -warn).
-    #[arg(long, visible_alias = "warn", value_name = "V")]
+    #[arg(
+        allow_hyphen_values = true,
+        long,
+        visible_alias = "warn",
+        value_name = "V"
+    )]
     pub warn_abs: Option<f64>,
     /// Relative warning threshold (times |b|).
-    #[arg(long, value_name = "V")]
+    #[arg(allow_hyphen_values = true, long, value_name = "V")]
     pub warn_rel: Option<f64>,
     /// Percentage (0–100) of the elements allowed to warn (idiff's -warnpercent).
-    #[arg(long, value_name = "P")]
+    #[arg(allow_hyphen_values = true, long, value_name = "P")]
     pub warn_percent: Option<f64>,
     /// Warn if any |a − b| exceeds V (idiff's -hardwarn).
-    #[arg(long, value_name = "V")]
+    #[arg(allow_hyphen_values = true, long, value_name = "V")]
     pub hard_warn: Option<f64>,
     /// Write the difference heatmap (PNG): max over channels of |a − b|, black → red → yellow
     /// → white, magnified to at least 480 pixels wide with a colour bar of its scale beneath.
     #[arg(long)]
     pub heatmap: Option<PathBuf>,
     /// The heatmap's white (default: the largest difference); larger differences saturate.
-    #[arg(long, value_name = "V")]
+    #[arg(allow_hyphen_values = true, long, value_name = "V")]
     pub heatmap_max: Option<f64>,
     /// The heatmap alone, one pixel per element (rank 3: slices side by side), no colour bar.
     #[arg(long)]

@@ -138,6 +138,17 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
     };
     let manifest = args.fixtures.join("golden.toml");
     let golden: Golden = brume::io::read_toml(&manifest)?;
+    for (i, case) in golden.cases.iter().enumerate() {
+        for (key, v) in [("abs", case.abs), ("rel", case.rel)] {
+            if !(v.is_finite() && v >= 0.0) {
+                bail!(
+                    "{}: case[{i}] ({}): key `{key}`: expected a finite number ≥ 0, got {v}",
+                    manifest.display(),
+                    case.name
+                );
+            }
+        }
+    }
     let mut failures = 0;
     let cases: Vec<&Case> = golden
         .cases

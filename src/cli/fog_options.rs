@@ -12,24 +12,24 @@ pub struct IntegratorArgs {
     #[arg(long, default_value = "exact")]
     pub integrator: String,
     /// fixed-step: step length in world units.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub step: Option<f64>,
     /// Layered integrators: eq. 8.11 form, stated | fixed | exact (default fixed).
     #[arg(long)]
     pub vertical: Option<String>,
     /// Layered integrators: eq. 8.19 reference distance d_ref (no culling when absent).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub d_ref: Option<f64>,
     /// Layered integrators: eq. 8.19 μ in [0, 1] (default 1).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub mu: Option<f64>,
     /// As-stated integrators: slab half-height around fog_y (default: the scene's fog.slab,
     /// else derived from γ and a density tolerance of 1e-9); inf disables it.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub slab: Option<f64>,
     /// Layered integrators: early termination below this transmittance (only for provably
     /// non-negative integrands).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub stop_transmittance: Option<f64>,
     /// thesis: samples per cell axis of the in-memory patch table (default 8).
     #[arg(long)]
@@ -38,7 +38,7 @@ pub struct IntegratorArgs {
     #[arg(long)]
     pub patch_table: Option<PathBuf>,
     /// sparse, non-regular: the threshold d_ε on coefficients (default 0).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub d_eps: Option<f64>,
 }
 

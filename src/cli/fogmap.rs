@@ -27,10 +27,10 @@ pub struct JuliaArgs {
     #[arg(long)]
     iterations: Option<u32>,
     /// Bailout radius R (default 256).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     bailout: Option<f64>,
     /// Density exponent γ: ρ = (μ/N)^γ for escaping points (default 0.5).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     gamma: Option<f64>,
     /// Number of animation frames (with --c-to).
     #[arg(long)]

@@ -51,7 +51,7 @@ pub struct InjectArgs {
     #[arg(long)]
     mode: Option<String>,
     /// Cut-off density tolerance; default: the scene's.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     tolerance: Option<f64>,
 }
 

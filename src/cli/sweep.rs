@@ -49,10 +49,10 @@ pub struct Args {
     #[arg(long)]
     pub method: Option<String>,
     /// Fog: eq. 8.19's d_ref held fixed while sweeping mu (required then).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub d_ref: Option<f64>,
     /// Fog: eq. 8.19's μ held fixed while sweeping d-ref (default 1).
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     pub mu: Option<f64>,
     /// Fog: patch-table n of the thesis integrator while sweeping mu or d-ref (default 8).
     #[arg(long)]

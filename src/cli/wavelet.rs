@@ -49,7 +49,7 @@ pub struct DecomposeArgs {
     #[arg(long)]
     margin: Option<usize>,
     /// Zero mode: widen the margin (doubling from --margin, or 1) until r ≤ TOL.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     tolerance: Option<f64>,
     /// alternating (per-level φφ/φψ/ψφ/ψψ layers) or rows-first (packed).
     #[arg(long, default_value = "alternating")]
