@@ -693,6 +693,18 @@ fn hostile_sidecars_are_refused_without_a_panic() {
             "{what}: {e}"
         );
     }
+    // a data file name that names no file: the sidecar and its key in the message
+    for v in ["", ".", ".."] {
+        let mut j = good.clone();
+        j["payload"]["file"] = v.into();
+        std::fs::write(&parts[1], serde_json::to_string(&j).unwrap()).unwrap();
+        let e = run_code(2, &[&"merge", &parts[0], &parts[1]]);
+        let name = parts[1].file_name().unwrap().to_string_lossy().into_owned();
+        assert!(
+            e.contains(&name) && e.contains("payload.file"),
+            "{v:?}: {e}"
+        );
+    }
     // a part whose data file does not hold its payload's shape
     std::fs::write(&parts[1], serde_json::to_string(&good).unwrap()).unwrap();
     write_f64(&parts[1].with_extension("npy"), &[2], &[1.0, 2.0]);

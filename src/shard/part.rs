@@ -221,11 +221,13 @@ pub fn read_part(path: &Path) -> Result<(PartMeta, Array)> {
             format!("f64 data of {} items, got {:?}", r.len(), meta.payload),
         ));
     }
-    if meta.payload.file.contains(['/', '\\']) {
+    let file = meta.payload.file.as_str();
+    if file.is_empty() || file == "." || file == ".." || file.contains(['/', '\\']) {
         return Err(key(
             "payload.file",
             format!(
-                "a file name in the sidecar's folder, got {}",
+                "the name of a file in the sidecar's folder (not empty, `.` or `..`, no \
+                 separator), got {:?}",
                 meta.payload.file
             ),
         ));
