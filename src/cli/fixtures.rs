@@ -57,6 +57,17 @@ struct Case {
     rel: f64,
 }
 
+impl Case {
+    /// The case's `abs` and `rel` as a comparison tolerance.
+    fn tolerance(&self) -> Tolerance {
+        Tolerance {
+            abs: self.abs,
+            rel: self.rel,
+            ..Default::default()
+        }
+    }
+}
+
 fn run_case(case: &Case, fixtures: &Path, out: &Path, threads: usize) -> anyhow::Result<()> {
     for args in &case.run {
         run_command(case, args, fixtures, out, threads)?;
@@ -139,15 +150,9 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
     let manifest = args.fixtures.join("golden.toml");
     let golden: Golden = brume::io::read_toml(&manifest)?;
     for (i, case) in golden.cases.iter().enumerate() {
-        for (key, v) in [("abs", case.abs), ("rel", case.rel)] {
-            if !(v.is_finite() && v >= 0.0) {
-                bail!(
-                    "{}: case[{i}] ({}): key `{key}`: expected a finite number ≥ 0, got {v}",
-                    manifest.display(),
-                    case.name
-                );
-            }
-        }
+        case.tolerance().validate().map_err(|e| {
+            anyhow::anyhow!("{}: case[{i}] ({}): {e}", manifest.display(), case.name)
+        })?;
     }
     let mut failures = 0;
     let cases: Vec<&Case> = golden
@@ -209,11 +214,7 @@ pub fn run(c: Command, g: Global) -> anyhow::Result<u8> {
                         a.names()
                     )
                 } else {
-                    let tol = Tolerance {
-                        abs: case.abs,
-                        rel: case.rel,
-                        ..Default::default()
-                    };
+                    let tol = case.tolerance();
                     let mut worst = 0.0f64;
                     let mut over = 0;
                     for (ca, cb) in a.channels.iter().zip(&b.channels) {

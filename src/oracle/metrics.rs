@@ -30,6 +30,22 @@ pub struct Tolerance {
     pub peak: Option<f64>,
 }
 
+impl Tolerance {
+    /// Checks `abs` and `rel`: each a finite number ≥ 0 (a NaN tolerance would pass every
+    /// comparison, an infinite one anything).
+    ///
+    /// # Errors
+    /// [`crate::Error::Parameter`] naming `abs` or `rel` and its value.
+    pub fn validate(&self) -> crate::Result<()> {
+        for (name, v) in [("abs", self.abs), ("rel", self.rel)] {
+            if !(v.is_finite() && v >= 0.0) {
+                return Err(crate::Error::param(name, "a finite number ≥ 0", v));
+            }
+        }
+        Ok(())
+    }
+}
+
 /// The metrics of one comparison (one channel, or all elements).
 #[derive(Clone, Debug, PartialEq, Serialize)]
 pub struct Metrics {

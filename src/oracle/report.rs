@@ -90,8 +90,7 @@ impl Criteria {
             }
         };
         let inf = f64::INFINITY;
-        check("abs", Some(t.abs), inf)?;
-        check("rel", Some(t.rel), inf)?;
+        t.validate()?;
         check("fail_percent", self.fail_percent, 100.0)?;
         check("hard_fail", self.hard_fail, inf)?;
         check("warn_abs", self.warn_abs, inf)?;
